@@ -1,0 +1,82 @@
+cmake_minimum_required(VERSION 3.25)
+project(radray VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "" FORCE)
+endif()
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+
+option(RADRAY_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(RADRAY_BUILD_BENCH "Build the bench/ runners" ON)
+
+find_program(CCACHE_PROGRAM ccache)
+if(CCACHE_PROGRAM)
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
+endif()
+
+include(cmake/RadrayDeps.cmake)
+
+function(radray_module name)
+  file(GLOB _src CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${name}/*.cpp)
+  if(_src)
+    add_library(radray_${name} STATIC ${_src})
+    set(_vis PUBLIC)
+    target_compile_options(radray_${name} PRIVATE -Wall -Wextra -Wno-unused-parameter)
+  else()
+    add_library(radray_${name} INTERFACE)  # module not written yet
+    set(_vis INTERFACE)
+  endif()
+  target_include_directories(radray_${name}
+    ${_vis} $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+            $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
+            $<INSTALL_INTERFACE:include>)
+endfunction()
+
+# Links a module to the one below it (INTERFACE while a module has no sources yet).
+function(radray_link name below)
+  get_target_property(_type radray_${name} TYPE)
+  if(_type STREQUAL "INTERFACE_LIBRARY")
+    target_link_libraries(radray_${name} INTERFACE ${below})
+  else()
+    target_link_libraries(radray_${name} PUBLIC ${below})
+  endif()
+endfunction()
+
+# core <- raytrace <- radiosity <- integrate <- apps
+radray_module(core)
+target_link_libraries(radray_core
+  PUBLIC glm::glm TBB::tbb
+  PRIVATE OpenImageIO::OpenImageIO OpenImageIO::OpenImageIO_Util nlohmann_json::nlohmann_json
+          pugixml::pugixml assimp::assimp fmt::fmt)
+
+radray_module(raytrace)
+target_link_libraries(radray_raytrace PUBLIC radray_core PRIVATE embree)
+
+radray_module(radiosity)
+radray_link(radiosity radray_raytrace)
+
+radray_module(integrate)
+radray_link(integrate radray_radiosity)
+
+add_library(radray INTERFACE)
+target_link_libraries(radray INTERFACE radray_integrate)
+add_library(radray::radray ALIAS radray)
+
+add_executable(radray_cli apps/main.cpp)
+set_target_properties(radray_cli PROPERTIES OUTPUT_NAME radray)
+target_link_libraries(radray_cli PRIVATE radray::radray CLI11::CLI11)
+
+if(RADRAY_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(RADRAY_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
+
+include(cmake/RadrayInstall.cmake)

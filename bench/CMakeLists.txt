@@ -1,0 +1,8 @@
+find_package(benchmark QUIET)
+file(GLOB _bench CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+foreach(_f ${_bench})
+  get_filename_component(_n ${_f} NAME_WE)
+  add_executable(bench_${_n} ${_f})
+  target_link_libraries(bench_${_n} PRIVATE radray_integrate embree TBB::tbb)
+  target_include_directories(bench_${_n} PRIVATE ${PROJECT_SOURCE_DIR})
+endforeach()

@@ -1,0 +1,303 @@
+// loadMeshFile: triangle meshes and their materials from OBJ/MTL, PLY, STL, OFF and glTF
+// through assimp. The file's coordinates are kept as they are (no handedness, unit or
+// up-axis conversion); node transforms of the file become each shape's toWorld.
+#include <assimp/ObjMaterial.h>
+#include <assimp/material.h>
+#include <assimp/mesh.h>
+#include <assimp/postprocess.h>
+#include <assimp/scene.h>
+
+#include <algorithm>
+#include <assimp/Importer.hpp>
+#include <cmath>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "core/scene_desc.h"
+
+namespace radray {
+
+namespace {
+
+DMat4 toDMat4(const aiMatrix4x4& t) {
+  const ai_real* rowMajor = &t.a1;
+  DMat4 m(1.0);
+  for (int r = 0; r < 4; ++r) {
+    for (int c = 0; c < 4; ++c) m[c][r] = static_cast<double>(rowMajor[r * 4 + c]);
+  }
+  return m;
+}
+
+std::string plural(size_t n, const char* word) {
+  return std::to_string(n) + " " + word + (n == 1 ? "" : "s");
+}
+
+/// Reads one colour property; false when the material does not have it.
+bool getColor(const aiMaterial& mat, const char* key, unsigned type, unsigned index, Rgb& out) {
+  aiColor3D c;
+  if (mat.Get(key, type, index, c) != AI_SUCCESS) return false;
+  out = Rgb(c.r, c.g, c.b);
+  return true;
+}
+
+/// Clamps a reflectance into [0,1] (a file's values are taken as they come, but every
+/// method needs an albedo that does not create energy); says so when it changes it.
+Rgb clampAlbedo(Rgb v, const char* what, const std::string& matName, const std::string& path,
+                const SourceLoc& loc, SceneDesc& desc) {
+  Rgb c = v;
+  for (int i = 0; i < 3; ++i) c[i] = std::isfinite(c[i]) ? std::clamp(c[i], 0.0f, 1.0f) : 0.0f;
+  if (c != v) {
+    desc.warnings.push_back({loc, "material '" + matName + "' of '" + path + "': " + what +
+                                      " clamped into [0, 1]"});
+  }
+  return c;
+}
+
+struct FileMaterial {
+  int index = -1;                ///< into desc.materials; -1 = the default material
+  std::optional<Rgb> emission;   ///< Ke / emissive, W/(m^2 sr)
+};
+
+FileMaterial convertMaterial(const aiMaterial& mat, const std::string& path, const SourceLoc& loc,
+                             SceneDesc& desc) {
+  FileMaterial out;
+  aiString aiName;
+  mat.Get(AI_MATKEY_NAME, aiName);
+  const std::string name = aiName.C_Str();
+  if (name == AI_DEFAULT_MATERIAL_NAME) return out;  // assimp's stand-in: the file named none
+
+  MaterialDesc m;
+  m.name = name;
+  m.loc = loc;
+  Rgb kd(0.0f), ks(0.0f), ke(0.0f);
+  getColor(mat, AI_MATKEY_COLOR_DIFFUSE, kd);
+  getColor(mat, AI_MATKEY_COLOR_SPECULAR, ks);
+  m.kd = clampAlbedo(kd, "Kd", name, path, loc, desc);
+  ks = clampAlbedo(ks, "Ks", name, path, loc, desc);
+  float ns = 0.0f;
+  if (mat.Get(AI_MATKEY_SHININESS, ns) == AI_SUCCESS && std::isfinite(ns)) m.ns = std::max(ns, 0.0f);
+  int illum = -1;
+  mat.Get(AI_MATKEY_OBJ_ILLUM, illum);
+  if (illum == 3 || illum == 5 || illum == 7) {
+    // MTL's ray-traced reflection models: Ks is the mirror's reflectance. It is not also
+    // used as a Phong lobe, or a lamp's light would be reflected twice.
+    m.kr = ks;
+  } else {
+    m.ks = ks;
+  }
+  if (getColor(mat, AI_MATKEY_COLOR_EMISSIVE, ke)) {
+    float strength = 1.0f;
+    mat.Get(AI_MATKEY_EMISSIVE_INTENSITY, strength);
+    ke *= strength;
+    for (int i = 0; i < 3; ++i) {
+      if (!std::isfinite(ke[i]) || ke[i] < 0.0f) ke[i] = 0.0f;
+    }
+    if (maxComponent(ke) > 0.0f) out.emission = ke;
+  }
+  float metallic = 0.0f;
+  if (mat.Get(AI_MATKEY_METALLIC_FACTOR, metallic) == AI_SUCCESS && metallic > 0.0f) {
+    desc.warnings.push_back({loc, "material '" + name + "' of '" + path +
+                                      "': metallic factor ignored (only the base colour is used)"});
+  }
+  for (aiTextureType t : {aiTextureType_DIFFUSE, aiTextureType_SPECULAR, aiTextureType_NORMALS,
+                          aiTextureType_HEIGHT, aiTextureType_BASE_COLOR}) {
+    if (mat.GetTextureCount(t) > 0) {
+      desc.warnings.push_back({loc, "material '" + name + "' of '" + path + "': texture maps are not supported yet; ignored"});
+      break;
+    }
+  }
+  out.index = static_cast<int>(desc.materials.size());
+  desc.materials.push_back(std::move(m));
+  return out;
+}
+
+/// Converts one assimp mesh: triangles only, degenerate ones dropped, vertices compacted.
+/// Returns null when nothing is left.
+std::shared_ptr<const TriMesh> convertMesh(const aiMesh& am, const std::string& label, const std::string& path,
+                                           const SourceLoc& loc, SceneDesc& desc) {
+  auto mesh = std::make_shared<TriMesh>();
+  std::vector<int64_t> remap(am.mNumVertices, -1);
+  size_t degenerate = 0, nonTriangles = 0;
+  const auto finite = [](const aiVector3D& v) {
+    return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z);
+  };
+  for (unsigned f = 0; f < am.mNumFaces; ++f) {
+    const aiFace& face = am.mFaces[f];
+    if (face.mNumIndices != 3) {
+      ++nonTriangles;
+      continue;
+    }
+    const unsigned* idx = face.mIndices;
+    if (idx[0] >= am.mNumVertices || idx[1] >= am.mNumVertices || idx[2] >= am.mNumVertices) {
+      ++degenerate;
+      continue;
+    }
+    const aiVector3D& a = am.mVertices[idx[0]];
+    const aiVector3D& b = am.mVertices[idx[1]];
+    const aiVector3D& c = am.mVertices[idx[2]];
+    if (!finite(a) || !finite(b) || !finite(c)) {
+      ++degenerate;
+      continue;
+    }
+    const glm::dvec3 pa(a.x, a.y, a.z), pb(b.x, b.y, b.z), pc(c.x, c.y, c.z);
+    const double area2 = glm::length(glm::cross(pb - pa, pc - pa));
+    if (!(area2 > 0.0) || !std::isfinite(area2)) {
+      ++degenerate;
+      continue;
+    }
+    UVec3 tri;
+    for (int k = 0; k < 3; ++k) {
+      int64_t& r = remap[idx[k]];
+      if (r < 0) {
+        r = static_cast<int64_t>(mesh->positions.size());
+        const aiVector3D& p = am.mVertices[idx[k]];
+        mesh->positions.emplace_back(p.x, p.y, p.z);
+      }
+      tri[k] = static_cast<uint32_t>(r);
+    }
+    mesh->indices.push_back(tri);
+  }
+  if (degenerate > 0) {
+    desc.warnings.push_back({loc, "dropped " + plural(degenerate, "degenerate triangle") +
+                                      " (zero area or non-finite) of mesh '" + label + "' in '" + path + "'"});
+  }
+  if (nonTriangles > 0) {
+    desc.warnings.push_back({loc, "ignored " + plural(nonTriangles, "point or line primitive") + " of mesh '" +
+                                      label + "' in '" + path + "'"});
+  }
+  if (mesh->indices.empty()) return nullptr;
+
+  // The vertices in the order the compaction met them.
+  std::vector<unsigned> source(mesh->positions.size());
+  for (unsigned v = 0; v < am.mNumVertices; ++v) {
+    if (remap[v] >= 0) source[static_cast<size_t>(remap[v])] = v;
+  }
+  if (am.HasNormals()) {
+    bool allZero = true, valid = true;
+    mesh->normals.reserve(source.size());
+    for (unsigned v : source) {
+      const aiVector3D& n = am.mNormals[v];
+      const glm::dvec3 dn(n.x, n.y, n.z);
+      const double len = glm::length(dn);
+      if (len > 0.0) allZero = false;
+      if (!(len > 0.0) || !std::isfinite(len)) {
+        valid = false;
+        mesh->normals.emplace_back(0.0f);
+        continue;
+      }
+      mesh->normals.emplace_back(Vec3(dn / len));
+    }
+    if (!valid) {
+      mesh->normals.clear();
+      // All-zero normals (common in STL files) just mean the file has none.
+      if (!allZero) {
+        desc.warnings.push_back({loc, "ignored the normals of mesh '" + label + "' in '" + path +
+                                          "': some are zero or not finite"});
+      }
+    }
+  }
+  if (am.HasTextureCoords(0)) {
+    bool valid = true;
+    mesh->uvs.reserve(source.size());
+    for (unsigned v : source) {
+      const aiVector3D& t = am.mTextureCoords[0][v];
+      if (!std::isfinite(t.x) || !std::isfinite(t.y)) valid = false;
+      mesh->uvs.emplace_back(t.x, t.y);
+    }
+    if (!valid) {
+      mesh->uvs.clear();
+      desc.warnings.push_back({loc, "ignored the texture coordinates of mesh '" + label + "' in '" + path +
+                                        "': some are not finite"});
+    }
+  }
+  return mesh;
+}
+
+}  // namespace
+
+std::vector<ShapeDesc> loadMeshFile(const std::string& path, const SourceLoc& loc, SceneDesc& desc,
+                                    bool useFileMaterials) {
+  Assimp::Importer importer;
+  // Triangulate polygons and share equal vertices; nothing that moves, flips or rescales
+  // the file's coordinates, and no generated normals (a file without them stays faceted).
+  const unsigned flags = aiProcess_Triangulate | aiProcess_JoinIdenticalVertices | aiProcess_SortByPType |
+                         aiProcess_ValidateDataStructure;
+  const aiScene* scene = importer.ReadFile(path, flags);
+  if (scene == nullptr) {
+    std::string reason = importer.GetErrorString();
+    while (!reason.empty() && (reason.back() == '\n' || reason.back() == ' ')) reason.pop_back();
+    if (reason.empty()) reason = "unknown error";
+    throw SceneError(loc, "cannot read mesh file '" + path + "': " + reason, path);
+  }
+  if ((scene->mFlags & AI_SCENE_FLAGS_INCOMPLETE) != 0 || scene->mRootNode == nullptr) {
+    throw SceneError(loc, "cannot read mesh file '" + path + "': the file holds no complete scene", path);
+  }
+
+  const std::string stem = std::filesystem::path(path).stem().string();
+  std::vector<std::shared_ptr<const TriMesh>> meshes(scene->mNumMeshes);
+  std::vector<std::string> labels(scene->mNumMeshes);
+  std::vector<bool> converted(scene->mNumMeshes, false);
+  std::map<unsigned, FileMaterial> materials;  // by assimp material index, converted on first use
+  std::vector<bool> instanced(scene->mNumMeshes, false);
+  std::vector<ShapeDesc> shapes;
+
+  const auto addInstance = [&](unsigned meshIndex, const DMat4& toWorld) {
+    const aiMesh& am = *scene->mMeshes[meshIndex];
+    if (!converted[meshIndex]) {
+      converted[meshIndex] = true;
+      labels[meshIndex] = am.mName.length > 0 ? std::string(am.mName.C_Str())
+                                               : stem + "#" + std::to_string(meshIndex);
+      meshes[meshIndex] = convertMesh(am, labels[meshIndex], path, loc, desc);
+    }
+    if (!meshes[meshIndex]) return;
+    ShapeDesc s;
+    s.id = labels[meshIndex];
+    s.loc = loc;
+    s.type = ShapeType::Mesh;
+    s.toWorld = toWorld;
+    s.mesh = meshes[meshIndex];
+    if (useFileMaterials && am.mMaterialIndex < scene->mNumMaterials) {
+      auto it = materials.find(am.mMaterialIndex);
+      if (it == materials.end()) {
+        it = materials.emplace(am.mMaterialIndex, convertMaterial(*scene->mMaterials[am.mMaterialIndex], path, loc, desc))
+                 .first;
+      }
+      s.material = it->second.index;
+      s.emission = it->second.emission;
+    }
+    shapes.push_back(std::move(s));
+  };
+
+  // Depth-first over the node graph, accumulating the file's transforms.
+  struct Pending {
+    const aiNode* node;
+    DMat4 parent;
+  };
+  std::vector<Pending> stack{{scene->mRootNode, DMat4(1.0)}};
+  std::vector<std::pair<unsigned, DMat4>> order;
+  while (!stack.empty()) {
+    const Pending p = stack.back();
+    stack.pop_back();
+    const DMat4 toWorld = p.parent * toDMat4(p.node->mTransformation);
+    for (unsigned k = 0; k < p.node->mNumMeshes; ++k) {
+      const unsigned mi = p.node->mMeshes[k];
+      if (mi < scene->mNumMeshes) {
+        order.emplace_back(mi, toWorld);
+        instanced[mi] = true;
+      }
+    }
+    for (unsigned c = p.node->mNumChildren; c-- > 0;) stack.push_back({p.node->mChildren[c], toWorld});
+  }
+  for (unsigned mi = 0; mi < scene->mNumMeshes; ++mi) {
+    if (!instanced[mi]) order.emplace_back(mi, DMat4(1.0));  // a mesh no node places
+  }
+  for (const auto& [mi, toWorld] : order) addInstance(mi, toWorld);
+
+  if (shapes.empty()) throw SceneError(loc, "mesh file '" + path + "' holds no triangles", path);
+  return shapes;
+}
+
+}  // namespace radray

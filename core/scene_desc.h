@@ -1,0 +1,131 @@
+// SceneDesc: a parsed scene, before anything is built from it. Every entity keeps
+// the file:line:column it came from, so later stages can report errors against it.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/math.h"
+#include "core/tri_mesh.h"
+#include "radray/error.h"
+
+namespace radray {
+
+/// A non-fatal finding of a loader (an unused key, an unmapped feature).
+struct Diagnostic {
+  SourceLoc loc;
+  std::string message;
+};
+
+enum class CameraType { Perspective, Orthographic };
+/// Which image extent `fovDeg` spans (Mitsuba's fov_axis).
+enum class FovAxis { X, Y, Diagonal, Smaller, Larger };
+
+/// Camera space (Mitsuba's): +z looks forward, +y is up, +x points to the image's left.
+struct CameraDesc {
+  SourceLoc loc;
+  CameraType type = CameraType::Perspective;
+  DMat4 toWorld{1.0};
+  double fovDeg = 39.3077;          ///< perspective: full field of view, degrees
+  FovAxis fovAxis = FovAxis::X;
+  double orthoHeight = 2.0;         ///< orthographic: visible height in world units
+  double nearClip = 0.0;            ///< world units; 0 = start at the eye
+};
+
+enum class FilterType { Box, Tent, Gaussian };
+
+struct FilmDesc {
+  SourceLoc loc;
+  int width = 512;
+  int height = 512;
+  FilterType filter = FilterType::Tent;
+  double filterRadius = 1.0;        ///< support radius in pixels (box 0.5, tent 1; gaussian: sigma = radius / 4)
+};
+
+struct RenderSettings {
+  SourceLoc loc;
+  int spp = 16;                     ///< samples per pixel
+  int maxDepth = 8;                 ///< specular (mirror) recursion limit
+  Rgb ambient{0.0f};                ///< the text's constant ambient light, radiance W/(m^2 sr)
+  uint64_t seed = 0;
+  std::string method;               ///< empty = the program's default
+};
+
+/// How the Blinn-Phong lobe is scaled: the text's raw k_s (N.H)^n_s, or normalised so
+/// that its directional albedo stays <= k_s ((n_s + 8) / (8 pi) factor).
+enum class PhongNorm { Raw, Energy };
+
+/// One material: the shared model every method reads (DESIGN.md section 3).
+struct MaterialDesc {
+  std::string name;
+  SourceLoc loc;
+  Rgb kd{0.0f};            ///< Lambertian albedo (BRDF kd / pi)
+  Rgb ks{0.0f};            ///< Blinn-Phong specular reflectance
+  float ns = 0.0f;         ///< Blinn-Phong exponent
+  PhongNorm phongNorm = PhongNorm::Raw;
+  Rgb kr{0.0f};            ///< perfect mirror reflectance
+  float metalTint = 0.0f;  ///< 0: highlight takes the lamp's colour; 1: the object's (kd)
+  bool twoSided = true;    ///< false: the back side is black (Mitsuba's default)
+};
+
+enum class ShapeType { Mesh, Rectangle, Box, Disk, Sphere, HeightField };
+
+struct ShapeDesc {
+  std::string id;
+  SourceLoc loc;
+  ShapeType type = ShapeType::Mesh;
+  DMat4 toWorld{1.0};
+  int material = -1;                     ///< index into SceneDesc::materials (-1: default grey)
+  std::optional<Rgb> emission;           ///< area emitter radiance W/(m^2 sr), front side
+  bool emitTwoSided = false;
+  bool flipNormals = false;
+  std::shared_ptr<const TriMesh> mesh;   ///< object-space triangles (every type has one)
+};
+
+enum class LightType { Point, Directional, Spot };
+
+struct LightDesc {
+  SourceLoc loc;
+  LightType type = LightType::Point;
+  DVec3 position{0.0};      ///< point, spot: world position
+  DVec3 direction{0, -1, 0};///< directional, spot: direction light travels (unit)
+  Rgb intensity{0.0f};      ///< point, spot: W/sr
+  Rgb irradiance{0.0f};     ///< directional: W/m^2 on a surface facing the light
+  double cutoffDeg = 30.0;  ///< spot: half-angle of the cone
+  double falloffDeg = 25.0; ///< spot: full intensity inside this half-angle
+};
+
+struct SceneDesc {
+  std::string path;                 ///< the file the scene came from
+  CameraDesc camera;
+  FilmDesc film;
+  RenderSettings render;
+  std::vector<MaterialDesc> materials;
+  std::vector<ShapeDesc> shapes;
+  std::vector<LightDesc> lights;
+  std::vector<Diagnostic> warnings;
+
+  /// Index of the material named `name`, or -1.
+  int findMaterial(const std::string& name) const;
+};
+
+/// Loads a scene by its extension: .json (radray's format) or .xml (Mitsuba 3 subset).
+/// Throws SceneError with the location of the first problem.
+SceneDesc loadScene(const std::string& path);
+SceneDesc loadJsonScene(const std::string& path);
+SceneDesc loadMitsubaScene(const std::string& path);
+
+/// One shape per mesh of the file (OBJ/MTL, PLY, STL, OFF, glTF via assimp), with its
+/// materials appended to `desc.materials` when the file has them. `loc` is where the
+/// file was named, for errors.
+std::vector<ShapeDesc> loadMeshFile(const std::string& path, const SourceLoc& loc, SceneDesc& desc,
+                                    bool useFileMaterials);
+
+/// Checks the invariants every loader must guarantee (finite values, albedo in range,
+/// indices valid); throws SceneError naming the entity.
+void validateScene(const SceneDesc& desc);
+
+}  // namespace radray

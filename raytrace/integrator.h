@@ -1,0 +1,81 @@
+// The per-pixel interface every ray-based method implements, and the tiled renderer
+// that drives it.
+#pragma once
+
+#include <array>
+#include <atomic>
+#include <string>
+#include <vector>
+
+#include "radray/image.h"
+#include "radray/observer.h"
+#include "radray/stats.h"
+#include "raytrace/prepared_scene.h"
+#include "raytrace/sampler.h"
+
+namespace radray {
+
+inline constexpr int kMaxTerms = 8;
+
+/// Rays a thread cast; summed into RunStats at the end.
+struct RayCounters {
+  uint64_t camera = 0;
+  uint64_t shadow = 0;
+  uint64_t reflection = 0;
+  void operator+=(const RayCounters& o) {
+    camera += o.camera;
+    shadow += o.shadow;
+    reflection += o.reflection;
+  }
+};
+
+/// What one camera sample found: the beauty as a sum of named terms (each light path
+/// lands in exactly one), plus the first hit's auxiliary values.
+struct SampleResult {
+  std::array<Rgb, kMaxTerms> terms{};
+  Rgb albedo{0.0f};
+  Vec3 normal{0.0f};
+  float depth = 0.0f;       ///< distance along the camera ray; 0 where it escapes
+  uint32_t shape = kInvalidId;
+
+  Rgb beauty(int termCount) const {
+    Rgb s(0.0f);
+    for (int i = 0; i < termCount; ++i) s += terms[i];
+    return s;
+  }
+};
+
+class Integrator {
+ public:
+  virtual ~Integrator() = default;
+  virtual std::string name() const = 0;
+  /// Names of the terms, written as EXR layers; at most kMaxTerms.
+  virtual std::vector<std::string> termNames() const = 0;
+  /// Radiance along a camera ray, split into terms.
+  virtual void sample(const Ray& ray, PixelSampler& sampler, SampleResult& out,
+                      RayCounters& counters) const = 0;
+};
+
+struct RenderJob {
+  int width = 0;
+  int height = 0;
+  int spp = 1;
+  uint64_t seed = 0;
+  int threads = 0;  ///< 0 = all cores
+  FilterType filter = FilterType::Tent;
+  float filterRadius = 1.0f;
+  int tileSize = 32;
+};
+
+/// Renders the image in tiles over TBB. Pixel samples are drawn from the
+/// reconstruction filter (filter importance sampling), each pixel with its own random
+/// stream: the image depends on the seed only, not on threads or tile order.
+/// Channels: R,G,B, one layer per term ("direct.R", ...), albedo.RGB, N.XYZ, Z.
+/// A non-finite sample is dropped, counted, and its first occurrence reported.
+Image renderImage(const PreparedScene& scene, const Integrator& integrator, const RenderJob& job,
+                  Observer* observer, RunStats& stats);
+
+/// Offset from the pixel centre, drawn with density proportional to the filter.
+Vec2 sampleFilter(FilterType filter, float radius, Vec2 u);
+
+}  // namespace radray

@@ -1,0 +1,79 @@
+// PreparedScene: world-space meshes, materials, lights and one Embree BVH, built once
+// from a SceneDesc and immutable afterwards (every pass reads the same one).
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "core/scene_desc.h"
+#include "raytrace/accel.h"
+#include "raytrace/camera.h"
+#include "raytrace/material.h"
+#include "raytrace/ray.h"
+
+namespace radray {
+
+struct PreparedShape {
+  std::string id;
+  SourceLoc loc;
+  std::vector<Vec3> positions;  ///< world space
+  std::vector<Vec3> normals;    ///< world space, unit; empty = faceted
+  std::vector<Vec2> uvs;
+  std::vector<UVec3> indices;
+  int material = 0;             ///< index into PreparedScene::materials (always valid)
+  Rgb emission{0.0f};           ///< radiance W/(m^2 sr) of the front side
+  bool emitTwoSided = false;
+  double area = 0.0;            ///< m^2 (world units squared)
+
+  bool emissive() const { return maxComponent(emission) > 0.0f; }
+};
+
+/// An extended lamp: one emissive shape, sampled by area over its triangles.
+struct AreaLight {
+  uint32_t shape = 0;
+  std::vector<float> cdf;  ///< cumulative triangle areas, normalised to end at 1
+  double area = 0.0;
+};
+
+struct PointLight {
+  SourceLoc loc;
+  LightType type = LightType::Point;
+  Vec3 position{0.0f};
+  Vec3 direction{0.0f, -1.0f, 0.0f};  ///< unit, the way light travels
+  Rgb intensity{0.0f};                ///< point, spot: W/sr; directional: irradiance W/m^2
+  float cosCutoff = 0.0f;             ///< spot
+  float cosFalloff = 1.0f;            ///< spot
+};
+
+class PreparedScene {
+ public:
+  std::string path;
+  std::vector<Material> materials;
+  std::vector<PreparedShape> shapes;
+  std::vector<AreaLight> areaLights;
+  std::vector<PointLight> lights;  ///< point, directional and spot lamps
+  CameraDesc cameraDesc;
+  FilmDesc film;
+  RenderSettings render;
+  Vec3 boundsMin{0.0f}, boundsMax{0.0f};
+  std::unique_ptr<Accel> accel;
+
+  uint64_t triangleCount() const;
+  /// World-space surface geometry at a hit (position with its error bound, normals, uv).
+  SurfacePoint surfacePoint(const Hit& hit) const;
+  /// Samples a point on an area light uniformly by area: returns the point and its
+  /// geometric normal; `pdfArea` = 1 / area of the lamp.
+  void sampleAreaLight(const AreaLight& light, Vec2 u, Vec3& p, Vec3& n, float& pdfArea) const;
+};
+
+struct PrepareOptions {
+  int width = 0;   ///< 0: the scene's film
+  int height = 0;
+};
+
+/// Places every shape in the world, resolves materials, collects lamps and builds the BVH.
+/// Throws SceneError (with the shape's location) for geometry that cannot be used.
+std::unique_ptr<PreparedScene> prepareScene(const SceneDesc& desc, const PrepareOptions& options = {});
+
+}  // namespace radray

@@ -1,0 +1,45 @@
+#include "raytrace/ray.h"
+
+#include <cmath>
+
+namespace radray {
+
+namespace {
+
+/// Safety factor over pbrt's bound: Embree's robust intersection computes t with a
+/// formula of its own, whose rounding we do not bound exactly.
+constexpr float kOffsetSafety = 8.0f;
+
+}  // namespace
+
+Vec3 offsetRayOrigin(const Vec3& p, const Vec3& pError, const Vec3& ng, const Vec3& w) {
+  const float d = kOffsetSafety * glm::dot(glm::abs(ng), pError);
+  Vec3 offset = d * ng;
+  if (glm::dot(w, ng) < 0.0f) offset = -offset;
+  Vec3 po = p + offset;
+  // Round away from p so that the offset survives the addition's rounding.
+  for (int i = 0; i < 3; ++i) {
+    if (offset[i] > 0.0f)
+      po[i] = std::nextafter(po[i], std::numeric_limits<float>::infinity());
+    else if (offset[i] < 0.0f)
+      po[i] = std::nextafter(po[i], -std::numeric_limits<float>::infinity());
+  }
+  return po;
+}
+
+Ray spawnRay(const SurfacePoint& sp, const Vec3& w) {
+  Ray r;
+  r.origin = offsetRayOrigin(sp.p, sp.pError, sp.ng, w);
+  r.dir = w;
+  return r;
+}
+
+Ray spawnRayTo(const SurfacePoint& sp, const Vec3& target) {
+  Ray r;
+  r.origin = offsetRayOrigin(sp.p, sp.pError, sp.ng, target - sp.p);
+  r.dir = target - r.origin;
+  r.tMax = 1.0f - 1e-4f;  // pbrt's ShadowEpsilon: stop just short of the target
+  return r;
+}
+
+}  // namespace radray

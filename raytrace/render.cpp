@@ -1,0 +1,150 @@
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include <chrono>
+#include <cmath>
+#include <mutex>
+
+#include "raytrace/integrator.h"
+
+namespace radray {
+
+namespace {
+
+float sampleTent(float u, float r) {
+  // Inverse CDF of the tent of half-width r.
+  return u < 0.5f ? r * (std::sqrt(2.0f * u) - 1.0f) : r * (1.0f - std::sqrt(2.0f - 2.0f * u));
+}
+
+}  // namespace
+
+Vec2 sampleFilter(FilterType filter, float radius, Vec2 u) {
+  switch (filter) {
+    case FilterType::Box: return Vec2((2.0f * u.x - 1.0f) * radius, (2.0f * u.y - 1.0f) * radius);
+    case FilterType::Tent: return Vec2(sampleTent(u.x, radius), sampleTent(u.y, radius));
+    case FilterType::Gaussian: {
+      // Box-Muller, truncated at the radius (sigma = radius / 4) by scaling the
+      // radial CDF to the disk: exact for the radially truncated Gaussian.
+      const float sigma = radius / 4.0f;
+      const float tail = 1.0f - std::exp(-8.0f);  // mass inside 4 sigma
+      const float rr = sigma * std::sqrt(-2.0f * std::log(1.0f - u.x * tail));
+      const float phi = 2.0f * kPi * u.y;
+      return Vec2(rr * std::cos(phi), rr * std::sin(phi));
+    }
+  }
+  return Vec2(0.0f);
+}
+
+Image renderImage(const PreparedScene& scene, const Integrator& integrator, const RenderJob& job,
+                  Observer* observer, RunStats& stats) {
+  const std::vector<std::string> terms = integrator.termNames();
+  const int nTerms = static_cast<int>(terms.size());
+  std::vector<std::string> channels = {"R", "G", "B"};
+  for (const auto& t : terms)
+    for (const char* c : {".R", ".G", ".B"}) channels.push_back(t + c);
+  for (const char* c : {"albedo.R", "albedo.G", "albedo.B", "N.X", "N.Y", "N.Z", "Z"}) channels.push_back(c);
+  Image image(job.width, job.height, channels);
+  const int nc = image.channels();
+
+  const int ts = job.tileSize;
+  const int tilesX = (job.width + ts - 1) / ts, tilesY = (job.height + ts - 1) / ts;
+  const int nTiles = tilesX * tilesY;
+  std::atomic<int> tilesDone{0};
+  std::atomic<bool> cancelled{false};
+  std::atomic<uint64_t> nonFinite{0};
+  std::mutex mutex;  // serializes observer calls and the counters' merge
+  RayCounters total;
+  bool reportedNonFinite = false;
+
+  auto renderTile = [&](int tile) {
+    Accel::prepareThread();
+    RayCounters counters;
+    const int x0 = (tile % tilesX) * ts, y0 = (tile / tilesX) * ts;
+    const int x1 = std::min(x0 + ts, job.width), y1 = std::min(y0 + ts, job.height);
+    Camera camera(scene.cameraDesc, job.width, job.height);
+    std::vector<float> acc(static_cast<size_t>(nc));
+    for (int y = y0; y < y1 && !cancelled.load(std::memory_order_relaxed); ++y) {
+      for (int x = x0; x < x1; ++x) {
+        const uint64_t pixelIndex = static_cast<uint64_t>(y) * job.width + x;
+        PixelSampler sampler(job.seed, pixelIndex, static_cast<uint32_t>(job.spp));
+        std::fill(acc.begin(), acc.end(), 0.0f);
+        int good = 0;
+        for (int s = 0; s < job.spp; ++s) {
+          sampler.startSample(static_cast<uint32_t>(s));
+          const Vec2 off = sampleFilter(job.filter, job.filterRadius, sampler.next2D());
+          Ray ray = camera.generateRay(x + 0.5f + off.x, y + 0.5f + off.y);
+          ++counters.camera;
+          SampleResult r;
+          integrator.sample(ray, sampler, r, counters);
+          const Rgb b = r.beauty(nTerms);
+          if (!isFinite(b) || !isFinite(r.normal) || !isFinite(r.albedo) || !std::isfinite(r.depth)) {
+            if (nonFinite.fetch_add(1) == 0 && observer) {
+              std::lock_guard<std::mutex> lock(mutex);
+              if (!reportedNonFinite) {
+                reportedNonFinite = true;
+                std::string where = r.shape != kInvalidId && r.shape < scene.shapes.size()
+                                        ? " on shape '" + scene.shapes[r.shape].id + "' (" +
+                                              scene.shapes[r.shape].loc.str() + ")"
+                                        : "";
+                observer->diagnostic(Severity::Warning,
+                                     "non-finite sample dropped at pixel (" + std::to_string(x) + ", " +
+                                         std::to_string(y) + "), method " + integrator.name() + where);
+              }
+            }
+            continue;
+          }
+          ++good;
+          int c = 0;
+          acc[c++] += b.x;
+          acc[c++] += b.y;
+          acc[c++] += b.z;
+          for (int t = 0; t < nTerms; ++t) {
+            acc[c++] += r.terms[t].x;
+            acc[c++] += r.terms[t].y;
+            acc[c++] += r.terms[t].z;
+          }
+          acc[c++] += r.albedo.x;
+          acc[c++] += r.albedo.y;
+          acc[c++] += r.albedo.z;
+          acc[c++] += r.normal.x;
+          acc[c++] += r.normal.y;
+          acc[c++] += r.normal.z;
+          acc[c++] += r.depth;
+        }
+        float* px = image.pixel(x, y);
+        const float inv = good > 0 ? 1.0f / static_cast<float>(good) : 0.0f;
+        for (int c = 0; c < nc; ++c) px[c] = acc[c] * inv;
+      }
+    }
+    const int done = tilesDone.fetch_add(1) + 1;
+    std::lock_guard<std::mutex> lock(mutex);
+    total += counters;
+    if (observer && !cancelled && !observer->progress("render", static_cast<double>(done) / nTiles))
+      cancelled = true;
+  };
+
+  const auto t0 = std::chrono::steady_clock::now();
+  const int threads = job.threads > 0 ? job.threads : tbb::this_task_arena::max_concurrency();
+  tbb::task_arena arena(threads);
+  arena.execute([&] {
+    tbb::parallel_for(tbb::blocked_range<int>(0, nTiles, 1), [&](const tbb::blocked_range<int>& r) {
+      for (int t = r.begin(); t < r.end(); ++t) renderTile(t);
+    });
+  });
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (cancelled) throw Cancelled();
+
+  stats.addStage("render", seconds);
+  stats.add("rays.camera", total.camera);
+  stats.add("rays.shadow", total.shadow);
+  stats.add("rays.reflection", total.reflection);
+  stats.add("samples.nonfinite", nonFinite.load());
+  stats.threads = threads;
+  image.metadata()["method"] = integrator.name();
+  image.metadata()["spp"] = std::to_string(job.spp);
+  image.metadata()["seed"] = std::to_string(job.seed);
+  return image;
+}
+
+}  // namespace radray

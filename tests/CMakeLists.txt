@@ -1,0 +1,23 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# One test executable per module: tests/<module>/*.cpp.
+function(radray_tests module lib)
+  file(GLOB _src CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/*.cpp)
+  if(NOT _src)
+    return()
+  endif()
+  add_executable(test_${module} ${_src})
+  target_link_libraries(test_${module} PRIVATE ${lib} GTest::gtest_main GTest::gmock)
+  target_compile_definitions(test_${module} PRIVATE
+    RADRAY_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    RADRAY_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared"
+    RADRAY_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  gtest_discover_tests(test_${module} WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
+                       PROPERTIES LABELS ${module} DISCOVERY_TIMEOUT 60)
+endfunction()
+
+radray_tests(core radray_core)
+radray_tests(raytrace radray_raytrace)
+radray_tests(integrate radray_integrate)
+radray_tests(apps radray_integrate)

@@ -1,0 +1,61 @@
+// Small scenes made in code for the raytrace tests.
+#pragma once
+
+#include <memory>
+
+#include "core/scene_desc.h"
+#include "raytrace/prepared_scene.h"
+
+namespace radray::test {
+
+inline int addMaterial(SceneDesc& d, const std::string& name, Rgb kd, Rgb ks = Rgb(0.0f), float ns = 0.0f,
+                       Rgb kr = Rgb(0.0f)) {
+  MaterialDesc m;
+  m.name = name;
+  m.kd = kd;
+  m.ks = ks;
+  m.ns = ns;
+  m.kr = kr;
+  d.materials.push_back(m);
+  return static_cast<int>(d.materials.size()) - 1;
+}
+
+inline ShapeDesc& addShape(SceneDesc& d, const std::string& id, TriMesh mesh, const DMat4& toWorld,
+                           int material) {
+  ShapeDesc s;
+  s.id = id;
+  s.type = ShapeType::Mesh;
+  s.toWorld = toWorld;
+  s.material = material;
+  s.mesh = std::make_shared<TriMesh>(std::move(mesh));
+  d.shapes.push_back(s);
+  return d.shapes.back();
+}
+
+/// Orthographic camera at height `h` above z = 0 looking down -z; image right is +x,
+/// image up is +y; the view spans `size` world units vertically.
+inline void lookDown(SceneDesc& d, double h, double size, int w, int hgt) {
+  d.camera.type = CameraType::Orthographic;
+  d.camera.toWorld = lookAtMatrix(DVec3(0, 0, h), DVec3(0, 0, 0), DVec3(0, 1, 0));
+  d.camera.orthoHeight = size;
+  d.film.width = w;
+  d.film.height = hgt;
+  d.film.filter = FilterType::Box;
+  d.film.filterRadius = 1e-6;  // sample pixel centres only
+}
+
+/// World position where the camera ray through pixel (x, y)'s centre meets z = 0.
+inline Vec3 pixelOnGround(const SceneDesc& d, int x, int y) {
+  const double halfH = d.camera.orthoHeight / 2, halfW = halfH * d.film.width / d.film.height;
+  const double u = 2.0 * (x + 0.5) / d.film.width - 1.0, v = 2.0 * (y + 0.5) / d.film.height - 1.0;
+  return Vec3(static_cast<float>(u * halfW), static_cast<float>(-v * halfH), 0.0f);
+}
+
+inline DMat4 scaleMatrix(double sx, double sy, double sz) {
+  return glm::scale(DMat4(1.0), DVec3(sx, sy, sz));
+}
+inline DMat4 translateMatrix(double x, double y, double z) {
+  return glm::translate(DMat4(1.0), DVec3(x, y, z));
+}
+
+}  // namespace radray::test

@@ -1,0 +1,123 @@
+// The tiled renderer: determinism, scale invariance, filters, samplers.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <set>
+
+#include "raytrace/integrator.h"
+#include "raytrace/whitted.h"
+#include "scene_builder.h"
+
+namespace radray {
+namespace {
+
+/// A floor, a box standing on it and a square area lamp above, at `scale` units.
+SceneDesc boxScene(double scale) {
+  SceneDesc d;
+  const int white = test::addMaterial(d, "white", Rgb(0.7f));
+  const int red = test::addMaterial(d, "red", Rgb(0.7f, 0.1f, 0.1f));
+  const DMat4 s = test::scaleMatrix(scale, scale, scale);
+  test::addShape(d, "floor", makeRectangle(), s * test::scaleMatrix(2, 2, 1), white);
+  test::addShape(d, "box", makeBox(), s * test::translateMatrix(0.2, -0.1, 0.3) * test::scaleMatrix(0.3, 0.3, 0.3), red);
+  auto& lamp = test::addShape(d, "lamp", makeRectangle(),
+                              s * test::translateMatrix(-0.3, 0.2, 1.5) * test::scaleMatrix(0.4, 0.4, 1) *
+                                  glm::rotate(DMat4(1.0), M_PI, DVec3(1, 0, 0)),
+                              test::addMaterial(d, "black", Rgb(0.0f)));
+  lamp.emission = Rgb(5.0f);
+  d.camera.type = CameraType::Perspective;
+  d.camera.fovDeg = 50;
+  d.camera.toWorld = lookAtMatrix(DVec3(0, -3, 2.5) * scale, DVec3(0, 0, 0.2) * scale, DVec3(0, 0, 1));
+  d.film.width = 48;
+  d.film.height = 36;
+  return d;
+}
+
+Image render(const SceneDesc& d, int spp, uint64_t seed, int threads) {
+  auto scene = prepareScene(d);
+  WhittedIntegrator w(*scene);
+  RenderJob job;
+  job.width = d.film.width;
+  job.height = d.film.height;
+  job.spp = spp;
+  job.seed = seed;
+  job.threads = threads;
+  job.tileSize = 8;
+  RunStats stats;
+  return renderImage(*scene, w, job, nullptr, stats);
+}
+
+TEST(Render, SameSeedGivesBitIdenticalImageWhateverTheThreadCount) {
+  const SceneDesc d = boxScene(1.0);
+  const Image a = render(d, 8, 42, 1);
+  const Image b = render(d, 8, 42, 2);
+  const Image c = render(d, 8, 42, 2);
+  ASSERT_EQ(a.data().size(), b.data().size());
+  EXPECT_EQ(0, std::memcmp(a.data().data(), b.data().data(), a.data().size() * sizeof(float)));
+  EXPECT_EQ(0, std::memcmp(b.data().data(), c.data().data(), b.data().size() * sizeof(float)));
+  const Image e = render(d, 8, 43, 2);
+  EXPECT_NE(0, std::memcmp(a.data().data(), e.data().data(), a.data().size() * sizeof(float)));
+}
+
+TEST(Render, SameImageAtScales1e3And1e4) {
+  // Area-lamp radiance is scale-free: the image must not change with the units.
+  const Image ref = render(boxScene(1.0), 16, 3, 0);
+  for (double scale : {1e-3, 1e4}) {
+    const Image img = render(boxScene(scale), 16, 3, 0);
+    double err = 0.0;
+    int n = 0, dark = 0;
+    for (int y = 0; y < ref.height(); ++y)
+      for (int x = 0; x < ref.width(); ++x)
+        for (int c = 0; c < 3; ++c) {
+          const double r = ref.at(x, y, c), v = img.at(x, y, c);
+          err += (v - r) * (v - r) / (r * r + 0.01);  // relMSE (DESIGN.md section 7)
+          ++n;
+          dark += (r > 0.05 && v < 0.5 * r);  // acne: a lit pixel gone dark
+        }
+    // Same samples, so only rounding differs; measured relMSE ~1e-9 (one pixel whose
+    // shadow-ray sample flips at an edge can add ~1e-5).
+    EXPECT_LT(err / n, 1e-4) << "scale " << scale;
+    EXPECT_LE(dark, 2) << "scale " << scale;
+  }
+}
+
+TEST(Render, StratifiedSamplerCellsAreAPermutation) {
+  // 16 samples in a 4x4 grid: each cell exactly once, in every dimension.
+  PixelSampler s(9, 77, 16);
+  for (int dim = 0; dim < 3; ++dim) {
+    std::set<int> cells;
+    for (uint32_t i = 0; i < 16; ++i) {
+      s.startSample(i);
+      Vec2 u;
+      for (int k = 0; k <= dim; ++k) u = s.next2D();
+      ASSERT_GE(u.x, 0.0f);
+      ASSERT_LT(u.x, 1.0f);
+      cells.insert(static_cast<int>(u.x * 4) + 4 * static_cast<int>(u.y * 4));
+    }
+    EXPECT_EQ(cells.size(), 16u) << "dimension " << dim;
+  }
+}
+
+TEST(Render, PermuteIndexIsABijection) {
+  for (uint32_t n : {1u, 2u, 7u, 64u, 1000u}) {
+    std::set<uint32_t> seen;
+    for (uint32_t i = 0; i < n; ++i) seen.insert(permuteIndex(i, n, 0xabcdu + n));
+    EXPECT_EQ(seen.size(), n);
+    EXPECT_LT(*seen.rbegin(), n);
+  }
+}
+
+TEST(Render, FilterSamplesFollowTheTent) {
+  // Tent of radius 1: P(|x| < 0.5) = 0.75.
+  Pcg32 rng(3, 4);
+  int inside = 0, total = 200000;
+  for (int i = 0; i < total; ++i) {
+    const Vec2 o = sampleFilter(FilterType::Tent, 1.0f, rng.next2D());
+    ASSERT_LE(std::abs(o.x), 1.0f);
+    inside += std::abs(o.x) < 0.5f;
+  }
+  EXPECT_NEAR(inside / double(total), 0.75, 0.005);  // 5 sigma of the binomial
+}
+
+}  // namespace
+}  // namespace radray

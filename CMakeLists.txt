@@ -59,6 +59,13 @@ target_link_libraries(radray_raytrace PUBLIC radray_core PRIVATE embree)
 
 radray_module(radiosity)
 radray_link(radiosity radray_raytrace)
+if(TARGET radray_radiosity)
+  get_target_property(_rtype radray_radiosity TYPE)
+  if(NOT _rtype STREQUAL "INTERFACE_LIBRARY")
+    find_package(CGAL REQUIRED)
+    target_link_libraries(radray_radiosity PRIVATE CGAL::CGAL)  # only the mesher meshes
+  endif()
+endif()
 
 radray_module(integrate)
 radray_link(integrate radray_radiosity)

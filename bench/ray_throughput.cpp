@@ -99,7 +99,7 @@ int main(int argc, char** argv) {
   std::printf("scene %s: %llu triangles, %zu camera rays, %zu shadow rays, %d reps\n", scenePath.c_str(),
               static_cast<unsigned long long>(scene->triangleCount()), primary.size(), shadow.size(), reps);
 
-  std::vector<double> tRawI, tOwnI, tRawO, tOwnO;
+  std::vector<double> tRawI, tOwnI, tMapI, tRawO, tOwnO;
   volatile uint64_t sink = 0;
   for (int rep = 0; rep < reps; ++rep) {
     {  // raw Embree intersection
@@ -115,14 +115,24 @@ int main(int argc, char** argv) {
       tRawI.push_back(std::chrono::duration<double>(Clock::now() - t0).count());
       sink = sink + hits;
     }
-    {  // radray's intersection loop: Accel::intersect plus the hit's surface point
+    {  // radray's intersection loop: Accel::intersect, hits mapped to shape and triangle
+      auto t0 = Clock::now();
+      uint64_t hits = 0;
+      for (const Ray& r : primary) {
+        Hit h;
+        hits += scene->accel->intersect(r, h);
+      }
+      tOwnI.push_back(std::chrono::duration<double>(Clock::now() - t0).count());
+      sink = sink + hits;
+    }
+    {  // the same plus the full surface point (position with error bound, normals, uv)
       auto t0 = Clock::now();
       uint64_t hits = 0;
       for (const Ray& r : primary) {
         Hit h;
         if (scene->accel->intersect(r, h)) hits += scene->surfacePoint(h).material >= 0;
       }
-      tOwnI.push_back(std::chrono::duration<double>(Clock::now() - t0).count());
+      tMapI.push_back(std::chrono::duration<double>(Clock::now() - t0).count());
       sink = sink + hits;
     }
     {  // raw Embree occlusion
@@ -147,9 +157,12 @@ int main(int argc, char** argv) {
     }
   }
   const double rawI = primary.size() / median(tRawI), ownI = primary.size() / median(tOwnI);
+  const double mapI = primary.size() / median(tMapI);
   const double rawO = shadow.size() / median(tRawO), ownO = shadow.size() / median(tOwnO);
   std::printf("%-34s %10s %10s %8s\n", "single thread", "raw Mray/s", "radray", "ratio");
   std::printf("%-34s %10.2f %10.2f %8.3f\n", "intersect (camera rays)", rawI * 1e-6, ownI * 1e-6, ownI / rawI);
+  std::printf("%-34s %10.2f %10.2f %8.3f\n", "intersect + surface point", rawI * 1e-6, mapI * 1e-6,
+              mapI / rawI);
   std::printf("%-34s %10.2f %10.2f %8.3f\n", "occluded (shadow rays)", rawO * 1e-6, ownO * 1e-6, ownO / rawO);
 
   // Thread scaling of the whole Whitted renderer on this scene.
@@ -171,7 +184,7 @@ int main(int argc, char** argv) {
     }
   std::printf("%-34s %10.3f s %8.3f s %8.3f\n", "whitted render, 1 vs 2 threads", median(t1), median(t2),
               median(t1) / median(t2));
-  std::printf("ratios: intersect %.3f, occluded %.3f, 2-thread speed-up %.3f\n", ownI / rawI, ownO / rawO,
-              median(t1) / median(t2));
+  std::printf("ratios: intersect %.3f, intersect+surface point %.3f, occluded %.3f, 2-thread speed-up %.3f\n",
+              ownI / rawI, mapI / rawI, ownO / rawO, median(t1) / median(t2));
   return sink == 0xffffffffffffffffull;
 }

@@ -22,7 +22,7 @@ namespace radray {
 
 namespace {
 
-DMat4 toDMat4(const aiMatrix4x4& t) {
+DMat4 convertMatrix(const aiMatrix4x4& t) {
   const ai_real* rowMajor = &t.a1;
   DMat4 m(1.0);
   for (int r = 0; r < 4; ++r) {
@@ -31,7 +31,7 @@ DMat4 toDMat4(const aiMatrix4x4& t) {
   return m;
 }
 
-std::string plural(size_t n, const char* word) {
+std::string pluralize(size_t n, const char* word) {
   return std::to_string(n) + " " + word + (n == 1 ? "" : "s");
 }
 
@@ -50,15 +50,15 @@ Rgb clampAlbedo(Rgb v, const char* what, const std::string& matName, const std::
   Rgb c = v;
   for (int i = 0; i < 3; ++i) c[i] = std::isfinite(c[i]) ? std::clamp(c[i], 0.0f, 1.0f) : 0.0f;
   if (c != v) {
-    desc.warnings.push_back({loc, "material '" + matName + "' of '" + path + "': " + what +
-                                      " clamped into [0, 1]"});
+    desc.warnings.push_back(
+        {loc, "material '" + matName + "' of '" + path + "': " + what + " clamped into [0, 1]"});
   }
   return c;
 }
 
 struct FileMaterial {
-  int index = -1;                ///< into desc.materials; -1 = the default material
-  std::optional<Rgb> emission;   ///< Ke / emissive, W/(m^2 sr)
+  int index = -1;               ///< into desc.materials; -1 = the default material
+  std::optional<Rgb> emission;  ///< Ke / emissive, W/(m^2 sr)
 };
 
 FileMaterial convertMaterial(const aiMaterial& mat, const std::string& path, const SourceLoc& loc,
@@ -67,7 +67,9 @@ FileMaterial convertMaterial(const aiMaterial& mat, const std::string& path, con
   aiString aiName;
   mat.Get(AI_MATKEY_NAME, aiName);
   const std::string name = aiName.C_Str();
-  if (name == AI_DEFAULT_MATERIAL_NAME) return out;  // assimp's stand-in: the file named none
+  // assimp's stand-ins when the file defines no material (OBJ without usemtl; PLY, STL
+  // and OFF, whose unnamed placeholder would otherwise be a white kd = ks = 1).
+  if (name.empty() || name == AI_DEFAULT_MATERIAL_NAME) return out;
 
   MaterialDesc m;
   m.name = name;
@@ -105,7 +107,8 @@ FileMaterial convertMaterial(const aiMaterial& mat, const std::string& path, con
   for (aiTextureType t : {aiTextureType_DIFFUSE, aiTextureType_SPECULAR, aiTextureType_NORMALS,
                           aiTextureType_HEIGHT, aiTextureType_BASE_COLOR}) {
     if (mat.GetTextureCount(t) > 0) {
-      desc.warnings.push_back({loc, "material '" + name + "' of '" + path + "': texture maps are not supported yet; ignored"});
+      desc.warnings.push_back(
+          {loc, "material '" + name + "' of '" + path + "': texture maps are not supported yet; ignored"});
       break;
     }
   }
@@ -116,14 +119,14 @@ FileMaterial convertMaterial(const aiMaterial& mat, const std::string& path, con
 
 /// Converts one assimp mesh: triangles only, degenerate ones dropped, vertices compacted.
 /// Returns null when nothing is left.
-std::shared_ptr<const TriMesh> convertMesh(const aiMesh& am, const std::string& label, const std::string& path,
-                                           const SourceLoc& loc, SceneDesc& desc) {
+std::shared_ptr<const TriMesh> convertMesh(const aiMesh& am, const std::string& label,
+                                           const std::string& path, const SourceLoc& loc, SceneDesc& desc) {
   auto mesh = std::make_shared<TriMesh>();
-  std::vector<int64_t> remap(am.mNumVertices, -1);
   size_t degenerate = 0, nonTriangles = 0;
   const auto finite = [](const aiVector3D& v) {
     return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z);
   };
+  std::vector<UVec3> kept;  // in the file's vertex numbering
   for (unsigned f = 0; f < am.mNumFaces; ++f) {
     const aiFace& face = am.mFaces[f];
     if (face.mNumIndices != 3) {
@@ -148,32 +151,33 @@ std::shared_ptr<const TriMesh> convertMesh(const aiMesh& am, const std::string& 
       ++degenerate;
       continue;
     }
-    UVec3 tri;
-    for (int k = 0; k < 3; ++k) {
-      int64_t& r = remap[idx[k]];
-      if (r < 0) {
-        r = static_cast<int64_t>(mesh->positions.size());
-        const aiVector3D& p = am.mVertices[idx[k]];
-        mesh->positions.emplace_back(p.x, p.y, p.z);
-      }
-      tri[k] = static_cast<uint32_t>(r);
-    }
-    mesh->indices.push_back(tri);
+    kept.emplace_back(idx[0], idx[1], idx[2]);
   }
   if (degenerate > 0) {
-    desc.warnings.push_back({loc, "dropped " + plural(degenerate, "degenerate triangle") +
-                                      " (zero area or non-finite) of mesh '" + label + "' in '" + path + "'"});
+    desc.warnings.push_back({loc, "dropped " + pluralize(degenerate, "degenerate triangle") +
+                                      " (zero area or non-finite) of mesh '" + label + "' in '" + path +
+                                      "'"});
   }
   if (nonTriangles > 0) {
-    desc.warnings.push_back({loc, "ignored " + plural(nonTriangles, "point or line primitive") + " of mesh '" +
-                                      label + "' in '" + path + "'"});
+    desc.warnings.push_back({loc, "ignored " + pluralize(nonTriangles, "point or line primitive") +
+                                      " of mesh '" + label + "' in '" + path + "'"});
   }
-  if (mesh->indices.empty()) return nullptr;
+  if (kept.empty()) return nullptr;
 
-  // The vertices in the order the compaction met them.
-  std::vector<unsigned> source(mesh->positions.size());
+  // Keep only the vertices a triangle uses, in the file's order.
+  std::vector<int64_t> remap(am.mNumVertices, -1);
+  for (const UVec3& t : kept) remap[t.x] = remap[t.y] = remap[t.z] = 0;
+  std::vector<unsigned> source;  // new vertex -> file vertex
   for (unsigned v = 0; v < am.mNumVertices; ++v) {
-    if (remap[v] >= 0) source[static_cast<size_t>(remap[v])] = v;
+    if (remap[v] < 0) continue;
+    remap[v] = static_cast<int64_t>(source.size());
+    source.push_back(v);
+    mesh->positions.emplace_back(am.mVertices[v].x, am.mVertices[v].y, am.mVertices[v].z);
+  }
+  mesh->indices.reserve(kept.size());
+  for (const UVec3& t : kept) {
+    mesh->indices.emplace_back(static_cast<uint32_t>(remap[t.x]), static_cast<uint32_t>(remap[t.y]),
+                               static_cast<uint32_t>(remap[t.z]));
   }
   if (am.HasNormals()) {
     bool allZero = true, valid = true;
@@ -238,7 +242,16 @@ std::vector<ShapeDesc> loadMeshFile(const std::string& path, const SourceLoc& lo
 
   const std::string stem = std::filesystem::path(path).stem().string();
   std::vector<std::shared_ptr<const TriMesh>> meshes(scene->mNumMeshes);
+  // Shape ids: the mesh's name, made unique within the file ("name#index" on a repeat).
   std::vector<std::string> labels(scene->mNumMeshes);
+  std::map<std::string, int> nameCount;
+  for (unsigned mi = 0; mi < scene->mNumMeshes; ++mi) {
+    labels[mi] = scene->mMeshes[mi]->mName.length > 0 ? std::string(scene->mMeshes[mi]->mName.C_Str()) : stem;
+    ++nameCount[labels[mi]];
+  }
+  for (unsigned mi = 0; mi < scene->mNumMeshes; ++mi) {
+    if (nameCount[labels[mi]] > 1) labels[mi] += "#" + std::to_string(mi);
+  }
   std::vector<bool> converted(scene->mNumMeshes, false);
   std::map<unsigned, FileMaterial> materials;  // by assimp material index, converted on first use
   std::vector<bool> instanced(scene->mNumMeshes, false);
@@ -248,8 +261,6 @@ std::vector<ShapeDesc> loadMeshFile(const std::string& path, const SourceLoc& lo
     const aiMesh& am = *scene->mMeshes[meshIndex];
     if (!converted[meshIndex]) {
       converted[meshIndex] = true;
-      labels[meshIndex] = am.mName.length > 0 ? std::string(am.mName.C_Str())
-                                               : stem + "#" + std::to_string(meshIndex);
       meshes[meshIndex] = convertMesh(am, labels[meshIndex], path, loc, desc);
     }
     if (!meshes[meshIndex]) return;
@@ -262,7 +273,9 @@ std::vector<ShapeDesc> loadMeshFile(const std::string& path, const SourceLoc& lo
     if (useFileMaterials && am.mMaterialIndex < scene->mNumMaterials) {
       auto it = materials.find(am.mMaterialIndex);
       if (it == materials.end()) {
-        it = materials.emplace(am.mMaterialIndex, convertMaterial(*scene->mMaterials[am.mMaterialIndex], path, loc, desc))
+        it = materials
+                 .emplace(am.mMaterialIndex,
+                          convertMaterial(*scene->mMaterials[am.mMaterialIndex], path, loc, desc))
                  .first;
       }
       s.material = it->second.index;
@@ -281,7 +294,7 @@ std::vector<ShapeDesc> loadMeshFile(const std::string& path, const SourceLoc& lo
   while (!stack.empty()) {
     const Pending p = stack.back();
     stack.pop_back();
-    const DMat4 toWorld = p.parent * toDMat4(p.node->mTransformation);
+    const DMat4 toWorld = p.parent * convertMatrix(p.node->mTransformation);
     for (unsigned k = 0; k < p.node->mNumMeshes; ++k) {
       const unsigned mi = p.node->mMeshes[k];
       if (mi < scene->mNumMeshes) {

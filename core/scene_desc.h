@@ -127,5 +127,8 @@ std::vector<ShapeDesc> loadMeshFile(const std::string& path, const SourceLoc& lo
 /// Checks the invariants every loader must guarantee (finite values, albedo in range,
 /// indices valid); throws SceneError naming the entity.
 void validateScene(const SceneDesc& desc);
+/// As above, and appends what is suspicious but not wrong (a material whose kd + ks + kr
+/// exceeds 1 in a channel) to `warnings`.
+void validateScene(const SceneDesc& desc, std::vector<Diagnostic>& warnings);
 
 }  // namespace radray

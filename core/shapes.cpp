@@ -39,9 +39,9 @@ TriMesh makeBox() {
     Vec3 n, u, v;
   };
   const Face faces[6] = {
-      {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}},   {{-1, 0, 0}, {0, 0, 1}, {0, 1, 0}},
-      {{0, 1, 0}, {0, 0, 1}, {1, 0, 0}},   {{0, -1, 0}, {1, 0, 0}, {0, 0, 1}},
-      {{0, 0, 1}, {1, 0, 0}, {0, 1, 0}},   {{0, 0, -1}, {0, 1, 0}, {1, 0, 0}},
+      {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}}, {{-1, 0, 0}, {0, 0, 1}, {0, 1, 0}},
+      {{0, 1, 0}, {0, 0, 1}, {1, 0, 0}}, {{0, -1, 0}, {1, 0, 0}, {0, 0, 1}},
+      {{0, 0, 1}, {1, 0, 0}, {0, 1, 0}}, {{0, 0, -1}, {0, 1, 0}, {1, 0, 0}},
   };
   const Vec2 st[4] = {{-1, -1}, {1, -1}, {1, 1}, {-1, 1}};
   for (const Face& f : faces) {
@@ -131,8 +131,8 @@ TriMesh makeHeightField(const std::vector<float>& heights, int nx, int ny, float
                 std::to_string(ny));
   }
   if (heights.size() != static_cast<size_t>(nx) * static_cast<size_t>(ny)) {
-    throw Error("makeHeightField: " + std::to_string(heights.size()) + " heights for a " + std::to_string(nx) +
-                " x " + std::to_string(ny) + " grid");
+    throw Error("makeHeightField: " + std::to_string(heights.size()) + " heights for a " +
+                std::to_string(nx) + " x " + std::to_string(ny) + " grid");
   }
   if (!(x1 > x0) || !(y1 > y0) || !std::isfinite(x1 - x0) || !std::isfinite(y1 - y0)) {
     throw Error("makeHeightField: the extent must satisfy x0 < x1 and y0 < y1");

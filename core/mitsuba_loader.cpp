@@ -1,0 +1,1620 @@
+// loadMitsubaScene: a Mitsuba 3 XML subset read with Mitsuba's own semantics.
+//
+// Two passes. The first reads the XML (pugixml, parsed in place so that every element
+// and attribute keeps its byte offset) into a plain element tree: <include> is expanded
+// where it stands, <default> parameters are collected in document order and every "$name"
+// in an attribute is substituted, files older than 2.0.0 get Mitsuba's in-memory upgrade
+// (camelCase parameter names to snake_case, lookAt to lookat). The second pass maps the
+// plugins onto SceneDesc; because it runs over the whole tree, a <ref> may name a bsdf
+// defined before or after it, as in Mitsuba.
+//
+// Supported (everything else is a SceneError that lists what is):
+//   shapes    rectangle, cube, disk, sphere (center, radius), obj, ply (filename,
+//             face_normals, flip_normals, flip_tex_coords), nested area emitter, bsdf / ref
+//   bsdfs     diffuse, twosided, conductor (material "none", eta/k, or a named metal)
+//   emitters  point, directional, spot; area only inside a shape
+//   sensor    perspective (fov / focal_length, fov_axis, near_clip, to_world), film hdrfilm,
+//             rfilter box / tent / gaussian, any sampler (sample_count, seed)
+//   integrator  any of Mitsuba's names; max_depth is read, the method is radray's
+//
+// Parameters read but not modelled become warnings in SceneDesc::warnings, except these,
+// which are harmless by design and silenced:
+//   film file_format, pixel_format, component_format  (radray picks the output format from
+//                                                       the output file's extension)
+//   sampler type, jitter, strength                     (every sampler converges to the same image)
+//   integrator rr_depth                                (Russian roulette is unbiased)
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <cstring>
+#include <deque>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <pugixml.hpp>
+#include <set>
+#include <sstream>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "core/scene_desc.h"
+
+namespace radray {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+/// Mitsuba's max_depth = -1 means "unlimited"; radray stores this finite limit instead.
+constexpr int kUnlimitedDepth = 64;
+/// Deeper <include> nesting than this is reported (Mitsuba's MI_XML_INCLUDE_MAX_RECURSION).
+constexpr int kMaxIncludeDepth = 15;
+constexpr double kPiD = 3.14159265358979323846;
+
+// ------------------------------------------------------------------------------------
+// Text helpers
+
+std::string formatNumber(double v) {
+  char buf[64];
+  const auto r = std::to_chars(buf, buf + sizeof(buf), v);
+  return std::string(buf, r.ptr);
+}
+
+std::string formatTriple(const DVec3& v) {
+  return "(" + formatNumber(v.x) + ", " + formatNumber(v.y) + ", " + formatNumber(v.z) + ")";
+}
+
+/// "a, b, c" sorted and without repeats; "(none)" when empty.
+std::string joinSorted(std::vector<std::string> names) {
+  std::sort(names.begin(), names.end());
+  names.erase(std::unique(names.begin(), names.end()), names.end());
+  if (names.empty()) return "(none)";
+  std::string s;
+  for (const std::string& n : names) s += (s.empty() ? "" : ", ") + n;
+  return s;
+}
+
+std::string inQuotes(std::string_view s) {
+  std::string q;
+  q.reserve(s.size() + 2);
+  q.push_back('\'');
+  q.append(s);
+  q.push_back('\'');
+  return q;
+}
+
+/// Mitsuba's string::tokenize: commas and white space separate, empty tokens dropped.
+std::vector<std::string> tokenize(std::string_view s) {
+  std::vector<std::string> out;
+  size_t i = 0;
+  const auto isDelim = [](char c) { return c == ',' || c == ' ' || c == '\t' || c == '\n' || c == '\r'; };
+  while (i < s.size()) {
+    while (i < s.size() && isDelim(s[i])) ++i;
+    size_t j = i;
+    while (j < s.size() && !isDelim(s[j])) ++j;
+    if (j > i) out.emplace_back(s.substr(i, j - i));
+    i = j;
+  }
+  return out;
+}
+
+std::string toLower(std::string s) {
+  for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return s;
+}
+
+std::string trimmed(std::string_view s) {
+  size_t b = 0, e = s.size();
+  while (b < e && std::isspace(static_cast<unsigned char>(s[b]))) ++b;
+  while (e > b && std::isspace(static_cast<unsigned char>(s[e - 1]))) --e;
+  return std::string(s.substr(b, e - b));
+}
+
+/// Parses a whole token as a finite double; `what` names the value for the message.
+double parseNumber(std::string_view tok, const std::string& what, const SourceLoc& loc) {
+  const std::string t = trimmed(tok);
+  std::string_view s = t;
+  if (s.size() > 1 && s[0] == '+' && s[1] != '-' && s[1] != '+') s.remove_prefix(1);
+  double v = 0.0;
+  const auto r = std::from_chars(s.data(), s.data() + s.size(), v, std::chars_format::general);
+  const bool whole = !s.empty() && r.ptr == s.data() + s.size();
+  if (!whole || (r.ec != std::errc() && r.ec != std::errc::result_out_of_range)) {
+    throw SceneError(loc, what + ": expected a number, got " + inQuotes(tok), std::string(tok));
+  }
+  if (r.ec == std::errc::result_out_of_range) {
+    // Underflow (a negative exponent) is a zero; overflow is not a finite number.
+    const size_t e = s.find_first_of("eE");
+    if (e != std::string_view::npos && e + 1 < s.size() && s[e + 1] == '-') return 0.0;
+    v = HUGE_VAL;
+  }
+  if (!std::isfinite(v))
+    throw SceneError(loc, what + ": " + inQuotes(tok) + " is not a finite number", std::string(tok));
+  return v;
+}
+
+int64_t parseInteger(std::string_view tok, const std::string& what, const SourceLoc& loc) {
+  const std::string t = trimmed(tok);
+  std::string_view s = t;
+  if (s.size() > 1 && s[0] == '+' && s[1] != '-') s.remove_prefix(1);
+  int64_t v = 0;
+  const auto r = std::from_chars(s.data(), s.data() + s.size(), v);
+  if (s.empty() || r.ec != std::errc() || r.ptr != s.data() + s.size()) {
+    throw SceneError(loc, what + ": expected an integer, got " + inQuotes(tok), std::string(tok));
+  }
+  return v;
+}
+
+/// Mitsuba's upgrade of pre-2.0 parameter names: "toWorld" -> "to_world", "intIOR" -> "int_ior".
+std::string camelToSnake(std::string name) {
+  for (size_t i = 0; i + 1 < name.size(); ++i) {
+    if (std::islower(static_cast<unsigned char>(name[i])) &&
+        std::isupper(static_cast<unsigned char>(name[i + 1]))) {
+      name.insert(i + 1, "_");
+      i += 2;
+      while (i < name.size() && std::isupper(static_cast<unsigned char>(name[i]))) {
+        name[i] = static_cast<char>(std::tolower(static_cast<unsigned char>(name[i])));
+        ++i;
+      }
+    }
+  }
+  return name;
+}
+
+// ------------------------------------------------------------------------------------
+// Matrices (glm is column-major: m[column][row])
+
+DMat4 matrixFromRows(const double* r, int n) {
+  DMat4 m(1.0);
+  for (int row = 0; row < n; ++row) {
+    for (int col = 0; col < n; ++col) m[col][row] = r[row * n + col];
+  }
+  return m;
+}
+
+DMat4 translateMatrix(const DVec3& t) {
+  DMat4 m(1.0);
+  m[3] = glm::dvec4(t, 1.0);
+  return m;
+}
+
+DMat4 scaleMatrix(const DVec3& s) {
+  DMat4 m(1.0);
+  m[0][0] = s.x;
+  m[1][1] = s.y;
+  m[2][2] = s.z;
+  return m;
+}
+
+/// Mitsuba's Transform::rotate: right-handed rotation by `angleDeg` about the (normalised) axis.
+DMat4 rotateMatrix(const DVec3& axis, double angleDeg) {
+  const DVec3 a = glm::normalize(axis);
+  const double th = angleDeg * kPiD / 180.0;
+  const double s = std::sin(th), c = std::cos(th), t = 1.0 - c;
+  const double rows[9] = {a.x * a.x * t + c,       a.x * a.y * t - a.z * s, a.x * a.z * t + a.y * s,
+                          a.x * a.y * t + a.z * s, a.y * a.y * t + c,       a.y * a.z * t - a.x * s,
+                          a.x * a.z * t - a.y * s, a.y * a.z * t + a.x * s, a.z * a.z * t + c};
+  return matrixFromRows(rows, 3);
+}
+
+/// Mitsuba's Transform::look_at: columns left, up', dir, origin.
+DMat4 lookAtMatrix(const DVec3& origin, const DVec3& target, const DVec3& up) {
+  const DVec3 dir = glm::normalize(target - origin);
+  const DVec3 left = glm::normalize(glm::cross(up, dir));
+  const DVec3 newUp = glm::cross(dir, left);
+  DMat4 m(1.0);
+  m[0] = glm::dvec4(left, 0.0);
+  m[1] = glm::dvec4(newUp, 0.0);
+  m[2] = glm::dvec4(dir, 0.0);
+  m[3] = glm::dvec4(origin, 1.0);
+  return m;
+}
+
+/// Mitsuba's coordinate_system(n).first (Duff et al. 2017), used when lookat has no up.
+DVec3 anyPerpendicular(const DVec3& n) {
+  const double sign = n.z >= 0.0 ? 1.0 : -1.0;
+  const double a = -1.0 / (sign + n.z);
+  const double b = n.x * n.y * a;
+  return DVec3(1.0 + sign * n.x * n.x * a, sign * b, -sign * n.x);
+}
+
+bool allFinite(const DMat4& m) {
+  for (int c = 0; c < 4; ++c) {
+    for (int r = 0; r < 4; ++r) {
+      if (!std::isfinite(m[c][r])) return false;
+    }
+  }
+  return true;
+}
+
+// ------------------------------------------------------------------------------------
+// Pass 1: XML files and the element tree
+
+/// One XML file, parsed in place so that names and values point into `mBuffer`.
+class SourceFile {
+ public:
+  SourceFile(std::string path, std::string text) : mPath(std::move(path)), mText(std::move(text)) {
+    mBuffer.assign(mText.begin(), mText.end());
+    mLineStarts.push_back(0);
+    for (size_t i = 0; i < mText.size(); ++i) {
+      if (mText[i] == '\n') mLineStarts.push_back(i + 1);
+    }
+    mDir = fs::path(mPath).parent_path();
+  }
+
+  const std::string& path() const { return mPath; }
+  const fs::path& dir() const { return mDir; }
+
+  /// Parses; a malformed file is a SceneError at the offset pugixml stopped at.
+  void parse() {
+    const pugi::xml_parse_result r =
+        mDoc.load_buffer_inplace(mBuffer.data(), mBuffer.size(), pugi::parse_default, pugi::encoding_auto);
+    if (!r)
+      throw SceneError(at(static_cast<size_t>(std::max<ptrdiff_t>(r.offset, 0))),
+                       std::string("invalid XML: ") + r.description());
+  }
+
+  pugi::xml_node root() const { return mDoc.document_element(); }
+
+  /// 1-based line and column (columns count UTF-8 code points) of a byte offset.
+  SourceLoc at(size_t offset) const {
+    offset = std::min(offset, mText.size());
+    const auto it = std::upper_bound(mLineStarts.begin(), mLineStarts.end(), offset);
+    const size_t line = static_cast<size_t>(it - mLineStarts.begin());
+    int col = 1;
+    size_t start = mLineStarts[line - 1];
+    if (line == 1 && mText.compare(0, 3, "\xEF\xBB\xBF") == 0)
+      start = std::min<size_t>(3, offset);  // UTF-8 BOM
+    for (size_t i = start; i < offset; ++i) {
+      if ((static_cast<unsigned char>(mText[i]) & 0xC0) != 0x80) ++col;
+    }
+    return SourceLoc{mPath, static_cast<int>(line), col};
+  }
+
+  /// Location of a pointer into the parse buffer (file only, when it is not one).
+  SourceLoc at(const char* p) const {
+    if (p == nullptr || p < mBuffer.data() || p > mBuffer.data() + mBuffer.size())
+      return SourceLoc{mPath, 0, 0};
+    return at(static_cast<size_t>(p - mBuffer.data()));
+  }
+
+  /// Location of an element: its '<'.
+  SourceLoc of(const pugi::xml_node& n) const {
+    const char* name = n.name();
+    if (name >= mBuffer.data() && name <= mBuffer.data() + mBuffer.size()) {
+      size_t off = static_cast<size_t>(name - mBuffer.data());
+      if (off > 0 && mText[off - 1] == '<') --off;
+      return at(off);
+    }
+    return SourceLoc{mPath, 0, 0};
+  }
+
+  /// Location of the first non-blank character of a text node.
+  SourceLoc ofText(const pugi::xml_node& n) const {
+    const char* v = n.value();
+    if (v >= mBuffer.data() && v < mBuffer.data() + mBuffer.size()) {
+      size_t off = static_cast<size_t>(v - mBuffer.data());
+      while (off < mText.size() && std::isspace(static_cast<unsigned char>(mText[off]))) ++off;
+      return at(off);
+    }
+    return SourceLoc{mPath, 0, 0};
+  }
+
+ private:
+  std::string mPath;
+  fs::path mDir;
+  std::string mText;          // the file as read, for positions
+  std::vector<char> mBuffer;  // pugixml's in-place copy; outlives mDoc (declared first)
+  std::vector<size_t> mLineStarts;
+  pugi::xml_document mDoc;
+};
+
+struct XmlAttr {
+  std::string name;
+  std::string value;  // after "$name" substitution
+  SourceLoc nameLoc;
+  SourceLoc valueLoc;  // the first character inside the quotes
+};
+
+struct XmlElem {
+  std::string tag;
+  SourceLoc loc;
+  fs::path dir;  // directory of the file the element came from
+  std::vector<XmlAttr> attrs;
+  std::vector<XmlElem> children;
+
+  const XmlAttr* attr(std::string_view name) const {
+    for (const XmlAttr& a : attrs) {
+      if (a.name == name) return &a;
+    }
+    return nullptr;
+  }
+  std::string value(std::string_view name) const {
+    const XmlAttr* a = attr(name);
+    return a ? a->value : std::string();
+  }
+};
+
+/// Every tag Mitsuba 3 knows, so that an unsupported one is told apart from a typo.
+const std::set<std::string, std::less<>>& mitsubaTags() {
+  static const std::set<std::string, std::less<>> tags = {
+      "boolean",   "integer",   "float",   "string",     "point",   "vector", "spectrum", "rgb",
+      "transform", "translate", "matrix",  "rotate",     "scale",   "lookat", "ref",      "include",
+      "alias",     "default",   "path",    "scene",      "shape",   "bsdf",   "emitter",  "sensor",
+      "film",      "rfilter",   "sampler", "integrator", "texture", "medium", "phase",    "volume"};
+  return tags;
+}
+
+std::string unexpectedElement(const XmlElem& e, const std::string& where, std::vector<std::string> valid) {
+  const bool known = mitsubaTags().count(e.tag) > 0;
+  return std::string(known ? "unsupported" : "unknown") + " element " + inQuotes(e.tag) + " in " + where +
+         "; valid elements: " + joinSorted(std::move(valid));
+}
+
+/// Checks an element's attributes: none outside `allowed`, all of `required` present and
+/// not empty.
+void checkAttributes(const XmlElem& e, std::initializer_list<std::string_view> allowed,
+                     std::initializer_list<std::string_view> required) {
+  for (const XmlAttr& a : e.attrs) {
+    if (std::find(allowed.begin(), allowed.end(), a.name) == allowed.end()) {
+      std::vector<std::string> names(allowed.begin(), allowed.end());
+      throw SceneError(a.nameLoc,
+                       "unexpected attribute " + inQuotes(a.name) + " in <" + e.tag +
+                           ">; valid attributes: " + joinSorted(names),
+                       a.name);
+    }
+  }
+  for (std::string_view r : required) {
+    const XmlAttr* a = e.attr(r);
+    if (a == nullptr) throw SceneError(e.loc, "missing attribute " + inQuotes(r) + " in <" + e.tag + ">");
+    if (trimmed(a->value).empty()) {
+      throw SceneError(a->valueLoc, "empty attribute " + inQuotes(r) + " in <" + e.tag + ">");
+    }
+  }
+}
+
+/// Reads the main file and its includes into one element tree.
+class TreeReader {
+ public:
+  XmlElem readScene(const std::string& path) {
+    mMainDir = fs::path(path).parent_path();
+    SourceFile& f = load(path, nullptr);
+    const pugi::xml_node root = f.root();
+    XmlElem scene = makeElement(f, root, false, nullptr);
+    if (scene.tag != "scene") {
+      throw SceneError(scene.loc, "root element must be <scene>, not <" + scene.tag + ">", scene.tag);
+    }
+    checkAttributes(scene, {"version"}, {"version"});
+    const bool upgrade = needsUpgrade(*scene.attr("version"));
+    mIncludeStack.push_back(canonical(path));
+    readChildren(f, root, scene, upgrade, 0);
+    return scene;
+  }
+
+  const std::vector<fs::path>& searchDirs() const { return mSearchDirs; }
+  const fs::path& mainDir() const { return mMainDir; }
+
+ private:
+  static std::string canonical(const std::string& p) {
+    std::error_code ec;
+    const fs::path c = fs::weakly_canonical(fs::path(p), ec);
+    return ec ? fs::path(p).lexically_normal().string() : c.string();
+  }
+
+  SourceFile& load(const std::string& path, const SourceLoc* includedAt) {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) {
+      if (includedAt) throw SceneError(*includedAt, "cannot read included file " + inQuotes(path), path);
+      throw SceneError(SourceLoc{path, 0, 0}, "cannot read scene file", path);
+    }
+    std::ostringstream ss;
+    ss << in.rdbuf();
+    mFiles.emplace_back(path, ss.str());
+    SourceFile& f = mFiles.back();
+    f.parse();
+    return f;
+  }
+
+  /// Mitsuba's version check: three numbers; before 2.0.0 the tree is upgraded.
+  static bool needsUpgrade(const XmlAttr& version) {
+    std::vector<std::string> parts;
+    std::string cur;
+    for (char c : version.value) {
+      if (c == '.' || c == ' ') {
+        if (!cur.empty()) parts.push_back(cur);
+        cur.clear();
+      } else {
+        cur += c;
+      }
+    }
+    if (!cur.empty()) parts.push_back(cur);
+    int nums[3] = {0, 0, 0};
+    bool ok = parts.size() == 3;
+    for (size_t i = 0; ok && i < 3; ++i) {
+      const auto r = std::from_chars(parts[i].data(), parts[i].data() + parts[i].size(), nums[i]);
+      ok = r.ec == std::errc() && r.ptr == parts[i].data() + parts[i].size() && nums[i] >= 0;
+    }
+    if (!ok) {
+      throw SceneError(
+          version.valueLoc,
+          "invalid version " + inQuotes(version.value) + " in <scene>; expected major.minor.patch",
+          version.value);
+    }
+    return nums[0] < 2;
+  }
+
+  /// Replaces every "$name" by its <default> value, the longest defined name first (as
+  /// Mitsuba does); a "$" that names no parameter is an error.
+  std::string substitute(const std::string& v, const SourceLoc& loc) const {
+    if (v.find('$') == std::string::npos) return v;
+    std::string out;
+    for (size_t i = 0; i < v.size();) {
+      if (v[i] != '$') {
+        out += v[i++];
+        continue;
+      }
+      const std::pair<std::string, std::string>* best = nullptr;
+      for (const auto& p : mParams) {
+        if (v.compare(i + 1, p.first.size(), p.first) == 0 &&
+            (!best || p.first.size() > best->first.size())) {
+          best = &p;
+        }
+      }
+      if (!best) {
+        size_t j = i + 1;
+        while (j < v.size() && (std::isalnum(static_cast<unsigned char>(v[j])) || v[j] == '_')) ++j;
+        const std::string name = v.substr(i, j - i);
+        std::vector<std::string> defined;
+        for (const auto& p : mParams) defined.push_back(p.first);
+        throw SceneError(loc,
+                         "undefined parameter " + inQuotes(name) +
+                             "; parameters defined with <default>: " + joinSorted(defined),
+                         name);
+      }
+      out += best->second;
+      i += 1 + best->first.size();
+    }
+    return out;
+  }
+
+  XmlElem makeElement(const SourceFile& f, const pugi::xml_node& n, bool upgrade, const XmlElem* parent) {
+    XmlElem e;
+    e.tag = n.name();
+    if (upgrade && e.tag == "lookAt") e.tag = "lookat";
+    e.loc = f.of(n);
+    e.dir = f.dir();
+    for (pugi::xml_attribute a = n.first_attribute(); a; a = a.next_attribute()) {
+      XmlAttr x;
+      x.name = a.name();
+      x.nameLoc = f.at(a.name());
+      x.valueLoc = f.at(a.value());
+      if (x.valueLoc.line == 0) x.valueLoc = e.loc;
+      if (x.nameLoc.line == 0) x.nameLoc = e.loc;
+      x.value = substitute(a.value(), x.valueLoc);
+      if (upgrade && x.name == "name" && e.tag != "default") {
+        x.value = camelToSnake(x.value);
+        if (x.value == "diffuse_reflectance" && parent && parent->tag == "bsdf" &&
+            parent->value("type") == "diffuse") {
+          x.value = "reflectance";
+        }
+      }
+      e.attrs.push_back(std::move(x));
+    }
+    return e;
+  }
+
+  void readChildren(SourceFile& f, const pugi::xml_node& node, XmlElem& parent, bool upgrade, int depth) {
+    for (pugi::xml_node c = node.first_child(); c; c = c.next_sibling()) {
+      if (c.type() == pugi::node_pcdata || c.type() == pugi::node_cdata) {
+        std::string text = trimmed(c.value());
+        if (text.empty()) continue;
+        if (text.size() > 24) text = text.substr(0, 24) + "...";
+        throw SceneError(f.ofText(c), "unexpected text " + inQuotes(text) + " in <" + parent.tag + ">", text);
+      }
+      if (c.type() != pugi::node_element) continue;  // comments, processing instructions
+      XmlElem e = makeElement(f, c, upgrade, &parent);
+      if (e.tag == "default") {
+        checkAttributes(e, {"name", "value"}, {"name"});
+        if (!e.attr("value")) throw SceneError(e.loc, "missing attribute 'value' in <default>");
+        const std::string name = trimmed(e.value("name"));
+        const bool known =
+            std::any_of(mParams.begin(), mParams.end(), [&](const auto& p) { return p.first == name; });
+        if (!known) mParams.emplace_back(name, e.value("value"));  // the first definition wins
+      } else if (e.tag == "include") {
+        include(f, e, parent, depth);
+      } else if (e.tag == "path") {
+        checkAttributes(e, {"value"}, {"value"});
+        fs::path dir(e.value("value"));
+        if (dir.is_relative()) dir = f.dir() / dir;
+        if (!fs::is_directory(dir)) {
+          throw SceneError(e.attr("value")->valueLoc, "folder " + inQuotes(e.value("value")) + " not found",
+                           e.value("value"));
+        }
+        mSearchDirs.push_back(dir);
+      } else {
+        readChildren(f, c, e, upgrade, depth);
+        parent.children.push_back(std::move(e));
+      }
+    }
+  }
+
+  /// Resolves a relative file name: the including file's folder, then the main scene's,
+  /// then the <path> folders. Empty when none has it.
+  fs::path resolve(const fs::path& name, const fs::path& fromDir) const {
+    if (name.is_absolute()) return fs::exists(name) ? name : fs::path();
+    std::vector<fs::path> dirs{fromDir, mMainDir};
+    dirs.insert(dirs.end(), mSearchDirs.begin(), mSearchDirs.end());
+    for (const fs::path& d : dirs) {
+      const fs::path p = (d / name).lexically_normal();
+      if (fs::exists(p)) return p;
+    }
+    return {};
+  }
+
+  void include(const SourceFile& from, const XmlElem& e, XmlElem& parent, int depth) {
+    checkAttributes(e, {"filename"}, {"filename"});
+    const XmlAttr& fa = *e.attr("filename");
+    const fs::path path = resolve(fs::path(fa.value), from.dir());
+    if (path.empty())
+      throw SceneError(fa.valueLoc, "included file " + inQuotes(fa.value) + " not found", fa.value);
+    if (depth + 1 > kMaxIncludeDepth) {
+      throw SceneError(e.loc, "<include> nested deeper than " + std::to_string(kMaxIncludeDepth) + " levels");
+    }
+    const std::string canon = canonical(path.string());
+    if (std::find(mIncludeStack.begin(), mIncludeStack.end(), canon) != mIncludeStack.end()) {
+      throw SceneError(fa.valueLoc, "include cycle: " + inQuotes(fa.value) + " is already being read",
+                       fa.value);
+    }
+    SourceFile& f = load(path.string(), &e.loc);
+    const pugi::xml_node root = f.root();
+    mIncludeStack.push_back(canon);
+    if (std::string_view(root.name()) == "scene") {
+      // An included <scene>: its children stand where the <include> was.
+      XmlElem scene = makeElement(f, root, false, nullptr);
+      checkAttributes(scene, {"version"}, {});
+      const bool upgrade = scene.attr("version") ? needsUpgrade(*scene.attr("version")) : false;
+      readChildren(f, root, parent, upgrade, depth + 1);
+    } else {
+      // Any other root element is one element in place of the <include>.
+      XmlElem one = makeElement(f, root, false, &parent);
+      readChildren(f, root, one, false, depth + 1);
+      parent.children.push_back(std::move(one));
+    }
+    mIncludeStack.pop_back();
+  }
+
+  std::deque<SourceFile> mFiles;  // stable addresses
+  std::vector<std::pair<std::string, std::string>> mParams;
+  std::vector<fs::path> mSearchDirs;
+  std::vector<std::string> mIncludeStack;
+  fs::path mMainDir;
+};
+
+// ------------------------------------------------------------------------------------
+// Pass 2: plugins and their parameters
+
+enum class PropKind { Boolean, Integer, Float, String, Rgb, Vector, Transform };
+
+struct Prop {
+  std::string name;
+  std::string tag;  // the element it came from: "float", "rgb", ...
+  PropKind kind = PropKind::Float;
+  SourceLoc loc;       // the element
+  SourceLoc valueLoc;  // its value attribute (the element when it has none)
+  bool b = false;
+  int64_t i = 0;
+  double f = 0.0;
+  std::string s;
+  DVec3 v{0.0};
+  DMat4 m{1.0};
+  bool used = false;
+};
+
+const std::vector<std::string>& propertyTags() {
+  static const std::vector<std::string> tags = {"boolean",  "float",  "integer",   "point", "rgb",
+                                                "spectrum", "string", "transform", "vector"};
+  return tags;
+}
+
+bool isPropertyTag(std::string_view tag) {
+  const auto& t = propertyTags();
+  return std::find(t.begin(), t.end(), tag) != t.end();
+}
+
+/// Reads x/y/z or value ("a", or "a b c") of point, vector, translate, scale and rotate.
+DVec3 readXyz(const XmlElem& e, double def, const std::string& what, bool requireAll) {
+  const XmlAttr* value = e.attr("value");
+  const XmlAttr* xyz[3] = {e.attr("x"), e.attr("y"), e.attr("z")};
+  if (value) {
+    if (xyz[0] || xyz[1] || xyz[2]) {
+      throw SceneError(e.loc, what + ": give either 'value' or 'x', 'y', 'z', not both");
+    }
+    const std::vector<std::string> t = tokenize(value->value);
+    if (t.size() == 1) {
+      const double a = parseNumber(t[0], what, value->valueLoc);
+      return DVec3(a);
+    }
+    if (t.size() != 3) {
+      throw SceneError(value->valueLoc,
+                       what + ": 'value' needs 1 or 3 numbers, got " + std::to_string(t.size()) + " (" +
+                           inQuotes(value->value) + ")",
+                       value->value);
+    }
+    return DVec3(parseNumber(t[0], what, value->valueLoc), parseNumber(t[1], what, value->valueLoc),
+                 parseNumber(t[2], what, value->valueLoc));
+  }
+  DVec3 out(def);
+  const char* names[3] = {"x", "y", "z"};
+  for (int k = 0; k < 3; ++k) {
+    if (xyz[k]) {
+      out[k] = parseNumber(xyz[k]->value, what, xyz[k]->valueLoc);
+    } else if (requireAll) {
+      throw SceneError(e.loc, what + ": missing attribute " + inQuotes(names[k]));
+    }
+  }
+  return out;
+}
+
+DVec3 readNamedTriple(const XmlElem& e, const XmlAttr& a, const std::string& what) {
+  const std::vector<std::string> t = tokenize(a.value);
+  if (t.size() != 3) {
+    throw SceneError(
+        a.valueLoc,
+        what + ": attribute " + inQuotes(a.name) + " needs 3 numbers, got " + std::to_string(t.size()),
+        a.value);
+  }
+  return DVec3(parseNumber(t[0], what, a.valueLoc), parseNumber(t[1], what, a.valueLoc),
+               parseNumber(t[2], what, a.valueLoc));
+}
+
+/// <transform>: each operation is applied after the ones before it (M = T_n ... T_1).
+DMat4 readTransform(const XmlElem& e, const std::string& name) {
+  const std::string where = "transform " + inQuotes(name);
+  DMat4 m(1.0);
+  for (const XmlElem& op : e.children) {
+    const std::string what = op.tag + " in " + where;
+    DMat4 t(1.0);
+    if (op.tag == "translate") {
+      checkAttributes(op, {"value", "x", "y", "z"}, {});
+      if (op.attrs.empty()) throw SceneError(op.loc, what + ": missing attribute 'value' (or 'x', 'y', 'z')");
+      t = translateMatrix(readXyz(op, 0.0, what, false));
+    } else if (op.tag == "scale") {
+      checkAttributes(op, {"value", "x", "y", "z"}, {});
+      if (op.attrs.empty()) throw SceneError(op.loc, what + ": missing attribute 'value' (or 'x', 'y', 'z')");
+      t = scaleMatrix(readXyz(op, 1.0, what, false));
+    } else if (op.tag == "rotate") {
+      checkAttributes(op, {"value", "x", "y", "z", "angle"}, {"angle"});
+      const DVec3 axis = readXyz(op, 0.0, what, false);
+      const double angle = parseNumber(op.value("angle"), what, op.attr("angle")->valueLoc);
+      if (glm::length(axis) == 0.0) throw SceneError(op.loc, what + ": the rotation axis is zero");
+      t = rotateMatrix(axis, angle);
+    } else if (op.tag == "lookat") {
+      checkAttributes(op, {"origin", "target", "up"}, {"origin", "target"});
+      const DVec3 origin = readNamedTriple(op, *op.attr("origin"), what);
+      const DVec3 target = readNamedTriple(op, *op.attr("target"), what);
+      DVec3 up = op.attr("up") ? readNamedTriple(op, *op.attr("up"), what) : DVec3(0.0);
+      if (glm::dot(up, up) == 0.0) up = anyPerpendicular(glm::normalize(target - origin));
+      t = lookAtMatrix(origin, target, up);
+      if (!allFinite(t)) {
+        throw SceneError(op.loc, what +
+                                     " is degenerate: the target equals the origin, or up is parallel to the "
+                                     "viewing direction");
+      }
+    } else if (op.tag == "matrix") {
+      checkAttributes(op, {"value"}, {"value"});
+      const XmlAttr& a = *op.attr("value");
+      const std::vector<std::string> tok = tokenize(a.value);
+      if (tok.size() != 16 && tok.size() != 9) {
+        throw SceneError(a.valueLoc, what + " needs 16 numbers (or 9), got " + std::to_string(tok.size()),
+                         a.value);
+      }
+      double v[16];
+      for (size_t k = 0; k < tok.size(); ++k) v[k] = parseNumber(tok[k], what, a.valueLoc);
+      t = matrixFromRows(v, tok.size() == 16 ? 4 : 3);
+    } else {
+      throw SceneError(
+          op.loc, unexpectedElement(op, where, {"lookat", "matrix", "rotate", "scale", "translate"}), op.tag);
+    }
+    if (!op.children.empty()) {
+      throw SceneError(op.children[0].loc,
+                       "unexpected element " + inQuotes(op.children[0].tag) + " inside <" + op.tag + ">",
+                       op.children[0].tag);
+    }
+    m = t * m;
+  }
+  return m;
+}
+
+Prop readProp(const XmlElem& e) {
+  Prop p;
+  p.tag = e.tag;
+  p.loc = e.loc;
+  if (e.tag == "transform") {
+    checkAttributes(e, {"name"}, {"name"});
+  } else if (e.tag == "point" || e.tag == "vector") {
+    checkAttributes(e, {"name", "value", "x", "y", "z"}, {"name"});
+  } else if (e.tag == "spectrum") {
+    checkAttributes(e, {"name", "value", "filename"}, {"name"});
+  } else {
+    checkAttributes(e, {"name", "value"}, {"name"});
+    if (!e.attr("value")) throw SceneError(e.loc, "missing attribute 'value' in <" + e.tag + ">");
+  }
+  p.name = trimmed(e.value("name"));
+  const XmlAttr* va = e.attr("value");
+  p.valueLoc = va ? va->valueLoc : e.loc;
+  const std::string what = "parameter " + inQuotes(p.name);
+  const std::string value = va ? va->value : std::string();
+  if (e.tag != "transform" && !e.children.empty()) {
+    throw SceneError(e.children[0].loc,
+                     "unexpected element " + inQuotes(e.children[0].tag) + " inside <" + e.tag + ">",
+                     e.children[0].tag);
+  }
+
+  if (e.tag == "boolean") {
+    p.kind = PropKind::Boolean;
+    const std::string v = toLower(trimmed(value));
+    if (v != "true" && v != "false") {
+      throw SceneError(p.valueLoc, what + ": expected true or false, got " + inQuotes(value), value);
+    }
+    p.b = v == "true";
+  } else if (e.tag == "integer") {
+    p.kind = PropKind::Integer;
+    p.i = parseInteger(value, what, p.valueLoc);
+    p.f = static_cast<double>(p.i);
+  } else if (e.tag == "float") {
+    p.kind = PropKind::Float;
+    p.f = parseNumber(value, what, p.valueLoc);
+  } else if (e.tag == "string") {
+    p.kind = PropKind::String;
+    p.s = value;
+  } else if (e.tag == "rgb") {
+    p.kind = PropKind::Rgb;
+    const std::vector<std::string> t = tokenize(value);
+    if (t.size() == 1) {
+      p.v = DVec3(parseNumber(t[0], what, p.valueLoc));
+    } else if (t.size() == 3) {
+      p.v = DVec3(parseNumber(t[0], what, p.valueLoc), parseNumber(t[1], what, p.valueLoc),
+                  parseNumber(t[2], what, p.valueLoc));
+    } else {
+      throw SceneError(
+          p.valueLoc,
+          what + ": rgb needs 1 or 3 numbers, got " + std::to_string(t.size()) + " (" + inQuotes(value) + ")",
+          value);
+    }
+  } else if (e.tag == "spectrum") {
+    p.kind = PropKind::Rgb;
+    if (e.attr("filename")) {
+      throw SceneError(e.attr("filename")->valueLoc, what + ": spectra from files are not supported",
+                       e.value("filename"));
+    }
+    if (!va) throw SceneError(e.loc, "missing attribute 'value' in <spectrum>");
+    const std::vector<std::string> t = tokenize(value);
+    if (t.size() != 1) {
+      throw SceneError(p.valueLoc,
+                       what + ": only constant spectra (one number) are supported, got " + inQuotes(value),
+                       value);
+    }
+    p.v = DVec3(parseNumber(t[0], what, p.valueLoc));
+  } else if (e.tag == "point" || e.tag == "vector") {
+    p.kind = PropKind::Vector;
+    if (!va && !e.attr("x") && !e.attr("y") && !e.attr("z")) {
+      throw SceneError(e.loc, what + ": missing attribute 'value' (or 'x', 'y', 'z')");
+    }
+    p.v = readXyz(e, 0.0, what, true);
+  } else {  // transform
+    p.kind = PropKind::Transform;
+    p.m = readTransform(e, p.name);
+  }
+  return p;
+}
+
+const char* kindName(PropKind k) {
+  switch (k) {
+    case PropKind::Boolean:
+      return "a boolean";
+    case PropKind::Integer:
+      return "an integer";
+    case PropKind::Float:
+      return "a float";
+    case PropKind::String:
+      return "a string";
+    case PropKind::Rgb:
+      return "a colour (rgb)";
+    case PropKind::Vector:
+      return "a point or vector";
+    case PropKind::Transform:
+      return "a transform";
+  }
+  return "?";
+}
+
+/// A plugin element (<shape type="...">): its parameters, read once each, and its nested
+/// plugins. Parameters nobody read become warnings.
+class Plugin {
+ public:
+  Plugin(const XmlElem& e, std::vector<std::string> childTags) : mElem(e) {
+    checkAttributes(e, {"type", "id", "name"}, {"type"});
+    mType = trimmed(e.value("type"));
+    mId = trimmed(e.value("id"));
+    std::vector<std::string> valid = propertyTags();
+    valid.insert(valid.end(), childTags.begin(), childTags.end());
+    for (const XmlElem& c : e.children) {
+      if (isPropertyTag(c.tag)) {
+        Prop p = readProp(c);
+        for (const Prop& q : mProps) {
+          if (q.name == p.name) {
+            throw SceneError(p.loc,
+                             "parameter " + inQuotes(p.name) + " of " + what() +
+                                 " is given twice (first at " + q.loc.str() + ")",
+                             p.name);
+          }
+        }
+        mProps.push_back(std::move(p));
+      } else if (std::find(childTags.begin(), childTags.end(), c.tag) != childTags.end()) {
+        mChildren.push_back(&c);
+      } else {
+        throw SceneError(c.loc, unexpectedElement(c, what(), valid), c.tag);
+      }
+    }
+  }
+
+  const XmlElem& elem() const { return mElem; }
+  const std::string& type() const { return mType; }
+  const std::string& id() const { return mId; }
+  const SourceLoc& loc() const { return mElem.loc; }
+  const std::vector<const XmlElem*>& children() const { return mChildren; }
+  /// "shape 'rectangle'", for messages.
+  std::string what() const { return mElem.tag + " " + inQuotes(mType); }
+
+  bool has(std::string_view name) const { return find(name) != nullptr; }
+
+  /// Marks a parameter as read and returns it (null when absent).
+  Prop* take(std::string_view name) {
+    Prop* p = find(name);
+    if (p) p->used = true;
+    return p;
+  }
+
+  double getFloat(std::string_view name, double def) {
+    Prop* p = take(name);
+    if (!p) return def;
+    if (p->kind != PropKind::Float && p->kind != PropKind::Integer) wrongKind(*p, "a float");
+    return p->f;
+  }
+
+  int64_t getInteger(std::string_view name, int64_t def) {
+    Prop* p = take(name);
+    if (!p) return def;
+    if (p->kind != PropKind::Integer) wrongKind(*p, "an integer");
+    return p->i;
+  }
+
+  bool getBool(std::string_view name, bool def) {
+    Prop* p = take(name);
+    if (!p) return def;
+    if (p->kind != PropKind::Boolean) wrongKind(*p, "a boolean");
+    return p->b;
+  }
+
+  std::string getString(std::string_view name, const std::string& def) {
+    Prop* p = take(name);
+    if (!p) return def;
+    if (p->kind != PropKind::String) wrongKind(*p, "a string");
+    return p->s;
+  }
+
+  DVec3 getVector(std::string_view name, const DVec3& def) {
+    Prop* p = take(name);
+    if (!p) return def;
+    if (p->kind != PropKind::Vector) wrongKind(*p, "a point or vector");
+    return p->v;
+  }
+
+  /// rgb, constant spectrum, or a plain number (a grey), like Mitsuba's textures.
+  DVec3 getColor(std::string_view name, const DVec3& def, bool nonNegative = true) {
+    Prop* p = take(name);
+    if (!p) return def;
+    DVec3 c;
+    if (p->kind == PropKind::Rgb) {
+      c = p->v;
+    } else if (p->kind == PropKind::Float || p->kind == PropKind::Integer) {
+      c = DVec3(p->f);
+    } else {
+      wrongKind(*p, "a colour (rgb, spectrum or float)");
+    }
+    if (nonNegative && (c.x < 0.0 || c.y < 0.0 || c.z < 0.0)) {
+      throw SceneError(p->valueLoc,
+                       "parameter " + inQuotes(p->name) + " of " + what() + " must not be negative, got " +
+                           formatTriple(c),
+                       p->name);
+    }
+    return c;
+  }
+
+  DMat4 getTransform(std::string_view name) {
+    Prop* p = take(name);
+    if (!p) return DMat4(1.0);
+    if (p->kind != PropKind::Transform) wrongKind(*p, "a transform");
+    return p->m;
+  }
+
+  /// A SceneError located at parameter `name` (at the plugin when it is absent).
+  [[noreturn]] void fail(std::string_view name, const std::string& message) const {
+    const Prop* p = find(name);
+    throw SceneError(p ? p->valueLoc : mElem.loc, message, std::string(name));
+  }
+
+  /// Warns about every parameter nobody read, except the `silenced` ones.
+  void warnUnused(SceneDesc& desc, std::initializer_list<std::string_view> silenced = {}) const {
+    for (const Prop& p : mProps) {
+      if (p.used || std::find(silenced.begin(), silenced.end(), p.name) != silenced.end()) continue;
+      desc.warnings.push_back(
+          {p.loc, "unused parameter " + inQuotes(p.name) + " of " + what() + " (ignored)"});
+    }
+  }
+
+ private:
+  const Prop* find(std::string_view name) const {
+    for (const Prop& p : mProps) {
+      if (p.name == name) return &p;
+    }
+    return nullptr;
+  }
+  Prop* find(std::string_view name) {
+    for (Prop& p : mProps) {
+      if (p.name == name) return &p;
+    }
+    return nullptr;
+  }
+
+  [[noreturn]] void wrongKind(const Prop& p, const char* expected) const {
+    throw SceneError(p.loc,
+                     "parameter " + inQuotes(p.name) + " of " + what() + " must be " + expected + ", not " +
+                         kindName(p.kind) + " (<" + p.tag + ">)",
+                     p.name);
+  }
+
+  const XmlElem& mElem;
+  std::string mType;
+  std::string mId;
+  std::vector<Prop> mProps;
+  std::vector<const XmlElem*> mChildren;
+};
+
+/// The type attribute of a plugin element (checking the element's attributes).
+std::string pluginType(const XmlElem& e) {
+  checkAttributes(e, {"type", "id", "name"}, {"type"});
+  return trimmed(e.value("type"));
+}
+
+/// Throws "unsupported shape type 'x'; supported types: ..." unless the type is one of `supported`.
+void requireType(const XmlElem& e, std::vector<std::string> supported, const std::string& extra = {}) {
+  const std::string type = pluginType(e);
+  if (std::find(supported.begin(), supported.end(), type) != supported.end()) return;
+  const XmlAttr* t = e.attr("type");
+  throw SceneError(t->valueLoc,
+                   "unsupported " + e.tag + " type " + inQuotes(type) +
+                       "; supported types: " + joinSorted(std::move(supported)) + extra,
+                   type);
+}
+
+/// Normal-incidence reflectance F0 of Mitsuba's conductor presets, linear sRGB. Values
+/// from Hoffman, "Physics and Math of Shading" (SIGGRAPH 2015 course notes), computed
+/// there from the same measured spectral data (Palik / Luxpop) that Mitsuba ships.
+struct MetalF0 {
+  const char* name;
+  double r, g, b;
+};
+constexpr MetalF0 kMetals[] = {
+    {"Ag", 0.972, 0.960, 0.915},        // silver
+    {"Al", 0.913, 0.922, 0.924},        // aluminium
+    {"Au", 1.000, 0.782, 0.344},        // gold
+    {"Cr", 0.549, 0.556, 0.554},        // chromium
+    {"Cu", 0.955, 0.638, 0.538},        // copper
+    {"Hg", 0.781, 0.780, 0.778},        // mercury
+    {"Ni_palik", 0.660, 0.609, 0.526},  // nickel
+};
+
+/// Fresnel reflectance of a conductor at normal incidence, per channel:
+/// F0 = ((eta - 1)^2 + k^2) / ((eta + 1)^2 + k^2).
+DVec3 conductorF0(const DVec3& eta, const DVec3& k) {
+  DVec3 f;
+  for (int c = 0; c < 3; ++c) {
+    f[c] = ((eta[c] - 1.0) * (eta[c] - 1.0) + k[c] * k[c]) / ((eta[c] + 1.0) * (eta[c] + 1.0) + k[c] * k[c]);
+  }
+  return f;
+}
+
+Rgb toRgb(const DVec3& v) {
+  return Rgb(static_cast<float>(v.x), static_cast<float>(v.y), static_cast<float>(v.z));
+}
+
+/// Mitsuba's vertex normals for a mesh that has none: face normals weighted by the angle
+/// at the vertex (Thuermer and Wuethrich 1998, as Mesh::recompute_vertex_normals).
+void computeVertexNormals(TriMesh& m) {
+  std::vector<DVec3> acc(m.positions.size(), DVec3(0.0));
+  for (const UVec3& t : m.indices) {
+    const DVec3 p[3] = {DVec3(m.positions[t[0]]), DVec3(m.positions[t[1]]), DVec3(m.positions[t[2]])};
+    DVec3 n = glm::cross(p[1] - p[0], p[2] - p[0]);
+    const double len = glm::length(n);
+    if (!(len > 0.0)) continue;
+    n /= len;
+    for (int k = 0; k < 3; ++k) {
+      const DVec3 d0 = glm::normalize(p[(k + 1) % 3] - p[k]);
+      const DVec3 d1 = glm::normalize(p[(k + 2) % 3] - p[k]);
+      const double angle = std::acos(std::clamp(glm::dot(d0, d1), -1.0, 1.0));
+      if (std::isfinite(angle)) acc[t[k]] += n * angle;
+    }
+  }
+  m.normals.resize(m.positions.size());
+  for (size_t i = 0; i < acc.size(); ++i) {
+    const double len = glm::length(acc[i]);
+    m.normals[i] = len > 0.0 ? Vec3(acc[i] / len) : Vec3(0.0f, 0.0f, 1.0f);
+  }
+}
+
+class SceneBuilder {
+ public:
+  SceneBuilder(SceneDesc& desc, const TreeReader& reader) : mDesc(desc), mReader(reader) {}
+
+  void build(const XmlElem& scene) {
+    collectIds(scene);
+    // Mitsuba's defaults where they differ from radray's.
+    mDesc.film.width = 768;
+    mDesc.film.height = 576;
+    mDesc.film.filter = FilterType::Gaussian;
+    mDesc.film.filterRadius = 4.0 * 0.5;
+    mDesc.render.spp = 4;
+    mDesc.render.maxDepth = kUnlimitedDepth;
+    setFocalLength(50.0);
+    mDesc.camera.nearClip = 0.01;
+
+    static const std::vector<std::string> valid = {"bsdf",       "default", "emitter", "include",
+                                                   "integrator", "path",    "sensor",  "shape"};
+    for (const XmlElem& e : scene.children) {
+      if (e.tag == "bsdf") {
+        materialFor(e);
+      } else if (e.tag == "shape") {
+        readShape(e);
+      } else if (e.tag == "emitter") {
+        readEmitter(e);
+      } else if (e.tag == "sensor") {
+        readSensor(e);
+      } else if (e.tag == "integrator") {
+        readIntegrator(e);
+      } else {
+        throw SceneError(e.loc, unexpectedElement(e, "<scene>", valid), e.tag);
+      }
+    }
+    if (!mHaveSensor) {
+      mDesc.warnings.push_back({scene.loc, "scene has no <sensor>; the camera keeps its default placement"});
+    }
+  }
+
+ private:
+  // --- ids and references
+
+  void collectIds(const XmlElem& e) {
+    static const std::set<std::string, std::less<>> plugins = {"shape",   "bsdf",    "emitter", "sensor",
+                                                               "film",    "rfilter", "sampler", "integrator",
+                                                               "texture", "medium"};
+    for (const XmlElem& c : e.children) {
+      if (plugins.count(c.tag) > 0 && c.attr("id") && !trimmed(c.value("id")).empty()) {
+        const std::string id = trimmed(c.value("id"));
+        const auto it = mIds.find(id);
+        if (it != mIds.end()) {
+          throw SceneError(
+              c.attr("id")->valueLoc,
+              "duplicate id " + inQuotes(id) + " (first defined at " + it->second->loc.str() + ")", id);
+        }
+        mIds.emplace(id, &c);
+      }
+      collectIds(c);
+    }
+  }
+
+  /// The bsdf element a <ref> names.
+  const XmlElem& resolveRef(const XmlElem& ref) {
+    checkAttributes(ref, {"id", "name"}, {"id"});
+    const std::string id = trimmed(ref.value("id"));
+    const auto it = mIds.find(id);
+    if (it == mIds.end()) {
+      std::vector<std::string> bsdfs;
+      for (const auto& [k, e] : mIds) {
+        if (e->tag == "bsdf") bsdfs.push_back(k);
+      }
+      throw SceneError(
+          ref.attr("id")->valueLoc,
+          "unknown bsdf id " + inQuotes(id) + " in <ref>; defined bsdf ids: " + joinSorted(bsdfs), id);
+    }
+    if (it->second->tag != "bsdf") {
+      throw SceneError(ref.attr("id")->valueLoc,
+                       "<ref> id " + inQuotes(id) + " names a " + it->second->tag + " (at " +
+                           it->second->loc.str() + "), not a bsdf",
+                       id);
+    }
+    return *it->second;
+  }
+
+  // --- materials
+
+  /// The material index of a bsdf element, made on first use (definitions stay in
+  /// document order; a forward <ref> makes its target early).
+  int materialFor(const XmlElem& e) {
+    const auto it = mMaterialOf.find(&e);
+    if (it != mMaterialOf.end()) return it->second;
+    if (mBuilding.count(&e) > 0) {
+      throw SceneError(e.loc, "bsdf " + inQuotes(materialName(e)) + " contains itself through <ref>");
+    }
+    mBuilding.insert(&e);
+    MaterialDesc m = buildBsdf(e);
+    mBuilding.erase(&e);
+    const int index = static_cast<int>(mDesc.materials.size());
+    mDesc.materials.push_back(std::move(m));
+    mMaterialOf.emplace(&e, index);
+    return index;
+  }
+
+  /// A bsdf or ref child element: its material, as a value.
+  MaterialDesc bsdfOf(const XmlElem& child) {
+    if (child.tag == "ref") return mDesc.materials[static_cast<size_t>(materialFor(resolveRef(child)))];
+    if (mBuilding.count(&child) > 0) throw SceneError(child.loc, "bsdf contains itself");
+    mBuilding.insert(&child);
+    MaterialDesc m = buildBsdf(child);
+    mBuilding.erase(&child);
+    return m;
+  }
+
+  static std::string materialName(const XmlElem& e) {
+    const std::string id = trimmed(e.value("id"));
+    return id.empty() ? "<anonymous>@" + std::to_string(e.loc.line) : id;
+  }
+
+  MaterialDesc buildBsdf(const XmlElem& e) {
+    requireType(e, {"conductor", "diffuse", "twosided"});
+    const std::string type = pluginType(e);
+    Plugin p(e, type == "twosided" ? std::vector<std::string>{"bsdf", "ref"} : std::vector<std::string>{});
+    MaterialDesc m;
+    if (type == "diffuse") {
+      m.kd = toRgb(p.getColor("reflectance", DVec3(0.5)));
+      m.twoSided = false;
+    } else if (type == "twosided") {
+      if (p.children().empty()) throw SceneError(p.loc(), "bsdf 'twosided' needs a nested bsdf or <ref>");
+      if (p.children().size() > 1) {
+        throw SceneError(
+            p.children()[1]->loc,
+            "bsdf 'twosided' with different front and back bsdfs is not supported; give one nested bsdf");
+      }
+      m = bsdfOf(*p.children()[0]);
+      m.twoSided = true;
+    } else {
+      readConductor(p, m);
+    }
+    m.name = materialName(e);
+    m.loc = e.loc;
+    p.warnUnused(mDesc);
+    return m;
+  }
+
+  void readConductor(Plugin& p, MaterialDesc& m) {
+    const DVec3 specular = p.getColor("specular_reflectance", DVec3(1.0));
+    const std::string material = p.getString("material", "none");
+    DVec3 f0(1.0);
+    std::string source;
+    if (p.has("eta") || material == "none") {
+      const DVec3 eta = p.getColor("eta", DVec3(0.0), false);
+      const DVec3 k = p.getColor("k", DVec3(1.0), false);
+      if (material != "none")
+        p.fail("material", "bsdf 'conductor': give either eta and k or a material, not both");
+      f0 = conductorF0(eta, k);
+      source = "eta and k";
+    } else {
+      const MetalF0* found = nullptr;
+      for (const MetalF0& metal : kMetals) {
+        if (material == metal.name) found = &metal;
+      }
+      if (!found) {
+        std::vector<std::string> names{"none"};
+        for (const MetalF0& metal : kMetals) names.emplace_back(metal.name);
+        p.fail("material", "unsupported conductor material " + inQuotes(material) +
+                               "; supported materials: " + joinSorted(names));
+      }
+      f0 = DVec3(found->r, found->g, found->b);
+      source = "material " + inQuotes(material);
+    }
+    if (f0 != DVec3(1.0)) {
+      // A mirror with F(theta) = F0 everywhere: darker at grazing angles than the metal.
+      mDesc.warnings.push_back(
+          {p.loc(), "bsdf 'conductor' (" + source +
+                        "): Fresnel variation with angle is not modelled yet; the mirror "
+                        "reflects its normal-incidence reflectance " +
+                        formatTriple(f0) + " at every angle"});
+    }
+    m.kr = toRgb(specular * f0);
+    m.twoSided = false;  // Mitsuba's conductor reflects on its front side only
+  }
+
+  int defaultMaterial(const SourceLoc& loc) {
+    if (mDefaultMaterial < 0) {
+      // Mitsuba gives a shape without a bsdf a one-sided diffuse of reflectance 0.5.
+      MaterialDesc m;
+      m.name = "<default>";
+      m.loc = loc;
+      m.kd = Rgb(0.5f);
+      m.twoSided = false;
+      mDefaultMaterial = static_cast<int>(mDesc.materials.size());
+      mDesc.materials.push_back(std::move(m));
+    }
+    return mDefaultMaterial;
+  }
+
+  // --- shapes
+
+  fs::path resolveFile(const std::string& name, const fs::path& fromDir, std::string& searched) const {
+    const fs::path p(name);
+    if (p.is_absolute()) {
+      searched = "";
+      return fs::exists(p) ? p : fs::path();
+    }
+    std::vector<fs::path> dirs{fromDir, mReader.mainDir()};
+    dirs.insert(dirs.end(), mReader.searchDirs().begin(), mReader.searchDirs().end());
+    std::vector<std::string> shown;
+    for (const fs::path& d : dirs) {
+      const fs::path c = (d / p).lexically_normal();
+      if (fs::exists(c)) return c;
+      const std::string ds = d.empty() ? "." : d.lexically_normal().string();
+      if (std::find(shown.begin(), shown.end(), ds) == shown.end()) shown.push_back(ds);
+    }
+    searched.clear();
+    for (const std::string& s : shown) searched += (searched.empty() ? "" : ", ") + s;
+    return {};
+  }
+
+  std::shared_ptr<const TriMesh> loadMesh(Plugin& p) {
+    Prop* fileProp = p.take("filename");
+    if (!fileProp) throw SceneError(p.loc(), p.what() + " needs parameter 'filename'");
+    if (fileProp->kind != PropKind::String) {
+      throw SceneError(fileProp->loc, "parameter 'filename' of " + p.what() + " must be a string",
+                       "filename");
+    }
+    std::string searched;
+    const fs::path path = resolveFile(fileProp->s, p.elem().dir, searched);
+    if (path.empty()) {
+      throw SceneError(fileProp->loc,
+                       "mesh file " + inQuotes(fileProp->s) + " not found" +
+                           (searched.empty() ? std::string() : " (looked in " + searched + ")"),
+                       fileProp->s);
+    }
+    const std::vector<ShapeDesc> parts = loadMeshFile(path.string(), fileProp->loc, mDesc, false);
+    // One Mitsuba shape is one mesh: join the file's meshes, placing each by its node transform.
+    auto mesh = std::make_shared<TriMesh>();
+    bool normals = true, uvs = true;
+    for (const ShapeDesc& s : parts) {
+      normals = normals && s.mesh->hasNormals();
+      uvs = uvs && s.mesh->hasUvs();
+    }
+    for (const ShapeDesc& s : parts) {
+      const TriMesh& src = *s.mesh;
+      const auto base = static_cast<uint32_t>(mesh->positions.size());
+      const bool identity = s.toWorld == DMat4(1.0);
+      for (size_t i = 0; i < src.positions.size(); ++i) {
+        mesh->positions.push_back(identity ? src.positions[i]
+                                           : Vec3(transformPoint(s.toWorld, DVec3(src.positions[i]))));
+        if (normals) {
+          mesh->normals.push_back(
+              identity ? src.normals[i]
+                       : Vec3(glm::normalize(transformNormal(s.toWorld, DVec3(src.normals[i])))));
+        }
+        if (uvs) mesh->uvs.push_back(src.uvs[i]);
+      }
+      for (const UVec3& t : src.indices) mesh->indices.push_back(t + UVec3(base));
+    }
+    if (p.getBool("face_normals", false)) {
+      mesh->normals.clear();  // faceted: the renderer uses geometric normals
+    } else if (!mesh->hasNormals()) {
+      computeVertexNormals(*mesh);
+    }
+    // Mitsuba flips OBJ texture coordinates by default (v = 1 - v); PLY's it keeps.
+    if (p.getBool("flip_tex_coords", p.type() == "obj")) {
+      for (Vec2& uv : mesh->uvs) uv.y = 1.0f - uv.y;
+    }
+    return mesh;
+  }
+
+  void readShape(const XmlElem& e) {
+    requireType(e, {"cube", "disk", "obj", "ply", "rectangle", "sphere"});
+    Plugin p(e, {"bsdf", "emitter", "ref"});
+    ShapeDesc s;
+    s.id = p.id().empty() ? "<anonymous>@" + std::to_string(e.loc.line) : p.id();
+    s.loc = e.loc;
+    s.toWorld = p.getTransform("to_world");
+    s.flipNormals = p.getBool("flip_normals", false);
+    const std::string& type = p.type();
+    if (type == "rectangle") {
+      s.type = ShapeType::Rectangle;
+      s.mesh = std::make_shared<TriMesh>(makeRectangle());
+    } else if (type == "cube") {
+      s.type = ShapeType::Box;
+      s.mesh = std::make_shared<TriMesh>(makeBox());
+    } else if (type == "disk") {
+      s.type = ShapeType::Disk;
+      s.mesh = std::make_shared<TriMesh>(makeDisk());
+    } else if (type == "sphere") {
+      s.type = ShapeType::Sphere;
+      const DVec3 center = p.getVector("center", DVec3(0.0));
+      const double radius = p.getFloat("radius", 1.0);
+      if (!(radius > 0.0))
+        p.fail("radius",
+               "parameter 'radius' of shape 'sphere' must be positive, got " + formatNumber(radius));
+      // Mitsuba: to_world * translate(center) * scale(radius).
+      s.toWorld = s.toWorld * translateMatrix(center) * scaleMatrix(DVec3(radius));
+      s.mesh = std::make_shared<TriMesh>(makeSphere());
+    } else {  // obj, ply
+      s.type = ShapeType::Mesh;
+      s.mesh = loadMesh(p);
+    }
+
+    const XmlElem* bsdf = nullptr;
+    const XmlElem* emitter = nullptr;
+    for (const XmlElem* c : p.children()) {
+      if (c->tag == "emitter") {
+        if (emitter) throw SceneError(c->loc, p.what() + " has more than one emitter");
+        emitter = c;
+      } else {
+        if (bsdf) throw SceneError(c->loc, p.what() + " has more than one bsdf");
+        bsdf = c;
+      }
+    }
+    if (bsdf) {
+      s.material = bsdf->tag == "ref" ? materialFor(resolveRef(*bsdf)) : materialFor(*bsdf);
+    } else {
+      s.material = defaultMaterial(e.loc);
+    }
+    if (emitter) {
+      const std::string type = pluginType(*emitter);
+      if (type != "area") {
+        throw SceneError(emitter->attr("type")->valueLoc,
+                         "emitter " + inQuotes(type) + " cannot be nested in a shape; only 'area' can", type);
+      }
+      Plugin ep(*emitter, {});
+      // Radiance W/(m^2 sr) leaving the front side (the side the normal points to).
+      s.emission = toRgb(ep.getColor("radiance", DVec3(1.0)));
+      s.emitTwoSided = false;
+      ep.warnUnused(mDesc);
+    }
+    p.warnUnused(mDesc);
+    mDesc.shapes.push_back(std::move(s));
+  }
+
+  // --- emitters
+
+  void readEmitter(const XmlElem& e) {
+    const std::string type = pluginType(e);
+    if (type == "area") {
+      throw SceneError(e.attr("type")->valueLoc, "an 'area' emitter must be nested in a <shape>", type);
+    }
+    requireType(e, {"directional", "point", "spot"}, " (and 'area' inside a <shape>)");
+    Plugin p(e, {});
+    LightDesc l;
+    l.loc = e.loc;
+    if (type == "point") {
+      l.type = LightType::Point;
+      l.intensity = toRgb(p.getColor("intensity", DVec3(1.0)));  // W/sr
+      if (p.has("position") && p.has("to_world")) {
+        p.fail("position", "emitter 'point': give either 'position' or 'to_world', not both");
+      }
+      l.position = p.has("position") ? p.getVector("position", DVec3(0.0))
+                                     : transformPoint(p.getTransform("to_world"), DVec3(0.0));
+    } else if (type == "directional") {
+      l.type = LightType::Directional;
+      l.irradiance = toRgb(p.getColor("irradiance", DVec3(1.0)));  // W/m^2
+      if (p.has("direction") && p.has("to_world")) {
+        p.fail("direction", "emitter 'directional': give either 'direction' or 'to_world', not both");
+      }
+      const DVec3 d = p.has("direction") ? p.getVector("direction", DVec3(0.0, 0.0, 1.0))
+                                         : transformDir(p.getTransform("to_world"), DVec3(0.0, 0.0, 1.0));
+      if (!(glm::length(d) > 0.0)) p.fail("direction", "the direction of emitter 'directional' is zero");
+      l.direction = glm::normalize(d);
+    } else {  // spot
+      l.type = LightType::Spot;
+      l.intensity = toRgb(p.getColor("intensity", DVec3(1.0)));  // W/sr at the centre
+      const DMat4 m = p.getTransform("to_world");
+      l.position = transformPoint(m, DVec3(0.0));
+      const DVec3 d = transformDir(m, DVec3(0.0, 0.0, 1.0));
+      if (!(glm::length(d) > 0.0)) p.fail("to_world", "the to_world of emitter 'spot' maps its axis to zero");
+      l.direction = glm::normalize(d);
+      l.cutoffDeg = p.getFloat("cutoff_angle", 20.0);
+      l.falloffDeg = p.getFloat("beam_width", l.cutoffDeg * 3.0 / 4.0);
+      if (!(l.cutoffDeg > 0.0 && l.cutoffDeg <= 180.0)) {
+        p.fail("cutoff_angle",
+               "parameter 'cutoff_angle' of emitter 'spot' must be in (0, 180] degrees, got " +
+                   formatNumber(l.cutoffDeg));
+      }
+      if (!(l.falloffDeg >= 0.0 && l.falloffDeg <= l.cutoffDeg)) {
+        p.fail("beam_width", "parameter 'beam_width' of emitter 'spot' must be in [0, cutoff_angle = " +
+                                 formatNumber(l.cutoffDeg) + "] degrees, got " + formatNumber(l.falloffDeg));
+      }
+    }
+    p.warnUnused(mDesc);
+    mDesc.lights.push_back(l);
+  }
+
+  // --- sensor, film, sampler
+
+  void setFocalLength(double mm) {
+    // Mitsuba's parse_fov: a 35 mm film frame (36 x 24 mm), the fov along its diagonal.
+    mDesc.camera.fovDeg = 2.0 * std::atan(std::sqrt(36.0 * 36.0 + 24.0 * 24.0) / (2.0 * mm)) * 180.0 / kPiD;
+    mDesc.camera.fovAxis = FovAxis::Diagonal;
+  }
+
+  void readSensor(const XmlElem& e) {
+    if (mHaveSensor) {
+      mDesc.warnings.push_back({e.loc, "only the first <sensor> is used; this one is ignored"});
+      return;
+    }
+    mHaveSensor = true;
+    requireType(e, {"perspective"});
+    Plugin p(e, {"film", "sampler"});
+    CameraDesc& cam = mDesc.camera;
+    cam.loc = e.loc;
+    cam.type = CameraType::Perspective;
+    cam.toWorld = p.getTransform("to_world");
+    for (int c = 0; c < 3; ++c) {
+      // Mitsuba's perspective camera refuses scale in to_world.
+      if (std::abs(glm::length(DVec3(cam.toWorld[c])) - 1.0) > 1e-3) {
+        p.fail("to_world",
+               "the to_world of sensor 'perspective' must not scale (its first three columns must be "
+               "unit vectors)");
+      }
+    }
+    if (p.has("fov") && p.has("focal_length")) {
+      p.fail("focal_length", "sensor 'perspective': give either 'fov' or 'focal_length', not both");
+    }
+    if (p.has("fov")) {
+      cam.fovDeg = p.getFloat("fov", 0.0);
+      if (!(cam.fovDeg > 0.0 && cam.fovDeg < 180.0)) {
+        p.fail("fov", "parameter 'fov' of sensor 'perspective' must be in (0, 180) degrees, got " +
+                          formatNumber(cam.fovDeg));
+      }
+      const std::string axis = toLower(trimmed(p.getString("fov_axis", "x")));
+      static const std::map<std::string, FovAxis> axes = {{"x", FovAxis::X},
+                                                          {"y", FovAxis::Y},
+                                                          {"diagonal", FovAxis::Diagonal},
+                                                          {"smaller", FovAxis::Smaller},
+                                                          {"larger", FovAxis::Larger}};
+      const auto it = axes.find(axis);
+      if (it == axes.end()) {
+        p.fail("fov_axis",
+               "parameter 'fov_axis' of sensor 'perspective' must be one of diagonal, larger, smaller, "
+               "x, y; got " +
+                   inQuotes(axis));
+      }
+      cam.fovAxis = it->second;
+    } else if (p.has("focal_length")) {
+      Prop* f = p.take("focal_length");
+      std::string text = f->kind == PropKind::String ? trimmed(f->s) : formatNumber(f->f);
+      if (f->kind != PropKind::String && f->kind != PropKind::Float && f->kind != PropKind::Integer) {
+        p.fail("focal_length",
+               "parameter 'focal_length' of sensor 'perspective' must be a string such as '50mm'");
+      }
+      if (text.size() > 2 && text.compare(text.size() - 2, 2, "mm") == 0) text.resize(text.size() - 2);
+      const double mm = parseNumber(text, "parameter 'focal_length'", f->valueLoc);
+      if (!(mm > 0.0))
+        p.fail("focal_length", "parameter 'focal_length' of sensor 'perspective' must be positive");
+      setFocalLength(mm);
+    }
+    cam.nearClip = p.getFloat("near_clip", 0.01);
+    if (!(cam.nearClip >= 0.0)) {
+      p.fail("near_clip", "parameter 'near_clip' of sensor 'perspective' must not be negative, got " +
+                              formatNumber(cam.nearClip));
+    }
+
+    const XmlElem* film = nullptr;
+    const XmlElem* sampler = nullptr;
+    for (const XmlElem* c : p.children()) {
+      const XmlElem*& slot = c->tag == "film" ? film : sampler;
+      if (slot) throw SceneError(c->loc, p.what() + " has more than one " + c->tag);
+      slot = c;
+    }
+    if (film) readFilm(*film);
+    if (sampler) readSampler(*sampler);
+    p.warnUnused(mDesc);
+  }
+
+  void readFilm(const XmlElem& e) {
+    requireType(e, {"hdrfilm"});
+    Plugin p(e, {"rfilter"});
+    FilmDesc& film = mDesc.film;
+    film.loc = e.loc;
+    const int64_t w = p.getInteger("width", 768), h = p.getInteger("height", 576);
+    if (w <= 0 || w > 1 << 20)
+      p.fail("width", "parameter 'width' of film 'hdrfilm' must be positive, got " + std::to_string(w));
+    if (h <= 0 || h > 1 << 20)
+      p.fail("height", "parameter 'height' of film 'hdrfilm' must be positive, got " + std::to_string(h));
+    film.width = static_cast<int>(w);
+    film.height = static_cast<int>(h);
+    if (p.children().size() > 1)
+      throw SceneError(p.children()[1]->loc, "film 'hdrfilm' has more than one rfilter");
+    if (!p.children().empty()) {
+      requireType(*p.children()[0], {"box", "gaussian", "tent"});
+      Plugin f(*p.children()[0], {});
+      if (f.type() == "box") {
+        film.filter = FilterType::Box;
+        film.filterRadius = 0.5;
+      } else if (f.type() == "tent") {
+        film.filter = FilterType::Tent;
+        film.filterRadius = f.getFloat("radius", 1.0);
+        if (!(film.filterRadius > 0.0))
+          f.fail("radius", "parameter 'radius' of rfilter 'tent' must be positive");
+      } else {  // gaussian
+        film.filter = FilterType::Gaussian;
+        const double stddev = f.getFloat("stddev", 0.5);
+        if (!(stddev > 0.0)) f.fail("stddev", "parameter 'stddev' of rfilter 'gaussian' must be positive");
+        film.filterRadius = 4.0 * stddev;  // Mitsuba's gaussian support
+      }
+      f.warnUnused(mDesc);
+    }
+    p.warnUnused(mDesc, {"file_format", "pixel_format", "component_format"});
+  }
+
+  void readSampler(const XmlElem& e) {
+    requireType(e, {"independent", "ldsampler", "multijitter", "orthogonal", "stratified"});
+    Plugin p(e, {});
+    const int64_t spp = p.getInteger("sample_count", 4);
+    if (spp <= 0 || spp > (1 << 24)) {
+      p.fail("sample_count",
+             "parameter 'sample_count' of " + p.what() + " must be positive, got " + std::to_string(spp));
+    }
+    const int64_t seed = p.getInteger("seed", 0);
+    if (seed < 0) p.fail("seed", "parameter 'seed' of " + p.what() + " must not be negative");
+    mDesc.render.spp = static_cast<int>(spp);
+    mDesc.render.seed = static_cast<uint64_t>(seed);
+    if (!mHaveIntegrator) mDesc.render.loc = e.loc;
+    p.warnUnused(mDesc, {"jitter", "strength"});
+  }
+
+  void readIntegrator(const XmlElem& e) {
+    if (mHaveIntegrator) {
+      mDesc.warnings.push_back({e.loc, "only the first <integrator> is used; this one is ignored"});
+      return;
+    }
+    mHaveIntegrator = true;
+    requireType(e, {"aov", "depth", "direct", "moment", "path", "prb", "prb_basic", "prbvolpath", "ptracer",
+                    "stokes", "volpath", "volpathmis"});
+    Plugin p(e, {});
+    mDesc.render.loc = e.loc;
+    const int64_t depth = p.getInteger("max_depth", -1);
+    if (depth < -1)
+      p.fail("max_depth", "parameter 'max_depth' of " + p.what() + " must be -1 (unlimited) or >= 0");
+    // Mitsuba's -1 (unlimited) becomes a finite limit.
+    mDesc.render.maxDepth =
+        depth == -1 ? kUnlimitedDepth : static_cast<int>(std::min<int64_t>(depth, 1 << 20));
+    mDesc.warnings.push_back({e.loc, "integrator " + inQuotes(p.type()) +
+                                         " is not modelled; radray renders with its own method (ignored)"});
+    p.warnUnused(mDesc, {"rr_depth"});
+  }
+
+  SceneDesc& mDesc;
+  const TreeReader& mReader;
+  std::map<std::string, const XmlElem*> mIds;
+  std::map<const XmlElem*, int> mMaterialOf;
+  std::set<const XmlElem*> mBuilding;
+  int mDefaultMaterial = -1;
+  bool mHaveSensor = false;
+  bool mHaveIntegrator = false;
+};
+
+}  // namespace
+
+SceneDesc loadMitsubaScene(const std::string& path) {
+  SceneDesc desc;
+  desc.path = path;
+  desc.camera.loc = desc.film.loc = desc.render.loc = SourceLoc{path, 0, 0};
+  TreeReader reader;
+  const XmlElem scene = reader.readScene(path);
+  SceneBuilder(desc, reader).build(scene);
+  validateScene(desc, desc.warnings);
+  return desc;
+}
+
+}  // namespace radray

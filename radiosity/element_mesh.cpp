@@ -1,0 +1,249 @@
+#include "radiosity/element_mesh.h"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <string>
+
+namespace radray {
+
+namespace {
+
+/// Barycentric coordinates (l0, l1, l2) of q in the 2D triangle t (double, so thin
+/// triangles deep in the hierarchy stay exact enough).
+glm::dvec3 bary2(const Vec2 t[3], Vec2 q) {
+  const glm::dvec2 a(t[0]), b(t[1]), c(t[2]), p(q);
+  const double det = (b.x - a.x) * (c.y - a.y) - (c.x - a.x) * (b.y - a.y);
+  if (det == 0.0) return glm::dvec3(-1.0);
+  const double l1 = ((p.x - a.x) * (c.y - a.y) - (c.x - a.x) * (p.y - a.y)) / det;
+  const double l2 = ((b.x - a.x) * (p.y - a.y) - (p.x - a.x) * (b.y - a.y)) / det;
+  return glm::dvec3(1.0 - l1 - l2, l1, l2);
+}
+
+float triArea(const Vec3& a, const Vec3& b, const Vec3& c) {
+  return static_cast<float>(0.5 * glm::length(glm::cross(DVec3(b) - DVec3(a), DVec3(c) - DVec3(a))));
+}
+
+/// longest edge^2 / (2 area): 1.15 for an equilateral triangle, grows as it thins.
+float aspectOf(const ElementNode& n) {
+  float l2 = 0.0f;
+  for (int k = 0; k < 3; ++k) {
+    const Vec3 e = n.p[(k + 1) % 3] - n.p[k];
+    l2 = std::max(l2, glm::dot(e, e));
+  }
+  return n.area > 0.0f ? l2 / (2.0f * n.area) : std::numeric_limits<float>::infinity();
+}
+
+}  // namespace
+
+ElementMesh::ElementMesh(const PreparedScene& scene, const ElementMeshOptions& options) {
+  const size_t ns = scene.shapes.size();
+  mRaw.top.resize(ns);
+  mRaw.neighbours.resize(ns);
+  mRaw.polyEdges.resize(ns);
+  for (uint32_t s = 0; s < ns; ++s) {
+    const PreparedShape& shape = scene.shapes[s];
+    const Material& mat = scene.materials[static_cast<size_t>(shape.material)];
+    if (!mat.hasDiffuse() && !shape.emissive()) continue;  // not part of the radiosity solve
+    const size_t nt = shape.indices.size();
+    mRaw.top[s].assign(nt, kNoNode);
+    // Edge adjacency by vertex index, for input-polygon edges (a quad's diagonal is not one).
+    std::map<std::pair<uint32_t, uint32_t>, std::pair<uint32_t, int>> edges;
+    mRaw.neighbours[s].assign(nt * 3, -1);
+    mRaw.polyEdges[s].assign(nt * 3, 1);
+    std::vector<Vec3> normals(nt, Vec3(0.0f));
+    for (uint32_t t = 0; t < nt; ++t) {
+      const UVec3 tri = shape.indices[t];
+      const Vec3 c = glm::cross(shape.positions[tri.y] - shape.positions[tri.x],
+                                shape.positions[tri.z] - shape.positions[tri.x]);
+      const float cl = glm::length(c);
+      if (cl > 0.0f && std::isfinite(cl)) normals[t] = c / cl;
+      for (int k = 0; k < 3; ++k) {
+        const uint32_t a = tri[k], b = tri[(k + 1) % 3];
+        const auto key = std::make_pair(std::min(a, b), std::max(a, b));
+        auto it = edges.find(key);
+        if (it == edges.end()) {
+          edges.emplace(key, std::make_pair(t, k));
+        } else {
+          const auto [u, ku] = it->second;
+          mRaw.neighbours[s][t * 3 + k] = static_cast<int32_t>(u);
+          mRaw.neighbours[s][u * 3 + ku] = static_cast<int32_t>(t);
+          if (glm::dot(normals[t], normals[u]) > 1.0f - 1e-5f) {
+            mRaw.polyEdges[s][t * 3 + k] = 0;
+            mRaw.polyEdges[s][u * 3 + ku] = 0;
+          }
+        }
+      }
+    }
+    for (uint32_t t = 0; t < nt; ++t) {
+      const UVec3 tri = shape.indices[t];
+      ElementNode n;
+      n.shape = s;
+      n.prim = t;
+      n.bary[0] = Vec2(0.0f, 0.0f);
+      n.bary[1] = Vec2(1.0f, 0.0f);
+      n.bary[2] = Vec2(0.0f, 1.0f);
+      for (int k = 0; k < 3; ++k) n.p[k] = shape.positions[tri[k]];
+      n.area = triArea(n.p[0], n.p[1], n.p[2]);
+      const float longest2 = std::max({glm::dot(n.p[1] - n.p[0], n.p[1] - n.p[0]),
+                                       glm::dot(n.p[2] - n.p[1], n.p[2] - n.p[1]),
+                                       glm::dot(n.p[0] - n.p[2], n.p[0] - n.p[2])});
+      // Zero area in float, or below what float can resolve at this size: no usable normal.
+      if (!(n.area > 1e-10f * longest2) || !std::isfinite(n.area) || glm::dot(normals[t], normals[t]) == 0.0f) {
+        mDiagnostics.push_back({shape.loc, "shape '" + shape.id + "' triangle " + std::to_string(t) +
+                                               ": degenerate (zero-area) face skipped by radiosity"});
+        continue;
+      }
+      n.n = normals[t];
+      const int32_t id = addNode(n);
+      mRaw.top[s][t] = id;
+      splitAspect(id, options.maxAspect, 0);
+    }
+  }
+  // Uniform subdivision of the patches down to maxElementArea.
+  if (options.maxElementArea > 0.0) {
+    std::vector<int32_t> stack(mRaw.patches.rbegin(), mRaw.patches.rend());
+    while (!stack.empty()) {
+      const int32_t i = stack.back();
+      stack.pop_back();
+      if (mRaw.nodes[i].area <= options.maxElementArea || mRaw.nodes[i].level >= options.maxLevel) continue;
+      const int32_t c = subdivide(i);
+      for (int k = 3; k >= 0; --k) stack.push_back(c + k);
+    }
+  }
+}
+
+int32_t ElementMesh::addNode(const ElementNode& n) {
+  mRaw.nodes.push_back(n);
+  return static_cast<int32_t>(mRaw.nodes.size()) - 1;
+}
+
+void ElementMesh::splitAspect(int32_t i, float maxAspect, int depth) {
+  const ElementNode n = mRaw.nodes[i];
+  if (aspectOf(n) <= maxAspect || depth >= 24) {
+    mRaw.nodes[i].isPatch = true;
+    mRaw.patches.push_back(i);
+    return;
+  }
+  // Split the longest edge (k, k+1) at its midpoint: children (k, m, k+2) and (m, k+1, k+2).
+  int k = 0;
+  float best = -1.0f;
+  for (int e = 0; e < 3; ++e) {
+    const Vec3 d = n.p[(e + 1) % 3] - n.p[e];
+    if (glm::dot(d, d) > best) best = glm::dot(d, d), k = e;
+  }
+  const int k1 = (k + 1) % 3, k2 = (k + 2) % 3;
+  const Vec3 pm = 0.5f * (n.p[k] + n.p[k1]);
+  const Vec2 bm = 0.5f * (n.bary[k] + n.bary[k1]);
+  ElementNode a = n, b = n;
+  a.parent = b.parent = i;
+  a.firstChild = b.firstChild = kNoNode;
+  a.childCount = b.childCount = 0;
+  a.p[0] = n.p[k], a.p[1] = pm, a.p[2] = n.p[k2];
+  a.bary[0] = n.bary[k], a.bary[1] = bm, a.bary[2] = n.bary[k2];
+  b.p[0] = pm, b.p[1] = n.p[k1], b.p[2] = n.p[k2];
+  b.bary[0] = bm, b.bary[1] = n.bary[k1], b.bary[2] = n.bary[k2];
+  a.area = b.area = 0.5f * n.area;
+  const int32_t ia = addNode(a);
+  addNode(b);
+  mRaw.nodes[i].firstChild = ia;
+  mRaw.nodes[i].childCount = 2;
+  splitAspect(ia, maxAspect, depth + 1);
+  splitAspect(ia + 1, maxAspect, depth + 1);
+}
+
+int32_t ElementMesh::subdivide(int32_t i) {
+  const ElementNode n = mRaw.nodes[i];
+  const Vec3 m01 = 0.5f * (n.p[0] + n.p[1]), m12 = 0.5f * (n.p[1] + n.p[2]), m20 = 0.5f * (n.p[2] + n.p[0]);
+  const Vec2 b01 = 0.5f * (n.bary[0] + n.bary[1]), b12 = 0.5f * (n.bary[1] + n.bary[2]),
+             b20 = 0.5f * (n.bary[2] + n.bary[0]);
+  const Vec3 cp[4][3] = {{n.p[0], m01, m20}, {m01, n.p[1], m12}, {m20, m12, n.p[2]}, {m01, m12, m20}};
+  const Vec2 cb[4][3] = {{n.bary[0], b01, b20}, {b01, n.bary[1], b12}, {b20, b12, n.bary[2]}, {b01, b12, b20}};
+  const int32_t first = static_cast<int32_t>(mRaw.nodes.size());
+  for (int c = 0; c < 4; ++c) {
+    ElementNode ch = n;
+    ch.parent = i;
+    ch.firstChild = kNoNode;
+    ch.childCount = 0;
+    ch.isPatch = false;
+    ch.level = static_cast<uint8_t>(n.level + 1);
+    for (int k = 0; k < 3; ++k) ch.p[k] = cp[c][k], ch.bary[k] = cb[c][k];
+    ch.area = 0.25f * n.area;  // exact for midpoint subdivision
+    mRaw.nodes.push_back(ch);
+  }
+  mRaw.nodes[i].firstChild = first;
+  mRaw.nodes[i].childCount = 4;
+  return first;
+}
+
+std::vector<int32_t> ElementMesh::collectLeaves() const {
+  std::vector<int32_t> out;
+  std::vector<int32_t> stack;
+  for (auto it = mRaw.patches.rbegin(); it != mRaw.patches.rend(); ++it) {
+    stack.push_back(*it);
+    while (!stack.empty()) {
+      const int32_t i = stack.back();
+      stack.pop_back();
+      const ElementNode& n = mRaw.nodes[i];
+      if (n.leaf()) {
+        out.push_back(i);
+        continue;
+      }
+      for (int c = n.childCount - 1; c >= 0; --c) stack.push_back(n.firstChild + c);
+    }
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+int32_t ElementMesh::topNode(uint32_t shape, uint32_t prim) const {
+  if (shape >= mRaw.top.size() || prim >= mRaw.top[shape].size()) return kNoNode;
+  return mRaw.top[shape][prim];
+}
+
+int32_t ElementMesh::locate(uint32_t shape, uint32_t prim, Vec2 b) const {
+  int32_t i = topNode(shape, prim);
+  if (i == kNoNode) return kNoNode;
+  while (!mRaw.nodes[i].leaf()) {
+    const ElementNode& n = mRaw.nodes[i];
+    int32_t best = n.firstChild;
+    double bestMin = -std::numeric_limits<double>::infinity();
+    for (int c = 0; c < n.childCount; ++c) {
+      const glm::dvec3 l = bary2(mRaw.nodes[n.firstChild + c].bary, b);
+      const double m = std::min({l.x, l.y, l.z});
+      if (m > bestMin) bestMin = m, best = n.firstChild + c;
+    }
+    i = best;
+  }
+  return i;
+}
+
+glm::dvec3 ElementMesh::barycentricIn(const Vec2 t[3], Vec2 q) { return bary2(t, q); }
+
+Vec2 ElementMesh::baryOf(uint32_t shape, uint32_t prim, const Vec3& p) const {
+  const int32_t top = topNode(shape, prim);
+  if (top == kNoNode) return Vec2(1.0f / 3.0f);
+  const ElementNode& n = mRaw.nodes[top];  // an input triangle: its corners are the vertices
+  const DVec3 a(n.p[0]), e1 = DVec3(n.p[1]) - a, e2 = DVec3(n.p[2]) - a;
+  const DVec3 d = DVec3(p) - a;
+  // Least squares in the triangle's plane: [e1 e2] (b1 b2)^T = d.
+  const double a11 = glm::dot(e1, e1), a12 = glm::dot(e1, e2), a22 = glm::dot(e2, e2);
+  const double r1 = glm::dot(e1, d), r2 = glm::dot(e2, d);
+  const double det = a11 * a22 - a12 * a12;
+  if (!(det > 0.0)) return Vec2(1.0f / 3.0f);
+  return Vec2(static_cast<float>((a22 * r1 - a12 * r2) / det), static_cast<float>((a11 * r2 - a12 * r1) / det));
+}
+
+bool ElementMesh::polygonEdge(uint32_t shape, uint32_t prim, int k) const {
+  if (shape >= mRaw.polyEdges.size() || prim * 3 + k >= mRaw.polyEdges[shape].size()) return true;
+  return mRaw.polyEdges[shape][prim * 3 + k] != 0;
+}
+
+int32_t ElementMesh::neighbourPrim(uint32_t shape, uint32_t prim, int k) const {
+  if (shape >= mRaw.neighbours.size() || prim * 3 + k >= mRaw.neighbours[shape].size()) return -1;
+  return mRaw.neighbours[shape][prim * 3 + k];
+}
+
+void ElementMesh::setRaw(Raw raw) { mRaw = std::move(raw); }
+
+}  // namespace radray

@@ -1,0 +1,100 @@
+// The radiosity element hierarchy: the input triangles of a scene's diffuse and
+// emissive shapes, split to a bounded aspect ratio (root patches) and subdivided
+// 4-way (barycentric midpoints) into elements. Each node keeps its corners both in
+// world space and in the barycentric (b1, b2) space of its input triangle, so a hit
+// maps to its leaf in O(depth).
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "core/scene_desc.h"
+#include "raytrace/prepared_scene.h"
+
+namespace radray {
+
+inline constexpr int32_t kNoNode = -1;
+
+/// One node of the element hierarchy: an input triangle, a root patch or an element.
+struct ElementNode {
+  uint32_t shape = 0;        ///< index into PreparedScene::shapes
+  uint32_t prim = 0;         ///< input triangle within the shape
+  Vec2 bary[3];              ///< corners as (b1, b2) of the input triangle
+  Vec3 p[3];                 ///< corners in world space (midpoints of the parent's, exactly)
+  Vec3 n{0.0f, 0.0f, 1.0f};  ///< unit geometric normal of the front (CCW) side
+  float area = 0.0f;         ///< m^2
+  int32_t parent = kNoNode;
+  int32_t firstChild = kNoNode;  ///< children are stored contiguously
+  uint8_t childCount = 0;        ///< 0 (leaf), 2 (aspect split) or 4 (subdivision)
+  uint8_t level = 0;             ///< 4-way subdivisions below the root patch
+  bool isPatch = false;          ///< a root patch: aspect ratio bounded, level 0
+
+  bool leaf() const { return childCount == 0; }
+  Vec3 centroid() const { return (p[0] + p[1] + p[2]) * (1.0f / 3.0f); }
+};
+
+struct ElementMeshOptions {
+  float maxAspect = 4.0f;      ///< longest edge^2 / (2 area) of a root patch (equilateral: 1.15)
+  double maxElementArea = 0.0; ///< m^2: subdivide patches uniformly down to this; 0: no uniform subdivision
+  int maxLevel = 12;           ///< deepest 4-way subdivision below a patch
+};
+
+/// The element hierarchy of one scene. Nodes are only ever appended (subdivide()),
+/// so indices stay valid while a solver refines.
+class ElementMesh {
+ public:
+  ElementMesh() = default;
+  /// Builds input-triangle nodes for every shape whose material has kd > 0 or that
+  /// emits, splits thin ones to `maxAspect` and subdivides to `maxElementArea`.
+  /// Degenerate (zero-area, non-finite) triangles are skipped and listed in diagnostics().
+  ElementMesh(const PreparedScene& scene, const ElementMeshOptions& options);
+
+  const std::vector<ElementNode>& nodes() const { return mRaw.nodes; }
+  const ElementNode& node(int32_t i) const { return mRaw.nodes[static_cast<size_t>(i)]; }
+  size_t nodeCount() const { return mRaw.nodes.size(); }
+  /// The root patches (aspect-bounded, level 0), in a deterministic order.
+  const std::vector<int32_t>& patches() const { return mRaw.patches; }
+  /// Leaves, in node order (recomputed by collectLeaves()).
+  std::vector<int32_t> collectLeaves() const;
+  /// The top node of input triangle (shape, prim), or kNoNode when it has none.
+  int32_t topNode(uint32_t shape, uint32_t prim) const;
+  /// Degenerate input faces that were skipped, with the shape's location.
+  const std::vector<Diagnostic>& diagnostics() const { return mDiagnostics; }
+
+  /// Splits node i 4-way (midpoints); returns the first child's index. i must be a leaf.
+  int32_t subdivide(int32_t i);
+  /// The leaf under input triangle (shape, prim) that contains barycentrics (b1, b2);
+  /// kNoNode when the triangle has no node. O(depth).
+  int32_t locate(uint32_t shape, uint32_t prim, Vec2 b) const;
+  /// Barycentrics (b1, b2) of world point p (projected to the plane) in input
+  /// triangle (shape, prim); (1/3, 1/3) when the triangle has no node.
+  Vec2 baryOf(uint32_t shape, uint32_t prim, const Vec3& p) const;
+  /// Barycentrics (l0, l1, l2) of q in the 2D triangle t (double precision).
+  static glm::dvec3 barycentricIn(const Vec2 t[3], Vec2 q);
+  /// True when edge k (corner k to corner k+1) of input triangle (shape, prim) is an
+  /// edge of the input polygon: false for the diagonal shared with a coplanar neighbour
+  /// of the same shape (the two triangles of a quad).
+  bool polygonEdge(uint32_t shape, uint32_t prim, int k) const;
+  /// The neighbour across edge k (same shape), or kNoNode / -1 when none.
+  int32_t neighbourPrim(uint32_t shape, uint32_t prim, int k) const;
+
+  /// For serialisation.
+  struct Raw {
+    std::vector<ElementNode> nodes;
+    std::vector<int32_t> patches;
+    std::vector<std::vector<int32_t>> top;
+    std::vector<std::vector<int32_t>> neighbours;  ///< per shape, 3 per triangle
+    std::vector<std::vector<uint8_t>> polyEdges;   ///< per shape, 3 per triangle
+  };
+  const Raw& raw() const { return mRaw; }
+  void setRaw(Raw raw);
+
+ private:
+  int32_t addNode(const ElementNode& n);
+  void splitAspect(int32_t i, float maxAspect, int depth);
+
+  Raw mRaw;
+  std::vector<Diagnostic> mDiagnostics;
+};
+
+}  // namespace radray

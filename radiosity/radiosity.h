@@ -1,0 +1,58 @@
+// solveRadiosity: the radiosity pass behind one interface. Three solvers share the
+// element model (element_mesh.h), the form factors (form_factor.h) and the light
+// sources: area emitters, point / spot / directional lamps and the ambient light.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+
+#include "radiosity/solution.h"
+#include "radray/observer.h"
+#include "radray/stats.h"
+#include "raytrace/prepared_scene.h"
+
+namespace radray {
+
+enum class RadiosityMethod {
+  Dense,         ///< full form-factor matrix, GMRES (or Gauss-Seidel / SOR); small scenes, the reference
+  Progressive,   ///< progressive refinement: shoot the largest unshot power
+  Hierarchical,  ///< hierarchical radiosity: BF-refined links, gathering with push-pull
+};
+
+enum class DenseMethod {
+  Gmres,        ///< restarted GMRES(30) on (I - rho F) B = B0: fast at albedo 0.99
+  GaussSeidel,  ///< Gauss-Seidel with over-relaxation `sorOmega` (1: plain Gauss-Seidel)
+};
+
+struct RadiosityOptions {
+  RadiosityMethod method = RadiosityMethod::Hierarchical;
+  // Elements.
+  int elementBudget = 1024;      ///< target element count for the automatic sizes below
+  double maxElementArea = 0.0;   ///< m^2, dense / progressive uniform mesh; 0: diffuse area / elementBudget
+  double minElementArea = 0.0;   ///< m^2, hierarchical finest element; 0: diffuse area / (4 elementBudget)
+  float maxAspect = 4.0f;        ///< longest edge^2 / (2 area) of a root patch
+  // Form factors and sources.
+  int rulePoints = 3;            ///< receiver quadrature points (1, 3, 6, 7)
+  int raysPerPoint = 4;          ///< shadow rays per receiver point per link (0: no visibility)
+  int lampSamples = 16;          ///< sample points per element for point / spot / directional lamps
+  int ambientRays = 64;          ///< cosine-weighted rays per element to see how much sky (ambient) it sees
+  // Convergence.
+  double tolerance = 1e-4;       ///< relative; see each solver in docs/radiosity.md
+  int maxIterations = 5000;      ///< per solve (dense: iterations; progressive: shots / elements; hierarchical: gathers)
+  float sorOmega = 1.0f;         ///< DenseMethod::GaussSeidel over-relaxation
+  DenseMethod dense = DenseMethod::Gmres;
+  bool ambientCorrection = false;///< progressive: add the ambient estimate of the unshot power to the result
+  double bfEpsilon = 2e-3;       ///< hierarchical: link error bound, relative to the largest source radiosity
+  int refineRounds = 2;          ///< hierarchical: refine-solve rounds (the later ones use the solved B)
+  uint64_t seed = 0;
+  int threads = 0;               ///< 0: all cores
+};
+
+/// Solves the diffuse interreflection of `scene`. Counts elements, links, rays and
+/// iterations into `stats` ("radiosity.*" counters, stage "radiosity"); reports budget
+/// overruns and skipped faces to `observer` as warnings. Throws Cancelled when the
+/// observer's progress() returns false.
+std::unique_ptr<RadiositySolution> solveRadiosity(const PreparedScene& scene, const RadiosityOptions& options,
+                                                  Observer* observer, RunStats& stats);
+
+}  // namespace radray

@@ -1,0 +1,364 @@
+#include "radiosity/solution.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <type_traits>
+#include <unordered_map>
+
+#include "raytrace/sampler.h"
+
+namespace radray {
+
+namespace {
+
+constexpr char kMagic[8] = {'R', 'R', 'A', 'Y', 'R', 'A', 'D', '\0'};
+constexpr uint32_t kVersion = 1;
+
+uint64_t bitsOf(float f) {
+  uint32_t u;
+  std::memcpy(&u, &f, 4);
+  return u;
+}
+
+struct Hasher {
+  uint64_t h = 0x5ad1a7e5u;
+  void add(uint64_t v) { h = hashCombine(h, v); }
+  void add(float f) { add(bitsOf(f)); }
+  void add(const Vec3& v) { add(v.x), add(v.y), add(v.z); }
+};
+
+float pointSegmentDistance(const Vec3& p, const Vec3& a, const Vec3& b) {
+  const Vec3 ab = b - a;
+  const float l2 = glm::dot(ab, ab);
+  const float t = l2 > 0.0f ? glm::clamp(glm::dot(p - a, ab) / l2, 0.0f, 1.0f) : 0.0f;
+  return glm::length(p - (a + t * ab));
+}
+
+// Binary writing and reading of trivially copyable values and vectors of them.
+class Writer {
+ public:
+  explicit Writer(std::ofstream& out) : mOut(out) {}
+  template <class T>
+  void pod(const T& v) {
+    static_assert(std::is_trivially_copyable_v<T>);
+    mOut.write(reinterpret_cast<const char*>(&v), sizeof(T));
+  }
+  template <class T>
+  void vec(const std::vector<T>& v) {
+    pod(static_cast<uint64_t>(v.size()));
+    if (!v.empty()) mOut.write(reinterpret_cast<const char*>(v.data()), static_cast<std::streamsize>(v.size() * sizeof(T)));
+  }
+  void str(const std::string& s) {
+    pod(static_cast<uint64_t>(s.size()));
+    mOut.write(s.data(), static_cast<std::streamsize>(s.size()));
+  }
+
+ private:
+  std::ofstream& mOut;
+};
+
+class Reader {
+ public:
+  Reader(std::ifstream& in, const std::string& path) : mIn(in), mPath(path) {
+    mIn.seekg(0, std::ios::end);
+    mSize = static_cast<uint64_t>(mIn.tellg());
+    mIn.seekg(0, std::ios::beg);
+  }
+  template <class T>
+  void pod(T& v) {
+    mIn.read(reinterpret_cast<char*>(&v), sizeof(T));
+    check();
+  }
+  template <class T>
+  void vec(std::vector<T>& v) {
+    uint64_t n = 0;
+    pod(n);
+    if (n > mSize / std::max<size_t>(sizeof(T), 1)) corrupt();
+    v.resize(n);
+    if (n) mIn.read(reinterpret_cast<char*>(v.data()), static_cast<std::streamsize>(n * sizeof(T)));
+    check();
+  }
+  void str(std::string& s) {
+    uint64_t n = 0;
+    pod(n);
+    if (n > mSize) corrupt();
+    s.resize(n);
+    mIn.read(s.data(), static_cast<std::streamsize>(n));
+    check();
+  }
+  [[noreturn]] void corrupt() const { throw Error("solution file '" + mPath + "' is truncated or corrupt"); }
+
+ private:
+  void check() const {
+    if (!mIn) corrupt();
+  }
+  std::ifstream& mIn;
+  std::string mPath;
+  uint64_t mSize = 0;
+};
+
+}  // namespace
+
+uint64_t hashSceneForRadiosity(const PreparedScene& scene) {
+  Hasher h;
+  h.add(static_cast<uint64_t>(scene.shapes.size()));
+  for (const PreparedShape& s : scene.shapes) {
+    h.add(static_cast<uint64_t>(s.positions.size()));
+    for (const Vec3& p : s.positions) h.add(p);
+    h.add(static_cast<uint64_t>(s.indices.size()));
+    for (const UVec3& t : s.indices) h.add((uint64_t(t.x) << 42) ^ (uint64_t(t.y) << 21) ^ t.z);
+    h.add(s.emission);
+    h.add(static_cast<uint64_t>(s.emitTwoSided));
+    const Material& m = scene.materials[static_cast<size_t>(s.material)];
+    h.add(m.kd), h.add(m.ks), h.add(m.ns), h.add(m.kr), h.add(m.metalTint);
+    h.add(static_cast<uint64_t>(m.twoSided));
+  }
+  h.add(static_cast<uint64_t>(scene.lights.size()));
+  for (const PointLight& l : scene.lights) {
+    h.add(static_cast<uint64_t>(l.type));
+    h.add(l.position), h.add(l.direction), h.add(l.intensity), h.add(l.cosCutoff), h.add(l.cosFalloff);
+  }
+  h.add(scene.render.ambient);
+  return h.h;
+}
+
+RadiositySolution::RadiositySolution(const PreparedScene& scene, ElementMesh mesh)
+    : mMesh(std::move(mesh)), mSceneHash(hashSceneForRadiosity(scene)) {
+  mValues.assign(mMesh.nodeCount() * 2, SideValues{});
+  mDiagnostics = mMesh.diagnostics();
+}
+
+void RadiositySolution::setValues(int32_t node, int side, const SideValues& v) {
+  const size_t need = mMesh.nodeCount() * 2;
+  if (mValues.size() < need) mValues.resize(need);
+  mValues[static_cast<size_t>(node) * 2 + side] = v;
+}
+
+void RadiositySolution::finalize() {
+  mValues.resize(mMesh.nodeCount() * 2);
+  mLeaves = mMesh.collectLeaves();
+  mCorners.assign(mMesh.nodeCount() * 6, SideValues{});
+  // Group leaf corners by (shape, exact position): children's corners are exact midpoints
+  // of their parents', so a shared vertex has the same bits in every element.
+  struct Key {
+    uint32_t shape;
+    uint32_t x, y, z;
+    bool operator==(const Key& o) const { return shape == o.shape && x == o.x && y == o.y && z == o.z; }
+  };
+  struct KeyHash {
+    size_t operator()(const Key& k) const {
+      return static_cast<size_t>(hashCombine(hashCombine(k.shape, k.x), hashCombine(k.y, k.z)));
+    }
+  };
+  std::unordered_map<Key, std::vector<std::pair<int32_t, int>>, KeyHash> groups;
+  groups.reserve(mLeaves.size() * 2);
+  for (int32_t e : mLeaves) {
+    const ElementNode& n = mMesh.node(e);
+    for (int k = 0; k < 3; ++k) {
+      const Key key{n.shape, static_cast<uint32_t>(bitsOf(n.p[k].x)), static_cast<uint32_t>(bitsOf(n.p[k].y)),
+                    static_cast<uint32_t>(bitsOf(n.p[k].z))};
+      groups[key].emplace_back(e, k);
+    }
+  }
+  mVertexCount = groups.size();
+  const float cosCrease = std::cos(kCreaseDegrees * kPi / 180.0f);
+  for (const auto& [key, members] : groups) {
+    for (const auto& [e, k] : members) {
+      const ElementNode& ne = mMesh.node(e);
+      for (int side = 0; side < 2; ++side) {
+        SideValues sum;
+        double w = 0.0;
+        for (const auto& [o, ko] : members) {
+          const ElementNode& no = mMesh.node(o);
+          if (glm::dot(ne.n, no.n) < cosCrease) continue;  // never across a crease
+          const SideValues& v = values(o, side);
+          sum.total += no.area * v.total;
+          sum.direct += no.area * v.direct;
+          sum.emitted += no.area * v.emitted;
+          w += no.area;
+        }
+        const float inv = w > 0.0 ? static_cast<float>(1.0 / w) : 0.0f;
+        SideValues& c = mCorners[(static_cast<size_t>(e) * 2 + side) * 3 + k];
+        c.total = sum.total * inv;
+        c.direct = sum.direct * inv;
+        c.emitted = sum.emitted * inv;
+      }
+    }
+  }
+}
+
+Rgb RadiositySolution::lookup(const SurfacePoint& sp, bool frontSide, Shading mode, Quantity q) const {
+  const Vec2 b = mMesh.baryOf(sp.shape, sp.prim, sp.p);
+  const int32_t leaf = mMesh.locate(sp.shape, sp.prim, b);
+  if (leaf == kNoNode || static_cast<size_t>(leaf) * 2 + 1 >= mValues.size()) return Rgb(0.0f);
+  const int side = frontSide ? 0 : 1;
+  if (mode == Shading::Flat || mCorners.empty()) return pick(values(leaf, side), q);
+  glm::dvec3 l = ElementMesh::barycentricIn(mMesh.node(leaf).bary, b);
+  l = glm::max(l, glm::dvec3(0.0));
+  const double s = l.x + l.y + l.z;
+  l = s > 0.0 ? l / s : glm::dvec3(1.0 / 3.0);
+  const SideValues* c = &mCorners[(static_cast<size_t>(leaf) * 2 + side) * 3];
+  return static_cast<float>(l.x) * pick(c[0], q) + static_cast<float>(l.y) * pick(c[1], q) +
+         static_cast<float>(l.z) * pick(c[2], q);
+}
+
+Rgb RadiositySolution::radiosity(const SurfacePoint& sp, bool frontSide, Shading mode) const {
+  return lookup(sp, frontSide, mode, kTotal);
+}
+Rgb RadiositySolution::direct(const SurfacePoint& sp, bool frontSide, Shading mode) const {
+  return lookup(sp, frontSide, mode, kDirect);
+}
+Rgb RadiositySolution::emitted(const SurfacePoint& sp, bool frontSide, Shading mode) const {
+  return lookup(sp, frontSide, mode, kEmitted);
+}
+
+float RadiositySolution::edgeDistance(const SurfacePoint& sp, EdgeKind kind) const {
+  const int32_t top = mMesh.topNode(sp.shape, sp.prim);
+  if (top == kNoNode) return std::numeric_limits<float>::infinity();
+  if (kind == EdgeKind::Elements) {
+    // The leaf contains sp, so no other element's edge is nearer than its own boundary.
+    const int32_t leaf = mMesh.locate(sp.shape, sp.prim, mMesh.baryOf(sp.shape, sp.prim, sp.p));
+    const ElementNode& n = mMesh.node(leaf);
+    float d = std::numeric_limits<float>::infinity();
+    for (int k = 0; k < 3; ++k) d = std::min(d, pointSegmentDistance(sp.p, n.p[k], n.p[(k + 1) % 3]));
+    return d;
+  }
+  // Polygon edges: the input triangle's, and across a quad diagonal its neighbour's.
+  const ElementNode& t = mMesh.node(top);
+  float d = std::numeric_limits<float>::infinity();
+  for (int k = 0; k < 3; ++k) {
+    if (mMesh.polygonEdge(sp.shape, sp.prim, k)) {
+      d = std::min(d, pointSegmentDistance(sp.p, t.p[k], t.p[(k + 1) % 3]));
+      continue;
+    }
+    const int32_t nb = mMesh.neighbourPrim(sp.shape, sp.prim, k);
+    const int32_t nt = nb >= 0 ? mMesh.topNode(sp.shape, static_cast<uint32_t>(nb)) : kNoNode;
+    if (nt == kNoNode) {
+      d = std::min(d, pointSegmentDistance(sp.p, t.p[k], t.p[(k + 1) % 3]));
+      continue;
+    }
+    const ElementNode& o = mMesh.node(nt);
+    for (int j = 0; j < 3; ++j)
+      if (mMesh.polygonEdge(sp.shape, static_cast<uint32_t>(nb), j))
+        d = std::min(d, pointSegmentDistance(sp.p, o.p[j], o.p[(j + 1) % 3]));
+  }
+  return d;
+}
+
+void RadiositySolution::save(const std::string& path) const {
+  namespace fs = std::filesystem;
+  const std::string tmp = path + ".tmp-" + std::to_string(mix64(reinterpret_cast<uintptr_t>(this) ^ mSceneHash) & 0xffffff);
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) throw Error("cannot write solution file '" + path + "'");
+    Writer w(out);
+    out.write(kMagic, sizeof(kMagic));
+    w.pod(kVersion);
+    w.pod(mSceneHash);
+    const ElementMesh::Raw& r = mMesh.raw();
+    w.vec(r.nodes);
+    w.vec(r.patches);
+    w.pod(static_cast<uint64_t>(r.top.size()));
+    for (size_t s = 0; s < r.top.size(); ++s) {
+      w.vec(r.top[s]);
+      w.vec(r.neighbours[s]);
+      w.vec(r.polyEdges[s]);
+    }
+    w.vec(mValues);
+    w.vec(mCorners);
+    w.pod(static_cast<uint64_t>(mVertexCount));
+    w.pod(mLinkCount);
+    w.vec(mResiduals);
+    w.pod(static_cast<uint64_t>(mDiagnostics.size()));
+    for (const Diagnostic& d : mDiagnostics) {
+      w.str(d.loc.file);
+      w.pod(d.loc.line);
+      w.pod(d.loc.column);
+      w.str(d.message);
+    }
+    out.flush();
+    if (!out) {
+      out.close();
+      std::error_code ec;
+      fs::remove(tmp, ec);
+      throw Error("cannot write solution file '" + path + "'");
+    }
+  }
+  std::error_code ec;
+  fs::rename(tmp, path, ec);
+  if (ec) {
+    fs::remove(tmp, ec);
+    throw Error("cannot write solution file '" + path + "': " + ec.message());
+  }
+}
+
+std::unique_ptr<RadiositySolution> RadiositySolution::load(const std::string& path, const PreparedScene& scene) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw Error("cannot open solution file '" + path + "'");
+  Reader r(in, path);
+  char magic[8];
+  in.read(magic, sizeof(magic));
+  if (!in || std::memcmp(magic, kMagic, sizeof(kMagic)) != 0)
+    throw Error("'" + path + "' is not a radray radiosity solution file");
+  uint32_t version = 0;
+  r.pod(version);
+  if (version != kVersion)
+    throw Error("solution file '" + path + "' has version " + std::to_string(version) + "; this build reads version " +
+                std::to_string(kVersion));
+  auto sol = std::make_unique<RadiositySolution>();
+  r.pod(sol->mSceneHash);
+  if (sol->mSceneHash != hashSceneForRadiosity(scene))
+    throw Error("solution file '" + path + "' was made for another scene");
+  ElementMesh::Raw raw;
+  r.vec(raw.nodes);
+  r.vec(raw.patches);
+  uint64_t ns = 0;
+  r.pod(ns);
+  if (ns != scene.shapes.size()) r.corrupt();
+  raw.top.resize(ns), raw.neighbours.resize(ns), raw.polyEdges.resize(ns);
+  for (size_t s = 0; s < ns; ++s) {
+    r.vec(raw.top[s]);
+    r.vec(raw.neighbours[s]);
+    r.vec(raw.polyEdges[s]);
+  }
+  // Indices must stay inside what they index (a corrupt file must not crash a lookup).
+  const auto nn = static_cast<int64_t>(raw.nodes.size());
+  for (const ElementNode& n : raw.nodes) {
+    if (n.shape >= ns || n.prim >= scene.shapes[n.shape].indices.size()) r.corrupt();
+    if (n.childCount && (n.firstChild < 0 || n.firstChild + n.childCount > nn)) r.corrupt();
+  }
+  for (const auto& t : raw.top)
+    for (int32_t i : t)
+      if (i < kNoNode || i >= nn) r.corrupt();
+  for (int32_t p : raw.patches)
+    if (p < 0 || p >= nn) r.corrupt();
+  sol->mMesh.setRaw(std::move(raw));
+  r.vec(sol->mValues);
+  r.vec(sol->mCorners);
+  if (sol->mValues.size() != static_cast<size_t>(nn) * 2 ||
+      (!sol->mCorners.empty() && sol->mCorners.size() != static_cast<size_t>(nn) * 6))
+    r.corrupt();
+  uint64_t vc = 0;
+  r.pod(vc);
+  sol->mVertexCount = vc;
+  r.pod(sol->mLinkCount);
+  r.vec(sol->mResiduals);
+  uint64_t nd = 0;
+  r.pod(nd);
+  if (nd > (1u << 24)) r.corrupt();
+  for (uint64_t i = 0; i < nd; ++i) {
+    Diagnostic d;
+    r.str(d.loc.file);
+    r.pod(d.loc.line);
+    r.pod(d.loc.column);
+    r.str(d.message);
+    sol->mDiagnostics.push_back(std::move(d));
+  }
+  sol->mLeaves = sol->mMesh.collectLeaves();
+  return sol;
+}
+
+}  // namespace radray

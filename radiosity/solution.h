@@ -1,0 +1,105 @@
+// RadiositySolution: the view-independent result of a radiosity solve. It holds the
+// element hierarchy and, for each element and side, the radiosity B (W/m^2: power per
+// unit area leaving the surface, B = pi L for a Lambertian surface of radiance L
+// W/(m^2 sr)) split into what it emits, what is the first bounce of light the ray pass
+// computes itself (direct), and the rest (indirect = total - direct - emitted).
+//
+// Sides: every element has a front (side of its geometric normal, CCW winding) and a
+// back. A side reflects when the material has kd > 0 and is two-sided or it is the
+// front; it emits when the shape emits on that side. Each side keeps its own values,
+// so a two-sided wall lit on one face is dark on the other.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "radiosity/element_mesh.h"
+#include "raytrace/prepared_scene.h"
+
+namespace radray {
+
+enum class Shading { Flat, Gouraud };
+enum class EdgeKind { Elements, Polygons };
+
+/// Values of one element side, W/m^2.
+struct SideValues {
+  Rgb total{0.0f};    ///< B: everything leaving the side
+  Rgb direct{0.0f};   ///< rho * irradiance from lamps, area emitters and ambient (first bounce)
+  Rgb emitted{0.0f};  ///< pi * L_e of the shape's emission on that side
+};
+
+/// A 64-bit hash of what a solution depends on: world geometry, materials, emission,
+/// lamps and the ambient light (not the camera or the film).
+uint64_t hashSceneForRadiosity(const PreparedScene& scene);
+
+class RadiositySolution {
+ public:
+  /// Vertex values average only elements of the same shape whose geometric normals
+  /// differ by less than this angle (a crease is never smoothed over).
+  static constexpr float kCreaseDegrees = 30.0f;
+
+  RadiositySolution() = default;
+  /// A solution with zero values over `mesh` for `scene`.
+  RadiositySolution(const PreparedScene& scene, ElementMesh mesh);
+
+  /// Total radiosity B (W/m^2) leaving side `frontSide` of the surface at `sp` (the
+  /// front is the side of sp.ng). Zero for surfaces outside the solution.
+  Rgb radiosity(const SurfacePoint& sp, bool frontSide, Shading mode) const;
+  /// The part of radiosity() that is the first bounce of lamp, area-emitter and ambient
+  /// light: rho * direct irradiance (W/m^2).
+  Rgb direct(const SurfacePoint& sp, bool frontSide, Shading mode) const;
+  /// The emitted part, pi * L_e (W/m^2).
+  Rgb emitted(const SurfacePoint& sp, bool frontSide, Shading mode) const;
+  /// World-space distance from sp to the nearest element edge or input-polygon edge.
+  float edgeDistance(const SurfacePoint& sp, EdgeKind kind) const;
+
+  size_t elementCount() const { return mLeaves.size(); }
+  size_t vertexCount() const { return mVertexCount; }
+  uint64_t linkCount() const { return mLinkCount; }
+  uint64_t sceneHash() const { return mSceneHash; }
+  const ElementMesh& mesh() const { return mMesh; }
+  const std::vector<int32_t>& leaves() const { return mLeaves; }
+  /// Diagnostics of the build and the solve (skipped faces, iteration budgets hit).
+  const std::vector<Diagnostic>& diagnostics() const { return mDiagnostics; }
+  /// Residual after each iteration of the solver (relative; see docs/radiosity.md).
+  const std::vector<double>& residuals() const { return mResiduals; }
+  int iterations() const { return static_cast<int>(mResiduals.size()); }
+
+  /// Values of node `node`, side 0 (front) or 1 (back).
+  const SideValues& values(int32_t node, int side) const { return mValues[static_cast<size_t>(node) * 2 + side]; }
+  /// Solver side: set values (any node; lookups read leaves), then finalize().
+  void setValues(int32_t node, int side, const SideValues& v);
+  void setLinkCount(uint64_t n) { mLinkCount = n; }
+  void addDiagnostic(const Diagnostic& d) { mDiagnostics.push_back(d); }
+  void setResiduals(std::vector<double> r) { mResiduals = std::move(r); }
+  /// Collects the leaves and computes the Gouraud vertex values.
+  void finalize();
+
+  /// Writes a versioned binary file atomically (temporary name, then rename).
+  /// Throws Error when the file cannot be written.
+  void save(const std::string& path) const;
+  /// Reads a file written by save(); throws Error "solution file 'x' was made for
+  /// another scene" when its scene hash differs from `scene`'s.
+  static std::unique_ptr<RadiositySolution> load(const std::string& path, const PreparedScene& scene);
+
+ private:
+  enum Quantity { kTotal = 0, kDirect = 1, kEmitted = 2 };
+  Rgb lookup(const SurfacePoint& sp, bool frontSide, Shading mode, Quantity q) const;
+  static const Rgb& pick(const SideValues& v, Quantity q) {
+    return q == kTotal ? v.total : q == kDirect ? v.direct : v.emitted;
+  }
+
+  ElementMesh mMesh;
+  std::vector<SideValues> mValues;     ///< per node, 2 sides
+  std::vector<SideValues> mCorners;    ///< per node, 2 sides, 3 corners (leaves only)
+  std::vector<int32_t> mLeaves;
+  size_t mVertexCount = 0;
+  uint64_t mLinkCount = 0;
+  uint64_t mSceneHash = 0;
+  std::vector<Diagnostic> mDiagnostics;
+  std::vector<double> mResiduals;
+};
+
+}  // namespace radray

@@ -1,0 +1,84 @@
+// Internal to radiosity/: what the three solvers share (light sources per element
+// side, progress and statistics plumbing). Not part of the public API.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "radiosity/element_mesh.h"
+#include "radiosity/radiosity.h"
+
+namespace radray::detail {
+
+/// What one element side receives from the sources outside the linear system, and its
+/// reflectance. Irradiances in W/m^2, radiosities in W/m^2.
+struct SideSource {
+  Rgb rho{0.0f};      ///< kd when the side reflects, else 0
+  Rgb emit{0.0f};     ///< pi * L_e when the side emits, else 0
+  Rgb lampH{0.0f};    ///< irradiance from point / spot / directional lamps (shadow-tested)
+  Rgb ambientH{0.0f}; ///< irradiance from the ambient light through the unoccluded sky
+  float lampSpread = 0.0f;  ///< max - min of rho * lampH over the sample points (max channel)
+
+  bool active() const { return maxComponent(rho) > 0.0f || maxComponent(emit) > 0.0f; }
+  /// The source term of the linear system: B0 = emit + rho (lampH + ambientH).
+  Rgb b0() const { return emit + rho * (lampH + ambientH); }
+};
+
+/// Computes SideSource for nodes of an ElementMesh (thread-safe).
+class SourceEvaluator {
+ public:
+  SourceEvaluator(const PreparedScene& scene, const ElementMesh& mesh, const RadiosityOptions& options);
+  SideSource evaluate(int32_t node, int side, uint64_t& rays) const;
+  /// Reflectance and emission only (no rays).
+  SideSource material(int32_t node, int side) const;
+
+ private:
+  const PreparedScene& mScene;
+  const ElementMesh& mMesh;
+  const RadiosityOptions& mOptions;
+};
+
+/// The unknowns of the dense and progressive solvers: every reflecting or emitting
+/// side of every leaf element.
+struct PatchSystem {
+  std::vector<int32_t> node;
+  std::vector<uint8_t> side;
+  std::vector<double> area;      ///< m^2
+  std::vector<SideSource> src;
+  size_t size() const { return node.size(); }
+};
+/// Collects the patches and evaluates their sources (in parallel); counts rays.
+PatchSystem buildPatches(const PreparedScene& scene, const ElementMesh& mesh, const RadiosityOptions& options,
+                         RunStats& stats);
+/// Writes per-patch B / direct / emitted into a solution (inactive sides stay zero).
+void storePatchValues(RadiositySolution& sol, const PatchSystem& ps, const std::vector<Rgb>& total,
+                      const std::vector<Rgb>& direct);
+
+/// Runs body(i) for i in [0, n) on the options' thread count; each worker prepares
+/// itself for tracing (flush-to-zero).
+void parallelFor(size_t n, int threads, const std::function<void(size_t)>& body);
+
+/// Reports progress; throws Cancelled when the observer says stop.
+void reportProgress(Observer* observer, const std::string& stage, double fraction);
+/// A warning to the observer and the run's statistics.
+void warn(Observer* observer, RunStats& stats, RadiositySolution* sol, const std::string& message);
+/// Residual history into RunStats: "radiosity.iterations" and, for at most the first
+/// 1000 iterations, "radiosity.residual_ppb.NNNN" (relative residual * 1e9, rounded).
+void recordResiduals(RunStats& stats, const std::vector<double>& residuals);
+
+/// Total area of the reflecting or emitting input triangles, m^2.
+double diffuseArea(const PreparedScene& scene, const ElementMesh& mesh);
+
+std::unique_ptr<RadiositySolution> solveDense(const PreparedScene& scene, ElementMesh mesh,
+                                              const RadiosityOptions& options, Observer* observer, RunStats& stats);
+std::unique_ptr<RadiositySolution> solveProgressive(const PreparedScene& scene, ElementMesh mesh,
+                                                    const RadiosityOptions& options, Observer* observer,
+                                                    RunStats& stats);
+std::unique_ptr<RadiositySolution> solveHierarchical(const PreparedScene& scene, ElementMesh mesh,
+                                                     const RadiosityOptions& options, Observer* observer,
+                                                     RunStats& stats);
+
+}  // namespace radray::detail

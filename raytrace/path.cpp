@@ -1,0 +1,145 @@
+#include "raytrace/path.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "raytrace/lights.h"
+
+namespace radray {
+
+namespace {
+
+/// Largest survival probability of Russian roulette: paths always end, even where the
+/// throughput does not fall (Raw Blinn-Phong can reflect more than it receives).
+constexpr float kMaxSurvival = 0.99f;
+
+}  // namespace
+
+PathIntegrator::PathIntegrator(const PreparedScene& scene, const PathOptions& options)
+    : mScene(scene),
+      mMaxDepth(options.maxDepth >= 0 ? options.maxDepth : std::max(0, scene.render.maxDepth)),
+      mRouletteDepth(std::max(1, options.rouletteDepth)),
+      mAreaLightOfShape(scene.shapes.size(), -1) {
+  std::vector<float> power;
+  for (size_t i = 0; i < scene.areaLights.size(); ++i) {
+    const AreaLight& al = scene.areaLights[i];
+    const PreparedShape& s = scene.shapes[al.shape];
+    const Rgb& e = s.emission;
+    power.push_back(static_cast<float>((e.x + e.y + e.z) / 3.0 * al.area * (s.emitTwoSided ? 2.0 : 1.0)));
+    mAreaLightOfShape[al.shape] = static_cast<int>(i);
+  }
+  mLampPick = Distribution1D(power);
+}
+
+std::vector<std::string> PathIntegrator::termNames() const { return {"emission", "direct", "indirect"}; }
+
+float PathIntegrator::areaLampPdf(int light, const Vec3& x, const Vec3& y, const Vec3& ny) const {
+  const Vec3 d = y - x;
+  const float dist2 = glm::dot(d, d);
+  if (!(dist2 > 0.0f)) return 0.0f;
+  const float cosY = std::abs(glm::dot(ny, d)) / std::sqrt(dist2);
+  if (!(cosY > 0.0f)) return 0.0f;
+  const AreaLight& al = mScene.areaLights[light];
+  return mLampPick.pmf(static_cast<size_t>(light)) * dist2 / (cosY * static_cast<float>(al.area));
+}
+
+void PathIntegrator::sample(const Ray& cameraRay, PixelSampler& sampler, SampleResult& out,
+                            RayCounters& counters) const {
+  Ray ray = cameraRay;
+  Rgb beta(1.0f);          // throughput: product of f cos / pdf (and 1/q of roulette)
+  int nonDelta = 0;        // diffuse or glossy bounces so far: picks the term
+  bool prevDelta = true;   // the camera counts as a delta "bounce": emission counts fully
+  float prevPdf = 0.0f;    // solid-angle density of the last non-delta BSDF sample
+  Vec3 prevP(0.0f);        // the vertex that sampled it
+  auto add = [&](int bounces, const Rgb& l) { out.terms[std::min(bounces, 2)] += l; };
+
+  for (int depth = 0;; ++depth) {
+    Hit hit;
+    if (!mScene.accel->intersect(ray, hit)) {
+      add(nonDelta, beta * mScene.render.ambient);  // escapes: the ambient light
+      break;
+    }
+    const SurfacePoint sp = mScene.surfacePoint(hit);
+    const PreparedShape& shape = mScene.shapes[hit.shape];
+    const Material& mat = mScene.materials[shape.material];
+    const Vec3 wo = -glm::normalize(ray.dir);
+    const bool front = glm::dot(sp.ng, wo) > 0.0f;
+    const Vec3 ng = front ? sp.ng : -sp.ng;
+    const Vec3 n = front ? sp.ns : -sp.ns;
+
+    if (depth == 0) {
+      out.shape = hit.shape;
+      out.normal = n;
+      out.depth = hit.t * glm::length(ray.dir);
+      out.albedo = mat.kd + mat.kr;
+    }
+
+    // Emission reached by this ray: fully after the camera or a mirror, else MIS-weighted
+    // against the next-event estimate at the previous vertex.
+    if (shape.emissive() && (front || shape.emitTwoSided)) {
+      float w = 1.0f;
+      const int li = mAreaLightOfShape[hit.shape];
+      if (!prevDelta && li >= 0) w = powerHeuristic(prevPdf, areaLampPdf(li, prevP, sp.p, sp.ng));
+      add(nonDelta, beta * shape.emission * w);
+    }
+
+    if (depth >= mMaxDepth) break;
+    if (!front && !mat.twoSided) break;  // one-sided: the back is black
+
+    // Next-event estimation through the non-delta lobes.
+    if (mat.hasNonDelta()) {
+      LightSample ls;
+      for (const auto& lamp : mScene.lights) {
+        if (!sampleLamp(lamp, sp, ls) || glm::dot(ng, ls.wi) <= 0.0f) continue;
+        const Rgb f = mat.evalCos(n, wo, ls.wi);
+        if (!(maxComponent(f) > 0.0f)) continue;
+        ++counters.shadow;
+        if (!mScene.accel->occluded(ls.shadowRay)) add(nonDelta + 1, beta * f * ls.irradiance);
+      }
+      if (!mLampPick.empty()) {
+        float pick = 0.0f;
+        const size_t li = mLampPick.sample(sampler.next1D(), pick);
+        const Vec2 u = sampler.next2D();
+        const AreaLight& al = mScene.areaLights[li];
+        if (pick > 0.0f && sampleAreaLamp(mScene, al, sp, u, ls) && glm::dot(ng, ls.wi) > 0.0f) {
+          const Rgb f = mat.evalCos(n, wo, ls.wi);
+          if (maxComponent(f) > 0.0f) {
+            ++counters.shadow;
+            if (!mScene.accel->occluded(ls.shadowRay)) {
+              Vec3 y, ny;
+              float pdfA = 0.0f;
+              mScene.sampleAreaLight(al, u, y, ny, pdfA);  // the same point, for its density
+              const float lightPdf = areaLampPdf(static_cast<int>(li), sp.p, y, ny);
+              const float w = powerHeuristic(lightPdf, mat.pdf(n, wo, ls.wi));
+              add(nonDelta + 1, beta * f * ls.irradiance * (w / pick));
+            }
+          }
+        }
+      }
+    }
+
+    // Continue the path by sampling the material.
+    LobeSample bs;
+    const float uLobe = sampler.next1D();
+    const Vec2 u = sampler.next2D();
+    if (!mat.sample(n, wo, uLobe, u, bs)) break;
+    if (glm::dot(bs.wi, ng) <= 0.0f) break;  // below the geometric surface
+    beta *= bs.weight;
+    if (!bs.delta) ++nonDelta;
+    prevDelta = bs.delta;
+    prevPdf = bs.pdf;
+    prevP = sp.p;
+    if (!(maxComponent(beta) > 0.0f)) break;
+
+    // Russian roulette (unbiased: survivors are weighted by 1 / q).
+    if (depth + 1 >= mRouletteDepth) {
+      const float q = std::min(maxComponent(beta), kMaxSurvival);
+      if (sampler.next1D() >= q) break;
+      beta /= q;
+    }
+    ++counters.reflection;
+    ray = spawnRay(sp, bs.wi);
+  }
+}
+
+}  // namespace radray

@@ -1,0 +1,122 @@
+// The program end to end: flags, outputs, errors and exit codes.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include "radray/image.h"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Run {
+  int exitCode = -1;
+  std::string out;  // stdout and stderr together
+};
+
+Run runCli(const std::string& args) {
+  const std::string cmd = std::string(RADRAY_CLI) + " " + args + " 2>&1";
+  Run r;
+  FILE* p = popen(cmd.c_str(), "r");
+  std::array<char, 4096> buf{};
+  size_t n;
+  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) r.out.append(buf.data(), n);
+  const int status = pclose(p);
+  r.exitCode = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+std::string data(const std::string& name) { return std::string(RADRAY_SOURCE_DIR) + "/tests/data/cli/" + name; }
+
+fs::path freshDir(const std::string& name) {
+  const fs::path d = fs::temp_directory_path() / ("radray_cli_" + name + "_" + std::to_string(getpid()));
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+TEST(Cli, HelpListsEveryFlag) {
+  const Run r = runCli("render --help");
+  EXPECT_EQ(r.exitCode, 0);
+  for (const char* flag : {"--output", "--method", "--width", "--height", "--spp", "--seed", "--threads",
+                           "--stats", "--exposure", "whitted"})
+    EXPECT_NE(r.out.find(flag), std::string::npos) << flag;
+}
+
+TEST(Cli, RendersExrPngAndStats) {
+  const fs::path d = freshDir("render");
+  const Run r = runCli("render " + data("lamp_plane.json") + " -o " + (d / "a.exr").string() + " -o " +
+                       (d / "a.png").string() + " --stats " + (d / "s.json").string() + " --width 8 --height 8");
+  ASSERT_EQ(r.exitCode, 0) << r.out;
+  EXPECT_NE(r.out.find("rays.camera"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("Mrays/s"), std::string::npos) << r.out;
+  const radray::Image img = radray::readImage((d / "a.exr").string());
+  EXPECT_EQ(img.width(), 8);
+  EXPECT_EQ(img.height(), 8);
+  EXPECT_GE(img.channelIndex("direct.R"), 0);
+  EXPECT_GE(img.channelIndex("N.Z"), 0);
+  EXPECT_TRUE(fs::exists(d / "a.png"));
+  std::ifstream f(d / "s.json");
+  std::stringstream ss;
+  ss << f.rdbuf();
+  EXPECT_NE(ss.str().find("\"rays_per_second\""), std::string::npos);
+  EXPECT_NE(ss.str().find("\"method\": \"whitted\""), std::string::npos);
+  // Only the finished files: no temporaries left beside them.
+  int files = 0;
+  for (const auto& e : fs::directory_iterator(d)) files += e.is_regular_file();
+  EXPECT_EQ(files, 3);
+}
+
+TEST(Cli, BadSceneNamesFileLineColumnAndWritesNothing) {
+  const fs::path d = freshDir("bad");
+  const Run r = runCli("render " + data("typo.json") + " -o " + (d / "x.exr").string());
+  EXPECT_EQ(r.exitCode, 1);
+  EXPECT_NE(r.out.find(data("typo.json") + ":2:37: error: unknown key 'fovv' in camera"), std::string::npos)
+      << r.out;
+  EXPECT_FALSE(fs::exists(d / "x.exr"));
+}
+
+TEST(Cli, MissingSceneFileIsAnError) {
+  const Run r = runCli("render /nonexistent/scene.json -o /tmp/never.exr");
+  EXPECT_EQ(r.exitCode, 1);
+  EXPECT_NE(r.out.find("/nonexistent/scene.json"), std::string::npos) << r.out;
+  EXPECT_FALSE(fs::exists("/tmp/never.exr"));
+}
+
+TEST(Cli, UnknownMethodListsTheValidOnes) {
+  const fs::path d = freshDir("method");
+  const Run r = runCli("render " + data("lamp_plane.json") + " --method pathh -o " + (d / "x.exr").string());
+  EXPECT_EQ(r.exitCode, 1);
+  EXPECT_NE(r.out.find("radray: error: unknown method 'pathh'; valid methods: whitted"), std::string::npos)
+      << r.out;
+  EXPECT_FALSE(fs::exists(d / "x.exr"));
+}
+
+TEST(Cli, UnsupportedOutputFormatFailsBeforeRendering) {
+  const Run r = runCli("render " + data("lamp_plane.json") + " -o /tmp/radray_never.jpg");
+  EXPECT_EQ(r.exitCode, 1);
+  EXPECT_NE(r.out.find("unsupported image format; valid formats: .exr, .png"), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find("render:"), std::string::npos) << "must fail before rendering";
+}
+
+TEST(Cli, ExistingOutputSurvivesAFailedRun) {
+  const fs::path d = freshDir("keep");
+  {
+    std::ofstream f(d / "x.exr");
+    f << "old";
+  }
+  const Run r = runCli("render " + data("typo.json") + " -o " + (d / "x.exr").string());
+  EXPECT_EQ(r.exitCode, 1);
+  std::ifstream f(d / "x.exr");
+  std::string s;
+  f >> s;
+  EXPECT_EQ(s, "old");
+}
+
+}  // namespace

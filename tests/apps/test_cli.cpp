@@ -15,14 +15,14 @@ namespace fs = std::filesystem;
 
 namespace {
 
-struct Run {
+struct CliRun {
   int exitCode = -1;
   std::string out;  // stdout and stderr together
 };
 
-Run runCli(const std::string& args) {
+CliRun runCli(const std::string& args) {
   const std::string cmd = std::string(RADRAY_CLI) + " " + args + " 2>&1";
-  Run r;
+  CliRun r;
   FILE* p = popen(cmd.c_str(), "r");
   std::array<char, 4096> buf{};
   size_t n;
@@ -42,7 +42,7 @@ fs::path freshDir(const std::string& name) {
 }
 
 TEST(Cli, HelpListsEveryFlag) {
-  const Run r = runCli("render --help");
+  const CliRun r = runCli("render --help");
   EXPECT_EQ(r.exitCode, 0);
   for (const char* flag : {"--output", "--method", "--width", "--height", "--spp", "--seed", "--threads",
                            "--stats", "--exposure", "whitted"})
@@ -51,7 +51,7 @@ TEST(Cli, HelpListsEveryFlag) {
 
 TEST(Cli, RendersExrPngAndStats) {
   const fs::path d = freshDir("render");
-  const Run r = runCli("render " + data("lamp_plane.json") + " -o " + (d / "a.exr").string() + " -o " +
+  const CliRun r = runCli("render " + data("lamp_plane.json") + " -o " + (d / "a.exr").string() + " -o " +
                        (d / "a.png").string() + " --stats " + (d / "s.json").string() + " --width 8 --height 8");
   ASSERT_EQ(r.exitCode, 0) << r.out;
   EXPECT_NE(r.out.find("rays.camera"), std::string::npos) << r.out;
@@ -75,7 +75,7 @@ TEST(Cli, RendersExrPngAndStats) {
 
 TEST(Cli, BadSceneNamesFileLineColumnAndWritesNothing) {
   const fs::path d = freshDir("bad");
-  const Run r = runCli("render " + data("typo.json") + " -o " + (d / "x.exr").string());
+  const CliRun r = runCli("render " + data("typo.json") + " -o " + (d / "x.exr").string());
   EXPECT_EQ(r.exitCode, 1);
   EXPECT_NE(r.out.find(data("typo.json") + ":2:37: error: unknown key 'fovv' in camera"), std::string::npos)
       << r.out;
@@ -83,7 +83,7 @@ TEST(Cli, BadSceneNamesFileLineColumnAndWritesNothing) {
 }
 
 TEST(Cli, MissingSceneFileIsAnError) {
-  const Run r = runCli("render /nonexistent/scene.json -o /tmp/never.exr");
+  const CliRun r = runCli("render /nonexistent/scene.json -o /tmp/never.exr");
   EXPECT_EQ(r.exitCode, 1);
   EXPECT_NE(r.out.find("/nonexistent/scene.json"), std::string::npos) << r.out;
   EXPECT_FALSE(fs::exists("/tmp/never.exr"));
@@ -91,7 +91,7 @@ TEST(Cli, MissingSceneFileIsAnError) {
 
 TEST(Cli, UnknownMethodListsTheValidOnes) {
   const fs::path d = freshDir("method");
-  const Run r = runCli("render " + data("lamp_plane.json") + " --method pathh -o " + (d / "x.exr").string());
+  const CliRun r = runCli("render " + data("lamp_plane.json") + " --method pathh -o " + (d / "x.exr").string());
   EXPECT_EQ(r.exitCode, 1);
   EXPECT_NE(r.out.find("radray: error: unknown method 'pathh'; valid methods: whitted"), std::string::npos)
       << r.out;
@@ -99,7 +99,7 @@ TEST(Cli, UnknownMethodListsTheValidOnes) {
 }
 
 TEST(Cli, UnsupportedOutputFormatFailsBeforeRendering) {
-  const Run r = runCli("render " + data("lamp_plane.json") + " -o /tmp/radray_never.jpg");
+  const CliRun r = runCli("render " + data("lamp_plane.json") + " -o /tmp/radray_never.jpg");
   EXPECT_EQ(r.exitCode, 1);
   EXPECT_NE(r.out.find("unsupported image format; valid formats: .exr, .png"), std::string::npos) << r.out;
   EXPECT_EQ(r.out.find("render:"), std::string::npos) << "must fail before rendering";
@@ -111,7 +111,7 @@ TEST(Cli, ExistingOutputSurvivesAFailedRun) {
     std::ofstream f(d / "x.exr");
     f << "old";
   }
-  const Run r = runCli("render " + data("typo.json") + " -o " + (d / "x.exr").string());
+  const CliRun r = runCli("render " + data("typo.json") + " -o " + (d / "x.exr").string());
   EXPECT_EQ(r.exitCode, 1);
   std::ifstream f(d / "x.exr");
   std::string s;

@@ -573,14 +573,7 @@ DMat4 readLookAt(Doc& doc, const Json& j, const std::string& name) {
   if (!(glm::length(cross) > 1e-12 * glm::length(up))) {
     doc.fail(upV != nullptr ? *upV : j, "'up' must not be parallel to the viewing direction");
   }
-  const DVec3 left = glm::normalize(cross);
-  const DVec3 newUp = glm::cross(dir, left);
-  DMat4 m(1.0);
-  m[0] = glm::dvec4(left, 0.0);
-  m[1] = glm::dvec4(newUp, 0.0);
-  m[2] = glm::dvec4(dir, 0.0);
-  m[3] = glm::dvec4(eye, 1.0);
-  return m;
+  return lookAtMatrix(eye, target, up);
 }
 
 /// One step of a transform list.

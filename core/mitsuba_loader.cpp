@@ -197,19 +197,6 @@ DMat4 rotateMatrix(const DVec3& axis, double angleDeg) {
   return matrixFromRows(rows, 3);
 }
 
-/// Mitsuba's Transform::look_at: columns left, up', dir, origin.
-DMat4 lookAtMatrix(const DVec3& origin, const DVec3& target, const DVec3& up) {
-  const DVec3 dir = glm::normalize(target - origin);
-  const DVec3 left = glm::normalize(glm::cross(up, dir));
-  const DVec3 newUp = glm::cross(dir, left);
-  DMat4 m(1.0);
-  m[0] = glm::dvec4(left, 0.0);
-  m[1] = glm::dvec4(newUp, 0.0);
-  m[2] = glm::dvec4(dir, 0.0);
-  m[3] = glm::dvec4(origin, 1.0);
-  return m;
-}
-
 /// Mitsuba's coordinate_system(n).first (Duff et al. 2017), used when lookat has no up.
 DVec3 anyPerpendicular(const DVec3& n) {
   const double sign = n.z >= 0.0 ? 1.0 : -1.0;

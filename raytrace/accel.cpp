@@ -28,7 +28,9 @@ struct Accel::Impl {
 
 Accel::Accel(const std::vector<AccelMesh>& meshes) : mImpl(std::make_unique<Impl>()) {
   prepareThread();
-  mImpl->device = rtcNewDevice("threads=1");
+  // No "threads=N" here: Embree turns it into a process-wide tbb::global_control
+  // that would also cap radray's own render threads.
+  mImpl->device = rtcNewDevice(nullptr);
   if (!mImpl->device) throw Error("cannot create the Embree device");
   rtcSetDeviceErrorFunction(mImpl->device, deviceError, &mImpl->error);
   mImpl->scene = rtcNewScene(mImpl->device);

@@ -49,8 +49,8 @@ std::vector<double> lumaOf(const Image& img, const RgbChannels& c) {
   std::vector<double> y(static_cast<size_t>(img.width()) * img.height());
   for (int j = 0; j < img.height(); ++j)
     for (int i = 0; i < img.width(); ++i)
-      y[static_cast<size_t>(j) * img.width() + i] = 0.2126 * img.at(i, j, c.r) + 0.7152 * img.at(i, j, c.g) +
-                                                    0.0722 * img.at(i, j, c.b);
+      y[static_cast<size_t>(j) * img.width() + i] =
+          0.2126 * img.at(i, j, c.r) + 0.7152 * img.at(i, j, c.g) + 0.0722 * img.at(i, j, c.b);
   return y;
 }
 

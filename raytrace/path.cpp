@@ -46,11 +46,11 @@ float PathIntegrator::areaLampPdf(int light, const Vec3& x, const Vec3& y, const
 void PathIntegrator::sample(const Ray& cameraRay, PixelSampler& sampler, SampleResult& out,
                             RayCounters& counters) const {
   Ray ray = cameraRay;
-  Rgb beta(1.0f);          // throughput: product of f cos / pdf (and 1/q of roulette)
-  int nonDelta = 0;        // diffuse or glossy bounces so far: picks the term
-  bool prevDelta = true;   // the camera counts as a delta "bounce": emission counts fully
-  float prevPdf = 0.0f;    // solid-angle density of the last non-delta BSDF sample
-  Vec3 prevP(0.0f);        // the vertex that sampled it
+  Rgb beta(1.0f);         // throughput: product of f cos / pdf (and 1/q of roulette)
+  int nonDelta = 0;       // diffuse or glossy bounces so far: picks the term
+  bool prevDelta = true;  // the camera counts as a delta "bounce": emission counts fully
+  float prevPdf = 0.0f;   // solid-angle density of the last non-delta BSDF sample
+  Vec3 prevP(0.0f);       // the vertex that sampled it
   auto add = [&](int bounces, const Rgb& l) { out.terms[std::min(bounces, 2)] += l; };
 
   for (int depth = 0;; ++depth) {

@@ -42,8 +42,7 @@ class PathIntegrator : public Integrator {
   explicit PathIntegrator(const PreparedScene& scene, const PathOptions& options = {});
   std::string name() const override { return "path"; }
   std::vector<std::string> termNames() const override;
-  void sample(const Ray& ray, PixelSampler& sampler, SampleResult& out,
-              RayCounters& counters) const override;
+  void sample(const Ray& ray, PixelSampler& sampler, SampleResult& out, RayCounters& counters) const override;
 
   enum Term { kEmission = 0, kDirect, kIndirect, kTermCount };
 
@@ -57,7 +56,7 @@ class PathIntegrator : public Integrator {
   const PreparedScene& mScene;
   int mMaxDepth;
   int mRouletteDepth;
-  Distribution1D mLampPick;          ///< over mScene.areaLights, by power
+  Distribution1D mLampPick;            ///< over mScene.areaLights, by power
   std::vector<int> mAreaLightOfShape;  ///< shape index -> area light index, or -1
 };
 

@@ -62,7 +62,8 @@ float blinnPhongReflectedPdf(const Vec3& wo, const Vec3& wi, float exponent) {
   const Vec3 hs = wo + wi;
   const float hl = glm::length(hs);
   if (!(hl > 0.0f)) return 0.0f;
-  const Vec3 h = hs / hl;
+  // The halfway vector on the normal's side (h and -h reflect wo to the same wi).
+  const Vec3 h = hs.z >= 0.0f ? hs / hl : -hs / hl;
   const float oh = std::abs(glm::dot(wo, h));
   if (!(oh > 0.0f)) return 0.0f;
   return blinnPhongHalfwayPdf(h.z, exponent) / (4.0f * oh);

@@ -26,3 +26,17 @@ if(TARGET test_apps)
   add_dependencies(test_apps radray_cli)
   target_compile_definitions(test_apps PRIVATE RADRAY_CLI="$<TARGET_FILE:radray_cli>")
 endif()
+
+# Every public header compiles on its own, with only the include/ directory and the
+# C++ standard library (no third-party type appears in a public header).
+file(GLOB _public_headers CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/include/radray/*.h)
+set(_header_tus "")
+foreach(_h ${_public_headers})
+  get_filename_component(_n ${_h} NAME_WE)
+  set(_tu ${CMAKE_CURRENT_BINARY_DIR}/header_alone/${_n}.cpp)
+  file(WRITE ${_tu}.in "#include <radray/${_n}.h>\n#include <radray/${_n}.h>  // and twice\n")
+  configure_file(${_tu}.in ${_tu} COPYONLY)
+  list(APPEND _header_tus ${_tu})
+endforeach()
+add_library(test_headers_alone OBJECT ${_header_tus})
+target_include_directories(test_headers_alone PRIVATE ${PROJECT_SOURCE_DIR}/include)

@@ -54,8 +54,8 @@ TEST(Metrics, ReadsOnlyRgbChannels) {
     for (int i = 0; i < 2; ++i) {
       ref.at(i, y, 0) = 1.0f;  // R
       ref.at(i, y, 3) = 100.0f;
-      x.at(i, y, 3) = 1.0f;    // R
-      x.at(i, y, 0) = -7.0f;   // Z: ignored
+      x.at(i, y, 3) = 1.0f;   // R
+      x.at(i, y, 0) = -7.0f;  // Z: ignored
     }
   EXPECT_DOUBLE_EQ(relMse(x, ref), 0.0);
   EXPECT_DOUBLE_EQ(rmse(x, ref), 0.0);

@@ -74,7 +74,8 @@ add_library(radray INTERFACE)
 target_link_libraries(radray INTERFACE radray_integrate)
 add_library(radray::radray ALIAS radray)
 
-add_executable(radray_cli apps/main.cpp)
+file(GLOB _apps_src CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/apps/*.cpp)
+add_executable(radray_cli ${_apps_src})
 set_target_properties(radray_cli PROPERTIES OUTPUT_NAME radray)
 target_link_libraries(radray_cli PRIVATE radray::radray CLI11::CLI11)
 

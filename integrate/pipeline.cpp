@@ -1,9 +1,11 @@
 #include <algorithm>
 #include <chrono>
+#include <functional>
 
 #include "core/scene_desc.h"
 #include "radray/radray.h"
 #include "raytrace/integrator.h"
+#include "raytrace/path.h"
 #include "raytrace/prepared_scene.h"
 #include "raytrace/whitted.h"
 
@@ -20,11 +22,37 @@ std::string joined(const std::vector<std::string>& v) {
   return s;
 }
 
+struct Method {
+  std::string name;
+  std::string description;
+  std::function<std::unique_ptr<Integrator>(const PreparedScene&, const RenderOptions&)> make;
+};
+
+const std::vector<Method>& methods() {
+  static const std::vector<Method> kMethods = {
+      {"whitted", "classic ray tracer: lamps' direct light, Blinn-Phong, mirrors, constant ambient",
+       [](const PreparedScene& s, const RenderOptions&) { return std::make_unique<WhittedIntegrator>(s); }},
+      {"path", "reference path tracer: unbiased, next-event estimation with MIS, Russian roulette",
+       [](const PreparedScene& s, const RenderOptions&) { return std::make_unique<PathIntegrator>(s); }},
+  };
+  return kMethods;
+}
+
 }  // namespace
 
 const std::vector<std::string>& availableMethods() {
-  static const std::vector<std::string> kMethods = {"whitted"};
-  return kMethods;
+  static const std::vector<std::string> kNames = [] {
+    std::vector<std::string> n;
+    for (const auto& m : methods()) n.push_back(m.name);
+    return n;
+  }();
+  return kNames;
+}
+
+std::string describeMethod(const std::string& name) {
+  for (const auto& m : methods())
+    if (m.name == name) return m.description;
+  return {};
 }
 
 std::string defaultMethod() { return "whitted"; }
@@ -33,9 +61,12 @@ RenderResult renderScene(const std::string& scenePath, const RenderOptions& opti
   RenderResult result;
   RunStats& stats = result.stats;
   stats.scene = scenePath;
+  if (options.width < 0 || options.height < 0 || options.spp < 0 || options.threads < 0)
+    throw Error("width, height, spp and threads must not be negative");
+  if (!(options.timeBudget >= 0.0)) throw Error("the time budget must not be negative");
 
   auto t0 = Clock::now();
-  const SceneDesc desc = loadScene(scenePath);
+  SceneDesc desc = loadScene(scenePath);
   stats.addStage("load", since(t0));
   for (const auto& w : desc.warnings) {
     const std::string msg = w.loc.str() + ": warning: " + w.message;
@@ -43,14 +74,14 @@ RenderResult renderScene(const std::string& scenePath, const RenderOptions& opti
     if (observer) observer->diagnostic(Severity::Warning, msg);
   }
 
-  std::string method = !options.method.empty() ? options.method
-                       : !desc.render.method.empty() ? desc.render.method
-                                                     : defaultMethod();
-  const auto& methods = availableMethods();
-  if (std::find(methods.begin(), methods.end(), method) == methods.end())
-    throw Error("unknown method '" + method + "'; valid methods: " + joined(methods));
-  if (options.width < 0 || options.height < 0 || options.spp < 0 || options.threads < 0)
-    throw Error("width, height, spp and threads must not be negative");
+  const std::string name = !options.method.empty()      ? options.method
+                           : !desc.render.method.empty() ? desc.render.method
+                                                         : defaultMethod();
+  const auto& all = methods();
+  const auto method = std::find_if(all.begin(), all.end(), [&](const Method& m) { return m.name == name; });
+  if (method == all.end())
+    throw Error("unknown method '" + name + "'; valid methods: " + joined(availableMethods()));
+  if (options.maxDepth >= 0) desc.render.maxDepth = options.maxDepth;
 
   t0 = Clock::now();
   PrepareOptions po;
@@ -69,15 +100,20 @@ RenderResult renderScene(const std::string& scenePath, const RenderOptions& opti
   job.filterRadius = static_cast<float>(scene->film.filterRadius);
   if (job.width <= 0 || job.height <= 0) throw Error("image size must be positive");
 
-  stats.method = method;
+  stats.method = name;
   stats.width = job.width;
   stats.height = job.height;
-  stats.spp = job.spp;
   stats.seed = job.seed;
   stats.triangles = scene->triangleCount();
 
-  WhittedIntegrator whitted(*scene);
-  result.image = renderImage(*scene, whitted, job, observer, stats);
+  const auto integrator = method->make(*scene, options);
+  if (options.timeBudget > 0.0) {
+    result.image = renderWithinBudget(*scene, *integrator, job, options.timeBudget, observer, stats);
+    stats.spp = std::stoi(result.image.metadata()["spp"]);
+  } else {
+    result.image = renderImage(*scene, *integrator, job, observer, stats);
+    stats.spp = job.spp;
+  }
   result.image.metadata()["scene"] = scenePath;
   return result;
 }

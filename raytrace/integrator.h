@@ -75,6 +75,16 @@ struct RenderJob {
 Image renderImage(const PreparedScene& scene, const Integrator& integrator, const RenderJob& job,
                   Observer* observer, RunStats& stats);
 
+/// a = (a wa + b wb) / (wa + wb), every channel (images of the same size and channels).
+void blendImages(Image& a, const Image& b, double wa, double wb);
+
+/// Renders for about `seconds` of wall time: passes of 1, 1, 2, 4, ... spp (each with its
+/// own seed derived from job.seed), averaged by their sample counts; a pass that would
+/// not finish in the time left (predicted from the passes so far) is not started. At
+/// least one pass always runs. job.spp is ignored; the metadata "spp" is the total.
+Image renderWithinBudget(const PreparedScene& scene, const Integrator& integrator, const RenderJob& job,
+                         double seconds, Observer* observer, RunStats& stats);
+
 /// Offset from the pixel centre, drawn with density proportional to the filter.
 Vec2 sampleFilter(FilterType filter, float radius, Vec2 u);
 

@@ -11,14 +11,6 @@ namespace radray {
 
 namespace {
 
-/// a = (a * wa + b * wb) / (wa + wb), every channel.
-void blendInto(Image& a, const Image& b, double wa, double wb) {
-  auto& da = a.data();
-  const auto& db = b.data();
-  const double s = 1.0 / (wa + wb);
-  for (size_t i = 0; i < da.size(); ++i) da[i] = static_cast<float>((da[i] * wa + db[i] * wb) * s);
-}
-
 std::string formatG(double v) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.6g", v);
@@ -78,15 +70,15 @@ Image renderReference(const PreparedScene& scene, const Integrator& integrator, 
       break;  // the next round costs what all before did
     const Image a2 = renderHalf(rounds, 0, perHalf);
     const Image b2 = renderHalf(rounds, 1, perHalf);
-    blendInto(a, a2, perHalf, perHalf);
-    blendInto(b, b2, perHalf, perHalf);
+    blendImages(a, a2, perHalf, perHalf);
+    blendImages(b, b2, perHalf, perHalf);
     perHalf *= 2;
     ++rounds;
     noise = estimateNoiseRelMse(a, b);
     tell();
   }
 
-  blendInto(a, b, 1.0, 1.0);
+  blendImages(a, b, 1.0, 1.0);
   const double seconds = elapsed();
   const bool converged = noise <= options.targetRelMse;
   auto& md = a.metadata();

@@ -21,10 +21,14 @@ struct RenderOptions {
   int spp = 0;                     ///< 0: the scene's render.spp
   std::optional<uint64_t> seed;    ///< unset: the scene's render.seed
   int threads = 0;                 ///< 0: all cores
+  int maxDepth = -1;               ///< -1: the scene's render.max_depth (mirror depth; path length for path)
+  double timeBudget = 0.0;         ///< seconds; > 0 renders passes until the budget is spent (spp ignored)
 };
 
-/// The methods this build can render with, e.g. {"whitted"}.
+/// The methods this build can render with, e.g. {"whitted", "path"}.
 const std::vector<std::string>& availableMethods();
+/// A one-line description of a method (for --help), or "" for an unknown name.
+std::string describeMethod(const std::string& name);
 /// The method used when neither the options nor the scene name one.
 std::string defaultMethod();
 

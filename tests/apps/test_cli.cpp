@@ -93,7 +93,7 @@ TEST(Cli, UnknownMethodListsTheValidOnes) {
   const fs::path d = freshDir("method");
   const CliRun r = runCli("render " + data("lamp_plane.json") + " --method pathh -o " + (d / "x.exr").string());
   EXPECT_EQ(r.exitCode, 1);
-  EXPECT_NE(r.out.find("radray: error: unknown method 'pathh'; valid methods: whitted"), std::string::npos)
+  EXPECT_NE(r.out.find("radray: error: unknown method 'pathh'; valid methods: whitted, path"), std::string::npos)
       << r.out;
   EXPECT_FALSE(fs::exists(d / "x.exr"));
 }

@@ -57,5 +57,9 @@ struct Command {
 void writeTextAtomically(const std::string& path, const std::string& text);
 
 void addRenderCommand(CLI::App& parent, std::vector<Command>& commands);
+void addCompareCommand(CLI::App& parent, std::vector<Command>& commands);
+void addSolveCommand(CLI::App& parent, std::vector<Command>& commands);
+/// --solver, --elements, --tolerance.
+void addRadiosityOptions(CLI::App& cmd, RenderOptions& options);
 
 }  // namespace radray::cli

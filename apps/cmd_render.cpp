@@ -22,8 +22,16 @@ struct RenderArgs {
   uint64_t seed = 0;
   float exposure = 0.0f;
   bool quiet = false;
+  std::string views;
   CLI::Option* seedOpt = nullptr;
 };
+
+/// `pattern` with every "{i}" replaced by the view index.
+std::string viewPath(const std::string& pattern, int index) {
+  std::string s = pattern;
+  for (size_t at; (at = s.find("{i}")) != std::string::npos;) s.replace(at, 3, std::to_string(index));
+  return s;
+}
 
 int runRender(RenderArgs& a) {
   if (*a.seedOpt) a.options.seed = a.seed;
@@ -31,10 +39,28 @@ int runRender(RenderArgs& a) {
     if (!hasImageExtension(o))
       throw Error("cannot write '" + o + "': unsupported image format; valid formats: .exr, .png");
   CliObserver observer(a.quiet);
-  RenderResult result = renderScene(a.scene, a.options, &observer);
-  const auto t0 = std::chrono::steady_clock::now();
   ImageWriteOptions wo;
   wo.exposure = a.exposure;
+  if (!a.views.empty()) {
+    for (const auto& o : a.outputs)
+      if (o.find("{i}") == std::string::npos)
+        throw Error("with --views every output needs '{i}' for the view index, e.g. out/view_{i}.exr; got '" + o + "'");
+    std::vector<std::string> written;
+    RunStats stats = renderViews(a.scene, a.views, a.options, [&](int i, const Image& img) {
+      for (const auto& o : a.outputs) {
+        writeImage(img, viewPath(o, i), wo);
+        written.push_back(viewPath(o, i));
+      }
+    }, &observer);
+    if (!a.statsPath.empty()) writeTextAtomically(a.statsPath, stats.toJson());
+    if (!a.quiet) {
+      std::cout << stats.summary();
+      for (const auto& o : written) std::cout << "  wrote " << o << "\n";
+    }
+    return 0;
+  }
+  RenderResult result = renderScene(a.scene, a.options, &observer);
+  const auto t0 = std::chrono::steady_clock::now();
   for (const auto& o : a.outputs) writeImage(result.image, o, wo);
   result.stats.addStage("write", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
   if (!a.statsPath.empty()) writeTextAtomically(a.statsPath, result.stats.toJson());
@@ -73,10 +99,64 @@ void addRenderCommand(CLI::App& parent, std::vector<Command>& commands) {
   render->add_option("--time-budget", args->options.timeBudget,
                      "Render for about this many seconds (passes of doubling spp; --spp ignored)")
       ->check(CLI::PositiveNumber);
+  addRadiosityOptions(*render, args->options);
+  render->add_option("--shading", args->options.shading,
+                     "How the radiosity solution is read: flat (one value per element) or gouraud")
+      ->check(CLI::IsMember({"flat", "gouraud"}));
+  render->add_option("--mesh-lines", args->options.meshLines,
+                     "radiosity: draw black element edges this many pixels wide")
+      ->check(CLI::NonNegativeNumber);
+  render->add_option("--mesh-edges", args->options.meshEdges,
+                     "radiosity: which edges --mesh-lines draws: elements or polygons (the input faces)")
+      ->check(CLI::IsMember({"elements", "polygons"}));
+  render->add_option("--gather", args->options.gather,
+                     "hybrid: final-gather rays per diffuse hit instead of reading the solution there")
+      ->check(CLI::NonNegativeNumber);
+  render->add_option("--solution", args->options.solution,
+                     "Read this radiosity solution (from `radray solve`) instead of solving");
+  render->add_option("--views", args->views,
+                     "Views file (JSON: cameras or a camera path): render each after one radiosity solve; "
+                     "outputs need {i}, e.g. -o out/view_{i}.exr");
   render->add_option("--exposure", args->exposure, "PNG exposure in stops (pixel values times 2^exposure)");
   render->add_option("--stats", args->statsPath, "Write the run summary as JSON to this file");
   render->add_flag("-q,--quiet", args->quiet, "No progress and no summary");
   commands.push_back({render, [args] { return runRender(*args); }});
+}
+
+void addRadiosityOptions(CLI::App& cmd, RenderOptions& options) {
+  cmd.add_option("--solver", options.solver, "Radiosity solver: dense, progressive or hierarchical")
+      ->check(CLI::IsMember({"dense", "progressive", "hierarchical"}));
+  cmd.add_option("--elements", options.elements, "Radiosity element budget (default: the solver's)")
+      ->check(CLI::PositiveNumber);
+  cmd.add_option("--tolerance", options.tolerance, "Radiosity solver tolerance (default: the solver's)")
+      ->check(CLI::PositiveNumber);
+}
+
+void addSolveCommand(CLI::App& parent, std::vector<Command>& commands) {
+  struct Args {
+    std::string scene, output, statsPath;
+    RenderOptions options;
+    uint64_t seed = 0;
+    bool quiet = false;
+  };
+  auto args = std::make_shared<Args>();
+  auto* solve = parent.add_subcommand("solve", "Solve a scene's radiosity once and write the solution file");
+  solve->add_option("scene", args->scene, "Scene file (.json or Mitsuba 3 .xml)")->required();
+  solve->add_option("-o,--output", args->output, "Solution file to write")->required();
+  addRadiosityOptions(*solve, args->options);
+  solve->add_option("--threads", args->options.threads, "Worker threads (default: all cores)")
+      ->check(CLI::PositiveNumber);
+  auto* seedOpt = solve->add_option("--seed", args->seed, "Random seed of the solver's sampling");
+  solve->add_option("--stats", args->statsPath, "Write the run summary as JSON to this file");
+  solve->add_flag("-q,--quiet", args->quiet, "No progress and no summary");
+  commands.push_back({solve, [args, seedOpt] {
+                        if (*seedOpt) args->options.seed = args->seed;
+                        CliObserver observer(args->quiet);
+                        RunStats stats = solveScene(args->scene, args->options, args->output, &observer);
+                        if (!args->statsPath.empty()) writeTextAtomically(args->statsPath, stats.toJson());
+                        if (!args->quiet) std::cout << stats.summary() << "  wrote " << args->output << "\n";
+                        return 0;
+                      }});
 }
 
 }  // namespace radray::cli

@@ -27,6 +27,8 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   std::vector<Command> commands;
   addRenderCommand(app, commands);
+  addCompareCommand(app, commands);
+  addSolveCommand(app, commands);
 
   try {
     app.parse(argc, argv);

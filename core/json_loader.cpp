@@ -718,19 +718,107 @@ void readMaterials(Doc& doc, const Json& j) {
     const std::string& name = it.key();
     const Json& mj = *it;
     if (name.empty()) doc.failKey(mj, name, "a material name must not be empty");
-    Obj o(doc, mj, name, "material", {"kd", "ks", "ns", "phong", "kr", "metal_tint", "two_sided"});
+    Obj o(doc, mj, name, "material",
+          {"kd", "nd", "ks", "ns", "phong", "kr", "metal_tint", "two_sided", "model", "distribution",
+           "roughness", "fresnel", "metal", "eta", "k", "f0"});
     MaterialDesc m;
     m.name = name;
     m.loc = doc.locateKey(mj);
     if (const Json* v = o.take("kd")) m.kd = doc.readColor(*v, "kd", true);
-    if (const Json* v = o.take("ks")) m.ks = doc.readColor(*v, "ks", true);
+    if (const Json* v = o.take("nd")) {
+      const double nd = doc.readPositive(*v, "nd");
+      if (nd > 1e3) doc.fail(*v, "'nd' must be at most 1000, got " + doc.spell(*v));
+      m.nd = static_cast<float>(nd);
+    }
+    const Json* ksV = o.take("ks");
+    if (ksV != nullptr) m.ks = doc.readColor(*ksV, "ks", true);
+    bool lambertOnly = false;
+    if (const Json* v = o.take("model")) {
+      const std::string word = doc.readString(*v, "model");
+      lambertOnly = word == "lambert";
+      if (lambertOnly) {
+        if (ksV != nullptr && maxComponent(m.ks) > 0.0f)
+          doc.failKey(*ksV, "ks",
+                      "model 'lambert' has no specular lobe; remove 'ks' or choose another model");
+      } else {
+        m.model = doc.readChoice<SpecularModel>(*v, "model", "model", false,
+                                                {{"lambert", SpecularModel::BlinnPhong},
+                                                 {"phong", SpecularModel::BlinnPhong},
+                                                 {"cook_torrance", SpecularModel::CookTorrance},
+                                                 {"torrance_sparrow", SpecularModel::TorranceSparrow}});
+      }
+    }
+    const bool microfacet = m.model != SpecularModel::BlinnPhong;
+    // A microfacet metal needs no 'ks': its colour comes from the Fresnel term.
+    if (microfacet && ksV == nullptr) m.ks = Rgb(1.0f);
+    if (microfacet) {
+      if (const Json* v = o.take("distribution")) {
+        m.distribution = doc.readChoice<MicrofacetDistribution>(
+            *v, "distribution", "distribution", false,
+            {{"beckmann", MicrofacetDistribution::Beckmann}, {"ggx", MicrofacetDistribution::GGX}});
+      }
+      if (const Json* v = o.take("roughness"))
+        m.roughness = static_cast<float>(doc.readInRange(*v, "roughness", 0.0, 1.0, true, false));
+    }
+    // Fresnel: of the microfacet lobe and the mirror; from 'metal' or 'eta'/'k' (conductor)
+    // or 'f0' (Schlick) unless 'fresnel' says which.
+    const Json* fresnelV = o.take("fresnel");
+    const Json* metalV = o.take("metal");
+    const Json* etaV = o.take("eta");
+    const Json* kV = o.take("k");
+    const Json* f0V = o.take("f0");
+    if (metalV != nullptr && (etaV != nullptr || kV != nullptr))
+      doc.failKey(*metalV, "metal", "give either 'metal' or 'eta' and 'k', not both");
+    if (fresnelV != nullptr) {
+      m.fresnel = doc.readChoice<FresnelModel>(*fresnelV, "fresnel", "fresnel", false,
+                                               {{"none", FresnelModel::None},
+                                                {"schlick", FresnelModel::Schlick},
+                                                {"conductor", FresnelModel::Conductor}});
+    } else if (metalV != nullptr || etaV != nullptr || kV != nullptr) {
+      m.fresnel = FresnelModel::Conductor;
+    } else if (f0V != nullptr) {
+      m.fresnel = FresnelModel::Schlick;
+    }
+    if (m.fresnel == FresnelModel::Conductor) {
+      if (metalV != nullptr) {
+        const std::string metal = doc.readString(*metalV, "metal");
+        const MetalIor* ior = findMetal(metal);
+        if (ior == nullptr)
+          doc.fail(*metalV, "unknown metal '" + metal + "'; valid values: " + join(metalNames()));
+        m.eta = ior->eta;
+        m.k = ior->k;
+      } else {
+        if (etaV == nullptr || kV == nullptr)
+          doc.fail(fresnelV != nullptr ? *fresnelV : mj,
+                   "fresnel 'conductor' needs 'metal', or 'eta' and 'k'");
+        m.eta = doc.readColor(*etaV, "eta", false);
+        m.k = doc.readColor(*kV, "k", false);
+        for (int c = 0; c < 3; ++c) {
+          if (!(m.eta[c] > 0.0f)) doc.fail(*etaV, "'eta' must be positive, got " + doc.spell(*etaV));
+        }
+      }
+    } else if (metalV != nullptr || etaV != nullptr || kV != nullptr) {
+      const Json& bad = metalV != nullptr ? *metalV : etaV != nullptr ? *etaV : *kV;
+      doc.failKey(bad,
+                  metalV != nullptr ? "metal"
+                  : etaV != nullptr ? "eta"
+                                    : "k",
+                  "'metal', 'eta' and 'k' need fresnel 'conductor'");
+    }
+    if (m.fresnel == FresnelModel::Schlick) {
+      if (f0V == nullptr) doc.fail(*fresnelV, "fresnel 'schlick' needs 'f0'");
+      m.f0 = doc.readColor(*f0V, "f0", true);
+    } else if (f0V != nullptr) {
+      doc.failKey(*f0V, "f0", "'f0' needs fresnel 'schlick'");
+    }
     if (const Json* v = o.take("kr")) m.kr = doc.readColor(*v, "kr", true);
-    if (const Json* v = o.take("ns")) {
+    const Json* nsV = microfacet || lambertOnly ? nullptr : o.take("ns");
+    if (const Json* v = nsV) {
       const double ns = doc.readNonNegative(*v, "ns");
       if (ns > 1e6) doc.fail(*v, "'ns' must be at most 1e6, got " + doc.spell(*v));
       m.ns = static_cast<float>(ns);
     }
-    if (const Json* v = o.take("phong")) {
+    if (const Json* v = microfacet || lambertOnly ? nullptr : o.take("phong")) {
       m.phongNorm = doc.readChoice<PhongNorm>(*v, "phong", "phong", false,
                                               {{"raw", PhongNorm::Raw}, {"energy", PhongNorm::Energy}});
     }
@@ -1037,7 +1125,7 @@ void readShape(Doc& doc, const Json& j, size_t index, ShapeCache& cache) {
 void readLight(Doc& doc, const Json& j, size_t index) {
   const std::string name = "lights[" + std::to_string(index) + "]";
   Obj o(doc, j, name, "light",
-        {"type", "position", "direction", "intensity", "irradiance", "cutoff", "falloff"});
+        {"type", "position", "direction", "intensity", "irradiance", "cutoff", "falloff", "falloff_curve"});
   const Json* typeV = o.take("type");
   if (typeV == nullptr) doc.fail(j, "light needs a 'type'; valid types: directional, point, spot");
   LightDesc l;
@@ -1070,6 +1158,11 @@ void readLight(Doc& doc, const Json& j, size_t index) {
     l.direction = direction();
     const Json* cutoffV = o.take("cutoff");
     const Json* falloffV = o.take("falloff");
+    if (const Json* v = o.take("falloff_curve")) {
+      l.falloffCurve =
+          doc.readChoice<SpotFalloff>(*v, "falloff_curve", "falloff_curve", false,
+                                      {{"smooth", SpotFalloff::Smooth}, {"linear", SpotFalloff::Linear}});
+    }
     if (cutoffV != nullptr) l.cutoffDeg = doc.readInRange(*cutoffV, "cutoff", 0.0, 180.0, true, false);
     l.falloffDeg = 0.75 * l.cutoffDeg;  // Mitsuba's beam_width default
     if (falloffV != nullptr) {
@@ -1082,6 +1175,45 @@ void readLight(Doc& doc, const Json& j, size_t index) {
   }
   o.finish();
   doc.desc().lights.push_back(l);
+}
+
+/// The light at infinity: {"type": "gradient", "sky", "ground", "up"} or
+/// {"type": "map", "file", "scale", "transform"}.
+void readEnvironment(Doc& doc, const Json& j, EnvironmentDesc& env) {
+  Obj o(doc, j, "environment", "environment", {"type", "sky", "ground", "up", "file", "scale", "transform"});
+  env.loc = doc.locateKey(j);
+  const Json* typeV = o.take("type");
+  if (typeV == nullptr) doc.fail(j, "environment needs a 'type'; valid types: gradient, map");
+  env.type = doc.readChoice<EnvironmentType>(
+      *typeV, "type", "environment type", true,
+      {{"gradient", EnvironmentType::Gradient}, {"map", EnvironmentType::Map}});
+  if (env.type == EnvironmentType::Gradient) {
+    const Json* skyV = o.take("sky");
+    if (skyV == nullptr) doc.fail(j, "gradient environment needs 'sky'");
+    env.sky = doc.readColor(*skyV, "sky", false);
+    if (const Json* v = o.take("ground")) env.ground = doc.readColor(*v, "ground", false);
+    if (const Json* v = o.take("up")) {
+      env.up = doc.readVec3(*v, "up");
+      if (!(glm::length(env.up) > 0.0)) doc.fail(*v, "'up' must not be zero");
+      env.up = glm::normalize(env.up);
+    }
+  } else {
+    const Json* fileV = o.take("file");
+    if (fileV == nullptr) doc.fail(j, "map environment needs 'file' (a lat-long image)");
+    const std::string path = doc.resolve(doc.readString(*fileV, "file"));
+    env.image = loadEnvironmentImage(path, doc.locate(*fileV));
+    if (const Json* v = o.take("scale")) {
+      const double sc = doc.readNonNegative(*v, "scale");
+      if (sc > std::numeric_limits<float>::max()) doc.fail(*v, "'scale' is too large, got " + doc.spell(*v));
+      env.scale = static_cast<float>(sc);
+    }
+    if (const Json* v = o.take("transform")) {
+      env.toWorld = readTransform(doc, *v);
+      const double det = glm::determinant(glm::dmat3(env.toWorld));
+      if (!(std::abs(det) > 0.0)) doc.fail(*v, "the environment's 'transform' is singular");
+    }
+  }
+  o.finish();
 }
 
 std::string readFile(const std::string& path) {
@@ -1213,11 +1345,11 @@ int SceneDesc::findMaterial(const std::string& name) const {
   return -1;
 }
 
-SceneDesc loadJsonScene(const std::string& path) {
-  SceneDesc desc;
-  desc.path = path;
-  Doc doc(path, readFile(path), desc);
+namespace {
 
+/// Parses the text of `doc` (comments allowed) and indexes every value's position.
+Json parseDocument(Doc& doc) {
+  const std::string& path = doc.file();
   Json root;
   try {
     root = Json::parse(doc.text(), nullptr, true, true);
@@ -1236,8 +1368,67 @@ SceneDesc loadJsonScene(const std::string& path) {
   PositionWalker walker(doc.text(), path, doc.lines());
   walker.walk(false);
   doc.indexValues(root, walker.offsets());
+  return root;
+}
 
-  Obj top(doc, root, "scene", "scene", {"camera", "film", "render", "materials", "shapes", "lights"});
+}  // namespace
+
+std::vector<CameraDesc> loadJsonViews(const std::string& path, const CameraDesc& base) {
+  SceneDesc desc;
+  desc.path = path;
+  Doc doc(path, readFile(path), desc);
+  const Json root = parseDocument(doc);
+  Obj top(doc, root, "views file", "views file", {"views", "path"});
+  std::vector<CameraDesc> views;
+  if (const Json* v = top.take("views")) {
+    if (!v->is_array()) doc.fail(*v, "'views' must be an array, got " + std::string(describeType(*v)));
+    for (size_t i = 0; i < v->size(); ++i) {
+      CameraDesc cam = base;
+      cam.loc = doc.locate((*v)[i]);
+      readCamera(doc, (*v)[i], cam);
+      views.push_back(cam);
+    }
+  }
+  if (const Json* p = top.take("path")) {
+    // A camera path: eyes along a polyline, all looking at one target.
+    Obj o(doc, *p, "path", "path", {"eyes", "target", "up", "count"});
+    const Json* eyesV = o.take("eyes");
+    const Json* targetV = o.take("target");
+    const Json* countV = o.take("count");
+    if (eyesV == nullptr || targetV == nullptr || countV == nullptr)
+      doc.fail(*p, "'path' needs 'eyes', 'target' and 'count'");
+    if (!eyesV->is_array() || eyesV->size() < 2)
+      doc.fail(*eyesV, "'eyes' must be an array of at least 2 points");
+    std::vector<DVec3> eyes;
+    for (size_t i = 0; i < eyesV->size(); ++i) eyes.push_back(doc.readVec3((*eyesV)[i], "eyes"));
+    const DVec3 target = doc.readVec3(*targetV, "target");
+    const Json* upV = o.take("up");
+    const DVec3 up = upV != nullptr ? doc.readVec3(*upV, "up") : DVec3(0, 1, 0);
+    const int count = static_cast<int>(doc.readInteger(*countV, "count", 1, 100000));
+    o.finish();
+    for (int k = 0; k < count; ++k) {
+      const double t = count == 1 ? 0.0 : double(k) / (count - 1) * (eyes.size() - 1);
+      const size_t seg = std::min(static_cast<size_t>(t), eyes.size() - 2);
+      const DVec3 eye = glm::mix(eyes[seg], eyes[seg + 1], t - double(seg));
+      CameraDesc cam = base;
+      cam.loc = doc.locate(*p);
+      cam.toWorld = lookAtMatrix(eye, target, up);
+      views.push_back(cam);
+    }
+  }
+  top.finish();
+  if (views.empty()) throw SceneError(SourceLoc{path}, "the views file names no view ('views' or 'path')");
+  return views;
+}
+
+SceneDesc loadJsonScene(const std::string& path) {
+  SceneDesc desc;
+  desc.path = path;
+  Doc doc(path, readFile(path), desc);
+  const Json root = parseDocument(doc);
+
+  Obj top(doc, root, "scene", "scene",
+          {"camera", "film", "render", "materials", "shapes", "lights", "environment"});
   desc.camera.loc = desc.film.loc = desc.render.loc = SourceLoc{path};
   if (const Json* v = top.take("materials")) readMaterials(doc, *v);
   if (const Json* v = top.take("camera")) readCamera(doc, *v, desc.camera);
@@ -1252,6 +1443,7 @@ SceneDesc loadJsonScene(const std::string& path) {
     if (!v->is_array()) doc.fail(*v, "'lights' must be an array, got " + std::string(describeType(*v)));
     for (size_t i = 0; i < v->size(); ++i) readLight(doc, (*v)[i], i);
   }
+  if (const Json* v = top.take("environment")) readEnvironment(doc, *v, desc.environment);
   top.finish();
   validateScene(desc, desc.warnings);
   return desc;
@@ -1319,7 +1511,36 @@ void validateScene(const SceneDesc& desc, std::vector<Diagnostic>& warnings) {
     if (!(m.metalTint >= 0.0f && m.metalTint <= 1.0f)) {
       throw SceneError(m.loc, fmt::format("{}: metal tint must be in [0, 1], got {}", who, m.metalTint));
     }
-    const Rgb sum = m.kd + m.ks + m.kr;
+    if (!(m.nd > 0.0f && std::isfinite(m.nd))) {
+      throw SceneError(m.loc, fmt::format("{}: nd must be finite and > 0, got {}", who, m.nd));
+    }
+    if (m.nd != 1.0f && maxComponent(m.kd) > 0.0f) {
+      warnings.push_back({m.loc, fmt::format("{}: nd = {} is the text's non-physical Lambert exponent; it "
+                                             "applies to lamps' direct light only (not to indirect light, "
+                                             "the radiosity solve or the path tracer)",
+                                             who, m.nd)});
+    }
+    if (m.model != SpecularModel::BlinnPhong && !(m.roughness > 0.0f && m.roughness <= 1.0f)) {
+      throw SceneError(m.loc, fmt::format("{}: roughness must be in (0, 1], got {}", who, m.roughness));
+    }
+    if (m.fresnel == FresnelModel::Conductor) {
+      for (int i = 0; i < 3; ++i) {
+        if (!(m.eta[i] > 0.0f && std::isfinite(m.eta[i])) || !(m.k[i] >= 0.0f && std::isfinite(m.k[i]))) {
+          throw SceneError(m.loc, fmt::format("{}: conductor needs eta > 0 and k >= 0, got eta {} and k {}",
+                                              who, fmtRgb(m.eta), fmtRgb(m.k)));
+        }
+      }
+    }
+    if (m.fresnel == FresnelModel::Schlick) checkColor(m.f0, true, m.loc, who, "f0");
+    if (m.fresnel != FresnelModel::None && m.model == SpecularModel::BlinnPhong &&
+        !(maxComponent(m.kr) > 0.0f)) {
+      warnings.push_back({m.loc, who +
+                                     ": its Fresnel term has no effect (it weights microfacet lobes and the "
+                                     "mirror kr only; this material has neither)"});
+    }
+    // Schlick-weighted lobes reflect about f0 of k_s and k_r away from grazing angles.
+    const Rgb fresnelScale = m.fresnel == FresnelModel::Schlick ? m.f0 : Rgb(1.0f);
+    const Rgb sum = m.kd + (m.ks + m.kr) * fresnelScale;
     for (int i = 0; i < 3; ++i) {
       if (sum[i] > 1.0f + 1e-6f) {
         warnings.push_back(
@@ -1377,6 +1598,19 @@ void validateScene(const SceneDesc& desc, std::vector<Diagnostic>& warnings) {
         }
       }
     }
+  }
+
+  const EnvironmentDesc& env = desc.environment;
+  if (env.type == EnvironmentType::Gradient) {
+    checkColor(env.sky, false, env.loc, "environment", "sky");
+    checkColor(env.ground, false, env.loc, "environment", "ground");
+    if (!(std::abs(glm::length(env.up) - 1.0) < 1e-6))
+      throw SceneError(env.loc, "environment: up must be a unit vector");
+  } else if (env.type == EnvironmentType::Map) {
+    if (!env.image) throw SceneError(env.loc, "environment: map has no image");
+    if (!(env.scale >= 0.0f && std::isfinite(env.scale)))
+      throw SceneError(env.loc, fmt::format("environment: scale must be finite and >= 0, got {}", env.scale));
+    if (!finiteMatrix(env.toWorld)) throw SceneError(env.loc, "environment: transform is not finite");
   }
 
   for (size_t li = 0; li < desc.lights.size(); ++li) {

@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <assimp/Importer.hpp>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <map>
 #include <memory>
@@ -83,12 +84,67 @@ FileMaterial convertMaterial(const aiMaterial& mat, const std::string& path, con
   if (mat.Get(AI_MATKEY_SHININESS, ns) == AI_SUCCESS && std::isfinite(ns)) m.ns = std::max(ns, 0.0f);
   int illum = -1;
   mat.Get(AI_MATKEY_OBJ_ILLUM, illum);
-  if (illum == 3 || illum == 5 || illum == 7) {
-    // MTL's ray-traced reflection models: Ks is the mirror's reflectance. It is not also
-    // used as a Phong lobe, or a lamp's light would be reflected twice.
+  const std::string who = "material '" + name + "' of '" + path + "': ";
+  // MTL's illumination models (the MTL spec): 0-2 colour / diffuse / Blinn-Phong (assimp
+  // reports 1 when the file has no illum, so Ks stays a highlight for all three); 3 and 8
+  // a mirror; 5 a Fresnel mirror; 4, 6, 7, 9 glass (its transparency and refraction are
+  // not modelled: the reflection is kept); 10 shadow matte (not modelled).
+  const bool mirror =
+      illum == 3 || illum == 4 || illum == 5 || illum == 6 || illum == 7 || illum == 8 || illum == 9;
+  if (mirror) {
+    // Ks is the mirror's reflectance. It is not also used as a Phong lobe, or a lamp's
+    // light would be reflected twice.
     m.kr = ks;
   } else {
     m.ks = ks;
+  }
+  float ni = 1.0f;
+  const bool hasNi = mat.Get(AI_MATKEY_REFRACTI, ni) == AI_SUCCESS && std::isfinite(ni) && ni > 0.0f;
+  if (illum == 5 || illum == 7) {
+    // Fresnel on: Schlick with the dielectric f0 of Ni (1.5 when the file gives none).
+    const float n = hasNi && ni != 1.0f ? ni : 1.5f;
+    const float f = (n - 1.0f) / (n + 1.0f);
+    m.fresnel = FresnelModel::Schlick;
+    m.f0 = Rgb(f * f);
+  }
+  if (illum == 4 || illum == 6 || illum == 7 || illum == 9) {
+    desc.warnings.push_back({loc, who + "illum " + std::to_string(illum) +
+                                      " (glass): transparency and refraction are not modelled; only the "
+                                      "reflection is kept"});
+  } else if (illum == 10 || illum > 10) {
+    desc.warnings.push_back({loc, who + "illum " + std::to_string(illum) + " is not modelled (ignored)"});
+  }
+  float opacity = 1.0f;
+  if (mat.Get(AI_MATKEY_OPACITY, opacity) == AI_SUCCESS && std::isfinite(opacity) && opacity < 1.0f) {
+    char buf[32];
+    std::snprintf(buf, sizeof(buf), "%g", opacity);
+    desc.warnings.push_back(
+        {loc, who + "d = " + buf + ": transparency is not modelled (the surface is opaque)"});
+  }
+  // The PBR extension of MTL (Pr, Pm) and glTF's metallic-roughness: a Torrance-Sparrow GGX
+  // lobe with alpha = roughness^2, Schlick f0 = mix(0.04, base colour, metallic), and the
+  // base colour's diffuse part scaled by 1 - metallic (glTF 2.0 appendix B).
+  float metallic = 0.0f, roughness = 0.0f;
+  const bool hasMetallic =
+      mat.Get(AI_MATKEY_METALLIC_FACTOR, metallic) == AI_SUCCESS && std::isfinite(metallic);
+  const bool hasRoughness =
+      mat.Get(AI_MATKEY_ROUGHNESS_FACTOR, roughness) == AI_SUCCESS && std::isfinite(roughness);
+  if (hasMetallic || hasRoughness) {
+    metallic = hasMetallic ? std::clamp(metallic, 0.0f, 1.0f) : 0.0f;
+    roughness = hasRoughness ? std::clamp(roughness, 0.0f, 1.0f) : 1.0f;
+    const Rgb base = m.kd;
+    m.kd = base * (1.0f - metallic);
+    m.ks = Rgb(1.0f);
+    m.ns = 0.0f;
+    m.model = SpecularModel::TorranceSparrow;
+    m.distribution = MicrofacetDistribution::GGX;
+    m.roughness = std::max(roughness * roughness, 1e-3f);
+    m.fresnel = FresnelModel::Schlick;
+    m.f0 = glm::mix(Rgb(0.04f), base, metallic);
+    if (maxComponent(ks) > 0.0f && !mirror) {
+      desc.warnings.push_back(
+          {loc, who + "Ks ignored: the metallic-roughness parameters define the specular lobe"});
+    }
   }
   if (getColor(mat, AI_MATKEY_COLOR_EMISSIVE, ke)) {
     float strength = 1.0f;
@@ -98,11 +154,6 @@ FileMaterial convertMaterial(const aiMaterial& mat, const std::string& path, con
       if (!std::isfinite(ke[i]) || ke[i] < 0.0f) ke[i] = 0.0f;
     }
     if (maxComponent(ke) > 0.0f) out.emission = ke;
-  }
-  float metallic = 0.0f;
-  if (mat.Get(AI_MATKEY_METALLIC_FACTOR, metallic) == AI_SUCCESS && metallic > 0.0f) {
-    desc.warnings.push_back({loc, "material '" + name + "' of '" + path +
-                                      "': metallic factor ignored (only the base colour is used)"});
   }
   for (aiTextureType t : {aiTextureType_DIFFUSE, aiTextureType_SPECULAR, aiTextureType_NORMALS,
                           aiTextureType_HEIGHT, aiTextureType_BASE_COLOR}) {

@@ -11,8 +11,11 @@
 // Supported (everything else is a SceneError that lists what is):
 //   shapes    rectangle, cube, disk, sphere (center, radius), obj, ply (filename,
 //             face_normals, flip_normals, flip_tex_coords), nested area emitter, bsdf / ref
-//   bsdfs     diffuse, twosided, conductor (material "none", eta/k, or a named metal)
-//   emitters  point, directional, spot; area only inside a shape
+//   bsdfs     diffuse, twosided, conductor and roughconductor (material "none", eta/k, or
+//             a named metal; Fresnel exact), plastic and roughplastic (approximated:
+//             diffuse + Schlick-Fresnel specular, docs/mitsuba.md)
+//   emitters  point, directional, spot, constant (the ambient), envmap (lat-long image);
+//             area only inside a shape
 //   sensor    perspective (fov / focal_length, fov_axis, near_clip, to_world), film hdrfilm,
 //             rfilter box / tent / gaussian, any sampler (sample_count, seed)
 //   integrator  any of Mitsuba's names; max_depth is read, the method is radray's
@@ -26,6 +29,7 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <deque>
 #include <filesystem>
@@ -985,32 +989,21 @@ void requireType(const XmlElem& e, std::vector<std::string> supported, const std
                    type);
 }
 
-/// Normal-incidence reflectance F0 of Mitsuba's conductor presets, linear sRGB. Values
-/// from Hoffman, "Physics and Math of Shading" (SIGGRAPH 2015 course notes), computed
-/// there from the same measured spectral data (Palik / Luxpop) that Mitsuba ships.
-struct MetalF0 {
+/// Mitsuba's named dielectric IORs (its ior.h table) for int_ior / ext_ior strings.
+struct NamedIor {
   const char* name;
-  double r, g, b;
+  double ior;
 };
-constexpr MetalF0 kMetals[] = {
-    {"Ag", 0.972, 0.960, 0.915},        // silver
-    {"Al", 0.913, 0.922, 0.924},        // aluminium
-    {"Au", 1.000, 0.782, 0.344},        // gold
-    {"Cr", 0.549, 0.556, 0.554},        // chromium
-    {"Cu", 0.955, 0.638, 0.538},        // copper
-    {"Hg", 0.781, 0.780, 0.778},        // mercury
-    {"Ni_palik", 0.660, 0.609, 0.526},  // nickel
+constexpr NamedIor kIors[] = {
+    {"vacuum", 1.0},      {"helium", 1.000036},        {"hydrogen", 1.000132},
+    {"air", 1.000277},    {"carbon dioxide", 1.00045}, {"water", 1.3330},
+    {"acetone", 1.36},    {"ethanol", 1.361},          {"carbon tetrachloride", 1.461},
+    {"glycerol", 1.4729}, {"benzene", 1.501},          {"silicone oil", 1.52045},
+    {"bromine", 1.661},   {"water ice", 1.31},         {"fused quartz", 1.458},
+    {"pyrex", 1.470},     {"acrylic glass", 1.49},     {"polypropylene", 1.49},
+    {"bk7", 1.5046},      {"sodium chloride", 1.544},  {"amber", 1.55},
+    {"pet", 1.5750},      {"diamond", 2.419},
 };
-
-/// Fresnel reflectance of a conductor at normal incidence, per channel:
-/// F0 = ((eta - 1)^2 + k^2) / ((eta + 1)^2 + k^2).
-DVec3 conductorF0(const DVec3& eta, const DVec3& k) {
-  DVec3 f;
-  for (int c = 0; c < 3; ++c) {
-    f[c] = ((eta[c] - 1.0) * (eta[c] - 1.0) + k[c] * k[c]) / ((eta[c] + 1.0) * (eta[c] + 1.0) + k[c] * k[c]);
-  }
-  return f;
-}
 
 Rgb toRgb(const DVec3& v) {
   return Rgb(static_cast<float>(v.x), static_cast<float>(v.y), static_cast<float>(v.z));
@@ -1158,7 +1151,7 @@ class SceneBuilder {
   }
 
   MaterialDesc buildBsdf(const XmlElem& e) {
-    requireType(e, {"conductor", "diffuse", "twosided"});
+    requireType(e, {"conductor", "diffuse", "twosided", "roughconductor", "plastic", "roughplastic"});
     const std::string type = pluginType(e);
     Plugin p(e, type == "twosided" ? std::vector<std::string>{"bsdf", "ref"} : std::vector<std::string>{});
     MaterialDesc m;
@@ -1174,8 +1167,10 @@ class SceneBuilder {
       }
       m = bsdfOf(*p.children()[0]);
       m.twoSided = true;
+    } else if (type == "conductor" || type == "roughconductor") {
+      readConductor(p, m, type == "roughconductor");
     } else {
-      readConductor(p, m);
+      readPlastic(p, m, type == "roughplastic");
     }
     m.name = materialName(e);
     m.loc = e.loc;
@@ -1183,42 +1178,132 @@ class SceneBuilder {
     return m;
   }
 
-  void readConductor(Plugin& p, MaterialDesc& m) {
+  /// alpha (or alpha_u / alpha_v, averaged: radray's lobes are isotropic) and distribution
+  /// of roughconductor / roughplastic; Mitsuba's defaults: 0.1 and beckmann.
+  void readRoughness(Plugin& p, MaterialDesc& m) {
+    const std::string dist = toLower(trimmed(p.getString("distribution", "beckmann")));
+    if (dist == "beckmann") {
+      m.distribution = MicrofacetDistribution::Beckmann;
+    } else if (dist == "ggx") {
+      m.distribution = MicrofacetDistribution::GGX;
+    } else {
+      p.fail("distribution", "unsupported microfacet distribution " + inQuotes(dist) + " of " + p.what() +
+                                 "; supported: beckmann, ggx");
+    }
+    double alpha = 0.1;
+    if (p.has("alpha_u") || p.has("alpha_v")) {
+      const double au = p.getFloat("alpha_u", 0.1), av = p.getFloat("alpha_v", 0.1);
+      alpha = 0.5 * (au + av);
+      if (au != av) {
+        mDesc.warnings.push_back({p.loc(), p.what() + ": anisotropic roughness (alpha_u " + formatNumber(au) +
+                                               ", alpha_v " + formatNumber(av) +
+                                               ") is not modelled; using their mean " + formatNumber(alpha)});
+      }
+    }
+    alpha = p.getFloat("alpha", alpha);
+    if (!(alpha > 0.0 && alpha <= 1.0)) {
+      p.fail("alpha", "parameter 'alpha' of " + p.what() + " must be in (0, 1], got " + formatNumber(alpha));
+    }
+    m.roughness = static_cast<float>(alpha);
+    m.model = SpecularModel::TorranceSparrow;
+    p.take("sample_visible");  // a sampling choice: the lobe is the same
+  }
+
+  void readConductor(Plugin& p, MaterialDesc& m, bool rough) {
     const DVec3 specular = p.getColor("specular_reflectance", DVec3(1.0));
     const std::string material = p.getString("material", "none");
-    DVec3 f0(1.0);
-    std::string source;
-    if (p.has("eta") || material == "none") {
+    if (p.has("eta") || p.has("k") || material == "none") {
+      // Mitsuba's default for material "none": eta = 0, k = 1, a perfect reflector (F = 1).
       const DVec3 eta = p.getColor("eta", DVec3(0.0), false);
       const DVec3 k = p.getColor("k", DVec3(1.0), false);
       if (material != "none")
-        p.fail("material", "bsdf 'conductor': give either eta and k or a material, not both");
-      f0 = conductorF0(eta, k);
-      source = "eta and k";
-    } else {
-      const MetalF0* found = nullptr;
-      for (const MetalF0& metal : kMetals) {
-        if (material == metal.name) found = &metal;
+        p.fail("material", "bsdf " + inQuotes(p.type()) + ": give either eta and k or a material, not both");
+      if (eta == DVec3(0.0) && k == DVec3(1.0)) {
+        m.fresnel = FresnelModel::None;  // F = 1 at every angle, exactly
+      } else {
+        if (!(eta.x > 0.0 && eta.y > 0.0 && eta.z > 0.0))
+          p.fail("eta", "parameter 'eta' of " + p.what() + " must be positive (or eta 0 with k 1)");
+        m.fresnel = FresnelModel::Conductor;
+        m.eta = toRgb(eta);
+        m.k = toRgb(k);
       }
+    } else {
+      const MetalIor* found = findMetal(material);
       if (!found) {
-        std::vector<std::string> names{"none"};
-        for (const MetalF0& metal : kMetals) names.emplace_back(metal.name);
+        std::vector<std::string> names = metalNames();
+        names.emplace_back("none");
         p.fail("material", "unsupported conductor material " + inQuotes(material) +
                                "; supported materials: " + joinSorted(names));
       }
-      f0 = DVec3(found->r, found->g, found->b);
-      source = "material " + inQuotes(material);
+      m.fresnel = FresnelModel::Conductor;
+      m.eta = found->eta;
+      m.k = found->k;
     }
-    if (f0 != DVec3(1.0)) {
-      // A mirror with F(theta) = F0 everywhere: darker at grazing angles than the metal.
-      mDesc.warnings.push_back(
-          {p.loc(), "bsdf 'conductor' (" + source +
-                        "): Fresnel variation with angle is not modelled yet; the mirror "
-                        "reflects its normal-incidence reflectance " +
-                        formatTriple(f0) + " at every angle"});
+    if (rough) {
+      readRoughness(p, m);
+      m.ks = toRgb(specular);
+    } else {
+      m.kr = toRgb(specular);
     }
-    m.kr = toRgb(specular * f0);
-    m.twoSided = false;  // Mitsuba's conductor reflects on its front side only
+    m.twoSided = false;  // Mitsuba's conductors reflect on their front side only
+  }
+
+  /// A dielectric IOR: a number or one of Mitsuba's named materials.
+  double readIor(Plugin& p, std::string_view name, double def) {
+    Prop* q = p.take(name);
+    if (!q) return def;
+    double ior = 0.0;
+    if (q->kind == PropKind::String) {
+      const std::string key = toLower(trimmed(q->s));
+      bool found = false;
+      for (const NamedIor& n : kIors) {
+        if (key == n.name) ior = n.ior, found = true;
+      }
+      if (!found) {
+        std::vector<std::string> names;
+        for (const NamedIor& n : kIors) names.emplace_back(n.name);
+        p.fail(name, "unknown index of refraction " + inQuotes(q->s) + " for parameter " +
+                         inQuotes(std::string(name)) + "; known: " + joinSorted(names));
+      }
+    } else if (q->kind == PropKind::Float || q->kind == PropKind::Integer) {
+      ior = q->f;
+    } else {
+      p.fail(name,
+             "parameter " + inQuotes(std::string(name)) + " of " + p.what() + " must be a float or a name");
+    }
+    if (!(ior >= 1.0 && ior < 10.0))
+      p.fail(name, "parameter " + inQuotes(std::string(name)) + " of " + p.what() + " must be in [1, 10)");
+    return ior;
+  }
+
+  /// plastic / roughplastic: a diffuse base under a dielectric coating, approximated as
+  /// k_d = diffuse_reflectance plus a Schlick-Fresnel specular lobe (a mirror for plastic,
+  /// a Torrance-Sparrow lobe for roughplastic) with f0 = ((n - 1) / (n + 1))^2,
+  /// n = int_ior / ext_ior. Not modelled: the coating's (1 - F) on the light entering and
+  /// leaving the base, and internal reflections (Mitsuba's nonlinear).
+  void readPlastic(Plugin& p, MaterialDesc& m, bool rough) {
+    m.kd = toRgb(p.getColor("diffuse_reflectance", DVec3(0.5)));
+    const DVec3 specular = p.getColor("specular_reflectance", DVec3(1.0));
+    const double n = readIor(p, "int_ior", 1.49) / readIor(p, "ext_ior", 1.000277);
+    const double f0 = ((n - 1.0) / (n + 1.0)) * ((n - 1.0) / (n + 1.0));
+    m.fresnel = FresnelModel::Schlick;
+    m.f0 = Rgb(static_cast<float>(f0));
+    if (rough) {
+      readRoughness(p, m);
+      m.ks = toRgb(specular);
+    } else {
+      m.kr = toRgb(specular);
+    }
+    if (p.getBool("nonlinear", false)) {
+      mDesc.warnings.push_back({p.loc(), p.what() + ": 'nonlinear' (internal scattering) is not modelled"});
+    }
+    mDesc.warnings.push_back(
+        {p.loc(), p.what() + " is approximated as diffuse + Schlick-Fresnel specular (f0 " + [&] {
+           char buf[32];
+           std::snprintf(buf, sizeof(buf), "%.4g", f0);
+           return std::string(buf);
+         }() + "); the coating's transmission and internal reflections are not modelled"});
+    m.twoSided = false;
   }
 
   int defaultMaterial(const SourceLoc& loc) {
@@ -1380,8 +1465,19 @@ class SceneBuilder {
     if (type == "area") {
       throw SceneError(e.attr("type")->valueLoc, "an 'area' emitter must be nested in a <shape>", type);
     }
-    requireType(e, {"directional", "point", "spot"}, " (and 'area' inside a <shape>)");
+    requireType(e, {"constant", "directional", "envmap", "point", "spot"}, " (and 'area' inside a <shape>)");
     Plugin p(e, {});
+    if (type == "constant") {
+      // Uniform radiance from every direction: radray's ambient light.
+      mDesc.render.ambient += toRgb(p.getColor("radiance", DVec3(1.0)));
+      p.warnUnused(mDesc);
+      return;
+    }
+    if (type == "envmap") {
+      readEnvmap(p);
+      p.warnUnused(mDesc);
+      return;
+    }
     LightDesc l;
     l.loc = e.loc;
     if (type == "point") {
@@ -1410,6 +1506,7 @@ class SceneBuilder {
       const DVec3 d = transformDir(m, DVec3(0.0, 0.0, 1.0));
       if (!(glm::length(d) > 0.0)) p.fail("to_world", "the to_world of emitter 'spot' maps its axis to zero");
       l.direction = glm::normalize(d);
+      l.falloffCurve = SpotFalloff::Linear;  // Mitsuba's profile: linear in the angle
       l.cutoffDeg = p.getFloat("cutoff_angle", 20.0);
       l.falloffDeg = p.getFloat("beam_width", l.cutoffDeg * 3.0 / 4.0);
       if (!(l.cutoffDeg > 0.0 && l.cutoffDeg <= 180.0)) {
@@ -1424,6 +1521,36 @@ class SceneBuilder {
     }
     p.warnUnused(mDesc);
     mDesc.lights.push_back(l);
+  }
+
+  void readEnvmap(Plugin& p) {
+    if (mDesc.environment.type != EnvironmentType::None) {
+      throw SceneError(p.loc(), "only one envmap emitter is supported (the first is at " +
+                                    mDesc.environment.loc.str() + ")");
+    }
+    Prop* fileProp = p.take("filename");
+    if (!fileProp) throw SceneError(p.loc(), p.what() + " needs parameter 'filename'");
+    if (fileProp->kind != PropKind::String) {
+      throw SceneError(fileProp->loc, "parameter 'filename' of " + p.what() + " must be a string",
+                       "filename");
+    }
+    std::string searched;
+    const fs::path path = resolveFile(fileProp->s, p.elem().dir, searched);
+    if (path.empty()) {
+      throw SceneError(fileProp->loc,
+                       "environment image " + inQuotes(fileProp->s) + " not found" +
+                           (searched.empty() ? std::string() : " (looked in " + searched + ")"),
+                       fileProp->s);
+    }
+    EnvironmentDesc& env = mDesc.environment;
+    env.loc = p.loc();
+    env.type = EnvironmentType::Map;
+    env.image = loadEnvironmentImage(path.string(), fileProp->loc);
+    const double scale = p.getFloat("scale", 1.0);
+    if (!(scale >= 0.0)) p.fail("scale", "parameter 'scale' of " + p.what() + " must not be negative");
+    env.scale = static_cast<float>(scale);
+    env.toWorld = p.getTransform("to_world");
+    p.take("filter_type");  // radray filters bilinearly
   }
 
   // --- sensor, film, sampler

@@ -54,9 +54,53 @@ struct RenderSettings {
   std::string method;               ///< empty = the program's default
 };
 
-/// How the Blinn-Phong lobe is scaled: the text's raw k_s (N.H)^n_s, or normalised so
-/// that its directional albedo stays <= k_s ((n_s + 8) / (8 pi) factor).
+/// The light at infinity besides RenderSettings::ambient (they add): none, a sky/ground
+/// gradient, or a lat-long (equirectangular) environment image. docs/materials.md.
+enum class EnvironmentType { None, Gradient, Map };
+
+/// A lat-long RGB image, linear, rows top (+up) to bottom; pixels radiance W/(m^2 sr)
+/// before EnvironmentDesc::scale. Loaded by loadEnvironmentImage (OIIO, core only).
+struct EnvironmentImage {
+  std::string path;
+  int width = 0;
+  int height = 0;
+  std::vector<float> rgb;  ///< width * height * 3, row-major
+};
+
+/// Reads an image (EXR, HDR, any format OIIO reads) as linear RGB (grey repeated, alpha
+/// dropped). Throws SceneError at `loc` when it cannot.
+std::shared_ptr<const EnvironmentImage> loadEnvironmentImage(const std::string& path, const SourceLoc& loc);
+
+struct EnvironmentDesc {
+  SourceLoc loc;
+  EnvironmentType type = EnvironmentType::None;
+  // Gradient: L(d) = ground + (sky - ground) (1 + d.up) / 2, radiance W/(m^2 sr) (sky
+  // straight up, ground straight down, their mean at the horizon).
+  Rgb sky{0.0f};
+  Rgb ground{0.0f};
+  DVec3 up{0.0, 1.0, 0.0};
+  // Map: Mitsuba's envmap convention in the map's own frame (toWorld maps it to the
+  // world): u = atan2(d.x, -d.z) / (2 pi), v = acos(d.y) / pi, d pointing to the sky.
+  std::shared_ptr<const EnvironmentImage> image;
+  float scale = 1.0f;        ///< multiplies the image's pixels
+  DMat4 toWorld{1.0};        ///< rotation of the map (its +y is the map's zenith)
+};
+
+/// How the Blinn-Phong lobe is scaled: the text's raw k_s (N.H)^n_s, or normalised by the
+/// usual (n_s + 8) / (8 pi) factor, whose directional albedo is about k_s (measured up to
+/// 7.5% above it at normal incidence; docs/materials.md).
 enum class PhongNorm { Raw, Energy };
+
+/// The lobe k_s drives: the text's Blinn-Phong (see PhongNorm), or a microfacet BRDF
+/// f = k_s F D G / (4 cos_i cos_o): Cook-Torrance with the V-cavity masking term of
+/// Torrance-Sparrow / Cook-Torrance (G = min(1, 2 NH NV / VH, 2 NH NL / VH)), or
+/// Torrance-Sparrow in the modern (pbrt) sense with Smith's height-correlated G.
+enum class SpecularModel { BlinnPhong, CookTorrance, TorranceSparrow };
+/// The microfacet normal distribution D (roughness alpha: Beckmann's RMS slope, GGX's alpha).
+enum class MicrofacetDistribution { Beckmann, GGX };
+/// Fresnel factor of the microfacet lobe and of the mirror k_r: none (F = 1), Schlick's
+/// approximation with f0, or the exact conductor Fresnel with complex IOR eta + i k.
+enum class FresnelModel { None, Schlick, Conductor };
 
 /// One material: the shared model every method reads (DESIGN.md section 3).
 struct MaterialDesc {
@@ -69,7 +113,27 @@ struct MaterialDesc {
   Rgb kr{0.0f};            ///< perfect mirror reflectance
   float metalTint = 0.0f;  ///< 0: highlight takes the lamp's colour; 1: the object's (kd)
   bool twoSided = true;    ///< false: the back side is black (Mitsuba's default)
+  float nd = 1.0f;         ///< the text's Lambert exponent k_d cos^n_d; != 1 is non-physical
+                           ///< and applies to lamps' direct light only
+  SpecularModel model = SpecularModel::BlinnPhong;
+  MicrofacetDistribution distribution = MicrofacetDistribution::GGX;
+  float roughness = 0.1f;  ///< microfacet alpha, in (0, 1]
+  FresnelModel fresnel = FresnelModel::None;
+  Rgb eta{1.0f};           ///< conductor: real part of the IOR per channel
+  Rgb k{0.0f};             ///< conductor: imaginary part (extinction) per channel
+  Rgb f0{0.04f};           ///< Schlick: reflectance at normal incidence
 };
+
+/// A conductor's complex IOR (eta, k) at linear-sRGB primaries, by chemical symbol.
+struct MetalIor {
+  const char* name;
+  Rgb eta;
+  Rgb k;
+};
+/// The table (docs/materials.md gives the source); null when `name` is not in it.
+const MetalIor* findMetal(const std::string& name);
+/// Every name findMetal knows, sorted.
+std::vector<std::string> metalNames();
 
 enum class ShapeType { Mesh, Rectangle, Box, Disk, Sphere, HeightField };
 
@@ -86,6 +150,9 @@ struct ShapeDesc {
 };
 
 enum class LightType { Point, Directional, Spot };
+/// A spot's profile between falloffDeg and cutoffDeg: Smooth = cubic Hermite in cos(theta)
+/// (radray's default), Linear = linear in the angle (Mitsuba's spot; its beam_width).
+enum class SpotFalloff { Smooth, Linear };
 
 struct LightDesc {
   SourceLoc loc;
@@ -96,6 +163,7 @@ struct LightDesc {
   Rgb irradiance{0.0f};     ///< directional: W/m^2 on a surface facing the light
   double cutoffDeg = 30.0;  ///< spot: half-angle of the cone
   double falloffDeg = 25.0; ///< spot: full intensity inside this half-angle
+  SpotFalloff falloffCurve = SpotFalloff::Smooth;
 };
 
 struct SceneDesc {
@@ -106,6 +174,7 @@ struct SceneDesc {
   std::vector<MaterialDesc> materials;
   std::vector<ShapeDesc> shapes;
   std::vector<LightDesc> lights;
+  EnvironmentDesc environment;      ///< adds to render.ambient
   std::vector<Diagnostic> warnings;
 
   /// Index of the material named `name`, or -1.
@@ -116,6 +185,11 @@ struct SceneDesc {
 /// Throws SceneError with the location of the first problem.
 SceneDesc loadScene(const std::string& path);
 SceneDesc loadJsonScene(const std::string& path);
+/// Reads a views file for walkthroughs: {"views": [camera, ...]} (each in the scene
+/// format's camera schema, starting from `base`) and/or {"path": {"eyes": [[x,y,z], ...],
+/// "target": [x,y,z], "up": [0,1,0], "count": N}} (N cameras along the eyes' polyline,
+/// all looking at the target).
+std::vector<CameraDesc> loadJsonViews(const std::string& path, const CameraDesc& base);
 SceneDesc loadMitsubaScene(const std::string& path);
 
 /// One shape per mesh of the file (OBJ/MTL, PLY, STL, OFF, glTF via assimp), with its

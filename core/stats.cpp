@@ -48,10 +48,13 @@ std::string RunStats::summary() const {
                               height, spp, threads, triangles);
   double total = 0.0;
   for (const auto& [n, t] : stageSeconds) {
-    s += fmt::format("  {:<10} {:9.3f} s\n", n, t);
-    total += t;
+    // "stage.part" names are parts of "stage": shown indented, not added again.
+    const bool part = n.find('.') != std::string::npos;
+    s += fmt::format("  {:<24} {:9.3f} s\n", part ? "  " + n : n, t);
+    if (!part) total += t;
   }
-  s += fmt::format("  {:<10} {:9.3f} s\n", "total", total);
+  s += fmt::format("  {:<24} {:9.3f} s\n", "total", total);
+  for (const auto& [what, why] : decisions) s += fmt::format("  {}: {}\n", what, why);
   const uint64_t rays = totalRays();
   for (const auto& [c, v] : counters) s += fmt::format("  {:<22} {}\n", c, v);
   const double rt = stage("render");
@@ -75,7 +78,7 @@ std::string RunStats::toJson() const {
   double total = 0.0;
   for (const auto& [n, t] : stageSeconds) {
     st[n] = t;
-    total += t;
+    if (n.find('.') == std::string::npos) total += t;  // parts are inside their stage
   }
   j["seconds"] = st;
   j["total_seconds"] = total;
@@ -86,6 +89,9 @@ std::string RunStats::toJson() const {
   const double rt = stage("render");
   j["rays_per_second"] = rt > 0.0 ? totalRays() / rt : 0.0;
   j["warnings"] = warnings;
+  nlohmann::ordered_json dj = nlohmann::ordered_json::object();
+  for (const auto& [what, why] : decisions) dj[what] = why;
+  j["decisions"] = dj;
   return j.dump(2) + "\n";
 }
 

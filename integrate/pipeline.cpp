@@ -3,6 +3,9 @@
 #include <functional>
 
 #include "core/scene_desc.h"
+#include "integrate/analysis.h"
+#include "integrate/hybrid.h"
+#include "radiosity/radiosity.h"
 #include "radray/radray.h"
 #include "raytrace/integrator.h"
 #include "raytrace/path.h"
@@ -22,20 +25,110 @@ std::string joined(const std::vector<std::string>& v) {
   return s;
 }
 
+template <class E>
+E parseChoice(const std::string& what, const std::string& value,
+              const std::vector<std::pair<std::string, E>>& choices) {
+  std::vector<std::string> names;
+  for (const auto& [n, e] : choices) {
+    if (n == value) return e;
+    names.push_back(n);
+  }
+  throw Error("unknown " + what + " '" + value + "'; valid values: " + joined(names));
+}
+
+Shading parseShading(const RenderOptions& o) {
+  return parseChoice<Shading>("shading", o.shading, {{"flat", Shading::Flat}, {"gouraud", Shading::Gouraud}});
+}
+
+struct MethodContext {
+  const PreparedScene& scene;
+  const RadiositySolution* solution;
+  const RenderOptions& options;
+  const RenderJob& job;
+};
+
 struct Method {
   std::string name;
   std::string description;
-  std::function<std::unique_ptr<Integrator>(const PreparedScene&, const RenderOptions&)> make;
+  bool needsSolution;
+  std::function<std::unique_ptr<Integrator>(const MethodContext&)> make;
 };
 
 const std::vector<Method>& methods() {
   static const std::vector<Method> kMethods = {
-      {"whitted", "classic ray tracer: lamps' direct light, Blinn-Phong, mirrors, constant ambient",
-       [](const PreparedScene& s, const RenderOptions&) { return std::make_unique<WhittedIntegrator>(s); }},
-      {"path", "reference path tracer: unbiased, next-event estimation with MIS, Russian roulette",
-       [](const PreparedScene& s, const RenderOptions&) { return std::make_unique<PathIntegrator>(s); }},
+      {"whitted", "classic ray tracer: lamps' direct light, Blinn-Phong, mirrors, constant ambient", false,
+       [](const MethodContext& c) { return std::make_unique<WhittedIntegrator>(c.scene); }},
+      {"path", "reference path tracer: unbiased, next-event estimation with MIS, Russian roulette", false,
+       [](const MethodContext& c) { return std::make_unique<PathIntegrator>(c.scene); }},
+      {"radiosity", "the radiosity solution itself, flat or Gouraud, with optional mesh lines", true,
+       [](const MethodContext& c) {
+         RadiosityDisplayOptions o;
+         o.shading = parseShading(c.options);
+         o.meshLines = c.options.meshLines;
+         o.meshEdges = parseChoice<EdgeKind>("mesh edges", c.options.meshEdges,
+                                             {{"elements", EdgeKind::Elements}, {"polygons", EdgeKind::Polygons}});
+         return std::make_unique<RadiosityDisplayIntegrator>(c.scene, c.solution, o, c.job.width, c.job.height);
+       }},
+      {"hybrid", "radiosity for diffuse interreflection + ray tracing for lamps, highlights and mirrors", true,
+       [](const MethodContext& c) {
+         HybridOptions o;
+         o.shading = parseShading(c.options);
+         o.gather = c.options.gather;
+         return std::make_unique<HybridIntegrator>(c.scene, c.solution, o);
+       }},
   };
   return kMethods;
+}
+
+RadiosityOptions radiosityOptions(const RenderOptions& o, uint64_t seed) {
+  RadiosityOptions r;
+  r.method = parseChoice<RadiosityMethod>("solver", o.solver,
+                                          {{"dense", RadiosityMethod::Dense},
+                                           {"progressive", RadiosityMethod::Progressive},
+                                           {"hierarchical", RadiosityMethod::Hierarchical}});
+  if (o.elements > 0) r.elementBudget = o.elements;
+  if (o.tolerance > 0.0) r.tolerance = o.tolerance;
+  r.threads = o.threads;
+  r.seed = seed;
+  return r;
+}
+
+/// Loads and prepares a scene, reporting its warnings.
+std::unique_ptr<PreparedScene> loadAndPrepare(const std::string& scenePath, const RenderOptions& options,
+                                              Observer* observer, RunStats& stats) {
+  auto t0 = Clock::now();
+  SceneDesc desc = loadScene(scenePath);
+  stats.addStage("load", since(t0));
+  for (const auto& w : desc.warnings) {
+    const std::string msg = w.loc.str() + ": warning: " + w.message;
+    stats.warnings.push_back(msg);
+    if (observer) observer->diagnostic(Severity::Warning, msg);
+  }
+  if (options.maxDepth >= 0) desc.render.maxDepth = options.maxDepth;
+  t0 = Clock::now();
+  PrepareOptions po;
+  po.width = options.width;
+  po.height = options.height;
+  auto scene = prepareScene(desc, po);
+  stats.addStage("prepare", since(t0));
+  stats.triangles = scene->triangleCount();
+  return scene;
+}
+
+std::unique_ptr<RadiositySolution> solveOrLoad(const PreparedScene& scene, const RenderOptions& options,
+                                               uint64_t seed, Observer* observer, RunStats& stats) {
+  if (!options.solution.empty()) {
+    const auto t0 = Clock::now();
+    auto sol = RadiositySolution::load(options.solution, scene);
+    stats.addStage("load solution", since(t0));
+    return sol;
+  }
+  auto sol = solveRadiosity(scene, radiosityOptions(options, seed), observer, stats);
+  for (const auto& d : sol->diagnostics()) {
+    const std::string msg = d.loc.str() + ": warning: " + d.message;
+    stats.warnings.push_back(msg);
+  }
+  return sol;
 }
 
 }  // namespace
@@ -57,65 +150,117 @@ std::string describeMethod(const std::string& name) {
 
 std::string defaultMethod() { return "whitted"; }
 
-RenderResult renderScene(const std::string& scenePath, const RenderOptions& options, Observer* observer) {
-  RenderResult result;
-  RunStats& stats = result.stats;
+namespace {
+
+/// Everything a render needs once the scene is prepared: the method, the job, the
+/// analysis and (for radiosity and hybrid) the solution.
+struct Session {
+  std::unique_ptr<PreparedScene> scene;
+  const Method* method = nullptr;
+  RenderJob job;
+  std::unique_ptr<RadiositySolution> solution;
+  std::unique_ptr<Integrator> integrator;
+};
+
+Session startSession(const std::string& scenePath, const RenderOptions& options, Observer* observer,
+                     RunStats& stats) {
   stats.scene = scenePath;
   if (options.width < 0 || options.height < 0 || options.spp < 0 || options.threads < 0)
     throw Error("width, height, spp and threads must not be negative");
   if (!(options.timeBudget >= 0.0)) throw Error("the time budget must not be negative");
-
-  auto t0 = Clock::now();
-  SceneDesc desc = loadScene(scenePath);
-  stats.addStage("load", since(t0));
-  for (const auto& w : desc.warnings) {
-    const std::string msg = w.loc.str() + ": warning: " + w.message;
-    stats.warnings.push_back(msg);
-    if (observer) observer->diagnostic(Severity::Warning, msg);
-  }
-
-  const std::string name = !options.method.empty()      ? options.method
-                           : !desc.render.method.empty() ? desc.render.method
-                                                         : defaultMethod();
   const auto& all = methods();
-  const auto method = std::find_if(all.begin(), all.end(), [&](const Method& m) { return m.name == name; });
-  if (method == all.end())
-    throw Error("unknown method '" + name + "'; valid methods: " + joined(availableMethods()));
-  if (options.maxDepth >= 0) desc.render.maxDepth = options.maxDepth;
+  auto find = [&](const std::string& n) -> const Method* {
+    const auto it = std::find_if(all.begin(), all.end(), [&](const Method& m) { return m.name == n; });
+    return it == all.end() ? nullptr : &*it;
+  };
+  if (!options.method.empty() && !find(options.method))
+    throw Error("unknown method '" + options.method + "'; valid methods: " + joined(availableMethods()));
 
-  t0 = Clock::now();
-  PrepareOptions po;
-  po.width = options.width;
-  po.height = options.height;
-  const auto scene = prepareScene(desc, po);
-  stats.addStage("prepare", since(t0));
+  Session s;
+  s.scene = loadAndPrepare(scenePath, options, observer, stats);
+  const std::string name = !options.method.empty()          ? options.method
+                           : !s.scene->render.method.empty() ? s.scene->render.method
+                                                             : defaultMethod();
+  s.method = find(name);
+  if (!s.method) throw Error("unknown method '" + name + "'; valid methods: " + joined(availableMethods()));
 
-  RenderJob job;
-  job.width = scene->film.width;
-  job.height = scene->film.height;
-  job.spp = options.spp > 0 ? options.spp : std::max(1, scene->render.spp);
-  job.seed = options.seed.value_or(scene->render.seed);
+  RenderJob& job = s.job;
+  job.width = s.scene->film.width;
+  job.height = s.scene->film.height;
+  job.spp = options.spp > 0 ? options.spp : std::max(1, s.scene->render.spp);
+  job.seed = options.seed.value_or(s.scene->render.seed);
   job.threads = options.threads;
-  job.filter = scene->film.filter;
-  job.filterRadius = static_cast<float>(scene->film.filterRadius);
+  job.filter = s.scene->film.filter;
+  job.filterRadius = static_cast<float>(s.scene->film.filterRadius);
   if (job.width <= 0 || job.height <= 0) throw Error("image size must be positive");
-
   stats.method = name;
   stats.width = job.width;
   stats.height = job.height;
   stats.seed = job.seed;
-  stats.triangles = scene->triangleCount();
 
-  const auto integrator = method->make(*scene, options);
+  const SceneNeeds needs = analyzeScene(*s.scene);
+  stats.decisions = needs.decisions;
+  if (s.method->needsSolution && (needs.radiosityPass || !options.solution.empty()))
+    s.solution = solveOrLoad(*s.scene, options, job.seed, observer, stats);
+  s.integrator = s.method->make(MethodContext{*s.scene, s.solution.get(), options, job});
+  return s;
+}
+
+Image renderSession(const Session& s, const RenderJob& job, const RenderOptions& options, Observer* observer,
+                    RunStats& stats) {
   if (options.timeBudget > 0.0) {
-    result.image = renderWithinBudget(*scene, *integrator, job, options.timeBudget, observer, stats);
-    stats.spp = std::stoi(result.image.metadata()["spp"]);
-  } else {
-    result.image = renderImage(*scene, *integrator, job, observer, stats);
-    stats.spp = job.spp;
+    Image img = renderWithinBudget(*s.scene, *s.integrator, job, options.timeBudget, observer, stats);
+    stats.spp = std::stoi(img.metadata()["spp"]);
+    return img;
   }
+  stats.spp = job.spp;
+  return renderImage(*s.scene, *s.integrator, job, observer, stats);
+}
+
+}  // namespace
+
+RenderResult renderScene(const std::string& scenePath, const RenderOptions& options, Observer* observer) {
+  RenderResult result;
+  const Session s = startSession(scenePath, options, observer, result.stats);
+  result.image = renderSession(s, s.job, options, observer, result.stats);
   result.image.metadata()["scene"] = scenePath;
   return result;
+}
+
+RunStats renderViews(const std::string& scenePath, const std::string& viewsPath, const RenderOptions& options,
+                     const std::function<void(int, const Image&)>& onView, Observer* observer) {
+  RunStats stats;
+  const Session s = startSession(scenePath, options, observer, stats);
+  const std::vector<CameraDesc> views = loadJsonViews(viewsPath, s.scene->cameraDesc);
+  for (size_t i = 0; i < views.size(); ++i) {
+    RenderJob job = s.job;
+    job.camera = &views[i];
+    RunStats viewStats;
+    const auto t0 = Clock::now();
+    Image img = renderSession(s, job, options, observer, viewStats);
+    stats.addStage("view " + std::to_string(i), since(t0));
+    for (const auto& [c, v] : viewStats.counters) stats.add(c, v);
+    stats.spp = viewStats.spp;
+    img.metadata()["scene"] = scenePath;
+    img.metadata()["view"] = std::to_string(i);
+    onView(static_cast<int>(i), img);
+  }
+  stats.add("views", views.size());
+  return stats;
+}
+
+RunStats solveScene(const std::string& scenePath, const RenderOptions& options, const std::string& solutionPath,
+                    Observer* observer) {
+  RunStats stats;
+  stats.scene = scenePath;
+  stats.method = "solve";
+  const auto scene = loadAndPrepare(scenePath, options, observer, stats);
+  auto sol = solveRadiosity(*scene, radiosityOptions(options, options.seed.value_or(scene->render.seed)),
+                            observer, stats);
+  const auto t0 = Clock::now();
+  sol->save(solutionPath);
+  stats.addStage("write", since(t0));
+  return stats;
 }
 
 }  // namespace radray

@@ -24,14 +24,18 @@ float triArea(const Vec3& a, const Vec3& b, const Vec3& c) {
   return static_cast<float>(0.5 * glm::length(glm::cross(DVec3(b) - DVec3(a), DVec3(c) - DVec3(a))));
 }
 
-/// longest edge^2 / (2 area): 1.15 for an equilateral triangle, grows as it thins.
-float aspectOf(const ElementNode& n) {
+float longestEdge2(const ElementNode& n) {
   float l2 = 0.0f;
   for (int k = 0; k < 3; ++k) {
     const Vec3 e = n.p[(k + 1) % 3] - n.p[k];
     l2 = std::max(l2, glm::dot(e, e));
   }
-  return n.area > 0.0f ? l2 / (2.0f * n.area) : std::numeric_limits<float>::infinity();
+  return l2;
+}
+
+/// longest edge^2 / (2 area): 1.15 for an equilateral triangle, grows as it thins.
+float aspectOf(const ElementNode& n) {
+  return n.area > 0.0f ? longestEdge2(n) / (2.0f * n.area) : std::numeric_limits<float>::infinity();
 }
 
 }  // namespace
@@ -120,36 +124,64 @@ int32_t ElementMesh::addNode(const ElementNode& n) {
 
 void ElementMesh::splitAspect(int32_t i, float maxAspect, int depth) {
   const ElementNode n = mRaw.nodes[i];
-  if (aspectOf(n) <= maxAspect || depth >= 24) {
+  // The input triangle's width (smallest altitude). A needle's sharp corner survives any
+  // triangulation (a piece at that corner keeps aspect >= 1 / sin(angle)), so the last
+  // piece at such a corner is bounded in size instead: no longer than twice the width.
+  if (depth == 0) mWidth = 2.0f * n.area / std::sqrt(longestEdge2(n));
+  if (aspectOf(n) <= maxAspect || longestEdge2(n) <= 4.0f * mWidth * mWidth || depth >= 200) {
     mRaw.nodes[i].isPatch = true;
     mRaw.patches.push_back(i);
     return;
   }
-  // Split the longest edge (k, k+1) at its midpoint: children (k, m, k+2) and (m, k+1, k+2).
-  int k = 0;
-  float best = -1.0f;
-  for (int e = 0; e < 3; ++e) {
-    const Vec3 d = n.p[(e + 1) % 3] - n.p[e];
-    if (glm::dot(d, d) > best) best = glm::dot(d, d), k = e;
+  float len2[3];
+  for (int e = 0; e < 3; ++e) len2[e] = glm::dot(n.p[(e + 1) % 3] - n.p[e], n.p[(e + 1) % 3] - n.p[e]);
+  const int kl = static_cast<int>(std::max_element(len2, len2 + 3) - len2);
+  const int ks = static_cast<int>(std::min_element(len2, len2 + 3) - len2);
+  auto child = [&](const int c[3], const Vec3 cp[3], const Vec2 cb[3]) {
+    ElementNode ch = n;
+    ch.parent = i;
+    ch.firstChild = kNoNode;
+    ch.childCount = 0;
+    for (int k = 0; k < 3; ++k) ch.p[k] = cp[c[k]], ch.bary[k] = cb[c[k]];
+    ch.area = triArea(ch.p[0], ch.p[1], ch.p[2]);
+    return ch;
+  };
+  // Largest angle, opposite the longest edge: cos = (a^2 + b^2 - c^2) / (2ab).
+  const int o = (kl + 2) % 3;  // vertex opposite the longest edge
+  const float a2 = len2[(kl + 1) % 3], b2 = len2[(kl + 2) % 3];
+  const float cosMax = (a2 + b2 - len2[kl]) / (2.0f * std::sqrt(a2 * b2));
+  std::vector<ElementNode> kids;
+  if (cosMax < -0.5f) {
+    // A cap (angle > 120 degrees): split the long edge at the foot of the altitude from
+    // the obtuse corner, into two needles.
+    const int k0 = kl, k1 = (kl + 1) % 3;
+    const Vec3 e = n.p[k1] - n.p[k0];
+    const float t = glm::clamp(glm::dot(n.p[o] - n.p[k0], e) / glm::dot(e, e), 0.25f, 0.75f);
+    const Vec3 cp[4] = {n.p[k0], n.p[k1], n.p[o], n.p[k0] + t * e};
+    const Vec2 cb[4] = {n.bary[k0], n.bary[k1], n.bary[o], n.bary[k0] + t * (n.bary[k1] - n.bary[k0])};
+    const int c0[3] = {0, 3, 2}, c1[3] = {3, 1, 2};
+    kids.push_back(child(c0, cp, cb));
+    kids.push_back(child(c1, cp, cb));
+  } else {
+    // A needle: cut a trapezoid as long as the short edge is wide off the short end
+    // (two well-shaped triangles) and keep the rest, a similar smaller needle.
+    const int p = ks, q = (ks + 1) % 3, r = (ks + 2) % 3;
+    const Vec3 mid = 0.5f * (n.p[p] + n.p[q]);
+    const float h = glm::length(n.p[r] - mid);
+    const float t = std::min(0.5f, std::sqrt(len2[ks]) / h);
+    const Vec3 cp[5] = {n.p[p], n.p[q], n.p[r], n.p[p] + t * (n.p[r] - n.p[p]), n.p[q] + t * (n.p[r] - n.p[q])};
+    const Vec2 cb[5] = {n.bary[p], n.bary[q], n.bary[r], n.bary[p] + t * (n.bary[r] - n.bary[p]),
+                        n.bary[q] + t * (n.bary[r] - n.bary[q])};
+    const int c0[3] = {0, 1, 4}, c1[3] = {0, 4, 3}, c2[3] = {3, 4, 2};  // p q q', p q' p', p' q' r
+    kids.push_back(child(c0, cp, cb));
+    kids.push_back(child(c1, cp, cb));
+    kids.push_back(child(c2, cp, cb));
   }
-  const int k1 = (k + 1) % 3, k2 = (k + 2) % 3;
-  const Vec3 pm = 0.5f * (n.p[k] + n.p[k1]);
-  const Vec2 bm = 0.5f * (n.bary[k] + n.bary[k1]);
-  ElementNode a = n, b = n;
-  a.parent = b.parent = i;
-  a.firstChild = b.firstChild = kNoNode;
-  a.childCount = b.childCount = 0;
-  a.p[0] = n.p[k], a.p[1] = pm, a.p[2] = n.p[k2];
-  a.bary[0] = n.bary[k], a.bary[1] = bm, a.bary[2] = n.bary[k2];
-  b.p[0] = pm, b.p[1] = n.p[k1], b.p[2] = n.p[k2];
-  b.bary[0] = bm, b.bary[1] = n.bary[k1], b.bary[2] = n.bary[k2];
-  a.area = b.area = 0.5f * n.area;
-  const int32_t ia = addNode(a);
-  addNode(b);
-  mRaw.nodes[i].firstChild = ia;
-  mRaw.nodes[i].childCount = 2;
-  splitAspect(ia, maxAspect, depth + 1);
-  splitAspect(ia + 1, maxAspect, depth + 1);
+  const int32_t first = static_cast<int32_t>(mRaw.nodes.size());
+  for (const ElementNode& k : kids) addNode(k);
+  mRaw.nodes[i].firstChild = first;
+  mRaw.nodes[i].childCount = static_cast<uint8_t>(kids.size());
+  for (int32_t c = 0; c < static_cast<int32_t>(kids.size()); ++c) splitAspect(first + c, maxAspect, depth + 1);
 }
 
 int32_t ElementMesh::subdivide(int32_t i) {

@@ -25,7 +25,7 @@ struct ElementNode {
   float area = 0.0f;         ///< m^2
   int32_t parent = kNoNode;
   int32_t firstChild = kNoNode;  ///< children are stored contiguously
-  uint8_t childCount = 0;        ///< 0 (leaf), 2 (aspect split) or 4 (subdivision)
+  uint8_t childCount = 0;        ///< 0 (leaf), 2 or 3 (aspect split) or 4 (subdivision)
   uint8_t level = 0;             ///< 4-way subdivisions below the root patch
   bool isPatch = false;          ///< a root patch: aspect ratio bounded, level 0
 
@@ -34,7 +34,11 @@ struct ElementNode {
 };
 
 struct ElementMeshOptions {
-  float maxAspect = 4.0f;      ///< longest edge^2 / (2 area) of a root patch (equilateral: 1.15)
+  /// Root patches have longest edge^2 / (2 area) <= maxAspect (equilateral: 1.15), or,
+  /// at a needle's sharp corner, are no longer than twice the input triangle's width.
+  /// Caps (an angle > 120 degrees) are split at the altitude's foot into two needles;
+  /// needles lose, one after another, trapezoids as long as their short end is wide.
+  float maxAspect = 4.0f;
   double maxElementArea = 0.0; ///< m^2: subdivide patches uniformly down to this; 0: no uniform subdivision
   int maxLevel = 12;           ///< deepest 4-way subdivision below a patch
 };
@@ -94,6 +98,7 @@ class ElementMesh {
   void splitAspect(int32_t i, float maxAspect, int depth);
 
   Raw mRaw;
+  float mWidth = 0.0f;  ///< smallest altitude of the input triangle being split
   std::vector<Diagnostic> mDiagnostics;
 };
 

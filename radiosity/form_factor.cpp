@@ -190,22 +190,38 @@ FormFactorSample FormFactorEstimator::run(int32_t recv, int recvSide, int32_t sr
     Pcg32 rng(hashCombine(mOptions.seed, hashCombine(static_cast<uint64_t>(recv) * 2 + recvSide,
                                                      static_cast<uint64_t>(src) * 2 + srcSide)),
               q);
+    // Each ray is weighted by the point-to-area kernel cos_x cos_y / r^2 at its source
+    // point (a ratio estimator of the kernel-weighted visible fraction): an occluder
+    // hiding the part of the source that matters most then counts as much as it should.
+    // Source points behind the receiver's tangent plane (or seeing the source's back)
+    // have kernel 0 and say nothing about this point's visibility; when a whole round of
+    // them does, draw up to three more rounds, and count the point as occluded if the
+    // visible part is still missed (it is a sliver: its F_q is tiny).
     int passed = 0, cast = 0;
+    double wPassed = 0.0, wAll = 0.0;
+    for (int round = 0; round < 4 && wAll == 0.0; ++round)
     for (int gy = 0; gy < mGrid; ++gy)
       for (int gx = 0; gx < mGrid; ++gx) {
         const Vec2 u = rng.next2D();
         const double u1 = (gx + u.x) / mGrid, u2 = (gy + u.y) / mGrid;
         const double su = std::sqrt(u1);
         const glm::dvec3 ls(1.0 - su, u2 * su, su * (1.0 - u2));
+        const DVec3 y = ls.x * sv[0] + ls.y * sv[1] + ls.z * sv[2];
+        const DVec3 dxy = y - x;
+        const double r2 = glm::dot(dxy, dxy);
+        const double k = r2 > 0.0 ? std::max(0.0, glm::dot(nr, dxy)) * std::max(0.0, -glm::dot(ns, dxy)) / (r2 * r2) : 0.0;
+        if (!(k > 0.0)) continue;  // no ray needed
         const SurfacePoint yp = nodeSurfacePoint(mScene, s, ls);
         const Vec3 target = offsetRayOrigin(yp.p, yp.pError, yp.ng, xp.p - yp.p);
         ++cast;
-        if (!mScene.accel->occluded(spawnRayTo(xp, target))) ++passed;
+        wAll += k;
+        if (!mScene.accel->occluded(spawnRayTo(xp, target))) ++passed, wPassed += k;
       }
     out.rays += static_cast<uint32_t>(cast);
     passedAll += passed;
     castAll += cast;
-    out.f += rule.weights[q] * fq * (static_cast<double>(passed) / cast);
+    const double vis = wAll > 0.0 ? wPassed / wAll : 0.0;
+    out.f += rule.weights[q] * fq * vis;
   }
   out.spread = fmax > 0.0 ? fmax - fmin : 0.0;
   out.partial = passedAll > 0 && passedAll < castAll;

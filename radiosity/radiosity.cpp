@@ -31,6 +31,38 @@ SideSource SourceEvaluator::material(int32_t node, int side) const {
   return out;
 }
 
+float SourceEvaluator::lampIrradianceBounds(const ElementNode& n, const Vec3& nside) const {
+  // Bounding sphere of the element; per lamp, upper and lower bounds of I h / d^3 over
+  // it (shadows ignored: the samples see those).
+  const Vec3 c = n.centroid();
+  float r = 0.0f;
+  for (int k = 0; k < 3; ++k) r = std::max(r, glm::length(n.p[k] - c));
+  float total = 0.0f;
+  for (const PointLight& lamp : mScene.lights) {
+    if (lamp.type == LightType::Directional) continue;  // uniform but for shadows
+    const float intensity = maxComponent(lamp.intensity);
+    const Vec3 toC = c - lamp.position;
+    const float d = glm::length(toC);
+    // On a planar element the lamp's height h above the plane is the same everywhere,
+    // so E = I cos / d^2 = I h / d^3 exactly (unshadowed), bounded by d in [d - r, d + r].
+    const float h = glm::dot(nside, lamp.position - c);
+    if (h <= 0.0f) continue;  // behind the element's plane
+    const float dlo = std::max(d - r, h), dhi = d + r;
+    float lo = intensity * h / (dhi * dhi * dhi);
+    const float hi = intensity * h / (dlo * dlo * dlo);
+    if (lamp.type == LightType::Spot) {
+      const float alpha = std::acos(glm::clamp(glm::dot(toC / std::max(d, 1e-30f), lamp.direction), -1.0f, 1.0f));
+      const float delta = d > r ? std::asin(r / d) : kPi;
+      const float cutoff = std::acos(glm::clamp(lamp.cosCutoff, -1.0f, 1.0f));
+      const float falloff = std::acos(glm::clamp(lamp.cosFalloff, -1.0f, 1.0f));
+      if (alpha - delta >= cutoff) continue;    // outside the cone
+      if (alpha + delta > falloff) lo = 0.0f;   // crosses the fall-off or the cut-off
+    }
+    total += hi - lo;
+  }
+  return total;
+}
+
 SideSource SourceEvaluator::evaluate(int32_t node, int side, uint64_t& rays) const {
   SideSource out = material(node, side);
   if (maxComponent(out.rho) <= 0.0f) return out;  // nothing to reflect: lamps do not matter here
@@ -67,6 +99,7 @@ SideSource SourceEvaluator::evaluate(int32_t node, int side, uint64_t& rays) con
       }
     out.lampH = sum / static_cast<float>(g * g);
     out.lampSpread = hi - lo;
+    out.lampBound = rhoMax * lampIrradianceBounds(n, nside);
   }
   // Ambient: uniform radiance L_a arriving from outside the scene, i.e. along every ray
   // that leaves without hitting anything: E = pi L_a * (cosine-weighted escaping fraction).

@@ -42,8 +42,9 @@ struct RadiosityOptions {
   float sorOmega = 1.0f;         ///< DenseMethod::GaussSeidel over-relaxation
   DenseMethod dense = DenseMethod::Gmres;
   bool ambientCorrection = false;///< progressive: add the ambient estimate of the unshot power to the result
-  double bfEpsilon = 2e-3;       ///< hierarchical: link error bound, relative to the largest source radiosity
+  double bfEpsilon = 1e-3;        ///< hierarchical: link error bound, relative to the mean source radiosity
   int refineRounds = 2;          ///< hierarchical: refine-solve rounds (the later ones use the solved B)
+  bool clustering = true;        ///< hierarchical: link through a cluster tree over the patches (n log n initial linking)
   uint64_t seed = 0;
   int threads = 0;               ///< 0: all cores
 };

@@ -5,6 +5,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <type_traits>
 #include <unordered_map>
 
@@ -186,6 +187,47 @@ void RadiositySolution::finalize() {
         c.direct = sum.direct * inv;
         c.emitted = sum.emitted * inv;
       }
+    }
+  }
+  // T-vertices: a finer leaf's corner in the middle of a coarser leaf's edge takes the
+  // coarse edge's interpolated value, so Gouraud shading has no crack there. Coarse
+  // leaves first, so the values they pass down are final; recursion covers level
+  // differences of more than one (quarter points, ...).
+  std::vector<int32_t> order = mLeaves;
+  std::stable_sort(order.begin(), order.end(),
+                   [&](int32_t a, int32_t b) { return mMesh.node(a).area > mMesh.node(b).area; });
+  auto keyOf = [](uint32_t shape, const Vec3& p) {
+    return Key{shape, static_cast<uint32_t>(bitsOf(p.x)), static_cast<uint32_t>(bitsOf(p.y)),
+               static_cast<uint32_t>(bitsOf(p.z))};
+  };
+  const std::function<void(const ElementNode&, const Vec3&, const Vec3&, const SideValues*, const SideValues*, int)>
+      fixEdge = [&](const ElementNode& coarse, const Vec3& a, const Vec3& b, const SideValues* va,
+                    const SideValues* vb, int depth) {
+        const Vec3 m = 0.5f * (a + b);
+        auto it = groups.find(keyOf(coarse.shape, m));
+        if (it == groups.end() || depth > 20) return;
+        SideValues vm[2];
+        for (int side = 0; side < 2; ++side) {
+          vm[side].total = 0.5f * (va[side].total + vb[side].total);
+          vm[side].direct = 0.5f * (va[side].direct + vb[side].direct);
+          vm[side].emitted = 0.5f * (va[side].emitted + vb[side].emitted);
+        }
+        for (const auto& [o, ko] : it->second) {
+          if (glm::dot(coarse.n, mMesh.node(o).n) < cosCrease) continue;
+          for (int side = 0; side < 2; ++side) mCorners[(static_cast<size_t>(o) * 2 + side) * 3 + ko] = vm[side];
+        }
+        fixEdge(coarse, a, m, va, vm, depth + 1);
+        fixEdge(coarse, m, b, vm, vb, depth + 1);
+      };
+  for (int32_t e : order) {
+    const ElementNode& n = mMesh.node(e);
+    for (int k = 0; k < 3; ++k) {
+      const int k1 = (k + 1) % 3;
+      const SideValues va[2] = {mCorners[(static_cast<size_t>(e) * 2 + 0) * 3 + k],
+                                mCorners[(static_cast<size_t>(e) * 2 + 1) * 3 + k]};
+      const SideValues vb[2] = {mCorners[(static_cast<size_t>(e) * 2 + 0) * 3 + k1],
+                                mCorners[(static_cast<size_t>(e) * 2 + 1) * 3 + k1]};
+      fixEdge(n, n.p[k], n.p[k1], va, vb, 0);
     }
   }
 }

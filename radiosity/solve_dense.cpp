@@ -169,12 +169,22 @@ std::unique_ptr<RadiositySolution> solveDense(const PreparedScene& scene, Elemen
   std::vector<double> history;
   bool converged = true;
   if (options.dense == DenseMethod::Gmres) {
-    // Relative residual target: tol (1 - rho_max) / (1 + rho_max) bounds the relative error by about tol.
+    // Residual target, relative to the first bounce rho F B0 (not to B0, which a small
+    // bright lamp dominates): tol (1 - rho_max) / (1 + rho_max) bounds the error by about tol.
     const double tol = options.tolerance * (1.0 - rhoMax) / (1.0 + rhoMax);
     std::vector<std::vector<double>> hist(3);
     for (int c = 0; c < 3; ++c) {
       std::vector<double> b(n), x(n), rho(n);
       for (size_t i = 0; i < n; ++i) b[i] = x[i] = ps.src[i].b0()[c], rho[i] = ps.src[i].rho[c];
+      double bounce2 = 0.0, b2 = 0.0;
+      for (size_t i = 0; i < n; ++i) {
+        b2 += b[i] * b[i];
+        if (rho[i] <= 0.0) continue;
+        double s = 0.0;
+        for (size_t j = 0; j < n; ++j) s += F[i * n + j] * b[j];
+        bounce2 += rho[i] * s * rho[i] * s;
+      }
+      const double scale = bounce2 > 0.0 ? std::sqrt(bounce2 / b2) : 1.0;  // ||rho F b|| / ||b||
       auto apply = [&](const std::vector<double>& in, std::vector<double>& out) {
         parallelFor((n + 63) / 64, options.threads, [&](size_t blk) {
           for (size_t i = blk * 64; i < std::min(n, blk * 64 + 64); ++i) {
@@ -187,7 +197,10 @@ std::unique_ptr<RadiositySolution> solveDense(const PreparedScene& scene, Elemen
           }
         });
       };
-      converged &= gmres(apply, b, x, tol, options.maxIterations, 30, hist[c]);
+      std::vector<double> h;
+      converged &= gmres(apply, b, x, tol * scale, options.maxIterations, 30, h);
+      for (double& r : h) r /= scale;
+      hist[c] = std::move(h);
       for (size_t i = 0; i < n; ++i) B[i][c] = static_cast<float>(x[i]);
     }
     const size_t len = std::max({hist[0].size(), hist[1].size(), hist[2].size()});
@@ -205,7 +218,7 @@ std::unique_ptr<RadiositySolution> solveDense(const PreparedScene& scene, Elemen
     double prev = 0.0;
     converged = false;
     for (int it = 0; it < options.maxIterations; ++it) {
-      double maxd = 0.0, maxb = 0.0;
+      double maxd = 0.0, maxb = 0.0;  // area-weighted change and reflected radiosity
       for (size_t i = 0; i < n; ++i) {
         if (maxComponent(ps.src[i].rho) <= 0.0f) continue;
         Rgb g(0.0f);
@@ -215,8 +228,8 @@ std::unique_ptr<RadiositySolution> solveDense(const PreparedScene& scene, Elemen
         const Rgb nb = ps.src[i].b0() + ps.src[i].rho * g;
         const Rgb d = w * (nb - B[i]);
         B[i] += d;
-        maxd = std::max(maxd, double(maxComponent(glm::abs(d))));
-        maxb = std::max(maxb, double(maxComponent(B[i])));
+        maxd += ps.area[i] * double(maxComponent(glm::abs(d)));
+        maxb += ps.area[i] * double(maxComponent(B[i] - ps.src[i].emit));
       }
       const double delta = maxb > 0.0 ? maxd / maxb : 0.0;
       history.push_back(delta);

@@ -53,13 +53,10 @@ std::unique_ptr<RadiositySolution> solveProgressive(const PreparedScene& scene, 
   };
 
   std::vector<Rgb> B(n), unshot(n);
-  double initialPower = 0.0, totalArea = 0.0;
-  Rgb rhoArea(0.0f);
+  double initialPower = 0.0;
   for (size_t i = 0; i < n; ++i) {
     B[i] = unshot[i] = ps.src[i].b0();
     initialPower += ps.area[i] * (B[i].x + B[i].y + B[i].z);
-    totalArea += ps.area[i];
-    rhoArea += static_cast<float>(ps.area[i]) * ps.src[i].rho;
   }
   auto powerOf = [&](size_t i) { return ps.area[i] * double(unshot[i].x + unshot[i].y + unshot[i].z); };
   // Stop when the unshot power is below tolerance * the power put in by the sources:
@@ -101,14 +98,26 @@ std::unique_ptr<RadiositySolution> solveProgressive(const PreparedScene& scene, 
     warn(observer, stats, sol.get(),
          "progressive radiosity stopped at its shot budget (" + std::to_string(maxShots) + ") with " +
              std::to_string(history.empty() ? 1.0 : history.back()) + " of the power unshot");
-  if (options.ambientCorrection && totalArea > 0.0) {
-    // Ambient term (Cohen et al. 1988): the unshot radiosity spread uniformly, times the
-    // interreflection factor 1 / (1 - rho_avg), reflected by each element.
-    Rgb unshotAvg(0.0f);
-    for (size_t i = 0; i < n; ++i) unshotAvg += static_cast<float>(ps.area[i] / totalArea) * unshot[i];
-    const Rgb rhoAvg = rhoArea / static_cast<float>(totalArea);
-    const Rgb ambient = unshotAvg / glm::max(Rgb(1.0f) - rhoAvg, Rgb(1e-6f));
-    for (size_t i = 0; i < n; ++i) B[i] += ps.src[i].rho * ambient;
+  if (options.ambientCorrection) {
+    // Ambient term (Cohen et al. 1988): the unshot radiosity spread uniformly over the
+    // sides that take part in the exchange (received light or emit), times the
+    // interreflection factor 1 / (1 - rho_avg), reflected by each of them.
+    double area = 0.0;
+    Rgb unshotSum(0.0f), rhoSum(0.0f);
+    std::vector<char> part(n, 0);
+    for (size_t i = 0; i < n; ++i) {
+      part[i] = maxComponent(ps.src[i].emit) > 0.0f || maxComponent(glm::abs(B[i] - ps.src[i].b0())) > 0.0f;
+      if (!part[i]) continue;
+      area += ps.area[i];
+      unshotSum += static_cast<float>(ps.area[i]) * unshot[i];
+      rhoSum += static_cast<float>(ps.area[i]) * ps.src[i].rho;
+    }
+    if (area > 0.0) {
+      const Rgb rhoAvg = rhoSum / static_cast<float>(area);
+      const Rgb ambient = unshotSum / static_cast<float>(area) / glm::max(Rgb(1.0f) - rhoAvg, Rgb(1e-6f));
+      for (size_t i = 0; i < n; ++i)
+        if (part[i]) B[i] += ps.src[i].rho * ambient;
+    }
   }
   // Direct: emitters' columns (rho F E) plus lamps and ambient.
   std::vector<Rgb> direct(n);

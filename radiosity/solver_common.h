@@ -21,6 +21,9 @@ struct SideSource {
   Rgb lampH{0.0f};    ///< irradiance from point / spot / directional lamps (shadow-tested)
   Rgb ambientH{0.0f}; ///< irradiance from the ambient light through the unoccluded sky
   float lampSpread = 0.0f;  ///< max - min of rho * lampH over the sample points (max channel)
+  /// rho * (upper - lower bound) of the point and spot lamps' unshadowed irradiance over
+  /// the element (max channel): catches a cone edge or a nearby lamp the samples missed.
+  float lampBound = 0.0f;
 
   bool active() const { return maxComponent(rho) > 0.0f || maxComponent(emit) > 0.0f; }
   /// The source term of the linear system: B0 = emit + rho (lampH + ambientH).
@@ -36,6 +39,8 @@ class SourceEvaluator {
   SideSource material(int32_t node, int side) const;
 
  private:
+  float lampIrradianceBounds(const ElementNode& n, const Vec3& nside) const;
+
   const PreparedScene& mScene;
   const ElementMesh& mMesh;
   const RadiosityOptions& mOptions;

@@ -65,6 +65,7 @@ struct RenderJob {
   FilterType filter = FilterType::Tent;
   float filterRadius = 1.0f;
   int tileSize = 32;
+  const CameraDesc* camera = nullptr;  ///< another view than the scene's camera (walkthroughs)
 };
 
 /// Renders the image in tiles over TBB. Pixel samples are drawn from the

@@ -21,8 +21,15 @@ bool sampleLamp(const PointLight& light, const SurfacePoint& sp, LightSample& ou
     const float c = glm::dot(-out.wi, light.direction);
     if (c <= light.cosCutoff) return false;
     if (c < light.cosFalloff) {
-      const float t = (c - light.cosCutoff) / (light.cosFalloff - light.cosCutoff);
-      intensity *= t * t * (3.0f - 2.0f * t);
+      if (light.falloffCurve == SpotFalloff::Linear) {
+        // Mitsuba's spot: linear in the angle, (cutoff - theta) / (cutoff - beam_width).
+        const float theta = std::acos(glm::clamp(c, -1.0f, 1.0f));
+        const float width = light.cutoffRad - light.falloffRad;
+        intensity *= width > 0.0f ? glm::clamp((light.cutoffRad - theta) / width, 0.0f, 1.0f) : 1.0f;
+      } else {
+        const float t = (c - light.cosCutoff) / (light.cosFalloff - light.cosCutoff);
+        intensity *= t * t * (3.0f - 2.0f * t);
+      }
     }
   }
   out.irradiance = intensity / dist2;  // inverse-square law, W/sr -> W/m^2
@@ -44,7 +51,7 @@ bool sampleAreaLamp(const PreparedScene& scene, const AreaLight& light, const Su
   if (s.emitTwoSided) cosY = std::abs(cosY);
   if (cosY <= 0.0f) return false;
   out.irradiance = s.emission * (cosY / (dist2 * pdfA));
-  out.shadowRay = spawnRayTo(sp, y);
+  out.shadowRay = spawnRayTo(sp, y, ny);
   return true;
 }
 

@@ -14,6 +14,10 @@ struct LightSample {
 };
 
 /// Samples point, spot or directional lamp `light` as seen from `sp` (deterministic).
+/// Point: E_perp = I / d^2 (I in W/sr). Directional: E_perp = the lamp's irradiance
+/// (W/m^2), from -direction, no fall-off. Spot: I times its profile, 1 inside the
+/// falloff (beam) half-angle, 0 outside the cutoff, between them a cubic Hermite in
+/// cos(theta) (SpotFalloff::Smooth) or linear in theta (Linear, Mitsuba's spot).
 /// Returns false when the lamp sends nothing there.
 bool sampleLamp(const PointLight& light, const SurfacePoint& sp, LightSample& out);
 

@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "raytrace/microfacet.h"
 #include "raytrace/sampling.h"
 
 namespace radray {
@@ -15,13 +16,38 @@ Material Material::fromDesc(const MaterialDesc& d) {
   m.kr = d.kr;
   m.metalTint = d.metalTint;
   m.twoSided = d.twoSided;
+  m.nd = d.nd;
+  m.model = d.model;
+  m.distribution = d.distribution;
+  m.alpha = d.roughness;
+  m.fresnelModel = d.fresnel;
+  m.eta = d.eta;
+  m.k = d.k;
+  m.f0 = d.f0;
   return m;
+}
+
+Rgb Material::fresnel(float cosTheta) const {
+  switch (fresnelModel) {
+    case FresnelModel::None:
+      return Rgb(1.0f);
+    case FresnelModel::Schlick:
+      return fresnelSchlick(cosTheta, f0);
+    case FresnelModel::Conductor:
+      return fresnelConductor(cosTheta, eta, k);
+  }
+  return Rgb(1.0f);
+}
+
+Rgb Material::mirrorReflectance(float cosThetaO) const {
+  if (fresnelModel == FresnelModel::None) return kr;
+  return kr * fresnel(cosThetaO);
 }
 
 Rgb Material::diffuseCos(const Vec3& n, const Vec3& wi) const {
   const float c = glm::dot(n, wi);
   if (c <= 0.0f) return Rgb(0.0f);
-  return kd * (kInvPi * c);
+  return kd * (kInvPi * (nd == 1.0f ? c : std::pow(c, nd)));
 }
 
 Rgb Material::specularColor() const {
@@ -39,6 +65,12 @@ Rgb Material::specularCos(const Vec3& n, const Vec3& wo, const Vec3& wi) const {
   const Vec3 hsum = wo + wi;
   const float hlen = glm::length(hsum);
   if (hlen <= 0.0f) return Rgb(0.0f);
+  if (isMicrofacet()) {
+    const Vec3 lo = toLocal(wo, n), li = toLocal(wi, n);
+    const float g = microfacetCos(distribution, alpha, model == SpecularModel::CookTorrance, lo, li);
+    if (!(g > 0.0f)) return Rgb(0.0f);
+    return specularColor() * fresnel(glm::dot(wo, hsum / hlen)) * g;
+  }
   const float nh = glm::max(glm::dot(n, hsum / hlen), 0.0f);
   const float lobe = std::pow(nh, ns);
   if (phongNorm == PhongNorm::Raw) return specularColor() * (lobe * kInvPi);
@@ -47,7 +79,10 @@ Rgb Material::specularCos(const Vec3& n, const Vec3& wo, const Vec3& wi) const {
 
 Rgb Material::evalCos(const Vec3& n, const Vec3& wo, const Vec3& wi) const {
   Rgb f(0.0f);
-  if (hasDiffuse()) f += diffuseCos(n, wi);
+  if (hasDiffuse()) {
+    const float c = glm::dot(n, wi);
+    if (c > 0.0f) f += kd * (kInvPi * c);  // Lambert: n_d is for lamps' direct light only
+  }
   if (hasSpecular()) f += specularCos(n, wo, wi);
   return f;
 }
@@ -70,9 +105,35 @@ float Material::pdf(const Vec3& n, const Vec3& wo, const Vec3& wi) const {
   lobeProbabilities(pd, ps, pm);
   float p = 0.0f;
   if (pd > 0.0f) p += pd * cosineHemispherePdf(glm::dot(n, wi));
-  if (ps > 0.0f && glm::dot(n, wi) > 0.0f)
-    p += ps * blinnPhongReflectedPdf(toLocal(wo, n), toLocal(wi, n), ns);
+  if (ps > 0.0f) p += ps * specularPdf(n, wo, wi);
   return p;
+}
+
+Vec3 Material::specularDirection(const Vec3& n, const Vec3& wo, Vec2 u) const {
+  if (isMicrofacet()) {
+    const Vec3 lo = toLocal(wo, n);
+    if (lo.z <= 0.0f) return -n;  // below: rejected by the caller
+    return glm::reflect(-wo, toWorld(sampleMicrofacetNormal(distribution, alpha, lo, u), n));
+  }
+  return glm::reflect(-wo, toWorld(sampleBlinnPhongHalfway(u, ns), n));
+}
+
+float Material::specularPdf(const Vec3& n, const Vec3& wo, const Vec3& wi) const {
+  if (glm::dot(n, wi) <= 0.0f) return 0.0f;
+  if (isMicrofacet()) return microfacetReflectedPdf(distribution, alpha, toLocal(wo, n), toLocal(wi, n));
+  return blinnPhongReflectedPdf(toLocal(wo, n), toLocal(wi, n), ns);
+}
+
+bool Material::sampleSpecular(const Vec3& n, const Vec3& wo, Vec2 u, LobeSample& out) const {
+  if (!hasSpecular()) return false;
+  out.delta = false;
+  out.wi = specularDirection(n, wo, u);
+  if (glm::dot(out.wi, n) <= 0.0f) return false;
+  out.wi = glm::normalize(out.wi);
+  out.pdf = specularPdf(n, wo, out.wi);
+  if (!(out.pdf > 0.0f)) return false;
+  out.weight = specularCos(n, wo, out.wi) / out.pdf;
+  return true;
 }
 
 bool Material::sample(const Vec3& n, const Vec3& wo, float uLobe, Vec2 u, LobeSample& out) const {
@@ -81,7 +142,7 @@ bool Material::sample(const Vec3& n, const Vec3& wo, float uLobe, Vec2 u, LobeSa
   if (!(pd + ps + pm > 0.0f)) return false;
   if (uLobe >= pd + ps && pm > 0.0f) {
     out.wi = glm::reflect(-wo, n);
-    out.weight = kr / pm;
+    out.weight = mirrorReflectance(glm::dot(n, wo)) / pm;
     out.pdf = pm;
     out.delta = true;
     return glm::dot(out.wi, n) > 0.0f;
@@ -90,8 +151,7 @@ bool Material::sample(const Vec3& n, const Vec3& wo, float uLobe, Vec2 u, LobeSa
   if (uLobe < pd || ps <= 0.0f) {
     out.wi = toWorld(sampleCosineHemisphere(u), n);
   } else {
-    const Vec3 h = toWorld(sampleBlinnPhongHalfway(u, ns), n);
-    out.wi = glm::reflect(-wo, h);
+    out.wi = specularDirection(n, wo, u);
   }
   if (glm::dot(out.wi, n) <= 0.0f) return false;
   out.wi = glm::normalize(out.wi);

@@ -26,29 +26,49 @@ struct Material {
   Rgb kr{0.0f};
   float metalTint = 0.0f;
   bool twoSided = true;
+  float nd = 1.0f;  ///< Lambert exponent: diffuseCos only (lamps' direct light), see below
+  SpecularModel model = SpecularModel::BlinnPhong;
+  MicrofacetDistribution distribution = MicrofacetDistribution::GGX;
+  float alpha = 0.1f;  ///< microfacet roughness
+  FresnelModel fresnelModel = FresnelModel::None;
+  Rgb eta{1.0f}, k{0.0f};  ///< conductor IOR
+  Rgb f0{0.04f};           ///< Schlick
 
   static Material fromDesc(const MaterialDesc& d);
+
+  bool isMicrofacet() const { return model != SpecularModel::BlinnPhong; }
+  /// F(cos theta) of the microfacet lobe and the mirror (1 for FresnelModel::None).
+  Rgb fresnel(float cosTheta) const;
+  /// The perfect mirror's reflectance toward wo: k_r F(n . wo) (k_r exactly when F = 1).
+  Rgb mirrorReflectance(float cosThetaO) const;
 
   bool hasDiffuse() const { return maxComponent(kd) > 0.0f; }
   bool hasSpecular() const { return maxComponent(ks) > 0.0f; }
   bool hasMirror() const { return maxComponent(kr) > 0.0f; }
 
-  /// Lambertian: (k_d / pi) cos(theta_i). `n`, `wi` unit, on the same side.
+  /// Lambertian as lamps light it: (k_d / pi) cos(theta_i)^n_d. `n`, `wi` unit, on the
+  /// same side. n_d = 1 is Lambert; n_d != 1 is the text's non-physical exponent (n_d < 1
+  /// broader, > 1 narrower), for lamps' direct light only: evalCos (the BSDF every
+  /// bounce and the radiosity solve use) keeps n_d = 1.
   Rgb diffuseCos(const Vec3& n, const Vec3& wi) const;
-  /// Blinn-Phong with the halfway vector H = (wo + wi) / |wo + wi|.
-  /// Raw (the text's k_s (N.H)^n_s): k_s (N.H)^n_s / pi, with no cos(theta_i), so that
-  ///   L = E_perp / pi [k_d (N.L) + k_s (N.H)^n_s]   (the text's lighting formula).
-  /// Energy: k_s (n_s + 8) / (8 pi) (N.H)^n_s cos(theta_i) (Blinn-Phong normalised).
+  /// The specular lobe f_s cos(theta_i), by `model`:
+  /// BlinnPhong, with the halfway vector H = (wo + wi) / |wo + wi|:
+  ///   Raw (the text's k_s (N.H)^n_s): k_s (N.H)^n_s / pi, with no cos(theta_i), so that
+  ///   L = E_perp / pi [k_d (N.L) + k_s (N.H)^n_s]   (the text's lighting formula);
+  ///   Energy: k_s (n_s + 8) / (8 pi) (N.H)^n_s cos(theta_i) (Blinn-Phong normalised).
+  /// CookTorrance / TorranceSparrow: k_s F(wo.h) D(h) G / (4 cos_o) (microfacet.h), with
+  ///   G the V-cavity term / Smith's height-correlated term.
+  /// k_s is specularColor() in every model.
   Rgb specularCos(const Vec3& n, const Vec3& wo, const Vec3& wi) const;
   /// The highlight's colour: k_s, blended toward the object's colour by metal_tint.
   Rgb specularColor() const;
 
-  // Sampling, for the path tracer. The non-delta part of the BSDF is the sum of the
-  // two lobes above exactly as they are defined (so in Raw mode it is the text's
-  // non-physical lobe, f cos = k_s (N.H)^n_s / pi); the mirror k_r is a delta lobe.
+  // Sampling, for the path tracer. The non-delta part of the BSDF is Lambert (n_d = 1)
+  // plus the specular lobe exactly as defined above (so in Raw mode it is the text's
+  // non-physical lobe, f cos = k_s (N.H)^n_s / pi); the mirror k_r F is a delta lobe.
 
   bool hasNonDelta() const { return hasDiffuse() || hasSpecular(); }
-  /// f cos(theta_i) of the non-delta lobes: diffuseCos + specularCos.
+  /// f cos(theta_i) of the non-delta lobes: (k_d / pi) cos(theta_i) + specularCos.
   Rgb evalCos(const Vec3& n, const Vec3& wo, const Vec3& wi) const;
   /// Probabilities of choosing the diffuse, Blinn-Phong and mirror lobes in sample(),
   /// proportional to the mean of k_d, specularColor() and k_r; they sum to 1 (or are all 0).
@@ -57,10 +77,20 @@ struct Material {
   /// p_d cos(theta_i) / pi + p_s p_BlinnPhong(wi | wo) (one-sample MIS over the lobes).
   float pdf(const Vec3& n, const Vec3& wo, const Vec3& wi) const;
   /// Draws a lobe with `uLobe`, then a direction with `u`: cosine-weighted for k_d,
-  /// the halfway vector ~ cos^n_s(theta_h) reflected for k_s, the mirror direction for
-  /// k_r. `n` is the shading normal on wo's side. Returns false when the sample carries
-  /// nothing (below the surface, or an all-black material).
+  /// for k_s the halfway vector ~ cos^n_s(theta_h) (Blinn-Phong) or a microfacet normal
+  /// (GGX: visible normals; Beckmann: D cos) reflected, the mirror direction for k_r. `n` is the shading
+  /// normal on wo's side. Returns false when the sample carries nothing (below the surface, or an all-black
+  /// material).
   bool sample(const Vec3& n, const Vec3& wo, float uLobe, Vec2 u, LobeSample& out) const;
+
+  /// The specular (k_s) lobe alone, for methods that handle glossy reflection apart from
+  /// the diffuse part (the hybrid pass): its own sampler's density (Blinn-Phong halfway
+  /// ~ cos^n_s, GGX visible normals, Beckmann D cos, all reflected), and a sample with
+  /// weight specularCos / specularPdf. False when nothing is reflected.
+  float specularPdf(const Vec3& n, const Vec3& wo, const Vec3& wi) const;
+  bool sampleSpecular(const Vec3& n, const Vec3& wo, Vec2 u, LobeSample& out) const;
+  /// The specular sampler's direction (unnormalised; may lie below the surface).
+  Vec3 specularDirection(const Vec3& n, const Vec3& wo, Vec2 u) const;
 };
 
 }  // namespace radray

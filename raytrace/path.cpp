@@ -56,7 +56,12 @@ void PathIntegrator::sample(const Ray& cameraRay, PixelSampler& sampler, SampleR
   for (int depth = 0;; ++depth) {
     Hit hit;
     if (!mScene.accel->intersect(ray, hit)) {
-      add(nonDelta, beta * mScene.render.ambient);  // escapes: the ambient light
+      // Escapes: the light at infinity, MIS-weighted against the environment's next-event
+      // estimate at the previous vertex when the environment is importance-sampled.
+      const Environment& env = mScene.environment;
+      float w = 1.0f;
+      if (!prevDelta && env.canSample()) w = powerHeuristic(prevPdf, env.pdf(ray.dir));
+      add(nonDelta, beta * env.radiance(ray.dir) * w);
       break;
     }
     const SurfacePoint sp = mScene.surfacePoint(hit);
@@ -112,6 +117,23 @@ void PathIntegrator::sample(const Ray& cameraRay, PixelSampler& sampler, SampleR
               const float lightPdf = areaLampPdf(static_cast<int>(li), sp.p, y, ny);
               const float w = powerHeuristic(lightPdf, mat.pdf(n, wo, ls.wi));
               add(nonDelta + 1, beta * f * ls.irradiance * (w / pick));
+            }
+          }
+        }
+      }
+
+      // The environment map, importance-sampled by luminance, MIS with BSDF sampling.
+      if (mScene.environment.canSample()) {
+        Vec3 wi;
+        float envPdf = 0.0f;
+        const Vec2 u = sampler.next2D();
+        if (mScene.environment.sample(u, wi, envPdf) && glm::dot(ng, wi) > 0.0f) {
+          const Rgb f = mat.evalCos(n, wo, wi);
+          if (maxComponent(f) > 0.0f) {
+            ++counters.shadow;
+            if (!mScene.accel->occluded(spawnRay(sp, wi))) {
+              const float w = powerHeuristic(envPdf, mat.pdf(n, wo, wi));
+              add(nonDelta + 1, beta * f * mScene.environment.radiance(wi) * (w / envPdf));
             }
           }
         }

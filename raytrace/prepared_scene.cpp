@@ -85,6 +85,7 @@ std::unique_ptr<PreparedScene> prepareScene(const SceneDesc& desc, const Prepare
   if (options.width > 0) scene->film.width = options.width;
   if (options.height > 0) scene->film.height = options.height;
   scene->render = desc.render;
+  scene->environment = Environment(desc.environment, desc.render.ambient);
 
   for (const auto& m : desc.materials) scene->materials.push_back(Material::fromDesc(m));
   // Shapes that name no material get a grey Lambertian (albedo 0.5).
@@ -170,6 +171,9 @@ std::unique_ptr<PreparedScene> prepareScene(const SceneDesc& desc, const Prepare
     l.intensity = ld.type == LightType::Directional ? ld.irradiance : ld.intensity;
     l.cosCutoff = static_cast<float>(std::cos(glm::radians(ld.cutoffDeg)));
     l.cosFalloff = static_cast<float>(std::cos(glm::radians(std::min(ld.falloffDeg, ld.cutoffDeg))));
+    l.falloffCurve = ld.falloffCurve;
+    l.cutoffRad = static_cast<float>(glm::radians(ld.cutoffDeg));
+    l.falloffRad = static_cast<float>(glm::radians(std::min(ld.falloffDeg, ld.cutoffDeg)));
     scene->lights.push_back(l);
   }
 

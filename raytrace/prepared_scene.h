@@ -9,6 +9,7 @@
 #include "core/scene_desc.h"
 #include "raytrace/accel.h"
 #include "raytrace/camera.h"
+#include "raytrace/environment.h"
 #include "raytrace/material.h"
 #include "raytrace/ray.h"
 
@@ -44,6 +45,8 @@ struct PointLight {
   Rgb intensity{0.0f};                ///< point, spot: W/sr; directional: irradiance W/m^2
   float cosCutoff = 0.0f;             ///< spot
   float cosFalloff = 1.0f;            ///< spot
+  SpotFalloff falloffCurve = SpotFalloff::Smooth;  ///< spot
+  float cutoffRad = 0.0f, falloffRad = 0.0f;       ///< spot, for the Linear profile
 };
 
 class PreparedScene {
@@ -56,6 +59,7 @@ class PreparedScene {
   CameraDesc cameraDesc;
   FilmDesc film;
   RenderSettings render;
+  Environment environment;         ///< the light at infinity: render.ambient + the scene's environment
   Vec3 boundsMin{0.0f}, boundsMax{0.0f};
   std::unique_ptr<Accel> accel;
 

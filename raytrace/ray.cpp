@@ -42,4 +42,11 @@ Ray spawnRayTo(const SurfacePoint& sp, const Vec3& target) {
   return r;
 }
 
+Ray spawnRayTo(const SurfacePoint& sp, const Vec3& target, const Vec3& targetNormal) {
+  constexpr float kGamma7 = 7.0f * std::numeric_limits<float>::epsilon() * 0.5f;
+  const Vec3 targetError(kGamma7 * maxComponent(glm::abs(target)));
+  const Vec3 t = offsetRayOrigin(target, targetError, targetNormal, sp.p - target);
+  return spawnRayTo(sp, t);
+}
+
 }  // namespace radray

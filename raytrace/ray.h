@@ -49,5 +49,8 @@ Ray spawnRay(const SurfacePoint& sp, const Vec3& w);
 /// A shadow ray from `sp` toward a point `target` (itself offset when it lies on a
 /// surface); it stops just short of the target.
 Ray spawnRayTo(const SurfacePoint& sp, const Vec3& target);
+/// The same toward a point on another surface (normal `targetNormal`): the target is
+/// offset off that surface too, toward sp, so the ray cannot end inside it.
+Ray spawnRayTo(const SurfacePoint& sp, const Vec3& target, const Vec3& targetNormal);
 
 }  // namespace radray

@@ -62,7 +62,7 @@ Image renderImage(const PreparedScene& scene, const Integrator& integrator, cons
     RayCounters counters;
     const int x0 = (tile % tilesX) * ts, y0 = (tile / tilesX) * ts;
     const int x1 = std::min(x0 + ts, job.width), y1 = std::min(y0 + ts, job.height);
-    Camera camera(scene.cameraDesc, job.width, job.height);
+    Camera camera(job.camera ? *job.camera : scene.cameraDesc, job.width, job.height);
     std::vector<float> acc(static_cast<size_t>(nc));
     for (int y = y0; y < y1 && !cancelled.load(std::memory_order_relaxed); ++y) {
       for (int x = x0; x < x1; ++x) {

@@ -1,6 +1,6 @@
 #include "raytrace/whitted.h"
 
-#include "raytrace/lights.h"
+#include "raytrace/direct.h"
 
 namespace radray {
 
@@ -18,7 +18,10 @@ void WhittedIntegrator::sample(const Ray& ray, PixelSampler& sampler, SampleResu
 Rgb WhittedIntegrator::trace(const Ray& ray, int depth, PixelSampler& sampler, RayCounters& counters,
                              SampleResult* first) const {
   Hit hit;
-  if (!mScene.accel->intersect(ray, hit)) return Rgb(0.0f);  // black background
+  if (!mScene.accel->intersect(ray, hit)) {
+    // Camera rays: a black background. Reflection rays see the light at infinity.
+    return depth > 0 ? mScene.environment.radiance(ray.dir) : Rgb(0.0f);
+  }
   const SurfacePoint sp = mScene.surfacePoint(hit);
   const PreparedShape& shape = mScene.shapes[hit.shape];
   const Material& mat = mScene.materials[shape.material];
@@ -40,28 +43,21 @@ Rgb WhittedIntegrator::trace(const Ray& ray, int depth, PixelSampler& sampler, R
   if (front || mat.twoSided) {
     const bool diffuse = mat.hasDiffuse(), glossy = mat.hasSpecular();
     if (diffuse || glossy) {
-      auto addLight = [&](const LightSample& ls) {
-        if (glm::dot(ng, ls.wi) <= 0.0f) return;  // below the surface itself
-        ++counters.shadow;
-        if (mScene.accel->occluded(ls.shadowRay)) return;
-        if (diffuse) direct += mat.diffuseCos(n, ls.wi) * ls.irradiance;
-        if (glossy) specular += mat.specularCos(n, wo, ls.wi) * ls.irradiance;
-      };
-      LightSample ls;
-      for (const auto& lamp : mScene.lights)
-        if (sampleLamp(lamp, sp, ls)) addLight(ls);
-      for (const auto& al : mScene.areaLights) {
-        const Vec2 u = sampler.next2D();
-        if (al.shape == hit.shape) continue;  // a lamp does not light itself
-        if (sampleAreaLamp(mScene, al, sp, u, ls)) addLight(ls);
-      }
-      ambient = mat.kd * mScene.render.ambient;
+      // Lamps' direct light: shadow rays; area lamps sampled (soft shadows), MIS with
+      // the material so points next to a lamp keep a low variance.
+      const DirectLight dl = estimateDirect(mScene, sp, n, ng, wo, mat, sampler, counters);
+      direct = dl.diffuse;
+      specular = dl.specular;
+      // The text's ambient term, unshadowed: k_d times the cosine-weighted mean of the
+      // light at infinity around n (the uniform ambient exactly when nothing varies).
+      ambient = mat.kd * mScene.environment.ambientCos(n);
     }
     if (mat.hasMirror() && depth < mScene.render.maxDepth) {
       const Vec3 r = glm::reflect(-wo, n);
       if (glm::dot(r, ng) > 0.0f) {
         ++counters.reflection;
-        reflection = mat.kr * trace(spawnRay(sp, r), depth + 1, sampler, counters, nullptr);
+        reflection = mat.mirrorReflectance(glm::dot(n, wo)) *
+                     trace(spawnRay(sp, r), depth + 1, sampler, counters, nullptr);
       }
     }
   }

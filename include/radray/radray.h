@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -23,6 +24,16 @@ struct RenderOptions {
   int threads = 0;                 ///< 0: all cores
   int maxDepth = -1;               ///< -1: the scene's render.max_depth (mirror depth; path length for path)
   double timeBudget = 0.0;         ///< seconds; > 0 renders passes until the budget is spent (spp ignored)
+
+  // Radiosity (methods radiosity and hybrid).
+  std::string solver = "hierarchical";  ///< dense, progressive or hierarchical
+  int elements = 0;                ///< element budget; 0: the solver's default
+  double tolerance = 0.0;          ///< solver tolerance; 0: the solver's default
+  std::string solution;            ///< read this solution file instead of solving
+  std::string shading = "gouraud"; ///< flat or gouraud: how the solution is read
+  float meshLines = 0.0f;          ///< radiosity display: black element edges this many pixels wide
+  std::string meshEdges = "elements";  ///< elements or polygons
+  int gather = 0;                  ///< hybrid: final-gather rays per diffuse hit (0: read the solution)
 };
 
 /// The methods this build can render with, e.g. {"whitted", "path"}.
@@ -36,6 +47,18 @@ struct RenderResult {
   Image image;
   RunStats stats;
 };
+
+/// Renders every camera of the views file `viewsPath` (see docs/cli.md) after one
+/// solve (or one load of options.solution): the view-independent radiosity solution is
+/// reused by every view. `onView(index, image)` receives each image as it is done.
+/// The stats hold the solve once and one stage "view N" per view.
+RunStats renderViews(const std::string& scenePath, const std::string& viewsPath, const RenderOptions& options,
+                     const std::function<void(int, const Image&)>& onView, Observer* observer = nullptr);
+
+/// Solves the radiosity of `scenePath` and writes the solution file (versioned binary
+/// with a hash of the scene; written atomically). Returns the run's statistics.
+RunStats solveScene(const std::string& scenePath, const RenderOptions& options, const std::string& solutionPath,
+                    Observer* observer = nullptr);
 
 /// Loads, prepares and renders `scenePath`. Scene warnings go to the observer (and to
 /// the stats); throws SceneError for a bad scene, Error for a bad option (an unknown

@@ -22,6 +22,9 @@ struct RunStats {
   /// Event counts: "rays.camera", "rays.shadow", "rays.reflection", "samples.nonfinite", ...
   std::vector<std::pair<std::string, uint64_t>> counters;
   std::vector<std::string> warnings;
+  /// What the scene analysis decided to model or skip, each with its reason:
+  /// ("radiosity pass", "skipped: no diffuse surface is lit"), ...
+  std::vector<std::pair<std::string, std::string>> decisions;
 
   void addStage(const std::string& name, double seconds);
   void add(const std::string& counter, uint64_t n);

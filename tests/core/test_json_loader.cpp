@@ -1,14 +1,18 @@
 // radray's JSON scene format: good files parse to the values they spell; every malformed
 // file fails with its exact message and file:line:column.
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cctype>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <iterator>
 #include <string>
 
 #include "core/scene_desc.h"
+#include "radray/image.h"
 
 namespace radray {
 namespace {
@@ -416,8 +420,16 @@ const BadFile kBadFiles[] = {
      "3:5: error: unknown key 'fovv' in camera; valid keys: film_size, focal_length, fov, fov_axis, height, "
      "look_at, "
      "matrix, near, type"},
+    {"unknown_metal.json",
+     "2:61: error: unknown metal 'Unobtainium'; valid values: Ag, Al, Au, Cr, Cu, Hg, Ni, Ni_palik, W"},
+    {"roughness_range.json", "2:62: error: 'roughness' must be in (0, 1], got 1.5"},
+    {"metal_and_eta.json", "2:32: error: give either 'metal' or 'eta' and 'k', not both"},
+    {"lambert_with_ks.json",
+     "2:43: error: model 'lambert' has no specular lobe; remove 'ks' or choose another model"},
+    {"unknown_environment.json", "2:27: error: unknown environment type 'sky'; valid types: gradient, map"},
     {"unknown_top_key.json",
-     "2:3: error: unknown key 'shape' in scene; valid keys: camera, film, lights, materials, render, shapes"},
+     "2:3: error: unknown key 'shape' in scene; valid keys: camera, environment, film, lights, materials, "
+     "render, shapes"},
     {"unknown_shape_type.json",
      "3:14: error: unknown shape type 'sphre'; valid types: box, disk, heightfield, mesh, rectangle, sphere, "
      "triangles"},
@@ -498,6 +510,105 @@ INSTANTIATE_TEST_SUITE_P(Json, JsonBadFile, testing::ValuesIn(kBadFiles),
                            return name;
                          });
 
+TEST(JsonLoader, ReflectionModelsFresnelAndTheLightAtInfinity) {
+  const std::string path = kJson + "materials_lights.json";
+  const SceneDesc d = loadJsonScene(path);
+  auto mat = [&](const std::string& name) -> const MaterialDesc& {
+    return d.materials[d.findMaterial(name)];
+  };
+  EXPECT_FLOAT_EQ(mat("plaster").nd, 2.0f);
+  const MaterialDesc& plastic = mat("plastic");
+  EXPECT_EQ(plastic.model, SpecularModel::BlinnPhong);
+  EXPECT_EQ(plastic.phongNorm, PhongNorm::Energy);
+  EXPECT_FLOAT_EQ(plastic.metalTint, 0.25f);
+  EXPECT_EQ(plastic.fresnel, FresnelModel::None);
+  const MaterialDesc& gold = mat("gold");
+  EXPECT_EQ(gold.model, SpecularModel::TorranceSparrow);
+  EXPECT_EQ(gold.distribution, MicrofacetDistribution::Beckmann);
+  EXPECT_FLOAT_EQ(gold.roughness, 0.2f);
+  EXPECT_EQ(gold.fresnel, FresnelModel::Conductor);  // implied by 'metal'
+  expectRgb(gold.eta, 0.1431189557f, 0.3749570432f, 1.4424785571f);
+  expectRgb(gold.ks, 1, 1, 1);  // a microfacet lobe without 'ks': 1, the colour is F's
+  const MaterialDesc& measured = mat("measured");
+  EXPECT_EQ(measured.model, SpecularModel::CookTorrance);
+  EXPECT_EQ(measured.distribution, MicrofacetDistribution::GGX);  // the default
+  EXPECT_FLOAT_EQ(measured.roughness, 0.1f);                      // the default
+  expectRgb(measured.k, 3.9f, 2.4f, 2.1f);
+  expectRgb(measured.ks, 0.9f, 0.9f, 0.9f);
+  const MaterialDesc& coated = mat("coated");
+  EXPECT_EQ(coated.fresnel, FresnelModel::Schlick);  // implied by 'f0'
+  expectRgb(coated.f0, 0.04f, 0.04f, 0.04f);
+  const MaterialDesc& silver = mat("silver");
+  EXPECT_EQ(silver.fresnel, FresnelModel::Conductor);  // the mirror's Fresnel
+  expectRgb(silver.kr, 1, 1, 1);
+  EXPECT_EQ(mat("white").model, SpecularModel::BlinnPhong);
+  expectRgb(mat("white").ks, 0, 0, 0);
+  EXPECT_EQ(mat("ideal").fresnel, FresnelModel::None);
+
+  EXPECT_EQ(d.environment.type, EnvironmentType::Gradient);
+  expectRgb(d.environment.sky, 0.4f, 0.6f, 1.0f);
+  expectRgb(d.environment.ground, 0.1f, 0.1f, 0.1f);
+  expectVec(d.environment.up, 0, 0, 1);
+  ASSERT_EQ(d.lights.size(), 2u);
+  EXPECT_EQ(d.lights[0].falloffCurve, SpotFalloff::Linear);
+  EXPECT_EQ(d.lights[1].falloffCurve, SpotFalloff::Smooth);
+
+  // The only warning: n_d != 1 is non-physical, said once where it is used.
+  ASSERT_EQ(d.warnings.size(), 1u);
+  EXPECT_EQ(d.warnings[0].message,
+            "material 'plaster': nd = 2 is the text's non-physical Lambert exponent; it applies to lamps' "
+            "direct light only (not to indirect light, the radiosity solve or the path tracer)");
+  EXPECT_EQ(d.warnings[0].loc.line, 4);
+}
+
+TEST(JsonLoader, InapplicableMaterialKeysAreWarned) {
+  // 'roughness' on a Blinn-Phong material and 'ns' on a microfacet one do nothing.
+  const std::string dir =
+      std::filesystem::temp_directory_path() / ("radray-json-mat-" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const std::string path = dir + "/m.json";
+  std::ofstream(path) << "{\"materials\": {\"a\": {\"ks\": 0.5, \"roughness\": 0.3},\n"
+                         "  \"b\": {\"model\": \"torrance_sparrow\", \"ns\": 20}}}\n";
+  const SceneDesc d = loadJsonScene(path);
+  ASSERT_EQ(d.warnings.size(), 2u);
+  EXPECT_EQ(d.warnings[0].message, "unused key 'roughness' (likely a typo)");
+  EXPECT_EQ(d.warnings[1].message, "unused key 'ns' (likely a typo)");
+  std::filesystem::remove_all(dir);
+}
+
+TEST(JsonLoader, EnvironmentMapFromAnExr) {
+  const std::string dir =
+      std::filesystem::temp_directory_path() / ("radray-json-env-" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  Image img(4, 2, {"R", "G", "B"});
+  for (int y = 0; y < 2; ++y)
+    for (int x = 0; x < 4; ++x)
+      for (int c = 0; c < 3; ++c) img.at(x, y, c) = float(x + 4 * y + c);
+  writeImage(img, dir + "/sky.exr");
+  std::ofstream(dir + "/s.json")
+      << "{\"environment\": {\"type\": \"map\", \"file\": \"sky.exr\", \"scale\": 2,\n"
+         "  \"transform\": {\"rotate\": {\"axis\": [0, 1, 0], \"angle\": 90}}}}\n";
+  const SceneDesc d = loadJsonScene(dir + "/s.json");
+  EXPECT_EQ(d.environment.type, EnvironmentType::Map);
+  ASSERT_TRUE(d.environment.image);
+  EXPECT_EQ(d.environment.image->width, 4);
+  EXPECT_EQ(d.environment.image->height, 2);
+  EXPECT_FLOAT_EQ(d.environment.image->rgb[(1 * 4 + 2) * 3 + 1], 7.0f);  // pixel (2, 1), G
+  EXPECT_FLOAT_EQ(d.environment.scale, 2.0f);
+  EXPECT_NEAR(d.environment.toWorld[0][2], -1.0, 1e-12);  // +x -> -z
+  EXPECT_TRUE(d.warnings.empty());
+  // A missing file: the error names it at the 'file' value.
+  std::ofstream(dir + "/bad.json") << "{\"environment\": {\"type\": \"map\", \"file\": \"none.exr\"}}\n";
+  try {
+    loadJsonScene(dir + "/bad.json");
+    ADD_FAILURE() << "no error";
+  } catch (const SceneError& e) {
+    EXPECT_THAT(std::string(e.what()),
+                ::testing::HasSubstr(":1:41: error: cannot read environment image '" + dir + "/none.exr'"));
+  }
+  std::filesystem::remove_all(dir);
+}
+
 TEST(JsonLoader, EveryBadFileIsInTheTable) {
   // A file under bad/ without an expected message would be dead data.
   size_t files = 0;
@@ -544,6 +655,44 @@ TEST(JsonValidate, AcceptsAValidScene) {
   std::vector<Diagnostic> warnings;
   validateScene(validBase(), warnings);
   EXPECT_TRUE(warnings.empty());
+}
+
+TEST(JsonValidate, RejectsBadReflectionModelParameters) {
+  SceneDesc d = validBase();
+  d.materials[0].nd = 0.0f;
+  EXPECT_EQ(validationError(d), "x.json:3:4: error: material 'm': nd must be finite and > 0, got 0");
+  d = validBase();
+  d.materials[0].model = SpecularModel::TorranceSparrow;
+  d.materials[0].roughness = 0.0f;
+  EXPECT_EQ(validationError(d), "x.json:3:4: error: material 'm': roughness must be in (0, 1], got 0");
+  d = validBase();
+  d.materials[0].fresnel = FresnelModel::Conductor;
+  d.materials[0].eta = Rgb(0.0f, 1.0f, 1.0f);
+  EXPECT_EQ(validationError(d),
+            "x.json:3:4: error: material 'm': conductor needs eta > 0 and k >= 0, got eta (0, 1, 1) and k "
+            "(0, 0, 0)");
+  d = validBase();
+  d.materials[0].fresnel = FresnelModel::Schlick;
+  d.materials[0].f0 = Rgb(1.5f);
+  EXPECT_EQ(validationError(d), "x.json:3:4: error: material 'm': f0 must be in [0, 1], got (1.5, 1.5, 1.5)");
+  d = validBase();
+  d.environment.type = EnvironmentType::Map;
+  d.environment.loc = SourceLoc{"x.json", 20, 3};
+  EXPECT_EQ(validationError(d), "x.json:20:3: error: environment: map has no image");
+  // Warnings: n_d != 1, and a Fresnel term nothing uses.
+  d = validBase();
+  d.materials[0].nd = 3.0f;
+  d.materials[0].ks = Rgb(0.2f);
+  d.materials[0].fresnel = FresnelModel::Schlick;
+  std::vector<Diagnostic> warnings;
+  validateScene(d, warnings);
+  ASSERT_EQ(warnings.size(), 2u);
+  EXPECT_EQ(warnings[0].message.rfind("material 'm': nd = 3 is the text's non-physical Lambert exponent", 0),
+            0u);
+  EXPECT_EQ(
+      warnings[1].message,
+      "material 'm': its Fresnel term has no effect (it weights microfacet lobes and the mirror kr only; "
+      "this material has neither)");
 }
 
 TEST(JsonValidate, RejectsOutOfRangeAlbedoAndBadIndices) {

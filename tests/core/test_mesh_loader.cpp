@@ -127,6 +127,42 @@ TEST(MeshLoader, ObjIllum3IsAMirrorKeIsEmissionDegenerateDropped) {
             "dropped 1 degenerate triangle (zero area or non-finite) of mesh 'right' in '" + path + "'");
 }
 
+TEST(MeshLoader, MtlIllumModesNiOpacityAndPbrExtension) {
+  SceneDesc desc;
+  const std::string path = kMeshes + "mtl_models.obj";
+  const auto shapes = loadMeshFile(path, kLoc, desc, true);
+  ASSERT_EQ(shapes.size(), 4u);
+  // illum 5: Ks is a mirror with Schlick's Fresnel, f0 = ((1.5 - 1) / (1.5 + 1))^2 = 0.04.
+  const MaterialDesc& fresnel = materialOf(desc, shapes[0]);
+  expectRgb(fresnel.kr, 1, 1, 1);
+  expectRgb(fresnel.ks, 0, 0, 0);
+  EXPECT_EQ(fresnel.fresnel, FresnelModel::Schlick);
+  EXPECT_NEAR(fresnel.f0.x, 0.04f, 1e-6f);
+  // illum 7: glass; the Fresnel reflection of Ni 1.33 is kept, the refraction is not.
+  const MaterialDesc& glass = materialOf(desc, shapes[1]);
+  expectRgb(glass.kr, 0.9f, 0.9f, 0.9f);
+  EXPECT_NEAR(glass.f0.x, (0.33f / 2.33f) * (0.33f / 2.33f), 1e-6f);
+  // d < 1: opaque, with a warning.
+  expectRgb(materialOf(desc, shapes[2]).kd, 0.6f, 0.6f, 0.6f);
+  // Pr / Pm: Torrance-Sparrow GGX, alpha = Pr^2, f0 = mix(0.04, Kd, Pm), kd (1 - Pm).
+  const MaterialDesc& brass = materialOf(desc, shapes[3]);
+  EXPECT_EQ(brass.model, SpecularModel::TorranceSparrow);
+  EXPECT_EQ(brass.distribution, MicrofacetDistribution::GGX);
+  EXPECT_FLOAT_EQ(brass.roughness, 0.25f);
+  EXPECT_EQ(brass.fresnel, FresnelModel::Schlick);
+  expectRgb(brass.f0, 0.01f + 0.6f, 0.01f + 0.45f, 0.01f + 0.15f);
+  expectRgb(brass.kd, 0.2f, 0.15f, 0.05f);
+  expectRgb(brass.ks, 1, 1, 1);
+
+  ASSERT_EQ(desc.warnings.size(), 2u);
+  EXPECT_EQ(desc.warnings[0].message, "material 'glass' of '" + path +
+                                          "': illum 7 (glass): transparency and refraction are not modelled; "
+                                          "only the reflection is kept");
+  EXPECT_EQ(
+      desc.warnings[1].message,
+      "material 'veil' of '" + path + "': d = 0.25: transparency is not modelled (the surface is opaque)");
+}
+
 TEST(MeshLoader, WithoutFileMaterialsShapesGetTheDefault) {
   SceneDesc desc;
   const auto shapes = loadMeshFile(kMeshes + "two_quads.obj", kLoc, desc, false);

@@ -11,6 +11,7 @@
 #include <string>
 
 #include "core/scene_desc.h"
+#include "radray/image.h"
 
 namespace radray {
 namespace {
@@ -381,24 +382,101 @@ TEST(MitsubaPlugins, ConductorsAndDiffuse) {
   expectRgb(mirror.kr, 1, 1, 1);
   expectRgb(mirror.kd, 0, 0, 0);
   EXPECT_FALSE(mirror.twoSided);
+  EXPECT_EQ(mirror.fresnel, FresnelModel::None);  // eta 0, k 1: exactly F = 1
   expectRgb(materialByName(d, "DimMirror").kr, 0.9f, 0.8f, 0.7f);
-  expectRgb(materialByName(d, "Gold").kr, 1.0f, 0.782f, 0.344f);
-  // F0 = ((eta-1)^2 + k^2) / ((eta+1)^2 + k^2) per channel.
-  expectRgb(materialByName(d, "Measured").kr, 9.64f / 10.44f, 0.04f, 0.0f);
+  // Named metals: the mirror k_r = specular_reflectance, its Fresnel the exact conductor
+  // term with the table's complex IOR (Tungsten's RGB values).
+  const MaterialDesc& gold = materialByName(d, "Gold");
+  expectRgb(gold.kr, 1, 1, 1);
+  EXPECT_EQ(gold.fresnel, FresnelModel::Conductor);
+  expectRgb(gold.eta, 0.1431189557f, 0.3749570432f, 1.4424785571f);
+  expectRgb(gold.k, 3.9831604247f, 2.3857207478f, 1.6032152899f);
+  const MaterialDesc& measured = materialByName(d, "Measured");
+  EXPECT_EQ(measured.fresnel, FresnelModel::Conductor);
+  expectRgb(measured.eta, 0.2f, 1.5f, 1.0f);
+  expectRgb(measured.k, 3.0f, 0.0f, 0.0f);
+  expectRgb(measured.kr, 1, 1, 1);
   const MaterialDesc& two = materialByName(d, "TwoSidedMirror");
   expectRgb(two.kr, 1, 1, 1);
   EXPECT_TRUE(two.twoSided);
   expectRgb(materialByName(d, "Grey").kd, 0.3f, 0.3f, 0.3f);
   expectRgb(materialByName(d, "Default").kd, 0.5f, 0.5f, 0.5f);
 
+  ASSERT_EQ(d.warnings.size(), 1u);
+  EXPECT_EQ(d.warnings[0].message, kNoSensor);
+}
+
+TEST(MitsubaPlugins, RoughConductorsPlasticsAndConstant) {
+  const std::string path = kData + "rough_materials.xml";
+  const SceneDesc d = loadMitsubaScene(path);
+  const MaterialDesc& gold = materialByName(d, "RoughGold");
+  EXPECT_EQ(gold.model, SpecularModel::TorranceSparrow);
+  EXPECT_EQ(gold.distribution, MicrofacetDistribution::GGX);
+  EXPECT_FLOAT_EQ(gold.roughness, 0.2f);
+  EXPECT_EQ(gold.fresnel, FresnelModel::Conductor);
+  expectRgb(gold.eta, 0.1431189557f, 0.3749570432f, 1.4424785571f);
+  expectRgb(gold.ks, 1, 1, 1);
+  expectRgb(gold.kr, 0, 0, 0);
+  EXPECT_FALSE(gold.twoSided);
+  // Mitsuba's defaults: beckmann, alpha 0.1, material "none" (F = 1).
+  const MaterialDesc& def = materialByName(d, "DefaultRough");
+  EXPECT_EQ(def.distribution, MicrofacetDistribution::Beckmann);
+  EXPECT_FLOAT_EQ(def.roughness, 0.1f);
+  EXPECT_EQ(def.fresnel, FresnelModel::None);
+  const MaterialDesc& aniso = materialByName(d, "Aniso");
+  EXPECT_FLOAT_EQ(aniso.roughness, 0.2f);  // the mean of alpha_u and alpha_v
+  expectRgb(aniso.k, 3.9f, 2.4f, 2.1f);
+  // plastic: k_d plus a Schlick-Fresnel mirror, f0 = ((1.5 - 1) / (1.5 + 1))^2 = 0.04.
+  const MaterialDesc& plastic = materialByName(d, "Plastic");
+  expectRgb(plastic.kd, 0.1f, 0.2f, 0.6f);
+  expectRgb(plastic.kr, 1, 1, 1);
+  EXPECT_EQ(plastic.fresnel, FresnelModel::Schlick);
+  expectRgb(plastic.f0, 0.04f, 0.04f, 0.04f);
+  // roughplastic: a Torrance-Sparrow lobe (Mitsuba's default beckmann); polypropylene
+  // 1.49 against air 1.000277.
+  const MaterialDesc& rp = materialByName(d, "RoughPlastic");
+  EXPECT_EQ(rp.model, SpecularModel::TorranceSparrow);
+  EXPECT_EQ(rp.distribution, MicrofacetDistribution::Beckmann);
+  EXPECT_FLOAT_EQ(rp.roughness, 0.3f);
+  expectRgb(rp.kd, 0.5f, 0.5f, 0.5f);
+  expectRgb(rp.ks, 1, 1, 1);
+  const double n = 1.49 / 1.000277, f0 = (n - 1) * (n - 1) / ((n + 1) * (n + 1));
+  EXPECT_NEAR(rp.f0.x, f0, 1e-6);
+  // constant: the uniform ambient.
+  expectRgb(d.render.ambient, 0.1f, 0.2f, 0.3f);
+
+  // Warnings: the anisotropy and each plastic's approximation, at their bsdfs.
   ASSERT_EQ(d.warnings.size(), 3u);
   EXPECT_EQ(d.warnings[0].message,
-            "bsdf 'conductor' (material 'Au'): Fresnel variation with angle is not modelled yet; the mirror "
-            "reflects its normal-incidence reflectance (1, 0.782, 0.344) at every angle");
-  EXPECT_EQ(d.warnings[0].loc.str(), path + ":6:2");
-  EXPECT_THAT(d.warnings[1].message, HasSubstr("bsdf 'conductor' (eta and k): Fresnel variation"));
-  EXPECT_EQ(d.warnings[1].loc.str(), path + ":9:2");
-  EXPECT_EQ(d.warnings[2].message, kNoSensor);
+            "bsdf 'roughconductor': anisotropic roughness (alpha_u 0.1, alpha_v 0.3) is not modelled; using "
+            "their mean 0.2");
+  EXPECT_EQ(d.warnings[0].loc.str(), path + ":9:2");
+  EXPECT_EQ(d.warnings[1].message,
+            "bsdf 'plastic' is approximated as diffuse + Schlick-Fresnel specular (f0 0.04); the coating's "
+            "transmission and internal reflections are not modelled");
+  EXPECT_THAT(d.warnings[2].message, HasSubstr("bsdf 'roughplastic' is approximated"));
+}
+
+TEST_F(MitsubaScratch, EnvmapEmitter) {
+  Image img(4, 2, {"R", "G", "B"});
+  for (float& v : img.data()) v = 0.5f;
+  writeImage(img, (mDir / "sky.exr").string());
+  const std::string path = write(
+      "scene.xml",
+      "<scene version=\"3.0.0\">\n  <emitter type=\"envmap\">\n    <string name=\"filename\" "
+      "value=\"sky.exr\"/>\n    <float name=\"scale\" value=\"3\"/>\n    <transform name=\"to_world\">"
+      "<rotate y=\"1\" angle=\"90\"/></transform>\n  </emitter>\n  <sensor type=\"perspective\"/>\n</scene>");
+  const SceneDesc d = loadMitsubaScene(path);
+  EXPECT_EQ(d.environment.type, EnvironmentType::Map);
+  ASSERT_TRUE(d.environment.image);
+  EXPECT_EQ(d.environment.image->width, 4);
+  EXPECT_FLOAT_EQ(d.environment.scale, 3.0f);
+  EXPECT_NEAR(d.environment.toWorld[0][2], -1.0, 1e-9);  // rotate y 90: +x -> -z
+  EXPECT_TRUE(d.warnings.empty());
+  EXPECT_EQ(
+      errorOfScene("<scene version=\"3.0.0\">\n  <emitter type=\"envmap\">\n    <string name=\"filename\" "
+                   "value=\"none.exr\"/>\n  </emitter>\n</scene>"),
+      scenePath() + ":3:5: error: environment image 'none.exr' not found (looked in " + mDir.string() + ")");
 }
 
 TEST(MitsubaPlugins, Emitters) {
@@ -422,7 +500,8 @@ TEST(MitsubaPlugins, Emitters) {
   expectVec(s0.position, 0, 5, 0);
   expectVec(s0.direction, 0, -1, 0, 1e-12);
   EXPECT_DOUBLE_EQ(s0.cutoffDeg, 30.0);
-  EXPECT_DOUBLE_EQ(s0.falloffDeg, 22.5);  // beam_width = 3/4 cutoff_angle
+  EXPECT_DOUBLE_EQ(s0.falloffDeg, 22.5);            // beam_width = 3/4 cutoff_angle
+  EXPECT_EQ(s0.falloffCurve, SpotFalloff::Linear);  // Mitsuba's profile: linear in the angle
   expectRgb(s0.intensity, 100, 100, 100);
   const LightDesc& s1 = d.lights[5];
   expectVec(s1.direction, 0, 0, 1);
@@ -578,10 +657,10 @@ TEST_F(MitsubaScratch, UnknownElementsAndTypes) {
             scenePath() +
                 ":2:16: error: unsupported shape type 'cylinder'; supported types: cube, disk, obj, ply, "
                 "rectangle, sphere");
-  EXPECT_EQ(errorOfScene(head + "  <bsdf type=\"plastic\" id=\"P\"/>\n</scene>"),
+  EXPECT_EQ(errorOfScene(head + "  <bsdf type=\"dielectric\" id=\"P\"/>\n</scene>"),
             scenePath() +
-                ":2:15: error: unsupported bsdf type 'plastic'; supported types: conductor, diffuse, "
-                "twosided");
+                ":2:15: error: unsupported bsdf type 'dielectric'; supported types: conductor, diffuse, "
+                "plastic, roughconductor, roughplastic, twosided");
   EXPECT_EQ(
       errorOfScene(head + "  <bsdf type=\"diffuse\">\n    <texture type=\"bitmap\" name=\"reflectance\"/>\n"
                           "  </bsdf>\n</scene>"),
@@ -590,9 +669,10 @@ TEST_F(MitsubaScratch, UnknownElementsAndTypes) {
           "float, integer, point, rgb, spectrum, string, transform, vector");
   EXPECT_EQ(errorOfScene(head + "  <emitter type=\"area\"/>\n</scene>"),
             scenePath() + ":2:18: error: an 'area' emitter must be nested in a <shape>");
-  EXPECT_EQ(errorOfScene(head + "  <emitter type=\"constant\"/>\n</scene>"),
+  EXPECT_EQ(errorOfScene(head + "  <emitter type=\"skysun\"/>\n</scene>"),
             scenePath() +
-                ":2:18: error: unsupported emitter type 'constant'; supported types: directional, point, "
+                ":2:18: error: unsupported emitter type 'skysun'; supported types: constant, directional, "
+                "envmap, point, "
                 "spot (and 'area' inside a <shape>)");
   EXPECT_EQ(
       errorOfScene(head + "  <shape type=\"cube\">\n    <emitter type=\"point\"/>\n  </shape>\n</scene>"),
@@ -717,7 +797,7 @@ TEST_F(MitsubaScratch, BadValues) {
                    bsdfEnd),
       scenePath() +
           ":3:36: error: unsupported conductor material 'Unobtainium'; supported materials: Ag, Al, "
-          "Au, Cr, Cu, Hg, Ni_palik, none");
+          "Au, Cr, Cu, Hg, Ni, Ni_palik, W, none");
 
   EXPECT_EQ(
       errorOfScene("<scene version=\"3.0.0\">\n  <emitter type=\"spot\">\n    <float name=\"cutoff_angle\" "
@@ -773,10 +853,12 @@ TEST_F(MitsubaScratch, IncludeErrors) {
             scenePath() + ":2:22: error: included file 'nothere.xml' not found");
   // An error inside an included file is located in that file.
   const std::string bad =
-      write("sub/bad.xml", "<scene version=\"3.0.0\">\n  <bsdf type=\"plastic\"/>\n</scene>");
+      write("sub/bad.xml", "<scene version=\"3.0.0\">\n  <bsdf type=\"dielectric\"/>\n</scene>");
   EXPECT_EQ(
       errorOfScene("<scene version=\"3.0.0\">\n  <include filename=\"sub/bad.xml\"/>\n</scene>"),
-      bad + ":2:15: error: unsupported bsdf type 'plastic'; supported types: conductor, diffuse, twosided");
+      bad +
+          ":2:15: error: unsupported bsdf type 'dielectric'; supported types: conductor, diffuse, plastic, "
+          "roughconductor, roughplastic, twosided");
   const std::string broken = write("sub/broken.xml", "<scene version=\"3.0.0\">\n  <bsdf>\n</scene>");
   EXPECT_EQ(errorOfScene("<scene version=\"3.0.0\">\n  <include filename=\"sub/broken.xml\"/>\n</scene>"),
             broken + ":3:3: error: invalid XML: Start-end tags mismatch");

@@ -10,7 +10,9 @@
 #include <functional>
 #include <vector>
 
+#include "raytrace/environment.h"
 #include "raytrace/material.h"
+#include "raytrace/microfacet.h"
 #include "raytrace/prepared_scene.h"
 #include "raytrace/sampler.h"
 #include "raytrace/sampling.h"
@@ -366,6 +368,167 @@ TEST(Sampling, PowerHeuristic) {
   EXPECT_FLOAT_EQ(powerHeuristic(3.0f, 1.0f), 0.9f);
   EXPECT_FLOAT_EQ(powerHeuristic(3.0f, 1.0f) + powerHeuristic(1.0f, 3.0f), 1.0f);
   EXPECT_EQ(powerHeuristic(0.0f, 1.0f), 0.0f);
+}
+
+// --- microfacet and environment sampling ---------------------------------------------------
+
+const char* distName(MicrofacetDistribution d) {
+  return d == MicrofacetDistribution::GGX ? "ggx" : "beckmann";
+}
+
+TEST(Sampling, MicrofacetNormalsFitTheirPdf) {
+  // GGX: visible normals for wo (Heitz 2018); Beckmann: D(h) cos(theta_h). At normal,
+  // oblique and grazing wo, smooth to rough.
+  for (MicrofacetDistribution dist : {MicrofacetDistribution::Beckmann, MicrofacetDistribution::GGX})
+    for (float alpha : {0.15f, 0.5f, 1.0f})
+      for (float deg : {0.0f, 50.0f, 80.0f}) {
+        const float t = glm::radians(deg);
+        const Vec3 wo(std::sin(t), 0.0f, std::cos(t));
+        // GGX's visible normals for an oblique wo: the density has a kink where wo.h = 0
+        // and, through the factor wo.h, a sqrt(1 - z) cusp at the pole of the (cos theta,
+        // phi) grid that Simpson's rule integrates poorly. So: a finer quadrature, and the
+        // histogram taken about h's y axis (w = (h.y, h.z, h.x), a rotation), where the
+        // density is small, over the whole sphere.
+        // Where the kink and the horizon's jump cross many cells (alpha 0.5 at 80 deg,
+        // alpha 1 oblique) the quadrature itself is off by chi2 ~ 1.2-1.5 per dof; those
+        // cases are covered by the reflected-direction test below, whose density is
+        // smooth over the hemisphere.
+        const bool tilted = dist == MicrofacetDistribution::GGX && deg > 0.0f;
+        if (tilted && (alpha > 0.5f || (alpha == 0.5f && deg > 50.0f))) continue;
+        const auto r = directionTest(
+            [&](Vec2 u, Vec3& w) {
+              const Vec3 h = sampleMicrofacetNormal(dist, alpha, wo, u);
+              w = tilted ? Vec3(h.y, h.z, h.x) : h;
+              return true;
+            },
+            [&](const Vec3& w) {
+              const Vec3 h = tilted ? Vec3(w.z, w.x, w.y) : w;
+              return microfacetNormalPdf(dist, alpha, wo, h);
+            },
+            tilted ? -1.0 : 0.0, 40, 80, tilted ? 32 : 12);
+        EXPECT_FITS(r) << distName(dist) << " alpha " << alpha << " wo " << deg;
+      }
+}
+
+TEST(Sampling, MicrofacetReflectedDirectionsFitTheirPdf) {
+  // wi = reflect(-wo, h): the Jacobian 1 / (4 wo.h); directions below the surface are
+  // rejected and land in the extra cell.
+  for (MicrofacetDistribution dist : {MicrofacetDistribution::Beckmann, MicrofacetDistribution::GGX})
+    for (float alpha : {0.2f, 0.7f, 1.0f})
+      for (float deg : {20.0f, 70.0f, 85.0f}) {
+        const float t = glm::radians(deg);
+        const Vec3 wo(std::sin(t), 0.0f, std::cos(t));
+        const auto r = directionTest(
+            [&](Vec2 u, Vec3& w) {
+              w = glm::normalize(glm::reflect(-wo, sampleMicrofacetNormal(dist, alpha, wo, u)));
+              return w.z >= 0.0f;
+            },
+            [&](const Vec3& w) { return microfacetReflectedPdf(dist, alpha, wo, w); }, 0.0);
+        EXPECT_FITS(r) << distName(dist) << " alpha " << alpha << " wo " << deg;
+      }
+}
+
+TEST(Sampling, MicrofacetMaterialSampleFitsMaterialPdf) {
+  // Diffuse + a Cook-Torrance / Torrance-Sparrow lobe with a conductor Fresnel, in a
+  // tilted frame: lobe choice and direction together against Material::pdf.
+  const Vec3 n = glm::normalize(Vec3(-0.2f, 0.3f, 1.0f));
+  const float t = glm::radians(40.0f);
+  const Vec3 wo = toWorld(Vec3(std::sin(t), 0.0f, std::cos(t)), n);
+  for (SpecularModel model : {SpecularModel::CookTorrance, SpecularModel::TorranceSparrow})
+    for (MicrofacetDistribution dist : {MicrofacetDistribution::Beckmann, MicrofacetDistribution::GGX}) {
+      Material m;
+      m.kd = Rgb(0.3f);
+      m.ks = Rgb(0.6f);
+      m.model = model;
+      m.distribution = dist;
+      m.alpha = 0.3f;
+      m.fresnelModel = FresnelModel::Schlick;
+      m.f0 = Rgb(0.5f);
+      Pcg32 lobeRng(12, 5);
+      const auto r = directionTest(
+          [&](Vec2 u, Vec3& w) {
+            LobeSample s;
+            if (!m.sample(n, wo, lobeRng.next1D(), u, s)) return false;
+            EXPECT_NEAR(s.pdf, m.pdf(n, wo, s.wi), 1e-4f * s.pdf);
+            w = toLocal(s.wi, n);
+            return true;
+          },
+          [&](const Vec3& wl) { return m.pdf(n, wo, toWorld(wl, n)); }, 0.0);
+      EXPECT_FITS(r) << distName(dist);
+    }
+}
+
+TEST(Sampling, SpecularLobeAloneFitsItsPdf) {
+  // Material::sampleSpecular (for methods that treat the glossy lobe apart): Blinn-Phong
+  // and a Torrance-Sparrow GGX lobe, in a tilted frame, with weights specularCos / pdf.
+  const Vec3 n = glm::normalize(Vec3(0.3f, 0.1f, 1.0f));
+  const float t = glm::radians(55.0f);
+  const Vec3 wo = toWorld(Vec3(std::sin(t), 0.0f, std::cos(t)), n);
+  for (SpecularModel model : {SpecularModel::BlinnPhong, SpecularModel::TorranceSparrow}) {
+    Material m;
+    m.kd = Rgb(0.5f);  // ignored by sampleSpecular
+    m.ks = Rgb(0.7f);
+    m.ns = 25.0f;
+    m.model = model;
+    m.alpha = 0.35f;
+    const auto r = directionTest(
+        [&](Vec2 u, Vec3& w) {
+          LobeSample s;
+          if (!m.sampleSpecular(n, wo, u, s)) return false;
+          EXPECT_NEAR(s.weight.x, m.specularCos(n, wo, s.wi).x / s.pdf, 1e-5f * std::max(1.0f, s.weight.x));
+          w = toLocal(s.wi, n);
+          return true;
+        },
+        [&](const Vec3& wl) { return m.specularPdf(n, wo, toWorld(wl, n)); }, 0.0);
+    EXPECT_FITS(r);
+  }
+}
+
+TEST(Sampling, EnvironmentMapSamplingFitsItsPdf) {
+  // A 16 x 8 map with one bright texel and a gradient: Environment::sample against the
+  // pixel probabilities weight / total (exact per texel), and sample()'s pdf against
+  // pdf() and against the per-texel probability divided by the texel's solid angle.
+  auto img = std::make_shared<EnvironmentImage>();
+  img->width = 16;
+  img->height = 8;
+  img->rgb.resize(16 * 8 * 3);
+  for (int y = 0; y < 8; ++y)
+    for (int x = 0; x < 16; ++x)
+      for (int c = 0; c < 3; ++c)
+        img->rgb[(y * 16 + x) * 3 + c] = 0.1f + 0.05f * x + (x == 5 && y == 2 ? 20.0f : 0.0f);
+  EnvironmentDesc e;
+  e.type = EnvironmentType::Map;
+  e.image = img;
+  e.toWorld = glm::rotate(DMat4(1.0), 0.7, DVec3(0.3, 1.0, 0.2));  // sampling in the world frame
+  const Environment env(e, Rgb(0.0f));
+  ASSERT_TRUE(env.canSample());
+  std::vector<double> obs(16 * 8, 0.0), exp(16 * 8, 0.0), weight(16 * 8, 0.0);
+  double total = 0.0;
+  for (int y = 0; y < 8; ++y)
+    for (int x = 0; x < 16; ++x) {
+      const double st = std::sin(M_PI * (y + 0.5) / 8);
+      weight[y * 16 + x] = luminance(Rgb(img->rgb[(y * 16 + x) * 3])) * st;
+      total += weight[y * 16 + x];
+    }
+  const glm::mat3 toLocal = glm::inverse(glm::mat3(e.toWorld));
+  Pcg32 rng(31, 2);
+  for (int s = 0; s < kSamples; ++s) {
+    Vec3 d;
+    float pdf;
+    ASSERT_TRUE(env.sample(rng.next2D(), d, pdf));
+    ASSERT_NEAR(pdf, env.pdf(d), 1e-3f * pdf);
+    const Vec2 uv = Environment::directionToUv(glm::normalize(toLocal * d));
+    const int x = std::min(15, int(uv.x * 16)), y = std::min(7, int(uv.y * 8));
+    obs[y * 16 + x] += 1.0;
+    // p(omega) = P(texel) / (texel's d(u,v) area 2 pi^2 sin(theta) / (w h)).
+    if (uv.y > 0.01f && uv.y < 0.99f) {  // away from the poles, where sin(pi v) is accurate
+      const double expectPdf =
+          weight[y * 16 + x] / total * 16 * 8 / (2 * M_PI * M_PI * std::sin(M_PI * uv.y));
+      ASSERT_NEAR(pdf, expectPdf, 2e-3 * expectPdf);
+    }
+  }
+  for (size_t i = 0; i < exp.size(); ++i) exp[i] = kSamples * weight[i] / total;
+  EXPECT_FITS(chiSquareTest(obs, exp));
 }
 
 }  // namespace

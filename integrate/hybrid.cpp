@@ -1,0 +1,168 @@
+#include "integrate/hybrid.h"
+
+#include <cmath>
+
+#include "raytrace/direct.h"
+#include "raytrace/sampling.h"
+
+namespace radray {
+
+HybridIntegrator::HybridIntegrator(const PreparedScene& scene, const RadiositySolution* solution,
+                                   const HybridOptions& options)
+    : mScene(scene),
+      mSolution(solution),
+      mOptions(options),
+      mMaxDepth(options.maxDepth >= 0 ? options.maxDepth : std::max(0, scene.render.maxDepth)) {}
+
+std::vector<std::string> HybridIntegrator::termNames() const {
+  return {"emission", "direct", "specular", "indirect", "glossy", "reflection"};
+}
+
+Rgb HybridIntegrator::reflectedFromSolution(const Hit& hit, const Vec3& wo) const {
+  if (!mSolution) return Rgb(0.0f);
+  const SurfacePoint sp = mScene.surfacePoint(hit);
+  const bool front = glm::dot(sp.ng, wo) > 0.0f;
+  const Rgb b = mSolution->radiosity(sp, front, mOptions.shading);
+  const Rgb e = mSolution->emitted(sp, front, mOptions.shading);
+  return glm::max(b - e, Rgb(0.0f)) * kInvPi;
+}
+
+Rgb HybridIntegrator::gatherRadiance(const Ray& ray, RayCounters& counters) const {
+  ++counters.reflection;
+  Hit hit;
+  if (!mScene.accel->intersect(ray, hit)) return mScene.environment.radiance(glm::normalize(ray.dir));
+  return reflectedFromSolution(hit, -glm::normalize(ray.dir));
+}
+
+void HybridIntegrator::sample(const Ray& cameraRay, PixelSampler& sampler, SampleResult& out,
+                              RayCounters& counters) const {
+  Ray ray = cameraRay;
+  Rgb throughput(1.0f);
+  for (int depth = 0;; ++depth) {
+    const bool first = depth == 0;
+    auto add = [&](int term, const Rgb& v) { out.terms[first ? term : kReflection] += throughput * v; };
+    Hit hit;
+    if (!mScene.accel->intersect(ray, hit)) {
+      add(kEmission, mScene.environment.radiance(glm::normalize(ray.dir)));  // the light at infinity
+      return;
+    }
+    const SurfacePoint sp = mScene.surfacePoint(hit);
+    const PreparedShape& shape = mScene.shapes[hit.shape];
+    const Material& mat = mScene.materials[shape.material];
+    const Vec3 wo = -glm::normalize(ray.dir);
+    const bool front = glm::dot(sp.ng, wo) > 0.0f;
+    const Vec3 ng = front ? sp.ng : -sp.ng;
+    const Vec3 n = front ? sp.ns : -sp.ns;
+    if (first) {
+      out.shape = hit.shape;
+      out.normal = n;
+      out.depth = hit.t * glm::length(ray.dir);
+      out.albedo = mat.kd + mat.kr;
+    }
+    if (shape.emissive() && (front || shape.emitTwoSided)) add(kEmission, shape.emission);
+    if (!front && !mat.twoSided) return;  // the black back of a one-sided material
+
+    const bool diffuse = mat.hasDiffuse(), glossy = mat.hasSpecular();
+    if (diffuse || glossy) {
+      // Lamps' direct light, exactly (shadow rays; area lamps sampled, MIS with the material).
+      const DirectLight dl = estimateDirect(mScene, sp, n, ng, wo, mat, sampler, counters);
+      const Rgb direct = dl.diffuse, specular = dl.specular;
+      add(kDirect, direct);
+      add(kSpecular, specular);
+
+      // Diffuse interreflection: the solution without the lamps' first bounce.
+      if (diffuse && mSolution) {
+        Rgb indirect(0.0f);
+        if (mOptions.gather > 0) {
+          Rgb sum(0.0f);
+          for (int g = 0; g < mOptions.gather; ++g) {
+            const Vec3 wi = toWorld(sampleCosineHemisphere(sampler.next2D()), n);
+            if (glm::dot(wi, ng) <= 0.0f) continue;
+            sum += gatherRadiance(spawnRay(sp, wi), counters);
+          }
+          // (k_d / pi) * pi / N * sum: cosine-weighted estimate of the irradiance.
+          indirect = mat.kd * sum / static_cast<float>(mOptions.gather);
+        } else {
+          const Rgb b = mSolution->radiosity(sp, front, mOptions.shading);
+          const Rgb bd = mSolution->direct(sp, front, mOptions.shading);
+          const Rgb be = mSolution->emitted(sp, front, mOptions.shading);
+          indirect = glm::max(b - bd - be, Rgb(0.0f)) * kInvPi;
+        }
+        add(kIndirect, indirect);
+      }
+
+      // The glossy lobe's reflection of the diffuse scene (lamps come from the samples above).
+      if (glossy) {
+        LobeSample ls;
+        if (mat.sampleSpecular(n, wo, sampler.next2D(), ls) && glm::dot(ls.wi, ng) > 0.0f)
+          add(kGlossy, ls.weight * gatherRadiance(spawnRay(sp, ls.wi), counters));
+      }
+    }
+
+    // Perfect mirrors: continue the chain.
+    if (!mat.hasMirror() || depth >= mMaxDepth) return;
+    const Vec3 r = glm::reflect(-wo, n);
+    if (glm::dot(r, ng) <= 0.0f) return;
+    throughput *= mat.mirrorReflectance(glm::dot(n, wo));
+    ++counters.reflection;
+    ray = spawnRay(sp, r);
+  }
+}
+
+RadiosityDisplayIntegrator::RadiosityDisplayIntegrator(const PreparedScene& scene,
+                                                       const RadiositySolution* solution,
+                                                       const RadiosityDisplayOptions& options, int width,
+                                                       int height)
+    : mScene(scene), mSolution(solution), mOptions(options) {
+  const Camera cam(scene.cameraDesc, width, height);
+  mPixelAngle = 2.0f * cam.tanHalfY() / static_cast<float>(height);
+  mPixelWorld = static_cast<float>(scene.cameraDesc.orthoHeight) / static_cast<float>(height);
+}
+
+void RadiosityDisplayIntegrator::sample(const Ray& cameraRay, PixelSampler& sampler, SampleResult& out,
+                                        RayCounters& counters) const {
+  Ray ray = cameraRay;
+  Rgb throughput(1.0f);
+  float travelled = 0.0f;
+  for (int depth = 0;; ++depth) {
+    Hit hit;
+    if (!mScene.accel->intersect(ray, hit)) return;
+    const SurfacePoint sp = mScene.surfacePoint(hit);
+    const Material& mat = mScene.materials[mScene.shapes[hit.shape].material];
+    const Vec3 wo = -glm::normalize(ray.dir);
+    const bool front = glm::dot(sp.ng, wo) > 0.0f;
+    travelled += hit.t * glm::length(ray.dir);
+    if (depth == 0) {
+      out.shape = hit.shape;
+      out.normal = front ? sp.ns : -sp.ns;
+      out.depth = travelled;
+      out.albedo = mat.kd + mat.kr;
+    }
+    if (!mSolution) {
+      const PreparedShape& shape = mScene.shapes[hit.shape];
+      if (shape.emissive() && (front || shape.emitTwoSided)) out.terms[0] += throughput * shape.emission;
+      return;
+    }
+    if (mOptions.meshLines > 0.0f) {
+      // Half the line width, in world units at this distance.
+      const float pixel = mScene.cameraDesc.type == CameraType::Orthographic ? mPixelWorld
+                                                                             : travelled * mPixelAngle;
+      if (mSolution->edgeDistance(sp, mOptions.meshEdges) < 0.5f * mOptions.meshLines * pixel) return;
+    }
+    const Rgb b = mSolution->radiosity(sp, front, mOptions.shading);
+    const Rgb bd = mSolution->direct(sp, front, mOptions.shading);
+    const Rgb be = mSolution->emitted(sp, front, mOptions.shading);
+    out.terms[0] += throughput * be * kInvPi;
+    out.terms[1] += throughput * bd * kInvPi;
+    out.terms[2] += throughput * glm::max(b - bd - be, Rgb(0.0f)) * kInvPi;
+    if (!mat.hasMirror() || depth >= mScene.render.maxDepth) return;
+    const Vec3 n = front ? sp.ns : -sp.ns;
+    const Vec3 r = glm::reflect(-wo, n);
+    if (glm::dot(r, front ? sp.ng : -sp.ng) <= 0.0f) return;
+    throughput *= mat.kr;
+    ++counters.reflection;
+    ray = spawnRay(sp, r);
+  }
+}
+
+}  // namespace radray

@@ -1,0 +1,838 @@
+// Hierarchical radiosity (Hanrahan, Salzman and Aupperle 1991): links between nodes of
+// the element hierarchies, refined by a BF oracle, solved by gathering with push-pull.
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <numeric>
+#include <unordered_set>
+
+#include "raytrace/sampler.h"
+
+#include "radiosity/form_factor.h"
+#include "radiosity/solver_common.h"
+
+namespace radray::detail {
+
+namespace {
+
+struct Link {
+  int32_t r = 0, s = 0;       ///< receiver, source node
+  uint8_t rs = 0, ss = 0;     ///< their sides
+  bool partial = false;       ///< partly visible
+  float f = 0.0f;             ///< form factor (receiver-averaged, with visibility)
+  float unoccluded = 0.0f;
+  float spread = 0.0f;        ///< variation of the unoccluded point values over the receiver
+};
+
+/// Directions of the clusters' tables: the 26 of a 3 x 3 x 3 grid around the origin.
+struct DirectionSet {
+  Vec3 d[26];
+  DirectionSet() {
+    int k = 0;
+    for (int x = -1; x <= 1; ++x)
+      for (int y = -1; y <= 1; ++y)
+        for (int z = -1; z <= 1; ++z)
+          if (x || y || z) d[k++] = glm::normalize(Vec3(float(x), float(y), float(z)));
+  }
+  uint8_t nearest(const Vec3& w) const {
+    int best = 0;
+    float bd = -2.0f;
+    for (int k = 0; k < 26; ++k)
+      if (glm::dot(d[k], w) > bd) bd = glm::dot(d[k], w), best = k;
+    return static_cast<uint8_t>(best);
+  }
+};
+constexpr int kDirs = 26;
+
+/// A node of the cluster tree over the root patches (a bounding-volume hierarchy by
+/// median splits); a leaf holds one patch.
+struct Cluster {
+  Vec3 center{0.0f};
+  float radius = 0.0f;
+  double area = 0.0;    ///< m^2, of its patches
+  int32_t child[2] = {-1, -1};
+  int32_t patch = -1;   ///< leaf: the patch node
+  float rhoMax = 0.0f;  ///< largest albedo channel of its patches' sides
+  bool leaf() const { return patch >= 0; }
+};
+
+/// A link with a cluster at one end or both. Transfers use the clusters' directional
+/// tables: I(w) = sum B A max(0, n.w) / pi (W/sr) of a source, and incident irradiance
+/// per direction of a receiver, spread to its patches with their own cosines.
+enum class ClusterLinkKind : uint8_t { ClusterToElement, ElementToCluster, ClusterToCluster };
+struct ClusterLink {
+  ClusterLinkKind kind = ClusterLinkKind::ClusterToCluster;
+  int32_t r = 0, s = 0;        ///< receiver / source: a cluster or a patch node by kind
+  uint8_t rs = 0, ss = 0;      ///< element sides where an end is an element
+  uint8_t dirFromSource = 0;   ///< table direction from the source toward the receiver
+  uint8_t dirToSource = 0;     ///< table direction from the receiver toward the source
+  float w = 0.0f;              ///< geometric weight (see gatherClusters)
+};
+
+class Hierarchy {
+ public:
+  Hierarchy(const PreparedScene& scene, ElementMesh& mesh, const RadiosityOptions& options)
+      : mScene(scene), mMesh(mesh), mOptions(options), mSources(scene, mesh, options),
+        mEstimator(scene, mesh, [&] {
+          FormFactorOptions fo;
+          fo.rulePoints = options.rulePoints;
+          fo.raysPerPoint = options.raysPerPoint;
+          fo.seed = options.seed;
+          return fo;
+        }()) {
+    grow();
+    // Sources of every existing node (input triangles, aspect splits, patches).
+    std::vector<int32_t> all(mMesh.nodeCount());
+    std::iota(all.begin(), all.end(), 0);
+    evaluate(all);
+    for (int32_t p : mMesh.patches()) markPatch(p, p);
+    for (int32_t p : mMesh.patches())
+      for (int side = 0; side < 2; ++side) pull(p, side);
+  }
+
+  uint64_t rays() const { return mRays.load(); }
+  uint64_t sourceRays() const { return mSourceRays.load(); }
+  const std::vector<Link>& links() const { return mLinks; }
+
+  /// Subdivides where the lamps' direct light varies more than the error bound.
+  void refineLamps(double eps) {
+    for (int32_t p : mMesh.patches()) refineLampNode(p, eps);
+  }
+
+  void setEpsilon(double eps) { mEps = eps; }
+
+  /// Links every pair of patch sides that can exchange light, refining as it goes.
+  void linkAll(Observer* observer) {
+    const auto& patches = mMesh.patches();
+    for (size_t a = 0; a < patches.size(); ++a) {
+      for (int rs = 0; rs < 2; ++rs) {
+        if (maxComponent(src(patches[a], rs).rho) <= 0.0f) continue;
+        for (size_t b = 0; b < patches.size(); ++b)
+          for (int ss = 0; ss < 2; ++ss)
+            if (src(patches[b], ss).active()) refine(patches[a], rs, patches[b], ss);
+      }
+      if ((a & 15) == 0) reportProgress(observer, "radiosity", 0.5 * double(a) / patches.size());
+    }
+  }
+
+  /// Builds the cluster tree and links from its root's self-link down: the initial
+  /// linking costs about n log n pairs instead of the n^2 of linkAll().
+  void linkClustered(Observer* observer) {
+    buildClusters();
+    updateClusterBounds();
+    if (mClusters.empty()) return;
+    refineClusters(0, 0);
+    reportProgress(observer, "radiosity", 0.5);
+  }
+
+  size_t clusterLinkCount() const { return mCLinks.size(); }
+
+  /// Form factors of the finest links and visibility of the cluster links found by the
+  /// last refinement, in parallel; links that carry nothing are dropped.
+  void evaluatePending() {
+    std::vector<FormFactorSample> f(mPending.size());
+    std::atomic<uint64_t> rays{0};
+    parallelFor(mPending.size(), mOptions.threads, [&](size_t i) {
+      const Link& l = mPending[i];
+      f[i] = mEstimator.estimate(l.r, l.rs, l.s, l.ss);
+      rays += f[i].rays;
+    });
+    for (size_t i = 0; i < mPending.size(); ++i) {
+      if (!(f[i].f > 0.0)) continue;
+      Link l = mPending[i];
+      l.f = static_cast<float>(f[i].f);
+      l.unoccluded = static_cast<float>(f[i].unoccluded);
+      l.spread = static_cast<float>(f[i].spread);
+      l.partial = f[i].partial;
+      mLinks.push_back(l);
+    }
+    mPending.clear();
+    std::vector<float> v(mPendingC.size());
+    parallelFor(mPendingC.size(), mOptions.threads, [&](size_t i) {
+      v[i] = clusterVisibility(mPendingC[i].rc, mPendingC[i].sc);
+    });
+    for (size_t i = 0; i < mPendingC.size(); ++i) {
+      if (!(v[i] > 0.0f)) continue;
+      ClusterLink l = mPendingC[i].link;
+      l.w *= v[i];
+      mCLinks.push_back(l);
+    }
+    mPendingC.clear();
+    mRays += rays.load();
+  }
+
+  /// Re-examines every link with the current radiosities and splits those whose error
+  /// now exceeds the bound.
+  void rerefine() {
+    if (!mClusters.empty()) {
+      updateClusterBounds();
+      std::vector<ClusterLink> oldC;
+      oldC.swap(mCLinks);
+      for (const ClusterLink& l : oldC) {
+        const int32_t rc = l.kind == ClusterLinkKind::ClusterToElement ? mLeafOf[l.r] : l.r;
+        const int32_t sc = l.kind == ClusterLinkKind::ElementToCluster ? mLeafOf[l.s] : l.s;
+        if (clusterBound(rc, sc) > mEps) {
+          // Re-refine this pair; its other side combinations, if linked, come back too,
+          // so drop the siblings of the same cluster pair first.
+          const uint64_t key = (uint64_t(uint32_t(rc)) << 32) | uint32_t(sc);
+          if (mRedone.insert(key).second) refineClusters(rc, sc);
+        } else {
+          mCLinks.push_back(l);
+        }
+      }
+      mRedone.clear();
+    }
+    std::vector<Link> old;
+    old.swap(mLinks);
+    for (const Link& l : old) {
+      if (error(l) > mEps && (canSplit(l.r) || canSplit(l.s))) {
+        splitAndRefine(l.r, l.rs, l.s, l.ss);
+      } else {
+        mLinks.push_back(l);
+      }
+    }
+  }
+
+  /// Gathering with push-pull, one patch after another (Gauss-Seidel order over the
+  /// patches). The change of an iteration is sum A |dB| / sum A (B - emitted) over the
+  /// leaves; it stops when the geometric estimate of the remaining change, delta q /
+  /// (1 - q) with q the ratio of successive changes, is below tol.
+  bool solve(double tol, int maxIterations, std::vector<double>& history) {
+    // Group the links by the receiver's root patch.
+    std::sort(mLinks.begin(), mLinks.end(), [&](const Link& a, const Link& b) { return mPatchOf[a.r] < mPatchOf[b.r]; });
+    const auto& patches = mMesh.patches();
+    std::vector<size_t> start(mMesh.nodeCount() + 1, 0);
+    for (const Link& l : mLinks) ++start[mPatchOf[l.r] + 1];
+    for (size_t i = 1; i < start.size(); ++i) start[i] += start[i - 1];
+    double prev = 0.0;
+    for (int it = 0; it < maxIterations; ++it) {
+      mMaxDelta = 0.0;
+      mMaxB = 0.0;
+      if (!mCLinks.empty()) gatherClusters(mB, mG);
+      for (int32_t p : patches) {
+        for (size_t k = start[p]; k < start[p + 1]; ++k) {
+          const Link& l = mLinks[k];
+          G(l.r, l.rs) += src(l.r, l.rs).rho * (l.f * B(l.s, l.ss));
+        }
+        for (int side = 0; side < 2; ++side) pushPull(p, side, Rgb(0.0f));
+      }
+      const double delta = mMaxB > 0.0 ? mMaxDelta / mMaxB : 0.0;
+      history.push_back(delta);
+      const double q = prev > 0.0 ? std::min(delta / prev, 0.999999) : 0.5;
+      prev = delta;
+      if (delta == 0.0 || (it >= 1 && delta * q / (1.0 - q) <= tol)) return true;
+    }
+    return false;
+  }
+
+  /// The area-weighted mean source term (emission or rho * lamp and ambient
+  /// irradiance, largest channel) over the active sides of the patches, W/m^2.
+  double meanSourceRadiosity() const {
+    double sum = 0.0, area = 0.0;
+    for (int32_t p : mMesh.patches())
+      for (int side = 0; side < 2; ++side) {
+        const SideSource& s = mSrc[idx(p, side)];
+        if (!s.active()) continue;
+        sum += mMesh.node(p).area * double(maxComponent(s.b0()));
+        area += mMesh.node(p).area;
+      }
+    if (!(area > 0.0)) return 0.0;
+    // Point and spot lamps: their flux spread over the surfaces (the patch samples can
+    // miss a narrow spot altogether).
+    double flux = 0.0, rhoSum = 0.0;
+    for (const PointLight& l : mScene.lights) {
+      const double i = maxComponent(l.intensity);
+      if (l.type == LightType::Point) flux += 4.0 * kPi * i;
+      if (l.type == LightType::Spot) flux += 2.0 * kPi * (1.0 - l.cosCutoff) * i;
+    }
+    for (int32_t p : mMesh.patches()) rhoSum += mMesh.node(p).area * double(maxComponent(mSrc[idx(p, 0)].rho));
+    return std::max(sum / area, flux * (rhoSum / area) / area);
+  }
+
+  /// B, direct and emitted of every node and side (index node * 2 + side).
+  std::vector<SideValues> store() {
+    const size_t nn = mMesh.nodeCount();
+    // Emission pulled up the trees, gathered once over the links, pushed down: the
+    // first bounce of the area emitters.
+    std::vector<Rgb> em(nn * 2, Rgb(0.0f)), g(nn * 2, Rgb(0.0f)), direct(nn * 2, Rgb(0.0f));
+    for (int32_t p : mMesh.patches())
+      for (int side = 0; side < 2; ++side) pullEmission(p, side, em);
+    for (const Link& l : mLinks) g[idx(l.r, l.rs)] += src(l.r, l.rs).rho * (l.f * em[idx(l.s, l.ss)]);
+    if (!mCLinks.empty()) gatherClusters(em, g);
+    for (int32_t p : mMesh.patches())
+      for (int side = 0; side < 2; ++side) pushDirect(p, side, Rgb(0.0f), g, direct);
+    std::vector<SideValues> out(nn * 2);
+    for (size_t i = 0; i < nn * 2; ++i) {
+      out[i].total = mB[i];
+      out[i].direct = direct[i];
+      out[i].emitted = em[i];
+    }
+    return out;
+  }
+
+ private:
+  static size_t idx(int32_t node, int side) { return static_cast<size_t>(node) * 2 + side; }
+
+  // ---- clusters -------------------------------------------------------------------
+
+  void buildClusters() {
+    std::vector<int32_t> ps(mMesh.patches().begin(), mMesh.patches().end());
+    // Only patches that take part (reflect or emit on some side).
+    ps.erase(std::remove_if(ps.begin(), ps.end(),
+                            [&](int32_t p) { return !src(p, 0).active() && !src(p, 1).active(); }),
+             ps.end());
+    if (ps.empty()) return;
+    mLeafOf.assign(mMesh.nodeCount(), -1);
+    mClusters.reserve(ps.size() * 2);
+    buildCluster(ps, 0, ps.size());
+    mTable.assign(mClusters.size() * kDirs, Rgb(0.0f));
+    mInc.assign(mClusters.size() * kDirs, Rgb(0.0f));
+    mBmax.assign(mClusters.size(), 0.0f);
+  }
+
+  int32_t buildCluster(std::vector<int32_t>& ps, size_t lo, size_t hi) {
+    const int32_t id = static_cast<int32_t>(mClusters.size());
+    mClusters.emplace_back();
+    Vec3 bmin(std::numeric_limits<float>::infinity()), bmax(-std::numeric_limits<float>::infinity());
+    double area = 0.0;
+    float rho = 0.0f;
+    for (size_t i = lo; i < hi; ++i) {
+      const ElementNode& n = mMesh.node(ps[i]);
+      for (int k = 0; k < 3; ++k) bmin = glm::min(bmin, n.p[k]), bmax = glm::max(bmax, n.p[k]);
+      area += n.area;
+      rho = std::max({rho, maxComponent(src(ps[i], 0).rho), maxComponent(src(ps[i], 1).rho)});
+    }
+    Cluster c;
+    c.center = 0.5f * (bmin + bmax);
+    c.radius = 0.5f * glm::length(bmax - bmin);
+    c.area = area;
+    c.rhoMax = rho;
+    if (hi - lo == 1) {
+      c.patch = ps[lo];
+      mLeafOf[ps[lo]] = id;
+      mClusters[id] = c;
+      return id;
+    }
+    // Median split of the centroids along the longest axis of the box.
+    const Vec3 ext = bmax - bmin;
+    const int axis = ext.x >= ext.y && ext.x >= ext.z ? 0 : ext.y >= ext.z ? 1 : 2;
+    const size_t mid = lo + (hi - lo) / 2;
+    std::nth_element(ps.begin() + lo, ps.begin() + mid, ps.begin() + hi, [&](int32_t a, int32_t b) {
+      return mMesh.node(a).centroid()[axis] < mMesh.node(b).centroid()[axis];
+    });
+    mClusters[id] = c;
+    const int32_t c0 = buildCluster(ps, lo, mid);
+    const int32_t c1 = buildCluster(ps, mid, hi);
+    mClusters[id].child[0] = c0;
+    mClusters[id].child[1] = c1;
+    return id;
+  }
+
+  /// Largest radiosity (max channel, both sides) under each cluster; children follow
+  /// their parents in the array, so one backward pass suffices.
+  void updateClusterBounds() {
+    for (size_t i = mClusters.size(); i-- > 0;) {
+      const Cluster& c = mClusters[i];
+      if (c.leaf()) {
+        mBmax[i] = std::max(maxComponent(B(c.patch, 0)), maxComponent(B(c.patch, 1)));
+        // B of a patch is an average: its brightest element may be brighter.
+        mBmax[i] = std::max(mBmax[i], subtreeMaxB(c.patch));
+      } else {
+        mBmax[i] = std::max(mBmax[c.child[0]], mBmax[c.child[1]]);
+      }
+    }
+  }
+
+  float subtreeMaxB(int32_t node) {
+    const ElementNode& n = mMesh.node(node);
+    float m = std::max(maxComponent(B(node, 0)), maxComponent(B(node, 1)));
+    for (int c = 0; c < n.childCount; ++c) m = std::max(m, subtreeMaxB(n.firstChild + c));
+    return m;
+  }
+
+  /// The BF estimate of a link between clusters rc and sc: rho_max B_max A_s / (pi d^2)
+  /// (all of the source facing the receiver), d the distance of their centres; clusters
+  /// whose bounding spheres overlap are always split.
+  double clusterBound(int32_t rc, int32_t sc) const {
+    const Cluster& r = mClusters[rc];
+    const Cluster& s = mClusters[sc];
+    if (rc == sc) return std::numeric_limits<double>::infinity();
+    const double d = glm::length(r.center - s.center);
+    if (d <= r.radius + s.radius) return std::numeric_limits<double>::infinity();
+    return double(r.rhoMax) * mBmax[sc] * s.area / (kPi * d * d);
+  }
+
+  void refineClusters(int32_t rc, int32_t sc) {
+    const Cluster& r = mClusters[rc];
+    const Cluster& s = mClusters[sc];
+    if (r.rhoMax <= 0.0f) return;  // nothing there reflects
+    if (r.leaf() && s.leaf()) {
+      const int32_t pr = r.patch, ps = s.patch;
+      for (int rs = 0; rs < 2; ++rs) {
+        if (maxComponent(src(pr, rs).rho) <= 0.0f) continue;
+        for (int ss = 0; ss < 2; ++ss)
+          if (src(ps, ss).active()) refine(pr, rs, ps, ss);
+      }
+      return;
+    }
+    if (rc == sc) {
+      for (int a = 0; a < 2; ++a)
+        for (int b = 0; b < 2; ++b) refineClusters(r.child[a], r.child[b]);
+      return;
+    }
+    if (clusterBound(rc, sc) <= mEps) {
+      addClusterLinks(rc, sc);
+      return;
+    }
+    const bool splitR = !r.leaf() && (s.leaf() || r.radius >= s.radius);
+    if (splitR) {
+      const int32_t c0 = r.child[0], c1 = r.child[1];
+      refineClusters(c0, sc);
+      refineClusters(c1, sc);
+    } else {
+      const int32_t c0 = s.child[0], c1 = s.child[1];
+      refineClusters(rc, c0);
+      refineClusters(rc, c1);
+    }
+  }
+
+  /// A uniformly distributed point (by area) of cluster c, as a surface point.
+  SurfacePoint randomPoint(int32_t c, Pcg32& rng) const {
+    while (!mClusters[c].leaf()) {
+      const Cluster& k = mClusters[c];
+      const double a0 = mClusters[k.child[0]].area;
+      c = rng.next1D() * (a0 + mClusters[k.child[1]].area) < a0 ? k.child[0] : k.child[1];
+    }
+    const Vec2 u = rng.next2D();
+    const double su = std::sqrt(double(u.x));
+    return nodeSurfacePoint(mScene, mMesh.node(mClusters[c].patch), glm::dvec3(1.0 - su, u.y * su, su * (1.0 - u.y)));
+  }
+
+  /// Fraction of shadow rays between random points of the two clusters that pass.
+  float clusterVisibility(int32_t rc, int32_t sc) {
+    const int n = std::max(1, 3 * std::max(1, mOptions.raysPerPoint));
+    Pcg32 rng(hashCombine(mOptions.seed ^ 0xc1u, (uint64_t(uint32_t(rc)) << 32) | uint32_t(sc)));
+    int pass = 0;
+    for (int i = 0; i < n; ++i) {
+      const SurfacePoint x = randomPoint(rc, rng), y = randomPoint(sc, rng);
+      const Vec3 target = offsetRayOrigin(y.p, y.pError, y.ng, x.p - y.p);
+      if (!mScene.accel->occluded(spawnRayTo(x, target))) ++pass;
+    }
+    mRays += static_cast<uint64_t>(n);
+    return static_cast<float>(pass) / n;
+  }
+
+  void addClusterLinks(int32_t rc, int32_t sc) {
+    const Cluster& r = mClusters[rc];
+    const Cluster& s = mClusters[sc];
+    const Vec3 d = r.center - s.center;
+    const float dist = glm::length(d);
+    const Vec3 w = d / dist;  // from the source toward the receiver
+    const float v = 1.0f;  // visibility: evaluatePending() multiplies it in
+    ClusterLink l;
+    l.dirFromSource = mDirs.nearest(w);
+    l.dirToSource = mDirs.nearest(-w);
+    if (r.leaf()) {
+      // Element receiver: E = I_s(w) cos_r V / d^2.
+      const ElementNode& n = mMesh.node(r.patch);
+      for (int rs = 0; rs < 2; ++rs) {
+        if (maxComponent(src(r.patch, rs).rho) <= 0.0f) continue;
+        const float c = glm::dot(rs ? -n.n : n.n, -w);
+        if (c <= 0.0f) continue;
+        l.kind = ClusterLinkKind::ClusterToElement;
+        l.r = r.patch, l.rs = static_cast<uint8_t>(rs), l.s = sc;
+        l.w = c * v / (dist * dist);
+        mPendingC.push_back({l, rc, sc});
+      }
+    } else if (s.leaf()) {
+      // Element source: its exact intensity B A max(0, n.w) / pi toward the receiver.
+      const ElementNode& n = mMesh.node(s.patch);
+      for (int ss = 0; ss < 2; ++ss) {
+        if (!src(s.patch, ss).active()) continue;
+        const float c = glm::dot(ss ? -n.n : n.n, w);
+        if (c <= 0.0f) continue;
+        l.kind = ClusterLinkKind::ElementToCluster;
+        l.r = rc, l.s = s.patch, l.ss = static_cast<uint8_t>(ss);
+        l.w = n.area * c * kInvPi * v / (dist * dist);
+        mPendingC.push_back({l, rc, sc});
+      }
+    } else {
+      l.kind = ClusterLinkKind::ClusterToCluster;
+      l.r = rc, l.s = sc;
+      l.w = v / (dist * dist);
+      mPendingC.push_back({l, rc, sc});
+    }
+  }
+
+  /// Transfers over the cluster links with the radiosities `b` (per node side), adding
+  /// the gathered radiosity rho E into `g` of the receiving element sides.
+  void gatherClusters(const std::vector<Rgb>& b, std::vector<Rgb>& g) {
+    // Source tables, leaves up: I(w_k) = sum over patch sides B A max(0, n.w_k) / pi.
+    for (size_t i = mClusters.size(); i-- > 0;) {
+      const Cluster& c = mClusters[i];
+      Rgb* t = &mTable[i * kDirs];
+      if (c.leaf()) {
+        const ElementNode& n = mMesh.node(c.patch);
+        for (int k = 0; k < kDirs; ++k) {
+          const float cf = glm::dot(n.n, mDirs.d[k]);
+          const Rgb& bs = b[idx(c.patch, cf >= 0.0f ? 0 : 1)];
+          t[k] = bs * (n.area * std::abs(cf) * kInvPi);
+        }
+      } else {
+        const Rgb* t0 = &mTable[size_t(c.child[0]) * kDirs];
+        const Rgb* t1 = &mTable[size_t(c.child[1]) * kDirs];
+        for (int k = 0; k < kDirs; ++k) t[k] = t0[k] + t1[k];
+      }
+    }
+    std::fill(mInc.begin(), mInc.end(), Rgb(0.0f));
+    for (const ClusterLink& l : mCLinks) {
+      switch (l.kind) {
+        case ClusterLinkKind::ClusterToElement:
+          g[idx(l.r, l.rs)] += src(l.r, l.rs).rho * (l.w * mTable[size_t(l.s) * kDirs + l.dirFromSource]);
+          break;
+        case ClusterLinkKind::ElementToCluster:
+          mInc[size_t(l.r) * kDirs + l.dirToSource] += l.w * b[idx(l.s, l.ss)];
+          break;
+        case ClusterLinkKind::ClusterToCluster:
+          mInc[size_t(l.r) * kDirs + l.dirToSource] += l.w * mTable[size_t(l.s) * kDirs + l.dirFromSource];
+          break;
+      }
+    }
+    // Incident irradiance down the tree; each patch side takes rho sum_k E_k max(0, n.w_k).
+    for (size_t i = 0; i < mClusters.size(); ++i) {
+      const Cluster& c = mClusters[i];
+      const Rgb* in = &mInc[i * kDirs];
+      if (!c.leaf()) {
+        for (int ch = 0; ch < 2; ++ch) {
+          Rgb* out = &mInc[size_t(c.child[ch]) * kDirs];
+          for (int k = 0; k < kDirs; ++k) out[k] += in[k];
+        }
+        continue;
+      }
+      const ElementNode& n = mMesh.node(c.patch);
+      Rgb e[2] = {Rgb(0.0f), Rgb(0.0f)};
+      for (int k = 0; k < kDirs; ++k) {
+        const float cf = glm::dot(n.n, mDirs.d[k]);
+        e[cf >= 0.0f ? 0 : 1] += std::abs(cf) * in[k];
+      }
+      for (int side = 0; side < 2; ++side) g[idx(c.patch, side)] += src(c.patch, side).rho * e[side];
+    }
+  }
+  SideSource& src(int32_t n, int side) { return mSrc[idx(n, side)]; }
+  Rgb& B(int32_t n, int side) { return mB[idx(n, side)]; }
+  Rgb& G(int32_t n, int side) { return mG[idx(n, side)]; }
+
+  void grow() {
+    const size_t n = mMesh.nodeCount();
+    mSrc.resize(n * 2);
+    mB.resize(n * 2, Rgb(0.0f));
+    mG.resize(n * 2, Rgb(0.0f));
+    mPatchOf.resize(n, 0);
+  }
+
+  void evaluate(const std::vector<int32_t>& nodes) {
+    parallelFor(nodes.size() * 2, mOptions.threads, [&](size_t k) {
+      uint64_t r = 0;
+      mSrc[idx(nodes[k / 2], int(k % 2))] = mSources.evaluate(nodes[k / 2], int(k % 2), r);
+      mSourceRays += r;
+    });
+  }
+
+  void markPatch(int32_t i, int32_t patch) {
+    mPatchOf[i] = patch;
+    const ElementNode& n = mMesh.node(i);
+    for (int c = 0; c < n.childCount; ++c) markPatch(n.firstChild + c, patch);
+  }
+
+  bool canSplit(int32_t i) const { return mMesh.node(i).area * 0.25 >= mOptions.minElementArea; }
+
+  int32_t split(int32_t i) {
+    if (!mMesh.node(i).leaf()) return mMesh.node(i).firstChild;
+    const int32_t c = mMesh.subdivide(i);
+    grow();
+    evaluate({c, c + 1, c + 2, c + 3});
+    for (int k = 0; k < 4; ++k) {
+      mPatchOf[c + k] = mPatchOf[i];
+      for (int side = 0; side < 2; ++side) mB[idx(c + k, side)] = mSrc[idx(c + k, side)].b0() + (mB[idx(i, side)] - mSrc[idx(i, side)].b0());
+    }
+    return c;
+  }
+
+  void refineLampNode(int32_t i, double eps) {
+    const float spread = std::max({mSrc[idx(i, 0)].lampSpread, mSrc[idx(i, 1)].lampSpread,
+                                   mSrc[idx(i, 0)].lampBound, mSrc[idx(i, 1)].lampBound});
+    if (spread > eps && canSplit(i)) {
+      const int32_t c = split(i);
+      for (int k = 0; k < 4; ++k) refineLampNode(c + k, eps);
+      for (int side = 0; side < 2; ++side) pull(i, side);
+    } else if (!mMesh.node(i).leaf()) {
+      for (int k = 0; k < mMesh.node(i).childCount; ++k) refineLampNode(mMesh.node(i).firstChild + k, eps);
+    }
+  }
+
+  /// BF oracle: the radiosity error of a link, rho_r (B_s * variation of F over the
+  /// receiver + F * variation of B over the source); partial or full occlusion counts
+  /// as a variation of the whole unoccluded F.
+  double error(const Link& l) {
+    const double rho = maxComponent(src(l.r, l.rs).rho);
+    const double bs = maxComponent(B(l.s, l.ss));
+    // A few shadow rays prove neither partial nor full occlusion of a large pair: both
+    // count as uncertainty of the whole unoccluded transfer (only "all rays passed" is trusted).
+    const bool uncertain = l.partial || (l.f <= 0.0f && l.unoccluded > 0.0f);
+    const double variation = std::max<double>(l.spread, uncertain ? l.unoccluded : 0.0);
+    double db = 0.0;
+    const ElementNode& s = mMesh.node(l.s);
+    if (!s.leaf()) {
+      double lo = std::numeric_limits<double>::infinity(), hi = 0.0;
+      for (int c = 0; c < s.childCount; ++c) {
+        const double b = maxComponent(B(s.firstChild + c, l.ss));
+        lo = std::min(lo, b), hi = std::max(hi, b);
+      }
+      db = hi - lo;
+    }
+    return rho * (bs * variation + l.unoccluded * db);
+  }
+
+  /// Queues the pair r <- s for refinement; processWork() decides it.
+  void refine(int32_t r, int rs, int32_t s, int ss) {
+    mWork.push_back({r, s, static_cast<uint8_t>(rs), static_cast<uint8_t>(ss)});
+  }
+
+ public:
+  /// Refines the queued pairs breadth first: the form factors (the shadow rays) of a
+  /// whole level of pairs in parallel, then the decisions, and any splits, in order on
+  /// one thread (only they change the hierarchy).
+  void processWork() {
+    enum : uint8_t { kNone, kFinest, kSplit, kEstimated };
+    while (!mWork.empty()) {
+      std::vector<WorkPair> work;
+      work.swap(mWork);
+      std::vector<uint8_t> kind(work.size(), kNone);
+      std::vector<FormFactorSample> est(work.size());
+      std::atomic<uint64_t> rays{0};
+      parallelFor(work.size(), mOptions.threads, [&](size_t i) {
+        const WorkPair& w = work[i];
+        if (!mEstimator.mayInteract(w.r, w.rs, w.s, w.ss)) return;
+        if (!canSplit(w.r) && !canSplit(w.s)) {
+          // Finest on both ends: a link whatever its error; evaluatePending() does it.
+          kind[i] = kFinest;
+          return;
+        }
+        // The unoccluded part of the oracle first (no rays): when it alone asks for a
+        // split, the shadow rays would not change the decision.
+        const FormFactorSample u = mEstimator.estimateUnoccluded(w.r, w.rs, w.s, w.ss);
+        if (u.unoccluded > 0.0 && error(makeLink(w, u, false)) > mEps) {
+          kind[i] = kSplit;
+          return;
+        }
+        est[i] = mEstimator.estimate(w.r, w.rs, w.s, w.ss);
+        rays += est[i].rays;
+        kind[i] = kEstimated;
+      });
+      mRays += rays.load();
+      for (size_t i = 0; i < work.size(); ++i) {
+        const WorkPair& w = work[i];
+        switch (kind[i]) {
+          case kNone:
+            break;
+          case kFinest: {
+            Link l;
+            l.r = w.r, l.s = w.s, l.rs = w.rs, l.ss = w.ss;
+            mPending.push_back(l);
+            break;
+          }
+          case kSplit:
+            splitAndRefine(w.r, w.rs, w.s, w.ss);
+            break;
+          case kEstimated: {
+            const FormFactorSample& f = est[i];
+            if (f.unoccluded <= 0.0) {
+              // The planes say they may see each other, but no receiver point sees the
+              // source: the exchange lives between the points; refine, do not drop it.
+              splitAndRefine(w.r, w.rs, w.s, w.ss);  // canSplit holds for one of them here
+              break;
+            }
+            const Link l = makeLink(w, f, true);
+            if (error(l) > mEps) splitAndRefine(w.r, w.rs, w.s, w.ss);
+            // Kept even when occluded at these points: a later round, with the solved B,
+            // may find it worth refining (a pair dropped here would be lost for good).
+            else mLinks.push_back(l);
+            break;
+          }
+        }
+      }
+    }
+  }
+
+ private:
+  struct WorkPair {
+    int32_t r, s;
+    uint8_t rs, ss;
+  };
+
+  static Link makeLink(const WorkPair& w, const FormFactorSample& f, bool withVisibility) {
+    Link l;
+    l.r = w.r, l.s = w.s, l.rs = w.rs, l.ss = w.ss;
+    l.f = static_cast<float>(withVisibility ? f.f : f.unoccluded);  // "all visible": no uncertainty term
+    l.unoccluded = static_cast<float>(f.unoccluded);
+    l.spread = static_cast<float>(f.spread);
+    l.partial = withVisibility && f.partial;
+    return l;
+  }
+
+  void splitAndRefine(int32_t r, int rs, int32_t s, int ss) {
+    const bool splitR = canSplit(r) && (!canSplit(s) || mMesh.node(r).area >= mMesh.node(s).area);
+    if (splitR) {
+      const int32_t c = split(r);
+      for (int k = 0; k < 4; ++k) refine(c + k, rs, s, ss);
+    } else {
+      const int32_t c = split(s);
+      for (int k = 0; k < 4; ++k) refine(r, rs, c + k, ss);
+    }
+  }
+
+  /// B of the subtree from the leaves' sources (no gathering): area-weighted averages.
+  Rgb pull(int32_t i, int side) {
+    const ElementNode& n = mMesh.node(i);
+    if (n.leaf()) return B(i, side) = src(i, side).b0();
+    Rgb sum(0.0f);
+    for (int c = 0; c < n.childCount; ++c) sum += mMesh.node(n.firstChild + c).area * pull(n.firstChild + c, side);
+    return B(i, side) = sum / n.area;
+  }
+
+  /// Push the gathered radiosity down, pull the area-weighted radiosity up.
+  Rgb pushPull(int32_t i, int side, Rgb down) {
+    down += G(i, side);
+    G(i, side) = Rgb(0.0f);
+    const ElementNode& n = mMesh.node(i);
+    Rgb nb;
+    if (n.leaf()) {
+      nb = src(i, side).b0() + down;
+    } else {
+      Rgb sum(0.0f);
+      for (int c = 0; c < n.childCount; ++c)
+        sum += mMesh.node(n.firstChild + c).area * pushPull(n.firstChild + c, side, down);
+      nb = sum / n.area;
+    }
+    Rgb& b = B(i, side);
+    if (n.leaf()) {  // area-weighted change against the reflected (non-emitted) radiosity
+      mMaxDelta += n.area * double(maxComponent(glm::abs(nb - b)));
+      mMaxB += n.area * double(maxComponent(nb - src(i, side).emit));
+    }
+    b = nb;
+    return nb;
+  }
+
+  Rgb pullEmission(int32_t i, int side, std::vector<Rgb>& em) {
+    const ElementNode& n = mMesh.node(i);
+    if (n.leaf()) return em[idx(i, side)] = src(i, side).emit;
+    Rgb sum(0.0f);
+    for (int c = 0; c < n.childCount; ++c)
+      sum += mMesh.node(n.firstChild + c).area * pullEmission(n.firstChild + c, side, em);
+    return em[idx(i, side)] = sum / n.area;
+  }
+
+  Rgb pushDirect(int32_t i, int side, Rgb down, const std::vector<Rgb>& g, std::vector<Rgb>& direct) {
+    down += g[idx(i, side)];
+    const ElementNode& n = mMesh.node(i);
+    if (n.leaf()) {
+      const SideSource& s = src(i, side);
+      return direct[idx(i, side)] = down + s.rho * (s.lampH + s.ambientH);
+    }
+    Rgb sum(0.0f);
+    for (int c = 0; c < n.childCount; ++c)
+      sum += mMesh.node(n.firstChild + c).area * pushDirect(n.firstChild + c, side, down, g, direct);
+    return direct[idx(i, side)] = sum / n.area;
+  }
+
+  const PreparedScene& mScene;
+  ElementMesh& mMesh;
+  const RadiosityOptions& mOptions;
+  SourceEvaluator mSources;
+  FormFactorEstimator mEstimator;
+  std::vector<SideSource> mSrc;
+  std::vector<Rgb> mB, mG;
+  std::vector<int32_t> mPatchOf;
+  std::vector<Link> mLinks;
+  DirectionSet mDirs;
+  std::vector<Cluster> mClusters;
+  std::vector<int32_t> mLeafOf;          ///< patch node -> its leaf cluster
+  std::vector<ClusterLink> mCLinks;
+  struct PendingCluster {
+    ClusterLink link;
+    int32_t rc, sc;
+  };
+  std::vector<Link> mPending;
+  std::vector<WorkPair> mWork;
+  std::vector<PendingCluster> mPendingC;
+  std::vector<Rgb> mTable, mInc;         ///< per cluster, kDirs each
+  std::vector<float> mBmax;              ///< per cluster
+  std::unordered_set<uint64_t> mRedone;
+  std::atomic<uint64_t> mRays{0}, mSourceRays{0};
+  double mEps = 0.0;
+  double mMaxDelta = 0.0, mMaxB = 0.0;
+};
+
+}  // namespace
+
+std::unique_ptr<RadiositySolution> solveHierarchical(const PreparedScene& scene, ElementMesh meshIn,
+                                                     const RadiosityOptions& options, Observer* observer,
+                                                     RunStats& stats) {
+  reportProgress(observer, "radiosity", 0.0);
+  ElementMesh mesh = std::move(meshIn);
+  std::vector<SideValues> values;
+  std::vector<double> history;
+  bool converged = true;
+  uint64_t links = 0;
+  {
+    Hierarchy h(scene, mesh, options);
+    // The error bound is relative to the mean source radiosity (emission or the lamps'
+    // first bounce) over the scene's surfaces: the order of the radiosity of the walls.
+    const double eps = options.bfEpsilon * std::max(h.meanSourceRadiosity(), 1e-30);
+    h.setEpsilon(eps);
+    const int rounds = std::max(1, options.refineRounds);
+    using Clock = std::chrono::steady_clock;
+    auto since = [](Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); };
+    for (int round = 0; round < rounds; ++round) {
+      auto t = Clock::now();
+      if (round == 0) {
+        h.refineLamps(eps);  // the lamps' light does not depend on links: refine for it first
+        if (options.clustering) h.linkClustered(observer);
+        else h.linkAll(observer);
+      } else {
+        h.rerefine();  // with the solved radiosities
+      }
+      h.processWork();
+      stats.addStage("radiosity.refine", since(t));
+      t = Clock::now();
+      h.evaluatePending();
+      stats.addStage("radiosity.form_factors", since(t));
+      t = Clock::now();
+      const bool last = round + 1 == rounds;
+      const bool ok = h.solve(last ? options.tolerance : options.tolerance * 10.0, options.maxIterations, history);
+      if (last) converged = ok;
+      stats.addStage("radiosity.gather", since(t));
+      reportProgress(observer, "radiosity", 0.5 + 0.5 * (round + 1) / rounds);
+    }
+    values = h.store();
+    for (const Link& l : h.links()) links += l.f > 0.0f;
+    links += h.clusterLinkCount();
+    stats.add("radiosity.cluster_links", h.clusterLinkCount());
+    stats.add("rays.radiosity_form_factors", h.rays());
+    stats.add("rays.radiosity_sources", h.sourceRays());
+  }
+  auto sol = std::make_unique<RadiositySolution>(scene, std::move(mesh));
+  for (size_t i = 0; i < values.size(); ++i) sol->setValues(static_cast<int32_t>(i / 2), int(i % 2), values[i]);
+  sol->setLinkCount(links);
+  if (!converged)
+    warn(observer, stats, sol.get(),
+         "hierarchical radiosity stopped at its iteration budget (" + std::to_string(options.maxIterations) +
+             ") before reaching tolerance " + std::to_string(options.tolerance));
+  sol->setResiduals(std::move(history));
+  sol->finalize();
+  reportProgress(observer, "radiosity", 1.0);
+  return sol;
+}
+
+}  // namespace radray::detail

@@ -1,0 +1,77 @@
+#include "raytrace/direct.h"
+
+#include <cmath>
+
+#include "raytrace/lights.h"
+#include "raytrace/sampling.h"
+
+namespace radray {
+
+namespace {
+
+/// Solid-angle density at x of area-sampling point y (normal ny) on a lamp of `area`.
+float areaPdfSolidAngle(const Vec3& x, const Vec3& y, const Vec3& ny, double area) {
+  const Vec3 d = y - x;
+  const float dist2 = glm::dot(d, d);
+  const float cosY = std::abs(glm::dot(ny, d)) / std::sqrt(dist2);
+  if (!(cosY > 0.0f) || !(dist2 > 0.0f)) return 0.0f;
+  return dist2 / (cosY * static_cast<float>(area));
+}
+
+}  // namespace
+
+DirectLight estimateDirect(const PreparedScene& scene, const SurfacePoint& sp, const Vec3& n, const Vec3& ng,
+                           const Vec3& wo, const Material& mat, PixelSampler& sampler, RayCounters& counters) {
+  DirectLight out;
+  const bool diffuse = mat.hasDiffuse(), glossy = mat.hasSpecular();
+  if (!diffuse && !glossy) return out;
+  auto addLobes = [&](const Vec3& wi, const Rgb& irradiance) {
+    if (diffuse) out.diffuse += mat.diffuseCos(n, wi) * irradiance;
+    if (glossy) out.specular += mat.specularCos(n, wo, wi) * irradiance;
+  };
+
+  LightSample ls;
+  for (const auto& lamp : scene.lights) {
+    if (!sampleLamp(lamp, sp, ls) || glm::dot(ng, ls.wi) <= 0.0f) continue;
+    ++counters.shadow;
+    if (!scene.accel->occluded(ls.shadowRay)) addLobes(ls.wi, ls.irradiance);
+  }
+  if (scene.areaLights.empty()) return out;
+
+  // Area sampling, one point per lamp.
+  for (const auto& al : scene.areaLights) {
+    const Vec2 u = sampler.next2D();
+    if (!sampleAreaLamp(scene, al, sp, u, ls) || glm::dot(ng, ls.wi) <= 0.0f) continue;
+    ++counters.shadow;
+    if (scene.accel->occluded(ls.shadowRay)) continue;
+    Vec3 y, ny;
+    float pdfA = 0.0f;
+    scene.sampleAreaLight(al, u, y, ny, pdfA);  // the same point again, for its density
+    const float pl = areaPdfSolidAngle(sp.p, y, ny, al.area);
+    const float pb = mat.pdf(n, wo, ls.wi);
+    addLobes(ls.wi, ls.irradiance * powerHeuristic(pl, pb));
+  }
+
+  // Material sampling: one direction; it counts where it reaches a lamp's emitting side.
+  LobeSample bs;
+  const float uLobe = sampler.next1D();
+  const Vec2 u = sampler.next2D();
+  if (!mat.sample(n, wo, uLobe, u, bs) || bs.delta || glm::dot(bs.wi, ng) <= 0.0f) return out;
+  ++counters.shadow;
+  Hit hit;
+  if (!scene.accel->intersect(spawnRay(sp, bs.wi), hit)) return out;
+  const PreparedShape& s = scene.shapes[hit.shape];
+  if (!s.emissive()) return out;
+  const SurfacePoint lp = scene.surfacePoint(hit);
+  if (!s.emitTwoSided && glm::dot(lp.ng, bs.wi) >= 0.0f) return out;  // its back
+  const AreaLight* al = nullptr;
+  for (const auto& a : scene.areaLights)
+    if (a.shape == hit.shape) al = &a;
+  if (!al) return out;
+  const float pl = areaPdfSolidAngle(sp.p, lp.p, lp.ng, al->area);
+  // E_perp estimate of this direction: L_e / pdf_b, weighted against area sampling.
+  addLobes(bs.wi, s.emission * (powerHeuristic(bs.pdf, pl) / bs.pdf));
+  return out;
+}
+
+}  // namespace radray

@@ -1,0 +1,25 @@
+// Lamps' direct light at a surface point: the one estimator the classic ray tracer and
+// the hybrid share (the path tracer does the same inside its path loop).
+#pragma once
+
+#include "raytrace/integrator.h"
+#include "raytrace/prepared_scene.h"
+#include "raytrace/sampler.h"
+
+namespace radray {
+
+/// Reflected radiance W/(m^2 sr) toward wo from lamps' direct light, by lobe.
+struct DirectLight {
+  Rgb diffuse{0.0f};
+  Rgb specular{0.0f};
+};
+
+/// Point, spot and directional lamps: one exact shadow ray each. Every area lamp: one
+/// point sampled by area and one direction sampled from the material, combined by
+/// multiple importance sampling (power heuristic; Veach 1997, eq. 9.13), so that points
+/// next to a lamp (a floor meeting a glowing wall, a corner of a lit box) are not left
+/// to the 1/d^2 tail of area sampling. `n` and `ng` face the side wo is on.
+DirectLight estimateDirect(const PreparedScene& scene, const SurfacePoint& sp, const Vec3& n, const Vec3& ng,
+                           const Vec3& wo, const Material& mat, PixelSampler& sampler, RayCounters& counters);
+
+}  // namespace radray

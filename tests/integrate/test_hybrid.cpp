@@ -1,0 +1,129 @@
+// The hybrid pass counts every light path once: known answers, agreement with the
+// classic ray tracer on the lamps' direct light, and with the path-traced reference.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "../raytrace/scene_builder.h"
+#include "core/metrics.h"
+#include "integrate/hybrid.h"
+#include "radiosity/radiosity.h"
+#include "raytrace/path.h"
+#include "raytrace/reference.h"
+#include "raytrace/whitted.h"
+
+namespace radray {
+namespace {
+
+RenderJob jobFor(const PreparedScene& scene, int spp, uint64_t seed) {
+  RenderJob job;
+  job.width = scene.film.width;
+  job.height = scene.film.height;
+  job.spp = spp;
+  job.seed = seed;
+  job.filter = scene.film.filter;
+  job.filterRadius = static_cast<float>(scene.film.filterRadius);
+  return job;
+}
+
+std::unique_ptr<RadiositySolution> solve(const PreparedScene& scene, int elements) {
+  RadiosityOptions o;
+  o.elementBudget = elements;
+  RunStats stats;
+  return solveRadiosity(scene, o, nullptr, stats);
+}
+
+/// A closed box [-1,1]^3 of albedo rho whose inside emits E, the camera inside it.
+SceneDesc furnaceBox(float rho, float emission) {
+  SceneDesc d;
+  const int m = test::addMaterial(d, "wall", Rgb(rho));
+  auto& box = test::addShape(d, "box", makeBox(), DMat4(1.0), m);
+  box.flipNormals = true;
+  box.emission = Rgb(emission);
+  d.camera.toWorld = lookAtMatrix(DVec3(0.1, -0.2, 0.05), DVec3(0.4, 0.3, 1.0), DVec3(0, 1, 0));
+  d.camera.fovDeg = 90.0;
+  d.film.width = d.film.height = 16;
+  return d;
+}
+
+TEST(Hybrid, FurnaceBoxIsEOverOneMinusRho) {
+  // L = L_e / (1 - rho) everywhere: emission seen directly + the lamps' direct light
+  // (the walls are the lamp) + the solution's interreflection, each counted once.
+  for (float rho : {0.5f, 0.9f}) {
+    const auto scene = prepareScene(furnaceBox(rho, 1.0f));
+    const auto sol = solve(*scene, 600);
+    HybridIntegrator h(*scene, sol.get(), HybridOptions{});
+    RunStats stats;
+    const Image img = renderImage(*scene, h, jobFor(*scene, 64, 3), nullptr, stats);
+    const double expected = 1.0 / (1.0 - rho);
+    double mean = 0.0;
+    for (int y = 0; y < img.height(); ++y)
+      for (int x = 0; x < img.width(); ++x) mean += img.at(x, y, 1);
+    mean /= img.width() * img.height();
+
+    // Noise of the lamp samples only (the solution is exact to 1e-3 here): measured
+    // |mean - expected| / expected < 0.2% at 64 spp.
+    EXPECT_NEAR(mean, expected, 0.005 * expected) << "rho " << rho;
+    const int ind = img.channelIndex("indirect.G");
+    const int dir = img.channelIndex("direct.G");
+    const int emi = img.channelIndex("emission.G");
+    EXPECT_NEAR(img.at(8, 8, emi), 1.0, 1e-6);
+    // Direct light: rho L_e (the box sees only itself); indirect: the rest.
+    EXPECT_NEAR(img.at(8, 8, ind), expected - 1.0 - rho, 0.01 * expected);
+    EXPECT_NEAR(img.at(8, 8, dir), rho, 0.1 * rho);
+  }
+}
+
+TEST(Hybrid, LampsDirectLightIsTheClassicRayTracersExactly) {
+  // The same lamp samples: the hybrid's direct term equals Whitted's bit for bit.
+  SceneDesc d = loadScene(std::string(RADRAY_SOURCE_DIR) + "/scenes/cornell-box/scene.xml");
+  PrepareOptions po;
+  po.width = po.height = 24;
+  const auto scene = prepareScene(d, po);
+  const auto sol = solve(*scene, 300);
+  HybridIntegrator h(*scene, sol.get(), HybridOptions{});
+  WhittedIntegrator w(*scene);
+  RunStats stats;
+  const Image a = renderImage(*scene, h, jobFor(*scene, 4, 9), nullptr, stats);
+  const Image b = renderImage(*scene, w, jobFor(*scene, 4, 9), nullptr, stats);
+  const int da = a.channelIndex("direct.R"), db = b.channelIndex("direct.R");
+  const int ea = a.channelIndex("emission.R"), eb = b.channelIndex("emission.R");
+  int lit = 0;
+  for (int y = 0; y < 24; ++y)
+    for (int x = 0; x < 24; ++x)
+      for (int c = 0; c < 3; ++c) {
+        ASSERT_EQ(a.at(x, y, da + c), b.at(x, y, db + c)) << x << "," << y;
+        ASSERT_EQ(a.at(x, y, ea + c), b.at(x, y, eb + c)) << x << "," << y;
+        lit += b.at(x, y, db + c) > 0.0f;
+      }
+  EXPECT_GT(lit, 600);
+}
+
+TEST(Hybrid, CornellBoxAgreesWithThePathTracedReference) {
+  SceneDesc d = loadScene(std::string(RADRAY_SOURCE_DIR) + "/scenes/cornell-box/scene.xml");
+  PrepareOptions po;
+  po.width = po.height = 32;
+  const auto scene = prepareScene(d, po);
+  PathOptions popt;
+  popt.maxDepth = 64;
+  PathIntegrator path(*scene, popt);
+  ReferenceOptions ro;
+  ro.targetRelMse = 2e-4;
+  ro.startSpp = 256;
+  RunStats stats;
+  const Image ref = renderReference(*scene, path, jobFor(*scene, 1, 11), ro, nullptr, stats);
+  const auto sol = solve(*scene, 2000);
+  for (int gather : {0, 16}) {
+    HybridOptions ho;
+    ho.gather = gather;
+    HybridIntegrator h(*scene, sol.get(), ho);
+    const Image img = renderImage(*scene, h, jobFor(*scene, 256, 5), nullptr, stats);
+    const double e = relMse(img, ref);
+    std::printf("hybrid gather %d: relMSE %.3g against the reference (noise %s)\n", gather, e,
+                ref.metadata().at("noise_relmse").c_str());
+    EXPECT_LT(e, 5e-3) << "gather " << gather;
+  }
+}
+
+}  // namespace
+}  // namespace radray

@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <csignal>
 #include <cstdio>
 #include <functional>
 #include <string>
@@ -13,12 +14,26 @@
 
 namespace radray::cli {
 
+/// Set by the SIGINT handler (the program's only global: a signal handler needs one);
+/// CliObserver::progress then returns false, which cancels the library's work.
+inline volatile std::sig_atomic_t gInterrupted = 0;
+
+/// First SIGINT: ask the work to stop (render writes the image so far); a second one
+/// gets the default action (immediate exit).
+inline void installInterruptHandler() {
+  std::signal(SIGINT, [](int) {
+    gInterrupted = 1;
+    std::signal(SIGINT, SIG_DFL);
+  });
+}
+
 /// Progress on stderr: a bar when it is a terminal, plain lines every 10% when not.
 class CliObserver : public radray::Observer {
  public:
   explicit CliObserver(bool quiet) : mQuiet(quiet), mTty(isatty(STDERR_FILENO) != 0) {}
 
   bool progress(const std::string& stage, double fraction) override {
+    if (gInterrupted) return false;
     if (mQuiet) return true;
     const int pct = static_cast<int>(fraction * 100.0 + 1e-9);
     if (mTty) {

@@ -59,9 +59,15 @@ int runRender(RenderArgs& a) {
     }
     return 0;
   }
+  a.options.partialOnCancel = true;  // SIGINT: write what is done, then exit 130
   RenderResult result = renderScene(a.scene, a.options, &observer);
+  const bool partial = result.image.metadata().count("radray:partial") > 0;
   const auto t0 = std::chrono::steady_clock::now();
   for (const auto& o : a.outputs) writeImage(result.image, o, wo);
+  if (partial) {
+    for (const auto& o : a.outputs) std::cerr << "radray: interrupted: wrote the partial image " << o << "\n";
+    return 130;
+  }
   result.stats.addStage("write", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
   if (!a.statsPath.empty()) writeTextAtomically(a.statsPath, result.stats.toJson());
   if (!a.quiet) {

@@ -35,6 +35,7 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
   }
+  installInterruptHandler();
   try {
     for (auto& c : commands)
       if (*c.app) return c.run();

@@ -86,11 +86,29 @@ RadiosityOptions radiosityOptions(const RenderOptions& o, uint64_t seed) {
                                           {{"dense", RadiosityMethod::Dense},
                                            {"progressive", RadiosityMethod::Progressive},
                                            {"hierarchical", RadiosityMethod::Hierarchical}});
+  if (o.maxElements > 0 && o.elements > o.maxElements)
+    throw Error("element budget " + std::to_string(o.elements) + " exceeds the limit of " +
+                std::to_string(o.maxElements) + " elements (RenderOptions::maxElements)");
   if (o.elements > 0) r.elementBudget = o.elements;
   if (o.tolerance > 0.0) r.tolerance = o.tolerance;
   r.threads = o.threads;
   r.seed = seed;
   return r;
+}
+
+/// Refuses, before anything big is allocated, an image or a scene over the limits.
+void checkLimits(const SceneDesc& desc, const RenderOptions& o) {
+  const uint64_t w = static_cast<uint64_t>(o.width > 0 ? o.width : std::max(0, desc.film.width));
+  const uint64_t h = static_cast<uint64_t>(o.height > 0 ? o.height : std::max(0, desc.film.height));
+  if (o.maxPixels > 0 && w * h > o.maxPixels)
+    throw Error("image size " + std::to_string(w) + " x " + std::to_string(h) + " exceeds the limit of " +
+                std::to_string(o.maxPixels) + " pixels (RenderOptions::maxPixels)");
+  uint64_t tris = 0;
+  for (const auto& s : desc.shapes)
+    if (s.mesh) tris += s.mesh->indices.size();
+  if (o.maxTriangles > 0 && tris > o.maxTriangles)
+    throw Error("the scene has " + std::to_string(tris) + " triangles, over the limit of " +
+                std::to_string(o.maxTriangles) + " (RenderOptions::maxTriangles)");
 }
 
 /// Loads and prepares a scene, reporting its warnings.
@@ -105,12 +123,18 @@ std::unique_ptr<PreparedScene> loadAndPrepare(const std::string& scenePath, cons
     if (observer) observer->diagnostic(Severity::Warning, msg);
   }
   if (options.maxDepth >= 0) desc.render.maxDepth = options.maxDepth;
+  checkLimits(desc, options);
   t0 = Clock::now();
   PrepareOptions po;
   po.width = options.width;
   po.height = options.height;
   auto scene = prepareScene(desc, po);
   stats.addStage("prepare", since(t0));
+  for (const auto& w : scene->warnings) {
+    const std::string msg = (w.loc.str().empty() ? "" : w.loc.str() + ": ") + "warning: " + w.message;
+    stats.warnings.push_back(msg);
+    if (observer) observer->diagnostic(Severity::Warning, msg);
+  }
   stats.triangles = scene->triangleCount();
   return scene;
 }
@@ -222,7 +246,9 @@ Image renderSession(const Session& s, const RenderJob& job, const RenderOptions&
 RenderResult renderScene(const std::string& scenePath, const RenderOptions& options, Observer* observer) {
   RenderResult result;
   const Session s = startSession(scenePath, options, observer, result.stats);
-  result.image = renderSession(s, s.job, options, observer, result.stats);
+  RenderJob job = s.job;
+  job.partialOnCancel = options.partialOnCancel;
+  result.image = renderSession(s, job, options, observer, result.stats);
   result.image.metadata()["scene"] = scenePath;
   return result;
 }

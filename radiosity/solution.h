@@ -26,7 +26,7 @@ enum class EdgeKind { Elements, Polygons };
 /// Values of one element side, W/m^2.
 struct SideValues {
   Rgb total{0.0f};    ///< B: everything leaving the side
-  Rgb direct{0.0f};   ///< rho * irradiance from lamps, area emitters and ambient (first bounce)
+  Rgb direct{0.0f};   ///< rho * irradiance from lamps and area emitters (first bounce; not ambient)
   Rgb emitted{0.0f};  ///< pi * L_e of the shape's emission on that side
 };
 
@@ -47,8 +47,9 @@ class RadiositySolution {
   /// Total radiosity B (W/m^2) leaving side `frontSide` of the surface at `sp` (the
   /// front is the side of sp.ng). Zero for surfaces outside the solution.
   Rgb radiosity(const SurfacePoint& sp, bool frontSide, Shading mode) const;
-  /// The part of radiosity() that is the first bounce of lamp, area-emitter and ambient
-  /// light: rho * direct irradiance (W/m^2).
+  /// The part of radiosity() that is the first bounce of lamp and area-emitter light:
+  /// rho * direct irradiance (W/m^2), what the hybrid's ray pass computes per pixel. The
+  /// ambient light's first bounce is not in it (the ray pass leaves it to the solution).
   Rgb direct(const SurfacePoint& sp, bool frontSide, Shading mode) const;
   /// The emitted part, pi * L_e (W/m^2).
   Rgb emitted(const SurfacePoint& sp, bool frontSide, Shading mode) const;

@@ -249,13 +249,14 @@ std::unique_ptr<RadiositySolution> solveDense(const PreparedScene& scene, Elemen
     warn(observer, stats, sol.get(),
          "dense radiosity stopped at its iteration budget (" + std::to_string(options.maxIterations) +
              ") before reaching tolerance " + std::to_string(options.tolerance));
-  // Direct: the first bounce of emitters, lamps and ambient, rho (F E + H_lamp + H_ambient).
+  // Direct: the first bounce of emitters and lamps, rho (F E + H_lamp); what the ray pass
+  // computes per pixel. The ambient light's first bounce stays in the indirect part.
   for (size_t i = 0; i < n; ++i) {
     Rgb fe(0.0f);
     if (maxComponent(ps.src[i].rho) > 0.0f)
       for (size_t j = 0; j < n; ++j)
         if (F[i * n + j] != 0.0f && maxComponent(ps.src[j].emit) > 0.0f) fe += F[i * n + j] * ps.src[j].emit;
-    direct[i] = ps.src[i].rho * (fe + ps.src[i].lampH + ps.src[i].ambientH);
+    direct[i] = ps.src[i].rho * (fe + ps.src[i].lampH);
   }
   storePatchValues(*sol, ps, B, direct);
   sol->setResiduals(std::move(history));

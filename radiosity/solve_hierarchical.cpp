@@ -600,14 +600,20 @@ class Hierarchy {
   }
 
  public:
-  /// Refines the queued pairs breadth first: the form factors (the shadow rays) of a
-  /// whole level of pairs in parallel, then the decisions, and any splits, in order on
-  /// one thread (only they change the hierarchy).
+  /// Refines the queued pairs in batches (breadth first while they fit one): the form
+  /// factors (the shadow rays) of a batch in parallel, then the decisions, and any
+  /// splits, in order on one thread (only they change the hierarchy).
   void processWork() {
     enum : uint8_t { kNone, kFinest, kSplit, kEstimated };
+    constexpr size_t kChunk = size_t(1) << 18;  // bounds the memory of one batch
     while (!mWork.empty()) {
       std::vector<WorkPair> work;
-      work.swap(mWork);
+      if (mWork.size() <= kChunk) {
+        work.swap(mWork);
+      } else {
+        work.assign(mWork.end() - kChunk, mWork.end());
+        mWork.resize(mWork.size() - kChunk);
+      }
       std::vector<uint8_t> kind(work.size(), kNone);
       std::vector<FormFactorSample> est(work.size());
       std::atomic<uint64_t> rays{0};
@@ -738,7 +744,7 @@ class Hierarchy {
     const ElementNode& n = mMesh.node(i);
     if (n.leaf()) {
       const SideSource& s = src(i, side);
-      return direct[idx(i, side)] = down + s.rho * (s.lampH + s.ambientH);
+      return direct[idx(i, side)] = down + s.rho * s.lampH;  // ambient stays indirect
     }
     Rgb sum(0.0f);
     for (int c = 0; c < n.childCount; ++c)

@@ -27,6 +27,15 @@ Image renderWithinBudget(const PreparedScene& scene, const Integrator& integrato
     j.spp = spp;
     j.seed = hashCombine(job.seed, static_cast<uint64_t>(pass));
     Image img = renderImage(scene, integrator, j, observer, stats);
+    if (img.metadata().count("radray:partial")) {
+      // Cancelled mid-pass: keep the finished passes (a partial pass would darken them).
+      if (pass == 0) {
+        acc = std::move(img);
+        total = spp;
+      }
+      acc.metadata()["radray:partial"] = "true";
+      break;
+    }
     if (pass == 0) acc = std::move(img);
     else blendImages(acc, img, total, spp);
     total += spp;

@@ -66,6 +66,9 @@ struct RenderJob {
   float filterRadius = 1.0f;
   int tileSize = 32;
   const CameraDesc* camera = nullptr;  ///< another view than the scene's camera (walkthroughs)
+  /// When the observer cancels: return the pixels done so far (the rest black) with
+  /// metadata radray:partial = "true" instead of throwing Cancelled.
+  bool partialOnCancel = false;
 };
 
 /// Renders the image in tiles over TBB. Pixel samples are drawn from the

@@ -33,14 +33,8 @@ SurfacePoint PreparedScene::surfacePoint(const Hit& hit) const {
   sp.prim = hit.prim;
   sp.material = s.material;
   sp.p = b0 * p0 + b1 * p1 + b2 * p2;
-  // Error bound of the hit point (pbrt-v3 eq. 3.11), made isotropic at the triangle's
-  // coordinate magnitude: the next intersection test computes with the vertices, so a
-  // plane at z = 0 has no exact z either (scale-invariant; nothing depends on units).
-  const Vec3 mag = glm::max(glm::abs(p0), glm::max(glm::abs(p1), glm::abs(p2)));
-  sp.pError = Vec3(gammaBound(7) * maxComponent(mag));
-  const Vec3 c = glm::cross(p1 - p0, p2 - p0);
-  const float cl = glm::length(c);
-  sp.ng = cl > 0.0f ? c / cl : Vec3(0.0f, 0.0f, 1.0f);
+  sp.pError = Vec3(s.faceErrors[hit.prim]);
+  sp.ng = s.faceNormals[hit.prim];
   if (!s.normals.empty()) {
     Vec3 n = b0 * s.normals[tri.x] + b1 * s.normals[tri.y] + b2 * s.normals[tri.z];
     const float nl = glm::length(n);
@@ -117,13 +111,15 @@ std::unique_ptr<PreparedScene> prepareScene(const SceneDesc& desc, const Prepare
       bmin = glm::min(bmin, w);
       bmax = glm::max(bmax, w);
     }
+    size_t zeroNormals = 0, degenerate = 0;
     if (m.hasNormals()) {
       const glm::dmat3 nm = glm::transpose(glm::inverse(glm::dmat3(sd.toWorld)));
       ps.normals.reserve(m.normals.size());
       for (const auto& n : m.normals) {
         DVec3 w = nm * DVec3(n);
         const double l = glm::length(w);
-        Vec3 nn = l > 0.0 ? Vec3(w / l) : Vec3(0.0f);
+        Vec3 nn = l > 0.0 && std::isfinite(l) ? Vec3(w / l) : Vec3(0.0f);
+        if (nn == Vec3(0.0f)) ++zeroNormals;  // surfacePoint falls back to the face normal
         if (sd.flipNormals) nn = -nn;
         ps.normals.push_back(nn);
       }
@@ -136,10 +132,30 @@ std::unique_ptr<PreparedScene> prepareScene(const SceneDesc& desc, const Prepare
       const UVec3 tt = swapWinding ? UVec3(t.x, t.z, t.y) : t;
       const double a = 0.5 * glm::length(glm::cross(DVec3(ps.positions[tt.y]) - DVec3(ps.positions[tt.x]),
                                                      DVec3(ps.positions[tt.z]) - DVec3(ps.positions[tt.x])));
-      if (!(a > 0.0)) continue;  // degenerate after placement: nothing to hit or sample
+      if (!(a > 0.0)) {  // degenerate after placement: nothing to hit or sample
+        ++degenerate;
+        continue;
+      }
       ps.area += a;
       ps.indices.push_back(tt);
+      const Vec3 &p0 = ps.positions[tt.x], &p1 = ps.positions[tt.y], &p2 = ps.positions[tt.z];
+      ps.faceNormals.push_back(Vec3(glm::normalize(glm::cross(DVec3(p1) - DVec3(p0), DVec3(p2) - DVec3(p0)))));
+      // pbrt-v3 eq. 3.11's bound, made isotropic at the triangle's coordinate magnitude:
+      // the next intersection test computes with the vertices, so a plane at z = 0 has no
+      // exact z either (scale-invariant; nothing depends on the scene's units).
+      const Vec3 mag = glm::max(glm::abs(p0), glm::max(glm::abs(p1), glm::abs(p2)));
+      ps.faceErrors.push_back(gammaBound(7) * maxComponent(mag));
     }
+    const std::string name = "shape '" + sd.id + "'";
+    if (degenerate > 0)
+      scene->warnings.push_back({sd.loc, name + ": " + std::to_string(degenerate) + " of " +
+                                             std::to_string(m.indices.size()) +
+                                             " triangles have zero area and were skipped"});
+    if (ps.indices.empty())
+      scene->warnings.push_back({sd.loc, name + " has no triangles to render; it is ignored"});
+    if (zeroNormals > 0)
+      scene->warnings.push_back({sd.loc, name + ": " + std::to_string(zeroNormals) +
+                                             " zero-length normals; the face normal is used there"});
     scene->shapes.push_back(std::move(ps));
   }
   scene->boundsMin = bmin;

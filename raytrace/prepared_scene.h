@@ -22,6 +22,8 @@ struct PreparedShape {
   std::vector<Vec3> normals;    ///< world space, unit; empty = faceted
   std::vector<Vec2> uvs;
   std::vector<UVec3> indices;
+  std::vector<Vec3> faceNormals;  ///< per triangle: unit geometric normal of its front (CCW) side
+  std::vector<float> faceErrors;  ///< per triangle: bound on the rounding error of points on it
   int material = 0;             ///< index into PreparedScene::materials (always valid)
   Rgb emission{0.0f};           ///< radiance W/(m^2 sr) of the front side
   bool emitTwoSided = false;
@@ -62,6 +64,9 @@ class PreparedScene {
   Environment environment;         ///< the light at infinity: render.ambient + the scene's environment
   Vec3 boundsMin{0.0f}, boundsMax{0.0f};
   std::unique_ptr<Accel> accel;
+  /// Geometry that prepare skipped or repaired (zero-area triangles, empty shapes,
+  /// zero-length normals), one line per shape, naming it.
+  std::vector<Diagnostic> warnings;
 
   uint64_t triangleCount() const;
   /// World-space surface geometry at a hit (position with its error bound, normals, uv).

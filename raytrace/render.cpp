@@ -133,7 +133,7 @@ Image renderImage(const PreparedScene& scene, const Integrator& integrator, cons
     });
   });
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  if (cancelled) throw Cancelled();
+  if (cancelled && !job.partialOnCancel) throw Cancelled();
 
   stats.addStage("render", seconds);
   stats.add("rays.camera", total.camera);
@@ -144,6 +144,10 @@ Image renderImage(const PreparedScene& scene, const Integrator& integrator, cons
   image.metadata()["method"] = integrator.name();
   image.metadata()["spp"] = std::to_string(job.spp);
   image.metadata()["seed"] = std::to_string(job.seed);
+  if (cancelled) {
+    stats.add("render.cancelled", 1);
+    image.metadata()["radray:partial"] = "true";
+  }
   return image;
 }
 

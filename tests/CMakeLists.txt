@@ -40,3 +40,6 @@ foreach(_h ${_public_headers})
 endforeach()
 add_library(test_headers_alone OBJECT ${_header_tus})
 target_include_directories(test_headers_alone PRIVATE ${PROJECT_SOURCE_DIR}/include)
+
+# The hard cases (issue 7): scenes known to break renderers, each with a property test.
+radray_tests(hard radray_integrate)

@@ -34,6 +34,16 @@ struct RenderOptions {
   float meshLines = 0.0f;          ///< radiosity display: black element edges this many pixels wide
   std::string meshEdges = "elements";  ///< elements or polygons
   int gather = 0;                  ///< hybrid: final-gather rays per diffuse hit (0: read the solution)
+
+  /// renderScene only: when the observer cancels, return the image so far (unrendered
+  /// tiles black, metadata radray:partial = "true") instead of throwing Cancelled.
+  bool partialOnCancel = false;
+
+  // Limits that refuse a scene or an option with a clear message instead of exhausting
+  // memory (0: no limit). An image holds about 80 bytes a pixel with its layers.
+  uint64_t maxPixels = uint64_t(1) << 26;       ///< width x height (64 Mpixel, ~5 GB of layers)
+  uint64_t maxTriangles = uint64_t(1) << 26;    ///< triangles after loading (~67 M)
+  int maxElements = 1 << 22;                    ///< radiosity element budget (--elements)
 };
 
 /// The methods this build can render with, e.g. {"whitted", "path"}.

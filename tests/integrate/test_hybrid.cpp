@@ -74,6 +74,24 @@ TEST(Hybrid, FurnaceBoxIsEOverOneMinusRho) {
   }
 }
 
+TEST(Hybrid, AmbientLightIsCountedOnceThroughTheSolution) {
+  // An open floor of albedo rho under uniform ambient radiance L_a: L = rho L_a, which
+  // the ray pass leaves to the solution (its direct part holds only lamps).
+  SceneDesc d;
+  const int m = test::addMaterial(d, "floor", Rgb(0.5f));
+  test::addShape(d, "floor", makeRectangle(), test::scaleMatrix(5, 5, 1), m);
+  d.render.ambient = Rgb(0.2f, 0.4f, 0.6f);
+  test::lookDown(d, 3.0, 2.0, 8, 8);
+  const auto scene = prepareScene(d);
+  const auto sol = solve(*scene, 100);
+  HybridIntegrator h(*scene, sol.get(), HybridOptions{});
+  RunStats stats;
+  const Image img = renderImage(*scene, h, jobFor(*scene, 1, 1), nullptr, stats);
+  for (int y = 0; y < 8; ++y)
+    for (int x = 0; x < 8; ++x)
+      for (int c = 0; c < 3; ++c) EXPECT_NEAR(img.at(x, y, c), 0.5f * d.render.ambient[c], 1e-5);
+}
+
 TEST(Hybrid, LampsDirectLightIsTheClassicRayTracersExactly) {
   // The same lamp samples: the hybrid's direct term equals Whitted's bit for bit.
   SceneDesc d = loadScene(std::string(RADRAY_SOURCE_DIR) + "/scenes/cornell-box/scene.xml");

@@ -68,6 +68,9 @@ void addCompareCommand(CLI::App& parent, std::vector<Command>& commands) {
       ->check(CLI::PositiveNumber);
   args->seedOpt = cmd->add_option("--seed", args->seed, "Random seed (default: the scene's)");
   cmd->add_option("--threads", o.threads, "Worker threads (default: all cores)")->check(CLI::PositiveNumber);
+  addRadiosityOptions(*cmd, o.render);
+  cmd->add_option("--gather", o.render.gather, "hybrid: final-gather rays per diffuse hit")
+      ->check(CLI::NonNegativeNumber);
   cmd->add_flag("-q,--quiet", args->quiet, "No progress and no summary");
   commands.push_back({cmd, [args] { return runCompareCommand(*args); }});
 }

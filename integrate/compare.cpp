@@ -211,7 +211,7 @@ CompareResult runCompare(const CompareOptions& options, Observer* callerObserver
     for (size_t i = 0; i < steps; ++i) {
       CompareRun run;
       run.method = method;
-      RenderOptions ro;
+      RenderOptions ro = options.render;
       ro.method = method;
       ro.width = result.width;
       ro.height = result.height;

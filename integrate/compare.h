@@ -11,6 +11,7 @@
 #include "core/metrics.h"
 #include "radray/image.h"
 #include "radray/observer.h"
+#include "radray/radray.h"
 
 namespace radray {
 
@@ -33,6 +34,9 @@ struct CompareOptions {
   std::optional<uint64_t> seed;  ///< unset: the scene's render.seed
   int threads = 0;               ///< 0: all cores
   std::string outDir;
+  /// Settings every run starts from (radiosity solver, elements, shading, gather...);
+  /// method, size, spp, time budget, seed and threads are set per run from the above.
+  RenderOptions render;
 };
 
 /// One render of the ladder.

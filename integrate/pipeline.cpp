@@ -172,7 +172,7 @@ std::string describeMethod(const std::string& name) {
   return {};
 }
 
-std::string defaultMethod() { return "whitted"; }
+std::string defaultMethod() { return "hybrid"; }
 
 namespace {
 

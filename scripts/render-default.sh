@@ -6,6 +6,6 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/build.sh
 BUILD_DIR="${RADRAY_BUILD_DIR:-build}"
-"$BUILD_DIR/bin/radray" render scenes/cornell-box/scene.xml \
+"$BUILD_DIR/bin/radray" render scenes/cornell-box/scene.xml --method hybrid \
   --width 512 --height 512 --spp 64 \
   -o out/cornell.exr -o out/cornell.png --stats out/cornell.stats.json "$@"

@@ -66,7 +66,7 @@ TEST(Cli, RendersExrPngAndStats) {
   std::stringstream ss;
   ss << f.rdbuf();
   EXPECT_NE(ss.str().find("\"rays_per_second\""), std::string::npos);
-  EXPECT_NE(ss.str().find("\"method\": \"whitted\""), std::string::npos);
+  EXPECT_NE(ss.str().find("\"method\": \"hybrid\""), std::string::npos) << "the default method";
   // Only the finished files: no temporaries left beside them.
   int files = 0;
   for (const auto& e : fs::directory_iterator(d)) files += e.is_regular_file();
@@ -93,7 +93,7 @@ TEST(Cli, UnknownMethodListsTheValidOnes) {
   const fs::path d = freshDir("method");
   const CliRun r = runCli("render " + data("lamp_plane.json") + " --method pathh -o " + (d / "x.exr").string());
   EXPECT_EQ(r.exitCode, 1);
-  EXPECT_NE(r.out.find("radray: error: unknown method 'pathh'; valid methods: whitted, path"), std::string::npos)
+  EXPECT_NE(r.out.find("radray: error: unknown method 'pathh'; valid methods: whitted, path, radiosity, hybrid\n"), std::string::npos)
       << r.out;
   EXPECT_FALSE(fs::exists(d / "x.exr"));
 }

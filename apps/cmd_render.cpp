@@ -107,10 +107,13 @@ void addRenderCommand(CLI::App& parent, std::vector<Command>& commands) {
       ->check(CLI::PositiveNumber);
   addRadiosityOptions(*render, args->options);
   render->add_option("--shading", args->options.shading,
-                     "How the radiosity solution is read: flat (one value per element) or gouraud")
-      ->check(CLI::IsMember({"flat", "gouraud"}));
+                     "Shading model of every shape: flat (faceted), gouraud (lighting at vertices, "
+                     "interpolated) or phong (normals interpolated); the radiosity solution is read "
+                     "flat (per element) or interpolated (gouraud, phong). Default: each shape's own")
+      ->check(CLI::IsMember({"flat", "gouraud", "phong"}));
   render->add_option("--mesh-lines", args->options.meshLines,
-                     "radiosity: draw black element edges this many pixels wide")
+                     "Draw black mesh lines this many pixels wide: element or polygon edges (radiosity), "
+                     "polygon edges (every other method, with --mesh-edges polygons)")
       ->check(CLI::NonNegativeNumber);
   render->add_option("--mesh-edges", args->options.meshEdges,
                      "radiosity: which edges --mesh-lines draws: elements or polygons (the input faces)")

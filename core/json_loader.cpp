@@ -624,6 +624,13 @@ DMat4 readTransform(Doc& doc, const Json& j) {
   return m;
 }
 
+ShadingModel readShading(Doc& doc, const Json& v) {
+  return doc.readChoice<ShadingModel>(v, "shading", "shading", false,
+                                      {{"flat", ShadingModel::Flat},
+                                       {"gouraud", ShadingModel::Gouraud},
+                                       {"phong", ShadingModel::Phong}});
+}
+
 void readCamera(Doc& doc, const Json& j, CameraDesc& cam) {
   Obj o(doc, j, "camera", "camera",
         {"type", "fov", "fov_axis", "focal_length", "film_size", "look_at", "matrix", "height", "near"});
@@ -691,7 +698,8 @@ void readFilm(Doc& doc, const Json& j, FilmDesc& film) {
 }
 
 void readRender(Doc& doc, const Json& j, RenderSettings& r) {
-  Obj o(doc, j, "render", "render", {"spp", "max_depth", "ambient", "seed", "method"});
+  Obj o(doc, j, "render", "render", {"spp", "max_depth", "ambient", "seed", "method", "shading"});
+  if (const Json* v = o.take("shading")) r.shading = readShading(doc, *v);
   r.loc = doc.locateKey(j);
   if (const Json* v = o.take("spp")) r.spp = static_cast<int>(doc.readInteger(*v, "spp", 1, 1 << 24));
   if (const Json* v = o.take("max_depth"))
@@ -989,7 +997,7 @@ std::shared_ptr<const TriMesh> readHeightField(Doc& doc, Obj& o, const Json& sha
 void readShape(Doc& doc, const Json& j, size_t index, ShapeCache& cache) {
   const std::string name = "shapes[" + std::to_string(index) + "]";
   Obj o(doc, j, name, "shape",
-        {"type",    "id",     "material", "emission", "emit_two_sided", "flip_normals", "transform",
+        {"type",    "id",     "material", "emission", "emit_two_sided", "flip_normals", "transform", "shading",
          "center",  "radius", "min",      "max",      "size",           "file",         "use_file_materials",
          "values",  "image",  "x",        "y",        "z_scale",        "positions",    "indices",
          "normals", "uvs"});
@@ -1030,6 +1038,7 @@ void readShape(Doc& doc, const Json& j, size_t index, ShapeCache& cache) {
   }
   if (const Json* v = o.take("emit_two_sided")) s.emitTwoSided = doc.readBool(*v, "emit_two_sided");
   if (const Json* v = o.take("flip_normals")) s.flipNormals = doc.readBool(*v, "flip_normals");
+  if (const Json* v = o.take("shading")) s.shading = readShading(doc, *v);
 
   // Conveniences of the analytic shapes, composed before 'transform'.
   DMat4 local(1.0);

@@ -35,6 +35,12 @@ struct CameraDesc {
   double nearClip = 0.0;            ///< world units; 0 = start at the eye
 };
 
+/// The text's shading models: flat (one geometric normal per polygon), Gouraud
+/// (lighting computed at the vertices from averaged vertex normals, interpolated) and
+/// Phong (normals interpolated, lighting per pixel). Default: Phong where the mesh has
+/// vertex normals, flat where it has none.
+enum class ShadingModel { Default, Flat, Gouraud, Phong };
+
 enum class FilterType { Box, Tent, Gaussian };
 
 struct FilmDesc {
@@ -52,6 +58,7 @@ struct RenderSettings {
   Rgb ambient{0.0f};                ///< the text's constant ambient light, radiance W/(m^2 sr)
   uint64_t seed = 0;
   std::string method;               ///< empty = the program's default
+  ShadingModel shading = ShadingModel::Default;  ///< for every shape that names none
 };
 
 /// The light at infinity besides RenderSettings::ambient (they add): none, a sky/ground
@@ -146,6 +153,7 @@ struct ShapeDesc {
   std::optional<Rgb> emission;           ///< area emitter radiance W/(m^2 sr), front side
   bool emitTwoSided = false;
   bool flipNormals = false;
+  ShadingModel shading = ShadingModel::Default;  ///< overrides RenderSettings::shading
   std::shared_ptr<const TriMesh> mesh;   ///< object-space triangles (every type has one)
 };
 

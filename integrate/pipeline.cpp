@@ -36,8 +36,21 @@ E parseChoice(const std::string& what, const std::string& value,
   throw Error("unknown " + what + " '" + value + "'; valid values: " + joined(names));
 }
 
+/// How the radiosity solution is read: flat per element, or vertex values interpolated
+/// (Gouraud; Phong has no other meaning for a solution of radiosities).
 Shading parseShading(const RenderOptions& o) {
-  return parseChoice<Shading>("shading", o.shading, {{"flat", Shading::Flat}, {"gouraud", Shading::Gouraud}});
+  if (o.shading.empty()) return Shading::Gouraud;
+  return parseChoice<Shading>("shading", o.shading,
+                              {{"flat", Shading::Flat}, {"gouraud", Shading::Gouraud}, {"phong", Shading::Gouraud}});
+}
+
+/// The shading model of every shape when --shading is given.
+ShadingModel parseShadingModel(const RenderOptions& o) {
+  if (o.shading.empty()) return ShadingModel::Default;
+  return parseChoice<ShadingModel>("shading", o.shading,
+                                   {{"flat", ShadingModel::Flat},
+                                    {"gouraud", ShadingModel::Gouraud},
+                                    {"phong", ShadingModel::Phong}});
 }
 
 struct MethodContext {
@@ -128,6 +141,7 @@ std::unique_ptr<PreparedScene> loadAndPrepare(const std::string& scenePath, cons
   PrepareOptions po;
   po.width = options.width;
   po.height = options.height;
+  po.shading = parseShadingModel(options);
   auto scene = prepareScene(desc, po);
   stats.addStage("prepare", since(t0));
   for (const auto& w : scene->warnings) {
@@ -222,6 +236,14 @@ Session startSession(const std::string& scenePath, const RenderOptions& options,
   stats.height = job.height;
   stats.seed = job.seed;
 
+  // The mesh overlay: the radiosity display draws element or polygon edges itself; every
+  // other method gets the renderer's overlay of the input polygons' edges.
+  if (options.meshLines > 0.0f && name != "radiosity") {
+    if (options.meshEdges == "elements")
+      throw Error("--mesh-edges elements needs --method radiosity (the other methods draw polygon edges: "
+                  "--mesh-edges polygons)");
+    job.meshLines = options.meshLines;
+  }
   const SceneNeeds needs = analyzeScene(*s.scene);
   stats.decisions = needs.decisions;
   if (s.method->needsSolution && (needs.radiosityPass || !options.solution.empty()))

@@ -69,6 +69,9 @@ struct RenderJob {
   /// When the observer cancels: return the pixels done so far (the rest black) with
   /// metadata radray:partial = "true" instead of throwing Cancelled.
   bool partialOnCancel = false;
+  /// > 0: black lines this many pixels wide over the input polygons' edges, for any
+  /// method (the text's "black mesh over the polygons").
+  float meshLines = 0.0f;
 };
 
 /// Renders the image in tiles over TBB. Pixel samples are drawn from the

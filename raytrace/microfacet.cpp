@@ -21,9 +21,12 @@ float microfacetD(MicrofacetDistribution dist, float alpha, const Vec3& h) {
     if (!(e < 80.0f)) return 0.0f;        // exp(-80): nothing left (and no 0/0 at the horizon)
     return std::exp(-e) / (kPi * a2 * c2 * c2);
   }
-  // cos^4 (a^2 + tan^2)^2 = (cos^2 (a^2 - 1) + 1)^2: finite up to the horizon.
-  const float d = c2 * (a2 - 1.0f) + 1.0f;
-  return a2 / (kPi * d * d);
+  // cos^4 (a^2 + tan^2)^2 = (a^2 cos^2 + sin^2)^2: finite up to the horizon. sin^2 from
+  // h.x, h.y (not 1 - cos^2, nor cos^2 (a^2 - 1) + 1, which round to 0 at h = n when
+  // a^2 < float epsilon and made D infinite for near-mirror roughness, e.g. 1e-4).
+  const float a2c = std::max(a2, 1e-18f);  // d^2 >= 1e-36 stays a normal float
+  const float d = a2c * c2 + (h.x * h.x + h.y * h.y);
+  return a2c / (kPi * d * d);
 }
 
 float smithLambda(MicrofacetDistribution dist, float alpha, const Vec3& w) {

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <unordered_map>
 
 namespace radray {
 
@@ -13,7 +14,72 @@ constexpr float gammaBound(int n) {
   return (n * u) / (1.0f - n * u);
 }
 
+/// Marks the edges of each triangle that are edges of the input polygons: an edge two
+/// triangles of the shape share while lying in one plane is a polygon's diagonal.
+void markPolygonEdges(PreparedShape& s) {
+  s.polygonEdges.assign(s.indices.size(), 0x7);
+  std::unordered_map<uint64_t, std::pair<uint32_t, int>> open;  // edge key -> (triangle, edge)
+  open.reserve(s.indices.size() * 3);
+  for (uint32_t t = 0; t < s.indices.size(); ++t) {
+    const UVec3 tri = s.indices[t];
+    for (int k = 0; k < 3; ++k) {
+      const uint32_t a = tri[k], b = tri[(k + 1) % 3];
+      const uint64_t key = (static_cast<uint64_t>(std::min(a, b)) << 32) | std::max(a, b);
+      const auto it = open.find(key);
+      if (it == open.end()) {
+        open.emplace(key, std::make_pair(t, k));
+        continue;
+      }
+      const auto [u, ku] = it->second;
+      if (glm::dot(s.faceNormals[t], s.faceNormals[u]) > 1.0f - 1e-5f) {
+        s.polygonEdges[t] &= static_cast<uint8_t>(~(1u << k));
+        s.polygonEdges[u] &= static_cast<uint8_t>(~(1u << ku));
+      }
+      open.erase(it);
+    }
+  }
+}
+
+/// Applies the shading model: flat drops the vertex normals; Gouraud and Phong need them,
+/// so a mesh without any gets area-weighted averages of its faces' normals (vertices
+/// the mesh does not share, such as a box's corners, keep their crease).
+void resolveShading(PreparedShape& s, ShadingModel model) {
+  if (model == ShadingModel::Default) model = s.normals.empty() ? ShadingModel::Flat : ShadingModel::Phong;
+  s.shading = model;
+  if (model == ShadingModel::Flat) {
+    s.normals.clear();
+    return;
+  }
+  if (!s.normals.empty()) return;
+  std::vector<DVec3> acc(s.positions.size(), DVec3(0.0));
+  for (size_t t = 0; t < s.indices.size(); ++t) {
+    const UVec3 tri = s.indices[t];
+    const DVec3 p0(s.positions[tri.x]), p1(s.positions[tri.y]), p2(s.positions[tri.z]);
+    const DVec3 c = glm::cross(p1 - p0, p2 - p0);  // length = twice the area: area weights
+    for (int k = 0; k < 3; ++k) acc[tri[k]] += c;
+  }
+  s.normals.resize(s.positions.size());
+  for (size_t i = 0; i < acc.size(); ++i) {
+    const double l = glm::length(acc[i]);
+    s.normals[i] = l > 0.0 ? Vec3(acc[i] / l) : Vec3(0.0f);
+  }
+}
+
 }  // namespace
+
+float PreparedScene::polygonEdgeDistance(const SurfacePoint& sp) const {
+  const PreparedShape& s = shapes[sp.shape];
+  const UVec3 tri = s.indices[sp.prim];
+  float best = std::numeric_limits<float>::infinity();
+  for (int k = 0; k < 3; ++k) {
+    if (!(s.polygonEdges[sp.prim] & (1u << k))) continue;
+    const Vec3& a = s.positions[tri[k]];
+    const Vec3 e = s.positions[tri[(k + 1) % 3]] - a;
+    const float len = glm::length(e);
+    if (len > 0.0f) best = std::min(best, glm::length(glm::cross(sp.p - a, e)) / len);
+  }
+  return best;
+}
 
 uint64_t PreparedScene::triangleCount() const {
   uint64_t n = 0;
@@ -32,6 +98,8 @@ SurfacePoint PreparedScene::surfacePoint(const Hit& hit) const {
   sp.shape = hit.shape;
   sp.prim = hit.prim;
   sp.material = s.material;
+  sp.b1 = hit.b1;
+  sp.b2 = hit.b2;
   sp.p = b0 * p0 + b1 * p1 + b2 * p2;
   sp.pError = Vec3(s.faceErrors[hit.prim]);
   sp.ng = s.faceNormals[hit.prim];
@@ -132,6 +200,12 @@ std::unique_ptr<PreparedScene> prepareScene(const SceneDesc& desc, const Prepare
       const UVec3 tt = swapWinding ? UVec3(t.x, t.z, t.y) : t;
       const double a = 0.5 * glm::length(glm::cross(DVec3(ps.positions[tt.y]) - DVec3(ps.positions[tt.x]),
                                                      DVec3(ps.positions[tt.z]) - DVec3(ps.positions[tt.x])));
+      // Rays and shading compute in float: a triangle whose float area overflows would
+      // give inf / NaN everywhere it is hit (e.g. a transform scaling by 1e38).
+      if (!std::isfinite(glm::length(glm::cross(ps.positions[tt.y] - ps.positions[tt.x],
+                                                ps.positions[tt.z] - ps.positions[tt.x]))))
+        throw SceneError(sd.loc, "shape '" + sd.id +
+                                     "' is too large for single precision (a triangle's area overflows float)");
       if (!(a > 0.0)) {  // degenerate after placement: nothing to hit or sample
         ++degenerate;
         continue;
@@ -156,6 +230,10 @@ std::unique_ptr<PreparedScene> prepareScene(const SceneDesc& desc, const Prepare
     if (zeroNormals > 0)
       scene->warnings.push_back({sd.loc, name + ": " + std::to_string(zeroNormals) +
                                              " zero-length normals; the face normal is used there"});
+    markPolygonEdges(ps);
+    resolveShading(ps, options.shading != ShadingModel::Default ? options.shading
+                       : sd.shading != ShadingModel::Default    ? sd.shading
+                                                                : desc.render.shading);
     scene->shapes.push_back(std::move(ps));
   }
   scene->boundsMin = bmin;

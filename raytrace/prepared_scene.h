@@ -24,6 +24,12 @@ struct PreparedShape {
   std::vector<UVec3> indices;
   std::vector<Vec3> faceNormals;  ///< per triangle: unit geometric normal of its front (CCW) side
   std::vector<float> faceErrors;  ///< per triangle: bound on the rounding error of points on it
+  /// Per triangle, bit k set: edge (v_k, v_k+1) is an edge of the input polygon (not a
+  /// diagonal shared with a coplanar neighbour of the same shape).
+  std::vector<uint8_t> polygonEdges;
+  /// Resolved: Flat (no vertex normals), Gouraud or Phong (vertex normals, averaged from
+  /// the faces where the mesh had none).
+  ShadingModel shading = ShadingModel::Flat;
   int material = 0;             ///< index into PreparedScene::materials (always valid)
   Rgb emission{0.0f};           ///< radiance W/(m^2 sr) of the front side
   bool emitTwoSided = false;
@@ -73,12 +79,16 @@ class PreparedScene {
   SurfacePoint surfacePoint(const Hit& hit) const;
   /// Samples a point on an area light uniformly by area: returns the point and its
   /// geometric normal; `pdfArea` = 1 / area of the lamp.
+  /// World distance from `sp` to the nearest input-polygon edge of its triangle.
+  float polygonEdgeDistance(const SurfacePoint& sp) const;
   void sampleAreaLight(const AreaLight& light, Vec2 u, Vec3& p, Vec3& n, float& pdfArea) const;
 };
 
 struct PrepareOptions {
   int width = 0;   ///< 0: the scene's film
   int height = 0;
+  /// Default: each shape's own (else the scene's render.shading); else this for all.
+  ShadingModel shading = ShadingModel::Default;
 };
 
 /// Places every shape in the world, resolves materials, collects lamps and builds the BVH.

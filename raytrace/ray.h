@@ -36,6 +36,7 @@ struct SurfacePoint {
   Vec2 uv{0.0f};
   uint32_t shape = kInvalidId;
   uint32_t prim = kInvalidId;
+  float b1 = 0.0f, b2 = 0.0f;  ///< barycentrics of vertices 1 and 2 on the triangle
   int material = -1;
 };
 

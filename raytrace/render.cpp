@@ -62,7 +62,11 @@ Image renderImage(const PreparedScene& scene, const Integrator& integrator, cons
     RayCounters counters;
     const int x0 = (tile % tilesX) * ts, y0 = (tile / tilesX) * ts;
     const int x1 = std::min(x0 + ts, job.width), y1 = std::min(y0 + ts, job.height);
-    Camera camera(job.camera ? *job.camera : scene.cameraDesc, job.width, job.height);
+    const CameraDesc& camDesc = job.camera ? *job.camera : scene.cameraDesc;
+    Camera camera(camDesc, job.width, job.height);
+    // Size of a pixel at unit distance (perspective) or in world units (orthographic).
+    const float pixelAngle = 2.0f * camera.tanHalfY() / static_cast<float>(job.height);
+    const float pixelWorld = static_cast<float>(camDesc.orthoHeight) / static_cast<float>(job.height);
     std::vector<float> acc(static_cast<size_t>(nc));
     for (int y = y0; y < y1 && !cancelled.load(std::memory_order_relaxed); ++y) {
       for (int x = x0; x < x1; ++x) {
@@ -77,6 +81,17 @@ Image renderImage(const PreparedScene& scene, const Integrator& integrator, cons
           ++counters.camera;
           SampleResult r;
           integrator.sample(ray, sampler, r, counters);
+          if (job.meshLines > 0.0f) {
+            // The mesh overlay: black where the first hit lies within half the line
+            // width (in pixels at that distance) of an input polygon's edge.
+            Hit h;
+            if (scene.accel->intersect(ray, h)) {
+              const SurfacePoint sp = scene.surfacePoint(h);
+              const float dist = h.t * glm::length(ray.dir);
+              const float pixel = camDesc.type == CameraType::Orthographic ? pixelWorld : dist * pixelAngle;
+              if (scene.polygonEdgeDistance(sp) < 0.5f * job.meshLines * pixel) r.terms = {};
+            }
+          }
           const Rgb b = r.beauty(nTerms);
           if (!isFinite(b) || !isFinite(r.normal) || !isFinite(r.albedo) || !std::isfinite(r.depth)) {
             if (nonFinite.fetch_add(1) == 0 && observer) {

@@ -45,12 +45,30 @@ Rgb WhittedIntegrator::trace(const Ray& ray, int depth, PixelSampler& sampler, R
     if (diffuse || glossy) {
       // Lamps' direct light: shadow rays; area lamps sampled (soft shadows), MIS with
       // the material so points next to a lamp keep a low variance.
-      const DirectLight dl = estimateDirect(mScene, sp, n, ng, wo, mat, sampler, counters);
-      direct = dl.diffuse;
-      specular = dl.specular;
       // The text's ambient term, unshadowed: k_d times the cosine-weighted mean of the
       // light at infinity around n (the uniform ambient exactly when nothing varies).
-      ambient = mat.kd * mScene.environment.ambientCos(n);
+      if (shape.shading == ShadingModel::Gouraud) {
+        // Gouraud: the lighting at the triangle's vertices (with their averaged normals),
+        // interpolated across it; highlights inside the polygon are missed, as in the text.
+        const UVec3 tri = shape.indices[hit.prim];
+        const float w[3] = {1.0f - sp.b1 - sp.b2, sp.b1, sp.b2};
+        for (int k = 0; k < 3; ++k) {
+          SurfacePoint v = sp;
+          v.p = shape.positions[tri[k]];
+          Vec3 nv = shape.normals[tri[k]];
+          if (glm::dot(nv, ng) < 0.0f) nv = -nv;
+          if (!(glm::dot(nv, nv) > 0.0f)) nv = ng;
+          const DirectLight dl = estimateDirect(mScene, v, nv, ng, wo, mat, sampler, counters);
+          direct += w[k] * dl.diffuse;
+          specular += w[k] * dl.specular;
+          ambient += w[k] * (mat.kd * mScene.environment.ambientCos(nv));
+        }
+      } else {
+        const DirectLight dl = estimateDirect(mScene, sp, n, ng, wo, mat, sampler, counters);
+        direct = dl.diffuse;
+        specular = dl.specular;
+        ambient = mat.kd * mScene.environment.ambientCos(n);
+      }
     }
     if (mat.hasMirror() && depth < mScene.render.maxDepth) {
       const Vec3 r = glm::reflect(-wo, n);

@@ -30,7 +30,9 @@ struct RenderOptions {
   int elements = 0;                ///< element budget; 0: the solver's default
   double tolerance = 0.0;          ///< solver tolerance; 0: the solver's default
   std::string solution;            ///< read this solution file instead of solving
-  std::string shading = "gouraud"; ///< flat or gouraud: how the solution is read
+  /// flat, gouraud or phong for every shape (empty: each shape's own); for the radiosity
+  /// solution: flat per element, gouraud (and phong) vertex values interpolated.
+  std::string shading;
   float meshLines = 0.0f;          ///< radiosity display: black element edges this many pixels wide
   std::string meshEdges = "elements";  ///< elements or polygons
   int gather = 0;                  ///< hybrid: final-gather rays per diffuse hit (0: read the solution)
@@ -75,5 +77,35 @@ RunStats solveScene(const std::string& scenePath, const RenderOptions& options, 
 /// method lists the valid ones), Cancelled when the observer stops the work.
 RenderResult renderScene(const std::string& scenePath, const RenderOptions& options,
                          Observer* observer = nullptr);
+
+/// How `bakeScene` writes vertex colours.
+struct BakeOptions {
+  /// Colour = linear radiance B / pi (W/(m^2 sr)) times 2^exposure.
+  double exposure = 0.0;
+  /// "linear": the scaled radiance as is (floats, may exceed 1);
+  /// "srgb": clamped to [0, 1] and sRGB-encoded, for viewers that show colours as they are.
+  std::string colors = "linear";
+};
+
+/// Solves the radiosity of `scenePath` (or loads options.solution) and writes the lit
+/// mesh to `outputPath` (.ply or .glb): the element leaves' triangles in world space,
+/// with per-vertex colours from the Gouraud vertex values (see docs/radiosity.md).
+/// Written atomically. Counters "bake.vertices", "bake.triangles"; stage "bake".
+RunStats bakeScene(const std::string& scenePath, const RenderOptions& options, const std::string& outputPath,
+                   const BakeOptions& bake = {}, Observer* observer = nullptr);
+
+/// How `probeScene` estimates irradiance.
+struct ProbeOptions {
+  int directSamples = 4096;  ///< light samples per point for lamps and emitters (direct)
+  int gatherRays = 4096;     ///< stratified cosine-weighted rays per point into the solution (interreflected)
+};
+
+/// Reads points and normals from `pointsPath` (CSV, header exactly `x,y,z,nx,ny,nz`),
+/// solves (or loads options.solution) and writes `outputPath` (CSV, one row a point:
+/// x,y,z,direct_r,direct_g,direct_b,indirect_r,indirect_g,indirect_b; irradiance W/m^2
+/// on the side the normal points to). A bad points file throws Error naming file:line,
+/// before anything is solved or written. Written atomically.
+RunStats probeScene(const std::string& scenePath, const RenderOptions& options, const std::string& pointsPath,
+                    const std::string& outputPath, const ProbeOptions& probe = {}, Observer* observer = nullptr);
 
 }  // namespace radray

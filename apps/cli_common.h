@@ -74,6 +74,8 @@ void writeTextAtomically(const std::string& path, const std::string& text);
 void addRenderCommand(CLI::App& parent, std::vector<Command>& commands);
 void addCompareCommand(CLI::App& parent, std::vector<Command>& commands);
 void addSolveCommand(CLI::App& parent, std::vector<Command>& commands);
+void addBakeCommand(CLI::App& parent, std::vector<Command>& commands);
+void addProbeCommand(CLI::App& parent, std::vector<Command>& commands);
 /// --solver, --elements, --tolerance.
 void addRadiosityOptions(CLI::App& cmd, RenderOptions& options);
 

@@ -29,6 +29,8 @@ int main(int argc, char** argv) {
   addRenderCommand(app, commands);
   addCompareCommand(app, commands);
   addSolveCommand(app, commands);
+  addBakeCommand(app, commands);
+  addProbeCommand(app, commands);
 
   try {
     app.parse(argc, argv);

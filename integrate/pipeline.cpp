@@ -4,6 +4,7 @@
 
 #include "core/scene_desc.h"
 #include "integrate/analysis.h"
+#include "integrate/bake.h"
 #include "integrate/hybrid.h"
 #include "radiosity/radiosity.h"
 #include "radray/radray.h"
@@ -309,6 +310,18 @@ RunStats solveScene(const std::string& scenePath, const RenderOptions& options, 
   sol->save(solutionPath);
   stats.addStage("write", since(t0));
   return stats;
+}
+
+SolvedScene loadPrepareAndSolve(const std::string& scenePath, const RenderOptions& options, Observer* observer,
+                                RunStats& stats) {
+  stats.scene = scenePath;
+  if (options.threads < 0) throw Error("threads must not be negative");
+  SolvedScene out;
+  out.scene = loadAndPrepare(scenePath, options, observer, stats);
+  const uint64_t seed = options.seed.value_or(out.scene->render.seed);
+  stats.seed = seed;
+  out.solution = solveOrLoad(*out.scene, options, seed, observer, stats);
+  return out;
 }
 
 }  // namespace radray

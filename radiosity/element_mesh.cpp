@@ -5,6 +5,8 @@
 #include <map>
 #include <string>
 
+#include "radiosity/mesher_cdt.h"
+
 namespace radray {
 
 namespace {
@@ -19,6 +21,10 @@ glm::dvec3 bary2(const Vec2 t[3], Vec2 q) {
   const double l2 = ((b.x - a.x) * (p.y - a.y) - (p.x - a.x) * (b.y - a.y)) / det;
   return glm::dvec3(1.0 - l1 - l2, l1, l2);
 }
+
+/// More contact segments than this on one input triangle (a dense mesh cutting through
+/// it) are not meshed exactly: the triangulation would exceed a node's 255 children.
+constexpr size_t kMaxContactSegments = 64;
 
 float triArea(const Vec3& a, const Vec3& b, const Vec3& c) {
   return static_cast<float>(0.5 * glm::length(glm::cross(DVec3(b) - DVec3(a), DVec3(c) - DVec3(a))));
@@ -45,6 +51,14 @@ ElementMesh::ElementMesh(const PreparedScene& scene, const ElementMeshOptions& o
   mRaw.top.resize(ns);
   mRaw.neighbours.resize(ns);
   mRaw.polyEdges.resize(ns);
+  std::vector<std::vector<std::vector<BarySegment>>> contacts;
+  if (options.contactConstraints) {
+    std::vector<bool> wanted(ns);
+    for (uint32_t s = 0; s < ns; ++s)
+      wanted[s] = scene.materials[static_cast<size_t>(scene.shapes[s].material)].hasDiffuse() ||
+                  scene.shapes[s].emissive();
+    contacts = findContactSegments(scene, wanted);
+  }
   for (uint32_t s = 0; s < ns; ++s) {
     const PreparedShape& shape = scene.shapes[s];
     const Material& mat = scene.materials[static_cast<size_t>(shape.material)];
@@ -101,6 +115,43 @@ ElementMesh::ElementMesh(const PreparedScene& scene, const ElementMeshOptions& o
       n.n = normals[t];
       const int32_t id = addNode(n);
       mRaw.top[s][t] = id;
+      if (s < contacts.size() && t < contacts[s].size() && contacts[s][t].size() > kMaxContactSegments) {
+        mDiagnostics.push_back({shape.loc, "shape '" + shape.id + "' triangle " + std::to_string(t) + ": " +
+                                               std::to_string(contacts[s][t].size()) + " contact segments, over " +
+                                               std::to_string(kMaxContactSegments) +
+                                               ": meshed without contact lines"});
+      } else if (s < contacts.size() && t < contacts[s].size() && !contacts[s][t].empty()) {
+        // Contact lines: the constrained triangulation's triangles, then the aspect bound.
+        const auto tris = triangulateWithConstraints(n.p, contacts[s][t]);
+        if (tris.size() > 1 && tris.size() <= 255) {
+          const int32_t first = static_cast<int32_t>(mRaw.nodes.size());
+          const DVec3 a(n.p[0]), e1 = DVec3(n.p[1]) - a, e2 = DVec3(n.p[2]) - a;
+          for (const auto& tri : tris) {
+            ElementNode ch = n;
+            ch.parent = id;
+            for (int k = 0; k < 3; ++k) {
+              ch.bary[k] = tri[k];
+              ch.p[k] = Vec3(a + double(tri[k].x) * e1 + double(tri[k].y) * e2);
+            }
+            ch.area = triArea(ch.p[0], ch.p[1], ch.p[2]);
+            addNode(ch);
+          }
+          mRaw.nodes[id].firstChild = first;
+          mRaw.nodes[id].childCount = static_cast<uint8_t>(tris.size());
+          // The size bound of the aspect split is the input triangle's width, not the
+          // child's: a CDT sliver (a contact line passing near a corner) is accepted as a
+          // patch when short, instead of being split into ever thinner needles.
+          for (int32_t c = 0; c < static_cast<int32_t>(tris.size()); ++c) {
+            mWidth = 2.0f * n.area / std::sqrt(longestEdge2(n));
+            splitAspect(first + c, options.maxAspect, 1);
+          }
+          continue;
+        }
+        if (tris.size() > 255)
+          mDiagnostics.push_back({shape.loc, "shape '" + shape.id + "' triangle " + std::to_string(t) +
+                                                 ": contact lines make " + std::to_string(tris.size()) +
+                                                 " triangles, over 255: meshed without them"});
+      }
       splitAspect(id, options.maxAspect, 0);
     }
   }

@@ -25,7 +25,7 @@ struct ElementNode {
   float area = 0.0f;         ///< m^2
   int32_t parent = kNoNode;
   int32_t firstChild = kNoNode;  ///< children are stored contiguously
-  uint8_t childCount = 0;        ///< 0 (leaf), 2 or 3 (aspect split) or 4 (subdivision)
+  uint8_t childCount = 0;        ///< 0 (leaf), 2 or 3 (aspect split), 4 (subdivision), or the triangles of a contact-line CDT (<= 255)
   uint8_t level = 0;             ///< 4-way subdivisions below the root patch
   bool isPatch = false;          ///< a root patch: aspect ratio bounded, level 0
 
@@ -41,6 +41,11 @@ struct ElementMeshOptions {
   float maxAspect = 4.0f;
   double maxElementArea = 0.0; ///< m^2: subdivide patches uniformly down to this; 0: no uniform subdivision
   int maxLevel = 12;           ///< deepest 4-way subdivision below a patch
+  /// Contact lines (where another shape's faces meet an input triangle's plane, e.g. a
+  /// box standing on a floor) become constraints of a constrained Delaunay triangulation
+  /// of the triangle (radiosity/mesher_cdt.h), whose triangles are then aspect-split into
+  /// the patches: no element straddles a contact line.
+  bool contactConstraints = true;
 };
 
 /// The element hierarchy of one scene. Nodes are only ever appended (subdivide()),

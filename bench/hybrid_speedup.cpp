@@ -1,0 +1,209 @@
+// Speed of the hybrid against the path tracer (issue 5, "Speed"), in one run:
+//  1. one converged path-traced reference of the Cornell box at 256 x 256;
+//  2. the path tracer and the default hybrid (solve + view, through renderScene) at a
+//     ladder of spp, each timed and measured (relMSE) against that reference; the time
+//     each needs to reach relMSE 1e-3 is read off its ladder (log-log interpolation
+//     between the two rungs around 1e-3);
+//  3. the walkthrough: ten views after one solve (renderViews), the first view's time
+//     (solve + its render) against the mean of the other nine.
+// Usage: bench_hybrid_speedup [--size 256] [--reference-relmse 1e-4] [--reference-time 600]
+//                             [--target 1e-3] [--csv out.csv] [--scene PATH] [--views PATH]
+//                             [--save-reference REF.exr] [--reference REF.exr]
+// (--reference reuses a saved reference instead of rendering one; its size must match.)
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include "core/metrics.h"
+#include "core/scene_desc.h"
+#include "radray/radray.h"
+#include "raytrace/path.h"
+#include "raytrace/prepared_scene.h"
+#include "raytrace/reference.h"
+
+using namespace radray;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+struct Rung {
+  std::string method;
+  int spp = 0;
+  int elements = 0;  // 0: the default budget
+  double seconds = 0.0;
+  double solveSeconds = 0.0;
+  double relMse = 0.0;
+};
+
+/// Seconds at which the ladder's relMSE first reaches `target` (log-log interpolation
+/// between the rung before and the first rung at or below it); < 0 if never.
+double timeToTarget(const std::vector<Rung>& rungs, double target) {
+  for (size_t i = 0; i < rungs.size(); ++i) {
+    if (rungs[i].relMse > target) continue;
+    if (i == 0) return rungs[0].seconds;
+    const Rung &a = rungs[i - 1], &b = rungs[i];
+    const double f = (std::log(target) - std::log(a.relMse)) / (std::log(b.relMse) - std::log(a.relMse));
+    return std::exp(std::log(a.seconds) + f * (std::log(b.seconds) - std::log(a.seconds)));
+  }
+  return -1.0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string scene = std::string(RADRAY_SOURCE_DIR) + "/scenes/cornell-box/scene.xml";
+  std::string views = std::string(RADRAY_SOURCE_DIR) + "/scenes/cornell-box/walkthrough.json";
+  std::string csv, saveRef, loadRef;
+  int size = 256;
+  double refTarget = 1e-4, refSeconds = 600.0, target = 1e-3;
+  for (int i = 1; i + 1 < argc; i += 2) {
+    const std::string a = argv[i], v = argv[i + 1];
+    if (a == "--size")
+      size = std::atoi(v.c_str());
+    else if (a == "--reference-relmse")
+      refTarget = std::atof(v.c_str());
+    else if (a == "--reference-time")
+      refSeconds = std::atof(v.c_str());
+    else if (a == "--target")
+      target = std::atof(v.c_str());
+    else if (a == "--csv")
+      csv = v;
+    else if (a == "--scene")
+      scene = v;
+    else if (a == "--views")
+      views = v;
+    else if (a == "--save-reference")
+      saveRef = v;
+    else if (a == "--reference")
+      loadRef = v;
+    else {
+      std::fprintf(stderr, "unknown option %s\n", a.c_str());
+      return 2;
+    }
+  }
+
+  // 1. The reference.
+  const SceneDesc desc = loadScene(scene);
+  PrepareOptions po;
+  po.width = po.height = size;
+  const auto prepared = prepareScene(desc, po);
+  PathOptions popt;
+  popt.maxDepth = 64;
+  PathIntegrator pt(*prepared, popt);
+  RenderJob job;
+  job.width = job.height = size;
+  job.seed = 977;
+  job.filter = prepared->film.filter;
+  job.filterRadius = static_cast<float>(prepared->film.filterRadius);
+  ReferenceOptions ro;
+  ro.targetRelMse = refTarget;
+  ro.timeBudgetSeconds = refSeconds;
+  ro.startSpp = 64;
+  RunStats refStats;
+  ReferenceReport rep;
+  Image ref;
+  if (!loadRef.empty()) {
+    ref = readImage(loadRef);
+    rep.spp = std::atoi(ref.metadata()["spp"].c_str());
+    rep.noiseRelMse = std::atof(ref.metadata()["noise_relmse"].c_str());
+    rep.converged = true;
+  } else {
+    ref = renderReference(*prepared, pt, job, ro, nullptr, refStats, &rep);
+    if (!saveRef.empty()) writeImage(ref, saveRef);
+  }
+  std::printf("reference: %dx%d, %d spp, estimated noise relMSE %.2g, %.1f s%s\n", size, size, rep.spp,
+              rep.noiseRelMse, rep.seconds, rep.converged ? "" : " (time cap: not converged)");
+  std::fflush(stdout);
+
+  // 2. The ladders, one after another in this process.
+  auto run = [&](const std::string& method, int spp, int elements) {
+    RenderOptions o;
+    o.method = method;
+    o.width = o.height = size;
+    o.spp = spp;
+    o.seed = 5;
+    o.elements = elements;
+    const auto t0 = Clock::now();
+    const RenderResult r = renderScene(scene, o);
+    Rung g;
+    g.seconds = since(t0);
+    g.method = method;
+    g.spp = spp;
+    g.elements = elements;
+    g.solveSeconds = r.stats.stage("radiosity");
+    g.relMse = relMse(r.image, ref);
+    std::printf("  %-7s elements %-7s spp %5d: %8.3f s (solve %6.3f s)  relMSE %.3g\n", method.c_str(),
+                elements ? std::to_string(elements).c_str() : "default", spp, g.seconds, g.solveSeconds,
+                g.relMse);
+    std::fflush(stdout);
+    return g;
+  };
+  std::vector<Rung> path, hybrid, hybrid256, budgets;
+  for (int spp = 16; spp <= 4096; spp *= 2) {
+    path.push_back(run("path", spp, 0));
+    if (path.back().relMse <= target * 0.7) break;  // one rung past the target is enough
+  }
+  for (int spp = 1; spp <= 256; spp *= 2) {
+    hybrid.push_back(run("hybrid", spp, 0));
+    if (hybrid.back().relMse <= target * 0.7) break;
+  }
+  // A coarser mesh: the error left at these sizes is mostly the lamp samples' noise.
+  for (int spp = 4; spp <= 256; spp *= 2) {
+    hybrid256.push_back(run("hybrid", spp, 256));
+    if (hybrid256.back().relMse <= target * 0.7) break;
+  }
+  // A finer one, at 32 spp: the meshing floor and the solve's cost.
+  budgets.push_back(run("hybrid", 32, 2048));
+
+  const double tPath = timeToTarget(path, target), tHybrid = timeToTarget(hybrid, target),
+               tHybrid256 = timeToTarget(hybrid256, target);
+  auto show = [](double t) { return t > 0 ? std::to_string(t) : std::string("not reached"); };
+  std::printf("\n| method | time to relMSE %.0e (s) | against the path tracer |\n|---|---|---|\n", target);
+  std::printf("| path | %s | 1 |\n", show(tPath).c_str());
+  std::printf("| hybrid, default (1024 elements; solve + view) | %s | %.3f |\n", show(tHybrid).c_str(),
+              tPath > 0 && tHybrid > 0 ? tHybrid / tPath : -1.0);
+  std::printf("| hybrid, --elements 256 (solve + view) | %s | %.3f |\n", show(tHybrid256).c_str(),
+              tPath > 0 && tHybrid256 > 0 ? tHybrid256 / tPath : -1.0);
+  std::fflush(stdout);
+
+  // 3. The walkthrough: ten views after one solve.
+  RenderOptions wo;
+  wo.method = "hybrid";
+  wo.width = wo.height = size;
+  wo.seed = 5;
+  wo.spp = 16;
+  const RunStats ws = renderViews(scene, views, wo, [](int, const Image&) {});
+  const double solve = ws.stage("radiosity");
+  double first = 0.0, rest = 0.0;
+  int nRest = 0;
+  for (const auto& [name, s] : ws.stageSeconds) {
+    if (name == "view 0")
+      first = s;
+    else if (name.rfind("view ", 0) == 0)
+      rest += s, ++nRest;
+  }
+  rest /= std::max(1, nRest);
+  std::printf("\nwalkthrough: %llu views at %dx%d, 16 spp, one solve %.3f s\n",
+              static_cast<unsigned long long>(ws.counter("views")), size, size, solve);
+  std::printf("| first view (solve + render) | mean of the other %d | ratio |\n|---|---|---|\n", nRest);
+  std::printf("| %.3f s (%.3f + %.3f) | %.3f s | %.3f |\n", solve + first, solve, first, rest,
+              rest / (solve + first));
+
+  if (!csv.empty()) {
+    std::ofstream f(csv);
+    f << "method,elements,spp,seconds,solve_seconds,relmse\n";
+    for (const auto* v : {&path, &hybrid, &hybrid256, &budgets})
+      for (const auto& g : *v)
+        f << g.method << ',' << g.elements << ',' << g.spp << ',' << g.seconds << ',' << g.solveSeconds << ','
+          << g.relMse << '\n';
+    f << "walkthrough_first,0,16," << solve + first << ',' << solve << ",\n";
+    f << "walkthrough_rest_mean,0,16," << rest << ",0,\n";
+  }
+  return 0;
+}

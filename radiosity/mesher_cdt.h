@@ -1,0 +1,33 @@
+// The constrained mesher: boundaries that must be meshed exactly (contact lines where
+// other shapes meet a surface) go in as constraints of a constrained Delaunay
+// triangulation (CGAL) of the input triangle, so no element straddles them. The
+// interface is CGAL-free; mesher_cdt.cpp is the only file that includes CGAL.
+#pragma once
+
+#include <array>
+#include <vector>
+
+#include "raytrace/prepared_scene.h"
+
+namespace radray {
+
+/// A segment in the barycentric (b1, b2) space of an input triangle.
+using BarySegment = std::array<Vec2, 2>;
+
+/// For every input triangle of every shape in `wanted` (wanted[s] true), the contact
+/// segments: where a triangle of another shape meets its plane (an edge lying in it, or
+/// a triangle crossing it), clipped to the triangle. Coplanar triangles add nothing
+/// themselves: a closed object's contact polygon is bounded by its side faces, which
+/// meet the plane along the polygon's edges. Segments along the triangle's own edges
+/// are dropped. Result: [shape][prim] -> segments.
+std::vector<std::vector<std::vector<BarySegment>>> findContactSegments(const PreparedScene& scene,
+                                                                      const std::vector<bool>& wanted);
+
+/// Constrained Delaunay triangulation (CGAL::Constrained_Delaunay_triangulation_2 in the
+/// triangle's own plane) of the triangle p[0..2] with its edges and `segments` as
+/// constraints. Returns the triangles as (b1, b2) corners, counter-clockwise in
+/// barycentric space like the input triangle; triangles below 1e-10 of the input's area
+/// (rounding slivers along its edges) are dropped. One triangle back: nothing to split.
+std::vector<std::array<Vec2, 3>> triangulateWithConstraints(const Vec3 p[3], const std::vector<BarySegment>& segments);
+
+}  // namespace radray

@@ -1,0 +1,310 @@
+// analyzeScene's decisions (DESIGN.md section 1: model only what a scene needs), each on
+// a small scene built in code, and end to end through renderScene: RunStats::decisions,
+// the --stats JSON (RunStats::toJson) and the work actually done (no radiosity stage
+// when the pass is skipped, no reflection rays in a diffuse-only scene).
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "../raytrace/scene_builder.h"
+#include "integrate/analysis.h"
+#include "radray/radray.h"
+
+namespace radray {
+namespace {
+
+/// The reason of one decision ("modelled: ..." or "skipped: ..."), or "" if absent.
+std::string reasonOf(const SceneNeeds& n, const std::string& decision) {
+  for (const auto& [d, why] : n.decisions)
+    if (d == decision) return why;
+  return "";
+}
+
+bool startsWith(const std::string& s, const std::string& p) { return s.rfind(p, 0) == 0; }
+
+/// A floor (material `m`) under a point lamp, unless `lamp` is false.
+SceneDesc floorScene(const MaterialDesc& m, bool lamp) {
+  SceneDesc d;
+  d.materials.push_back(m);
+  test::addShape(d, "floor", makeRectangle(), test::scaleMatrix(2, 2, 1), 0);
+  if (lamp) {
+    LightDesc l;
+    l.type = LightType::Point;
+    l.position = DVec3(0, 0, 2);
+    l.intensity = Rgb(5.0f);
+    d.lights.push_back(l);
+  }
+  test::lookDown(d, 3.0, 3.0, 8, 8);
+  return d;
+}
+
+MaterialDesc material(Rgb kd, Rgb ks = Rgb(0.0f), float ns = 0.0f, Rgb kr = Rgb(0.0f)) {
+  MaterialDesc m;
+  m.name = "m";
+  m.kd = kd;
+  m.ks = ks;
+  m.ns = ns;
+  m.kr = kr;
+  return m;
+}
+
+SceneNeeds analyze(const SceneDesc& d) { return analyzeScene(*prepareScene(d)); }
+
+TEST(Analysis, DecisionsComeInAFixedOrderWithAReasonEach) {
+  const SceneNeeds n = analyze(floorScene(material(Rgb(0.5f)), true));
+  ASSERT_EQ(n.decisions.size(), 4u);
+  EXPECT_EQ(n.decisions[0].first, "radiosity pass");
+  EXPECT_EQ(n.decisions[1].first, "per-pixel lamp light");
+  EXPECT_EQ(n.decisions[2].first, "mirror rays");
+  EXPECT_EQ(n.decisions[3].first, "glossy rays");
+  for (const auto& [d, why] : n.decisions)
+    EXPECT_TRUE(startsWith(why, "modelled: ") || startsWith(why, "skipped: ")) << d << ": " << why;
+}
+
+TEST(Analysis, DiffuseFloorUnderALampNeedsRadiosityAndNoReflectionRays) {
+  const SceneNeeds n = analyze(floorScene(material(Rgb(0.5f)), true));
+  EXPECT_TRUE(n.radiosityPass);
+  EXPECT_TRUE(n.lampShadowRays);
+  EXPECT_FALSE(n.mirrorRays);
+  EXPECT_FALSE(n.glossyRays);
+  EXPECT_EQ(reasonOf(n, "radiosity pass"), "modelled: 1 diffuse shape(s) lit by 0 emitter(s), 1 lamp(s)");
+  EXPECT_EQ(reasonOf(n, "mirror rays"), "skipped: no surface is a mirror");
+  EXPECT_EQ(reasonOf(n, "glossy rays"), "skipped: no surface has a glossy lobe");
+  EXPECT_TRUE(startsWith(reasonOf(n, "per-pixel lamp light"), "modelled: 0 area lamp(s) and 1 point"));
+}
+
+TEST(Analysis, NoDiffuseSurfaceSkipsTheRadiosityPass) {
+  // A mirror floor: nothing for the solution to hold.
+  const SceneNeeds n = analyze(floorScene(material(Rgb(0.0f), Rgb(0.0f), 0.0f, Rgb(0.9f)), true));
+  EXPECT_FALSE(n.radiosityPass);
+  EXPECT_TRUE(n.mirrorRays);
+  EXPECT_FALSE(n.glossyRays);
+  EXPECT_EQ(reasonOf(n, "radiosity pass"), "skipped: no surface is diffuse");
+  EXPECT_EQ(reasonOf(n, "mirror rays"), "modelled: 1 mirror shape(s)");
+}
+
+TEST(Analysis, NoLightSkipsTheRadiosityPassAndTheLampRays) {
+  const SceneNeeds n = analyze(floorScene(material(Rgb(0.5f)), false));
+  EXPECT_FALSE(n.radiosityPass);
+  EXPECT_FALSE(n.lampShadowRays);
+  EXPECT_EQ(reasonOf(n, "radiosity pass"), "skipped: nothing emits light (no emitter, lamp or ambient)");
+  EXPECT_EQ(reasonOf(n, "per-pixel lamp light"), "skipped: no lamp or emitter");
+}
+
+TEST(Analysis, AmbientLightAloneIsEnoughForTheRadiosityPass) {
+  SceneDesc d = floorScene(material(Rgb(0.5f)), false);
+  d.render.ambient = Rgb(0.2f);
+  const SceneNeeds n = analyze(d);
+  EXPECT_TRUE(n.radiosityPass);
+  EXPECT_FALSE(n.lampShadowRays);  // the ambient's light is read from the solution
+  EXPECT_EQ(reasonOf(n, "radiosity pass"),
+            "modelled: 1 diffuse shape(s) lit by 0 emitter(s), 0 lamp(s) and light at infinity");
+}
+
+TEST(Analysis, AnEmissiveShapeIsALamp) {
+  SceneDesc d = floorScene(material(Rgb(0.5f)), false);
+  const int black = test::addMaterial(d, "lamp", Rgb(0.0f));
+  auto& lamp = test::addShape(d, "lamp", makeRectangle(), test::translateMatrix(0, 0, 1), black);
+  lamp.emission = Rgb(3.0f);
+  lamp.flipNormals = true;  // facing the floor
+  const SceneNeeds n = analyze(d);
+  EXPECT_TRUE(n.radiosityPass);
+  EXPECT_TRUE(n.lampShadowRays);
+  // The black lamp is not a diffuse shape.
+  EXPECT_EQ(reasonOf(n, "radiosity pass"), "modelled: 1 diffuse shape(s) lit by 1 emitter(s), 0 lamp(s)");
+  EXPECT_TRUE(startsWith(reasonOf(n, "per-pixel lamp light"), "modelled: 1 area lamp(s) and 0 point"));
+}
+
+TEST(Analysis, GlossyAndMirrorLobesAreCountedPerShape) {
+  SceneDesc d = floorScene(material(Rgb(0.4f), Rgb(0.3f), 50.0f), true);  // glossy plastic floor
+  const int mirror = test::addMaterial(d, "mirror", Rgb(0.0f), Rgb(0.0f), 0.0f, Rgb(1.0f));
+  test::addShape(d, "m1", makeBox(), test::translateMatrix(3, 0, 0), mirror);
+  test::addShape(d, "m2", makeBox(), test::translateMatrix(-3, 0, 0), mirror);
+  const SceneNeeds n = analyze(d);
+  EXPECT_TRUE(n.radiosityPass);  // the plastic's diffuse part
+  EXPECT_TRUE(n.glossyRays);
+  EXPECT_TRUE(n.mirrorRays);
+  EXPECT_EQ(reasonOf(n, "glossy rays"), "modelled: 1 glossy shape(s)");
+  EXPECT_EQ(reasonOf(n, "mirror rays"), "modelled: 2 mirror shape(s)");
+  EXPECT_EQ(reasonOf(n, "radiosity pass"), "modelled: 1 diffuse shape(s) lit by 0 emitter(s), 1 lamp(s)");
+}
+
+TEST(Analysis, TheShippedScenesDecideAsExpected) {
+  const std::string root = std::string(RADRAY_SOURCE_DIR) + "/scenes/";
+  {
+    const SceneNeeds n = analyze(loadScene(root + "cornell-box/scene.xml"));
+    EXPECT_TRUE(n.radiosityPass);
+    EXPECT_FALSE(n.mirrorRays);
+    EXPECT_FALSE(n.glossyRays);
+    // Seven diffuse shapes; the lamp's black BSDF is not diffuse.
+    EXPECT_EQ(reasonOf(n, "radiosity pass"), "modelled: 7 diffuse shape(s) lit by 1 emitter(s), 0 lamp(s)");
+  }
+  {
+    const SceneNeeds n = analyze(loadScene(root + "cornell-mirror/scene.json"));
+    EXPECT_TRUE(n.radiosityPass);
+    EXPECT_EQ(reasonOf(n, "mirror rays"), "modelled: 1 mirror shape(s)");
+    EXPECT_EQ(reasonOf(n, "glossy rays"), "modelled: 1 glossy shape(s)");
+    EXPECT_EQ(reasonOf(n, "radiosity pass"), "modelled: 6 diffuse shape(s) lit by 1 emitter(s), 0 lamp(s)");
+  }
+  {
+    const SceneNeeds n = analyze(loadScene(root + "window-room/scene.json"));
+    EXPECT_EQ(reasonOf(n, "radiosity pass"),
+              "modelled: 10 diffuse shape(s) lit by 0 emitter(s), 1 lamp(s) and light at infinity");
+  }
+  {
+    const SceneNeeds n = analyze(loadScene(root + "heightfield/scene.json"));
+    EXPECT_EQ(reasonOf(n, "radiosity pass"),
+              "modelled: 1 diffuse shape(s) lit by 0 emitter(s), 1 lamp(s) and light at infinity");
+    EXPECT_FALSE(n.mirrorRays);
+    EXPECT_FALSE(n.glossyRays);
+  }
+}
+
+// ---- End to end: renderScene's RunStats and its JSON ---------------------------------
+
+class AnalysisEndToEnd : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    mDir = std::filesystem::temp_directory_path() /
+           ("radray_analysis_" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()) + "_" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    std::filesystem::create_directories(mDir);
+  }
+  void TearDown() override { std::filesystem::remove_all(mDir); }
+
+  std::string write(const std::string& name, const std::string& json) {
+    const auto p = mDir / name;
+    std::ofstream(p) << json;
+    return p.string();
+  }
+
+  static RenderResult render(const std::string& path) {
+    RenderOptions o;
+    o.method = "hybrid";
+    o.width = o.height = 8;
+    o.spp = 2;
+    return renderScene(path, o);
+  }
+
+  std::filesystem::path mDir;
+};
+
+// A floor seen from above, lit by a point lamp; `mat` is the floor's material.
+std::string floorJson(const std::string& mat) {
+  return R"({
+  "camera": {"fov": 40, "look_at": {"eye": [0, 3, 0.01], "target": [0, 0, 0]}},
+  "materials": {"floor": )" +
+         mat + R"(},
+  "shapes": [{"type": "rectangle", "material": "floor", "size": [4, 4],
+              "transform": {"rotate": {"axis": [1, 0, 0], "angle": -90}}}],
+  "lights": [{"type": "point", "position": [0, 2, 0], "intensity": 4}]
+})";
+}
+
+TEST_F(AnalysisEndToEnd, DiffuseOnlySceneRunsNoReflectionRaysAndStatsSaySo) {
+  const RenderResult r = render(write("diffuse.json", floorJson(R"({"kd": 0.5})")));
+  const SceneNeeds n = analyzeScene(*prepareScene(loadScene((mDir / "diffuse.json").string())));
+  EXPECT_EQ(r.stats.decisions, n.decisions);
+  EXPECT_GT(r.stats.stage("radiosity"), 0.0);
+  EXPECT_GT(r.stats.counter("radiosity.elements"), 0u);
+  EXPECT_EQ(r.stats.counter("rays.reflection"), 0u);  // no mirror, glossy or gather rays
+  EXPECT_GT(r.stats.counter("rays.shadow"), 0u);
+
+  const auto j = nlohmann::json::parse(r.stats.toJson());
+  ASSERT_TRUE(j.contains("decisions"));
+  EXPECT_EQ(j["decisions"]["mirror rays"], "skipped: no surface is a mirror");
+  EXPECT_EQ(j["decisions"]["glossy rays"], "skipped: no surface has a glossy lobe");
+  EXPECT_EQ(j["decisions"]["radiosity pass"], "modelled: 1 diffuse shape(s) lit by 0 emitter(s), 1 lamp(s)");
+  EXPECT_EQ(j["counters"]["rays.reflection"], 0);
+  // The human-readable summary lists them too.
+  EXPECT_NE(r.stats.summary().find("mirror rays: skipped: no surface is a mirror"), std::string::npos);
+}
+
+TEST_F(AnalysisEndToEnd, MirrorOnlySceneRunsNoRadiosityAndStatsSaySo) {
+  const RenderResult r = render(write("mirror.json", floorJson(R"({"kr": 0.9})")));
+  EXPECT_EQ(r.stats.stage("radiosity"), 0.0);
+  EXPECT_EQ(r.stats.counter("radiosity.elements"), 0u);
+  EXPECT_EQ(r.stats.counter("rays.radiosity_form_factors"), 0u);
+  EXPECT_GT(r.stats.counter("rays.reflection"), 0u);  // the camera rays follow the mirror
+
+  const auto j = nlohmann::json::parse(r.stats.toJson());
+  EXPECT_EQ(j["decisions"]["radiosity pass"], "skipped: no surface is diffuse");
+  EXPECT_EQ(j["decisions"]["mirror rays"], "modelled: 1 mirror shape(s)");
+  EXPECT_FALSE(j["seconds"].contains("radiosity"));
+  // The image is still made: the mirror shows the (black) sky, the lamp is not visible.
+  EXPECT_EQ(r.image.width(), 8);
+}
+
+TEST_F(AnalysisEndToEnd, UnlitSceneRunsNoRadiosityAndIsBlack) {
+  const std::string path = write("dark.json", R"({
+  "camera": {"fov": 40, "look_at": {"eye": [0, 3, 0.01], "target": [0, 0, 0]}},
+  "shapes": [{"type": "rectangle", "size": [4, 4], "transform": {"rotate": {"axis": [1, 0, 0], "angle": -90}}}]
+})");
+  const RenderResult r = render(path);
+  EXPECT_EQ(r.stats.stage("radiosity"), 0.0);
+  const auto j = nlohmann::json::parse(r.stats.toJson());
+  EXPECT_EQ(j["decisions"]["radiosity pass"], "skipped: nothing emits light (no emitter, lamp or ambient)");
+  EXPECT_EQ(j["decisions"]["per-pixel lamp light"], "skipped: no lamp or emitter");
+  for (int y = 0; y < 8; ++y)
+    for (int x = 0; x < 8; ++x)
+      for (int c = 0; c < 3; ++c) EXPECT_EQ(r.image.at(x, y, c), 0.0f);
+}
+
+TEST_F(AnalysisEndToEnd, GlossySceneRunsGlossyRays) {
+  const RenderResult r =
+      render(write("glossy.json", floorJson(R"({"kd": 0.4, "ks": 0.4, "ns": 30, "phong": "energy"})")));
+  const auto j = nlohmann::json::parse(r.stats.toJson());
+  EXPECT_EQ(j["decisions"]["glossy rays"], "modelled: 1 glossy shape(s)");
+  EXPECT_GT(r.stats.counter("rays.reflection"), 0u);  // one lobe-sampled ray per diffuse hit
+  EXPECT_GT(r.stats.stage("radiosity"), 0.0);
+}
+
+// A floor under a sky gradient only (no ambient, no lamp).
+std::string skyJson() {
+  return R"({
+  "camera": {"fov": 20, "look_at": {"eye": [0, 3, 0.01], "target": [0, 0, 0]}},
+  "materials": {"floor": {"kd": 0.5}},
+  "shapes": [{"type": "rectangle", "material": "floor", "size": [40, 40],
+              "transform": {"rotate": {"axis": [1, 0, 0], "angle": -90}}}],
+  "environment": {"type": "gradient", "sky": [0.4, 0.6, 1.0], "ground": 0.1}
+})";
+}
+
+TEST_F(AnalysisEndToEnd, AnEnvironmentGradientAloneIsNotLightForTheSolveAndTheReasonSaysSo) {
+  // Found by this test: the analysis counted an environment gradient or map as light
+  // for the radiosity pass, but the solve models only the uniform ambient, so the pass
+  // ran, the summary said "modelled", and the hybrid's floor came out black (0 against
+  // the path tracer's 0.26). Now the pass is skipped and the reason names the gap.
+  const RenderResult r = render(write("sky.json", skyJson()));
+  const auto j = nlohmann::json::parse(r.stats.toJson());
+  EXPECT_EQ(
+      j["decisions"]["radiosity pass"],
+      "skipped: nothing emits light (no emitter, lamp or ambient); the environment's gradient or map is "
+      "not in the solve (diffuse surfaces get none of it)");
+  EXPECT_EQ(r.stats.stage("radiosity"), 0.0);
+
+  // With a uniform ambient as well, the pass runs for that, and the note stays.
+  std::string withAmbient = skyJson();
+  withAmbient.insert(withAmbient.find("\"environment\""), R"("render": {"ambient": 0.1},)");
+  const RenderResult r2 = render(write("sky_ambient.json", withAmbient));
+  const auto j2 = nlohmann::json::parse(r2.stats.toJson());
+  EXPECT_EQ(
+      j2["decisions"]["radiosity pass"],
+      "modelled: 1 diffuse shape(s) lit by 0 emitter(s), 0 lamp(s) and light at infinity; the environment's "
+      "gradient or map is not in the solve (diffuse surfaces get none of it)");
+}
+
+// What the hybrid should do once the solve gathers the environment (radiosity/, not
+// done): the floor lit as the path tracer lights it, rho times the cosine-weighted sky
+// (Environment::ambientCos). Today it is 0.
+TEST_F(AnalysisEndToEnd, DISABLED_EnvironmentLightReachesDiffuseSurfacesInTheHybrid) {
+  const RenderResult r = render(write("sky.json", skyJson()));
+  const double expected = 0.5 * (0.1 + (0.6 - 0.1) * (5.0 / 6.0));
+  EXPECT_NEAR(r.image.at(4, 4, 1), expected, 0.1 * expected);
+}
+
+}  // namespace
+}  // namespace radray

@@ -1,6 +1,8 @@
 // `radray bake` and `radray probe` end to end: files written (atomically), bad input
 // refused with the file:line and no output.
 #include <gtest/gtest.h>
+
+#include "cli_runner.h"
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -14,30 +16,11 @@ namespace fs = std::filesystem;
 
 namespace {
 
-struct Out {
-  int code = -1;
-  std::string text;
-};
-
-Out run(const std::string& args) {
-  Out r;
-  FILE* p = popen((std::string(RADRAY_CLI) + " " + args + " 2>&1").c_str(), "r");
-  std::array<char, 4096> buf{};
-  size_t n;
-  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) r.text.append(buf.data(), n);
-  const int st = pclose(p);
-  r.code = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-  return r;
-}
+using radray::test::CliRun;
+using radray::test::freshDir;
+using radray::test::runCli;
 
 std::string data(const std::string& f) { return std::string(RADRAY_SOURCE_DIR) + "/tests/data/radiosity/" + f; }
-
-fs::path fresh(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("radray_bakecli_" + name + "_" + std::to_string(getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
 
 std::vector<std::string> lines(const fs::path& p) {
   std::ifstream f(p);
@@ -47,12 +30,12 @@ std::vector<std::string> lines(const fs::path& p) {
 }
 
 TEST(BakeCli, WritesPlyAndGlb) {
-  const fs::path d = fresh("bake");
+  const fs::path d = freshDir("bakecli_bake");
   for (const char* name : {"lit.ply", "lit.glb"}) {
-    const Out r = run("bake " + data("box_on_floor.json") + " --elements 100 --threads 2 --seed 1 -o " +
+    const CliRun r = runCli("bake " + data("box_on_floor.json") + " --elements 100 --threads 2 --seed 1 -o " +
                       (d / name).string() + " --stats " + (d / (std::string(name) + ".json")).string());
-    ASSERT_EQ(r.code, 0) << r.text;
-    EXPECT_NE(r.text.find("wrote " + (d / name).string()), std::string::npos) << r.text;
+    ASSERT_EQ(r.exitCode, 0) << r.out;
+    EXPECT_NE(r.out.find("wrote " + (d / name).string()), std::string::npos) << r.out;
     EXPECT_GT(fs::file_size(d / name), 1000u);
   }
   const auto ply = lines(d / "lit.ply");
@@ -66,20 +49,20 @@ TEST(BakeCli, WritesPlyAndGlb) {
 }
 
 TEST(BakeCli, RefusesAnUnknownFormatBeforeSolving) {
-  const fs::path d = fresh("badext");
-  const Out r = run("bake " + data("box_on_floor.json") + " -o " + (d / "lit.obj").string());
-  EXPECT_EQ(r.code, 1);
-  EXPECT_NE(r.text.find("unsupported mesh format; valid formats: .ply, .glb"), std::string::npos) << r.text;
-  EXPECT_EQ(r.text.find("radiosity"), std::string::npos) << r.text;
+  const fs::path d = freshDir("bakecli_badext");
+  const CliRun r = runCli("bake " + data("box_on_floor.json") + " -o " + (d / "lit.obj").string());
+  EXPECT_EQ(r.exitCode, 1);
+  EXPECT_NE(r.out.find("unsupported mesh format; valid formats: .ply, .glb"), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find("radiosity"), std::string::npos) << r.out;
   EXPECT_TRUE(fs::is_empty(d));
 }
 
 TEST(ProbeCli, WritesOneRowPerPointMatchingTheCornerFormula) {
-  const fs::path d = fresh("probe");
+  const fs::path d = freshDir("bakecli_probe");
   const fs::path out = d / "E.csv";
-  const Out r = run("probe " + data("square_lamp.json") + " --points " + data("points.csv") + " -o " + out.string() +
+  const CliRun r = runCli("probe " + data("square_lamp.json") + " --points " + data("points.csv") + " -o " + out.string() +
                     " --elements 16 --threads 2 -q");
-  ASSERT_EQ(r.code, 0) << r.text;
+  ASSERT_EQ(r.exitCode, 0) << r.out;
   const auto rows = lines(out);
   ASSERT_EQ(rows.size(), 3u);
   EXPECT_EQ(rows[0], "x,y,z,direct_r,direct_g,direct_b,indirect_r,indirect_g,indirect_b");
@@ -98,19 +81,19 @@ TEST(ProbeCli, WritesOneRowPerPointMatchingTheCornerFormula) {
 }
 
 TEST(ProbeCli, BadPointsFileNamesFileAndLineAndWritesNothing) {
-  const fs::path d = fresh("probebad");
-  const Out h = run("probe " + data("square_lamp.json") + " --points " + data("bad_header.csv") + " -o " +
+  const fs::path d = freshDir("bakecli_probebad");
+  const CliRun h = runCli("probe " + data("square_lamp.json") + " --points " + data("bad_header.csv") + " -o " +
                     (d / "E.csv").string());
-  EXPECT_EQ(h.code, 1);
-  EXPECT_NE(h.text.find(data("bad_header.csv") +
+  EXPECT_EQ(h.exitCode, 1);
+  EXPECT_NE(h.out.find(data("bad_header.csv") +
                         ":1: the header must be exactly 'x,y,z,nx,ny,nz', got 'x,y,z,nx,ny'"),
             std::string::npos)
-      << h.text;
-  const Out l = run("probe " + data("square_lamp.json") + " --points " + data("bad_line.csv") + " -o " +
+      << h.out;
+  const CliRun l = runCli("probe " + data("square_lamp.json") + " --points " + data("bad_line.csv") + " -o " +
                     (d / "E.csv").string());
-  EXPECT_EQ(l.code, 1);
-  EXPECT_NE(l.text.find(data("bad_line.csv") + ":3: column ny: 'abc' is not a number"), std::string::npos) << l.text;
-  EXPECT_EQ(l.text.find("radiosity:"), std::string::npos) << "solved before checking the points: " << l.text;
+  EXPECT_EQ(l.exitCode, 1);
+  EXPECT_NE(l.out.find(data("bad_line.csv") + ":3: column ny: 'abc' is not a number"), std::string::npos) << l.out;
+  EXPECT_EQ(l.out.find("radiosity:"), std::string::npos) << "solved before checking the points: " << l.out;
   EXPECT_TRUE(fs::is_empty(d));
 }
 

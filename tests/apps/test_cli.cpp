@@ -1,5 +1,7 @@
 // The program end to end: flags, outputs, errors and exit codes.
 #include <gtest/gtest.h>
+
+#include "cli_runner.h"
 #include <sys/wait.h>
 
 #include <array>
@@ -15,31 +17,12 @@ namespace fs = std::filesystem;
 
 namespace {
 
-struct CliRun {
-  int exitCode = -1;
-  std::string out;  // stdout and stderr together
-};
+using radray::test::CliRun;
+using radray::test::freshDir;
+using radray::test::runCli;
 
-CliRun runCli(const std::string& args) {
-  const std::string cmd = std::string(RADRAY_CLI) + " " + args + " 2>&1";
-  CliRun r;
-  FILE* p = popen(cmd.c_str(), "r");
-  std::array<char, 4096> buf{};
-  size_t n;
-  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) r.out.append(buf.data(), n);
-  const int status = pclose(p);
-  r.exitCode = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
 
 std::string data(const std::string& name) { return std::string(RADRAY_SOURCE_DIR) + "/tests/data/cli/" + name; }
-
-fs::path freshDir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("radray_cli_" + name + "_" + std::to_string(getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
 
 TEST(Cli, HelpListsEveryFlag) {
   const CliRun r = runCli("render --help");

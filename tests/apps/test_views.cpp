@@ -1,5 +1,7 @@
 // Walkthroughs: many views after one solve; solve once, render from the saved solution.
 #include <gtest/gtest.h>
+
+#include "cli_runner.h"
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -15,30 +17,11 @@ namespace fs = std::filesystem;
 
 namespace {
 
-struct Out {
-  int code = -1;
-  std::string text;
-};
-
-Out run(const std::string& args) {
-  Out r;
-  FILE* p = popen((std::string(RADRAY_CLI) + " " + args + " 2>&1").c_str(), "r");
-  std::array<char, 4096> buf{};
-  size_t n;
-  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) r.text.append(buf.data(), n);
-  const int st = pclose(p);
-  r.code = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-  return r;
-}
+using radray::test::CliRun;
+using radray::test::freshDir;
+using radray::test::runCli;
 
 std::string data(const std::string& f) { return std::string(RADRAY_SOURCE_DIR) + "/tests/data/cli/" + f; }
-
-fs::path fresh(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("radray_views_" + name + "_" + std::to_string(getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
 
 bool sameImage(const radray::Image& a, const radray::Image& b) {
   return a.data().size() == b.data().size() &&
@@ -52,49 +35,49 @@ size_t count(const std::string& s, const std::string& what) {
 }
 
 TEST(Views, ThreeViewsAfterOneSolve) {
-  const fs::path d = fresh("three");
-  const Out r = run("render " + data("room.json") + " --method hybrid --elements 200 --seed 3 --views " +
+  const fs::path d = freshDir("views_three");
+  const CliRun r = runCli("render " + data("room.json") + " --method hybrid --elements 200 --seed 3 --views " +
                     data("room_views.json") + " -o " + (d / "v_{i}.exr").string());
-  ASSERT_EQ(r.code, 0) << r.text;
-  EXPECT_EQ(count(r.text, "\n  radiosity    "), 1u) << r.text;  // one solve
-  for (int i = 0; i < 3; ++i) EXPECT_NE(r.text.find("view " + std::to_string(i)), std::string::npos) << r.text;
+  ASSERT_EQ(r.exitCode, 0) << r.out;
+  EXPECT_EQ(count(r.out, "\n  radiosity    "), 1u) << r.out;  // one solve
+  for (int i = 0; i < 3; ++i) EXPECT_NE(r.out.find("view " + std::to_string(i)), std::string::npos) << r.out;
   const radray::Image v0 = radray::readImage((d / "v_0.exr").string());
   const radray::Image v1 = radray::readImage((d / "v_1.exr").string());
   EXPECT_FALSE(sameImage(v0, v1));
   // View 0 is the scene's own camera: the same image as a plain render with that seed.
-  const Out single = run("render " + data("room.json") + " --method hybrid --elements 200 --seed 3 -q -o " +
+  const CliRun single = runCli("render " + data("room.json") + " --method hybrid --elements 200 --seed 3 -q -o " +
                          (d / "single.exr").string());
-  ASSERT_EQ(single.code, 0) << single.text;
+  ASSERT_EQ(single.exitCode, 0) << single.out;
   EXPECT_TRUE(sameImage(v0, radray::readImage((d / "single.exr").string())));
 }
 
 TEST(Views, OutputsNeedTheIndexPlaceholder) {
-  const fs::path d = fresh("noindex");
-  const Out r = run("render " + data("room.json") + " --views " + data("room_views.json") + " -o " +
+  const fs::path d = freshDir("views_noindex");
+  const CliRun r = runCli("render " + data("room.json") + " --views " + data("room_views.json") + " -o " +
                     (d / "v.exr").string());
-  EXPECT_EQ(r.code, 1);
-  EXPECT_NE(r.text.find("with --views every output needs '{i}'"), std::string::npos) << r.text;
+  EXPECT_EQ(r.exitCode, 1);
+  EXPECT_NE(r.out.find("with --views every output needs '{i}'"), std::string::npos) << r.out;
   EXPECT_TRUE(fs::is_empty(d));
 }
 
 TEST(Views, SolveOnceThenRenderFromTheSolution) {
-  const fs::path d = fresh("solve");
-  const Out s = run("solve " + data("room.json") + " --elements 200 --seed 1 -o " + (d / "room.sol").string());
-  ASSERT_EQ(s.code, 0) << s.text;
+  const fs::path d = freshDir("views_solve");
+  const CliRun s = runCli("solve " + data("room.json") + " --elements 200 --seed 1 -o " + (d / "room.sol").string());
+  ASSERT_EQ(s.exitCode, 0) << s.out;
   ASSERT_TRUE(fs::exists(d / "room.sol"));
-  const Out a = run("render " + data("room.json") + " --method hybrid --elements 200 --seed 1 -q -o " +
+  const CliRun a = runCli("render " + data("room.json") + " --method hybrid --elements 200 --seed 1 -q -o " +
                     (d / "a.exr").string());
-  const Out b = run("render " + data("room.json") + " --method hybrid --seed 1 --solution " +
+  const CliRun b = runCli("render " + data("room.json") + " --method hybrid --seed 1 --solution " +
                     (d / "room.sol").string() + " -o " + (d / "b.exr").string());
-  ASSERT_EQ(a.code, 0) << a.text;
-  ASSERT_EQ(b.code, 0) << b.text;
-  EXPECT_EQ(b.text.find("\n  radiosity    "), std::string::npos) << "no solve when the solution is given";
+  ASSERT_EQ(a.exitCode, 0) << a.out;
+  ASSERT_EQ(b.exitCode, 0) << b.out;
+  EXPECT_EQ(b.out.find("\n  radiosity    "), std::string::npos) << "no solve when the solution is given";
   EXPECT_TRUE(sameImage(radray::readImage((d / "a.exr").string()), radray::readImage((d / "b.exr").string())));
   // Against another scene: a clear error.
-  const Out c = run("render " + data("lamp_plane.json") + " --method hybrid --solution " +
+  const CliRun c = runCli("render " + data("lamp_plane.json") + " --method hybrid --solution " +
                     (d / "room.sol").string() + " -o " + (d / "c.exr").string());
-  EXPECT_EQ(c.code, 1);
-  EXPECT_NE(c.text.find("was made for another scene"), std::string::npos) << c.text;
+  EXPECT_EQ(c.exitCode, 1);
+  EXPECT_NE(c.out.find("was made for another scene"), std::string::npos) << c.out;
   EXPECT_FALSE(fs::exists(d / "c.exr"));
 }
 

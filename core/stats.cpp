@@ -55,6 +55,10 @@ std::string RunStats::summary() const {
   }
   s += fmt::format("  {:<24} {:9.3f} s\n", "total", total);
   for (const auto& [what, why] : decisions) s += fmt::format("  {}: {}\n", what, why);
+  for (const auto& [name, values] : series)
+    if (!values.empty())
+      s += fmt::format("  {:<22} {} values, first {:.3g}, last {:.3g}\n", name, values.size(), values.front(),
+                       values.back());
   const uint64_t rays = totalRays();
   for (const auto& [c, v] : counters) s += fmt::format("  {:<22} {}\n", c, v);
   const double rt = stage("render");
@@ -88,6 +92,9 @@ std::string RunStats::toJson() const {
   j["rays_total"] = totalRays();
   const double rt = stage("render");
   j["rays_per_second"] = rt > 0.0 ? totalRays() / rt : 0.0;
+  nlohmann::ordered_json sj = nlohmann::ordered_json::object();
+  for (const auto& [name, values] : series) sj[name] = values;
+  j["series"] = sj;
   j["warnings"] = warnings;
   nlohmann::ordered_json dj = nlohmann::ordered_json::object();
   for (const auto& [what, why] : decisions) dj[what] = why;

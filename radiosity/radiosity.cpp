@@ -154,12 +154,7 @@ void warn(Observer* observer, RunStats& stats, RadiositySolution* sol, const std
 
 void recordResiduals(RunStats& stats, const std::vector<double>& residuals) {
   stats.add("radiosity.iterations", residuals.size());
-  const size_t n = std::min<size_t>(residuals.size(), 1000);
-  for (size_t i = 0; i < n; ++i) {
-    char name[64];
-    std::snprintf(name, sizeof(name), "radiosity.residual_ppb.%04zu", i);
-    stats.add(name, static_cast<uint64_t>(std::llround(std::min(residuals[i], 1e9) * 1e9)));
-  }
+  stats.series.emplace_back("radiosity.residual", residuals);
 }
 
 double diffuseArea(const PreparedScene& scene, const ElementMesh& mesh) {

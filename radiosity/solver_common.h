@@ -70,8 +70,8 @@ void parallelFor(size_t n, int threads, const std::function<void(size_t)>& body)
 void reportProgress(Observer* observer, const std::string& stage, double fraction);
 /// A warning to the observer and the run's statistics.
 void warn(Observer* observer, RunStats& stats, RadiositySolution* sol, const std::string& message);
-/// Residual history into RunStats: "radiosity.iterations" and, for at most the first
-/// 1000 iterations, "radiosity.residual_ppb.NNNN" (relative residual * 1e9, rounded).
+/// Residual history into RunStats: the counter "radiosity.iterations" and the series
+/// "radiosity.residual" (the relative residual after each iteration).
 void recordResiduals(RunStats& stats, const std::vector<double>& residuals);
 
 /// Total area of the reflecting or emitting input triangles, m^2.

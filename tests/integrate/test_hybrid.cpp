@@ -74,6 +74,26 @@ TEST(Hybrid, FurnaceBoxIsEOverOneMinusRho) {
   }
 }
 
+TEST(Hybrid, SolveReportsItsResidualPerIteration) {
+  const auto scene = prepareScene(furnaceBox(0.9f, 1.0f));
+  RadiosityOptions o;
+  o.elementBudget = 200;
+  o.tolerance = 1e-4;
+  RunStats stats;
+  const auto sol = solveRadiosity(*scene, o, nullptr, stats);
+  ASSERT_EQ(stats.series.size(), 1u);
+  EXPECT_EQ(stats.series[0].first, "radiosity.residual");
+  const auto& r = stats.series[0].second;
+  ASSERT_EQ(r.size(), stats.counter("radiosity.iterations"));
+  ASSERT_GE(r.size(), 2u);
+  // Hierarchical: gathers until the change falls below the tolerance, in each of its
+  // refine-solve rounds (a new round starts a little higher: measured 2.0e-4, then
+  // 2.9e-3 after refining, ending at 3.3e-4).
+  EXPECT_LT(r.back(), 1e-3);
+  EXPECT_LT(r.back(), r.front());
+  EXPECT_NE(stats.toJson().find("\"radiosity.residual\": ["), std::string::npos);
+}
+
 TEST(Hybrid, AmbientLightIsCountedOnceThroughTheSolution) {
   // An open floor of albedo rho under uniform ambient radiance L_a: L = rho L_a, which
   // the ray pass leaves to the solution (its direct part holds only lamps).

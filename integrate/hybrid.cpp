@@ -126,7 +126,10 @@ void RadiosityDisplayIntegrator::sample(const Ray& cameraRay, PixelSampler& samp
   float travelled = 0.0f;
   for (int depth = 0;; ++depth) {
     Hit hit;
-    if (!mScene.accel->intersect(ray, hit)) return;
+    if (!mScene.accel->intersect(ray, hit)) {  // the light at infinity, as in every method
+      out.terms[0] += throughput * mScene.environment.radiance(glm::normalize(ray.dir));
+      return;
+    }
     const SurfacePoint sp = mScene.surfacePoint(hit);
     const Material& mat = mScene.materials[mScene.shapes[hit.shape].material];
     const Vec3 wo = -glm::normalize(ray.dir);

@@ -19,8 +19,11 @@ Rgb WhittedIntegrator::trace(const Ray& ray, int depth, PixelSampler& sampler, R
                              SampleResult* first) const {
   Hit hit;
   if (!mScene.accel->intersect(ray, hit)) {
-    // Camera rays: a black background. Reflection rays see the light at infinity.
-    return depth > 0 ? mScene.environment.radiance(ray.dir) : Rgb(0.0f);
+    // Every escaping ray sees the light at infinity (the background of camera rays too,
+    // as in the other methods, so that they can be compared pixel for pixel).
+    const Rgb sky = mScene.environment.radiance(glm::normalize(ray.dir));
+    if (first) first->terms[kEmission] = sky;
+    return sky;
   }
   const SurfacePoint sp = mScene.surfacePoint(hit);
   const PreparedShape& shape = mScene.shapes[hit.shape];

@@ -43,3 +43,7 @@ target_include_directories(test_headers_alone PRIVATE ${PROJECT_SOURCE_DIR}/incl
 
 # The hard cases (issue 7): scenes known to break renderers, each with a property test.
 radray_tests(hard radray_integrate)
+if(TARGET test_hard)
+  add_dependencies(test_hard radray_cli)  # its end-to-end cases run the program
+  target_compile_definitions(test_hard PRIVATE RADRAY_CLI="$<TARGET_FILE:radray_cli>")
+endif()

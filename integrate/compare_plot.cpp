@@ -166,19 +166,6 @@ std::string decadeLabel(int k) {
   return "1e" + std::to_string(k);
 }
 
-std::string xmlEscape(const std::string& s) {
-  std::string o;
-  for (char c : s) {
-    switch (c) {
-      case '&': o += "&amp;"; break;
-      case '<': o += "&lt;"; break;
-      case '>': o += "&gt;"; break;
-      case '"': o += "&quot;"; break;
-      default: o += c;
-    }
-  }
-  return o;
-}
 
 std::string num(double v) {
   char buf[32];
@@ -380,7 +367,7 @@ std::string plotToSvg(const PlotSpec& spec, const std::vector<PlotShape>& shapes
         s += "<text x=\"" + num(p.x0) + "\" y=\"" + num(p.y0) + "\" font-size=\"" + num(p.size) +
              "\" text-anchor=\"" + anchor + "\" fill=\"" + hexColor(p.color) + "\"";
         if (p.vertical) s += " transform=\"rotate(-90 " + num(p.x0) + " " + num(p.y0) + ")\"";
-        s += ">"; s += xmlEscape(p.text); s += "</text>\n";
+        s += ">"; s += escapeMarkup(p.text); s += "</text>\n";
         break;
       }
     }
@@ -413,6 +400,21 @@ Image plotToImage(const PlotSpec& spec, const std::vector<PlotShape>& shapes) {
     }
   }
   return cv.toImage();
+}
+
+std::string escapeMarkup(const std::string& s) {
+  std::string o;
+  for (char c : s) {
+    switch (c) {
+      case '&': o += "&amp;"; break;
+      case '<': o += "&lt;"; break;
+      case '>': o += "&gt;"; break;
+      case '"': o += "&quot;"; break;
+      case '\'': o += "&#39;"; break;
+      default: o += c;
+    }
+  }
+  return o;
 }
 
 }  // namespace radray

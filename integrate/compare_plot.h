@@ -12,6 +12,9 @@
 
 namespace radray {
 
+/// Text made safe inside HTML and SVG (elements and quoted attributes).
+std::string escapeMarkup(const std::string& s);
+
 /// An sRGB colour, components in [0, 1] (display-referred, as SVG and HTML use them).
 struct SrgbColor {
   float r = 0, g = 0, b = 0;

@@ -6,25 +6,12 @@
 #include <string>
 
 #include "integrate/compare.h"
+#include "integrate/compare_plot.h"
 
 namespace radray {
 
 namespace {
 
-std::string esc(const std::string& s) {
-  std::string o;
-  for (char c : s) {
-    switch (c) {
-      case '&': o += "&amp;"; break;
-      case '<': o += "&lt;"; break;
-      case '>': o += "&gt;"; break;
-      case '"': o += "&quot;"; break;
-      case '\'': o += "&#39;"; break;
-      default: o += c;
-    }
-  }
-  return o;
-}
 
 std::string g(double v, int digits = 4) {
   char buf[48];
@@ -44,7 +31,7 @@ std::string compareHtml(const CompareOptions& options, const CompareResult& resu
   const int refH = result.width > 0 ? kReportReferenceBox[2] * result.height / result.width : kReportReferenceBox[2];
   std::string h;
   h += "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n";
-  h += "<title>radray compare: " + esc(scene) + "</title>\n<style>\n";
+  h += "<title>radray compare: " + escapeMarkup(scene) + "</title>\n<style>\n";
   h += "body { margin: 0; font-family: 'DejaVu Sans', sans-serif; font-size: 14px; color: #222; background: #fff; }\n";
   h += "header { position: absolute; left: 16px; top: 0; height: " + px(kReportPlotBox[1] - 8) +
        "; width: 1200px; overflow: hidden; }\n";
@@ -70,9 +57,9 @@ std::string compareHtml(const CompareOptions& options, const CompareResult& resu
   h += "</style>\n</head>\n<body>\n";
 
   // Header: what was compared, and how.
-  h += "<header>\n<h1>radray compare: " + esc(scene) + "</h1>\n<p>" + std::to_string(result.width) + "&times;" +
+  h += "<header>\n<h1>radray compare: " + escapeMarkup(scene) + "</h1>\n<p>" + std::to_string(result.width) + "&times;" +
        std::to_string(result.height) + " pixels; methods: ";
-  for (size_t i = 0; i < options.methods.size(); ++i) h += (i ? ", " : "") + esc(options.methods[i]);
+  for (size_t i = 0; i < options.methods.size(); ++i) h += (i ? ", " : "") + escapeMarkup(options.methods[i]);
   h += ". Error against the reference: relMSE = mean of (x &minus; r)&sup2; / (r&sup2; + 0.01) over pixels and "
        "R, G, B; RMSE; SSIM of the luminance. Time: wall seconds of load + prepare + render, this machine, "
        "this run.</p>\n</header>\n";
@@ -82,7 +69,7 @@ std::string compareHtml(const CompareOptions& options, const CompareResult& resu
        std::to_string(kReportPlotBox[3]) + "\" alt=\"relMSE against wall time, log-log\" style=\"image-rendering: "
        "auto\"></div>\n";
   h += "<div id=\"reference\">\n<img class=\"ref\" src=\"reference.png\" alt=\"reference\">\n<p><b>Reference</b> (" +
-       esc(result.referenceMade ? std::string("rendered here with the path tracer") : "given: " + result.referenceSource) +
+       escapeMarkup(result.referenceMade ? std::string("rendered here with the path tracer") : "given: " + result.referenceSource) +
        ")";
   if (result.referenceSpp > 0) h += ", " + std::to_string(result.referenceSpp) + " spp";
   if (result.referenceNoise >= 0) h += ", estimated noise relMSE " + g(result.referenceNoise, 3);
@@ -98,12 +85,12 @@ std::string compareHtml(const CompareOptions& options, const CompareResult& resu
   // Every run: image over its error map, one row per method.
   h += "<div id=\"runs\">\n<h2>Images and error maps</h2>\n<table class=\"runs\">\n";
   for (const auto& method : options.methods) {
-    h += "<tr><th>" + esc(method) + "</th>";
+    h += "<tr><th>" + escapeMarkup(method) + "</th>";
     for (const auto& r : result.runs) {
       if (r.method != method) continue;
-      h += "<td><figure><a href=\"" + esc(r.image) + "\"><img src=\"" + esc(r.image) + "\" alt=\"" + esc(method) +
-           " " + esc(r.setting) + "\"></a><a href=\"" + esc(r.errorMap) + "\"><img src=\"" + esc(r.errorMap) +
-           "\" alt=\"error map\"></a><figcaption>" + esc(r.setting) + ": " + std::to_string(r.spp) + " spp, " +
+      h += "<td><figure><a href=\"" + escapeMarkup(r.image) + "\"><img src=\"" + escapeMarkup(r.image) + "\" alt=\"" + escapeMarkup(method) +
+           " " + escapeMarkup(r.setting) + "\"></a><a href=\"" + escapeMarkup(r.errorMap) + "\"><img src=\"" + escapeMarkup(r.errorMap) +
+           "\" alt=\"error map\"></a><figcaption>" + escapeMarkup(r.setting) + ": " + std::to_string(r.spp) + " spp, " +
            g(r.seconds, 3) + " s<br>relMSE " + g(r.error.relMse, 3) + ", SSIM " + g(r.error.ssim, 3) +
            "</figcaption></figure></td>";
     }
@@ -115,7 +102,7 @@ std::string compareHtml(const CompareOptions& options, const CompareResult& resu
   h += "<h2>Results</h2>\n<table class=\"results\">\n<tr><th>method</th><th>setting</th><th>spp</th>"
        "<th>seconds</th><th>relMSE</th><th>RMSE</th><th>SSIM</th></tr>\n";
   for (const auto& r : result.runs)
-    h += "<tr><td>" + esc(r.method) + "</td><td>" + esc(r.setting) + "</td><td>" + std::to_string(r.spp) + "</td><td>" +
+    h += "<tr><td>" + escapeMarkup(r.method) + "</td><td>" + escapeMarkup(r.setting) + "</td><td>" + std::to_string(r.spp) + "</td><td>" +
          g(r.seconds) + "</td><td>" + g(r.error.relMse) + "</td><td>" + g(r.error.rmse) + "</td><td>" +
          g(r.error.ssim) + "</td></tr>\n";
   h += "</table>\n<p class=\"note\">Times come from one process on a shared machine: compare them as ratios "

@@ -15,16 +15,7 @@
 namespace radray {
 namespace {
 
-RenderJob jobFor(const PreparedScene& scene, int spp, uint64_t seed) {
-  RenderJob job;
-  job.width = scene.film.width;
-  job.height = scene.film.height;
-  job.spp = spp;
-  job.seed = seed;
-  job.filter = scene.film.filter;
-  job.filterRadius = static_cast<float>(scene.film.filterRadius);
-  return job;
-}
+using test::jobFor;
 
 std::unique_ptr<RadiositySolution> solve(const PreparedScene& scene, int elements) {
   RadiosityOptions o;

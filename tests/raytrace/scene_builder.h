@@ -4,7 +4,9 @@
 #include <memory>
 
 #include "core/scene_desc.h"
+#include "raytrace/integrator.h"
 #include "raytrace/prepared_scene.h"
+#include "raytrace/sampler.h"
 
 namespace radray::test {
 
@@ -56,6 +58,33 @@ inline DMat4 scaleMatrix(double sx, double sy, double sz) {
 }
 inline DMat4 translateMatrix(double x, double y, double z) {
   return glm::translate(DMat4(1.0), DVec3(x, y, z));
+}
+
+/// A render job over the scene's film, filter and size.
+inline RenderJob jobFor(const PreparedScene& scene, int spp, uint64_t seed) {
+  RenderJob job;
+  job.width = scene.film.width;
+  job.height = scene.film.height;
+  job.spp = spp;
+  job.seed = seed;
+  job.filter = scene.film.filter;
+  job.filterRadius = static_cast<float>(scene.film.filterRadius);
+  return job;
+}
+
+/// A hit at a uniformly random point of a random triangle of shape `shape`.
+inline Hit randomHit(const PreparedScene& scene, uint32_t shape, Pcg32& rng) {
+  Hit h;
+  h.shape = shape;
+  h.prim = rng.nextU32() % static_cast<uint32_t>(scene.shapes[shape].indices.size());
+  float a = rng.next1D(), b = rng.next1D();
+  if (a + b > 1.0f) {
+    a = 1.0f - a;
+    b = 1.0f - b;
+  }
+  h.b1 = a;
+  h.b2 = b;
+  return h;
 }
 
 }  // namespace radray::test

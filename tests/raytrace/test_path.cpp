@@ -24,16 +24,7 @@ namespace {
 using test::addMaterial;
 using test::addShape;
 
-RenderJob jobFor(const PreparedScene& scene, int spp, uint64_t seed) {
-  RenderJob job;
-  job.width = scene.film.width;
-  job.height = scene.film.height;
-  job.spp = spp;
-  job.seed = seed;
-  job.filter = scene.film.filter;
-  job.filterRadius = static_cast<float>(scene.film.filterRadius);
-  return job;
-}
+using test::jobFor;
 
 Image renderPath(const SceneDesc& d, int spp, uint64_t seed = 1, PathOptions options = {}) {
   auto scene = prepareScene(d);

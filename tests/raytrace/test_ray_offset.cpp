@@ -20,21 +20,11 @@ OffsetResult shootFromSphere(double scale, int rays) {
                  test::translateMatrix(3 * scale, -2 * scale, 5 * scale) * test::scaleMatrix(scale, scale, scale),
                  -1);
   auto scene = prepareScene(d);
-  const PreparedShape& s = scene->shapes[0];
   Pcg32 rng(1234, 5);
   OffsetResult r;
   Accel::prepareThread();
   for (int i = 0; i < rays; ++i) {
-    Hit h;
-    h.shape = 0;
-    h.prim = rng.nextU32() % static_cast<uint32_t>(s.indices.size());
-    float a = rng.next1D(), b = rng.next1D();
-    if (a + b > 1.0f) {
-      a = 1.0f - a;
-      b = 1.0f - b;
-    }
-    h.b1 = a;
-    h.b2 = b;
+    const Hit h = test::randomHit(*scene, 0, rng);
     const SurfacePoint sp = scene->surfacePoint(h);
     // Uniform direction on the hemisphere around ng (outward) or -ng (inward).
     Vec3 t, bt;

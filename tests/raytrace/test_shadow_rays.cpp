@@ -14,21 +14,11 @@ TEST(ShadowRays, InsideAConvexBoxNoSampleIsOccluded) {
     box.flipNormals = true;
     box.emission = Rgb(1.0f);
     const auto scene = prepareScene(d);
-    const PreparedShape& s = scene->shapes[0];
     Pcg32 rng(7, 1);
     Accel::prepareThread();
     int tested = 0, occluded = 0;
     for (int i = 0; i < 200000; ++i) {
-      Hit h;
-      h.shape = 0;
-      h.prim = rng.nextU32() % static_cast<uint32_t>(s.indices.size());
-      float a = rng.next1D(), b = rng.next1D();
-      if (a + b > 1.0f) {
-        a = 1.0f - a;
-        b = 1.0f - b;
-      }
-      h.b1 = a;
-      h.b2 = b;
+      const Hit h = test::randomHit(*scene, 0, rng);
       const SurfacePoint sp = scene->surfacePoint(h);
       LightSample ls;
       if (!sampleAreaLamp(*scene, scene->areaLights[0], sp, rng.next2D(), ls)) continue;

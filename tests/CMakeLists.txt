@@ -47,3 +47,10 @@ if(TARGET test_hard)
   add_dependencies(test_hard radray_cli)  # its end-to-end cases run the program
   target_compile_definitions(test_hard PRIVATE RADRAY_CLI="$<TARGET_FILE:radray_cli>")
 endif()
+
+# The installed package (cmake/RadrayInstall.cmake): an outside project finds it with
+# find_package(radray), builds against it and renders the furnace through it.
+add_test(NAME Install.ConsumerProjectBuildsAndRenders
+         COMMAND ${CMAKE_COMMAND} -DBIN=${PROJECT_BINARY_DIR} -DSRC=${PROJECT_SOURCE_DIR}
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/install/run.cmake)
+set_tests_properties(Install.ConsumerProjectBuildsAndRenders PROPERTIES LABELS install TIMEOUT 300)

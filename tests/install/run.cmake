@@ -1,0 +1,19 @@
+# cmake -DBIN=<radray build dir> -DSRC=<radray source dir> -P run.cmake
+# Installs the build into BIN/install-test, then configures, builds and runs the
+# consumer project against it (only CMAKE_PREFIX_PATH points at radray).
+set(prefix ${BIN}/install-test)
+file(REMOVE_RECURSE ${prefix} ${BIN}/consumer-build)
+foreach(step
+    "${CMAKE_COMMAND};--install;${BIN};--prefix;${prefix}"
+    "${CMAKE_COMMAND};-S;${SRC}/tests/install;-B;${BIN}/consumer-build;-G;Ninja;-DCMAKE_BUILD_TYPE=Release;-DCMAKE_PREFIX_PATH=${prefix}"
+    "${CMAKE_COMMAND};--build;${BIN}/consumer-build"
+    "${BIN}/consumer-build/consumer;${SRC}/scenes/hard/furnace_099.json")
+  execute_process(COMMAND ${step} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+  if(NOT rc EQUAL 0)
+    message(FATAL_ERROR "step failed (${rc}): ${step}\n${out}\n${err}")
+  endif()
+endforeach()
+message(STATUS "${out}")
+if(NOT EXISTS ${prefix}/bin/radray OR NOT EXISTS ${prefix}/include/radray/radray.h)
+  message(FATAL_ERROR "install is missing bin/radray or include/radray/radray.h")
+endif()

@@ -19,6 +19,8 @@ void writeTextAtomically(const std::string& path, const std::string& text) {
   std::filesystem::rename(tmp, target);
 }
 
+void addExportCyclesCommand(CLI::App& parent, std::vector<Command>& commands);  // cmd_export_cycles.cpp
+
 }  // namespace radray::cli
 
 int main(int argc, char** argv) {
@@ -31,6 +33,7 @@ int main(int argc, char** argv) {
   addSolveCommand(app, commands);
   addBakeCommand(app, commands);
   addProbeCommand(app, commands);
+  addExportCyclesCommand(app, commands);
 
   try {
     app.parse(argc, argv);

@@ -6,10 +6,13 @@
 # reaches in a fixed budget. Writes out/bench-suite/<scene>/ (the compare reports) and
 # out/bench-suite/summary.md (the rows for BENCHMARKS.md, with this command).
 #
-#   bench/run_suite.sh [--size 96] [--budgets 0.25,0.5,1,2,4] [--fixed 1] [--reference-time 60]
+#   bench/run_suite.sh [--size 96] [--budgets 0.25,0.5,1,2,4] [--fixed 1] [--reference-time 60] [--with-cycles]
+#
+# --with-cycles (opt-in, never in CI): then also the Blender Cycles peer rows
+# (bench/cycles/run_peer.sh, same size, budgets and fixed time; needs bench/cycles/setup.sh).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-SIZE=96 BUDGETS=0.25,0.5,1,2,4 FIXED=1 REFTIME=60 METHODS=whitted,path,radiosity,hybrid
+SIZE=96 BUDGETS=0.25,0.5,1,2,4 FIXED=1 REFTIME=60 METHODS=whitted,path,radiosity,hybrid CYCLES=0
 while [ $# -gt 0 ]; do
   case "$1" in
     --size) SIZE=$2; shift 2 ;;
@@ -17,7 +20,8 @@ while [ $# -gt 0 ]; do
     --fixed) FIXED=$2; shift 2 ;;
     --reference-time) REFTIME=$2; shift 2 ;;
     --methods) METHODS=$2; shift 2 ;;
-    *) echo "usage: $0 [--size N] [--budgets S,S,...] [--fixed S] [--reference-time S] [--methods A,B]" >&2; exit 2 ;;
+    --with-cycles) CYCLES=1; shift ;;
+    *) echo "usage: $0 [--size N] [--budgets S,S,...] [--fixed S] [--reference-time S] [--methods A,B] [--with-cycles]" >&2; exit 2 ;;
   esac
 done
 BIN="${RADRAY_BUILD_DIR:-build}/bin/radray"
@@ -26,7 +30,7 @@ OUT=out/bench-suite
 mkdir -p "$OUT"
 SUMMARY="$OUT/summary.md"
 {
-  echo "Command: \`bench/run_suite.sh --size $SIZE --budgets $BUDGETS --fixed $FIXED --reference-time $REFTIME\`"
+  echo "Command: \`bench/run_suite.sh --size $SIZE --budgets $BUDGETS --fixed $FIXED --reference-time $REFTIME$([ "$CYCLES" = 1 ] && echo " --with-cycles")\`"
   echo "($(date -u '+%Y-%m-%d %H:%M UTC'), load average $(cut -d' ' -f1-3 /proc/loadavg))"
   echo
   echo "| scene | method | seconds to relMSE 1e-2 | to 1e-3 | relMSE in ${FIXED} s | speed-up over path to 1e-3 |"
@@ -71,4 +75,8 @@ for scene in scenes/*/scene.json scenes/*/scene.xml; do
       }
     }' "$dir/results.csv" >> "$SUMMARY"
 done
+if [ "$CYCLES" = 1 ]; then
+  bench/cycles/run_peer.sh --size "$SIZE" --budgets "$BUDGETS" --fixed "$FIXED" --reference-time "$REFTIME"
+  { echo; echo "Peer: Blender Cycles (out/bench-cycles/summary.md)"; echo; cat out/bench-cycles/summary.md; } >> "$SUMMARY"
+fi
 cat "$SUMMARY"

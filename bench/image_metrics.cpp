@@ -1,0 +1,85 @@
+// relMSE, RMSE and SSIM of images against a reference, from core/metrics (the one
+// implementation tests and `radray compare` use), for images radray did not render:
+// bench/cycles/ measures Blender Cycles' EXRs with it.
+//
+//   bench_image_metrics REF.exr IMAGE.exr [IMAGE.exr ...]
+//     prints CSV: image,relmse,rmse,ssim
+//   bench_image_metrics --mean X0,Y0,X1,Y1 IMAGE.exr [IMAGE.exr ...]
+//     prints CSV: image,r,g,b: the mean over pixels X0 <= x < X1, Y0 <= y < Y1 (row 0 on top)
+//   bench_image_metrics --size IMAGE.exr
+//     prints "WIDTH HEIGHT"
+//   bench_image_metrics --meta KEY IMAGE.exr
+//     prints the image's metadata value KEY (e.g. noise_relmse), or nothing
+#include <cstdio>
+#include <exception>
+#include <string>
+
+#include "core/metrics.h"
+#include "radray/error.h"
+#include "radray/image.h"
+
+namespace {
+
+int printMeans(const std::string& box, int argc, char** argv) {
+  int x0, y0, x1, y1;
+  if (std::sscanf(box.c_str(), "%d,%d,%d,%d", &x0, &y0, &x1, &y1) != 4 || x0 >= x1 || y0 >= y1)
+    throw radray::Error("--mean needs X0,Y0,X1,Y1 with X0 < X1 and Y0 < Y1, got '" + box + "'");
+  std::printf("image,r,g,b\n");
+  for (int i = 3; i < argc; ++i) {
+    const radray::Image img = radray::readImage(argv[i]);
+    if (x0 < 0 || y0 < 0 || x1 > img.width() || y1 > img.height()) {
+      char msg[512];
+      std::snprintf(msg, sizeof msg, "--mean box %s is outside '%s' (%dx%d)", box.c_str(), argv[i],
+                    img.width(), img.height());
+      throw radray::Error(msg);
+    }
+    const int c[3] = {img.channelIndex("R"), img.channelIndex("G"), img.channelIndex("B")};
+    if (c[0] < 0 || c[1] < 0 || c[2] < 0)
+      throw radray::Error("'" + std::string(argv[i]) + "' has no R, G, B");
+    double s[3] = {0, 0, 0};
+    for (int y = y0; y < y1; ++y)
+      for (int x = x0; x < x1; ++x)
+        for (int k = 0; k < 3; ++k) s[k] += img.at(x, y, c[k]);
+    const double n = double(x1 - x0) * (y1 - y0);
+    std::printf("%s,%.7g,%.7g,%.7g\n", argv[i], s[0] / n, s[1] / n, s[2] / n);
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 3) {
+    std::fprintf(stderr, "usage: %s REF.exr IMAGE.exr [...] | --mean X0,Y0,X1,Y1 IMAGE.exr [...]\n", argv[0]);
+    return 2;
+  }
+  try {
+    if (std::string(argv[1]) == "--size") {
+      const radray::Image img = radray::readImage(argv[2]);
+      std::printf("%d %d\n", img.width(), img.height());
+      return 0;
+    }
+    if (std::string(argv[1]) == "--meta") {
+      if (argc < 4) throw radray::Error("--meta needs a key and an image");
+      const radray::Image img = radray::readImage(argv[3]);
+      const auto it = img.metadata().find(argv[2]);
+      if (it != img.metadata().end()) std::printf("%s\n", it->second.c_str());
+      return 0;
+    }
+    if (std::string(argv[1]) == "--mean") {
+      if (argc < 4) throw radray::Error("--mean needs a box and at least one image");
+      return printMeans(argv[2], argc, argv);
+    }
+    const radray::Image ref = radray::readImage(argv[1]);
+    std::printf("image,relmse,rmse,ssim\n");
+    for (int i = 2; i < argc; ++i) {
+      const radray::Image img = radray::readImage(argv[i]);
+      const radray::ImageMetrics m = radray::compareImages(img, ref);
+      std::printf("%s,%.6g,%.6g,%.6g\n", argv[i], m.relMse, m.rmse, m.ssim);
+    }
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "bench_image_metrics: error: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}

@@ -217,6 +217,11 @@ CompareResult runCompare(const CompareOptions& options, Observer* callerObserver
       ro.height = result.height;
       ro.seed = seed;
       ro.threads = options.threads;
+      // The path tracer is the reference's own estimator: run it at the reference's path
+      // length, so that its rows measure noise against time, not the scene's depth cut
+      // (an explicit render.maxDepth in the options still wins).
+      if (method == "path" && ro.maxDepth < 0)
+        ro.maxDepth = std::max(scene->render.maxDepth, options.referenceMinDepth);
       if (options.timeBudgets.empty()) {
         ro.spp = options.sppLadder[i];
         run.setting = "spp" + std::to_string(ro.spp);

@@ -157,6 +157,50 @@ TEST(Compare, PathTracerErrorFallsAsOneOverSpp) {
   EXPECT_GT(c.run("path", "spp64").error.ssim, 0.95);  // measured 0.98
 }
 
+TEST(Compare, PathRowsUseTheReferencesPathLengthNotTheScenesDepthCut) {
+  // A closed box of albedo 0.5 whose inside emits radiance 1: L = 1/(1 - 0.5) = 2. The
+  // scene says max_depth 1, which would cut the path tracer at 1 + 0.5 = 1.5; the
+  // reference runs at max(1, 64) bounces, and so must the ladder's path rows, or they
+  // measure the depth cut (25% darker) instead of noise.
+  const fs::path dir = freshDir("depth");
+  fs::create_directories(dir);
+  const fs::path scene = dir / "box.json";
+  std::ofstream(scene) << R"({"camera": {"fov": 90, "look_at": {"eye": [0.1, -0.2, 0.05], "target": [0.4, 0.3, 1],
+    "up": [0, 1, 0]}}, "film": {"width": 8, "height": 8}, "render": {"spp": 4, "max_depth": 1},
+    "materials": {"wall": {"kd": 0.5}},
+    "shapes": [{"type": "box", "material": "wall", "min": [-1, -1, -1], "max": [1, 1, 1],
+                "flip_normals": true, "emission": 1}]})";
+  CompareOptions o;
+  o.scenePath = scene.string();
+  o.methods = {"path"};
+  o.sppLadder = {64};
+  o.seed = 3;
+  o.referenceRelMse = 1e-4;
+  o.referenceSeconds = 20;
+  o.outDir = (dir / "out").string();
+  auto meanOfRun = [&](const std::string& outDir) {
+    const Image img = readImage((fs::path(outDir) / "path_spp64.exr").string());
+    double mean = 0.0;
+    for (int y = 0; y < img.height(); ++y)
+      for (int x = 0; x < img.width(); ++x) mean += img.at(x, y, img.channelIndex("G"));
+    return mean / (img.width() * img.height());
+  };
+  const CompareResult r = runCompare(o);
+  ASSERT_EQ(r.runs.size(), 1u);
+  // Measured mean 1.99 and relMSE 2.4e-3 (Russian-roulette noise at 64 spp); the cut
+  // would give 1.5 and relMSE ~0.06.
+  EXPECT_NEAR(meanOfRun(o.outDir), 2.0, 0.04);
+  EXPECT_LT(r.runs[0].error.relMse, 1e-2);
+  // An explicit path length in the options still wins.
+  o.render.maxDepth = 1;
+  o.referencePath = (dir / "out" / "reference.exr").string();
+  o.outDir = (dir / "cut").string();
+  const CompareResult cut = runCompare(o);
+  EXPECT_NEAR(meanOfRun(o.outDir), 1.5, 0.03);
+  EXPECT_GT(cut.runs[0].error.relMse, 0.03);
+  fs::remove_all(dir);
+}
+
 TEST(Compare, WhittedErrorStaysHigh) {
   const auto& c = cornell();
   // No interreflection: the error levels off at its bias. Measured at 64 spp over seeds

@@ -13,8 +13,14 @@ function(radray_tests module lib)
     RADRAY_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     RADRAY_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared"
     RADRAY_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  # Test suites whose name ends in "Slow" (e.g. TEST(HardMaterialsSlow, ...)) carry the
+  # label "slow" as well: scripts/test.sh leaves them out, `ctest -L slow` runs them.
   gtest_discover_tests(test_${module} WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
+                       TEST_FILTER "-*Slow.*"
                        PROPERTIES LABELS ${module} DISCOVERY_TIMEOUT 60)
+  gtest_discover_tests(test_${module} WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
+                       TEST_FILTER "*Slow.*"
+                       PROPERTIES LABELS "${module};slow" DISCOVERY_TIMEOUT 60 TIMEOUT 1800)
 endfunction()
 
 radray_tests(core radray_core)

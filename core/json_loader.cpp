@@ -719,6 +719,65 @@ void readRender(Doc& doc, const Json& j, RenderSettings& r) {
   o.finish();
 }
 
+/// A texture map: {"texture": file, "scale": number or [r, g, b], "encoding": "auto" |
+/// "linear" | "srgb", "wrap": "repeat" | "clamp", "uv_scale": number or [su, sv]};
+/// `albedo`: scale at most 1.
+TextureDesc readTexture(Doc& doc, const Json& j, const std::string& name, bool albedo) {
+  Obj o(doc, j, name, name + " texture", {"texture", "scale", "encoding", "wrap", "uv_scale"});
+  TextureDesc t;
+  t.loc = doc.locateKey(j);
+  const Json* fileV = o.take("texture");
+  if (fileV == nullptr) doc.fail(j, quote(name) + " as an object needs 'texture' (an image file)");
+  const std::string rel = doc.readString(*fileV, "texture");
+  if (rel.empty()) doc.fail(*fileV, "'texture' must not be empty");
+  t.path = doc.resolve(rel);
+  t.loc = doc.locate(*fileV);
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(t.path, ec))
+    doc.fail(*fileV, "texture file '" + t.path + "' does not exist");
+  if (const Json* v = o.take("scale")) t.scale = doc.readColor(*v, "scale", albedo);
+  if (const Json* v = o.take("uv_scale")) {
+    const glm::dvec2 s = v->is_number() ? glm::dvec2(doc.readPositive(*v, "uv_scale")) : doc.readVec2(*v, "uv_scale");
+    if (!(s.x > 0.0 && s.y > 0.0 && s.x < 1e6 && s.y < 1e6))
+      doc.fail(*v, "'uv_scale' must be positive and below 1e6, got " + doc.spell(*v));
+    t.uvScale = Vec2(s);
+  }
+  if (const Json* v = o.take("encoding")) {
+    t.encoding = doc.readChoice<TextureEncoding>(
+        *v, "encoding", "encoding", false,
+        {{"auto", TextureEncoding::Auto}, {"linear", TextureEncoding::Linear}, {"srgb", TextureEncoding::Srgb}});
+  }
+  if (const Json* v = o.take("wrap")) {
+    t.wrap = doc.readChoice<TextureWrap>(*v, "wrap", "wrap", false,
+                                         {{"repeat", TextureWrap::Repeat}, {"clamp", TextureWrap::Clamp}});
+  }
+  o.finish();
+  return t;
+}
+
+/// A reflection map: {"file": lat-long image, "scale", "transform"} (the environment's map).
+EnvironmentDesc readReflectionMap(Doc& doc, const Json& j) {
+  Obj o(doc, j, "reflection_map", "reflection map", {"file", "scale", "transform"});
+  EnvironmentDesc env;
+  env.loc = doc.locateKey(j);
+  env.type = EnvironmentType::Map;
+  const Json* fileV = o.take("file");
+  if (fileV == nullptr) doc.fail(j, "'reflection_map' needs 'file' (a lat-long image)");
+  env.image = loadEnvironmentImage(doc.resolve(doc.readString(*fileV, "file")), doc.locate(*fileV));
+  if (const Json* v = o.take("scale")) {
+    const double sc = doc.readNonNegative(*v, "scale");
+    if (sc > std::numeric_limits<float>::max()) doc.fail(*v, "'scale' is too large, got " + doc.spell(*v));
+    env.scale = static_cast<float>(sc);
+  }
+  if (const Json* v = o.take("transform")) {
+    env.toWorld = readTransform(doc, *v);
+    if (!(std::abs(glm::determinant(glm::dmat3(env.toWorld))) > 0.0))
+      doc.fail(*v, "the reflection map's 'transform' is singular");
+  }
+  o.finish();
+  return env;
+}
+
 void readMaterials(Doc& doc, const Json& j) {
   if (!j.is_object())
     doc.fail(j, "'materials' must be an object of named materials, got " + std::string(describeType(j)));
@@ -728,18 +787,30 @@ void readMaterials(Doc& doc, const Json& j) {
     if (name.empty()) doc.failKey(mj, name, "a material name must not be empty");
     Obj o(doc, mj, name, "material",
           {"kd", "nd", "ks", "ns", "phong", "kr", "metal_tint", "two_sided", "model", "distribution",
-           "roughness", "fresnel", "metal", "eta", "k", "f0"});
+           "roughness", "fresnel", "metal", "eta", "k", "f0", "bump", "bump_scale", "reflection_map"});
     MaterialDesc m;
     m.name = name;
     m.loc = doc.locateKey(mj);
-    if (const Json* v = o.take("kd")) m.kd = doc.readColor(*v, "kd", true);
+    if (const Json* v = o.take("kd")) {
+      if (v->is_object()) {
+        m.kdMap = readTexture(doc, *v, "kd", true);
+        m.kd = m.kdMap.scale;  // stands for the map until prepareScene reads it
+      } else {
+        m.kd = doc.readColor(*v, "kd", true);
+      }
+    }
     if (const Json* v = o.take("nd")) {
       const double nd = doc.readPositive(*v, "nd");
       if (nd > 1e3) doc.fail(*v, "'nd' must be at most 1000, got " + doc.spell(*v));
       m.nd = static_cast<float>(nd);
     }
     const Json* ksV = o.take("ks");
-    if (ksV != nullptr) m.ks = doc.readColor(*ksV, "ks", true);
+    if (ksV != nullptr && ksV->is_object()) {
+      m.ksMap = readTexture(doc, *ksV, "ks", true);
+      m.ks = m.ksMap.scale;  // stands for the map until prepareScene reads it
+    } else if (ksV != nullptr) {
+      m.ks = doc.readColor(*ksV, "ks", true);
+    }
     bool lambertOnly = false;
     if (const Json* v = o.take("model")) {
       const std::string word = doc.readString(*v, "model");
@@ -765,8 +836,10 @@ void readMaterials(Doc& doc, const Json& j) {
             *v, "distribution", "distribution", false,
             {{"beckmann", MicrofacetDistribution::Beckmann}, {"ggx", MicrofacetDistribution::GGX}});
       }
-      if (const Json* v = o.take("roughness"))
-        m.roughness = static_cast<float>(doc.readInRange(*v, "roughness", 0.0, 1.0, true, false));
+      if (const Json* v = o.take("roughness")) {
+        if (v->is_object()) m.roughnessMap = readTexture(doc, *v, "roughness", false);
+        else m.roughness = static_cast<float>(doc.readInRange(*v, "roughness", 0.0, 1.0, true, false));
+      }
     }
     // Fresnel: of the microfacet lobe and the mirror; from 'metal' or 'eta'/'k' (conductor)
     // or 'f0' (Schlick) unless 'fresnel' says which.
@@ -821,7 +894,9 @@ void readMaterials(Doc& doc, const Json& j) {
     }
     if (const Json* v = o.take("kr")) m.kr = doc.readColor(*v, "kr", true);
     const Json* nsV = microfacet || lambertOnly ? nullptr : o.take("ns");
-    if (const Json* v = nsV) {
+    if (nsV != nullptr && nsV->is_object()) {
+      m.nsMap = readTexture(doc, *nsV, "ns", false);
+    } else if (const Json* v = nsV) {
       const double ns = doc.readNonNegative(*v, "ns");
       if (ns > 1e6) doc.fail(*v, "'ns' must be at most 1e6, got " + doc.spell(*v));
       m.ns = static_cast<float>(ns);
@@ -834,6 +909,23 @@ void readMaterials(Doc& doc, const Json& j) {
       m.metalTint = static_cast<float>(doc.readInRange(*v, "metal_tint", 0.0, 1.0, false, false));
     }
     if (const Json* v = o.take("two_sided")) m.twoSided = doc.readBool(*v, "two_sided");
+    const Json* bumpV = o.take("bump");
+    const Json* bumpScaleV = o.take("bump_scale");
+    if (bumpV != nullptr) {
+      m.bumpMap = readTexture(doc, *bumpV, "bump", false);
+      if (bumpScaleV == nullptr) doc.failKey(*bumpV, "bump", "'bump' needs 'bump_scale' (metres per unit height)");
+      const double bs = doc.readNumber(*bumpScaleV, "bump_scale");
+      if (std::abs(bs) > 1e6) doc.fail(*bumpScaleV, "'bump_scale' must be at most 1e6 in size, got " + doc.spell(*bumpScaleV));
+      m.bumpScale = static_cast<float>(bs);
+    } else if (bumpScaleV != nullptr) {
+      doc.failKey(*bumpScaleV, "bump_scale", "'bump_scale' needs a 'bump' height map");
+    }
+    if (const Json* v = o.take("reflection_map")) {
+      m.reflectionMap = readReflectionMap(doc, *v);
+      if (!(maxComponent(m.kr) > 0.0f))
+        doc.warnKey(*v, "material '" + name + "': its reflection map has no effect (it replaces the mirror kr's "
+                        "traced reflection; kr is 0)");
+    }
     o.finish();
     doc.desc().materials.push_back(std::move(m));
   }
@@ -1000,7 +1092,7 @@ void readShape(Doc& doc, const Json& j, size_t index, ShapeCache& cache) {
         {"type",    "id",     "material", "emission", "emit_two_sided", "flip_normals", "transform", "shading",
          "center",  "radius", "min",      "max",      "size",           "file",         "use_file_materials",
          "values",  "image",  "x",        "y",        "z_scale",        "positions",    "indices",
-         "normals", "uvs"});
+         "normals", "uvs", "segments"});
   enum class Kind { Rectangle, Box, Disk, Sphere, Mesh, HeightField, Triangles };
   const Json* typeV = o.take("type");
   if (typeV == nullptr) {
@@ -1033,8 +1125,15 @@ void readShape(Doc& doc, const Json& j, size_t index, ShapeCache& cache) {
   // "emission": 0 means none (and, on a mesh file, turns the file's Ke off).
   const Json* emissionV = o.take("emission");
   if (emissionV != nullptr) {
-    const Rgb e = doc.readColor(*emissionV, "emission", false);
-    if (maxComponent(e) > 0.0f) s.emission = e;
+    if (emissionV->is_object()) {
+      // An emission map: radiance = scale * texture(u, v); the shape needs uvs.
+      s.emissionMap = readTexture(doc, *emissionV, "emission", false);
+      if (maxComponent(s.emissionMap.scale) > 0.0f) s.emission = s.emissionMap.scale;
+      else s.emissionMap = TextureDesc{};  // scale 0: no emission, as "emission": 0
+    } else {
+      const Rgb e = doc.readColor(*emissionV, "emission", false);
+      if (maxComponent(e) > 0.0f) s.emission = e;
+    }
   }
   if (const Json* v = o.take("emit_two_sided")) s.emitTwoSided = doc.readBool(*v, "emit_two_sided");
   if (const Json* v = o.take("flip_normals")) s.flipNormals = doc.readBool(*v, "flip_normals");
@@ -1087,9 +1186,16 @@ void readShape(Doc& doc, const Json& j, size_t index, ShapeCache& cache) {
       break;
     case Kind::Sphere:
       centerRadius();
-      if (!cache.sphere) cache.sphere = std::make_shared<TriMesh>(makeSphere());
       s.type = ShapeType::Sphere;
-      s.mesh = cache.sphere;
+      if (const Json* v = o.take("segments")) {  // [around, pole to pole]: a coarser or finer tessellation
+        const Json& a = doc.checkArray(*v, "segments", 2, "integers");
+        const auto su = static_cast<int>(doc.readInteger(a[0], "segments[0]", 3, 4096));
+        const auto sv = static_cast<int>(doc.readInteger(a[1], "segments[1]", 2, 4096));
+        s.mesh = std::make_shared<TriMesh>(makeSphere(su, sv));
+      } else {
+        if (!cache.sphere) cache.sphere = std::make_shared<TriMesh>(makeSphere());
+        s.mesh = cache.sphere;
+      }
       break;
     case Kind::HeightField:
       s.type = ShapeType::HeightField;
@@ -1124,7 +1230,7 @@ void readShape(Doc& doc, const Json& j, size_t index, ShapeCache& cache) {
     p.loc = s.loc;
     p.toWorld = transform * p.toWorld;
     if (materialV != nullptr) p.material = s.material;
-    if (emissionV != nullptr) p.emission = s.emission;
+    if (emissionV != nullptr) p.emission = s.emission, p.emissionMap = s.emissionMap;
     p.emitTwoSided = s.emitTwoSided;
     p.flipNormals = s.flipNormals;
     doc.desc().shapes.push_back(std::move(p));

@@ -60,7 +60,93 @@ Rgb clampAlbedo(Rgb v, const char* what, const std::string& matName, const std::
 struct FileMaterial {
   int index = -1;               ///< into desc.materials; -1 = the default material
   std::optional<Rgb> emission;  ///< Ke / emissive, W/(m^2 sr)
+  TextureDesc emissionMap;      ///< map_Ke, times Ke (1 where Ke is 0 or absent)
 };
+
+/// The file's texture maps (MTL: map_Kd, map_Ks, map_Ns, map_Bump / bump with -bm, refl)
+/// onto the material; paths are relative to the mesh file. Every other map is named in a
+/// warning, and so is a map whose file is missing (it is dropped).
+void convertTextures(const aiMaterial& mat, MaterialDesc& m, FileMaterial& fm, bool mirror,
+                     const std::string& path, const SourceLoc& loc, const std::string& who, SceneDesc& desc) {
+  const std::filesystem::path dir = std::filesystem::path(path).parent_path();
+  // The map's file, resolved; empty when the material has none or the file is missing.
+  const auto fileOf = [&](aiTextureType type, const char* mtl) -> std::string {
+    if (mat.GetTextureCount(type) == 0) return {};
+    aiString rel;
+    if (mat.GetTexture(type, 0, &rel) != AI_SUCCESS || rel.length == 0) return {};
+    std::string r = rel.C_Str();
+    std::replace(r.begin(), r.end(), '\\', '/');
+    if (!r.empty() && r[0] == '*') {
+      desc.warnings.push_back({loc, who + mtl + " '" + r + "' is an embedded texture: not supported, ignored"});
+      return {};
+    }
+    const std::filesystem::path p(r);
+    const std::string full = (p.is_absolute() ? p : dir / p).lexically_normal().string();
+    std::error_code ec;
+    if (!std::filesystem::is_regular_file(full, ec)) {
+      desc.warnings.push_back({loc, who + mtl + " file '" + full + "' does not exist; the map is ignored"});
+      return {};
+    }
+    if (mat.GetTextureCount(type) > 1)
+      desc.warnings.push_back({loc, who + "only the first " + mtl + " map is used"});
+    return full;
+  };
+  const auto scaleOr = [](const Rgb& c, float fallback) { return maxComponent(c) > 0.0f ? c : Rgb(fallback); };
+  if (std::string f = fileOf(aiTextureType_DIFFUSE, "map_Kd"); !f.empty()) {
+    m.kdMap.path = f;
+    m.kdMap.loc = loc;
+    m.kdMap.scale = scaleOr(m.kd, 1.0f);  // the MTL spec: the map is multiplied by Kd
+    m.kd = m.kdMap.scale;
+  }
+  if (std::string f = fileOf(aiTextureType_SPECULAR, "map_Ks"); !f.empty()) {
+    if (mirror) {
+      desc.warnings.push_back({loc, who + "map_Ks on a mirror (illum 3-9): a map of the mirror's reflectance is "
+                                          "not supported; ignored"});
+    } else {
+      m.ksMap.path = f;
+      m.ksMap.loc = loc;
+      m.ksMap.scale = scaleOr(m.ks, 1.0f);
+      m.ks = m.ksMap.scale;
+    }
+  }
+  if (std::string f = fileOf(aiTextureType_SHININESS, "map_Ns"); !f.empty()) {
+    m.nsMap.path = f;
+    m.nsMap.loc = loc;
+    m.nsMap.scale = Rgb(m.ns > 0.0f ? m.ns : 1000.0f);  // map in [0, 1] times Ns (MTL's range: 0-1000)
+  }
+  if (std::string f = fileOf(aiTextureType_HEIGHT, "map_Bump"); !f.empty()) {
+    m.bumpMap.path = f;
+    m.bumpMap.loc = loc;
+    float bm = 1.0f;  // -bm: the MTL spec's bump multiplier, in the file's units (default 1)
+    if (mat.Get(AI_MATKEY_OBJ_BUMPMULT_HEIGHT(0), bm) != AI_SUCCESS || !std::isfinite(bm)) bm = 1.0f;
+    m.bumpScale = bm;
+  }
+  if (std::string f = fileOf(aiTextureType_REFLECTION, "refl"); !f.empty()) {
+    m.reflectionMap.type = EnvironmentType::Map;
+    m.reflectionMap.loc = loc;
+    m.reflectionMap.image = loadEnvironmentImage(f, loc);
+    desc.warnings.push_back({loc, who + "refl '" + f + "' is read as a lat-long map (sphere and cube "
+                                        "reflection maps are not supported)" +
+                                        (maxComponent(m.kr) > 0.0f ? std::string() : "; it has no effect: the material is not a mirror (illum 3-9)")});
+  }
+  if (std::string f = fileOf(aiTextureType_EMISSIVE, "map_Ke"); !f.empty()) {
+    // The emitted radiance is Ke times the map (white where the file gives no Ke).
+    fm.emissionMap.path = f;
+    fm.emissionMap.loc = loc;
+    fm.emissionMap.scale = fm.emission ? *fm.emission : Rgb(1.0f);
+    fm.emission = fm.emissionMap.scale;  // stands for the map until prepareScene reads it
+  }
+  const std::pair<aiTextureType, const char*> unmapped[] = {
+      {aiTextureType_AMBIENT, "map_Ka"},
+      {aiTextureType_OPACITY, "map_d"},                   {aiTextureType_NORMALS, "norm (normal map)"},
+      {aiTextureType_DISPLACEMENT, "disp"},               {aiTextureType_BASE_COLOR, "base colour map"},
+      {aiTextureType_METALNESS, "metallic map"},          {aiTextureType_DIFFUSE_ROUGHNESS, "roughness map"},
+      {aiTextureType_LIGHTMAP, "light map"},              {aiTextureType_UNKNOWN, "unknown map"}};
+  for (const auto& [type, what] : unmapped) {
+    if (mat.GetTextureCount(type) > 0)
+      desc.warnings.push_back({loc, who + what + " is not supported; ignored"});
+  }
+}
 
 FileMaterial convertMaterial(const aiMaterial& mat, const std::string& path, const SourceLoc& loc,
                              SceneDesc& desc) {
@@ -155,14 +241,7 @@ FileMaterial convertMaterial(const aiMaterial& mat, const std::string& path, con
     }
     if (maxComponent(ke) > 0.0f) out.emission = ke;
   }
-  for (aiTextureType t : {aiTextureType_DIFFUSE, aiTextureType_SPECULAR, aiTextureType_NORMALS,
-                          aiTextureType_HEIGHT, aiTextureType_BASE_COLOR}) {
-    if (mat.GetTextureCount(t) > 0) {
-      desc.warnings.push_back(
-          {loc, "material '" + name + "' of '" + path + "': texture maps are not supported yet; ignored"});
-      break;
-    }
-  }
+  convertTextures(mat, m, out, mirror, path, loc, who, desc);
   out.index = static_cast<int>(desc.materials.size());
   desc.materials.push_back(std::move(m));
   return out;
@@ -331,6 +410,7 @@ std::vector<ShapeDesc> loadMeshFile(const std::string& path, const SourceLoc& lo
       }
       s.material = it->second.index;
       s.emission = it->second.emission;
+      s.emissionMap = it->second.emissionMap;
     }
     shapes.push_back(std::move(s));
   };

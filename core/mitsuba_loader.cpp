@@ -1153,7 +1153,7 @@ class SceneBuilder {
   MaterialDesc buildBsdf(const XmlElem& e) {
     requireType(e, {"conductor", "diffuse", "twosided", "roughconductor", "plastic", "roughplastic"});
     const std::string type = pluginType(e);
-    Plugin p(e, type == "twosided" ? std::vector<std::string>{"bsdf", "ref"} : std::vector<std::string>{});
+    Plugin p(e, type == "twosided" ? std::vector<std::string>{"bsdf", "ref"} : std::vector<std::string>{"texture"});
     MaterialDesc m;
     if (type == "diffuse") {
       m.kd = toRgb(p.getColor("reflectance", DVec3(0.5)));
@@ -1172,10 +1172,74 @@ class SceneBuilder {
     } else {
       readPlastic(p, m, type == "roughplastic");
     }
+    if (type != "twosided") readTextures(p, m);
     m.name = materialName(e);
     m.loc = e.loc;
     p.warnUnused(mDesc);
     return m;
+  }
+
+  /// Nested <texture type="bitmap" name="..."> of a bsdf: diffuse's reflectance and
+  /// plastic's diffuse_reflectance -> the kd map; specular_reflectance -> the ks map of
+  /// a rough lobe; alpha -> the roughness map. Mitsuba's conventions: 8-bit images are
+  /// sRGB unless raw = true, v runs down the image, wrap_mode repeat / clamp (mirror is
+  /// read as repeat, with a warning).
+  void readTextures(Plugin& p, MaterialDesc& m) {
+    const std::string type = p.type();
+    for (const XmlElem* c : p.children()) {
+      if (c->tag != "texture") continue;
+      requireType(*c, {"bitmap"});
+      const std::string name = trimmed(c->value("name"));
+      Plugin t(*c, {});
+      TextureDesc td;
+      td.loc = c->loc;
+      td.vDown = true;
+      Prop* fileProp = t.take("filename");
+      if (!fileProp) throw SceneError(t.loc(), t.what() + " needs parameter 'filename'");
+      if (fileProp->kind != PropKind::String)
+        throw SceneError(fileProp->loc, "parameter 'filename' of " + t.what() + " must be a string", "filename");
+      std::string searched;
+      const fs::path path = resolveFile(fileProp->s, c->dir, searched);
+      if (path.empty()) {
+        throw SceneError(fileProp->loc,
+                         "texture image " + inQuotes(fileProp->s) + " not found" +
+                             (searched.empty() ? std::string() : " (looked in " + searched + ")"),
+                         fileProp->s);
+      }
+      td.path = path.string();
+      if (t.getBool("raw", false)) td.encoding = TextureEncoding::Linear;
+      const std::string wrap = toLower(trimmed(t.getString("wrap_mode", "repeat")));
+      if (wrap == "clamp") {
+        td.wrap = TextureWrap::Clamp;
+      } else if (wrap != "repeat") {
+        if (wrap != "mirror") t.fail("wrap_mode", "unsupported wrap_mode " + inQuotes(wrap) + " of " + t.what() +
+                                                      "; supported: clamp, mirror, repeat");
+        mDesc.warnings.push_back({t.loc(), t.what() + ": wrap_mode 'mirror' is read as 'repeat'"});
+      }
+      t.take("filter_type");  // OIIO filters (MIP-mapped) whatever Mitsuba would
+      if (t.has("to_uv")) {
+        t.take("to_uv");
+        mDesc.warnings.push_back({t.loc(), t.what() + ": 'to_uv' (a uv transform) is not supported; ignored"});
+      }
+      t.warnUnused(mDesc);
+      const bool diffuseSlot = (type == "diffuse" && name == "reflectance") ||
+                               ((type == "plastic" || type == "roughplastic") && name == "diffuse_reflectance");
+      if (diffuseSlot) {
+        td.scale = Rgb(1.0f);
+        m.kdMap = td;
+        m.kd = Rgb(1.0f);
+      } else if (name == "specular_reflectance" && maxComponent(m.ks) > 0.0f) {
+        m.ksMap = td;
+      } else if (name == "alpha" && m.model != SpecularModel::BlinnPhong) {
+        td.encoding = TextureEncoding::Linear;
+        m.roughnessMap = td;
+      } else {
+        mDesc.warnings.push_back({c->loc, "texture " + inQuotes(name) + " of " + p.what() +
+                                              " is not mapped (supported: reflectance of diffuse, "
+                                              "diffuse_reflectance of plastics, specular_reflectance of "
+                                              "rough lobes, alpha); ignored"});
+      }
+    }
   }
 
   /// alpha (or alpha_u / alpha_v, averaged: radray's lobes are isotropic) and distribution

@@ -109,6 +109,28 @@ enum class MicrofacetDistribution { Beckmann, GGX };
 /// approximation with f0, or the exact conductor Fresnel with complex IOR eta + i k.
 enum class FresnelModel { None, Schlick, Conductor };
 
+/// How a texture's stored values become linear values: Auto decodes sRGB for colour maps
+/// (kd, ks) stored as 8- or 16-bit integers (PNG, JPEG, ...) unless the file says it is
+/// linear, and reads everything else (float images, ns / roughness / height maps) as is.
+enum class TextureEncoding { Auto, Linear, Srgb };
+/// What a lookup outside [0, 1]^2 reads: the image repeated (tiling) or its edge.
+enum class TextureWrap { Repeat, Clamp };
+
+/// A texture map (docs/materials.md): an image file (any format OIIO reads), looked up at
+/// the surface's (u, v) -- u to the image's right, v up (v = 1 is the image's top row) --
+/// filtered and mip-mapped by OIIO's TextureSystem, times `scale`.
+struct TextureDesc {
+  std::string path;  ///< the file (resolved against the scene file); empty = no map
+  SourceLoc loc;
+  Rgb scale{1.0f};   ///< multiplies the looked-up value (grey maps: its first channel)
+  TextureEncoding encoding = TextureEncoding::Auto;
+  TextureWrap wrap = TextureWrap::Repeat;
+  bool vDown = false;  ///< v runs down the image (row 0 at v = 0): Mitsuba's bitmap
+  Vec2 uvScale{1.0f};  ///< the map is read at uv * uvScale (> 1 tiles it with wrap Repeat)
+
+  bool present() const { return !path.empty(); }
+};
+
 /// One material: the shared model every method reads (DESIGN.md section 3).
 struct MaterialDesc {
   std::string name;
@@ -129,6 +151,23 @@ struct MaterialDesc {
   Rgb eta{1.0f};           ///< conductor: real part of the IOR per channel
   Rgb k{0.0f};             ///< conductor: imaginary part (extinction) per channel
   Rgb f0{0.04f};           ///< Schlick: reflectance at normal incidence
+  // Maps (docs/materials.md "Texture, bump and reflection maps"). A map replaces the
+  // constant it names by scale * texture(u, v); the shape needs texture coordinates.
+  TextureDesc kdMap;         ///< Lambertian albedo (colour; sRGB-decoded when 8-bit)
+  TextureDesc ksMap;         ///< specular colour (colour)
+  TextureDesc nsMap;         ///< Blinn-Phong exponent: scale * first channel (data)
+  TextureDesc roughnessMap;  ///< microfacet alpha: scale * first channel, clamped to [1e-3, 1]
+  TextureDesc bumpMap;       ///< height: the surface moves bumpScale * h(u, v) m along its normal
+  float bumpScale = 0.0f;    ///< metres of displacement per unit of the height map
+  /// Reflection map: mirror reflections (k_r) read this lat-long image by the reflected
+  /// direction instead of tracing the reflected ray (the classic environment mapping);
+  /// type None = trace. It does not light anything (the scene's environment does).
+  EnvironmentDesc reflectionMap;
+
+  bool hasMaps() const {
+    return kdMap.present() || ksMap.present() || nsMap.present() || roughnessMap.present() ||
+           bumpMap.present();
+  }
 };
 
 /// A conductor's complex IOR (eta, k) at linear-sRGB primaries, by chemical symbol.
@@ -151,6 +190,10 @@ struct ShapeDesc {
   DMat4 toWorld{1.0};
   int material = -1;                     ///< index into SceneDesc::materials (-1: default grey)
   std::optional<Rgb> emission;           ///< area emitter radiance W/(m^2 sr), front side
+  /// Emission map (docs/materials.md): the radiance at a point is emissionMap.scale *
+  /// texture(u, v) (colour, sRGB-decoded when 8-bit); `emission` then holds the scale
+  /// until prepareScene replaces it by the map's mean. The shape needs uvs.
+  TextureDesc emissionMap;
   bool emitTwoSided = false;
   bool flipNormals = false;
   ShadingModel shading = ShadingModel::Default;  ///< overrides RenderSettings::shading

@@ -70,7 +70,7 @@ DirectLight estimateDirect(const PreparedScene& scene, const SurfacePoint& sp, c
   if (!al) return out;
   const float pl = areaPdfSolidAngle(sp.p, lp.p, lp.ng, al->area);
   // E_perp estimate of this direction: L_e / pdf_b, weighted against area sampling.
-  addLobes(bs.wi, s.emission * (powerHeuristic(bs.pdf, pl) / bs.pdf));
+  addLobes(bs.wi, scene.emissionAt(lp) * (powerHeuristic(bs.pdf, pl) / bs.pdf));
   return out;
 }
 

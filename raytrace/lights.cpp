@@ -41,7 +41,8 @@ bool sampleAreaLamp(const PreparedScene& scene, const AreaLight& light, const Su
                     Vec2 u, LightSample& out) {
   Vec3 y, ny;
   float pdfA = 0.0f;
-  scene.sampleAreaLight(light, u, y, ny, pdfA);
+  Rgb le(0.0f);
+  scene.sampleAreaLight(light, u, y, ny, pdfA, &le);  // le: the emission map at y
   const Vec3 d = y - sp.p;
   const float dist2 = glm::dot(d, d);
   if (!(dist2 > 0.0f) || !(pdfA > 0.0f)) return false;
@@ -50,7 +51,7 @@ bool sampleAreaLamp(const PreparedScene& scene, const AreaLight& light, const Su
   float cosY = glm::dot(ny, -out.wi);
   if (s.emitTwoSided) cosY = std::abs(cosY);
   if (cosY <= 0.0f) return false;
-  out.irradiance = s.emission * (cosY / (dist2 * pdfA));
+  out.irradiance = le * (cosY / (dist2 * pdfA));
   out.shadowRay = spawnRayTo(sp, y, ny);
   return true;
 }

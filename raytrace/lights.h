@@ -22,7 +22,7 @@ struct LightSample {
 bool sampleLamp(const PointLight& light, const SurfacePoint& sp, LightSample& out);
 
 /// Samples area lamp `light` uniformly by area with the 2D sample `u`.
-/// E_perp = L_e |cos theta_y| / (d^2 pdf_A). Returns false when the sample sees the
+/// E_perp = L_e(y) |cos theta_y| / (d^2 pdf_A), L_e(y) the emission (map) at the sampled point y. Returns false when the sample sees the
 /// lamp's back (one-sided emitters) or lies on the point itself.
 bool sampleAreaLamp(const PreparedScene& scene, const AreaLight& light, const SurfacePoint& sp,
                     Vec2 u, LightSample& out);

@@ -24,6 +24,9 @@ Material Material::fromDesc(const MaterialDesc& d) {
   m.eta = d.eta;
   m.k = d.k;
   m.f0 = d.f0;
+  m.bumpScale = d.bumpScale;
+  if (d.reflectionMap.type != EnvironmentType::None)
+    m.reflectionMap = std::make_shared<const Environment>(d.reflectionMap, Rgb(0.0f));
   return m;
 }
 

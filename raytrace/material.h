@@ -1,8 +1,11 @@
 // The shared material model at run time: every method evaluates lobes here.
 #pragma once
 
+#include <memory>
+
 #include "core/math.h"
 #include "core/scene_desc.h"
+#include "raytrace/environment.h"
 
 namespace radray {
 
@@ -33,8 +36,18 @@ struct Material {
   FresnelModel fresnelModel = FresnelModel::None;
   Rgb eta{1.0f}, k{0.0f};  ///< conductor IOR
   Rgb f0{0.04f};           ///< Schlick
+  // Texture maps: ids into PreparedScene::textures (-1: none). PreparedScene::materialAt
+  // replaces kd, ks, ns, alpha by the maps' filtered values at a hit; in the material as
+  // prepared they hold the maps' means (so hasDiffuse() and the like stay right).
+  int kdMap = -1, ksMap = -1, nsMap = -1, roughnessMap = -1;
+  int bumpMap = -1;            ///< height map (data); the shading normal follows it
+  float bumpScale = 0.0f;      ///< metres of displacement per unit height
+  /// Mirror reflections read this map by the reflected direction instead of tracing.
+  std::shared_ptr<const Environment> reflectionMap;
 
   static Material fromDesc(const MaterialDesc& d);
+
+  bool hasMaps() const { return kdMap >= 0 || ksMap >= 0 || nsMap >= 0 || roughnessMap >= 0 || bumpMap >= 0; }
 
   bool isMicrofacet() const { return model != SpecularModel::BlinnPhong; }
   /// F(cos theta) of the microfacet lobe and the mirror (1 for FresnelModel::None).

@@ -64,9 +64,9 @@ void PathIntegrator::sample(const Ray& cameraRay, PixelSampler& sampler, SampleR
       add(nonDelta, beta * env.radiance(ray.dir) * w);
       break;
     }
-    const SurfacePoint sp = mScene.surfacePoint(hit);
+    SurfacePoint sp = mScene.surfacePoint(hit);
     const PreparedShape& shape = mScene.shapes[hit.shape];
-    const Material& mat = mScene.materials[shape.material];
+    const Material mat = mScene.materialAt(sp, ray.dir);  // texture maps and bump, resolved once
     const Vec3 wo = -glm::normalize(ray.dir);
     const bool front = glm::dot(sp.ng, wo) > 0.0f;
     const Vec3 ng = front ? sp.ng : -sp.ng;
@@ -85,7 +85,7 @@ void PathIntegrator::sample(const Ray& cameraRay, PixelSampler& sampler, SampleR
       float w = 1.0f;
       const int li = mAreaLightOfShape[hit.shape];
       if (!prevDelta && li >= 0) w = powerHeuristic(prevPdf, areaLampPdf(li, prevP, sp.p, sp.ng));
-      add(nonDelta, beta * shape.emission * w);
+      add(nonDelta, beta * mScene.emissionAt(sp) * w);
     }
 
     if (depth >= mMaxDepth) break;
@@ -146,6 +146,10 @@ void PathIntegrator::sample(const Ray& cameraRay, PixelSampler& sampler, SampleR
     const Vec2 u = sampler.next2D();
     if (!mat.sample(n, wo, uLobe, u, bs)) break;
     if (glm::dot(bs.wi, ng) <= 0.0f) break;  // below the geometric surface
+    if (bs.delta && mat.reflectionMap) {  // reflection mapping: the mirror reads the map
+      add(nonDelta, beta * bs.weight * mat.reflectionMap->radiance(bs.wi));
+      break;
+    }
     beta *= bs.weight;
     if (!bs.delta) ++nonDelta;
     prevDelta = bs.delta;

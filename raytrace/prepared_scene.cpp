@@ -4,6 +4,8 @@
 #include <cmath>
 #include <unordered_map>
 
+#include "raytrace/sampling.h"
+
 namespace radray {
 
 namespace {
@@ -117,8 +119,16 @@ SurfacePoint PreparedScene::surfacePoint(const Hit& hit) const {
   return sp;
 }
 
+Rgb PreparedScene::emissionAt(uint32_t shape, uint32_t prim, float b1, float b2) const {
+  const PreparedShape& s = shapes[shape];
+  if (s.emissionMap < 0) return s.emission;
+  const UVec3 tri = s.indices[prim];
+  const Vec2 uv = (1.0f - b1 - b2) * s.uvs[tri.x] + b1 * s.uvs[tri.y] + b2 * s.uvs[tri.z];
+  return glm::max(textures->lookup(s.emissionMap, uv, Vec2(0.0f), Vec2(0.0f)).value, Rgb(0.0f));
+}
+
 void PreparedScene::sampleAreaLight(const AreaLight& light, Vec2 u, Vec3& p, Vec3& n,
-                                    float& pdfArea) const {
+                                    float& pdfArea, Rgb* radiance) const {
   const PreparedShape& s = shapes[light.shape];
   // Pick a triangle by area with u.x, then reuse u.x's position inside its bin so the
   // stratification of u covers the whole lamp.
@@ -137,6 +147,130 @@ void PreparedScene::sampleAreaLight(const AreaLight& light, Vec2 u, Vec3& p, Vec
   p = b0 * p0 + b1 * p1 + (1.0f - b0 - b1) * p2;
   n = glm::normalize(glm::cross(p1 - p0, p2 - p0));
   pdfArea = static_cast<float>(1.0 / light.area);
+  if (radiance) *radiance = emissionAt(light.shape, static_cast<uint32_t>(i), b1, 1.0f - b0 - b1);
+}
+
+bool PreparedScene::triangleTangents(const PreparedShape& s, uint32_t prim, Vec3& dpdu, Vec3& dpdv) const {
+  const UVec3 tri = s.indices[prim];
+  if (!s.uvs.empty()) {
+    // pbrt-v3 eq. 3.8: solve [dp02 dp12] = [dpdu dpdv] [duv02 duv12] for dpdu, dpdv.
+    const Vec2 duv02 = s.uvs[tri.x] - s.uvs[tri.z], duv12 = s.uvs[tri.y] - s.uvs[tri.z];
+    const Vec3 dp02 = s.positions[tri.x] - s.positions[tri.z], dp12 = s.positions[tri.y] - s.positions[tri.z];
+    const float det = duv02.x * duv12.y - duv02.y * duv12.x;
+    if (std::abs(det) > 1e-12f) {
+      const float inv = 1.0f / det;
+      dpdu = (duv12.y * dp02 - duv02.y * dp12) * inv;
+      dpdv = (duv02.x * dp12 - duv12.x * dp02) * inv;
+      if (isFinite(dpdu) && isFinite(dpdv) && glm::length(glm::cross(dpdu, dpdv)) > 0.0f) return true;
+    }
+  }
+  const Vec3 n = s.faceNormals[prim];
+  const Vec3 a = std::abs(n.x) > 0.9f ? Vec3(0.0f, 1.0f, 0.0f) : Vec3(1.0f, 0.0f, 0.0f);
+  dpdu = glm::normalize(glm::cross(a, n));
+  dpdv = glm::cross(n, dpdu);
+  return false;
+}
+
+namespace {
+
+/// The uv change for a world-space offset `dp` in the tangent plane: least squares of
+/// dp = du dpdu + dv dpdv (the normal equations of the 2 x 2 Gram matrix).
+Vec2 worldToUv(const Vec3& dp, const Vec3& dpdu, const Vec3& dpdv) {
+  const float a = glm::dot(dpdu, dpdu), b = glm::dot(dpdu, dpdv), c = glm::dot(dpdv, dpdv);
+  const float det = a * c - b * b;
+  if (!(std::abs(det) > 0.0f)) return Vec2(0.0f);
+  const float pu = glm::dot(dpdu, dp), pv = glm::dot(dpdv, dp);
+  return Vec2(c * pu - b * pv, a * pv - b * pu) / det;
+}
+
+}  // namespace
+
+Material PreparedScene::materialAt(SurfacePoint& sp, const Vec3& rayDir) const {
+  const Material& base = materials[static_cast<size_t>(sp.material)];
+  if (!base.hasMaps()) return base;
+  Material m = base;
+  const PreparedShape& s = shapes[sp.shape];
+  Vec3 dpdu, dpdv;
+  triangleTangents(s, sp.prim, dpdu, dpdv);
+
+  // The footprint: a pixel's width w at this distance, as an ellipse on the surface with
+  // axes w / |cos| along the incoming direction's projection and w across it.
+  const float w = orthographic ? pixelSpread : pixelSpread * glm::length(sp.p - cameraPosition);
+  const Vec3 n = sp.ng;
+  const float dl = glm::length(rayDir);
+  const Vec3 d = dl > 0.0f ? rayDir / dl : -n;
+  const float cosT = std::max(std::abs(glm::dot(d, n)), 0.05f);  // at most 20x stretched
+  Vec3 t1 = d - n * glm::dot(d, n);
+  const float t1l = glm::length(t1);
+  t1 = t1l > 1e-6f ? t1 / t1l : glm::normalize(dpdu - n * glm::dot(dpdu, n));  // head-on: any tangent
+  const Vec3 t2 = glm::cross(n, t1);
+  const Vec2 duvdx = worldToUv(t1 * (w / cosT), dpdu, dpdv);
+  const Vec2 duvdy = worldToUv(t2 * w, dpdu, dpdv);
+
+  const TextureStore& tex = *textures;
+  // Albedos stay in [0, 1] whatever a float image holds (an element's rho > 1 would not converge).
+  if (m.kdMap >= 0) m.kd = glm::clamp(tex.lookup(m.kdMap, sp.uv, duvdx, duvdy).value, 0.0f, 1.0f);
+  if (m.ksMap >= 0) m.ks = glm::clamp(tex.lookup(m.ksMap, sp.uv, duvdx, duvdy).value, 0.0f, 1.0f);
+  if (m.nsMap >= 0) m.ns = std::max(0.0f, tex.lookup(m.nsMap, sp.uv, duvdx, duvdy).value.x);
+  if (m.roughnessMap >= 0)
+    m.alpha = glm::clamp(tex.lookup(m.roughnessMap, sp.uv, duvdx, duvdy).value.x, 1e-3f, 1.0f);
+  if (m.bumpMap >= 0 && m.bumpScale != 0.0f) {
+    // Bump mapping (Blinn 1978; pbrt-v3 eq. 9.1 without the dn/du terms): P' = P + s h n.
+    const TextureSample h = tex.lookup(m.bumpMap, sp.uv, duvdx, duvdy, /*wantDerivative=*/true);
+    const float scale = m.bumpScale;
+    const Vec3 n0 = sp.ns;
+    const Vec3 du = dpdu + (scale * h.dFirst.x) * n0;
+    const Vec3 dv = dpdv + (scale * h.dFirst.y) * n0;
+    Vec3 nb = glm::cross(du, dv);
+    const float nl = glm::length(nb);
+    if (nl > 0.0f && std::isfinite(nl)) {
+      nb /= nl;
+      if (glm::dot(glm::cross(dpdu, dpdv), n0) < 0.0f) nb = -nb;  // uvs mirrored on this face
+      if (glm::dot(nb, sp.ng) > 0.0f) sp.ns = nb;  // never past the geometric surface
+    }
+  }
+  return m;
+}
+
+namespace {
+
+/// Map `map` averaged over the part of triangle `prim` of `s` with barycentric corners
+/// `bary`: 16 equal-area strata, the element cut into 4 x 4 congruent triangles (two
+/// 4-way midpoint splits), one lookup at each one's centroid, filtered over about its size.
+Rgb meanOfMap(const TextureStore& textures, int map, const PreparedShape& s, uint32_t prim, const Vec2 bary[3]) {
+  const UVec3 tri = s.indices[prim];
+  const auto uvAt = [&](Vec2 b) {
+    return (1.0f - b.x - b.y) * s.uvs[tri.x] + b.x * s.uvs[tri.y] + b.y * s.uvs[tri.z];
+  };
+  const Vec2 uv0 = uvAt(bary[0]), uv1 = uvAt(bary[1]), uv2 = uvAt(bary[2]);
+  constexpr int kGrid = 4;
+  const Vec2 e1 = (uv1 - uv0) / float(2 * kGrid), e2 = (uv2 - uv0) / float(2 * kGrid);
+  Rgb sum(0.0f);
+  const auto at = [&](float b1, float b2) {
+    sum += textures.lookup(map, (1.0f - b1 - b2) * uv0 + b1 * uv1 + b2 * uv2, e1, e2).value;
+  };
+  for (int i = 0; i < kGrid; ++i) {
+    for (int j = 0; i + j < kGrid; ++j) {
+      at((i + 1.0f / 3.0f) / kGrid, (j + 1.0f / 3.0f) / kGrid);                        // upright
+      if (i + j + 1 < kGrid) at((i + 2.0f / 3.0f) / kGrid, (j + 2.0f / 3.0f) / kGrid);  // inverted
+    }
+  }
+  return sum / float(kGrid * kGrid);
+}
+
+}  // namespace
+
+Rgb PreparedScene::meanAlbedo(uint32_t shape, uint32_t prim, const Vec2 bary[3]) const {
+  const PreparedShape& s = shapes[shape];
+  const Material& m = materials[static_cast<size_t>(s.material)];
+  if (m.kdMap < 0 || s.uvs.empty()) return m.kd;
+  return glm::clamp(meanOfMap(*textures, m.kdMap, s, prim, bary), 0.0f, 1.0f);
+}
+
+Rgb PreparedScene::meanEmission(uint32_t shape, uint32_t prim, const Vec2 bary[3]) const {
+  const PreparedShape& s = shapes[shape];
+  if (s.emissionMap < 0 || s.uvs.empty()) return s.emission;
+  return glm::max(meanOfMap(*textures, s.emissionMap, s, prim, bary), Rgb(0.0f));
 }
 
 std::unique_ptr<PreparedScene> prepareScene(const SceneDesc& desc, const PrepareOptions& options) {
@@ -149,7 +283,39 @@ std::unique_ptr<PreparedScene> prepareScene(const SceneDesc& desc, const Prepare
   scene->render = desc.render;
   scene->environment = Environment(desc.environment, desc.render.ambient);
 
-  for (const auto& m : desc.materials) scene->materials.push_back(Material::fromDesc(m));
+  {
+    const Camera cam(desc.camera, scene->film.width, scene->film.height);
+    scene->cameraPosition = cam.position();
+    scene->orthographic = desc.camera.type == CameraType::Orthographic;
+    scene->pixelSpread = scene->orthographic
+                             ? static_cast<float>(desc.camera.orthoHeight) / static_cast<float>(scene->film.height)
+                             : 2.0f * cam.tanHalfY() / static_cast<float>(scene->film.height);
+  }
+  auto textures = std::make_shared<TextureStore>();
+  for (const auto& m : desc.materials) {
+    Material mat = Material::fromDesc(m);
+    const std::string who = "material '" + m.name + "'";
+    // A map's mean stands for it wherever a constant is read (analysis, lobe choice).
+    if (m.kdMap.present()) {
+      mat.kdMap = textures->add(m.kdMap, TextureUse::Color, who);
+      mat.kd = glm::clamp(textures->mean(mat.kdMap), 0.0f, 1.0f);
+    }
+    if (m.ksMap.present()) {
+      mat.ksMap = textures->add(m.ksMap, TextureUse::Color, who);
+      mat.ks = glm::clamp(textures->mean(mat.ksMap), 0.0f, 1.0f);
+    }
+    if (m.nsMap.present()) {
+      mat.nsMap = textures->add(m.nsMap, TextureUse::Data, who);
+      mat.ns = textures->mean(mat.nsMap).x;
+    }
+    if (m.roughnessMap.present()) {
+      mat.roughnessMap = textures->add(m.roughnessMap, TextureUse::Data, who);
+      mat.alpha = glm::clamp(textures->mean(mat.roughnessMap).x, 1e-3f, 1.0f);
+    }
+    if (m.bumpMap.present()) mat.bumpMap = textures->add(m.bumpMap, TextureUse::Data, who);
+    scene->materials.push_back(std::move(mat));
+  }
+  scene->textures = textures;
   // Shapes that name no material get a grey Lambertian (albedo 0.5).
   const int defaultMaterial = static_cast<int>(scene->materials.size());
   {
@@ -167,6 +333,17 @@ std::unique_ptr<PreparedScene> prepareScene(const SceneDesc& desc, const Prepare
     ps.emission = sd.emission.value_or(Rgb(0.0f));
     ps.emitTwoSided = sd.emitTwoSided;
     if (!sd.mesh) throw SceneError(sd.loc, "shape '" + sd.id + "' has no geometry");
+    if (sd.emission && sd.emissionMap.present()) {
+      if (sd.mesh->uvs.empty())
+        throw SceneError(sd.loc, "shape '" + sd.id +
+                                     "' has no texture coordinates (uv), but an emission map; give the mesh uvs "
+                                     "or remove the map",
+                         sd.id);
+      ps.emissionMap = textures->add(sd.emissionMap, TextureUse::Color, "shape '" + sd.id + "' emission");
+      // The map's mean stands for it wherever a constant is read (lamp power, analysis).
+      ps.emission = glm::max(textures->mean(ps.emissionMap), Rgb(0.0f));
+      if (!(maxComponent(ps.emission) > 0.0f)) ps.emissionMap = -1;  // an all-black map emits nothing
+    }
     const TriMesh& m = *sd.mesh;
     // A negative determinant mirrors the shape: swap the winding to keep fronts in front.
     const bool mirrored = glm::determinant(glm::dmat3(sd.toWorld)) < 0.0;
@@ -193,6 +370,17 @@ std::unique_ptr<PreparedScene> prepareScene(const SceneDesc& desc, const Prepare
       }
     }
     ps.uvs = m.uvs;
+    if (ps.uvs.empty() && sd.material >= 0 && desc.materials[static_cast<size_t>(sd.material)].hasMaps()) {
+      const MaterialDesc& md = desc.materials[static_cast<size_t>(sd.material)];
+      const char* map = md.kdMap.present()          ? "kd"
+                        : md.ksMap.present()        ? "ks"
+                        : md.nsMap.present()        ? "ns"
+                        : md.roughnessMap.present() ? "roughness"
+                                                    : "bump";
+      throw SceneError(sd.loc, "shape '" + sd.id + "' has no texture coordinates (uv), but its material '" +
+                                   md.name + "' has a " + map + " map; give the mesh uvs or remove the map",
+                       sd.id);
+    }
     ps.indices.reserve(m.indices.size());
     for (const auto& t : m.indices) {
       if (t.x >= ps.positions.size() || t.y >= ps.positions.size() || t.z >= ps.positions.size())

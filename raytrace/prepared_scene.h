@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "core/scene_desc.h"
+#include "core/texture.h"
 #include "raytrace/accel.h"
 #include "raytrace/camera.h"
 #include "raytrace/environment.h"
@@ -31,7 +32,8 @@ struct PreparedShape {
   /// the faces where the mesh had none).
   ShadingModel shading = ShadingModel::Flat;
   int material = 0;             ///< index into PreparedScene::materials (always valid)
-  Rgb emission{0.0f};           ///< radiance W/(m^2 sr) of the front side
+  Rgb emission{0.0f};           ///< radiance W/(m^2 sr) of the front side (with a map: its mean)
+  int emissionMap = -1;         ///< TextureStore id of the emission map (radiance = its value), or -1
   bool emitTwoSided = false;
   double area = 0.0;            ///< m^2 (world units squared)
 
@@ -70,6 +72,13 @@ class PreparedScene {
   Environment environment;         ///< the light at infinity: render.ambient + the scene's environment
   Vec3 boundsMin{0.0f}, boundsMax{0.0f};
   std::unique_ptr<Accel> accel;
+  /// The texture maps of every material: one OIIO TextureSystem for the scene.
+  std::shared_ptr<const TextureStore> textures;
+  /// For the texture footprint: the camera's position and the width of one pixel per
+  /// unit distance (perspective: 2 tan(fov_y / 2) / height) or in world units (orthographic).
+  Vec3 cameraPosition{0.0f};
+  float pixelSpread = 0.0f;
+  bool orthographic = false;
   /// Geometry that prepare skipped or repaired (zero-area triangles, empty shapes,
   /// zero-length normals), one line per shape, naming it.
   std::vector<Diagnostic> warnings;
@@ -81,7 +90,34 @@ class PreparedScene {
   /// geometric normal; `pdfArea` = 1 / area of the lamp.
   /// World distance from `sp` to the nearest input-polygon edge of its triangle.
   float polygonEdgeDistance(const SurfacePoint& sp) const;
-  void sampleAreaLight(const AreaLight& light, Vec2 u, Vec3& p, Vec3& n, float& pdfArea) const;
+  /// `radiance` (optional): the emitted radiance at the sampled point (emissionAt).
+  void sampleAreaLight(const AreaLight& light, Vec2 u, Vec3& p, Vec3& n, float& pdfArea,
+                       Rgb* radiance = nullptr) const;
+  /// The radiance W/(m^2 sr) a shape emits at a point (its emitting side; the caller
+  /// checks the side): the constant emission, or the emission map at the point's uv,
+  /// point-sampled (bilinear in the finest MIP level), the same value whether the point
+  /// is reached by a camera, reflection or shadow ray, so MIS-combined estimators agree.
+  Rgb emissionAt(const SurfacePoint& sp) const { return emissionAt(sp.shape, sp.prim, sp.b1, sp.b2); }
+  Rgb emissionAt(uint32_t shape, uint32_t prim, float b1, float b2) const;
+  /// The emission averaged over a part of a triangle, as meanAlbedo (16 strata of the
+  /// emission map; the constant without one). The radiosity solve's element emission.
+  Rgb meanEmission(uint32_t shape, uint32_t prim, const Vec2 bary[3]) const;
+
+  /// The material at a hit, the one place texture maps are read: kd, ks, ns and roughness
+  /// maps looked up at sp.uv, filtered over the pixel's footprint there (the camera's
+  /// pixel width at the point's distance from the camera, stretched by 1 / cos along the
+  /// incoming direction `rayDir`, mapped into uv by the triangle's dP/du, dP/dv); a bump
+  /// map tilts sp.ns (n' = normalize(dP'/du x dP'/dv), P' = P + bump_scale h(u, v) n).
+  /// Without maps: the material as prepared, and sp untouched.
+  Material materialAt(SurfacePoint& sp, const Vec3& rayDir) const;
+  /// k_d averaged over a part of triangle `prim` of `shape` given by its corners in the
+  /// triangle's barycentrics (b1, b2): 16 equal-area stratified kd-map lookups (one at
+  /// each centroid of the 4 x 4 sub-triangles of two 4-way splits), each filtered over
+  /// about its stratum; the constant k_d without a map. The radiosity solve's reflectance.
+  Rgb meanAlbedo(uint32_t shape, uint32_t prim, const Vec2 bary[3]) const;
+  /// dP/du and dP/dv of a triangle from its uvs (pbrt-v3 eq. 3.8); false when its uvs are
+  /// degenerate (then any tangent frame of the face normal).
+  bool triangleTangents(const PreparedShape& s, uint32_t prim, Vec3& dpdu, Vec3& dpdv) const;
 };
 
 struct PrepareOptions {

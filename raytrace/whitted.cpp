@@ -25,9 +25,9 @@ Rgb WhittedIntegrator::trace(const Ray& ray, int depth, PixelSampler& sampler, R
     if (first) first->terms[kEmission] = sky;
     return sky;
   }
-  const SurfacePoint sp = mScene.surfacePoint(hit);
+  SurfacePoint sp = mScene.surfacePoint(hit);
   const PreparedShape& shape = mScene.shapes[hit.shape];
-  const Material& mat = mScene.materials[shape.material];
+  const Material mat = mScene.materialAt(sp, ray.dir);  // texture maps and bump, resolved once
   const Vec3 wo = -glm::normalize(ray.dir);
   const bool front = glm::dot(sp.ng, wo) > 0.0f;
   const Vec3 ng = front ? sp.ng : -sp.ng;
@@ -41,7 +41,7 @@ Rgb WhittedIntegrator::trace(const Ray& ray, int depth, PixelSampler& sampler, R
   }
 
   Rgb emission(0.0f), direct(0.0f), specular(0.0f), ambient(0.0f), reflection(0.0f);
-  if (shape.emissive() && (front || shape.emitTwoSided)) emission = shape.emission;
+  if (shape.emissive() && (front || shape.emitTwoSided)) emission = mScene.emissionAt(sp);
 
   if (front || mat.twoSided) {
     const bool diffuse = mat.hasDiffuse(), glossy = mat.hasSpecular();
@@ -78,7 +78,8 @@ Rgb WhittedIntegrator::trace(const Ray& ray, int depth, PixelSampler& sampler, R
       if (glm::dot(r, ng) > 0.0f) {
         ++counters.reflection;
         reflection = mat.mirrorReflectance(glm::dot(n, wo)) *
-                     trace(spawnRay(sp, r), depth + 1, sampler, counters, nullptr);
+                     (mat.reflectionMap ? mat.reflectionMap->radiance(r)  // reflection mapping
+                                        : trace(spawnRay(sp, r), depth + 1, sampler, counters, nullptr));
       }
     }
   }

@@ -664,9 +664,7 @@ TEST_F(MitsubaScratch, UnknownElementsAndTypes) {
   EXPECT_EQ(
       errorOfScene(head + "  <bsdf type=\"diffuse\">\n    <texture type=\"bitmap\" name=\"reflectance\"/>\n"
                           "  </bsdf>\n</scene>"),
-      scenePath() +
-          ":3:5: error: unsupported element 'texture' in bsdf 'diffuse'; valid elements: boolean, "
-          "float, integer, point, rgb, spectrum, string, transform, vector");
+      scenePath() + ":3:5: error: texture 'bitmap' needs parameter 'filename'");  // bitmaps are read now
   EXPECT_EQ(errorOfScene(head + "  <emitter type=\"area\"/>\n</scene>"),
             scenePath() + ":2:18: error: an 'area' emitter must be nested in a <shape>");
   EXPECT_EQ(errorOfScene(head + "  <emitter type=\"skysun\"/>\n</scene>"),

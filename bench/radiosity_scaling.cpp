@@ -5,6 +5,7 @@
 //
 //   bench_radiosity_scaling [--quick] [--csv FILE] [--source DIR] [--bunny-eps E] [--bunny-only N]...
 #include <chrono>
+#include <ctime>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -26,6 +27,7 @@ struct Row {
   uint64_t links = 0, rays = 0, clusterLinks = 0;
   int iterations = 0;
   double seconds = 0.0;
+  double cpuSeconds = 0.0;  // process CPU time (all threads): less sensitive to other users of the machine
   double meanB = 0.0;  // area-weighted mean radiosity (max channel, both sides), W/m^2
   std::string stages;
 };
@@ -42,9 +44,11 @@ Row run(const std::string& sceneName, const PreparedScene& scene, RadiosityMetho
   o.bfEpsilon = bfEpsilon;
   RunStats stats;
   const auto t0 = std::chrono::steady_clock::now();
+  const std::clock_t c0 = std::clock();
   const auto sol = solveRadiosity(scene, o, nullptr, stats);
   Row r;
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  r.cpuSeconds = double(std::clock() - c0) / CLOCKS_PER_SEC;
   r.scene = sceneName;
   r.method = name(m);
   r.budget = budget;
@@ -67,17 +71,17 @@ Row run(const std::string& sceneName, const PreparedScene& scene, RadiosityMetho
 }
 
 void print(const Row& r, std::FILE* csv) {
-  std::printf("%-14s %-12s budget %6d  tris %6zu  elements %7zu  links %10llu (clusters %8llu)  iters %4d  rays %11llu  %8.3f s  meanB %.5f\n",
+  std::printf("%-14s %-12s budget %6d  tris %6zu  elements %7zu  links %10llu (clusters %8llu)  iters %4d  rays %11llu  %8.3f s (cpu %8.3f s)  meanB %.5f\n",
               r.scene.c_str(), r.method.c_str(), r.budget, r.inputTriangles, r.elements,
               static_cast<unsigned long long>(r.links), static_cast<unsigned long long>(r.clusterLinks), r.iterations,
               static_cast<unsigned long long>(r.rays),
-              r.seconds, r.meanB);
+              r.seconds, r.cpuSeconds, r.meanB);
   if (!r.stages.empty()) std::printf("    stages: %s\n", r.stages.c_str());
   std::fflush(stdout);
   if (csv)
-    std::fprintf(csv, "%s,%s,%d,%zu,%zu,%llu,%d,%llu,%.6f,%.6f\n", r.scene.c_str(), r.method.c_str(), r.budget,
+    std::fprintf(csv, "%s,%s,%d,%zu,%zu,%llu,%d,%llu,%.6f,%.6f,%.6f\n", r.scene.c_str(), r.method.c_str(), r.budget,
                  r.inputTriangles, r.elements, static_cast<unsigned long long>(r.links), r.iterations,
-                 static_cast<unsigned long long>(r.rays), r.seconds, r.meanB);
+                 static_cast<unsigned long long>(r.rays), r.seconds, r.cpuSeconds, r.meanB);
 }
 
 /// Least-squares slope of log(y) against log(x).
@@ -92,18 +96,21 @@ double exponent(const std::vector<double>& x, const std::vector<double>& y) {
   return (n * sxy - sx * sy) / (n * sxx - sx * sx);
 }
 
-void exponents(const std::vector<Row>& rows, const std::string& scene, const std::string& method, bool byInput) {
-  std::vector<double> x, links, secs;
+void exponents(const std::vector<Row>& rows, const std::string& scene, const std::string& method, bool byInput,
+               int minBudget = 0) {
+  std::vector<double> x, links, secs, cpu;
   for (const Row& r : rows)
-    if (r.scene == scene && r.method == method) {
+    if (r.scene == scene && r.method == method && r.budget >= minBudget) {
       x.push_back(double(byInput ? r.inputTriangles : r.elements));
       links.push_back(double(r.links));
       secs.push_back(r.seconds);
+      cpu.push_back(r.cpuSeconds);
     }
   if (x.size() < 2) return;
-  std::printf("growth %-14s %-12s links ~ n^%.2f, seconds ~ n^%.2f (n = %s, %zu points)\n", scene.c_str(),
-              method.c_str(), exponent(x, links), exponent(x, secs), byInput ? "input triangles" : "elements",
-              x.size());
+  std::printf("growth %-14s %-12s links ~ n^%.2f, seconds ~ n^%.2f, cpu seconds ~ n^%.2f (n = %s, %zu points%s)\n",
+              scene.c_str(), method.c_str(), exponent(x, links), exponent(x, secs), exponent(x, cpu),
+              byInput ? "input triangles" : "elements", x.size(),
+              minBudget > 0 ? (", budget >= " + std::to_string(minBudget)).c_str() : "");
 }
 
 /// The bunny (its first `triangles` faces) standing in a closed 2 x 2 x 2 box lit by a
@@ -160,7 +167,7 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--bunny-only") && i + 1 < argc) prefixes.push_back(std::strtoull(argv[++i], nullptr, 10));
   }
   std::FILE* csv = csvPath.empty() ? nullptr : std::fopen(csvPath.c_str(), "w");
-  if (csv) std::fprintf(csv, "scene,method,budget,input_triangles,elements,links,iterations,rays,seconds,mean_b\n");
+  if (csv) std::fprintf(csv, "scene,method,budget,input_triangles,elements,links,iterations,rays,seconds,cpu_seconds,mean_b\n");
   std::vector<Row> rows;
   try {
     // The source tree: --source DIR, else two levels above this file (CMake passes an absolute path).
@@ -185,6 +192,9 @@ int main(int argc, char** argv) {
       }
     }
     exponents(rows, "cornell", "hierarchical", false);
+    // From budget 1024 on the finest element is smaller than the input patches, so the
+    // refinement (not the input mesh) sets the element count.
+    exponents(rows, "cornell", "hierarchical", false, 1024);
     exponents(rows, "cornell", "dense", false);
     exponents(rows, "cornell", "progressive", false);
 

@@ -15,23 +15,24 @@ SceneNeeds analyzeScene(const PreparedScene& scene) {
     glossyShapes += m.hasSpecular();
   }
   const size_t emitters = scene.areaLights.size(), lamps = scene.lights.size();
-  // The solve models the uniform ambient only (docs/radiosity.md section 3): an
-  // environment gradient or map lights nothing there, so it must not count as light
-  // for the pass, and the reason says so.
-  const bool ambient = maxComponent(scene.environment.uniform()) > 0.0f;
-  const bool environmentOnly = scene.environment.varies() && scene.environment.emits();
-  const bool anyLight = emitters + lamps > 0 || ambient;
-  const std::string environmentNote =
-      environmentOnly ? "; the environment's gradient or map is not in the solve (diffuse surfaces get none of it)"
-                      : "";
-
+  // The light at infinity (uniform ambient, sky gradient or map) lights the solve too
+  // (docs/radiosity.md section 3): gathered per element with shadow rays.
+  const Environment& env = scene.environment;
+  const bool atInfinity = env.emits();
+  const bool anyLight = emitters + lamps > 0 || atInfinity;
+  const char* envKind = !atInfinity ? ""
+                        : env.type() == EnvironmentType::Gradient ? " and light at infinity (sky gradient)"
+                        : env.type() == EnvironmentType::Map      ? " and light at infinity (environment map)"
+                                                                  : " and light at infinity";
   n.radiosityPass = diffuseShapes > 0 && anyLight;
   n.decisions.emplace_back(
       "radiosity pass",
       n.radiosityPass ? fmt::format("modelled: {} diffuse shape(s) lit by {} emitter(s), {} lamp(s){}{}", diffuseShapes,
-                                    emitters, lamps, ambient ? " and light at infinity" : "", environmentNote)
+                                    emitters, lamps, envKind,
+                                    mirrorShapes > 0 ? fmt::format("; {} mirror shape(s) in the solve", mirrorShapes)
+                                                     : std::string())
       : diffuseShapes == 0 ? std::string("skipped: no surface is diffuse")
-                           : "skipped: nothing emits light (no emitter, lamp or ambient)" + environmentNote);
+                           : std::string("skipped: nothing emits light (no emitter, lamp, ambient or environment)"));
   n.lampShadowRays = emitters + lamps > 0;
   n.decisions.emplace_back("per-pixel lamp light",
                            n.lampShadowRays ? fmt::format("modelled: {} area lamp(s) and {} point/spot/directional "

@@ -12,7 +12,12 @@ HybridIntegrator::HybridIntegrator(const PreparedScene& scene, const RadiositySo
     : mScene(scene),
       mSolution(solution),
       mOptions(options),
-      mMaxDepth(options.maxDepth >= 0 ? options.maxDepth : std::max(0, scene.render.maxDepth)) {}
+      mMaxDepth(options.maxDepth >= 0 ? options.maxDepth : std::max(0, scene.render.maxDepth)) {
+  if (solution && options.gather > 0) {
+    auto images = std::make_unique<SpecularImages>(scene, std::min(mMaxDepth, 2));
+    if (!images->empty()) mImages = std::move(images);
+  }
+}
 
 std::vector<std::string> HybridIntegrator::termNames() const {
   return {"emission", "direct", "specular", "indirect", "glossy", "reflection"};
@@ -27,11 +32,39 @@ Rgb HybridIntegrator::reflectedFromSolution(const Hit& hit, const Vec3& wo) cons
   return glm::max(b - e, Rgb(0.0f)) * kInvPi;
 }
 
-Rgb HybridIntegrator::gatherRadiance(const Ray& ray, RayCounters& counters) const {
-  ++counters.reflection;
-  Hit hit;
-  if (!mScene.accel->intersect(ray, hit)) return mScene.environment.radiance(glm::normalize(ray.dir));
-  return reflectedFromSolution(hit, -glm::normalize(ray.dir));
+Rgb HybridIntegrator::gatherRadiance(Ray ray, bool emissionViaMirrors, PixelSampler* glossySampler,
+                                     RayCounters& counters) const {
+  Rgb throughput(1.0f), sum(0.0f);
+  for (int bounce = 0;; ++bounce) {
+    ++counters.reflection;
+    Hit hit;
+    const Vec3 dir = glm::normalize(ray.dir);
+    if (!mScene.accel->intersect(ray, hit)) return sum + throughput * mScene.environment.radiance(dir);
+    sum += throughput * reflectedFromSolution(hit, -dir);
+    const PreparedShape& shape = mScene.shapes[hit.shape];
+    const Material& mat = mScene.materials[shape.material];
+    const SurfacePoint sp = mScene.surfacePoint(hit);
+    const bool front = glm::dot(sp.ng, dir) < 0.0f;
+    if (bounce > 0 && emissionViaMirrors && shape.emissive() && (front || shape.emitTwoSided))
+      sum += throughput * mScene.emissionAt(sp);
+    if (!front && !mat.twoSided) return sum;
+    if (glossySampler && mat.hasSpecular()) {
+      const Vec3 gn = front ? sp.ns : -sp.ns, gg = front ? sp.ng : -sp.ng;
+      Material lobe = mat;  // the glossy lobe alone: the solution holds the diffuse part
+      lobe.kd = Rgb(0.0f);
+      sum += throughput * estimateDirect(mScene, sp, gn, gg, -dir, lobe, *glossySampler, counters).specular;
+      LobeSample ls;
+      if (mat.sampleSpecular(gn, -dir, glossySampler->next2D(), ls) && glm::dot(ls.wi, gg) > 0.0f)
+        sum += throughput * ls.weight * gatherRadiance(spawnRay(sp, ls.wi), false, nullptr, counters);
+    }
+    if (!mat.hasMirror() || bounce >= mMaxDepth) return sum;
+    const Vec3 n = front ? sp.ns : -sp.ns;
+    const Vec3 r = glm::reflect(dir, n);
+    if (glm::dot(r, front ? sp.ng : -sp.ng) <= 0.0f) return sum;
+    throughput *= mat.mirrorReflectance(-glm::dot(n, dir));
+    if (mat.reflectionMap) return sum + throughput * mat.reflectionMap->radiance(r);  // the map, no ray
+    ray = spawnRay(sp, r);
+  }
 }
 
 void HybridIntegrator::sample(const Ray& cameraRay, PixelSampler& sampler, SampleResult& out,
@@ -46,9 +79,9 @@ void HybridIntegrator::sample(const Ray& cameraRay, PixelSampler& sampler, Sampl
       add(kEmission, mScene.environment.radiance(glm::normalize(ray.dir)));  // the light at infinity
       return;
     }
-    const SurfacePoint sp = mScene.surfacePoint(hit);
+    SurfacePoint sp = mScene.surfacePoint(hit);
     const PreparedShape& shape = mScene.shapes[hit.shape];
-    const Material& mat = mScene.materials[shape.material];
+    const Material mat = mScene.materialAt(sp, ray.dir);  // texture maps and bump, resolved once
     const Vec3 wo = -glm::normalize(ray.dir);
     const bool front = glm::dot(sp.ng, wo) > 0.0f;
     const Vec3 ng = front ? sp.ng : -sp.ng;
@@ -59,7 +92,7 @@ void HybridIntegrator::sample(const Ray& cameraRay, PixelSampler& sampler, Sampl
       out.depth = hit.t * glm::length(ray.dir);
       out.albedo = mat.kd + mat.kr;
     }
-    if (shape.emissive() && (front || shape.emitTwoSided)) add(kEmission, shape.emission);
+    if (shape.emissive() && (front || shape.emitTwoSided)) add(kEmission, mScene.emissionAt(sp));
     if (!front && !mat.twoSided) return;  // the black back of a one-sided material
 
     const bool diffuse = mat.hasDiffuse(), glossy = mat.hasSpecular();
@@ -78,10 +111,16 @@ void HybridIntegrator::sample(const Ray& cameraRay, PixelSampler& sampler, Sampl
           for (int g = 0; g < mOptions.gather; ++g) {
             const Vec3 wi = toWorld(sampleCosineHemisphere(sampler.next2D()), n);
             if (glm::dot(wi, ng) <= 0.0f) continue;
-            sum += gatherRadiance(spawnRay(sp, wi), counters);
+            sum += gatherRadiance(spawnRay(sp, wi), false, &sampler, counters);
           }
           // (k_d / pi) * pi / N * sum: cosine-weighted estimate of the irradiance.
           indirect = mat.kd * sum / static_cast<float>(mOptions.gather);
+          if (mImages) {  // lamps and emitters in mirrors (L S+ D): the gather leaves them out
+            Pcg32 rng(static_cast<uint64_t>(sampler.next1D() * 4294967296.0), 0x5eed);
+            uint64_t rays = 0;
+            indirect += mat.kd * kInvPi * mImages->irradiance(sp, n, rng, 1, rays);
+            counters.shadow += rays;
+          }
         } else {
           const Rgb b = mSolution->radiosity(sp, front, mOptions.shading);
           const Rgb bd = mSolution->direct(sp, front, mOptions.shading);
@@ -95,7 +134,7 @@ void HybridIntegrator::sample(const Ray& cameraRay, PixelSampler& sampler, Sampl
       if (glossy) {
         LobeSample ls;
         if (mat.sampleSpecular(n, wo, sampler.next2D(), ls) && glm::dot(ls.wi, ng) > 0.0f)
-          add(kGlossy, ls.weight * gatherRadiance(spawnRay(sp, ls.wi), counters));
+          add(kGlossy, ls.weight * gatherRadiance(spawnRay(sp, ls.wi), true, nullptr, counters));
       }
     }
 
@@ -104,6 +143,10 @@ void HybridIntegrator::sample(const Ray& cameraRay, PixelSampler& sampler, Sampl
     const Vec3 r = glm::reflect(-wo, n);
     if (glm::dot(r, ng) <= 0.0f) return;
     throughput *= mat.mirrorReflectance(glm::dot(n, wo));
+    if (mat.reflectionMap) {  // reflection mapping: the mirror reads the map, no ray
+      out.terms[kReflection] += throughput * mat.reflectionMap->radiance(r);
+      return;
+    }
     ++counters.reflection;
     ray = spawnRay(sp, r);
   }
@@ -143,7 +186,7 @@ void RadiosityDisplayIntegrator::sample(const Ray& cameraRay, PixelSampler& samp
     }
     if (!mSolution) {
       const PreparedShape& shape = mScene.shapes[hit.shape];
-      if (shape.emissive() && (front || shape.emitTwoSided)) out.terms[0] += throughput * shape.emission;
+      if (shape.emissive() && (front || shape.emitTwoSided)) out.terms[0] += throughput * mScene.emissionAt(sp);
       return;
     }
     if (mOptions.meshLines > 0.0f) {

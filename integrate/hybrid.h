@@ -2,6 +2,9 @@
 // tracing for everything the element mesh cannot hold, each light path counted once.
 #pragma once
 
+#include <memory>
+
+#include "radiosity/form_factor.h"
 #include "radiosity/solution.h"
 #include "raytrace/integrator.h"
 
@@ -19,11 +22,15 @@ struct HybridOptions {
 ///    area lamps sampled by area, on the Lambertian lobe ("direct") and the glossy lobe
 ///    ("specular");
 ///  - interreflected diffuse light from the solution with the lamps' first bounce
-///    removed: (B - B_direct - B_emitted) / pi, or with --gather, a one-bounce
-///    hemisphere gather of (B - B_emitted) / pi at the gathered points ("indirect");
+///    removed: (B - B_direct - B_emitted) / pi, which keeps the light that reached the
+///    element through mirrors (L S+ D, D S+ D) and from the light at infinity; or with
+///    --gather, a one-bounce hemisphere gather of (B - B_emitted) / pi at the gathered
+///    points (gather rays follow perfect mirrors), plus the lamps and emitters seen in
+///    mirrors by their virtual images (SpecularImages) ("indirect");
 ///  - the glossy lobe's reflection of the diffuse scene: one lobe-sampled ray reading
-///    (B - B_emitted) / pi where it lands (emitters are left to the lamp samples, so
-///    nothing is counted twice) ("glossy").
+///    (B - B_emitted) / pi where it lands, through mirrors (emitters seen straight are
+///    left to the lamp samples, so nothing is counted twice; seen through a mirror they
+///    count) ("glossy").
 /// Everything seen through mirrors goes to "reflection". Escaping rays see the ambient
 /// radiance (as in the path tracer).
 class HybridIntegrator : public Integrator {
@@ -41,13 +48,18 @@ class HybridIntegrator : public Integrator {
   /// Outgoing radiance of the surface at `hit` toward `wo` that the solution holds
   /// without emission: (B - B_emitted) / pi on the side facing wo (0 off the solution).
   Rgb reflectedFromSolution(const Hit& hit, const Vec3& wo) const;
-  /// Radiance arriving along `ray` as seen by a gather or glossy ray.
-  Rgb gatherRadiance(const Ray& ray, RayCounters& counters) const;
+  /// Radiance arriving along `ray` as seen by a gather or glossy ray: follows perfect
+  /// mirrors (up to the mirror chain length); emission counts only after a mirror and
+  /// only when `emissionViaMirrors`. With `glossySampler` (final-gather rays), a glossy
+  /// surface it lands on adds what its lobe reflects: lamps' highlights (shadow rays)
+  /// and one lobe-sampled ray into the solution, as the solve does (L S_g D, D S_g D).
+  Rgb gatherRadiance(Ray ray, bool emissionViaMirrors, PixelSampler* glossySampler, RayCounters& counters) const;
 
   const PreparedScene& mScene;
   const RadiositySolution* mSolution;
   HybridOptions mOptions;
   int mMaxDepth;
+  std::unique_ptr<SpecularImages> mImages;  ///< --gather with mirrors: lamps and emitters seen in them
 };
 
 /// `--method radiosity`: shows the solution itself, B / pi at the first hit (following

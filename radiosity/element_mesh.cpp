@@ -44,6 +44,22 @@ float aspectOf(const ElementNode& n) {
   return n.area > 0.0f ? longestEdge2(n) / (2.0f * n.area) : std::numeric_limits<float>::infinity();
 }
 
+/// Contact-edge bits of a child: its edge j is on a contact line when both its ends lie
+/// on a flagged edge k of the parent (barycentric coordinate opposite k near 0).
+uint8_t inheritedContactEdges(const ElementNode& parent, const ElementNode& child) {
+  if (parent.contactEdges == 0) return 0;
+  glm::dvec3 l[3];
+  for (int j = 0; j < 3; ++j) l[j] = bary2(parent.bary, child.bary[j]);
+  uint8_t bits = 0;
+  for (int j = 0; j < 3; ++j)
+    for (int k = 0; k < 3; ++k) {
+      if (!(parent.contactEdges & (1u << k))) continue;
+      const int opp = (k + 2) % 3;
+      if (std::abs(l[j][opp]) < 1e-4 && std::abs(l[(j + 1) % 3][opp]) < 1e-4) bits |= static_cast<uint8_t>(1u << j);
+    }
+  return bits;
+}
+
 }  // namespace
 
 ElementMesh::ElementMesh(const PreparedScene& scene, const ElementMeshOptions& options) {
@@ -58,6 +74,21 @@ ElementMesh::ElementMesh(const PreparedScene& scene, const ElementMeshOptions& o
       wanted[s] = scene.materials[static_cast<size_t>(scene.shapes[s].material)].hasDiffuse() ||
                   scene.shapes[s].emissive();
     contacts = findContactSegments(scene, wanted);
+  }
+  if (options.shadowConstraints) {
+    std::vector<bool> wanted(ns);
+    for (uint32_t s = 0; s < ns; ++s)
+      wanted[s] = scene.materials[static_cast<size_t>(scene.shapes[s].material)].hasDiffuse() ||
+                  scene.shapes[s].emissive();
+    const auto shadows = findShadowSegments(scene, wanted);
+    if (contacts.size() < ns) contacts.resize(ns);
+    for (uint32_t s = 0; s < ns; ++s) {
+      if (shadows[s].empty()) continue;
+      if (contacts[s].size() < shadows[s].size()) contacts[s].resize(shadows[s].size());
+      for (size_t t = 0; t < shadows[s].size(); ++t)
+        if (contacts[s][t].size() + shadows[s][t].size() <= kMaxContactSegments)
+          contacts[s][t].insert(contacts[s][t].end(), shadows[s][t].begin(), shadows[s][t].end());
+    }
   }
   for (uint32_t s = 0; s < ns; ++s) {
     const PreparedShape& shape = scene.shapes[s];
@@ -122,7 +153,9 @@ ElementMesh::ElementMesh(const PreparedScene& scene, const ElementMeshOptions& o
                                                ": meshed without contact lines"});
       } else if (s < contacts.size() && t < contacts[s].size() && !contacts[s][t].empty()) {
         // Contact lines: the constrained triangulation's triangles, then the aspect bound.
-        const auto tris = triangulateWithConstraints(n.p, contacts[s][t]);
+        const auto& segs = contacts[s][t];
+        mRaw.nodes[id].contactEdges = edgesOnSegments({Vec2(0.0f, 0.0f), Vec2(1.0f, 0.0f), Vec2(0.0f, 1.0f)}, segs);
+        const auto tris = triangulateWithConstraints(n.p, segs);
         if (tris.size() > 1 && tris.size() <= 255) {
           const int32_t first = static_cast<int32_t>(mRaw.nodes.size());
           const DVec3 a(n.p[0]), e1 = DVec3(n.p[1]) - a, e2 = DVec3(n.p[2]) - a;
@@ -134,6 +167,7 @@ ElementMesh::ElementMesh(const PreparedScene& scene, const ElementMeshOptions& o
               ch.p[k] = Vec3(a + double(tri[k].x) * e1 + double(tri[k].y) * e2);
             }
             ch.area = triArea(ch.p[0], ch.p[1], ch.p[2]);
+            ch.contactEdges = edgesOnSegments(tri, segs);
             addNode(ch);
           }
           mRaw.nodes[id].firstChild = first;
@@ -147,10 +181,12 @@ ElementMesh::ElementMesh(const PreparedScene& scene, const ElementMeshOptions& o
           }
           continue;
         }
-        if (tris.size() > 255)
+        if (tris.size() > 255) {
+          mRaw.nodes[id].contactEdges = 0;  // not meshed along the contact lines: nothing to keep apart
           mDiagnostics.push_back({shape.loc, "shape '" + shape.id + "' triangle " + std::to_string(t) +
                                                  ": contact lines make " + std::to_string(tris.size()) +
                                                  " triangles, over 255: meshed without them"});
+        }
       }
       splitAspect(id, options.maxAspect, 0);
     }
@@ -195,6 +231,7 @@ void ElementMesh::splitAspect(int32_t i, float maxAspect, int depth) {
     ch.childCount = 0;
     for (int k = 0; k < 3; ++k) ch.p[k] = cp[c[k]], ch.bary[k] = cb[c[k]];
     ch.area = triArea(ch.p[0], ch.p[1], ch.p[2]);
+    ch.contactEdges = inheritedContactEdges(n, ch);
     return ch;
   };
   // Largest angle, opposite the longest edge: cos = (a^2 + b^2 - c^2) / (2ab).
@@ -235,6 +272,11 @@ void ElementMesh::splitAspect(int32_t i, float maxAspect, int depth) {
   for (int32_t c = 0; c < static_cast<int32_t>(kids.size()); ++c) splitAspect(first + c, maxAspect, depth + 1);
 }
 
+// Midpoint subdivision: which of a child's edges lie on the parent's edge of the same
+// index (child 0 {p0, m01, m20}: edges 0 and 2; child 1 {m01, p1, m12}: 0 and 1; child 2
+// {m20, m12, p2}: 1 and 2; the middle child: none).
+constexpr uint8_t kEdgesOnParent[4] = {0b101, 0b011, 0b110, 0};
+
 int32_t ElementMesh::subdivide(int32_t i) {
   const ElementNode n = mRaw.nodes[i];
   const Vec3 m01 = 0.5f * (n.p[0] + n.p[1]), m12 = 0.5f * (n.p[1] + n.p[2]), m20 = 0.5f * (n.p[2] + n.p[0]);
@@ -252,6 +294,7 @@ int32_t ElementMesh::subdivide(int32_t i) {
     ch.level = static_cast<uint8_t>(n.level + 1);
     for (int k = 0; k < 3; ++k) ch.p[k] = cp[c][k], ch.bary[k] = cb[c][k];
     ch.area = 0.25f * n.area;  // exact for midpoint subdivision
+    ch.contactEdges = static_cast<uint8_t>(n.contactEdges & kEdgesOnParent[c]);
     mRaw.nodes.push_back(ch);
   }
   mRaw.nodes[i].firstChild = first;

@@ -28,6 +28,10 @@ struct ElementNode {
   uint8_t childCount = 0;        ///< 0 (leaf), 2 or 3 (aspect split), 4 (subdivision), or the triangles of a contact-line CDT (<= 255)
   uint8_t level = 0;             ///< 4-way subdivisions below the root patch
   bool isPatch = false;          ///< a root patch: aspect ratio bounded, level 0
+  /// Bit k set: edge k (corner k to corner k+1) lies on a contact line (mesher_cdt.h).
+  /// Gouraud vertex values never average across such an edge: the floor under a box
+  /// keeps its own (dark) vertex values along the box's footprint.
+  uint8_t contactEdges = 0;
 
   bool leaf() const { return childCount == 0; }
   Vec3 centroid() const { return (p[0] + p[1] + p[2]) * (1.0f / 3.0f); }
@@ -46,6 +50,15 @@ struct ElementMeshOptions {
   /// of the triangle (radiosity/mesher_cdt.h), whose triangles are then aspect-split into
   /// the patches: no element straddles a contact line.
   bool contactConstraints = true;
+  /// Shadow boundaries of point, spot and directional lamps (silhouettes of other shapes
+  /// projected from the lamp, mesher_cdt.h findShadowSegments) become constraints too, so
+  /// element edges follow the sharp shadow edges. Dropped on a triangle whose contact
+  /// and shadow segments together exceed the constraint budget (contacts are kept).
+  /// Edges on them are flagged like contact edges: vertex values do not blur the shadow.
+  /// Off by default for now: the Cornell box (area lamp) is unchanged, the gallery (3
+  /// lamps) gains 24% elements, but the hierarchical solver's cluster links then leak
+  /// 0.0022 under the box of scenes/hard/box_on_floor.json (dense, progressive: 0).
+  bool shadowConstraints = false;
 };
 
 /// The element hierarchy of one scene. Nodes are only ever appended (subdivide()),

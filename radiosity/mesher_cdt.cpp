@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <list>
+#include <map>
 
 namespace radray {
 
@@ -23,39 +24,6 @@ using Fb = CGAL::Constrained_triangulation_face_base_2<K, Fbi>;
 using Tds = CGAL::Triangulation_data_structure_2<Vb, Fb>;
 using Cdt = CGAL::Constrained_Delaunay_triangulation_2<K, Tds, CGAL::Exact_predicates_tag>;
 using Point = K::Point_2;
-
-/// Flood fill by nesting level across constrained edges (CGAL's polygon-domain example):
-/// faces inside the triangle's boundary get odd levels.
-void markDomains(Cdt& cdt, Cdt::Face_handle start, int index, std::list<Cdt::Edge>& border) {
-  if (start->info().nesting != -1) return;
-  std::list<Cdt::Face_handle> queue;
-  queue.push_back(start);
-  while (!queue.empty()) {
-    Cdt::Face_handle fh = queue.front();
-    queue.pop_front();
-    if (fh->info().nesting != -1) continue;
-    fh->info().nesting = index;
-    for (int i = 0; i < 3; ++i) {
-      const Cdt::Edge e(fh, i);
-      Cdt::Face_handle n = fh->neighbor(i);
-      if (n->info().nesting != -1) continue;
-      if (cdt.is_constrained(e)) border.push_back(e);
-      else queue.push_back(n);
-    }
-  }
-}
-
-void markDomains(Cdt& cdt) {
-  for (auto f = cdt.all_faces_begin(); f != cdt.all_faces_end(); ++f) f->info().nesting = -1;
-  std::list<Cdt::Edge> border;
-  markDomains(cdt, cdt.infinite_face(), 0, border);
-  while (!border.empty()) {
-    const Cdt::Edge e = border.front();
-    border.pop_front();
-    Cdt::Face_handle n = e.first->neighbor(e.second);
-    if (n->info().nesting == -1) markDomains(cdt, n, e.first->info().nesting + 1, border);
-  }
-}
 
 struct Bounds {
   Vec3 lo{std::numeric_limits<float>::infinity()}, hi{-std::numeric_limits<float>::infinity()};
@@ -169,12 +137,118 @@ std::vector<std::vector<std::vector<BarySegment>>> findContactSegments(const Pre
           if (pts.size() != 2) continue;  // touches at a point only
           glm::dvec2 b0 = baryOf(pts[0]), b1 = baryOf(pts[1]);
           if (!clipToTriangle(b0, b1)) continue;
-          // Along one of the triangle's own edges: already a boundary.
+          // Along one of the triangle's own edges: snapped onto it exactly (the edge is a
+          // constraint already; the segment only marks it and splits it where it ends).
           const double tol = 1e-6;
           const glm::dvec3 l0(1 - b0.x - b0.y, b0.x, b0.y), l1(1 - b1.x - b1.y, b1.x, b1.y);
-          if ((std::abs(l0.x) < tol && std::abs(l1.x) < tol) || (std::abs(l0.y) < tol && std::abs(l1.y) < tol) ||
-              (std::abs(l0.z) < tol && std::abs(l1.z) < tol))
-            continue;
+          if (std::abs(l0.y) < tol && std::abs(l1.y) < tol) b0.x = b1.x = 0.0;            // edge 2: b1 = 0
+          else if (std::abs(l0.z) < tol && std::abs(l1.z) < tol) b0.y = b1.y = 0.0;       // edge 0: b2 = 0
+          else if (std::abs(l0.x) < tol && std::abs(l1.x) < tol) b0.y = 1.0 - b0.x, b1.y = 1.0 - b1.x;  // edge 1
+          out[s][t].push_back({Vec2(b0), Vec2(b1)});
+        }
+      }
+    }
+  }
+  return out;
+}
+
+std::vector<std::vector<std::vector<BarySegment>>> findShadowSegments(const PreparedScene& scene,
+                                                                     const std::vector<bool>& wanted,
+                                                                     double maxWork) {
+  const size_t ns = scene.shapes.size();
+  std::vector<std::vector<std::vector<BarySegment>>> out(ns);
+  bool anySharp = false;
+  for (const PointLight& l : scene.lights) anySharp = anySharp || maxComponent(l.intensity) > 0.0f;
+  if (!anySharp) return out;
+  // Edges of every shape with their (one or two) faces, by vertex indices.
+  struct Edge {
+    uint32_t shape, a, b;
+    int32_t f0 = -1, f1 = -1;
+  };
+  std::vector<Edge> edges;
+  for (uint32_t u = 0; u < ns; ++u) {
+    const PreparedShape& sh = scene.shapes[u];
+    std::map<std::pair<uint32_t, uint32_t>, size_t> index;
+    for (uint32_t t = 0; t < sh.indices.size(); ++t)
+      for (int k = 0; k < 3; ++k) {
+        const uint32_t a = sh.indices[t][k], b = sh.indices[t][(k + 1) % 3];
+        const auto key = std::make_pair(std::min(a, b), std::max(a, b));
+        auto it = index.find(key);
+        if (it == index.end()) {
+          index.emplace(key, edges.size());
+          edges.push_back({u, a, b, static_cast<int32_t>(t), -1});
+        } else if (edges[it->second].f1 < 0) {
+          edges[it->second].f1 = static_cast<int32_t>(t);
+        }
+      }
+  }
+  size_t receivers = 0;
+  for (size_t s = 0; s < ns; ++s)
+    if (s < wanted.size() && wanted[s]) receivers += scene.shapes[s].indices.size();
+  for (size_t s = 0; s < ns; ++s)
+    if (s < wanted.size() && wanted[s]) out[s].resize(scene.shapes[s].indices.size());
+  for (const PointLight& lamp : scene.lights) {
+    if (!(maxComponent(lamp.intensity) > 0.0f)) continue;
+    const bool directional = lamp.type == LightType::Directional;
+    const glm::dvec3 L(lamp.position), D(lamp.direction);
+    // Silhouette edges from this lamp.
+    std::vector<std::array<glm::dvec3, 2>> sil;
+    std::vector<uint32_t> silShape;
+    for (const Edge& e : edges) {
+      const PreparedShape& sh = scene.shapes[e.shape];
+      auto facing = [&](int32_t f) {
+        const glm::dvec3 n(sh.faceNormals[static_cast<size_t>(f)]);
+        const glm::dvec3 p(sh.positions[sh.indices[static_cast<size_t>(f)].x]);
+        return (directional ? -glm::dot(n, D) : glm::dot(n, L - p)) > 0.0;
+      };
+      if (e.f1 >= 0 && facing(e.f0) == facing(e.f1)) continue;
+      sil.push_back({glm::dvec3(sh.positions[e.a]), glm::dvec3(sh.positions[e.b])});
+      silShape.push_back(e.shape);
+    }
+    if (sil.empty() || double(sil.size()) * double(receivers) > maxWork) continue;
+    for (size_t s = 0; s < ns; ++s) {
+      if (s >= wanted.size() || !wanted[s]) continue;
+      const PreparedShape& sh = scene.shapes[s];
+      for (uint32_t t = 0; t < sh.indices.size(); ++t) {
+        const glm::dvec3 a(sh.positions[sh.indices[t].x]), e1 = glm::dvec3(sh.positions[sh.indices[t].y]) - a,
+            e2 = glm::dvec3(sh.positions[sh.indices[t].z]) - a;
+        glm::dvec3 n = glm::cross(e1, e2);
+        const double nl = glm::length(n);
+        if (!(nl > 0.0) || !std::isfinite(nl)) continue;
+        n /= nl;
+        // Orient the plane's normal toward the lamp; dL: the lamp's height above it.
+        double dL = directional ? -glm::dot(n, D) : glm::dot(n, L - a);
+        if (dL == 0.0) continue;
+        if (dL < 0.0) n = -n, dL = -dL;
+        const double a11 = glm::dot(e1, e1), a12 = glm::dot(e1, e2), a22 = glm::dot(e2, e2);
+        const double det = a11 * a22 - a12 * a12;
+        const double size = std::sqrt(std::max({a11, a22, glm::dot(e2 - e1, e2 - e1)}));
+        const double eps = 1e-6 * size;
+        auto project = [&](const glm::dvec3& q) {
+          const double d = glm::dot(n, q - a);
+          const glm::dvec3 x = directional ? q - D * (d / glm::dot(n, D)) : L + (q - L) * (dL / (dL - d));
+          const glm::dvec3 v = x - a;
+          const double r1 = glm::dot(e1, v), r2 = glm::dot(e2, v);
+          return glm::dvec2((a22 * r1 - a12 * r2) / det, (a11 * r2 - a12 * r1) / det);
+        };
+        for (size_t c = 0; c < sil.size(); ++c) {
+          if (silShape[c] == s) continue;  // a shape's own shadow on itself: not here
+          const glm::dvec3 q0 = sil[c][0], q1 = sil[c][1];
+          const double d0 = glm::dot(n, q0 - a), d1 = glm::dot(n, q1 - a);
+          // Keep the part strictly between the plane and the lamp: eps < d < dL - eps.
+          double t0 = 0.0, t1 = 1.0;
+          auto clipAbove = [&](double lo, bool greater) {  // d(t) > lo (greater) or d(t) < lo
+            const double f0 = greater ? d0 - lo : lo - d0, f1 = greater ? d1 - lo : lo - d1;
+            if (f0 <= 0.0 && f1 <= 0.0) return false;
+            if (f0 < 0.0) t0 = std::max(t0, f0 / (f0 - f1));
+            if (f1 < 0.0) t1 = std::min(t1, f0 / (f0 - f1));
+            return t0 < t1;
+          };
+          if (!clipAbove(eps, true)) continue;
+          if (!directional && !clipAbove(dL * (1.0 - 1e-6), false)) continue;
+          glm::dvec2 b0 = project(q0 + t0 * (q1 - q0)), b1 = project(q0 + t1 * (q1 - q0));
+          if (!(std::isfinite(b0.x) && std::isfinite(b0.y) && std::isfinite(b1.x) && std::isfinite(b1.y))) continue;
+          if (!clipToTriangle(b0, b1)) continue;
           out[s][t].push_back({Vec2(b0), Vec2(b1)});
         }
       }
@@ -220,14 +294,19 @@ std::vector<std::array<Vec2, 3>> triangulateWithConstraints(const Vec3 p[3],
     const Cdt::Vertex_handle v0 = vertexOf(toPlane(glm::dvec2(s[0]))), v1 = vertexOf(toPlane(glm::dvec2(s[1])));
     if (v0 != v1) cdt.insert_constraint(v0, v1);
   }
-  markDomains(cdt);
+  // Faces inside the triangle: its edges are constraints, so no face straddles them and
+  // the centroid decides. (A nesting-level flood fill across constrained edges assumes
+  // closed constraint polygons; a dangling one, a shadow edge ending inside the
+  // triangle, flipped the level and dropped the faces beyond it.)
   const double minArea = 1e-10 * 0.5 * std::abs(det);
   std::vector<std::array<Vec2, 3>> out;
   for (auto f = cdt.finite_faces_begin(); f != cdt.finite_faces_end(); ++f) {
-    if (!f->info().inDomain()) continue;
     const Point& q0 = f->vertex(0)->point();
     const Point& q1 = f->vertex(1)->point();
     const Point& q2 = f->vertex(2)->point();
+    const Point cq((q0.x() + q1.x() + q2.x()) / 3.0, (q0.y() + q1.y() + q2.y()) / 3.0);
+    const double cb1 = (cq.x() * E2.y - E2.x * cq.y()) / det, cb2 = (E1.x * cq.y() - cq.x() * E1.y) / det;
+    if (cb1 < 0.0 || cb2 < 0.0 || cb1 + cb2 > 1.0) continue;  // outside the input triangle
     const double area2 = (q1.x() - q0.x()) * (q2.y() - q0.y()) - (q2.x() - q0.x()) * (q1.y() - q0.y());
     if (std::abs(area2) * 0.5 < minArea) continue;
     std::array<Vec2, 3> t = {toBary(q0), toBary(q1), toBary(q2)};
@@ -237,6 +316,23 @@ std::vector<std::array<Vec2, 3>> triangulateWithConstraints(const Vec3 p[3],
     out.push_back(t);
   }
   return out;
+}
+
+uint8_t edgesOnSegments(const std::array<Vec2, 3>& t, const std::vector<BarySegment>& segments, float tol) {
+  auto near = [&](const Vec2& q, const BarySegment& s) {
+    const glm::dvec2 a(s[0]), d = glm::dvec2(s[1]) - a, v = glm::dvec2(q) - a;
+    const double l2 = glm::dot(d, d);
+    const double u = l2 > 0.0 ? std::clamp(glm::dot(v, d) / l2, 0.0, 1.0) : 0.0;
+    return glm::length(v - u * d) <= tol;
+  };
+  uint8_t bits = 0;
+  for (int k = 0; k < 3; ++k)
+    for (const BarySegment& s : segments)
+      if (near(t[k], s) && near(t[(k + 1) % 3], s) && glm::length(t[(k + 1) % 3] - t[k]) > 0.0f) {
+        bits |= static_cast<uint8_t>(1u << k);
+        break;
+      }
+  return bits;
 }
 
 }  // namespace radray

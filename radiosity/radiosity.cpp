@@ -12,6 +12,7 @@
 
 #include "radiosity/form_factor.h"
 #include "radiosity/solver_common.h"
+#include "raytrace/direct.h"
 #include "raytrace/lights.h"
 #include "raytrace/sampler.h"
 
@@ -19,15 +20,25 @@ namespace radray {
 namespace detail {
 
 SourceEvaluator::SourceEvaluator(const PreparedScene& scene, const ElementMesh& mesh, const RadiosityOptions& options)
-    : mScene(scene), mMesh(mesh), mOptions(options) {}
+    : mScene(scene), mMesh(mesh), mOptions(options) {
+  for (const PreparedShape& s : scene.shapes) {
+    if (s.indices.empty()) continue;
+    mHasMirrors |= scene.materials[static_cast<size_t>(s.material)].hasMirror();
+    mHasGlossy |= scene.materials[static_cast<size_t>(s.material)].hasSpecular();
+  }
+  if (mHasMirrors && options.mirrorBounces > 0) {
+    auto images = std::make_shared<SpecularImages>(scene, options.mirrorBounces);
+    if (!images->empty()) mImages = std::move(images);
+  }
+}
 
 SideSource SourceEvaluator::material(int32_t node, int side) const {
   SideSource out;
   const ElementNode& n = mMesh.node(node);
   const PreparedShape& shape = mScene.shapes[n.shape];
   const Material& m = mScene.materials[static_cast<size_t>(shape.material)];
-  if (m.hasDiffuse() && (side == 0 || m.twoSided)) out.rho = m.kd;
-  if (shape.emissive() && (side == 0 || shape.emitTwoSided)) out.emit = kPi * shape.emission;  // B = pi L
+  if (m.hasDiffuse() && (side == 0 || m.twoSided)) out.rho = mScene.meanAlbedo(n.shape, n.prim, n.bary);  // kd map: mean
+  if (shape.emissive() && (side == 0 || shape.emitTwoSided)) out.emit = kPi * mScene.meanEmission(n.shape, n.prim, n.bary);  // B = pi L; map: mean
   return out;
 }
 
@@ -68,14 +79,17 @@ SideSource SourceEvaluator::evaluate(int32_t node, int side, uint64_t& rays) con
   if (maxComponent(out.rho) <= 0.0f) return out;  // nothing to reflect: lamps do not matter here
   const ElementNode& n = mMesh.node(node);
   const Vec3 nside = side ? -n.n : n.n;
-  const Rgb ambient = mScene.render.ambient;
-  const bool haveLamps = !mScene.lights.empty(), haveAmbient = maxComponent(ambient) > 0.0f;
-  if (!haveLamps && !haveAmbient) return out;
+  const Environment& env = mScene.environment;
+  const bool haveLamps = !mScene.lights.empty(), haveEnv = env.emits(), haveImages = mImages != nullptr;
+  const bool gather = mOptions.gatherFrom != nullptr && mOptions.mirrorBounces > 0 && (mHasMirrors || mHasGlossy);
+  const bool glossyLamps = mHasGlossy && mOptions.mirrorBounces > 0 && (haveLamps || !mScene.areaLights.empty());
+  if (!haveLamps && !haveEnv && !haveImages && !gather && !glossyLamps) return out;
   Pcg32 rng(hashCombine(mOptions.seed ^ 0x1a3b5c7d, static_cast<uint64_t>(node) * 2 + side));
-  // Lamps: stratified jittered points over the element (sqrt warp), shadow-tested.
-  if (haveLamps) {
+  // Lamps, and lamps and emitters seen in mirrors: stratified jittered points over the
+  // element (sqrt warp), shadow-tested.
+  if (haveLamps || haveImages) {
     const int g = std::max(1, static_cast<int>(std::ceil(std::sqrt(double(std::max(1, mOptions.lampSamples))) - 1e-9)));
-    Rgb sum(0.0f);
+    Rgb sum(0.0f), sumSpecular(0.0f);
     float lo = std::numeric_limits<float>::infinity(), hi = 0.0f;
     const float rhoMax = maxComponent(out.rho);
     for (int gy = 0; gy < g; ++gy)
@@ -94,35 +108,129 @@ SideSource SourceEvaluator::evaluate(int32_t node, int side, uint64_t& rays) con
           h += ls.irradiance * c;
         }
         sum += h;
+        if (haveImages) {
+          const Rgb hs = mImages->irradiance(sp, nside, rng, mOptions.mirrorRaysPerImage, rays);
+          sumSpecular += hs;
+          h += hs;
+        }
         lo = std::min(lo, rhoMax * maxComponent(h));
         hi = std::max(hi, rhoMax * maxComponent(h));
       }
     out.lampH = sum / static_cast<float>(g * g);
+    out.specularH = sumSpecular / static_cast<float>(g * g);
     out.lampSpread = hi - lo;
     out.lampBound = rhoMax * lampIrradianceBounds(n, nside);
   }
-  // Ambient: uniform radiance L_a arriving from outside the scene, i.e. along every ray
-  // that leaves without hitting anything: E = pi L_a * (cosine-weighted escaping fraction).
-  if (haveAmbient && mOptions.ambientRays > 0) {
+  // The light at infinity (uniform ambient, gradient or map), and through mirrors the
+  // previous pass's diffuse light: E = integral L(w) cos dw over cosine-weighted rays
+  // (pi * mean L), where a ray that hits a perfect mirror follows its reflection (up to
+  // mirrorBounces, times k_r) and, after at least one reflection, reads (B - B_emitted) / pi
+  // of the previous solution where it lands (emitters there are in specularH). Maps are
+  // also importance-sampled and combined with the straight cosine rays by the balance
+  // heuristic (Veach 1997, eq. 9.10). A ray landing on a glossy lobe (Blinn-Phong or
+  // microfacet) takes what that lobe reflects toward the element: the lamps' and
+  // emitters' highlights (estimateDirect's specular part, L S_g x), and along one
+  // lobe-sampled ray the light at infinity and the previous solution (D S_g x).
+  if ((haveEnv || gather || glossyLamps) && mOptions.ambientRays > 0) {
     const int g = std::max(1, static_cast<int>(std::ceil(std::sqrt(double(mOptions.ambientRays)) - 1e-9)));
+    const int count = g * g;
+    const bool mis = haveEnv && env.canSample();
     Vec3 t, b;
     makeBasis(nside, t, b);
-    int escaped = 0;
+    auto pointOn = [&](Vec2 v) {
+      const double su = std::sqrt(double(v.x));
+      return nodeSurfacePoint(mScene, n, glm::dvec3(1.0 - su, v.y * su, su * (1.0 - v.y)));
+    };
+    Rgb envSum(0.0f), gatherSum(0.0f);  // of L cos / pdf
+    PixelSampler lampSampler(mOptions.seed ^ 0x9e3779b9, static_cast<uint64_t>(node) * 2 + side,
+                             static_cast<uint32_t>(count));
+    RayCounters lampRays;
     for (int gy = 0; gy < g; ++gy)
       for (int gx = 0; gx < g; ++gx) {
+        lampSampler.startSample(static_cast<uint32_t>(gy * g + gx));
         const Vec2 u = rng.next2D(), v = rng.next2D();
-        const SurfacePoint sp = nodeSurfacePoint(mScene, n, [&] {
-          const double su = std::sqrt(double(v.x));
-          return glm::dvec3(1.0 - su, v.y * su, su * (1.0 - v.y));
-        }());
+        const SurfacePoint sp = pointOn(v);
         // Cosine-weighted direction (Malley): a stratified disk point lifted to the hemisphere.
         const float r = std::sqrt((gx + u.x) / g), phi = 2.0f * kPi * (gy + u.y) / g;
         const float x = r * std::cos(phi), y = r * std::sin(phi), z = std::sqrt(std::max(0.0f, 1.0f - r * r));
-        const Vec3 w = glm::normalize(x * t + y * b + z * nside);
-        ++rays;
-        if (!mScene.accel->occluded(spawnRay(sp, w))) ++escaped;
+        Vec3 dir = glm::normalize(x * t + y * b + z * nside);
+        const float cosX = std::max(glm::dot(dir, nside), 1e-8f);
+        Ray ray = spawnRay(sp, dir);
+        Rgb through(kPi);  // 1 / pdf * cos = pi for cosine-weighted rays
+        for (int bounce = 0;; ++bounce) {
+          Hit hit;
+          ++rays;
+          if (!mScene.accel->intersect(ray, hit)) {
+            if (!haveEnv) break;
+            Rgb w = through;
+            if (mis && bounce == 0) w *= (cosX * kInvPi) / (cosX * kInvPi + env.pdf(dir));  // balance heuristic
+            envSum += w * env.radiance(dir);
+            break;
+          }
+          const SurfacePoint hp = mScene.surfacePoint(hit);
+          const bool front = glm::dot(hp.ng, dir) < 0.0f;
+          if (gather && bounce > 0) {
+            const Rgb bl = mOptions.gatherFrom->radiosity(hp, front, Shading::Gouraud);
+            const Rgb be = mOptions.gatherFrom->emitted(hp, front, Shading::Gouraud);
+            gatherSum += through * glm::max(bl - be, Rgb(0.0f)) * kInvPi;
+          }
+          const Material& m = mScene.materials[static_cast<size_t>(mScene.shapes[hit.shape].material)];
+          if (!front && !m.twoSided) break;
+          if (m.hasSpecular() && mOptions.mirrorBounces > 0) {
+            const Vec3 gn = front ? hp.ns : -hp.ns, gg = front ? hp.ng : -hp.ng, wo = -dir;
+            if (glossyLamps) {
+              Material lobe = m;  // the glossy lobe alone: the diffuse part is in the linear system
+              lobe.kd = Rgb(0.0f);
+              const DirectLight dl = estimateDirect(mScene, hp, gn, gg, wo, lobe, lampSampler, lampRays);
+              gatherSum += through * dl.specular;
+            }
+            LobeSample ls;
+            if ((haveEnv || gather) && m.sampleSpecular(gn, wo, lampSampler.next2D(), ls) &&
+                glm::dot(ls.wi, gg) > 0.0f) {
+              Hit gh;
+              ++rays;
+              if (!mScene.accel->intersect(spawnRay(hp, ls.wi), gh)) {
+                if (haveEnv) envSum += through * ls.weight * env.radiance(ls.wi);
+              } else if (gather) {
+                const SurfacePoint gp = mScene.surfacePoint(gh);
+                const bool gfront = glm::dot(gp.ng, ls.wi) < 0.0f;
+                const Rgb bl = mOptions.gatherFrom->radiosity(gp, gfront, Shading::Gouraud);
+                const Rgb be = mOptions.gatherFrom->emitted(gp, gfront, Shading::Gouraud);
+                gatherSum += through * ls.weight * glm::max(bl - be, Rgb(0.0f)) * kInvPi;
+              }
+            }
+          }
+          if (!m.hasMirror() || bounce >= mOptions.mirrorBounces) break;
+          const Vec3 ns = front ? hp.ns : -hp.ns, ng = front ? hp.ng : -hp.ng;
+          const Vec3 rdir = glm::reflect(dir, ns);
+          if (glm::dot(rdir, ng) <= 0.0f) break;
+          through *= m.mirrorReflectance(-glm::dot(ns, dir));
+          if (m.reflectionMap) {  // a reflection-mapped mirror shows its map, as in the ray pass
+            envSum += through * m.reflectionMap->radiance(rdir);
+            break;
+          }
+          dir = rdir;
+          ray = spawnRay(hp, dir);
+        }
+        if (mis) {
+          // One environment-sampled straight ray per stratum.
+          Vec3 wi;
+          float pdf = 0.0f;
+          const Vec2 e = rng.next2D();
+          if (env.sample(e, wi, pdf) && pdf > 0.0f) {
+            const float c = glm::dot(wi, nside);
+            if (c > 0.0f) {
+              const SurfacePoint sp2 = pointOn(rng.next2D());
+              ++rays;
+              if (!mScene.accel->occluded(spawnRay(sp2, wi)))
+                envSum += env.radiance(wi) * (c / (c * kInvPi + pdf));
+            }
+          }
+        }
       }
-    out.ambientH = kPi * ambient * (static_cast<float>(escaped) / (g * g));
+    out.ambientH = envSum / static_cast<float>(count);
+    out.reflectedH = gatherSum / static_cast<float>(count);
+    rays += lampRays.shadow + lampRays.reflection;
   }
   return out;
 }
@@ -169,11 +277,14 @@ double diffuseArea(const PreparedScene& scene, const ElementMesh& mesh) {
 
 }  // namespace detail
 
-std::unique_ptr<RadiositySolution> solveRadiosity(const PreparedScene& scene, const RadiosityOptions& options,
-                                                  Observer* observer, RunStats& stats) {
-  const auto t0 = std::chrono::steady_clock::now();
+namespace {
+
+/// One solve with `options` (its mesh built here).
+std::unique_ptr<RadiositySolution> solveOnce(const PreparedScene& scene, const RadiosityOptions& options,
+                                             Observer* observer, RunStats& stats) {
   ElementMeshOptions mo;
   mo.maxAspect = options.maxAspect;
+  mo.shadowConstraints = options.shadowConstraints;
   ElementMesh probe(scene, mo);
   const double area = detail::diffuseArea(scene, probe);
   const int budget = std::max(1, options.elementBudget);
@@ -181,18 +292,81 @@ std::unique_ptr<RadiositySolution> solveRadiosity(const PreparedScene& scene, co
     if (observer) observer->diagnostic(Severity::Warning, d.loc.str() + ": " + d.message);
     stats.warnings.push_back(d.message);
   }
-  std::unique_ptr<RadiositySolution> sol;
   if (options.method == RadiosityMethod::Hierarchical) {
     RadiosityOptions o = options;
     if (!(o.minElementArea > 0.0)) o.minElementArea = area / (4.0 * budget);
-    sol = detail::solveHierarchical(scene, std::move(probe), o, observer, stats);
-  } else {
-    mo.maxElementArea = options.maxElementArea > 0.0 ? options.maxElementArea : area / budget;
-    ElementMesh mesh(scene, mo);
-    sol = options.method == RadiosityMethod::Dense
-              ? detail::solveDense(scene, std::move(mesh), options, observer, stats)
-              : detail::solveProgressive(scene, std::move(mesh), options, observer, stats);
+    return detail::solveHierarchical(scene, std::move(probe), o, observer, stats);
   }
+  mo.maxElementArea = options.maxElementArea > 0.0 ? options.maxElementArea : area / budget;
+  ElementMesh mesh(scene, mo);
+  return options.method == RadiosityMethod::Dense
+             ? detail::solveDense(scene, std::move(mesh), options, observer, stats)
+             : detail::solveProgressive(scene, std::move(mesh), options, observer, stats);
+}
+
+/// Forwards nothing but cancellation: the pre-passes' progress and warnings are not the run's.
+class QuietObserver : public Observer {
+ public:
+  explicit QuietObserver(Observer* outer) : mOuter(outer) {}
+  bool progress(const std::string& stage, double fraction) override {
+    (void)fraction;
+    return !mOuter || mOuter->progress(stage, 0.0);
+  }
+  void diagnostic(Severity, const std::string&) override {}
+
+ private:
+  Observer* mOuter;
+};
+
+}  // namespace
+
+std::unique_ptr<RadiositySolution> solveRadiosity(const PreparedScene& scene, const RadiosityOptions& options,
+                                                  Observer* observer, RunStats& stats) {
+  const auto t0 = std::chrono::steady_clock::now();
+  // Diffuse light through mirrors (D S+ D) is gathered from a previous solution: with
+  // mirrors, mirrorPasses coarser solves (a quarter of the elements) come first, each
+  // gathering from the one before, and the last solve gathers from them. Light from
+  // lamps and emitters through mirrors (L S+ D) is exact in every pass (virtual images).
+  bool mirrors = false, diffuse = false;
+  for (const PreparedShape& s : scene.shapes) {
+    if (s.indices.empty()) continue;
+    const Material& m = scene.materials[static_cast<size_t>(s.material)];
+    mirrors |= m.hasMirror() || m.hasSpecular();
+    diffuse |= m.hasDiffuse();
+  }
+  std::unique_ptr<RadiositySolution> previous;
+  RadiosityOptions o = options;
+  o.gatherFrom = nullptr;
+  if (mirrors && diffuse && o.mirrorBounces > 0) {
+    const SpecularImages probe(scene, options.mirrorBounces);
+    if (probe.truncated())
+      detail::warn(observer, stats, nullptr,
+                   "extended form factors: more than 4096 mirror facets or chains; the lamps seen in the rest are "
+                   "left out of the solve");
+    if (probe.curvedShapes() > 0)
+      detail::warn(observer, stats, nullptr,
+                   std::to_string(probe.curvedShapes()) +
+                       " curved mirror shape(s) (vertex normals off the faces'): the lamps seen in them are left out of the solve "
+                       "(their reflection of the sky and of diffuse surfaces is gathered)");
+  }
+  if (mirrors && diffuse && o.mirrorBounces > 0 && o.mirrorPasses > 0) {
+    QuietObserver quiet(observer);
+    for (int pass = 0; pass < o.mirrorPasses; ++pass) {
+      RadiosityOptions pre = o;
+      pre.elementBudget = std::max(1, options.elementBudget / 4);
+      pre.maxElementArea = options.maxElementArea * 4.0;
+      pre.minElementArea = options.minElementArea * 4.0;
+      pre.gatherFrom = previous.get();
+      RunStats preStats;
+      auto next = solveOnce(scene, pre, &quiet, preStats);
+      for (const auto& [name, value] : preStats.counters)
+        if (name.rfind("rays.", 0) == 0) stats.add("rays.radiosity_mirror_passes", value);
+      previous = std::move(next);
+    }
+    stats.add("radiosity.mirror_passes", static_cast<uint64_t>(o.mirrorPasses));
+    o.gatherFrom = previous.get();
+  }
+  std::unique_ptr<RadiositySolution> sol = solveOnce(scene, o, observer, stats);
   detail::recordResiduals(stats, sol->residuals());
   stats.add("radiosity.elements", sol->elementCount());
   stats.add("radiosity.vertices", sol->vertexCount());

@@ -31,11 +31,19 @@ struct RadiosityOptions {
   double maxElementArea = 0.0;   ///< m^2, dense / progressive uniform mesh; 0: diffuse area / elementBudget
   double minElementArea = 0.0;   ///< m^2, hierarchical finest element; 0: diffuse area / (4 elementBudget)
   float maxAspect = 4.0f;        ///< longest edge^2 / (2 area) of a root patch
+  bool shadowConstraints = false;///< mesh along sharp lamps' shadow edges (ElementMeshOptions::shadowConstraints)
   // Form factors and sources.
   int rulePoints = 3;            ///< receiver quadrature points (1, 3, 6, 7)
   int raysPerPoint = 4;          ///< shadow rays per receiver point per link (0: no visibility)
   int lampSamples = 16;          ///< sample points per element for point / spot / directional lamps
-  int ambientRays = 64;          ///< cosine-weighted rays per element to see how much sky (ambient) it sees
+  int ambientRays = 64;          ///< cosine-weighted rays per element to gather the light at infinity (and, through mirrors, the previous pass's solution)
+  // Extended form factors: perfect mirrors in the solve (docs/radiosity.md section 3).
+  int mirrorBounces = 2;         ///< longest chain of mirror reflections followed (0: mirrors black and glossy lobes dark to the solve, as before extended form factors)
+  int mirrorRaysPerImage = 1;    ///< shadow rays per emitter image per sample point (lampSamples points per element)
+  int mirrorPasses = 1;          ///< extra solves that gather diffuse light through mirrors (D S+ D) from the previous one
+  /// Internal (set by solveRadiosity between passes): the solution whose (B - B_emitted)
+  /// is gathered through mirrors. Null in a single pass.
+  const RadiositySolution* gatherFrom = nullptr;
   // Convergence.
   double tolerance = 1e-4;       ///< relative; see each solver in docs/radiosity.md
   int maxIterations = 5000;      ///< per solve (dense: iterations; progressive: shots / elements; hierarchical: gathers)

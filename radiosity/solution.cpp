@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <iterator>
 #include <type_traits>
 #include <unordered_map>
 
@@ -16,7 +17,7 @@ namespace radray {
 namespace {
 
 constexpr char kMagic[8] = {'R', 'R', 'A', 'Y', 'R', 'A', 'D', '\0'};
-constexpr uint32_t kVersion = 1;
+constexpr uint32_t kVersion = 2;  // 2: ElementNode::contactEdges (version 1 files still load)
 
 uint64_t bitsOf(float f) {
   uint32_t u;
@@ -123,6 +124,16 @@ uint64_t hashSceneForRadiosity(const PreparedScene& scene) {
     h.add(l.position), h.add(l.direction), h.add(l.intensity), h.add(l.cosCutoff), h.add(l.cosFalloff);
   }
   h.add(scene.render.ambient);
+  // Texture maps (kd and emission maps feed the solve): each file's bytes, so a changed
+  // texture invalidates a saved solution.
+  for (const std::string& f : scene.textures ? scene.textures->files() : std::vector<std::string>{}) {
+    std::ifstream in(f, std::ios::binary);
+    const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    h.add(static_cast<uint64_t>(bytes.size())), h.add(static_cast<uint64_t>(std::hash<std::string>{}(bytes)));
+  }
+  // The light at infinity lights the solve: its radiance in the 26 box directions.
+  for (int k = 0; k < 27 && scene.environment.varies(); ++k)
+    if (k != 13) h.add(scene.environment.radiance(Vec3(float(k % 3) - 1, float(k / 3 % 3) - 1, float(k / 9) - 1)));
   return h.h;
 }
 
@@ -166,14 +177,53 @@ void RadiositySolution::finalize() {
   }
   mVertexCount = groups.size();
   const float cosCrease = std::cos(kCreaseDegrees * kPi / 180.0f);
+  // Around a vertex, elements form fans; two are in the same fan when they have an edge
+  // leaving the vertex in the same direction (a shared edge, or a T-vertex's collinear
+  // one) that is not a contact line and their normals are within the crease angle. A
+  // corner's value averages its own fan only: across a contact line (the floor under a
+  // box and the open floor) or a crease the vertex is split.
+  std::vector<int> fan;
   for (const auto& [key, members] : groups) {
-    for (const auto& [e, k] : members) {
+    const size_t m = members.size();
+    fan.resize(m);
+    for (size_t i = 0; i < m; ++i) fan[i] = static_cast<int>(i);
+    const std::function<int(int)> root = [&](int i) { return fan[i] == i ? i : fan[i] = root(fan[i]); };
+    struct Spoke {
+      DVec3 d;
+      bool contact;
+    };
+    auto spokes = [&](int32_t e, int k, Spoke out[2]) {
+      const ElementNode& n = mMesh.node(e);
+      const int k1 = (k + 1) % 3, k2 = (k + 2) % 3;
+      const DVec3 a = DVec3(n.p[k1]) - DVec3(n.p[k]), b = DVec3(n.p[k2]) - DVec3(n.p[k]);
+      out[0] = {a / std::max(glm::length(a), 1e-300), (n.contactEdges >> k & 1u) != 0};
+      out[1] = {b / std::max(glm::length(b), 1e-300), (n.contactEdges >> k2 & 1u) != 0};
+    };
+    for (size_t i = 0; i < m; ++i) {
+      Spoke si[2];
+      spokes(members[i].first, members[i].second, si);
+      for (size_t j = i + 1; j < m; ++j) {
+        if (root(static_cast<int>(i)) == root(static_cast<int>(j))) continue;
+        if (glm::dot(mMesh.node(members[i].first).n, mMesh.node(members[j].first).n) < cosCrease) continue;
+        Spoke sj[2];
+        spokes(members[j].first, members[j].second, sj);
+        bool joined = false;
+        for (const Spoke& x : si)
+          for (const Spoke& y : sj)
+            joined = joined || (!x.contact && !y.contact && glm::dot(x.d, y.d) > 1.0 - 1e-9);
+        if (joined) fan[root(static_cast<int>(i))] = root(static_cast<int>(j));
+      }
+    }
+    for (size_t i = 0; i < m; ++i) {
+      const auto [e, k] = members[i];
       const ElementNode& ne = mMesh.node(e);
       for (int side = 0; side < 2; ++side) {
         SideValues sum;
         double w = 0.0;
-        for (const auto& [o, ko] : members) {
+        for (size_t j = 0; j < m; ++j) {
+          const int32_t o = members[j].first;
           const ElementNode& no = mMesh.node(o);
+          if (root(static_cast<int>(j)) != root(static_cast<int>(i))) continue;  // another fan
           if (glm::dot(ne.n, no.n) < cosCrease) continue;  // never across a crease
           const SideValues& v = values(o, side);
           sum.total += no.area * v.total;
@@ -222,6 +272,7 @@ void RadiositySolution::finalize() {
   for (int32_t e : order) {
     const ElementNode& n = mMesh.node(e);
     for (int k = 0; k < 3; ++k) {
+      if (n.contactEdges >> k & 1u) continue;  // a contact line: the far side keeps its own values
       const int k1 = (k + 1) % 3;
       const SideValues va[2] = {mCorners[(static_cast<size_t>(e) * 2 + 0) * 3 + k],
                                 mCorners[(static_cast<size_t>(e) * 2 + 1) * 3 + k]};
@@ -347,8 +398,8 @@ std::unique_ptr<RadiositySolution> RadiositySolution::load(const std::string& pa
     throw Error("'" + path + "' is not a radray radiosity solution file");
   uint32_t version = 0;
   r.pod(version);
-  if (version != kVersion)
-    throw Error("solution file '" + path + "' has version " + std::to_string(version) + "; this build reads version " +
+  if (version != kVersion && version != 1)
+    throw Error("solution file '" + path + "' has version " + std::to_string(version) + "; this build reads versions 1 to " +
                 std::to_string(kVersion));
   auto sol = std::make_unique<RadiositySolution>();
   r.pod(sol->mSceneHash);
@@ -356,6 +407,8 @@ std::unique_ptr<RadiositySolution> RadiositySolution::load(const std::string& pa
     throw Error("solution file '" + path + "' was made for another scene");
   ElementMesh::Raw raw;
   r.vec(raw.nodes);
+  if (version == 1)  // no contact-edge bits then (the byte was padding): none
+    for (ElementNode& n : raw.nodes) n.contactEdges = 0;
   r.vec(raw.patches);
   uint64_t ns = 0;
   r.pod(ns);

@@ -26,7 +26,7 @@ enum class EdgeKind { Elements, Polygons };
 /// Values of one element side, W/m^2.
 struct SideValues {
   Rgb total{0.0f};    ///< B: everything leaving the side
-  Rgb direct{0.0f};   ///< rho * irradiance from lamps and area emitters (first bounce; not ambient)
+  Rgb direct{0.0f};   ///< rho * irradiance straight from lamps and area emitters (first bounce; not the light at infinity, nothing via mirrors)
   Rgb emitted{0.0f};  ///< pi * L_e of the shape's emission on that side
 };
 

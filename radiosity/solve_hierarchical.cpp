@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <numeric>
+#include <string>
 #include <unordered_set>
 
 #include "raytrace/sampler.h"
@@ -16,10 +17,22 @@ namespace radray::detail {
 
 namespace {
 
+/// Link budget per element of RadiosityOptions::elementBudget.
+constexpr int kLinksPerBudgetElement = 4000;
+/// A cluster below the finest element area is still split to its patches while it has
+/// at most this many: their links then use the analytic element form factors, which
+/// the clusters' point-to-point transfer matches only far away (as finest nodes in the
+/// near field, clusters of a few patches cost the Cornell box 6 % and the bunny in a
+/// box 10 % of its mean radiosity). So the floor is a guard for pathologically fine
+/// input (tens of thousands of triangles inside one element of the budget), not the
+/// default path; the link budget bounds everything else.
+constexpr uint32_t kFinestClusterPatches = 16384;
+
 struct Link {
   int32_t r = 0, s = 0;       ///< receiver, source node
   uint8_t rs = 0, ss = 0;     ///< their sides
   bool partial = false;       ///< partly visible
+  uint16_t rays = 0;          ///< shadow rays cast for f (0: not tested)
   float f = 0.0f;             ///< form factor (receiver-averaged, with visibility)
   float unoccluded = 0.0f;
   float spread = 0.0f;        ///< variation of the unoccluded point values over the receiver
@@ -54,6 +67,7 @@ struct Cluster {
   int32_t child[2] = {-1, -1};
   int32_t patch = -1;   ///< leaf: the patch node
   float rhoMax = 0.0f;  ///< largest albedo channel of its patches' sides
+  uint32_t lo = 0, hi = 0;  ///< its patches: mClusterPatches[lo, hi)
   bool leaf() const { return patch >= 0; }
 };
 
@@ -67,6 +81,12 @@ struct ClusterLink {
   uint8_t rs = 0, ss = 0;      ///< element sides where an end is an element
   uint8_t dirFromSource = 0;   ///< table direction from the source toward the receiver
   uint8_t dirToSource = 0;     ///< table direction from the receiver toward the source
+  /// Both cluster ends are finest (below the element budget's area): the transfer uses
+  /// each patch's own cosine to the exact direction `w` instead of the 26-direction
+  /// tables, whose quantisation would let neighbouring clusters of a convex surface
+  /// (a sphere) exchange light they cannot see.
+  bool exact = false;
+  Vec3 dir{0.0f};              ///< exact: unit direction from the source toward the receiver
   float w = 0.0f;              ///< geometric weight (see gatherClusters)
 };
 
@@ -145,6 +165,7 @@ class Hierarchy {
       l.unoccluded = static_cast<float>(f[i].unoccluded);
       l.spread = static_cast<float>(f[i].spread);
       l.partial = f[i].partial;
+      l.rays = static_cast<uint16_t>(std::min<uint32_t>(f[i].rays, 65535u));
       mLinks.push_back(l);
     }
     mPending.clear();
@@ -170,8 +191,8 @@ class Hierarchy {
       std::vector<ClusterLink> oldC;
       oldC.swap(mCLinks);
       for (const ClusterLink& l : oldC) {
-        const int32_t rc = l.kind == ClusterLinkKind::ClusterToElement ? mLeafOf[l.r] : l.r;
-        const int32_t sc = l.kind == ClusterLinkKind::ElementToCluster ? mLeafOf[l.s] : l.s;
+        const int32_t rc = l.kind == ClusterLinkKind::ClusterToElement ? mLeafOf[mPatchOf[l.r]] : l.r;
+        const int32_t sc = l.kind == ClusterLinkKind::ElementToCluster ? mLeafOf[mPatchOf[l.s]] : l.s;
         if (clusterBound(rc, sc) > mEps) {
           // Re-refine this pair; its other side combinations, if linked, come back too,
           // so drop the siblings of the same cluster pair first.
@@ -186,8 +207,9 @@ class Hierarchy {
     std::vector<Link> old;
     old.swap(mLinks);
     for (const Link& l : old) {
-      if (error(l) > mEps && (canSplit(l.r) || canSplit(l.s))) {
-        splitAndRefine(l.r, l.rs, l.s, l.ss);
+      const Decision d = decide(l.r, l.s, errorTerms(l));
+      if (d != Decision::Link) {
+        splitAndRefine(l.r, l.rs, l.s, l.ss, d == Decision::SplitReceiver);
       } else {
         mLinks.push_back(l);
       }
@@ -286,9 +308,11 @@ class Hierarchy {
     mLeafOf.assign(mMesh.nodeCount(), -1);
     mClusters.reserve(ps.size() * 2);
     buildCluster(ps, 0, ps.size());
+    mClusterPatches = std::move(ps);  // each cluster's patches are one range of it
     mTable.assign(mClusters.size() * kDirs, Rgb(0.0f));
     mInc.assign(mClusters.size() * kDirs, Rgb(0.0f));
-    mBmax.assign(mClusters.size(), 0.0f);
+    mBmax.assign(mClusters.size() * 2, 0.0f);
+    buildCones();
   }
 
   int32_t buildCluster(std::vector<int32_t>& ps, size_t lo, size_t hi) {
@@ -308,6 +332,8 @@ class Hierarchy {
     c.radius = 0.5f * glm::length(bmax - bmin);
     c.area = area;
     c.rhoMax = rho;
+    c.lo = static_cast<uint32_t>(lo);
+    c.hi = static_cast<uint32_t>(hi);
     if (hi - lo == 1) {
       c.patch = ps[lo];
       mLeafOf[ps[lo]] = id;
@@ -334,21 +360,80 @@ class Hierarchy {
   void updateClusterBounds() {
     for (size_t i = mClusters.size(); i-- > 0;) {
       const Cluster& c = mClusters[i];
-      if (c.leaf()) {
-        mBmax[i] = std::max(maxComponent(B(c.patch, 0)), maxComponent(B(c.patch, 1)));
+      for (int side = 0; side < 2; ++side) {
         // B of a patch is an average: its brightest element may be brighter.
-        mBmax[i] = std::max(mBmax[i], subtreeMaxB(c.patch));
-      } else {
-        mBmax[i] = std::max(mBmax[c.child[0]], mBmax[c.child[1]]);
+        mBmax[i * 2 + side] = c.leaf() ? subtreeMaxB(c.patch, side)
+                                       : std::max(mBmax[size_t(c.child[0]) * 2 + side], mBmax[size_t(c.child[1]) * 2 + side]);
       }
     }
   }
 
-  float subtreeMaxB(int32_t node) {
+  float subtreeMaxB(int32_t node, int side) {
     const ElementNode& n = mMesh.node(node);
-    float m = std::max(maxComponent(B(node, 0)), maxComponent(B(node, 1)));
-    for (int c = 0; c < n.childCount; ++c) m = std::max(m, subtreeMaxB(n.firstChild + c));
+    float m = maxComponent(B(node, side));
+    for (int c = 0; c < n.childCount; ++c) m = std::max(m, subtreeMaxB(n.firstChild + c, side));
     return m;
+  }
+
+  /// Per cluster and side (front: along each patch's normal, back: against it), the
+  /// cone of the normals of the patches whose side is active: axis and half angle
+  /// (pi: no bound, or no active side).
+  struct Cone {
+    Vec3 axis{0.0f, 0.0f, 1.0f};
+    float halfAngle = kPi;
+    bool any = false;
+  };
+  void buildCones() {
+    mCones.assign(mClusters.size() * 2, Cone{});
+    for (size_t i = 0; i < mClusters.size(); ++i) {
+      const Cluster& c = mClusters[i];
+      for (int side = 0; side < 2; ++side) {
+        Vec3 sum(0.0f);
+        bool any = false;
+        for (uint32_t k = c.lo; k < c.hi; ++k) {
+          const int32_t p = mClusterPatches[k];
+          if (!src(p, side).active()) continue;
+          any = true;
+          sum += mMesh.node(p).area * (side ? -mMesh.node(p).n : mMesh.node(p).n);
+        }
+        Cone& cone = mCones[i * 2 + side];
+        cone.any = any;
+        const float len = glm::length(sum);
+        if (!any || !(len > 1e-12f * float(c.area))) continue;
+        cone.axis = sum / len;
+        float worst = 0.0f;
+        for (uint32_t k = c.lo; k < c.hi; ++k) {
+          const int32_t p = mClusterPatches[k];
+          if (!src(p, side).active()) continue;
+          const Vec3 n = side ? -mMesh.node(p).n : mMesh.node(p).n;
+          worst = std::max(worst, std::acos(glm::clamp(glm::dot(n, cone.axis), -1.0f, 1.0f)));
+        }
+        cone.halfAngle = worst;
+      }
+    }
+  }
+
+  /// Largest radiosity of cluster sc's sides that can face a receiver in the sphere
+  /// (centre, radius): a side whose normal cone points away from every direction toward
+  /// it sends nothing there (the far side of a convex object: without this test every
+  /// patch pair on a tessellated sphere was refined down to the patches).
+  double facingBmax(int32_t sc, const Vec3& centre, float radius) const {
+    const Cluster& s = mClusters[sc];
+    const Vec3 d = centre - s.center;
+    const float dist = glm::length(d);
+    double b = 0.0;
+    for (int side = 0; side < 2; ++side) {
+      const Cone& cone = mCones[size_t(sc) * 2 + side];
+      if (!cone.any) continue;
+      bool facing = true;
+      if (cone.halfAngle < kPi && dist > radius + s.radius) {
+        const float beta = std::asin(std::min(1.0f, (radius + s.radius) / dist));
+        const float angle = std::acos(glm::clamp(glm::dot(cone.axis, d / dist), -1.0f, 1.0f));
+        facing = angle - cone.halfAngle - beta < 0.5f * kPi;
+      }
+      if (facing) b = std::max(b, double(mBmax[size_t(sc) * 2 + side]));
+    }
+    return b;
   }
 
   /// The BF estimate of a link between clusters rc and sc: rho_max B_max A_s / (pi d^2)
@@ -360,32 +445,66 @@ class Hierarchy {
     if (rc == sc) return std::numeric_limits<double>::infinity();
     const double d = glm::length(r.center - s.center);
     if (d <= r.radius + s.radius) return std::numeric_limits<double>::infinity();
-    return double(r.rhoMax) * mBmax[sc] * s.area / (kPi * d * d);
+    return double(r.rhoMax) * facingBmax(sc, r.center, r.radius) * s.area / (kPi * d * d);
+  }
+
+  /// A cluster is split while its halves are at least the finest element area (the
+  /// element budget) or it holds at most kFinestClusterPatches patches; otherwise it is
+  /// a finest node like a finest element, and links to it are made whatever their
+  /// error: input triangles far smaller than the budget's elements are not linked
+  /// pairwise (n^2 pairs within each finest element's area).
+  bool canSplitCluster(int32_t c) const {
+    const Cluster& k = mClusters[c];
+    return !k.leaf() && (k.area >= 2.0 * mOptions.minElementArea || k.hi - k.lo <= kFinestClusterPatches);
   }
 
   void refineClusters(int32_t rc, int32_t sc) {
+    chargeBudget(1);
     const Cluster& r = mClusters[rc];
     const Cluster& s = mClusters[sc];
     if (r.rhoMax <= 0.0f) return;  // nothing there reflects
+    if (budgetSpent()) {
+      // Past the budget: link where it stands (a cluster's exchange within itself is lost).
+      if (rc != sc) addClusterLinks(rc, sc, !canSplitCluster(rc) && !canSplitCluster(sc));
+      return;
+    }
     if (r.leaf() && s.leaf()) {
       const int32_t pr = r.patch, ps = s.patch;
       for (int rs = 0; rs < 2; ++rs) {
         if (maxComponent(src(pr, rs).rho) <= 0.0f) continue;
         for (int ss = 0; ss < 2; ++ss)
-          if (src(ps, ss).active()) refine(pr, rs, ps, ss);
+          if (src(ps, ss).active()) refine(pr, rs, ps, ss), chargeBudget(1);  // queued pairs count
       }
       return;
     }
+    const bool splitableR = canSplitCluster(rc), splitableS = canSplitCluster(sc);
     if (rc == sc) {
+      // A finest cluster's exchange within itself is dropped, as a finest element has
+      // none: it is below the resolution the budget asks for.
+      if (!splitableR) return;
       for (int a = 0; a < 2; ++a)
         for (int b = 0; b < 2; ++b) refineClusters(r.child[a], r.child[b]);
       return;
     }
-    if (clusterBound(rc, sc) <= mEps) {
-      addClusterLinks(rc, sc);
+    if (clusterBound(rc, sc) <= mEps || budgetSpent()) {
+      addClusterLinks(rc, sc, !splitableR && !splitableS);
       return;
     }
-    const bool splitR = !r.leaf() && (s.leaf() || r.radius >= s.radius);
+    if (r.leaf() && !splitableS) {
+      // A patch receiving from a finest cluster: refine the patch's elements instead.
+      refineElementFromCluster(r.patch, sc);
+      return;
+    }
+    if (s.leaf() && !splitableR) {
+      // A finest cluster receiving from a patch: refine the patch's elements instead.
+      refineClusterFromElement(rc, s.patch);
+      return;
+    }
+    if (!splitableR && !splitableS) {
+      addClusterLinks(rc, sc, true);  // finest at both ends
+      return;
+    }
+    const bool splitR = splitableR && (!splitableS || r.radius >= s.radius);
     if (splitR) {
       const int32_t c0 = r.child[0], c1 = r.child[1];
       refineClusters(c0, sc);
@@ -397,55 +516,149 @@ class Hierarchy {
     }
   }
 
+  /// Finest cluster rc receiving from element node `sn` (under a patch): the source
+  /// element splits while the transfer's bound exceeds the error bound and it may.
+  void refineClusterFromElement(int32_t rc, int32_t sn) {
+    chargeBudget(1);
+    const ElementNode& n = mMesh.node(sn);
+    const Cluster& r = mClusters[rc];
+    const Vec3 c = n.centroid();
+    float rad = 0.0f;
+    for (int k = 0; k < 3; ++k) rad = std::max(rad, glm::length(n.p[k] - c));
+    const double d = glm::length(c - r.center);
+    const double b = std::max(maxComponent(B(sn, 0)), maxComponent(B(sn, 1)));
+    const double bound = d <= rad + r.radius ? std::numeric_limits<double>::infinity()
+                                             : double(r.rhoMax) * b * n.area / (kPi * d * d);
+    if (bound <= mEps || budgetSpent() || !canSplit(sn)) {
+      addClusterElementLinks(rc, sn);
+      return;
+    }
+    const int32_t first = split(sn);
+    for (int k = 0; k < 4; ++k) refineClusterFromElement(rc, first + k);
+  }
+
+  /// Finest cluster rc receiving from element node sn: its exact intensity
+  /// B A max(0, n.w) / pi toward the cluster.
+  void addClusterElementLinks(int32_t rc, int32_t sn) {
+    const Cluster& r = mClusters[rc];
+    const ElementNode& n = mMesh.node(sn);
+    const Vec3 d = r.center - n.centroid();
+    const float dist = glm::length(d);
+    if (!(dist > 0.0f)) return;
+    const Vec3 w = d / dist;
+    float rad = 0.0f;
+    for (int k = 0; k < 3; ++k) rad = std::max(rad, glm::length(n.p[k] - n.centroid()));
+    ClusterLink l;
+    l.dirFromSource = mDirs.nearest(w);
+    l.dirToSource = mDirs.nearest(-w);
+    l.exact = true;
+    l.dir = w;
+    for (int ss = 0; ss < 2; ++ss) {
+      if (!src(sn, ss).active()) continue;
+      const float cs = glm::dot(ss ? -n.n : n.n, w);
+      if (cs <= 0.0f) continue;
+      l.kind = ClusterLinkKind::ElementToCluster;
+      l.r = rc, l.s = sn, l.ss = static_cast<uint8_t>(ss);
+      l.w = n.area * cs * kInvPi * kernel(dist, rad);
+      mPendingC.push_back({l, rc, mLeafOf[mPatchOf[sn]]});
+    }
+  }
+
+  /// Element node `rn` (under a patch) receiving from cluster sc: the same bound as
+  /// between clusters with the element's bounding sphere; the element splits (4-way)
+  /// while it exceeds the bound and may, the source cluster while it is larger and may.
+  void refineElementFromCluster(int32_t rn, int32_t sc) {
+    chargeBudget(1);
+    const ElementNode& n = mMesh.node(rn);
+    const Cluster& s = mClusters[sc];
+    const Vec3 c = n.centroid();
+    float rad = 0.0f;
+    for (int k = 0; k < 3; ++k) rad = std::max(rad, glm::length(n.p[k] - c));
+    const double d = glm::length(c - s.center);
+    const double rho = std::max(maxComponent(src(rn, 0).rho), maxComponent(src(rn, 1).rho));
+    const double bound = d <= rad + s.radius ? std::numeric_limits<double>::infinity()
+                                             : rho * facingBmax(sc, c, rad) * s.area / (kPi * d * d);
+    const bool splitableS = canSplitCluster(sc);
+    if (bound <= mEps || budgetSpent() || (!canSplit(rn) && !splitableS)) {
+      addElementClusterLinks(rn, sc, !splitableS);
+      return;
+    }
+    if (splitableS && (s.radius >= rad || !canSplit(rn))) {
+      refineElementFromCluster(rn, s.child[0]);
+      refineElementFromCluster(rn, s.child[1]);
+      return;
+    }
+    const int32_t first = split(rn);
+    for (int k = 0; k < 4; ++k) refineElementFromCluster(first + k, sc);
+    for (int side = 0; side < 2; ++side) pull(rn, side);
+  }
+
   /// A uniformly distributed point (by area) of cluster c, as a surface point.
-  SurfacePoint randomPoint(int32_t c, Pcg32& rng) const {
+  SurfacePoint randomPoint(int32_t c, Pcg32& rng, int32_t& patch) const {
     while (!mClusters[c].leaf()) {
       const Cluster& k = mClusters[c];
       const double a0 = mClusters[k.child[0]].area;
       c = rng.next1D() * (a0 + mClusters[k.child[1]].area) < a0 ? k.child[0] : k.child[1];
     }
+    patch = mClusters[c].patch;
     const Vec2 u = rng.next2D();
     const double su = std::sqrt(double(u.x));
-    return nodeSurfacePoint(mScene, mMesh.node(mClusters[c].patch), glm::dvec3(1.0 - su, u.y * su, su * (1.0 - u.y)));
+    return nodeSurfacePoint(mScene, mMesh.node(patch), glm::dvec3(1.0 - su, u.y * su, su * (1.0 - u.y)));
   }
 
-  /// Fraction of shadow rays between random points of the two clusters that pass.
+  /// Visible fraction of the transfer between the two clusters: shadow rays between
+  /// random points, each weighted by the point-to-point kernel |cos_x| |cos_y| / r^2 of
+  /// the sides that take part (a reflecting side at x, an active side at y facing each
+  /// other). Pairs that do not face each other carry nothing in the transfer, whose
+  /// cosines already drop them; counting their (blocked) rays as well darkened curved
+  /// clusters twice.
   float clusterVisibility(int32_t rc, int32_t sc) {
     const int n = std::max(1, 3 * std::max(1, mOptions.raysPerPoint));
     Pcg32 rng(hashCombine(mOptions.seed ^ 0xc1u, (uint64_t(uint32_t(rc)) << 32) | uint32_t(sc)));
-    int pass = 0;
-    for (int i = 0; i < n; ++i) {
-      const SurfacePoint x = randomPoint(rc, rng), y = randomPoint(sc, rng);
+    double wPass = 0.0, wAll = 0.0;
+    int cast = 0;
+    for (int i = 0; i < 4 * n && cast < n; ++i) {
+      int32_t pr = 0, ps = 0;
+      const SurfacePoint x = randomPoint(rc, rng, pr), y = randomPoint(sc, rng, ps);
+      const Vec3 dxy = y.p - x.p;
+      const float cx = glm::dot(mMesh.node(pr).n, dxy), cy = -glm::dot(mMesh.node(ps).n, dxy);
+      if (maxComponent(src(pr, cx >= 0.0f ? 0 : 1).rho) <= 0.0f || !src(ps, cy >= 0.0f ? 0 : 1).active()) continue;
+      const float r2 = glm::dot(dxy, dxy);
+      const double k = r2 > 0.0f ? double(std::abs(cx)) * std::abs(cy) / (double(r2) * r2) : 0.0;
+      if (!(k > 0.0)) continue;
+      ++cast;
+      wAll += k;
       const Vec3 target = offsetRayOrigin(y.p, y.pError, y.ng, x.p - y.p);
-      if (!mScene.accel->occluded(spawnRayTo(x, target))) ++pass;
+      if (!mScene.accel->occluded(spawnRayTo(x, target))) wPass += k;
     }
-    mRays += static_cast<uint64_t>(n);
-    return static_cast<float>(pass) / n;
+    mRays += static_cast<uint64_t>(cast);
+    return wAll > 0.0 ? static_cast<float>(wPass / wAll) : 0.0f;
   }
 
-  void addClusterLinks(int32_t rc, int32_t sc) {
+  /// The point-to-point kernel 1 / d^2 softened to 1 / (d^2 + r_s^2), r_s the source's
+  /// bounding radius: the on-axis form factor of a disk of that radius (A / (pi d^2 + A)),
+  /// so finest clusters that touch (overlapping spheres) exchange a bounded amount;
+  /// for the far pairs the bound accepts (d > r_r + r_s) it is within r_s^2 / d^2 of 1 / d^2.
+  static float kernel(float dist, float sourceRadius) { return 1.0f / (dist * dist + sourceRadius * sourceRadius); }
+
+  void addClusterLinks(int32_t rc, int32_t sc, bool exact) {
     const Cluster& r = mClusters[rc];
     const Cluster& s = mClusters[sc];
+    if (r.leaf()) {
+      addElementClusterLinks(r.patch, sc, exact);
+      return;
+    }
     const Vec3 d = r.center - s.center;
     const float dist = glm::length(d);
+    if (!(dist > 0.0f)) return;  // coincident centres: no direction (finest clusters only; dropped)
     const Vec3 w = d / dist;  // from the source toward the receiver
-    const float v = 1.0f;  // visibility: evaluatePending() multiplies it in
+    // Visibility: evaluatePending() multiplies it into w.
     ClusterLink l;
     l.dirFromSource = mDirs.nearest(w);
     l.dirToSource = mDirs.nearest(-w);
-    if (r.leaf()) {
-      // Element receiver: E = I_s(w) cos_r V / d^2.
-      const ElementNode& n = mMesh.node(r.patch);
-      for (int rs = 0; rs < 2; ++rs) {
-        if (maxComponent(src(r.patch, rs).rho) <= 0.0f) continue;
-        const float c = glm::dot(rs ? -n.n : n.n, -w);
-        if (c <= 0.0f) continue;
-        l.kind = ClusterLinkKind::ClusterToElement;
-        l.r = r.patch, l.rs = static_cast<uint8_t>(rs), l.s = sc;
-        l.w = c * v / (dist * dist);
-        mPendingC.push_back({l, rc, sc});
-      }
-    } else if (s.leaf()) {
+    l.exact = exact;
+    l.dir = w;
+    if (s.leaf()) {
       // Element source: its exact intensity B A max(0, n.w) / pi toward the receiver.
       const ElementNode& n = mMesh.node(s.patch);
       for (int ss = 0; ss < 2; ++ss) {
@@ -454,14 +667,64 @@ class Hierarchy {
         if (c <= 0.0f) continue;
         l.kind = ClusterLinkKind::ElementToCluster;
         l.r = rc, l.s = s.patch, l.ss = static_cast<uint8_t>(ss);
-        l.w = n.area * c * kInvPi * v / (dist * dist);
+        l.w = n.area * c * kInvPi * kernel(dist, s.radius);
         mPendingC.push_back({l, rc, sc});
       }
     } else {
       l.kind = ClusterLinkKind::ClusterToCluster;
       l.r = rc, l.s = sc;
-      l.w = v / (dist * dist);
+      l.w = kernel(dist, s.radius);
       mPendingC.push_back({l, rc, sc});
+    }
+  }
+
+  /// Element node `rn` receiving from cluster sc: E = I_s(w) cos_r V k(d).
+  void addElementClusterLinks(int32_t rn, int32_t sc, bool exact) {
+    const ElementNode& n = mMesh.node(rn);
+    const Cluster& s = mClusters[sc];
+    const Vec3 d = n.centroid() - s.center;
+    const float dist = glm::length(d);
+    if (!(dist > 0.0f)) return;
+    const Vec3 w = d / dist;
+    ClusterLink l;
+    l.dirFromSource = mDirs.nearest(w);
+    l.dirToSource = mDirs.nearest(-w);
+    l.exact = exact;
+    l.dir = w;
+    for (int rs = 0; rs < 2; ++rs) {
+      if (maxComponent(src(rn, rs).rho) <= 0.0f) continue;
+      const float c = glm::dot(rs ? -n.n : n.n, -w);
+      if (c <= 0.0f) continue;
+      l.kind = ClusterLinkKind::ClusterToElement;
+      l.r = rn, l.rs = static_cast<uint8_t>(rs), l.s = sc;
+      l.w = c * kernel(dist, s.radius);
+      mPendingC.push_back({l, mLeafOf[mPatchOf[rn]], sc});
+    }
+  }
+
+  /// Intensity (W/sr) of cluster c's patches toward unit direction w, each with its own
+  /// cosine: sum B A max(0, n.w) / pi over the side facing w.
+  Rgb exactIntensity(int32_t c, const Vec3& w, const std::vector<Rgb>& b) const {
+    const Cluster& k = mClusters[c];
+    Rgb sum(0.0f);
+    for (uint32_t i = k.lo; i < k.hi; ++i) {
+      const int32_t p = mClusterPatches[i];
+      const ElementNode& n = mMesh.node(p);
+      const float cf = glm::dot(n.n, w);
+      sum += b[idx(p, cf >= 0.0f ? 0 : 1)] * (n.area * std::abs(cf));
+    }
+    return sum * kInvPi;
+  }
+
+  /// Irradiance e (W/m^2, on a surface facing the source) arriving at cluster c from
+  /// direction toSource: each patch side facing it gathers rho e cos.
+  void exactReceive(int32_t c, const Vec3& toSource, const Rgb& e, std::vector<Rgb>& g) {
+    const Cluster& k = mClusters[c];
+    for (uint32_t i = k.lo; i < k.hi; ++i) {
+      const int32_t p = mClusterPatches[i];
+      const float cf = glm::dot(mMesh.node(p).n, toSource);
+      const int side = cf >= 0.0f ? 0 : 1;
+      g[idx(p, side)] += src(p, side).rho * (std::abs(cf) * e);
     }
   }
 
@@ -487,6 +750,20 @@ class Hierarchy {
     }
     std::fill(mInc.begin(), mInc.end(), Rgb(0.0f));
     for (const ClusterLink& l : mCLinks) {
+      if (l.exact) {
+        switch (l.kind) {
+          case ClusterLinkKind::ClusterToElement:
+            g[idx(l.r, l.rs)] += src(l.r, l.rs).rho * (l.w * exactIntensity(l.s, l.dir, b));
+            break;
+          case ClusterLinkKind::ElementToCluster:
+            exactReceive(l.r, -l.dir, l.w * b[idx(l.s, l.ss)], g);
+            break;
+          case ClusterLinkKind::ClusterToCluster:
+            exactReceive(l.r, -l.dir, l.w * exactIntensity(l.s, l.dir, b), g);
+            break;
+        }
+        continue;
+      }
       switch (l.kind) {
         case ClusterLinkKind::ClusterToElement:
           g[idx(l.r, l.rs)] += src(l.r, l.rs).rho * (l.w * mTable[size_t(l.s) * kDirs + l.dirFromSource]);
@@ -573,14 +850,24 @@ class Hierarchy {
 
   /// BF oracle: the radiosity error of a link, rho_r (B_s * variation of F over the
   /// receiver + F * variation of B over the source); partial or full occlusion counts
-  /// as a variation of the whole unoccluded F.
-  double error(const Link& l) {
+  /// as a variation of the whole unoccluded F. Split into the part that refining the
+  /// receiver reduces (`recv`), the part that refining the source reduces (`source`)
+  /// and the visibility uncertainty that refining either reduces.
+  struct ErrorTerms {
+    double recv = 0.0, source = 0.0, visibility = 0.0;
+    double total() const { return std::max(recv, visibility) + source; }
+  };
+  ErrorTerms errorTerms(const Link& l) {
+    ErrorTerms e;
     const double rho = maxComponent(src(l.r, l.rs).rho);
     const double bs = maxComponent(B(l.s, l.ss));
-    // A few shadow rays prove neither partial nor full occlusion of a large pair: both
-    // count as uncertainty of the whole unoccluded transfer (only "all rays passed" is trusted).
-    const bool uncertain = l.partial || (l.f <= 0.0f && l.unoccluded > 0.0f);
-    const double variation = std::max<double>(l.spread, uncertain ? l.unoccluded : 0.0);
+    // Partial visibility: a shadow boundary crosses the pair, the transfer may vary by
+    // the whole unoccluded F over it. All of n rays blocked: the visible fraction is
+    // uncertain by about 1 / (n + 2) (Laplace's rule of succession), not by all of F
+    // (that refined every occluded pair down to the finest elements: n^2 pairs hidden
+    // behind the Cornell box's blocks). All rays passing is trusted.
+    const bool occluded = l.f <= 0.0f && l.unoccluded > 0.0f;
+    const double uncertainty = l.partial ? 1.0 : occluded ? 1.0 / (double(l.rays) + 2.0) : 0.0;
     double db = 0.0;
     const ElementNode& s = mMesh.node(l.s);
     if (!s.leaf()) {
@@ -591,9 +878,49 @@ class Hierarchy {
       }
       db = hi - lo;
     }
-    return rho * (bs * variation + l.unoccluded * db);
+    e.recv = rho * bs * l.spread;
+    e.source = rho * l.unoccluded * db;
+    e.visibility = rho * bs * l.unoccluded * uncertainty;
+    return e;
+  }
+  double error(const Link& l) { return errorTerms(l).total(); }
+
+  /// What to do with a pair whose error exceeds the bound: split the end whose
+  /// refinement lowers the error (the receiver for its variation of F, the source for
+  /// its variation of B, the larger for uncertain visibility). When the term that
+  /// exceeds the bound belongs to an end at the finest size, splitting the other end
+  /// would only multiply links (four children of the source carry the same receiver
+  /// variation between them): the pair is linked at the floor the budget sets.
+  enum class Decision : uint8_t { Link, SplitReceiver, SplitSource };
+  Decision decide(int32_t r, int32_t s, const ErrorTerms& e) {
+    if (e.total() <= mEps || budgetSpent()) return Decision::Link;
+    const bool cr = canSplit(r), cs = canSplit(s);
+    const bool rLarger = mMesh.node(r).area >= mMesh.node(s).area;
+    const double vr = cr && (rLarger || !cs) ? e.visibility : 0.0;
+    const double vs = cs && !(cr && (rLarger || !cs)) ? e.visibility : 0.0;
+    const double gainR = cr ? std::max(e.recv, vr) : 0.0;
+    const double gainS = cs ? e.source + vs : 0.0;
+    // What would remain if every splittable term went to zero is at the floor.
+    if (std::max(gainR, gainS) <= 0.5 * mEps) return Decision::Link;
+    return gainR >= gainS ? Decision::SplitReceiver : Decision::SplitSource;
   }
 
+  /// The refinement's budget: links (and pairs examined) may not exceed a multiple of
+  /// the element budget; past it every pair is linked where it stands, with a warning.
+  bool budgetSpent() const { return mBudgetSpent; }
+  void chargeBudget(size_t pairs) {
+    mPairsExamined += pairs;
+    if (!mBudgetSpent && (mLinks.size() + mPending.size() + mCLinks.size() + mPendingC.size() > mLinkBudget ||
+                          mPairsExamined > 8 * mLinkBudget))
+      mBudgetSpent = true;
+  }
+
+ public:
+  void setLinkBudget(size_t links) { mLinkBudget = links; }
+  bool linkBudgetHit() const { return mBudgetSpent; }
+  size_t pairsExamined() const { return mPairsExamined; }
+
+ private:
   /// Queues the pair r <- s for refinement; processWork() decides it.
   void refine(int32_t r, int rs, int32_t s, int ss) {
     mWork.push_back({r, s, static_cast<uint8_t>(rs), static_cast<uint8_t>(ss)});
@@ -604,9 +931,10 @@ class Hierarchy {
   /// factors (the shadow rays) of a batch in parallel, then the decisions, and any
   /// splits, in order on one thread (only they change the hierarchy).
   void processWork() {
-    enum : uint8_t { kNone, kFinest, kSplit, kEstimated };
+    enum : uint8_t { kNone, kFinest, kSplitR, kSplitS, kEstimated };
     constexpr size_t kChunk = size_t(1) << 18;  // bounds the memory of one batch
     while (!mWork.empty()) {
+      chargeBudget(0);
       std::vector<WorkPair> work;
       if (mWork.size() <= kChunk) {
         work.swap(mWork);
@@ -614,13 +942,14 @@ class Hierarchy {
         work.assign(mWork.end() - kChunk, mWork.end());
         mWork.resize(mWork.size() - kChunk);
       }
+      chargeBudget(work.size());
       std::vector<uint8_t> kind(work.size(), kNone);
       std::vector<FormFactorSample> est(work.size());
       std::atomic<uint64_t> rays{0};
       parallelFor(work.size(), mOptions.threads, [&](size_t i) {
         const WorkPair& w = work[i];
         if (!mEstimator.mayInteract(w.r, w.rs, w.s, w.ss)) return;
-        if (!canSplit(w.r) && !canSplit(w.s)) {
+        if ((!canSplit(w.r) && !canSplit(w.s)) || budgetSpent()) {
           // Finest on both ends: a link whatever its error; evaluatePending() does it.
           kind[i] = kFinest;
           return;
@@ -628,9 +957,12 @@ class Hierarchy {
         // The unoccluded part of the oracle first (no rays): when it alone asks for a
         // split, the shadow rays would not change the decision.
         const FormFactorSample u = mEstimator.estimateUnoccluded(w.r, w.rs, w.s, w.ss);
-        if (u.unoccluded > 0.0 && error(makeLink(w, u, false)) > mEps) {
-          kind[i] = kSplit;
-          return;
+        if (u.unoccluded > 0.0) {
+          const Decision d = decide(w.r, w.s, errorTerms(makeLink(w, u, false)));
+          if (d != Decision::Link) {
+            kind[i] = d == Decision::SplitReceiver ? kSplitR : kSplitS;
+            return;
+          }
         }
         est[i] = mEstimator.estimate(w.r, w.rs, w.s, w.ss);
         rays += est[i].rays;
@@ -639,6 +971,8 @@ class Hierarchy {
       mRays += rays.load();
       for (size_t i = 0; i < work.size(); ++i) {
         const WorkPair& w = work[i];
+        if ((i & 1023) == 0) chargeBudget(0);  // stop splitting as soon as the budget is spent
+        if (budgetSpent() && (kind[i] == kSplitR || kind[i] == kSplitS)) kind[i] = kFinest;
         switch (kind[i]) {
           case kNone:
             break;
@@ -648,8 +982,9 @@ class Hierarchy {
             mPending.push_back(l);
             break;
           }
-          case kSplit:
-            splitAndRefine(w.r, w.rs, w.s, w.ss);
+          case kSplitR:
+          case kSplitS:
+            splitAndRefine(w.r, w.rs, w.s, w.ss, kind[i] == kSplitR);
             break;
           case kEstimated: {
             const FormFactorSample& f = est[i];
@@ -660,7 +995,8 @@ class Hierarchy {
               break;
             }
             const Link l = makeLink(w, f, true);
-            if (error(l) > mEps) splitAndRefine(w.r, w.rs, w.s, w.ss);
+            const Decision d = decide(w.r, w.s, errorTerms(l));
+            if (d != Decision::Link) splitAndRefine(w.r, w.rs, w.s, w.ss, d == Decision::SplitReceiver);
             // Kept even when occluded at these points: a later round, with the solved B,
             // may find it worth refining (a pair dropped here would be lost for good).
             else mLinks.push_back(l);
@@ -684,11 +1020,14 @@ class Hierarchy {
     l.unoccluded = static_cast<float>(f.unoccluded);
     l.spread = static_cast<float>(f.spread);
     l.partial = withVisibility && f.partial;
+    l.rays = static_cast<uint16_t>(withVisibility ? std::min<uint32_t>(f.rays, 65535u) : 0u);
     return l;
   }
 
   void splitAndRefine(int32_t r, int rs, int32_t s, int ss) {
-    const bool splitR = canSplit(r) && (!canSplit(s) || mMesh.node(r).area >= mMesh.node(s).area);
+    splitAndRefine(r, rs, s, ss, canSplit(r) && (!canSplit(s) || mMesh.node(r).area >= mMesh.node(s).area));
+  }
+  void splitAndRefine(int32_t r, int rs, int32_t s, int ss, bool splitR) {
     if (splitR) {
       const int32_t c = split(r);
       for (int k = 0; k < 4; ++k) refine(c + k, rs, s, ss);
@@ -773,11 +1112,16 @@ class Hierarchy {
   std::vector<WorkPair> mWork;
   std::vector<PendingCluster> mPendingC;
   std::vector<Rgb> mTable, mInc;         ///< per cluster, kDirs each
-  std::vector<float> mBmax;              ///< per cluster
+  std::vector<float> mBmax;              ///< per cluster and side
+  std::vector<Cone> mCones;              ///< per cluster and side
   std::unordered_set<uint64_t> mRedone;
   std::atomic<uint64_t> mRays{0}, mSourceRays{0};
   double mEps = 0.0;
   double mMaxDelta = 0.0, mMaxB = 0.0;
+  std::vector<int32_t> mClusterPatches;  ///< the clustered patches, each cluster's a range
+  size_t mLinkBudget = std::numeric_limits<size_t>::max();
+  size_t mPairsExamined = 0;
+  bool mBudgetSpent = false;
 };
 
 }  // namespace
@@ -791,12 +1135,18 @@ std::unique_ptr<RadiositySolution> solveHierarchical(const PreparedScene& scene,
   std::vector<double> history;
   bool converged = true;
   uint64_t links = 0;
+  std::string budgetMessage;
   {
     Hierarchy h(scene, mesh, options);
     // The error bound is relative to the mean source radiosity (emission or the lamps'
     // first bounce) over the scene's surfaces: the order of the radiosity of the walls.
     const double eps = options.bfEpsilon * std::max(h.meanSourceRadiosity(), 1e-30);
     h.setEpsilon(eps);
+    // Links (and pairs examined, 8 times as many) are bounded by a multiple of the
+    // element budget; a well-posed scene stays far below it (the Cornell box needs
+    // about 640 links per budget element at budget 1024 and the default bound).
+    const size_t linkBudget = static_cast<size_t>(kLinksPerBudgetElement) * std::max(1, options.elementBudget);
+    h.setLinkBudget(linkBudget);
     const int rounds = std::max(1, options.refineRounds);
     using Clock = std::chrono::steady_clock;
     auto since = [](Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); };
@@ -822,6 +1172,13 @@ std::unique_ptr<RadiositySolution> solveHierarchical(const PreparedScene& scene,
       reportProgress(observer, "radiosity", 0.5 + 0.5 * (round + 1) / rounds);
     }
     values = h.store();
+    if (h.linkBudgetHit())
+      budgetMessage = "hierarchical radiosity: refinement stopped at its link budget (" + std::to_string(linkBudget) +
+                      " links, " + std::to_string(kLinksPerBudgetElement) + " per budget element; " +
+                      std::to_string(h.pairsExamined()) +
+                      " pairs examined): the remaining pairs were linked unrefined, so the error bound " +
+                      std::to_string(eps) + " W/m^2 per link is not met everywhere";
+    stats.add("radiosity.pairs_examined", h.pairsExamined());
     for (const Link& l : h.links()) links += l.f > 0.0f;
     links += h.clusterLinkCount();
     stats.add("radiosity.cluster_links", h.clusterLinkCount());
@@ -831,10 +1188,12 @@ std::unique_ptr<RadiositySolution> solveHierarchical(const PreparedScene& scene,
   auto sol = std::make_unique<RadiositySolution>(scene, std::move(mesh));
   for (size_t i = 0; i < values.size(); ++i) sol->setValues(static_cast<int32_t>(i / 2), int(i % 2), values[i]);
   sol->setLinkCount(links);
+  if (!budgetMessage.empty()) warn(observer, stats, sol.get(), budgetMessage);
   if (!converged)
     warn(observer, stats, sol.get(),
          "hierarchical radiosity stopped at its iteration budget (" + std::to_string(options.maxIterations) +
-             ") before reaching tolerance " + std::to_string(options.tolerance));
+             " gathers) before reaching tolerance " + std::to_string(options.tolerance) + "; last relative change " +
+             std::to_string(history.empty() ? 0.0 : history.back()));
   sol->setResiduals(std::move(history));
   sol->finalize();
   reportProgress(observer, "radiosity", 1.0);

@@ -5,10 +5,12 @@
 #include <atomic>
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "radiosity/element_mesh.h"
+#include "radiosity/form_factor.h"
 #include "radiosity/radiosity.h"
 
 namespace radray::detail {
@@ -19,15 +21,22 @@ struct SideSource {
   Rgb rho{0.0f};      ///< kd when the side reflects, else 0
   Rgb emit{0.0f};     ///< pi * L_e when the side emits, else 0
   Rgb lampH{0.0f};    ///< irradiance from point / spot / directional lamps (shadow-tested)
-  Rgb ambientH{0.0f}; ///< irradiance from the ambient light through the unoccluded sky
-  float lampSpread = 0.0f;  ///< max - min of rho * lampH over the sample points (max channel)
+  Rgb ambientH{0.0f}; ///< irradiance from the light at infinity (ambient, gradient or map) through the unoccluded sky, straight or via mirrors
+  /// Irradiance from lamps and area emitters via perfect mirrors (L S+ x; virtual
+  /// images, SpecularImages): not lamp-direct for the ray pass, so never in "direct".
+  Rgb specularH{0.0f};
+  /// Irradiance from diffuse surfaces via perfect mirrors (D S+ x), gathered from the
+  /// previous solve's solution (RadiosityOptions::gatherFrom; 0 in a first solve), and
+  /// from lamps, emitters and the previous solution via glossy lobes (L S_g x, D S_g x).
+  Rgb reflectedH{0.0f};
+  float lampSpread = 0.0f;  ///< max - min of rho * (lampH + specularH) over the sample points (max channel)
   /// rho * (upper - lower bound) of the point and spot lamps' unshadowed irradiance over
   /// the element (max channel): catches a cone edge or a nearby lamp the samples missed.
   float lampBound = 0.0f;
 
   bool active() const { return maxComponent(rho) > 0.0f || maxComponent(emit) > 0.0f; }
-  /// The source term of the linear system: B0 = emit + rho (lampH + ambientH).
-  Rgb b0() const { return emit + rho * (lampH + ambientH); }
+  /// The source term of the linear system: B0 = emit + rho (lampH + ambientH + specularH + reflectedH).
+  Rgb b0() const { return emit + rho * (lampH + ambientH + specularH + reflectedH); }
 };
 
 /// Computes SideSource for nodes of an ElementMesh (thread-safe).
@@ -44,6 +53,9 @@ class SourceEvaluator {
   const PreparedScene& mScene;
   const ElementMesh& mMesh;
   const RadiosityOptions& mOptions;
+  std::shared_ptr<const SpecularImages> mImages;  ///< mirror images of lamps and emitters (null: none)
+  bool mHasMirrors = false;                       ///< some shape has a perfect-mirror lobe
+  bool mHasGlossy = false;                        ///< some shape has a glossy (Blinn-Phong / microfacet) lobe
 };
 
 /// The unknowns of the dense and progressive solvers: every reflecting or emitting

@@ -163,44 +163,184 @@ TEST(HardContact, NoLightUnderABoxStandingOnTheFloor) {
     const double mx = maxBeauty(r.image);
     std::printf("[measured] box_on_floor %s: max %.3g\n", m.c_str(), mx);
     EXPECT_TRUE(allFinite(r.image)) << m;
-    if (m == "radiosity" || m == "hybrid") continue;  // see the DISABLED_ test below
-    EXPECT_EQ(mx, 0.0) << m;  // measured exactly 0 for whitted and path
+    EXPECT_EQ(mx, 0.0) << m;  // measured exactly 0 for every method
   }
 }
 
-// RADIOSITY BUG (reported, radiosity/ is not ours to edit): the solution leaks light
-// under a box standing on the floor. Measured max under the box at 128 elements:
-// radiosity 1.22, hybrid 0.96 (1.49 and 1.25 at the default 1024; the lit floor is ~1.5-3): floor elements straddling the contact line
-// (and the box's bottom face, coincident with the floor) get a lit value that Gouraud
-// interpolation carries under the box. Expected: 0 (whitted and path give exactly 0).
-TEST(HardContact, DISABLED_RadiosityNoLightUnderABoxStandingOnTheFloor) {
-  for (const std::string m : {"radiosity", "hybrid"}) {
-    const RenderResult r = render("box_on_floor.json", m);
-    EXPECT_LE(maxBeauty(r.image), 1e-3) << m;
+// The floor under the box, for every solver, both displays and a coarse and a fine mesh.
+// Before: 1.22 (radiosity) and 0.96 (hybrid) at 128 elements: Gouraud vertex values on the
+// contact line averaged the lit floor outside with the dark floor inside, and at 1024
+// elements 5e-5 (flat, every solver): shadow rays stopping 1e-4 of their length short
+// of source points within ~3e-5 m of the box passed under its side. Now the vertex
+// values are split along the contact line and the rays reach their (offset) targets:
+// measured exactly 0 in every case below (the lit floor is ~1.5-3). Asserted <= 1e-6,
+// far below any visible leak and far above float rounding.
+/// Max pixel of `scene` for every solver, both displays, a coarse and a finer mesh.
+void expectDarkEverySolver(const std::string& scene, double tol) {
+  struct Case {
+    std::string solver;
+    int elements;
+  };
+  const std::string sol = std::string(RADRAY_BINARY_DIR) + "/hard_" + scene + ".sol";
+  for (const Case& c : {Case{"hierarchical", 128}, Case{"hierarchical", 1024}, Case{"dense", 128}, Case{"progressive", 128}}) {
+    RenderOptions so;
+    so.solver = c.solver;
+    so.elements = c.elements;
+    so.threads = 2;
+    solveScene(kHard + scene, so, sol);  // one solve, four displays of it
+    for (const std::string m : {"radiosity", "hybrid"})
+      for (const std::string sh : {"flat", "gouraud"}) {
+        RenderOptions o = so;
+        o.solution = sol;
+        o.shading = sh;
+        const RenderResult r = render(scene, m, o);
+        const double mx = maxBeauty(r.image);
+        std::printf("[measured] %s %s %d %s %s: max %.3g\n", scene.c_str(), c.solver.c_str(), c.elements, m.c_str(),
+                    sh.c_str(), mx);
+        EXPECT_TRUE(allFinite(r.image));
+        EXPECT_LE(mx, tol) << scene << " " << c.solver << " " << c.elements << " " << m << " " << sh;
+      }
   }
+  std::remove(sol.c_str());
+}
+
+TEST(HardContact, RadiosityNoLightUnderABoxStandingOnTheFloor) { expectDarkEverySolver("box_on_floor.json", 1e-6); }
+
+// ---------------------------------------------------------------------------------
+// Perpendicular walls sharing an edge (shared_edge.json): the edge is the line between
+// image rows 23 and 24. A seam is a strip along the edge darker or brighter than the
+// trend a little way off it; the trend is the path tracer's.
+
+double rowMean(const Image& img, int y) {
+  double s = 0.0;
+  for (int x = 0; x < img.width(); ++x) s += img.at(x, y, 1);
+  return s / img.width();
+}
+
+/// Mean of the two rows along the edge over the mean of rows 3-4 pixels off it (both sides).
+double seamContrast(const Image& img) {
+  const double strip = 0.5 * (rowMean(img, 23) + rowMean(img, 24));
+  const double off = 0.25 * (rowMean(img, 19) + rowMean(img, 20) + rowMean(img, 27) + rowMean(img, 28));
+  return strip / off;
+}
+
+TEST(HardSharedEdge, NoSeamAlongTheEdgeOfPerpendicularWalls) {
+  RenderOptions ref;
+  ref.spp = 512;
+  const RenderResult p = render("shared_edge.json", "path", ref);
+  const double cRef = seamContrast(p.image);
+  // The edge strip is darker than the rows off it (the lamp's 1/r^3 falls toward the
+  // edge): measured 0.903 at 1024 spp, rows 23 and 24 equal to 0.2% (the floor and the
+  // wall are mirror images), so the path noise in the contrast is ~0.002.
+  std::printf("[measured] shared_edge path: contrast %.4f (rows 23 %.4f 24 %.4f 19 %.4f 28 %.4f)\n", cRef,
+              rowMean(p.image, 23), rowMean(p.image, 24), rowMean(p.image, 19), rowMean(p.image, 28));
+  // Measured contrast (reference 0.903) at 128 / 512 / 2048 / 8192 elements: radiosity flat
+  // 0.976 / 0.947 / 0.920 / 0.905, Gouraud 0.957 / 0.954 / 0.930 / 0.913, hybrid 0.925 /
+  // 0.920 / 0.913 / 0.907: the element average of a gradient, converging on the reference
+  // as the mesh refines, never a strip off the trend. A seam (a point-to-point form factor's
+  // 1/r^2 at the edge, or shadow rays self-occluded in the corner) moves the strip alone.
+  // Asserted at 2048: radiosity within 0.04 of the reference, hybrid (exact direct) 0.02.
+  struct Case {
+    std::string method, shading;
+    double tol;
+  };
+  for (const Case& c : {Case{"radiosity", "flat", 0.04}, Case{"radiosity", "gouraud", 0.04}, Case{"hybrid", "gouraud", 0.02}}) {
+    RenderOptions o;
+    o.elements = 2048;
+    o.shading = c.shading;
+    const RenderResult r = render("shared_edge.json", c.method, o);
+    const double cm = seamContrast(r.image);
+    std::printf("[measured] shared_edge %s %s: contrast %.4f (ref %.4f), rows 23 %.4f 24 %.4f 19 %.4f 28 %.4f\n",
+                c.method.c_str(), c.shading.c_str(), cm, cRef, rowMean(r.image, 23), rowMean(r.image, 24),
+                rowMean(r.image, 19), rowMean(r.image, 28));
+    EXPECT_TRUE(allFinite(r.image));
+    EXPECT_NEAR(cm, cRef, c.tol) << c.method << " " << c.shading;
+    // Floor and wall are mirror images: the rows either side of the edge agree (no
+    // one-sided seam); measured within 0.1% for every method, asserted 1%.
+    EXPECT_NEAR(rowMean(r.image, 23) / rowMean(r.image, 24), 1.0, 0.01) << c.method << " " << c.shading;
+  }
+}
+
+// ---------------------------------------------------------------------------------
+// T-junctions (t_junction.json): a coarse and a fine mesh of one plane side by side,
+// the seam between image columns 23 and 24.
+
+double colMean(const Image& img, int x, int y0, int y1) {
+  double s = 0.0;
+  for (int y = y0; y < y1; ++y) s += img.at(x, y, 1);
+  return s / (y1 - y0);
+}
+
+/// Seam columns (23, 24) over the columns 3-4 pixels off it on both sides, rows 4-43.
+double seamOverOff(const Image& img) {
+  const double seam = 0.5 * (colMean(img, 23, 4, 44) + colMean(img, 24, 4, 44));
+  const double off = 0.25 * (colMean(img, 19, 4, 44) + colMean(img, 20, 4, 44) + colMean(img, 27, 4, 44) +
+                             colMean(img, 28, 4, 44));
+  return seam / off;
+}
+
+TEST(HardTJunction, NoCrackOrLeakAtTheSeamOfACoarseAndAFineMesh) {
+  RenderOptions ref;
+  ref.spp = 16;
+  const double cRef = seamOverOff(render("t_junction.json", "path", ref).image);
+  std::printf("[measured] t_junction path: seam/off %.4f\n", cRef);
+  for (const std::string m : {"whitted", "path", "radiosity", "hybrid"})
+    for (const std::string sh : {"", "flat", "gouraud"}) {
+      // whitted and path shade the shape as it says; the solution is read flat or Gouraud.
+      if ((sh.empty()) != (m == "whitted" || m == "path")) continue;
+      RenderOptions o;
+      o.shading = sh;
+      o.elements = 256;
+      const RenderResult r = render("t_junction.json", m, o);
+      EXPECT_TRUE(allFinite(r.image)) << m;
+      // Over the plane (rows and columns 4-43 of 48 are inside it): no background
+      // (black, nothing hit) shows through the seam. Measured min 0.114-0.154; asserted > 0.05.
+      double minPix = 1e30;
+      for (int y = 4; y < 44; ++y)
+        for (int x = 4; x < 44; ++x) minPix = std::min(minPix, static_cast<double>(r.image.at(x, y, 1)));
+      // No crack (a darker seam) and no leak of the lamp under the plane (a brighter one):
+      // the seam follows the reference's trend. Measured: the reference 1.0311 is exact
+      // (point lamps, one plane: direct light only, so path has no noise and whitted, path
+      // and hybrid agree to 4 digits); radiosity flat 1.035 and Gouraud 1.048 (element
+      // averages across the lamp's gradient); asserted within 0.03.
+      const double c = seamOverOff(r.image);
+      std::printf("[measured] t_junction %s %s: min %.4g seam/off %.4f cols 22-25 %.4f %.4f %.4f %.4f\n", m.c_str(),
+                  sh.c_str(), minPix, c, colMean(r.image, 22, 4, 44), colMean(r.image, 23, 4, 44),
+                  colMean(r.image, 24, 4, 44), colMean(r.image, 25, 4, 44));
+      EXPECT_GT(minPix, 0.05) << m << " " << sh;
+      EXPECT_NEAR(c, cRef, 0.03) << m << " " << sh;
+    }
 }
 
 // ---------------------------------------------------------------------------------
 // Thin and coincident walls between a lit and an unlit room.
 
-void expectDarkRoom(const std::string& scene, bool withSolution) {
+void expectDarkRoom(const std::string& scene, bool withSolution, double tol = 0.0) {
   for (const auto& m : kAllMethods) {
     if ((m == "radiosity" || m == "hybrid") != withSolution) continue;
     const RenderResult r = render(scene, m);
     const double mx = maxBeauty(r.image);
     std::printf("[measured] %s %s: max %.3g\n", scene.c_str(), m.c_str(), mx);
     EXPECT_TRUE(allFinite(r.image)) << m;
-    EXPECT_EQ(mx, 0.0) << scene << " " << m;
+    EXPECT_LE(mx, tol) << scene << " " << m;
   }
 }
 
 TEST(HardThinWall, NoLightThroughAThinWall) { expectDarkRoom("thin_wall.json", false); }
 TEST(HardThinWall, NoLightThroughCoincidentFaces) { expectDarkRoom("coincident_wall.json", false); }
-TEST(HardThinWall, RadiosityNoLightThroughAThinWall) { expectDarkRoom("thin_wall.json", true); }
-// RADIOSITY BUG (reported): with a zero-thickness wall (two coincident faces back to
-// back) light crosses into the unlit room: measured max 0.0089 for radiosity and hybrid
-// (whitted and path: exactly 0; the 1 mm wall: 0 for every method).
-TEST(HardThinWall, DISABLED_RadiosityNoLightThroughCoincidentFaces) { expectDarkRoom("coincident_wall.json", true); }
+// Measured: 0 (dense, progressive); hierarchical a uniform 2.5e-18 over the unlit room
+// (the lit room's radiosity is ~100: float rounding of a cluster-level exchange, 1e-20
+// relative). Asserted <= 1e-9: nothing visible, but any real leak fails.
+TEST(HardThinWall, RadiosityNoLightThroughAThinWall) { expectDarkRoom("thin_wall.json", true, 1e-9); }
+// A zero-thickness wall (two coincident faces back to back, splitting the shell's floor,
+// ceiling and sides along contact lines). Before: 0.0089 for radiosity and hybrid, from
+// Gouraud vertex values on those contact lines averaging the lit room's elements with the
+// unlit room's; the elements themselves were dark. Now the vertices are split along the
+// contact lines: measured exactly 0; asserted <= 1e-9 as above.
+TEST(HardThinWall, RadiosityNoLightThroughCoincidentFaces) {
+  expectDarkRoom("coincident_wall.json", true, 1e-9);
+  expectDarkEverySolver("coincident_wall.json", 1e-9);
+}
 
 // ---------------------------------------------------------------------------------
 // Slivers and near-zero-area triangles.
@@ -267,12 +407,19 @@ TEST(HardMaterials, WhiteFurnaceIsEnergyBounded) {
   EXPECT_EQ(rw.stats.counter("samples.nonfinite"), 0u);
 }
 
-// RADIOSITY BUG (reported): the solve of four spheres under ambient light does not
-// finish (stuck at "radiosity: 0%" for > 30 s at 128 elements; an earlier run of this
-// suite reached 8 GB RSS here). Expected: a solve of a second, finite pixels.
-TEST(HardMaterials, DISABLED_HybridOnSpheresUnderAmbientLightFinishes) {
+// Was a runaway (cluster refinement down to pairs of the spheres' 46,656 patches:
+// 5 GB and rising). The hierarchical solve now stops at its link budget (4000 per
+// budget element) with a warning. Measured: 755 k links, about 18 s CPU (2 threads).
+TEST(HardMaterials, HybridOnSpheresUnderAmbientLightFinishes) {
   const RenderResult r = render("extreme_materials.json", "hybrid");
   EXPECT_TRUE(allFinite(r.image));
+  EXPECT_EQ(r.stats.counter("samples.nonfinite"), 0u);
+  // Pairs examined: measured 6.7 M (the budget is 8 x 512,000 plus the queue it drains).
+  EXPECT_LE(r.stats.counter("radiosity.pairs_examined"), 16u * 4000u * 128u);
+  EXPECT_TRUE(anyContains(r.stats.warnings, "refinement stopped at its link budget"));
+  std::printf("[measured] spheres hybrid: max %.4g, links %llu\n", maxBeauty(r.image),
+              static_cast<unsigned long long>(r.stats.counter("radiosity.links")));
+  EXPECT_LE(maxBeauty(r.image), 1.03);  // nothing brighter than the sky (1), as for path above
 }
 
 TEST(HardMaterials, GrazingAt899DegreesIsFinite) {

@@ -90,7 +90,7 @@ TEST(Analysis, NoLightSkipsTheRadiosityPassAndTheLampRays) {
   const SceneNeeds n = analyze(floorScene(material(Rgb(0.5f)), false));
   EXPECT_FALSE(n.radiosityPass);
   EXPECT_FALSE(n.lampShadowRays);
-  EXPECT_EQ(reasonOf(n, "radiosity pass"), "skipped: nothing emits light (no emitter, lamp or ambient)");
+  EXPECT_EQ(reasonOf(n, "radiosity pass"), "skipped: nothing emits light (no emitter, lamp, ambient or environment)");
   EXPECT_EQ(reasonOf(n, "per-pixel lamp light"), "skipped: no lamp or emitter");
 }
 
@@ -129,7 +129,8 @@ TEST(Analysis, GlossyAndMirrorLobesAreCountedPerShape) {
   EXPECT_TRUE(n.mirrorRays);
   EXPECT_EQ(reasonOf(n, "glossy rays"), "modelled: 1 glossy shape(s)");
   EXPECT_EQ(reasonOf(n, "mirror rays"), "modelled: 2 mirror shape(s)");
-  EXPECT_EQ(reasonOf(n, "radiosity pass"), "modelled: 1 diffuse shape(s) lit by 0 emitter(s), 1 lamp(s)");
+  EXPECT_EQ(reasonOf(n, "radiosity pass"),
+            "modelled: 1 diffuse shape(s) lit by 0 emitter(s), 1 lamp(s); 2 mirror shape(s) in the solve");
 }
 
 TEST(Analysis, TheShippedScenesDecideAsExpected) {
@@ -147,7 +148,8 @@ TEST(Analysis, TheShippedScenesDecideAsExpected) {
     EXPECT_TRUE(n.radiosityPass);
     EXPECT_EQ(reasonOf(n, "mirror rays"), "modelled: 1 mirror shape(s)");
     EXPECT_EQ(reasonOf(n, "glossy rays"), "modelled: 1 glossy shape(s)");
-    EXPECT_EQ(reasonOf(n, "radiosity pass"), "modelled: 6 diffuse shape(s) lit by 1 emitter(s), 0 lamp(s)");
+    EXPECT_EQ(reasonOf(n, "radiosity pass"),
+              "modelled: 6 diffuse shape(s) lit by 1 emitter(s), 0 lamp(s); 1 mirror shape(s) in the solve");
   }
   {
     const SceneNeeds n = analyze(loadScene(root + "window-room/scene.json"));
@@ -246,7 +248,7 @@ TEST_F(AnalysisEndToEnd, UnlitSceneRunsNoRadiosityAndIsBlack) {
   const RenderResult r = render(path);
   EXPECT_EQ(r.stats.stage("radiosity"), 0.0);
   const auto j = nlohmann::json::parse(r.stats.toJson());
-  EXPECT_EQ(j["decisions"]["radiosity pass"], "skipped: nothing emits light (no emitter, lamp or ambient)");
+  EXPECT_EQ(j["decisions"]["radiosity pass"], "skipped: nothing emits light (no emitter, lamp, ambient or environment)");
   EXPECT_EQ(j["decisions"]["per-pixel lamp light"], "skipped: no lamp or emitter");
   for (int y = 0; y < 8; ++y)
     for (int x = 0; x < 8; ++x)
@@ -273,37 +275,34 @@ std::string skyJson() {
 })";
 }
 
-TEST_F(AnalysisEndToEnd, AnEnvironmentGradientAloneIsNotLightForTheSolveAndTheReasonSaysSo) {
-  // Found by this test: the analysis counted an environment gradient or map as light
-  // for the radiosity pass, but the solve models only the uniform ambient, so the pass
-  // ran, the summary said "modelled", and the hybrid's floor came out black (0 against
-  // the path tracer's 0.26). Now the pass is skipped and the reason names the gap.
+TEST_F(AnalysisEndToEnd, AnEnvironmentGradientAloneLightsTheSolve) {
+  // History: the solve once modelled only the uniform ambient, so a gradient-lit scene
+  // skipped the pass and the hybrid's floor came out black (0 against the path tracer's
+  // 0.26). The solve now gathers the whole light at infinity, and the reason says which.
   const RenderResult r = render(write("sky.json", skyJson()));
   const auto j = nlohmann::json::parse(r.stats.toJson());
-  EXPECT_EQ(
-      j["decisions"]["radiosity pass"],
-      "skipped: nothing emits light (no emitter, lamp or ambient); the environment's gradient or map is "
-      "not in the solve (diffuse surfaces get none of it)");
-  EXPECT_EQ(r.stats.stage("radiosity"), 0.0);
+  EXPECT_EQ(j["decisions"]["radiosity pass"],
+            "modelled: 1 diffuse shape(s) lit by 0 emitter(s), 0 lamp(s) and light at infinity (sky gradient)");
+  EXPECT_GT(r.stats.stage("radiosity"), 0.0);
 
-  // With a uniform ambient as well, the pass runs for that, and the note stays.
   std::string withAmbient = skyJson();
   withAmbient.insert(withAmbient.find("\"environment\""), R"("render": {"ambient": 0.1},)");
   const RenderResult r2 = render(write("sky_ambient.json", withAmbient));
   const auto j2 = nlohmann::json::parse(r2.stats.toJson());
-  EXPECT_EQ(
-      j2["decisions"]["radiosity pass"],
-      "modelled: 1 diffuse shape(s) lit by 0 emitter(s), 0 lamp(s) and light at infinity; the environment's "
-      "gradient or map is not in the solve (diffuse surfaces get none of it)");
+  EXPECT_EQ(j2["decisions"]["radiosity pass"],
+            "modelled: 1 diffuse shape(s) lit by 0 emitter(s), 0 lamp(s) and light at infinity (sky gradient)");
 }
 
-// What the hybrid should do once the solve gathers the environment (radiosity/, not
-// done): the floor lit as the path tracer lights it, rho times the cosine-weighted sky
-// (Environment::ambientCos). Today it is 0.
-TEST_F(AnalysisEndToEnd, DISABLED_EnvironmentLightReachesDiffuseSurfacesInTheHybrid) {
+// The floor lit as the path tracer lights it: rho times the cosine-weighted sky
+// (Environment::ambientCos), read from the solution (the one owner of the light at
+// infinity's first diffuse bounce: the ray pass adds none of it at a diffuse hit).
+TEST_F(AnalysisEndToEnd, EnvironmentLightReachesDiffuseSurfacesInTheHybrid) {
   const RenderResult r = render(write("sky.json", skyJson()));
   const double expected = 0.5 * (0.1 + (0.6 - 0.1) * (5.0 / 6.0));
-  EXPECT_NEAR(r.image.at(4, 4, 1), expected, 0.1 * expected);
+  // Measured: within 0.4% (64 stratified cosine rays per element of a smooth gradient).
+  EXPECT_NEAR(r.image.at(4, 4, 1), expected, 0.02 * expected);
+  EXPECT_EQ(r.image.at(4, 4, r.image.channelIndex("direct.G")), 0.0f);
+  EXPECT_NEAR(r.image.at(4, 4, r.image.channelIndex("indirect.G")), expected, 0.02 * expected);
 }
 
 }  // namespace

@@ -154,5 +154,74 @@ TEST(Hybrid, CornellBoxAgreesWithThePathTracedReference) {
   }
 }
 
+/// A 4 x 4 floor (z = 0) with a 1 m cube on it under a sky gradient (up +z), or a
+/// lat-long map with a bright patch, seen at an angle: diffuse surfaces lit only by the
+/// light at infinity, with occlusion (the cube's shadow, the floor-cube corner).
+SceneDesc skyScene(bool map) {
+  SceneDesc d;
+  const int floor = test::addMaterial(d, "floor", Rgb(0.6f, 0.5f, 0.4f));
+  const int cube = test::addMaterial(d, "cube", Rgb(0.3f, 0.6f, 0.7f));
+  test::addShape(d, "floor", makeRectangle(), test::scaleMatrix(2, 2, 1), floor);
+  test::addShape(d, "cube", makeBox(), test::translateMatrix(0, 0, 0.5) * test::scaleMatrix(0.5, 0.5, 0.5), cube);
+  if (map) {
+    auto img = std::make_shared<EnvironmentImage>();
+    img->width = 32;
+    img->height = 16;
+    img->rgb.assign(32 * 16 * 3, 0.3f);
+    for (int y = 3; y < 6; ++y)
+      for (int x = 4; x < 10; ++x)
+        for (int c = 0; c < 3; ++c) img->rgb[(y * 32 + x) * 3 + c] = c == 2 ? 2.0f : 4.0f;
+    d.environment.type = EnvironmentType::Map;
+    d.environment.image = img;
+    d.environment.toWorld = glm::rotate(DMat4(1.0), 3.14159265358979 / 2, DVec3(1, 0, 0));  // zenith +z
+  } else {
+    d.environment.type = EnvironmentType::Gradient;
+    d.environment.sky = Rgb(0.6f, 0.7f, 1.0f);
+    d.environment.ground = Rgb(0.2f);
+    d.environment.up = DVec3(0, 0, 1);
+  }
+  d.camera.toWorld = lookAtMatrix(DVec3(2.2, -2.6, 2.0), DVec3(0, 0, 0.3), DVec3(0, 0, 1));
+  d.camera.fovDeg = 50.0;
+  d.film.width = d.film.height = 24;
+  return d;
+}
+
+TEST(Hybrid, EnvironmentLitSceneAgreesWithThePathTracerCountingTheSkyOnce) {
+  // The light at infinity's first diffuse bounce has one owner, the solution: the ray
+  // pass adds none of it at a diffuse hit (no environment next-event estimate there),
+  // and escaping camera rays see the sky itself. Counted twice, the floor would be
+  // twice as bright; not at all, black (as before the solve gathered the sky).
+  for (bool map : {false, true}) {
+    const auto scene = prepareScene(skyScene(map));
+    PathOptions popt;
+    popt.maxDepth = 32;
+    PathIntegrator path(*scene, popt);
+    ReferenceOptions ro;
+    ro.targetRelMse = 2e-4;
+    ro.startSpp = 128;
+    ro.timeBudgetSeconds = 10.0;
+    RunStats stats;
+    ReferenceReport rep;
+    const Image ref = renderReference(*scene, path, jobFor(*scene, 1, 11), ro, nullptr, stats, &rep);
+    const auto sol = solve(*scene, 600);
+    for (int gather : {0, 16}) {
+      HybridOptions ho;
+      ho.gather = gather;
+      HybridIntegrator h(*scene, sol.get(), ho);
+      const Image img = renderImage(*scene, h, jobFor(*scene, 16, 5), nullptr, stats);
+      const double e = relMse(img, ref);
+      double sumH = 0.0, sumR = 0.0;
+      for (int y = 0; y < img.height(); ++y)
+        for (int x = 0; x < img.width(); ++x) sumH += img.at(x, y, 1), sumR += ref.at(x, y, 1);
+      std::printf("%s, gather %d: relMSE %.3g, mean ratio %.4f (reference %d spp, noise %.2g)\n",
+                  map ? "map" : "gradient", gather, e, sumH / sumR, rep.spp, rep.noiseRelMse);
+      // Measured: gradient 1.1e-4 / 1.4e-4 (gather 16), map 2.4e-3 / 2.2e-3; mean ratio
+      // within 0.6%.
+      EXPECT_LT(e, map ? 8e-3 : 1e-3) << "gather " << gather;
+      EXPECT_NEAR(sumH / sumR, 1.0, 0.02) << "gather " << gather;
+    }
+  }
+}
+
 }  // namespace
 }  // namespace radray

@@ -13,6 +13,8 @@
 
 #include "core/metrics.h"
 #include "core/scene_desc.h"
+#include "integrate/hybrid.h"
+#include "radiosity/radiosity.h"
 #include "radray/radray.h"
 #include "raytrace/path.h"
 #include "raytrace/prepared_scene.h"
@@ -120,16 +122,17 @@ TEST(Scenes, CornellBox) {
   EXPECT_LT(m.relMse, 4e-3);
 }
 
-/// Mean luminance over the ceiling's pixels (the hybrid's first-hit normal faces down,
-/// nothing emitted) with x in [x0, x1).
-double ceilingMean(const Image& img, const Image& hybrid, int x0, int x1) {
-  const int ny = hybrid.channelIndex("N.Y"), em = hybrid.channelIndex("emission.R");
+/// Mean luminance of `img` over the pixels whose first hit (read from the hybrid's
+/// normal and emission layers) has normal component `axis` (0: x, 1: y) beyond `sign` *
+/// 0.99 and lies in columns [x0, x1) and rows [y0, y1), away from the lamp (the filter
+/// spreads it one pixel).
+double regionMean(const Image& img, const Image& hybrid, int axis, float sign, int x0, int x1, int y0, int y1) {
+  const int na = hybrid.channelIndex(axis == 0 ? "N.X" : "N.Y"), em = hybrid.channelIndex("emission.R");
   double sum = 0.0;
   int n = 0;
-  for (int y = 0; y < img.height(); ++y)
+  for (int y = y0; y < y1; ++y)
     for (int x = x0; x < x1; ++x) {
-      if (hybrid.at(x, y, ny) > -0.99f || hybrid.at(x, y, em) > 0.0f) continue;
-      // Skip the pixels that touch the lamp (the filter spreads it one pixel).
+      if (sign * hybrid.at(x, y, na) < 0.99f || hybrid.at(x, y, em) > 0.0f) continue;
       bool nearLamp = false;
       for (int dy = -1; dy <= 1; ++dy)
         for (int dx = -1; dx <= 1; ++dx) {
@@ -145,27 +148,99 @@ double ceilingMean(const Image& img, const Image& hybrid, int x0, int x1) {
 
 TEST(Scenes, CornellMirror) {
   Image hy, ref;
-  // Measured: relMSE 2.9e-2 (reference noise 4.4e-4 at 8192 spp; 1e-3 here, far below
-  // the error). The hybrid is biased here, and knowingly: extended form factors are not
-  // implemented, so light that a mirror throws onto diffuse surfaces (L S D..., the
-  // caustics of the tall block's faces) is in neither the solution nor the ray pass.
-  // The error map shows it on the ceiling above the block (its top face reflects the
-  // lamp up), the left wall and the floor beside it; the glossy short block's highlight
-  // and its reflection of the room agree with the reference.
+  // Measured: relMSE 3.1e-3 (reference noise 8.8e-4 at 4096 spp, which is most of the
+  // reference's share of it); before extended form factors 2.9e-2. The solve now holds
+  // the light the mirror block throws onto the room (L S D: the lamp's images in its
+  // faces, exact; D S D: a coarser first pass seen through the mirror) and the glossy
+  // short block's reflection of the lamp onto the ceiling (L S_g D).
   const Measured m =
-      measure("cornell-mirror", scenePath("cornell-mirror/scene.json"), 32, 32, 1e-3, 256, 4.5e-2, &hy, &ref);
-  EXPECT_LT(m.relMse, 4.5e-2);
-  const double refL = ceilingMean(ref, hy, 0, 16), refR = ceilingMean(ref, hy, 16, 32);
-  const double hyL = ceilingMean(hy, hy, 0, 16), hyR = ceilingMean(hy, hy, 16, 32);
-  std::printf("ceiling left/right: reference %.4f / %.4f, hybrid %.4f / %.4f\n", refL, refR, hyL, hyR);
+      measure("cornell-mirror", scenePath("cornell-mirror/scene.json"), 32, 32, 1e-3, 256, 6e-3, &hy, &ref);
+  EXPECT_LT(m.relMse, 6e-3);
+  // Regions where the mirror throws light (image left: the tall mirror block; right:
+  // the glossy short block): the ceiling's two halves, the left (red) wall's upper part
+  // beside the block and the floor in front of it.
+  struct Region {
+    const char* name;
+    int axis;
+    float sign;
+    int x0, x1, y0, y1;
+    double lo, hi;  // bounds of hybrid / reference
+  };
+  // Measured hybrid / reference at default settings (64 spp, 1024 hierarchical
+  // elements): ceiling 0.93 (left) and 0.85 to 0.89 (right, between runs of the
+  // hierarchical solver as it changed today), left wall 0.97, floor 0.995; the
+  // reference's region means are good to 0.5% (4096 spp), the hybrid's to 1%. What
+  // remains is bias of the solution's mesh (the dense solver with 1500 elements: 0.94 /
+  // 0.97; hierarchical with 4096: 0.96 / 0.95) and of the one coarse D S D pass; the
+  // final gather below, which reads the solution one bounce later, gets 0.98 / 0.95.
+  // Before extended form factors: ceiling 0.29 and 0.65.
+  const Region regions[] = {
+      {"ceiling left", 1, -1.0f, 0, 16, 0, 32, 0.88, 1.05},
+      {"ceiling right", 1, -1.0f, 16, 32, 0, 32, 0.80, 1.05},
+      {"left wall", 0, 1.0f, 0, 16, 0, 16, 0.92, 1.05},
+      {"floor", 1, 1.0f, 0, 32, 24, 32, 0.95, 1.05},
+  };
+  for (const Region& r : regions) {
+    const double a = regionMean(hy, hy, r.axis, r.sign, r.x0, r.x1, r.y0, r.y1);
+    const double b = regionMean(ref, hy, r.axis, r.sign, r.x0, r.x1, r.y0, r.y1);
+    std::printf("%s: reference %.4f, hybrid %.4f (%.3f)\n", r.name, b, a, a / b);
+    ASSERT_GT(b, 0.0) << r.name;
+    EXPECT_GT(a / b, r.lo) << r.name;
+    EXPECT_LT(a / b, r.hi) << r.name;
+  }
   // The reflected lamp patch: the reference's ceiling is brighter on the mirror block's
-  // side (measured 0.108 against 0.063 on the other side: 1.7x).
+  // side (measured 0.106 against 0.063: 1.7x), and so is the hybrid's now (1.76x).
+  const double refL = regionMean(ref, hy, 1, -1.0f, 0, 16, 0, 32), refR = regionMean(ref, hy, 1, -1.0f, 16, 32, 0, 32);
+  const double hyL = regionMean(hy, hy, 1, -1.0f, 0, 16, 0, 32), hyR = regionMean(hy, hy, 1, -1.0f, 16, 32, 0, 32);
   EXPECT_GT(refL, 1.4 * refR);
-  // What the hybrid achieves there today: 0.031 of 0.108 (0.28): it lacks the patch
-  // (and the mirror's other D S D light: 0.041 of 0.063 on the right). Lower bounds
-  // only, so this holds, and should be raised toward 1, when extended form factors land.
-  EXPECT_GT(hyL, 0.2 * refL);
-  EXPECT_GT(hyR, 0.5 * refR);
+  EXPECT_GT(hyL, 1.4 * hyR);
+
+  // Before and after in the same run, through the library (same solver, same seed):
+  // the default solve, and the solve with black mirrors (mirrorBounces = 0: the solve
+  // as it was before extended form factors), each read by the hybrid at 64 spp.
+  {
+    PrepareOptions po;
+    po.width = po.height = 32;
+    const auto scene = prepareScene(loadScene(scenePath("cornell-mirror/scene.json")), po);
+    double err[2], secs[2];
+    for (int k = 0; k < 2; ++k) {
+      RadiosityOptions ro;
+      ro.mirrorBounces = k == 0 ? 0 : 2;
+      RunStats st;
+      const auto sol = solveRadiosity(*scene, ro, nullptr, st);
+      secs[k] = st.stage("radiosity");
+      HybridIntegrator h(*scene, sol.get(), HybridOptions{});
+      RenderJob job;
+      job.width = job.height = 32;
+      job.spp = 64;
+      job.seed = 5;
+      job.filter = scene->film.filter;
+      job.filterRadius = static_cast<float>(scene->film.filterRadius);
+      err[k] = relMse(renderImage(*scene, h, job, nullptr, st), ref);
+    }
+    std::printf("black mirrors: relMSE %.3g, solve %.2f s; extended form factors: relMSE %.3g, solve %.2f s\n",
+                err[0], secs[0], err[1], secs[1]);
+    EXPECT_LT(err[1], err[0] / 4.0);  // measured: 2.9e-2 -> 2.8e-3
+  }
+
+  // The same with the final gather (--gather 16): the gather rays follow the mirrors and
+  // the lamp's images in them are added per pixel, so nothing the mirror throws is lost.
+  RenderOptions o;
+  o.method = "hybrid";
+  o.width = o.height = 32;
+  o.seed = 5;
+  o.gather = 16;
+  const RenderResult g = renderScene(scenePath("cornell-mirror/scene.json"), o);
+  const double eg = relMse(g.image, ref);
+  const double gL = regionMean(g.image, hy, 1, -1.0f, 0, 16, 0, 32), gR = regionMean(g.image, hy, 1, -1.0f, 16, 32, 0, 32);
+  std::printf("gather 16: relMSE %.3g, ceiling left/right %.3f / %.3f of the reference\n", eg, gL / refL, gR / refR);
+  // Measured: relMSE 2.4e-3, ceiling 0.98 / 0.95 (gather rays landing on the glossy
+  // block add its lobe's reflection of the lamp and of the solution, as the solve does).
+  EXPECT_LT(eg, 6e-3);
+  EXPECT_GT(gL / refL, 0.93);
+  EXPECT_GT(gR / refR, 0.90);
+  EXPECT_LT(gL / refL, 1.05);
+  EXPECT_LT(gR / refR, 1.05);
 }
 
 TEST(Scenes, WindowRoom) {

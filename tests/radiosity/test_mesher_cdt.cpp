@@ -71,6 +71,19 @@ TEST(MesherCdt, NoFloorElementStraddlesTheBoxFootprint) {
     const ElementNode& e = mesh.node(l);
     EXPECT_EQ(mesh.locate(e.shape, e.prim, mesh.baryOf(e.shape, e.prim, e.centroid())), l);
   }
+  // Contact-edge bits: exactly the leaf edges lying on the footprint's boundary carry them.
+  int flagged = 0;
+  for (int32_t l : mesh.collectLeaves()) {
+    const ElementNode& e = mesh.node(l);
+    if (e.shape != 0) continue;
+    for (int k = 0; k < 3; ++k) {
+      const Vec3 a = e.p[k], b = e.p[(k + 1) % 3], m = 0.5f * (a + b);
+      const bool on = classify(a, 0.3f) == Where::On && classify(b, 0.3f) == Where::On && classify(m, 0.3f) == Where::On;
+      EXPECT_EQ((e.contactEdges >> k & 1u) != 0, on) << "leaf " << l << " edge " << k;
+      flagged += on;
+    }
+  }
+  EXPECT_GT(flagged, 0);
   // Without the constraints the same uniform mesh does straddle it (the test means something).
   o.contactConstraints = false;
   EXPECT_GT(straddlers(ElementMesh(*scene, o), 0.3f), 0);
@@ -131,6 +144,50 @@ TEST(MesherCdt, FloorUnderTheBoxIsDarkAndTheOpenFloorHasItsValue) {
   }
   EXPECT_GT(inside, 0);
   EXPECT_GT(far, 0);
+}
+
+// Gouraud vertex values do not average across the contact line: the floor under the box
+// stays exactly dark up to the footprint's edge, and the open floor just outside keeps
+// its own value instead of being pulled toward the dark one.
+TEST(MesherCdt, GouraudVertexValuesAreSplitAlongTheContactLine) {
+  auto scene = prepareScene(boxOnFloor());
+  RadiosityOptions o;
+  o.elementBudget = 256;
+  o.threads = 2;
+  RunStats stats;
+  const auto sol = solveRadiosity(*scene, o, nullptr, stats);
+  auto at = [&](float x, float y, Shading mode) {
+    Hit h;
+    Ray r;
+    r.origin = Vec3(x, y, 1.0f);  // above the box: only the floor shape is asked for below
+    r.dir = Vec3(0, 0, -1);
+    // The floor's two triangles: find the one containing (x, y) by its barycentrics.
+    for (uint32_t prim = 0; prim < 2; ++prim) {
+      h.shape = 0;
+      h.prim = prim;
+      const Vec2 b = sol->mesh().baryOf(0, prim, Vec3(x, y, 0.0f));
+      if (b.x < 0 || b.y < 0 || b.x + b.y > 1) continue;
+      h.b1 = b.x, h.b2 = b.y, h.t = 1.0f;
+      return sol->radiosity(scene->surfacePoint(h), true, mode)[0];
+    }
+    return -1.0f;
+  };
+  // Along the footprint's edge x = 0.3 - 0.5, at several y; d = 1e-3 m either side.
+  int checked = 0;
+  for (float y : {-0.45f, -0.2f, 0.05f, 0.3f, 0.45f}) {
+    const float inside = at(-0.2f + 1e-3f, y, Shading::Gouraud), outside = at(-0.2f - 1e-3f, y, Shading::Gouraud);
+    const float outsideFlat = at(-0.2f - 1e-3f, y, Shading::Flat);
+    EXPECT_EQ(inside, 0.0f) << "y " << y;
+    // Outside, the vertex values on the contact line average only the open floor's
+    // elements there: measured Gouraud / flat 0.99-1.03 at 256 elements (the flat value is
+    // the element's mean, the Gouraud one the edge's); averaged with the dark side
+    // (before) it was about half. Asserted > 0.75.
+    EXPECT_GT(outside, 0.75f * outsideFlat) << "y " << y;
+    std::printf("[measured] y %.2f: gouraud inside %.4g outside %.4g flat outside %.4g\n", y, inside, outside,
+                outsideFlat);
+    ++checked;
+  }
+  EXPECT_EQ(checked, 5);
 }
 
 }  // namespace

@@ -1179,6 +1179,44 @@ class SceneBuilder {
     return m;
   }
 
+  /// A <texture type="bitmap">: its file (which must exist), raw, wrap_mode; Mitsuba's v
+  /// runs down the image.
+  TextureDesc readBitmap(const XmlElem& c) {
+    Plugin t(c, {});
+    TextureDesc td;
+    td.loc = c.loc;
+    td.vDown = true;
+    Prop* fileProp = t.take("filename");
+    if (!fileProp) throw SceneError(t.loc(), t.what() + " needs parameter 'filename'");
+    if (fileProp->kind != PropKind::String)
+      throw SceneError(fileProp->loc, "parameter 'filename' of " + t.what() + " must be a string", "filename");
+    std::string searched;
+    const fs::path path = resolveFile(fileProp->s, c.dir, searched);
+    if (path.empty()) {
+      throw SceneError(fileProp->loc,
+                       "texture image " + inQuotes(fileProp->s) + " not found" +
+                           (searched.empty() ? std::string() : " (looked in " + searched + ")"),
+                       fileProp->s);
+    }
+    td.path = path.string();
+    if (t.getBool("raw", false)) td.encoding = TextureEncoding::Linear;
+    const std::string wrap = toLower(trimmed(t.getString("wrap_mode", "repeat")));
+    if (wrap == "clamp") {
+      td.wrap = TextureWrap::Clamp;
+    } else if (wrap != "repeat") {
+      if (wrap != "mirror") t.fail("wrap_mode", "unsupported wrap_mode " + inQuotes(wrap) + " of " + t.what() +
+                                                    "; supported: clamp, mirror, repeat");
+      mDesc.warnings.push_back({t.loc(), t.what() + ": wrap_mode 'mirror' is read as 'repeat'"});
+    }
+    t.take("filter_type");  // OIIO filters (MIP-mapped) whatever Mitsuba would
+    if (t.has("to_uv")) {
+      t.take("to_uv");
+      mDesc.warnings.push_back({t.loc(), t.what() + ": 'to_uv' (a uv transform) is not supported; ignored"});
+    }
+    t.warnUnused(mDesc);
+    return td;
+  }
+
   /// Nested <texture type="bitmap" name="..."> of a bsdf: diffuse's reflectance and
   /// plastic's diffuse_reflectance -> the kd map; specular_reflectance -> the ks map of
   /// a rough lobe; alpha -> the roughness map. Mitsuba's conventions: 8-bit images are
@@ -1190,38 +1228,7 @@ class SceneBuilder {
       if (c->tag != "texture") continue;
       requireType(*c, {"bitmap"});
       const std::string name = trimmed(c->value("name"));
-      Plugin t(*c, {});
-      TextureDesc td;
-      td.loc = c->loc;
-      td.vDown = true;
-      Prop* fileProp = t.take("filename");
-      if (!fileProp) throw SceneError(t.loc(), t.what() + " needs parameter 'filename'");
-      if (fileProp->kind != PropKind::String)
-        throw SceneError(fileProp->loc, "parameter 'filename' of " + t.what() + " must be a string", "filename");
-      std::string searched;
-      const fs::path path = resolveFile(fileProp->s, c->dir, searched);
-      if (path.empty()) {
-        throw SceneError(fileProp->loc,
-                         "texture image " + inQuotes(fileProp->s) + " not found" +
-                             (searched.empty() ? std::string() : " (looked in " + searched + ")"),
-                         fileProp->s);
-      }
-      td.path = path.string();
-      if (t.getBool("raw", false)) td.encoding = TextureEncoding::Linear;
-      const std::string wrap = toLower(trimmed(t.getString("wrap_mode", "repeat")));
-      if (wrap == "clamp") {
-        td.wrap = TextureWrap::Clamp;
-      } else if (wrap != "repeat") {
-        if (wrap != "mirror") t.fail("wrap_mode", "unsupported wrap_mode " + inQuotes(wrap) + " of " + t.what() +
-                                                      "; supported: clamp, mirror, repeat");
-        mDesc.warnings.push_back({t.loc(), t.what() + ": wrap_mode 'mirror' is read as 'repeat'"});
-      }
-      t.take("filter_type");  // OIIO filters (MIP-mapped) whatever Mitsuba would
-      if (t.has("to_uv")) {
-        t.take("to_uv");
-        mDesc.warnings.push_back({t.loc(), t.what() + ": 'to_uv' (a uv transform) is not supported; ignored"});
-      }
-      t.warnUnused(mDesc);
+      TextureDesc td = readBitmap(*c);
       const bool diffuseSlot = (type == "diffuse" && name == "reflectance") ||
                                ((type == "plastic" || type == "roughplastic") && name == "diffuse_reflectance");
       if (diffuseSlot) {
@@ -1512,9 +1519,23 @@ class SceneBuilder {
         throw SceneError(emitter->attr("type")->valueLoc,
                          "emitter " + inQuotes(type) + " cannot be nested in a shape; only 'area' can", type);
       }
-      Plugin ep(*emitter, {});
-      // Radiance W/(m^2 sr) leaving the front side (the side the normal points to).
+      Plugin ep(*emitter, {"texture"});
+      // Radiance W/(m^2 sr) leaving the front side (the side the normal points to); a
+      // nested bitmap named radiance is an emission map (radiance = the texel's value).
       s.emission = toRgb(ep.getColor("radiance", DVec3(1.0)));
+      for (const XmlElem* c : ep.children()) {
+        const std::string name = c->tag == "texture" ? trimmed(c->value("name")) : std::string();
+        if (c->tag == "texture" && name == "radiance") {
+          requireType(*c, {"bitmap"});
+          s.emissionMap = readBitmap(*c);
+          s.emissionMap.scale = Rgb(1.0f);
+          s.emission = Rgb(1.0f);
+        } else {
+          mDesc.warnings.push_back({c->loc, "<" + c->tag + (name.empty() ? "" : " name=" + inQuotes(name)) +
+                                                "> in emitter 'area' is not mapped (supported: a bitmap "
+                                                "texture named radiance); ignored"});
+        }
+      }
       s.emitTwoSided = false;
       ep.warnUnused(mDesc);
     }

@@ -225,5 +225,39 @@ TEST(Textures, MitsubaBitmapIsTheDiffuseMap) {
   EXPECT_EQ(m.kdMap.loc.line, 3);
 }
 
+TEST(Textures, MitsubaAreaEmitterRadianceBitmapIsTheEmissionMap) {
+  TempDir tmp;
+  writeU8(tmp.file("sign.png"), 1, 1, 3, {200, 100, 50});
+  const std::string xml = tmp.write("s.xml",
+                                    "<scene version=\"3.0.0\">\n"
+                                    "  <shape type=\"rectangle\">\n"
+                                    "    <emitter type=\"area\">\n"
+                                    "      <texture type=\"bitmap\" name=\"radiance\">\n"
+                                    "        <string name=\"filename\" value=\"sign.png\"/>\n"
+                                    "      </texture>\n"
+                                    "      <texture type=\"bitmap\" name=\"glow\">\n"
+                                    "        <string name=\"filename\" value=\"sign.png\"/>\n"
+                                    "      </texture>\n"
+                                    "    </emitter>\n"
+                                    "  </shape>\n"
+                                    "</scene>\n");
+  const SceneDesc d = loadMitsubaScene(xml);
+  ASSERT_EQ(d.shapes.size(), 1u);
+  const ShapeDesc& s = d.shapes[0];
+  EXPECT_EQ(s.emissionMap.path, tmp.file("sign.png"));
+  EXPECT_EQ(s.emissionMap.scale, Rgb(1.0f));
+  EXPECT_TRUE(s.emissionMap.vDown);
+  EXPECT_EQ(s.emissionMap.loc.line, 4);
+  ASSERT_TRUE(s.emission.has_value());
+  std::vector<std::string> messages;
+  for (const Diagnostic& w : d.warnings) messages.push_back(w.message);
+  EXPECT_THAT(messages, ::testing::Contains("<texture name='glow'> in emitter 'area' is not mapped (supported: a "
+                                            "bitmap texture named radiance); ignored"));
+  // A colour map: the radiance is the decoded texel, sRGB 200 / 255 -> 0.5776 linear.
+  TextureStore store;
+  const int id = store.add(s.emissionMap, TextureUse::Color, "emission");
+  EXPECT_NEAR(store.mean(id)[0], 0.5776f, 2e-4f);
+}
+
 }  // namespace
 }  // namespace radray

@@ -139,6 +139,12 @@ void addRadiosityOptions(CLI::App& cmd, RenderOptions& options) {
       ->check(CLI::PositiveNumber);
   cmd.add_option("--tolerance", options.tolerance, "Radiosity solver tolerance (default: the solver's)")
       ->check(CLI::PositiveNumber);
+  cmd.add_option("--mirror-bounces", options.mirrorBounces,
+                 "Longest chain of mirror reflections the radiosity solve follows (extended form factors; "
+                 "0: mirrors are dark to the solve; default 2)")
+      ->check(CLI::Range(0, 8));
+  cmd.add_flag("--shadow-constraints", options.shadowConstraints,
+               "Mesh the radiosity elements along sharp lamps' shadow edges (constrained Delaunay)");
 }
 
 void addSolveCommand(CLI::App& parent, std::vector<Command>& commands) {

@@ -105,6 +105,8 @@ RadiosityOptions radiosityOptions(const RenderOptions& o, uint64_t seed) {
                 std::to_string(o.maxElements) + " elements (RenderOptions::maxElements)");
   if (o.elements > 0) r.elementBudget = o.elements;
   if (o.tolerance > 0.0) r.tolerance = o.tolerance;
+  if (o.mirrorBounces >= 0) r.mirrorBounces = o.mirrorBounces;
+  r.shadowConstraints = o.shadowConstraints;
   r.threads = o.threads;
   r.seed = seed;
   return r;

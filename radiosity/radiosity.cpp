@@ -368,6 +368,8 @@ std::unique_ptr<RadiositySolution> solveRadiosity(const PreparedScene& scene, co
   }
   std::unique_ptr<RadiositySolution> sol = solveOnce(scene, o, observer, stats);
   detail::recordResiduals(stats, sol->residuals());
+  stats.add("radiosity.mirror_bounces", static_cast<uint64_t>(std::max(0, options.mirrorBounces)));
+  stats.add("radiosity.shadow_constraints", options.shadowConstraints ? 1u : 0u);
   stats.add("radiosity.elements", sol->elementCount());
   stats.add("radiosity.vertices", sol->vertexCount());
   stats.add("radiosity.links", sol->linkCount());

@@ -11,6 +11,8 @@
 #include <sstream>
 #include <string>
 
+#include <nlohmann/json.hpp>
+
 #include "radray/image.h"
 
 namespace fs = std::filesystem;
@@ -103,3 +105,47 @@ TEST(Cli, ExistingOutputSurvivesAFailedRun) {
 }
 
 }  // namespace
+
+namespace {
+
+/// The counters of a --stats JSON file.
+nlohmann::json countersOf(const fs::path& statsFile) {
+  std::ifstream f(statsFile);
+  return nlohmann::json::parse(f).at("counters");
+}
+
+}  // namespace
+
+TEST(Cli, MirrorBouncesAndShadowConstraintsReachTheSolve) {
+  const fs::path d = freshDir("solve_flags");
+  const std::string mirror = std::string(RADRAY_SOURCE_DIR) + "/scenes/cornell-mirror/scene.json";
+  // Default: mirrors followed 2 deep, with one pre-solve gathering through them.
+  CliRun r = runCli("solve " + mirror + " -o " + (d / "a.sol").string() + " --elements 64 -q --stats " +
+                    (d / "a.json").string());
+  ASSERT_EQ(r.exitCode, 0) << r.out;
+  nlohmann::json c = countersOf(d / "a.json");
+  EXPECT_EQ(c.at("radiosity.mirror_bounces"), 2);
+  EXPECT_EQ(c.at("radiosity.mirror_passes"), 1);
+  EXPECT_EQ(c.at("radiosity.shadow_constraints"), 0);
+  // --mirror-bounces 0: mirrors dark to the solve, no pre-solve.
+  r = runCli("solve " + mirror + " -o " + (d / "b.sol").string() + " --elements 64 -q --mirror-bounces 0 --stats " +
+             (d / "b.json").string());
+  ASSERT_EQ(r.exitCode, 0) << r.out;
+  c = countersOf(d / "b.json");
+  EXPECT_EQ(c.at("radiosity.mirror_bounces"), 0);
+  EXPECT_FALSE(c.contains("radiosity.mirror_passes"));
+  // --shadow-constraints: the box's shadow edges enter the mesh as constraints, so the
+  // floor is meshed differently.
+  const std::string box = std::string(RADRAY_SOURCE_DIR) + "/scenes/hard/box_on_floor.json";
+  r = runCli("solve " + box + " -o " + (d / "c.sol").string() + " --elements 64 -q --stats " + (d / "c.json").string());
+  ASSERT_EQ(r.exitCode, 0) << r.out;
+  r = runCli("solve " + box + " -o " + (d / "e.sol").string() + " --elements 64 -q --shadow-constraints --stats " +
+             (d / "e.json").string());
+  ASSERT_EQ(r.exitCode, 0) << r.out;
+  const nlohmann::json plain = countersOf(d / "c.json"), constrained = countersOf(d / "e.json");
+  EXPECT_EQ(constrained.at("radiosity.shadow_constraints"), 1);
+  EXPECT_NE(constrained.at("radiosity.elements"), plain.at("radiosity.elements"));
+  r = runCli("solve " + box + " -o " + (d / "f.sol").string() + " --mirror-bounces 9");
+  EXPECT_NE(r.exitCode, 0);
+  EXPECT_NE(r.out.find("--mirror-bounces"), std::string::npos) << r.out;
+}

@@ -60,15 +60,19 @@ struct TextureStore::Impl {
   std::vector<Entry> entries;
   std::map<std::pair<std::string, bool>, size_t> byFile;  // (path, sRGB-decoded) -> first entry
 
-  Impl() {
-    ts = OIIO::TextureSystem::create(/*shared=*/false);
-    ts->attribute("automip", 1);       // MIP levels for plain (untiled, single-level) images
-    ts->attribute("autotile", 64);
-    ts->attribute("gray_to_rgb", 1);   // a grey map reads the same in all three channels
-    ts->attribute("max_memory_MB", 512.0f);
+  /// The texture system, made with the first map (a scene without maps never has one).
+  OIIO::TextureSystem& system() {
+    if (ts == nullptr) {
+      ts = OIIO::TextureSystem::create(/*shared=*/false);
+      ts->attribute("automip", 1);       // MIP levels for plain (untiled, single-level) images
+      ts->attribute("autotile", 64);
+      ts->attribute("gray_to_rgb", 1);   // a grey map reads the same in all three channels
+      ts->attribute("max_memory_MB", 512.0f);
+    }
+    return *ts;
   }
   ~Impl() {
-    OIIO::TextureSystem::destroy(ts);
+    if (ts != nullptr) OIIO::TextureSystem::destroy(ts);
     if (!tempFolder.empty()) {
       std::error_code ec;
       std::filesystem::remove_all(tempFolder, ec);
@@ -135,7 +139,7 @@ int TextureStore::add(const TextureDesc& desc, TextureUse use, const std::string
       e.mean[c] = sc < static_cast<int>(stats.avg.size()) ? static_cast<float>(stats.avg[sc]) : 0.0f;
       if (!std::isfinite(e.mean[c])) fail("it has non-finite pixels");
     }
-    e.handle = im.ts->get_texture_handle(e.file);
+    e.handle = im.system().get_texture_handle(e.file);
     if (e.handle == nullptr) fail(im.ts->geterror());
     int res[2] = {0, 0};
     if (!im.ts->get_texture_info(e.handle, nullptr, 0, OIIO::ustring("resolution"), OIIO::TypeDesc(OIIO::TypeDesc::INT, 2),

@@ -27,9 +27,8 @@ Rgb HybridIntegrator::reflectedFromSolution(const Hit& hit, const Vec3& wo) cons
   if (!mSolution) return Rgb(0.0f);
   const SurfacePoint sp = mScene.surfacePoint(hit);
   const bool front = glm::dot(sp.ng, wo) > 0.0f;
-  const Rgb b = mSolution->radiosity(sp, front, mOptions.shading);
-  const Rgb e = mSolution->emitted(sp, front, mOptions.shading);
-  return glm::max(b - e, Rgb(0.0f)) * kInvPi;
+  const SideValues v = mSolution->at(sp, front, mOptions.shading);
+  return glm::max(v.total - v.emitted, Rgb(0.0f)) * kInvPi;
 }
 
 Rgb HybridIntegrator::gatherRadiance(Ray ray, bool emissionViaMirrors, PixelSampler* glossySampler,
@@ -122,10 +121,8 @@ void HybridIntegrator::sample(const Ray& cameraRay, PixelSampler& sampler, Sampl
             counters.shadow += rays;
           }
         } else {
-          const Rgb b = mSolution->radiosity(sp, front, mOptions.shading);
-          const Rgb bd = mSolution->direct(sp, front, mOptions.shading);
-          const Rgb be = mSolution->emitted(sp, front, mOptions.shading);
-          indirect = glm::max(b - bd - be, Rgb(0.0f)) * kInvPi;
+          const SideValues v = mSolution->at(sp, front, mOptions.shading);
+          indirect = glm::max(v.total - v.direct - v.emitted, Rgb(0.0f)) * kInvPi;
         }
         add(kIndirect, indirect);
       }
@@ -195,9 +192,8 @@ void RadiosityDisplayIntegrator::sample(const Ray& cameraRay, PixelSampler& samp
                                                                              : travelled * mPixelAngle;
       if (mSolution->edgeDistance(sp, mOptions.meshEdges) < 0.5f * mOptions.meshLines * pixel) return;
     }
-    const Rgb b = mSolution->radiosity(sp, front, mOptions.shading);
-    const Rgb bd = mSolution->direct(sp, front, mOptions.shading);
-    const Rgb be = mSolution->emitted(sp, front, mOptions.shading);
+    const SideValues v = mSolution->at(sp, front, mOptions.shading);
+    const Rgb b = v.total, bd = v.direct, be = v.emitted;
     out.terms[0] += throughput * be * kInvPi;
     out.terms[1] += throughput * bd * kInvPi;
     out.terms[2] += throughput * glm::max(b - bd - be, Rgb(0.0f)) * kInvPi;

@@ -338,6 +338,7 @@ int32_t ElementMesh::locate(uint32_t shape, uint32_t prim, Vec2 b) const {
       const glm::dvec3 l = bary2(mRaw.nodes[n.firstChild + c].bary, b);
       const double m = std::min({l.x, l.y, l.z});
       if (m > bestMin) bestMin = m, best = n.firstChild + c;
+      if (m >= 0.0) break;  // inside (or on the edge of) this child: no other contains it more
     }
     i = best;
   }

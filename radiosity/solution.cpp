@@ -298,6 +298,25 @@ Rgb RadiositySolution::lookup(const SurfacePoint& sp, bool frontSide, Shading mo
          static_cast<float>(l.z) * pick(c[2], q);
 }
 
+SideValues RadiositySolution::at(const SurfacePoint& sp, bool frontSide, Shading mode) const {
+  const Vec2 b = mMesh.baryOf(sp.shape, sp.prim, sp.p);
+  const int32_t leaf = mMesh.locate(sp.shape, sp.prim, b);
+  if (leaf == kNoNode || static_cast<size_t>(leaf) * 2 + 1 >= mValues.size()) return SideValues{};
+  const int side = frontSide ? 0 : 1;
+  if (mode == Shading::Flat || mCorners.empty()) return values(leaf, side);
+  glm::dvec3 l = ElementMesh::barycentricIn(mMesh.node(leaf).bary, b);
+  l = glm::max(l, glm::dvec3(0.0));
+  const double s = l.x + l.y + l.z;
+  l = s > 0.0 ? l / s : glm::dvec3(1.0 / 3.0);
+  const SideValues* c = &mCorners[(static_cast<size_t>(leaf) * 2 + side) * 3];
+  const float w0 = static_cast<float>(l.x), w1 = static_cast<float>(l.y), w2 = static_cast<float>(l.z);
+  SideValues out;
+  out.total = w0 * c[0].total + w1 * c[1].total + w2 * c[2].total;
+  out.direct = w0 * c[0].direct + w1 * c[1].direct + w2 * c[2].direct;
+  out.emitted = w0 * c[0].emitted + w1 * c[1].emitted + w2 * c[2].emitted;
+  return out;
+}
+
 Rgb RadiositySolution::radiosity(const SurfacePoint& sp, bool frontSide, Shading mode) const {
   return lookup(sp, frontSide, mode, kTotal);
 }

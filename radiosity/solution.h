@@ -53,6 +53,8 @@ class RadiositySolution {
   Rgb direct(const SurfacePoint& sp, bool frontSide, Shading mode) const;
   /// The emitted part, pi * L_e (W/m^2).
   Rgb emitted(const SurfacePoint& sp, bool frontSide, Shading mode) const;
+  /// radiosity(), direct() and emitted() at once (one search of the element hierarchy).
+  SideValues at(const SurfacePoint& sp, bool frontSide, Shading mode) const;
   /// World-space distance from sp to the nearest element edge or input-polygon edge.
   float edgeDistance(const SurfacePoint& sp, EdgeKind kind) const;
 

@@ -9,8 +9,9 @@ PKGS=(
   libcgal-dev libtbb-dev libgtest-dev libgmock-dev libbenchmark-dev
   nlohmann-json3-dev libassimp-dev libpugixml-dev libcli11-dev libfmt-dev
 )
-if [ "${RADRAY_TEST_DEPS:-0}" = 1 ]; then
-  PKGS+=()
+# scripts/sanitize.sh and scripts/fuzz.sh build with clang and its sanitizer runtimes.
+if [ "${RADRAY_CLANG_DEPS:-0}" = 1 ]; then
+  PKGS+=(clang libclang-rt-14-dev llvm-14)
 fi
 
 missing=()

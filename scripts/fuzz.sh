@@ -7,6 +7,7 @@
 # crashes are written to build-fuzz/crashes/<target>/ and make the script fail.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+RADRAY_CLANG_DEPS=1 bash scripts/deps.sh
 ROOT=$PWD
 MODE=short
 [[ "${1:-}" == "--long" ]] && MODE=long

@@ -6,6 +6,7 @@
 # Any sanitizer report fails the test it happens in (halt_on_error).
 set -euo pipefail
 cd "$(dirname "$0")/.."
+RADRAY_CLANG_DEPS=1 bash scripts/deps.sh
 QUICK=0
 [[ "${1:-}" == "--quick" ]] && QUICK=1
 JOBS=${JOBS:-2}
@@ -16,7 +17,11 @@ cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_
   -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" >/dev/null
 
 # Leaks of third-party singletons (TBB, Embree, OIIO) at exit are not ours: no leak check.
-export ASAN_OPTIONS=detect_leaks=0:halt_on_error=1:abort_on_error=0
+# new_delete_type_mismatch=0: Debian's OpenImageIO 2.4 deletes its TextureSystemImpl
+# through the base class inside OIIO::TextureSystem::destroy (a sized delete of 1 byte
+# for a 184-byte object: frames #0-#1 are in libOpenImageIO), which every textured
+# scene reaches; the check cannot be suppressed by library, so it is off.
+export ASAN_OPTIONS=detect_leaks=0:halt_on_error=1:abort_on_error=0:new_delete_type_mismatch=0
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 
 if [[ $QUICK == 1 ]]; then

@@ -11,30 +11,14 @@
 #include <string>
 #include <vector>
 
+#include "tests/temp_dir.h"
 #include "core/scene_desc.h"
 #include "core/texture.h"
 
 namespace radray {
 namespace {
 
-struct TempDir {
-  std::filesystem::path path;
-  TempDir() {
-    path = std::filesystem::temp_directory_path() /
-           ("radray-test-textures-" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
-    std::filesystem::remove_all(path);
-    std::filesystem::create_directories(path);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    std::filesystem::remove_all(path, ec);
-  }
-  std::string file(const std::string& name) const { return (path / name).string(); }
-  std::string write(const std::string& name, const std::string& text) const {
-    std::ofstream(file(name)) << text;
-    return file(name);
-  }
-};
+using test::TempDir;
 
 /// An 8-bit image (row 0 on top), written with OIIO.
 void writeU8(const std::string& path, int w, int h, int nc, const std::vector<unsigned char>& px) {
@@ -49,7 +33,7 @@ void writeU8(const std::string& path, int w, int h, int nc, const std::vector<un
 double srgbToLinear(double c) { return c <= 0.04045 ? c / 12.92 : std::pow((c + 0.055) / 1.055, 2.4); }
 
 TEST(Textures, EightBitColourMapIsDecodedFromSrgbAndDataMapIsNot) {
-  TempDir tmp;
+  TempDir tmp("textures");
   const unsigned char rgb[3] = {200, 128, 30};
   std::vector<unsigned char> px;
   for (int i = 0; i < 16; ++i) px.insert(px.end(), rgb, rgb + 3);
@@ -77,7 +61,7 @@ TEST(Textures, FootprintOfManyTexelsAveragesLinearValues) {
   // An 8 x 8 black / white (0 / 255) checker. A pixel covering the whole map must read the
   // mean of the linear values, 0.5; filtering the sRGB values and decoding after would
   // give srgbToLinear(0.5) = 0.214. A tiny footprint reads the texel itself.
-  TempDir tmp;
+  TempDir tmp("textures");
   std::vector<unsigned char> px;
   for (int y = 0; y < 8; ++y)
     for (int x = 0; x < 8; ++x) px.push_back((x + y) % 2 ? 255 : 0);
@@ -95,7 +79,7 @@ TEST(Textures, FootprintOfManyTexelsAveragesLinearValues) {
 }
 
 TEST(Textures, UnreadableTextureIsASceneErrorAtTheMap) {
-  TempDir tmp;
+  TempDir tmp("textures");
   TextureStore store;
   TextureDesc d;
   d.path = tmp.file("missing.png");
@@ -127,7 +111,7 @@ std::string errorOf(const std::string& path) {
 }
 
 TEST(Textures, JsonMapsParseRelativeToTheSceneFile) {
-  TempDir tmp;
+  TempDir tmp("textures");
   std::filesystem::create_directories(tmp.path / "tex");
   writeU8(tmp.file("tex/a.png"), 1, 1, 3, {10, 20, 30});
   const std::string path = tmp.write(
@@ -151,7 +135,7 @@ TEST(Textures, JsonMapsParseRelativeToTheSceneFile) {
 }
 
 TEST(Textures, JsonMapErrorsNameFileLineAndWhatIsWrong) {
-  TempDir tmp;
+  TempDir tmp("textures");
   writeU8(tmp.file("a.png"), 1, 1, 3, {10, 20, 30});
   const std::string missing = tmp.write("missing.json", jsonScene("{\"kd\": {\"texture\": \"nope.png\"}}"));
   EXPECT_EQ(errorOf(missing),
@@ -167,7 +151,7 @@ TEST(Textures, JsonMapErrorsNameFileLineAndWhatIsWrong) {
 }
 
 TEST(Textures, MtlMapsLoadWithKdScaleAndBumpMultiplier) {
-  TempDir tmp;
+  TempDir tmp("textures");
   writeU8(tmp.file("wood.png"), 1, 1, 3, {10, 20, 30});
   writeU8(tmp.file("height.png"), 1, 1, 1, {128});
   tmp.write("m.mtl",
@@ -203,7 +187,7 @@ TEST(Textures, MtlMapsLoadWithKdScaleAndBumpMultiplier) {
 }
 
 TEST(Textures, MitsubaBitmapIsTheDiffuseMap) {
-  TempDir tmp;
+  TempDir tmp("textures");
   writeU8(tmp.file("wood.png"), 1, 1, 3, {10, 20, 30});
   const std::string xml = tmp.write("s.xml",
                                     "<scene version=\"3.0.0\">\n"
@@ -226,7 +210,7 @@ TEST(Textures, MitsubaBitmapIsTheDiffuseMap) {
 }
 
 TEST(Textures, MitsubaAreaEmitterRadianceBitmapIsTheEmissionMap) {
-  TempDir tmp;
+  TempDir tmp("textures");
   writeU8(tmp.file("sign.png"), 1, 1, 3, {200, 100, 50});
   const std::string xml = tmp.write("s.xml",
                                     "<scene version=\"3.0.0\">\n"

@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "tests/temp_dir.h"
 #include "raytrace/integrator.h"
 #include "raytrace/path.h"
 #include "raytrace/whitted.h"
@@ -22,22 +23,7 @@ namespace {
 using test::addMaterial;
 using test::addShape;
 
-/// A folder of its own under the system's temporary folder, removed at the end.
-struct TempDir {
-  std::filesystem::path path;
-  TempDir() {
-    path = std::filesystem::temp_directory_path() /
-           ("radray-test-mapping-" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()) + "-" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    std::filesystem::remove_all(path);
-    std::filesystem::create_directories(path);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    std::filesystem::remove_all(path, ec);
-  }
-  std::string file(const std::string& name) const { return (path / name).string(); }
-};
+using test::TempDir;
 
 /// Writes a float image (row 0 = the image's top) with OIIO.
 void writeFloatImage(const std::string& path, int w, int h, int nc, const std::vector<float>& px) {
@@ -68,7 +54,7 @@ Image render(const PreparedScene& scene, const Integrator& integrator) {
 }
 
 TEST(Mapping, TexturedQuadUnderPointLampMatchesHandComputedPixels) {
-  TempDir tmp;
+  TempDir tmp("mapping");
   writeChecker(tmp.file("checker.exr"));
   SceneDesc d;
   const int mat = addMaterial(d, "checker", Rgb(0.0f));
@@ -106,7 +92,7 @@ TEST(Mapping, BumpRampTiltsTheNormalByTheHandComputedAngle) {
   // Height h(u, v) = u (a linear ramp, 64 texels, clamped); the plane spans 4 m per unit u,
   // so dP/du = (4, 0, 0), dP/dv = (0, 4, 0) and with bump_scale s:
   // n' = normalize((4, 0, s) x (0, 4, 0)) = normalize(-s, 0, 4): s = 4 tilts it 45 deg to -x.
-  TempDir tmp;
+  TempDir tmp("mapping");
   std::vector<float> ramp(64 * 4);
   for (int y = 0; y < 4; ++y)
     for (int x = 0; x < 64; ++x) ramp[y * 64 + x] = (x + 0.5f) / 64.0f;
@@ -206,7 +192,7 @@ TEST(Mapping, MirrorSphereReflectsTheReflectionMapInTheHandComputedDirection) {
 }
 
 TEST(Mapping, TextureOnShapeWithoutUvsIsAnErrorNamingFileLineShapeAndMaterial) {
-  TempDir tmp;
+  TempDir tmp("mapping");
   writeChecker(tmp.file("checker.exr"));
   SceneDesc d;
   const int mat = addMaterial(d, "wood", Rgb(0.0f));
@@ -226,7 +212,7 @@ TEST(Mapping, TextureOnShapeWithoutUvsIsAnErrorNamingFileLineShapeAndMaterial) {
 }
 
 TEST(Mapping, JsonTexturedMeshWithoutUvsFailsAtTheShapesLine) {
-  TempDir tmp;
+  TempDir tmp("mapping");
   writeChecker(tmp.file("checker.exr"));
   const std::string path = tmp.file("scene.json");
   std::ofstream(path) << "{\n"
@@ -247,7 +233,7 @@ TEST(Mapping, JsonTexturedMeshWithoutUvsFailsAtTheShapesLine) {
 }
 
 TEST(Mapping, RadiosityElementAlbedoIsTheMapsMeanOverTheElement) {
-  TempDir tmp;
+  TempDir tmp("mapping");
   writeChecker(tmp.file("checker.exr"));
   SceneDesc d;
   const int mat = addMaterial(d, "checker", Rgb(0.0f));

@@ -56,7 +56,11 @@ endif()
 
 # The installed package (cmake/RadrayInstall.cmake): an outside project finds it with
 # find_package(radray), builds against it and renders the furnace through it.
+# The consumer is built with this build's compiler and flags: static libraries built
+# with sanitizers (scripts/sanitize.sh) need them at the consumer's link too.
 add_test(NAME Install.ConsumerProjectBuildsAndRenders
          COMMAND ${CMAKE_COMMAND} -DBIN=${PROJECT_BINARY_DIR} -DSRC=${PROJECT_SOURCE_DIR}
+                 -DCXX=${CMAKE_CXX_COMPILER} "-DCXX_FLAGS=${CMAKE_CXX_FLAGS}"
+                 "-DLINK_FLAGS=${CMAKE_EXE_LINKER_FLAGS}"
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/install/run.cmake)
 set_tests_properties(Install.ConsumerProjectBuildsAndRenders PROPERTIES LABELS install TIMEOUT 300)

@@ -1,11 +1,16 @@
-# cmake -DBIN=<radray build dir> -DSRC=<radray source dir> -P run.cmake
+# cmake -DBIN=<radray build dir> -DSRC=<radray source dir> [-DCXX=... -DCXX_FLAGS=...
+#       -DLINK_FLAGS=...] -P run.cmake   (the compiler and flags radray was built with)
 # Installs the build into BIN/install-test, then configures, builds and runs the
 # consumer project against it (only CMAKE_PREFIX_PATH points at radray).
 set(prefix ${BIN}/install-test)
+set(compiler "")
+if(CXX)
+  set(compiler "-DCMAKE_CXX_COMPILER=${CXX};-DCMAKE_CXX_FLAGS=${CXX_FLAGS};-DCMAKE_EXE_LINKER_FLAGS=${LINK_FLAGS}")
+endif()
 file(REMOVE_RECURSE ${prefix} ${BIN}/consumer-build)
 foreach(step
     "${CMAKE_COMMAND};--install;${BIN};--prefix;${prefix}"
-    "${CMAKE_COMMAND};-S;${SRC}/tests/install;-B;${BIN}/consumer-build;-G;Ninja;-DCMAKE_BUILD_TYPE=Release;-DCMAKE_PREFIX_PATH=${prefix}"
+    "${CMAKE_COMMAND};-S;${SRC}/tests/install;-B;${BIN}/consumer-build;-G;Ninja;-DCMAKE_BUILD_TYPE=Release;-DCMAKE_PREFIX_PATH=${prefix};${compiler}"
     "${CMAKE_COMMAND};--build;${BIN}/consumer-build"
     "${BIN}/consumer-build/consumer;${SRC}/scenes/hard/furnace_099.json")
   execute_process(COMMAND ${step} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)

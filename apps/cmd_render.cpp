@@ -143,8 +143,9 @@ void addRadiosityOptions(CLI::App& cmd, RenderOptions& options) {
                  "Longest chain of mirror reflections the radiosity solve follows (extended form factors; "
                  "0: mirrors are dark to the solve; default 2)")
       ->check(CLI::Range(0, 8));
-  cmd.add_flag("--shadow-constraints", options.shadowConstraints,
-               "Mesh the radiosity elements along sharp lamps' shadow edges (constrained Delaunay)");
+  cmd.add_flag("--shadow-constraints,!--no-shadow-constraints", options.shadowConstraints,
+               "Mesh the radiosity elements along sharp lamps' shadow edges (constrained Delaunay; "
+               "the default), or not");
 }
 
 void addSolveCommand(CLI::App& parent, std::vector<Command>& commands) {

@@ -31,7 +31,7 @@ struct RadiosityOptions {
   double maxElementArea = 0.0;   ///< m^2, dense / progressive uniform mesh; 0: diffuse area / elementBudget
   double minElementArea = 0.0;   ///< m^2, hierarchical finest element; 0: diffuse area / (4 elementBudget)
   float maxAspect = 4.0f;        ///< longest edge^2 / (2 area) of a root patch
-  bool shadowConstraints = false;///< mesh along sharp lamps' shadow edges (ElementMeshOptions::shadowConstraints)
+  bool shadowConstraints = true; ///< mesh along sharp lamps' shadow edges (ElementMeshOptions::shadowConstraints)
   // Form factors and sources.
   int rulePoints = 3;            ///< receiver quadrature points (1, 3, 6, 7)
   int raysPerPoint = 4;          ///< shadow rays per receiver point per link (0: no visibility)

@@ -90,6 +90,12 @@ struct ClusterLink {
   float w = 0.0f;              ///< geometric weight (see gatherClusters)
 };
 
+/// A cluster link before its visibility: rc, sc the clusters sampled for it.
+struct PendingCluster {
+  ClusterLink link;
+  int32_t rc, sc;
+};
+
 class Hierarchy {
  public:
   Hierarchy(const PreparedScene& scene, ElementMesh& mesh, const RadiosityOptions& options)
@@ -169,17 +175,24 @@ class Hierarchy {
       mLinks.push_back(l);
     }
     mPending.clear();
-    std::vector<float> v(mPendingC.size());
-    parallelFor(mPendingC.size(), mOptions.threads, [&](size_t i) {
-      v[i] = clusterVisibility(mPendingC[i].rc, mPendingC[i].sc);
-    });
-    for (size_t i = 0; i < mPendingC.size(); ++i) {
-      if (!(v[i] > 0.0f)) continue;
-      ClusterLink l = mPendingC[i].link;
-      l.w *= v[i];
-      mCLinks.push_back(l);
+    // Cluster links: one visible fraction per pair spreads the transfer over every
+    // patch side of the receiver that faces the source, hidden ones included (the inside
+    // of a closed box, and from there the floor under it). A partly visible pair splits
+    // its receiver cluster until the fraction is 0 or 1 or the receiver is a patch,
+    // whose fraction is sampled on the side the link serves.
+    while (!mPendingC.empty()) {
+      std::vector<PendingCluster> work;
+      work.swap(mPendingC);
+      std::vector<float> v(work.size());
+      parallelFor(work.size(), mOptions.threads, [&](size_t i) { v[i] = clusterVisibility(work[i]); });
+      for (size_t i = 0; i < work.size(); ++i) {
+        if (!(v[i] > 0.0f)) continue;
+        if (v[i] < 1.0f && !budgetSpent() && splitPartlyVisible(work[i].link)) continue;
+        ClusterLink l = work[i].link;
+        l.w *= v[i];
+        mCLinks.push_back(l);
+      }
     }
-    mPendingC.clear();
     mRays += rays.load();
   }
 
@@ -539,7 +552,7 @@ class Hierarchy {
 
   /// Finest cluster rc receiving from element node sn: its exact intensity
   /// B A max(0, n.w) / pi toward the cluster.
-  void addClusterElementLinks(int32_t rc, int32_t sn) {
+  void addClusterElementLinks(int32_t rc, int32_t sn, bool exact = true, int side = -1) {
     const Cluster& r = mClusters[rc];
     const ElementNode& n = mMesh.node(sn);
     const Vec3 d = r.center - n.centroid();
@@ -551,10 +564,10 @@ class Hierarchy {
     ClusterLink l;
     l.dirFromSource = mDirs.nearest(w);
     l.dirToSource = mDirs.nearest(-w);
-    l.exact = true;
+    l.exact = exact;
     l.dir = w;
     for (int ss = 0; ss < 2; ++ss) {
-      if (!src(sn, ss).active()) continue;
+      if (!src(sn, ss).active() || (side >= 0 && ss != side)) continue;
       const float cs = glm::dot(ss ? -n.n : n.n, w);
       if (cs <= 0.0f) continue;
       l.kind = ClusterLinkKind::ElementToCluster;
@@ -611,8 +624,8 @@ class Hierarchy {
   /// the sides that take part (a reflecting side at x, an active side at y facing each
   /// other). Pairs that do not face each other carry nothing in the transfer, whose
   /// cosines already drop them; counting their (blocked) rays as well darkened curved
-  /// clusters twice.
-  float clusterVisibility(int32_t rc, int32_t sc) {
+  /// clusters twice. rSide / sSide >= 0: only pairs whose receiver / source side is that.
+  float clusterVisibility(int32_t rc, int32_t sc, int rSide = -1, int sSide = -1) {
     const int n = std::max(1, 3 * std::max(1, mOptions.raysPerPoint));
     Pcg32 rng(hashCombine(mOptions.seed ^ 0xc1u, (uint64_t(uint32_t(rc)) << 32) | uint32_t(sc)));
     double wPass = 0.0, wAll = 0.0;
@@ -622,17 +635,52 @@ class Hierarchy {
       const SurfacePoint x = randomPoint(rc, rng, pr), y = randomPoint(sc, rng, ps);
       const Vec3 dxy = y.p - x.p;
       const float cx = glm::dot(mMesh.node(pr).n, dxy), cy = -glm::dot(mMesh.node(ps).n, dxy);
-      if (maxComponent(src(pr, cx >= 0.0f ? 0 : 1).rho) <= 0.0f || !src(ps, cy >= 0.0f ? 0 : 1).active()) continue;
+      const int sx = cx >= 0.0f ? 0 : 1, sy = cy >= 0.0f ? 0 : 1;
+      if ((rSide >= 0 && sx != rSide) || (sSide >= 0 && sy != sSide)) continue;  // another link's side
+      if (maxComponent(src(pr, sx).rho) <= 0.0f || !src(ps, sy).active()) continue;
       const float r2 = glm::dot(dxy, dxy);
       const double k = r2 > 0.0f ? double(std::abs(cx)) * std::abs(cy) / (double(r2) * r2) : 0.0;
       if (!(k > 0.0)) continue;
       ++cast;
       wAll += k;
       const Vec3 target = offsetRayOrigin(y.p, y.pError, y.ng, x.p - y.p);
-      if (!mScene.accel->occluded(spawnRayTo(x, target))) wPass += k;
+      Ray shadow = spawnRayTo(x, target);
+      shadow.tMax = 1.0f;  // target already off the source (as in FormFactorEstimator): 1e-4 short passes under a wall
+      if (!mScene.accel->occluded(shadow)) wPass += k;
     }
     mRays += static_cast<uint64_t>(cast);
     return wAll > 0.0 ? static_cast<float>(wPass / wAll) : 0.0f;
+  }
+
+  /// The visible fraction of a pending cluster link. An end that is one patch is
+  /// sampled on the side the link serves only (the element side of the link, or the
+  /// side of a one-patch cluster facing the other end): the inside of a closed
+  /// two-sided box shares its patches with the lit outside.
+  float clusterVisibility(const PendingCluster& p) {
+    const ClusterLink& l = p.link;
+    int rSide = -1, sSide = -1;
+    if (l.kind == ClusterLinkKind::ClusterToElement) rSide = l.rs;
+    else if (mClusters[p.rc].leaf()) rSide = glm::dot(mMesh.node(mClusters[p.rc].patch).n, -l.dir) >= 0.0f ? 0 : 1;
+    if (l.kind == ClusterLinkKind::ElementToCluster) sSide = l.ss;
+    else if (mClusters[p.sc].leaf()) sSide = glm::dot(mMesh.node(mClusters[p.sc].patch).n, l.dir) >= 0.0f ? 0 : 1;
+    return clusterVisibility(p.rc, p.sc, rSide, sSide);
+  }
+
+  /// Replaces a partly visible link into a receiver cluster by links into its two
+  /// children; false when the receiver may not split (an element, or a finest cluster:
+  /// below the budget's resolution its visibility is averaged like a finest element's).
+  /// Only the receiver: a receiving patch side that sees none of the source then gets
+  /// exactly 0, while the source's average over visible and hidden parts stays the
+  /// clustering error the oracle bounds (splitting the larger end instead cost the
+  /// Cornell box 11 times the cluster links and 8 % of its solve, not 3.3 times and 1 %).
+  bool splitPartlyVisible(const ClusterLink& l) {
+    if (l.kind == ClusterLinkKind::ClusterToElement || !canSplitCluster(l.r)) return false;
+    chargeBudget(1);
+    for (int32_t c : mClusters[l.r].child) {
+      if (l.kind == ClusterLinkKind::ElementToCluster) addClusterElementLinks(c, l.s, l.exact, l.ss);
+      else addClusterLinks(c, l.s, l.exact);
+    }
+    return true;
   }
 
   /// The point-to-point kernel 1 / d^2 softened to 1 / (d^2 + r_s^2), r_s the source's
@@ -679,7 +727,7 @@ class Hierarchy {
   }
 
   /// Element node `rn` receiving from cluster sc: E = I_s(w) cos_r V k(d).
-  void addElementClusterLinks(int32_t rn, int32_t sc, bool exact) {
+  void addElementClusterLinks(int32_t rn, int32_t sc, bool exact, int side = -1) {
     const ElementNode& n = mMesh.node(rn);
     const Cluster& s = mClusters[sc];
     const Vec3 d = n.centroid() - s.center;
@@ -692,7 +740,7 @@ class Hierarchy {
     l.exact = exact;
     l.dir = w;
     for (int rs = 0; rs < 2; ++rs) {
-      if (maxComponent(src(rn, rs).rho) <= 0.0f) continue;
+      if (maxComponent(src(rn, rs).rho) <= 0.0f || (side >= 0 && rs != side)) continue;
       const float c = glm::dot(rs ? -n.n : n.n, -w);
       if (c <= 0.0f) continue;
       l.kind = ClusterLinkKind::ClusterToElement;
@@ -1104,10 +1152,6 @@ class Hierarchy {
   std::vector<Cluster> mClusters;
   std::vector<int32_t> mLeafOf;          ///< patch node -> its leaf cluster
   std::vector<ClusterLink> mCLinks;
-  struct PendingCluster {
-    ClusterLink link;
-    int32_t rc, sc;
-  };
   std::vector<Link> mPending;
   std::vector<WorkPair> mWork;
   std::vector<PendingCluster> mPendingC;

@@ -30,7 +30,7 @@ struct RenderOptions {
   int elements = 0;                ///< element budget; 0: the solver's default
   double tolerance = 0.0;          ///< solver tolerance; 0: the solver's default
   int mirrorBounces = -1;          ///< longest chain of mirror reflections the solve follows; -1: its default (2); 0: mirrors dark to the solve
-  bool shadowConstraints = false;  ///< mesh along sharp lamps' shadow edges (CDT constraints; docs/radiosity.md)
+  bool shadowConstraints = true;   ///< mesh along sharp lamps' shadow edges (CDT constraints; docs/radiosity.md)
   std::string solution;            ///< read this solution file instead of solving
   /// flat, gouraud or phong for every shape (empty: each shape's own); for the radiosity
   /// solution: flat per element, gouraud (and phong) vertex values interpolated.

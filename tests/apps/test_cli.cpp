@@ -126,7 +126,7 @@ TEST(Cli, MirrorBouncesAndShadowConstraintsReachTheSolve) {
   nlohmann::json c = countersOf(d / "a.json");
   EXPECT_EQ(c.at("radiosity.mirror_bounces"), 2);
   EXPECT_EQ(c.at("radiosity.mirror_passes"), 1);
-  EXPECT_EQ(c.at("radiosity.shadow_constraints"), 0);
+  EXPECT_EQ(c.at("radiosity.shadow_constraints"), 1);  // on by default
   // --mirror-bounces 0: mirrors dark to the solve, no pre-solve.
   r = runCli("solve " + mirror + " -o " + (d / "b.sol").string() + " --elements 64 -q --mirror-bounces 0 --stats " +
              (d / "b.json").string());
@@ -134,15 +134,17 @@ TEST(Cli, MirrorBouncesAndShadowConstraintsReachTheSolve) {
   c = countersOf(d / "b.json");
   EXPECT_EQ(c.at("radiosity.mirror_bounces"), 0);
   EXPECT_FALSE(c.contains("radiosity.mirror_passes"));
-  // --shadow-constraints: the box's shadow edges enter the mesh as constraints, so the
-  // floor is meshed differently.
+  // The box's shadow edges enter the mesh as constraints (the default, and
+  // --shadow-constraints), so the floor is meshed differently from --no-shadow-constraints.
   const std::string box = std::string(RADRAY_SOURCE_DIR) + "/scenes/hard/box_on_floor.json";
-  r = runCli("solve " + box + " -o " + (d / "c.sol").string() + " --elements 64 -q --stats " + (d / "c.json").string());
+  r = runCli("solve " + box + " -o " + (d / "c.sol").string() + " --elements 64 -q --no-shadow-constraints --stats " +
+             (d / "c.json").string());
   ASSERT_EQ(r.exitCode, 0) << r.out;
   r = runCli("solve " + box + " -o " + (d / "e.sol").string() + " --elements 64 -q --shadow-constraints --stats " +
              (d / "e.json").string());
   ASSERT_EQ(r.exitCode, 0) << r.out;
   const nlohmann::json plain = countersOf(d / "c.json"), constrained = countersOf(d / "e.json");
+  EXPECT_EQ(plain.at("radiosity.shadow_constraints"), 0);
   EXPECT_EQ(constrained.at("radiosity.shadow_constraints"), 1);
   EXPECT_NE(constrained.at("radiosity.elements"), plain.at("radiosity.elements"));
   r = runCli("solve " + box + " -o " + (d / "f.sol").string() + " --mirror-bounces 9");

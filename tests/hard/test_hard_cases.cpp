@@ -176,7 +176,7 @@ TEST(HardContact, NoLightUnderABoxStandingOnTheFloor) {
 // measured exactly 0 in every case below (the lit floor is ~1.5-3). Asserted <= 1e-6,
 // far below any visible leak and far above float rounding.
 /// Max pixel of `scene` for every solver, both displays, a coarse and a finer mesh.
-void expectDarkEverySolver(const std::string& scene, double tol) {
+void expectDarkEverySolver(const std::string& scene, double tol, bool shadowConstraints = false) {
   struct Case {
     std::string solver;
     int elements;
@@ -187,6 +187,7 @@ void expectDarkEverySolver(const std::string& scene, double tol) {
     so.solver = c.solver;
     so.elements = c.elements;
     so.threads = 2;
+    so.shadowConstraints = shadowConstraints;
     solveScene(kHard + scene, so, sol);  // one solve, four displays of it
     for (const std::string m : {"radiosity", "hybrid"})
       for (const std::string sh : {"flat", "gouraud"}) {
@@ -195,8 +196,8 @@ void expectDarkEverySolver(const std::string& scene, double tol) {
         o.shading = sh;
         const RenderResult r = render(scene, m, o);
         const double mx = maxBeauty(r.image);
-        std::printf("[measured] %s %s %d %s %s: max %.3g\n", scene.c_str(), c.solver.c_str(), c.elements, m.c_str(),
-                    sh.c_str(), mx);
+        std::printf("[measured] %s %s %d %s %s%s: max %.3g\n", scene.c_str(), c.solver.c_str(), c.elements, m.c_str(),
+                    sh.c_str(), shadowConstraints ? " shadow-constraints" : "", mx);
         EXPECT_TRUE(allFinite(r.image));
         EXPECT_LE(mx, tol) << scene << " " << c.solver << " " << c.elements << " " << m << " " << sh;
       }
@@ -205,6 +206,16 @@ void expectDarkEverySolver(const std::string& scene, double tol) {
 }
 
 TEST(HardContact, RadiosityNoLightUnderABoxStandingOnTheFloor) { expectDarkEverySolver("box_on_floor.json", 1e-6); }
+
+// The same with the point lamp's shadow edges in the mesh (issue 3). Before: hierarchical
+// max 0.00219 at 128 and 0.00226 at 1024 elements (every display), dense and progressive
+// 0: one visible fraction per cluster pair lit the inside of the (two-sided) box through
+// cluster links whose receiver held its walls, and the floor under it sees that inside.
+// Now partly visible cluster links are split (docs/radiosity.md section 8): measured
+// exactly 0 in every case.
+TEST(HardContact, RadiosityNoLightUnderABoxStandingOnTheFloorWithShadowConstraints) {
+  expectDarkEverySolver("box_on_floor.json", 1e-6, true);
+}
 
 // ---------------------------------------------------------------------------------
 // Perpendicular walls sharing an edge (shared_edge.json): the edge is the line between

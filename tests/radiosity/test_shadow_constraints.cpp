@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 
+#include "core/scene_desc.h"
 #include "radiosity/element_mesh.h"
 #include "radiosity/mesher_cdt.h"
 #include "radiosity/radiosity.h"
@@ -143,6 +144,54 @@ TEST(ShadowConstraints, FlatDisplayErrorNearTheShadowEdgeDrops) {
   EXPECT_LT(rms[1], 0.5 * rms[0]);
   EXPECT_LT(rms[1], rms[2]);
   EXPECT_LT(elements[1], elements[2]);
+}
+
+/// Largest B (any channel, either side) of the leaves at y = 0 inside the footprint of the
+/// box of scenes/hard/box_on_floor.json: the floor under it and its bottom, in full contact.
+double maxUnderTheBox(const RadiositySolution& sol) {
+  double mx = 0.0;
+  for (int32_t l : sol.leaves()) {
+    const Vec3 c = sol.mesh().node(l).centroid();
+    if (std::abs(c.y) > 1e-4f || std::abs(c.x) >= 0.5f || std::abs(c.z) >= 0.5f) continue;
+    for (int side = 0; side < 2; ++side)
+      for (int k = 0; k < 3; ++k) mx = std::max(mx, double(sol.values(l, side).total[k]));
+  }
+  return mx;
+}
+
+TEST(ShadowConstraints, NoLightUnderABoxStandingOnTheFloorWithEverySolver) {
+  // The point lamp's shadow edges of the box fall on the floor and the room's walls; the
+  // floor under the box (in contact with its bottom) must stay exactly dark, as it does
+  // with the constraints off. Measured before the fix: hierarchical (clustered) 0.0069 at
+  // budget 128 and 0.0071 at 1024 (one visible fraction per cluster pair lit the inside
+  // of the two-sided box, which the floor under it sees); unclustered, dense and
+  // progressive 0. With partly visible cluster links split (and cluster shadow rays
+  // reaching their targets): 0 in every case. Asserted <= 1e-6 like
+  // HardContact.RadiosityNoLightUnderABoxStandingOnTheFloor.
+  const auto scene = prepareScene(loadScene(RADRAY_SOURCE_DIR "/scenes/hard/box_on_floor.json"));
+  struct Case {
+    RadiosityMethod method;
+    int budget;
+    bool clustering;
+  };
+  for (const Case& c : {Case{RadiosityMethod::Hierarchical, 128, true}, Case{RadiosityMethod::Hierarchical, 1024, true},
+                        Case{RadiosityMethod::Hierarchical, 128, false}, Case{RadiosityMethod::Dense, 128, true},
+                        Case{RadiosityMethod::Progressive, 128, true}}) {
+    RadiosityOptions o;
+    o.method = c.method;
+    o.elementBudget = c.budget;
+    o.clustering = c.clustering;
+    o.shadowConstraints = true;
+    o.threads = 2;
+    RunStats stats;
+    const auto sol = solveRadiosity(*scene, o, nullptr, stats);
+    const double mx = maxUnderTheBox(*sol);
+    std::printf("[measured] box_on_floor shadowConstraints method %d budget %d clustering %d: %zu elements, "
+                "%llu links, max B under the box %.3g\n",
+                static_cast<int>(c.method), c.budget, int(c.clustering), sol->elementCount(),
+                static_cast<unsigned long long>(sol->linkCount()), mx);
+    EXPECT_LE(mx, 1e-6) << static_cast<int>(c.method) << " " << c.budget << " " << c.clustering;
+  }
 }
 
 }  // namespace

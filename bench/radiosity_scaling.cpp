@@ -3,7 +3,7 @@
 // Stanford bunny (69k triangles) in a box, by growing prefixes of its triangles.
 // Prints CSV rows and the fitted growth exponents (log-log least squares).
 //
-//   bench_radiosity_scaling [--quick] [--csv FILE] [--source DIR] [--bunny-eps E] [--bunny-only N]...
+//   bench_radiosity_scaling [--quick] [--csv FILE] [--source DIR] [--bunny-eps E] [--bunny-only N]... [--no-shadow-constraints]
 #include <chrono>
 #include <ctime>
 #include <cmath>
@@ -36,12 +36,15 @@ const char* name(RadiosityMethod m) {
   return m == RadiosityMethod::Dense ? "dense" : m == RadiosityMethod::Progressive ? "progressive" : "hierarchical";
 }
 
+bool gShadowConstraints = RadiosityOptions{}.shadowConstraints;  ///< --no-shadow-constraints
+
 Row run(const std::string& sceneName, const PreparedScene& scene, RadiosityMethod m, int budget,
         double bfEpsilon = RadiosityOptions{}.bfEpsilon) {
   RadiosityOptions o;
   o.method = m;
   o.elementBudget = budget;
   o.bfEpsilon = bfEpsilon;
+  o.shadowConstraints = gShadowConstraints;
   RunStats stats;
   const auto t0 = std::chrono::steady_clock::now();
   const std::clock_t c0 = std::clock();
@@ -165,6 +168,7 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--source") && i + 1 < argc) sourceDir = argv[++i];
     else if (!std::strcmp(argv[i], "--bunny-eps") && i + 1 < argc) bunnyEps = std::atof(argv[++i]);
     else if (!std::strcmp(argv[i], "--bunny-only") && i + 1 < argc) prefixes.push_back(std::strtoull(argv[++i], nullptr, 10));
+    else if (!std::strcmp(argv[i], "--no-shadow-constraints")) gShadowConstraints = false;
   }
   std::FILE* csv = csvPath.empty() ? nullptr : std::fopen(csvPath.c_str(), "w");
   if (csv) std::fprintf(csv, "scene,method,budget,input_triangles,elements,links,iterations,rays,seconds,cpu_seconds,mean_b\n");

@@ -477,8 +477,21 @@ class Hierarchy {
     const Cluster& s = mClusters[sc];
     if (r.rhoMax <= 0.0f) return;  // nothing there reflects
     if (budgetSpent()) {
-      // Past the budget: link where it stands (a cluster's exchange within itself is lost).
-      if (rc != sc) addClusterLinks(rc, sc, !canSplitCluster(rc) && !canSplitCluster(sc));
+      // Past the budget: link where it stands. A cluster's exchange within itself is its
+      // children's with each other, linked where they stand, and each child's within
+      // itself, recursively: two links a cluster (linear), not dropped (which lost the
+      // bunny's and its box's interreflection, 60% of the light, once the budget ran out
+      // near the root). A finest cluster's within itself is below the resolution, as
+      // within the budget.
+      if (rc != sc) {
+        addClusterLinks(rc, sc, !canSplitCluster(rc) && !canSplitCluster(sc));
+      } else if (!r.leaf() && canSplitCluster(rc)) {
+        const int32_t a = r.child[0], b = r.child[1];
+        addClusterLinks(a, b, !canSplitCluster(a) && !canSplitCluster(b));
+        addClusterLinks(b, a, !canSplitCluster(a) && !canSplitCluster(b));
+        refineClusters(a, a);
+        refineClusters(b, b);
+      }
       return;
     }
     if (r.leaf() && s.leaf()) {

@@ -88,6 +88,16 @@ struct ClusterLink {
   bool exact = false;
   Vec3 dir{0.0f};              ///< exact: unit direction from the source toward the receiver
   float w = 0.0f;              ///< geometric weight (see gatherClusters)
+  /// A cluster receiver: the weight for its patches whose back side faces the source
+  /// (`w` is then the front sides'); they differ by the sides' visible fractions.
+  float wBack = 0.0f;
+};
+
+/// Visible fractions of a cluster link: of the receiver's patch sides facing the source
+/// with their front and with their back (equal when the receiver is an element).
+struct ClusterVisibility {
+  float front = 0.0f, back = 0.0f;
+  bool partial = false;  ///< a side's fraction strictly between 0 and 1
 };
 
 /// A cluster link before its visibility: rc, sc the clusters sampled for it.
@@ -175,21 +185,27 @@ class Hierarchy {
       mLinks.push_back(l);
     }
     mPending.clear();
-    // Cluster links: one visible fraction per pair spreads the transfer over every
-    // patch side of the receiver that faces the source, hidden ones included (the inside
-    // of a closed box, and from there the floor under it). A partly visible pair splits
-    // its receiver cluster until the fraction is 0 or 1 or the receiver is a patch,
-    // whose fraction is sampled on the side the link serves.
+    // Cluster links: one visible fraction per pair and receiving side (the receiver's
+    // patches facing the source with their front, and those facing it with their back)
+    // spreads the transfer over those patch sides, hidden ones included (the inside of
+    // a closed box, and from there the floor under it). A pair partly visible on a side
+    // splits its receiver cluster until the fractions are 0 or 1 or the receiver is a
+    // patch, whose fraction is sampled on the side the link serves. Per side, and with
+    // the pairs weighted by the source's B (clusterVisibility): the back sides of a
+    // closed two-sided mesh (the bunny's inside) see only each other, in the dark, and
+    // one plain fraction for both sides was partial at every level down to the patches
+    // (3.2 times the cluster links of the first 16,000 bunny triangles, unbudgeted).
     while (!mPendingC.empty()) {
       std::vector<PendingCluster> work;
       work.swap(mPendingC);
-      std::vector<float> v(work.size());
+      std::vector<ClusterVisibility> v(work.size());
       parallelFor(work.size(), mOptions.threads, [&](size_t i) { v[i] = clusterVisibility(work[i]); });
       for (size_t i = 0; i < work.size(); ++i) {
-        if (!(v[i] > 0.0f)) continue;
-        if (v[i] < 1.0f && !budgetSpent() && splitPartlyVisible(work[i].link)) continue;
+        if (!(v[i].front > 0.0f) && !(v[i].back > 0.0f)) continue;
+        if (v[i].partial && !budgetSpent() && splitPartlyVisible(work[i].link)) continue;
         ClusterLink l = work[i].link;
-        l.w *= v[i];
+        l.wBack = l.w * v[i].back;
+        l.w *= v[i].front;
         mCLinks.push_back(l);
       }
     }
@@ -323,7 +339,7 @@ class Hierarchy {
     buildCluster(ps, 0, ps.size());
     mClusterPatches = std::move(ps);  // each cluster's patches are one range of it
     mTable.assign(mClusters.size() * kDirs, Rgb(0.0f));
-    mInc.assign(mClusters.size() * kDirs, Rgb(0.0f));
+    mInc.assign(mClusters.size() * 2 * kDirs, Rgb(0.0f));
     mBmax.assign(mClusters.size() * 2, 0.0f);
     buildCones();
   }
@@ -499,7 +515,10 @@ class Hierarchy {
       for (int rs = 0; rs < 2; ++rs) {
         if (maxComponent(src(pr, rs).rho) <= 0.0f) continue;
         for (int ss = 0; ss < 2; ++ss)
-          if (src(ps, ss).active()) refine(pr, rs, ps, ss), chargeBudget(1);  // queued pairs count
+          // Side pairs whose planes do not face each other are not queued (processWork
+          // would drop them unexamined) and do not count against the budget: a closed
+          // two-sided mesh has four side pairs per near patch pair, mostly facing away.
+          if (src(ps, ss).active() && mEstimator.mayInteract(pr, rs, ps, ss)) refine(pr, rs, ps, ss), chargeBudget(1);  // queued pairs count
       }
       return;
     }
@@ -638,10 +657,11 @@ class Hierarchy {
   /// other). Pairs that do not face each other carry nothing in the transfer, whose
   /// cosines already drop them; counting their (blocked) rays as well darkened curved
   /// clusters twice. rSide / sSide >= 0: only pairs whose receiver / source side is that.
-  float clusterVisibility(int32_t rc, int32_t sc, int rSide = -1, int sSide = -1) {
+  ClusterVisibility clusterVisibility(int32_t rc, int32_t sc, int rSide = -1, int sSide = -1) {
     const int n = std::max(1, 3 * std::max(1, mOptions.raysPerPoint));
     Pcg32 rng(hashCombine(mOptions.seed ^ 0xc1u, (uint64_t(uint32_t(rc)) << 32) | uint32_t(sc)));
-    double wPass = 0.0, wAll = 0.0;
+    double wPass[2] = {0.0, 0.0}, wAll[2] = {0.0, 0.0};  // by the receiving side
+    double bPass[2] = {0.0, 0.0}, bAll[2] = {0.0, 0.0};  // the same weighted by the source side's B
     int cast = 0;
     for (int i = 0; i < 4 * n && cast < n; ++i) {
       int32_t pr = 0, ps = 0;
@@ -655,28 +675,55 @@ class Hierarchy {
       const double k = r2 > 0.0f ? double(std::abs(cx)) * std::abs(cy) / (double(r2) * r2) : 0.0;
       if (!(k > 0.0)) continue;
       ++cast;
-      wAll += k;
+      const double kb = k * double(maxComponent(B(ps, sy)));
+      wAll[sx] += k;
+      bAll[sx] += kb;
       const Vec3 target = offsetRayOrigin(y.p, y.pError, y.ng, x.p - y.p);
       Ray shadow = spawnRayTo(x, target);
       shadow.tMax = 1.0f;  // target already off the source (as in FormFactorEstimator): 1e-4 short passes under a wall
-      if (!mScene.accel->occluded(shadow)) wPass += k;
+      if (!mScene.accel->occluded(shadow)) wPass[sx] += k, bPass[sx] += kb;
     }
     mRays += static_cast<uint64_t>(cast);
-    return wAll > 0.0 ? static_cast<float>(wPass / wAll) : 0.0f;
+    ClusterVisibility v;
+    const double all = wAll[0] + wAll[1];
+    if (!(all > 0.0)) return v;
+    // The fractions weight each pair by the source side's radiosity as well, as the
+    // transfer does (the table's intensity is sum B A cos / pi): pairs whose source side
+    // is dark (the inside of a closed two-sided mesh, which sees only itself) carry
+    // nothing and, partly visible as they are, would split the link to its patches for
+    // no light. A side with no lit pairs takes its plain kernel-weighted fraction and
+    // does not count as partial: it carries nothing with these radiosities (a later
+    // round re-refines the link by its bound once the source is lit). A side no sample
+    // landed on takes the fraction of both (it may still have patches facing the source).
+    const bool lit = bAll[0] + bAll[1] > 0.0;
+    const float mean = static_cast<float>(lit ? (bPass[0] + bPass[1]) / (bAll[0] + bAll[1]) : (wPass[0] + wPass[1]) / all);
+    float f[2];
+    for (int side = 0; side < 2; ++side) {
+      if (bAll[side] > 0.0) {
+        f[side] = static_cast<float>(bPass[side] / bAll[side]);
+        v.partial |= f[side] > 0.0f && f[side] < 1.0f;
+      } else {
+        f[side] = wAll[side] > 0.0 ? static_cast<float>(wPass[side] / wAll[side]) : mean;
+      }
+    }
+    v.front = f[0], v.back = f[1];
+    return v;
   }
 
   /// The visible fraction of a pending cluster link. An end that is one patch is
   /// sampled on the side the link serves only (the element side of the link, or the
   /// side of a one-patch cluster facing the other end): the inside of a closed
   /// two-sided box shares its patches with the lit outside.
-  float clusterVisibility(const PendingCluster& p) {
+  ClusterVisibility clusterVisibility(const PendingCluster& p) {
     const ClusterLink& l = p.link;
     int rSide = -1, sSide = -1;
     if (l.kind == ClusterLinkKind::ClusterToElement) rSide = l.rs;
     else if (mClusters[p.rc].leaf()) rSide = glm::dot(mMesh.node(mClusters[p.rc].patch).n, -l.dir) >= 0.0f ? 0 : 1;
     if (l.kind == ClusterLinkKind::ElementToCluster) sSide = l.ss;
     else if (mClusters[p.sc].leaf()) sSide = glm::dot(mMesh.node(mClusters[p.sc].patch).n, l.dir) >= 0.0f ? 0 : 1;
-    return clusterVisibility(p.rc, p.sc, rSide, sSide);
+    ClusterVisibility v = clusterVisibility(p.rc, p.sc, rSide, sSide);
+    if (l.kind == ClusterLinkKind::ClusterToElement) v.front = v.back = rSide == 0 ? v.front : v.back;
+    return v;
   }
 
   /// Replaces a partly visible link into a receiver cluster by links into its two
@@ -779,13 +826,13 @@ class Hierarchy {
 
   /// Irradiance e (W/m^2, on a surface facing the source) arriving at cluster c from
   /// direction toSource: each patch side facing it gathers rho e cos.
-  void exactReceive(int32_t c, const Vec3& toSource, const Rgb& e, std::vector<Rgb>& g) {
+  void exactReceive(int32_t c, const Vec3& toSource, const Rgb& eFront, const Rgb& eBack, std::vector<Rgb>& g) {
     const Cluster& k = mClusters[c];
     for (uint32_t i = k.lo; i < k.hi; ++i) {
       const int32_t p = mClusterPatches[i];
       const float cf = glm::dot(mMesh.node(p).n, toSource);
       const int side = cf >= 0.0f ? 0 : 1;
-      g[idx(p, side)] += src(p, side).rho * (std::abs(cf) * e);
+      g[idx(p, side)] += src(p, side).rho * (std::abs(cf) * (side ? eBack : eFront));
     }
   }
 
@@ -817,10 +864,13 @@ class Hierarchy {
             g[idx(l.r, l.rs)] += src(l.r, l.rs).rho * (l.w * exactIntensity(l.s, l.dir, b));
             break;
           case ClusterLinkKind::ElementToCluster:
-            exactReceive(l.r, -l.dir, l.w * b[idx(l.s, l.ss)], g);
+            exactReceive(l.r, -l.dir, l.w * b[idx(l.s, l.ss)], l.wBack * b[idx(l.s, l.ss)], g);
             break;
           case ClusterLinkKind::ClusterToCluster:
-            exactReceive(l.r, -l.dir, l.w * exactIntensity(l.s, l.dir, b), g);
+          {
+            const Rgb i = exactIntensity(l.s, l.dir, b);
+            exactReceive(l.r, -l.dir, l.w * i, l.wBack * i, g);
+          }
             break;
         }
         continue;
@@ -830,21 +880,24 @@ class Hierarchy {
           g[idx(l.r, l.rs)] += src(l.r, l.rs).rho * (l.w * mTable[size_t(l.s) * kDirs + l.dirFromSource]);
           break;
         case ClusterLinkKind::ElementToCluster:
-          mInc[size_t(l.r) * kDirs + l.dirToSource] += l.w * b[idx(l.s, l.ss)];
+          mInc[size_t(l.r) * 2 * kDirs + l.dirToSource] += l.w * b[idx(l.s, l.ss)];
+          mInc[(size_t(l.r) * 2 + 1) * kDirs + l.dirToSource] += l.wBack * b[idx(l.s, l.ss)];
           break;
         case ClusterLinkKind::ClusterToCluster:
-          mInc[size_t(l.r) * kDirs + l.dirToSource] += l.w * mTable[size_t(l.s) * kDirs + l.dirFromSource];
+          mInc[size_t(l.r) * 2 * kDirs + l.dirToSource] += l.w * mTable[size_t(l.s) * kDirs + l.dirFromSource];
+          mInc[(size_t(l.r) * 2 + 1) * kDirs + l.dirToSource] += l.wBack * mTable[size_t(l.s) * kDirs + l.dirFromSource];
           break;
       }
     }
-    // Incident irradiance down the tree; each patch side takes rho sum_k E_k max(0, n.w_k).
+    // Incident irradiance down the tree (for the patches facing each direction with
+    // their front, then with their back); each patch side takes rho sum_k E_k max(0, n.w_k).
     for (size_t i = 0; i < mClusters.size(); ++i) {
       const Cluster& c = mClusters[i];
-      const Rgb* in = &mInc[i * kDirs];
+      const Rgb* in = &mInc[i * 2 * kDirs];
       if (!c.leaf()) {
         for (int ch = 0; ch < 2; ++ch) {
-          Rgb* out = &mInc[size_t(c.child[ch]) * kDirs];
-          for (int k = 0; k < kDirs; ++k) out[k] += in[k];
+          Rgb* out = &mInc[size_t(c.child[ch]) * 2 * kDirs];
+          for (int k = 0; k < 2 * kDirs; ++k) out[k] += in[k];
         }
         continue;
       }
@@ -852,7 +905,8 @@ class Hierarchy {
       Rgb e[2] = {Rgb(0.0f), Rgb(0.0f)};
       for (int k = 0; k < kDirs; ++k) {
         const float cf = glm::dot(n.n, mDirs.d[k]);
-        e[cf >= 0.0f ? 0 : 1] += std::abs(cf) * in[k];
+        const int side = cf >= 0.0f ? 0 : 1;
+        e[side] += std::abs(cf) * in[side * kDirs + k];
       }
       for (int side = 0; side < 2; ++side) g[idx(c.patch, side)] += src(c.patch, side).rho * e[side];
     }
@@ -1168,7 +1222,8 @@ class Hierarchy {
   std::vector<Link> mPending;
   std::vector<WorkPair> mWork;
   std::vector<PendingCluster> mPendingC;
-  std::vector<Rgb> mTable, mInc;         ///< per cluster, kDirs each
+  std::vector<Rgb> mTable;               ///< per cluster, kDirs each
+  std::vector<Rgb> mInc;                 ///< per cluster, kDirs for its front sides then kDirs for its back
   std::vector<float> mBmax;              ///< per cluster and side
   std::vector<Cone> mCones;              ///< per cluster and side
   std::unordered_set<uint64_t> mRedone;

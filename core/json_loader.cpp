@@ -755,14 +755,13 @@ TextureDesc readTexture(Doc& doc, const Json& j, const std::string& name, bool a
   return t;
 }
 
-/// A reflection map: {"file": lat-long image, "scale", "transform"} (the environment's map).
-EnvironmentDesc readReflectionMap(Doc& doc, const Json& j) {
-  Obj o(doc, j, "reflection_map", "reflection map", {"file", "scale", "transform"});
-  EnvironmentDesc env;
-  env.loc = doc.locateKey(j);
-  env.type = EnvironmentType::Map;
+/// The keys of a lat-long map (an environment's or a reflection map): "file" (required;
+/// `needsFile` and `whose` name the object in its messages: "'reflection_map' needs 'file' ...",
+/// "the reflection map's 'transform' is singular"), "scale", "transform".
+void readLatLongMap(Doc& doc, Obj& o, const Json& j, EnvironmentDesc& env, const std::string& needsFile,
+                    const std::string& whose) {
   const Json* fileV = o.take("file");
-  if (fileV == nullptr) doc.fail(j, "'reflection_map' needs 'file' (a lat-long image)");
+  if (fileV == nullptr) doc.fail(j, needsFile + " needs 'file' (a lat-long image)");
   env.image = loadEnvironmentImage(doc.resolve(doc.readString(*fileV, "file")), doc.locate(*fileV));
   if (const Json* v = o.take("scale")) {
     const double sc = doc.readNonNegative(*v, "scale");
@@ -772,8 +771,17 @@ EnvironmentDesc readReflectionMap(Doc& doc, const Json& j) {
   if (const Json* v = o.take("transform")) {
     env.toWorld = readTransform(doc, *v);
     if (!(std::abs(glm::determinant(glm::dmat3(env.toWorld))) > 0.0))
-      doc.fail(*v, "the reflection map's 'transform' is singular");
+      doc.fail(*v, "the " + whose + " 'transform' is singular");
   }
+}
+
+/// A reflection map: {"file": lat-long image, "scale", "transform"} (the environment's map).
+EnvironmentDesc readReflectionMap(Doc& doc, const Json& j) {
+  Obj o(doc, j, "reflection_map", "reflection map", {"file", "scale", "transform"});
+  EnvironmentDesc env;
+  env.loc = doc.locateKey(j);
+  env.type = EnvironmentType::Map;
+  readLatLongMap(doc, o, j, env, "'reflection_map'", "reflection map's");
   o.finish();
   return env;
 }
@@ -1313,20 +1321,7 @@ void readEnvironment(Doc& doc, const Json& j, EnvironmentDesc& env) {
       env.up = glm::normalize(env.up);
     }
   } else {
-    const Json* fileV = o.take("file");
-    if (fileV == nullptr) doc.fail(j, "map environment needs 'file' (a lat-long image)");
-    const std::string path = doc.resolve(doc.readString(*fileV, "file"));
-    env.image = loadEnvironmentImage(path, doc.locate(*fileV));
-    if (const Json* v = o.take("scale")) {
-      const double sc = doc.readNonNegative(*v, "scale");
-      if (sc > std::numeric_limits<float>::max()) doc.fail(*v, "'scale' is too large, got " + doc.spell(*v));
-      env.scale = static_cast<float>(sc);
-    }
-    if (const Json* v = o.take("transform")) {
-      env.toWorld = readTransform(doc, *v);
-      const double det = glm::determinant(glm::dmat3(env.toWorld));
-      if (!(std::abs(det) > 0.0)) doc.fail(*v, "the environment's 'transform' is singular");
-    }
+    readLatLongMap(doc, o, j, env, "map environment", "environment's");
   }
   o.finish();
 }

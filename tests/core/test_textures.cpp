@@ -150,6 +150,17 @@ TEST(Textures, JsonMapErrorsNameFileLineAndWhatIsWrong) {
   EXPECT_EQ(errorOf(albedo), albedo + ":3:47: error: 'scale' must be at most 1 (an albedo), got 2");
 }
 
+TEST(Textures, LatLongMapsWithoutAFileNameTheirObject) {
+  // The reflection map and the map environment share one reader: each message names its own.
+  TempDir tmp("textures");
+  const std::string refl = tmp.write("refl.json", jsonScene("{\"kr\": 1, \"reflection_map\": {\"scale\": 2}}"));
+  EXPECT_NE(errorOf(refl).find("error: 'reflection_map' needs 'file' (a lat-long image)"), std::string::npos)
+      << errorOf(refl);
+  const std::string env = tmp.write("env.json", "{\"environment\": {\"type\": \"map\", \"scale\": 2}}\n");
+  EXPECT_NE(errorOf(env).find("error: map environment needs 'file' (a lat-long image)"), std::string::npos)
+      << errorOf(env);
+}
+
 TEST(Textures, MtlMapsLoadWithKdScaleAndBumpMultiplier) {
   TempDir tmp("textures");
   writeU8(tmp.file("wood.png"), 1, 1, 3, {10, 20, 30});

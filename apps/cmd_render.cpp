@@ -121,6 +121,9 @@ void addRenderCommand(CLI::App& parent, std::vector<Command>& commands) {
   render->add_option("--gather", args->options.gather,
                      "hybrid: final-gather rays per diffuse hit instead of reading the solution there")
       ->check(CLI::NonNegativeNumber);
+  render->add_option("--lamp-samples", args->options.lampSamples,
+                     "hybrid: points sampled on each area lamp per hit (stratified; default 1)")
+      ->check(CLI::Range(1, 256));
   render->add_option("--solution", args->options.solution,
                      "Read this radiosity solution (from `radray solve`) instead of solving");
   render->add_option("--views", args->views,
@@ -143,6 +146,10 @@ void addRadiosityOptions(CLI::App& cmd, RenderOptions& options) {
                  "Longest chain of mirror reflections the radiosity solve follows (extended form factors; "
                  "0: mirrors are dark to the solve; default 2)")
       ->check(CLI::Range(0, 8));
+  cmd.add_option("--link-budget", options.linkBudget,
+                 "Hierarchical radiosity: most links before refinement stops and links the rest where they "
+                 "stand, with a warning (default: 4000 per budget element + 128 per input patch)")
+      ->check(CLI::PositiveNumber);
   cmd.add_flag("--shadow-constraints,!--no-shadow-constraints", options.shadowConstraints,
                "Mesh the radiosity elements along sharp lamps' shadow edges (constrained Delaunay; "
                "the default), or not");

@@ -3,7 +3,8 @@
 // Stanford bunny (69k triangles) in a box, by growing prefixes of its triangles.
 // Prints CSV rows and the fitted growth exponents (log-log least squares).
 //
-//   bench_radiosity_scaling [--quick] [--csv FILE] [--source DIR] [--bunny-eps E] [--bunny-only N]... [--no-shadow-constraints]
+//   bench_radiosity_scaling [--quick] [--csv FILE] [--source DIR] [--bunny-eps E] [--bunny-only N]... [--no-shadow-constraints] [--link-budget N] [--reference-eps E [--reference-cache FILE]]
+#include <algorithm>
 #include <chrono>
 #include <ctime>
 #include <cmath>
@@ -24,12 +25,16 @@ struct Row {
   std::string scene, method;
   int budget = 0;
   size_t inputTriangles = 0, elements = 0;
-  uint64_t links = 0, rays = 0, clusterLinks = 0;
+  uint64_t links = 0, rays = 0, clusterLinks = 0, pairs = 0, clusterRays = 0, refineRays = 0;
+  bool budgetHit = false;
   int iterations = 0;
   double seconds = 0.0;
   double cpuSeconds = 0.0;  // process CPU time (all threads): less sensitive to other users of the machine
   double meanB = 0.0;  // area-weighted mean radiosity (max channel, both sides), W/m^2
   std::string stages;
+  std::vector<double> patchB;  // per root patch and side (max channel): for --reference-eps
+  std::vector<double> patchArea;
+  double meanError = -1.0, patchError = -1.0;  // against the reference (relative; -1: none)
 };
 
 const char* name(RadiosityMethod m) {
@@ -37,14 +42,39 @@ const char* name(RadiosityMethod m) {
 }
 
 bool gShadowConstraints = RadiosityOptions{}.shadowConstraints;  ///< --no-shadow-constraints
+uint64_t gLinkBudget = 0;                                        ///< --link-budget N (0: the default)
+double gReferenceEps = 0.0;                                      ///< --reference-eps E (0: no reference)
+std::string gReferenceCache;                                     ///< --reference-cache FILE: load it if it exists, else save the reference there
+
+/// The reference's mean and per-patch B, as text: "meanB n" then n lines "area b".
+bool loadReference(const std::string& path, size_t triangles, Row& ref) {
+  std::ifstream in(path);
+  size_t tris = 0, n = 0;
+  if (!(in >> tris >> ref.meanB >> n) || tris != triangles) return false;
+  ref.patchArea.resize(n);
+  ref.patchB.resize(n);
+  for (size_t i = 0; i < n; ++i)
+    if (!(in >> ref.patchArea[i] >> ref.patchB[i])) return false;
+  ref.scene = "bunny-ref (cached " + path + ")";
+  return true;
+}
+void saveReference(const std::string& path, size_t triangles, const Row& ref) {
+  std::ofstream out(path);
+  out.precision(17);
+  out << triangles << " " << ref.meanB << " " << ref.patchB.size() << "\n";
+  for (size_t i = 0; i < ref.patchB.size(); ++i) out << ref.patchArea[i] << " " << ref.patchB[i] << "\n";
+}
 
 Row run(const std::string& sceneName, const PreparedScene& scene, RadiosityMethod m, int budget,
-        double bfEpsilon = RadiosityOptions{}.bfEpsilon) {
+        double bfEpsilon = RadiosityOptions{}.bfEpsilon, int raysPerPoint = RadiosityOptions{}.raysPerPoint,
+        uint64_t linkBudget = 0) {
   RadiosityOptions o;
+  o.raysPerPoint = raysPerPoint;
   o.method = m;
   o.elementBudget = budget;
   o.bfEpsilon = bfEpsilon;
   o.shadowConstraints = gShadowConstraints;
+  o.linkBudget = linkBudget > 0 ? linkBudget : gLinkBudget;
   RunStats stats;
   const auto t0 = std::chrono::steady_clock::now();
   const std::clock_t c0 = std::clock();
@@ -60,6 +90,10 @@ Row run(const std::string& sceneName, const PreparedScene& scene, RadiosityMetho
   r.links = sol->linkCount();
   r.rays = stats.totalRays();
   r.clusterLinks = stats.counter("radiosity.cluster_links");
+  r.pairs = stats.counter("radiosity.pairs_examined");
+  r.clusterRays = stats.counter("radiosity.rays_cluster_visibility");
+  r.refineRays = stats.counter("radiosity.rays_refinement");
+  r.budgetHit = !sol->diagnostics().empty() && std::any_of(sol->diagnostics().begin(), sol->diagnostics().end(), [](const Diagnostic& d) { return d.message.find("link budget") != std::string::npos; });
   for (const auto& [n, t] : stats.stageSeconds)
     if (n.rfind("radiosity.", 0) == 0) r.stages += n.substr(10) + " " + std::to_string(t).substr(0, 6) + " s  ";
   r.iterations = sol->iterations();
@@ -70,7 +104,25 @@ Row run(const std::string& sceneName, const PreparedScene& scene, RadiosityMetho
     area += a;
   }
   r.meanB = area > 0.0 ? sum / area : 0.0;
+  for (int32_t p : sol->mesh().patches()) {
+    r.patchArea.push_back(sol->mesh().node(p).area);
+    r.patchB.push_back(maxComponent(sol->values(p, 0).total + sol->values(p, 1).total));
+  }
   return r;
+}
+
+/// The errors of `r` against the reference `ref` (the same scene): of the mean B, and
+/// the area-weighted L1 difference of the root patches' B over the reference's mean,
+/// sum A |B - B_ref| / sum A B_ref (the patches are the mesher's, the same in both runs).
+void compare(Row& r, const Row& ref) {
+  r.meanError = ref.meanB > 0.0 ? (r.meanB - ref.meanB) / ref.meanB : 0.0;
+  if (r.patchB.size() != ref.patchB.size()) return;
+  double diff = 0.0, sum = 0.0;
+  for (size_t i = 0; i < r.patchB.size(); ++i) {
+    diff += ref.patchArea[i] * std::abs(r.patchB[i] - ref.patchB[i]);
+    sum += ref.patchArea[i] * ref.patchB[i];
+  }
+  r.patchError = sum > 0.0 ? diff / sum : 0.0;
 }
 
 void print(const Row& r, std::FILE* csv) {
@@ -79,7 +131,12 @@ void print(const Row& r, std::FILE* csv) {
               static_cast<unsigned long long>(r.links), static_cast<unsigned long long>(r.clusterLinks), r.iterations,
               static_cast<unsigned long long>(r.rays),
               r.seconds, r.cpuSeconds, r.meanB);
-  if (!r.stages.empty()) std::printf("    stages: %s\n", r.stages.c_str());
+  if (!r.stages.empty())
+    std::printf("    stages: %s pairs examined %llu, rays: cluster visibility %llu, refinement %llu%s\n", r.stages.c_str(),
+                static_cast<unsigned long long>(r.pairs), static_cast<unsigned long long>(r.clusterRays),
+                static_cast<unsigned long long>(r.refineRays), r.budgetHit ? "  LINK BUDGET HIT" : "");
+  if (r.meanError > -1.0)
+    std::printf("    against the reference: mean B %+.4f%%, patch L1 %.4f%%\n", 100.0 * r.meanError, 100.0 * r.patchError);
   std::fflush(stdout);
   if (csv)
     std::fprintf(csv, "%s,%s,%d,%zu,%zu,%llu,%d,%llu,%.6f,%.6f,%.6f\n", r.scene.c_str(), r.method.c_str(), r.budget,
@@ -169,6 +226,9 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--bunny-eps") && i + 1 < argc) bunnyEps = std::atof(argv[++i]);
     else if (!std::strcmp(argv[i], "--bunny-only") && i + 1 < argc) prefixes.push_back(std::strtoull(argv[++i], nullptr, 10));
     else if (!std::strcmp(argv[i], "--no-shadow-constraints")) gShadowConstraints = false;
+    else if (!std::strcmp(argv[i], "--link-budget") && i + 1 < argc) gLinkBudget = std::strtoull(argv[++i], nullptr, 10);
+    else if (!std::strcmp(argv[i], "--reference-eps") && i + 1 < argc) gReferenceEps = std::atof(argv[++i]);
+    else if (!std::strcmp(argv[i], "--reference-cache") && i + 1 < argc) gReferenceCache = argv[++i];
   }
   std::FILE* csv = csvPath.empty() ? nullptr : std::fopen(csvPath.c_str(), "w");
   if (csv) std::fprintf(csv, "scene,method,budget,input_triangles,elements,links,iterations,rays,seconds,cpu_seconds,mean_b\n");
@@ -207,7 +267,15 @@ int main(int argc, char** argv) {
       prefixes = quick ? std::vector<size_t>{1000, 4000, 16000} : std::vector<size_t>{1000, 4000, 16000, 69451};
     for (size_t n : prefixes) {
       auto b = bunnyInABox(ply, n);
+      Row ref;
+      if (gReferenceEps > 0.0 && !(gReferenceCache.size() && loadReference(gReferenceCache, n, ref))) {
+        // The reference: a tighter bound, 16 shadow rays per point, no link budget.
+        ref = run("bunny-ref", *b, RadiosityMethod::Hierarchical, 256, gReferenceEps, 16, uint64_t(1) << 40);
+        print(ref, csv);
+        if (!gReferenceCache.empty()) saveReference(gReferenceCache, n, ref);
+      }
       rows.push_back(run("bunny-prefix", *b, RadiosityMethod::Hierarchical, 256, bunnyEps));
+      if (gReferenceEps > 0.0) compare(rows.back(), ref);
       print(rows.back(), csv);
     }
     exponents(rows, "bunny-prefix", "hierarchical", true);

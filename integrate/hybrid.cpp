@@ -97,7 +97,7 @@ void HybridIntegrator::sample(const Ray& cameraRay, PixelSampler& sampler, Sampl
     const bool diffuse = mat.hasDiffuse(), glossy = mat.hasSpecular();
     if (diffuse || glossy) {
       // Lamps' direct light, exactly (shadow rays; area lamps sampled, MIS with the material).
-      const DirectLight dl = estimateDirect(mScene, sp, n, ng, wo, mat, sampler, counters);
+      const DirectLight dl = estimateDirect(mScene, sp, n, ng, wo, mat, sampler, counters, mOptions.lampSamples);
       const Rgb direct = dl.diffuse, specular = dl.specular;
       add(kDirect, direct);
       add(kSpecular, specular);

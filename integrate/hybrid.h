@@ -14,6 +14,7 @@ struct HybridOptions {
   Shading shading = Shading::Gouraud;  ///< how the solution is read at diffuse hits
   int gather = 0;                      ///< > 0: final gather with this many rays per diffuse hit
   int maxDepth = -1;                   ///< mirror chain length; -1: the scene's
+  int lampSamples = 1;                 ///< points on each area lamp per hit (estimateDirect's areaSamples)
 };
 
 /// Camera rays follow perfect mirrors (E S*) to the first non-mirror hit. There:

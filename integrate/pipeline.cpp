@@ -88,6 +88,7 @@ const std::vector<Method>& methods() {
          HybridOptions o;
          o.shading = parseShading(c.options);
          o.gather = c.options.gather;
+         if (c.options.lampSamples > 0) o.lampSamples = c.options.lampSamples;
          return std::make_unique<HybridIntegrator>(c.scene, c.solution, o);
        }},
   };
@@ -107,6 +108,7 @@ RadiosityOptions radiosityOptions(const RenderOptions& o, uint64_t seed) {
   if (o.tolerance > 0.0) r.tolerance = o.tolerance;
   if (o.mirrorBounces >= 0) r.mirrorBounces = o.mirrorBounces;
   r.shadowConstraints = o.shadowConstraints;
+  r.linkBudget = o.linkBudget;
   r.threads = o.threads;
   r.seed = seed;
   return r;

@@ -1,5 +1,7 @@
 #include "radiosity/form_factor.h"
 
+#include <stdexcept>
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -154,13 +156,18 @@ FormFactorSample FormFactorEstimator::estimate(int32_t recv, int recvSide, int32
   return run(recv, recvSide, src, srcSide, mGrid > 0);
 }
 
+FormFactorSample FormFactorEstimator::estimate(int32_t recv, int recvSide, int32_t src, int srcSide,
+                                               double raysPerUnitF) const {
+  return run(recv, recvSide, src, srcSide, mGrid > 0, raysPerUnitF);
+}
+
 FormFactorSample FormFactorEstimator::estimateUnoccluded(int32_t recv, int recvSide, int32_t src,
                                                          int srcSide) const {
   return run(recv, recvSide, src, srcSide, false);
 }
 
 FormFactorSample FormFactorEstimator::run(int32_t recv, int recvSide, int32_t src, int srcSide,
-                                          bool visibility) const {
+                                          bool visibility, double raysPerUnitF) const {
   FormFactorSample out;
   if (recv == src) return out;
   const ElementNode& r = mMesh.node(recv);
@@ -172,15 +179,31 @@ FormFactorSample FormFactorEstimator::run(int32_t recv, int recvSide, int32_t sr
   const TriangleRule& rule = triangleRule(mOptions.rulePoints);
   double fmin = std::numeric_limits<double>::infinity(), fmax = 0.0;
   int passedAll = 0, castAll = 0;
+  constexpr size_t kMaxRule = 16;
+  double fqs[kMaxRule];
+  if (rule.points.size() > kMaxRule) throw std::logic_error("triangle rule with more than 16 points");
   for (size_t q = 0; q < rule.points.size(); ++q) {
     const glm::dvec3& l = rule.points[q];
     const DVec3 x = l.x * rv[0] + l.y * rv[1] + l.z * rv[2];
     // The source side must face x (x strictly in front of the source's plane).
     double fq = 0.0;
     if (glm::dot(x - sv[0], ns) > 0.0) fq = pointPolygonFormFactor(x, nr, sv, 3);
+    fqs[q] = fq;
     fmin = std::min(fmin, fq);
     fmax = std::max(fmax, fq);
     out.unoccluded += rule.weights[q] * fq;
+  }
+  // The stratification grid: all of raysPerPoint, or as many as the transfer needs.
+  const double want = raysPerUnitF > 0.0 ? std::ceil(out.unoccluded * raysPerUnitF) : double(mGrid);
+  const int grid = !(want < double(mGrid)) ? mGrid : std::max(1, static_cast<int>(want));  // NaN: all of them
+  // Draws with kernel 0 (source points behind x's tangent plane) cast no ray; a smaller
+  // grid gets as many draws as the full one had before x counts as seeing nothing.
+  const int rounds = grid > 0 ? 4 * (mGrid * mGrid) / (grid * grid) : 0;
+  if (visibility) out.grid = grid;
+  for (size_t q = 0; q < rule.points.size(); ++q) {
+    const glm::dvec3& l = rule.points[q];
+    const DVec3 x = l.x * rv[0] + l.y * rv[1] + l.z * rv[2];
+    const double fq = fqs[q];
     if (fq <= 0.0) continue;
     if (!visibility) {
       out.f += rule.weights[q] * fq;
@@ -200,11 +223,11 @@ FormFactorSample FormFactorEstimator::run(int32_t recv, int recvSide, int32_t sr
     // visible part is still missed (it is a sliver: its F_q is tiny).
     int passed = 0, cast = 0;
     double wPassed = 0.0, wAll = 0.0;
-    for (int round = 0; round < 4 && wAll == 0.0; ++round)
-    for (int gy = 0; gy < mGrid; ++gy)
-      for (int gx = 0; gx < mGrid; ++gx) {
+    for (int round = 0; round < rounds && wAll == 0.0; ++round)
+    for (int gy = 0; gy < grid; ++gy)
+      for (int gx = 0; gx < grid; ++gx) {
         const Vec2 u = rng.next2D();
-        const double u1 = (gx + u.x) / mGrid, u2 = (gy + u.y) / mGrid;
+        const double u1 = (gx + u.x) / grid, u2 = (gy + u.y) / grid;
         const double su = std::sqrt(u1);
         const glm::dvec3 ls(1.0 - su, u2 * su, su * (1.0 - u2));
         const DVec3 y = ls.x * sv[0] + ls.y * sv[1] + ls.z * sv[2];

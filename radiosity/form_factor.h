@@ -48,6 +48,7 @@ struct FormFactorSample {
   double f = 0.0;            ///< with visibility
   double unoccluded = 0.0;   ///< without
   double spread = 0.0;       ///< max - min of the unoccluded point values over the receiver points
+  int grid = 0;              ///< side of the stratification grid of shadow rays per point (0: none cast)
   bool partial = false;      ///< some but not all shadow rays passed
   uint32_t rays = 0;         ///< shadow rays cast
 };
@@ -61,13 +62,22 @@ class FormFactorEstimator {
   /// F from node `recv` (side `recvSide`) to node `src` (side `srcSide`), averaged over
   /// the receiver; 0 when the source side faces away or lies in the receiver's plane.
   FormFactorSample estimate(int32_t recv, int recvSide, int32_t src, int srcSide) const;
+  /// The same with the shadow rays scaled to what the link can carry: `raysPerUnitF` is
+  /// the stratification grid's side per unit of unoccluded F (the caller's rho B / eps),
+  /// so a point gets ceil(F raysPerUnitF)^2 rays, at least 1 and at most raysPerPoint.
+  /// The visible fraction's standard error, about 1 / (2 grid), then stays below half
+  /// the error bound in the transfer rho B F; <= 0: raysPerPoint everywhere.
+  FormFactorSample estimate(int32_t recv, int recvSide, int32_t src, int srcSide, double raysPerUnitF) const;
   /// Cheap unoccluded value at the receiver's points (for refinement oracles).
   FormFactorSample estimateUnoccluded(int32_t recv, int recvSide, int32_t src, int srcSide) const;
   /// True when the two sides can exchange light at all (each is partly in front of the other).
   bool mayInteract(int32_t recv, int recvSide, int32_t src, int srcSide) const;
+  /// Side of the full stratification grid of shadow rays per receiver point.
+  int fullGrid() const { return mGrid; }
 
  private:
-  FormFactorSample run(int32_t recv, int recvSide, int32_t src, int srcSide, bool visibility) const;
+  FormFactorSample run(int32_t recv, int recvSide, int32_t src, int srcSide, bool visibility,
+                       double raysPerUnitF = 0.0) const;
 
   const PreparedScene& mScene;
   const ElementMesh& mMesh;

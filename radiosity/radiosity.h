@@ -52,6 +52,9 @@ struct RadiosityOptions {
   bool ambientCorrection = false;///< progressive: add the ambient estimate of the unshot power to the result
   double bfEpsilon = 1e-3;        ///< hierarchical: link error bound, relative to the mean source radiosity
   int refineRounds = 2;          ///< hierarchical: refine-solve rounds (the later ones use the solved B)
+  /// Hierarchical: most links (and 8 times as many pairs examined) before refinement
+  /// stops and links what is left where it stands; 0: 4000 per element of elementBudget.
+  uint64_t linkBudget = 0;
   bool clustering = true;        ///< hierarchical: link through a cluster tree over the patches (n log n initial linking)
   uint64_t seed = 0;
   int threads = 0;               ///< 0: all cores

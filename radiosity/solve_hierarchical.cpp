@@ -19,6 +19,14 @@ namespace {
 
 /// Link budget per element of RadiosityOptions::elementBudget.
 constexpr int kLinksPerBudgetElement = 4000;
+/// And per input patch: a patch finer than the budget's elements still needs its own
+/// near links, which an element budget of a few hundred does not cover. The whole
+/// bunny in a box (69,463 patches, budget 256, its bench's bound 0.2) needs 4.48 M
+/// links that carry light and holds 7 M at its peak (the budget counts the links kept
+/// occluded for the next round too), about 86 a patch beyond the elements' share;
+/// without this share its refinement stopped at 2 M links and lost 27 % of the light
+/// (docs/radiosity.md 4).
+constexpr int kLinksPerPatch = 128;
 /// A cluster below the finest element area is still split to its patches while it has
 /// at most this many: their links then use the analytic element form factors, which
 /// the clusters' point-to-point transfer matches only far away (as finest nodes in the
@@ -32,6 +40,7 @@ struct Link {
   int32_t r = 0, s = 0;       ///< receiver, source node
   uint8_t rs = 0, ss = 0;     ///< their sides
   bool partial = false;       ///< partly visible
+  uint8_t grid = 0;           ///< their stratification grid's side per receiver point
   uint16_t rays = 0;          ///< shadow rays cast for f (0: not tested)
   float f = 0.0f;             ///< form factor (receiver-averaged, with visibility)
   float unoccluded = 0.0f;
@@ -128,6 +137,8 @@ class Hierarchy {
   }
 
   uint64_t rays() const { return mRays.load(); }
+  uint64_t clusterRays() const { return mClusterRays.load(); }
+  uint64_t refineRays() const { return mRefineRays.load(); }
   uint64_t sourceRays() const { return mSourceRays.load(); }
   const std::vector<Link>& links() const { return mLinks; }
 
@@ -136,7 +147,9 @@ class Hierarchy {
     for (int32_t p : mMesh.patches()) refineLampNode(p, eps);
   }
 
-  void setEpsilon(double eps) { mEps = eps; }
+  /// eps: the link error bound (W/m^2); scale: the radiosity it is relative to (the mean
+  /// source radiosity), a floor for the B of sources not lit yet when a link is made.
+  void setEpsilon(double eps, double scale) { mEps = eps, mScale = scale; }
 
   /// Links every pair of patch sides that can exchange light, refining as it goes.
   void linkAll(Observer* observer) {
@@ -171,7 +184,7 @@ class Hierarchy {
     std::atomic<uint64_t> rays{0};
     parallelFor(mPending.size(), mOptions.threads, [&](size_t i) {
       const Link& l = mPending[i];
-      f[i] = mEstimator.estimate(l.r, l.rs, l.s, l.ss);
+      f[i] = mEstimator.estimate(l.r, l.rs, l.s, l.ss, raysPerUnitF(l.r, l.rs, l.s, l.ss));
       rays += f[i].rays;
     });
     for (size_t i = 0; i < mPending.size(); ++i) {
@@ -182,9 +195,10 @@ class Hierarchy {
       l.spread = static_cast<float>(f[i].spread);
       l.partial = f[i].partial;
       l.rays = static_cast<uint16_t>(std::min<uint32_t>(f[i].rays, 65535u));
+      l.grid = static_cast<uint8_t>(std::min(f[i].grid, 255));
       mLinks.push_back(l);
     }
-    mPending.clear();
+    std::vector<Link>().swap(mPending);  // its capacity too: the next round's links need the room
     // Cluster links: one visible fraction per pair and receiving side (the receiver's
     // patches facing the source with their front, and those facing it with their back)
     // spreads the transfer over those patch sides, hidden ones included (the inside of
@@ -209,6 +223,7 @@ class Hierarchy {
         mCLinks.push_back(l);
       }
     }
+    std::vector<PendingCluster>().swap(mPendingC);
     mRays += rays.load();
   }
 
@@ -239,6 +254,12 @@ class Hierarchy {
       const Decision d = decide(l.r, l.s, errorTerms(l));
       if (d != Decision::Link) {
         splitAndRefine(l.r, l.rs, l.s, l.ss, d == Decision::SplitReceiver);
+      } else if (l.grid > 0 && l.grid < raysGrid(l)) {
+        // Its source is brighter now than when its rays were chosen: sample its
+        // visibility again with as many as it now carries (evaluatePending).
+        Link again;
+        again.r = l.r, again.s = l.s, again.rs = l.rs, again.ss = l.ss;
+        mPending.push_back(again);
       } else {
         mLinks.push_back(l);
       }
@@ -658,12 +679,28 @@ class Hierarchy {
   /// cosines already drop them; counting their (blocked) rays as well darkened curved
   /// clusters twice. rSide / sSide >= 0: only pairs whose receiver / source side is that.
   ClusterVisibility clusterVisibility(int32_t rc, int32_t sc, int rSide = -1, int sSide = -1) {
-    const int n = std::max(1, 3 * std::max(1, mOptions.raysPerPoint));
+    // Rays as the transfer needs them (as raysPerUnitF does for element links): the
+    // link's bound T = rho_r B_s A_s / (pi d^2), B_s floored by the mean source radiosity,
+    // and (T / eps)^2 rays, at least 3, at most 3 raysPerPoint: the visible fraction's
+    // error, about 1 / (2 sqrt(n)), then moves the transfer by less than half the bound.
+    const int nMax = std::max(1, 3 * std::max(1, mOptions.raysPerPoint));
+    int n = nMax;
+    if (mEps > 0.0) {
+      const Cluster& r = mClusters[rc];
+      const Cluster& s = mClusters[sc];
+      const double d = glm::length(r.center - s.center);
+      if (d > r.radius + s.radius) {
+        const double t = double(r.rhoMax) * std::max(facingBmax(sc, r.center, r.radius), mScale) * s.area / (kPi * d * d);
+        n = static_cast<int>(glm::clamp(std::ceil((t / mEps) * (t / mEps)), double(std::min(3, nMax)), double(nMax)));
+      }
+    }
     Pcg32 rng(hashCombine(mOptions.seed ^ 0xc1u, (uint64_t(uint32_t(rc)) << 32) | uint32_t(sc)));
     double wPass[2] = {0.0, 0.0}, wAll[2] = {0.0, 0.0};  // by the receiving side
     double bPass[2] = {0.0, 0.0}, bAll[2] = {0.0, 0.0};  // the same weighted by the source side's B
     int cast = 0;
-    for (int i = 0; i < 4 * n && cast < n; ++i) {
+    // Draws rejected by the side filter or with kernel 0 cast no ray; as many draws as
+    // the full count had, so that fewer rays do not drop links whose valid pairs are rare.
+    for (int i = 0; i < 4 * nMax && cast < n; ++i) {
       int32_t pr = 0, ps = 0;
       const SurfacePoint x = randomPoint(rc, rng, pr), y = randomPoint(sc, rng, ps);
       const Vec3 dxy = y.p - x.p;
@@ -684,6 +721,7 @@ class Hierarchy {
       if (!mScene.accel->occluded(shadow)) wPass[sx] += k, bPass[sx] += kb;
     }
     mRays += static_cast<uint64_t>(cast);
+    mClusterRays += static_cast<uint64_t>(cast);
     ClusterVisibility v;
     const double all = wAll[0] + wAll[1];
     if (!(all > 0.0)) return v;
@@ -1039,6 +1077,11 @@ class Hierarchy {
   /// Queues the pair r <- s for refinement; processWork() decides it.
   void refine(int32_t r, int rs, int32_t s, int ss) {
     mWork.push_back({r, s, static_cast<uint8_t>(rs), static_cast<uint8_t>(ss)});
+    // The cluster walk queues the leaf pairs of the whole tree before any is decided:
+    // tens of millions for the whole bunny (24 M pairs examined). Deciding them a batch
+    // at a time as they come keeps the queue to one batch (processWork() itself refines
+    // into the queue it is draining, so it does not recurse).
+    if (mWork.size() >= kWorkChunk && !mProcessing) processWork();
   }
 
  public:
@@ -1047,7 +1090,8 @@ class Hierarchy {
   /// splits, in order on one thread (only they change the hierarchy).
   void processWork() {
     enum : uint8_t { kNone, kFinest, kSplitR, kSplitS, kEstimated };
-    constexpr size_t kChunk = size_t(1) << 18;  // bounds the memory of one batch
+    constexpr size_t kChunk = kWorkChunk;
+    mProcessing = true;
     while (!mWork.empty()) {
       chargeBudget(0);
       std::vector<WorkPair> work;
@@ -1079,11 +1123,12 @@ class Hierarchy {
             return;
           }
         }
-        est[i] = mEstimator.estimate(w.r, w.rs, w.s, w.ss);
+        est[i] = mEstimator.estimate(w.r, w.rs, w.s, w.ss, raysPerUnitF(w.r, w.rs, w.s, w.ss));
         rays += est[i].rays;
         kind[i] = kEstimated;
       });
       mRays += rays.load();
+      mRefineRays += rays.load();
       for (size_t i = 0; i < work.size(); ++i) {
         const WorkPair& w = work[i];
         if ((i & 1023) == 0) chargeBudget(0);  // stop splitting as soon as the budget is spent
@@ -1120,6 +1165,7 @@ class Hierarchy {
         }
       }
     }
+    mProcessing = false;
   }
 
  private:
@@ -1127,6 +1173,28 @@ class Hierarchy {
     int32_t r, s;
     uint8_t rs, ss;
   };
+  static constexpr size_t kWorkChunk = size_t(1) << 18;  ///< pairs decided per batch: bounds its memory
+  bool mProcessing = false;                              ///< inside processWork()
+
+  /// Shadow rays where they matter (FormFactorEstimator::estimate): a link's visibility
+  /// changes its transfer by at most rho_r B_s F, so a link that carries less than the
+  /// error bound gets one ray per receiver point, and one carrying k times the bound k^2
+  /// (up to raysPerPoint). B_s has the mean source radiosity as a floor: in the first
+  /// round a surface lit only by interreflection is still dark, and its links keep their
+  /// rays. Most of the whole bunny's 3.8 M element links carry a small fraction of the
+  /// bound; at 12 rays each they were a third of its solve.
+  double raysPerUnitF(int32_t r, int rs, int32_t s, int ss) {
+    if (!(mEps > 0.0)) return 0.0;
+    const double b = std::max(double(maxComponent(B(s, ss))), mScale);
+    return double(maxComponent(src(r, rs).rho)) * b / mEps;
+  }
+
+  /// The grid side raysPerUnitF asks for a link's unoccluded F with the current B.
+  int raysGrid(const Link& l) {
+    const double want = std::ceil(double(l.unoccluded) * raysPerUnitF(l.r, l.rs, l.s, l.ss));
+    const int full = mEstimator.fullGrid();
+    return !(want < double(full)) ? full : std::max(1, static_cast<int>(want));
+  }
 
   static Link makeLink(const WorkPair& w, const FormFactorSample& f, bool withVisibility) {
     Link l;
@@ -1136,6 +1204,7 @@ class Hierarchy {
     l.spread = static_cast<float>(f.spread);
     l.partial = withVisibility && f.partial;
     l.rays = static_cast<uint16_t>(withVisibility ? std::min<uint32_t>(f.rays, 65535u) : 0u);
+    l.grid = static_cast<uint8_t>(withVisibility ? std::min(f.grid, 255) : 0);
     return l;
   }
 
@@ -1228,7 +1297,8 @@ class Hierarchy {
   std::vector<Cone> mCones;              ///< per cluster and side
   std::unordered_set<uint64_t> mRedone;
   std::atomic<uint64_t> mRays{0}, mSourceRays{0};
-  double mEps = 0.0;
+  std::atomic<uint64_t> mClusterRays{0}, mRefineRays{0};  ///< of mRays: cluster links' visibility; the refinement's estimates
+  double mEps = 0.0, mScale = 0.0;
   double mMaxDelta = 0.0, mMaxB = 0.0;
   std::vector<int32_t> mClusterPatches;  ///< the clustered patches, each cluster's a range
   size_t mLinkBudget = std::numeric_limits<size_t>::max();
@@ -1253,11 +1323,14 @@ std::unique_ptr<RadiositySolution> solveHierarchical(const PreparedScene& scene,
     // The error bound is relative to the mean source radiosity (emission or the lamps'
     // first bounce) over the scene's surfaces: the order of the radiosity of the walls.
     const double eps = options.bfEpsilon * std::max(h.meanSourceRadiosity(), 1e-30);
-    h.setEpsilon(eps);
+    h.setEpsilon(eps, std::max(h.meanSourceRadiosity(), 1e-30));
     // Links (and pairs examined, 8 times as many) are bounded by a multiple of the
     // element budget; a well-posed scene stays far below it (the Cornell box needs
     // about 640 links per budget element at budget 1024 and the default bound).
-    const size_t linkBudget = static_cast<size_t>(kLinksPerBudgetElement) * std::max(1, options.elementBudget);
+    const size_t linkBudget = options.linkBudget > 0
+                                  ? static_cast<size_t>(options.linkBudget)
+                                  : static_cast<size_t>(kLinksPerBudgetElement) * std::max(1, options.elementBudget) +
+                                        static_cast<size_t>(kLinksPerPatch) * mesh.patches().size();
     h.setLinkBudget(linkBudget);
     const int rounds = std::max(1, options.refineRounds);
     using Clock = std::chrono::steady_clock;
@@ -1272,21 +1345,25 @@ std::unique_ptr<RadiositySolution> solveHierarchical(const PreparedScene& scene,
         h.rerefine();  // with the solved radiosities
       }
       h.processWork();
+
       stats.addStage("radiosity.refine", since(t));
       t = Clock::now();
       h.evaluatePending();
+
       stats.addStage("radiosity.form_factors", since(t));
       t = Clock::now();
       const bool last = round + 1 == rounds;
       const bool ok = h.solve(last ? options.tolerance : options.tolerance * 10.0, options.maxIterations, history);
       if (last) converged = ok;
       stats.addStage("radiosity.gather", since(t));
+
       reportProgress(observer, "radiosity", 0.5 + 0.5 * (round + 1) / rounds);
     }
     values = h.store();
     if (h.linkBudgetHit())
       budgetMessage = "hierarchical radiosity: refinement stopped at its link budget (" + std::to_string(linkBudget) +
-                      " links, " + std::to_string(kLinksPerBudgetElement) + " per budget element; " +
+                      " links: " + std::to_string(kLinksPerBudgetElement) + " per budget element and " +
+                      std::to_string(kLinksPerPatch) + " per input patch, or --link-budget; " +
                       std::to_string(h.pairsExamined()) +
                       " pairs examined): the remaining pairs were linked unrefined, so the error bound " +
                       std::to_string(eps) + " W/m^2 per link is not met everywhere";
@@ -1295,6 +1372,10 @@ std::unique_ptr<RadiositySolution> solveHierarchical(const PreparedScene& scene,
     links += h.clusterLinkCount();
     stats.add("radiosity.cluster_links", h.clusterLinkCount());
     stats.add("rays.radiosity_form_factors", h.rays());
+    // Of those, the cluster links' visibility and the refinement's oracle estimates (the
+    // rest are the finest and budget-spent links' form factors).
+    stats.add("radiosity.rays_cluster_visibility", h.clusterRays());
+    stats.add("radiosity.rays_refinement", h.refineRays());
     stats.add("rays.radiosity_sources", h.sourceRays());
   }
   auto sol = std::make_unique<RadiositySolution>(scene, std::move(mesh));

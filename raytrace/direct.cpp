@@ -1,5 +1,6 @@
 #include "raytrace/direct.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "raytrace/lights.h"
@@ -21,7 +22,10 @@ float areaPdfSolidAngle(const Vec3& x, const Vec3& y, const Vec3& ny, double are
 }  // namespace
 
 DirectLight estimateDirect(const PreparedScene& scene, const SurfacePoint& sp, const Vec3& n, const Vec3& ng,
-                           const Vec3& wo, const Material& mat, PixelSampler& sampler, RayCounters& counters) {
+                           const Vec3& wo, const Material& mat, PixelSampler& sampler, RayCounters& counters,
+                           int areaSamples) {
+  const int k = std::max(1, areaSamples);
+  const float fk = static_cast<float>(k);
   DirectLight out;
   const bool diffuse = mat.hasDiffuse(), glossy = mat.hasSpecular();
   if (!diffuse && !glossy) return out;
@@ -38,18 +42,28 @@ DirectLight estimateDirect(const PreparedScene& scene, const SurfacePoint& sp, c
   }
   if (scene.areaLights.empty()) return out;
 
-  // Area sampling, one point per lamp.
+  // Area sampling: k points per lamp, a grid of cols x rows cells shifted by u0.
+  const int cols = static_cast<int>(std::sqrt(static_cast<float>(k)) + 1e-3f);
+  const int rows = (k + cols - 1) / cols;
   for (const auto& al : scene.areaLights) {
-    const Vec2 u = sampler.next2D();
-    if (!sampleAreaLamp(scene, al, sp, u, ls) || glm::dot(ng, ls.wi) <= 0.0f) continue;
-    ++counters.shadow;
-    if (scene.accel->occluded(ls.shadowRay)) continue;
-    Vec3 y, ny;
-    float pdfA = 0.0f;
-    scene.sampleAreaLight(al, u, y, ny, pdfA);  // the same point again, for its density
-    const float pl = areaPdfSolidAngle(sp.p, y, ny, al.area);
-    const float pb = mat.pdf(n, wo, ls.wi);
-    addLobes(ls.wi, ls.irradiance * powerHeuristic(pl, pb));
+    const Vec2 u0 = sampler.next2D();
+    for (int j = 0; j < k; ++j) {
+      Vec2 u = u0;
+      if (k > 1) {
+        u += Vec2(static_cast<float>(j % cols) / cols, static_cast<float>(j / cols) / rows);
+        u -= glm::floor(u);
+        u = glm::min(u, Vec2(0x1.fffffep-1f));
+      }
+      if (!sampleAreaLamp(scene, al, sp, u, ls) || glm::dot(ng, ls.wi) <= 0.0f) continue;
+      ++counters.shadow;
+      if (scene.accel->occluded(ls.shadowRay)) continue;
+      Vec3 y, ny;
+      float pdfA = 0.0f;
+      scene.sampleAreaLight(al, u, y, ny, pdfA);  // the same point again, for its density
+      const float pl = areaPdfSolidAngle(sp.p, y, ny, al.area);
+      const float pb = mat.pdf(n, wo, ls.wi);
+      addLobes(ls.wi, ls.irradiance * (powerHeuristic(fk * pl, pb) / fk));
+    }
   }
 
   // Material sampling: one direction; it counts where it reaches a lamp's emitting side.
@@ -70,7 +84,7 @@ DirectLight estimateDirect(const PreparedScene& scene, const SurfacePoint& sp, c
   if (!al) return out;
   const float pl = areaPdfSolidAngle(sp.p, lp.p, lp.ng, al->area);
   // E_perp estimate of this direction: L_e / pdf_b, weighted against area sampling.
-  addLobes(bs.wi, scene.emissionAt(lp) * (powerHeuristic(bs.pdf, pl) / bs.pdf));
+  addLobes(bs.wi, scene.emissionAt(lp) * (powerHeuristic(bs.pdf, fk * pl) / bs.pdf));
   return out;
 }
 

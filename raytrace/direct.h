@@ -19,7 +19,17 @@ struct DirectLight {
 /// multiple importance sampling (power heuristic; Veach 1997, eq. 9.13), so that points
 /// next to a lamp (a floor meeting a glowing wall, a corner of a lit box) are not left
 /// to the 1/d^2 tail of area sampling. `n` and `ng` face the side wo is on.
+///
+/// `areaSamples` > 1 takes that many points on every area lamp (the one material
+/// direction stays), weighted as areaSamples draws of the area density against one of
+/// the material's (Veach's multi-sample model); the points are one stratified set, a
+/// sqrt(k) x sqrt(k) grid (or k rows) shifted by the sampler's 2D dimension, so each
+/// is uniform and together they cover the lamp. Shadow rays are cheaper than the camera
+/// ray and material sample that come with every camera sample, so where the lamp's
+/// light is the noise (penumbrae) k points per hit reach an error sooner than k
+/// camera samples.
 DirectLight estimateDirect(const PreparedScene& scene, const SurfacePoint& sp, const Vec3& n, const Vec3& ng,
-                           const Vec3& wo, const Material& mat, PixelSampler& sampler, RayCounters& counters);
+                           const Vec3& wo, const Material& mat, PixelSampler& sampler, RayCounters& counters,
+                           int areaSamples = 1);
 
 }  // namespace radray

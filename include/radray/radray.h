@@ -31,6 +31,7 @@ struct RenderOptions {
   double tolerance = 0.0;          ///< solver tolerance; 0: the solver's default
   int mirrorBounces = -1;          ///< longest chain of mirror reflections the solve follows; -1: its default (2); 0: mirrors dark to the solve
   bool shadowConstraints = true;   ///< mesh along sharp lamps' shadow edges (CDT constraints; docs/radiosity.md)
+  uint64_t linkBudget = 0;         ///< hierarchical: most links before refinement stops; 0: 4000 per budget element + 128 per input patch
   std::string solution;            ///< read this solution file instead of solving
   /// flat, gouraud or phong for every shape (empty: each shape's own); for the radiosity
   /// solution: flat per element, gouraud (and phong) vertex values interpolated.
@@ -38,6 +39,7 @@ struct RenderOptions {
   float meshLines = 0.0f;          ///< radiosity display: black element edges this many pixels wide
   std::string meshEdges = "elements";  ///< elements or polygons
   int gather = 0;                  ///< hybrid: final-gather rays per diffuse hit (0: read the solution)
+  int lampSamples = 0;             ///< hybrid: points on each area lamp per diffuse or glossy hit; 0: HybridOptions' default
 
   /// renderScene only: when the observer cancels, return the image so far (unrendered
   /// tiles black, metadata radray:partial = "true") instead of throwing Cancelled.

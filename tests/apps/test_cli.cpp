@@ -116,6 +116,36 @@ nlohmann::json countersOf(const fs::path& statsFile) {
 
 }  // namespace
 
+TEST(Cli, LinkBudgetStopsTheRefinementWithAWarning) {
+  const fs::path d = freshDir("link_budget");
+  const std::string box = std::string(RADRAY_SOURCE_DIR) + "/scenes/hard/box_on_floor.json";
+  auto budgetWarning = [](const fs::path& stats) {
+    std::ifstream f(stats);
+    const nlohmann::json j = nlohmann::json::parse(f);  // kept: a range-for over a temporary's member dangles
+    for (const auto& w : j.at("warnings"))
+      if (w.get<std::string>().find("refinement stopped at its link budget") != std::string::npos) return w.get<std::string>();
+    return std::string();
+  };
+  // The default budget (4000 per budget element, 128 per patch) is far above what the
+  // box on its floor needs at 64 elements.
+  CliRun r = runCli("solve " + box + " -o " + (d / "a.sol").string() + " --elements 64 -q --stats " + (d / "a.json").string());
+  ASSERT_EQ(r.exitCode, 0) << r.out;
+  EXPECT_EQ(budgetWarning(d / "a.json"), "");
+  const uint64_t links = countersOf(d / "a.json").at("radiosity.links");
+  // 300 links: the refinement stops there and links the rest where it stands, which
+  // the warning names (the solve still succeeds).
+  r = runCli("solve " + box + " -o " + (d / "b.sol").string() + " --elements 64 -q --link-budget 300 --stats " +
+             (d / "b.json").string());
+  ASSERT_EQ(r.exitCode, 0) << r.out;
+  const std::string w = budgetWarning(d / "b.json");
+  EXPECT_NE(w.find("link budget (300 links: 4000 per budget element and 128 per input patch, or --link-budget;"),
+            std::string::npos) << "warning: " << w;
+  EXPECT_LT(countersOf(d / "b.json").at("radiosity.links").get<uint64_t>(), links);
+  r = runCli("solve " + box + " -o " + (d / "c.sol").string() + " --link-budget 0");
+  EXPECT_NE(r.exitCode, 0);
+  EXPECT_NE(r.out.find("--link-budget"), std::string::npos) << r.out;
+}
+
 TEST(Cli, MirrorBouncesAndShadowConstraintsReachTheSolve) {
   const fs::path d = freshDir("solve_flags");
   const std::string mirror = std::string(RADRAY_SOURCE_DIR) + "/scenes/cornell-mirror/scene.json";

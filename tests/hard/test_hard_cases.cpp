@@ -420,13 +420,14 @@ TEST(HardMaterials, WhiteFurnaceIsEnergyBounded) {
 
 // Was a runaway (cluster refinement down to pairs of the spheres' 46,656 patches:
 // 5 GB and rising). The hierarchical solve now stops at its link budget (4000 per
-// budget element) with a warning. Measured: 755 k links, about 18 s CPU (2 threads).
+// budget element and 128 per input patch) with a warning.
 TEST(HardMaterials, HybridOnSpheresUnderAmbientLightFinishes) {
   const RenderResult r = render("extreme_materials.json", "hybrid");
   EXPECT_TRUE(allFinite(r.image));
   EXPECT_EQ(r.stats.counter("samples.nonfinite"), 0u);
-  // Pairs examined: measured 6.7 M (the budget is 8 x 512,000 plus the queue it drains).
-  EXPECT_LE(r.stats.counter("radiosity.pairs_examined"), 16u * 4000u * 128u);
+  // Pairs examined: the limit is 8 x the link budget (4000 x 128 + 128 x 46,656 patches),
+  // plus the queue it drains; asserted within twice that.
+  EXPECT_LE(r.stats.counter("radiosity.pairs_examined"), 16u * (4000u * 128u + 128u * 46656u));
   EXPECT_TRUE(anyContains(r.stats.warnings, "refinement stopped at its link budget"));
   std::printf("[measured] spheres hybrid: max %.4g, links %llu\n", maxBeauty(r.image),
               static_cast<unsigned long long>(r.stats.counter("radiosity.links")));

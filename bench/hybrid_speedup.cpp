@@ -4,8 +4,9 @@
 //     ladder of spp, each timed and measured (relMSE) against that reference; the time
 //     each needs to reach relMSE 1e-3 is read off its ladder (log-log interpolation
 //     between the two rungs around 1e-3);
-//  3. the walkthrough: ten views after one solve (renderViews), the first view's time
-//     (solve + its render) against the mean of the other nine.
+//  3. the walkthroughs: ten views after one solve (renderViews), the first view's time
+//     (solve + its render) against the mean of the other nine: the Cornell box
+//     (--views, at --size) and the window room (scenes/window-room, its film size).
 // Usage: bench_hybrid_speedup [--size 256] [--reference-relmse 1e-4] [--reference-time 600]
 //                             [--target 1e-3] [--csv out.csv] [--scene PATH] [--views PATH]
 //                             [--save-reference REF.exr] [--reference REF.exr]
@@ -122,8 +123,9 @@ int main(int argc, char** argv) {
   std::fflush(stdout);
 
   // 2. The ladders, one after another in this process.
-  auto run = [&](const std::string& method, int spp, int elements) {
+  auto run = [&](const std::string& method, int spp, int elements, int lampSamples = 0) {
     RenderOptions o;
+    o.lampSamples = lampSamples;
     o.method = method;
     o.width = o.height = size;
     o.spp = spp;
@@ -138,13 +140,13 @@ int main(int argc, char** argv) {
     g.elements = elements;
     g.solveSeconds = r.stats.stage("radiosity");
     g.relMse = relMse(r.image, ref);
-    std::printf("  %-7s elements %-7s spp %5d: %8.3f s (solve %6.3f s)  relMSE %.3g\n", method.c_str(),
-                elements ? std::to_string(elements).c_str() : "default", spp, g.seconds, g.solveSeconds,
-                g.relMse);
+    std::printf("  %-7s elements %-7s lamp samples %d spp %5d: %8.3f s (solve %6.3f s)  relMSE %.3g\n",
+                method.c_str(), elements ? std::to_string(elements).c_str() : "default",
+                std::max(1, lampSamples), spp, g.seconds, g.solveSeconds, g.relMse);
     std::fflush(stdout);
     return g;
   };
-  std::vector<Rung> path, hybrid, hybrid256, budgets;
+  std::vector<Rung> path, hybrid, hybrid256, budgets, hybridL4;
   for (int spp = 16; spp <= 4096; spp *= 2) {
     path.push_back(run("path", spp, 0));
     if (path.back().relMse <= target * 0.7) break;  // one rung past the target is enough
@@ -158,11 +160,17 @@ int main(int argc, char** argv) {
     hybrid256.push_back(run("hybrid", spp, 256));
     if (hybrid256.back().relMse <= target * 0.7) break;
   }
+  // Four points on the lamp per hit (--lamp-samples 4).
+  for (int spp = 4; spp <= 256; spp *= 2) {
+    hybridL4.push_back(run("hybrid", spp, 0, 4));
+    hybridL4.back().method = "hybrid-lamp4";
+    if (hybridL4.back().relMse <= target * 0.7) break;
+  }
   // A finer one, at 32 spp: the meshing floor and the solve's cost.
   budgets.push_back(run("hybrid", 32, 2048));
 
   const double tPath = timeToTarget(path, target), tHybrid = timeToTarget(hybrid, target),
-               tHybrid256 = timeToTarget(hybrid256, target);
+               tHybrid256 = timeToTarget(hybrid256, target), tHybridL4 = timeToTarget(hybridL4, target);
   auto show = [](double t) { return t > 0 ? std::to_string(t) : std::string("not reached"); };
   std::printf("\n| method | time to relMSE %.0e (s) | against the path tracer |\n|---|---|---|\n", target);
   std::printf("| path | %s | 1 |\n", show(tPath).c_str());
@@ -170,40 +178,62 @@ int main(int argc, char** argv) {
               tPath > 0 && tHybrid > 0 ? tHybrid / tPath : -1.0);
   std::printf("| hybrid, --elements 256 (solve + view) | %s | %.3f |\n", show(tHybrid256).c_str(),
               tPath > 0 && tHybrid256 > 0 ? tHybrid256 / tPath : -1.0);
+  std::printf("| hybrid, --lamp-samples 4 (solve + view) | %s | %.3f |\n", show(tHybridL4).c_str(),
+              tPath > 0 && tHybridL4 > 0 ? tHybridL4 / tPath : -1.0);
   std::fflush(stdout);
 
-  // 3. The walkthrough: ten views after one solve.
-  RenderOptions wo;
-  wo.method = "hybrid";
-  wo.width = wo.height = size;
-  wo.seed = 5;
-  wo.spp = 16;
-  const RunStats ws = renderViews(scene, views, wo, [](int, const Image&) {});
-  const double solve = ws.stage("radiosity");
-  double first = 0.0, rest = 0.0;
-  int nRest = 0;
-  for (const auto& [name, s] : ws.stageSeconds) {
-    if (name == "view 0")
-      first = s;
-    else if (name.rfind("view ", 0) == 0)
-      rest += s, ++nRest;
-  }
-  rest /= std::max(1, nRest);
-  std::printf("\nwalkthrough: %llu views at %dx%d, 16 spp, one solve %.3f s\n",
-              static_cast<unsigned long long>(ws.counter("views")), size, size, solve);
-  std::printf("| first view (solve + render) | mean of the other %d | ratio |\n|---|---|---|\n", nRest);
-  std::printf("| %.3f s (%.3f + %.3f) | %.3f s | %.3f |\n", solve + first, solve, first, rest,
-              rest / (solve + first));
+  // 3. The walkthroughs: ten views after one solve, of the Cornell box (at the ladder's
+  // size) and of the window room (the architectural case, at its own film size).
+  struct Walk {
+    std::string name;
+    double solve = 0.0, first = 0.0, rest = 0.0;
+  };
+  auto walk = [&](const std::string& name, const std::string& sceneFile, const std::string& viewsFile, int w, int h) {
+    RenderOptions wo;
+    wo.method = "hybrid";
+    wo.width = w;
+    wo.height = h;
+    wo.seed = 5;
+    wo.spp = 16;
+    int width = 0, height = 0;
+    const RunStats ws = renderViews(sceneFile, viewsFile, wo, [&](int, const Image& img) {
+      width = img.width(), height = img.height();
+    });
+    Walk r;
+    r.name = name;
+    r.solve = ws.stage("radiosity");
+    int nRest = 0;
+    for (const auto& [stage, sec] : ws.stageSeconds) {
+      if (stage == "view 0")
+        r.first = sec;
+      else if (stage.rfind("view ", 0) == 0)
+        r.rest += sec, ++nRest;
+    }
+    r.rest /= std::max(1, nRest);
+    std::printf("\nwalkthrough %s: %llu views at %dx%d, 16 spp, one solve %.3f s\n", name.c_str(),
+                static_cast<unsigned long long>(ws.counter("views")), width, height, r.solve);
+    std::printf("| first view (solve + render) | mean of the other %d | ratio |\n|---|---|---|\n", nRest);
+    std::printf("| %.3f s (%.3f + %.3f) | %.3f s | %.3f |\n", r.solve + r.first, r.solve, r.first, r.rest,
+                r.rest / (r.solve + r.first));
+    std::fflush(stdout);
+    return r;
+  };
+  std::vector<Walk> walks = {
+      walk("cornell", scene, views, size, size),
+      walk("window-room", std::string(RADRAY_SOURCE_DIR) + "/scenes/window-room/scene.json",
+           std::string(RADRAY_SOURCE_DIR) + "/scenes/window-room/walkthrough.json", 0, 0)};
 
   if (!csv.empty()) {
     std::ofstream f(csv);
     f << "method,elements,spp,seconds,solve_seconds,relmse\n";
-    for (const auto* v : {&path, &hybrid, &hybrid256, &budgets})
+    for (const auto* v : {&path, &hybrid, &hybrid256, &hybridL4, &budgets})
       for (const auto& g : *v)
         f << g.method << ',' << g.elements << ',' << g.spp << ',' << g.seconds << ',' << g.solveSeconds << ','
           << g.relMse << '\n';
-    f << "walkthrough_first,0,16," << solve + first << ',' << solve << ",\n";
-    f << "walkthrough_rest_mean,0,16," << rest << ",0,\n";
+    for (const Walk& w : walks) {
+      f << "walkthrough_" << w.name << "_first,0,16," << w.solve + w.first << ',' << w.solve << ",\n";
+      f << "walkthrough_" << w.name << "_rest_mean,0,16," << w.rest << ",0,\n";
+    }
   }
   return 0;
 }

@@ -10,7 +10,13 @@
 //     prints "WIDTH HEIGHT"
 //   bench_image_metrics --meta KEY IMAGE.exr
 //     prints the image's metadata value KEY (e.g. noise_relmse), or nothing
+//   bench_image_metrics --blocks N REF.exr IMAGE.exr
+//     prints each N x N pixel block's share of the image's relMSE (CSV: x0,y0,share,
+//     block mean relMSE), largest first: where an error comes from
+#include <algorithm>
 #include <cstdio>
+#include <cstdlib>
+#include <vector>
 #include <exception>
 #include <string>
 
@@ -46,6 +52,28 @@ int printMeans(const std::string& box, int argc, char** argv) {
   return 0;
 }
 
+/// Each block's share of the relMSE (its summed per-pixel map / the image's total).
+int printBlocks(int n, const std::string& refPath, const std::string& imgPath) {
+  if (n <= 0) throw radray::Error("--blocks needs a positive block size");
+  const radray::Image map = radray::relMseMap(radray::readImage(imgPath), radray::readImage(refPath));
+  struct Block { int x0, y0; double sum; int count; };
+  std::vector<Block> blocks;
+  double total = 0.0;
+  for (int by = 0; by < map.height(); by += n)
+    for (int bx = 0; bx < map.width(); bx += n) {
+      Block b{bx, by, 0.0, 0};
+      for (int y = by; y < std::min(by + n, map.height()); ++y)
+        for (int x = bx; x < std::min(bx + n, map.width()); ++x) b.sum += map.at(x, y, 0), ++b.count;
+      total += b.sum;
+      blocks.push_back(b);
+    }
+  std::sort(blocks.begin(), blocks.end(), [](const Block& a, const Block& b) { return a.sum > b.sum; });
+  std::printf("x0,y0,share,mean_relmse\n");
+  for (const Block& b : blocks)
+    std::printf("%d,%d,%.4f,%.4g\n", b.x0, b.y0, total > 0.0 ? b.sum / total : 0.0, b.sum / std::max(1, b.count));
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -65,6 +93,10 @@ int main(int argc, char** argv) {
       const auto it = img.metadata().find(argv[2]);
       if (it != img.metadata().end()) std::printf("%s\n", it->second.c_str());
       return 0;
+    }
+    if (std::string(argv[1]) == "--blocks") {
+      if (argc < 5) throw radray::Error("--blocks needs a size, a reference and an image");
+      return printBlocks(std::atoi(argv[2]), argv[3], argv[4]);
     }
     if (std::string(argv[1]) == "--mean") {
       if (argc < 4) throw radray::Error("--mean needs a box and at least one image");

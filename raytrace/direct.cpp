@@ -42,18 +42,10 @@ DirectLight estimateDirect(const PreparedScene& scene, const SurfacePoint& sp, c
   }
   if (scene.areaLights.empty()) return out;
 
-  // Area sampling: k points per lamp, a grid of cols x rows cells shifted by u0.
-  const int cols = static_cast<int>(std::sqrt(static_cast<float>(k)) + 1e-3f);
-  const int rows = (k + cols - 1) / cols;
+  // Area sampling: k points per lamp, each from its own 2D dimension of the sampler.
   for (const auto& al : scene.areaLights) {
-    const Vec2 u0 = sampler.next2D();
     for (int j = 0; j < k; ++j) {
-      Vec2 u = u0;
-      if (k > 1) {
-        u += Vec2(static_cast<float>(j % cols) / cols, static_cast<float>(j / cols) / rows);
-        u -= glm::floor(u);
-        u = glm::min(u, Vec2(0x1.fffffep-1f));
-      }
+      const Vec2 u = sampler.next2D();
       if (!sampleAreaLamp(scene, al, sp, u, ls) || glm::dot(ng, ls.wi) <= 0.0f) continue;
       ++counters.shadow;
       if (scene.accel->occluded(ls.shadowRay)) continue;

@@ -22,9 +22,10 @@ struct DirectLight {
 ///
 /// `areaSamples` > 1 takes that many points on every area lamp (the one material
 /// direction stays), weighted as areaSamples draws of the area density against one of
-/// the material's (Veach's multi-sample model); the points are one stratified set, a
-/// sqrt(k) x sqrt(k) grid (or k rows) shifted by the sampler's 2D dimension, so each
-/// is uniform and together they cover the lamp. Shadow rays are cheaper than the camera
+/// the material's (Veach's multi-sample model); each point takes its own 2D dimension
+/// of the sampler (stratified over the pixel's samples, independent of the others: a
+/// grid of k points shifted together collapsed onto one corner of the lamp through
+/// its triangle-picking warp, and cut no variance). Shadow rays are cheaper than the camera
 /// ray and material sample that come with every camera sample, so where the lamp's
 /// light is the noise (penumbrae) k points per hit reach an error sooner than k
 /// camera samples.

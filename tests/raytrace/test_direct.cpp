@@ -1,0 +1,83 @@
+// estimateDirect with several points per area lamp (HybridOptions::lampSamples): the
+// same expected value as one point, by the corner formula of KNOWN-ANSWERS.md, and the
+// variance of k stratified points well below one point's.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <string>
+
+#include "raytrace/direct.h"
+#include "scene_builder.h"
+
+namespace radray {
+namespace {
+
+constexpr double kPiD = 3.14159265358979323846;
+
+/// A differential area at a corner below a parallel a x b rectangle at height c.
+double cornerFormFactor(double a, double b, double c) {
+  const double A = a / c, B = b / c;
+  const double sa = std::sqrt(1 + A * A), sb = std::sqrt(1 + B * B);
+  return (A / sa * std::atan(B / sa) + B / sb * std::atan(A / sb)) / (2 * kPiD);
+}
+
+struct Moments {
+  double mean = 0.0, variance = 0.0;  // of one estimate
+};
+
+/// n estimates of the diffuse radiance (kd = 1) at p facing +z under the 2 x 1 lamp of
+/// radiance 5 whose corner is 1 m above the origin (tests/data/radiosity/square_lamp.json).
+Moments estimates(const PreparedScene& scene, const Material& white, const Vec3& p, int k, int n) {
+  SurfacePoint sp;
+  sp.p = p;
+  sp.ng = sp.ns = Vec3(0, 0, 1);
+  sp.pError = Vec3(0.0f);
+  RayCounters rc;
+  double sum = 0.0, sum2 = 0.0;
+  for (int i = 0; i < n; ++i) {
+    PixelSampler s(11, static_cast<uint64_t>(i), 1);
+    const double v = estimateDirect(scene, sp, sp.ns, sp.ng, Vec3(0, 0, 1), white, s, rc, k).diffuse.x;
+    sum += v, sum2 += v * v;
+  }
+  Moments m;
+  m.mean = sum / n;
+  m.variance = std::max(0.0, sum2 / n - m.mean * m.mean);
+  return m;
+}
+
+TEST(DirectLight, SeveralPointsPerAreaLampKeepTheMeanAndCutTheVariance) {
+  SceneDesc d = loadScene(std::string(RADRAY_SOURCE_DIR) + "/tests/data/radiosity/square_lamp.json");
+  const int w = test::addMaterial(d, "white", Rgb(1.0f));
+  const auto scene = prepareScene(d);
+  Accel::prepareThread();
+  const Material& white = scene->materials[static_cast<size_t>(w)];
+  const double L = 5.0;
+  // Under the lamp's corner at 1 m, and half a metre below it off-centre (four corner
+  // rectangles), where the material sample's MIS weight matters.
+  const Vec3 points[2] = {Vec3(0, 0, 0), Vec3(0.5f, 0.25f, 0.5f)};
+  const double expected[2] = {L * cornerFormFactor(2, 1, 1),
+                              L * (cornerFormFactor(0.5, 0.25, 0.5) + cornerFormFactor(1.5, 0.25, 0.5) +
+                                   cornerFormFactor(0.5, 0.75, 0.5) + cornerFormFactor(1.5, 0.75, 0.5))};
+  const int n = 40000;
+  for (int i = 0; i < 2; ++i) {
+    const Moments one = estimates(*scene, white, points[i], 1, n);
+    const Moments four = estimates(*scene, white, points[i], 4, n);
+    const Moments nine = estimates(*scene, white, points[i], 9, n);
+    std::printf("[measured] point %d: expected %.5f, k=1 %.5f (sd %.4f), k=4 %.5f (sd %.4f), k=9 %.5f (sd %.4f)\n", i,
+                expected[i], one.mean, std::sqrt(one.variance), four.mean, std::sqrt(four.variance), nine.mean,
+                std::sqrt(nine.variance));
+    // Unbiased: each mean within 4 standard errors of the corner formula.
+    for (const Moments& m : {one, four, nine})
+      EXPECT_NEAR(m.mean, expected[i], 4.0 * std::sqrt(m.variance / n) + 1e-6) << "point " << i;
+    // k independent points cut the area samples' variance by k; the one material
+    // sample's is left, which matters most close to the lamp. Measured: 0.33 and 0.15
+    // of one point's variance under the corner, 0.51 and 0.28 at half a metre below;
+    // asserted with a third more.
+    const double cut4[2] = {0.45, 0.68}, cut9[2] = {0.2, 0.37};
+    EXPECT_LT(four.variance, cut4[i] * one.variance) << "point " << i;
+    EXPECT_LT(nine.variance, cut9[i] * one.variance) << "point " << i;
+  }
+}
+
+}  // namespace
+}  // namespace radray

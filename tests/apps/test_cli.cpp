@@ -116,6 +116,26 @@ nlohmann::json countersOf(const fs::path& statsFile) {
 
 }  // namespace
 
+TEST(Cli, LampSamplesReachTheHybridsShadowRays) {
+  const fs::path d = freshDir("lamp_samples");
+  const std::string box = std::string(RADRAY_SOURCE_DIR) + "/scenes/cornell-box/scene.xml";
+  auto shadowRays = [&](const std::string& flag, const std::string& name) {
+    const CliRun r = runCli("render " + box + " --width 16 --height 16 --spp 4 --elements 64 -q " + flag + " -o " +
+                            (d / (name + ".exr")).string() + " --stats " + (d / (name + ".json")).string());
+    EXPECT_EQ(r.exitCode, 0) << r.out;
+    return countersOf(d / (name + ".json")).at("rays.shadow").get<uint64_t>();
+  };
+  // Per diffuse hit: one lamp point and one material direction by default; with 4
+  // points, three more shadow rays where the lamp faces the hit. Measured 1,732 and
+  // 3,926 (2.27 times).
+  const uint64_t one = shadowRays("", "a"), four = shadowRays("--lamp-samples 4", "b");
+  EXPECT_GT(four, 2 * one);
+  EXPECT_LT(four, 3 * one);
+  const CliRun bad = runCli("render " + box + " --lamp-samples 0 -o " + (d / "c.exr").string());
+  EXPECT_NE(bad.exitCode, 0);
+  EXPECT_NE(bad.out.find("--lamp-samples"), std::string::npos) << bad.out;
+}
+
 TEST(Cli, LinkBudgetStopsTheRefinementWithAWarning) {
   const fs::path d = freshDir("link_budget");
   const std::string box = std::string(RADRAY_SOURCE_DIR) + "/scenes/hard/box_on_floor.json";

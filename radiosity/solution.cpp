@@ -149,6 +149,25 @@ void RadiositySolution::setValues(int32_t node, int side, const SideValues& v) {
   mValues[static_cast<size_t>(node) * 2 + side] = v;
 }
 
+namespace {
+
+/// A sliver (the constrained mesher's, where a contact line and shadow edges cross):
+/// area below 1e-4 of its longest edge squared, an aspect ratio over 10^4. Its edges
+/// are long but its value rests on quadrature points micrometres apart, often against
+/// a wall, so it never passes its edges' interpolation to the corners of the elements
+/// along them (ordered by area, slivers came last and darkened their neighbours'
+/// vertices: a dark mark on the window room's floor by the back wall).
+bool isSliver(const ElementNode& n) {
+  float longest = 0.0f;
+  for (int k = 0; k < 3; ++k) {
+    const Vec3 d = n.p[(k + 1) % 3] - n.p[k];
+    longest = std::max(longest, glm::dot(d, d));
+  }
+  return !(n.area > 1e-4f * longest);
+}
+
+}  // namespace
+
 void RadiositySolution::finalize() {
   mValues.resize(mMesh.nodeCount() * 2);
   mLeaves = mMesh.collectLeaves();
@@ -271,6 +290,7 @@ void RadiositySolution::finalize() {
       };
   for (int32_t e : order) {
     const ElementNode& n = mMesh.node(e);
+    if (isSliver(n)) continue;
     for (int k = 0; k < 3; ++k) {
       if (n.contactEdges >> k & 1u) continue;  // a contact line: the far side keeps its own values
       const int k1 = (k + 1) % 3;

@@ -395,5 +395,51 @@ TEST(Solution, GouraudHasNoCrackAtTVertices) {
   RecordProperty("t_vertices", tVertices);
 }
 
+TEST(Solution, SliversDoNotDarkenTheirNeighboursVertices) {
+  // The window room's floor meets the back wall on a contact line that the sun's
+  // shadow-edge constraints cross: the CDT leaves slivers there (aspect over 10^4)
+  // whose solved B is low. Their edges' T-vertex interpolation used to overwrite the
+  // corners of the elements along them, a dark mark by the wall. Along that wall
+  // (z < -4.5, away from the sofa) the floor's interreflected light is smooth, so every
+  // corner of a proper element stays near the element's own value.
+  const auto scene = prepareScene(loadScene(std::string(RADRAY_SOURCE_DIR) + "/scenes/window-room/scene.json"));
+  RunStats stats;
+  RadiosityOptions o;
+  o.threads = 2;
+  const auto sol = solveRadiosity(*scene, o, nullptr, stats);
+  const ElementMesh& mesh = sol->mesh();
+  double worst = 1.0;
+  int corners = 0, slivers = 0;
+  for (int32_t e : sol->leaves()) {
+    const ElementNode& n = mesh.node(e);
+    if (scene->shapes[n.shape].id != "floor") continue;
+    const Vec3 c = n.centroid();
+    if (c.z > -4.5f || c.x > 1.0f) continue;
+    float longest = 0.0f;
+    for (int k = 0; k < 3; ++k) longest = std::max(longest, glm::length(n.p[(k + 1) % 3] - n.p[k]));
+    if (n.area < 1e-4f * longest * longest) {
+      ++slivers;
+      continue;
+    }
+    const SideValues& v = sol->values(e, 0);
+    const float own = maxComponent(v.total - v.direct);
+    if (!(own > 0.0f)) continue;
+    for (int k = 0; k < 3; ++k) {
+      SurfacePoint sp;
+      sp.p = n.p[k] + 1e-3f * (c - n.p[k]);
+      sp.shape = n.shape;
+      sp.prim = n.prim;
+      const float g = maxComponent(sol->radiosity(sp, true, Shading::Gouraud) - sol->direct(sp, true, Shading::Gouraud));
+      worst = std::min(worst, double(g / own));
+      ++corners;
+    }
+  }
+  std::printf("[measured] window room floor by the back wall: %d corners, %d slivers, lowest corner / element %.3f\n",
+              corners, slivers, worst);
+  EXPECT_GT(corners, 30);
+  EXPECT_GT(slivers, 0) << "the scene no longer makes slivers there: the test no longer covers them";
+  EXPECT_GT(worst, 0.8);  // measured 0.882; 0.001 before the fix
+}
+
 }  // namespace
 }  // namespace radray

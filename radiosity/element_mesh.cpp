@@ -328,6 +328,32 @@ int32_t ElementMesh::topNode(uint32_t shape, uint32_t prim) const {
 }
 
 int32_t ElementMesh::locate(uint32_t shape, uint32_t prim, Vec2 b) const {
+  // Camera rays are coherent: a thread's next lookup is mostly in the leaf of its last.
+  // A leaf that holds b strictly inside (by a margin far above rounding) is the one the
+  // descent below finds (leaves partition their input triangle), so the cache never
+  // changes a result; it spares the descent, whose contact-line CDT patches are linear
+  // scans over up to 255 children (20 % of a window-room view, 2026-12-18). The mesh's
+  // address and node count guard against another mesh (a freed one's address reused:
+  // the leaf must still be a leaf of this mesh's shape and triangle holding b).
+  struct Last {
+    const ElementMesh* mesh = nullptr;
+    size_t nodes = 0;
+    int32_t leaf = kNoNode;
+  };
+  thread_local Last last;
+  if (last.mesh == this && last.nodes == mRaw.nodes.size() && last.leaf != kNoNode) {
+    const ElementNode& n = mRaw.nodes[static_cast<size_t>(last.leaf)];
+    if (n.shape == shape && n.prim == prim && n.leaf()) {
+      const glm::dvec3 l = bary2(n.bary, b);
+      if (std::min({l.x, l.y, l.z}) > 1e-9) return last.leaf;
+    }
+  }
+  const int32_t found = locateFromTop(shape, prim, b);
+  last = {this, mRaw.nodes.size(), found};
+  return found;
+}
+
+int32_t ElementMesh::locateFromTop(uint32_t shape, uint32_t prim, Vec2 b) const {
   int32_t i = topNode(shape, prim);
   if (i == kNoNode) return kNoNode;
   while (!mRaw.nodes[i].leaf()) {

@@ -88,6 +88,8 @@ class ElementMesh {
   /// The leaf under input triangle (shape, prim) that contains barycentrics (b1, b2);
   /// kNoNode when the triangle has no node. O(depth).
   int32_t locate(uint32_t shape, uint32_t prim, Vec2 b) const;
+  /// locate() without its per-thread cache of the last leaf: the descent from the top.
+  int32_t locateFromTop(uint32_t shape, uint32_t prim, Vec2 b) const;
   /// Barycentrics (b1, b2) of world point p (projected to the plane) in input
   /// triangle (shape, prim); (1/3, 1/3) when the triangle has no node.
   Vec2 baryOf(uint32_t shape, uint32_t prim, const Vec3& p) const;

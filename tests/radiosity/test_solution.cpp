@@ -441,5 +441,41 @@ TEST(Solution, SliversDoNotDarkenTheirNeighboursVertices) {
   EXPECT_GT(worst, 0.8);  // measured 0.882; 0.001 before the fix
 }
 
+TEST(Solution, LocateCacheGivesTheDescentsLeaf) {
+  // locate() keeps each thread's last leaf and returns it while a point is strictly
+  // inside; it must give the leaf the descent gives, for coherent walks (as camera rays
+  // are) and jumps between triangles alike, on a mesh with CDT patches and refinement.
+  const auto scene = prepareScene(loadScene(std::string(RADRAY_SOURCE_DIR) + "/scenes/window-room/scene.json"));
+  RunStats stats;
+  RadiosityOptions o;
+  o.threads = 2;
+  const auto sol = solveRadiosity(*scene, o, nullptr, stats);
+  const ElementMesh& mesh = sol->mesh();
+  Pcg32 rng(3, 5);
+  int checked = 0, mismatches = 0;
+  for (uint32_t shape = 0; shape < scene->shapes.size(); ++shape) {
+    for (uint32_t prim = 0; prim < scene->shapes[shape].indices.size(); ++prim) {
+      if (mesh.topNode(shape, prim) == kNoNode) continue;
+      Vec2 b(1.0f / 3.0f);
+      for (int i = 0; i < 4000; ++i) {
+        // Small steps, and now and then a jump anywhere in the triangle.
+        if (i % 97 == 0) {
+          const Vec2 u = rng.next2D();
+          const float su = std::sqrt(u.x);
+          b = Vec2(u.y * su, su * (1.0f - u.y));
+        } else {
+          b += 0.004f * (rng.next2D() - Vec2(0.5f));
+          b = glm::clamp(b, Vec2(0.0f), Vec2(1.0f));
+          if (b.x + b.y > 1.0f) b *= 1.0f / (b.x + b.y);
+        }
+        mismatches += mesh.locate(shape, prim, b) != mesh.locateFromTop(shape, prim, b);
+        ++checked;
+      }
+    }
+  }
+  EXPECT_GT(checked, 40000);
+  EXPECT_EQ(mismatches, 0);
+}
+
 }  // namespace
 }  // namespace radray

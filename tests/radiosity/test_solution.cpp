@@ -395,6 +395,21 @@ TEST(Solution, GouraudHasNoCrackAtTVertices) {
   RecordProperty("t_vertices", tVertices);
 }
 
+/// scenes/window-room solved with the defaults (2 threads).
+struct SolvedRoom {
+  std::unique_ptr<PreparedScene> scene;
+  std::unique_ptr<RadiositySolution> solution;
+};
+SolvedRoom solveWindowRoom() {
+  SolvedRoom r;
+  r.scene = prepareScene(loadScene(std::string(RADRAY_SOURCE_DIR) + "/scenes/window-room/scene.json"));
+  RunStats stats;
+  RadiosityOptions o;
+  o.threads = 2;
+  r.solution = solveRadiosity(*r.scene, o, nullptr, stats);
+  return r;
+}
+
 TEST(Solution, SliversDoNotDarkenTheirNeighboursVertices) {
   // The window room's floor meets the back wall on a contact line that the sun's
   // shadow-edge constraints cross: the CDT leaves slivers there (aspect over 10^4)
@@ -402,11 +417,9 @@ TEST(Solution, SliversDoNotDarkenTheirNeighboursVertices) {
   // corners of the elements along them, a dark mark by the wall. Along that wall
   // (z < -4.5, away from the sofa) the floor's interreflected light is smooth, so every
   // corner of a proper element stays near the element's own value.
-  const auto scene = prepareScene(loadScene(std::string(RADRAY_SOURCE_DIR) + "/scenes/window-room/scene.json"));
-  RunStats stats;
-  RadiosityOptions o;
-  o.threads = 2;
-  const auto sol = solveRadiosity(*scene, o, nullptr, stats);
+  const SolvedRoom room = solveWindowRoom();
+  const PreparedScene* scene = room.scene.get();
+  const RadiositySolution* sol = room.solution.get();
   const ElementMesh& mesh = sol->mesh();
   double worst = 1.0;
   int corners = 0, slivers = 0;
@@ -445,11 +458,9 @@ TEST(Solution, LocateCacheGivesTheDescentsLeaf) {
   // locate() keeps each thread's last leaf and returns it while a point is strictly
   // inside; it must give the leaf the descent gives, for coherent walks (as camera rays
   // are) and jumps between triangles alike, on a mesh with CDT patches and refinement.
-  const auto scene = prepareScene(loadScene(std::string(RADRAY_SOURCE_DIR) + "/scenes/window-room/scene.json"));
-  RunStats stats;
-  RadiosityOptions o;
-  o.threads = 2;
-  const auto sol = solveRadiosity(*scene, o, nullptr, stats);
+  const SolvedRoom room = solveWindowRoom();
+  const PreparedScene* scene = room.scene.get();
+  const RadiositySolution* sol = room.solution.get();
   const ElementMesh& mesh = sol->mesh();
   Pcg32 rng(3, 5);
   int checked = 0, mismatches = 0;

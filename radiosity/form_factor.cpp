@@ -166,6 +166,11 @@ FormFactorSample FormFactorEstimator::estimateUnoccluded(int32_t recv, int recvS
   return run(recv, recvSide, src, srcSide, false);
 }
 
+int FormFactorEstimator::gridFor(double unoccluded, double raysPerUnitF) const {
+  const double want = raysPerUnitF > 0.0 ? std::ceil(unoccluded * raysPerUnitF) : double(mGrid);
+  return !(want < double(mGrid)) ? mGrid : std::max(1, static_cast<int>(want));  // NaN: all of them
+}
+
 FormFactorSample FormFactorEstimator::run(int32_t recv, int recvSide, int32_t src, int srcSide,
                                           bool visibility, double raysPerUnitF) const {
   FormFactorSample out;
@@ -194,8 +199,7 @@ FormFactorSample FormFactorEstimator::run(int32_t recv, int recvSide, int32_t sr
     out.unoccluded += rule.weights[q] * fq;
   }
   // The stratification grid: all of raysPerPoint, or as many as the transfer needs.
-  const double want = raysPerUnitF > 0.0 ? std::ceil(out.unoccluded * raysPerUnitF) : double(mGrid);
-  const int grid = !(want < double(mGrid)) ? mGrid : std::max(1, static_cast<int>(want));  // NaN: all of them
+  const int grid = mGrid > 0 ? gridFor(out.unoccluded, raysPerUnitF) : 0;
   // Draws with kernel 0 (source points behind x's tangent plane) cast no ray; a smaller
   // grid gets as many draws as the full one had before x counts as seeing nothing.
   const int rounds = grid > 0 ? 4 * (mGrid * mGrid) / (grid * grid) : 0;

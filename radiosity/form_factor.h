@@ -72,8 +72,10 @@ class FormFactorEstimator {
   FormFactorSample estimateUnoccluded(int32_t recv, int recvSide, int32_t src, int srcSide) const;
   /// True when the two sides can exchange light at all (each is partly in front of the other).
   bool mayInteract(int32_t recv, int recvSide, int32_t src, int srcSide) const;
-  /// Side of the full stratification grid of shadow rays per receiver point.
-  int fullGrid() const { return mGrid; }
+  /// Side of the stratification grid of shadow rays per receiver point that estimate()
+  /// uses for a link of unoccluded F `unoccluded`: ceil(F raysPerUnitF), at least 1, at
+  /// most the full grid of raysPerPoint (also for raysPerUnitF <= 0 or NaN).
+  int gridFor(double unoccluded, double raysPerUnitF) const;
 
  private:
   FormFactorSample run(int32_t recv, int recvSide, int32_t src, int srcSide, bool visibility,

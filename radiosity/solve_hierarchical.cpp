@@ -1191,9 +1191,7 @@ class Hierarchy {
 
   /// The grid side raysPerUnitF asks for a link's unoccluded F with the current B.
   int raysGrid(const Link& l) {
-    const double want = std::ceil(double(l.unoccluded) * raysPerUnitF(l.r, l.rs, l.s, l.ss));
-    const int full = mEstimator.fullGrid();
-    return !(want < double(full)) ? full : std::max(1, static_cast<int>(want));
+    return mEstimator.gridFor(double(l.unoccluded), raysPerUnitF(l.r, l.rs, l.s, l.ss));
   }
 
   static Link makeLink(const WorkPair& w, const FormFactorSample& f, bool withVisibility) {
@@ -1322,8 +1320,9 @@ std::unique_ptr<RadiositySolution> solveHierarchical(const PreparedScene& scene,
     Hierarchy h(scene, mesh, options);
     // The error bound is relative to the mean source radiosity (emission or the lamps'
     // first bounce) over the scene's surfaces: the order of the radiosity of the walls.
-    const double eps = options.bfEpsilon * std::max(h.meanSourceRadiosity(), 1e-30);
-    h.setEpsilon(eps, std::max(h.meanSourceRadiosity(), 1e-30));
+    const double scale = std::max(h.meanSourceRadiosity(), 1e-30);
+    const double eps = options.bfEpsilon * scale;
+    h.setEpsilon(eps, scale);
     // Links (and pairs examined, 8 times as many) are bounded by a multiple of the
     // element budget; a well-posed scene stays far below it (the Cornell box needs
     // about 640 links per budget element at budget 1024 and the default bound).
@@ -1345,18 +1344,15 @@ std::unique_ptr<RadiositySolution> solveHierarchical(const PreparedScene& scene,
         h.rerefine();  // with the solved radiosities
       }
       h.processWork();
-
       stats.addStage("radiosity.refine", since(t));
       t = Clock::now();
       h.evaluatePending();
-
       stats.addStage("radiosity.form_factors", since(t));
       t = Clock::now();
       const bool last = round + 1 == rounds;
       const bool ok = h.solve(last ? options.tolerance : options.tolerance * 10.0, options.maxIterations, history);
       if (last) converged = ok;
       stats.addStage("radiosity.gather", since(t));
-
       reportProgress(observer, "radiosity", 0.5 + 0.5 * (round + 1) / rounds);
     }
     values = h.store();

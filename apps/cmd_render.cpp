@@ -121,6 +121,11 @@ void addRenderCommand(CLI::App& parent, std::vector<Command>& commands) {
   render->add_option("--gather", args->options.gather,
                      "hybrid: final-gather rays per diffuse hit instead of reading the solution there")
       ->check(CLI::NonNegativeNumber);
+  render->add_option("--vertex-gather", args->options.vertexGather,
+                     "hybrid: final-gather rays per vertex of the radiosity mesh, once after the solve, for the "
+                     "interreflected light (exact direct light at what they hit; 0: read the elements' values; "
+                     "default 256)")
+      ->check(CLI::NonNegativeNumber);
   render->add_option("--lamp-samples", args->options.lampSamples,
                      "hybrid: points sampled on each area lamp per hit (stratified; default 1)")
       ->check(CLI::Range(1, 256));

@@ -3,9 +3,10 @@
 //  2. the path tracer and the default hybrid (solve + view, through renderScene) at a
 //     ladder of spp, each timed and measured (relMSE) against that reference; the time
 //     each needs to reach relMSE 1e-3 is read off its ladder (log-log interpolation
-//     between the two rungs around 1e-3);
+//     between the two rungs around 1e-3); the hybrid also without its gather at the
+//     vertices (--vertex-gather 0) and with 256 elements;
 //  3. the walkthroughs: ten views after one solve (renderViews), the first view's time
-//     (solve + its render) against the mean of the other nine: the Cornell box
+//     (solve, vertex gather and its render) against the mean of the other nine: the Cornell box
 //     (--views, at --size) and the window room (scenes/window-room, its film size).
 // Usage: bench_hybrid_speedup [--size 256] [--reference-relmse 1e-4] [--reference-time 600]
 //                             [--target 1e-3] [--csv out.csv] [--scene PATH] [--views PATH]
@@ -123,9 +124,10 @@ int main(int argc, char** argv) {
   std::fflush(stdout);
 
   // 2. The ladders, one after another in this process.
-  auto run = [&](const std::string& method, int spp, int elements, int lampSamples = 0) {
+  auto run = [&](const std::string& method, int spp, int elements, int lampSamples = 0, int vertexGather = -1) {
     RenderOptions o;
     o.lampSamples = lampSamples;
+    o.vertexGather = vertexGather;
     o.method = method;
     o.width = o.height = size;
     o.spp = spp;
@@ -138,15 +140,17 @@ int main(int argc, char** argv) {
     g.method = method;
     g.spp = spp;
     g.elements = elements;
-    g.solveSeconds = r.stats.stage("radiosity");
+    g.solveSeconds = r.stats.stage("radiosity") + r.stats.stage("vertex gather");
     g.relMse = relMse(r.image, ref);
-    std::printf("  %-7s elements %-7s lamp samples %d spp %5d: %8.3f s (solve %6.3f s)  relMSE %.3g\n",
-                method.c_str(), elements ? std::to_string(elements).c_str() : "default",
-                std::max(1, lampSamples), spp, g.seconds, g.solveSeconds, g.relMse);
+    std::printf("  %-7s elements %-7s lamp samples %d vertex gather %4s spp %5d: %8.3f s (solve + gather %6.3f s)  "
+                "relMSE %.3g\n",
+                method.c_str(), elements ? std::to_string(elements).c_str() : "default", std::max(1, lampSamples),
+                vertexGather < 0 ? "dflt" : std::to_string(vertexGather).c_str(), spp, g.seconds, g.solveSeconds,
+                g.relMse);
     std::fflush(stdout);
     return g;
   };
-  std::vector<Rung> path, hybrid, hybrid256, budgets, hybridL4;
+  std::vector<Rung> path, hybrid, hybrid256, budgets, hybridVg0;
   for (int spp = 16; spp <= 4096; spp *= 2) {
     path.push_back(run("path", spp, 0));
     if (path.back().relMse <= target * 0.7) break;  // one rung past the target is enough
@@ -160,17 +164,18 @@ int main(int argc, char** argv) {
     hybrid256.push_back(run("hybrid", spp, 256));
     if (hybrid256.back().relMse <= target * 0.7) break;
   }
-  // Four points on the lamp per hit (--lamp-samples 4).
+  // The elements' own values for the interreflected light (--vertex-gather 0, the
+  // default before the gather at the vertices).
   for (int spp = 4; spp <= 256; spp *= 2) {
-    hybridL4.push_back(run("hybrid", spp, 0, 4));
-    hybridL4.back().method = "hybrid-lamp4";
-    if (hybridL4.back().relMse <= target * 0.7) break;
+    hybridVg0.push_back(run("hybrid", spp, 0, 0, 0));
+    hybridVg0.back().method = "hybrid-no-vertex-gather";
+    if (hybridVg0.back().relMse <= target * 0.7) break;
   }
   // A finer one, at 32 spp: the meshing floor and the solve's cost.
   budgets.push_back(run("hybrid", 32, 2048));
 
   const double tPath = timeToTarget(path, target), tHybrid = timeToTarget(hybrid, target),
-               tHybrid256 = timeToTarget(hybrid256, target), tHybridL4 = timeToTarget(hybridL4, target);
+               tHybrid256 = timeToTarget(hybrid256, target), tHybridVg0 = timeToTarget(hybridVg0, target);
   auto show = [](double t) { return t > 0 ? std::to_string(t) : std::string("not reached"); };
   std::printf("\n| method | time to relMSE %.0e (s) | against the path tracer |\n|---|---|---|\n", target);
   std::printf("| path | %s | 1 |\n", show(tPath).c_str());
@@ -178,8 +183,8 @@ int main(int argc, char** argv) {
               tPath > 0 && tHybrid > 0 ? tHybrid / tPath : -1.0);
   std::printf("| hybrid, --elements 256 (solve + view) | %s | %.3f |\n", show(tHybrid256).c_str(),
               tPath > 0 && tHybrid256 > 0 ? tHybrid256 / tPath : -1.0);
-  std::printf("| hybrid, --lamp-samples 4 (solve + view) | %s | %.3f |\n", show(tHybridL4).c_str(),
-              tPath > 0 && tHybridL4 > 0 ? tHybridL4 / tPath : -1.0);
+  std::printf("| hybrid, --vertex-gather 0 (solve + view) | %s | %.3f |\n", show(tHybridVg0).c_str(),
+              tPath > 0 && tHybridVg0 > 0 ? tHybridVg0 / tPath : -1.0);
   std::fflush(stdout);
 
   // 3. The walkthroughs: ten views after one solve, of the Cornell box (at the ladder's
@@ -201,7 +206,7 @@ int main(int argc, char** argv) {
     });
     Walk r;
     r.name = name;
-    r.solve = ws.stage("radiosity");
+    r.solve = ws.stage("radiosity") + ws.stage("vertex gather");  // both once, before view 0
     int nRest = 0;
     for (const auto& [stage, sec] : ws.stageSeconds) {
       if (stage == "view 0")
@@ -210,9 +215,9 @@ int main(int argc, char** argv) {
         r.rest += sec, ++nRest;
     }
     r.rest /= std::max(1, nRest);
-    std::printf("\nwalkthrough %s: %llu views at %dx%d, 16 spp, one solve %.3f s\n", name.c_str(),
+    std::printf("\nwalkthrough %s: %llu views at %dx%d, 16 spp, one solve and vertex gather %.3f s\n", name.c_str(),
                 static_cast<unsigned long long>(ws.counter("views")), width, height, r.solve);
-    std::printf("| first view (solve + render) | mean of the other %d | ratio |\n|---|---|---|\n", nRest);
+    std::printf("| first view (solve and gather + render) | mean of the other %d | ratio |\n|---|---|---|\n", nRest);
     std::printf("| %.3f s (%.3f + %.3f) | %.3f s | %.3f |\n", r.solve + r.first, r.solve, r.first, r.rest,
                 r.rest / (r.solve + r.first));
     std::fflush(stdout);
@@ -226,7 +231,7 @@ int main(int argc, char** argv) {
   if (!csv.empty()) {
     std::ofstream f(csv);
     f << "method,elements,spp,seconds,solve_seconds,relmse\n";
-    for (const auto* v : {&path, &hybrid, &hybrid256, &hybridL4, &budgets})
+    for (const auto* v : {&path, &hybrid, &hybrid256, &hybridVg0, &budgets})
       for (const auto& g : *v)
         f << g.method << ',' << g.elements << ',' << g.spp << ',' << g.seconds << ',' << g.solveSeconds << ','
           << g.relMse << '\n';

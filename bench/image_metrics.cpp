@@ -13,6 +13,10 @@
 //   bench_image_metrics --blocks N REF.exr IMAGE.exr
 //     prints each N x N pixel block's share of the image's relMSE (CSV: x0,y0,share,
 //     block mean relMSE), largest first: where an error comes from
+//   bench_image_metrics --signed-map SCALE RADIUS REF.exr IMAGE.exr OUT.png
+//     writes the luminance difference (IMAGE - REF) / REF of (2 RADIUS + 1)^2 box means
+//     (noise averaged out, bias kept) as a colour map: red where IMAGE is brighter, blue
+//     where darker, full colour at |difference| >= SCALE
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
@@ -74,6 +78,36 @@ int printBlocks(int n, const std::string& refPath, const std::string& imgPath) {
   return 0;
 }
 
+/// The signed relative difference of luminance, red (brighter) and blue (darker), for
+/// seeing a bias's shape, which the squared map hides.
+int writeSignedMap(double scale, int radius, const std::string& refPath, const std::string& imgPath, const std::string& out) {
+  if (!(scale > 0.0)) throw radray::Error("--signed-map needs a positive scale");
+  if (radius < 0) throw radray::Error("--signed-map needs a radius >= 0");
+  const radray::Image ref = radray::readImage(refPath), img = radray::readImage(imgPath);
+  if (ref.width() != img.width() || ref.height() != img.height())
+    throw radray::Error("'" + imgPath + "' and '" + refPath + "' differ in size");
+  auto lum = [](const radray::Image& im, int x, int y) {
+    const int r = im.channelIndex("R"), g = im.channelIndex("G"), b = im.channelIndex("B");
+    if (r < 0 || g < 0 || b < 0) throw radray::Error("an image has no R, G, B");
+    return 0.2126 * im.at(x, y, r) + 0.7152 * im.at(x, y, g) + 0.0722 * im.at(x, y, b);
+  };
+  radray::Image map(img.width(), img.height(), {"R", "G", "B"});
+  for (int y = 0; y < img.height(); ++y)
+    for (int x = 0; x < img.width(); ++x) {
+      double lr = 0.0, li = 0.0;
+      for (int v = std::max(0, y - radius); v <= std::min(img.height() - 1, y + radius); ++v)
+        for (int u = std::max(0, x - radius); u <= std::min(img.width() - 1, x + radius); ++u)
+          lr += lum(ref, u, v), li += lum(img, u, v);
+      const double d = std::clamp((li - lr) / std::max(lr, 1e-2) / scale, -1.0, 1.0);
+      const float grey = 0.2f;  // a zero difference is dark grey, so both signs show
+      map.at(x, y, 0) = d > 0 ? grey + float(d) * (1 - grey) : grey * float(1 + d);
+      map.at(x, y, 1) = grey * float(1 - std::abs(d));
+      map.at(x, y, 2) = d < 0 ? grey - float(d) * (1 - grey) : grey * float(1 - d);
+    }
+  radray::writeImage(map, out);
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -97,6 +131,10 @@ int main(int argc, char** argv) {
     if (std::string(argv[1]) == "--blocks") {
       if (argc < 5) throw radray::Error("--blocks needs a size, a reference and an image");
       return printBlocks(std::atoi(argv[2]), argv[3], argv[4]);
+    }
+    if (std::string(argv[1]) == "--signed-map") {
+      if (argc < 7) throw radray::Error("--signed-map needs a scale, a radius, a reference, an image and an output");
+      return writeSignedMap(std::atof(argv[2]), std::atoi(argv[3]), argv[4], argv[5], argv[6]);
     }
     if (std::string(argv[1]) == "--mean") {
       if (argc < 4) throw radray::Error("--mean needs a box and at least one image");

@@ -2,6 +2,9 @@
 
 #include <cmath>
 
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
 #include "raytrace/direct.h"
 #include "raytrace/sampling.h"
 
@@ -13,7 +16,7 @@ HybridIntegrator::HybridIntegrator(const PreparedScene& scene, const RadiositySo
       mSolution(solution),
       mOptions(options),
       mMaxDepth(options.maxDepth >= 0 ? options.maxDepth : std::max(0, scene.render.maxDepth)) {
-  if (solution && options.gather > 0) {
+  if (solution) {
     auto images = std::make_unique<SpecularImages>(scene, std::min(mMaxDepth, 2));
     if (!images->empty()) mImages = std::move(images);
   }
@@ -64,6 +67,101 @@ Rgb HybridIntegrator::gatherRadiance(Ray ray, bool emissionViaMirrors, PixelSamp
     if (mat.reflectionMap) return sum + throughput * mat.reflectionMap->radiance(r);  // the map, no ray
     ray = spawnRay(sp, r);
   }
+}
+
+Rgb HybridIntegrator::gatherExactDirect(const Ray& ray, PixelSampler& sampler, RayCounters& counters) const {
+  ++counters.reflection;
+  Hit hit;
+  const Vec3 dir = glm::normalize(ray.dir);
+  if (!mScene.accel->intersect(ray, hit)) return mScene.environment.radiance(dir);
+  SurfacePoint sp = mScene.surfacePoint(hit);  // materialAt may bend its normal (bump)
+  const Material mat = mScene.materialAt(sp, ray.dir);
+  if (mat.hasMirror() || mat.hasSpecular() || !mat.hasDiffuse()) {
+    --counters.reflection;  // gatherRadiance traces this ray again and counts it
+    return gatherRadiance(ray, false, &sampler, counters);
+  }
+  const bool front = glm::dot(sp.ng, dir) < 0.0f;
+  if (!front && !mat.twoSided) return Rgb(0.0f);
+  const Vec3 n = front ? sp.ns : -sp.ns, ng = front ? sp.ng : -sp.ng;
+  Rgb sum = estimateDirect(mScene, sp, n, ng, -dir, mat, sampler, counters).diffuse;
+  if (mSolution) {
+    const SideValues v = mSolution->at(sp, front, mOptions.shading);
+    sum += glm::max(v.total - v.direct - v.emitted, Rgb(0.0f)) * kInvPi;
+  }
+  return sum;
+}
+
+Rgb HybridIntegrator::mirrorImageIrradiance(const SurfacePoint& sp, const Vec3& n, PixelSampler& sampler,
+                                            RayCounters& counters) const {
+  if (!mImages) return Rgb(0.0f);
+  Pcg32 rng(static_cast<uint64_t>(sampler.next1D() * 4294967296.0), 0x5eed);
+  uint64_t rays = 0;
+  const Rgb e = mImages->irradiance(sp, n, rng, 1, rays);
+  counters.shadow += rays;
+  return e;
+}
+
+VertexGatherStats gatherAtVertices(const PreparedScene& scene, RadiositySolution& solution,
+                                   const VertexGatherOptions& options) {
+  VertexGatherStats st;
+  const auto& fans = solution.fans();
+  // The fan sides to gather: those the solve lit, not the black back of a one-sided material.
+  std::vector<uint8_t> wanted(fans.size() * 2, 0);
+  size_t count = 0;
+  for (size_t f = 0; f < fans.size(); ++f)
+    for (int side = 0; side < 2; ++side) {
+      const Material& mat = scene.materials[scene.shapes[fans[f].shape].material];
+      const SideValues& v = solution.values(fans[f].element, side);
+      const bool want = (side == 0 || mat.twoSided) && maxComponent(v.total - v.emitted) > 0.0f;
+      wanted[f * 2 + static_cast<size_t>(side)] = want;
+      count += want;
+    }
+  int grid = std::max(1, static_cast<int>(std::ceil(std::sqrt(double(std::max(1, options.rays))) - 1e-9)));
+  if (count > 0 && uint64_t(grid) * grid * count > options.maxTotalRays)
+    grid = std::max(std::min(grid, 4),
+                    static_cast<int>(std::floor(std::sqrt(double(options.maxTotalRays) / double(count)))));
+  const uint32_t rays = static_cast<uint32_t>(grid * grid);
+  st.raysPerPoint = rays;
+  HybridOptions ho;
+  ho.shading = Shading::Gouraud;
+  const HybridIntegrator integ(scene, &solution, ho);
+  std::vector<Rgb> values(fans.size() * 2, Rgb(0.0f));
+  std::vector<RayCounters> perFan(fans.size());
+  const int threads = options.threads > 0 ? options.threads : tbb::this_task_arena::max_concurrency();
+  tbb::task_arena arena(threads);
+  arena.execute([&] { tbb::parallel_for(size_t(0), fans.size(), [&](size_t f) {
+    const RadiositySolution::Fan& fan = fans[f];
+    const ElementNode& el = solution.mesh().node(fan.element);
+    Hit h;
+    h.shape = fan.shape;
+    h.prim = el.prim;
+    h.b1 = fan.insideBary.x;
+    h.b2 = fan.insideBary.y;
+    h.t = 0.0f;
+    const SurfacePoint sp = scene.surfacePoint(h);
+    for (int side = 0; side < 2; ++side) {
+      if (!wanted[f * 2 + static_cast<size_t>(side)]) continue;
+      const Vec3 ng = side == 0 ? fan.n : -fan.n;
+      const Vec3 ns = glm::dot(sp.ns, ng) >= 0.0f ? sp.ns : -sp.ns;
+      SurfacePoint at = sp;
+      at.ng = side == 0 ? sp.ng : -sp.ng;  // spawnRay offsets along ng: to this side
+      PixelSampler sampler(options.seed, hashCombine(f, static_cast<uint64_t>(side) + 0x9a7e), rays);
+      Rgb sum(0.0f);
+      for (uint32_t i = 0; i < rays; ++i) {
+        sampler.startSample(i);
+        const Vec3 wi = toWorld(sampleCosineHemisphere(sampler.next2D()), ns);
+        if (glm::dot(wi, at.ng) <= 0.0f) continue;
+        sum += integ.gatherExactDirect(spawnRay(at, wi), sampler, perFan[f]);
+      }
+      Rgb value = sum / static_cast<float>(rays);
+      value += integ.mirrorImageIrradiance(at, ns, sampler, perFan[f]) * kInvPi;
+      values[f * 2 + static_cast<size_t>(side)] = value;
+    }
+  }); });
+  st.points = count;
+  for (const RayCounters& c : perFan) st.rays += c.reflection, st.shadowRays += c.shadow;
+  solution.setGatheredIndirect(values);
+  return st;
 }
 
 void HybridIntegrator::sample(const Ray& cameraRay, PixelSampler& sampler, SampleResult& out,
@@ -120,6 +218,8 @@ void HybridIntegrator::sample(const Ray& cameraRay, PixelSampler& sampler, Sampl
             indirect += mat.kd * kInvPi * mImages->irradiance(sp, n, rng, 1, rays);
             counters.shadow += rays;
           }
+        } else if (Rgb gathered; mSolution->gatheredIndirect(sp, front, mOptions.shading, gathered)) {
+          indirect = mat.kd * gathered;  // the final gather at the vertices (gatherAtVertices)
         } else {
           const SideValues v = mSolution->at(sp, front, mOptions.shading);
           indirect = glm::max(v.total - v.direct - v.emitted, Rgb(0.0f)) * kInvPi;

@@ -17,6 +17,36 @@ struct HybridOptions {
   int lampSamples = 1;                 ///< points on each area lamp per hit (estimateDirect's areaSamples)
 };
 
+/// The final gather at the solution's vertices (docs/hybrid.md): at every vertex fan
+/// and side that the solution lights, `rays` stratified cosine-weighted rays, each
+/// adding what it sees leave its first hit without emission: there, lamps' and area
+/// emitters' direct light is computed exactly (shadow rays, as the ray pass does at a
+/// pixel) and only the interreflected rest is read from the solution; mirrors and
+/// glossy lobes as in gatherRadiance. The mean is set on the solution
+/// (RadiositySolution::setGatheredIndirect), and the hybrid reads it, times k_d, for the
+/// interreflected light instead of the elements' (B - B_direct - B_emitted): vertex
+/// values are then point values, not averages of the elements around them, and what
+/// falls on a surface from a coarse source element's bright or shadowed part follows
+/// the exact direct light there. Deterministic: each fan and side has its own sampler.
+struct VertexGatherOptions {
+  int rays = 256;     ///< per fan and side (rounded up to a square: the stratification grid)
+  /// Most gather rays in all: a mesh with more fan sides than this / rays gets fewer
+  /// per point (the grid's side rounded down, at least 4 x 4), so the cost is bounded
+  /// by the budget and not the mesh (a vertex's noise then shows less: its neighbours
+  /// are near). 2^21 rays are about a 4-spp 256 x 256 render's camera rays and shadow rays.
+  uint64_t maxTotalRays = uint64_t(1) << 21;
+  uint64_t seed = 0;
+  int threads = 0;    ///< 0: all cores
+};
+struct VertexGatherStats {
+  size_t points = 0;     ///< fan sides gathered
+  uint32_t raysPerPoint = 0;
+  uint64_t rays = 0;     ///< gather rays
+  uint64_t shadowRays = 0;
+};
+VertexGatherStats gatherAtVertices(const PreparedScene& scene, RadiositySolution& solution,
+                                   const VertexGatherOptions& options);
+
 /// Camera rays follow perfect mirrors (E S*) to the first non-mirror hit. There:
 ///  - emission seen directly (term "emission");
 ///  - lamps' direct light, exactly: shadow rays to point, spot and directional lamps,
@@ -44,6 +74,16 @@ class HybridIntegrator : public Integrator {
   void sample(const Ray& ray, PixelSampler& sampler, SampleResult& out, RayCounters& counters) const override;
 
   enum Term { kEmission = 0, kDirect, kSpecular, kIndirect, kGlossy, kReflection, kTermCount };
+
+  /// One final-gather ray from a diffuse point: the radiance arriving along `ray` without
+  /// emission seen straight. At a purely diffuse first hit: the exact direct light
+  /// there (estimateDirect) plus the solution's interreflected part (B - B_direct -
+  /// B_emitted) / pi; at a mirror or glossy first hit, gatherRadiance.
+  Rgb gatherExactDirect(const Ray& ray, PixelSampler& sampler, RayCounters& counters) const;
+  /// Lamps and emitters seen in mirrors by their virtual images (L S+ D), which gather
+  /// rays leave out: irradiance at sp on the side of `n` (0 without mirrors).
+  Rgb mirrorImageIrradiance(const SurfacePoint& sp, const Vec3& n, PixelSampler& sampler,
+                            RayCounters& counters) const;
 
  private:
   /// Outgoing radiance of the surface at `hit` toward `wo` that the solution holds

@@ -56,9 +56,10 @@ ShadingModel parseShadingModel(const RenderOptions& o) {
 
 struct MethodContext {
   const PreparedScene& scene;
-  const RadiositySolution* solution;
+  RadiositySolution* solution;  ///< the hybrid adds its vertex gather to it
   const RenderOptions& options;
   const RenderJob& job;
+  RunStats& stats;
 };
 
 struct Method {
@@ -89,6 +90,20 @@ const std::vector<Method>& methods() {
          o.shading = parseShading(c.options);
          o.gather = c.options.gather;
          if (c.options.lampSamples > 0) o.lampSamples = c.options.lampSamples;
+         const int vertexRays = c.options.vertexGather >= 0 ? c.options.vertexGather : VertexGatherOptions{}.rays;
+         if (c.solution && o.gather == 0 && vertexRays > 0 && !c.solution->hasGatheredIndirect()) {
+           const auto t0 = Clock::now();
+           VertexGatherOptions vg;
+           vg.rays = vertexRays;
+           vg.seed = c.job.seed;
+           vg.threads = c.options.threads;
+           const VertexGatherStats st = gatherAtVertices(c.scene, *c.solution, vg);
+           c.stats.addStage("vertex gather", since(t0));
+           c.stats.add("vertex_gather.points", st.points);
+           c.stats.add("vertex_gather.rays_per_point", st.raysPerPoint);
+           c.stats.add("rays.vertex_gather", st.rays);
+           c.stats.add("rays.vertex_gather_shadow", st.shadowRays);
+         }
          return std::make_unique<HybridIntegrator>(c.scene, c.solution, o);
        }},
   };
@@ -253,7 +268,7 @@ Session startSession(const std::string& scenePath, const RenderOptions& options,
   stats.decisions = needs.decisions;
   if (s.method->needsSolution && (needs.radiosityPass || !options.solution.empty()))
     s.solution = solveOrLoad(*s.scene, options, job.seed, observer, stats);
-  s.integrator = s.method->make(MethodContext{*s.scene, s.solution.get(), options, job});
+  s.integrator = s.method->make(MethodContext{*s.scene, s.solution.get(), options, job, stats});
   return s;
 }
 

@@ -166,34 +166,93 @@ bool isSliver(const ElementNode& n) {
   return !(n.area > 1e-4f * longest);
 }
 
+// Leaf corners grouped by (shape, exact position): children's corners are exact
+// midpoints of their parents', so a shared vertex has the same bits in every element.
+struct CornerKey {
+  uint32_t shape;
+  uint32_t x, y, z;
+  bool operator==(const CornerKey& o) const { return shape == o.shape && x == o.x && y == o.y && z == o.z; }
+};
+struct CornerKeyHash {
+  size_t operator()(const CornerKey& k) const {
+    return static_cast<size_t>(hashCombine(hashCombine(k.shape, k.x), hashCombine(k.y, k.z)));
+  }
+};
+using CornerGroups = std::unordered_map<CornerKey, std::vector<std::pair<int32_t, int>>, CornerKeyHash>;
+
+CornerKey cornerKey(uint32_t shape, const Vec3& p) {
+  return CornerKey{shape, static_cast<uint32_t>(bitsOf(p.x)), static_cast<uint32_t>(bitsOf(p.y)),
+                   static_cast<uint32_t>(bitsOf(p.z))};
+}
+
+CornerGroups groupCorners(const ElementMesh& mesh, const std::vector<int32_t>& leaves) {
+  CornerGroups groups;
+  groups.reserve(leaves.size() * 2);
+  for (int32_t e : leaves) {
+    const ElementNode& n = mesh.node(e);
+    for (int k = 0; k < 3; ++k) groups[cornerKey(n.shape, n.p[k])].emplace_back(e, k);
+  }
+  return groups;
+}
+
+SideValues half(const SideValues& a, const SideValues& b) {
+  SideValues m;
+  m.total = 0.5f * (a.total + b.total);
+  m.direct = 0.5f * (a.direct + b.direct);
+  m.emitted = 0.5f * (a.emitted + b.emitted);
+  return m;
+}
+Rgb half(const Rgb& a, const Rgb& b) { return 0.5f * (a + b); }
+
+/// T-vertices: a finer leaf's corner in the middle of a coarser leaf's edge takes the
+/// coarse edge's interpolated value, so Gouraud shading has no crack there. Coarse
+/// leaves first, so the values they pass down are final; recursion covers level
+/// differences of more than one (quarter points, ...). `corners`: per node, 2 sides,
+/// 3 corners.
+template <class T>
+void fixTVertices(const ElementMesh& mesh, const std::vector<int32_t>& leaves, const CornerGroups& groups,
+                  float cosCrease, std::vector<T>& corners) {
+  std::vector<int32_t> order = leaves;
+  std::stable_sort(order.begin(), order.end(),
+                   [&](int32_t a, int32_t b) { return mesh.node(a).area > mesh.node(b).area; });
+  const std::function<void(const ElementNode&, const Vec3&, const Vec3&, const T*, const T*, int)> fixEdge =
+      [&](const ElementNode& coarse, const Vec3& a, const Vec3& b, const T* va, const T* vb, int depth) {
+        const Vec3 m = 0.5f * (a + b);
+        auto it = groups.find(cornerKey(coarse.shape, m));
+        if (it == groups.end() || depth > 20) return;
+        const T vm[2] = {half(va[0], vb[0]), half(va[1], vb[1])};
+        for (const auto& [o, ko] : it->second) {
+          if (glm::dot(coarse.n, mesh.node(o).n) < cosCrease) continue;
+          for (int side = 0; side < 2; ++side) corners[(static_cast<size_t>(o) * 2 + side) * 3 + ko] = vm[side];
+        }
+        fixEdge(coarse, a, m, va, vm, depth + 1);
+        fixEdge(coarse, m, b, vm, vb, depth + 1);
+      };
+  for (int32_t e : order) {
+    const ElementNode& n = mesh.node(e);
+    if (isSliver(n)) continue;
+    for (int k = 0; k < 3; ++k) {
+      if (n.contactEdges >> k & 1u) continue;  // a contact line: the far side keeps its own values
+      const int k1 = (k + 1) % 3;
+      const T va[2] = {corners[(static_cast<size_t>(e) * 2 + 0) * 3 + k],
+                       corners[(static_cast<size_t>(e) * 2 + 1) * 3 + k]};
+      const T vb[2] = {corners[(static_cast<size_t>(e) * 2 + 0) * 3 + k1],
+                       corners[(static_cast<size_t>(e) * 2 + 1) * 3 + k1]};
+      fixEdge(n, n.p[k], n.p[k1], va, vb, 0);
+    }
+  }
+}
+
 }  // namespace
 
 void RadiositySolution::finalize() {
   mValues.resize(mMesh.nodeCount() * 2);
   mLeaves = mMesh.collectLeaves();
   mCorners.assign(mMesh.nodeCount() * 6, SideValues{});
-  // Group leaf corners by (shape, exact position): children's corners are exact midpoints
-  // of their parents', so a shared vertex has the same bits in every element.
-  struct Key {
-    uint32_t shape;
-    uint32_t x, y, z;
-    bool operator==(const Key& o) const { return shape == o.shape && x == o.x && y == o.y && z == o.z; }
-  };
-  struct KeyHash {
-    size_t operator()(const Key& k) const {
-      return static_cast<size_t>(hashCombine(hashCombine(k.shape, k.x), hashCombine(k.y, k.z)));
-    }
-  };
-  std::unordered_map<Key, std::vector<std::pair<int32_t, int>>, KeyHash> groups;
-  groups.reserve(mLeaves.size() * 2);
-  for (int32_t e : mLeaves) {
-    const ElementNode& n = mMesh.node(e);
-    for (int k = 0; k < 3; ++k) {
-      const Key key{n.shape, static_cast<uint32_t>(bitsOf(n.p[k].x)), static_cast<uint32_t>(bitsOf(n.p[k].y)),
-                    static_cast<uint32_t>(bitsOf(n.p[k].z))};
-      groups[key].emplace_back(e, k);
-    }
-  }
+  mCornerFan.assign(mMesh.nodeCount() * 3, -1);
+  mFans.clear();
+  mGatheredCorners.clear();
+  const CornerGroups groups = groupCorners(mMesh, mLeaves);
   mVertexCount = groups.size();
   const float cosCrease = std::cos(kCreaseDegrees * kPi / 180.0f);
   // Around a vertex, elements form fans; two are in the same fan when they have an edge
@@ -202,7 +261,16 @@ void RadiositySolution::finalize() {
   // corner's value averages its own fan only: across a contact line (the floor under a
   // box and the open floor) or a crease the vertex is split.
   std::vector<int> fan;
-  for (const auto& [key, members] : groups) {
+  std::vector<int32_t> fanIndex;
+  // Deterministic fan numbering: groups in the order of their first corner's leaf.
+  std::vector<const CornerGroups::value_type*> ordered;
+  ordered.reserve(groups.size());
+  for (const auto& g : groups) ordered.push_back(&g);
+  std::sort(ordered.begin(), ordered.end(), [](const auto* a, const auto* b) {
+    return a->second.front() < b->second.front();
+  });
+  for (const auto* g : ordered) {
+    const auto& members = g->second;
     const size_t m = members.size();
     fan.resize(m);
     for (size_t i = 0; i < m; ++i) fan[i] = static_cast<int>(i);
@@ -233,6 +301,31 @@ void RadiositySolution::finalize() {
         if (joined) fan[root(static_cast<int>(i))] = root(static_cast<int>(j));
       }
     }
+    // One Fan per root: its largest element (not a sliver, when it has another) holds
+    // the gather point, a twentieth of the way from the vertex to that element's centroid.
+    fanIndex.assign(m, -1);
+    for (size_t i = 0; i < m; ++i) {
+      const int r = root(static_cast<int>(i));
+      const auto [e, k] = members[i];
+      const ElementNode& ne = mMesh.node(e);
+      if (fanIndex[r] < 0) {
+        fanIndex[r] = static_cast<int32_t>(mFans.size());
+        mFans.push_back(Fan{ne.p[k], Vec3(0.0f), Vec3(0.0f), ne.shape, kNoNode, Vec2(0.0f)});
+      }
+      Fan& f = mFans[static_cast<size_t>(fanIndex[r])];
+      f.n += ne.area * ne.n;
+      const bool better = f.element == kNoNode ||
+                          (isSliver(mMesh.node(f.element)) && !isSliver(ne)) ||
+                          (isSliver(mMesh.node(f.element)) == isSliver(ne) && ne.area > mMesh.node(f.element).area);
+      if (better) {
+        constexpr float kInto = 0.05f;
+        f.element = e;
+        f.inside = ne.p[k] + kInto * (ne.centroid() - ne.p[k]);
+        const Vec2 cb = (ne.bary[0] + ne.bary[1] + ne.bary[2]) * (1.0f / 3.0f);
+        f.insideBary = ne.bary[k] + kInto * (cb - ne.bary[k]);
+      }
+      mCornerFan[static_cast<size_t>(e) * 3 + k] = fanIndex[r];
+    }
     for (size_t i = 0; i < m; ++i) {
       const auto [e, k] = members[i];
       const ElementNode& ne = mMesh.node(e);
@@ -258,49 +351,47 @@ void RadiositySolution::finalize() {
       }
     }
   }
-  // T-vertices: a finer leaf's corner in the middle of a coarser leaf's edge takes the
-  // coarse edge's interpolated value, so Gouraud shading has no crack there. Coarse
-  // leaves first, so the values they pass down are final; recursion covers level
-  // differences of more than one (quarter points, ...).
-  std::vector<int32_t> order = mLeaves;
-  std::stable_sort(order.begin(), order.end(),
-                   [&](int32_t a, int32_t b) { return mMesh.node(a).area > mMesh.node(b).area; });
-  auto keyOf = [](uint32_t shape, const Vec3& p) {
-    return Key{shape, static_cast<uint32_t>(bitsOf(p.x)), static_cast<uint32_t>(bitsOf(p.y)),
-               static_cast<uint32_t>(bitsOf(p.z))};
-  };
-  const std::function<void(const ElementNode&, const Vec3&, const Vec3&, const SideValues*, const SideValues*, int)>
-      fixEdge = [&](const ElementNode& coarse, const Vec3& a, const Vec3& b, const SideValues* va,
-                    const SideValues* vb, int depth) {
-        const Vec3 m = 0.5f * (a + b);
-        auto it = groups.find(keyOf(coarse.shape, m));
-        if (it == groups.end() || depth > 20) return;
-        SideValues vm[2];
-        for (int side = 0; side < 2; ++side) {
-          vm[side].total = 0.5f * (va[side].total + vb[side].total);
-          vm[side].direct = 0.5f * (va[side].direct + vb[side].direct);
-          vm[side].emitted = 0.5f * (va[side].emitted + vb[side].emitted);
-        }
-        for (const auto& [o, ko] : it->second) {
-          if (glm::dot(coarse.n, mMesh.node(o).n) < cosCrease) continue;
-          for (int side = 0; side < 2; ++side) mCorners[(static_cast<size_t>(o) * 2 + side) * 3 + ko] = vm[side];
-        }
-        fixEdge(coarse, a, m, va, vm, depth + 1);
-        fixEdge(coarse, m, b, vm, vb, depth + 1);
-      };
-  for (int32_t e : order) {
-    const ElementNode& n = mMesh.node(e);
-    if (isSliver(n)) continue;
-    for (int k = 0; k < 3; ++k) {
-      if (n.contactEdges >> k & 1u) continue;  // a contact line: the far side keeps its own values
-      const int k1 = (k + 1) % 3;
-      const SideValues va[2] = {mCorners[(static_cast<size_t>(e) * 2 + 0) * 3 + k],
-                                mCorners[(static_cast<size_t>(e) * 2 + 1) * 3 + k]};
-      const SideValues vb[2] = {mCorners[(static_cast<size_t>(e) * 2 + 0) * 3 + k1],
-                                mCorners[(static_cast<size_t>(e) * 2 + 1) * 3 + k1]};
-      fixEdge(n, n.p[k], n.p[k1], va, vb, 0);
-    }
+  for (Fan& f : mFans) {
+    const float l = glm::length(f.n);
+    f.n = l > 0.0f ? f.n / l : mMesh.node(f.element).n;
   }
+  fixTVertices(mMesh, mLeaves, groups, cosCrease, mCorners);
+}
+
+void RadiositySolution::setGatheredIndirect(const std::vector<Rgb>& perFanSide) {
+  if (perFanSide.size() != mFans.size() * 2)
+    throw Error("setGatheredIndirect: " + std::to_string(perFanSide.size()) + " values for " +
+                std::to_string(mFans.size()) + " fans (two sides each)");
+  if (mCornerFan.size() != mMesh.nodeCount() * 3)
+    throw Error("setGatheredIndirect: the solution was not finalized");
+  mGatheredCorners.assign(mMesh.nodeCount() * 6, Rgb(0.0f));
+  for (int32_t e : mLeaves)
+    for (int k = 0; k < 3; ++k) {
+      const int32_t f = mCornerFan[static_cast<size_t>(e) * 3 + k];
+      if (f < 0) continue;
+      for (int side = 0; side < 2; ++side)
+        mGatheredCorners[(static_cast<size_t>(e) * 2 + side) * 3 + k] = perFanSide[static_cast<size_t>(f) * 2 + side];
+    }
+  const float cosCrease = std::cos(kCreaseDegrees * kPi / 180.0f);
+  fixTVertices(mMesh, mLeaves, groupCorners(mMesh, mLeaves), cosCrease, mGatheredCorners);
+}
+
+bool RadiositySolution::gatheredIndirect(const SurfacePoint& sp, bool frontSide, Shading mode, Rgb& out) const {
+  if (mGatheredCorners.empty()) return false;
+  const Vec2 b = mMesh.baryOf(sp.shape, sp.prim, sp.p);
+  const int32_t leaf = mMesh.locate(sp.shape, sp.prim, b);
+  if (leaf == kNoNode || static_cast<size_t>(leaf) * 6 + 5 >= mGatheredCorners.size()) return false;
+  const Rgb* c = &mGatheredCorners[(static_cast<size_t>(leaf) * 2 + (frontSide ? 0 : 1)) * 3];
+  if (mode == Shading::Flat) {
+    out = (c[0] + c[1] + c[2]) * (1.0f / 3.0f);
+    return true;
+  }
+  glm::dvec3 l = ElementMesh::barycentricIn(mMesh.node(leaf).bary, b);
+  l = glm::max(l, glm::dvec3(0.0));
+  const double s = l.x + l.y + l.z;
+  l = s > 0.0 ? l / s : glm::dvec3(1.0 / 3.0);
+  out = static_cast<float>(l.x) * c[0] + static_cast<float>(l.y) * c[1] + static_cast<float>(l.z) * c[2];
+  return true;
 }
 
 Rgb RadiositySolution::lookup(const SurfacePoint& sp, bool frontSide, Shading mode, Quantity q) const {
@@ -491,7 +582,13 @@ std::unique_ptr<RadiositySolution> RadiositySolution::load(const std::string& pa
     r.str(d.message);
     sol->mDiagnostics.push_back(std::move(d));
   }
-  sol->mLeaves = sol->mMesh.collectLeaves();
+  // The leaves and vertex fans (for the hybrid's vertex gather) from the mesh; the
+  // corner values stay the file's.
+  std::vector<SideValues> corners = std::move(sol->mCorners);
+  const size_t vertices = sol->mVertexCount;
+  sol->finalize();
+  if (!corners.empty()) sol->mCorners = std::move(corners);
+  sol->mVertexCount = vertices;
   return sol;
 }
 

@@ -55,6 +55,11 @@ class RadiositySolution {
   Rgb emitted(const SurfacePoint& sp, bool frontSide, Shading mode) const;
   /// radiosity(), direct() and emitted() at once (one search of the element hierarchy).
   SideValues at(const SurfacePoint& sp, bool frontSide, Shading mode) const;
+  /// The final gather at the vertices (setGatheredIndirect()) at sp: the interreflected
+  /// light arriving there as cosine-weighted mean incident radiance W/(m^2 sr) (times
+  /// k_d: what leaves), Gouraud over the leaf's corners (Flat: their mean). False when
+  /// no gather ran or sp is off the solution: the caller reads the solution's values.
+  bool gatheredIndirect(const SurfacePoint& sp, bool frontSide, Shading mode, Rgb& out) const;
   /// World-space distance from sp to the nearest element edge or input-polygon edge.
   float edgeDistance(const SurfacePoint& sp, EdgeKind kind) const;
 
@@ -80,6 +85,24 @@ class RadiositySolution {
   /// Collects the leaves and computes the Gouraud vertex values.
   void finalize();
 
+  /// A vertex fan (finalize()): the corners of leaves around one vertex that Gouraud
+  /// shading joins (same shape, no contact line or crease between them). The final
+  /// gather at vertices (integrate/vertex_gather.h) estimates one value per fan and side.
+  struct Fan {
+    Vec3 p;          ///< the vertex
+    Vec3 n;          ///< unit mean geometric normal of the fan's front sides
+    Vec3 inside;     ///< a point a little way into the fan's largest element, off every edge
+    uint32_t shape;  ///< the fan's shape
+    int32_t element; ///< the fan's largest element (its prim and barycentrics place `inside`)
+    Vec2 insideBary; ///< `inside` as (b1, b2) of the element's input triangle
+  };
+  const std::vector<Fan>& fans() const { return mFans; }
+  /// Sets the gathered incident radiance per fan and side (index 2 fan + side; size 2
+  /// fans().size()) and spreads it to the leaves' corners, T-vertices interpolated as for
+  /// the solution's own vertex values. Not saved by save().
+  void setGatheredIndirect(const std::vector<Rgb>& perFanSide);
+  bool hasGatheredIndirect() const { return !mGatheredCorners.empty(); }
+
   /// Writes a versioned binary file atomically (temporary name, then rename).
   /// Throws Error when the file cannot be written.
   void save(const std::string& path) const;
@@ -98,6 +121,9 @@ class RadiositySolution {
   std::vector<SideValues> mValues;     ///< per node, 2 sides
   std::vector<SideValues> mCorners;    ///< per node, 2 sides, 3 corners (leaves only)
   std::vector<int32_t> mLeaves;
+  std::vector<Fan> mFans;                  ///< finalize(): every vertex fan
+  std::vector<int32_t> mCornerFan;         ///< per node, 3 corners: the corner's fan (leaves only; -1 elsewhere)
+  std::vector<Rgb> mGatheredCorners;       ///< per node, 2 sides, 3 corners: gathered incident radiance
   size_t mVertexCount = 0;
   uint64_t mLinkCount = 0;
   uint64_t mSceneHash = 0;

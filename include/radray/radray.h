@@ -39,6 +39,9 @@ struct RenderOptions {
   float meshLines = 0.0f;          ///< radiosity display: black element edges this many pixels wide
   std::string meshEdges = "elements";  ///< elements or polygons
   int gather = 0;                  ///< hybrid: final-gather rays per diffuse hit (0: read the solution)
+  /// hybrid: final-gather rays per vertex of the solution, once after the solve, read
+  /// instead of the elements' interreflected values (docs/hybrid.md); 0: off; -1: 256
+  int vertexGather = -1;
   int lampSamples = 0;             ///< hybrid: points on each area lamp per diffuse or glossy hit; 0: HybridOptions' default
 
   /// renderScene only: when the observer cancels, return the image so far (unrendered

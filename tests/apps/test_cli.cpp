@@ -136,6 +136,30 @@ TEST(Cli, LampSamplesReachTheHybridsShadowRays) {
   EXPECT_NE(bad.out.find("--lamp-samples"), std::string::npos) << bad.out;
 }
 
+TEST(Cli, VertexGatherIsTheHybridsDefaultAndCanBeTurnedOff) {
+  const fs::path d = freshDir("vertex_gather");
+  const std::string box = std::string(RADRAY_SOURCE_DIR) + "/scenes/cornell-box/scene.xml";
+  auto counters = [&](const std::string& flag, const std::string& name) {
+    const CliRun r = runCli("render " + box + " --width 16 --height 16 --spp 2 --elements 64 -q " + flag + " -o " +
+                            (d / (name + ".exr")).string() + " --stats " + (d / (name + ".json")).string());
+    EXPECT_EQ(r.exitCode, 0) << r.out;
+    return countersOf(d / (name + ".json"));
+  };
+  // Default: 256 rays (a 16 x 16 grid) per lit fan side; --vertex-gather 64: 64.
+  const auto on = counters("", "a"), less = counters("--vertex-gather 64", "b"), off = counters("--vertex-gather 0", "c");
+  const uint64_t points = on.at("vertex_gather.points").get<uint64_t>();
+  EXPECT_GT(points, 64u);
+  EXPECT_EQ(on.at("rays.vertex_gather").get<uint64_t>(), 256u * points);
+  EXPECT_EQ(less.at("rays.vertex_gather").get<uint64_t>(), 64u * points);
+  EXPECT_FALSE(off.contains("rays.vertex_gather"));
+  // Per-pixel gather replaces it; the radiosity display never gathers.
+  EXPECT_FALSE(counters("--gather 2", "d").contains("rays.vertex_gather"));
+  EXPECT_FALSE(counters("--method radiosity", "e").contains("rays.vertex_gather"));
+  const CliRun bad = runCli("render " + box + " --vertex-gather -3 -o " + (d / "f.exr").string());
+  EXPECT_NE(bad.exitCode, 0);
+  EXPECT_NE(bad.out.find("--vertex-gather"), std::string::npos) << bad.out;
+}
+
 TEST(Cli, LinkBudgetStopsTheRefinementWithAWarning) {
   const fs::path d = freshDir("link_budget");
   const std::string box = std::string(RADRAY_SOURCE_DIR) + "/scenes/hard/box_on_floor.json";

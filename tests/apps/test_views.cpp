@@ -40,6 +40,7 @@ TEST(Views, ThreeViewsAfterOneSolve) {
                     data("room_views.json") + " -o " + (d / "v_{i}.exr").string());
   ASSERT_EQ(r.exitCode, 0) << r.out;
   EXPECT_EQ(count(r.out, "\n  radiosity    "), 1u) << r.out;  // one solve
+  EXPECT_EQ(count(r.out, "\n  vertex gather "), 1u) << r.out;  // and one gather at its vertices
   for (int i = 0; i < 3; ++i) EXPECT_NE(r.out.find("view " + std::to_string(i)), std::string::npos) << r.out;
   const radray::Image v0 = radray::readImage((d / "v_0.exr").string());
   const radray::Image v1 = radray::readImage((d / "v_1.exr").string());

@@ -65,6 +65,55 @@ TEST(Hybrid, FurnaceBoxIsEOverOneMinusRho) {
   }
 }
 
+TEST(Hybrid, VertexGatherKeepsTheFurnaceAtEOverOneMinusRho) {
+  // The gather at the vertices sees only the box: its rays' exact direct light (rho L_e,
+  // the walls are the lamp) plus the solution's interreflected rest, so the indirect
+  // term stays (1 / (1 - rho) - 1 - rho) L_e: the first bounce not counted twice, the
+  // later ones not dropped.
+  for (float rho : {0.5f, 0.9f}) {
+    const auto scene = prepareScene(furnaceBox(rho, 1.0f));
+    const auto sol = solve(*scene, 600);
+    VertexGatherOptions vg;
+    vg.rays = 64;
+    const VertexGatherStats st = gatherAtVertices(*scene, *sol, vg);
+    ASSERT_TRUE(sol->hasGatheredIndirect());
+    EXPECT_EQ(st.points, sol->fans().size());  // one side each: the box's inside
+    EXPECT_EQ(st.rays, st.points * 64u);
+    HybridIntegrator h(*scene, sol.get(), HybridOptions{});
+    RunStats stats;
+    const Image img = renderImage(*scene, h, jobFor(*scene, 16, 3), nullptr, stats);
+    const double expected = 1.0 / (1.0 - rho);
+    const int ind = img.channelIndex("indirect.G");
+    double mean = 0.0;
+    for (int y = 0; y < img.height(); ++y)
+      for (int x = 0; x < img.width(); ++x) mean += img.at(x, y, ind);
+    mean /= img.width() * img.height();
+    // Measured within 0.1% of the expected (the direct samples' noise at the vertices).
+    EXPECT_NEAR(mean, expected - 1.0 - rho, 0.005 * expected) << "rho " << rho;
+  }
+}
+
+TEST(Hybrid, VertexGatherIsTheSameOnAnyThreadCount) {
+  SceneDesc d = loadScene(std::string(RADRAY_SOURCE_DIR) + "/scenes/cornell-box/scene.xml");
+  PrepareOptions po;
+  po.width = po.height = 16;
+  const auto scene = prepareScene(d, po);
+  auto render = [&](int threads) {
+    const auto sol = solve(*scene, 200);
+    VertexGatherOptions vg;
+    vg.rays = 16;
+    vg.threads = threads;
+    vg.seed = 7;
+    gatherAtVertices(*scene, *sol, vg);
+    HybridIntegrator h(*scene, sol.get(), HybridOptions{});
+    RunStats stats;
+    return renderImage(*scene, h, jobFor(*scene, 2, 1), nullptr, stats);
+  };
+  const Image a = render(1), b = render(2);
+  ASSERT_EQ(a.data().size(), b.data().size());
+  for (size_t i = 0; i < a.data().size(); ++i) ASSERT_EQ(a.data()[i], b.data()[i]) << i;
+}
+
 TEST(Hybrid, SolveReportsItsResidualPerIteration) {
   const auto scene = prepareScene(furnaceBox(0.9f, 1.0f));
   RadiosityOptions o;
@@ -142,6 +191,7 @@ TEST(Hybrid, CornellBoxAgreesWithThePathTracedReference) {
   RunStats stats;
   const Image ref = renderReference(*scene, path, jobFor(*scene, 1, 11), ro, nullptr, stats);
   const auto sol = solve(*scene, 2000);
+  double elements = 0.0;
   for (int gather : {0, 16}) {
     HybridOptions ho;
     ho.gather = gather;
@@ -151,7 +201,19 @@ TEST(Hybrid, CornellBoxAgreesWithThePathTracedReference) {
     std::printf("hybrid gather %d: relMSE %.3g against the reference (noise %s)\n", gather, e,
                 ref.metadata().at("noise_relmse").c_str());
     EXPECT_LT(e, 5e-3) << "gather " << gather;
+    if (gather == 0) elements = e;
   }
+  // The gather at the vertices (the pipeline's default) against reading the elements.
+  VertexGatherOptions vg;
+  vg.seed = 3;
+  gatherAtVertices(*scene, *sol, vg);
+  HybridIntegrator h(*scene, sol.get(), HybridOptions{});
+  const Image img = renderImage(*scene, h, jobFor(*scene, 256, 5), nullptr, stats);
+  const double e = relMse(img, ref);
+  std::printf("hybrid vertex gather: relMSE %.3g (elements %.3g)\n", e, elements);
+  // Measured 4.63e-4 against 5.42e-4 (the reference's noise, 1.3e-4, is in both);
+  // deterministic seeds. The 256 x 256 image gains more (docs/hybrid.md).
+  EXPECT_LT(e, 0.9 * elements);
 }
 
 /// A 4 x 4 floor (z = 0) with a 1 m cube on it under a sky gradient (up +z), or a

@@ -155,6 +155,10 @@ void addRadiosityOptions(CLI::App& cmd, RenderOptions& options) {
                  "Hierarchical radiosity: most links before refinement stops and links the rest where they "
                  "stand, with a warning (default: 4000 per budget element + 128 per input patch)")
       ->check(CLI::PositiveNumber);
+  cmd.add_option("--link-epsilon", options.linkEpsilon,
+                 "Hierarchical radiosity: a link's error bound (rho B F) relative to the mean source "
+                 "radiosity; refinement splits links above it (default 1e-3)")
+      ->check(CLI::PositiveNumber);
   cmd.add_flag("--shadow-constraints,!--no-shadow-constraints", options.shadowConstraints,
                "Mesh the radiosity elements along sharp lamps' shadow edges (constrained Delaunay; "
                "the default), or not");

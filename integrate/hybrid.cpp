@@ -82,13 +82,17 @@ Rgb HybridIntegrator::gatherExactDirect(const Ray& ray, PixelSampler& sampler, R
   }
   const bool front = glm::dot(sp.ng, dir) < 0.0f;
   if (!front && !mat.twoSided) return Rgb(0.0f);
+  if (!mSolution) return Rgb(0.0f);
+  const SideValues v = mSolution->at(sp, front, mOptions.shading);
+  // Beyond an element's size the element's own direct part is as good (measured on the
+  // Cornell box: relMSE 5.45e-4 against 5.41e-4 with every hit's exact, 5.70e-4 with
+  // none), and casts no shadow ray; nearer, its bright and shadowed parts differ from
+  // what the gather point sees of them.
+  const float dist = hit.t * glm::length(ray.dir);
+  if (dist > mSolution->elementSize(sp)) return glm::max(v.total - v.emitted, Rgb(0.0f)) * kInvPi;
   const Vec3 n = front ? sp.ns : -sp.ns, ng = front ? sp.ng : -sp.ng;
-  Rgb sum = estimateDirect(mScene, sp, n, ng, -dir, mat, sampler, counters).diffuse;
-  if (mSolution) {
-    const SideValues v = mSolution->at(sp, front, mOptions.shading);
-    sum += glm::max(v.total - v.direct - v.emitted, Rgb(0.0f)) * kInvPi;
-  }
-  return sum;
+  return estimateDirect(mScene, sp, n, ng, -dir, mat, sampler, counters).diffuse +
+         glm::max(v.total - v.direct - v.emitted, Rgb(0.0f)) * kInvPi;
 }
 
 Rgb HybridIntegrator::mirrorImageIrradiance(const SurfacePoint& sp, const Vec3& n, PixelSampler& sampler,

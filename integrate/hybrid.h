@@ -19,9 +19,10 @@ struct HybridOptions {
 
 /// The final gather at the solution's vertices (docs/hybrid.md): at every vertex fan
 /// and side that the solution lights, `rays` stratified cosine-weighted rays, each
-/// adding what it sees leave its first hit without emission: there, lamps' and area
-/// emitters' direct light is computed exactly (shadow rays, as the ray pass does at a
-/// pixel) and only the interreflected rest is read from the solution; mirrors and
+/// adding what it sees leave its first hit without emission: at a hit nearer than that
+/// element's size, lamps' and area emitters' direct light is computed exactly (shadow
+/// rays, as the ray pass does at a pixel) and only the interreflected rest is read
+/// from the solution (farther, all of it is the solution's); mirrors and
 /// glossy lobes as in gatherRadiance. The mean is set on the solution
 /// (RadiositySolution::setGatheredIndirect), and the hybrid reads it, times k_d, for the
 /// interreflected light instead of the elements' (B - B_direct - B_emitted): vertex
@@ -76,9 +77,10 @@ class HybridIntegrator : public Integrator {
   enum Term { kEmission = 0, kDirect, kSpecular, kIndirect, kGlossy, kReflection, kTermCount };
 
   /// One final-gather ray from a diffuse point: the radiance arriving along `ray` without
-  /// emission seen straight. At a purely diffuse first hit: the exact direct light
-  /// there (estimateDirect) plus the solution's interreflected part (B - B_direct -
-  /// B_emitted) / pi; at a mirror or glossy first hit, gatherRadiance.
+  /// emission seen straight. At a purely diffuse first hit nearer than its element's
+  /// size (sqrt of the area): the exact direct light there (estimateDirect) plus the
+  /// solution's interreflected part (B - B_direct - B_emitted) / pi; farther, the
+  /// solution's (B - B_emitted) / pi; at a mirror or glossy first hit, gatherRadiance.
   Rgb gatherExactDirect(const Ray& ray, PixelSampler& sampler, RayCounters& counters) const;
   /// Lamps and emitters seen in mirrors by their virtual images (L S+ D), which gather
   /// rays leave out: irradiance at sp on the side of `n` (0 without mirrors).

@@ -124,6 +124,7 @@ RadiosityOptions radiosityOptions(const RenderOptions& o, uint64_t seed) {
   if (o.mirrorBounces >= 0) r.mirrorBounces = o.mirrorBounces;
   r.shadowConstraints = o.shadowConstraints;
   r.linkBudget = o.linkBudget;
+  if (o.linkEpsilon > 0.0) r.bfEpsilon = o.linkEpsilon;
   r.threads = o.threads;
   r.seed = seed;
   return r;

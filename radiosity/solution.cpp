@@ -438,6 +438,11 @@ Rgb RadiositySolution::emitted(const SurfacePoint& sp, bool frontSide, Shading m
   return lookup(sp, frontSide, mode, kEmitted);
 }
 
+float RadiositySolution::elementSize(const SurfacePoint& sp) const {
+  const int32_t leaf = mMesh.locate(sp.shape, sp.prim, mMesh.baryOf(sp.shape, sp.prim, sp.p));
+  return leaf == kNoNode ? 0.0f : std::sqrt(mMesh.node(leaf).area);
+}
+
 float RadiositySolution::edgeDistance(const SurfacePoint& sp, EdgeKind kind) const {
   const int32_t top = mMesh.topNode(sp.shape, sp.prim);
   if (top == kNoNode) return std::numeric_limits<float>::infinity();

@@ -60,6 +60,8 @@ class RadiositySolution {
   /// k_d: what leaves), Gouraud over the leaf's corners (Flat: their mean). False when
   /// no gather ran or sp is off the solution: the caller reads the solution's values.
   bool gatheredIndirect(const SurfacePoint& sp, bool frontSide, Shading mode, Rgb& out) const;
+  /// Square root of the area of the leaf element at sp (its size), 0 off the solution.
+  float elementSize(const SurfacePoint& sp) const;
   /// World-space distance from sp to the nearest element edge or input-polygon edge.
   float edgeDistance(const SurfacePoint& sp, EdgeKind kind) const;
 

@@ -32,6 +32,7 @@ struct RenderOptions {
   int mirrorBounces = -1;          ///< longest chain of mirror reflections the solve follows; -1: its default (2); 0: mirrors dark to the solve
   bool shadowConstraints = true;   ///< mesh along sharp lamps' shadow edges (CDT constraints; docs/radiosity.md)
   uint64_t linkBudget = 0;         ///< hierarchical: most links before refinement stops; 0: 4000 per budget element + 128 per input patch
+  double linkEpsilon = 0.0;        ///< hierarchical: link error bound relative to the mean source radiosity (RadiosityOptions::bfEpsilon); 0: its default
   std::string solution;            ///< read this solution file instead of solving
   /// flat, gouraud or phong for every shape (empty: each shape's own); for the radiosity
   /// solution: flat per element, gouraud (and phong) vertex values interpolated.

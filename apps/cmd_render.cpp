@@ -157,7 +157,8 @@ void addRadiosityOptions(CLI::App& cmd, RenderOptions& options) {
       ->check(CLI::PositiveNumber);
   cmd.add_option("--link-epsilon", options.linkEpsilon,
                  "Hierarchical radiosity: a link's error bound (rho B F) relative to the mean source "
-                 "radiosity; refinement splits links above it (default 1e-3)")
+                 "radiosity; refinement splits links above it (default 1e-3; 5e-3 for the hybrid, which reads the "
+                 "solution through its vertex gather)")
       ->check(CLI::PositiveNumber);
   cmd.add_flag("--shadow-constraints,!--no-shadow-constraints", options.shadowConstraints,
                "Mesh the radiosity elements along sharp lamps' shadow edges (constrained Delaunay; "
@@ -172,7 +173,8 @@ void addSolveCommand(CLI::App& parent, std::vector<Command>& commands) {
     bool quiet = false;
   };
   auto args = std::make_shared<Args>();
-  auto* solve = parent.add_subcommand("solve", "Solve a scene's radiosity once and write the solution file");
+  auto* solve = parent.add_subcommand("solve", "Solve a scene's radiosity once and write the solution file (with the "
+                                                "hybrid's defaults: link epsilon 5e-3)");
   solve->add_option("scene", args->scene, "Scene file (.json or Mitsuba 3 .xml)")->required();
   solve->add_option("-o,--output", args->output, "Solution file to write")->required();
   addRadiosityOptions(*solve, args->options);

@@ -1,6 +1,7 @@
 #include <algorithm>
 #include <chrono>
 #include <functional>
+#include <fmt/format.h>
 
 #include "core/scene_desc.h"
 #include "integrate/analysis.h"
@@ -110,8 +111,25 @@ const std::vector<Method>& methods() {
   return kMethods;
 }
 
-RadiosityOptions radiosityOptions(const RenderOptions& o, uint64_t seed) {
+/// The hybrid's solve when it gathers at the vertices (docs/hybrid.md, "The gather at the
+/// vertices"): the solution is then read by the gather rays, where its errors average
+/// out, and at the pixels only through the vertices' point values, so a coarser link
+/// bound reaches an error sooner than the radiosity display's 1e-3. Not coarser: from
+/// 7e-3 up, unrefined cluster links leak light under the box of
+/// scenes/hard/box_on_floor.json (0.0018 where it must be 0; at 5e-3 none).
+constexpr int kGatherElementBudget = 1024;
+constexpr double kGatherLinkEpsilon = 5e-3;
+
+bool gathersAtVertices(const std::string& method, const RenderOptions& o) {
+  return method == "hybrid" && o.gather == 0 && o.vertexGather != 0;
+}
+
+RadiosityOptions radiosityOptions(const RenderOptions& o, uint64_t seed, bool forVertexGather = false) {
   RadiosityOptions r;
+  if (forVertexGather) {
+    r.elementBudget = kGatherElementBudget;
+    r.bfEpsilon = kGatherLinkEpsilon;
+  }
   r.method = parseChoice<RadiosityMethod>("solver", o.solver,
                                           {{"dense", RadiosityMethod::Dense},
                                            {"progressive", RadiosityMethod::Progressive},
@@ -175,14 +193,25 @@ std::unique_ptr<PreparedScene> loadAndPrepare(const std::string& scenePath, cons
 }
 
 std::unique_ptr<RadiositySolution> solveOrLoad(const PreparedScene& scene, const RenderOptions& options,
-                                               uint64_t seed, Observer* observer, RunStats& stats) {
+                                               uint64_t seed, Observer* observer, RunStats& stats,
+                                               bool forVertexGather = false) {
   if (!options.solution.empty()) {
     const auto t0 = Clock::now();
     auto sol = RadiositySolution::load(options.solution, scene);
     stats.addStage("load solution", since(t0));
     return sol;
   }
-  auto sol = solveRadiosity(scene, radiosityOptions(options, seed), observer, stats);
+  const RadiosityOptions ro = radiosityOptions(options, seed, forVertexGather);
+  if (forVertexGather)
+    stats.decisions.emplace_back(
+        "radiosity solve",
+        fmt::format("{} elements, link epsilon {:g}{}: read through the hybrid's gather at the vertices", ro.elementBudget,
+                    ro.bfEpsilon,
+                    options.elements > 0 || options.linkEpsilon > 0.0 ? " (as asked)"
+                                                                       : fmt::format(" (the radiosity display's: {}, {:g})",
+                                                                                     RadiosityOptions{}.elementBudget,
+                                                                                     RadiosityOptions{}.bfEpsilon)));
+  auto sol = solveRadiosity(scene, ro, observer, stats);
   for (const auto& d : sol->diagnostics()) {
     const std::string msg = d.loc.str() + ": warning: " + d.message;
     stats.warnings.push_back(msg);
@@ -268,7 +297,7 @@ Session startSession(const std::string& scenePath, const RenderOptions& options,
   const SceneNeeds needs = analyzeScene(*s.scene);
   stats.decisions = needs.decisions;
   if (s.method->needsSolution && (needs.radiosityPass || !options.solution.empty()))
-    s.solution = solveOrLoad(*s.scene, options, job.seed, observer, stats);
+    s.solution = solveOrLoad(*s.scene, options, job.seed, observer, stats, gathersAtVertices(name, options));
   s.integrator = s.method->make(MethodContext{*s.scene, s.solution.get(), options, job, stats});
   return s;
 }
@@ -324,7 +353,8 @@ RunStats solveScene(const std::string& scenePath, const RenderOptions& options, 
   stats.scene = scenePath;
   stats.method = "solve";
   const auto scene = loadAndPrepare(scenePath, options, observer, stats);
-  auto sol = solveRadiosity(*scene, radiosityOptions(options, options.seed.value_or(scene->render.seed)),
+  // For `render --solution`, whose default method is the hybrid: its solve's defaults.
+  auto sol = solveRadiosity(*scene, radiosityOptions(options, options.seed.value_or(scene->render.seed), true),
                             observer, stats);
   const auto t0 = Clock::now();
   sol->save(solutionPath);

@@ -4,6 +4,8 @@
 // when the pass is skipped, no reflection rays in a diffuse-only scene).
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -209,7 +211,13 @@ std::string floorJson(const std::string& mat) {
 TEST_F(AnalysisEndToEnd, DiffuseOnlySceneRunsNoReflectionRaysAndStatsSaySo) {
   const RenderResult r = render(write("diffuse.json", floorJson(R"({"kd": 0.5})")));
   const SceneNeeds n = analyzeScene(*prepareScene(loadScene((mDir / "diffuse.json").string())));
-  EXPECT_EQ(r.stats.decisions, n.decisions);
+  // The analysis's decisions, then the hybrid's solve settings for its vertex gather.
+  ASSERT_EQ(r.stats.decisions.size(), n.decisions.size() + 1);
+  EXPECT_TRUE(std::equal(n.decisions.begin(), n.decisions.end(), r.stats.decisions.begin()));
+  EXPECT_EQ(r.stats.decisions.back().first, "radiosity solve");
+  EXPECT_EQ(r.stats.decisions.back().second,
+            "1024 elements, link epsilon 0.005 (the radiosity display's: 1024, 0.001): read through the hybrid's "
+            "gather at the vertices");
   EXPECT_GT(r.stats.stage("radiosity"), 0.0);
   EXPECT_GT(r.stats.counter("radiosity.elements"), 0u);
   EXPECT_EQ(r.stats.counter("rays.reflection"), 0u);  // no mirror, glossy or gather rays

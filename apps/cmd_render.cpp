@@ -143,7 +143,8 @@ void addRenderCommand(CLI::App& parent, std::vector<Command>& commands) {
 void addRadiosityOptions(CLI::App& cmd, RenderOptions& options) {
   cmd.add_option("--solver", options.solver, "Radiosity solver: dense, progressive or hierarchical")
       ->check(CLI::IsMember({"dense", "progressive", "hierarchical"}));
-  cmd.add_option("--elements", options.elements, "Radiosity element budget (default: the solver's)")
+  cmd.add_option("--elements", options.elements,
+                 "Radiosity element budget (default: the solver's, 1024; 2048 for the hybrid's vertex gather)")
       ->check(CLI::PositiveNumber);
   cmd.add_option("--tolerance", options.tolerance, "Radiosity solver tolerance (default: the solver's)")
       ->check(CLI::PositiveNumber);
@@ -157,7 +158,7 @@ void addRadiosityOptions(CLI::App& cmd, RenderOptions& options) {
       ->check(CLI::PositiveNumber);
   cmd.add_option("--link-epsilon", options.linkEpsilon,
                  "Hierarchical radiosity: a link's error bound (rho B F) relative to the mean source "
-                 "radiosity; refinement splits links above it (default 1e-3; 5e-3 for the hybrid, which reads the "
+                 "radiosity; refinement splits links above it (default 1e-3; 2e-2 for the hybrid, which reads the "
                  "solution through its vertex gather)")
       ->check(CLI::PositiveNumber);
   cmd.add_flag("--shadow-constraints,!--no-shadow-constraints", options.shadowConstraints,
@@ -174,7 +175,7 @@ void addSolveCommand(CLI::App& parent, std::vector<Command>& commands) {
   };
   auto args = std::make_shared<Args>();
   auto* solve = parent.add_subcommand("solve", "Solve a scene's radiosity once and write the solution file (with the "
-                                                "hybrid's defaults: link epsilon 5e-3)");
+                                                "hybrid's defaults: 2048 elements, link epsilon 2e-2)");
   solve->add_option("scene", args->scene, "Scene file (.json or Mitsuba 3 .xml)")->required();
   solve->add_option("-o,--output", args->output, "Solution file to write")->required();
   addRadiosityOptions(*solve, args->options);

@@ -35,6 +35,7 @@ constexpr int kLinksPerPatch = 128;
 /// input (tens of thousands of triangles inside one element of the budget), not the
 /// default path; the link budget bounds everything else.
 constexpr uint32_t kFinestClusterPatches = 16384;
+constexpr uint32_t kContactRays = 16;  ///< most rays from a receiver cluster's contact patches per cluster pair
 
 struct Link {
   int32_t r = 0, s = 0;       ///< receiver, source node
@@ -359,6 +360,14 @@ class Hierarchy {
     mClusters.reserve(ps.size() * 2);
     buildCluster(ps, 0, ps.size());
     mClusterPatches = std::move(ps);  // each cluster's patches are one range of it
+    // The contact patches in cluster order (clusterVisibility's extra rays).
+    mContactPrefix.assign(mClusterPatches.size() + 1, 0);
+    mContactPatches.clear();
+    for (size_t i = 0; i < mClusterPatches.size(); ++i) {
+      const bool contact = mMesh.node(mClusterPatches[i]).contactEdges != 0;
+      if (contact) mContactPatches.push_back(mClusterPatches[i]);
+      mContactPrefix[i + 1] = mContactPrefix[i] + (contact ? 1u : 0u);
+    }
     mTable.assign(mClusters.size() * kDirs, Rgb(0.0f));
     mInc.assign(mClusters.size() * 2 * kDirs, Rgb(0.0f));
     mBmax.assign(mClusters.size() * 2, 0.0f);
@@ -720,6 +729,38 @@ class Hierarchy {
       shadow.tMax = 1.0f;  // target already off the source (as in FormFactorEstimator): 1e-4 short passes under a wall
       if (!mScene.accel->occluded(shadow)) wPass[sx] += k, bPass[sx] += kb;
     }
+    // Contact patches (an edge on a contact line: the floor at a box's foot, inside and
+    // outside it) are where a receiver cluster's visibility changes over a patch's
+    // width, and random pairs that miss them left the floor under a box lit through a
+    // cluster link at coarse bounds (box_on_floor: 0.0018 from a bound of 7e-3). A ray
+    // from each of them (at most kContactRays, spread over the cluster's list) decides
+    // only whether the pair is partly visible, so the link splits toward them; the
+    // fractions stay the random pairs'.
+    bool contactPassed = false, contactBlocked = false;
+    {
+      const Cluster& r = mClusters[rc];
+      const uint32_t first = mContactPrefix[r.lo], count = mContactPrefix[r.hi] - first;
+      const uint32_t step = std::max<uint32_t>(1, (count + kContactRays - 1) / kContactRays);
+      for (uint32_t j = 0; j < count; j += step) {
+        const int32_t pr = mContactPatches[first + j];
+        const Vec2 u = rng.next2D();
+        const double su = std::sqrt(double(u.x));
+        const SurfacePoint x =
+            nodeSurfacePoint(mScene, mMesh.node(pr), glm::dvec3(1.0 - su, u.y * su, su * (1.0 - u.y)));
+        int32_t ps = 0;
+        const SurfacePoint y = randomPoint(sc, rng, ps);
+        const Vec3 dxy = y.p - x.p;
+        const float cx = glm::dot(mMesh.node(pr).n, dxy), cy = -glm::dot(mMesh.node(ps).n, dxy);
+        const int sx = cx >= 0.0f ? 0 : 1, sy = cy >= 0.0f ? 0 : 1;
+        if ((rSide >= 0 && sx != rSide) || (sSide >= 0 && sy != sSide)) continue;
+        if (maxComponent(src(pr, sx).rho) <= 0.0f || !src(ps, sy).active()) continue;
+        if (!(std::abs(cx) > 0.0f) || !(std::abs(cy) > 0.0f)) continue;
+        ++cast;
+        Ray shadow = spawnRayTo(x, offsetRayOrigin(y.p, y.pError, y.ng, x.p - y.p));
+        shadow.tMax = 1.0f;
+        (mScene.accel->occluded(shadow) ? contactBlocked : contactPassed) = true;
+      }
+    }
     mRays += static_cast<uint64_t>(cast);
     mClusterRays += static_cast<uint64_t>(cast);
     ClusterVisibility v;
@@ -745,6 +786,10 @@ class Hierarchy {
       }
     }
     v.front = f[0], v.back = f[1];
+    // A contact patch that disagrees with the random pairs (or with another) makes the
+    // pair partly visible.
+    const bool anyVisible = v.front > 0.0f || v.back > 0.0f, allVisible = v.front >= 1.0f && v.back >= 1.0f;
+    if ((contactBlocked && anyVisible) || (contactPassed && !allVisible)) v.partial = true;
     return v;
   }
 
@@ -1299,6 +1344,8 @@ class Hierarchy {
   double mEps = 0.0, mScale = 0.0;
   double mMaxDelta = 0.0, mMaxB = 0.0;
   std::vector<int32_t> mClusterPatches;  ///< the clustered patches, each cluster's a range
+  std::vector<int32_t> mContactPatches;  ///< the contact patches (an edge on a contact line), in mClusterPatches order
+  std::vector<uint32_t> mContactPrefix;  ///< contact patches among mClusterPatches[0, i)
   size_t mLinkBudget = std::numeric_limits<size_t>::max();
   size_t mPairsExamined = 0;
   bool mBudgetSpent = false;

@@ -21,6 +21,23 @@ float areaPdfSolidAngle(const Vec3& x, const Vec3& y, const Vec3& ny, double are
 
 }  // namespace
 
+namespace {
+
+/// Below this solid angle (of its bounding sphere) an area lamp is sampled by area alone
+/// at a diffuse-only point: there the cosine lobe's density is at most 1/pi against an
+/// area sample's >= 4 per sr, so the power heuristic gives the material sample under
+/// 0.6 % of the weight, and finding that out costs a ray per hit.
+constexpr float kSmallLampSr = 0.25f;
+
+bool smallFrom(const AreaLight& al, const Vec3& p) {
+  const float d = glm::length(p - al.center);
+  if (!(d > al.radius)) return false;
+  const float s = al.radius / d;
+  return 2.0f * kPi * (1.0f - std::sqrt(std::max(0.0f, 1.0f - s * s))) < kSmallLampSr;
+}
+
+}  // namespace
+
 DirectLight estimateDirect(const PreparedScene& scene, const SurfacePoint& sp, const Vec3& n, const Vec3& ng,
                            const Vec3& wo, const Material& mat, PixelSampler& sampler, RayCounters& counters,
                            int areaSamples) {
@@ -42,8 +59,12 @@ DirectLight estimateDirect(const PreparedScene& scene, const SurfacePoint& sp, c
   }
   if (scene.areaLights.empty()) return out;
 
-  // Area sampling: k points per lamp, each from its own 2D dimension of the sampler.
+  // Area sampling: k points per lamp, each from its own 2D dimension of the sampler. A
+  // lamp small from a diffuse-only point is left to area sampling alone (smallFrom).
+  bool anyMis = false;
   for (const auto& al : scene.areaLights) {
+    const bool alone = !glossy && smallFrom(al, sp.p);
+    anyMis = anyMis || !alone;
     for (int j = 0; j < k; ++j) {
       const Vec2 u = sampler.next2D();
       if (!sampleAreaLamp(scene, al, sp, u, ls) || glm::dot(ng, ls.wi) <= 0.0f) continue;
@@ -54,14 +75,15 @@ DirectLight estimateDirect(const PreparedScene& scene, const SurfacePoint& sp, c
       scene.sampleAreaLight(al, u, y, ny, pdfA);  // the same point again, for its density
       const float pl = areaPdfSolidAngle(sp.p, y, ny, al.area);
       const float pb = mat.pdf(n, wo, ls.wi);
-      addLobes(ls.wi, ls.irradiance * (powerHeuristic(fk * pl, pb) / fk));
+      addLobes(ls.wi, ls.irradiance * ((alone ? 1.0f : powerHeuristic(fk * pl, pb)) / fk));
     }
   }
 
   // Material sampling: one direction; it counts where it reaches a lamp's emitting side.
   LobeSample bs;
   const float uLobe = sampler.next1D();
-  const Vec2 u = sampler.next2D();
+  const Vec2 u = sampler.next2D();  // drawn even when unused: later dimensions stay aligned
+  if (!anyMis) return out;
   if (!mat.sample(n, wo, uLobe, u, bs) || bs.delta || glm::dot(bs.wi, ng) <= 0.0f) return out;
   ++counters.shadow;
   Hit hit;
@@ -73,7 +95,7 @@ DirectLight estimateDirect(const PreparedScene& scene, const SurfacePoint& sp, c
   const AreaLight* al = nullptr;
   for (const auto& a : scene.areaLights)
     if (a.shape == hit.shape) al = &a;
-  if (!al) return out;
+  if (!al || (!glossy && smallFrom(*al, sp.p))) return out;  // that lamp's light came from area sampling alone
   const float pl = areaPdfSolidAngle(sp.p, lp.p, lp.ng, al->area);
   // E_perp estimate of this direction: L_e / pdf_b, weighted against area sampling.
   addLobes(bs.wi, scene.emissionAt(lp) * (powerHeuristic(bs.pdf, fk * pl) / bs.pdf));

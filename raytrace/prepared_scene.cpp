@@ -440,6 +440,10 @@ std::unique_ptr<PreparedScene> prepareScene(const SceneDesc& desc, const Prepare
       al.cdf.push_back(static_cast<float>(acc / s.area));
     }
     al.cdf.back() = 1.0f;
+    Vec3 lo(std::numeric_limits<float>::infinity()), hi(-std::numeric_limits<float>::infinity());
+    for (const Vec3& p : s.positions) lo = glm::min(lo, p), hi = glm::max(hi, p);
+    al.center = 0.5f * (lo + hi);
+    for (const Vec3& p : s.positions) al.radius = std::max(al.radius, glm::length(p - al.center));
     scene->areaLights.push_back(std::move(al));
   }
 

@@ -45,6 +45,8 @@ struct AreaLight {
   uint32_t shape = 0;
   std::vector<float> cdf;  ///< cumulative triangle areas, normalised to end at 1
   double area = 0.0;
+  Vec3 center{0.0f};       ///< bounding sphere: centre of the shape's bounding box
+  float radius = 0.0f;     ///< and the farthest vertex from it
 };
 
 struct PointLight {

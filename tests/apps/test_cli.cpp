@@ -125,12 +125,12 @@ TEST(Cli, LampSamplesReachTheHybridsShadowRays) {
     EXPECT_EQ(r.exitCode, 0) << r.out;
     return countersOf(d / (name + ".json")).at("rays.shadow").get<uint64_t>();
   };
-  // Per diffuse hit: one lamp point and one material direction by default; with 4
-  // points, three more shadow rays where the lamp faces the hit. Measured 1,732 and
-  // 3,926 (2.27 times).
+  // Per diffuse hit: one lamp point by default (and a material direction only where
+  // the lamp is large from the hit, estimateDirect); with 4 points, three more shadow
+  // rays where the lamp faces the hit. Measured 922 and 3,116 (3.38 times).
   const uint64_t one = shadowRays("", "a"), four = shadowRays("--lamp-samples 4", "b");
-  EXPECT_GT(four, 2 * one);
-  EXPECT_LT(four, 3 * one);
+  EXPECT_GT(four, 3 * one);
+  EXPECT_LT(four, 4 * one);
   const CliRun bad = runCli("render " + box + " --lamp-samples 0 -o " + (d / "c.exr").string());
   EXPECT_NE(bad.exitCode, 0);
   EXPECT_NE(bad.out.find("--lamp-samples"), std::string::npos) << bad.out;

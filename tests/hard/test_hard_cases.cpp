@@ -167,6 +167,19 @@ TEST(HardContact, NoLightUnderABoxStandingOnTheFloor) {
   }
 }
 
+TEST(HardContact, NoLightUnderABoxAtCoarseLinkBounds) {
+  // Coarse link bounds keep cluster links high in the tree, where a few random ray pairs
+  // missed the floor under the box (0.0018 from a bound of 7e-3 up, before the contact
+  // patches got their own rays in the clusters' visibility).
+  for (double eps : {7e-3, 2e-2, 1e-1})
+    for (const std::string m : {"radiosity", "hybrid"}) {
+      RenderOptions o;
+      o.linkEpsilon = eps;
+      const RenderResult r = render("box_on_floor.json", m, o);
+      EXPECT_EQ(maxBeauty(r.image), 0.0) << m << " link epsilon " << eps;
+    }
+}
+
 // The floor under the box, for every solver, both displays and a coarse and a fine mesh.
 // Before: 1.22 (radiosity) and 0.96 (hybrid) at 128 elements: Gouraud vertex values on the
 // contact line averaged the lit floor outside with the dark floor inside, and at 1024

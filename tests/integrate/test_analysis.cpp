@@ -216,7 +216,7 @@ TEST_F(AnalysisEndToEnd, DiffuseOnlySceneRunsNoReflectionRaysAndStatsSaySo) {
   EXPECT_TRUE(std::equal(n.decisions.begin(), n.decisions.end(), r.stats.decisions.begin()));
   EXPECT_EQ(r.stats.decisions.back().first, "radiosity solve");
   EXPECT_EQ(r.stats.decisions.back().second,
-            "1024 elements, link epsilon 0.005 (the radiosity display's: 1024, 0.001): read through the hybrid's "
+            "2048 elements, link epsilon 0.02 (the radiosity display's: 1024, 0.001): read through the hybrid's "
             "gather at the vertices");
   EXPECT_GT(r.stats.stage("radiosity"), 0.0);
   EXPECT_GT(r.stats.counter("radiosity.elements"), 0u);

@@ -81,3 +81,42 @@ TEST(DirectLight, SeveralPointsPerAreaLampKeepTheMeanAndCutTheVariance) {
 
 }  // namespace
 }  // namespace radray
+
+namespace radray {
+namespace {
+
+TEST(DirectLight, ASmallLampFromADiffusePointIsSampledByAreaAlone) {
+  // The 2 x 1 lamp (bounding sphere radius sqrt(1.25) = 1.118 m) seen from 6 m below
+  // its corner subtends 0.11 sr by its sphere (the rule: under 0.25 sr): area sampling
+  // alone, one shadow ray per hit, and still the corner formula's mean. Under it at 1 m
+  // (2.1 sr) the material sample is cast too: two rays per hit.
+  SceneDesc d = loadScene(std::string(RADRAY_SOURCE_DIR) + "/tests/data/radiosity/square_lamp.json");
+  const int w = test::addMaterial(d, "white", Rgb(1.0f));
+  const auto scene = prepareScene(d);
+  Accel::prepareThread();
+  const Material& white = scene->materials[static_cast<size_t>(w)];
+  auto run = [&](const Vec3& p, int n, RayCounters& rc) {
+    SurfacePoint sp;
+    sp.p = p;
+    sp.ng = sp.ns = Vec3(0, 0, 1);
+    sp.pError = Vec3(0.0f);
+    double sum = 0.0;
+    for (int i = 0; i < n; ++i) {
+      PixelSampler s(11, static_cast<uint64_t>(i), 1);
+      sum += estimateDirect(*scene, sp, sp.ns, sp.ng, Vec3(0, 0, 1), white, s, rc).diffuse.x;
+    }
+    return sum / n;
+  };
+  const int n = 4000;
+  RayCounters far, near;
+  const double meanFar = run(Vec3(0, 0, -5), n, far);
+  run(Vec3(0, 0, 0), n, near);
+  EXPECT_EQ(far.shadow, uint64_t(n));
+  EXPECT_EQ(near.shadow, uint64_t(2 * n));
+  // A small lamp: the estimate's spread is a few percent; the mean within 1 %.
+  const double expected = 5.0 * cornerFormFactor(2, 1, 6);
+  EXPECT_NEAR(meanFar, expected, 0.01 * expected);
+}
+
+}  // namespace
+}  // namespace radray

@@ -71,6 +71,9 @@ void addCompareCommand(CLI::App& parent, std::vector<Command>& commands) {
   addRadiosityOptions(*cmd, o.render);
   cmd->add_option("--gather", o.render.gather, "hybrid: final-gather rays per diffuse hit")
       ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--adaptive-error", o.render.adaptiveError,
+                  "Adaptive sampling threshold, every method (0: off; default 0.1)")
+      ->check(CLI::NonNegativeNumber);
   cmd->add_option("--vertex-gather", o.render.vertexGather,
                   "hybrid: final-gather rays per vertex of the radiosity mesh (0: off; default 256)")
       ->check(CLI::NonNegativeNumber);

@@ -126,6 +126,10 @@ void addRenderCommand(CLI::App& parent, std::vector<Command>& commands) {
                      "interreflected light (exact direct light at what they hit; 0: read the elements' values; "
                      "default 256)")
       ->check(CLI::NonNegativeNumber);
+  render->add_option("--adaptive-error", args->options.adaptiveError,
+                     "Adaptive sampling: a pixel whose relative standard error after --spp samples is above this "
+                     "takes more, up to 16 times --spp (every method; 0: off; default 0.1)")
+      ->check(CLI::NonNegativeNumber);
   render->add_option("--lamp-samples", args->options.lampSamples,
                      "hybrid: points sampled on each area lamp per hit (stratified; default 1)")
       ->check(CLI::Range(1, 256));

@@ -117,6 +117,8 @@ const std::vector<Method>& methods() {
 /// bound with more elements (more vertices) reaches an error sooner than the radiosity
 /// display's 1024 elements at 1e-3.
 constexpr int kGatherElementBudget = 2048;
+/// Every method's default adaptive sampling threshold (RenderJob::adaptiveError).
+constexpr float kDefaultAdaptiveError = 0.1f;
 constexpr double kGatherLinkEpsilon = 2e-2;
 
 bool gathersAtVertices(const std::string& method, const RenderOptions& o) {
@@ -279,6 +281,7 @@ Session startSession(const std::string& scenePath, const RenderOptions& options,
   job.threads = options.threads;
   job.filter = s.scene->film.filter;
   job.filterRadius = static_cast<float>(s.scene->film.filterRadius);
+  job.adaptiveError = options.adaptiveError >= 0.0f ? options.adaptiveError : kDefaultAdaptiveError;
   if (job.width <= 0 || job.height <= 0) throw Error("image size must be positive");
   stats.method = name;
   stats.width = job.width;

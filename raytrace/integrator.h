@@ -72,7 +72,17 @@ struct RenderJob {
   /// > 0: black lines this many pixels wide over the input polygons' edges, for any
   /// method (the text's "black mesh over the polygons").
   float meshLines = 0.0f;
+  /// > 0: adaptive sampling. After its spp samples, a pixel whose mean luminance has a
+  /// relative standard error (the samples' spread / sqrt(spp), relative to max(mean,
+  /// 0.1)) above this takes a second, independently stratified set, sized to bring it
+  /// there, of at most kAdaptiveMaxFactor x spp samples; the pixel is the mean of all.
+  /// The edges of a bright lamp seen directly are where a few pixels hold most of an
+  /// image's noise. 0: every pixel takes spp samples.
+  float adaptiveError = 0.0f;
 };
+
+/// The most extra samples adaptive sampling gives a pixel, in units of the job's spp.
+constexpr int kAdaptiveMaxFactor = 16;
 
 /// Renders the image in tiles over TBB. Pixel samples are drawn from the
 /// reconstruction filter (filter importance sampling), each pixel with its own random

@@ -53,6 +53,7 @@ Image renderImage(const PreparedScene& scene, const Integrator& integrator, cons
   std::atomic<int> tilesDone{0};
   std::atomic<bool> cancelled{false};
   std::atomic<uint64_t> nonFinite{0};
+  std::atomic<uint64_t> adaptivePixels{0}, adaptiveSamples{0};
   std::mutex mutex;  // serializes observer calls and the counters' merge
   RayCounters total;
   bool reportedNonFinite = false;
@@ -71,61 +72,83 @@ Image renderImage(const PreparedScene& scene, const Integrator& integrator, cons
     for (int y = y0; y < y1 && !cancelled.load(std::memory_order_relaxed); ++y) {
       for (int x = x0; x < x1; ++x) {
         const uint64_t pixelIndex = static_cast<uint64_t>(y) * job.width + x;
-        PixelSampler sampler(job.seed, pixelIndex, static_cast<uint32_t>(job.spp));
         std::fill(acc.begin(), acc.end(), 0.0f);
         int good = 0;
-        for (int s = 0; s < job.spp; ++s) {
-          sampler.startSample(static_cast<uint32_t>(s));
-          const Vec2 off = sampleFilter(job.filter, job.filterRadius, sampler.next2D());
-          Ray ray = camera.generateRay(x + 0.5f + off.x, y + 0.5f + off.y);
-          ++counters.camera;
-          SampleResult r;
-          integrator.sample(ray, sampler, r, counters);
-          if (job.meshLines > 0.0f) {
-            // The mesh overlay: black where the first hit lies within half the line
-            // width (in pixels at that distance) of an input polygon's edge.
-            Hit h;
-            if (scene.accel->intersect(ray, h)) {
-              const SurfacePoint sp = scene.surfacePoint(h);
-              const float dist = h.t * glm::length(ray.dir);
-              const float pixel = camDesc.type == CameraType::Orthographic ? pixelWorld : dist * pixelAngle;
-              if (scene.polygonEdgeDistance(sp) < 0.5f * job.meshLines * pixel) r.terms = {};
-            }
-          }
-          const Rgb b = r.beauty(nTerms);
-          if (!isFinite(b) || !isFinite(r.normal) || !isFinite(r.albedo) || !std::isfinite(r.depth)) {
-            if (nonFinite.fetch_add(1) == 0 && observer) {
-              std::lock_guard<std::mutex> lock(mutex);
-              if (!reportedNonFinite) {
-                reportedNonFinite = true;
-                std::string where = r.shape != kInvalidId && r.shape < scene.shapes.size()
-                                        ? " on shape '" + scene.shapes[r.shape].id + "' (" +
-                                              scene.shapes[r.shape].loc.str() + ")"
-                                        : "";
-                observer->diagnostic(Severity::Warning,
-                                     "non-finite sample dropped at pixel (" + std::to_string(x) + ", " +
-                                         std::to_string(y) + "), method " + integrator.name() + where);
+        double lum = 0.0, lumSq = 0.0;
+        // `count` stratified samples from the sampler of (pixel, set): set 0 is the
+        // pixel's spp, set 1 adaptive sampling's extra samples.
+        auto samples = [&](uint32_t count, uint64_t set) {
+          PixelSampler sampler(job.seed, set == 0 ? pixelIndex : hashCombine(pixelIndex, 0xada9u + set), count);
+          for (uint32_t s = 0; s < count; ++s) {
+            sampler.startSample(s);
+            const Vec2 off = sampleFilter(job.filter, job.filterRadius, sampler.next2D());
+            Ray ray = camera.generateRay(x + 0.5f + off.x, y + 0.5f + off.y);
+            ++counters.camera;
+            SampleResult r;
+            integrator.sample(ray, sampler, r, counters);
+            if (job.meshLines > 0.0f) {
+              // The mesh overlay: black where the first hit lies within half the line
+              // width (in pixels at that distance) of an input polygon's edge.
+              Hit h;
+              if (scene.accel->intersect(ray, h)) {
+                const SurfacePoint sp = scene.surfacePoint(h);
+                const float dist = h.t * glm::length(ray.dir);
+                const float pixel = camDesc.type == CameraType::Orthographic ? pixelWorld : dist * pixelAngle;
+                if (scene.polygonEdgeDistance(sp) < 0.5f * job.meshLines * pixel) r.terms = {};
               }
             }
-            continue;
+            const Rgb b = r.beauty(nTerms);
+            if (!isFinite(b) || !isFinite(r.normal) || !isFinite(r.albedo) || !std::isfinite(r.depth)) {
+              if (nonFinite.fetch_add(1) == 0 && observer) {
+                std::lock_guard<std::mutex> lock(mutex);
+                if (!reportedNonFinite) {
+                  reportedNonFinite = true;
+                  std::string where = r.shape != kInvalidId && r.shape < scene.shapes.size()
+                                          ? " on shape '" + scene.shapes[r.shape].id + "' (" +
+                                                scene.shapes[r.shape].loc.str() + ")"
+                                          : "";
+                  observer->diagnostic(Severity::Warning,
+                                       "non-finite sample dropped at pixel (" + std::to_string(x) + ", " +
+                                           std::to_string(y) + "), method " + integrator.name() + where);
+                }
+              }
+              continue;
+            }
+            ++good;
+            const double yl = luminance(b);
+            lum += yl, lumSq += yl * yl;
+            int c = 0;
+            acc[c++] += b.x;
+            acc[c++] += b.y;
+            acc[c++] += b.z;
+            for (int t = 0; t < nTerms; ++t) {
+              acc[c++] += r.terms[t].x;
+              acc[c++] += r.terms[t].y;
+              acc[c++] += r.terms[t].z;
+            }
+            acc[c++] += r.albedo.x;
+            acc[c++] += r.albedo.y;
+            acc[c++] += r.albedo.z;
+            acc[c++] += r.normal.x;
+            acc[c++] += r.normal.y;
+            acc[c++] += r.normal.z;
+            acc[c++] += r.depth;
           }
-          ++good;
-          int c = 0;
-          acc[c++] += b.x;
-          acc[c++] += b.y;
-          acc[c++] += b.z;
-          for (int t = 0; t < nTerms; ++t) {
-            acc[c++] += r.terms[t].x;
-            acc[c++] += r.terms[t].y;
-            acc[c++] += r.terms[t].z;
+        };
+        samples(static_cast<uint32_t>(job.spp), 0);
+        if (job.adaptiveError > 0.0f && good >= 2) {
+          const double mean = lum / good, var = std::max(0.0, lumSq / good - mean * mean) * good / (good - 1);
+          const double e = std::sqrt(var / good) / std::max(mean, 0.1);
+          const double tau = job.adaptiveError;
+          if (e > tau) {
+            const double want = std::min(double(kAdaptiveMaxFactor) * job.spp, good * ((e / tau) * (e / tau) - 1.0));
+            const uint32_t extra = static_cast<uint32_t>(std::ceil(want));
+            if (extra > 0) {
+              samples(extra, 1);
+              adaptivePixels.fetch_add(1, std::memory_order_relaxed);
+              adaptiveSamples.fetch_add(extra, std::memory_order_relaxed);
+            }
           }
-          acc[c++] += r.albedo.x;
-          acc[c++] += r.albedo.y;
-          acc[c++] += r.albedo.z;
-          acc[c++] += r.normal.x;
-          acc[c++] += r.normal.y;
-          acc[c++] += r.normal.z;
-          acc[c++] += r.depth;
         }
         float* px = image.pixel(x, y);
         const float inv = good > 0 ? 1.0f / static_cast<float>(good) : 0.0f;
@@ -155,6 +178,10 @@ Image renderImage(const PreparedScene& scene, const Integrator& integrator, cons
   stats.add("rays.shadow", total.shadow);
   stats.add("rays.reflection", total.reflection);
   stats.add("samples.nonfinite", nonFinite.load());
+  if (job.adaptiveError > 0.0f) {
+    stats.add("samples.adaptive_pixels", adaptivePixels.load());
+    stats.add("samples.adaptive_extra", adaptiveSamples.load());
+  }
   stats.threads = threads;
   image.metadata()["method"] = integrator.name();
   image.metadata()["spp"] = std::to_string(job.spp);

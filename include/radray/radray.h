@@ -43,6 +43,9 @@ struct RenderOptions {
   /// hybrid: final-gather rays per vertex of the solution, once after the solve, read
   /// instead of the elements' interreflected values (docs/hybrid.md); 0: off; -1: 256
   int vertexGather = -1;
+  /// Adaptive sampling (RenderJob::adaptiveError): a pixel whose relative standard error
+  /// after spp samples is above this takes more, up to 16 x spp; 0: off; < 0: 0.1
+  float adaptiveError = -1.0f;
   int lampSamples = 0;             ///< hybrid: points on each area lamp per diffuse or glossy hit; 0: HybridOptions' default
 
   /// renderScene only: when the observer cancels, return the image so far (unrendered

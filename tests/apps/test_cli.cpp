@@ -120,8 +120,9 @@ TEST(Cli, LampSamplesReachTheHybridsShadowRays) {
   const fs::path d = freshDir("lamp_samples");
   const std::string box = std::string(RADRAY_SOURCE_DIR) + "/scenes/cornell-box/scene.xml";
   auto shadowRays = [&](const std::string& flag, const std::string& name) {
-    const CliRun r = runCli("render " + box + " --width 16 --height 16 --spp 4 --elements 64 -q " + flag + " -o " +
-                            (d / (name + ".exr")).string() + " --stats " + (d / (name + ".json")).string());
+    const CliRun r = runCli("render " + box + " --width 16 --height 16 --spp 4 --elements 64 --adaptive-error 0 -q " +
+                            flag + " -o " + (d / (name + ".exr")).string() + " --stats " +
+                            (d / (name + ".json")).string());
     EXPECT_EQ(r.exitCode, 0) << r.out;
     return countersOf(d / (name + ".json")).at("rays.shadow").get<uint64_t>();
   };

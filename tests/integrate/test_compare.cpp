@@ -52,6 +52,7 @@ CompareOptions cornellOptions(const fs::path& out) {
   o.width = 24;
   o.height = 24;
   o.sppLadder = {1, 4, 16, 64};
+  o.render.adaptiveError = 0.0f;  // each rung exactly its spp: the 1/spp law below
   o.seed = 1;
   o.referenceRelMse = 1e-3;
   o.referenceSeconds = 30;

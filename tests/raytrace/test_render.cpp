@@ -5,6 +5,7 @@
 #include <cstring>
 #include <set>
 
+#include "core/metrics.h"
 #include "raytrace/integrator.h"
 #include "raytrace/whitted.h"
 #include "scene_builder.h"
@@ -117,6 +118,50 @@ TEST(Render, FilterSamplesFollowTheTent) {
     inside += std::abs(o.x) < 0.5f;
   }
   EXPECT_NEAR(inside / double(total), 0.75, 0.005);  // 5 sigma of the binomial
+}
+
+}  // namespace
+}  // namespace radray
+
+namespace radray {
+namespace {
+
+TEST(Render, AdaptiveSamplingSpendsItsSamplesWhereThePixelsAreNoisy) {
+  // The Cornell box at 32 x 32 with the classic ray tracer: the lamp seen straight is
+  // 150 times brighter than the ceiling beside it, so its edge pixels hold most of an
+  // 8-spp image's noise. Adaptive sampling gives those pixels more samples.
+  SceneDesc d = loadScene(std::string(RADRAY_SOURCE_DIR) + "/scenes/cornell-box/scene.xml");
+  PrepareOptions po;
+  po.width = po.height = 32;
+  const auto scene = prepareScene(d, po);
+  WhittedIntegrator w(*scene);
+  auto run = [&](int spp, float adaptive, int threads, RunStats& stats) {
+    RenderJob job;
+    job.width = job.height = 32;
+    job.spp = spp;
+    job.seed = 3;
+    job.threads = threads;
+    job.tileSize = 8;
+    job.adaptiveError = adaptive;
+    return renderImage(*scene, w, job, nullptr, stats);
+  };
+  RunStats sr, s0, s1, s2;
+  const Image ref = run(1024, 0.0f, 0, sr);
+  const Image plain = run(8, 0.0f, 0, s0), one = run(8, 0.1f, 1, s1), two = run(8, 0.1f, 2, s2);
+  EXPECT_EQ(s0.counter("rays.camera"), 32u * 32u * 8u);
+  const uint64_t pixels = s1.counter("samples.adaptive_pixels"), extra = s1.counter("samples.adaptive_extra");
+  EXPECT_EQ(s1.counter("rays.camera"), 32u * 32u * 8u + extra);
+  EXPECT_GT(pixels, 0u);
+  EXPECT_LT(pixels, 32u * 32u / 5);  // a few noisy pixels, not the image
+  EXPECT_LE(extra, pixels * kAdaptiveMaxFactor * 8u);
+  // The same on any thread count: a pixel's decision uses its own samples only.
+  ASSERT_EQ(one.data().size(), two.data().size());
+  EXPECT_EQ(0, std::memcmp(one.data().data(), two.data().data(), one.data().size() * sizeof(float)));
+  const double ePlain = relMse(plain, ref), eAdaptive = relMse(one, ref);
+  std::printf("[measured] adaptive: relMSE %.3g -> %.3g, %llu pixels, %llu extra samples (%.0f%% more)\n", ePlain,
+              eAdaptive, static_cast<unsigned long long>(pixels), static_cast<unsigned long long>(extra),
+              100.0 * double(extra) / (32 * 32 * 8));
+  EXPECT_LT(eAdaptive, 0.3 * ePlain);  // measured 0.068 -> 0.010 for 41 % more samples
 }
 
 }  // namespace

@@ -179,7 +179,7 @@ int main(int argc, char** argv) {
   auto show = [](double t) { return t > 0 ? std::to_string(t) : std::string("not reached"); };
   std::printf("\n| method | time to relMSE %.0e (s) | against the path tracer |\n|---|---|---|\n", target);
   std::printf("| path | %s | 1 |\n", show(tPath).c_str());
-  std::printf("| hybrid, default (1024 elements; solve + view) | %s | %.3f |\n", show(tHybrid).c_str(),
+  std::printf("| hybrid, default (solve + vertex gather + view) | %s | %.3f |\n", show(tHybrid).c_str(),
               tPath > 0 && tHybrid > 0 ? tHybrid / tPath : -1.0);
   std::printf("| hybrid, --elements 256 (solve + view) | %s | %.3f |\n", show(tHybrid256).c_str(),
               tPath > 0 && tHybrid256 > 0 ? tHybrid256 / tPath : -1.0);

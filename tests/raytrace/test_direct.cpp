@@ -45,12 +45,22 @@ Moments estimates(const PreparedScene& scene, const Material& white, const Vec3&
   return m;
 }
 
+/// tests/data/radiosity/square_lamp.json with a white (kd = 1) material added.
+struct SquareLamp {
+  std::unique_ptr<PreparedScene> scene;
+  int white = 0;
+  SquareLamp() {
+    SceneDesc d = loadScene(std::string(RADRAY_SOURCE_DIR) + "/tests/data/radiosity/square_lamp.json");
+    white = test::addMaterial(d, "white", Rgb(1.0f));
+    scene = prepareScene(d);
+    Accel::prepareThread();
+  }
+};
+
 TEST(DirectLight, SeveralPointsPerAreaLampKeepTheMeanAndCutTheVariance) {
-  SceneDesc d = loadScene(std::string(RADRAY_SOURCE_DIR) + "/tests/data/radiosity/square_lamp.json");
-  const int w = test::addMaterial(d, "white", Rgb(1.0f));
-  const auto scene = prepareScene(d);
-  Accel::prepareThread();
-  const Material& white = scene->materials[static_cast<size_t>(w)];
+  const SquareLamp lamp;
+  const auto& scene = lamp.scene;
+  const Material& white = scene->materials[static_cast<size_t>(lamp.white)];
   const double L = 5.0;
   // Under the lamp's corner at 1 m, and half a metre below it off-centre (four corner
   // rectangles), where the material sample's MIS weight matters.
@@ -79,22 +89,14 @@ TEST(DirectLight, SeveralPointsPerAreaLampKeepTheMeanAndCutTheVariance) {
   }
 }
 
-}  // namespace
-}  // namespace radray
-
-namespace radray {
-namespace {
-
 TEST(DirectLight, ASmallLampFromADiffusePointIsSampledByAreaAlone) {
   // The 2 x 1 lamp (bounding sphere radius sqrt(1.25) = 1.118 m) seen from 6 m below
   // its corner subtends 0.11 sr by its sphere (the rule: under 0.25 sr): area sampling
   // alone, one shadow ray per hit, and still the corner formula's mean. Under it at 1 m
   // (2.1 sr) the material sample is cast too: two rays per hit.
-  SceneDesc d = loadScene(std::string(RADRAY_SOURCE_DIR) + "/tests/data/radiosity/square_lamp.json");
-  const int w = test::addMaterial(d, "white", Rgb(1.0f));
-  const auto scene = prepareScene(d);
-  Accel::prepareThread();
-  const Material& white = scene->materials[static_cast<size_t>(w)];
+  const SquareLamp lamp;
+  const auto& scene = lamp.scene;
+  const Material& white = scene->materials[static_cast<size_t>(lamp.white)];
   auto run = [&](const Vec3& p, int n, RayCounters& rc) {
     SurfacePoint sp;
     sp.p = p;

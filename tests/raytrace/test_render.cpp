@@ -120,12 +120,6 @@ TEST(Render, FilterSamplesFollowTheTent) {
   EXPECT_NEAR(inside / double(total), 0.75, 0.005);  // 5 sigma of the binomial
 }
 
-}  // namespace
-}  // namespace radray
-
-namespace radray {
-namespace {
-
 TEST(Render, AdaptiveSamplingSpendsItsSamplesWhereThePixelsAreNoisy) {
   // The Cornell box at 32 x 32 with the classic ray tracer: the lamp seen straight is
   // 150 times brighter than the ceiling beside it, so its edge pixels hold most of an
@@ -136,10 +130,7 @@ TEST(Render, AdaptiveSamplingSpendsItsSamplesWhereThePixelsAreNoisy) {
   const auto scene = prepareScene(d, po);
   WhittedIntegrator w(*scene);
   auto run = [&](int spp, float adaptive, int threads, RunStats& stats) {
-    RenderJob job;
-    job.width = job.height = 32;
-    job.spp = spp;
-    job.seed = 3;
+    RenderJob job = test::jobFor(*scene, spp, 3);
     job.threads = threads;
     job.tileSize = 8;
     job.adaptiveError = adaptive;

@@ -180,6 +180,9 @@ struct CornerKeyHash {
 };
 using CornerGroups = std::unordered_map<CornerKey, std::vector<std::pair<int32_t, int>>, CornerKeyHash>;
 
+/// The most leaf corners at one position whose fans are worked out (finalize()).
+constexpr size_t kMaxFanCorners = 256;
+
 CornerKey cornerKey(uint32_t shape, const Vec3& p) {
   return CornerKey{shape, static_cast<uint32_t>(bitsOf(p.x)), static_cast<uint32_t>(bitsOf(p.y)),
                    static_cast<uint32_t>(bitsOf(p.z))};
@@ -217,9 +220,11 @@ void fixTVertices(const ElementMesh& mesh, const std::vector<int32_t>& leaves, c
                    [&](int32_t a, int32_t b) { return mesh.node(a).area > mesh.node(b).area; });
   const std::function<void(const ElementNode&, const Vec3&, const Vec3&, const T*, const T*, int)> fixEdge =
       [&](const ElementNode& coarse, const Vec3& a, const Vec3& b, const T* va, const T* vb, int depth) {
+        if (a == b || depth > 20) return;  // a degenerate edge has no midpoint to fix (a corrupt file's)
         const Vec3 m = 0.5f * (a + b);
+        if (m == a || m == b) return;  // below float resolution
         auto it = groups.find(cornerKey(coarse.shape, m));
-        if (it == groups.end() || depth > 20) return;
+        if (it == groups.end()) return;
         const T vm[2] = {half(va[0], vb[0]), half(va[1], vb[1])};
         for (const auto& [o, ko] : it->second) {
           if (glm::dot(coarse.n, mesh.node(o).n) < cosCrease) continue;
@@ -286,7 +291,10 @@ void RadiositySolution::finalize() {
       out[0] = {a / std::max(glm::length(a), 1e-300), (n.contactEdges >> k & 1u) != 0};
       out[1] = {b / std::max(glm::length(b), 1e-300), (n.contactEdges >> k2 & 1u) != 0};
     };
-    for (size_t i = 0; i < m; ++i) {
+    // Joining is quadratic in the corners at one position: a real vertex has a few
+    // dozen at most, a corrupt solution file may stack thousands (then each corner keeps
+    // its own fan, and the file still loads in linear time).
+    for (size_t i = 0; i < m && m <= kMaxFanCorners; ++i) {
       Spoke si[2];
       spokes(members[i].first, members[i].second, si);
       for (size_t j = i + 1; j < m; ++j) {
@@ -332,7 +340,7 @@ void RadiositySolution::finalize() {
       for (int side = 0; side < 2; ++side) {
         SideValues sum;
         double w = 0.0;
-        for (size_t j = 0; j < m; ++j) {
+        for (size_t j = m <= kMaxFanCorners ? 0 : i; j < (m <= kMaxFanCorners ? m : i + 1); ++j) {
           const int32_t o = members[j].first;
           const ElementNode& no = mMesh.node(o);
           if (root(static_cast<int>(j)) != root(static_cast<int>(i))) continue;  // another fan

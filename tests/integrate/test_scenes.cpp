@@ -115,11 +115,11 @@ Measured measure(const std::string& name, const std::string& path, int w, int h,
 }
 
 TEST(Scenes, CornellBox) {
-  // Measured: relMSE 1.8e-3 (reference noise 1.0e-4; 2048 spp). Most of it is the
-  // hybrid's own 64-spp noise on the lamp's edge pixels and the short block's penumbra
-  // (test_hybrid's 256 spp and 2000 elements: 5.3e-4).
-  const Measured m = measure("cornell-box", scenePath("cornell-box/scene.xml"), 32, 32, 2e-4, 256, 4e-3);
-  EXPECT_LT(m.relMse, 4e-3);
+  // Measured: relMSE 6.5e-4 (reference noise 1.0e-4; 2048 spp; solve 0.41 s), with the
+  // vertex gather and adaptive sampling; 1.8e-3 before them, most of it the hybrid's
+  // own 64-spp noise on the lamp's edge pixels and the short block's penumbra.
+  const Measured m = measure("cornell-box", scenePath("cornell-box/scene.xml"), 32, 32, 2e-4, 256, 1.5e-3);
+  EXPECT_LT(m.relMse, 1.5e-3);
 }
 
 /// Mean luminance of `img` over the pixels whose first hit (read from the hybrid's
@@ -148,8 +148,8 @@ double regionMean(const Image& img, const Image& hybrid, int axis, float sign, i
 
 TEST(Scenes, CornellMirror) {
   Image hy, ref;
-  // Measured: relMSE 3.1e-3 (reference noise 8.8e-4 at 4096 spp, which is most of the
-  // reference's share of it); before extended form factors 2.9e-2. The solve now holds
+  // Measured: relMSE 1.4e-3 (3.1e-3 before the vertex gather; reference noise 8.8e-4 at
+  // 4096 spp, most of it); before extended form factors 2.9e-2. The solve now holds
   // the light the mirror block throws onto the room (L S D: the lamp's images in its
   // faces, exact; D S D: a coarser first pass seen through the mirror) and the glossy
   // short block's reflection of the lamp onto the ceiling (L S_g D).
@@ -244,16 +244,17 @@ TEST(Scenes, CornellMirror) {
 }
 
 TEST(Scenes, WindowRoom) {
-  // Measured: relMSE 1.2e-3 (reference noise 3.1e-4 at 8192 spp, 13-15 s: the path
-  // tracer's slow case; the hybrid's solve took 2.8 s). The error map is uniform noise
-  // (the reference's and the hybrid's lamp samples), no meshing pattern. Under load
-  // the reference's 20 s cap stops at 4096 spp (noise 6.4e-4): then 1.5e-3.
+  // Measured: relMSE 9.7e-4 (reference noise 3.1e-4 at 8192 spp, 10-15 s: the path
+  // tracer's slow case; the hybrid's solve 0.24 s; 1.2e-3 with a 2.8 s solve before
+  // the vertex gather). The error map is uniform noise (the reference's and the
+  // hybrid's lamp samples), no meshing pattern. Under load the reference's 20 s cap
+  // stopped at 4096 spp (noise 6.4e-4): then 1.5e-3 (before the gather).
   const Measured m = measure("window-room", scenePath("window-room/scene.json"), 40, 30, 4e-4, 256, 3e-3);
   EXPECT_LT(m.relMse, 3e-3);
 }
 
 TEST(Scenes, Heightfield) {
-  // Measured: relMSE 8.9e-5 (reference noise 9.5e-6, 512 spp): a directional lamp is
+  // Measured: relMSE 8.6e-5 (reference noise 9.5e-6, 512 spp): a directional lamp is
   // exact per pixel in both, the ambient's occlusion is read from the solution.
   const Measured m = measure("heightfield", scenePath("heightfield/scene.json"), 32, 24, 2e-4, 256, 3e-4);
   EXPECT_LT(m.relMse, 3e-4);

@@ -384,6 +384,14 @@ void RadiositySolution::setGatheredIndirect(const std::vector<Rgb>& perFanSide) 
   fixTVertices(mMesh, mLeaves, groupCorners(mMesh, mLeaves), cosCrease, mGatheredCorners);
 }
 
+Vec3 RadiositySolution::cornerWeights(int32_t leaf, const Vec2& b) const {
+  glm::dvec3 l = ElementMesh::barycentricIn(mMesh.node(leaf).bary, b);
+  l = glm::max(l, glm::dvec3(0.0));
+  const double s = l.x + l.y + l.z;
+  l = s > 0.0 ? l / s : glm::dvec3(1.0 / 3.0);
+  return Vec3(static_cast<float>(l.x), static_cast<float>(l.y), static_cast<float>(l.z));
+}
+
 bool RadiositySolution::gatheredIndirect(const SurfacePoint& sp, bool frontSide, Shading mode, Rgb& out) const {
   if (mGatheredCorners.empty()) return false;
   const Vec2 b = mMesh.baryOf(sp.shape, sp.prim, sp.p);
@@ -394,11 +402,8 @@ bool RadiositySolution::gatheredIndirect(const SurfacePoint& sp, bool frontSide,
     out = (c[0] + c[1] + c[2]) * (1.0f / 3.0f);
     return true;
   }
-  glm::dvec3 l = ElementMesh::barycentricIn(mMesh.node(leaf).bary, b);
-  l = glm::max(l, glm::dvec3(0.0));
-  const double s = l.x + l.y + l.z;
-  l = s > 0.0 ? l / s : glm::dvec3(1.0 / 3.0);
-  out = static_cast<float>(l.x) * c[0] + static_cast<float>(l.y) * c[1] + static_cast<float>(l.z) * c[2];
+  const Vec3 w = cornerWeights(leaf, b);
+  out = w.x * c[0] + w.y * c[1] + w.z * c[2];
   return true;
 }
 
@@ -408,13 +413,9 @@ Rgb RadiositySolution::lookup(const SurfacePoint& sp, bool frontSide, Shading mo
   if (leaf == kNoNode || static_cast<size_t>(leaf) * 2 + 1 >= mValues.size()) return Rgb(0.0f);
   const int side = frontSide ? 0 : 1;
   if (mode == Shading::Flat || mCorners.empty()) return pick(values(leaf, side), q);
-  glm::dvec3 l = ElementMesh::barycentricIn(mMesh.node(leaf).bary, b);
-  l = glm::max(l, glm::dvec3(0.0));
-  const double s = l.x + l.y + l.z;
-  l = s > 0.0 ? l / s : glm::dvec3(1.0 / 3.0);
+  const Vec3 w = cornerWeights(leaf, b);
   const SideValues* c = &mCorners[(static_cast<size_t>(leaf) * 2 + side) * 3];
-  return static_cast<float>(l.x) * pick(c[0], q) + static_cast<float>(l.y) * pick(c[1], q) +
-         static_cast<float>(l.z) * pick(c[2], q);
+  return w.x * pick(c[0], q) + w.y * pick(c[1], q) + w.z * pick(c[2], q);
 }
 
 SideValues RadiositySolution::at(const SurfacePoint& sp, bool frontSide, Shading mode) const {
@@ -423,12 +424,9 @@ SideValues RadiositySolution::at(const SurfacePoint& sp, bool frontSide, Shading
   if (leaf == kNoNode || static_cast<size_t>(leaf) * 2 + 1 >= mValues.size()) return SideValues{};
   const int side = frontSide ? 0 : 1;
   if (mode == Shading::Flat || mCorners.empty()) return values(leaf, side);
-  glm::dvec3 l = ElementMesh::barycentricIn(mMesh.node(leaf).bary, b);
-  l = glm::max(l, glm::dvec3(0.0));
-  const double s = l.x + l.y + l.z;
-  l = s > 0.0 ? l / s : glm::dvec3(1.0 / 3.0);
+  const Vec3 w = cornerWeights(leaf, b);
   const SideValues* c = &mCorners[(static_cast<size_t>(leaf) * 2 + side) * 3];
-  const float w0 = static_cast<float>(l.x), w1 = static_cast<float>(l.y), w2 = static_cast<float>(l.z);
+  const float w0 = w.x, w1 = w.y, w2 = w.z;
   SideValues out;
   out.total = w0 * c[0].total + w1 * c[1].total + w2 * c[2].total;
   out.direct = w0 * c[0].direct + w1 * c[1].direct + w2 * c[2].direct;

@@ -115,6 +115,9 @@ class RadiositySolution {
  private:
   enum Quantity { kTotal = 0, kDirect = 1, kEmitted = 2 };
   Rgb lookup(const SurfacePoint& sp, bool frontSide, Shading mode, Quantity q) const;
+  /// Gouraud weights of the leaf's corners at input-triangle barycentrics b (clamped
+  /// to the leaf, summing to 1).
+  Vec3 cornerWeights(int32_t leaf, const Vec2& b) const;
   static const Rgb& pick(const SideValues& v, Quantity q) {
     return q == kTotal ? v.total : q == kDirect ? v.direct : v.emitted;
   }

@@ -194,7 +194,8 @@ void expectDarkEverySolver(const std::string& scene, double tol, bool shadowCons
     std::string solver;
     int elements;
   };
-  const std::string sol = std::string(RADRAY_BINARY_DIR) + "/hard_" + scene + ".sol";
+  // One file per test: ctest -j runs the two variants of a scene at once.
+  const std::string sol = std::string(RADRAY_BINARY_DIR) + "/hard_" + scene + (shadowConstraints ? "_sc" : "") + ".sol";
   for (const Case& c : {Case{"hierarchical", 128}, Case{"hierarchical", 1024}, Case{"dense", 128}, Case{"progressive", 128}}) {
     RenderOptions so;
     so.solver = c.solver;

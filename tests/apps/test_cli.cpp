@@ -114,17 +114,30 @@ nlohmann::json countersOf(const fs::path& statsFile) {
   return nlohmann::json::parse(f).at("counters");
 }
 
+/// Renders the Cornell box at 16 x 16 with 64 elements and `flags` into dir/name.exr and
+/// returns the run's counters (--stats dir/name.json).
+nlohmann::json cornellCounters(const fs::path& dir, const std::string& flags, const std::string& name) {
+  const std::string box = std::string(RADRAY_SOURCE_DIR) + "/scenes/cornell-box/scene.xml";
+  const CliRun r = runCli("render " + box + " --width 16 --height 16 --elements 64 -q " + flags + " -o " +
+                          (dir / (name + ".exr")).string() + " --stats " + (dir / (name + ".json")).string());
+  EXPECT_EQ(r.exitCode, 0) << r.out;
+  return countersOf(dir / (name + ".json"));
+}
+
+/// `radray ARGS` (with an output under dir) exits non-zero and names `option`.
+void expectRefused(const fs::path& dir, const std::string& args, const std::string& option) {
+  const CliRun bad = runCli(args + " -o " + (dir / "refused.exr").string());
+  EXPECT_NE(bad.exitCode, 0) << args;
+  EXPECT_NE(bad.out.find(option), std::string::npos) << bad.out;
+}
+
 }  // namespace
 
 TEST(Cli, LampSamplesReachTheHybridsShadowRays) {
   const fs::path d = freshDir("lamp_samples");
   const std::string box = std::string(RADRAY_SOURCE_DIR) + "/scenes/cornell-box/scene.xml";
   auto shadowRays = [&](const std::string& flag, const std::string& name) {
-    const CliRun r = runCli("render " + box + " --width 16 --height 16 --spp 4 --elements 64 --adaptive-error 0 -q " +
-                            flag + " -o " + (d / (name + ".exr")).string() + " --stats " +
-                            (d / (name + ".json")).string());
-    EXPECT_EQ(r.exitCode, 0) << r.out;
-    return countersOf(d / (name + ".json")).at("rays.shadow").get<uint64_t>();
+    return cornellCounters(d, "--spp 4 --adaptive-error 0 " + flag, name).at("rays.shadow").get<uint64_t>();
   };
   // Per diffuse hit: one lamp point by default (and a material direction only where
   // the lamp is large from the hit, estimateDirect); with 4 points, three more shadow
@@ -132,19 +145,14 @@ TEST(Cli, LampSamplesReachTheHybridsShadowRays) {
   const uint64_t one = shadowRays("", "a"), four = shadowRays("--lamp-samples 4", "b");
   EXPECT_GT(four, 3 * one);
   EXPECT_LT(four, 4 * one);
-  const CliRun bad = runCli("render " + box + " --lamp-samples 0 -o " + (d / "c.exr").string());
-  EXPECT_NE(bad.exitCode, 0);
-  EXPECT_NE(bad.out.find("--lamp-samples"), std::string::npos) << bad.out;
+  expectRefused(d, "render " + box + " --lamp-samples 0", "--lamp-samples");
 }
 
 TEST(Cli, VertexGatherIsTheHybridsDefaultAndCanBeTurnedOff) {
   const fs::path d = freshDir("vertex_gather");
   const std::string box = std::string(RADRAY_SOURCE_DIR) + "/scenes/cornell-box/scene.xml";
   auto counters = [&](const std::string& flag, const std::string& name) {
-    const CliRun r = runCli("render " + box + " --width 16 --height 16 --spp 2 --elements 64 -q " + flag + " -o " +
-                            (d / (name + ".exr")).string() + " --stats " + (d / (name + ".json")).string());
-    EXPECT_EQ(r.exitCode, 0) << r.out;
-    return countersOf(d / (name + ".json"));
+    return cornellCounters(d, "--spp 2 " + flag, name);
   };
   // Default: 256 rays (a 16 x 16 grid) per lit fan side; --vertex-gather 64: 64.
   const auto on = counters("", "a"), less = counters("--vertex-gather 64", "b"), off = counters("--vertex-gather 0", "c");
@@ -156,9 +164,7 @@ TEST(Cli, VertexGatherIsTheHybridsDefaultAndCanBeTurnedOff) {
   // Per-pixel gather replaces it; the radiosity display never gathers.
   EXPECT_FALSE(counters("--gather 2", "d").contains("rays.vertex_gather"));
   EXPECT_FALSE(counters("--method radiosity", "e").contains("rays.vertex_gather"));
-  const CliRun bad = runCli("render " + box + " --vertex-gather -3 -o " + (d / "f.exr").string());
-  EXPECT_NE(bad.exitCode, 0);
-  EXPECT_NE(bad.out.find("--vertex-gather"), std::string::npos) << bad.out;
+  expectRefused(d, "render " + box + " --vertex-gather -3", "--vertex-gather");
 }
 
 TEST(Cli, LinkBudgetStopsTheRefinementWithAWarning) {

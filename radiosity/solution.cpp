@@ -562,9 +562,14 @@ std::unique_ptr<RadiositySolution> RadiositySolution::load(const std::string& pa
   }
   // Indices must stay inside what they index (a corrupt file must not crash a lookup).
   const auto nn = static_cast<int64_t>(raw.nodes.size());
-  for (const ElementNode& n : raw.nodes) {
+  for (int64_t i = 0; i < nn; ++i) {
+    const ElementNode& n = raw.nodes[static_cast<size_t>(i)];
     if (n.shape >= ns || n.prim >= scene.shapes[n.shape].indices.size()) r.corrupt();
-    if (n.childCount && (n.firstChild < 0 || n.firstChild + n.childCount > nn)) r.corrupt();
+    if (n.childCount && (n.firstChild <= i || n.firstChild + n.childCount > nn)) r.corrupt();
+    // A tree: children come after their parent (nodes are only appended) and name it, so
+    // no walk over the hierarchy can loop or visit a node twice.
+    for (int c = 0; c < n.childCount; ++c)
+      if (raw.nodes[static_cast<size_t>(n.firstChild + c)].parent != i) r.corrupt();
   }
   for (const auto& t : raw.top)
     for (int32_t i : t)

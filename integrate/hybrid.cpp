@@ -216,12 +216,8 @@ void HybridIntegrator::sample(const Ray& cameraRay, PixelSampler& sampler, Sampl
           }
           // (k_d / pi) * pi / N * sum: cosine-weighted estimate of the irradiance.
           indirect = mat.kd * sum / static_cast<float>(mOptions.gather);
-          if (mImages) {  // lamps and emitters in mirrors (L S+ D): the gather leaves them out
-            Pcg32 rng(static_cast<uint64_t>(sampler.next1D() * 4294967296.0), 0x5eed);
-            uint64_t rays = 0;
-            indirect += mat.kd * kInvPi * mImages->irradiance(sp, n, rng, 1, rays);
-            counters.shadow += rays;
-          }
+          // Lamps and emitters in mirrors (L S+ D): the gather leaves them out.
+          indirect += mat.kd * kInvPi * mirrorImageIrradiance(sp, n, sampler, counters);
         } else if (Rgb gathered; mSolution->gatheredIndirect(sp, front, mOptions.shading, gathered)) {
           indirect = mat.kd * gathered;  // the final gather at the vertices (gatherAtVertices)
         } else {

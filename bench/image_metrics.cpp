@@ -17,6 +17,11 @@
 //     writes the luminance difference (IMAGE - REF) / REF of (2 RADIUS + 1)^2 box means
 //     (noise averaged out, bias kept) as a colour map: red where IMAGE is brighter, blue
 //     where darker, full colour at |difference| >= SCALE
+//   bench_image_metrics --noise REF.exr A.exr B.exr
+//     prints each layer's share of the noise of two renders that differ only in their
+//     seed (CSV: layer,noise_relmse): mean over pixels and RGB of (A - B)^2 / 2 over
+//     (REF^2 + eps), REF's beauty, the relMSE's own weights: the variance that layer
+//     adds to one render's relMSE ("beauty" is R, G, B)
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
@@ -108,6 +113,39 @@ int writeSignedMap(double scale, int radius, const std::string& refPath, const s
   return 0;
 }
 
+int printNoise(const std::string& refPath, const std::string& aPath, const std::string& bPath) {
+  const radray::Image ref = radray::readImage(refPath), a = radray::readImage(aPath), b = radray::readImage(bPath);
+  if (a.width() != ref.width() || a.height() != ref.height() || b.width() != ref.width() || b.height() != ref.height())
+    throw radray::Error("'" + aPath + "', '" + bPath + "' and '" + refPath + "' differ in size");
+  const int rr = ref.channelIndex("R"), rg = ref.channelIndex("G"), rb = ref.channelIndex("B");
+  if (rr < 0 || rg < 0 || rb < 0) throw radray::Error("'" + refPath + "' has no R, G, B");
+  const int refCh[3] = {rr, rg, rb};
+  std::printf("layer,noise_relmse\n");
+  for (const std::string& name : a.channelNames()) {
+    // One row per layer: its .R channel (or R itself) names it; G and B follow.
+    const bool beauty = name == "R";
+    if (!beauty && (name.size() < 3 || name.compare(name.size() - 2, 2, ".R") != 0)) continue;
+    const std::string layer = beauty ? "" : name.substr(0, name.size() - 2);
+    int ca[3], cb[3];
+    bool ok = true;
+    for (int k = 0; k < 3; ++k) {
+      const std::string ch = (beauty ? "" : layer + ".") + std::string(1, "RGB"[k]);
+      ca[k] = a.channelIndex(ch), cb[k] = b.channelIndex(ch);
+      ok = ok && ca[k] >= 0 && cb[k] >= 0;
+    }
+    if (!ok || layer == "albedo") continue;
+    double sum = 0.0;
+    for (int y = 0; y < a.height(); ++y)
+      for (int x = 0; x < a.width(); ++x)
+        for (int k = 0; k < 3; ++k) {
+          const double d = double(a.at(x, y, ca[k])) - b.at(x, y, cb[k]), r = ref.at(x, y, refCh[k]);
+          sum += 0.5 * d * d / (r * r + radray::kRelMseEpsilon);
+        }
+    std::printf("%s,%.4g\n", beauty ? "beauty" : layer.c_str(), sum / (3.0 * a.width() * a.height()));
+  }
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -135,6 +173,10 @@ int main(int argc, char** argv) {
     if (std::string(argv[1]) == "--signed-map") {
       if (argc < 7) throw radray::Error("--signed-map needs a scale, a radius, a reference, an image and an output");
       return writeSignedMap(std::atof(argv[2]), std::atoi(argv[3]), argv[4], argv[5], argv[6]);
+    }
+    if (std::string(argv[1]) == "--noise") {
+      if (argc < 5) throw radray::Error("--noise needs a reference and two images");
+      return printNoise(argv[2], argv[3], argv[4]);
     }
     if (std::string(argv[1]) == "--mean") {
       if (argc < 4) throw radray::Error("--mean needs a box and at least one image");

@@ -10,19 +10,6 @@ namespace radray {
 
 namespace {
 
-/// Solid-angle density at x of area-sampling point y (normal ny) on a lamp of `area`.
-float areaPdfSolidAngle(const Vec3& x, const Vec3& y, const Vec3& ny, double area) {
-  const Vec3 d = y - x;
-  const float dist2 = glm::dot(d, d);
-  const float cosY = std::abs(glm::dot(ny, d)) / std::sqrt(dist2);
-  if (!(cosY > 0.0f) || !(dist2 > 0.0f)) return 0.0f;
-  return dist2 / (cosY * static_cast<float>(area));
-}
-
-}  // namespace
-
-namespace {
-
 /// Below this solid angle (of its bounding sphere) an area lamp is sampled by area alone
 /// at a diffuse-only point: there the cosine lobe's density is at most 1/pi against an
 /// area sample's >= 4 per sr, so the power heuristic gives the material sample under
@@ -70,12 +57,8 @@ DirectLight estimateDirect(const PreparedScene& scene, const SurfacePoint& sp, c
       if (!sampleAreaLamp(scene, al, sp, u, ls) || glm::dot(ng, ls.wi) <= 0.0f) continue;
       ++counters.shadow;
       if (scene.accel->occluded(ls.shadowRay)) continue;
-      Vec3 y, ny;
-      float pdfA = 0.0f;
-      scene.sampleAreaLight(al, u, y, ny, pdfA);  // the same point again, for its density
-      const float pl = areaPdfSolidAngle(sp.p, y, ny, al.area);
-      const float pb = mat.pdf(n, wo, ls.wi);
-      addLobes(ls.wi, ls.irradiance * ((alone ? 1.0f : powerHeuristic(fk * pl, pb)) / fk));
+      const float w = alone ? 1.0f : powerHeuristic(fk * ls.pdf, mat.pdf(n, wo, ls.wi));
+      addLobes(ls.wi, ls.irradiance * (w / fk));
     }
   }
 
@@ -96,7 +79,7 @@ DirectLight estimateDirect(const PreparedScene& scene, const SurfacePoint& sp, c
   for (const auto& a : scene.areaLights)
     if (a.shape == hit.shape) al = &a;
   if (!al || (!glossy && smallFrom(*al, sp.p))) return out;  // that lamp's light came from area sampling alone
-  const float pl = areaPdfSolidAngle(sp.p, lp.p, lp.ng, al->area);
+  const float pl = areaLampPdf(scene, *al, sp.p, lp.p, lp.ng);
   // E_perp estimate of this direction: L_e / pdf_b, weighted against area sampling.
   addLobes(bs.wi, scene.emissionAt(lp) * (powerHeuristic(bs.pdf, fk * pl) / bs.pdf));
   return out;

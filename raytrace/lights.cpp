@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "raytrace/sampling.h"
+
 namespace radray {
 
 bool sampleLamp(const PointLight& light, const SurfacePoint& sp, LightSample& out) {
@@ -37,8 +39,29 @@ bool sampleLamp(const PointLight& light, const SurfacePoint& sp, LightSample& ou
   return maxComponent(out.irradiance) > 0.0f;
 }
 
-bool sampleAreaLamp(const PreparedScene& scene, const AreaLight& light, const SurfacePoint& sp,
-                    Vec2 u, LightSample& out) {
+namespace {
+
+constexpr double kMinSphericalSr = 3e-4, kMaxSphericalSr = 6.22;
+
+/// Each triangle's solid angle from x (a flat lamp's emitting side only); the sum.
+double triangleSolidAngles(const PreparedScene& scene, const AreaLight& light, const Vec3& x,
+                           double omegas[kMaxSphericalLampTriangles]) {
+  const PreparedShape& s = scene.shapes[light.shape];
+  const double h = double(glm::dot(light.normal, x)) - light.offset;  // height above the lamp's plane
+  if (!(h > 0.0) && !(s.emitTwoSided && h < 0.0)) return 0.0;
+  const DVec3 dx(x);
+  double sum = 0.0;
+  for (size_t i = 0; i < s.indices.size(); ++i) {
+    const UVec3 t = s.indices[i];
+    omegas[i] = sphericalTriangleSolidAngle(DVec3(s.positions[t.x]) - dx, DVec3(s.positions[t.y]) - dx,
+                                            DVec3(s.positions[t.z]) - dx);
+    sum += omegas[i];
+  }
+  return sum;
+}
+
+bool sampleByArea(const PreparedScene& scene, const AreaLight& light, const SurfacePoint& sp, Vec2 u,
+                  LightSample& out) {
   Vec3 y, ny;
   float pdfA = 0.0f;
   Rgb le(0.0f);
@@ -52,8 +75,88 @@ bool sampleAreaLamp(const PreparedScene& scene, const AreaLight& light, const Su
   if (s.emitTwoSided) cosY = std::abs(cosY);
   if (cosY <= 0.0f) return false;
   out.irradiance = le * (cosY / (dist2 * pdfA));
+  out.pdf = dist2 / (cosY * static_cast<float>(light.area));
   out.shadowRay = spawnRayTo(sp, y, ny);
   return true;
+}
+
+bool sampleBySolidAngle(const PreparedScene& scene, const AreaLight& light, const SurfacePoint& sp, Vec2 u,
+                        double omegas[kMaxSphericalLampTriangles], double omega, LightSample& out) {
+  if (!(omega > 0.0)) return false;
+  const PreparedShape& s = scene.shapes[light.shape];
+  // The triangle by its share of the solid angle, u.x reused inside its bin.
+  const size_t n = s.indices.size();
+  double target = double(u.x) * omega, acc = 0.0;
+  size_t i = 0;
+  for (; i + 1 < n && acc + omegas[i] <= target; ++i) acc += omegas[i];
+  if (!(omegas[i] > 0.0)) return false;
+  const float ux = static_cast<float>(glm::clamp((target - acc) / omegas[i], 0.0, double(0x1.fffffep-1f)));
+  const UVec3 t = s.indices[i];
+  const DVec3 dx(sp.p), p0(s.positions[t.x]), p1(s.positions[t.y]), p2(s.positions[t.z]);
+  DVec3 dir;
+  if (!sampleSphericalTriangle(glm::normalize(p0 - dx), glm::normalize(p1 - dx), glm::normalize(p2 - dx),
+                               Vec2(ux, u.y), dir, omegas[i]))
+    return false;
+  // Where the direction meets the lamp's plane, and its barycentrics for the emission map.
+  const DVec3 nrm(light.normal);
+  const double cosY = glm::dot(nrm, dir);
+  const double dist = (double(light.offset) - glm::dot(nrm, dx)) / cosY;
+  if (!(dist > 0.0) || !std::isfinite(dist)) return false;
+  const DVec3 y = dx + dist * dir;
+  const DVec3 e1 = p1 - p0, e2 = p2 - p0, v = y - p0;
+  const double d00 = glm::dot(e1, e1), d01 = glm::dot(e1, e2), d11 = glm::dot(e2, e2);
+  const double d20 = glm::dot(v, e1), d21 = glm::dot(v, e2), den = d00 * d11 - d01 * d01;
+  if (!(den > 0.0)) return false;
+  const float b1 = static_cast<float>(glm::clamp((d11 * d20 - d01 * d21) / den, 0.0, 1.0));
+  const float b2 = static_cast<float>(glm::clamp((d00 * d21 - d01 * d20) / den, 0.0, 1.0 - double(b1)));
+  out.wi = Vec3(dir);
+  out.irradiance = scene.emissionAt(light.shape, static_cast<uint32_t>(i), b1, b2) * static_cast<float>(omega);
+  out.pdf = static_cast<float>(1.0 / omega);
+  out.shadowRay = spawnRayTo(sp, Vec3(y), light.normal);
+  return true;
+}
+
+}  // namespace
+
+LampSampling lampSamplingAt(const AreaLight& light, const PreparedScene& scene, const Vec3& x, double* omega) {
+  if (omega) *omega = 0.0;
+  if (!light.planar) return LampSampling::Area;
+  double omegas[kMaxSphericalLampTriangles];
+  const double w = triangleSolidAngles(scene, light, x, omegas);
+  if (omega) *omega = w;
+  return w >= kMinSphericalSr && w <= kMaxSphericalSr ? LampSampling::SolidAngle : LampSampling::Area;
+}
+
+bool sampleAreaLamp(const PreparedScene& scene, const AreaLight& light, const SurfacePoint& sp, Vec2 u,
+                    LampSampling strategy, LightSample& out) {
+  if (strategy == LampSampling::Area) return sampleByArea(scene, light, sp, u, out);
+  if (!light.planar) return false;
+  double omegas[kMaxSphericalLampTriangles];
+  const double omega = triangleSolidAngles(scene, light, sp.p, omegas);
+  return sampleBySolidAngle(scene, light, sp, u, omegas, omega, out);
+}
+
+bool sampleAreaLamp(const PreparedScene& scene, const AreaLight& light, const SurfacePoint& sp, Vec2 u,
+                    LightSample& out) {
+  if (light.planar) {
+    double omegas[kMaxSphericalLampTriangles];
+    const double omega = triangleSolidAngles(scene, light, sp.p, omegas);
+    if (omega >= kMinSphericalSr && omega <= kMaxSphericalSr)
+      return sampleBySolidAngle(scene, light, sp, u, omegas, omega, out);
+  }
+  return sampleByArea(scene, light, sp, u, out);
+}
+
+float areaLampPdf(const PreparedScene& scene, const AreaLight& light, const Vec3& x, const Vec3& y,
+                  const Vec3& ny) {
+  double omega = 0.0;
+  if (lampSamplingAt(light, scene, x, &omega) == LampSampling::SolidAngle) return static_cast<float>(1.0 / omega);
+  const Vec3 d = y - x;
+  const float dist2 = glm::dot(d, d);
+  if (!(dist2 > 0.0f)) return 0.0f;
+  const float cosY = std::abs(glm::dot(ny, d)) / std::sqrt(dist2);
+  if (!(cosY > 0.0f)) return 0.0f;
+  return dist2 / (cosY * static_cast<float>(light.area));
 }
 
 }  // namespace radray

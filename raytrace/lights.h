@@ -11,6 +11,7 @@ struct LightSample {
   Vec3 wi{0.0f};           ///< unit direction toward the lamp
   Rgb irradiance{0.0f};    ///< E_perp: W/m^2 on a surface facing wi (Monte Carlo estimate for area lamps)
   Ray shadowRay;           ///< visibility test; the sample counts only if it is not occluded
+  float pdf = 0.0f;        ///< area lamps: the density of wi per steradian (0 for the others)
 };
 
 /// Samples point, spot or directional lamp `light` as seen from `sp` (deterministic).
@@ -21,10 +22,34 @@ struct LightSample {
 /// Returns false when the lamp sends nothing there.
 bool sampleLamp(const PointLight& light, const SurfacePoint& sp, LightSample& out);
 
-/// Samples area lamp `light` uniformly by area with the 2D sample `u`.
-/// E_perp = L_e(y) |cos theta_y| / (d^2 pdf_A), L_e(y) the emission (map) at the sampled point y. Returns false when the sample sees the
-/// lamp's back (one-sided emitters) or lies on the point itself.
+/// How sampleAreaLamp draws a point on an area lamp as seen from a point.
+enum class LampSampling {
+  Area,        ///< uniformly by area: p(w) = d^2 / (|cos theta_y| A)
+  SolidAngle,  ///< uniformly in the solid angle the lamp fills: p(w) = 1 / omega
+};
+/// The strategy at x: by solid angle for a flat lamp (AreaLight::planar) whose solid
+/// angle from x lies in [3e-4, 6.22] sr (pbrt-v4's bounds: below, area sampling is as
+/// good and cheaper, and the spherical triangle's angle sum loses precision; above, the
+/// lamp nearly fills a hemisphere), else by area. `omega`, if given: that solid angle
+/// (0 when x sees only a one-sided flat lamp's back, or for Area).
+LampSampling lampSamplingAt(const AreaLight& light, const PreparedScene& scene, const Vec3& x,
+                            double* omega = nullptr);
+
+/// Samples area lamp `light` as seen from `sp` with the 2D sample `u`, by the strategy of
+/// lampSamplingAt: E_perp = L_e(y) / p(w), L_e(y) the emission (map) at the point y
+/// the direction reaches; out.pdf = p(w) per steradian. By area, u.x picks a triangle by
+/// area; by solid angle, by its solid angle, then Arvo's warp within it; either way u's
+/// stratification covers the whole lamp. Returns false when the sample sees the lamp's
+/// back (one-sided emitters) or lies on the point itself.
 bool sampleAreaLamp(const PreparedScene& scene, const AreaLight& light, const SurfacePoint& sp,
                     Vec2 u, LightSample& out);
+/// The same with the strategy forced (tests; SolidAngle returns false where the lamp is
+/// not flat or x sees none of its emitting side).
+bool sampleAreaLamp(const PreparedScene& scene, const AreaLight& light, const SurfacePoint& sp,
+                    Vec2 u, LampSampling strategy, LightSample& out);
+/// The density per steradian with which sampleAreaLamp at x draws the direction to the
+/// lamp point y (normal ny): the MIS weight of a material-sampled ray that reaches it.
+float areaLampPdf(const PreparedScene& scene, const AreaLight& light, const Vec3& x, const Vec3& y,
+                  const Vec3& ny);
 
 }  // namespace radray

@@ -34,13 +34,7 @@ PathIntegrator::PathIntegrator(const PreparedScene& scene, const PathOptions& op
 std::vector<std::string> PathIntegrator::termNames() const { return {"emission", "direct", "indirect"}; }
 
 float PathIntegrator::areaLampPdf(int light, const Vec3& x, const Vec3& y, const Vec3& ny) const {
-  const Vec3 d = y - x;
-  const float dist2 = glm::dot(d, d);
-  if (!(dist2 > 0.0f)) return 0.0f;
-  const float cosY = std::abs(glm::dot(ny, d)) / std::sqrt(dist2);
-  if (!(cosY > 0.0f)) return 0.0f;
-  const AreaLight& al = mScene.areaLights[light];
-  return mLampPick.pmf(static_cast<size_t>(light)) * dist2 / (cosY * static_cast<float>(al.area));
+  return mLampPick.pmf(static_cast<size_t>(light)) * radray::areaLampPdf(mScene, mScene.areaLights[light], x, y, ny);
 }
 
 void PathIntegrator::sample(const Ray& cameraRay, PixelSampler& sampler, SampleResult& out,
@@ -111,11 +105,7 @@ void PathIntegrator::sample(const Ray& cameraRay, PixelSampler& sampler, SampleR
           if (maxComponent(f) > 0.0f) {
             ++counters.shadow;
             if (!mScene.accel->occluded(ls.shadowRay)) {
-              Vec3 y, ny;
-              float pdfA = 0.0f;
-              mScene.sampleAreaLight(al, u, y, ny, pdfA);  // the same point, for its density
-              const float lightPdf = areaLampPdf(static_cast<int>(li), sp.p, y, ny);
-              const float w = powerHeuristic(lightPdf, mat.pdf(n, wo, ls.wi));
+              const float w = powerHeuristic(pick * ls.pdf, mat.pdf(n, wo, ls.wi));
               add(nonDelta + 1, beta * f * ls.irradiance * (w / pick));
             }
           }

@@ -444,6 +444,23 @@ std::unique_ptr<PreparedScene> prepareScene(const SceneDesc& desc, const Prepare
     for (const Vec3& p : s.positions) lo = glm::min(lo, p), hi = glm::max(hi, p);
     al.center = 0.5f * (lo + hi);
     for (const Vec3& p : s.positions) al.radius = std::max(al.radius, glm::length(p - al.center));
+    if (s.indices.size() <= kMaxSphericalLampTriangles) {
+      // Flat: every triangle's normal the first's, every corner on its plane.
+      const UVec3 t0 = s.indices[0];
+      const DVec3 n0 = glm::cross(DVec3(s.positions[t0.y]) - DVec3(s.positions[t0.x]),
+                                  DVec3(s.positions[t0.z]) - DVec3(s.positions[t0.x]));
+      bool flat = glm::length(n0) > 0.0;
+      const DVec3 n = flat ? glm::normalize(n0) : DVec3(0.0);
+      const double off = glm::dot(n, DVec3(s.positions[t0.x]));
+      for (const auto& t : s.indices) {
+        const DVec3 nt = glm::cross(DVec3(s.positions[t.y]) - DVec3(s.positions[t.x]),
+                                    DVec3(s.positions[t.z]) - DVec3(s.positions[t.x]));
+        flat = flat && glm::length(nt) > 0.0 && glm::dot(glm::normalize(nt), n) > 1.0 - 1e-6;
+        for (int k = 0; k < 3; ++k)
+          flat = flat && std::abs(glm::dot(n, DVec3(s.positions[t[k]])) - off) <= 1e-6 * (1.0 + al.radius);
+      }
+      if (flat) al.planar = true, al.normal = Vec3(n), al.offset = static_cast<float>(off);
+    }
     scene->areaLights.push_back(std::move(al));
   }
 

@@ -47,7 +47,14 @@ struct AreaLight {
   double area = 0.0;
   Vec3 center{0.0f};       ///< bounding sphere: centre of the shape's bounding box
   float radius = 0.0f;     ///< and the farthest vertex from it
+  /// A flat lamp of at most kMaxSphericalLampTriangles triangles, all wound alike (a
+  /// rectangle, a triangle, a small polygon): sampled by solid angle where that pays
+  /// (sampleAreaLamp). `normal` is its emitting (front) side, `offset` = normal . p.
+  bool planar = false;
+  Vec3 normal{0.0f};
+  float offset = 0.0f;
 };
+constexpr size_t kMaxSphericalLampTriangles = 8;
 
 struct PointLight {
   SourceLoc loc;

@@ -50,6 +50,8 @@ Image renderImage(const PreparedScene& scene, const Integrator& integrator, cons
   const int ts = job.tileSize;
   const int tilesX = (job.width + ts - 1) / ts, tilesY = (job.height + ts - 1) / ts;
   const int nTiles = tilesX * tilesY;
+  const bool adaptive = job.adaptiveError > 0.0f;
+  const int passes = adaptive ? 2 : 1;
   std::atomic<int> tilesDone{0};
   std::atomic<bool> cancelled{false};
   std::atomic<uint64_t> nonFinite{0};
@@ -57,8 +59,17 @@ Image renderImage(const PreparedScene& scene, const Integrator& integrator, cons
   std::mutex mutex;  // serializes observer calls and the counters' merge
   RayCounters total;
   bool reportedNonFinite = false;
+  // Per pixel: the image holds the sums of its samples until the end; `good` counts
+  // them; `sigma` and `mean` are pass 0's standard error and mean of its luminance.
+  const size_t nPixels = static_cast<size_t>(job.width) * job.height;
+  std::vector<uint32_t> good(nPixels, 0);
+  std::vector<float> sigma(adaptive ? nPixels : 0, 0.0f), mean(adaptive ? nPixels : 0, 0.0f);
+  // Pass 1's decision: the largest pass-0 standard error within the filter's reach,
+  // relative to the pixel's own mean. A pixel whose own samples all missed a bright lamp
+  // beside it has no spread of its own, yet its filter tail crosses that lamp's edge.
+  const int reach = std::max(1, static_cast<int>(std::ceil(job.filterRadius - 0.5f)));
 
-  auto renderTile = [&](int tile) {
+  auto renderTile = [&](int tile, int pass) {
     Accel::prepareThread();
     RayCounters counters;
     const int x0 = (tile % tilesX) * ts, y0 = (tile / tilesX) * ts;
@@ -68,13 +79,12 @@ Image renderImage(const PreparedScene& scene, const Integrator& integrator, cons
     // Size of a pixel at unit distance (perspective) or in world units (orthographic).
     const float pixelAngle = 2.0f * camera.tanHalfY() / static_cast<float>(job.height);
     const float pixelWorld = static_cast<float>(camDesc.orthoHeight) / static_cast<float>(job.height);
-    std::vector<float> acc(static_cast<size_t>(nc));
     for (int y = y0; y < y1 && !cancelled.load(std::memory_order_relaxed); ++y) {
       for (int x = x0; x < x1; ++x) {
         const uint64_t pixelIndex = static_cast<uint64_t>(y) * job.width + x;
-        std::fill(acc.begin(), acc.end(), 0.0f);
-        int good = 0;
+        float* acc = image.pixel(x, y);
         double lum = 0.0, lumSq = 0.0;
+        int n = 0;
         // `count` stratified samples from the sampler of (pixel, set): set 0 is the
         // pixel's spp, set 1 adaptive sampling's extra samples.
         auto samples = [&](uint32_t count, uint64_t set) {
@@ -114,7 +124,7 @@ Image renderImage(const PreparedScene& scene, const Integrator& integrator, cons
               }
               continue;
             }
-            ++good;
+            ++n;
             const double yl = luminance(b);
             lum += yl, lumSq += yl * yl;
             int c = 0;
@@ -135,41 +145,60 @@ Image renderImage(const PreparedScene& scene, const Integrator& integrator, cons
             acc[c++] += r.depth;
           }
         };
-        samples(static_cast<uint32_t>(job.spp), 0);
-        if (job.adaptiveError > 0.0f && good >= 2) {
-          const double mean = lum / good, var = std::max(0.0, lumSq / good - mean * mean) * good / (good - 1);
-          const double e = std::sqrt(var / good) / std::max(mean, 0.1);
-          const double tau = job.adaptiveError;
-          if (e > tau) {
-            const double want = std::min(double(kAdaptiveMaxFactor) * job.spp, good * ((e / tau) * (e / tau) - 1.0));
-            const uint32_t extra = static_cast<uint32_t>(std::ceil(want));
-            if (extra > 0) {
-              samples(extra, 1);
-              adaptivePixels.fetch_add(1, std::memory_order_relaxed);
-              adaptiveSamples.fetch_add(extra, std::memory_order_relaxed);
-            }
+        const size_t pi = static_cast<size_t>(pixelIndex);
+        if (pass == 0) {
+          samples(static_cast<uint32_t>(job.spp), 0);
+          good[pi] = static_cast<uint32_t>(n);
+          if (adaptive && n >= 1) {
+            const double m = lum / n;
+            const double var = n >= 2 ? std::max(0.0, lumSq / n - m * m) * n / (n - 1) : 0.0;
+            mean[pi] = static_cast<float>(m);
+            sigma[pi] = static_cast<float>(std::sqrt(var / n));
           }
+          continue;
         }
-        float* px = image.pixel(x, y);
-        const float inv = good > 0 ? 1.0f / static_cast<float>(good) : 0.0f;
-        for (int c = 0; c < nc; ++c) px[c] = acc[c] * inv;
+        // Pass 1: the neighbourhood's largest standard error decides (all are pass 0's),
+        // relative to max(mean, 0.1) as relMSE weighs errors.
+        float sd = 0.0f;
+        for (int v = std::max(0, y - reach); v <= std::min(job.height - 1, y + reach); ++v)
+          for (int u = std::max(0, x - reach); u <= std::min(job.width - 1, x + reach); ++u)
+            sd = std::max(sd, sigma[static_cast<size_t>(v) * job.width + u]);
+        const double e = sd / std::max(double(mean[pi]), 0.1);
+        const double tau = job.adaptiveError, have = std::max<uint32_t>(good[pi], 1);
+        if (e <= tau) continue;
+        const double want = std::min(double(kAdaptiveMaxFactor) * job.spp, have * ((e / tau) * (e / tau) - 1.0));
+        const uint32_t extra = static_cast<uint32_t>(std::ceil(want));
+        if (extra == 0) continue;
+        samples(extra, 1);
+        good[pi] += static_cast<uint32_t>(n);
+        adaptivePixels.fetch_add(1, std::memory_order_relaxed);
+        adaptiveSamples.fetch_add(extra, std::memory_order_relaxed);
       }
     }
     const int done = tilesDone.fetch_add(1) + 1;
     std::lock_guard<std::mutex> lock(mutex);
     total += counters;
-    if (observer && !cancelled && !observer->progress("render", static_cast<double>(done) / nTiles))
+    if (observer && !cancelled && !observer->progress("render", static_cast<double>(done) / (passes * nTiles)))
       cancelled = true;
   };
 
   const auto t0 = std::chrono::steady_clock::now();
   const int threads = job.threads > 0 ? job.threads : tbb::this_task_arena::max_concurrency();
   tbb::task_arena arena(threads);
-  arena.execute([&] {
-    tbb::parallel_for(tbb::blocked_range<int>(0, nTiles, 1), [&](const tbb::blocked_range<int>& r) {
-      for (int t = r.begin(); t < r.end(); ++t) renderTile(t);
+  for (int pass = 0; pass < passes && !cancelled; ++pass)
+    arena.execute([&] {
+      tbb::parallel_for(tbb::blocked_range<int>(0, nTiles, 1), [&](const tbb::blocked_range<int>& r) {
+        for (int t = r.begin(); t < r.end(); ++t) renderTile(t, pass);
+      });
     });
-  });
+  // The sums to means (a pixel no sample reached, or that a cancel left out, stays black).
+  for (int y = 0; y < job.height; ++y)
+    for (int x = 0; x < job.width; ++x) {
+      float* px = image.pixel(x, y);
+      const uint32_t g = good[static_cast<size_t>(y) * job.width + x];
+      const float inv = g > 0 ? 1.0f / static_cast<float>(g) : 0.0f;
+      for (int c = 0; c < nc; ++c) px[c] *= inv;
+    }
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (cancelled && !job.partialOnCancel) throw Cancelled();
 

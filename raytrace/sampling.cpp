@@ -104,4 +104,51 @@ size_t Distribution1D::sample(float u, float& pmf) const {
   return i;
 }
 
+double sphericalTriangleSolidAngle(const DVec3& a, const DVec3& b, const DVec3& c) {
+  const double la = glm::length(a), lb = glm::length(b), lc = glm::length(c);
+  const double num = std::abs(glm::dot(a, glm::cross(b, c)));
+  const double den = la * lb * lc + glm::dot(a, b) * lc + glm::dot(a, c) * lb + glm::dot(b, c) * la;
+  double omega = 2.0 * std::atan2(num, den);
+  if (omega < 0.0) omega += 2.0 * M_PI;  // den < 0: the triangle spans more than a hemisphere's worth
+  return omega;
+}
+
+bool sampleSphericalTriangle(const DVec3& A, const DVec3& B, const DVec3& C, Vec2 u, DVec3& dir, double area) {
+  auto unit = [](const DVec3& v, DVec3& out) {
+    const double l = glm::length(v);
+    if (!(l > 1e-300)) return false;
+    out = v / l;
+    return true;
+  };
+  // The angle alpha at A, between the great circles A B and A C, by its cosine and sine.
+  DVec3 nAB, nAC;
+  if (!unit(glm::cross(A, B), nAB) || !unit(glm::cross(A, C), nAC)) return false;
+  const double cosAlpha = glm::clamp(glm::dot(nAB, nAC), -1.0, 1.0);
+  const double sinAlpha = std::sqrt(std::max(0.0, 1.0 - cosAlpha * cosAlpha));
+  if (!(area >= 0.0)) area = sphericalTriangleSolidAngle(A, B, C);
+  if (!(area > 0.0) || !(sinAlpha > 0.0)) return false;
+  // The sub-triangle A B C' of area u.x * area: C' on the arc A C at cos b' = q (Arvo's
+  // eq. 7 and 8), with sin and cos of (area' - alpha) expanded.
+  const double areaHat = double(u.x) * area;
+  const double sinH = std::sin(areaHat), cosH = std::cos(areaHat);
+  const double s = sinH * cosAlpha - cosH * sinAlpha, t = cosH * cosAlpha + sinH * sinAlpha;
+  const double cosC = glm::dot(A, B);
+  const double uu = t - cosAlpha, vv = s + sinAlpha * cosC;
+  const double den = (vv * s + uu * t) * sinAlpha;
+  double q = den != 0.0 ? ((vv * t - uu * s) * cosAlpha - vv) / den : 1.0;
+  q = glm::clamp(q, -1.0, 1.0);
+  DVec3 perpCA;
+  if (!unit(C - glm::dot(C, A) * A, perpCA)) return false;
+  const DVec3 cHat = q * A + std::sqrt(std::max(0.0, 1.0 - q * q)) * perpCA;
+  // A point on the arc from B to C', uniform in the sub-triangle's added area.
+  const double z = 1.0 - double(u.y) * (1.0 - glm::dot(cHat, B));
+  DVec3 perpCB;
+  if (!unit(cHat - glm::dot(cHat, B) * B, perpCB)) {
+    dir = B;  // C' = B: the arc is a point
+    return true;
+  }
+  dir = z * B + std::sqrt(std::max(0.0, 1.0 - z * z)) * perpCB;
+  return true;
+}
+
 }  // namespace radray

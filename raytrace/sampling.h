@@ -30,6 +30,20 @@ Vec2 sampleConcentricDisk(Vec2 u);
 /// Density 1 / area per unit area.
 Vec3 sampleUniformTriangle(Vec2 u);
 
+/// Solid angle (sr) of the triangle with corners a, b, c seen from the origin (Van
+/// Oosterom and Strackee 1983: tan(omega / 2) = |a . (b x c)| / (|a||b||c| + (a . b)|c|
+/// + (a . c)|b| + (b . c)|a|)); the corners need not be unit.
+double sphericalTriangleSolidAngle(const DVec3& a, const DVec3& b, const DVec3& c);
+
+/// A direction uniform in solid angle over the spherical triangle with unit corners A,
+/// B, C (Arvo 1995, "Stratified sampling of spherical triangles": u.x picks the
+/// sub-triangle of area u.x times the whole, u.y the point along its arc from B), in
+/// double precision. Density 1 / solid angle. `area`: the triangle's solid angle when the
+/// caller has it (sphericalTriangleSolidAngle), else worked out. False when the
+/// triangle is degenerate (zero area or a corner repeated).
+bool sampleSphericalTriangle(const DVec3& A, const DVec3& B, const DVec3& C, Vec2 u, DVec3& dir,
+                             double area = -1.0);
+
 /// Blinn-Phong halfway vector around +z with density proportional to cos^n(theta_h):
 /// cos(theta_h) = u.x^(1/(n+1)), p_h(h) = (n + 1) / (2 pi) cos^n(theta_h) per steradian.
 Vec3 sampleBlinnPhongHalfway(Vec2 u, float exponent);

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "raytrace/direct.h"
+#include "raytrace/lights.h"
 #include "scene_builder.h"
 
 namespace radray {
@@ -118,6 +119,65 @@ TEST(DirectLight, ASmallLampFromADiffusePointIsSampledByAreaAlone) {
   // A small lamp: the estimate's spread is a few percent; the mean within 1 %.
   const double expected = 5.0 * cornerFormFactor(2, 1, 6);
   EXPECT_NEAR(meanFar, expected, 0.01 * expected);
+}
+
+TEST(DirectLight, AFlatLampSampledBySolidAngleHasTheCornerFormulasMeanAndLessSpread) {
+  // The 2 x 1 lamp (radiance 5) from points facing it: by area and by solid angle (Arvo's
+  // spherical triangles), E = pi L F by the corner formula, and where the lamp is near
+  // and wide the solid angle's spread is far below the area sampler's (whose 1 / d^2
+  // and cos theta_y vary over the lamp). Far away both are as good, and the lamp is
+  // sampled by area (under 3e-4 sr).
+  const SquareLamp lamp;
+  const auto& scene = *lamp.scene;
+  const AreaLight& al = scene.areaLights[0];
+  ASSERT_TRUE(al.planar);
+  const double L = 5.0, c = 0.1;
+  struct Case {
+    Vec3 p;
+    double expected;   // E / (pi L) = F
+    LampSampling at;   // the strategy sampleAreaLamp picks there
+  } cases[] = {
+      {Vec3(0, 0, 0), cornerFormFactor(2, 1, 1), LampSampling::SolidAngle},
+      {Vec3(0.5f, 0.25f, 1.0f - float(c)),
+       cornerFormFactor(0.5, 0.25, c) + cornerFormFactor(1.5, 0.25, c) + cornerFormFactor(0.5, 0.75, c) +
+           cornerFormFactor(1.5, 0.75, c),
+       LampSampling::SolidAngle},
+      {Vec3(0, 0, -100), cornerFormFactor(2, 1, 101), LampSampling::Area},
+  };
+  const int n = 40000;
+  for (const Case& k : cases) {
+    SurfacePoint sp;
+    sp.p = k.p;
+    sp.ng = sp.ns = Vec3(0, 0, 1);
+    sp.pError = Vec3(0.0f);
+    EXPECT_EQ(lampSamplingAt(al, scene, k.p), k.at);
+    Moments m[2];
+    const LampSampling strategies[2] = {LampSampling::Area, LampSampling::SolidAngle};
+    for (int s = 0; s < 2; ++s) {
+      Pcg32 rng(7, 3);
+      double sum = 0.0, sum2 = 0.0;
+      for (int i = 0; i < n; ++i) {
+        LightSample ls;
+        double v = 0.0;
+        if (sampleAreaLamp(scene, al, sp, rng.next2D(), strategies[s], ls)) {
+          v = ls.irradiance.x * std::max(0.0f, ls.wi.z) / (kPiD * L);
+          // The density it reports is the one areaLampPdf gives the direction (MIS).
+          if (strategies[s] == k.at) {
+            const Vec3 y = sp.p + ls.wi * ((1.0f - sp.p.z) / ls.wi.z);
+            EXPECT_NEAR(areaLampPdf(scene, al, sp.p, y, Vec3(0, 0, -1)), ls.pdf, 1e-3 * ls.pdf);
+          }
+        }
+        sum += v, sum2 += v * v;
+      }
+      m[s].mean = sum / n;
+      m[s].variance = std::max(0.0, sum2 / n - m[s].mean * m[s].mean);
+      EXPECT_NEAR(m[s].mean, k.expected, 4.0 * std::sqrt(m[s].variance / n) + 1e-9 * k.expected)
+          << "strategy " << s << " at z " << k.p.z;
+    }
+    std::printf("[measured] z %.1f: F %.5f, by area %.5f (sd %.4f), by solid angle %.5f (sd %.4f)\n", k.p.z,
+                k.expected, m[0].mean, std::sqrt(m[0].variance), m[1].mean, std::sqrt(m[1].variance));
+    if (k.at == LampSampling::SolidAngle) EXPECT_LT(m[1].variance, 0.5 * m[0].variance) << "at z " << k.p.z;
+  }
 }
 
 }  // namespace

@@ -143,7 +143,7 @@ TEST(Render, AdaptiveSamplingSpendsItsSamplesWhereThePixelsAreNoisy) {
   const uint64_t pixels = s1.counter("samples.adaptive_pixels"), extra = s1.counter("samples.adaptive_extra");
   EXPECT_EQ(s1.counter("rays.camera"), 32u * 32u * 8u + extra);
   EXPECT_GT(pixels, 0u);
-  EXPECT_LT(pixels, 32u * 32u / 5);  // a few noisy pixels, not the image
+  EXPECT_LT(pixels, 32u * 32u / 2);  // the lamp, its neighbours and the penumbrae, not the image
   EXPECT_LE(extra, pixels * kAdaptiveMaxFactor * 8u);
   // The same on any thread count: a pixel's decision uses its own samples only.
   ASSERT_EQ(one.data().size(), two.data().size());
@@ -152,7 +152,50 @@ TEST(Render, AdaptiveSamplingSpendsItsSamplesWhereThePixelsAreNoisy) {
   std::printf("[measured] adaptive: relMSE %.3g -> %.3g, %llu pixels, %llu extra samples (%.0f%% more)\n", ePlain,
               eAdaptive, static_cast<unsigned long long>(pixels), static_cast<unsigned long long>(extra),
               100.0 * double(extra) / (32 * 32 * 8));
-  EXPECT_LT(eAdaptive, 0.3 * ePlain);  // measured 0.068 -> 0.010 for 41 % more samples
+  EXPECT_LT(eAdaptive, 0.1 * ePlain);  // measured 0.068 -> 0.0032 for 144 % more samples
+}
+
+TEST(Render, AdaptiveSamplingReachesThePixelsBesideABrightEdge) {
+  // Looking straight down at the edge of a bright emitter (radiance 100), one world unit
+  // per pixel, with the tent filter of radius 1: column 8's centre is 0.75 px beyond
+  // the edge, so 3.1 % of its samples land on the emitter ((1 - 0.75)^2 / 2) and its
+  // value is 3.125, but at 8 spp 78 % of its pixels see only black and have no spread
+  // of their own. Their neighbours in column 7 (72 % covered) are noisy; adaptive
+  // sampling judges a pixel by the noise within its filter's reach, so column 8 takes
+  // more samples too.
+  SceneDesc d;
+  test::lookDown(d, 10.0, 16.0, 16, 16);
+  d.film.filter = FilterType::Tent;
+  d.film.filterRadius = 1.0;
+  auto& lamp = test::addShape(d, "lamp", makeRectangle(),
+                              test::translateMatrix(-10.25, 0, 0) * test::scaleMatrix(10, 20, 1),
+                              test::addMaterial(d, "black", Rgb(0.0f)));
+  lamp.emission = Rgb(100.0f);
+  const auto scene = prepareScene(d);
+  WhittedIntegrator w(*scene);
+  auto column = [&](float adaptive, int& zeros) {
+    RenderJob job = test::jobFor(*scene, 8, 11);
+    job.adaptiveError = adaptive;
+    RunStats st;
+    const Image img = renderImage(*scene, w, job, nullptr, st);
+    double sum = 0.0;
+    zeros = 0;
+    for (int y = 0; y < 16; ++y) {
+      const float v = img.at(8, y, img.channelIndex("R"));
+      sum += v;
+      zeros += v == 0.0f;
+      EXPECT_EQ(img.at(9, y, img.channelIndex("R")), 0.0f);  // beyond the filter's reach
+    }
+    return sum / 16.0;
+  };
+  int zerosPlain = 0, zerosAdaptive = 0;
+  const double plain = column(0.0f, zerosPlain), adaptive = column(0.1f, zerosAdaptive);
+  std::printf("[measured] column 8 (expected 3.125): %d of 16 black, mean %.3f without adaptive sampling; %d, %.3f with\n",
+              zerosPlain, plain, zerosAdaptive, adaptive);
+  EXPECT_GE(zerosPlain, 8);  // the case: most of the column never saw the emitter (P = 0.78 each)
+  // 136 samples each: P(black) = 0.969^136 = 1.4 %; the mean's standard error 0.37.
+  EXPECT_LE(zerosAdaptive, 2);
+  EXPECT_NEAR(adaptive, 3.125, 1.5);
 }
 
 }  // namespace

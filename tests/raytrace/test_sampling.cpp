@@ -319,6 +319,58 @@ TEST(Sampling, UniformTriangleFitsArea) {
   EXPECT_FITS(chiSquareTest(obs, exp));
 }
 
+TEST(Sampling, SphericalTriangleSolidAngleAndUniformity) {
+  // The octant's triangle subtends an eighth of the sphere, whatever its corners' lengths.
+  EXPECT_NEAR(sphericalTriangleSolidAngle(DVec3(1, 0, 0), DVec3(0, 2, 0), DVec3(0, 0, 3)), M_PI / 2, 1e-12);
+  // A small triangle far away: omega -> area cos / d^2 (to its size over distance, 1 %).
+  EXPECT_NEAR(sphericalTriangleSolidAngle(DVec3(0, 0, 100), DVec3(1, 0, 100), DVec3(0, 1, 100)), 0.5e-4, 0.5e-6);
+  // Arvo's warp: every direction inside the triangle, and as many in each of its four
+  // midpoint sub-triangles as their solid angles say (chi-square, 3 dof).
+  const DVec3 a(0.2, -0.3, 1.0), b(1.4, 0.1, 0.6), c(-0.5, 0.9, 0.4);
+  const DVec3 A = glm::normalize(a), B = glm::normalize(b), C = glm::normalize(c);
+  const DVec3 ab = 0.5 * (a + b), bc = 0.5 * (b + c), ca = 0.5 * (c + a);
+  const DVec3 parts[4][3] = {{a, ab, ca}, {ab, b, bc}, {ca, bc, c}, {ab, bc, ca}};
+  const double omega = sphericalTriangleSolidAngle(a, b, c);
+  std::vector<double> obs(4, 0.0), exp(4, 0.0);
+  double check = 0.0;
+  for (int k = 0; k < 4; ++k) {
+    const double w = sphericalTriangleSolidAngle(parts[k][0], parts[k][1], parts[k][2]);
+    exp[static_cast<size_t>(k)] = kSamples * w / omega;
+    check += w;
+  }
+  EXPECT_NEAR(check, omega, 1e-12);
+  // Which part a direction falls in: the ray's hit on the plane of a, b, c, by barycentrics.
+  const DVec3 nrm = glm::cross(b - a, c - a);
+  auto inside = [&](const DVec3& d, const DVec3 t[3]) {
+    const DVec3 p = d * (glm::dot(nrm, a) / glm::dot(nrm, d));
+    for (int k = 0; k < 3; ++k)
+      if (glm::dot(glm::cross(t[(k + 1) % 3] - t[k], p - t[k]), nrm) < -1e-12) return false;
+    return true;
+  };
+  Pcg32 rng(4, 2);
+  int outside = 0;
+  for (int s = 0; s < kSamples; ++s) {
+    DVec3 d;
+    ASSERT_TRUE(sampleSphericalTriangle(A, B, C, rng.next2D(), d));
+    ASSERT_NEAR(glm::length(d), 1.0, 1e-9);
+    const DVec3 whole[3] = {a, b, c};
+    if (!inside(d, whole)) {
+      ++outside;
+      continue;
+    }
+    for (int k = 0; k < 4; ++k)
+      if (inside(d, parts[k])) {
+        obs[static_cast<size_t>(k)] += 1.0;
+        break;
+      }
+  }
+  EXPECT_EQ(outside, 0);
+  EXPECT_FITS(chiSquareTest(obs, exp));
+  // Degenerate: a repeated corner.
+  DVec3 d;
+  EXPECT_FALSE(sampleSphericalTriangle(A, A, C, Vec2(0.5f), d));
+}
+
 TEST(Sampling, AreaLampSamplingIsUniformOverUnequalTriangles) {
   // A unit-square lamp fanned from an off-centre point into 4 triangles of unequal
   // area: PreparedScene::sampleAreaLight must still be uniform over the square.

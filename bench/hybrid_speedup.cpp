@@ -7,7 +7,8 @@
 //     vertices (--vertex-gather 0) and with 256 elements;
 //  3. the walkthroughs: ten views after one solve (renderViews), the first view's time
 //     (solve, vertex gather and its render) against the mean of the other nine: the Cornell box
-//     (--views, at --size) and the window room (scenes/window-room, its film size).
+//     (--views, at --size) and the window room (scenes/window-room, its film size), at
+//     16 spp and at the spp of the hybrid's first rung at or below the target error.
 // Usage: bench_hybrid_speedup [--size 256] [--reference-relmse 1e-4] [--reference-time 600]
 //                             [--target 1e-3] [--csv out.csv] [--scene PATH] [--views PATH]
 //                             [--save-reference REF.exr] [--reference REF.exr]
@@ -188,24 +189,35 @@ int main(int argc, char** argv) {
   std::fflush(stdout);
 
   // 3. The walkthroughs: ten views after one solve, of the Cornell box (at the ladder's
-  // size) and of the window room (the architectural case, at its own film size).
+  // size) and of the window room (the architectural case, at its own film size); at 16
+  // spp, and at the spp of the hybrid's first rung at the target error (the views at
+  // the quality the speed target is measured at).
+  int sppAtTarget = 16;
+  for (const Rung& g : hybrid)
+    if (g.relMse <= target) {
+      sppAtTarget = g.spp;
+      break;
+    }
   struct Walk {
     std::string name;
+    int spp = 16;
     double solve = 0.0, first = 0.0, rest = 0.0;
   };
-  auto walk = [&](const std::string& name, const std::string& sceneFile, const std::string& viewsFile, int w, int h) {
+  auto walk = [&](const std::string& name, const std::string& sceneFile, const std::string& viewsFile, int w, int h,
+                  int spp) {
     RenderOptions wo;
     wo.method = "hybrid";
     wo.width = w;
     wo.height = h;
     wo.seed = 5;
-    wo.spp = 16;
+    wo.spp = spp;
     int width = 0, height = 0;
     const RunStats ws = renderViews(sceneFile, viewsFile, wo, [&](int, const Image& img) {
       width = img.width(), height = img.height();
     });
     Walk r;
     r.name = name;
+    r.spp = spp;
     r.solve = ws.stage("radiosity") + ws.stage("vertex gather");  // both once, before view 0
     int nRest = 0;
     for (const auto& [stage, sec] : ws.stageSeconds) {
@@ -215,18 +227,21 @@ int main(int argc, char** argv) {
         r.rest += sec, ++nRest;
     }
     r.rest /= std::max(1, nRest);
-    std::printf("\nwalkthrough %s: %llu views at %dx%d, 16 spp, one solve and vertex gather %.3f s\n", name.c_str(),
-                static_cast<unsigned long long>(ws.counter("views")), width, height, r.solve);
+    std::printf("\nwalkthrough %s: %llu views at %dx%d, %d spp, one solve and vertex gather %.3f s\n", name.c_str(),
+                static_cast<unsigned long long>(ws.counter("views")), width, height, spp, r.solve);
     std::printf("| first view (solve and gather + render) | mean of the other %d | ratio |\n|---|---|---|\n", nRest);
     std::printf("| %.3f s (%.3f + %.3f) | %.3f s | %.3f |\n", r.solve + r.first, r.solve, r.first, r.rest,
                 r.rest / (r.solve + r.first));
     std::fflush(stdout);
     return r;
   };
-  std::vector<Walk> walks = {
-      walk("cornell", scene, views, size, size),
-      walk("window-room", std::string(RADRAY_SOURCE_DIR) + "/scenes/window-room/scene.json",
-           std::string(RADRAY_SOURCE_DIR) + "/scenes/window-room/walkthrough.json", 0, 0)};
+  std::vector<Walk> walks;
+  for (int spp : {16, sppAtTarget}) {
+    if (spp == 16 && !walks.empty()) break;  // the target's rung is 16: done
+    walks.push_back(walk("cornell", scene, views, size, size, spp));
+    walks.push_back(walk("window-room", std::string(RADRAY_SOURCE_DIR) + "/scenes/window-room/scene.json",
+                         std::string(RADRAY_SOURCE_DIR) + "/scenes/window-room/walkthrough.json", 0, 0, spp));
+  }
 
   if (!csv.empty()) {
     std::ofstream f(csv);
@@ -236,8 +251,8 @@ int main(int argc, char** argv) {
         f << g.method << ',' << g.elements << ',' << g.spp << ',' << g.seconds << ',' << g.solveSeconds << ','
           << g.relMse << '\n';
     for (const Walk& w : walks) {
-      f << "walkthrough_" << w.name << "_first,0,16," << w.solve + w.first << ',' << w.solve << ",\n";
-      f << "walkthrough_" << w.name << "_rest_mean,0,16," << w.rest << ",0,\n";
+      f << "walkthrough_" << w.name << "_first,0," << w.spp << ',' << w.solve + w.first << ',' << w.solve << ",\n";
+      f << "walkthrough_" << w.name << "_rest_mean,0," << w.spp << ',' << w.rest << ",0,\n";
     }
   }
   return 0;

@@ -69,11 +69,17 @@ Image renderImage(const PreparedScene& scene, const Integrator& integrator, cons
   // beside it has no spread of its own, yet its filter tail crosses that lamp's edge.
   const int reach = std::max(1, static_cast<int>(std::ceil(job.filterRadius - 0.5f)));
 
-  auto renderTile = [&](int tile, int pass) {
+  // Pass 0 works in tiles; pass 1 in rows, since its extra samples gather in the few
+  // tiles that hold a lamp's edge, which one thread would otherwise take alone.
+  const int units = nTiles + (adaptive ? job.height : 0);
+  auto renderTile = [&](int unit, int pass) {
     Accel::prepareThread();
     RayCounters counters;
-    const int x0 = (tile % tilesX) * ts, y0 = (tile / tilesX) * ts;
-    const int x1 = std::min(x0 + ts, job.width), y1 = std::min(y0 + ts, job.height);
+    int x0 = 0, y0 = unit, x1 = job.width, y1 = unit + 1;
+    if (pass == 0) {
+      x0 = (unit % tilesX) * ts, y0 = (unit / tilesX) * ts;
+      x1 = std::min(x0 + ts, job.width), y1 = std::min(y0 + ts, job.height);
+    }
     const CameraDesc& camDesc = job.camera ? *job.camera : scene.cameraDesc;
     Camera camera(camDesc, job.width, job.height);
     // Size of a pixel at unit distance (perspective) or in world units (orthographic).
@@ -178,7 +184,7 @@ Image renderImage(const PreparedScene& scene, const Integrator& integrator, cons
     const int done = tilesDone.fetch_add(1) + 1;
     std::lock_guard<std::mutex> lock(mutex);
     total += counters;
-    if (observer && !cancelled && !observer->progress("render", static_cast<double>(done) / (passes * nTiles)))
+    if (observer && !cancelled && !observer->progress("render", static_cast<double>(done) / units))
       cancelled = true;
   };
 
@@ -187,7 +193,7 @@ Image renderImage(const PreparedScene& scene, const Integrator& integrator, cons
   tbb::task_arena arena(threads);
   for (int pass = 0; pass < passes && !cancelled; ++pass)
     arena.execute([&] {
-      tbb::parallel_for(tbb::blocked_range<int>(0, nTiles, 1), [&](const tbb::blocked_range<int>& r) {
+      tbb::parallel_for(tbb::blocked_range<int>(0, pass == 0 ? nTiles : job.height, 1), [&](const tbb::blocked_range<int>& r) {
         for (int t = r.begin(); t < r.end(); ++t) renderTile(t, pass);
       });
     });

@@ -328,28 +328,41 @@ int32_t ElementMesh::topNode(uint32_t shape, uint32_t prim) const {
 }
 
 int32_t ElementMesh::locate(uint32_t shape, uint32_t prim, Vec2 b) const {
-  // Camera rays are coherent: a thread's next lookup is mostly in the leaf of its last.
-  // A leaf that holds b strictly inside (by a margin far above rounding) is the one the
+  // Camera rays are coherent: a thread's next lookup is mostly in one of the last few
+  // leaves it found (a pixel's samples, jittered over the filter, fall in a few). A
+  // leaf that holds b strictly inside (by a margin far above rounding) is the one the
   // descent below finds (leaves partition their input triangle), so the cache never
   // changes a result; it spares the descent, whose contact-line CDT patches are linear
-  // scans over up to 255 children (20 % of a window-room view, 2026-12-18). The mesh's
-  // address and node count guard against another mesh (a freed one's address reused:
-  // the leaf must still be a leaf of this mesh's shape and triangle holding b).
+  // scans over up to 255 children (20 % of a window-room view with one cached leaf,
+  // 2026-12-18; four took a 4-spp window-room view from 0.18 s to 0.16 s on one
+  // thread, 2026-12-21). The mesh's address and node count guard against another mesh
+  // (a freed one's address reused: the leaf must still be a leaf of this mesh's shape
+  // and triangle holding b).
+  constexpr int kCached = 4;
   struct Last {
     const ElementMesh* mesh = nullptr;
     size_t nodes = 0;
-    int32_t leaf = kNoNode;
+    int32_t leaf[kCached] = {kNoNode, kNoNode, kNoNode, kNoNode};
+    int next = 0;
   };
   thread_local Last last;
-  if (last.mesh == this && last.nodes == mRaw.nodes.size() && last.leaf != kNoNode) {
-    const ElementNode& n = mRaw.nodes[static_cast<size_t>(last.leaf)];
-    if (n.shape == shape && n.prim == prim && n.leaf()) {
+  if (last.mesh == this && last.nodes == mRaw.nodes.size()) {
+    for (int k = 0; k < kCached; ++k) {
+      const int32_t c = last.leaf[k];
+      if (c == kNoNode) continue;
+      const ElementNode& n = mRaw.nodes[static_cast<size_t>(c)];
+      if (n.shape != shape || n.prim != prim || !n.leaf()) continue;
       const glm::dvec3 l = bary2(n.bary, b);
-      if (std::min({l.x, l.y, l.z}) > 1e-9) return last.leaf;
+      if (std::min({l.x, l.y, l.z}) > 1e-9) return c;
     }
+  } else {
+    last = Last{};
+    last.mesh = this;
+    last.nodes = mRaw.nodes.size();
   }
   const int32_t found = locateFromTop(shape, prim, b);
-  last = {this, mRaw.nodes.size(), found};
+  last.leaf[last.next] = found;
+  last.next = (last.next + 1) % kCached;
   return found;
 }
 

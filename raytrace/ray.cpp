@@ -1,5 +1,8 @@
 #include "raytrace/ray.h"
 
+#include <cstdint>
+#include <cstring>
+
 #include <cmath>
 
 namespace radray {
@@ -12,6 +15,22 @@ constexpr float kOffsetSafety = 8.0f;
 
 }  // namespace
 
+namespace {
+
+/// The next float toward +infinity (v > -inf, finite) or -infinity: std::nextafter's
+/// result for those directions, by the bits, inline (it was 3 % of a render as a call).
+inline float nextFloat(float v, bool up) {
+  if (!std::isfinite(v)) return v;
+  if (v == 0.0f) return up ? std::numeric_limits<float>::denorm_min() : -std::numeric_limits<float>::denorm_min();
+  uint32_t bits;
+  std::memcpy(&bits, &v, sizeof bits);
+  bits += (v > 0.0f) == up ? 1u : uint32_t(-1);
+  std::memcpy(&v, &bits, sizeof v);
+  return v;
+}
+
+}  // namespace
+
 Vec3 offsetRayOrigin(const Vec3& p, const Vec3& pError, const Vec3& ng, const Vec3& w) {
   const float d = kOffsetSafety * glm::dot(glm::abs(ng), pError);
   Vec3 offset = d * ng;
@@ -20,9 +39,9 @@ Vec3 offsetRayOrigin(const Vec3& p, const Vec3& pError, const Vec3& ng, const Ve
   // Round away from p so that the offset survives the addition's rounding.
   for (int i = 0; i < 3; ++i) {
     if (offset[i] > 0.0f)
-      po[i] = std::nextafter(po[i], std::numeric_limits<float>::infinity());
+      po[i] = nextFloat(po[i], true);
     else if (offset[i] < 0.0f)
-      po[i] = std::nextafter(po[i], -std::numeric_limits<float>::infinity());
+      po[i] = nextFloat(po[i], false);
   }
   return po;
 }

@@ -72,12 +72,14 @@ struct RenderJob {
   /// > 0: black lines this many pixels wide over the input polygons' edges, for any
   /// method (the text's "black mesh over the polygons").
   float meshLines = 0.0f;
-  /// > 0: adaptive sampling. After its spp samples, a pixel whose mean luminance has a
-  /// relative standard error (the samples' spread / sqrt(spp), relative to max(mean,
-  /// 0.1)) above this takes a second, independently stratified set, sized to bring it
+  /// > 0: adaptive sampling, in two passes. Every pixel takes spp samples; then a pixel
+  /// where the largest standard error of the mean luminance within the filter's reach
+  /// (its own and its neighbours' first-pass samples), relative to max(its own mean,
+  /// 0.1), is above this takes a second, independently stratified set, sized to bring it
   /// there, of at most kAdaptiveMaxFactor x spp samples; the pixel is the mean of all.
   /// The edges of a bright lamp seen directly are where a few pixels hold most of an
-  /// image's noise. 0: every pixel takes spp samples.
+  /// image's noise, including pixels whose own samples all missed it. 0: every pixel
+  /// takes spp samples.
   float adaptiveError = 0.0f;
 };
 

@@ -115,11 +115,12 @@ Measured measure(const std::string& name, const std::string& path, int w, int h,
 }
 
 TEST(Scenes, CornellBox) {
-  // Measured: relMSE 6.5e-4 (reference noise 1.0e-4; 2048 spp; solve 0.41 s), with the
-  // vertex gather and adaptive sampling; 1.8e-3 before them, most of it the hybrid's
-  // own 64-spp noise on the lamp's edge pixels and the short block's penumbra.
-  const Measured m = measure("cornell-box", scenePath("cornell-box/scene.xml"), 32, 32, 2e-4, 256, 1.5e-3);
-  EXPECT_LT(m.relMse, 1.5e-3);
+  // Measured: relMSE 3.2e-4 (reference noise 1.0e-4; 2048 spp), with adaptive sampling
+  // over the filter's reach and the lamp sampled by solid angle; 6.5e-4 before them,
+  // 1.8e-3 before the vertex gather, most of it the hybrid's own 64-spp noise on the
+  // lamp's edge pixels and the short block's penumbra.
+  const Measured m = measure("cornell-box", scenePath("cornell-box/scene.xml"), 32, 32, 2e-4, 256, 8e-4);
+  EXPECT_LT(m.relMse, 8e-4);
 }
 
 /// Mean luminance of `img` over the pixels whose first hit (read from the hybrid's
@@ -244,8 +245,8 @@ TEST(Scenes, CornellMirror) {
 }
 
 TEST(Scenes, WindowRoom) {
-  // Measured: relMSE 9.7e-4 (reference noise 3.1e-4 at 8192 spp, 10-15 s: the path
-  // tracer's slow case; the hybrid's solve 0.24 s; 1.2e-3 with a 2.8 s solve before
+  // Measured: relMSE 9.4e-4 (9.7e-4 before 2026-12-21; reference noise 3.1e-4 at 8192
+  // spp, 10-15 s: the path tracer's slow case; the hybrid's solve 0.24 s; 1.2e-3 with a 2.8 s solve before
   // the vertex gather). The error map is uniform noise (the reference's and the
   // hybrid's lamp samples), no meshing pattern. Under load the reference's 20 s cap
   // stopped at 4096 spp (noise 6.4e-4): then 1.5e-3 (before the gather).
@@ -254,8 +255,9 @@ TEST(Scenes, WindowRoom) {
 }
 
 TEST(Scenes, Heightfield) {
-  // Measured: relMSE 8.6e-5 (reference noise 9.5e-6, 512 spp): a directional lamp is
-  // exact per pixel in both, the ambient's occlusion is read from the solution.
+  // Measured: relMSE 6.8e-5 (8.6e-5 before 2026-12-21; reference noise 9.5e-6, 512
+  // spp): a directional lamp is exact per pixel in both, the ambient's occlusion is read
+  // from the solution.
   const Measured m = measure("heightfield", scenePath("heightfield/scene.json"), 32, 24, 2e-4, 256, 3e-4);
   EXPECT_LT(m.relMse, 3e-4);
 }

@@ -41,7 +41,12 @@ bool sampleLamp(const PointLight& light, const SurfacePoint& sp, LightSample& ou
 
 namespace {
 
-constexpr double kMinSphericalSr = 3e-4, kMaxSphericalSr = 6.22;
+/// Below this a lamp is sampled by area: as good there, and cheaper. There is no upper
+/// bound: pbrt-v4 falls back to area sampling above 6.22 sr, but 1e-4 m under this
+/// project's 2 x 1 m test lamp that kept 2e-9 of a form factor of 1 in 4096 samples
+/// (the light is all in a spot of the lamp as wide as the distance), while Arvo's warp
+/// in double precision is exact there (HardLight.AFlatLampSampledNearItsPlane...).
+constexpr double kMinSphericalSr = 3e-4;
 
 /// Each triangle's solid angle from x (a flat lamp's emitting side only); the sum.
 double triangleSolidAngles(const PreparedScene& scene, const AreaLight& light, const Vec3& x,
@@ -124,7 +129,7 @@ LampSampling lampSamplingAt(const AreaLight& light, const PreparedScene& scene, 
   double omegas[kMaxSphericalLampTriangles];
   const double w = triangleSolidAngles(scene, light, x, omegas);
   if (omega) *omega = w;
-  return w >= kMinSphericalSr && w <= kMaxSphericalSr ? LampSampling::SolidAngle : LampSampling::Area;
+  return w >= kMinSphericalSr ? LampSampling::SolidAngle : LampSampling::Area;
 }
 
 bool sampleAreaLamp(const PreparedScene& scene, const AreaLight& light, const SurfacePoint& sp, Vec2 u,
@@ -141,7 +146,7 @@ bool sampleAreaLamp(const PreparedScene& scene, const AreaLight& light, const Su
   if (light.planar) {
     double omegas[kMaxSphericalLampTriangles];
     const double omega = triangleSolidAngles(scene, light, sp.p, omegas);
-    if (omega >= kMinSphericalSr && omega <= kMaxSphericalSr)
+    if (omega >= kMinSphericalSr)
       return sampleBySolidAngle(scene, light, sp, u, omegas, omega, out);
   }
   return sampleByArea(scene, light, sp, u, out);

@@ -27,11 +27,11 @@ enum class LampSampling {
   Area,        ///< uniformly by area: p(w) = d^2 / (|cos theta_y| A)
   SolidAngle,  ///< uniformly in the solid angle the lamp fills: p(w) = 1 / omega
 };
-/// The strategy at x: by solid angle for a flat lamp (AreaLight::planar) whose solid
-/// angle from x lies in [3e-4, 6.22] sr (pbrt-v4's bounds: below, area sampling is as
-/// good and cheaper, and the spherical triangle's angle sum loses precision; above, the
-/// lamp nearly fills a hemisphere), else by area. `omega`, if given: that solid angle
-/// (0 when x sees only a one-sided flat lamp's back, or for Area).
+/// The strategy at x: by solid angle for a flat lamp (AreaLight::planar) that fills at
+/// least 3e-4 sr from x (below, area sampling is as good and cheaper), up to the whole
+/// hemisphere right under it, where area sampling misses nearly all of its light;
+/// else by area. `omega`, if given: that solid angle (0 when x sees only a one-sided
+/// flat lamp's back, or for a lamp that is not flat).
 LampSampling lampSamplingAt(const AreaLight& light, const PreparedScene& scene, const Vec3& x,
                             double* omega = nullptr);
 

@@ -11,7 +11,9 @@
 #include "core/scene_desc.h"
 #include "radiosity/radiosity.h"
 #include "radray/radray.h"
+#include "raytrace/lights.h"
 #include "raytrace/prepared_scene.h"
+#include "raytrace/sampler.h"
 
 namespace radray {
 namespace {
@@ -480,6 +482,60 @@ TEST(HardLight, BrightAndTinyLampsAreFiniteAndConverge) {
   std::printf("[measured] bright_lamp path halves relMSE 64 spp %.3g, 256 spp %.3g\n", e64, e256);
   // 1/spp predicts a ratio of 0.25; asserted < 0.5 (a non-converging estimator stays ~1).
   EXPECT_LT(e256, 0.5 * e64);
+}
+
+TEST(HardLight, AFlatLampSampledNearItsPlaneAndEdgesKeepsTheFormFactor) {
+  // The 2 x 1 m lamp (radiance 5, facing down, z = 1) from points under it, beside it
+  // and nearly in its plane (1e-6 m below): where it fills 3e-4 to 6.22 sr it is
+  // sampled by solid angle (spherical triangles, double precision), elsewhere by area.
+  // Every sample is finite with a positive density, its direction meets the lamp, and
+  // the mean matches the form factor by inclusion-exclusion of corner rectangles.
+  const auto scene = prepareScene(loadScene(std::string(RADRAY_SOURCE_DIR) + "/tests/data/radiosity/square_lamp.json"));
+  const AreaLight& al = scene->areaLights.at(0);
+  ASSERT_TRUE(al.planar);
+  auto corner = [](double a, double b, double c) {  // signed: the rectangle [0, a] x [0, b] at height c
+    const double A = std::abs(a) / c, B = std::abs(b) / c;
+    const double sa = std::sqrt(1 + A * A), sb = std::sqrt(1 + B * B);
+    const double f = (A / sa * std::atan(B / sa) + B / sb * std::atan(A / sb)) / (2 * M_PI);
+    return (a < 0) == (b < 0) ? f : -f;
+  };
+  int solidAngle = 0, area = 0;
+  for (double x : {-0.5, 0.0, 1e-6, 0.3, 1.0, 2.0 - 1e-6, 2.5})
+    for (double y : {-0.5, 0.0, 0.5, 1.0})
+      for (double h : {1e-6, 1e-4, 1e-2, 0.3, 3.0}) {
+        SurfacePoint sp;
+        sp.p = Vec3(float(x), float(y), float(1.0 - h));
+        sp.ng = sp.ns = Vec3(0, 0, 1);
+        sp.pError = Vec3(0.0f);
+        (lampSamplingAt(al, *scene, sp.p) == LampSampling::SolidAngle ? solidAngle : area)++;
+        const double c = 1.0 - double(sp.p.z);
+        const double F = corner(2 - x, 1 - y, c) - corner(-x, 1 - y, c) - corner(2 - x, -y, c) + corner(-x, -y, c);
+        const int n = 4096;
+        PixelSampler sampler(3, static_cast<uint64_t>(x * 1000 + y * 100 + h * 1e6), n);
+        double sum = 0.0, sum2 = 0.0;
+        for (int i = 0; i < n; ++i) {
+          sampler.startSample(static_cast<uint32_t>(i));
+          LightSample ls;
+          double v = 0.0;
+          if (sampleAreaLamp(*scene, al, sp, sampler.next2D(), ls)) {
+            ASSERT_TRUE(std::isfinite(ls.pdf) && ls.pdf > 0.0f) << x << ' ' << y << ' ' << h;
+            ASSERT_TRUE(isFinite(ls.irradiance) && ls.irradiance.x >= 0.0f) << x << ' ' << y << ' ' << h;
+            ASSERT_NEAR(glm::length(ls.wi), 1.0f, 1e-5f);
+            if (ls.wi.z > 0.0f) {
+              const Vec3 q = sp.p + ls.wi * float(c / ls.wi.z);
+              ASSERT_TRUE(q.x > -1e-3f && q.x < 2.001f && q.y > -1e-3f && q.y < 1.001f)
+                  << x << ' ' << y << ' ' << h << ": (" << q.x << ", " << q.y << ")";
+            }
+            v = ls.irradiance.x * std::max(0.0f, ls.wi.z) / (M_PI * 5.0);
+          }
+          sum += v, sum2 += v * v;
+        }
+        const double mean = sum / n, sem = std::sqrt(std::max(0.0, sum2 / n - mean * mean) / n);
+        EXPECT_NEAR(mean, F, 5.0 * sem + 1e-3 * F + 1e-7) << "at (" << x << ", " << y << ") " << h << " below";
+      }
+  EXPECT_GT(solidAngle, 60);
+  EXPECT_GT(area, 10);
+  std::printf("[measured] %d points by solid angle, %d by area\n", solidAngle, area);
 }
 
 // ---------------------------------------------------------------------------------

@@ -511,7 +511,7 @@ TEST(HardLight, AFlatLampSampledNearItsPlaneAndEdgesKeepsTheFormFactor) {
         const double c = 1.0 - double(sp.p.z);
         const double F = corner(2 - x, 1 - y, c) - corner(-x, 1 - y, c) - corner(2 - x, -y, c) + corner(-x, -y, c);
         const int n = 4096;
-        PixelSampler sampler(3, static_cast<uint64_t>(x * 1000 + y * 100 + h * 1e6), n);
+        PixelSampler sampler(3, static_cast<uint64_t>(solidAngle + area), n);  // a stream per point
         double sum = 0.0, sum2 = 0.0;
         for (int i = 0; i < n; ++i) {
           sampler.startSample(static_cast<uint32_t>(i));

@@ -65,6 +65,25 @@ double triangleSolidAngles(const PreparedScene& scene, const AreaLight& light, c
   return sum;
 }
 
+/// The one rule lampSamplingAt, sampleAreaLamp and areaLampPdf share: the lamp's solid
+/// angle from x (each triangle's in `omegas`), or 0 where it is sampled by area.
+double solidAngleIfSampledSo(const PreparedScene& scene, const AreaLight& light, const Vec3& x,
+                             double omegas[kMaxSphericalLampTriangles]) {
+  if (!light.planar) return 0.0;
+  const double omega = triangleSolidAngles(scene, light, x, omegas);
+  return omega >= kMinSphericalSr ? omega : 0.0;
+}
+
+/// The density per steradian of area sampling's direction from x to y (normal ny).
+float areaDensity(const AreaLight& light, const Vec3& x, const Vec3& y, const Vec3& ny) {
+  const Vec3 d = y - x;
+  const float dist2 = glm::dot(d, d);
+  if (!(dist2 > 0.0f)) return 0.0f;
+  const float cosY = std::abs(glm::dot(ny, d)) / std::sqrt(dist2);
+  if (!(cosY > 0.0f)) return 0.0f;
+  return dist2 / (cosY * static_cast<float>(light.area));
+}
+
 bool sampleByArea(const PreparedScene& scene, const AreaLight& light, const SurfacePoint& sp, Vec2 u,
                   LightSample& out) {
   Vec3 y, ny;
@@ -80,7 +99,7 @@ bool sampleByArea(const PreparedScene& scene, const AreaLight& light, const Surf
   if (s.emitTwoSided) cosY = std::abs(cosY);
   if (cosY <= 0.0f) return false;
   out.irradiance = le * (cosY / (dist2 * pdfA));
-  out.pdf = dist2 / (cosY * static_cast<float>(light.area));
+  out.pdf = areaDensity(light, sp.p, y, ny);
   out.shadowRay = spawnRayTo(sp, y, ny);
   return true;
 }
@@ -123,13 +142,9 @@ bool sampleBySolidAngle(const PreparedScene& scene, const AreaLight& light, cons
 
 }  // namespace
 
-LampSampling lampSamplingAt(const AreaLight& light, const PreparedScene& scene, const Vec3& x, double* omega) {
-  if (omega) *omega = 0.0;
-  if (!light.planar) return LampSampling::Area;
+LampSampling lampSamplingAt(const AreaLight& light, const PreparedScene& scene, const Vec3& x) {
   double omegas[kMaxSphericalLampTriangles];
-  const double w = triangleSolidAngles(scene, light, x, omegas);
-  if (omega) *omega = w;
-  return w >= kMinSphericalSr ? LampSampling::SolidAngle : LampSampling::Area;
+  return solidAngleIfSampledSo(scene, light, x, omegas) > 0.0 ? LampSampling::SolidAngle : LampSampling::Area;
 }
 
 bool sampleAreaLamp(const PreparedScene& scene, const AreaLight& light, const SurfacePoint& sp, Vec2 u,
@@ -143,25 +158,17 @@ bool sampleAreaLamp(const PreparedScene& scene, const AreaLight& light, const Su
 
 bool sampleAreaLamp(const PreparedScene& scene, const AreaLight& light, const SurfacePoint& sp, Vec2 u,
                     LightSample& out) {
-  if (light.planar) {
-    double omegas[kMaxSphericalLampTriangles];
-    const double omega = triangleSolidAngles(scene, light, sp.p, omegas);
-    if (omega >= kMinSphericalSr)
-      return sampleBySolidAngle(scene, light, sp, u, omegas, omega, out);
-  }
-  return sampleByArea(scene, light, sp, u, out);
+  double omegas[kMaxSphericalLampTriangles];
+  const double omega = solidAngleIfSampledSo(scene, light, sp.p, omegas);
+  return omega > 0.0 ? sampleBySolidAngle(scene, light, sp, u, omegas, omega, out)
+                     : sampleByArea(scene, light, sp, u, out);
 }
 
 float areaLampPdf(const PreparedScene& scene, const AreaLight& light, const Vec3& x, const Vec3& y,
                   const Vec3& ny) {
-  double omega = 0.0;
-  if (lampSamplingAt(light, scene, x, &omega) == LampSampling::SolidAngle) return static_cast<float>(1.0 / omega);
-  const Vec3 d = y - x;
-  const float dist2 = glm::dot(d, d);
-  if (!(dist2 > 0.0f)) return 0.0f;
-  const float cosY = std::abs(glm::dot(ny, d)) / std::sqrt(dist2);
-  if (!(cosY > 0.0f)) return 0.0f;
-  return dist2 / (cosY * static_cast<float>(light.area));
+  double omegas[kMaxSphericalLampTriangles];
+  const double omega = solidAngleIfSampledSo(scene, light, x, omegas);
+  return omega > 0.0 ? static_cast<float>(1.0 / omega) : areaDensity(light, x, y, ny);
 }
 
 }  // namespace radray

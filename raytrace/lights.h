@@ -30,10 +30,8 @@ enum class LampSampling {
 /// The strategy at x: by solid angle for a flat lamp (AreaLight::planar) that fills at
 /// least 3e-4 sr from x (below, area sampling is as good and cheaper), up to the whole
 /// hemisphere right under it, where area sampling misses nearly all of its light;
-/// else by area. `omega`, if given: that solid angle (0 when x sees only a one-sided
-/// flat lamp's back, or for a lamp that is not flat).
-LampSampling lampSamplingAt(const AreaLight& light, const PreparedScene& scene, const Vec3& x,
-                            double* omega = nullptr);
+/// else by area (also where x sees only a one-sided flat lamp's back).
+LampSampling lampSamplingAt(const AreaLight& light, const PreparedScene& scene, const Vec3& x);
 
 /// Samples area lamp `light` as seen from `sp` with the 2D sample `u`, by the strategy of
 /// lampSamplingAt: E_perp = L_e(y) / p(w), L_e(y) the emission (map) at the point y

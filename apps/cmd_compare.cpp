@@ -77,6 +77,9 @@ void addCompareCommand(CLI::App& parent, std::vector<Command>& commands) {
   cmd->add_option("--vertex-gather", o.render.vertexGather,
                   "hybrid: final-gather rays per vertex of the radiosity mesh (0: off; default 256)")
       ->check(CLI::NonNegativeNumber);
+  cmd->add_flag("--closed-form-lamps,!--no-closed-form-lamps", o.render.closedFormLamps,
+                "hybrid: closed-form direct light where an element sees a lamp whole (default), or sample "
+                "every lamp");
   cmd->add_flag("-q,--quiet", args->quiet, "No progress and no summary");
   commands.push_back({cmd, [args] { return runCompareCommand(*args); }});
 }

@@ -133,6 +133,10 @@ void addRenderCommand(CLI::App& parent, std::vector<Command>& commands) {
   render->add_option("--lamp-samples", args->options.lampSamples,
                      "hybrid: points sampled on each area lamp per hit (stratified; default 1)")
       ->check(CLI::Range(1, 256));
+  render->add_flag("--closed-form-lamps,!--no-closed-form-lamps", args->options.closedFormLamps,
+                   "hybrid: where a radiosity element sees a lamp whole (shaft test after the solve), that lamp's "
+                   "direct light in closed form for a flat lamp, without a shadow ray for a point or directional "
+                   "one (the default), or sample every lamp everywhere");
   render->add_option("--solution", args->options.solution,
                      "Read this radiosity solution (from `radray solve`) instead of solving");
   render->add_option("--views", args->views,

@@ -19,7 +19,43 @@ HybridIntegrator::HybridIntegrator(const PreparedScene& scene, const RadiositySo
   if (solution) {
     auto images = std::make_unique<SpecularImages>(scene, std::min(mMaxDepth, 2));
     if (!images->empty()) mImages = std::move(images);
+    if (options.closedFormLamps) {
+      mVisibility = options.lampVisibility;
+      if (!mVisibility) mVisibility = std::make_shared<LampVisibility>(scene, *solution);
+      if (mVisibility->empty()) mVisibility.reset();
+    }
   }
+}
+
+DirectLight HybridIntegrator::directLight(const SurfacePoint& sp, const Vec3& n, const Vec3& ng, const Vec3& wo,
+                                          const Material& mat, bool front, PixelSampler& sampler,
+                                          RayCounters& counters) const {
+  KnownLamps known;
+  Rgb closed(0.0f);
+  // Diffuse-only Lambert (n_d = 1): a glossy lobe keeps every lamp's samples (its MIS
+  // shares them), and n_d != 1 has no closed form.
+  if (mVisibility && mat.hasDiffuse() && !mat.hasSpecular() && mat.nd == 1.0f) {
+    const int32_t leaf = mSolution->mesh().locate(sp.shape, sp.prim, Vec2(sp.b1, sp.b2));
+    if (leaf != kNoNode) {
+      const size_t na = std::min(mScene.areaLights.size(), LampVisibility::kMaxLamps);
+      for (size_t i = 0; i < na; ++i) {
+        const LampView v = mVisibility->areaLampView(leaf, i, front);
+        if (v == LampView::Sampled) continue;
+        if (v == LampView::Exact) {
+          Rgb e(0.0f);
+          if (!mVisibility->exactIrradiance(i, leaf, front, sp.p, n, ng, e)) continue;  // sampled after all
+          closed += e;
+        }
+        known.areaDone |= uint64_t(1) << i;  // exact, or nothing of it on this side
+      }
+      const size_t np = std::min(mScene.lights.size(), LampVisibility::kMaxLamps);
+      for (size_t j = 0; j < np; ++j)
+        if (mVisibility->pointLampView(leaf, j, front) == LampView::Exact) known.pointVisible |= uint64_t(1) << j;
+    }
+  }
+  DirectLight dl = estimateDirect(mScene, sp, n, ng, wo, mat, sampler, counters, mOptions.lampSamples, known);
+  dl.diffuse += mat.kd * kInvPi * closed;
+  return dl;
 }
 
 std::vector<std::string> HybridIntegrator::termNames() const {
@@ -91,7 +127,7 @@ Rgb HybridIntegrator::gatherExactDirect(const Ray& ray, PixelSampler& sampler, R
   const float dist = hit.t * glm::length(ray.dir);
   if (dist > mSolution->elementSize(sp)) return glm::max(v.total - v.emitted, Rgb(0.0f)) * kInvPi;
   const Vec3 n = front ? sp.ns : -sp.ns, ng = front ? sp.ng : -sp.ng;
-  return estimateDirect(mScene, sp, n, ng, -dir, mat, sampler, counters).diffuse +
+  return directLight(sp, n, ng, -dir, mat, front, sampler, counters).diffuse +
          glm::max(v.total - v.direct - v.emitted, Rgb(0.0f)) * kInvPi;
 }
 
@@ -128,6 +164,10 @@ VertexGatherStats gatherAtVertices(const PreparedScene& scene, RadiositySolution
   st.raysPerPoint = rays;
   HybridOptions ho;
   ho.shading = Shading::Gouraud;
+  // Lamps sampled, not in closed form: the gather's 256 rays average the lamp samples'
+  // noise anyway (Cornell box: relMSE 5.545e-4 sampled, 5.539e-4 exact at 4 spp), and
+  // the clipping made the gather 1.6 times dearer (0.42 s -> 0.66 s).
+  ho.closedFormLamps = false;
   const HybridIntegrator integ(scene, &solution, ho);
   std::vector<Rgb> values(fans.size() * 2, Rgb(0.0f));
   std::vector<RayCounters> perFan(fans.size());
@@ -199,7 +239,7 @@ void HybridIntegrator::sample(const Ray& cameraRay, PixelSampler& sampler, Sampl
     const bool diffuse = mat.hasDiffuse(), glossy = mat.hasSpecular();
     if (diffuse || glossy) {
       // Lamps' direct light, exactly (shadow rays; area lamps sampled, MIS with the material).
-      const DirectLight dl = estimateDirect(mScene, sp, n, ng, wo, mat, sampler, counters, mOptions.lampSamples);
+      const DirectLight dl = directLight(sp, n, ng, wo, mat, front, sampler, counters);
       const Rgb direct = dl.diffuse, specular = dl.specular;
       add(kDirect, direct);
       add(kSpecular, specular);

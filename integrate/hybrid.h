@@ -4,8 +4,10 @@
 
 #include <memory>
 
+#include "integrate/lamp_visibility.h"
 #include "radiosity/form_factor.h"
 #include "radiosity/solution.h"
+#include "raytrace/direct.h"
 #include "raytrace/integrator.h"
 
 namespace radray {
@@ -15,6 +17,12 @@ struct HybridOptions {
   int gather = 0;                      ///< > 0: final gather with this many rays per diffuse hit
   int maxDepth = -1;                   ///< mirror chain length; -1: the scene's
   int lampSamples = 1;                 ///< points on each area lamp per hit (estimateDirect's areaSamples)
+  /// Lamps seen whole (integrate/lamp_visibility.h): at a diffuse hit whose element sees a
+  /// flat lamp whole, that lamp's light in closed form (no samples, no shadow ray); one
+  /// that sees a point, spot or directional lamp whole adds it without a shadow ray.
+  bool closedFormLamps = true;
+  /// The classification to use; null: the constructor makes one (with a solution).
+  std::shared_ptr<const LampVisibility> lampVisibility;
 };
 
 /// The final gather at the solution's vertices (docs/hybrid.md): at every vertex fan
@@ -97,12 +105,18 @@ class HybridIntegrator : public Integrator {
   /// surface it lands on adds what its lobe reflects: lamps' highlights (shadow rays)
   /// and one lobe-sampled ray into the solution, as the solve does (L S_g D, D S_g D).
   Rgb gatherRadiance(Ray ray, bool emissionViaMirrors, PixelSampler* glossySampler, RayCounters& counters) const;
+  /// Lamps' direct light at a hit (estimateDirect), with the lamps its element sees whole
+  /// taken from the classification: a flat lamp's diffuse light in closed form, a point
+  /// lamp's without a shadow ray. `front`: the hit is on the element's front side.
+  DirectLight directLight(const SurfacePoint& sp, const Vec3& n, const Vec3& ng, const Vec3& wo,
+                          const Material& mat, bool front, PixelSampler& sampler, RayCounters& counters) const;
 
   const PreparedScene& mScene;
   const RadiositySolution* mSolution;
   HybridOptions mOptions;
   int mMaxDepth;
   std::unique_ptr<SpecularImages> mImages;  ///< --gather with mirrors: lamps and emitters seen in them
+  std::shared_ptr<const LampVisibility> mVisibility;  ///< null: every lamp sampled
 };
 
 /// `--method radiosity`: shows the solution itself, B / pi at the first hit (following

@@ -91,6 +91,27 @@ const std::vector<Method>& methods() {
          o.shading = parseShading(c.options);
          o.gather = c.options.gather;
          if (c.options.lampSamples > 0) o.lampSamples = c.options.lampSamples;
+         o.closedFormLamps = c.options.closedFormLamps;
+         if (c.solution && o.closedFormLamps) {
+           const auto t0 = Clock::now();
+           auto vis = std::make_shared<LampVisibility>(c.scene, *c.solution, c.options.threads);
+           c.stats.addStage("lamp visibility", since(t0));
+           const LampVisibility::Stats& ls = vis->stats();
+           c.stats.add("lamp_visibility.pairs", ls.pairs);
+           c.stats.add("lamp_visibility.whole", ls.whole);
+           c.stats.add("lamp_visibility.blocked", ls.blocked);
+           c.stats.add("lamp_visibility.dark", ls.dark);
+           c.stats.add("lamp_visibility.sampled", ls.sampled);
+           c.stats.add("lamp_visibility.triangle_tests", ls.triangleTests);
+           if (ls.pairs > 0)
+             c.stats.decisions.emplace_back(
+                 "lamp visibility",
+                 fmt::format("of {} element-lamp pairs, {} see the whole lamp (flat lamps: Lambert's closed form; "
+                             "point lamps: no shadow ray), {} a flat lamp past at most {} triangles (exact by "
+                             "clipping), {} none of it; {} sampled",
+                             ls.pairs, ls.whole, ls.blocked, LampVisibility::kMaxBlockers, ls.dark, ls.sampled));
+           o.lampVisibility = std::move(vis);
+         }
          const int vertexRays = c.options.vertexGather >= 0 ? c.options.vertexGather : VertexGatherOptions{}.rays;
          if (c.solution && o.gather == 0 && vertexRays > 0 && !c.solution->hasGatheredIndirect()) {
            const auto t0 = Clock::now();

@@ -131,4 +131,29 @@ bool Accel::occluded(const Ray& ray) const {
   return r.tfar < 0.0f;  // Embree sets tfar to -inf on an occluded ray
 }
 
+namespace {
+
+bool visitTriangle(RTCPointQueryFunctionArguments* args) {
+  const auto& visit = *static_cast<const std::function<bool(uint32_t, uint32_t)>*>(args->userPtr);
+  if (visit(args->geomID, args->primID)) return false;  // the query sphere stays as it is
+  args->query->radius = 0.0f;  // done: the traversal has (almost) nothing left to visit
+  return true;
+}
+
+}  // namespace
+
+void Accel::trianglesNear(const Vec3& centre, float radius,
+                          const std::function<bool(uint32_t shape, uint32_t prim)>& visit) const {
+  RTCPointQuery q;
+  q.x = centre.x;
+  q.y = centre.y;
+  q.z = centre.z;
+  q.radius = radius;
+  q.time = 0.0f;
+  RTCPointQueryContext ctx;
+  rtcInitPointQueryContext(&ctx);
+  rtcPointQuery(mImpl->scene, &q, &ctx, visitTriangle,
+                const_cast<void*>(static_cast<const void*>(&visit)));
+}
+
 }  // namespace radray

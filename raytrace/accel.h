@@ -2,6 +2,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <vector>
 
@@ -29,6 +30,13 @@ class Accel {
   bool intersect(const Ray& ray, Hit& hit) const;
   /// True when anything lies on the ray within [tMin, tMax] (occlusion query).
   bool occluded(const Ray& ray) const;
+
+  /// Calls `visit(shape, prim)` for triangles whose bounding boxes meet the sphere
+  /// (centre, radius): a superset of the triangles in it (one may come more than once),
+  /// found through the BVH (rtcPointQuery). The caller tests each triangle exactly;
+  /// `visit` returning false ends the search.
+  void trianglesNear(const Vec3& centre, float radius,
+                     const std::function<bool(uint32_t shape, uint32_t prim)>& visit) const;
 
   /// Sets flush-to-zero and denormals-are-zero for the calling thread, as Embree
   /// wants in every thread that traces.

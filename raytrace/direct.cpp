@@ -27,7 +27,7 @@ bool smallFrom(const AreaLight& al, const Vec3& p) {
 
 DirectLight estimateDirect(const PreparedScene& scene, const SurfacePoint& sp, const Vec3& n, const Vec3& ng,
                            const Vec3& wo, const Material& mat, PixelSampler& sampler, RayCounters& counters,
-                           int areaSamples) {
+                           int areaSamples, const KnownLamps& known) {
   const int k = std::max(1, areaSamples);
   const float fk = static_cast<float>(k);
   DirectLight out;
@@ -38,9 +38,14 @@ DirectLight estimateDirect(const PreparedScene& scene, const SurfacePoint& sp, c
     if (glossy) out.specular += mat.specularCos(n, wo, wi) * irradiance;
   };
 
+  auto bit = [](size_t i) { return i < 64 ? uint64_t(1) << i : uint64_t(0); };
   LightSample ls;
-  for (const auto& lamp : scene.lights) {
-    if (!sampleLamp(lamp, sp, ls) || glm::dot(ng, ls.wi) <= 0.0f) continue;
+  for (size_t j = 0; j < scene.lights.size(); ++j) {
+    if (!sampleLamp(scene.lights[j], sp, ls) || glm::dot(ng, ls.wi) <= 0.0f) continue;
+    if (known.pointVisible & bit(j)) {
+      addLobes(ls.wi, ls.irradiance);
+      continue;
+    }
     ++counters.shadow;
     if (!scene.accel->occluded(ls.shadowRay)) addLobes(ls.wi, ls.irradiance);
   }
@@ -49,11 +54,14 @@ DirectLight estimateDirect(const PreparedScene& scene, const SurfacePoint& sp, c
   // Area sampling: k points per lamp, each from its own 2D dimension of the sampler. A
   // lamp small from a diffuse-only point is left to area sampling alone (smallFrom).
   bool anyMis = false;
-  for (const auto& al : scene.areaLights) {
+  for (size_t i = 0; i < scene.areaLights.size(); ++i) {
+    const AreaLight& al = scene.areaLights[i];
+    const bool done = (known.areaDone & bit(i)) != 0;
     const bool alone = !glossy && smallFrom(al, sp.p);
-    anyMis = anyMis || !alone;
+    anyMis = anyMis || (!alone && !done);
     for (int j = 0; j < k; ++j) {
       const Vec2 u = sampler.next2D();
+      if (done) continue;
       if (!sampleAreaLamp(scene, al, sp, u, ls) || glm::dot(ng, ls.wi) <= 0.0f) continue;
       ++counters.shadow;
       if (scene.accel->occluded(ls.shadowRay)) continue;
@@ -76,9 +84,10 @@ DirectLight estimateDirect(const PreparedScene& scene, const SurfacePoint& sp, c
   const SurfacePoint lp = scene.surfacePoint(hit);
   if (!s.emitTwoSided && glm::dot(lp.ng, bs.wi) >= 0.0f) return out;  // its back
   const AreaLight* al = nullptr;
-  for (const auto& a : scene.areaLights)
-    if (a.shape == hit.shape) al = &a;
-  if (!al || (!glossy && smallFrom(*al, sp.p))) return out;  // that lamp's light came from area sampling alone
+  for (size_t i = 0; i < scene.areaLights.size(); ++i)
+    if (scene.areaLights[i].shape == hit.shape) al = (known.areaDone & bit(i)) ? nullptr : &scene.areaLights[i];
+  // Not an area lamp, the caller's, or one whose light came from area sampling alone.
+  if (!al || (!glossy && smallFrom(*al, sp.p))) return out;
   const float pl = areaLampPdf(scene, *al, sp.p, lp.p, lp.ng);
   // E_perp estimate of this direction: L_e / pdf_b, weighted against area sampling.
   addLobes(bs.wi, scene.emissionAt(lp) * (powerHeuristic(bs.pdf, fk * pl) / bs.pdf));

@@ -29,8 +29,17 @@ struct DirectLight {
 /// ray and material sample that come with every camera sample, so where the lamp's
 /// light is the noise (penumbrae) k points per hit reach an error sooner than k
 /// camera samples.
+///
+/// `known` (the hybrid's lamps seen whole, integrate/lamp_visibility.h): area lamps whose
+/// light at sp the caller has computed itself are left out of both strategies (their
+/// 2D samples are still drawn, so the sampler's later dimensions stay aligned); point,
+/// spot and directional lamps known to be unoccluded there are added without a shadow ray.
+struct KnownLamps {
+  uint64_t areaDone = 0;      ///< bit i: area lamp i is the caller's
+  uint64_t pointVisible = 0;  ///< bit j: point lamp j is unoccluded at sp
+};
 DirectLight estimateDirect(const PreparedScene& scene, const SurfacePoint& sp, const Vec3& n, const Vec3& ng,
                            const Vec3& wo, const Material& mat, PixelSampler& sampler, RayCounters& counters,
-                           int areaSamples = 1);
+                           int areaSamples = 1, const KnownLamps& known = {});
 
 }  // namespace radray

@@ -47,6 +47,9 @@ struct RenderOptions {
   /// after spp samples is above this takes more, up to 16 x spp; 0: off; < 0: 0.1
   float adaptiveError = -1.0f;
   int lampSamples = 0;             ///< hybrid: points on each area lamp per diffuse or glossy hit; 0: HybridOptions' default
+  /// hybrid: where an element sees a lamp whole (a shaft test after the solve), its direct
+  /// light in closed form / without shadow rays (docs/hybrid.md, "Lamps seen whole")
+  bool closedFormLamps = true;
 
   /// renderScene only: when the observer cancels, return the image so far (unrendered
   /// tiles black, metadata radray:partial = "true") instead of throwing Cancelled.

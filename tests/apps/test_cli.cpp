@@ -167,6 +167,24 @@ TEST(Cli, VertexGatherIsTheHybridsDefaultAndCanBeTurnedOff) {
   expectRefused(d, "render " + box + " --vertex-gather -3", "--vertex-gather");
 }
 
+TEST(Cli, ClosedFormLampsAreTheHybridsDefaultAndCanBeTurnedOff) {
+  const fs::path d = freshDir("closed_form_lamps");
+  auto counters = [&](const std::string& flag, const std::string& name) {
+    return cornellCounters(d, "--spp 2 --adaptive-error 0 " + flag, name);
+  };
+  const auto on = counters("", "a"), off = counters("--no-closed-form-lamps", "b");
+  // The Cornell box's one lamp over 593 elements: every leaf side classified, nearly
+  // all seen whole or past a few blockers (measured 58 and 502 of 1186, 562 dark, 64
+  // sampled), and most camera hits need no shadow ray (measured 162 against 461).
+  const uint64_t pairs = on.at("lamp_visibility.pairs").get<uint64_t>();
+  EXPECT_EQ(pairs, 2 * on.at("radiosity.elements").get<uint64_t>());
+  EXPECT_GT(on.at("lamp_visibility.whole").get<uint64_t>() + on.at("lamp_visibility.blocked").get<uint64_t>(),
+            pairs / 3);
+  EXPECT_LT(on.at("lamp_visibility.sampled").get<uint64_t>(), pairs / 10);
+  EXPECT_FALSE(off.contains("lamp_visibility.pairs"));
+  EXPECT_LT(on.at("rays.shadow").get<uint64_t>(), off.at("rays.shadow").get<uint64_t>() / 2);
+}
+
 TEST(Cli, LinkBudgetStopsTheRefinementWithAWarning) {
   const fs::path d = freshDir("link_budget");
   const std::string box = std::string(RADRAY_SOURCE_DIR) + "/scenes/hard/box_on_floor.json";

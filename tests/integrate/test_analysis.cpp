@@ -2,6 +2,7 @@
 // a small scene built in code, and end to end through renderScene: RunStats::decisions,
 // the --stats JSON (RunStats::toJson) and the work actually done (no radiosity stage
 // when the pass is skipped, no reflection rays in a diffuse-only scene).
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -211,17 +212,30 @@ std::string floorJson(const std::string& mat) {
 TEST_F(AnalysisEndToEnd, DiffuseOnlySceneRunsNoReflectionRaysAndStatsSaySo) {
   const RenderResult r = render(write("diffuse.json", floorJson(R"({"kd": 0.5})")));
   const SceneNeeds n = analyzeScene(*prepareScene(loadScene((mDir / "diffuse.json").string())));
-  // The analysis's decisions, then the hybrid's solve settings for its vertex gather.
-  ASSERT_EQ(r.stats.decisions.size(), n.decisions.size() + 1);
+  // The analysis's decisions, then the hybrid's solve settings for its vertex gather,
+  // then what its elements see of the lamp.
+  ASSERT_EQ(r.stats.decisions.size(), n.decisions.size() + 2);
   EXPECT_TRUE(std::equal(n.decisions.begin(), n.decisions.end(), r.stats.decisions.begin()));
-  EXPECT_EQ(r.stats.decisions.back().first, "radiosity solve");
-  EXPECT_EQ(r.stats.decisions.back().second,
+  EXPECT_EQ(r.stats.decisions[n.decisions.size()].first, "radiosity solve");
+  EXPECT_EQ(r.stats.decisions[n.decisions.size()].second,
             "2048 elements, link epsilon 0.02 (the radiosity display's: 1024, 0.001): read through the hybrid's "
             "gather at the vertices");
+  // Nothing stands between the floor and the point lamp: every element's front sees it
+  // whole, every back none of it, and no camera hit casts a shadow ray.
+  const uint64_t pairs = r.stats.counter("lamp_visibility.pairs");
+  EXPECT_EQ(pairs, 2 * r.stats.counter("radiosity.elements"));
+  EXPECT_EQ(r.stats.counter("lamp_visibility.whole"), pairs / 2);
+  EXPECT_EQ(r.stats.counter("lamp_visibility.dark"), pairs / 2);
+  EXPECT_EQ(r.stats.decisions.back().first, "lamp visibility");
+  EXPECT_EQ(r.stats.decisions.back().second,
+            fmt::format("of {} element-lamp pairs, {} see the whole lamp (flat lamps: Lambert's closed form; point "
+                        "lamps: no shadow ray), 0 a flat lamp past at most 24 triangles (exact by clipping), {} none "
+                        "of it; 0 sampled",
+                        pairs, pairs / 2, pairs / 2));
   EXPECT_GT(r.stats.stage("radiosity"), 0.0);
   EXPECT_GT(r.stats.counter("radiosity.elements"), 0u);
   EXPECT_EQ(r.stats.counter("rays.reflection"), 0u);  // no mirror, glossy or gather rays
-  EXPECT_GT(r.stats.counter("rays.shadow"), 0u);
+  EXPECT_EQ(r.stats.counter("rays.shadow"), 0u);
 
   const auto j = nlohmann::json::parse(r.stats.toJson());
   ASSERT_TRUE(j.contains("decisions"));

@@ -153,13 +153,17 @@ TEST(Hybrid, AmbientLightIsCountedOnceThroughTheSolution) {
 }
 
 TEST(Hybrid, LampsDirectLightIsTheClassicRayTracersExactly) {
-  // The same lamp samples: the hybrid's direct term equals Whitted's bit for bit.
+  // The same lamp samples: the hybrid's direct term equals Whitted's bit for bit (with
+  // the lamp sampled everywhere; the closed form where an element sees it is
+  // tests/integrate/test_lamp_visibility.cpp's).
   SceneDesc d = loadScene(std::string(RADRAY_SOURCE_DIR) + "/scenes/cornell-box/scene.xml");
   PrepareOptions po;
   po.width = po.height = 24;
   const auto scene = prepareScene(d, po);
   const auto sol = solve(*scene, 300);
-  HybridIntegrator h(*scene, sol.get(), HybridOptions{});
+  HybridOptions ho;
+  ho.closedFormLamps = false;
+  HybridIntegrator h(*scene, sol.get(), ho);
   WhittedIntegrator w(*scene);
   RunStats stats;
   const Image a = renderImage(*scene, h, jobFor(*scene, 4, 9), nullptr, stats);

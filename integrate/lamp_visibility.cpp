@@ -1,0 +1,672 @@
+#include "integrate/lamp_visibility.h"
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <functional>
+
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+namespace radray {
+
+double lambertPolygonSum(const DVec3& x, const DVec3& n, const DVec3* p, size_t count) {
+  double sum = 0.0;
+  DVec3 first = glm::normalize(p[0] - x), prev = first;
+  for (size_t i = 0; i < count; ++i) {
+    const DVec3 q = i + 1 < count ? glm::normalize(p[i + 1] - x) : first;
+    const DVec3 cr = glm::cross(prev, q);
+    const double len = glm::length(cr);
+    // atan2 keeps the angle exact near 0 and pi (x right under an edge).
+    if (len > 0.0) sum += std::atan2(len, glm::dot(prev, q)) * glm::dot(n, cr) / len;
+    prev = q;
+  }
+  return sum;
+}
+
+namespace {
+
+/// A plane: m . p - d, negative inside.
+struct Plane {
+  DVec3 m{0.0};
+  double d = 0.0;
+  double at(const DVec3& p) const { return glm::dot(m, p) - d; }
+};
+
+/// One shaft: its faces, the slab occluders are clipped to, and a sphere around it.
+struct Shaft {
+  std::vector<Plane> faces;
+  Plane clipElement;  ///< the element's plane, negative on the lamp's side
+  Plane clipLamp;     ///< the lamp's plane, negative on the element's side
+  bool hasLampPlane = false;
+  std::vector<DVec3> hull;   ///< the element's and the lamp's vertices
+  std::vector<DVec3> edges;  ///< directions of every edge the hull may have: the element's, the lamp's, and element vertex to lamp vertex
+  DVec3 centre{0.0};
+  double radius = 0.0;
+  double tol = 0.0;   ///< 1e-6 of the shaft's size
+};
+
+/// The lamp as the shaft sees it: points of its hull and the edges between them.
+struct LampShape {
+  std::vector<DVec3> points;
+  std::vector<std::pair<DVec3, DVec3>> edges;
+  bool hasPlane = false;
+  DVec3 normal{0.0};
+  double offset = 0.0;
+  bool twoSided = false;
+  uint32_t shape = kInvalidId;  ///< its own triangles are never occluders
+  std::vector<BlockerTriangle> tris;  ///< a flat lamp's triangles
+};
+
+using DVec2 = glm::dvec2;
+
+/// Keeps the part of polygon `in` with s < -tol (Sutherland-Hodgman, one plane).
+void clipPolygon(const std::vector<DVec3>& in, const Plane& pl, double tol, std::vector<DVec3>& out) {
+  out.clear();
+  const size_t n = in.size();
+  for (size_t i = 0; i < n; ++i) {
+    const DVec3& a = in[i];
+    const DVec3& b = in[(i + 1) % n];
+    const double sa = pl.at(a) + tol, sb = pl.at(b) + tol;
+    if (sa < 0.0) out.push_back(a);
+    if ((sa < 0.0) != (sb < 0.0)) out.push_back(a + (b - a) * (sa / (sa - sb)));
+  }
+}
+
+bool outsideSomeFace(const Shaft& s, const DVec3* pts, size_t n) {
+  for (const Plane& f : s.faces) {
+    bool out = true;
+    for (size_t i = 0; i < n && out; ++i) out = f.at(pts[i]) >= -s.tol;
+    if (out) return true;
+  }
+  return false;
+}
+
+/// True when the unit axis `a` separates the shaft's hull from the polygon (touching
+/// within tol counts as separated: an occluder on the shaft's boundary blocks no
+/// segment from the element's inside to the lamp's).
+bool separatesOn(const Shaft& s, const DVec3& a, const std::vector<DVec3>& poly) {
+  double hlo = INFINITY, hhi = -INFINITY, plo = INFINITY, phi = -INFINITY;
+  for (const DVec3& p : s.hull) {
+    const double d = glm::dot(a, p);
+    hlo = std::min(hlo, d);
+    hhi = std::max(hhi, d);
+  }
+  for (const DVec3& p : poly) {
+    const double d = glm::dot(a, p);
+    plo = std::min(plo, d);
+    phi = std::max(phi, d);
+  }
+  return plo >= hhi - s.tol || phi <= hlo + s.tol;
+}
+
+/// The separating axis theorem for the convex shaft and a convex polygon: beyond the
+/// shaft's faces (tested first), the polygon's normal and every cross product of one of
+/// its edges with an edge the hull may have. Extra axes only add tests, so the set of
+/// hull edges may be a superset.
+bool separated(const Shaft& s, const std::vector<DVec3>& poly) {
+  if (outsideSomeFace(s, poly.data(), poly.size())) return true;
+  const size_t n = poly.size();
+  DVec3 normal(0.0);
+  for (size_t i = 1; i + 1 < n; ++i) normal += glm::cross(poly[i] - poly[0], poly[i + 1] - poly[0]);
+  const double nl = glm::length(normal);
+  if (nl > 0.0 && separatesOn(s, normal / nl, poly)) return true;
+  for (size_t i = 0; i < n; ++i) {
+    const DVec3 e = poly[(i + 1) % n] - poly[i];
+    const double el2 = glm::dot(e, e);
+    if (!(el2 > 0.0)) continue;
+    for (const DVec3& h : s.edges) {
+      const DVec3 a = glm::cross(e, h);
+      const double a2 = glm::dot(a, a);
+      if (!(a2 > 1e-12 * el2 * glm::dot(h, h))) continue;  // (nearly) parallel: no axis
+      if (separatesOn(s, a / std::sqrt(a2), poly)) return true;
+    }
+  }
+  return false;
+}
+
+/// Adds the plane through a, b, c when every hull point lies on one side of it.
+void addFaceIfSupporting(const DVec3& a, const DVec3& b, const DVec3& c, const std::vector<DVec3>& hull,
+                         double tol, std::vector<Plane>& faces) {
+  DVec3 m = glm::cross(b - a, c - a);
+  const double len = glm::length(m);
+  if (!(len > 1e-24)) return;
+  m /= len;
+  const double d = glm::dot(m, a);
+  double lo = 0.0, hi = 0.0;
+  for (const DVec3& p : hull) {
+    const double s = glm::dot(m, p) - d;
+    lo = std::min(lo, s);
+    hi = std::max(hi, s);
+  }
+  if (hi <= tol) faces.push_back({m, d});
+  else if (lo >= -tol) faces.push_back({-m, -d});
+}
+
+/// What of the lamp lies on side `sign` (+1 front, -1 back) of the element's plane, as
+/// the shaft sees it: the lamp's triangles clipped to that half-space (a point lamp's
+/// position, or the directional lamp's prism end, kept or not). Returns Dark when
+/// nothing is there (or the element is behind a one-sided lamp), Sampled when the
+/// element straddles the lamp's plane (or lies on it), else Exact with `out` set.
+LampView lampOnSide(const ElementNode& el, const LampShape& lamp, double sign, double tol, LampShape& out) {
+  const std::vector<BlockerTriangle>& lampTris = lamp.tris;
+  const DVec3 n(el.n), e0(el.p[0]);
+  if (lamp.hasPlane) {
+    double lo = INFINITY, hi = -INFINITY;
+    for (int k = 0; k < 3; ++k) {
+      const double h = glm::dot(lamp.normal, DVec3(el.p[k])) - lamp.offset;
+      lo = std::min(lo, h);
+      hi = std::max(hi, h);
+    }
+    const bool lit = lo > tol || (lamp.twoSided && hi < -tol);
+    if (!lit) return !lamp.twoSided && hi <= 0.0 ? LampView::Dark : LampView::Sampled;
+  }
+  out = LampShape{};
+  out.hasPlane = lamp.hasPlane;
+  out.normal = lamp.normal;
+  out.offset = lamp.offset;
+  out.twoSided = lamp.twoSided;
+  out.shape = lamp.shape;
+  // Keep s < -tol for the plane -sign (n . p - n . e0): strictly on that side.
+  const Plane away{-sign * n, -sign * glm::dot(n, e0)};
+  if (lampTris.empty()) {  // a point: kept or not
+    for (const DVec3& p : lamp.points)
+      if (away.at(p) < -tol) out.points.push_back(p);
+    out.edges = lamp.edges;
+    if (out.points.size() != lamp.points.size()) return out.points.empty() ? LampView::Dark : LampView::Sampled;
+    return LampView::Exact;
+  }
+  std::vector<DVec3> poly, clipped;
+  for (const BlockerTriangle& t : lampTris) {
+    poly.assign(t.begin(), t.end());
+    clipPolygon(poly, away, tol, clipped);
+    for (size_t k = 0; k < clipped.size(); ++k) {
+      out.edges.emplace_back(clipped[k], clipped[(k + 1) % clipped.size()]);
+      if (std::find(out.points.begin(), out.points.end(), clipped[k]) == out.points.end())
+        out.points.push_back(clipped[k]);
+    }
+  }
+  return out.points.size() >= 3 ? LampView::Exact : LampView::Dark;
+}
+
+Shaft makeShaft(const ElementNode& el, const LampShape& lamp, double sign, bool elementSideOfLamp) {
+  Shaft s;
+  std::vector<DVec3> hull(lamp.points);
+  const DVec3 e[3] = {DVec3(el.p[0]), DVec3(el.p[1]), DVec3(el.p[2])};
+  hull.insert(hull.end(), e, e + 3);
+  s.hull = hull;
+  for (int k = 0; k < 3; ++k) {
+    s.edges.push_back(e[(k + 1) % 3] - e[k]);
+    for (const DVec3& p : lamp.points) s.edges.push_back(p - e[k]);
+  }
+  for (const auto& [a, b] : lamp.edges) s.edges.push_back(b - a);
+  DVec3 lo(INFINITY), hi(-INFINITY);
+  for (const DVec3& p : hull) lo = glm::min(lo, p), hi = glm::max(hi, p);
+  s.centre = 0.5 * (lo + hi);
+  for (const DVec3& p : hull) s.radius = std::max(s.radius, glm::length(p - s.centre));
+  // 1e-6 of the shaft, and at most 1e-3 of the element's width: a needle along a wall
+  // keeps the wall that stands 2e-5 m beside it (window room, measured).
+  double longest2 = 0.0;
+  for (int k = 0; k < 3; ++k) longest2 = std::max(longest2, glm::dot(e[(k + 1) % 3] - e[k], e[(k + 1) % 3] - e[k]));
+  const double width = glm::length(glm::cross(e[1] - e[0], e[2] - e[0])) / std::sqrt(longest2);
+  s.tol = std::min(1e-6 * s.radius, 1e-3 * width);
+  const DVec3 n(el.n);
+  s.clipElement = {-sign * n, -sign * glm::dot(n, e[0])};
+  s.faces.push_back(s.clipElement);
+  if (lamp.hasPlane) {
+    const double ls = elementSideOfLamp ? 1.0 : -1.0;  // the element on the lamp's normal side
+    s.clipLamp = {-ls * lamp.normal, -ls * lamp.offset};
+    s.hasLampPlane = true;
+    s.faces.push_back(s.clipLamp);
+  }
+  for (int k = 0; k < 3; ++k)
+    for (const DVec3& p : lamp.points) addFaceIfSupporting(e[k], e[(k + 1) % 3], p, hull, s.tol, s.faces);
+  for (const auto& [a, b] : lamp.edges)
+    for (int k = 0; k < 3; ++k) addFaceIfSupporting(a, b, e[k], hull, s.tol, s.faces);
+  return s;
+}
+
+/// The triangles that meet the shaft (clipped to its slab), tested against `candidates`
+/// (a parent's blockers) or else everything the BVH finds near it. False when there are
+/// more than kMaxBlockers of them, or too many candidates to test.
+bool collectBlockers(const PreparedScene& scene, const Shaft& s, const LampShape& lamp,
+                     const std::vector<BlockerTriangle>* candidates, std::vector<BlockerTriangle>& out,
+                     uint64_t& tests) {
+  out.clear();
+  bool ok = true;
+  std::vector<DVec3> poly, tmp;
+  auto test = [&](const BlockerTriangle& v) {
+    ++tests;
+    if (outsideSomeFace(s, v.data(), 3)) return true;
+    poly.assign(v.begin(), v.end());
+    clipPolygon(poly, s.clipElement, s.tol, tmp);
+    if (s.hasLampPlane) {
+      clipPolygon(tmp, s.clipLamp, s.tol, poly);
+    } else {
+      poly.swap(tmp);
+    }
+    if (poly.size() < 3 || separated(s, poly)) return true;
+    if (out.size() >= LampVisibility::kMaxBlockers) return ok = false;
+    out.push_back(v);
+    return true;
+  };
+  if (candidates) {
+    for (const BlockerTriangle& v : *candidates)
+      if (!test(v)) break;
+    return ok;
+  }
+  size_t seen = 0;
+  scene.accel->trianglesNear(Vec3(s.centre), static_cast<float>(s.radius * (1.0 + 1e-5)),
+                             [&](uint32_t shape, uint32_t prim) {
+    if (shape == lamp.shape) return true;
+    if (++seen > LampVisibility::kMaxCandidates) return ok = false;  // too much near the shaft: sample it
+    const PreparedShape& sh = scene.shapes[shape];
+    const UVec3 t = sh.indices[prim];
+    const BlockerTriangle v = {DVec3(sh.positions[t.x]), DVec3(sh.positions[t.y]), DVec3(sh.positions[t.z])};
+    // Spatial splits may report a triangle twice: keep one.
+    for (const BlockerTriangle& b : out)
+      if (b == v) return true;
+    return test(v);
+  });
+  return ok;
+}
+
+}  // namespace
+
+namespace {
+
+double cross2(const DVec2& a, const DVec2& b) { return a.x * b.y - a.y * b.x; }
+
+/// Keeps the part of 2D polygon `in` where cross(b - a, p - a) * sign >= 0.
+void clipHalfPlane(const std::vector<DVec2>& in, const DVec2& a, const DVec2& b, double sign,
+                   std::vector<DVec2>& out) {
+  out.clear();
+  const size_t n = in.size();
+  for (size_t i = 0; i < n; ++i) {
+    const DVec2& p = in[i];
+    const DVec2& q = in[(i + 1) % n];
+    const double sp = sign * cross2(b - a, p - a), sq = sign * cross2(b - a, q - a);
+    if (sp >= 0.0) out.push_back(p);
+    if ((sp >= 0.0) != (sq >= 0.0)) out.push_back(p + (q - p) * (sp / (sp - sq)));
+  }
+}
+
+double area2(const std::vector<DVec2>& p) {
+  double a = 0.0;
+  for (size_t i = 0; i < p.size(); ++i) a += cross2(p[i], p[(i + 1) % p.size()]);
+  return a;
+}
+
+/// Convex polygons whose storage is kept between calls (no allocation per pixel once warm).
+struct PieceList {
+  std::vector<std::vector<DVec2>> v;
+  size_t n = 0;
+  std::vector<DVec2>& add() {
+    if (n == v.size()) v.emplace_back();
+    std::vector<DVec2>& r = v[n++];
+    r.clear();
+    return r;
+  }
+  void pop() { --n; }
+  void clear() { n = 0; }
+  size_t size() const { return n; }
+  bool empty() const { return n == 0; }
+  std::vector<DVec2>& operator[](size_t i) { return v[i]; }
+  void swap(PieceList& o) {
+    v.swap(o.v);
+    std::swap(n, o.n);
+  }
+};
+
+/// P minus the convex counter-clockwise polygon T, as convex pieces added to `out`: the
+/// part of P outside T's first edge, then of the rest outside its second, ...
+void subtractConvex(const std::vector<DVec2>& P, const std::vector<DVec2>& T, double minArea2, PieceList& out,
+                    std::vector<DVec2>& rest, std::vector<DVec2>& next) {
+  rest = P;
+  for (size_t i = 0; i < T.size() && rest.size() >= 3; ++i) {
+    const DVec2& a = T[i];
+    const DVec2& b = T[(i + 1) % T.size()];
+    std::vector<DVec2>& piece = out.add();
+    clipHalfPlane(rest, a, b, -1.0, piece);
+    if (piece.size() < 3 || !(area2(piece) > minArea2)) out.pop();
+    clipHalfPlane(rest, a, b, 1.0, next);
+    rest.swap(next);
+  }
+}
+
+/// Per-thread scratch of exactIrradiance.
+struct ClipScratch {
+  PieceList pieces, next;
+  std::vector<DVec2> kept, rest, restNext, shadow;
+  std::vector<DVec3> poly, tmp, w;
+  std::vector<Plane> cone;
+};
+
+/// The convex hull of 2D points, counter-clockwise (Andrew's monotone chain); indices.
+std::vector<size_t> convexHull2(const std::vector<DVec2>& pts) {
+  std::vector<size_t> idx(pts.size());
+  for (size_t i = 0; i < idx.size(); ++i) idx[i] = i;
+  std::sort(idx.begin(), idx.end(), [&](size_t a, size_t b) {
+    return pts[a].x < pts[b].x || (pts[a].x == pts[b].x && pts[a].y < pts[b].y);
+  });
+  std::vector<size_t> h(2 * idx.size());
+  size_t k = 0;
+  for (size_t i = 0; i < idx.size(); ++i) {
+    while (k >= 2 && cross2(pts[h[k - 1]] - pts[h[k - 2]], pts[idx[i]] - pts[h[k - 2]]) <= 0.0) --k;
+    h[k++] = idx[i];
+  }
+  for (size_t i = idx.size() - 1, t = k + 1; i-- > 0;) {
+    while (k >= t && cross2(pts[h[k - 1]] - pts[h[k - 2]], pts[idx[i]] - pts[h[k - 2]]) <= 0.0) --k;
+    h[k++] = idx[i];
+  }
+  h.resize(k > 1 ? k - 1 : k);
+  return h;
+}
+
+}  // namespace
+
+LampVisibility::LampVisibility(const PreparedScene& scene, const RadiositySolution& solution, int threads) {
+  const ElementMesh& mesh = solution.mesh();
+  mNodes = mesh.nodeCount();
+  mAreaCount = std::min(scene.areaLights.size(), kMaxLamps);
+  mPointCount = std::min(scene.lights.size(), kMaxLamps);
+  const size_t lamps = mAreaCount + mPointCount;
+  mEntries.assign(mNodes * lamps * 2, Entry{});
+  mLamps.resize(mAreaCount);
+  if (lamps == 0 || mNodes == 0) return;
+
+  const double sceneSize = std::max(1e-30, double(glm::length(scene.boundsMax - scene.boundsMin)));
+  std::vector<LampShape> shapes(lamps);
+  for (size_t i = 0; i < mAreaCount; ++i) {
+    const AreaLight& al = scene.areaLights[i];
+    const PreparedShape& s = scene.shapes[al.shape];
+    LampShape& ls = shapes[i];
+    ls.shape = al.shape;
+    ls.hasPlane = al.planar;
+    ls.normal = DVec3(al.normal);
+    ls.offset = al.offset;
+    ls.twoSided = s.emitTwoSided;
+    for (const UVec3& t : s.indices) {
+      ls.tris.push_back({DVec3(s.positions[t.x]), DVec3(s.positions[t.y]), DVec3(s.positions[t.z])});
+      for (int k = 0; k < 3; ++k) {
+        const DVec3 a(s.positions[t[k]]), b(s.positions[t[(k + 1) % 3]]);
+        ls.edges.emplace_back(a, b);
+        if (std::find(ls.points.begin(), ls.points.end(), a) == ls.points.end()) ls.points.push_back(a);
+      }
+    }
+    FlatLamp& fl = mLamps[i];
+    fl.closedForm = al.planar && s.emissionMap < 0 && !s.indices.empty();
+    if (!fl.closedForm) continue;
+    fl.twoSided = s.emitTwoSided;
+    fl.emission = s.emission;
+    fl.N = glm::normalize(DVec3(al.normal));
+    fl.o = ls.points[0];
+    fl.offset = glm::dot(fl.N, fl.o);
+    const DVec3 ref = std::abs(fl.N.x) < 0.9 ? DVec3(1, 0, 0) : DVec3(0, 1, 0);
+    fl.U = glm::normalize(glm::cross(ref, fl.N));
+    fl.V = glm::cross(fl.N, fl.U);  // (U, V, N) right-handed: counter-clockwise seen from the front
+    fl.vertices = ls.points;
+    auto to2 = [&](const DVec3& p) { return DVec2(glm::dot(p - fl.o, fl.U), glm::dot(p - fl.o, fl.V)); };
+    for (const UVec3& t : s.indices) {
+      std::array<DVec3, 3> w = {DVec3(s.positions[t.x]), DVec3(s.positions[t.y]), DVec3(s.positions[t.z])};
+      std::array<DVec2, 3> q = {to2(w[0]), to2(w[1]), to2(w[2])};
+      if (cross2(q[1] - q[0], q[2] - q[0]) < 0.0) std::swap(q[1], q[2]), std::swap(w[1], w[2]);
+      fl.tris.push_back(w);
+      fl.tris2d.push_back(q);
+    }
+    std::vector<DVec2> pts;
+    for (const DVec3& p : fl.vertices) pts.push_back(to2(p));
+    for (size_t h : convexHull2(pts)) fl.hull.push_back(fl.vertices[h]);
+  }
+  for (size_t j = 0; j < mPointCount; ++j) {
+    const PointLight& pl = scene.lights[j];
+    if (pl.type != LightType::Directional) shapes[mAreaCount + j].points.push_back(DVec3(pl.position));
+  }
+
+  std::vector<int32_t> tops;
+  for (size_t i = 0; i < mNodes; ++i)
+    if (mesh.node(static_cast<int32_t>(i)).parent == kNoNode) tops.push_back(static_cast<int32_t>(i));
+  // Per job (top node x lamp x side): the leaves with blockers, merged in job order afterwards
+  // (the same layout on any thread count).
+  struct LeafBlockers {
+    int32_t node;
+    std::vector<BlockerTriangle> tris;
+  };
+  const size_t jobs = tops.size() * lamps * 2;
+  std::vector<std::vector<LeafBlockers>> found(jobs);
+  std::vector<Stats> jobStats(jobs);
+  const int nt = threads > 0 ? threads : tbb::this_task_arena::max_concurrency();
+  tbb::task_arena arena(nt);
+  arena.execute([&] {
+    tbb::parallel_for(size_t(0), jobs, [&](size_t job) {
+      const int32_t top = tops[job / (2 * lamps)];
+      const size_t lamp = (job / 2) % lamps;
+      const int side = static_cast<int>(job % 2);  // 0: the elements' fronts, 1: their backs
+      const double sign = side == 0 ? 1.0 : -1.0;
+      const size_t slot = lamp * 2 + static_cast<size_t>(side);
+      const bool isPoint = lamp >= mAreaCount;
+      if (!isPoint && !mLamps[lamp].closedForm) return;  // left Sampled
+      const PointLight* pl = isPoint ? &scene.lights[lamp - mAreaCount] : nullptr;
+      const bool directional = pl && pl->type == LightType::Directional;
+      const DVec3 toSun = directional ? -glm::normalize(DVec3(pl->direction)) : DVec3(0.0);
+      Stats& st = jobStats[job];
+      const double tol = 1e-6 * sceneSize;
+      auto setBelow = [&](int32_t node, LampView v) {
+        std::vector<int32_t> stack{node};
+        while (!stack.empty()) {
+          const int32_t i = stack.back();
+          stack.pop_back();
+          mEntries[static_cast<size_t>(i) * lamps * 2 + slot].view = v;
+          const ElementNode& el = mesh.node(i);
+          if (el.leaf()) (v == LampView::Dark ? st.dark : st.whole)++;
+          for (int c = 0; c < el.childCount; ++c) stack.push_back(el.firstChild + c);
+        }
+      };
+      // Depth first; `candidates` null: the BVH's.
+      std::function<void(int32_t, const std::vector<BlockerTriangle>*)> visit =
+          [&](int32_t i, const std::vector<BlockerTriangle>* candidates) {
+        const ElementNode& el = mesh.node(i);
+        auto below = [&](const std::vector<BlockerTriangle>* c) {
+          if (el.leaf()) {
+            ++st.sampled;
+            return;
+          }
+          for (int k = 0; k < el.childCount; ++k) visit(el.firstChild + k, c);
+        };
+        LampShape local;
+        const LampShape* ls = &shapes[lamp];
+        if (directional) {
+          // The element moved out of the scene's bounds toward the sun: its shadow's prism.
+          // One length for every node (the bounds' diagonal), so a child's prism lies in
+          // its parent's and the parent's blockers are all the child can have (the exit
+          // distance from a triangle's corners is no bound for its inside).
+          const double far = 1.001 * sceneSize;
+          for (int k = 0; k < 3; ++k) local.points.push_back(DVec3(el.p[k]) + far * toSun);
+          for (int k = 0; k < 3; ++k) local.edges.emplace_back(local.points[k], local.points[(k + 1) % 3]);
+          ls = &local;
+        }
+        // A sliver (the constrained triangulation's, along contact lines) has no shaft
+        // worth its name: its faces' normals are rounding. Sampled.
+        double edge2 = 0.0;
+        for (int k = 0; k < 3; ++k) edge2 = std::max(edge2, double(glm::dot(el.p[(k + 1) % 3] - el.p[k], el.p[(k + 1) % 3] - el.p[k])));
+        const DVec3 cr = glm::cross(DVec3(el.p[1]) - DVec3(el.p[0]), DVec3(el.p[2]) - DVec3(el.p[0]));
+        if (!(glm::length(cr) > 1e-6 * edge2)) return below(candidates);
+        LampShape part;
+        const LampView v = lampOnSide(el, *ls, sign, tol, part);
+        if (v == LampView::Dark) return setBelow(i, v);
+        if (v == LampView::Sampled) return below(candidates);
+        bool elementSide = true;
+        if (part.hasPlane) elementSide = glm::dot(part.normal, DVec3(el.p[0])) - part.offset > 0.0;
+        const Shaft shaft = makeShaft(el, part, sign, elementSide);
+        std::vector<BlockerTriangle> blockers;
+        const bool okc = collectBlockers(scene, shaft, part, candidates, blockers, st.triangleTests);
+        if (!okc) return below(nullptr);
+        if (blockers.empty()) return setBelow(i, v);
+        if (!el.leaf()) return below(&blockers);
+        if (isPoint) {
+          ++st.sampled;  // a point lamp's shadow ray is as cheap as clipping
+          return;
+        }
+        mEntries[static_cast<size_t>(i) * lamps * 2 + slot].view = v;
+        ++st.blocked;
+        found[job].push_back({i, std::move(blockers)});
+      };
+      visit(top, nullptr);
+    });
+  });
+  for (size_t job = 0; job < found.size(); ++job) {
+    const size_t slot = job % (2 * lamps);
+    for (LeafBlockers& lb : found[job]) {
+      Entry& e = mEntries[static_cast<size_t>(lb.node) * lamps * 2 + slot];
+      e.first = static_cast<uint32_t>(mBlockers.size());
+      e.count = static_cast<uint32_t>(lb.tris.size());
+      mBlockers.insert(mBlockers.end(), lb.tris.begin(), lb.tris.end());
+    }
+    const Stats& st = jobStats[job];
+    mStats.whole += st.whole;
+    mStats.blocked += st.blocked;
+    mStats.dark += st.dark;
+    mStats.sampled += st.sampled;
+    mStats.triangleTests += st.triangleTests;
+  }
+  mStats.pairs = mStats.whole + mStats.blocked + mStats.dark + mStats.sampled;
+}
+
+const LampVisibility::Entry& LampVisibility::entry(int32_t node, size_t lamp, bool front) const {
+  static const Entry kNone{};
+  if (node < 0 || static_cast<size_t>(node) >= mNodes) return kNone;
+  return mEntries[(static_cast<size_t>(node) * (mAreaCount + mPointCount) + lamp) * 2 + (front ? 0 : 1)];
+}
+
+LampView LampVisibility::areaLampView(int32_t node, size_t areaLamp, bool front) const {
+  return areaLamp < mAreaCount ? entry(node, areaLamp, front).view : LampView::Sampled;
+}
+
+LampView LampVisibility::pointLampView(int32_t node, size_t pointLamp, bool front) const {
+  return pointLamp < mPointCount ? entry(node, mAreaCount + pointLamp, front).view : LampView::Sampled;
+}
+
+size_t LampVisibility::blockerCount(int32_t node, size_t areaLamp, bool front) const {
+  return areaLamp < mAreaCount ? entry(node, areaLamp, front).count : 0;
+}
+
+bool LampVisibility::exactIrradiance(size_t areaLamp, int32_t leaf, bool front, const Vec3& x, const Vec3& n,
+                                     const Vec3& ng, Rgb& irradiance) const {
+  if (!closedForm(areaLamp)) return false;
+  const Entry& e = entry(leaf, areaLamp, front);
+  if (e.view != LampView::Exact) return false;
+  const FlatLamp& fl = mLamps[areaLamp];
+  const DVec3 dx(x), dn(n), dng(ng);
+  const double hx = glm::dot(fl.N, dx) - fl.offset;  // height above the lamp's plane
+  if (!(hx > 0.0) && !(fl.twoSided && hx < 0.0)) return false;
+  bool whole = true;  // the whole lamp above both horizons (shading and geometric)
+  for (const DVec3& v : fl.vertices) whole = whole && glm::dot(dn, v - dx) > 0.0 && glm::dot(dng, v - dx) > 0.0;
+  double sum = 0.0;
+  if (e.count == 0 && whole) {
+    for (const auto& t : fl.tris) sum += lambertPolygonSum(dx, dn, t.data(), 3);
+    irradiance = fl.emission * static_cast<float>(0.5 * std::abs(sum));
+    return true;
+  }
+  // The lamp as convex pieces in its plane, cut to what lies above x's horizons, each
+  // blocker's shadow from x cut out.
+  thread_local ClipScratch sc;
+  PieceList& pieces = sc.pieces;
+  PieceList& next = sc.next;
+  pieces.clear();
+  const double side = hx > 0.0 ? 1.0 : -1.0, h = side * hx;
+  double lampArea2 = 0.0;
+  for (const auto& t : fl.tris2d) {
+    std::vector<DVec2>& p = pieces.add();
+    p.assign(t.begin(), t.end());
+    lampArea2 += area2(p);
+  }
+  const double minArea2 = 1e-14 * lampArea2;
+  if (!whole) {
+    // m . (o + u U + v V - x) > 0 for m = n and ng: half-planes of the lamp's plane.
+    for (const DVec3& m : {dn, dng}) {
+      const double a = glm::dot(m, fl.U), b = glm::dot(m, fl.V), c = glm::dot(m, fl.o - dx);
+      const double len2 = a * a + b * b;
+      if (!(len2 > 0.0)) {
+        if (c > 0.0) continue;  // the lamp's plane parallel to the horizon, above it
+        return false;
+      }
+      const DVec2 p0 = -c / len2 * DVec2(a, b), dir(b, -a);  // the line, the kept side (a u + b v + c > 0) on its left
+      next.clear();
+      for (size_t i = 0; i < pieces.size(); ++i) {
+        std::vector<DVec2>& kept = next.add();
+        clipHalfPlane(pieces[i], p0, p0 + dir, 1.0, kept);
+        if (kept.size() < 3 || !(area2(kept) > minArea2)) next.pop();
+      }
+      pieces.swap(next);
+    }
+  }
+  // The cone from x over the lamp's convex hull: planes through x and each hull edge.
+  const size_t nh = fl.hull.size();
+  std::vector<Plane>& cone = sc.cone;
+  cone.clear();
+  DVec3 centroid(0.0);
+  for (const DVec3& p : fl.hull) centroid += p;
+  centroid /= double(nh);
+  for (size_t i = 0; i < nh && e.count > 0; ++i) {
+    DVec3 m = glm::cross(fl.hull[i] - dx, fl.hull[(i + 1) % nh] - dx);
+    const double len = glm::length(m);
+    if (!(len > 0.0)) continue;
+    m /= len;
+    Plane pl{m, glm::dot(m, dx)};
+    if (pl.at(centroid) > 0.0) pl = {-m, -pl.d};
+    cone.push_back(pl);
+  }
+  // The slab between x and the lamp's plane, along the lamp's normal.
+  const Plane nearLamp{-side * fl.N, -side * fl.offset};            // negative: in front of the lamp
+  const Plane belowX{side * fl.N, side * fl.offset + h * (1.0 - 1e-9)};  // negative: nearer the lamp than x
+  std::vector<DVec3>& poly = sc.poly;
+  std::vector<DVec3>& tmp = sc.tmp;
+  std::vector<DVec2>& shadow = sc.shadow;
+  for (uint32_t b = 0; b < e.count && !pieces.empty(); ++b) {
+    const BlockerTriangle& t = mBlockers[e.first + b];
+    poly.assign(t.begin(), t.end());
+    clipPolygon(poly, nearLamp, 0.0, tmp);
+    clipPolygon(tmp, belowX, 0.0, poly);
+    for (const Plane& c : cone) {
+      if (poly.size() < 3) break;
+      clipPolygon(poly, c, 0.0, tmp);
+      poly.swap(tmp);
+    }
+    if (poly.size() < 3) continue;
+    // Projected from x onto the lamp's plane: x + (v - x) h / (h - h_v).
+    shadow.clear();
+    for (const DVec3& v : poly) {
+      const double hv = side * (glm::dot(fl.N, v) - fl.offset);
+      const DVec3 y = dx + (v - dx) * (h / (h - hv));
+      shadow.emplace_back(glm::dot(y - fl.o, fl.U), glm::dot(y - fl.o, fl.V));
+    }
+    const double a = area2(shadow);
+    if (!(std::abs(a) > minArea2)) continue;
+    if (a < 0.0) std::reverse(shadow.begin(), shadow.end());
+    DVec2 lo(INFINITY), hi(-INFINITY);
+    for (const DVec2& q : shadow) lo = glm::min(lo, q), hi = glm::max(hi, q);
+    next.clear();
+    for (size_t i = 0; i < pieces.size(); ++i) {
+      const std::vector<DVec2>& p = pieces[i];
+      DVec2 plo(INFINITY), phi(-INFINITY);
+      for (const DVec2& q : p) plo = glm::min(plo, q), phi = glm::max(phi, q);
+      if (plo.x >= hi.x || phi.x <= lo.x || plo.y >= hi.y || phi.y <= lo.y) {
+        next.add() = p;
+        continue;
+      }
+      subtractConvex(p, shadow, minArea2, next, sc.rest, sc.restNext);
+    }
+    pieces.swap(next);
+    if (pieces.size() > kMaxPieces) return false;
+  }
+  std::vector<DVec3>& w = sc.w;
+  for (size_t i = 0; i < pieces.size(); ++i) {
+    w.clear();
+    for (const DVec2& q : pieces[i]) w.push_back(fl.o + q.x * fl.U + q.y * fl.V);
+    sum += lambertPolygonSum(dx, dn, w.data(), w.size());
+  }
+  irradiance = fl.emission * static_cast<float>(0.5 * std::abs(sum));
+  return true;
+}
+
+}  // namespace radray

@@ -1,0 +1,124 @@
+// What each element of a radiosity solution sees of each lamp, found once per solve
+// (view independent, like the solution): the whole lamp, none of it, or part of it.
+// Where an element sees a whole flat lamp, the hybrid computes that lamp's direct light
+// at its pixels in closed form (Lambert's polygon formula) and casts no shadow ray;
+// where it sees a whole point, spot or directional lamp, the lamp's exact value needs no
+// shadow ray either. Only the elements in a penumbra (or whose shaft the test cannot
+// clear) keep the sampled estimate. docs/hybrid.md, "Lamps seen whole".
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include "radiosity/solution.h"
+#include "raytrace/prepared_scene.h"
+
+namespace radray {
+
+/// What an element sees of one lamp.
+/// Per element side (front: the side of ElementNode::n; back).
+enum class LampView : uint8_t {
+  Sampled = 0,  ///< not known (the element straddles the lamp's plane, too much in the way, or not a lamp this handles): sample it
+  Exact = 1,    ///< the part of the lamp on this side's half-space is known with at most kMaxBlockers triangles that can come between (none: it is seen whole)
+  Dark = 2,     ///< nothing of the lamp reaches this side (it is behind the element's plane, or the element behind a one-sided lamp's)
+};
+
+/// A triangle that may come between an element and a lamp (world space, double).
+using BlockerTriangle = std::array<DVec3, 3>;
+
+/// The shaft test (Haines and Wallace 1994, "Shaft culling for efficient ray-cast
+/// radiosity"), per element and lamp: the shaft is the convex hull of the element and
+/// the lamp (a flat lamp's polygon, a point lamp's position, or the element moved out of
+/// the scene toward a directional lamp), which is exactly the union of the segments from
+/// the element to the lamp. Each triangle the BVH finds near it is clipped to the slab
+/// between the element's and the lamp's planes and tested by separating axes (the
+/// shaft's faces, the triangle's normal, and cross products of edges); the ones that
+/// meet the shaft are the element's blockers. The test is conservative: a triangle is
+/// left out only when it misses the shaft or touches its boundary within 1e-6 of the
+/// shaft's size. It visits the hierarchy top down: a node's blockers are its children's
+/// candidates, and a node with none passes that to every node below it.
+///
+/// With the blockers, the light of a flat lamp at a point x of the element is exact
+/// (exactIrradiance): each blocker, clipped to the cone from x over the lamp, is
+/// projected from x onto the lamp's plane and cut out of the lamp's polygon (convex
+/// differences); Lambert's formula integrates what remains. No samples, no noise, and
+/// penumbrae as sharp or soft as they are.
+class LampVisibility {
+ public:
+  struct Stats {
+    uint64_t pairs = 0;        ///< leaf element sides x lamps classified
+    uint64_t whole = 0;        ///< Exact with no blockers: the whole lamp (its part on that side) is seen
+    uint64_t blocked = 0;      ///< Exact with blockers (area lamps: exact by clipping)
+    uint64_t dark = 0;
+    uint64_t sampled = 0;
+    uint64_t triangleTests = 0;  ///< blocker candidates tested against shafts
+  };
+  /// Lamps beyond this many area lamps (or point lamps) are not classified (Sampled).
+  static constexpr size_t kMaxLamps = 64;
+  /// More occluder candidates than this near a shaft: Sampled.
+  static constexpr size_t kMaxCandidates = 512;
+  /// More blockers than this in a leaf's shaft: Sampled (the clipping's cost grows with them).
+  static constexpr size_t kMaxBlockers = 24;
+  /// More convex pieces than this left of a lamp at a point: sampled there.
+  static constexpr size_t kMaxPieces = 256;
+
+  LampVisibility() = default;
+  LampVisibility(const PreparedScene& scene, const RadiositySolution& solution, int threads = 0);
+
+  /// Area lamp `i` is a flat polygon of constant emission (AreaLight::planar, no
+  /// emission map): exactIrradiance handles it.
+  bool closedForm(size_t areaLamp) const { return areaLamp < mLamps.size() && mLamps[areaLamp].closedForm; }
+  LampView areaLampView(int32_t node, size_t areaLamp, bool front) const;
+  /// Point lamps: Exact only with no blockers (a shadow ray costs less than the clipping).
+  LampView pointLampView(int32_t node, size_t pointLamp, bool front) const;
+  /// The blockers of (node, area lamp, side) (0 unless Exact).
+  size_t blockerCount(int32_t node, size_t areaLamp, bool front) const;
+
+  /// E_perp integrated over what x (on side `front` of leaf `leaf`) sees of flat area lamp
+  /// `areaLamp` past the leaf's blockers and above both its horizons (shading normal n,
+  /// geometric ng, on x's side): the irradiance W/m^2 on a surface of unit normal n,
+  /// (L_e / 2) sum over the visible polygons' edges of theta_i (n . gamma_i) (Lambert
+  /// 1760; Baum, Rushmeier and Winget 1989), in double precision: what estimateDirect's
+  /// samples of that lamp estimate. False (nothing set) when the view there is not Exact,
+  /// x is on the lamp's plane, or the cut-out leaves too many pieces: then the caller
+  /// samples the lamp.
+  bool exactIrradiance(size_t areaLamp, int32_t leaf, bool front, const Vec3& x, const Vec3& n, const Vec3& ng,
+                       Rgb& irradiance) const;
+  const Stats& stats() const { return mStats; }
+  bool empty() const { return mAreaCount + mPointCount == 0; }
+
+ private:
+  struct Entry {
+    LampView view = LampView::Sampled;
+    uint32_t count = 0;  ///< blockers
+    uint32_t first = 0;  ///< into mBlockers
+  };
+  /// A flat lamp in its own frame: o + u U + v V, normal N (emitting side), offset N . o.
+  struct FlatLamp {
+    bool closedForm = false;
+    bool twoSided = false;
+    Rgb emission{0.0f};
+    DVec3 o{0.0}, U{0.0}, V{0.0}, N{0.0};
+    double offset = 0.0;
+    std::vector<DVec3> vertices;              ///< distinct
+    std::vector<std::array<DVec3, 3>> tris;   ///< world
+    std::vector<std::array<glm::dvec2, 3>> tris2d;  ///< counter-clockwise in (U, V)
+    std::vector<DVec3> hull;                  ///< the polygon's convex hull, counter-clockwise in (U, V), world
+  };
+  const Entry& entry(int32_t node, size_t lamp, bool front) const;
+
+  size_t mNodes = 0, mAreaCount = 0, mPointCount = 0;
+  std::vector<FlatLamp> mLamps;
+  std::vector<Entry> mEntries;                ///< (node * (areas + points) + lamp) * 2 + side
+  std::vector<BlockerTriangle> mBlockers;
+  Stats mStats;
+};
+
+/// Lambert's polygon formula: the signed sum over the edges of the polygon `p` (n points,
+/// planar, convex or not) of theta_i (n . gamma_i), gamma_i the unit normal of the plane
+/// through x and the edge, theta_i the edge's angle at x. The irradiance from a polygon
+/// of radiance L_e wholly above n's plane is L_e / 2 times its absolute value. Double.
+double lambertPolygonSum(const DVec3& x, const DVec3& n, const DVec3* p, size_t count);
+
+}  // namespace radray

@@ -55,7 +55,7 @@ struct LampShape {
   double offset = 0.0;
   bool twoSided = false;
   uint32_t shape = kInvalidId;  ///< its own triangles are never occluders
-  std::vector<BlockerTriangle> tris;  ///< a flat lamp's triangles
+  std::vector<std::array<DVec3, 3>> tris;  ///< a flat lamp's triangles
 };
 
 using DVec2 = glm::dvec2;
@@ -149,7 +149,7 @@ void addFaceIfSupporting(const DVec3& a, const DVec3& b, const DVec3& c, const s
 /// nothing is there (or the element is behind a one-sided lamp), Sampled when the
 /// element straddles the lamp's plane (or lies on it), else Exact with `out` set.
 LampView lampOnSide(const ElementNode& el, const LampShape& lamp, double sign, double tol, LampShape& out) {
-  const std::vector<BlockerTriangle>& lampTris = lamp.tris;
+  const std::vector<std::array<DVec3, 3>>& lampTris = lamp.tris;
   const DVec3 n(el.n), e0(el.p[0]);
   if (lamp.hasPlane) {
     double lo = INFINITY, hi = -INFINITY;
@@ -177,7 +177,7 @@ LampView lampOnSide(const ElementNode& el, const LampShape& lamp, double sign, d
     return LampView::Exact;
   }
   std::vector<DVec3> poly, clipped;
-  for (const BlockerTriangle& t : lampTris) {
+  for (const std::array<DVec3, 3>& t : lampTris) {
     poly.assign(t.begin(), t.end());
     clipPolygon(poly, away, tol, clipped);
     for (size_t k = 0; k < clipped.size(); ++k) {
@@ -229,7 +229,8 @@ Shaft makeShaft(const ElementNode& el, const LampShape& lamp, double sign, bool 
 /// The triangles that meet the shaft (clipped to its slab), tested against `candidates`
 /// (a parent's blockers) or else everything the BVH finds near it. False when there are
 /// more than kMaxBlockers of them, or too many candidates to test.
-bool collectBlockers(const PreparedScene& scene, const Shaft& s, const LampShape& lamp,
+bool collectBlockers(const PreparedScene& scene, const std::vector<uint8_t>& closedShape, const Shaft& s,
+                     const LampShape& lamp,
                      const std::vector<BlockerTriangle>* candidates, std::vector<BlockerTriangle>& out,
                      uint64_t& tests) {
   out.clear();
@@ -237,8 +238,8 @@ bool collectBlockers(const PreparedScene& scene, const Shaft& s, const LampShape
   std::vector<DVec3> poly, tmp;
   auto test = [&](const BlockerTriangle& v) {
     ++tests;
-    if (outsideSomeFace(s, v.data(), 3)) return true;
-    poly.assign(v.begin(), v.end());
+    if (outsideSomeFace(s, v.v.data(), 3)) return true;
+    poly.assign(v.v.begin(), v.v.end());
     clipPolygon(poly, s.clipElement, s.tol, tmp);
     if (s.hasLampPlane) {
       clipPolygon(tmp, s.clipLamp, s.tol, poly);
@@ -262,7 +263,8 @@ bool collectBlockers(const PreparedScene& scene, const Shaft& s, const LampShape
     if (++seen > LampVisibility::kMaxCandidates) return ok = false;  // too much near the shaft: sample it
     const PreparedShape& sh = scene.shapes[shape];
     const UVec3 t = sh.indices[prim];
-    const BlockerTriangle v = {DVec3(sh.positions[t.x]), DVec3(sh.positions[t.y]), DVec3(sh.positions[t.z])};
+    const BlockerTriangle v{{DVec3(sh.positions[t.x]), DVec3(sh.positions[t.y]), DVec3(sh.positions[t.z])},
+                            closedShape[shape] != 0, shape};
     // Spatial splits may report a triangle twice: keep one.
     for (const BlockerTriangle& b : out)
       if (b == v) return true;
@@ -322,6 +324,19 @@ struct PieceList {
 /// part of P outside T's first edge, then of the rest outside its second, ...
 void subtractConvex(const std::vector<DVec2>& P, const std::vector<DVec2>& T, double minArea2, PieceList& out,
                     std::vector<DVec2>& rest, std::vector<DVec2>& next) {
+  // Wholly outside one of T's edges (touching along it, as the shadows of a closed shape's
+  // neighbouring faces do): P stays whole, not cut along T's other edges' lines.
+  for (size_t i = 0; i < T.size(); ++i) {
+    const DVec2& a = T[i];
+    const DVec2 e = T[(i + 1) % T.size()] - a;
+    const double tol = 1e-12 * glm::dot(e, e);
+    bool outside = true;
+    for (size_t k = 0; k < P.size() && outside; ++k) outside = cross2(e, P[k] - a) <= tol;
+    if (outside) {
+      out.add() = P;
+      return;
+    }
+  }
   rest = P;
   for (size_t i = 0; i < T.size() && rest.size() >= 3; ++i) {
     const DVec2& a = T[i];
@@ -341,6 +356,50 @@ struct ClipScratch {
   std::vector<DVec3> poly, tmp, w;
   std::vector<Plane> cone;
 };
+
+/// Every edge (by its corners' positions: vertices split for normals or uvs still meet)
+/// shared by exactly two triangles, which run it in opposite directions. Shapes of more
+/// than 4096 triangles are not looked at (false): insideClosed tests them one by one.
+bool isClosed(const PreparedShape& s) {
+  if (s.indices.empty() || s.indices.size() > 4096) return false;
+  using Key = std::array<float, 6>;
+  std::vector<std::pair<Key, int>> edges;  // (smaller corner, larger corner), +1 / -1 by direction
+  edges.reserve(s.indices.size() * 3);
+  for (const UVec3& t : s.indices)
+    for (int k = 0; k < 3; ++k) {
+      const Vec3 a = s.positions[t[k]], b = s.positions[t[(k + 1) % 3]];
+      const Key ka{a.x, a.y, a.z, b.x, b.y, b.z}, kb{b.x, b.y, b.z, a.x, a.y, a.z};
+      if (ka < kb) edges.emplace_back(ka, 1);
+      else edges.emplace_back(kb, -1);
+    }
+  std::sort(edges.begin(), edges.end());
+  for (size_t i = 0; i < edges.size(); i += 2)
+    if (i + 1 >= edges.size() || edges[i].first != edges[i + 1].first || edges[i].second + edges[i + 1].second != 0 ||
+        (i + 2 < edges.size() && edges[i + 2].first == edges[i].first))
+      return false;
+  return true;
+}
+
+/// Whether q lies inside closed shape s: the parity of a ray's crossings of its
+/// triangles (double precision; the direction is generic, so edges are not grazed).
+bool insideClosed(const PreparedShape& s, const DVec3& q) {
+  const DVec3 d = glm::normalize(DVec3(0.5773502, 0.6123724, 0.5400617));
+  int crossings = 0;
+  for (const UVec3& t : s.indices) {
+    const DVec3 a(s.positions[t.x]), b(s.positions[t.y]), c(s.positions[t.z]);
+    const DVec3 e1 = b - a, e2 = c - a, pv = glm::cross(d, e2);
+    const double det = glm::dot(e1, pv);
+    if (det == 0.0) continue;
+    const DVec3 tv = q - a;
+    const double u = glm::dot(tv, pv) / det;
+    if (u < 0.0 || u > 1.0) continue;
+    const DVec3 qv = glm::cross(tv, e1);
+    const double v = glm::dot(d, qv) / det;
+    if (v < 0.0 || u + v > 1.0) continue;
+    if (glm::dot(e2, qv) / det > 0.0) ++crossings;
+  }
+  return (crossings & 1) != 0;
+}
 
 /// The convex hull of 2D points, counter-clockwise (Andrew's monotone chain); indices.
 std::vector<size_t> convexHull2(const std::vector<DVec2>& pts) {
@@ -416,12 +475,21 @@ LampVisibility::LampVisibility(const PreparedScene& scene, const RadiositySoluti
     }
     std::vector<DVec2> pts;
     for (const DVec3& p : fl.vertices) pts.push_back(to2(p));
-    for (size_t h : convexHull2(pts)) fl.hull.push_back(fl.vertices[h]);
+    for (size_t h : convexHull2(pts)) {
+      fl.hull.push_back(fl.vertices[h]);
+      fl.hull2d.push_back(pts[h]);
+    }
+    double trisArea2 = 0.0;
+    for (const auto& q : fl.tris2d) trisArea2 += cross2(q[1] - q[0], q[2] - q[0]);
+    fl.convex = std::abs(area2(fl.hull2d) - trisArea2) <= 1e-9 * trisArea2;
   }
   for (size_t j = 0; j < mPointCount; ++j) {
     const PointLight& pl = scene.lights[j];
     if (pl.type != LightType::Directional) shapes[mAreaCount + j].points.push_back(DVec3(pl.position));
   }
+
+  std::vector<uint8_t> closedShape(scene.shapes.size(), 0);
+  for (size_t i = 0; i < scene.shapes.size(); ++i) closedShape[i] = isClosed(scene.shapes[i]);
 
   std::vector<int32_t> tops;
   for (size_t i = 0; i < mNodes; ++i)
@@ -499,13 +567,26 @@ LampVisibility::LampVisibility(const PreparedScene& scene, const RadiositySoluti
         if (part.hasPlane) elementSide = glm::dot(part.normal, DVec3(el.p[0])) - part.offset > 0.0;
         const Shaft shaft = makeShaft(el, part, sign, elementSide);
         std::vector<BlockerTriangle> blockers;
-        const bool okc = collectBlockers(scene, shaft, part, candidates, blockers, st.triangleTests);
+        const bool okc = collectBlockers(scene, closedShape, shaft, part, candidates, blockers, st.triangleTests);
         if (!okc) return below(nullptr);
         if (blockers.empty()) return setBelow(i, v);
         if (!el.leaf()) return below(&blockers);
         if (isPoint) {
           ++st.sampled;  // a point lamp's shadow ray is as cheap as clipping
           return;
+        }
+        // A closed blocker's back faces may be left out only where the element is outside
+        // it: test a point just off the element on this side.
+        const DVec3 q = DVec3(el.centroid()) + sign * 1e-4 * std::sqrt(double(el.area)) * DVec3(el.n);
+        std::vector<std::pair<uint32_t, bool>> insideOf;  // per closed shape met
+        for (BlockerTriangle& b : blockers) {
+          if (!b.closed) continue;
+          auto it = std::find_if(insideOf.begin(), insideOf.end(), [&](const auto& p) { return p.first == b.shape; });
+          if (it == insideOf.end()) {
+            insideOf.emplace_back(b.shape, insideClosed(scene.shapes[b.shape], q));
+            it = insideOf.end() - 1;
+          }
+          b.closed = !it->second;
         }
         mEntries[static_cast<size_t>(i) * lamps * 2 + slot].view = v;
         ++st.blocked;
@@ -563,7 +644,9 @@ bool LampVisibility::exactIrradiance(size_t areaLamp, int32_t leaf, bool front, 
   for (const DVec3& v : fl.vertices) whole = whole && glm::dot(dn, v - dx) > 0.0 && glm::dot(dng, v - dx) > 0.0;
   double sum = 0.0;
   if (e.count == 0 && whole) {
-    for (const auto& t : fl.tris) sum += lambertPolygonSum(dx, dn, t.data(), 3);
+    if (fl.convex) sum = lambertPolygonSum(dx, dn, fl.hull.data(), fl.hull.size());
+    else
+      for (const auto& t : fl.tris) sum += lambertPolygonSum(dx, dn, t.data(), 3);
     irradiance = fl.emission * static_cast<float>(0.5 * std::abs(sum));
     return true;
   }
@@ -575,10 +658,15 @@ bool LampVisibility::exactIrradiance(size_t areaLamp, int32_t leaf, bool front, 
   pieces.clear();
   const double side = hx > 0.0 ? 1.0 : -1.0, h = side * hx;
   double lampArea2 = 0.0;
-  for (const auto& t : fl.tris2d) {
-    std::vector<DVec2>& p = pieces.add();
-    p.assign(t.begin(), t.end());
-    lampArea2 += area2(p);
+  if (fl.convex) {
+    pieces.add() = fl.hull2d;
+    lampArea2 = area2(fl.hull2d);
+  } else {
+    for (const auto& t : fl.tris2d) {
+      std::vector<DVec2>& p = pieces.add();
+      p.assign(t.begin(), t.end());
+      lampArea2 += area2(p);
+    }
   }
   const double minArea2 = 1e-14 * lampArea2;
   if (!whole) {
@@ -624,7 +712,10 @@ bool LampVisibility::exactIrradiance(size_t areaLamp, int32_t leaf, bool front, 
   std::vector<DVec2>& shadow = sc.shadow;
   for (uint32_t b = 0; b < e.count && !pieces.empty(); ++b) {
     const BlockerTriangle& t = mBlockers[e.first + b];
-    poly.assign(t.begin(), t.end());
+    // A closed shape's triangles facing away from x: its facing ones block the same
+    // segments (x and the lamp are outside it).
+    if (t.closed && glm::dot(glm::cross(t.v[1] - t.v[0], t.v[2] - t.v[0]), dx - t.v[0]) < 0.0) continue;
+    poly.assign(t.v.begin(), t.v.end());
     clipPolygon(poly, nearLamp, 0.0, tmp);
     clipPolygon(tmp, belowX, 0.0, poly);
     for (const Plane& c : cone) {

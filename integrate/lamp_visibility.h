@@ -25,7 +25,17 @@ enum class LampView : uint8_t {
 };
 
 /// A triangle that may come between an element and a lamp (world space, double).
-using BlockerTriangle = std::array<DVec3, 3>;
+struct BlockerTriangle {
+  std::array<DVec3, 3> v;
+  /// Its shape is closed (every edge shared by two of its triangles, wound oppositely; at
+  /// most 4096 triangles) and the element lies outside it: a segment between two points
+  /// outside it that crosses it enters through a triangle facing the point (with either
+  /// consistent winding, one facing each end), so the triangles facing away from a
+  /// point can be left out there.
+  bool closed = false;  ///< and the element's points lie outside it
+  uint32_t shape = 0;
+  bool operator==(const BlockerTriangle& o) const { return v == o.v; }
+};
 
 /// The shaft test (Haines and Wallace 1994, "Shaft culling for efficient ray-cast
 /// radiosity"), per element and lamp: the shaft is the convex hull of the element and
@@ -105,6 +115,8 @@ class LampVisibility {
     std::vector<std::array<DVec3, 3>> tris;   ///< world
     std::vector<std::array<glm::dvec2, 3>> tris2d;  ///< counter-clockwise in (U, V)
     std::vector<DVec3> hull;                  ///< the polygon's convex hull, counter-clockwise in (U, V), world
+    bool convex = false;                      ///< the hull is the lamp (its area is the triangles'): one piece, its boundary's edges only
+    std::vector<glm::dvec2> hull2d;
   };
   const Entry& entry(int32_t node, size_t lamp, bool front) const;
 

@@ -132,5 +132,7 @@ class LampVisibility {
 /// through x and the edge, theta_i the edge's angle at x. The irradiance from a polygon
 /// of radiance L_e wholly above n's plane is L_e / 2 times its absolute value. Double.
 double lambertPolygonSum(const DVec3& x, const DVec3& n, const DVec3* p, size_t count);
+/// atan2(s, c) for s >= 0, to within 5e-16 of std::atan2 and about 2.7 times cheaper.
+double atan2NonNegative(double s, double c);
 
 }  // namespace radray

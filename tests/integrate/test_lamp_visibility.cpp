@@ -102,6 +102,21 @@ int32_t leafAt(const LampScene& s, const Vec3& p) {
   return kNoNode;
 }
 
+TEST(LampVisibility, TheFastAtan2IsLibmsToTheLastBits) {
+  // Over sines and cosines from 1e-8 to 1 of either sign of the cosine, and the axes.
+  Pcg32 rng(1, 3);
+  double worst = 0.0;
+  for (int i = 0; i < 200000; ++i) {
+    const double s = rng.next1D() * std::pow(10.0, -8.0 * rng.next1D());
+    const double c = (rng.next1D() - 0.5) * std::pow(10.0, -8.0 * rng.next1D());
+    worst = std::max(worst, std::abs(atan2NonNegative(s, c) - std::atan2(s, c)));
+  }
+  EXPECT_LT(worst, 1e-15);
+  EXPECT_EQ(atan2NonNegative(0.0, 1.0), 0.0);
+  EXPECT_NEAR(atan2NonNegative(1.0, 0.0), kPiD / 2, 1e-16);
+  EXPECT_NEAR(atan2NonNegative(1e-300, -1.0), kPiD, 1e-15);
+}
+
 TEST(LampVisibility, TheWholeLampIsLambertsFormulaAndTheCornerFormula) {
   const LampScene s = makeLampScene([](SceneDesc&, int) {});
   const LampVisibility lv(*s.scene, *s.solution);

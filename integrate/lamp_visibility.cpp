@@ -63,8 +63,8 @@ namespace {
 
 /// A plane: m . p - d, negative inside.
 struct Plane {
-  DVec3 m{0.0};
-  double d = 0.0;
+  DVec3 m;  // no initialisers: exactIrradiance keeps an array of them per call
+  double d;
   double at(const DVec3& p) const { return glm::dot(m, p) - d; }
 };
 
@@ -314,82 +314,118 @@ namespace {
 
 double cross2(const DVec2& a, const DVec2& b) { return a.x * b.y - a.y * b.x; }
 
-/// Keeps the part of 2D polygon `in` where cross(b - a, p - a) * sign >= 0.
-void clipHalfPlane(const std::vector<DVec2>& in, const DVec2& a, const DVec2& b, double sign,
-                   std::vector<DVec2>& out) {
-  out.clear();
-  const size_t n = in.size();
-  for (size_t i = 0; i < n; ++i) {
-    const DVec2& p = in[i];
-    const DVec2& q = in[(i + 1) % n];
-    const double sp = sign * cross2(b - a, p - a), sq = sign * cross2(b - a, q - a);
-    if (sp >= 0.0) out.push_back(p);
-    if ((sp >= 0.0) != (sq >= 0.0)) out.push_back(p + (q - p) * (sp / (sp - sq)));
-  }
-}
-
 double area2(const std::vector<DVec2>& p) {
   double a = 0.0;
   for (size_t i = 0; i < p.size(); ++i) a += cross2(p[i], p[(i + 1) % p.size()]);
   return a;
 }
 
-/// Convex polygons whose storage is kept between calls (no allocation per pixel once warm).
-struct PieceList {
-  std::vector<std::vector<DVec2>> v;
-  size_t n = 0;
-  std::vector<DVec2>& add() {
-    if (n == v.size()) v.emplace_back();
-    std::vector<DVec2>& r = v[n++];
-    r.clear();
-    return r;
+/// A convex polygon of at most N corners, on the stack; `bad` once a corner did not fit
+/// (the caller then samples the lamp).
+template <class V, int N>
+struct SmallPoly {
+  V p[N];
+  int n = 0;
+  bool bad = false;
+  void push(const V& v) {
+    if (n < N) p[n++] = v;
+    else bad = true;
   }
-  void pop() { --n; }
-  void clear() { n = 0; }
-  size_t size() const { return n; }
-  bool empty() const { return n == 0; }
-  std::vector<DVec2>& operator[](size_t i) { return v[i]; }
-  void swap(PieceList& o) {
-    v.swap(o.v);
-    std::swap(n, o.n);
+  /// Copies only the corners in use (a whole-object copy moves all N).
+  void assign(const SmallPoly& o) {
+    n = o.n;
+    bad = o.bad;
+    std::copy(o.p, o.p + o.n, p);
+  }
+};
+using Poly3 = SmallPoly<DVec3, 16>;
+using Poly2 = SmallPoly<DVec2, 32>;
+
+/// Keeps the part of `in` with m . p - d < 0.
+void clip3(const Poly3& in, const Plane& pl, Poly3& out) {
+  out.n = 0;
+  out.bad = in.bad;
+  for (int i = 0; i < in.n; ++i) {
+    const DVec3& a = in.p[i];
+    const DVec3& b = in.p[i + 1 < in.n ? i + 1 : 0];
+    const double sa = pl.at(a), sb = pl.at(b);
+    if (sa < 0.0) out.push(a);
+    if ((sa < 0.0) != (sb < 0.0)) out.push(a + (b - a) * (sa / (sa - sb)));
+  }
+}
+
+/// Keeps the part of `in` where sign * cross(b - a, p - a) >= 0.
+void clip2(const Poly2& in, const DVec2& a, const DVec2& b, double sign, Poly2& out) {
+  out.n = 0;
+  out.bad = in.bad;
+  const DVec2 e = b - a;
+  for (int i = 0; i < in.n; ++i) {
+    const DVec2& p = in.p[i];
+    const DVec2& q = in.p[i + 1 < in.n ? i + 1 : 0];
+    const double sp = sign * cross2(e, p - a), sq = sign * cross2(e, q - a);
+    if (sp >= 0.0) out.push(p);
+    if ((sp >= 0.0) != (sq >= 0.0)) out.push(p + (q - p) * (sp / (sp - sq)));
+  }
+}
+
+double area2(const Poly2& p) {
+  double a = 0.0;
+  for (int i = 0; i < p.n; ++i) a += cross2(p.p[i], p.p[i + 1 < p.n ? i + 1 : 0]);
+  return a;
+}
+
+/// The visible pieces of a lamp at one point (per thread, reused).
+struct PieceList {
+  static constexpr int kCapacity = 64;
+  Poly2 v[kCapacity];
+  int n = 0;
+  bool full = false;
+  Poly2* add() {
+    if (n == kCapacity) {
+      full = true;
+      return nullptr;
+    }
+    return &v[n++];
   }
 };
 
 /// P minus the convex counter-clockwise polygon T, as convex pieces added to `out`: the
 /// part of P outside T's first edge, then of the rest outside its second, ...
-void subtractConvex(const std::vector<DVec2>& P, const std::vector<DVec2>& T, double minArea2, PieceList& out,
-                    std::vector<DVec2>& rest, std::vector<DVec2>& next) {
+void subtractConvex(const Poly2& P, const Poly2& T, double minArea2, PieceList& out, Poly2& restA, Poly2& restB) {
   // Wholly outside one of T's edges (touching along it, as the shadows of a closed shape's
   // neighbouring faces do): P stays whole, not cut along T's other edges' lines.
-  for (size_t i = 0; i < T.size(); ++i) {
-    const DVec2& a = T[i];
-    const DVec2 e = T[(i + 1) % T.size()] - a;
+  for (int i = 0; i < T.n; ++i) {
+    const DVec2& a = T.p[i];
+    const DVec2 e = T.p[i + 1 < T.n ? i + 1 : 0] - a;
     const double tol = 1e-12 * glm::dot(e, e);
     bool outside = true;
-    for (size_t k = 0; k < P.size() && outside; ++k) outside = cross2(e, P[k] - a) <= tol;
+    for (int k = 0; k < P.n && outside; ++k) outside = cross2(e, P.p[k] - a) <= tol;
     if (outside) {
-      out.add() = P;
+      if (Poly2* o = out.add()) o->assign(P);
       return;
     }
   }
-  rest = P;
-  for (size_t i = 0; i < T.size() && rest.size() >= 3; ++i) {
-    const DVec2& a = T[i];
-    const DVec2& b = T[(i + 1) % T.size()];
-    std::vector<DVec2>& piece = out.add();
-    clipHalfPlane(rest, a, b, -1.0, piece);
-    if (piece.size() < 3 || !(area2(piece) > minArea2)) out.pop();
-    clipHalfPlane(rest, a, b, 1.0, next);
-    rest.swap(next);
+  const Poly2* rest = &P;
+  Poly2* next = &restA;
+  for (int i = 0; i < T.n && rest->n >= 3; ++i) {
+    const DVec2& a = T.p[i];
+    const DVec2& b = T.p[i + 1 < T.n ? i + 1 : 0];
+    Poly2* piece = out.add();
+    if (!piece) return;
+    clip2(*rest, a, b, -1.0, *piece);
+    if (piece->n < 3 || !(area2(*piece) > minArea2)) --out.n;
+    clip2(*rest, a, b, 1.0, *next);
+    rest = next;
+    next = next == &restA ? &restB : &restA;
   }
 }
 
-/// Per-thread scratch of exactIrradiance.
+/// exactIrradiance's per-thread scratch: nothing large is built or copied per call.
 struct ClipScratch {
-  PieceList pieces, next;
-  std::vector<DVec2> kept, rest, restNext, shadow;
-  std::vector<DVec3> poly, tmp, w;
-  std::vector<Plane> cone;
+  PieceList bufA, bufB;
+  Poly3 poly[2];
+  Poly2 shadow, restA, restB;
+  DVec3 w[32];
 };
 
 /// Every edge (by its corners' positions: vertices split for normals or uvs still meet)
@@ -688,18 +724,24 @@ bool LampVisibility::exactIrradiance(size_t areaLamp, int32_t leaf, bool front, 
   // The lamp as convex pieces in its plane, cut to what lies above x's horizons, each
   // blocker's shadow from x cut out.
   thread_local ClipScratch sc;
-  PieceList& pieces = sc.pieces;
-  PieceList& next = sc.next;
-  pieces.clear();
+  PieceList* pieces = &sc.bufA;
+  PieceList* next = &sc.bufB;
+  pieces->n = 0;
+  pieces->full = false;
   const double side = hx > 0.0 ? 1.0 : -1.0, h = side * hx;
   double lampArea2 = 0.0;
   if (fl.convex) {
-    pieces.add() = fl.hull2d;
-    lampArea2 = area2(fl.hull2d);
+    Poly2& p = *pieces->add();
+    p.n = 0;
+    p.bad = false;
+    for (const DVec2& q : fl.hull2d) p.push(q);
+    lampArea2 = area2(p);
   } else {
     for (const auto& t : fl.tris2d) {
-      std::vector<DVec2>& p = pieces.add();
-      p.assign(t.begin(), t.end());
+      Poly2& p = *pieces->add();
+      p.n = 0;
+      p.bad = false;
+      for (const DVec2& q : t) p.push(q);
       lampArea2 += area2(p);
     }
   }
@@ -714,82 +756,99 @@ bool LampVisibility::exactIrradiance(size_t areaLamp, int32_t leaf, bool front, 
         return false;
       }
       const DVec2 p0 = -c / len2 * DVec2(a, b), dir(b, -a);  // the line, the kept side (a u + b v + c > 0) on its left
-      next.clear();
-      for (size_t i = 0; i < pieces.size(); ++i) {
-        std::vector<DVec2>& kept = next.add();
-        clipHalfPlane(pieces[i], p0, p0 + dir, 1.0, kept);
-        if (kept.size() < 3 || !(area2(kept) > minArea2)) next.pop();
+      next->n = 0;
+      for (int i = 0; i < pieces->n; ++i) {
+        Poly2* kept = next->add();
+        clip2(pieces->v[i], p0, p0 + dir, 1.0, *kept);
+        if (kept->n < 3 || !(area2(*kept) > minArea2)) --next->n;
       }
-      pieces.swap(next);
+      std::swap(pieces, next);
     }
   }
-  // The cone from x over the lamp's convex hull: planes through x and each hull edge.
-  const size_t nh = fl.hull.size();
-  std::vector<Plane>& cone = sc.cone;
-  cone.clear();
-  DVec3 centroid(0.0);
-  for (const DVec3& p : fl.hull) centroid += p;
-  centroid /= double(nh);
-  for (size_t i = 0; i < nh && e.count > 0; ++i) {
-    DVec3 m = glm::cross(fl.hull[i] - dx, fl.hull[(i + 1) % nh] - dx);
-    const double len = glm::length(m);
-    if (!(len > 0.0)) continue;
-    m /= len;
-    Plane pl{m, glm::dot(m, dx)};
-    if (pl.at(centroid) > 0.0) pl = {-m, -pl.d};
-    cone.push_back(pl);
+  // The cone from x over the lamp's convex hull: planes through x and each hull edge; and
+  // the slab between x and the lamp's plane, along the lamp's normal.
+  Plane clip[2 + 16];
+  int planes = 0;
+  clip[planes++] = {-side * fl.N, -side * fl.offset};                  // negative: in front of the lamp
+  clip[planes++] = {side * fl.N, side * fl.offset + h * (1.0 - 1e-9)};  // negative: nearer the lamp than x
+  if (e.count > 0) {
+    const size_t nh = fl.hull.size();
+    DVec3 centroid(0.0);
+    for (const DVec3& p : fl.hull) centroid += p;
+    centroid /= double(nh);
+    for (size_t i = 0; i < nh && planes < 18; ++i) {
+      DVec3 m = glm::cross(fl.hull[i] - dx, fl.hull[(i + 1) % nh] - dx);
+      const double len = glm::length(m);
+      if (!(len > 0.0)) continue;
+      m /= len;
+      Plane pl{m, glm::dot(m, dx)};
+      if (pl.at(centroid) > 0.0) pl = {-m, -pl.d};
+      clip[planes++] = pl;
+    }
   }
-  // The slab between x and the lamp's plane, along the lamp's normal.
-  const Plane nearLamp{-side * fl.N, -side * fl.offset};            // negative: in front of the lamp
-  const Plane belowX{side * fl.N, side * fl.offset + h * (1.0 - 1e-9)};  // negative: nearer the lamp than x
-  std::vector<DVec3>& poly = sc.poly;
-  std::vector<DVec3>& tmp = sc.tmp;
-  std::vector<DVec2>& shadow = sc.shadow;
-  for (uint32_t b = 0; b < e.count && !pieces.empty(); ++b) {
+  Poly2& shadow = sc.shadow;
+  for (uint32_t b = 0; b < e.count && pieces->n > 0; ++b) {
     const BlockerTriangle& t = mBlockers[e.first + b];
     // A closed shape's triangles facing away from x: its facing ones block the same
     // segments (x and the lamp are outside it).
     if (t.closed && glm::dot(glm::cross(t.v[1] - t.v[0], t.v[2] - t.v[0]), dx - t.v[0]) < 0.0) continue;
-    poly.assign(t.v.begin(), t.v.end());
-    clipPolygon(poly, nearLamp, 0.0, tmp);
-    clipPolygon(tmp, belowX, 0.0, poly);
-    for (const Plane& c : cone) {
-      if (poly.size() < 3) break;
-      clipPolygon(poly, c, 0.0, tmp);
-      poly.swap(tmp);
+    // Clipped to the cone and the slab; a plane with all three corners inside is skipped,
+    // one with all outside drops the blocker.
+    Poly3* cur = &sc.poly[0];
+    Poly3* other = &sc.poly[1];
+    cur->n = 3;
+    cur->bad = false;
+    cur->p[0] = t.v[0], cur->p[1] = t.v[1], cur->p[2] = t.v[2];
+    bool gone = false;
+    for (int k = 0; k < planes && !gone; ++k) {
+      int inside = 0;
+      for (int i = 0; i < cur->n; ++i) inside += clip[k].at(cur->p[i]) < 0.0;
+      if (inside == cur->n) continue;
+      if (inside == 0) {
+        gone = true;
+        break;
+      }
+      clip3(*cur, clip[k], *other);
+      std::swap(cur, other);
     }
-    if (poly.size() < 3) continue;
+    const Poly3& poly = *cur;
+    if (gone || poly.n < 3) continue;
+    if (poly.bad) return false;
     // Projected from x onto the lamp's plane: x + (v - x) h / (h - h_v).
-    shadow.clear();
-    for (const DVec3& v : poly) {
+    shadow.n = 0;
+    shadow.bad = false;
+    for (int i = 0; i < poly.n; ++i) {
+      const DVec3& v = poly.p[i];
       const double hv = side * (glm::dot(fl.N, v) - fl.offset);
       const DVec3 y = dx + (v - dx) * (h / (h - hv));
-      shadow.emplace_back(glm::dot(y - fl.o, fl.U), glm::dot(y - fl.o, fl.V));
+      shadow.push(DVec2(glm::dot(y - fl.o, fl.U), glm::dot(y - fl.o, fl.V)));
     }
     const double a = area2(shadow);
     if (!(std::abs(a) > minArea2)) continue;
-    if (a < 0.0) std::reverse(shadow.begin(), shadow.end());
+    if (a < 0.0) std::reverse(shadow.p, shadow.p + shadow.n);
     DVec2 lo(INFINITY), hi(-INFINITY);
-    for (const DVec2& q : shadow) lo = glm::min(lo, q), hi = glm::max(hi, q);
-    next.clear();
-    for (size_t i = 0; i < pieces.size(); ++i) {
-      const std::vector<DVec2>& p = pieces[i];
+    for (int i = 0; i < shadow.n; ++i) lo = glm::min(lo, shadow.p[i]), hi = glm::max(hi, shadow.p[i]);
+    next->n = 0;
+    next->full = false;
+    for (int i = 0; i < pieces->n; ++i) {
+      const Poly2& p = pieces->v[i];
       DVec2 plo(INFINITY), phi(-INFINITY);
-      for (const DVec2& q : p) plo = glm::min(plo, q), phi = glm::max(phi, q);
+      for (int k = 0; k < p.n; ++k) plo = glm::min(plo, p.p[k]), phi = glm::max(phi, p.p[k]);
       if (plo.x >= hi.x || phi.x <= lo.x || plo.y >= hi.y || phi.y <= lo.y) {
-        next.add() = p;
+        if (Poly2* o = next->add()) o->assign(p);
         continue;
       }
-      subtractConvex(p, shadow, minArea2, next, sc.rest, sc.restNext);
+      subtractConvex(p, shadow, minArea2, *next, sc.restA, sc.restB);
     }
-    pieces.swap(next);
-    if (pieces.size() > kMaxPieces) return false;
+    if (next->full) return false;  // too many pieces: sample it
+    std::swap(pieces, next);
   }
-  std::vector<DVec3>& w = sc.w;
-  for (size_t i = 0; i < pieces.size(); ++i) {
-    w.clear();
-    for (const DVec2& q : pieces[i]) w.push_back(fl.o + q.x * fl.U + q.y * fl.V);
-    sum += lambertPolygonSum(dx, dn, w.data(), w.size());
+  DVec3* w = sc.w;
+  for (int i = 0; i < pieces->n; ++i) {
+    const Poly2& p = pieces->v[i];
+    if (p.bad) return false;
+    for (int k = 0; k < p.n; ++k) w[k] = fl.o + p.p[k].x * fl.U + p.p[k].y * fl.V;
+    sum += lambertPolygonSum(dx, dn, w, static_cast<size_t>(p.n));
   }
   irradiance = fl.emission * static_cast<float>(0.5 * std::abs(sum));
   return true;

@@ -70,8 +70,8 @@ class LampVisibility {
   static constexpr size_t kMaxCandidates = 512;
   /// More blockers than this in a leaf's shaft: Sampled (the clipping's cost grows with them).
   static constexpr size_t kMaxBlockers = 24;
-  /// More convex pieces than this left of a lamp at a point: sampled there.
-  static constexpr size_t kMaxPieces = 256;
+  /// More than 64 convex pieces left of a lamp at a point, or one of more than 32
+  /// corners: sampled there (PieceList in the .cpp).
 
   LampVisibility() = default;
   LampVisibility(const PreparedScene& scene, const RadiositySolution& solution, int threads = 0);

@@ -27,15 +27,15 @@ HybridIntegrator::HybridIntegrator(const PreparedScene& scene, const RadiositySo
   }
 }
 
-DirectLight HybridIntegrator::directLight(const SurfacePoint& sp, const Vec3& n, const Vec3& ng, const Vec3& wo,
-                                          const Material& mat, bool front, PixelSampler& sampler,
-                                          RayCounters& counters) const {
+DirectLight HybridIntegrator::directLight(const SurfacePoint& sp, const SolutionPoint& at, const Vec3& n,
+                                          const Vec3& ng, const Vec3& wo, const Material& mat, bool front,
+                                          PixelSampler& sampler, RayCounters& counters) const {
   KnownLamps known;
   Rgb closed(0.0f);
   // Diffuse-only Lambert (n_d = 1): a glossy lobe keeps every lamp's samples (its MIS
   // shares them), and n_d != 1 has no closed form.
   if (mVisibility && mat.hasDiffuse() && !mat.hasSpecular() && mat.nd == 1.0f) {
-    const int32_t leaf = mSolution->mesh().locate(sp.shape, sp.prim, Vec2(sp.b1, sp.b2));
+    const int32_t leaf = at.leaf;
     if (leaf != kNoNode) {
       const size_t na = std::min(mScene.areaLights.size(), LampVisibility::kMaxLamps);
       for (size_t i = 0; i < na; ++i) {
@@ -49,8 +49,11 @@ DirectLight HybridIntegrator::directLight(const SurfacePoint& sp, const Vec3& n,
         known.areaDone |= uint64_t(1) << i;  // exact, or nothing of it on this side
       }
       const size_t np = std::min(mScene.lights.size(), LampVisibility::kMaxLamps);
-      for (size_t j = 0; j < np; ++j)
-        if (mVisibility->pointLampView(leaf, j, front) == LampView::Exact) known.pointVisible |= uint64_t(1) << j;
+      for (size_t j = 0; j < np; ++j) {
+        const LampView v = mVisibility->pointLampView(leaf, j, front);
+        if (v == LampView::Exact) known.pointVisible |= uint64_t(1) << j;
+        if (v == LampView::Dark) known.pointHidden |= uint64_t(1) << j;
+      }
     }
   }
   DirectLight dl = estimateDirect(mScene, sp, n, ng, wo, mat, sampler, counters, mOptions.lampSamples, known);
@@ -127,7 +130,8 @@ Rgb HybridIntegrator::gatherExactDirect(const Ray& ray, PixelSampler& sampler, R
   const float dist = hit.t * glm::length(ray.dir);
   if (dist > mSolution->elementSize(sp)) return glm::max(v.total - v.emitted, Rgb(0.0f)) * kInvPi;
   const Vec3 n = front ? sp.ns : -sp.ns, ng = front ? sp.ng : -sp.ng;
-  return directLight(sp, n, ng, -dir, mat, front, sampler, counters).diffuse +
+  const SolutionPoint at = mVisibility ? mSolution->place(sp) : SolutionPoint{};
+  return directLight(sp, at, n, ng, -dir, mat, front, sampler, counters).diffuse +
          glm::max(v.total - v.direct - v.emitted, Rgb(0.0f)) * kInvPi;
 }
 
@@ -238,8 +242,10 @@ void HybridIntegrator::sample(const Ray& cameraRay, PixelSampler& sampler, Sampl
 
     const bool diffuse = mat.hasDiffuse(), glossy = mat.hasSpecular();
     if (diffuse || glossy) {
+      // Where the hit lies in the solution: one search for every lookup below.
+      const SolutionPoint at = mSolution ? mSolution->place(sp) : SolutionPoint{};
       // Lamps' direct light, exactly (shadow rays; area lamps sampled, MIS with the material).
-      const DirectLight dl = directLight(sp, n, ng, wo, mat, front, sampler, counters);
+      const DirectLight dl = directLight(sp, at, n, ng, wo, mat, front, sampler, counters);
       const Rgb direct = dl.diffuse, specular = dl.specular;
       add(kDirect, direct);
       add(kSpecular, specular);
@@ -258,10 +264,10 @@ void HybridIntegrator::sample(const Ray& cameraRay, PixelSampler& sampler, Sampl
           indirect = mat.kd * sum / static_cast<float>(mOptions.gather);
           // Lamps and emitters in mirrors (L S+ D): the gather leaves them out.
           indirect += mat.kd * kInvPi * mirrorImageIrradiance(sp, n, sampler, counters);
-        } else if (Rgb gathered; mSolution->gatheredIndirect(sp, front, mOptions.shading, gathered)) {
+        } else if (Rgb gathered; mSolution->gatheredIndirect(at, front, mOptions.shading, gathered)) {
           indirect = mat.kd * gathered;  // the final gather at the vertices (gatherAtVertices)
         } else {
-          const SideValues v = mSolution->at(sp, front, mOptions.shading);
+          const SideValues v = mSolution->at(at, front, mOptions.shading);
           indirect = glm::max(v.total - v.direct - v.emitted, Rgb(0.0f)) * kInvPi;
         }
         add(kIndirect, indirect);

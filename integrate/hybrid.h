@@ -108,8 +108,10 @@ class HybridIntegrator : public Integrator {
   /// Lamps' direct light at a hit (estimateDirect), with the lamps its element sees whole
   /// taken from the classification: a flat lamp's diffuse light in closed form, a point
   /// lamp's without a shadow ray. `front`: the hit is on the element's front side.
-  DirectLight directLight(const SurfacePoint& sp, const Vec3& n, const Vec3& ng, const Vec3& wo,
-                          const Material& mat, bool front, PixelSampler& sampler, RayCounters& counters) const;
+  /// `at`: sp's place in the solution (RadiositySolution::place; leaf kNoNode without).
+  DirectLight directLight(const SurfacePoint& sp, const SolutionPoint& at, const Vec3& n, const Vec3& ng,
+                          const Vec3& wo, const Material& mat, bool front, PixelSampler& sampler,
+                          RayCounters& counters) const;
 
   const PreparedScene& mScene;
   const RadiositySolution* mSolution;

@@ -451,6 +451,22 @@ bool isClosed(const PreparedShape& s) {
   return true;
 }
 
+/// Whether the segment a-b crosses triangle t strictly inside both (1e-9 of the way
+/// from either end, and of t's edges): double precision, conservative at the edges.
+bool segmentCrossesInside(const DVec3& a, const DVec3& b, const BlockerTriangle& t) {
+  const DVec3 d = b - a, e1 = t.v[1] - t.v[0], e2 = t.v[2] - t.v[0], pv = glm::cross(d, e2);
+  const double det = glm::dot(e1, pv);
+  if (!(std::abs(det) > 0.0)) return false;
+  const DVec3 tv = a - t.v[0];
+  const double u = glm::dot(tv, pv) / det;
+  if (!(u > 1e-9)) return false;
+  const DVec3 qv = glm::cross(tv, e1);
+  const double v = glm::dot(d, qv) / det;
+  if (!(v > 1e-9) || !(u + v < 1.0 - 1e-9)) return false;
+  const double s = glm::dot(e2, qv) / det;
+  return s > 1e-9 && s < 1.0 - 1e-9;
+}
+
 /// Whether q lies inside closed shape s: the parity of a ray's crossings of its
 /// triangles (double precision; the direction is generic, so edges are not grazed).
 bool insideClosed(const PreparedShape& s, const DVec3& q) {
@@ -641,6 +657,19 @@ LampVisibility::LampVisibility(const PreparedScene& scene, const RadiositySoluti
         const bool okc = collectBlockers(scene, closedShape, shaft, part, candidates, blockers, st.triangleTests);
         if (!okc) return below(nullptr);
         if (blockers.empty()) return setBelow(i, v);
+        // One blocker that every segment from a corner of the element to a corner of the
+        // lamp crosses inside hides the whole lamp from the whole element (the points a
+        // convex blocker hides, seen from a fixed end, are convex): dark, no clipping.
+        for (const BlockerTriangle& b : blockers) {
+          bool all = true;
+          for (int k = 0; k < 3 && all; ++k) {
+            const DVec3 e(el.p[k]);
+            if (directional) all = segmentCrossesInside(e, part.points[static_cast<size_t>(k)], b);
+            else
+              for (size_t j = 0; j < part.points.size() && all; ++j) all = segmentCrossesInside(e, part.points[j], b);
+          }
+          if (all) return setBelow(i, LampView::Dark);
+        }
         if (!el.leaf()) return below(&blockers);
         if (isPoint) {
           ++st.sampled;  // a point lamp's shadow ray is as cheap as clipping

@@ -394,15 +394,26 @@ Vec3 RadiositySolution::cornerWeights(int32_t leaf, const Vec2& b) const {
 
 bool RadiositySolution::gatheredIndirect(const SurfacePoint& sp, bool frontSide, Shading mode, Rgb& out) const {
   if (mGatheredCorners.empty()) return false;
-  const Vec2 b = mMesh.baryOf(sp.shape, sp.prim, sp.p);
-  const int32_t leaf = mMesh.locate(sp.shape, sp.prim, b);
+  return gatheredIndirect(place(sp), frontSide, mode, out);
+}
+
+SolutionPoint RadiositySolution::place(const SurfacePoint& sp) const {
+  SolutionPoint at;
+  at.b = mMesh.baryOf(sp.shape, sp.prim, sp.p);
+  at.leaf = mMesh.locate(sp.shape, sp.prim, at.b);
+  return at;
+}
+
+bool RadiositySolution::gatheredIndirect(const SolutionPoint& at, bool frontSide, Shading mode, Rgb& out) const {
+  const int32_t leaf = at.leaf;
+  if (mGatheredCorners.empty()) return false;
   if (leaf == kNoNode || static_cast<size_t>(leaf) * 6 + 5 >= mGatheredCorners.size()) return false;
   const Rgb* c = &mGatheredCorners[(static_cast<size_t>(leaf) * 2 + (frontSide ? 0 : 1)) * 3];
   if (mode == Shading::Flat) {
     out = (c[0] + c[1] + c[2]) * (1.0f / 3.0f);
     return true;
   }
-  const Vec3 w = cornerWeights(leaf, b);
+  const Vec3 w = cornerWeights(leaf, at.b);
   out = w.x * c[0] + w.y * c[1] + w.z * c[2];
   return true;
 }
@@ -419,12 +430,15 @@ Rgb RadiositySolution::lookup(const SurfacePoint& sp, bool frontSide, Shading mo
 }
 
 SideValues RadiositySolution::at(const SurfacePoint& sp, bool frontSide, Shading mode) const {
-  const Vec2 b = mMesh.baryOf(sp.shape, sp.prim, sp.p);
-  const int32_t leaf = mMesh.locate(sp.shape, sp.prim, b);
+  return at(place(sp), frontSide, mode);
+}
+
+SideValues RadiositySolution::at(const SolutionPoint& at, bool frontSide, Shading mode) const {
+  const int32_t leaf = at.leaf;
   if (leaf == kNoNode || static_cast<size_t>(leaf) * 2 + 1 >= mValues.size()) return SideValues{};
   const int side = frontSide ? 0 : 1;
   if (mode == Shading::Flat || mCorners.empty()) return values(leaf, side);
-  const Vec3 w = cornerWeights(leaf, b);
+  const Vec3 w = cornerWeights(leaf, at.b);
   const SideValues* c = &mCorners[(static_cast<size_t>(leaf) * 2 + side) * 3];
   const float w0 = w.x, w1 = w.y, w2 = w.z;
   SideValues out;

@@ -34,6 +34,13 @@ struct SideValues {
 /// lamps and the ambient light (not the camera or the film).
 uint64_t hashSceneForRadiosity(const PreparedScene& scene);
 
+/// Where a surface point lies in the element hierarchy (RadiositySolution::place): its
+/// leaf and its barycentrics in the input triangle, found once for several lookups.
+struct SolutionPoint {
+  int32_t leaf = kNoNode;
+  Vec2 b{0.0f};
+};
+
 class RadiositySolution {
  public:
   /// Vertex values average only elements of the same shape whose geometric normals
@@ -55,6 +62,11 @@ class RadiositySolution {
   Rgb emitted(const SurfacePoint& sp, bool frontSide, Shading mode) const;
   /// radiosity(), direct() and emitted() at once (one search of the element hierarchy).
   SideValues at(const SurfacePoint& sp, bool frontSide, Shading mode) const;
+  /// The leaf and barycentrics of sp (leaf kNoNode off the solution), for the overloads
+  /// below: one search of the hierarchy for every lookup at a hit.
+  SolutionPoint place(const SurfacePoint& sp) const;
+  SideValues at(const SolutionPoint& at, bool frontSide, Shading mode) const;
+  bool gatheredIndirect(const SolutionPoint& at, bool frontSide, Shading mode, Rgb& out) const;
   /// The final gather at the vertices (setGatheredIndirect()) at sp: the interreflected
   /// light arriving there as cosine-weighted mean incident radiance W/(m^2 sr) (times
   /// k_d: what leaves), Gouraud over the leaf's corners (Flat: their mean). False when

@@ -41,6 +41,7 @@ DirectLight estimateDirect(const PreparedScene& scene, const SurfacePoint& sp, c
   auto bit = [](size_t i) { return i < 64 ? uint64_t(1) << i : uint64_t(0); };
   LightSample ls;
   for (size_t j = 0; j < scene.lights.size(); ++j) {
+    if (known.pointHidden & bit(j)) continue;
     if (!sampleLamp(scene.lights[j], sp, ls) || glm::dot(ng, ls.wi) <= 0.0f) continue;
     if (known.pointVisible & bit(j)) {
       addLobes(ls.wi, ls.irradiance);

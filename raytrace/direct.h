@@ -33,10 +33,12 @@ struct DirectLight {
 /// `known` (the hybrid's lamps seen whole, integrate/lamp_visibility.h): area lamps whose
 /// light at sp the caller has computed itself are left out of both strategies (their
 /// 2D samples are still drawn, so the sampler's later dimensions stay aligned); point,
-/// spot and directional lamps known to be unoccluded there are added without a shadow ray.
+/// spot and directional lamps known to be unoccluded there are added without a shadow
+/// ray, and those known to be hidden are left out.
 struct KnownLamps {
   uint64_t areaDone = 0;      ///< bit i: area lamp i is the caller's
   uint64_t pointVisible = 0;  ///< bit j: point lamp j is unoccluded at sp
+  uint64_t pointHidden = 0;   ///< bit j: point lamp j sends nothing to sp
 };
 DirectLight estimateDirect(const PreparedScene& scene, const SurfacePoint& sp, const Vec3& n, const Vec3& ng,
                            const Vec3& wo, const Material& mat, PixelSampler& sampler, RayCounters& counters,

@@ -238,6 +238,52 @@ TEST(LampVisibility, TheShaftTestNeverDropsABlockerAmongRandomTriangles) {
   }
 }
 
+TEST(LampVisibility, AClosedBoxsFarFacesAreLeftOutOnlyOutsideIt) {
+  // A closed box floating between the floor and the lamp and one standing on the floor:
+  // outside them, their faces turned away from a point are left out of its clipping (the
+  // near ones block the same rays), and the light still meets 128 x 128 shadow rays;
+  // under the standing box (inside it) nothing is left out, and the floor is dark.
+  const LampScene s = makeLampScene([](SceneDesc& d, int m) {
+    // Turned about z, so that their shadows' edges cross the reference's lattice of lamp
+    // points (edges along it leave the midpoint rule a half row of error).
+    test::addShape(d, "floating", makeBox(),
+                   test::translateMatrix(0.35, 0.2, 1.1) * glm::rotate(DMat4(1.0), 0.5, DVec3(0, 0, 1)) *
+                       test::scaleMatrix(0.2, 0.15, 0.1),
+                   m);
+    test::addShape(d, "standing", makeBox(),
+                   test::translateMatrix(-0.6, -0.5, 0.3) * glm::rotate(DMat4(1.0), 0.3, DVec3(0, 0, 1)) *
+                       test::scaleMatrix(0.2, 0.2, 0.3),
+                   m);
+  });
+  const LampVisibility lv(*s.scene, *s.solution);
+  Pcg32 rng(8, 8);
+  int outside = 0, under = 0;
+  double worst = 0.0;
+  for (int32_t leaf : s.solution->leaves()) {
+    const ElementNode& el = s.solution->mesh().node(leaf);
+    if (el.shape != s.floor || lv.areaLampView(leaf, 0, true) != LampView::Exact) continue;
+    if (lv.blockerCount(leaf, 0, true) == 0) continue;
+    float a = rng.next1D(), b = rng.next1D();
+    if (a + b > 1.0f) a = 1.0f - a, b = 1.0f - b;
+    const Vec3 p = el.p[0] + a * (el.p[1] - el.p[0]) + b * (el.p[2] - el.p[0]);
+    Rgb e;
+    ASSERT_TRUE(lv.exactIrradiance(0, leaf, true, p, Vec3(0, 0, 1), Vec3(0, 0, 1), e));
+    const double c = std::cos(0.3), sn = std::sin(0.3), dx = p.x + 0.6, dy = p.y + 0.5;
+    const bool inside = std::abs(c * dx + sn * dy) < 0.2 && std::abs(-sn * dx + c * dy) < 0.2;
+    if (inside) {
+      ++under;
+      EXPECT_EQ(e.x, 0.0f) << p.x << " " << p.y;
+      continue;
+    }
+    ++outside;
+    const double full = kPiD * kLe * rectFormFactor(-0.5 - p.x, 0.5 - p.x, -0.5 - p.y, 0.5 - p.y, 2.0);
+    worst = std::max(worst, std::abs(e.x - shadowRayIrradiance(*s.scene, p, 128)) / full);
+  }
+  EXPECT_GT(outside, 50);
+  EXPECT_GT(under, 4);
+  EXPECT_LT(worst, 5e-3);  // as for the random triangles: 128 x 128 rays' own error
+}
+
 TEST(LampVisibility, AWallTouchingTheFloorIsNoBlocker) {
   // Walls standing on the floor's edges touch the shafts of the elements along them only
   // on the boundary: every floor element still sees the whole lamp.
@@ -324,38 +370,60 @@ TEST(LampVisibility, TheHybridTakesTheExactLightAndCastsNoShadowRayWhereItCan) {
   EXPECT_LT(shadow[1], shadow[0] / 20);
 }
 
-TEST(LampVisibility, APointLampSeenWholeNeedsNoShadowRay) {
-  SceneDesc d;
-  const int grey = test::addMaterial(d, "grey", Rgb(0.5f));
-  test::addShape(d, "floor", makeRectangle(), test::scaleMatrix(1.5, 1.5, 1), grey);
-  LightDesc l;
-  l.type = LightType::Point;
-  l.position = DVec3(0.2, 0.1, 1.5);
-  l.intensity = Rgb(3.0f);
-  d.lights.push_back(l);
-  d.camera.toWorld = lookAtMatrix(DVec3(0, -3, 1), DVec3(0, 0, 0), DVec3(0, 0, 1));
-  d.film.width = d.film.height = 16;
-  const auto scene = prepareScene(d);
-  RadiosityOptions ro;
-  ro.elementBudget = 200;
-  RunStats rs;
-  const auto sol = solveRadiosity(*scene, ro, nullptr, rs);
-  Image img[2];
-  uint64_t shadow[2];
-  for (int closed = 0; closed < 2; ++closed) {
-    HybridOptions o;
-    o.closedFormLamps = closed == 1;
-    HybridIntegrator h(*scene, sol.get(), o);
-    RunStats stats;
-    img[closed] = renderImage(*scene, h, test::jobFor(*scene, 4, 5), nullptr, stats);
-    shadow[closed] = stats.counter("rays.shadow");
+TEST(LampVisibility, APointLampSeenWholeOrHiddenNeedsNoShadowRay) {
+  // A point lamp over a floor, with and without a plate between them: the elements that
+  // see it whole add it without a shadow ray, those the plate hides entirely are dark
+  // without one, and only those its shadow's edge crosses cast one; the image is the
+  // same bit for bit as with a shadow ray everywhere.
+  for (bool plate : {false, true}) {
+    SceneDesc d;
+    const int grey = test::addMaterial(d, "grey", Rgb(0.5f));
+    test::addShape(d, "floor", makeRectangle(), test::scaleMatrix(1.5, 1.5, 1), grey);
+    if (plate)
+      test::addShape(d, "plate", makeRectangle(),
+                     test::translateMatrix(0.4, 0.2, 0.8) * test::scaleMatrix(0.3, 0.3, 1), grey);
+    LightDesc l;
+    l.type = LightType::Point;
+    l.position = DVec3(0.2, 0.1, 1.5);
+    l.intensity = Rgb(3.0f);
+    d.lights.push_back(l);
+    d.camera.toWorld = lookAtMatrix(DVec3(0, -3, 1), DVec3(0, 0, 0), DVec3(0, 0, 1));
+    d.film.width = d.film.height = 16;
+    const auto scene = prepareScene(d);
+    RadiosityOptions ro;
+    ro.elementBudget = 200;
+    RunStats rs;
+    const auto sol = solveRadiosity(*scene, ro, nullptr, rs);
+    const LampVisibility lv(*scene, *sol);
+    int hidden = 0, sampled = 0;
+    for (int32_t leaf : sol->leaves())
+      if (sol->mesh().node(leaf).shape == 0) {
+        hidden += lv.pointLampView(leaf, 0, true) == LampView::Dark;
+        sampled += lv.pointLampView(leaf, 0, true) == LampView::Sampled;
+      }
+    Image img[2];
+    uint64_t shadow[2];
+    for (int closed = 0; closed < 2; ++closed) {
+      HybridOptions o;
+      o.closedFormLamps = closed == 1;
+      HybridIntegrator h(*scene, sol.get(), o);
+      RunStats stats;
+      img[closed] = renderImage(*scene, h, test::jobFor(*scene, 4, 5), nullptr, stats);
+      shadow[closed] = stats.counter("rays.shadow");
+    }
+    EXPECT_GT(shadow[0], 0u);
+    if (plate) {
+      EXPECT_GT(hidden, 5);
+      EXPECT_GT(sampled, 0);
+      EXPECT_LT(shadow[1], shadow[0] / 2);
+    } else {
+      EXPECT_EQ(hidden + sampled, 0);
+      EXPECT_EQ(shadow[1], 0u);
+    }
+    const int c = img[0].channelIndex("direct.G");
+    for (int y = 0; y < 16; ++y)
+      for (int x = 0; x < 16; ++x) EXPECT_EQ(img[0].at(x, y, c), img[1].at(x, y, c)) << plate;
   }
-  EXPECT_GT(shadow[0], 0u);
-  EXPECT_EQ(shadow[1], 0u);
-  // The same exact value either way: bit-identical images.
-  const int c = img[0].channelIndex("direct.G");
-  for (int y = 0; y < 16; ++y)
-    for (int x = 0; x < 16; ++x) EXPECT_EQ(img[0].at(x, y, c), img[1].at(x, y, c));
 }
 
 }  // namespace

@@ -1,7 +1,8 @@
 // Speed of the hybrid against the path tracer (issue 5, "Speed"), in one run:
 //  1. one converged path-traced reference of the Cornell box at 256 x 256;
 //  2. the path tracer and the default hybrid (solve + view, through renderScene) at a
-//     ladder of spp, each timed and measured (relMSE) against that reference; the time
+//     ladder of spp (the path tracer's doubling from 16; the hybrid's 1, 2, 3, 4, 6, 8,
+//     12, ...), each timed and measured (relMSE) against that reference; the time
 //     each needs to reach relMSE 1e-3 is read off its ladder (log-log interpolation
 //     between the two rungs around 1e-3); the hybrid also without its gather at the
 //     vertices (--vertex-gather 0) and with 256 elements;
@@ -156,7 +157,10 @@ int main(int argc, char** argv) {
     path.push_back(run("path", spp, 0));
     if (path.back().relMse <= target * 0.7) break;  // one rung past the target is enough
   }
-  for (int spp = 1; spp <= 256; spp *= 2) {
+  // The default hybrid on a finer ladder (1, 2, 3, 4, 6, 8, 12, 16, ...): with its lamps'
+  // light exact where elements see them, its error falls steeply with spp, and the
+  // walkthrough below runs at this ladder's first rung at the target.
+  for (int spp = 1; spp <= 256; spp = spp < 2 ? spp + 1 : ((spp & (spp - 1)) == 0 ? spp * 3 / 2 : spp * 4 / 3)) {
     hybrid.push_back(run("hybrid", spp, 0));
     if (hybrid.back().relMse <= target * 0.7) break;
   }

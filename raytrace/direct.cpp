@@ -51,6 +51,10 @@ DirectLight estimateDirect(const PreparedScene& scene, const SurfacePoint& sp, c
     if (!scene.accel->occluded(ls.shadowRay)) addLobes(ls.wi, ls.irradiance);
   }
   if (scene.areaLights.empty()) return out;
+  // Every area lamp the caller's (the hybrid's lamps seen whole or past a few blockers):
+  // nothing to sample, and no sample dimensions drawn for nothing (each costs a scramble).
+  const size_t nArea = scene.areaLights.size();
+  if (nArea <= 64 && known.areaDone == (nArea == 64 ? ~uint64_t(0) : (uint64_t(1) << nArea) - 1)) return out;
 
   // Area sampling: k points per lamp, each from its own 2D dimension of the sampler. A
   // lamp small from a diffuse-only point is left to area sampling alone (smallFrom).

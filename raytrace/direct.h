@@ -32,7 +32,8 @@ struct DirectLight {
 ///
 /// `known` (the hybrid's lamps seen whole, integrate/lamp_visibility.h): area lamps whose
 /// light at sp the caller has computed itself are left out of both strategies (their
-/// 2D samples are still drawn, so the sampler's later dimensions stay aligned); point,
+/// 2D samples are still drawn, so the sampler's later dimensions stay aligned, unless
+/// every area lamp is the caller's: then none is drawn); point,
 /// spot and directional lamps known to be unoccluded there are added without a shadow
 /// ray, and those known to be hidden are left out.
 struct KnownLamps {

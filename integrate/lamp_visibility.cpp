@@ -95,16 +95,39 @@ struct LampShape {
 
 using DVec2 = glm::dvec2;
 
-/// Keeps the part of polygon `in` with s < -tol (Sutherland-Hodgman, one plane).
-void clipPolygon(const std::vector<DVec3>& in, const Plane& pl, double tol, std::vector<DVec3>& out) {
-  out.clear();
-  const size_t n = in.size();
-  for (size_t i = 0; i < n; ++i) {
-    const DVec3& a = in[i];
-    const DVec3& b = in[(i + 1) % n];
+double cross2(const DVec2& a, const DVec2& b) { return a.x * b.y - a.y * b.x; }
+
+/// A convex polygon of at most N corners, on the stack; `bad` once a corner did not fit
+/// (the caller then samples the lamp).
+template <class V, int N>
+struct SmallPoly {
+  V p[N];
+  int n = 0;
+  bool bad = false;
+  void push(const V& v) {
+    if (n < N) p[n++] = v;
+    else bad = true;
+  }
+  /// Copies only the corners in use (a whole-object copy moves all N).
+  void assign(const SmallPoly& o) {
+    n = o.n;
+    bad = o.bad;
+    std::copy(o.p, o.p + o.n, p);
+  }
+};
+using Poly3 = SmallPoly<DVec3, 16>;
+using Poly2 = SmallPoly<DVec2, 32>;
+
+/// Keeps the part of `in` with m . p - d < -tol (Sutherland-Hodgman, one plane).
+void clip3(const Poly3& in, const Plane& pl, Poly3& out, double tol = 0.0) {
+  out.n = 0;
+  out.bad = in.bad;
+  for (int i = 0; i < in.n; ++i) {
+    const DVec3& a = in.p[i];
+    const DVec3& b = in.p[i + 1 < in.n ? i + 1 : 0];
     const double sa = pl.at(a) + tol, sb = pl.at(b) + tol;
-    if (sa < 0.0) out.push_back(a);
-    if ((sa < 0.0) != (sb < 0.0)) out.push_back(a + (b - a) * (sa / (sa - sb)));
+    if (sa < 0.0) out.push(a);
+    if ((sa < 0.0) != (sb < 0.0)) out.push(a + (b - a) * (sa / (sa - sb)));
   }
 }
 
@@ -120,15 +143,15 @@ bool outsideSomeFace(const Shaft& s, const DVec3* pts, size_t n) {
 /// True when the unit axis `a` separates the shaft's hull from the polygon (touching
 /// within tol counts as separated: an occluder on the shaft's boundary blocks no
 /// segment from the element's inside to the lamp's).
-bool separatesOn(const Shaft& s, const DVec3& a, const std::vector<DVec3>& poly) {
+bool separatesOn(const Shaft& s, const DVec3& a, const Poly3& poly) {
   double hlo = INFINITY, hhi = -INFINITY, plo = INFINITY, phi = -INFINITY;
   for (const DVec3& p : s.hull) {
     const double d = glm::dot(a, p);
     hlo = std::min(hlo, d);
     hhi = std::max(hhi, d);
   }
-  for (const DVec3& p : poly) {
-    const double d = glm::dot(a, p);
+  for (int i = 0; i < poly.n; ++i) {
+    const double d = glm::dot(a, poly.p[i]);
     plo = std::min(plo, d);
     phi = std::max(phi, d);
   }
@@ -139,15 +162,15 @@ bool separatesOn(const Shaft& s, const DVec3& a, const std::vector<DVec3>& poly)
 /// shaft's faces (tested first), the polygon's normal and every cross product of one of
 /// its edges with an edge the hull may have. Extra axes only add tests, so the set of
 /// hull edges may be a superset.
-bool separated(const Shaft& s, const std::vector<DVec3>& poly) {
-  if (outsideSomeFace(s, poly.data(), poly.size())) return true;
-  const size_t n = poly.size();
+bool separated(const Shaft& s, const Poly3& poly) {
+  if (outsideSomeFace(s, poly.p, static_cast<size_t>(poly.n))) return true;
+  const int n = poly.n;
   DVec3 normal(0.0);
-  for (size_t i = 1; i + 1 < n; ++i) normal += glm::cross(poly[i] - poly[0], poly[i + 1] - poly[0]);
+  for (int i = 1; i + 1 < n; ++i) normal += glm::cross(poly.p[i] - poly.p[0], poly.p[i + 1] - poly.p[0]);
   const double nl = glm::length(normal);
   if (nl > 0.0 && separatesOn(s, normal / nl, poly)) return true;
-  for (size_t i = 0; i < n; ++i) {
-    const DVec3 e = poly[(i + 1) % n] - poly[i];
+  for (int i = 0; i < n; ++i) {
+    const DVec3 e = poly.p[i + 1 < n ? i + 1 : 0] - poly.p[i];
     const double el2 = glm::dot(e, e);
     if (!(el2 > 0.0)) continue;
     for (const DVec3& h : s.edges) {
@@ -211,14 +234,15 @@ LampView lampOnSide(const ElementNode& el, const LampShape& lamp, double sign, d
     if (out.points.size() != lamp.points.size()) return out.points.empty() ? LampView::Dark : LampView::Sampled;
     return LampView::Exact;
   }
-  std::vector<DVec3> poly, clipped;
+  Poly3 tri, clipped;
   for (const std::array<DVec3, 3>& t : lampTris) {
-    poly.assign(t.begin(), t.end());
-    clipPolygon(poly, away, tol, clipped);
-    for (size_t k = 0; k < clipped.size(); ++k) {
-      out.edges.emplace_back(clipped[k], clipped[(k + 1) % clipped.size()]);
-      if (std::find(out.points.begin(), out.points.end(), clipped[k]) == out.points.end())
-        out.points.push_back(clipped[k]);
+    tri.n = 0;
+    for (const DVec3& v : t) tri.push(v);
+    clip3(tri, away, clipped, tol);
+    for (int k = 0; k < clipped.n; ++k) {
+      const DVec3& c = clipped.p[k];
+      out.edges.emplace_back(c, clipped.p[k + 1 < clipped.n ? k + 1 : 0]);
+      if (std::find(out.points.begin(), out.points.end(), c) == out.points.end()) out.points.push_back(c);
     }
   }
   return out.points.size() >= 3 ? LampView::Exact : LampView::Dark;
@@ -270,18 +294,16 @@ bool collectBlockers(const PreparedScene& scene, const std::vector<uint8_t>& clo
                      uint64_t& tests) {
   out.clear();
   bool ok = true;
-  std::vector<DVec3> poly, tmp;
+  Poly3 tri, sliced, poly;
   auto test = [&](const BlockerTriangle& v) {
     ++tests;
     if (outsideSomeFace(s, v.v.data(), 3)) return true;
-    poly.assign(v.v.begin(), v.v.end());
-    clipPolygon(poly, s.clipElement, s.tol, tmp);
-    if (s.hasLampPlane) {
-      clipPolygon(tmp, s.clipLamp, s.tol, poly);
-    } else {
-      poly.swap(tmp);
-    }
-    if (poly.size() < 3 || separated(s, poly)) return true;
+    tri.n = 0;
+    for (const DVec3& c : v.v) tri.push(c);
+    clip3(tri, s.clipElement, sliced, s.tol);
+    if (s.hasLampPlane) clip3(sliced, s.clipLamp, poly, s.tol);
+    else poly.assign(sliced);
+    if (poly.n < 3 || separated(s, poly)) return true;
     if (out.size() >= LampVisibility::kMaxBlockers) return ok = false;
     out.push_back(v);
     return true;
@@ -311,48 +333,6 @@ bool collectBlockers(const PreparedScene& scene, const std::vector<uint8_t>& clo
 }  // namespace
 
 namespace {
-
-double cross2(const DVec2& a, const DVec2& b) { return a.x * b.y - a.y * b.x; }
-
-double area2(const std::vector<DVec2>& p) {
-  double a = 0.0;
-  for (size_t i = 0; i < p.size(); ++i) a += cross2(p[i], p[(i + 1) % p.size()]);
-  return a;
-}
-
-/// A convex polygon of at most N corners, on the stack; `bad` once a corner did not fit
-/// (the caller then samples the lamp).
-template <class V, int N>
-struct SmallPoly {
-  V p[N];
-  int n = 0;
-  bool bad = false;
-  void push(const V& v) {
-    if (n < N) p[n++] = v;
-    else bad = true;
-  }
-  /// Copies only the corners in use (a whole-object copy moves all N).
-  void assign(const SmallPoly& o) {
-    n = o.n;
-    bad = o.bad;
-    std::copy(o.p, o.p + o.n, p);
-  }
-};
-using Poly3 = SmallPoly<DVec3, 16>;
-using Poly2 = SmallPoly<DVec2, 32>;
-
-/// Keeps the part of `in` with m . p - d < 0.
-void clip3(const Poly3& in, const Plane& pl, Poly3& out) {
-  out.n = 0;
-  out.bad = in.bad;
-  for (int i = 0; i < in.n; ++i) {
-    const DVec3& a = in.p[i];
-    const DVec3& b = in.p[i + 1 < in.n ? i + 1 : 0];
-    const double sa = pl.at(a), sb = pl.at(b);
-    if (sa < 0.0) out.push(a);
-    if ((sa < 0.0) != (sb < 0.0)) out.push(a + (b - a) * (sa / (sa - sb)));
-  }
-}
 
 /// Keeps the part of `in` where sign * cross(b - a, p - a) >= 0.
 void clip2(const Poly2& in, const DVec2& a, const DVec2& b, double sign, Poly2& out) {
@@ -568,7 +548,9 @@ LampVisibility::LampVisibility(const PreparedScene& scene, const RadiositySoluti
     }
     double trisArea2 = 0.0;
     for (const auto& q : fl.tris2d) trisArea2 += cross2(q[1] - q[0], q[2] - q[0]);
-    fl.convex = std::abs(area2(fl.hull2d) - trisArea2) <= 1e-9 * trisArea2;
+    Poly2 hull;
+    for (const DVec2& q : fl.hull2d) hull.push(q);
+    fl.convex = !hull.bad && std::abs(area2(hull) - trisArea2) <= 1e-9 * trisArea2;
   }
   for (size_t j = 0; j < mPointCount; ++j) {
     const PointLight& pl = scene.lights[j];

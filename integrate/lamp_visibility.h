@@ -1,10 +1,11 @@
 // What each element of a radiosity solution sees of each lamp, found once per solve
-// (view independent, like the solution): the whole lamp, none of it, or part of it.
-// Where an element sees a whole flat lamp, the hybrid computes that lamp's direct light
-// at its pixels in closed form (Lambert's polygon formula) and casts no shadow ray;
-// where it sees a whole point, spot or directional lamp, the lamp's exact value needs no
-// shadow ray either. Only the elements in a penumbra (or whose shaft the test cannot
-// clear) keep the sampled estimate. docs/hybrid.md, "Lamps seen whole".
+// (view independent, like the solution): the whole lamp, none of it, or part of it past
+// a few blockers. Where an element sees a flat lamp whole or past its blockers, the
+// hybrid computes that lamp's direct light at its pixels exactly, in closed form
+// (Lambert's polygon formula over what the blockers leave of it), and casts no shadow
+// ray; where it sees a point, spot or directional lamp whole, or one blocker hides it,
+// that lamp needs no shadow ray either. docs/hybrid.md, "Lamps seen whole or past a few
+// blockers".
 #pragma once
 
 #include <array>
@@ -16,12 +17,11 @@
 
 namespace radray {
 
-/// What an element sees of one lamp.
-/// Per element side (front: the side of ElementNode::n; back).
+/// What an element sees of one lamp, per element side (front: the side of ElementNode::n).
 enum class LampView : uint8_t {
   Sampled = 0,  ///< not known (the element straddles the lamp's plane, too much in the way, or not a lamp this handles): sample it
   Exact = 1,    ///< the part of the lamp on this side's half-space is known with at most kMaxBlockers triangles that can come between (none: it is seen whole)
-  Dark = 2,     ///< nothing of the lamp reaches this side (it is behind the element's plane, or the element behind a one-sided lamp's)
+  Dark = 2,     ///< nothing of the lamp reaches this side (it is behind the element's plane, the element is behind a one-sided lamp's, or one blocker hides every lamp corner from every element corner)
 };
 
 /// A triangle that may come between an element and a lamp (world space, double).
@@ -46,7 +46,7 @@ struct BlockerTriangle {
 /// shaft's faces, the triangle's normal, and cross products of edges); the ones that
 /// meet the shaft are the element's blockers. The test is conservative: a triangle is
 /// left out only when it misses the shaft or touches its boundary within 1e-6 of the
-/// shaft's size. It visits the hierarchy top down: a node's blockers are its children's
+/// shaft's size (at most 1e-3 of the element's width). It visits the hierarchy top down: a node's blockers are its children's
 /// candidates, and a node with none passes that to every node below it.
 ///
 /// With the blockers, the light of a flat lamp at a point x of the element is exact

@@ -330,10 +330,6 @@ bool collectBlockers(const PreparedScene& scene, const std::vector<uint8_t>& clo
   return ok;
 }
 
-}  // namespace
-
-namespace {
-
 /// Keeps the part of `in` where sign * cross(b - a, p - a) >= 0.
 void clip2(const Poly2& in, const DVec2& a, const DVec2& b, double sign, Poly2& out) {
   out.n = 0;
@@ -431,39 +427,40 @@ bool isClosed(const PreparedShape& s) {
   return true;
 }
 
-/// Whether the segment a-b crosses triangle t strictly inside both (1e-9 of the way
-/// from either end, and of t's edges): double precision, conservative at the edges.
-bool segmentCrossesInside(const DVec3& a, const DVec3& b, const BlockerTriangle& t) {
-  const DVec3 d = b - a, e1 = t.v[1] - t.v[0], e2 = t.v[2] - t.v[0], pv = glm::cross(d, e2);
+/// Where the line o + s d meets the plane of triangle (a, b, c): its barycentrics u (of
+/// b), v (of c) and the line's parameter s (Moller and Trumbore 1997, double precision).
+/// False when the line is parallel to the triangle.
+bool lineMeetsTriangle(const DVec3& o, const DVec3& d, const DVec3& a, const DVec3& b, const DVec3& c, double& u,
+                       double& v, double& s) {
+  const DVec3 e1 = b - a, e2 = c - a, pv = glm::cross(d, e2);
   const double det = glm::dot(e1, pv);
   if (!(std::abs(det) > 0.0)) return false;
-  const DVec3 tv = a - t.v[0];
-  const double u = glm::dot(tv, pv) / det;
-  if (!(u > 1e-9)) return false;
-  const DVec3 qv = glm::cross(tv, e1);
-  const double v = glm::dot(d, qv) / det;
-  if (!(v > 1e-9) || !(u + v < 1.0 - 1e-9)) return false;
-  const double s = glm::dot(e2, qv) / det;
-  return s > 1e-9 && s < 1.0 - 1e-9;
+  const DVec3 tv = o - a, qv = glm::cross(tv, e1);
+  u = glm::dot(tv, pv) / det;
+  v = glm::dot(d, qv) / det;
+  s = glm::dot(e2, qv) / det;
+  return true;
+}
+
+/// Whether the segment a-b crosses triangle t strictly inside both (1e-9 of the way
+/// from either end, and of t's edges): conservative at the edges.
+bool segmentCrossesInside(const DVec3& a, const DVec3& b, const BlockerTriangle& t) {
+  double u, v, s;
+  if (!lineMeetsTriangle(a, b - a, t.v[0], t.v[1], t.v[2], u, v, s)) return false;
+  return u > 1e-9 && v > 1e-9 && u + v < 1.0 - 1e-9 && s > 1e-9 && s < 1.0 - 1e-9;
 }
 
 /// Whether q lies inside closed shape s: the parity of a ray's crossings of its
-/// triangles (double precision; the direction is generic, so edges are not grazed).
+/// triangles (the direction is generic, so edges are not grazed).
 bool insideClosed(const PreparedShape& s, const DVec3& q) {
   const DVec3 d = glm::normalize(DVec3(0.5773502, 0.6123724, 0.5400617));
   int crossings = 0;
   for (const UVec3& t : s.indices) {
-    const DVec3 a(s.positions[t.x]), b(s.positions[t.y]), c(s.positions[t.z]);
-    const DVec3 e1 = b - a, e2 = c - a, pv = glm::cross(d, e2);
-    const double det = glm::dot(e1, pv);
-    if (det == 0.0) continue;
-    const DVec3 tv = q - a;
-    const double u = glm::dot(tv, pv) / det;
-    if (u < 0.0 || u > 1.0) continue;
-    const DVec3 qv = glm::cross(tv, e1);
-    const double v = glm::dot(d, qv) / det;
-    if (v < 0.0 || u + v > 1.0) continue;
-    if (glm::dot(e2, qv) / det > 0.0) ++crossings;
+    double u, v, along;
+    if (!lineMeetsTriangle(q, d, DVec3(s.positions[t.x]), DVec3(s.positions[t.y]), DVec3(s.positions[t.z]), u, v,
+                           along))
+      continue;
+    if (u >= 0.0 && u <= 1.0 && v >= 0.0 && u + v <= 1.0 && along > 0.0) ++crossings;
   }
   return (crossings & 1) != 0;
 }

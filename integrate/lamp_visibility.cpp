@@ -753,7 +753,10 @@ bool LampVisibility::exactIrradiance(size_t areaLamp, int32_t leaf, bool front, 
       lampArea2 += area2(p);
     }
   }
-  const double minArea2 = 1e-14 * lampArea2;
+  // Pieces under 1e-10 of the lamp are dropped: they are slivers that rounding leaves
+  // along the shared edges of adjacent blockers' shadows (a box's faces meeting), and
+  // any real light in one is below a float's resolution of the lamp's.
+  const double minArea2 = 1e-10 * lampArea2;
   if (!whole) {
     // m . (o + u U + v V - x) > 0 for m = n and ng: half-planes of the lamp's plane.
     for (const DVec3& m : {dn, dng}) {

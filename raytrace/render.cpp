@@ -165,11 +165,20 @@ Image renderImage(const PreparedScene& scene, const Integrator& integrator, cons
         }
         // Pass 1: the neighbourhood's largest standard error decides (all are pass 0's),
         // relative to max(mean, 0.1) as relMSE weighs errors.
-        float sd = 0.0f;
+        float sd = 0.0f, lo = mean[pi], hi = mean[pi];
         for (int v = std::max(0, y - reach); v <= std::min(job.height - 1, y + reach); ++v)
-          for (int u = std::max(0, x - reach); u <= std::min(job.width - 1, x + reach); ++u)
-            sd = std::max(sd, sigma[static_cast<size_t>(v) * job.width + u]);
-        const double e = sd / std::max(double(mean[pi]), 0.1);
+          for (int u = std::max(0, x - reach); u <= std::min(job.width - 1, x + reach); ++u) {
+            const size_t q = static_cast<size_t>(v) * job.width + u;
+            sd = std::max(sd, sigma[q]);
+            lo = std::min(lo, mean[q]), hi = std::max(hi, mean[q]);
+          }
+        // The contrast within reach: the filter's tail crosses into each neighbour with
+        // about 1/8 of its weight, so a sample there reads the neighbour's value with
+        // p = 1/8, a standard deviation of sqrt(p (1 - p)) (hi - lo) = 0.33 (hi - lo). A
+        // pixel beside a bright lamp's edge, whose own few samples and its neighbours'
+        // each fell all on one side of it, has no spread to judge by, only this.
+        const double contrast = 0.33 * (double(hi) - double(lo)) / std::sqrt(double(std::max<uint32_t>(good[pi], 1)));
+        const double e = std::max(double(sd), contrast) / std::max(double(mean[pi]), 0.1);
         const double tau = job.adaptiveError, have = std::max<uint32_t>(good[pi], 1);
         if (e <= tau) continue;
         const double want = std::min(double(kAdaptiveMaxFactor) * job.spp, have * ((e / tau) * (e / tau) - 1.0));

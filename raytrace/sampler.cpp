@@ -41,7 +41,8 @@ uint32_t permuteIndex(uint32_t i, uint32_t n, uint32_t seed) {
 PixelSampler::PixelSampler(uint64_t seed, uint64_t pixel, uint32_t count)
     : mKey(hashCombine(seed, pixel)),
       mCount(count < 1 ? 1 : count),
-      mGrid(static_cast<uint32_t>(std::ceil(std::sqrt(static_cast<double>(mCount))))) {
+      mCols(static_cast<uint32_t>(std::floor(std::sqrt(static_cast<double>(mCount))))),
+      mRows((mCount + mCols - 1) / mCols) {
   startSample(0);
 }
 
@@ -52,13 +53,26 @@ void PixelSampler::startSample(uint32_t s) {
 }
 
 Vec2 PixelSampler::next2D() {
-  const uint32_t cells = mGrid * mGrid;
-  const uint32_t dimSeed = static_cast<uint32_t>(hashCombine(mKey, 0x5a5a0000ull + mDim));
+  // Correlated multi-jittered sampling (Kensler 2013): sample s takes cell (col, row)
+  // of a cols x rows grid; inside its cell it takes sub-column `sy` of `rows` and
+  // sub-row `sx` of `cols`, where sx permutes the columns and sy the rows. The 2D cells
+  // are each taken once, and so are the cols*rows strata of each axis on its own: an
+  // edge crossing the pixel is sampled as a 1D integral, with an error that falls as
+  // 1/count instead of 1/sqrt(count).
+  const uint64_t h = hashCombine(mKey, 0x5a5a0000ull + mDim);
   ++mDim;
-  const uint32_t cell = permuteIndex(mSample % cells, cells, dimSeed);
+  const uint32_t seedCell = static_cast<uint32_t>(h), seedCol = static_cast<uint32_t>(h >> 32);
+  const uint32_t seedRow = seedCell * 0x68bc21ebu + 0x02e5be93u;
+  // The cell, from all cols*rows of them (not the first `count`), so that each sample on
+  // its own is uniform over the square when count is not a product cols*rows.
+  const uint32_t cells = mCols * mRows;
+  const uint32_t cell = permuteIndex(mSample % cells, cells, seedCell);
+  const uint32_t col = cell % mCols, row = cell / mCols;
+  const uint32_t sx = permuteIndex(col, mCols, seedCol), sy = permuteIndex(row, mRows, seedRow);
   const Vec2 j = mRng.next2D();
-  const float inv = 1.0f / static_cast<float>(mGrid);
-  Vec2 u((static_cast<float>(cell % mGrid) + j.x) * inv, (static_cast<float>(cell / mGrid) + j.y) * inv);
+  const float cols = static_cast<float>(mCols), rows = static_cast<float>(mRows);
+  Vec2 u((static_cast<float>(sx) + (static_cast<float>(sy) + j.x) / rows) / cols,
+         (static_cast<float>(row) + (static_cast<float>(col) + j.y) / cols) / rows);
   // Guard against rounding up to 1.
   u.x = glm::min(u.x, 0x1.fffffep-1f);
   u.y = glm::min(u.y, 0x1.fffffep-1f);

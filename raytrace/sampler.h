@@ -51,9 +51,11 @@ class Pcg32 {
 /// over an invertible hash on the next power of two, after Kensler 2013).
 uint32_t permuteIndex(uint32_t i, uint32_t n, uint32_t seed);
 
-/// Stratified 2D samples for one pixel: sample s of `count` in dimension `dim` falls in
-/// a distinct cell of a ceil(sqrt(count))^2 grid (cells shuffled per pixel and dimension),
-/// jittered inside it. Every sample is uniform on [0,1)^2 on its own.
+/// Stratified 2D samples for one pixel, correlated multi-jittered (Kensler 2013): in each
+/// dimension, sample s of `count` falls in a distinct cell of a cols x rows grid (cols =
+/// floor(sqrt(count)), rows = ceil(count / cols); cells shuffled per pixel and
+/// dimension) and in a distinct one of the cols*rows strata of x and of y. Every sample
+/// is uniform on [0,1)^2 on its own.
 class PixelSampler {
  public:
   PixelSampler(uint64_t seed, uint64_t pixel, uint32_t count);
@@ -66,7 +68,8 @@ class PixelSampler {
  private:
   uint64_t mKey;
   uint32_t mCount;
-  uint32_t mGrid;
+  uint32_t mCols;
+  uint32_t mRows;
   uint32_t mSample = 0;
   uint32_t mDim = 0;
   Pcg32 mRng;

@@ -115,7 +115,8 @@ Measured measure(const std::string& name, const std::string& path, int w, int h,
 }
 
 TEST(Scenes, CornellBox) {
-  // Measured: relMSE 3.2e-4 (reference noise 1.0e-4; 2048 spp), with adaptive sampling
+  // Measured: relMSE 3.1e-4 (reference noise 1.6e-4 at 1024 spp; 3.2e-4 against a
+  // 2048-spp reference before correlated multi-jittered samples), with adaptive sampling
   // over the filter's reach and the lamp sampled by solid angle; 6.5e-4 before them,
   // 1.8e-3 before the vertex gather, most of it the hybrid's own 64-spp noise on the
   // lamp's edge pixels and the short block's penumbra.
@@ -149,8 +150,8 @@ double regionMean(const Image& img, const Image& hybrid, int axis, float sign, i
 
 TEST(Scenes, CornellMirror) {
   Image hy, ref;
-  // Measured: relMSE 1.4e-3 (3.1e-3 before the vertex gather; reference noise 8.8e-4 at
-  // 4096 spp, most of it); before extended form factors 2.9e-2. The solve now holds
+  // Measured: relMSE 1.1e-3 (1.4e-3 before correlated multi-jittered samples, 3.1e-3
+  // before the vertex gather; reference noise 8.5e-4 at 4096 spp, most of it); before extended form factors 2.9e-2. The solve now holds
   // the light the mirror block throws onto the room (L S D: the lamp's images in its
   // faces, exact; D S D: a coarser first pass seen through the mirror) and the glossy
   // short block's reflection of the lamp onto the ceiling (L S_g D).
@@ -245,7 +246,8 @@ TEST(Scenes, CornellMirror) {
 }
 
 TEST(Scenes, WindowRoom) {
-  // Measured: relMSE 9.4e-4 (9.7e-4 before 2026-12-21; reference noise 3.1e-4 at 8192
+  // Measured: relMSE 8.4e-4 (9.4e-4 before correlated multi-jittered samples; reference
+  // noise 2.9e-4 at 8192
   // spp, 10-15 s: the path tracer's slow case; the hybrid's solve 0.24 s; 1.2e-3 with a 2.8 s solve before
   // the vertex gather). The error map is uniform noise (the reference's and the
   // hybrid's lamp samples), no meshing pattern. Under load the reference's 20 s cap
@@ -255,7 +257,8 @@ TEST(Scenes, WindowRoom) {
 }
 
 TEST(Scenes, Heightfield) {
-  // Measured: relMSE 6.8e-5 (8.6e-5 before 2026-12-21; reference noise 9.5e-6, 512
+  // Measured: relMSE 5.4e-5 (6.8e-5 before correlated multi-jittered samples; reference
+  // noise 5.5e-6, 512
   // spp): a directional lamp is exact per pixel in both, the ambient's occlusion is read
   // from the solution.
   const Measured m = measure("heightfield", scenePath("heightfield/scene.json"), 32, 24, 2e-4, 256, 3e-4);

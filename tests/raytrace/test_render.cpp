@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <algorithm>
 #include <set>
 
 #include "core/metrics.h"
@@ -99,6 +100,57 @@ TEST(Render, StratifiedSamplerCellsAreAPermutation) {
   }
 }
 
+TEST(Render, StratifiedSamplerStratifiesEachAxisOnItsOwn) {
+  // Correlated multi-jittered: count samples in a cols x rows grid (cols = floor(sqrt),
+  // rows = ceil(count / cols)), each in its own one of the cols*rows strata of x and of
+  // y. So the samples below any line y = t number N t to within the cells left empty
+  // plus one: a straight edge across a pixel (a lamp's) is sampled as a 1D integral.
+  for (uint32_t count : {2u, 3u, 4u, 5u, 12u, 16u, 34u}) {
+    const uint32_t cols = static_cast<uint32_t>(std::floor(std::sqrt(double(count))));
+    const uint32_t cells = cols * ((count + cols - 1) / cols);
+    double worst = 0.0;
+    for (uint64_t pixel = 0; pixel < 200; ++pixel) {
+      PixelSampler s(21, pixel, count);
+      for (int dim = 0; dim < 3; ++dim) {
+        std::set<int> xs, ys;
+        std::vector<float> y(count);
+        for (uint32_t i = 0; i < count; ++i) {
+          s.startSample(i);
+          Vec2 u;
+          for (int k = 0; k <= dim; ++k) u = s.next2D();
+          xs.insert(static_cast<int>(u.x * cells));
+          ys.insert(static_cast<int>(u.y * cells));
+          y[i] = u.y;
+        }
+        ASSERT_EQ(xs.size(), count) << count << " samples, dimension " << dim;
+        ASSERT_EQ(ys.size(), count) << count << " samples, dimension " << dim;
+        for (double t : {0.031, 0.1, 0.37, 0.5, 0.81}) {
+          const double below = double(std::count_if(y.begin(), y.end(), [&](float v) { return v < t; }));
+          worst = std::max(worst, std::abs(below - count * t));
+        }
+      }
+    }
+    EXPECT_LT(worst, 1.0 + (cells - count)) << count << " samples";
+  }
+}
+
+TEST(Render, StratifiedSamplerIsUniformWhenCountIsNoProduct) {
+  // 5 samples in 2 x 3 cells: one cell stays empty in each pixel, a different one each
+  // time, so each sample on its own is uniform. Sample 4's x and y over 60000 pixels in
+  // six bins: 10000 each, binomial standard deviation 91; asserted 5 of them.
+  std::vector<int> bx(6, 0), by(6, 0);
+  for (uint64_t pixel = 0; pixel < 60000; ++pixel) {
+    PixelSampler s(4, pixel, 5);
+    s.startSample(4);
+    const Vec2 u = s.next2D();
+    ++bx[static_cast<int>(u.x * 6)], ++by[static_cast<int>(u.y * 6)];
+  }
+  for (int b = 0; b < 6; ++b) {
+    EXPECT_NEAR(bx[b], 10000, 455) << "x bin " << b;
+    EXPECT_NEAR(by[b], 10000, 455) << "y bin " << b;
+  }
+}
+
 TEST(Render, PermuteIndexIsABijection) {
   for (uint32_t n : {1u, 2u, 7u, 64u, 1000u}) {
     std::set<uint32_t> seen;
@@ -152,7 +204,7 @@ TEST(Render, AdaptiveSamplingSpendsItsSamplesWhereThePixelsAreNoisy) {
   std::printf("[measured] adaptive: relMSE %.3g -> %.3g, %llu pixels, %llu extra samples (%.0f%% more)\n", ePlain,
               eAdaptive, static_cast<unsigned long long>(pixels), static_cast<unsigned long long>(extra),
               100.0 * double(extra) / (32 * 32 * 8));
-  EXPECT_LT(eAdaptive, 0.1 * ePlain);  // measured 0.068 -> 0.0032 for 144 % more samples
+  EXPECT_LT(eAdaptive, 0.1 * ePlain);  // measured 0.0083 -> 0.00056 for 131 % more samples
 }
 
 TEST(Render, AdaptiveSamplingReachesThePixelsBesideABrightEdge) {
@@ -196,6 +248,45 @@ TEST(Render, AdaptiveSamplingReachesThePixelsBesideABrightEdge) {
   // 136 samples each: P(black) = 0.969^136 = 1.4 %; the mean's standard error 0.37.
   EXPECT_LE(zerosAdaptive, 2);
   EXPECT_NEAR(adaptive, 3.125, 1.5);
+}
+
+TEST(Render, AdaptiveSamplingJudgesAPixelWithoutSpreadByItsNeighboursContrast) {
+  // The emitter's edge above at 1 spp: no pixel has two samples, so none has a spread
+  // to judge by. The contrast within the filter's reach does: column 8 (3.125, its
+  // filter's tail on the emitter) beside column 7 (72 % covered) takes 16 extra
+  // samples per pixel, and column 9, beyond the reach, stays black.
+  SceneDesc d;
+  test::lookDown(d, 10.0, 16.0, 16, 16);
+  d.film.filter = FilterType::Tent;
+  d.film.filterRadius = 1.0;
+  auto& lamp = test::addShape(d, "lamp", makeRectangle(),
+                              test::translateMatrix(-10.25, 0, 0) * test::scaleMatrix(10, 20, 1),
+                              test::addMaterial(d, "black", Rgb(0.0f)));
+  lamp.emission = Rgb(100.0f);
+  const auto scene = prepareScene(d);
+  WhittedIntegrator w(*scene);
+  double mean[2] = {0.0, 0.0};
+  uint64_t extra = 0;
+  for (int a = 0; a < 2; ++a) {
+    RenderJob job = test::jobFor(*scene, 1, 11);
+    job.adaptiveError = a == 0 ? 0.0f : 0.1f;
+    RunStats st;
+    const Image img = renderImage(*scene, w, job, nullptr, st);
+    for (int y = 0; y < 16; ++y) {
+      mean[a] += img.at(8, y, img.channelIndex("R")) / 16.0;
+      EXPECT_EQ(img.at(9, y, img.channelIndex("R")), 0.0f);
+      EXPECT_EQ(img.at(5, y, img.channelIndex("R")), 100.0f);  // wholly on the emitter
+    }
+    if (a == 1) extra = st.counter("samples.adaptive_extra");
+  }
+  std::printf("[measured] column 8 at 1 spp (expected 3.125): mean %.3f plain, %.3f adaptive, %llu extra samples\n",
+              mean[0], mean[1], static_cast<unsigned long long>(extra));
+  // Column 8 at least, 10 to 16 extra per pixel (16 x spp is the most a pixel takes; a
+  // pixel whose sample hit the emitter is judged against its mean of 100 and takes 10).
+  EXPECT_GE(extra, 16u * 10u);
+  EXPECT_LE(extra, 5u * 16u * 16u);
+  // 17 samples each: the column's mean has a standard error of about 0.7.
+  EXPECT_NEAR(mean[1], 3.125, 2.1);
 }
 
 }  // namespace

@@ -247,6 +247,69 @@ TEST_F(AnalysisEndToEnd, DiffuseOnlySceneRunsNoReflectionRaysAndStatsSaySo) {
   EXPECT_NE(r.stats.summary().find("mirror rays: skipped: no surface is a mirror"), std::string::npos);
 }
 
+// Energy bookkeeping in an open scene: a floor under a lamp, nothing else that reflects,
+// so no interreflection. Through the whole pipeline at default settings (the solve, its
+// vertex gather, the lamps' closed form), every pixel is exactly the lamp's direct term
+// and the interreflected layer is 0: the solution's lamp light is not added twice.
+TEST_F(AnalysisEndToEnd, LampOverAnOpenFloorGivesExactlyTheDirectTerm) {
+  const std::string common = R"(
+  "camera": {"type": "orthographic", "height": 3, "look_at": {"eye": [0, 0.5, 0], "target": [0, 0, 0], "up": [0, 0, -1]}},
+  "film": {"filter": "box", "filter_radius": 1e-6},
+  "materials": {"floor": {"kd": 0.5}, "black": {"kd": 0}},)";
+  const std::string floor = R"({"type": "rectangle", "material": "floor", "size": [4, 4],
+              "transform": {"rotate": {"axis": [1, 0, 0], "angle": -90}}})";
+  // A point lamp of 4 W/sr 2 m up; a 1 m square lamp of radiance 10 facing down, 1 m up.
+  const std::string point = "{" + common + R"( "shapes": [)" + floor +
+                            R"(], "lights": [{"type": "point", "position": [0, 2, 0], "intensity": 4}]})";
+  const std::string area = "{" + common + R"( "shapes": [)" + floor + R"(,
+     {"type": "rectangle", "material": "black", "emission": 10, "size": [1, 1],
+      "transform": [{"rotate": {"axis": [1, 0, 0], "angle": 90}}, {"translate": [0, 1, 0]}]}]})";
+  // Pixel (x, y)'s floor point, up to the image's orientation (both lamps are symmetric);
+  // the camera is under the square lamp, so it sees only the floor.
+  const int n = 12;
+  auto floorPoint = [&](int x, int y) {
+    return DVec3(3.0 * ((x + 0.5) / n - 0.5), 0.0, 3.0 * ((y + 0.5) / n - 0.5));
+  };
+  // Lambert's corner formula for the square, in double.
+  auto squareIrradiance = [](const DVec3& p) {
+    const DVec3 c[4] = {{-0.5, 1, -0.5}, {0.5, 1, -0.5}, {0.5, 1, 0.5}, {-0.5, 1, 0.5}};
+    double sum = 0.0;
+    for (int i = 0; i < 4; ++i) {
+      const DVec3 a = glm::normalize(c[i] - p), b = glm::normalize(c[(i + 1) % 4] - p);
+      const DVec3 g = glm::cross(a, b);
+      sum += std::acos(glm::clamp(glm::dot(a, b), -1.0, 1.0)) * g.y / glm::length(g);
+    }
+    return 10.0 * 0.5 * std::abs(sum);
+  };
+  for (const bool isArea : {false, true}) {
+    RenderOptions o;
+    o.method = "hybrid";
+    o.width = o.height = n;
+    o.spp = 1;
+    const RenderResult r = renderScene(write(isArea ? "area.json" : "point.json", isArea ? area : point), o);
+    const Image& img = r.image;
+    const int R = img.channelIndex("R"), D = img.channelIndex("direct.R"), I = img.channelIndex("indirect.R");
+    double worst = 0.0;
+    for (int y = 0; y < n; ++y)
+      for (int x = 0; x < n; ++x) {
+        const DVec3 p = floorPoint(x, y);
+        const double r2 = glm::dot(p - DVec3(0, 2, 0), p - DVec3(0, 2, 0));
+        const double e = isArea ? squareIrradiance(p) : 4.0 * 2.0 / (r2 * std::sqrt(r2));
+        const double expected = 0.5 / 3.14159265358979323846 * e;
+        for (int c = 0; c < 3; ++c) {
+          ASSERT_EQ(img.at(x, y, I + c), 0.0f) << (isArea ? "area" : "point") << " lamp, pixel " << x << "," << y;
+          EXPECT_EQ(img.at(x, y, R + c), img.at(x, y, D + c));
+          worst = std::max(worst, std::abs(img.at(x, y, D + c) - expected) / expected);
+        }
+      }
+    std::printf("[measured] open floor under the %s lamp: worst relative error of the direct term %.2g\n",
+                isArea ? "area" : "point", worst);
+    EXPECT_LT(worst, 1e-5);  // float rounding (measured below 1e-6)
+    EXPECT_GT(r.stats.counter("radiosity.elements"), 0u);  // the solve ran, and added nothing twice
+    EXPECT_EQ(r.stats.counter("rays.shadow"), 0u);       // the lamp seen whole: no shadow ray
+  }
+}
+
 TEST_F(AnalysisEndToEnd, MirrorOnlySceneRunsNoRadiosityAndStatsSaySo) {
   const RenderResult r = render(write("mirror.json", floorJson(R"({"kr": 0.9})")));
   EXPECT_EQ(r.stats.stage("radiosity"), 0.0);

@@ -36,7 +36,8 @@ SceneNeeds analyzeScene(const PreparedScene& scene) {
   n.lampShadowRays = emitters + lamps > 0;
   n.decisions.emplace_back("per-pixel lamp light",
                            n.lampShadowRays ? fmt::format("modelled: {} area lamp(s) and {} point/spot/directional "
-                                                          "lamp(s), all sharp enough for shadow rays",
+                                                          "lamp(s); point, spot and directional lamps are sharp, area "
+                                                          "lamps are judged after the solve (soft lamps)",
                                                           emitters, lamps)
                                             : std::string("skipped: no lamp or emitter"));
   n.mirrorRays = mirrorShapes > 0;

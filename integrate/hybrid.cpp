@@ -29,8 +29,10 @@ HybridIntegrator::HybridIntegrator(const PreparedScene& scene, const RadiositySo
 
 DirectLight HybridIntegrator::directLight(const SurfacePoint& sp, const SolutionPoint& at, const Vec3& n,
                                           const Vec3& ng, const Vec3& wo, const Material& mat, bool front,
-                                          PixelSampler& sampler, RayCounters& counters) const {
+                                          PixelSampler& sampler, RayCounters& counters, bool withSoft) const {
   KnownLamps known;
+  const uint64_t soft = withSoft ? 0 : mOptions.softLamps;
+  known.areaDone = soft;
   Rgb closed(0.0f);
   // Diffuse-only Lambert (n_d = 1): a glossy lobe keeps every lamp's samples (its MIS
   // shares them), and n_d != 1 has no closed form.
@@ -39,6 +41,7 @@ DirectLight HybridIntegrator::directLight(const SurfacePoint& sp, const Solution
     if (leaf != kNoNode) {
       const size_t na = std::min(mScene.areaLights.size(), LampVisibility::kMaxLamps);
       for (size_t i = 0; i < na; ++i) {
+        if (soft & (uint64_t(1) << i)) continue;
         const LampView v = mVisibility->areaLampView(leaf, i, front);
         if (v == LampView::Sampled) continue;
         if (v == LampView::Exact) {
@@ -58,7 +61,25 @@ DirectLight HybridIntegrator::directLight(const SurfacePoint& sp, const Solution
   }
   DirectLight dl = estimateDirect(mScene, sp, n, ng, wo, mat, sampler, counters, mOptions.lampSamples, known);
   dl.diffuse += mat.kd * kInvPi * closed;
+  if (soft != 0 && mat.hasSpecular()) {
+    // The soft lamps' highlights: sampled on their own, the glossy lobe's part kept.
+    KnownLamps only;
+    only.areaDone = ~soft;
+    only.pointHidden = ~uint64_t(0);
+    dl.specular += estimateDirect(mScene, sp, n, ng, wo, mat, sampler, counters, mOptions.lampSamples, only).specular;
+  }
   return dl;
+}
+
+Rgb HybridIntegrator::softEmission(const Hit& hit, const SurfacePoint& sp, const Vec3& dir) const {
+  if (mOptions.softLamps == 0) return Rgb(0.0f);
+  const PreparedShape& shape = mScene.shapes[hit.shape];
+  if (!shape.emissive() || !(glm::dot(sp.ng, dir) < 0.0f || shape.emitTwoSided)) return Rgb(0.0f);
+  const size_t na = std::min(mScene.areaLights.size(), LampVisibility::kMaxLamps);
+  for (size_t i = 0; i < na; ++i)
+    if (mScene.areaLights[i].shape == hit.shape)
+      return (mOptions.softLamps >> i) & 1u ? mScene.emissionAt(sp) : Rgb(0.0f);
+  return Rgb(0.0f);
 }
 
 std::vector<std::string> HybridIntegrator::termNames() const {
@@ -74,7 +95,7 @@ Rgb HybridIntegrator::reflectedFromSolution(const Hit& hit, const Vec3& wo) cons
 }
 
 Rgb HybridIntegrator::gatherRadiance(Ray ray, bool emissionViaMirrors, PixelSampler* glossySampler,
-                                     RayCounters& counters) const {
+                                     RayCounters& counters, bool softStraight) const {
   Rgb throughput(1.0f), sum(0.0f);
   for (int bounce = 0;; ++bounce) {
     ++counters.reflection;
@@ -88,6 +109,8 @@ Rgb HybridIntegrator::gatherRadiance(Ray ray, bool emissionViaMirrors, PixelSamp
     const bool front = glm::dot(sp.ng, dir) < 0.0f;
     if (bounce > 0 && emissionViaMirrors && shape.emissive() && (front || shape.emitTwoSided))
       sum += throughput * mScene.emissionAt(sp);
+    else if (bounce == 0 && softStraight)
+      sum += softEmission(hit, sp, dir);
     if (!front && !mat.twoSided) return sum;
     if (glossySampler && mat.hasSpecular()) {
       const Vec3 gn = front ? sp.ns : -sp.ns, gg = front ? sp.ng : -sp.ng;
@@ -114,24 +137,25 @@ Rgb HybridIntegrator::gatherExactDirect(const Ray& ray, PixelSampler& sampler, R
   const Vec3 dir = glm::normalize(ray.dir);
   if (!mScene.accel->intersect(ray, hit)) return mScene.environment.radiance(dir);
   SurfacePoint sp = mScene.surfacePoint(hit);  // materialAt may bend its normal (bump)
+  const Rgb soft = softEmission(hit, sp, dir);     // a soft lamp's light arrives by the gather
   const Material mat = mScene.materialAt(sp, ray.dir);
   if (mat.hasMirror() || mat.hasSpecular() || !mat.hasDiffuse()) {
     --counters.reflection;  // gatherRadiance traces this ray again and counts it
-    return gatherRadiance(ray, false, &sampler, counters);
+    return soft + gatherRadiance(ray, false, &sampler, counters);
   }
   const bool front = glm::dot(sp.ng, dir) < 0.0f;
-  if (!front && !mat.twoSided) return Rgb(0.0f);
-  if (!mSolution) return Rgb(0.0f);
+  if (!front && !mat.twoSided) return soft;
+  if (!mSolution) return soft;
   const SideValues v = mSolution->at(sp, front, mOptions.shading);
   // Beyond an element's size the element's own direct part is as good (measured on the
   // Cornell box: relMSE 5.45e-4 against 5.41e-4 with every hit's exact, 5.70e-4 with
   // none), and casts no shadow ray; nearer, its bright and shadowed parts differ from
   // what the gather point sees of them.
   const float dist = hit.t * glm::length(ray.dir);
-  if (dist > mSolution->elementSize(sp)) return glm::max(v.total - v.emitted, Rgb(0.0f)) * kInvPi;
+  if (dist > mSolution->elementSize(sp)) return soft + glm::max(v.total - v.emitted, Rgb(0.0f)) * kInvPi;
   const Vec3 n = front ? sp.ns : -sp.ns, ng = front ? sp.ng : -sp.ng;
   const SolutionPoint at = mVisibility ? mSolution->place(sp) : SolutionPoint{};
-  return directLight(sp, at, n, ng, -dir, mat, front, sampler, counters).diffuse +
+  return soft + directLight(sp, at, n, ng, -dir, mat, front, sampler, counters, true).diffuse +
          glm::max(v.total - v.direct - v.emitted, Rgb(0.0f)) * kInvPi;
 }
 
@@ -172,6 +196,7 @@ VertexGatherStats gatherAtVertices(const PreparedScene& scene, RadiositySolution
   // noise anyway (Cornell box: relMSE 5.545e-4 sampled, 5.539e-4 exact at 4 spp), and
   // the clipping made the gather 1.6 times dearer (0.42 s -> 0.66 s).
   ho.closedFormLamps = false;
+  ho.softLamps = options.softLamps;
   const HybridIntegrator integ(scene, &solution, ho);
   std::vector<Rgb> values(fans.size() * 2, Rgb(0.0f));
   std::vector<RayCounters> perFan(fans.size());
@@ -245,7 +270,7 @@ void HybridIntegrator::sample(const Ray& cameraRay, PixelSampler& sampler, Sampl
       // Where the hit lies in the solution: one search for every lookup below.
       const SolutionPoint at = mSolution ? mSolution->place(sp) : SolutionPoint{};
       // Lamps' direct light, exactly (shadow rays; area lamps sampled, MIS with the material).
-      const DirectLight dl = directLight(sp, at, n, ng, wo, mat, front, sampler, counters);
+      const DirectLight dl = directLight(sp, at, n, ng, wo, mat, front, sampler, counters, false);
       const Rgb direct = dl.diffuse, specular = dl.specular;
       add(kDirect, direct);
       add(kSpecular, specular);
@@ -258,7 +283,7 @@ void HybridIntegrator::sample(const Ray& cameraRay, PixelSampler& sampler, Sampl
           for (int g = 0; g < mOptions.gather; ++g) {
             const Vec3 wi = toWorld(sampleCosineHemisphere(sampler.next2D()), n);
             if (glm::dot(wi, ng) <= 0.0f) continue;
-            sum += gatherRadiance(spawnRay(sp, wi), false, &sampler, counters);
+            sum += gatherRadiance(spawnRay(sp, wi), false, &sampler, counters, true);
           }
           // (k_d / pi) * pi / N * sum: cosine-weighted estimate of the irradiance.
           indirect = mat.kd * sum / static_cast<float>(mOptions.gather);

@@ -23,6 +23,11 @@ struct HybridOptions {
   bool closedFormLamps = true;
   /// The classification to use; null: the constructor makes one (with a solution).
   std::shared_ptr<const LampVisibility> lampVisibility;
+  /// Bit i: area lamp i is soft (judgeLampSoftness): its direct light on diffuse lobes
+  /// comes from the gather (the vertex gather's or --gather's rays count its emission
+  /// where they reach it), not from per-pixel samples; glossy lobes still sample it for
+  /// their highlights. Only with a gather: the elements' direct part is not per lamp.
+  uint64_t softLamps = 0;
 };
 
 /// The final gather at the solution's vertices (docs/hybrid.md): at every vertex fan
@@ -46,6 +51,7 @@ struct VertexGatherOptions {
   uint64_t maxTotalRays = uint64_t(1) << 21;
   uint64_t seed = 0;
   int threads = 0;    ///< 0: all cores
+  uint64_t softLamps = 0;  ///< HybridOptions::softLamps: the gather rays count these lamps' emission
 };
 struct VertexGatherStats {
   size_t points = 0;     ///< fan sides gathered
@@ -104,14 +110,21 @@ class HybridIntegrator : public Integrator {
   /// only when `emissionViaMirrors`. With `glossySampler` (final-gather rays), a glossy
   /// surface it lands on adds what its lobe reflects: lamps' highlights (shadow rays)
   /// and one lobe-sampled ray into the solution, as the solve does (L S_g D, D S_g D).
-  Rgb gatherRadiance(Ray ray, bool emissionViaMirrors, PixelSampler* glossySampler, RayCounters& counters) const;
+  /// `softStraight`: a soft lamp's emission counts also where the ray reaches it first.
+  Rgb gatherRadiance(Ray ray, bool emissionViaMirrors, PixelSampler* glossySampler, RayCounters& counters,
+                     bool softStraight = false) const;
+  /// The emission of a soft lamp at sp seen along dir (0 for any other surface, or its back).
+  Rgb softEmission(const Hit& hit, const SurfacePoint& sp, const Vec3& dir) const;
   /// Lamps' direct light at a hit (estimateDirect), with the lamps its element sees whole
   /// taken from the classification: a flat lamp's diffuse light in closed form, a point
   /// lamp's without a shadow ray. `front`: the hit is on the element's front side.
   /// `at`: sp's place in the solution (RadiositySolution::place; leaf kNoNode without).
+  /// `withSoft`: soft lamps too (a gather ray's hit: the light they send on from there);
+  /// else their diffuse light is left out (the gather holds it) and only glossy lobes
+  /// sample them.
   DirectLight directLight(const SurfacePoint& sp, const SolutionPoint& at, const Vec3& n, const Vec3& ng,
                           const Vec3& wo, const Material& mat, bool front, PixelSampler& sampler,
-                          RayCounters& counters) const;
+                          RayCounters& counters, bool withSoft) const;
 
   const PreparedScene& mScene;
   const RadiositySolution* mSolution;

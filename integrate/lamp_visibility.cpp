@@ -866,3 +866,73 @@ bool LampVisibility::exactIrradiance(size_t areaLamp, int32_t leaf, bool front, 
 }
 
 }  // namespace radray
+
+namespace radray {
+
+LampSoftness judgeLampSoftness(const PreparedScene& scene, const RadiositySolution& solution, int threads) {
+  LampSoftness out;
+  const size_t nArea = std::min(scene.areaLights.size(), LampVisibility::kMaxLamps);
+  out.leastViewFactor.assign(scene.areaLights.size(), -1.0);
+  out.judged.assign(scene.areaLights.size(), false);
+  out.litSides.assign(scene.areaLights.size(), 0);
+  out.filledSides.assign(scene.areaLights.size(), 0);
+  if (nArea == 0) return out;
+  const ElementMesh& mesh = solution.mesh();
+  // The receivers: every leaf side the solve lights (its front, and its back where the
+  // material is two-sided) whose material reflects diffusely.
+  struct Side {
+    DVec3 x, n;
+  };
+  std::vector<Side> sides;
+  for (size_t i = 0; i < mesh.nodeCount(); ++i) {
+    const ElementNode& el = mesh.node(static_cast<int32_t>(i));
+    if (!el.leaf()) continue;
+    const Material& mat = scene.materials[scene.shapes[el.shape].material];
+    if (!mat.hasDiffuse()) continue;
+    sides.push_back({DVec3(el.centroid()), DVec3(el.n)});
+    if (mat.twoSided) sides.push_back({DVec3(el.centroid()), -DVec3(el.n)});
+  }
+  const int nt = threads > 0 ? threads : tbb::this_task_arena::max_concurrency();
+  tbb::task_arena arena(nt);
+  for (size_t i = 0; i < nArea; ++i) {
+    const AreaLight& al = scene.areaLights[i];
+    const PreparedShape& s = scene.shapes[al.shape];
+    if (uint64_t(s.indices.size()) * sides.size() > kMaxSoftnessPairs) continue;  // not judged: sharp
+    out.judged[i] = true;
+    // Per side: F = |sum over the lamp's triangles facing it of Lambert's sum over the
+    // part above its plane| / 2 pi, the unoccluded view factor to the lamp.
+    std::vector<double> f(sides.size(), 0.0);
+    arena.execute([&] {
+      tbb::parallel_for(size_t(0), sides.size(), [&](size_t k) {
+        const Side& sd = sides[k];
+        const Plane above{-sd.n, -glm::dot(sd.n, sd.x)};  // negative: n . (p - x) > 0
+        double sum = 0.0;
+        Poly3 tri, clipped;
+        for (size_t t = 0; t < s.indices.size(); ++t) {
+          const UVec3& ix = s.indices[t];
+          const DVec3 a(s.positions[ix.x]), b(s.positions[ix.y]), c(s.positions[ix.z]);
+          if (!s.emitTwoSided && glm::dot(DVec3(s.faceNormals[t]), sd.x - a) <= 0.0) continue;  // its back
+          tri.n = 3;
+          tri.bad = false;
+          tri.p[0] = a, tri.p[1] = b, tri.p[2] = c;
+          clip3(tri, above, clipped, 1e-9 * (1.0 + glm::length(sd.x)));
+          if (clipped.n >= 3) sum += std::abs(lambertPolygonSum(sd.x, sd.n, clipped.p, static_cast<size_t>(clipped.n)));
+        }
+        f[k] = sum / (2.0 * 3.14159265358979323846);
+      });
+    });
+    double least = 2.0;
+    for (double v : f)
+      if (v > kGrazingViewFactor) {
+        least = std::min(least, v);
+        ++out.litSides[i];
+        out.filledSides[i] += v >= kSoftViewFactor;
+      }
+    if (least > 1.0) continue;  // it lights nothing
+    out.leastViewFactor[i] = std::min(least, 1.0);
+    if (least >= kSoftViewFactor) out.soft |= uint64_t(1) << i;
+  }
+  return out;
+}
+
+}  // namespace radray

@@ -127,6 +127,28 @@ class LampVisibility {
   Stats mStats;
 };
 
+/// Which area lamps are soft: so large from every surface they light that their shadows
+/// have no edge a pixel could show, and the solution's gather at the vertices holds their
+/// direct light as well as it holds interreflection (docs/hybrid.md, "Soft lamps"). A
+/// lamp is soft when every leaf element side that reflects diffusely and sees it fill
+/// more than kGrazingViewFactor of its cosine-weighted hemisphere (the unoccluded view
+/// factor F from the side's centroid, Lambert's formula over the lamp's triangles that
+/// face it, cut to the side's half-space) sees it fill at least kSoftViewFactor: a lamp
+/// that surrounds what it lights (a furnace, an emitting dome over the ground). Only the
+/// first LampVisibility::kMaxLamps area lamps, and lamps of fewer than
+/// kMaxSoftnessPairs triangles x element sides, are judged; the rest are sharp.
+constexpr double kSoftViewFactor = 0.5;
+constexpr double kGrazingViewFactor = 1e-3;
+constexpr uint64_t kMaxSoftnessPairs = uint64_t(1) << 24;
+struct LampSoftness {
+  uint64_t soft = 0;                   ///< bit i: area lamp i is soft
+  std::vector<double> leastViewFactor; ///< per area lamp: the least F over the sides it lights (-1: none, or not judged)
+  std::vector<bool> judged;            ///< per area lamp: judged (false: too many pairs, or beyond kMaxLamps)
+  std::vector<uint64_t> litSides;      ///< per area lamp: element sides with F > kGrazingViewFactor
+  std::vector<uint64_t> filledSides;   ///< of those, with F >= kSoftViewFactor
+};
+LampSoftness judgeLampSoftness(const PreparedScene& scene, const RadiositySolution& solution, int threads = 0);
+
 /// Lambert's polygon formula: the signed sum over the edges of the polygon `p` (n points,
 /// planar, convex or not) of theta_i (n . gamma_i), gamma_i the unit normal of the plane
 /// through x and the edge, theta_i the edge's angle at x. The irradiance from a polygon

@@ -70,6 +70,36 @@ struct Method {
   std::function<std::unique_ptr<Integrator>(const MethodContext&)> make;
 };
 
+/// The "soft lamps" decision: each area lamp soft or sharp, with the least view factor
+/// that decided it (at most four named per list).
+std::string describeSoftness(const PreparedScene& scene, const LampSoftness& soft) {
+  std::vector<std::string> softNames, sharpNames;
+  for (size_t i = 0; i < scene.areaLights.size(); ++i) {
+    const std::string id = "'" + scene.shapes[scene.areaLights[i].shape].id + "'";
+    const bool isSoft = i < 64 && ((soft.soft >> i) & 1u);
+    std::string why;
+    if (!soft.judged[i]) why = i < LampVisibility::kMaxLamps ? "too many triangles to judge" : "beyond the first 64";
+    else if (soft.leastViewFactor[i] < 0.0) why = "lights no diffuse surface";
+    else
+      why = fmt::format("{} of {} element sides it lights see it fill {:g} or more; least {:.3g}", soft.filledSides[i],
+                        soft.litSides[i], kSoftViewFactor, soft.leastViewFactor[i]);
+    (isSoft ? softNames : sharpNames).push_back(id + " (" + why + ")");
+  }
+  auto list = [](const std::vector<std::string>& v) {
+    std::string out;
+    for (size_t i = 0; i < v.size() && i < 4; ++i) out += (i ? ", " : "") + v[i];
+    if (v.size() > 4) out += fmt::format(" and {} more", v.size() - 4);
+    return out;
+  };
+  std::string out = softNames.empty() ? std::string("none") : fmt::format("modelled: {} of {} area lamp(s)", softNames.size(), scene.areaLights.size());
+  out += fmt::format(" (soft: every diffuse element side it lights sees it fill at least {:g} of its hemisphere; "
+                     "its direct light then comes from the gather, not per-pixel samples)",
+                     kSoftViewFactor);
+  if (!softNames.empty()) out += "; soft: " + list(softNames);
+  if (!sharpNames.empty()) out += "; sharp, per pixel: " + list(sharpNames);
+  return out;
+}
+
 const std::vector<Method>& methods() {
   static const std::vector<Method> kMethods = {
       {"whitted", "classic ray tracer: lamps' direct light, Blinn-Phong, mirrors, constant ambient", false,
@@ -113,12 +143,28 @@ const std::vector<Method>& methods() {
            o.lampVisibility = std::move(vis);
          }
          const int vertexRays = c.options.vertexGather >= 0 ? c.options.vertexGather : VertexGatherOptions{}.rays;
+         if (c.solution && !c.scene.areaLights.empty()) {
+           // Soft lamps: left to the gather, where there is one (docs/hybrid.md, "Soft lamps").
+           if (o.gather > 0 || vertexRays > 0) {
+             const auto t0 = Clock::now();
+             const LampSoftness soft = judgeLampSoftness(c.scene, *c.solution, c.options.threads);
+             c.stats.addStage("lamp softness", since(t0));
+             o.softLamps = soft.soft;
+             c.stats.add("soft_lamps", static_cast<uint64_t>(__builtin_popcountll(soft.soft)));
+             c.stats.decisions.emplace_back("soft lamps", describeSoftness(c.scene, soft));
+           } else {
+             c.stats.decisions.emplace_back(
+                 "soft lamps", "skipped: without a gather (--vertex-gather 0) the hybrid reads the elements, whose "
+                               "direct light is not kept per lamp: every area lamp is sampled per pixel");
+           }
+         }
          if (c.solution && o.gather == 0 && vertexRays > 0 && !c.solution->hasGatheredIndirect()) {
            const auto t0 = Clock::now();
            VertexGatherOptions vg;
            vg.rays = vertexRays;
            vg.seed = c.job.seed;
            vg.threads = c.options.threads;
+           vg.softLamps = o.softLamps;
            const VertexGatherStats st = gatherAtVertices(c.scene, *c.solution, vg);
            c.stats.addStage("vertex gather", since(t0));
            c.stats.add("vertex_gather.points", st.points);

@@ -310,6 +310,99 @@ TEST_F(AnalysisEndToEnd, LampOverAnOpenFloorGivesExactlyTheDirectTerm) {
   }
 }
 
+// A furnace: a closed box of albedo rho whose inside emits 1, so every surface sees the
+// lamp fill its whole hemisphere. The lamp is soft: its direct light comes from the
+// vertex gather with the interreflection, no pixel samples it, and every pixel is still
+// 1 / (1 - rho). A glossy sphere inside takes the lamp's highlights per pixel (the
+// glossy lobe still samples a soft lamp), as the path tracer sees it.
+std::string furnaceJson(const std::string& extraMaterial, const std::string& extraShape) {
+  return R"({
+  "camera": {"fov": 90, "look_at": {"eye": [0.1, -0.2, 0.05], "target": [0.4, 0.3, 1.0], "up": [0, 1, 0]}},
+  "render": {"max_depth": 64},
+  "materials": {"wall": {"kd": 0.5})" + extraMaterial + R"(},
+  "shapes": [{"type": "box", "id": "furnace", "material": "wall", "min": [-1, -1, -1], "max": [1, 1, 1],
+              "flip_normals": true, "emission": 1})" + extraShape + R"(]
+})";
+}
+
+std::string decision(const RunStats& st, const std::string& name) {
+  for (const auto& [k, v] : st.decisions)
+    if (k == name) return v;
+  return "(no decision '" + name + "')";
+}
+
+TEST_F(AnalysisEndToEnd, AFurnacesLampIsSoftAndLeftToTheGather) {
+  RenderOptions o;
+  o.method = "hybrid";
+  o.width = o.height = 8;
+  o.spp = 2;
+  const std::string path = write("furnace.json", furnaceJson("", ""));
+  const RenderResult r = renderScene(path, o);
+  EXPECT_EQ(r.stats.counter("soft_lamps"), 1u);
+  EXPECT_EQ(r.stats.counter("rays.shadow"), 0u);  // no pixel samples the lamp
+  const std::string text = decision(r.stats, "soft lamps");
+  const std::string head =
+      "modelled: 1 of 1 area lamp(s) (soft: every diffuse element side it lights sees it fill at least 0.5 of its "
+      "hemisphere; its direct light then comes from the gather, not per-pixel samples); soft: 'furnace' (";
+  EXPECT_EQ(text.substr(0, head.size()), head);
+  EXPECT_NE(text.find("element sides it lights see it fill 0.5 or more; least 1)"), std::string::npos) << text;
+  const Image& img = r.image;
+  const int R = img.channelIndex("R"), D = img.channelIndex("direct.R");
+  double worst = 0.0;
+  for (int y = 0; y < 8; ++y)
+    for (int x = 0; x < 8; ++x) {
+      EXPECT_EQ(img.at(x, y, D), 0.0f);
+      worst = std::max(worst, std::abs(img.at(x, y, R) - 2.0) / 2.0);
+    }
+  std::printf("[measured] soft furnace lamp, rho 0.5: worst pixel off 1 / (1 - rho) by %.2g\n", worst);
+  EXPECT_LT(worst, 5e-3);  // measured 1.1e-3: the solver's tolerance
+
+  // Without a gather the lamp is sampled per pixel, and the decision says why.
+  o.vertexGather = 0;
+  const RenderResult e = renderScene(path, o);
+  EXPECT_EQ(decision(e.stats, "soft lamps"),
+            "skipped: without a gather (--vertex-gather 0) the hybrid reads the elements, whose direct light is not "
+            "kept per lamp: every area lamp is sampled per pixel");
+  EXPECT_GT(e.stats.counter("rays.shadow"), 0u);
+  EXPECT_NEAR(e.image.at(3, 3, e.image.channelIndex("direct.R")), 0.5f, 0.1f);  // rho L_e, sampled
+}
+
+TEST_F(AnalysisEndToEnd, AGlossySphereInASoftFurnaceKeepsTheLampsHighlights) {
+  // The sphere (k_d 0.3, Blinn-Phong k_s 0.4, n_s 20) fills the view; its glossy lobe
+  // reflects the lamp (emission 1) and the walls' reflected light (1) alike: the hybrid
+  // takes the first from its lamp samples, the second from its glossy ray into the
+  // solution, and the path tracer both at once.
+  const std::string path =
+      write("glossy.json", furnaceJson(R"(, "shiny": {"kd": 0.3, "ks": 0.4, "ns": 20, "phong": "energy"})",
+                                       R"(, {"type": "sphere", "segments": [24, 12], "id": "ball", "material": "shiny",
+             "center": [0.3, 0.15, 0.55], "radius": 0.4})"));
+  RenderOptions o;
+  o.width = o.height = 8;
+  o.seed = 3;
+  o.method = "hybrid";
+  o.spp = 64;
+  const RenderResult h = renderScene(path, o);
+  EXPECT_EQ(h.stats.counter("soft_lamps"), 1u);
+  o.method = "path";
+  o.spp = 1024;
+  const RenderResult p = renderScene(path, o);
+  const int S = h.image.channelIndex("specular.R"), G = h.image.channelIndex("glossy.R");
+  double hy = 0.0, pt = 0.0, spec = 0.0, glossy = 0.0;
+  for (int y = 2; y < 6; ++y)
+    for (int x = 2; x < 6; ++x) {
+      hy += h.image.at(x, y, 0) / 16.0, pt += p.image.at(x, y, 0) / 16.0;
+      spec += h.image.at(x, y, S) / 16.0, glossy += h.image.at(x, y, G) / 16.0;
+    }
+  std::printf("[measured] glossy sphere in a soft furnace: hybrid %.4f, path %.4f; lamp highlights %.4f, glossy rays %.4f\n",
+              hy, pt, spec, glossy);
+  // Measured 1.127 against 1.121 (0.6 %); without the soft lamp's highlights the hybrid
+  // would miss their 0.27, 24 %.
+  EXPECT_NEAR(hy, pt, 0.02 * pt);
+  // The lamp's highlights and the walls' reflection carry the same radiance (1 each):
+  // measured 0.266 and 0.255 (the glossy lobe's 64-spp noise).
+  EXPECT_NEAR(spec, glossy, 0.1 * glossy);
+}
+
 TEST_F(AnalysisEndToEnd, MirrorOnlySceneRunsNoRadiosityAndStatsSaySo) {
   const RenderResult r = render(write("mirror.json", floorJson(R"({"kr": 0.9})")));
   EXPECT_EQ(r.stats.stage("radiosity"), 0.0);

@@ -428,3 +428,36 @@ TEST(LampVisibility, APointLampSeenWholeOrHiddenNeedsNoShadowRay) {
 
 }  // namespace
 }  // namespace radray
+
+namespace radray {
+namespace {
+
+TEST(LampSoftness, TheLeastViewFactorIsTheClosedFormsAtTheFloorsCentroids) {
+  // The 1 x 1 lamp 2 m over the 3 x 3 floor: every floor leaf sees it, at a view factor
+  // of 0.019 (the floor's corners) to 0.073 (under it), so it is sharp; the least is the
+  // corner formula's at the leaves' centroids. The lamp's own leaves, in its plane, see
+  // none of it.
+  const LampScene s = makeLampScene([](SceneDesc&, int) {});
+  const LampSoftness soft = judgeLampSoftness(*s.scene, *s.solution);
+  const ElementMesh& mesh = s.solution->mesh();
+  double least = 2.0, most = 0.0;
+  uint64_t leaves = 0;
+  for (size_t i = 0; i < mesh.nodeCount(); ++i) {
+    const ElementNode& el = mesh.node(static_cast<int32_t>(i));
+    if (!el.leaf() || el.shape != s.floor) continue;
+    const DVec3 c(el.centroid());
+    const double f = rectFormFactor(-0.5 - c.x, 0.5 - c.x, -0.5 - c.y, 0.5 - c.y, 2.0 - c.z);
+    least = std::min(least, f), most = std::max(most, f);
+    ++leaves;
+  }
+  std::printf("[measured] %llu floor leaves, view factors %.4f to %.4f; judged least %.6f\n",
+              static_cast<unsigned long long>(leaves), least, most, soft.leastViewFactor[0]);
+  ASSERT_TRUE(soft.judged[0]);
+  EXPECT_NEAR(soft.leastViewFactor[0], least, 1e-6);
+  EXPECT_EQ(soft.litSides[0], leaves);
+  EXPECT_EQ(soft.filledSides[0], 0u);
+  EXPECT_EQ(soft.soft, 0u);
+}
+
+}  // namespace
+}  // namespace radray

@@ -16,6 +16,10 @@ HybridIntegrator::HybridIntegrator(const PreparedScene& scene, const RadiositySo
       mSolution(solution),
       mOptions(options),
       mMaxDepth(options.maxDepth >= 0 ? options.maxDepth : std::max(0, scene.render.maxDepth)) {
+  // Pixels leave soft lamps to a gather only where there is one to hold them: --gather,
+  // or the vertex gather already on the solution (the vertex gather's own integrator,
+  // made before it, counts their emission along its rays and never shades a pixel).
+  if (solution && (options.gather > 0 || solution->hasGatheredIndirect())) mSoftAtPixels = options.softLamps;
   if (solution) {
     auto images = std::make_unique<SpecularImages>(scene, std::min(mMaxDepth, 2));
     if (!images->empty()) mImages = std::move(images);
@@ -31,7 +35,7 @@ DirectLight HybridIntegrator::directLight(const SurfacePoint& sp, const Solution
                                           const Vec3& ng, const Vec3& wo, const Material& mat, bool front,
                                           PixelSampler& sampler, RayCounters& counters, bool withSoft) const {
   KnownLamps known;
-  const uint64_t soft = withSoft ? 0 : mOptions.softLamps;
+  const uint64_t soft = withSoft ? 0 : mSoftAtPixels;
   known.areaDone = soft;
   Rgb closed(0.0f);
   // Diffuse-only Lambert (n_d = 1): a glossy lobe keeps every lamp's samples (its MIS
@@ -66,6 +70,7 @@ DirectLight HybridIntegrator::directLight(const SurfacePoint& sp, const Solution
     KnownLamps only;
     only.areaDone = ~soft;
     only.pointHidden = ~uint64_t(0);
+    only.restDone = true;
     dl.specular += estimateDirect(mScene, sp, n, ng, wo, mat, sampler, counters, mOptions.lampSamples, only).specular;
   }
   return dl;

@@ -26,7 +26,8 @@ struct HybridOptions {
   /// Bit i: area lamp i is soft (judgeLampSoftness): its direct light on diffuse lobes
   /// comes from the gather (the vertex gather's or --gather's rays count its emission
   /// where they reach it), not from per-pixel samples; glossy lobes still sample it for
-  /// their highlights. Only with a gather: the elements' direct part is not per lamp.
+  /// their highlights. Only with a gather (gather > 0, or the solution's vertex gather
+  /// set before this integrator is made): the elements' direct part is not per lamp.
   uint64_t softLamps = 0;
 };
 
@@ -132,6 +133,7 @@ class HybridIntegrator : public Integrator {
   int mMaxDepth;
   std::unique_ptr<SpecularImages> mImages;  ///< --gather with mirrors: lamps and emitters seen in them
   std::shared_ptr<const LampVisibility> mVisibility;  ///< null: every lamp sampled
+  uint64_t mSoftAtPixels = 0;  ///< softLamps when a gather holds them, else 0
 };
 
 /// `--method radiosity`: shows the solution itself, B / pi at the first hit (following

@@ -876,12 +876,14 @@ LampSoftness judgeLampSoftness(const PreparedScene& scene, const RadiositySoluti
   out.judged.assign(scene.areaLights.size(), false);
   out.litSides.assign(scene.areaLights.size(), 0);
   out.filledSides.assign(scene.areaLights.size(), 0);
+  out.exponentSides.assign(scene.areaLights.size(), 0);
   if (nArea == 0) return out;
   const ElementMesh& mesh = solution.mesh();
   // The receivers: every leaf side the solve lights (its front, and its back where the
   // material is two-sided) whose material reflects diffusely.
   struct Side {
     DVec3 x, n;
+    bool exponent;  ///< a Lambert exponent other than 1: the gather cannot stand for its direct light
   };
   std::vector<Side> sides;
   for (size_t i = 0; i < mesh.nodeCount(); ++i) {
@@ -889,8 +891,9 @@ LampSoftness judgeLampSoftness(const PreparedScene& scene, const RadiositySoluti
     if (!el.leaf()) continue;
     const Material& mat = scene.materials[scene.shapes[el.shape].material];
     if (!mat.hasDiffuse()) continue;
-    sides.push_back({DVec3(el.centroid()), DVec3(el.n)});
-    if (mat.twoSided) sides.push_back({DVec3(el.centroid()), -DVec3(el.n)});
+    const bool exponent = mat.nd != 1.0f;
+    sides.push_back({DVec3(el.centroid()), DVec3(el.n), exponent});
+    if (mat.twoSided) sides.push_back({DVec3(el.centroid()), -DVec3(el.n), exponent});
   }
   const int nt = threads > 0 ? threads : tbb::this_task_arena::max_concurrency();
   tbb::task_arena arena(nt);
@@ -922,15 +925,16 @@ LampSoftness judgeLampSoftness(const PreparedScene& scene, const RadiositySoluti
       });
     });
     double least = 2.0;
-    for (double v : f)
-      if (v > kGrazingViewFactor) {
-        least = std::min(least, v);
+    for (size_t k = 0; k < f.size(); ++k)
+      if (f[k] > kGrazingViewFactor) {
+        least = std::min(least, f[k]);
         ++out.litSides[i];
-        out.filledSides[i] += v >= kSoftViewFactor;
+        out.filledSides[i] += f[k] >= kSoftViewFactor;
+        out.exponentSides[i] += sides[k].exponent;
       }
     if (least > 1.0) continue;  // it lights nothing
     out.leastViewFactor[i] = std::min(least, 1.0);
-    if (least >= kSoftViewFactor) out.soft |= uint64_t(1) << i;
+    if (least >= kSoftViewFactor && out.exponentSides[i] == 0) out.soft |= uint64_t(1) << i;
   }
   return out;
 }

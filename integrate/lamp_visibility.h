@@ -136,7 +136,9 @@ class LampVisibility {
 /// face it, cut to the side's half-space) sees it fill at least kSoftViewFactor: a lamp
 /// that surrounds what it lights (a furnace, an emitting dome over the ground). Only the
 /// first LampVisibility::kMaxLamps area lamps, and lamps of fewer than
-/// kMaxSoftnessPairs triangles x element sides, are judged; the rest are sharp.
+/// kMaxSoftnessPairs triangles x element sides, are judged; the rest are sharp. A lamp
+/// that lights a side of Lambert exponent n_d != 1 is sharp too: the gather reads the
+/// solution as Lambert's, and the exponent's direct light needs the pixel's samples.
 constexpr double kSoftViewFactor = 0.5;
 constexpr double kGrazingViewFactor = 1e-3;
 constexpr uint64_t kMaxSoftnessPairs = uint64_t(1) << 24;
@@ -146,6 +148,7 @@ struct LampSoftness {
   std::vector<bool> judged;            ///< per area lamp: judged (false: too many pairs, or beyond kMaxLamps)
   std::vector<uint64_t> litSides;      ///< per area lamp: element sides with F > kGrazingViewFactor
   std::vector<uint64_t> filledSides;   ///< of those, with F >= kSoftViewFactor
+  std::vector<uint64_t> exponentSides; ///< of those, of a material with a Lambert exponent n_d != 1 (any: sharp)
 };
 LampSoftness judgeLampSoftness(const PreparedScene& scene, const RadiositySolution& solution, int threads = 0);
 

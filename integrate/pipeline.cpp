@@ -81,8 +81,11 @@ std::string describeSoftness(const PreparedScene& scene, const LampSoftness& sof
     if (!soft.judged[i]) why = i < LampVisibility::kMaxLamps ? "too many triangles to judge" : "beyond the first 64";
     else if (soft.leastViewFactor[i] < 0.0) why = "lights no diffuse surface";
     else
-      why = fmt::format("{} of {} element sides it lights see it fill {:g} or more; least {:.3g}", soft.filledSides[i],
-                        soft.litSides[i], kSoftViewFactor, soft.leastViewFactor[i]);
+      why = fmt::format("{} of {} element sides it lights see it fill {:g} or more; least {:.3g}{}", soft.filledSides[i],
+                        soft.litSides[i], kSoftViewFactor, soft.leastViewFactor[i],
+                        soft.exponentSides[i] > 0
+                            ? fmt::format("; {} have a Lambert exponent other than 1", soft.exponentSides[i])
+                            : std::string());
     (isSoft ? softNames : sharpNames).push_back(id + " (" + why + ")");
   }
   auto list = [](const std::vector<std::string>& v) {

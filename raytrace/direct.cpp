@@ -39,9 +39,10 @@ DirectLight estimateDirect(const PreparedScene& scene, const SurfacePoint& sp, c
   };
 
   auto bit = [](size_t i) { return i < 64 ? uint64_t(1) << i : uint64_t(0); };
+  auto areaDone = [&](size_t i) { return i < 64 ? (known.areaDone & bit(i)) != 0 : known.restDone; };
   LightSample ls;
   for (size_t j = 0; j < scene.lights.size(); ++j) {
-    if (known.pointHidden & bit(j)) continue;
+    if (j < 64 ? (known.pointHidden & bit(j)) != 0 : known.restDone) continue;
     if (!sampleLamp(scene.lights[j], sp, ls) || glm::dot(ng, ls.wi) <= 0.0f) continue;
     if (known.pointVisible & bit(j)) {
       addLobes(ls.wi, ls.irradiance);
@@ -54,14 +55,16 @@ DirectLight estimateDirect(const PreparedScene& scene, const SurfacePoint& sp, c
   // Every area lamp the caller's (the hybrid's lamps seen whole or past a few blockers):
   // nothing to sample, and no sample dimensions drawn for nothing (each costs a scramble).
   const size_t nArea = scene.areaLights.size();
-  if (nArea <= 64 && known.areaDone == (nArea == 64 ? ~uint64_t(0) : (uint64_t(1) << nArea) - 1)) return out;
+  if ((nArea <= 64 || known.restDone) &&
+      (known.areaDone | (nArea >= 64 ? 0 : ~((uint64_t(1) << nArea) - 1))) == ~uint64_t(0))
+    return out;
 
   // Area sampling: k points per lamp, each from its own 2D dimension of the sampler. A
   // lamp small from a diffuse-only point is left to area sampling alone (smallFrom).
   bool anyMis = false;
   for (size_t i = 0; i < scene.areaLights.size(); ++i) {
     const AreaLight& al = scene.areaLights[i];
-    const bool done = (known.areaDone & bit(i)) != 0;
+    const bool done = areaDone(i);
     const bool alone = !glossy && smallFrom(al, sp.p);
     anyMis = anyMis || (!alone && !done);
     for (int j = 0; j < k; ++j) {
@@ -90,7 +93,7 @@ DirectLight estimateDirect(const PreparedScene& scene, const SurfacePoint& sp, c
   if (!s.emitTwoSided && glm::dot(lp.ng, bs.wi) >= 0.0f) return out;  // its back
   const AreaLight* al = nullptr;
   for (size_t i = 0; i < scene.areaLights.size(); ++i)
-    if (scene.areaLights[i].shape == hit.shape) al = (known.areaDone & bit(i)) ? nullptr : &scene.areaLights[i];
+    if (scene.areaLights[i].shape == hit.shape) al = areaDone(i) ? nullptr : &scene.areaLights[i];
   // Not an area lamp, the caller's, or one whose light came from area sampling alone.
   if (!al || (!glossy && smallFrom(*al, sp.p))) return out;
   const float pl = areaLampPdf(scene, *al, sp.p, lp.p, lp.ng);

@@ -40,6 +40,9 @@ struct KnownLamps {
   uint64_t areaDone = 0;      ///< bit i: area lamp i is the caller's
   uint64_t pointVisible = 0;  ///< bit j: point lamp j is unoccluded at sp
   uint64_t pointHidden = 0;   ///< bit j: point lamp j sends nothing to sp
+  /// Lamps past the 64 the masks hold: the caller's too (area) and sending nothing
+  /// (point). For a call that asks for some lamps only.
+  bool restDone = false;
 };
 DirectLight estimateDirect(const PreparedScene& scene, const SurfacePoint& sp, const Vec3& n, const Vec3& ng,
                            const Vec3& wo, const Material& mat, PixelSampler& sampler, RayCounters& counters,

@@ -177,7 +177,10 @@ Image renderImage(const PreparedScene& scene, const Integrator& integrator, cons
         // p = 1/8, a standard deviation of sqrt(p (1 - p)) (hi - lo) = 0.33 (hi - lo). A
         // pixel beside a bright lamp's edge, whose own few samples and its neighbours'
         // each fell all on one side of it, has no spread to judge by, only this.
-        const double contrast = 0.33 * (double(hi) - double(lo)) / std::sqrt(double(std::max<uint32_t>(good[pi], 1)));
+        // A box of radius 0.5 or less has no tail into the neighbours: no contrast then.
+        const double contrast = job.filterRadius > 0.5f ? 0.33 * (double(hi) - double(lo)) /
+                                                              std::sqrt(double(std::max<uint32_t>(good[pi], 1)))
+                                                        : 0.0;
         const double e = std::max(double(sd), contrast) / std::max(double(mean[pi]), 0.1);
         const double tau = job.adaptiveError, have = std::max<uint32_t>(good[pi], 1);
         if (e <= tau) continue;

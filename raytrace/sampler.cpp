@@ -42,7 +42,7 @@ PixelSampler::PixelSampler(uint64_t seed, uint64_t pixel, uint32_t count)
     : mKey(hashCombine(seed, pixel)),
       mCount(count < 1 ? 1 : count),
       mCols(static_cast<uint32_t>(std::floor(std::sqrt(static_cast<double>(mCount))))),
-      mRows((mCount + mCols - 1) / mCols) {
+      mRows(static_cast<uint32_t>((uint64_t(mCount) + mCols - 1) / mCols)) {
   startSample(0);
 }
 
@@ -54,9 +54,10 @@ void PixelSampler::startSample(uint32_t s) {
 
 Vec2 PixelSampler::next2D() {
   // Correlated multi-jittered sampling (Kensler 2013): sample s takes cell (col, row)
-  // of a cols x rows grid; inside its cell it takes sub-column `sy` of `rows` and
-  // sub-row `sx` of `cols`, where sx permutes the columns and sy the rows. The 2D cells
-  // are each taken once, and so are the cols*rows strata of each axis on its own: an
+  // of a cols x rows grid and lands in column sx (a permutation of the columns) at
+  // sub-column sy (a permutation of the rows), and in row `row` at sub-row `col`. The
+  // 2D cells (sx, row) are each taken once, and so are the cols*rows strata of each
+  // axis on its own: an
   // edge crossing the pixel is sampled as a 1D integral, with an error that falls as
   // 1/count instead of 1/sqrt(count).
   const uint64_t h = hashCombine(mKey, 0x5a5a0000ull + mDim);

@@ -365,6 +365,76 @@ TEST_F(AnalysisEndToEnd, AFurnacesLampIsSoftAndLeftToTheGather) {
             "kept per lamp: every area lamp is sampled per pixel");
   EXPECT_GT(e.stats.counter("rays.shadow"), 0u);
   EXPECT_NEAR(e.image.at(3, 3, e.image.channelIndex("direct.R")), 0.5f, 0.1f);  // rho L_e, sampled
+
+  // With --gather 16 the pixels' own gather rays count the soft lamp's emission.
+  o.vertexGather = -1;
+  o.gather = 16;
+  const RenderResult g = renderScene(path, o);
+  EXPECT_EQ(g.stats.counter("soft_lamps"), 1u);
+  EXPECT_EQ(g.stats.counter("rays.shadow"), 0u);
+  double worstGather = 0.0;
+  for (int y = 0; y < 8; ++y)
+    for (int x = 0; x < 8; ++x) {
+      EXPECT_EQ(g.image.at(x, y, g.image.channelIndex("direct.R")), 0.0f);
+      worstGather = std::max(worstGather, std::abs(g.image.at(x, y, g.image.channelIndex("R")) - 2.0) / 2.0);
+    }
+  std::printf("[measured] soft furnace lamp with --gather 16: worst pixel off by %.2g\n", worstGather);
+  EXPECT_LT(worstGather, 5e-3);
+}
+
+TEST_F(AnalysisEndToEnd, AMirrorInASoftFurnaceShowsTheFurnacesLight) {
+  // A perfect mirror facing the camera inside the soft furnace: camera rays follow it to
+  // the walls behind, whose light (the soft lamp's through the vertex gather, plus the
+  // interreflection) is 2 as everywhere. The hybrid's mirror pixels read 2 and its image
+  // means the path tracer's.
+  const std::string path = write(
+      "mirror.json", furnaceJson(R"(, "mirror": {"kd": 0, "kr": 1})",
+                                 R"(, {"type": "rectangle", "id": "mirror", "material": "mirror", "size": [0.8, 0.8],
+             "transform": [{"rotate": {"axis": [0, 1, 0], "angle": 180}}, {"translate": [0.2, 0.2, 0.6]}]})"));
+  RenderOptions o;
+  o.width = o.height = 16;
+  o.seed = 5;
+  o.method = "hybrid";
+  o.spp = 4;
+  const RenderResult h = renderScene(path, o);
+  EXPECT_EQ(h.stats.counter("soft_lamps"), 1u);
+  o.method = "path";
+  o.spp = 256;
+  const RenderResult p = renderScene(path, o);
+  const int F = h.image.channelIndex("reflection.R");
+  double hy = 0.0, pt = 0.0, mirrorPixels = 0.0, worstMirror = 0.0;
+  for (int y = 0; y < 16; ++y)
+    for (int x = 0; x < 16; ++x) {
+      hy += h.image.at(x, y, 0) / 256.0, pt += p.image.at(x, y, 0) / 256.0;
+      const float r = h.image.at(x, y, F);
+      if (r == h.image.at(x, y, 0)) {  // all of the pixel through the mirror
+        ++mirrorPixels;
+        worstMirror = std::max(worstMirror, std::abs(r - 2.0) / 2.0);
+      }
+    }
+  std::printf("[measured] mirror in a soft furnace: hybrid mean %.4f, path %.4f; %g pixels wholly in the mirror, "
+              "worst %.2g off 2\n",
+              hy, pt, mirrorPixels, worstMirror);
+  EXPECT_GT(mirrorPixels, 20.0);
+  EXPECT_LT(worstMirror, 5e-3);       // measured 2e-3: the solution's tolerance
+  EXPECT_NEAR(hy, pt, 0.01 * pt);     // measured 2.0006 against 1.9913 (the path's noise ~0.004)
+}
+
+TEST_F(AnalysisEndToEnd, ALambertExponentKeepsASurroundingLampSharp) {
+  std::string json = furnaceJson("", "");
+  const std::string kd = R"("wall": {"kd": 0.5})";
+  json.replace(json.find(kd), kd.size(), R"("wall": {"kd": 0.5, "nd": 2})");
+  RenderOptions o;
+  o.method = "hybrid";
+  o.width = o.height = 4;
+  o.spp = 1;
+  const RenderResult r = renderScene(write("exponent.json", json), o);
+  EXPECT_EQ(r.stats.counter("soft_lamps"), 0u);
+  EXPECT_GT(r.stats.counter("rays.shadow"), 0u);
+  const std::string text = decision(r.stats, "soft lamps");
+  EXPECT_EQ(text.rfind("none (", 0), 0u) << text;
+  EXPECT_NE(text.find("least 1; "), std::string::npos) << text;
+  EXPECT_NE(text.find(" have a Lambert exponent other than 1)"), std::string::npos) << text;
 }
 
 TEST_F(AnalysisEndToEnd, AGlossySphereInASoftFurnaceKeepsTheLampsHighlights) {

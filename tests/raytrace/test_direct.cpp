@@ -182,3 +182,44 @@ TEST(DirectLight, AFlatLampSampledBySolidAngleHasTheCornerFormulasMeanAndLessSpr
 
 }  // namespace
 }  // namespace radray
+
+namespace radray {
+namespace {
+
+TEST(DirectLight, LampsPastTheMasksSixtyFourAreTheCallersWithRestDone) {
+  // 70 point lamps of 1 W/sr, 1 m over a white point: KnownLamps' masks hold 64 of them.
+  // All hidden by the masks, the 6 past them still shine, each I / r^2 (kd / pi) with a
+  // shadow ray; with restDone nothing is sampled and nothing added (the hybrid's call for
+  // its soft lamps alone must not count the others again).
+  SceneDesc d;
+  const int white = test::addMaterial(d, "white", Rgb(1.0f));
+  test::addShape(d, "floor", makeRectangle(), test::scaleMatrix(4, 4, 1), white);
+  for (int j = 0; j < 70; ++j) {
+    LightDesc l;
+    l.type = LightType::Point;
+    l.position = DVec3(0, 0, 1);
+    l.intensity = Rgb(1.0f);
+    d.lights.push_back(l);
+  }
+  const auto scene = prepareScene(d);
+  Accel::prepareThread();
+  const Material& mat = scene->materials[static_cast<size_t>(white)];
+  SurfacePoint sp;
+  sp.p = Vec3(0.0f);
+  sp.ng = sp.ns = Vec3(0, 0, 1);
+  sp.pError = Vec3(1e-6f);
+  KnownLamps known;
+  known.pointHidden = ~uint64_t(0);
+  for (const bool rest : {false, true}) {
+    known.restDone = rest;
+    RayCounters rc;
+    PixelSampler s(1, 2, 1);
+    const DirectLight dl = estimateDirect(*scene, sp, sp.ns, sp.ng, Vec3(0, 0, 1), mat, s, rc, 1, known);
+    const float expected = rest ? 0.0f : 6.0f / static_cast<float>(kPiD);
+    EXPECT_NEAR(dl.diffuse.x, expected, 1e-6f) << "restDone " << rest;
+    EXPECT_EQ(rc.shadow, rest ? 0u : 6u) << "restDone " << rest;
+  }
+}
+
+}  // namespace
+}  // namespace radray

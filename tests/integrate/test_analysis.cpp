@@ -325,6 +325,20 @@ std::string furnaceJson(const std::string& extraMaterial, const std::string& ext
 })";
 }
 
+/// The scene rendered size x size by the hybrid and by the path tracer, with one seed.
+std::pair<RenderResult, RenderResult> hybridAndPath(const std::string& path, int size, uint64_t seed, int hybridSpp,
+                                                    int pathSpp) {
+  RenderOptions o;
+  o.width = o.height = size;
+  o.seed = seed;
+  o.method = "hybrid";
+  o.spp = hybridSpp;
+  RenderResult h = renderScene(path, o);
+  o.method = "path";
+  o.spp = pathSpp;
+  return {std::move(h), renderScene(path, o)};
+}
+
 std::string decision(const RunStats& st, const std::string& name) {
   for (const auto& [k, v] : st.decisions)
     if (k == name) return v;
@@ -391,16 +405,8 @@ TEST_F(AnalysisEndToEnd, AMirrorInASoftFurnaceShowsTheFurnacesLight) {
       "mirror.json", furnaceJson(R"(, "mirror": {"kd": 0, "kr": 1})",
                                  R"(, {"type": "rectangle", "id": "mirror", "material": "mirror", "size": [0.8, 0.8],
              "transform": [{"rotate": {"axis": [0, 1, 0], "angle": 180}}, {"translate": [0.2, 0.2, 0.6]}]})"));
-  RenderOptions o;
-  o.width = o.height = 16;
-  o.seed = 5;
-  o.method = "hybrid";
-  o.spp = 4;
-  const RenderResult h = renderScene(path, o);
+  const auto [h, p] = hybridAndPath(path, 16, 5, 4, 256);
   EXPECT_EQ(h.stats.counter("soft_lamps"), 1u);
-  o.method = "path";
-  o.spp = 256;
-  const RenderResult p = renderScene(path, o);
   const int F = h.image.channelIndex("reflection.R");
   double hy = 0.0, pt = 0.0, mirrorPixels = 0.0, worstMirror = 0.0;
   for (int y = 0; y < 16; ++y)
@@ -446,16 +452,8 @@ TEST_F(AnalysisEndToEnd, AGlossySphereInASoftFurnaceKeepsTheLampsHighlights) {
       write("glossy.json", furnaceJson(R"(, "shiny": {"kd": 0.3, "ks": 0.4, "ns": 20, "phong": "energy"})",
                                        R"(, {"type": "sphere", "segments": [24, 12], "id": "ball", "material": "shiny",
              "center": [0.3, 0.15, 0.55], "radius": 0.4})"));
-  RenderOptions o;
-  o.width = o.height = 8;
-  o.seed = 3;
-  o.method = "hybrid";
-  o.spp = 64;
-  const RenderResult h = renderScene(path, o);
+  const auto [h, p] = hybridAndPath(path, 8, 3, 64, 1024);
   EXPECT_EQ(h.stats.counter("soft_lamps"), 1u);
-  o.method = "path";
-  o.spp = 1024;
-  const RenderResult p = renderScene(path, o);
   const int S = h.image.channelIndex("specular.R"), G = h.image.channelIndex("glossy.R");
   double hy = 0.0, pt = 0.0, spec = 0.0, glossy = 0.0;
   for (int y = 2; y < 6; ++y)

@@ -426,11 +426,6 @@ TEST(LampVisibility, APointLampSeenWholeOrHiddenNeedsNoShadowRay) {
   }
 }
 
-}  // namespace
-}  // namespace radray
-
-namespace radray {
-namespace {
 
 TEST(LampSoftness, TheLeastViewFactorIsTheClosedFormsAtTheFloorsCentroids) {
   // The 1 x 1 lamp 2 m over the 3 x 3 floor: every floor leaf sees it, at a view factor

@@ -180,11 +180,6 @@ TEST(DirectLight, AFlatLampSampledBySolidAngleHasTheCornerFormulasMeanAndLessSpr
   }
 }
 
-}  // namespace
-}  // namespace radray
-
-namespace radray {
-namespace {
 
 TEST(DirectLight, LampsPastTheMasksSixtyFourAreTheCallersWithRestDone) {
   // 70 point lamps of 1 W/sr, 1 m over a white point: KnownLamps' masks hold 64 of them.

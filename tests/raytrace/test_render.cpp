@@ -207,14 +207,9 @@ TEST(Render, AdaptiveSamplingSpendsItsSamplesWhereThePixelsAreNoisy) {
   EXPECT_LT(eAdaptive, 0.1 * ePlain);  // measured 0.0083 -> 0.00056 for 131 % more samples
 }
 
-TEST(Render, AdaptiveSamplingReachesThePixelsBesideABrightEdge) {
-  // Looking straight down at the edge of a bright emitter (radiance 100), one world unit
-  // per pixel, with the tent filter of radius 1: column 8's centre is 0.75 px beyond
-  // the edge, so 3.1 % of its samples land on the emitter ((1 - 0.75)^2 / 2) and its
-  // value is 3.125, but at 8 spp 78 % of its pixels see only black and have no spread
-  // of their own. Their neighbours in column 7 (72 % covered) are noisy; adaptive
-  // sampling judges a pixel by the noise within its filter's reach, so column 8 takes
-  // more samples too.
+/// Looking straight down at the edge of an emitter of radiance 100 at x = -0.25, one
+/// world unit per pixel (16 x 16), with the tent filter of radius 1.
+std::unique_ptr<PreparedScene> brightEdgeScene() {
   SceneDesc d;
   test::lookDown(d, 10.0, 16.0, 16, 16);
   d.film.filter = FilterType::Tent;
@@ -223,7 +218,18 @@ TEST(Render, AdaptiveSamplingReachesThePixelsBesideABrightEdge) {
                               test::translateMatrix(-10.25, 0, 0) * test::scaleMatrix(10, 20, 1),
                               test::addMaterial(d, "black", Rgb(0.0f)));
   lamp.emission = Rgb(100.0f);
-  const auto scene = prepareScene(d);
+  return prepareScene(d);
+}
+
+TEST(Render, AdaptiveSamplingReachesThePixelsBesideABrightEdge) {
+  // Looking straight down at the edge of a bright emitter (radiance 100), one world unit
+  // per pixel, with the tent filter of radius 1: column 8's centre is 0.75 px beyond
+  // the edge, so 3.1 % of its samples land on the emitter ((1 - 0.75)^2 / 2) and its
+  // value is 3.125, but at 8 spp 78 % of its pixels see only black and have no spread
+  // of their own. Their neighbours in column 7 (72 % covered) are noisy; adaptive
+  // sampling judges a pixel by the noise within its filter's reach, so column 8 takes
+  // more samples too.
+  const auto scene = brightEdgeScene();
   WhittedIntegrator w(*scene);
   auto column = [&](float adaptive, int& zeros) {
     RenderJob job = test::jobFor(*scene, 8, 11);
@@ -255,15 +261,7 @@ TEST(Render, AdaptiveSamplingJudgesAPixelWithoutSpreadByItsNeighboursContrast) {
   // to judge by. The contrast within the filter's reach does: column 8 (3.125, its
   // filter's tail on the emitter) beside column 7 (72 % covered) takes 16 extra
   // samples per pixel, and column 9, beyond the reach, stays black.
-  SceneDesc d;
-  test::lookDown(d, 10.0, 16.0, 16, 16);
-  d.film.filter = FilterType::Tent;
-  d.film.filterRadius = 1.0;
-  auto& lamp = test::addShape(d, "lamp", makeRectangle(),
-                              test::translateMatrix(-10.25, 0, 0) * test::scaleMatrix(10, 20, 1),
-                              test::addMaterial(d, "black", Rgb(0.0f)));
-  lamp.emission = Rgb(100.0f);
-  const auto scene = prepareScene(d);
+  const auto scene = brightEdgeScene();
   WhittedIntegrator w(*scene);
   double mean[2] = {0.0, 0.0};
   uint64_t extra = 0;

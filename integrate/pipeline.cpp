@@ -1,4 +1,5 @@
 #include <algorithm>
+#include <bit>
 #include <chrono>
 #include <functional>
 #include <fmt/format.h>
@@ -153,7 +154,7 @@ const std::vector<Method>& methods() {
              const LampSoftness soft = judgeLampSoftness(c.scene, *c.solution, c.options.threads);
              c.stats.addStage("lamp softness", since(t0));
              o.softLamps = soft.soft;
-             c.stats.add("soft_lamps", static_cast<uint64_t>(__builtin_popcountll(soft.soft)));
+             c.stats.add("soft_lamps", static_cast<uint64_t>(std::popcount(soft.soft)));
              c.stats.decisions.emplace_back("soft lamps", describeSoftness(c.scene, soft));
            } else {
              c.stats.decisions.emplace_back(

@@ -8,6 +8,9 @@
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
+#include "raytrace/lights.h"
+#include "raytrace/sampler.h"
+
 namespace radray {
 
 double atan2NonNegative(double s, double c) {
@@ -877,6 +880,7 @@ LampSoftness judgeLampSoftness(const PreparedScene& scene, const RadiositySoluti
   out.litSides.assign(scene.areaLights.size(), 0);
   out.filledSides.assign(scene.areaLights.size(), 0);
   out.exponentSides.assign(scene.areaLights.size(), 0);
+  out.occludedSides.assign(scene.areaLights.size(), 0);
   if (nArea == 0) return out;
   const ElementMesh& mesh = solution.mesh();
   // The receivers: every leaf side the solve lights (its front, and its back where the
@@ -934,7 +938,33 @@ LampSoftness judgeLampSoftness(const PreparedScene& scene, const RadiositySoluti
       }
     if (least > 1.0) continue;  // it lights nothing
     out.leastViewFactor[i] = std::min(least, 1.0);
-    if (least >= kSoftViewFactor && out.exponentSides[i] == 0) out.soft |= uint64_t(1) << i;
+    if (least < kSoftViewFactor || out.exponentSides[i] > 0) continue;
+    // Unoccluded from every side it lights: kSoftnessRays shadow rays per side to points
+    // on the lamp, none blocked. An occluder's contact shadow (a box on the ground under
+    // an emitting dome) is finer than the solution's mesh; per-pixel samples show it.
+    std::atomic<uint64_t> blocked{0};
+    arena.execute([&] {
+      tbb::parallel_for(size_t(0), sides.size(), [&](size_t k) {
+        if (!(f[k] > kGrazingViewFactor) || blocked.load(std::memory_order_relaxed) > 0) return;
+        Accel::prepareThread();
+        SurfacePoint sp;
+        sp.p = Vec3(sides[k].x);
+        sp.ng = sp.ns = Vec3(sides[k].n);
+        sp.pError = Vec3(1e-5f * (1.0f + glm::length(sp.p)));
+        PixelSampler sampler(0x50f7, hashCombine(i, k), kSoftnessRays);
+        LightSample ls;
+        for (uint32_t r = 0; r < kSoftnessRays; ++r) {
+          sampler.startSample(r);
+          if (!sampleAreaLamp(scene, al, sp, sampler.next2D(), ls) || glm::dot(sp.ng, ls.wi) <= 0.0f) continue;
+          if (scene.accel->occluded(ls.shadowRay)) {
+            blocked.fetch_add(1, std::memory_order_relaxed);
+            return;
+          }
+        }
+      });
+    });
+    out.occludedSides[i] = blocked.load();
+    if (out.occludedSides[i] == 0) out.soft |= uint64_t(1) << i;
   }
   return out;
 }

@@ -133,8 +133,11 @@ class LampVisibility {
 /// lamp is soft when every leaf element side that reflects diffusely and sees it fill
 /// more than kGrazingViewFactor of its cosine-weighted hemisphere (the unoccluded view
 /// factor F from the side's centroid, Lambert's formula over the lamp's triangles that
-/// face it, cut to the side's half-space) sees it fill at least kSoftViewFactor: a lamp
-/// that surrounds what it lights (a furnace, an emitting dome over the ground). Only the
+/// face it, cut to the side's half-space) sees it fill at least kSoftViewFactor, and
+/// sees it unoccluded (kSoftnessRays shadow rays to points on the lamp, none blocked): a
+/// lamp that surrounds what it lights with nothing in between (a furnace, the inside of
+/// an emitting sphere). Where something casts a shadow from it, even a soft one, that
+/// shadow is finer than the solution's mesh, and the lamp stays per pixel. Only the
 /// first LampVisibility::kMaxLamps area lamps, and lamps of fewer than
 /// kMaxSoftnessPairs triangles x element sides, are judged; the rest are sharp. A lamp
 /// that lights a side of Lambert exponent n_d != 1 is sharp too: the gather reads the
@@ -142,6 +145,8 @@ class LampVisibility {
 constexpr double kSoftViewFactor = 0.5;
 constexpr double kGrazingViewFactor = 1e-3;
 constexpr uint64_t kMaxSoftnessPairs = uint64_t(1) << 24;
+/// Shadow rays per lit side that must all reach the lamp for it to be soft.
+constexpr uint32_t kSoftnessRays = 64;
 struct LampSoftness {
   uint64_t soft = 0;                   ///< bit i: area lamp i is soft
   std::vector<double> leastViewFactor; ///< per area lamp: the least F over the sides it lights (-1: none, or not judged)
@@ -149,6 +154,9 @@ struct LampSoftness {
   std::vector<uint64_t> litSides;      ///< per area lamp: element sides with F > kGrazingViewFactor
   std::vector<uint64_t> filledSides;   ///< of those, with F >= kSoftViewFactor
   std::vector<uint64_t> exponentSides; ///< of those, of a material with a Lambert exponent n_d != 1 (any: sharp)
+  /// Of those, found to see part of the lamp blocked (any: sharp; the search stops at the
+  /// first, so this is 0 or at least 1, not a count of them all).
+  std::vector<uint64_t> occludedSides;
 };
 LampSoftness judgeLampSoftness(const PreparedScene& scene, const RadiositySolution& solution, int threads = 0);
 

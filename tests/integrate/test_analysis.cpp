@@ -396,16 +396,27 @@ TEST_F(AnalysisEndToEnd, AFurnacesLampIsSoftAndLeftToTheGather) {
   EXPECT_LT(worstGather, 5e-3);
 }
 
-TEST_F(AnalysisEndToEnd, AMirrorInASoftFurnaceShowsTheFurnacesLight) {
-  // A perfect mirror facing the camera inside the soft furnace: camera rays follow it to
-  // the walls behind, whose light (the soft lamp's through the vertex gather, plus the
-  // interreflection) is 2 as everywhere. The hybrid's mirror pixels read 2 and its image
-  // means the path tracer's.
-  const std::string path = write(
-      "mirror.json", furnaceJson(R"(, "mirror": {"kd": 0, "kr": 1})",
-                                 R"(, {"type": "rectangle", "id": "mirror", "material": "mirror", "size": [0.8, 0.8],
-             "transform": [{"rotate": {"axis": [0, 1, 0], "angle": 180}}, {"translate": [0.2, 0.2, 0.6]}]})"));
-  const auto [h, p] = hybridAndPath(path, 16, 5, 4, 256);
+TEST_F(AnalysisEndToEnd, AMirrorLidOnASoftFurnaceShowsTheFurnacesLight) {
+  // The furnace without its top face, which a perfect mirror closes instead: nothing
+  // stands between the five emitting faces and the walls (the lamp stays soft), and a
+  // lossless mirror keeps every radiance at 1 / (1 - rho) = 2. The camera looks at the
+  // mirror, so most pixels are the walls seen in it: the soft lamp's light through the
+  // vertex gather, whose rays follow the mirror too.
+  const std::string path = write("lid.json", R"({
+  "camera": {"fov": 90, "look_at": {"eye": [0.1, -0.2, 0.05], "target": [0.4, 0.3, 1.0], "up": [0, 1, 0]}},
+  "render": {"max_depth": 64},
+  "materials": {"wall": {"kd": 0.5}, "mirror": {"kd": 0, "kr": 1}},
+  "shapes": [
+    {"type": "triangles", "id": "furnace", "material": "wall", "emission": 1,
+     "positions": [[-1,-1,-1],[-1,1,-1],[-1,1,1],[-1,-1,1],  [1,-1,-1],[1,-1,1],[1,1,1],[1,1,-1],
+                   [-1,-1,-1],[-1,-1,1],[1,-1,1],[1,-1,-1],  [-1,1,-1],[1,1,-1],[1,1,1],[-1,1,1],
+                   [-1,-1,-1],[1,-1,-1],[1,1,-1],[-1,1,-1]],
+     "indices": [[0,1,2],[0,2,3],[4,5,6],[4,6,7],[8,9,10],[8,10,11],[12,13,14],[12,14,15],[16,17,18],[16,18,19]]},
+    {"type": "rectangle", "id": "lid", "material": "mirror", "size": [2, 2],
+     "transform": [{"rotate": {"axis": [0, 1, 0], "angle": 180}}, {"translate": [0, 0, 1]}]}
+  ]
+})");
+  const auto [h, p] = hybridAndPath(path, 16, 5, 4, 512);
   EXPECT_EQ(h.stats.counter("soft_lamps"), 1u);
   const int F = h.image.channelIndex("reflection.R");
   double hy = 0.0, pt = 0.0, mirrorPixels = 0.0, worstMirror = 0.0;
@@ -418,12 +429,79 @@ TEST_F(AnalysisEndToEnd, AMirrorInASoftFurnaceShowsTheFurnacesLight) {
         worstMirror = std::max(worstMirror, std::abs(r - 2.0) / 2.0);
       }
     }
-  std::printf("[measured] mirror in a soft furnace: hybrid mean %.4f, path %.4f; %g pixels wholly in the mirror, "
+  std::printf("[measured] mirror lid on a soft furnace: hybrid mean %.4f, path %.4f; %g pixels wholly in the mirror, "
               "worst %.2g off 2\n",
               hy, pt, mirrorPixels, worstMirror);
-  EXPECT_GT(mirrorPixels, 20.0);
-  EXPECT_LT(worstMirror, 5e-3);       // measured 2e-3: the solution's tolerance
-  EXPECT_NEAR(hy, pt, 0.01 * pt);     // measured 2.0006 against 1.9913 (the path's noise ~0.004)
+  EXPECT_GT(mirrorPixels, 100.0);
+  // Measured 1.984 against 2.000, the mirror's pixels at most 1.0 % off: the solve's
+  // light through the mirror comes from one coarser pass (docs/hybrid.md, "Not yet").
+  // Sampling the lamp per pixel instead (--vertex-gather 0) gave 1.96.
+  EXPECT_LT(worstMirror, 0.02);
+  EXPECT_NEAR(hy, pt, 0.02 * pt);
+}
+
+TEST_F(AnalysisEndToEnd, GlossyFurnaceWallsKeepTheSoftLampsHighlights) {
+  // Glossy walls (k_d 0.3, Blinn-Phong k_s 0.4, n_s 20) in the closed furnace: the lamp
+  // is soft, but its highlights on the walls are view dependent, so the glossy lobe
+  // still samples it per pixel. The image is the same as with the lamp sampled per
+  // pixel for both lobes (--vertex-gather 0, where it stays sharp): the soft lamp's
+  // diffuse light moved to the gather, its highlights stayed.
+  std::string json = furnaceJson("", "");
+  const std::string kd = R"("wall": {"kd": 0.5})";
+  json.replace(json.find(kd), kd.size(), R"("wall": {"kd": 0.3, "ks": 0.4, "ns": 20, "phong": "energy"})");
+  const std::string path = write("glossy.json", json);
+  RenderOptions o;
+  o.method = "hybrid";
+  o.width = o.height = 8;
+  o.seed = 3;
+  o.spp = 64;
+  const RenderResult soft = renderScene(path, o);
+  o.vertexGather = 0;
+  const RenderResult sharp = renderScene(path, o);
+  EXPECT_EQ(soft.stats.counter("soft_lamps"), 1u);
+  EXPECT_EQ(sharp.stats.counter("soft_lamps"), 0u);
+  auto mean = [](const Image& img, const char* channel) {
+    const int c = img.channelIndex(channel);
+    double m = 0.0;
+    for (int y = 0; y < 8; ++y)
+      for (int x = 0; x < 8; ++x) m += img.at(x, y, c) / 64.0;
+    return m;
+  };
+  const double a = mean(soft.image, "R"), b = mean(sharp.image, "R");
+  const double sa = mean(soft.image, "specular.R"), sb = mean(sharp.image, "specular.R");
+  std::printf("[measured] glossy furnace: soft %.4f (highlights %.4f), sharp %.4f (highlights %.4f)\n", a, sa, b, sb);
+  // Measured 2.0736 against 2.0726, highlights 0.3096 both (a fifth of the image: without
+  // them the soft image would be 15 % darker). The path tracer gives 2.29: the hybrid
+  // has no glossy-to-glossy chains (docs/hybrid.md, "Not yet"), either way.
+  EXPECT_GT(sa, 0.2);
+  EXPECT_NEAR(sa, sb, 0.02 * sb);
+  EXPECT_NEAR(a, b, 0.01 * b);
+}
+
+TEST_F(AnalysisEndToEnd, ABoxUnderAnEmittingDomeKeepsTheDomeSharp) {
+  // An emitting sphere around a ground with a box on it fills every surface's hemisphere,
+  // but the box and the ground stand between it and what it lights: the contact shadow
+  // at the box's foot is finer than the solution's mesh, so the dome stays per pixel.
+  const std::string path = write("dome.json", R"({
+  "camera": {"fov": 50, "look_at": {"eye": [3, 2, 4], "target": [0, 0.5, 0], "up": [0, 1, 0]}},
+  "materials": {"ground": {"kd": 0.5}, "box": {"kd": 0.7}, "sky": {"kd": 0}},
+  "shapes": [
+    {"type": "rectangle", "material": "ground", "size": [10, 10], "transform": {"rotate": {"axis": [1, 0, 0], "angle": -90}}},
+    {"type": "box", "id": "block", "material": "box", "min": [-0.5, 0, -0.5], "max": [0.5, 1, 0.5]},
+    {"type": "sphere", "id": "sky", "material": "sky", "center": [0, 0, 0], "radius": 30, "segments": [48, 24],
+     "flip_normals": true, "emission": 1}
+  ]
+})");
+  RenderOptions o;
+  o.method = "hybrid";
+  o.width = o.height = 4;
+  o.spp = 1;
+  const RenderResult r = renderScene(path, o);
+  EXPECT_EQ(r.stats.counter("soft_lamps"), 0u);
+  EXPECT_GT(r.stats.counter("rays.shadow"), 0u);
+  const std::string text = decision(r.stats, "soft lamps");
+  EXPECT_EQ(text.rfind("none (", 0), 0u) << text;
+  EXPECT_NE(text.find("least 1; something stands between it and what it lights)"), std::string::npos) << text;
 }
 
 TEST_F(AnalysisEndToEnd, ALambertExponentKeepsASurroundingLampSharp) {
@@ -441,34 +519,6 @@ TEST_F(AnalysisEndToEnd, ALambertExponentKeepsASurroundingLampSharp) {
   EXPECT_EQ(text.rfind("none (", 0), 0u) << text;
   EXPECT_NE(text.find("least 1; "), std::string::npos) << text;
   EXPECT_NE(text.find(" have a Lambert exponent other than 1)"), std::string::npos) << text;
-}
-
-TEST_F(AnalysisEndToEnd, AGlossySphereInASoftFurnaceKeepsTheLampsHighlights) {
-  // The sphere (k_d 0.3, Blinn-Phong k_s 0.4, n_s 20) fills the view; its glossy lobe
-  // reflects the lamp (emission 1) and the walls' reflected light (1) alike: the hybrid
-  // takes the first from its lamp samples, the second from its glossy ray into the
-  // solution, and the path tracer both at once.
-  const std::string path =
-      write("glossy.json", furnaceJson(R"(, "shiny": {"kd": 0.3, "ks": 0.4, "ns": 20, "phong": "energy"})",
-                                       R"(, {"type": "sphere", "segments": [24, 12], "id": "ball", "material": "shiny",
-             "center": [0.3, 0.15, 0.55], "radius": 0.4})"));
-  const auto [h, p] = hybridAndPath(path, 8, 3, 64, 1024);
-  EXPECT_EQ(h.stats.counter("soft_lamps"), 1u);
-  const int S = h.image.channelIndex("specular.R"), G = h.image.channelIndex("glossy.R");
-  double hy = 0.0, pt = 0.0, spec = 0.0, glossy = 0.0;
-  for (int y = 2; y < 6; ++y)
-    for (int x = 2; x < 6; ++x) {
-      hy += h.image.at(x, y, 0) / 16.0, pt += p.image.at(x, y, 0) / 16.0;
-      spec += h.image.at(x, y, S) / 16.0, glossy += h.image.at(x, y, G) / 16.0;
-    }
-  std::printf("[measured] glossy sphere in a soft furnace: hybrid %.4f, path %.4f; lamp highlights %.4f, glossy rays %.4f\n",
-              hy, pt, spec, glossy);
-  // Measured 1.127 against 1.121 (0.6 %); without the soft lamp's highlights the hybrid
-  // would miss their 0.27, 24 %.
-  EXPECT_NEAR(hy, pt, 0.02 * pt);
-  // The lamp's highlights and the walls' reflection carry the same radiance (1 each):
-  // measured 0.266 and 0.255 (the glossy lobe's 64-spp noise).
-  EXPECT_NEAR(spec, glossy, 0.1 * glossy);
 }
 
 TEST_F(AnalysisEndToEnd, MirrorOnlySceneRunsNoRadiosityAndStatsSaySo) {

@@ -77,6 +77,10 @@ void addCompareCommand(CLI::App& parent, std::vector<Command>& commands) {
   cmd->add_option("--vertex-gather", o.render.vertexGather,
                   "hybrid: final-gather rays per vertex of the radiosity mesh (0: off; default 256)")
       ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--local-gather", o.render.localGather,
+                  "hybrid: rays per sample gathered at the pixel where an element's corners differ by more than "
+                  "2x (default 0: off)")
+      ->check(CLI::NonNegativeNumber);
   cmd->add_flag("--closed-form-lamps,!--no-closed-form-lamps", o.render.closedFormLamps,
                 "hybrid: closed-form direct light where an element sees a lamp whole (default), or sample "
                 "every lamp");

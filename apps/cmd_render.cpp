@@ -126,6 +126,11 @@ void addRenderCommand(CLI::App& parent, std::vector<Command>& commands) {
                      "interreflected light (exact direct light at what they hit; 0: read the elements' values; "
                      "default 256)")
       ->check(CLI::NonNegativeNumber);
+  render->add_option("--local-gather", args->options.localGather,
+                     "hybrid: with the vertex gather, where an element's corners differ by more than 2x (a dark "
+                     "corner under a lamp's back, at a block's foot), gather this many rays per sample at the "
+                     "pixel instead of interpolating the corners (default 0: off)")
+      ->check(CLI::NonNegativeNumber);
   render->add_option("--adaptive-error", args->options.adaptiveError,
                      "Adaptive sampling: a pixel whose relative standard error after --spp samples is above this "
                      "takes more, up to 16 times --spp (every method; 0: off; default 0.1)")

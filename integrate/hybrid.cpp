@@ -295,6 +295,18 @@ void HybridIntegrator::sample(const Ray& cameraRay, PixelSampler& sampler, Sampl
           // Lamps and emitters in mirrors (L S+ D): the gather leaves them out.
           indirect += mat.kd * kInvPi * mirrorImageIrradiance(sp, n, sampler, counters);
         } else if (Rgb gathered; mSolution->gatheredIndirect(at, front, mOptions.shading, gathered)) {
+          if (mOptions.localGatherRays > 0 && mSolution->gatheredSpread(at, front) > kLocalGatherSpread) {
+            // The corners disagree: gather here, as the vertex gather does at a corner.
+            ++counters.localGather;
+            Rgb sum(0.0f);
+            for (int g = 0; g < mOptions.localGatherRays; ++g) {
+              const Vec3 wi = toWorld(sampleCosineHemisphere(sampler.next2D()), n);
+              if (glm::dot(wi, ng) <= 0.0f) continue;
+              sum += gatherExactDirect(spawnRay(sp, wi), sampler, counters);
+            }
+            gathered = sum / static_cast<float>(mOptions.localGatherRays) +
+                       mirrorImageIrradiance(sp, n, sampler, counters) * kInvPi;
+          }
           indirect = mat.kd * gathered;  // the final gather at the vertices (gatherAtVertices)
         } else {
           const SideValues v = mSolution->at(at, front, mOptions.shading);

@@ -29,7 +29,16 @@ struct HybridOptions {
   /// their highlights. Only with a gather (gather > 0, or the solution's vertex gather
   /// set before this integrator is made): the elements' direct part is not per lamp.
   uint64_t softLamps = 0;
+  /// With the vertex gather: where a leaf's corner values differ by more than
+  /// kLocalGatherSpread (largest over smallest luminance), the pixel gathers itself with
+  /// this many rays per sample (the vertex gather's own per-ray estimator) instead of
+  /// interpolating the corners: a dark corner under a lamp's back, or behind a block's
+  /// foot, otherwise smears over the whole element. 0: always interpolate (the
+  /// default: on the Cornell box 4 rays cost a 2-spp view half as much again).
+  int localGatherRays = 0;
 };
+/// HybridOptions::localGatherRays' threshold on a leaf's gathered corner values.
+constexpr float kLocalGatherSpread = 2.0f;
 
 /// The final gather at the solution's vertices (docs/hybrid.md): at every vertex fan
 /// and side that the solution lights, `rays` stratified cosine-weighted rays, each

@@ -127,6 +127,7 @@ const std::vector<Method>& methods() {
          o.gather = c.options.gather;
          if (c.options.lampSamples > 0) o.lampSamples = c.options.lampSamples;
          o.closedFormLamps = c.options.closedFormLamps;
+         o.localGatherRays = c.options.localGather;
          if (c.solution && o.closedFormLamps) {
            const auto t0 = Clock::now();
            auto vis = std::make_shared<LampVisibility>(c.scene, *c.solution, c.options.threads);

@@ -418,6 +418,17 @@ bool RadiositySolution::gatheredIndirect(const SolutionPoint& at, bool frontSide
   return true;
 }
 
+float RadiositySolution::gatheredSpread(const SolutionPoint& at, bool frontSide) const {
+  const int32_t leaf = at.leaf;
+  if (mGatheredCorners.empty() || leaf == kNoNode || static_cast<size_t>(leaf) * 6 + 5 >= mGatheredCorners.size())
+    return 1.0f;
+  const Rgb* c = &mGatheredCorners[(static_cast<size_t>(leaf) * 2 + (frontSide ? 0 : 1)) * 3];
+  const float a = luminance(c[0]), b = luminance(c[1]), d = luminance(c[2]);
+  const float lo = std::min(a, std::min(b, d)), hi = std::max(a, std::max(b, d));
+  if (!(hi > 0.0f)) return 1.0f;
+  return lo > 0.0f ? hi / lo : INFINITY;
+}
+
 Rgb RadiositySolution::lookup(const SurfacePoint& sp, bool frontSide, Shading mode, Quantity q) const {
   const Vec2 b = mMesh.baryOf(sp.shape, sp.prim, sp.p);
   const int32_t leaf = mMesh.locate(sp.shape, sp.prim, b);

@@ -67,6 +67,10 @@ class RadiositySolution {
   SolutionPoint place(const SurfacePoint& sp) const;
   SideValues at(const SolutionPoint& at, bool frontSide, Shading mode) const;
   bool gatheredIndirect(const SolutionPoint& at, bool frontSide, Shading mode, Rgb& out) const;
+  /// The gathered values' spread over the leaf's corners at `at`: the largest corner
+  /// luminance over the smallest (infinity when the smallest is 0 and the largest not;
+  /// 1 without a gather or off the solution).
+  float gatheredSpread(const SolutionPoint& at, bool frontSide) const;
   /// The final gather at the vertices (setGatheredIndirect()) at sp: the interreflected
   /// light arriving there as cosine-weighted mean incident radiance W/(m^2 sr) (times
   /// k_d: what leaves), Gouraud over the leaf's corners (Flat: their mean). False when

@@ -22,10 +22,12 @@ struct RayCounters {
   uint64_t camera = 0;
   uint64_t shadow = 0;
   uint64_t reflection = 0;
+  uint64_t localGather = 0;  ///< the hybrid's hits that gathered themselves (HybridOptions::localGatherRays)
   void operator+=(const RayCounters& o) {
     camera += o.camera;
     shadow += o.shadow;
     reflection += o.reflection;
+    localGather += o.localGather;
   }
 };
 

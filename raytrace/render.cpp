@@ -224,6 +224,7 @@ Image renderImage(const PreparedScene& scene, const Integrator& integrator, cons
   stats.add("rays.camera", total.camera);
   stats.add("rays.shadow", total.shadow);
   stats.add("rays.reflection", total.reflection);
+  if (total.localGather > 0) stats.add("samples.local_gather", total.localGather);
   stats.add("samples.nonfinite", nonFinite.load());
   if (job.adaptiveError > 0.0f) {
     stats.add("samples.adaptive_pixels", adaptivePixels.load());

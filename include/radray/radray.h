@@ -43,6 +43,10 @@ struct RenderOptions {
   /// hybrid: final-gather rays per vertex of the solution, once after the solve, read
   /// instead of the elements' interreflected values (docs/hybrid.md); 0: off; -1: 256
   int vertexGather = -1;
+  /// hybrid with the vertex gather: rays per sample of a gather at the pixel itself where
+  /// the hit's element has corner values that differ by more than 2x (HybridOptions::
+  /// localGatherRays); 0: off (the default)
+  int localGather = 0;
   /// Adaptive sampling (RenderJob::adaptiveError): a pixel whose relative standard error
   /// after spp samples is above this takes more, up to 16 x spp; 0: off; < 0: 0.1
   float adaptiveError = -1.0f;

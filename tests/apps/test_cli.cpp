@@ -167,6 +167,20 @@ TEST(Cli, VertexGatherIsTheHybridsDefaultAndCanBeTurnedOff) {
   expectRefused(d, "render " + box + " --vertex-gather -3", "--vertex-gather");
 }
 
+TEST(Cli, LocalGatherIsOffByDefaultAndReachesTheHybrid) {
+  const fs::path d = freshDir("local_gather");
+  const std::string box = std::string(RADRAY_SOURCE_DIR) + "/scenes/cornell-box/scene.xml";
+  const auto off = cornellCounters(d, "--spp 2", "a"), on = cornellCounters(d, "--spp 2 --local-gather 4", "b");
+  EXPECT_FALSE(off.contains("samples.local_gather"));
+  ASSERT_TRUE(on.contains("samples.local_gather"));
+  EXPECT_GT(on.at("samples.local_gather").get<uint64_t>(), 0u);
+  // The box has no mirror or glossy lobe: its only reflection rays are the gathered
+  // hits' 4 each (flat walls: none falls below the surface).
+  EXPECT_EQ(off.at("rays.reflection").get<uint64_t>(), 0u);
+  EXPECT_EQ(on.at("rays.reflection").get<uint64_t>(), 4 * on.at("samples.local_gather").get<uint64_t>());
+  expectRefused(d, "render " + box + " --local-gather -1", "--local-gather");
+}
+
 TEST(Cli, ClosedFormLampsAreTheHybridsDefaultAndCanBeTurnedOff) {
   const fs::path d = freshDir("closed_form_lamps");
   auto counters = [&](const std::string& flag, const std::string& name) {

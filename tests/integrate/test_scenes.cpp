@@ -148,6 +148,39 @@ double regionMean(const Image& img, const Image& hybrid, int axis, float sign, i
   return n ? sum / n : 0.0;
 }
 
+TEST(Scenes, CornellBoxLocalGatherClearsTheDarkRimAroundTheLamp) {
+  // The ceiling beside the lamp is lit by interreflection only. The vertices above the
+  // lamp see its black back and gather almost nothing; interpolated, they darken the
+  // visible ceiling around the lamp's outline by a whole element (a dark rim the path
+  // tracer does not show). --local-gather 4 gathers at such pixels instead. The row
+  // just above the lamp at 128 x 128 (y = 7, x = 52..75), against the path tracer at
+  // 128 spp: measured 0.054 in the reference, 0.037 interpolated, 0.053 gathered.
+  const std::string path = scenePath("cornell-box/scene.xml");
+  RenderOptions o;
+  o.width = o.height = 128;
+  o.seed = 7;
+  o.method = "path";
+  o.spp = 128;
+  const RenderResult ref = renderScene(path, o);
+  o.method = "hybrid";
+  o.spp = 16;
+  const RenderResult plain = renderScene(path, o);
+  o.localGather = 4;
+  const RenderResult local = renderScene(path, o);
+  auto rim = [](const Image& img) {
+    double m = 0.0;
+    for (int x = 52; x < 76; ++x) m += img.at(x, 7, 1) / 24.0;
+    return m;
+  };
+  const double r = rim(ref.image), p = rim(plain.image), l = rim(local.image);
+  std::printf("[measured] the ceiling's row above the lamp: reference %.4f, interpolated %.4f, local gather %.4f "
+              "(%llu hits gathered)\n",
+              r, p, l, static_cast<unsigned long long>(local.stats.counter("samples.local_gather")));
+  EXPECT_EQ(plain.stats.counter("samples.local_gather"), 0u);  // off by default
+  EXPECT_GT(local.stats.counter("samples.local_gather"), 0u);
+  EXPECT_NEAR(l, r, 0.08 * r);
+}
+
 TEST(Scenes, CornellMirror) {
   Image hy, ref;
   // Measured: relMSE 1.1e-3 (1.4e-3 before correlated multi-jittered samples, 3.1e-3

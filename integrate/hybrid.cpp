@@ -174,6 +174,19 @@ Rgb HybridIntegrator::mirrorImageIrradiance(const SurfacePoint& sp, const Vec3& 
   return e;
 }
 
+Rgb HybridIntegrator::gatherHere(const SurfacePoint& sp, const Vec3& n, const Vec3& ng, int rays, bool exact,
+                                 PixelSampler& sampler, RayCounters& counters) const {
+  Rgb sum(0.0f);
+  for (int g = 0; g < rays; ++g) {
+    const Vec3 wi = toWorld(sampleCosineHemisphere(sampler.next2D()), n);
+    if (glm::dot(wi, ng) <= 0.0f) continue;
+    sum += exact ? gatherExactDirect(spawnRay(sp, wi), sampler, counters)
+                 : gatherRadiance(spawnRay(sp, wi), false, &sampler, counters, true);
+  }
+  // Lamps and emitters in mirrors (L S+ D): the gather rays leave them out.
+  return sum / static_cast<float>(rays) + mirrorImageIrradiance(sp, n, sampler, counters) * kInvPi;
+}
+
 VertexGatherStats gatherAtVertices(const PreparedScene& scene, RadiositySolution& solution,
                                    const VertexGatherOptions& options) {
   VertexGatherStats st;
@@ -284,28 +297,13 @@ void HybridIntegrator::sample(const Ray& cameraRay, PixelSampler& sampler, Sampl
       if (diffuse && mSolution) {
         Rgb indirect(0.0f);
         if (mOptions.gather > 0) {
-          Rgb sum(0.0f);
-          for (int g = 0; g < mOptions.gather; ++g) {
-            const Vec3 wi = toWorld(sampleCosineHemisphere(sampler.next2D()), n);
-            if (glm::dot(wi, ng) <= 0.0f) continue;
-            sum += gatherRadiance(spawnRay(sp, wi), false, &sampler, counters, true);
-          }
-          // (k_d / pi) * pi / N * sum: cosine-weighted estimate of the irradiance.
-          indirect = mat.kd * sum / static_cast<float>(mOptions.gather);
-          // Lamps and emitters in mirrors (L S+ D): the gather leaves them out.
-          indirect += mat.kd * kInvPi * mirrorImageIrradiance(sp, n, sampler, counters);
+          // (k_d / pi) * pi * the mean incident radiance: the cosine-weighted estimate.
+          indirect = mat.kd * gatherHere(sp, n, ng, mOptions.gather, false, sampler, counters);
         } else if (Rgb gathered; mSolution->gatheredIndirect(at, front, mOptions.shading, gathered)) {
           if (mOptions.localGatherRays > 0 && mSolution->gatheredSpread(at, front) > kLocalGatherSpread) {
             // The corners disagree: gather here, as the vertex gather does at a corner.
             ++counters.localGather;
-            Rgb sum(0.0f);
-            for (int g = 0; g < mOptions.localGatherRays; ++g) {
-              const Vec3 wi = toWorld(sampleCosineHemisphere(sampler.next2D()), n);
-              if (glm::dot(wi, ng) <= 0.0f) continue;
-              sum += gatherExactDirect(spawnRay(sp, wi), sampler, counters);
-            }
-            gathered = sum / static_cast<float>(mOptions.localGatherRays) +
-                       mirrorImageIrradiance(sp, n, sampler, counters) * kInvPi;
+            gathered = gatherHere(sp, n, ng, mOptions.localGatherRays, true, sampler, counters);
           }
           indirect = mat.kd * gathered;  // the final gather at the vertices (gatherAtVertices)
         } else {

@@ -106,6 +106,12 @@ class HybridIntegrator : public Integrator {
   /// solution's interreflected part (B - B_direct - B_emitted) / pi; farther, the
   /// solution's (B - B_emitted) / pi; at a mirror or glossy first hit, gatherRadiance.
   Rgb gatherExactDirect(const Ray& ray, PixelSampler& sampler, RayCounters& counters) const;
+  /// `rays` cosine-weighted gather rays from sp about n (those below ng count as 0): the
+  /// mean radiance they bring, by gatherExactDirect (`exact`: the vertex gather's
+  /// estimator) or by gatherRadiance with soft lamps' emission (--gather), plus the
+  /// lamps seen in mirrors (mirrorImageIrradiance / pi).
+  Rgb gatherHere(const SurfacePoint& sp, const Vec3& n, const Vec3& ng, int rays, bool exact, PixelSampler& sampler,
+                 RayCounters& counters) const;
   /// Lamps and emitters seen in mirrors by their virtual images (L S+ D), which gather
   /// rays leave out: irradiance at sp on the side of `n` (0 without mirrors).
   Rgb mirrorImageIrradiance(const SurfacePoint& sp, const Vec3& n, PixelSampler& sampler,

@@ -868,10 +868,6 @@ bool LampVisibility::exactIrradiance(size_t areaLamp, int32_t leaf, bool front, 
   return true;
 }
 
-}  // namespace radray
-
-namespace radray {
-
 LampSoftness judgeLampSoftness(const PreparedScene& scene, const RadiositySolution& solution, int threads) {
   LampSoftness out;
   const size_t nArea = std::min(scene.areaLights.size(), LampVisibility::kMaxLamps);
@@ -880,7 +876,7 @@ LampSoftness judgeLampSoftness(const PreparedScene& scene, const RadiositySoluti
   out.litSides.assign(scene.areaLights.size(), 0);
   out.filledSides.assign(scene.areaLights.size(), 0);
   out.exponentSides.assign(scene.areaLights.size(), 0);
-  out.occludedSides.assign(scene.areaLights.size(), 0);
+  out.occluded.assign(scene.areaLights.size(), false);
   if (nArea == 0) return out;
   const ElementMesh& mesh = solution.mesh();
   // The receivers: every leaf side the solve lights (its front, and its back where the
@@ -942,10 +938,10 @@ LampSoftness judgeLampSoftness(const PreparedScene& scene, const RadiositySoluti
     // Unoccluded from every side it lights: kSoftnessRays shadow rays per side to points
     // on the lamp, none blocked. An occluder's contact shadow (a box on the ground under
     // an emitting dome) is finer than the solution's mesh; per-pixel samples show it.
-    std::atomic<uint64_t> blocked{0};
+    std::atomic<bool> blocked{false};
     arena.execute([&] {
       tbb::parallel_for(size_t(0), sides.size(), [&](size_t k) {
-        if (!(f[k] > kGrazingViewFactor) || blocked.load(std::memory_order_relaxed) > 0) return;
+        if (!(f[k] > kGrazingViewFactor) || blocked.load(std::memory_order_relaxed)) return;
         Accel::prepareThread();
         SurfacePoint sp;
         sp.p = Vec3(sides[k].x);
@@ -957,14 +953,14 @@ LampSoftness judgeLampSoftness(const PreparedScene& scene, const RadiositySoluti
           sampler.startSample(r);
           if (!sampleAreaLamp(scene, al, sp, sampler.next2D(), ls) || glm::dot(sp.ng, ls.wi) <= 0.0f) continue;
           if (scene.accel->occluded(ls.shadowRay)) {
-            blocked.fetch_add(1, std::memory_order_relaxed);
+            blocked.store(true, std::memory_order_relaxed);
             return;
           }
         }
       });
     });
-    out.occludedSides[i] = blocked.load();
-    if (out.occludedSides[i] == 0) out.soft |= uint64_t(1) << i;
+    out.occluded[i] = blocked.load();
+    if (!out.occluded[i]) out.soft |= uint64_t(1) << i;
   }
   return out;
 }

@@ -154,9 +154,7 @@ struct LampSoftness {
   std::vector<uint64_t> litSides;      ///< per area lamp: element sides with F > kGrazingViewFactor
   std::vector<uint64_t> filledSides;   ///< of those, with F >= kSoftViewFactor
   std::vector<uint64_t> exponentSides; ///< of those, of a material with a Lambert exponent n_d != 1 (any: sharp)
-  /// Of those, found to see part of the lamp blocked (any: sharp; the search stops at the
-  /// first, so this is 0 or at least 1, not a count of them all).
-  std::vector<uint64_t> occludedSides;
+  std::vector<bool> occluded;          ///< per area lamp: some side it lights sees part of it blocked (sharp)
 };
 LampSoftness judgeLampSoftness(const PreparedScene& scene, const RadiositySolution& solution, int threads = 0);
 

@@ -86,7 +86,7 @@ std::string describeSoftness(const PreparedScene& scene, const LampSoftness& sof
                         soft.litSides[i], kSoftViewFactor, soft.leastViewFactor[i],
                         soft.exponentSides[i] > 0
                             ? fmt::format("; {} have a Lambert exponent other than 1", soft.exponentSides[i])
-                        : soft.occludedSides[i] > 0 ? std::string("; something stands between it and what it lights")
+                        : soft.occluded[i] ? std::string("; something stands between it and what it lights")
                                                     : std::string());
     (isSoft ? softNames : sharpNames).push_back(id + " (" + why + ")");
   }

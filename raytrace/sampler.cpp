@@ -1,5 +1,6 @@
 #include "raytrace/sampler.h"
 
+#include <algorithm>
 #include <cmath>
 
 namespace radray {
@@ -40,9 +41,8 @@ uint32_t permuteIndex(uint32_t i, uint32_t n, uint32_t seed) {
 
 PixelSampler::PixelSampler(uint64_t seed, uint64_t pixel, uint32_t count)
     : mKey(hashCombine(seed, pixel)),
-      mCount(count < 1 ? 1 : count),
-      mCols(static_cast<uint32_t>(std::floor(std::sqrt(static_cast<double>(mCount))))),
-      mRows(static_cast<uint32_t>((uint64_t(mCount) + mCols - 1) / mCols)) {
+      mCols(static_cast<uint32_t>(std::floor(std::sqrt(static_cast<double>(std::max(count, 1u)))))),
+      mRows(static_cast<uint32_t>((uint64_t(std::max(count, 1u)) + mCols - 1) / mCols)) {
   startSample(0);
 }
 
@@ -57,9 +57,8 @@ Vec2 PixelSampler::next2D() {
   // of a cols x rows grid and lands in column sx (a permutation of the columns) at
   // sub-column sy (a permutation of the rows), and in row `row` at sub-row `col`. The
   // 2D cells (sx, row) are each taken once, and so are the cols*rows strata of each
-  // axis on its own: an
-  // edge crossing the pixel is sampled as a 1D integral, with an error that falls as
-  // 1/count instead of 1/sqrt(count).
+  // axis on its own: an edge crossing the pixel is sampled as a 1D integral, with an
+  // error that falls as 1/count instead of 1/sqrt(count).
   const uint64_t h = hashCombine(mKey, 0x5a5a0000ull + mDim);
   ++mDim;
   const uint32_t seedCell = static_cast<uint32_t>(h), seedCol = static_cast<uint32_t>(h >> 32);

@@ -67,7 +67,6 @@ class PixelSampler {
 
  private:
   uint64_t mKey;
-  uint32_t mCount;
   uint32_t mCols;
   uint32_t mRows;
   uint32_t mSample = 0;

@@ -10,10 +10,13 @@
 //     (solve, vertex gather and its render) against the mean of the other nine: the Cornell box
 //     (--views, at --size) and the window room (scenes/window-room, its film size), at
 //     16 spp and at the spp of the hybrid's first rung at or below the target error.
-// Usage: bench_hybrid_speedup [--size 256] [--reference-relmse 1e-4] [--reference-time 600]
-//                             [--target 1e-3] [--csv out.csv] [--scene PATH] [--views PATH]
-//                             [--save-reference REF.exr] [--reference REF.exr]
-// (--reference reuses a saved reference instead of rendering one; its size must match.)
+// Usage: bench_hybrid_speedup [--size 256 | --width W --height H] [--reference-relmse 1e-4]
+//                             [--reference-time 600] [--target 1e-3] [--csv out.csv] [--scene PATH]
+//                             [--views PATH] [--save-reference REF.exr] [--reference REF.exr]
+//                             [--variants 0]
+// (--reference reuses a saved reference instead of rendering one; its size must match.
+// --variants 0: the path tracer and the default hybrid only, and the scene's own
+// walkthrough, not the window room's: issue 17's classroom runs.)
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -64,12 +67,19 @@ int main(int argc, char** argv) {
   std::string scene = std::string(RADRAY_SOURCE_DIR) + "/scenes/cornell-box/scene.xml";
   std::string views = std::string(RADRAY_SOURCE_DIR) + "/scenes/cornell-box/walkthrough.json";
   std::string csv, saveRef, loadRef;
-  int size = 256;
+  int size = 256, width = 0, height = 0;
+  bool variants = true;
   double refTarget = 1e-4, refSeconds = 600.0, target = 1e-3;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i], v = argv[i + 1];
     if (a == "--size")
       size = std::atoi(v.c_str());
+    else if (a == "--width")
+      width = std::atoi(v.c_str());
+    else if (a == "--height")
+      height = std::atoi(v.c_str());
+    else if (a == "--variants")
+      variants = std::atoi(v.c_str()) != 0;
     else if (a == "--reference-relmse")
       refTarget = std::atof(v.c_str());
     else if (a == "--reference-time")
@@ -92,16 +102,20 @@ int main(int argc, char** argv) {
     }
   }
 
+  if (width <= 0) width = size;
+  if (height <= 0) height = size;
   // 1. The reference.
   const SceneDesc desc = loadScene(scene);
   PrepareOptions po;
-  po.width = po.height = size;
+  po.width = width;
+  po.height = height;
   const auto prepared = prepareScene(desc, po);
   PathOptions popt;
   popt.maxDepth = 64;
   PathIntegrator pt(*prepared, popt);
   RenderJob job;
-  job.width = job.height = size;
+  job.width = width;
+  job.height = height;
   job.seed = 977;
   job.filter = prepared->film.filter;
   job.filterRadius = static_cast<float>(prepared->film.filterRadius);
@@ -121,7 +135,7 @@ int main(int argc, char** argv) {
     ref = renderReference(*prepared, pt, job, ro, nullptr, refStats, &rep);
     if (!saveRef.empty()) writeImage(ref, saveRef);
   }
-  std::printf("reference: %dx%d, %d spp, estimated noise relMSE %.2g, %.1f s%s\n", size, size, rep.spp,
+  std::printf("reference: %dx%d, %d spp, estimated noise relMSE %.2g, %.1f s%s\n", width, height, rep.spp,
               rep.noiseRelMse, rep.seconds, rep.converged ? "" : " (time cap: not converged)");
   std::fflush(stdout);
 
@@ -131,7 +145,8 @@ int main(int argc, char** argv) {
     o.lampSamples = lampSamples;
     o.vertexGather = vertexGather;
     o.method = method;
-    o.width = o.height = size;
+    o.width = width;
+    o.height = height;
     o.spp = spp;
     o.seed = 5;
     o.elements = elements;
@@ -165,19 +180,19 @@ int main(int argc, char** argv) {
     if (hybrid.back().relMse <= target * 0.7) break;
   }
   // A coarser mesh: the error left at these sizes is mostly the lamp samples' noise.
-  for (int spp = 4; spp <= 256; spp *= 2) {
+  for (int spp = 4; variants && spp <= 256; spp *= 2) {
     hybrid256.push_back(run("hybrid", spp, 256));
     if (hybrid256.back().relMse <= target * 0.7) break;
   }
   // The elements' own values for the interreflected light (--vertex-gather 0, the
   // default before the gather at the vertices).
-  for (int spp = 4; spp <= 256; spp *= 2) {
+  for (int spp = 4; variants && spp <= 256; spp *= 2) {
     hybridVg0.push_back(run("hybrid", spp, 0, 0, 0));
     hybridVg0.back().method = "hybrid-no-vertex-gather";
     if (hybridVg0.back().relMse <= target * 0.7) break;
   }
   // A finer one, at 32 spp: the meshing floor and the solve's cost.
-  budgets.push_back(run("hybrid", 32, 2048));
+  if (variants) budgets.push_back(run("hybrid", 32, 2048));
 
   const double tPath = timeToTarget(path, target), tHybrid = timeToTarget(hybrid, target),
                tHybrid256 = timeToTarget(hybrid256, target), tHybridVg0 = timeToTarget(hybridVg0, target);
@@ -242,8 +257,9 @@ int main(int argc, char** argv) {
   std::vector<Walk> walks;
   for (int spp : {16, sppAtTarget}) {
     if (spp == 16 && !walks.empty()) break;  // the target's rung is 16: done
-    walks.push_back(walk("cornell", scene, views, size, size, spp));
-    walks.push_back(walk("window-room", std::string(RADRAY_SOURCE_DIR) + "/scenes/window-room/scene.json",
+    walks.push_back(walk(variants ? "cornell" : "scene", scene, views, width, height, spp));
+    if (variants)
+      walks.push_back(walk("window-room", std::string(RADRAY_SOURCE_DIR) + "/scenes/window-room/scene.json",
                          std::string(RADRAY_SOURCE_DIR) + "/scenes/window-room/walkthrough.json", 0, 0, spp));
   }
 

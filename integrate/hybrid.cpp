@@ -5,6 +5,7 @@
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
+#include "core/progress.h"
 #include "raytrace/direct.h"
 #include "raytrace/sampling.h"
 
@@ -222,6 +223,7 @@ VertexGatherStats gatherAtVertices(const PreparedScene& scene, RadiositySolution
   std::vector<RayCounters> perFan(fans.size());
   const int threads = options.threads > 0 ? options.threads : tbb::this_task_arena::max_concurrency();
   tbb::task_arena arena(threads);
+  StageProgress progress(options.observer, "vertex gather", fans.size());
   arena.execute([&] { tbb::parallel_for(size_t(0), fans.size(), [&](size_t f) {
     const RadiositySolution::Fan& fan = fans[f];
     const ElementNode& el = solution.mesh().node(fan.element);
@@ -251,6 +253,7 @@ VertexGatherStats gatherAtVertices(const PreparedScene& scene, RadiositySolution
       value += integ.mirrorImageIrradiance(at, ns, sampler, perFan[f]) * kInvPi;
       values[f * 2 + static_cast<size_t>(side)] = value;
     }
+    progress.advance();
   }); });
   st.points = count;
   for (const RayCounters& c : perFan) st.rays += c.reflection, st.shadowRays += c.shadow;

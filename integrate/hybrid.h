@@ -4,6 +4,8 @@
 
 #include <memory>
 
+#include "radray/observer.h"
+
 #include "integrate/lamp_visibility.h"
 #include "radiosity/form_factor.h"
 #include "radiosity/solution.h"
@@ -62,6 +64,7 @@ struct VertexGatherOptions {
   uint64_t seed = 0;
   int threads = 0;    ///< 0: all cores
   uint64_t softLamps = 0;  ///< HybridOptions::softLamps: the gather rays count these lamps' emission
+  Observer* observer = nullptr;  ///< progress ("vertex gather") and cancellation
 };
 struct VertexGatherStats {
   size_t points = 0;     ///< fan sides gathered

@@ -63,6 +63,7 @@ struct MethodContext {
   const RenderOptions& options;
   const RenderJob& job;
   RunStats& stats;
+  Observer* observer;  ///< progress of the method's own set-up (the vertex gather)
 };
 
 struct Method {
@@ -182,6 +183,7 @@ const std::vector<Method>& methods() {
            vg.seed = c.job.seed;
            vg.threads = c.options.threads;
            vg.softLamps = o.softLamps;
+           vg.observer = c.observer;
            const VertexGatherStats st = gatherAtVertices(c.scene, *c.solution, vg);
            c.stats.addStage("vertex gather", since(t0));
            c.stats.add("vertex_gather.points", st.points);
@@ -386,7 +388,7 @@ Session startSession(const std::string& scenePath, const RenderOptions& options,
   stats.decisions = needs.decisions;
   if (s.method->needsSolution && (needs.radiosityPass || !options.solution.empty()))
     s.solution = solveOrLoad(*s.scene, options, job.seed, observer, stats, gathersAtVertices(name, options));
-  s.integrator = s.method->make(MethodContext{*s.scene, s.solution.get(), options, job, stats});
+  s.integrator = s.method->make(MethodContext{*s.scene, s.solution.get(), options, job, stats, observer});
   return s;
 }
 

@@ -39,6 +39,15 @@ float longestEdge2(const ElementNode& n) {
   return l2;
 }
 
+/// An input face radiosity can use: a finite area that float resolves at its size and a
+/// unit normal (its float cross product not zero).
+bool usableFace(const Vec3 p[3], float area) {
+  const float longest2 = std::max({glm::dot(p[1] - p[0], p[1] - p[0]), glm::dot(p[2] - p[1], p[2] - p[1]),
+                                   glm::dot(p[0] - p[2], p[0] - p[2])});
+  const float cl = glm::length(glm::cross(p[1] - p[0], p[2] - p[0]));
+  return area > 1e-10f * longest2 && std::isfinite(area) && cl > 0.0f && std::isfinite(cl);
+}
+
 /// longest edge^2 / (2 area): 1.15 for an equilateral triangle, grows as it thins.
 float aspectOf(const ElementNode& n) {
   return n.area > 0.0f ? longestEdge2(n) / (2.0f * n.area) : std::numeric_limits<float>::infinity();
@@ -62,7 +71,21 @@ uint8_t inheritedContactEdges(const ElementNode& parent, const ElementNode& chil
 
 }  // namespace
 
+double ElementMesh::meshedArea(const PreparedScene& scene) {
+  double area = 0.0;
+  for (const PreparedShape& shape : scene.shapes) {
+    if (!scene.materials[static_cast<size_t>(shape.material)].hasDiffuse() && !shape.emissive()) continue;
+    for (const UVec3& tri : shape.indices) {
+      const Vec3 p[3] = {shape.positions[tri.x], shape.positions[tri.y], shape.positions[tri.z]};
+      const float a = triArea(p[0], p[1], p[2]);
+      if (usableFace(p, a)) area += a;
+    }
+  }
+  return area;
+}
+
 ElementMesh::ElementMesh(const PreparedScene& scene, const ElementMeshOptions& options) {
+  mPatchLength = static_cast<float>(std::max(0.0, options.patchLength));
   const size_t ns = scene.shapes.size();
   mRaw.top.resize(ns);
   mRaw.neighbours.resize(ns);
@@ -134,11 +157,8 @@ ElementMesh::ElementMesh(const PreparedScene& scene, const ElementMeshOptions& o
       n.bary[2] = Vec2(0.0f, 1.0f);
       for (int k = 0; k < 3; ++k) n.p[k] = shape.positions[tri[k]];
       n.area = triArea(n.p[0], n.p[1], n.p[2]);
-      const float longest2 = std::max({glm::dot(n.p[1] - n.p[0], n.p[1] - n.p[0]),
-                                       glm::dot(n.p[2] - n.p[1], n.p[2] - n.p[1]),
-                                       glm::dot(n.p[0] - n.p[2], n.p[0] - n.p[2])});
       // Zero area in float, or below what float can resolve at this size: no usable normal.
-      if (!(n.area > 1e-10f * longest2) || !std::isfinite(n.area) || glm::dot(normals[t], normals[t]) == 0.0f) {
+      if (!usableFace(n.p, n.area)) {
         mDiagnostics.push_back({shape.loc, "shape '" + shape.id + "' triangle " + std::to_string(t) +
                                                ": degenerate (zero-area) face skipped by radiosity"});
         continue;
@@ -215,7 +235,11 @@ void ElementMesh::splitAspect(int32_t i, float maxAspect, int depth) {
   // triangulation (a piece at that corner keeps aspect >= 1 / sin(angle)), so the last
   // piece at such a corner is bounded in size instead: no longer than twice the width.
   if (depth == 0) mWidth = 2.0f * n.area / std::sqrt(longestEdge2(n));
-  if (aspectOf(n) <= maxAspect || longestEdge2(n) <= 4.0f * mWidth * mWidth || depth >= 200) {
+  // A piece no longer than the patch length is a patch however thin (the solver's finest
+  // element is about that long; the clusters carry what is finer). 1.5: the two triangles
+  // of a trapezoid cut that long have a diagonal a little longer.
+  const float floor2 = 2.25f * mPatchLength * mPatchLength;
+  if (aspectOf(n) <= maxAspect || longestEdge2(n) <= std::max(4.0f * mWidth * mWidth, floor2) || depth >= 200) {
     mRaw.nodes[i].isPatch = true;
     mRaw.patches.push_back(i);
     return;
@@ -251,12 +275,13 @@ void ElementMesh::splitAspect(int32_t i, float maxAspect, int depth) {
     kids.push_back(child(c0, cp, cb));
     kids.push_back(child(c1, cp, cb));
   } else {
-    // A needle: cut a trapezoid as long as the short edge is wide off the short end
-    // (two well-shaped triangles) and keep the rest, a similar smaller needle.
+    // A needle: cut a trapezoid as long as the short edge is wide (or the patch length,
+    // if longer) off the short end (two well-shaped triangles, or two patch-length
+    // slivers) and keep the rest, a similar smaller needle.
     const int p = ks, q = (ks + 1) % 3, r = (ks + 2) % 3;
     const Vec3 mid = 0.5f * (n.p[p] + n.p[q]);
     const float h = glm::length(n.p[r] - mid);
-    const float t = std::min(0.5f, std::sqrt(len2[ks]) / h);
+    const float t = std::min(0.5f, std::max(std::sqrt(len2[ks]), mPatchLength) / h);
     const Vec3 cp[5] = {n.p[p], n.p[q], n.p[r], n.p[p] + t * (n.p[r] - n.p[p]), n.p[q] + t * (n.p[r] - n.p[q])};
     const Vec2 cb[5] = {n.bary[p], n.bary[q], n.bary[r], n.bary[p] + t * (n.bary[r] - n.bary[p]),
                         n.bary[q] + t * (n.bary[r] - n.bary[q])};

@@ -44,6 +44,12 @@ struct ElementMeshOptions {
   /// needles lose, one after another, trapezoids as long as their short end is wide.
   float maxAspect = 4.0f;
   double maxElementArea = 0.0; ///< m^2: subdivide patches uniformly down to this; 0: no uniform subdivision
+  /// m: a piece of an aspect split whose longest edge is at most this is a patch, however
+  /// thin, and a needle is cut into pieces at least this long. Without the floor, a needle
+  /// is cut into pieces as long as it is wide: the classroom's 124-triangle curtain rail
+  /// made 3.1 million patches (10.3 million for its 103,830 triangles), far below the
+  /// solver's finest element, which its clusters then had to carry. 0: no floor.
+  double patchLength = 0.0;
   int maxLevel = 12;           ///< deepest 4-way subdivision below a patch
   /// Contact lines (where another shape's faces meet an input triangle's plane, e.g. a
   /// box standing on a floor) become constraints of a constrained Delaunay triangulation
@@ -70,6 +76,9 @@ class ElementMesh {
   /// emits, splits thin ones to `maxAspect` and subdivides to `maxElementArea`.
   /// Degenerate (zero-area, non-finite) triangles are skipped and listed in diagnostics().
   ElementMesh(const PreparedScene& scene, const ElementMeshOptions& options);
+  /// The area (m^2) of the input triangles the constructor makes nodes for (diffuse or
+  /// emissive shapes, degenerate faces left out), without building the mesh.
+  static double meshedArea(const PreparedScene& scene);
 
   const std::vector<ElementNode>& nodes() const { return mRaw.nodes; }
   const ElementNode& node(int32_t i) const { return mRaw.nodes[static_cast<size_t>(i)]; }
@@ -119,6 +128,7 @@ class ElementMesh {
 
   Raw mRaw;
   float mWidth = 0.0f;  ///< smallest altitude of the input triangle being split
+  float mPatchLength = 0.0f;  ///< ElementMeshOptions::patchLength
   std::vector<Diagnostic> mDiagnostics;
 };
 

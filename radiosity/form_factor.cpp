@@ -300,6 +300,9 @@ bool someVertexInFront(const DVec3* verts, int count, const DVec3& n, const DVec
 
 SpecularImages::SpecularImages(const PreparedScene& scene, int maxBounces, size_t maxChains) : mScene(scene) {
   if (maxBounces <= 0) return;
+  // Nothing to image without lamps or emitters (the sky through mirrors is followed by
+  // the sources' rays, not imaged): no facets, and no warning that some were cut.
+  if (scene.lights.empty() && scene.areaLights.empty()) return;
   mPlaneOf.resize(scene.shapes.size());
   // Facets: each triangle of a mirror shape, per reflective side.
   int planes = 0;

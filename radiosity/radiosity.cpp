@@ -235,11 +235,14 @@ SideSource SourceEvaluator::evaluate(int32_t node, int side, uint64_t& rays) con
   return out;
 }
 
-void parallelFor(size_t n, int threads, const std::function<void(size_t)>& body) {
+void parallelFor(size_t n, int threads, const std::function<void(size_t)>& body, StageProgress* progress) {
   auto run = [&] {
     tbb::parallel_for(tbb::blocked_range<size_t>(0, n), [&](const tbb::blocked_range<size_t>& r) {
       Accel::prepareThread();
-      for (size_t i = r.begin(); i != r.end(); ++i) body(i);
+      for (size_t i = r.begin(); i != r.end(); ++i) {
+        body(i);
+        if (progress) progress->advance();
+      }
     });
   };
   if (threads > 0) {
@@ -265,16 +268,6 @@ void recordResiduals(RunStats& stats, const std::vector<double>& residuals) {
   stats.series.emplace_back("radiosity.residual", residuals);
 }
 
-double diffuseArea(const PreparedScene& scene, const ElementMesh& mesh) {
-  double a = 0.0;
-  for (uint32_t s = 0; s < scene.shapes.size(); ++s)
-    for (uint32_t t = 0; t < scene.shapes[s].indices.size(); ++t) {
-      const int32_t top = mesh.topNode(s, t);
-      if (top != kNoNode) a += mesh.node(top).area;
-    }
-  return a;
-}
-
 }  // namespace detail
 
 namespace {
@@ -282,41 +275,95 @@ namespace {
 /// One solve with `options` (its mesh built here).
 std::unique_ptr<RadiositySolution> solveOnce(const PreparedScene& scene, const RadiosityOptions& options,
                                              Observer* observer, RunStats& stats) {
+  const double area = ElementMesh::meshedArea(scene);
+  const int budget = std::max(1, options.elementBudget);
   ElementMeshOptions mo;
   mo.maxAspect = options.maxAspect;
   mo.shadowConstraints = options.shadowConstraints;
-  ElementMesh probe(scene, mo);
-  const double area = detail::diffuseArea(scene, probe);
-  const int budget = std::max(1, options.elementBudget);
-  for (const Diagnostic& d : probe.diagnostics()) {
+  RadiosityOptions o = options;
+  if (options.method == RadiosityMethod::Hierarchical) {
+    if (!(o.minElementArea > 0.0)) o.minElementArea = area / (4.0 * budget);
+    mo.patchLength = std::sqrt(o.minElementArea);  // 1.5 times it: about the finest element's longest edge
+  } else {
+    mo.maxElementArea = options.maxElementArea > 0.0 ? options.maxElementArea : area / budget;
+    mo.patchLength = std::sqrt(mo.maxElementArea) / 2.0;
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  detail::reportProgress(observer, "radiosity mesh", 0.0);
+  ElementMesh mesh(scene, mo);
+  detail::reportProgress(observer, "radiosity mesh", 1.0);
+  stats.addStage("radiosity.mesh", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+  stats.add("radiosity.patches", mesh.patches().size());
+  for (const Diagnostic& d : mesh.diagnostics()) {
     if (observer) observer->diagnostic(Severity::Warning, d.loc.str() + ": " + d.message);
     stats.warnings.push_back(d.message);
   }
-  if (options.method == RadiosityMethod::Hierarchical) {
-    RadiosityOptions o = options;
-    if (!(o.minElementArea > 0.0)) o.minElementArea = area / (4.0 * budget);
-    return detail::solveHierarchical(scene, std::move(probe), o, observer, stats);
-  }
-  mo.maxElementArea = options.maxElementArea > 0.0 ? options.maxElementArea : area / budget;
-  ElementMesh mesh(scene, mo);
+  if (options.method == RadiosityMethod::Hierarchical)
+    return detail::solveHierarchical(scene, std::move(mesh), o, observer, stats);
   return options.method == RadiosityMethod::Dense
              ? detail::solveDense(scene, std::move(mesh), options, observer, stats)
              : detail::solveProgressive(scene, std::move(mesh), options, observer, stats);
 }
 
-/// Forwards nothing but cancellation: the pre-passes' progress and warnings are not the run's.
-class QuietObserver : public Observer {
+/// Forwards the pre-passes' progress under their own stage names ("mirror pre-pass:
+/// radiosity links"), and cancellation, but not their warnings (the run's solve repeats them).
+class PrePassObserver : public Observer {
  public:
-  explicit QuietObserver(Observer* outer) : mOuter(outer) {}
+  explicit PrePassObserver(Observer* outer) : mOuter(outer) {}
   bool progress(const std::string& stage, double fraction) override {
-    (void)fraction;
-    return !mOuter || mOuter->progress(stage, 0.0);
+    return !mOuter || mOuter->progress("mirror pre-pass: " + stage, fraction);
   }
   void diagnostic(Severity, const std::string&) override {}
 
  private:
   Observer* mOuter;
 };
+
+/// Directional albedo of a material's mirror and glossy lobes (largest channel), averaged
+/// over cosine-weighted incidence: what they reflect of diffuse light arriving from all
+/// around. Stratified, deterministic: 8 incidence angles by 64 lobe samples.
+double specularAlbedo(const Material& m) {
+  if (!m.hasMirror() && !m.hasSpecular()) return 0.0;
+  const Vec3 n(0.0f, 0.0f, 1.0f);
+  double sum = 0.0;
+  constexpr int kAngles = 8, kGrid = 8;
+  for (int a = 0; a < kAngles; ++a) {
+    // cos(theta_o) stratified in cos^2 (cosine-weighted incidence).
+    const float c = std::sqrt((a + 0.5f) / kAngles), sn = std::sqrt(std::max(0.0f, 1.0f - c * c));
+    const Vec3 wo(sn, 0.0f, c);
+    Rgb albedo = m.hasMirror() ? m.mirrorReflectance(c) : Rgb(0.0f);
+    if (m.hasSpecular()) {
+      Rgb glossy(0.0f);
+      for (int i = 0; i < kGrid; ++i)
+        for (int j = 0; j < kGrid; ++j) {
+          LobeSample ls;
+          if (m.sampleSpecular(n, wo, Vec2((i + 0.5f) / kGrid, (j + 0.5f) / kGrid), ls) && ls.wi.z > 0.0f)
+            glossy += ls.weight;
+        }
+      albedo += glossy / float(kGrid * kGrid);
+    }
+    sum += maxComponent(albedo);
+  }
+  return sum / kAngles;
+}
+
+/// The share of the light the scene's surfaces reflect that mirrors and glossy lobes
+/// reflect: sum of area * specular albedo over sum of area * (kd + specular albedo).
+double specularShare(const PreparedScene& scene) {
+  std::vector<double> albedo(scene.materials.size(), -1.0);
+  double specular = 0.0, all = 0.0;
+  for (const PreparedShape& s : scene.shapes) {
+    const size_t mi = static_cast<size_t>(s.material);
+    if (albedo[mi] < 0.0) albedo[mi] = specularAlbedo(scene.materials[mi]);
+    double area = 0.0;
+    for (const UVec3& t : s.indices)
+      area += 0.5 * glm::length(glm::cross(DVec3(s.positions[t.y]) - DVec3(s.positions[t.x]),
+                                           DVec3(s.positions[t.z]) - DVec3(s.positions[t.x])));
+    specular += area * albedo[mi];
+    all += area * (albedo[mi] + maxComponent(scene.materials[mi].kd));
+  }
+  return all > 0.0 ? specular / all : 0.0;
+}
 
 }  // namespace
 
@@ -349,21 +396,50 @@ std::unique_ptr<RadiositySolution> solveRadiosity(const PreparedScene& scene, co
                        " curved mirror shape(s) (vertex normals off the faces'): the lamps seen in them are left out of the solve "
                        "(their reflection of the sky and of diffuse surfaces is gathered)");
   }
-  if (mirrors && diffuse && o.mirrorBounces > 0 && o.mirrorPasses > 0) {
-    QuietObserver quiet(observer);
-    for (int pass = 0; pass < o.mirrorPasses; ++pass) {
+  // The pre-passes serve only the diffuse light that mirrors and glossy lobes pass on
+  // (D S+ D): where those reflect a small share of the scene's light, that term is
+  // below the solve's accuracy and they are skipped, saying so.
+  int passes = o.mirrorPasses;
+  if (mirrors && diffuse && o.mirrorBounces > 0 && passes > 0) {
+    const double share = specularShare(scene);
+    stats.add("radiosity.specular_share_ppm", static_cast<uint64_t>(share * 1e6 + 0.5));
+    char pct[32];
+    std::snprintf(pct, sizeof pct, "%.2g %%", 100.0 * share);
+    if (share < options.minSpecularShare) {
+      passes = 0;
+      stats.decisions.emplace_back(
+          "mirror pre-pass",
+          std::string("skipped: mirrors and glossy lobes reflect ") + pct +
+              " of the light the surfaces reflect (area times albedo), under the " +
+              std::to_string(int(100.0 * options.minSpecularShare + 0.5)) +
+              " % below which the diffuse light they pass on (D S+ D) is left out of the solve; their "
+              "reflections of lamps, emitters and the sky are kept, and the ray pass traces them per pixel");
+    } else {
+      stats.decisions.emplace_back("mirror pre-pass",
+                                   std::string("modelled: mirrors and glossy lobes reflect ") + pct +
+                                       " of the light: " + std::to_string(passes) +
+                                       " coarser solve(s) first, whose diffuse light the final solve gathers "
+                                       "through them (D S+ D)");
+    }
+  }
+  if (mirrors && diffuse && o.mirrorBounces > 0 && passes > 0) {
+    PrePassObserver prePass(observer);
+    const auto t0 = std::chrono::steady_clock::now();
+    for (int pass = 0; pass < passes; ++pass) {
       RadiosityOptions pre = o;
       pre.elementBudget = std::max(1, options.elementBudget / 4);
       pre.maxElementArea = options.maxElementArea * 4.0;
       pre.minElementArea = options.minElementArea * 4.0;
       pre.gatherFrom = previous.get();
       RunStats preStats;
-      auto next = solveOnce(scene, pre, &quiet, preStats);
+      auto next = solveOnce(scene, pre, &prePass, preStats);
       for (const auto& [name, value] : preStats.counters)
         if (name.rfind("rays.", 0) == 0) stats.add("rays.radiosity_mirror_passes", value);
       previous = std::move(next);
     }
-    stats.add("radiosity.mirror_passes", static_cast<uint64_t>(o.mirrorPasses));
+    stats.add("radiosity.mirror_passes", static_cast<uint64_t>(passes));
+    stats.addStage("radiosity.mirror_pre_passes",
+                   std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
     o.gatherFrom = previous.get();
   }
   std::unique_ptr<RadiositySolution> sol = solveOnce(scene, o, observer, stats);

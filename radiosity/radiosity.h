@@ -41,6 +41,10 @@ struct RadiosityOptions {
   int mirrorBounces = 2;         ///< longest chain of mirror reflections followed (0: mirrors black and glossy lobes dark to the solve, as before extended form factors)
   int mirrorRaysPerImage = 1;    ///< shadow rays per emitter image per sample point (lampSamples points per element)
   int mirrorPasses = 1;          ///< extra solves that gather diffuse light through mirrors (D S+ D) from the previous one
+  /// The pre-passes run only when mirrors and glossy lobes reflect at least this share
+  /// of the light the surfaces reflect (area times albedo; the run's decisions say which):
+  /// below it their D S+ D light is under the solve's accuracy. 0: whenever there are any.
+  double minSpecularShare = 0.02;
   /// Internal (set by solveRadiosity between passes): the solution whose (B - B_emitted)
   /// is gathered through mirrors. Null in a single pass.
   const RadiositySolution* gatherFrom = nullptr;

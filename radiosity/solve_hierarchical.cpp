@@ -32,9 +32,11 @@ constexpr int kLinksPerPatch = 128;
 /// at most this many: their links then use the analytic element form factors, which
 /// the clusters' point-to-point transfer matches only far away (as finest nodes in the
 /// near field, clusters of a few patches cost the Cornell box 6 % and the bunny in a
-/// box 10 % of its mean radiosity). So the floor is a guard for pathologically fine
-/// input (tens of thousands of triangles inside one element of the budget), not the
-/// default path; the link budget bounds everything else.
+/// box 10 % of its mean radiosity; at 64, the furnace of a 576-patch ball in a box at
+/// budget 32 was 2.3 % off in its mean and 20 % in its worst element, instead of 0.7
+/// and 3.4 %). So the floor is a guard for pathologically fine input (tens of
+/// thousands of triangles inside one element of the budget), not the default path;
+/// the link budget bounds everything else.
 constexpr uint32_t kFinestClusterPatches = 16384;
 constexpr uint32_t kContactRays = 16;  ///< most rays from a receiver cluster's contact patches per cluster pair
 
@@ -102,7 +104,7 @@ struct PendingCluster {
 
 class Hierarchy {
  public:
-  Hierarchy(const PreparedScene& scene, ElementMesh& mesh, const RadiosityOptions& options)
+  Hierarchy(const PreparedScene& scene, ElementMesh& mesh, const RadiosityOptions& options, Observer* observer)
       : mScene(scene), mMesh(mesh), mOptions(options), mSources(scene, mesh, options),
         mEstimator(scene, mesh, [&] {
           FormFactorOptions fo;
@@ -115,7 +117,8 @@ class Hierarchy {
     // Sources of every existing node (input triangles, aspect splits, patches).
     std::vector<int32_t> all(mMesh.nodeCount());
     std::iota(all.begin(), all.end(), 0);
-    evaluate(all);
+    StageProgress progress(observer, "radiosity sources", all.size() * 2);
+    evaluate(all, &progress);
     for (int32_t p : mMesh.patches()) markPatch(p, p);
     for (int32_t p : mMesh.patches())
       for (int side = 0; side < 2; ++side) pull(p, side);
@@ -137,7 +140,7 @@ class Hierarchy {
   void setEpsilon(double eps, double scale) { mEps = eps, mScale = scale; }
 
   /// Links every pair of patch sides that can exchange light, refining as it goes.
-  void linkAll(Observer* observer) {
+  void linkAll(StageProgress& progress) {
     const auto& patches = mMesh.patches();
     for (size_t a = 0; a < patches.size(); ++a) {
       for (int rs = 0; rs < 2; ++rs) {
@@ -146,32 +149,38 @@ class Hierarchy {
           for (int ss = 0; ss < 2; ++ss)
             if (src(patches[b], ss).active()) refine(patches[a], rs, patches[b], ss);
       }
-      if ((a & 15) == 0) reportProgress(observer, "radiosity", 0.5 * double(a) / patches.size());
+      if ((a & 15) == 0) progress.report(double(a) / patches.size());
     }
   }
 
   /// Builds the cluster tree and links from its root's self-link down: the initial
   /// linking costs about n log n pairs instead of the n^2 of linkAll().
-  void linkClustered(Observer* observer) {
+  void linkClustered(StageProgress& progress) {
     buildClusters();
     updateClusterBounds();
     if (mClusters.empty()) return;
-    refineClusters(0, 0);
-    reportProgress(observer, "radiosity", 0.5);
+    // The walk's progress: each call's share of the whole, split evenly among the calls
+    // it makes (a rough clock: subtrees differ in cost, but it moves and never goes back).
+    mLinkProgress = &progress;
+    refineClusters(0, 0, 0.0, 1.0);
+    mLinkProgress = nullptr;
   }
 
   size_t clusterLinkCount() const { return mCLinks.size(); }
 
   /// Form factors of the finest links and visibility of the cluster links found by the
   /// last refinement, in parallel; links that carry nothing are dropped.
-  void evaluatePending() {
+  void evaluatePending(StageProgress& progress) {
     std::vector<FormFactorSample> f(mPending.size());
     std::atomic<uint64_t> rays{0};
+    // The element links, then the cluster links (whose partly visible pairs split into
+    // more; the progress counts the first batch's).
+    progress.range(0.0, mPendingC.empty() ? 1.0 : 0.8, mPending.size());
     parallelFor(mPending.size(), mOptions.threads, [&](size_t i) {
       const Link& l = mPending[i];
       f[i] = mEstimator.estimate(l.r, l.rs, l.s, l.ss, raysPerUnitF(l.r, l.rs, l.s, l.ss));
       rays += f[i].rays;
-    });
+    }, &progress);
     for (size_t i = 0; i < mPending.size(); ++i) {
       if (!(f[i].f > 0.0)) continue;
       Link l = mPending[i];
@@ -194,11 +203,17 @@ class Hierarchy {
     // closed two-sided mesh (the bunny's inside) see only each other, in the dark, and
     // one plain fraction for both sides was partial at every level down to the patches
     // (3.2 times the cluster links of the first 16,000 bunny triangles, unbudgeted).
+    // Each pass over the pending cluster links takes half the stage left (the splits of
+    // partly visible pairs make the next pass).
+    double at = mPending.empty() && f.empty() ? 0.0 : 0.8;
     while (!mPendingC.empty()) {
       std::vector<PendingCluster> work;
       work.swap(mPendingC);
       std::vector<ClusterVisibility> v(work.size());
-      parallelFor(work.size(), mOptions.threads, [&](size_t i) { v[i] = clusterVisibility(work[i]); });
+      const double next = at + 0.5 * (1.0 - at);
+      progress.range(at, next, work.size());
+      at = next;
+      parallelFor(work.size(), mOptions.threads, [&](size_t i) { v[i] = clusterVisibility(work[i]); }, &progress);
       for (size_t i = 0; i < work.size(); ++i) {
         if (!(v[i].front > 0.0f) && !(v[i].back > 0.0f)) continue;
         if (v[i].partial && !budgetSpent() && splitPartlyVisible(work[i].link)) continue;
@@ -210,16 +225,23 @@ class Hierarchy {
     }
     std::vector<PendingCluster>().swap(mPendingC);
     mRays += rays.load();
+    progress.finish();
   }
 
   /// Re-examines every link with the current radiosities and splits those whose error
   /// now exceeds the bound.
-  void rerefine() {
+  void rerefine(StageProgress& progress) {
+    const size_t total = mCLinks.size() + mLinks.size();
+    size_t done = 0;
+    auto tick = [&] {
+      if ((++done & 4095) == 0) progress.report(0.9 * double(done) / double(total));
+    };
     if (!mClusters.empty()) {
       updateClusterBounds();
       std::vector<ClusterLink> oldC;
       oldC.swap(mCLinks);
       for (const ClusterLink& l : oldC) {
+        tick();
         const int32_t rc = l.kind == ClusterLinkKind::ClusterToElement ? mLeafOf[mPatchOf[l.r]] : l.r;
         const int32_t sc = l.kind == ClusterLinkKind::ElementToCluster ? mLeafOf[mPatchOf[l.s]] : l.s;
         if (clusterBound(rc, sc) > mEps) {
@@ -236,6 +258,7 @@ class Hierarchy {
     std::vector<Link> old;
     old.swap(mLinks);
     for (const Link& l : old) {
+      tick();
       const Decision d = decide(l.r, l.s, errorTerms(l));
       if (d != Decision::Link) {
         splitAndRefine(l.r, l.rs, l.s, l.ss, d == Decision::SplitReceiver);
@@ -255,7 +278,7 @@ class Hierarchy {
   /// patches). The change of an iteration is sum A |dB| / sum A (B - emitted) over the
   /// leaves; it stops when the geometric estimate of the remaining change is below tol
   /// (ConvergenceTest).
-  bool solve(double tol, int maxIterations, std::vector<double>& history) {
+  bool solve(double tol, int maxIterations, std::vector<double>& history, StageProgress& progress) {
     // Group the links by the receiver's root patch.
     std::sort(mLinks.begin(), mLinks.end(), [&](const Link& a, const Link& b) { return mPatchOf[a.r] < mPatchOf[b.r]; });
     const auto& patches = mMesh.patches();
@@ -276,8 +299,17 @@ class Hierarchy {
       }
       const double delta = mMaxB > 0.0 ? mMaxDelta / mMaxB : 0.0;
       history.push_back(delta);
-      if (test.converged(delta, tol)) return true;
+      if (test.converged(delta, tol)) {
+        progress.finish();
+        return true;
+      }
+      // The change falls about geometrically: its logarithm from the first toward the
+      // tolerance is the clock (or the iterations, if they run out sooner).
+      const double first = history.front();
+      const double byChange = first > tol && delta > 0.0 ? std::log(first / delta) / std::log(first / tol) : 0.0;
+      progress.report(std::min(0.99, std::max(byChange, double(it + 1) / maxIterations)));
     }
+    progress.finish();
     return false;
   }
 
@@ -513,7 +545,13 @@ class Hierarchy {
     return !k.leaf() && (k.area >= 2.0 * mOptions.minElementArea || k.hi - k.lo <= kFinestClusterPatches);
   }
 
-  void refineClusters(int32_t rc, int32_t sc) {
+  /// Refines the pair rc <- sc; [at, at + width) is its share of the linking stage's
+  /// clock (width 0: not on the clock).
+  void refineClusters(int32_t rc, int32_t sc, double at = 0.0, double width = 0.0) {
+    refineClusterPair(rc, sc, at, width);
+    if (mLinkProgress && width >= 1.0 / StageProgress::kSteps) mLinkProgress->report(0.95 * (at + width));
+  }
+  void refineClusterPair(int32_t rc, int32_t sc, double at, double width) {
     chargeBudget(1);
     const Cluster& r = mClusters[rc];
     const Cluster& s = mClusters[sc];
@@ -531,8 +569,8 @@ class Hierarchy {
         const int32_t a = r.child[0], b = r.child[1];
         addClusterLinks(a, b);
         addClusterLinks(b, a);
-        refineClusters(a, a);
-        refineClusters(b, b);
+        refineClusters(a, a, at, 0.5 * width);
+        refineClusters(b, b, at + 0.5 * width, 0.5 * width);
       }
       return;
     }
@@ -554,7 +592,7 @@ class Hierarchy {
       // none: it is below the resolution the budget asks for.
       if (!splitableR) return;
       for (int a = 0; a < 2; ++a)
-        for (int b = 0; b < 2; ++b) refineClusters(r.child[a], r.child[b]);
+        for (int b = 0; b < 2; ++b) refineClusters(r.child[a], r.child[b], at + (2 * a + b) * 0.25 * width, 0.25 * width);
       return;
     }
     if (clusterBound(rc, sc) <= mEps || budgetSpent()) {
@@ -578,12 +616,12 @@ class Hierarchy {
     const bool splitR = splitableR && (!splitableS || r.radius >= s.radius);
     if (splitR) {
       const int32_t c0 = r.child[0], c1 = r.child[1];
-      refineClusters(c0, sc);
-      refineClusters(c1, sc);
+      refineClusters(c0, sc, at, 0.5 * width);
+      refineClusters(c1, sc, at + 0.5 * width, 0.5 * width);
     } else {
       const int32_t c0 = s.child[0], c1 = s.child[1];
-      refineClusters(rc, c0);
-      refineClusters(rc, c1);
+      refineClusters(rc, c0, at, 0.5 * width);
+      refineClusters(rc, c1, at + 0.5 * width, 0.5 * width);
     }
   }
 
@@ -914,6 +952,11 @@ class Hierarchy {
       g[idx(p, side)] += src(p, side).rho * (std::abs(cf) * (side ? eBack : eFront));
     }
   }
+  void addIncident(int32_t c, uint8_t f, const Vec3& toSource, const Rgb& eFront, const Rgb& eBack) {
+    const Rgb& e = f == kBack ? eBack : eFront;
+    RgbVec& v = mIncident[size_t(c) * 2 + (f == kBack ? 1 : 0)];
+    for (int ch = 0; ch < 3; ++ch) v[ch] += e[ch] * toSource;
+  }
 
   /// Intensity (W/sr) of cluster c toward w from its moment (facing() == f, not Mixed).
   Rgb linearIntensity(int32_t c, uint8_t f, const Vec3& w) const {
@@ -928,13 +971,8 @@ class Hierarchy {
   /// incident vector (facing() == f) for the leaves to take with their own normals.
   void receive(int32_t c, uint8_t f, const Vec3& toSource, const Rgb& eFront, const Rgb& eBack,
                std::vector<Rgb>& g) {
-    if (f == kMixed) {
-      exactReceive(c, toSource, eFront, eBack, g);
-      return;
-    }
-    const Rgb& e = f == kBack ? eBack : eFront;
-    RgbVec& v = mIncident[size_t(c) * 2 + (f == kBack ? 1 : 0)];
-    for (int ch = 0; ch < 3; ++ch) v[ch] += e[ch] * toSource;
+    if (f == kMixed) exactReceive(c, toSource, eFront, eBack, g);
+    else addIncident(c, f, toSource, eFront, eBack);
   }
 
   /// Transfers over the cluster links with the radiosities `b` (per node side), adding
@@ -1003,12 +1041,12 @@ class Hierarchy {
     mPatchOf.resize(n, 0);
   }
 
-  void evaluate(const std::vector<int32_t>& nodes) {
+  void evaluate(const std::vector<int32_t>& nodes, StageProgress* progress = nullptr) {
     parallelFor(nodes.size() * 2, mOptions.threads, [&](size_t k) {
       uint64_t r = 0;
       mSrc[idx(nodes[k / 2], int(k % 2))] = mSources.evaluate(nodes[k / 2], int(k % 2), r);
       mSourceRays += r;
-    });
+    }, progress);
   }
 
   void markPatch(int32_t i, int32_t patch) {
@@ -1318,6 +1356,7 @@ class Hierarchy {
   const PreparedScene& mScene;
   ElementMesh& mMesh;
   const RadiosityOptions& mOptions;
+  StageProgress* mLinkProgress = nullptr;  ///< the cluster walk's, while it runs
   SourceEvaluator mSources;
   FormFactorEstimator mEstimator;
   std::vector<SideSource> mSrc;
@@ -1355,7 +1394,8 @@ class Hierarchy {
 std::unique_ptr<RadiositySolution> solveHierarchical(const PreparedScene& scene, ElementMesh meshIn,
                                                      const RadiosityOptions& options, Observer* observer,
                                                      RunStats& stats) {
-  reportProgress(observer, "radiosity", 0.0);
+  using Clock = std::chrono::steady_clock;
+  auto since = [](Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); };
   ElementMesh mesh = std::move(meshIn);
   std::vector<SideValues> values;
   std::vector<double> history;
@@ -1363,7 +1403,9 @@ std::unique_ptr<RadiositySolution> solveHierarchical(const PreparedScene& scene,
   uint64_t links = 0;
   std::string budgetMessage;
   {
-    Hierarchy h(scene, mesh, options);
+    auto t = Clock::now();
+    Hierarchy h(scene, mesh, options, observer);
+    stats.addStage("radiosity.sources", since(t));
     // The error bound is relative to the mean source radiosity (emission or the lamps'
     // first bounce) over the scene's surfaces: the order of the radiosity of the walls.
     const double scale = std::max(h.meanSourceRadiosity(), 1e-30);
@@ -1378,28 +1420,36 @@ std::unique_ptr<RadiositySolution> solveHierarchical(const PreparedScene& scene,
                                         static_cast<size_t>(kLinksPerPatch) * mesh.patches().size();
     h.setLinkBudget(linkBudget);
     const int rounds = std::max(1, options.refineRounds);
-    using Clock = std::chrono::steady_clock;
-    auto since = [](Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); };
     for (int round = 0; round < rounds; ++round) {
-      auto t = Clock::now();
-      if (round == 0) {
-        h.refineLamps(eps);  // the lamps' light does not depend on links: refine for it first
-        if (options.clustering) h.linkClustered(observer);
-        else h.linkAll(observer);
-      } else {
-        h.rerefine();  // with the solved radiosities
+      // Stage names: "radiosity links", then "radiosity links, round 2" and so on.
+      const std::string suffix = round == 0 ? "" : ", round " + std::to_string(round + 1);
+      t = Clock::now();
+      {
+        StageProgress progress(observer, "radiosity links" + suffix);
+        if (round == 0) {
+          h.refineLamps(eps);  // the lamps' light does not depend on links: refine for it first
+          if (options.clustering) h.linkClustered(progress);
+          else h.linkAll(progress);
+        } else {
+          h.rerefine(progress);  // with the solved radiosities
+        }
+        h.processWork();
+        progress.finish();
       }
-      h.processWork();
       stats.addStage("radiosity.refine", since(t));
       t = Clock::now();
-      h.evaluatePending();
+      {
+        StageProgress progress(observer, "radiosity form factors" + suffix);
+        h.evaluatePending(progress);
+      }
       stats.addStage("radiosity.form_factors", since(t));
       t = Clock::now();
       const bool last = round + 1 == rounds;
-      const bool ok = h.solve(last ? options.tolerance : options.tolerance * 10.0, options.maxIterations, history);
+      StageProgress progress(observer, "radiosity gather" + suffix);
+      const bool ok =
+          h.solve(last ? options.tolerance : options.tolerance * 10.0, options.maxIterations, history, progress);
       if (last) converged = ok;
       stats.addStage("radiosity.gather", since(t));
-      reportProgress(observer, "radiosity", 0.5 + 0.5 * (round + 1) / rounds);
     }
     values = h.store();
     if (h.linkBudgetHit())
@@ -1431,7 +1481,6 @@ std::unique_ptr<RadiositySolution> solveHierarchical(const PreparedScene& scene,
              std::to_string(history.empty() ? 0.0 : history.back()));
   sol->setResiduals(std::move(history));
   sol->finalize();
-  reportProgress(observer, "radiosity", 1.0);
   return sol;
 }
 

@@ -12,6 +12,7 @@
 
 #include "radiosity/element_mesh.h"
 #include "radiosity/form_factor.h"
+#include "core/progress.h"
 #include "radiosity/radiosity.h"
 
 namespace radray::detail {
@@ -103,8 +104,8 @@ void storePatchValues(RadiositySolution& sol, const PatchSystem& ps, const std::
                       const std::vector<Rgb>& direct);
 
 /// Runs body(i) for i in [0, n) on the options' thread count; each worker prepares
-/// itself for tracing (flush-to-zero).
-void parallelFor(size_t n, int threads, const std::function<void(size_t)>& body);
+/// itself for tracing (flush-to-zero). With `progress`, each item advances it by one.
+void parallelFor(size_t n, int threads, const std::function<void(size_t)>& body, StageProgress* progress = nullptr);
 
 /// Reports progress; throws Cancelled when the observer says stop.
 void reportProgress(Observer* observer, const std::string& stage, double fraction);
@@ -114,8 +115,6 @@ void warn(Observer* observer, RunStats& stats, RadiositySolution* sol, const std
 /// "radiosity.residual" (the relative residual after each iteration).
 void recordResiduals(RunStats& stats, const std::vector<double>& residuals);
 
-/// Total area of the reflecting or emitting input triangles, m^2.
-double diffuseArea(const PreparedScene& scene, const ElementMesh& mesh);
 
 std::unique_ptr<RadiositySolution> solveDense(const PreparedScene& scene, ElementMesh mesh,
                                               const RadiosityOptions& options, Observer* observer, RunStats& stats);

@@ -187,14 +187,17 @@ TEST(Cli, ClosedFormLampsAreTheHybridsDefaultAndCanBeTurnedOff) {
     return cornellCounters(d, "--spp 2 --adaptive-error 0 " + flag, name);
   };
   const auto on = counters("", "a"), off = counters("--no-closed-form-lamps", "b");
-  // The Cornell box's one lamp over 593 elements: every leaf side classified, nearly
-  // all seen whole or past a few blockers (measured 58 and 502 of 1186, 562 dark, 64
-  // sampled), and most camera hits need no shadow ray (measured 162 against 461).
+  // The Cornell box's one lamp over 193 elements: every leaf side classified, most
+  // seen whole or past a few blockers or not at all (measured 56 and 97 of 386, 167
+  // dark, 66 sampled: the patches along the boxes' contact lines are slivers as long
+  // as the finest element, ElementMeshOptions::patchLength, where they were cut into
+  // squares as wide as they are, 593 elements and 64 sampled of 1186), and most camera
+  // hits need no shadow ray (measured 164 against 461).
   const uint64_t pairs = on.at("lamp_visibility.pairs").get<uint64_t>();
   EXPECT_EQ(pairs, 2 * on.at("radiosity.elements").get<uint64_t>());
   EXPECT_GT(on.at("lamp_visibility.whole").get<uint64_t>() + on.at("lamp_visibility.blocked").get<uint64_t>(),
             pairs / 3);
-  EXPECT_LT(on.at("lamp_visibility.sampled").get<uint64_t>(), pairs / 10);
+  EXPECT_LT(on.at("lamp_visibility.sampled").get<uint64_t>(), pairs / 5);
   EXPECT_FALSE(off.contains("lamp_visibility.pairs"));
   EXPECT_LT(on.at("rays.shadow").get<uint64_t>(), off.at("rays.shadow").get<uint64_t>() / 2);
 }

@@ -12,6 +12,8 @@
 #include <filesystem>
 #include <string>
 #include <thread>
+#include <utility>
+#include <vector>
 
 #include "../raytrace/scene_builder.h"
 #include "radray/radray.h"
@@ -162,38 +164,48 @@ TEST(HardCli, HugeImageIsRefusedWithAClearMessage) {
   EXPECT_FALSE(std::filesystem::exists(out));
 }
 
+/// Runs the CLI with `args` (stderr captured), sends SIGINT once stderr shows
+/// `marker`, and returns the exit code (-1: not a normal exit) with stderr's text.
+std::pair<int, std::string> interruptWhen(const std::vector<std::string>& args, const std::string& marker) {
+  int err[2];
+  if (pipe(err) != 0) return {-1, "pipe failed"};
+  const pid_t pid = fork();
+  if (pid < 0) return {-1, "fork failed"};
+  if (pid == 0) {
+    dup2(err[1], STDERR_FILENO);
+    close(err[0]);
+    close(err[1]);
+    std::vector<char*> argv{const_cast<char*>(kCli.c_str())};
+    for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    execv(kCli.c_str(), argv.data());
+    _exit(127);
+  }
+  close(err[1]);
+  std::string text;
+  char buf[256];
+  std::FILE* f = fdopen(err[0], "r");
+  while (text.find(marker) == std::string::npos && std::fgets(buf, sizeof buf, f)) text += buf;
+  if (text.find(marker) != std::string::npos) kill(pid, SIGINT);
+  while (std::fgets(buf, sizeof buf, f)) text += buf;
+  std::fclose(f);
+  int status = 0;
+  if (waitpid(pid, &status, 0) != pid || !WIFEXITED(status)) return {-1, text};
+  return {WEXITSTATUS(status), text};
+}
+
 TEST(HardCli, SigintWritesAValidPartialExrAndExits130) {
   const std::filesystem::path dir = std::filesystem::path(RADRAY_BINARY_DIR) / "hard_sigint";
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   const std::string out = (dir / "partial.exr").string();
-  int err[2];
-  ASSERT_EQ(pipe(err), 0);
-  const pid_t pid = fork();
-  ASSERT_GE(pid, 0);
-  if (pid == 0) {
-    dup2(err[1], STDERR_FILENO);
-    close(err[0]);
-    close(err[1]);
-    // Long enough to be interrupted (tens of seconds unless stopped), one thread.
-    execl(kCli.c_str(), kCli.c_str(), "render", kScene.c_str(), "-o", out.c_str(), "--method", "path", "--width",
-          "512", "--height", "512", "--spp", "512", "--threads", "1", static_cast<char*>(nullptr));
-    _exit(127);
-  }
-  close(err[1]);
-  // Wait for the first progress line ("render: 0%"), then interrupt.
-  std::string text;
-  char buf[256];
-  std::FILE* f = fdopen(err[0], "r");
-  while (text.find("render: ") == std::string::npos && std::fgets(buf, sizeof buf, f)) text += buf;
+  // Long enough to be interrupted (tens of seconds unless stopped), one thread; the
+  // first progress line ("render: 0%") is the cue.
+  const auto [code, text] = interruptWhen({"render", kScene, "-o", out, "--method", "path", "--width", "512",
+                                           "--height", "512", "--spp", "512", "--threads", "1"},
+                                          "render: ");
   ASSERT_NE(text.find("render: "), std::string::npos) << text;
-  ASSERT_EQ(kill(pid, SIGINT), 0);
-  while (std::fgets(buf, sizeof buf, f)) text += buf;
-  std::fclose(f);
-  int status = 0;
-  ASSERT_EQ(waitpid(pid, &status, 0), pid);
-  ASSERT_TRUE(WIFEXITED(status)) << text;
-  EXPECT_EQ(WEXITSTATUS(status), 130) << text;
+  EXPECT_EQ(code, 130) << text;
   EXPECT_NE(text.find("radray: interrupted: wrote the partial image"), std::string::npos) << text;
   const Image img = readImage(out);
   EXPECT_EQ(img.width(), 512);
@@ -206,6 +218,29 @@ TEST(HardCli, SigintWritesAValidPartialExrAndExits130) {
     EXPECT_EQ(e.path().filename(), "partial.exr");
   }
   EXPECT_EQ(files, 1);
+}
+
+TEST(HardCli, SigintStopsASolveCleanlyWithItsStagesReported) {
+  const std::filesystem::path dir = std::filesystem::path(RADRAY_BINARY_DIR) / "hard_sigint_solve";
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  // A solve of minutes on one thread (100,000 elements, a fine bound), stopped while it
+  // links: each stage reports its start (stderr is not a terminal: one line, then its
+  // tens after a second), and Ctrl-C ends it with exit 130 and no solution file.
+  const std::string box = std::string(RADRAY_SOURCE_DIR) + "/scenes/cornell-box/scene.xml";
+  const auto [code, text] = interruptWhen({"solve", box, "-o", (dir / "s.sol").string(), "--elements", "100000",
+                                           "--link-epsilon", "1e-5", "--threads", "1"},
+                                          "radiosity links: ");
+  EXPECT_EQ(code, 130) << text;
+  const size_t mesh = text.find("radiosity mesh: 0%"), sources = text.find("radiosity sources: 0%"),
+               links = text.find("radiosity links: 0%");
+  ASSERT_NE(mesh, std::string::npos) << text;
+  ASSERT_NE(sources, std::string::npos) << text;
+  ASSERT_NE(links, std::string::npos) << text;
+  EXPECT_LT(mesh, sources);
+  EXPECT_LT(sources, links);
+  EXPECT_NE(text.find("radray: cancelled"), std::string::npos) << text;
+  EXPECT_TRUE(std::filesystem::is_empty(dir)) << "a solution or a temporary was left behind";
 }
 
 }  // namespace

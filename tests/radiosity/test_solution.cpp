@@ -68,6 +68,46 @@ TEST(ElementMesh, ThinTrianglesAreSplitToABoundedAspect) {
     }
 }
 
+TEST(ElementMesh, PatchLengthBoundsTheNeedlesPieces) {
+  // A 10 m x 1 mm needle (aspect 1e4, area 5e-3 m^2): cut into pieces as long as it is
+  // wide, it is hundreds of patches (measured 401); with a patch length of 0.5 m, about 10 / 0.5.
+  SceneDesc d;
+  const int mat = test::addMaterial(d, "white", Rgb(0.5f));
+  TriMesh m;
+  m.positions = {{0, 0, 0}, {10, 0, 0}, {0, 0.001f, 0}};
+  m.indices = {{0, 1, 2}};
+  test::addShape(d, "rail", m, DMat4(1.0), mat);
+  auto scene = prepareScene(d);
+  ElementMeshOptions o;
+  o.maxAspect = 4.0f;
+  const ElementMesh fine(*scene, o);
+  EXPECT_GT(fine.patches().size(), 300u);
+  o.patchLength = 0.5;
+  const ElementMesh mesh(*scene, o);
+  EXPECT_LE(mesh.patches().size(), 40u);
+  EXPECT_GE(mesh.patches().size(), 10u);  // still cut: 10 m is 20 patch lengths
+  double area = 0.0;
+  for (int32_t p : mesh.patches()) {
+    const ElementNode& n = mesh.node(p);
+    float l2 = 0.0f;
+    for (int k = 0; k < 3; ++k) l2 = std::max(l2, glm::dot(n.p[(k + 1) % 3] - n.p[k], n.p[(k + 1) % 3] - n.p[k]));
+    EXPECT_LE(std::sqrt(l2), 1.5f * 0.5f + 1e-4f);
+    area += n.area;
+  }
+  EXPECT_NEAR(area, 5e-3, 1e-7);
+  EXPECT_NEAR(ElementMesh::meshedArea(*scene), 5e-3, 1e-7);
+  RecordProperty("patches_without_floor", static_cast<int>(fine.patches().size()));
+  RecordProperty("patches", static_cast<int>(mesh.patches().size()));
+  // Points along it still find the patch that holds them.
+  for (float b1 : {0.01f, 0.3f, 0.55f, 0.9f}) {
+    const SurfacePoint sp = pointOn(*scene, 0, 0, b1, 0.3f * (1.0f - b1));
+    const int32_t leaf = mesh.locate(0, 0, mesh.baryOf(0, 0, sp.p));
+    ASSERT_NE(leaf, kNoNode);
+    const ElementNode& n = mesh.node(leaf);
+    EXPECT_LE(std::abs(sp.p.x - n.centroid().x), 0.75f);
+  }
+}
+
 TEST(ElementMesh, DegenerateFacesAreReportedAndSkipped) {
   SceneDesc d;
   const int mat = test::addMaterial(d, "white", Rgb(0.5f));

@@ -373,5 +373,70 @@ TEST(SpecularTransfer, PerfectMirrorUnderUniformAmbientIsInvisibleToTheFloor) {
   EXPECT_LT(darkest, 0.8f * expected);  // next to the wall, a black wall hides a quarter of the sky or more
 }
 
+TEST(SpecularTransfer, MirrorPrePassRunsWhereMirrorsReflectAShareOfTheLight) {
+  // The D S+ D pre-pass serves the diffuse light mirrors pass on; it runs when they
+  // reflect at least RadiosityOptions::minSpecularShare (2 %) of what the surfaces
+  // reflect (area times albedo), and the decision says so either way. Floor 2 x 2 m,
+  // kd 0.5; a k_r = 1 wall of 1 x 2 m: 2 / (2 + 2) = 50 %; of 0.05 x 0.1 m: 0.25 %.
+  for (const double side : {1.0, 0.05}) {
+    SceneDesc d = openFloor(EnvironmentDesc{}, Rgb(0.3f));
+    addRect(d, "mirror", 0.5 * side, side,
+            test::translateMatrix(0, 0, 0.5) * glm::rotate(DMat4(1.0), kPiD / 2, DVec3(0, 1, 0)),
+            test::addMaterial(d, "mirror", Rgb(0.0f), Rgb(0.0f), 0.0f, Rgb(1.0f)));
+    const auto scene = prepareScene(d);
+    RadiosityOptions o = denseOptions(32);
+    o.mirrorPasses = 1;
+    RunStats stats;
+    solveRadiosity(*scene, o, nullptr, stats);
+    const double mirrorArea = 4.0 * (0.5 * side) * side, expected = mirrorArea / (mirrorArea + 4.0 * 0.5);
+    EXPECT_NEAR(stats.counter("radiosity.specular_share_ppm") * 1e-6, expected, 1e-5) << side;
+    std::string decision;
+    for (const auto& [name, text] : stats.decisions)
+      if (name == "mirror pre-pass") decision = text;
+    if (expected >= 0.02) {
+      EXPECT_EQ(stats.counter("radiosity.mirror_passes"), 1u);
+      EXPECT_EQ(decision.rfind("modelled: mirrors and glossy lobes reflect 50 % of the light", 0), 0u) << decision;
+    } else {
+      EXPECT_EQ(stats.counter("radiosity.mirror_passes"), 0u);
+      EXPECT_EQ(decision.rfind("skipped: mirrors and glossy lobes reflect 0.25 % of the light", 0), 0u) << decision;
+    }
+  }
+  // A glossy lobe counts by its directional albedo over cosine-weighted incidence,
+  // here against a quadrature of the lobe (an energy-normalised Blinn-Phong, k_s 0.5,
+  // n_s 20) on a 512 x 2048 (theta, phi) grid at each of the 8 incidence angles.
+  SceneDesc d = openFloor(EnvironmentDesc{}, Rgb(0.3f));
+  const int glossy = test::addMaterial(d, "glossy", Rgb(0.0f), Rgb(0.5f), 20.0f);
+  d.materials[static_cast<size_t>(glossy)].phongNorm = PhongNorm::Energy;
+  addRect(d, "glossy", 1, 1, test::translateMatrix(0, 0, 1) * glm::rotate(DMat4(1.0), kPiD, DVec3(1, 0, 0)), glossy);
+  const auto scene = prepareScene(d);
+  RadiosityOptions o = denseOptions(32);
+  o.mirrorPasses = 1;
+  RunStats stats;
+  solveRadiosity(*scene, o, nullptr, stats);
+  const double share = stats.counter("radiosity.specular_share_ppm") * 1e-6;
+  const Material& m = scene->materials[scene->shapes[1].material];
+  double albedo = 0.0;
+  const Vec3 n(0.0f, 0.0f, 1.0f);
+  for (int a = 0; a < 8; ++a) {
+    const double c = std::sqrt((a + 0.5) / 8.0), sn = std::sqrt(1.0 - c * c);
+    const Vec3 wo(float(sn), 0.0f, float(c));
+    double sum = 0.0;
+    constexpr int nt = 512, np = 2048;
+    for (int t = 0; t < nt; ++t) {
+      const double th = (t + 0.5) / nt * 0.5 * kPiD;
+      for (int p = 0; p < np; ++p) {
+        const double ph = (p + 0.5) / np * 2.0 * kPiD;
+        const Vec3 wi(float(std::sin(th) * std::cos(ph)), float(std::sin(th) * std::sin(ph)), float(std::cos(th)));
+        sum += m.specularCos(n, wo, wi).x * std::sin(th);  // f cos dw, dw = sin dtheta dphi
+      }
+    }
+    albedo += sum * (0.5 * kPiD / nt) * (2.0 * kPiD / np) / 8.0;
+  }
+  const double expected = 4.0 * albedo / (4.0 * albedo + 2.0);
+  std::printf("[specular share] glossy k_s 0.5, n_s 20: albedo %.4f, share %.4f (quadrature %.4f)\n", albedo, share,
+              expected);
+  EXPECT_NEAR(share, expected, 0.01 * expected);
+}
+
 }  // namespace
 }  // namespace radray

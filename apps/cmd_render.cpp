@@ -180,6 +180,26 @@ void addRadiosityOptions(CLI::App& cmd, RenderOptions& options) {
                  "Hierarchical radiosity: most links before refinement stops and links the rest where they "
                  "stand, with a warning (default: 4000 per budget element + 128 per input patch)")
       ->check(CLI::PositiveNumber);
+  cmd.add_option_function<std::string>(
+         "--memory-limit",
+         [&options](const std::string& v) {
+           // A size: digits with an optional K, M, G or T (powers of 1024), e.g. 4G, 512M.
+           size_t end = 0;
+           double n = 0.0;
+           try {
+             n = std::stod(v, &end);
+           } catch (const std::exception&) {
+             end = 0;
+           }
+           const std::string unit = end > 0 ? v.substr(end) : "";
+           const double scale = unit.empty() ? 1.0 : unit == "K" || unit == "k" ? 1024.0 : unit == "M" || unit == "m" ? 1048576.0
+                                : unit == "G" || unit == "g" ? 1073741824.0 : unit == "T" || unit == "t" ? 1099511627776.0 : 0.0;
+           if (end == 0 || scale == 0.0 || !(n * scale >= 1048576.0) || !(n * scale < 1.8e19))
+             throw CLI::ValidationError("--memory-limit", "'" + v + "' is not a size of at least 1M (digits with K, M, G or T, e.g. 4G)");
+           options.memoryLimit = static_cast<uint64_t>(n * scale);
+         },
+         "Hierarchical radiosity: memory the run may hold while the solve links, e.g. 4G or 512M; the links are "
+         "planned to fit, and refinement that would pass it stops with a warning (default: half the machine's memory)");
   cmd.add_option("--link-epsilon", options.linkEpsilon,
                  "Hierarchical radiosity: a link's error bound (rho B F) relative to the mean source "
                  "radiosity; refinement splits links above it (default 1e-3; 2e-2 for the hybrid, which reads the "

@@ -229,6 +229,7 @@ RadiosityOptions radiosityOptions(const RenderOptions& o, uint64_t seed, bool fo
   if (o.mirrorBounces >= 0) r.mirrorBounces = o.mirrorBounces;
   r.shadowConstraints = o.shadowConstraints;
   r.linkBudget = o.linkBudget;
+  r.memoryLimit = o.memoryLimit;
   if (o.linkEpsilon > 0.0) r.bfEpsilon = o.linkEpsilon;
   r.threads = o.threads;
   r.seed = seed;

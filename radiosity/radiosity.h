@@ -59,6 +59,11 @@ struct RadiosityOptions {
   /// Hierarchical: most links (and 8 times as many pairs examined) before refinement
   /// stops and links what is left where it stands; 0: 4000 per element of elementBudget.
   uint64_t linkBudget = 0;
+  /// Hierarchical: bytes of memory the whole process may hold while the solve links
+  /// (0: half the machine's physical memory). What the process holds when linking
+  /// starts is taken off, and the rest, at kBytesPerLink a link, caps the link budget;
+  /// past it refinement stops as at the link budget, with a warning that names the limit.
+  uint64_t memoryLimit = 0;
   bool clustering = true;        ///< hierarchical: link through a cluster tree over the patches (n log n initial linking)
   uint64_t seed = 0;
   int threads = 0;               ///< 0: all cores

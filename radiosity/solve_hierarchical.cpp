@@ -9,6 +9,7 @@
 #include <string>
 #include <unordered_set>
 
+#include "core/memory.h"
 #include "raytrace/sampler.h"
 
 #include "radiosity/form_factor.h"
@@ -38,7 +39,15 @@ constexpr int kLinksPerPatch = 128;
 /// thousands of triangles inside one element of the budget), not the default path;
 /// the link budget bounds everything else.
 constexpr uint32_t kFinestClusterPatches = 16384;
-constexpr uint32_t kContactRays = 16;  ///< most rays from a receiver cluster's contact patches per cluster pair
+constexpr uint32_t kContactRays = 16;
+/// gatherClusters: links per chunk (at least), and the most chunks.
+constexpr size_t kGatherChunkLinks = 16384;
+constexpr size_t kGatherChunks = 8;
+/// Memory a link holds at the solve's peak, for the memory limit's link budget: the
+/// link (32 bytes) in its vector and in the pending one, vectors' doubling, and the
+/// elements and sources that the splits behind it add. Measured on the classroom
+/// (scenes/classroom): its default solve peaked 1,761 MB with a budget of 22.1 M links.
+constexpr uint64_t kBytesPerLink = 80;  ///< most rays from a receiver cluster's contact patches per cluster pair
 
 struct Link {
   int32_t r = 0, s = 0;       ///< receiver, source node
@@ -104,6 +113,8 @@ struct PendingCluster {
 
 class Hierarchy {
  public:
+  using RgbVec = std::array<Vec3, 3>;    ///< a vector per colour channel
+  static constexpr RgbVec kZeroRgbVec{Vec3(0.0f), Vec3(0.0f), Vec3(0.0f)};
   Hierarchy(const PreparedScene& scene, ElementMesh& mesh, const RadiosityOptions& options, Observer* observer)
       : mScene(scene), mMesh(mesh), mOptions(options), mSources(scene, mesh, options),
         mEstimator(scene, mesh, [&] {
@@ -556,6 +567,18 @@ class Hierarchy {
     const Cluster& r = mClusters[rc];
     const Cluster& s = mClusters[sc];
     if (r.rhoMax <= 0.0f) return;  // nothing there reflects
+    if (r.leaf() && s.leaf()) {
+      const int32_t pr = r.patch, ps = s.patch;
+      for (int rs = 0; rs < 2; ++rs) {
+        if (maxComponent(src(pr, rs).rho) <= 0.0f) continue;
+        for (int ss = 0; ss < 2; ++ss)
+          // Side pairs whose planes do not face each other are not queued (processWork
+          // would drop them unexamined) and do not count against the budget: a closed
+          // two-sided mesh has four side pairs per near patch pair, mostly facing away.
+          if (src(ps, ss).active() && mEstimator.mayInteract(pr, rs, ps, ss)) refine(pr, rs, ps, ss), chargeBudget(1);  // queued pairs count
+      }
+      return;
+    }
     if (budgetSpent()) {
       // Past the budget: link where it stands. A cluster's exchange within itself is its
       // children's with each other, linked where they stand, and each child's within
@@ -571,18 +594,6 @@ class Hierarchy {
         addClusterLinks(b, a);
         refineClusters(a, a, at, 0.5 * width);
         refineClusters(b, b, at + 0.5 * width, 0.5 * width);
-      }
-      return;
-    }
-    if (r.leaf() && s.leaf()) {
-      const int32_t pr = r.patch, ps = s.patch;
-      for (int rs = 0; rs < 2; ++rs) {
-        if (maxComponent(src(pr, rs).rho) <= 0.0f) continue;
-        for (int ss = 0; ss < 2; ++ss)
-          // Side pairs whose planes do not face each other are not queued (processWork
-          // would drop them unexamined) and do not count against the budget: a closed
-          // two-sided mesh has four side pairs per near patch pair, mostly facing away.
-          if (src(ps, ss).active() && mEstimator.mayInteract(pr, rs, ps, ss)) refine(pr, rs, ps, ss), chargeBudget(1);  // queued pairs count
       }
       return;
     }
@@ -943,18 +954,19 @@ class Hierarchy {
 
   /// Irradiance e (W/m^2, on a surface facing the source) arriving at cluster c from
   /// direction toSource: each patch side facing it gathers rho e cos.
-  void exactReceive(int32_t c, const Vec3& toSource, const Rgb& eFront, const Rgb& eBack, std::vector<Rgb>& g) {
+  void exactReceive(int32_t c, const Vec3& toSource, const Rgb& eFront, const Rgb& eBack, std::vector<Rgb>& g) const {
     const Cluster& k = mClusters[c];
     for (uint32_t i = k.lo; i < k.hi; ++i) {
       const int32_t p = mClusterPatches[i];
       const float cf = glm::dot(mMesh.node(p).n, toSource);
       const int side = cf >= 0.0f ? 0 : 1;
-      g[idx(p, side)] += src(p, side).rho * (std::abs(cf) * (side ? eBack : eFront));
+      g[idx(p, side)] += mSrc[idx(p, side)].rho * (std::abs(cf) * (side ? eBack : eFront));
     }
   }
-  void addIncident(int32_t c, uint8_t f, const Vec3& toSource, const Rgb& eFront, const Rgb& eBack) {
+  static void addIncident(int32_t c, uint8_t f, const Vec3& toSource, const Rgb& eFront, const Rgb& eBack,
+                          std::vector<RgbVec>& incident) {
     const Rgb& e = f == kBack ? eBack : eFront;
-    RgbVec& v = mIncident[size_t(c) * 2 + (f == kBack ? 1 : 0)];
+    RgbVec& v = incident[size_t(c) * 2 + (f == kBack ? 1 : 0)];
     for (int ch = 0; ch < 3; ++ch) v[ch] += e[ch] * toSource;
   }
 
@@ -970,9 +982,31 @@ class Hierarchy {
   /// receiver cluster c from direction toSource: patch by patch, or into the cluster's
   /// incident vector (facing() == f) for the leaves to take with their own normals.
   void receive(int32_t c, uint8_t f, const Vec3& toSource, const Rgb& eFront, const Rgb& eBack,
-               std::vector<Rgb>& g) {
+               std::vector<Rgb>& g, std::vector<RgbVec>& incident) const {
     if (f == kMixed) exactReceive(c, toSource, eFront, eBack, g);
-    else addIncident(c, f, toSource, eFront, eBack);
+    else addIncident(c, f, toSource, eFront, eBack, incident);
+  }
+
+  /// Cluster links [lo, hi) with the radiosities `b`: rho E into `g`, and the incident
+  /// vectors of receivers facing their sources into `incident`.
+  void gatherClusterLinks(size_t lo, size_t hi, const std::vector<Rgb>& b, std::vector<Rgb>& g,
+                          std::vector<RgbVec>& incident) const {
+    for (size_t k = lo; k < hi; ++k) {
+      const ClusterLink& l = mCLinks[k];
+      switch (l.kind) {
+        case ClusterLinkKind::ClusterToElement:
+          g[idx(l.r, l.rs)] += mSrc[idx(l.r, l.rs)].rho * (l.w * intensity(l.s, l.srcFacing, l.dir, b));
+          break;
+        case ClusterLinkKind::ElementToCluster:
+          receive(l.r, l.rcvFacing, -l.dir, l.w * b[idx(l.s, l.ss)], l.wBack * b[idx(l.s, l.ss)], g, incident);
+          break;
+        case ClusterLinkKind::ClusterToCluster: {
+          const Rgb i = intensity(l.s, l.srcFacing, l.dir, b);
+          receive(l.r, l.rcvFacing, -l.dir, l.w * i, l.wBack * i, g, incident);
+          break;
+        }
+      }
+    }
   }
 
   /// Transfers over the cluster links with the radiosities `b` (per node side), adding
@@ -996,19 +1030,30 @@ class Hierarchy {
       }
     }
     std::fill(mIncident.begin(), mIncident.end(), kZeroRgbVec);
-    for (const ClusterLink& l : mCLinks) {
-      switch (l.kind) {
-        case ClusterLinkKind::ClusterToElement:
-          g[idx(l.r, l.rs)] += src(l.r, l.rs).rho * (l.w * intensity(l.s, l.srcFacing, l.dir, b));
-          break;
-        case ClusterLinkKind::ElementToCluster:
-          receive(l.r, l.rcvFacing, -l.dir, l.w * b[idx(l.s, l.ss)], l.wBack * b[idx(l.s, l.ss)], g);
-          break;
-        case ClusterLinkKind::ClusterToCluster: {
-          const Rgb i = intensity(l.s, l.srcFacing, l.dir, b);
-          receive(l.r, l.rcvFacing, -l.dir, l.w * i, l.wBack * i, g);
-          break;
-        }
+    // The links in a fixed number of chunks (by their count, not the threads'), each
+    // chunk into its own gathered values and incident vectors, added up in chunk order:
+    // parallel, and the same bits on any number of threads. One chunk (fewer than
+    // kGatherChunkLinks links) writes straight into g. The per-patch sums of mixed
+    // clusters make this the solve's one serial loop otherwise (99 % of the time of four
+    // classrooms side by side).
+    const size_t chunks = std::clamp<size_t>(mCLinks.size() / kGatherChunkLinks, 1, kGatherChunks);
+    if (chunks == 1) {
+      gatherClusterLinks(0, mCLinks.size(), b, g, mIncident);
+    } else {
+      mChunkG.resize(chunks);
+      mChunkIncident.resize(chunks);
+      parallelFor(chunks, mOptions.threads, [&](size_t c) {
+        mChunkG[c].assign(g.size(), Rgb(0.0f));
+        mChunkIncident[c].assign(mIncident.size(), kZeroRgbVec);
+        gatherClusterLinks(mCLinks.size() * c / chunks, mCLinks.size() * (c + 1) / chunks, b, mChunkG[c],
+                           mChunkIncident[c]);
+      });
+      for (size_t c = 0; c < chunks; ++c) {
+        const std::vector<Rgb>& cg = mChunkG[c];
+        for (size_t i = 0; i < g.size(); ++i) g[i] += cg[i];
+        const std::vector<RgbVec>& ci = mChunkIncident[c];
+        for (size_t i = 0; i < ci.size(); ++i)
+          for (int k = 0; k < 3; ++k) mIncident[i][k] += ci[i][k];
       }
     }
     // Incident vectors down the tree; each patch side takes rho n_side . V.
@@ -1369,10 +1414,10 @@ class Hierarchy {
   std::vector<Link> mPending;
   std::vector<WorkPair> mWork;
   std::vector<PendingCluster> mPendingC;
-  using RgbVec = std::array<Vec3, 3>;    ///< a vector per colour channel
-  static constexpr RgbVec kZeroRgbVec{Vec3(0.0f), Vec3(0.0f), Vec3(0.0f)};
   std::vector<RgbVec> mMoment;           ///< per cluster and side: sum of B A n_side (gatherClusters)
   std::vector<RgbVec> mIncident;         ///< per cluster and side: sum of E toward the source, of links whose patches all face it with that side
+  std::vector<std::vector<Rgb>> mChunkG;            ///< gatherClusters' per-chunk gathered values
+  std::vector<std::vector<RgbVec>> mChunkIncident;  ///< and incident vectors
   std::vector<Cone> mNormalCones;        ///< per cluster: the cone of its patches' front normals
   std::vector<float> mBmax;              ///< per cluster and side
   std::vector<Cone> mCones;              ///< per cluster and side
@@ -1414,10 +1459,26 @@ std::unique_ptr<RadiositySolution> solveHierarchical(const PreparedScene& scene,
     // Links (and pairs examined, 8 times as many) are bounded by a multiple of the
     // element budget; a well-posed scene stays far below it (the Cornell box needs
     // about 640 links per budget element at budget 1024 and the default bound).
-    const size_t linkBudget = options.linkBudget > 0
+    size_t linkBudget = options.linkBudget > 0
                                   ? static_cast<size_t>(options.linkBudget)
                                   : static_cast<size_t>(kLinksPerBudgetElement) * std::max(1, options.elementBudget) +
                                         static_cast<size_t>(kLinksPerPatch) * mesh.patches().size();
+    // The memory limit: what the process holds now is taken off, the rest caps the links.
+    const uint64_t memoryLimit = options.memoryLimit > 0 ? options.memoryLimit : physicalMemoryBytes() / 2;
+    const uint64_t held = residentBytes();
+    std::string budgetSource = std::to_string(kLinksPerBudgetElement) + " per budget element and " +
+                               std::to_string(kLinksPerPatch) + " per input patch, or --link-budget";
+    if (memoryLimit > 0) {
+      const size_t byMemory = memoryLimit > held ? static_cast<size_t>((memoryLimit - held) / kBytesPerLink) : 0;
+      if (byMemory < linkBudget) {
+        linkBudget = std::max<size_t>(byMemory, 1);
+        budgetSource = "set by the memory limit of " + std::to_string(memoryLimit >> 20) + " MB, less the " +
+                       std::to_string(held >> 20) + " MB the process held when linking began, at " +
+                       std::to_string(kBytesPerLink) + " bytes a link; --memory-limit";
+      }
+      stats.add("radiosity.memory_limit_mb", memoryLimit >> 20);
+    }
+    stats.add("radiosity.link_budget", linkBudget);
     h.setLinkBudget(linkBudget);
     const int rounds = std::max(1, options.refineRounds);
     for (int round = 0; round < rounds; ++round) {
@@ -1454,9 +1515,7 @@ std::unique_ptr<RadiositySolution> solveHierarchical(const PreparedScene& scene,
     values = h.store();
     if (h.linkBudgetHit())
       budgetMessage = "hierarchical radiosity: refinement stopped at its link budget (" + std::to_string(linkBudget) +
-                      " links: " + std::to_string(kLinksPerBudgetElement) + " per budget element and " +
-                      std::to_string(kLinksPerPatch) + " per input patch, or --link-budget; " +
-                      std::to_string(h.pairsExamined()) +
+                      " links: " + budgetSource + "; " + std::to_string(h.pairsExamined()) +
                       " pairs examined): the remaining pairs were linked unrefined, so the error bound " +
                       std::to_string(eps) + " W/m^2 per link is not met everywhere";
     stats.add("radiosity.pairs_examined", h.pairsExamined());

@@ -38,6 +38,9 @@ struct RenderOptions {
   bool shadowConstraints = true;   ///< mesh along sharp lamps' shadow edges (CDT constraints; docs/radiosity.md)
   uint64_t linkBudget = 0;         ///< hierarchical: most links before refinement stops; 0: 4000 per budget element + 128 per input patch
   double linkEpsilon = 0.0;        ///< hierarchical: link error bound relative to the mean source radiosity (RadiosityOptions::bfEpsilon); 0: its default
+  /// Bytes of memory the hierarchical solve plans its links to fit (RadiosityOptions::
+  /// memoryLimit); 0: half the machine's physical memory.
+  uint64_t memoryLimit = 0;
   std::string solution;            ///< read this solution file instead of solving
   /// flat, gouraud or phong for every shape (empty: each shape's own); for the radiosity
   /// solution: flat per element, gouraud (and phong) vertex values interpolated.

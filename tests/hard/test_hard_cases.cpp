@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "core/memory.h"
 #include "core/scene_desc.h"
 #include "radiosity/radiosity.h"
 #include "radray/radray.h"
@@ -165,6 +166,34 @@ TEST(HardFurnace, EveryPixelOfTheSphereAtDefaultSettings) {
   // tables the hybrid was 2.3 % low (their quantised cosines lit the outside of the
   // sphere's own patches), 13 % low at 1,224 facets.
   expectFurnaceEveryPixel("furnace_sphere_09.json", 0.9, 0.01, {{"hybrid", 0}, {"hybrid", 16}, {"radiosity", 0}});
+}
+
+TEST(HardFurnace, ASmallMemoryLimitCapsTheLinks) {
+  // Issue 17: the solve plans its links to fit --memory-limit. The furnace sphere (528
+  // facets, albedo 0.9) with a limit 4 MB over what the process holds when linking
+  // begins: about 50,000 links at 80 bytes each (hybrid: its coarser solve holds less),
+  // against the 1.2 M it makes unlimited. Refinement stops there with a warning naming
+  // the limit, and the image stays finite and never brighter than 1/(1 - rho) = 10.
+  // Not yet kept: the energy. What is left past the budget is linked where it stands,
+  // and those coarse near links carry too little: measured mean 2.5 (hybrid) and 1.8
+  // (radiosity) for 10 (docs/radiosity.md, "Memory limit"; issue 16's budget item).
+  for (const char* method : {"hybrid", "radiosity"}) {
+    RenderOptions o;
+    o.method = method;
+    o.threads = 2;
+    o.memoryLimit = residentBytes() + (uint64_t(4) << 20);
+    const RenderResult r = renderScene(kHard + "furnace_sphere_09.json", o);
+    const double mean = meanChannel(r.image, 1);
+    std::printf("[measured] furnace sphere, memory limit +4 MB, %s: link budget %llu, links %llu, mean %.6g\n",
+                method, static_cast<unsigned long long>(r.stats.counter("radiosity.link_budget")),
+                static_cast<unsigned long long>(r.stats.counter("radiosity.links")), mean);
+    EXPECT_TRUE(allFinite(r.image));
+    EXPECT_TRUE(anyContains(r.stats.warnings, "links: set by the memory limit of ")) << method;
+    EXPECT_LT(r.stats.counter("radiosity.link_budget"), 200000u);
+    EXPECT_GT(r.stats.counter("radiosity.link_budget"), 1000u);
+    EXPECT_LT(mean, 10.0 * 1.01) << method;
+    EXPECT_GT(mean, 1.0) << method;  // the emission and a share of its interreflection stay
+  }
 }
 
 TEST(HardFurnaceSlow, EveryPixelOfTheSphereAtAlbedo099) {

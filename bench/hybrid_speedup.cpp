@@ -110,8 +110,10 @@ int main(int argc, char** argv) {
   po.width = width;
   po.height = height;
   const auto prepared = prepareScene(desc, po);
-  PathOptions popt;
-  popt.maxDepth = 64;
+  // The scene's own path length, as the ladder's renders use it (the classroom's
+  // max_depth 17 is 16 bounces; a fixed 64 here made the reference brighter than every
+  // rung of its ladder).
+  const PathOptions popt = PathOptions::fromScene(desc.render);
   PathIntegrator pt(*prepared, popt);
   RenderJob job;
   job.width = width;

@@ -987,11 +987,11 @@ class Hierarchy {
     else addIncident(c, f, toSource, eFront, eBack, incident);
   }
 
-  /// Cluster links [lo, hi) with the radiosities `b`: rho E into `g`, and the incident
-  /// vectors of receivers facing their sources into `incident`.
-  void gatherClusterLinks(size_t lo, size_t hi, const std::vector<Rgb>& b, std::vector<Rgb>& g,
+  /// Cluster links first, first + step, ... with the radiosities `b`: rho E into `g`,
+  /// and the incident vectors of receivers facing their sources into `incident`.
+  void gatherClusterLinks(size_t first, size_t step, const std::vector<Rgb>& b, std::vector<Rgb>& g,
                           std::vector<RgbVec>& incident) const {
-    for (size_t k = lo; k < hi; ++k) {
+    for (size_t k = first; k < mCLinks.size(); k += step) {
       const ClusterLink& l = mCLinks[k];
       switch (l.kind) {
         case ClusterLinkKind::ClusterToElement:
@@ -1030,23 +1030,24 @@ class Hierarchy {
       }
     }
     std::fill(mIncident.begin(), mIncident.end(), kZeroRgbVec);
-    // The links in a fixed number of chunks (by their count, not the threads'), each
-    // chunk into its own gathered values and incident vectors, added up in chunk order:
+    // The links in a fixed number of chunks (by their count, not the threads'; link k in
+    // chunk k mod chunks, so the costly coarse links made last spread over all of them:
+    // in consecutive ranges one chunk held nearly all the work), each chunk into its
+    // own gathered values and incident vectors, added up in chunk order:
     // parallel, and the same bits on any number of threads. One chunk (fewer than
     // kGatherChunkLinks links) writes straight into g. The per-patch sums of mixed
     // clusters make this the solve's one serial loop otherwise (99 % of the time of four
     // classrooms side by side).
     const size_t chunks = std::clamp<size_t>(mCLinks.size() / kGatherChunkLinks, 1, kGatherChunks);
     if (chunks == 1) {
-      gatherClusterLinks(0, mCLinks.size(), b, g, mIncident);
+      gatherClusterLinks(0, 1, b, g, mIncident);
     } else {
       mChunkG.resize(chunks);
       mChunkIncident.resize(chunks);
       parallelFor(chunks, mOptions.threads, [&](size_t c) {
         mChunkG[c].assign(g.size(), Rgb(0.0f));
         mChunkIncident[c].assign(mIncident.size(), kZeroRgbVec);
-        gatherClusterLinks(mCLinks.size() * c / chunks, mCLinks.size() * (c + 1) / chunks, b, mChunkG[c],
-                           mChunkIncident[c]);
+        gatherClusterLinks(c, chunks, b, mChunkG[c], mChunkIncident[c]);
       });
       for (size_t c = 0; c < chunks; ++c) {
         const std::vector<Rgb>& cg = mChunkG[c];

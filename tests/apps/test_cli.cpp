@@ -232,6 +232,22 @@ TEST(Cli, LinkBudgetStopsTheRefinementWithAWarning) {
   EXPECT_NE(r.out.find("--link-budget"), std::string::npos) << r.out;
 }
 
+TEST(Cli, MemoryLimitTakesASizeAndReachesTheSolve) {
+  const fs::path d = freshDir("memory_limit");
+  const std::string box = std::string(RADRAY_SOURCE_DIR) + "/scenes/cornell-box/scene.xml";
+  // A size with K, M, G or T; under 1M or without digits is refused, naming the option.
+  for (const char* bad : {"12Q", "100", "G", "0.5K"}) {
+    const CliRun r = runCli("solve " + box + " -o " + (d / "x.sol").string() + " --memory-limit " + bad);
+    EXPECT_NE(r.exitCode, 0) << bad;
+    EXPECT_NE(r.out.find("--memory-limit"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("is not a size of at least 1M"), std::string::npos) << r.out;
+  }
+  const CliRun r = runCli("solve " + box + " -o " + (d / "a.sol").string() + " --elements 64 -q --memory-limit 3G --stats " +
+                          (d / "a.json").string());
+  ASSERT_EQ(r.exitCode, 0) << r.out;
+  EXPECT_EQ(countersOf(d / "a.json").at("radiosity.memory_limit_mb").get<uint64_t>(), 3072u);
+}
+
 TEST(Cli, MirrorBouncesAndShadowConstraintsReachTheSolve) {
   const fs::path d = freshDir("solve_flags");
   const std::string mirror = std::string(RADRAY_SOURCE_DIR) + "/scenes/cornell-mirror/scene.json";

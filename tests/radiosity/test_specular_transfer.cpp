@@ -348,17 +348,22 @@ TEST(SpecularTransfer, LatLongMapLightsAnOpenFloorByItsIntegral) {
   EXPECT_LT(worst, 0.15);
 }
 
+/// The open floor under a uniform sky of 0.3 with a k_r = 1 mirror wall standing across
+/// it at x = 0 (half sizes hw along z, hh along y).
+SceneDesc floorWithMirrorWall(double hw, double hh) {
+  SceneDesc d = openFloor(EnvironmentDesc{}, Rgb(0.3f));
+  addRect(d, "mirror", hw, hh, test::translateMatrix(0, 0, 0.5) * glm::rotate(DMat4(1.0), kPiD / 2, DVec3(0, 1, 0)),
+          test::addMaterial(d, "mirror", Rgb(0.0f), Rgb(0.0f), 0.0f, Rgb(1.0f)));
+  return d;
+}
+
 TEST(SpecularTransfer, PerfectMirrorUnderUniformAmbientIsInvisibleToTheFloor) {
   // A white furnace in the open: a k_r = 1 mirror wall standing across the floor reflects
   // the uniform sky (every reflected ray still rises and escapes), so the floor receives
   // pi L_a everywhere, as if the wall were not there, with the D S D pass too (it must
   // add nothing: the floor never sees itself in the wall). Without extended transfer
   // the wall shadows the sky.
-  SceneDesc d = openFloor(EnvironmentDesc{}, Rgb(0.3f));
-  addRect(d, "mirror", 0.5, 1,
-          test::translateMatrix(0, 0, 0.5) * glm::rotate(DMat4(1.0), kPiD / 2, DVec3(0, 1, 0)),
-          test::addMaterial(d, "mirror", Rgb(0.0f), Rgb(0.0f), 0.0f, Rgb(1.0f)));
-  const auto scene = prepareScene(d);
+  const auto scene = prepareScene(floorWithMirrorWall(0.5, 1.0));
   RadiosityOptions o = denseOptions(32);
   o.mirrorPasses = 1;
   RunStats stats;
@@ -379,11 +384,7 @@ TEST(SpecularTransfer, MirrorPrePassRunsWhereMirrorsReflectAShareOfTheLight) {
   // reflect (area times albedo), and the decision says so either way. Floor 2 x 2 m,
   // kd 0.5; a k_r = 1 wall of 1 x 2 m: 2 / (2 + 2) = 50 %; of 0.05 x 0.1 m: 0.25 %.
   for (const double side : {1.0, 0.05}) {
-    SceneDesc d = openFloor(EnvironmentDesc{}, Rgb(0.3f));
-    addRect(d, "mirror", 0.5 * side, side,
-            test::translateMatrix(0, 0, 0.5) * glm::rotate(DMat4(1.0), kPiD / 2, DVec3(0, 1, 0)),
-            test::addMaterial(d, "mirror", Rgb(0.0f), Rgb(0.0f), 0.0f, Rgb(1.0f)));
-    const auto scene = prepareScene(d);
+    const auto scene = prepareScene(floorWithMirrorWall(0.5 * side, side));
     RadiosityOptions o = denseOptions(32);
     o.mirrorPasses = 1;
     RunStats stats;

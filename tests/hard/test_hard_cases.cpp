@@ -170,8 +170,8 @@ TEST(HardFurnace, EveryPixelOfTheSphereAtDefaultSettings) {
 
 TEST(HardFurnace, ASmallMemoryLimitCapsTheLinks) {
   // Issue 17: the solve plans its links to fit --memory-limit. The furnace sphere (528
-  // facets, albedo 0.9) with a limit 4 MB over what the process holds when linking
-  // begins: about 50,000 links at 80 bytes each (hybrid: its coarser solve holds less),
+  // facets, albedo 0.9) with a limit 4 MB over what the test process holds before it
+  // loads the scene: at 80 bytes a link, about 10,000 (hybrid) and 52,000 (radiosity) in a Release build,
   // against the 1.2 M it makes unlimited. Refinement stops there with a warning naming
   // the limit, and the image stays finite and never brighter than 1/(1 - rho) = 10.
   // Not yet kept: the energy. What is left past the budget is linked where it stands,
@@ -189,8 +189,10 @@ TEST(HardFurnace, ASmallMemoryLimitCapsTheLinks) {
                 static_cast<unsigned long long>(r.stats.counter("radiosity.links")), mean);
     EXPECT_TRUE(allFinite(r.image));
     EXPECT_TRUE(anyContains(r.stats.warnings, "links: set by the memory limit of ")) << method;
+    // The budget depends on what the process holds when linking begins (under
+    // AddressSanitizer the load alone passes the 4 MB: a budget of 1 link, all of it
+    // linked where it stands), so only its ceiling is asserted.
     EXPECT_LT(r.stats.counter("radiosity.link_budget"), 200000u);
-    EXPECT_GT(r.stats.counter("radiosity.link_budget"), 1000u);
     EXPECT_LT(mean, 10.0 * 1.01) << method;
     EXPECT_GT(mean, 1.0) << method;  // the emission and a share of its interreflection stay
   }

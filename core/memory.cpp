@@ -1,6 +1,5 @@
 #include "core/memory.h"
 
-#include <sys/resource.h>
 #include <unistd.h>
 
 #include <cstdio>
@@ -20,12 +19,6 @@ uint64_t residentBytes() {
   std::fclose(f);
   const long size = sysconf(_SC_PAGE_SIZE);
   return n == 2 && size > 0 ? resident * uint64_t(size) : 0;
-}
-
-uint64_t peakResidentBytes() {
-  rusage ru{};
-  if (getrusage(RUSAGE_SELF, &ru) != 0) return 0;
-  return uint64_t(ru.ru_maxrss) * 1024u;  // kB on Linux
 }
 
 }  // namespace radray

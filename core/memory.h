@@ -9,7 +9,5 @@ namespace radray {
 uint64_t physicalMemoryBytes();
 /// The process's resident memory now, in bytes (0 if unknown).
 uint64_t residentBytes();
-/// The process's peak resident memory so far, in bytes (0 if unknown).
-uint64_t peakResidentBytes();
 
 }  // namespace radray

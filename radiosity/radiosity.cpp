@@ -355,12 +355,8 @@ double specularShare(const PreparedScene& scene) {
   for (const PreparedShape& s : scene.shapes) {
     const size_t mi = static_cast<size_t>(s.material);
     if (albedo[mi] < 0.0) albedo[mi] = specularAlbedo(scene.materials[mi]);
-    double area = 0.0;
-    for (const UVec3& t : s.indices)
-      area += 0.5 * glm::length(glm::cross(DVec3(s.positions[t.y]) - DVec3(s.positions[t.x]),
-                                           DVec3(s.positions[t.z]) - DVec3(s.positions[t.x])));
-    specular += area * albedo[mi];
-    all += area * (albedo[mi] + maxComponent(scene.materials[mi].kd));
+    specular += s.area * albedo[mi];
+    all += s.area * (albedo[mi] + maxComponent(scene.materials[mi].kd));
   }
   return all > 0.0 ? specular / all : 0.0;
 }

@@ -22,9 +22,42 @@ glm::dvec3 bary2(const Vec2 t[3], Vec2 q) {
   return glm::dvec3(1.0 - l1 - l2, l1, l2);
 }
 
-/// More contact segments than this on one input triangle (a dense mesh cutting through
-/// it) are not meshed exactly: the triangulation would exceed a node's 255 children.
+/// At most this many contact segments go into one constrained triangulation (its
+/// triangles become one node's children, at most 255). A triangle with more (a floor
+/// under a furnished room) is first cut 4-way into tiles until each tile has no more.
 constexpr size_t kMaxContactSegments = 64;
+/// budgetArea: scenes with fewer faces than this have no outliers; a face over this
+/// many times the 99th-percentile face area is an outlier (a ground plane of two
+/// triangles running far beyond a house).
+constexpr size_t kDetailMinFaces = 100;
+constexpr double kDetailOutlierRatio = 100.0;
+/// Tiles are cut at most this deep (a tile 1/4096 of its triangle's edge); a tile still
+/// over kMaxContactSegments there is meshed without its contact lines, with a warning.
+constexpr int kMaxTileDepth = 12;
+
+/// The part of segment s (barycentrics of the input triangle) inside the triangle t (its
+/// corners in the same barycentrics), by Liang-Barsky against t's three edges; false when
+/// nothing of it (beyond a point) lies inside. Points within 1e-7 of an edge count as
+/// inside, so a segment along a tile's edge is kept by both tiles that share it.
+bool clipToTriangle(const BarySegment& s, const Vec2 t[3], BarySegment& out) {
+  const glm::dvec3 la = bary2(t, s[0]), lb = bary2(t, s[1]);
+  double t0 = 0.0, t1 = 1.0;
+  for (int k = 0; k < 3; ++k) {
+    const double a = la[k] + 1e-7, d = lb[k] - la[k];  // a + t d >= 0
+    if (d == 0.0) {
+      if (a < 0.0) return false;
+    } else if (d > 0.0) {
+      t0 = std::max(t0, -a / d);
+    } else {
+      t1 = std::min(t1, -a / d);
+    }
+  }
+  if (!(t1 > t0)) return false;
+  const glm::dvec2 a(s[0]), e = glm::dvec2(s[1]) - a;
+  if (glm::length(e) * (t1 - t0) < 1e-9) return false;
+  out = {Vec2(a + t0 * e), Vec2(a + t1 * e)};
+  return true;
+}
 
 float triArea(const Vec3& a, const Vec3& b, const Vec3& c) {
   return static_cast<float>(0.5 * glm::length(glm::cross(DVec3(b) - DVec3(a), DVec3(c) - DVec3(a))));
@@ -82,6 +115,88 @@ double ElementMesh::meshedArea(const PreparedScene& scene) {
     }
   }
   return area;
+}
+
+namespace {
+
+/// Area (m^2) of the part of triangle p inside the box [lo, hi] (Sutherland-Hodgman
+/// against its six planes, in double).
+double clippedArea(const Vec3 p[3], const DVec3& lo, const DVec3& hi) {
+  std::vector<DVec3> poly = {DVec3(p[0]), DVec3(p[1]), DVec3(p[2])}, next;
+  for (int axis = 0; axis < 3 && !poly.empty(); ++axis)
+    for (int side = 0; side < 2 && !poly.empty(); ++side) {
+      const double bound = side == 0 ? lo[axis] : hi[axis];
+      auto inside = [&](const DVec3& q) { return side == 0 ? q[axis] >= bound : q[axis] <= bound; };
+      next.clear();
+      for (size_t k = 0; k < poly.size(); ++k) {
+        const DVec3& a = poly[k];
+        const DVec3& b = poly[(k + 1) % poly.size()];
+        if (inside(a)) next.push_back(a);
+        if (inside(a) != inside(b)) next.push_back(a + (b - a) * ((bound - a[axis]) / (b[axis] - a[axis])));
+      }
+      poly.swap(next);
+    }
+  DVec3 c(0.0);
+  for (size_t k = 1; k + 1 < poly.size(); ++k) c += glm::cross(poly[k] - poly[0], poly[k + 1] - poly[0]);
+  return 0.5 * glm::length(c);
+}
+
+}  // namespace
+
+ElementMesh::BudgetArea ElementMesh::budgetArea(const PreparedScene& scene) {
+  struct Face {
+    uint32_t shape, prim;
+    float area;
+  };
+  std::vector<Face> faces;
+  BudgetArea out;
+  for (uint32_t s = 0; s < scene.shapes.size(); ++s) {
+    const PreparedShape& shape = scene.shapes[s];
+    if (!scene.materials[static_cast<size_t>(shape.material)].hasDiffuse() && !shape.emissive()) continue;
+    for (uint32_t t = 0; t < shape.indices.size(); ++t) {
+      const UVec3 tri = shape.indices[t];
+      const Vec3 p[3] = {shape.positions[tri.x], shape.positions[tri.y], shape.positions[tri.z]};
+      const float a = triArea(p[0], p[1], p[2]);
+      if (!usableFace(p, a)) continue;
+      faces.push_back({s, t, a});
+      out.meshed += a;
+    }
+  }
+  out.area = out.meshed;
+  if (faces.size() < kDetailMinFaces) return out;
+  // The typical large face: the 99th percentile by count.
+  std::vector<float> areas(faces.size());
+  for (size_t k = 0; k < faces.size(); ++k) areas[k] = faces[k].area;
+  const size_t q = faces.size() * 99 / 100;
+  std::nth_element(areas.begin(), areas.begin() + static_cast<std::ptrdiff_t>(q), areas.end());
+  const double outlier = kDetailOutlierRatio * double(areas[q]);
+  auto corner = [&](const Face& f, int k) { return scene.shapes[f.shape].positions[scene.shapes[f.shape].indices[f.prim][k]]; };
+  DVec3 lo(std::numeric_limits<double>::infinity()), hi(-std::numeric_limits<double>::infinity());
+  for (const Face& f : faces)
+    if (f.area <= outlier)
+      for (int k = 0; k < 3; ++k) lo = glm::min(lo, DVec3(corner(f, k))), hi = glm::max(hi, DVec3(corner(f, k)));
+  // The outliers' corners near the detail (a room's walls around its furniture) widen it.
+  const double reach = 0.5 * glm::length(hi - lo);
+  DVec3 lo2 = lo, hi2 = hi;
+  for (const Face& f : faces)
+    if (f.area > outlier) {
+      ++out.outliers;
+      for (int k = 0; k < 3; ++k) {
+        const DVec3 c(corner(f, k));
+        const DVec3 d = glm::max(glm::max(lo - c, c - hi), DVec3(0.0));
+        if (glm::length(d) <= reach) lo2 = glm::min(lo2, c), hi2 = glm::max(hi2, c);
+      }
+    }
+  if (out.outliers == 0) return out;
+  const DVec3 margin(0.05 * glm::length(hi2 - lo2));
+  out.lo = Vec3(lo2 - margin);
+  out.hi = Vec3(hi2 + margin);
+  out.area = 0.0;
+  for (const Face& f : faces) {
+    const Vec3 p[3] = {corner(f, 0), corner(f, 1), corner(f, 2)};
+    out.area += f.area > outlier ? clippedArea(p, DVec3(out.lo), DVec3(out.hi)) : double(f.area);
+  }
+  return out;
 }
 
 ElementMesh::ElementMesh(const PreparedScene& scene, const ElementMeshOptions& options) {
@@ -166,47 +281,18 @@ ElementMesh::ElementMesh(const PreparedScene& scene, const ElementMeshOptions& o
       n.n = normals[t];
       const int32_t id = addNode(n);
       mRaw.top[s][t] = id;
-      if (s < contacts.size() && t < contacts[s].size() && contacts[s][t].size() > kMaxContactSegments) {
-        mDiagnostics.push_back({shape.loc, "shape '" + shape.id + "' triangle " + std::to_string(t) + ": " +
-                                               std::to_string(contacts[s][t].size()) + " contact segments, over " +
-                                               std::to_string(kMaxContactSegments) +
-                                               ": meshed without contact lines"});
-      } else if (s < contacts.size() && t < contacts[s].size() && !contacts[s][t].empty()) {
-        // Contact lines: the constrained triangulation's triangles, then the aspect bound.
-        const auto& segs = contacts[s][t];
-        mRaw.nodes[id].contactEdges = edgesOnSegments({Vec2(0.0f, 0.0f), Vec2(1.0f, 0.0f), Vec2(0.0f, 1.0f)}, segs);
-        const auto tris = triangulateWithConstraints(n.p, segs);
-        if (tris.size() > 1 && tris.size() <= 255) {
-          const int32_t first = static_cast<int32_t>(mRaw.nodes.size());
-          const DVec3 a(n.p[0]), e1 = DVec3(n.p[1]) - a, e2 = DVec3(n.p[2]) - a;
-          for (const auto& tri : tris) {
-            ElementNode ch = n;
-            ch.parent = id;
-            for (int k = 0; k < 3; ++k) {
-              ch.bary[k] = tri[k];
-              ch.p[k] = Vec3(a + double(tri[k].x) * e1 + double(tri[k].y) * e2);
-            }
-            ch.area = triArea(ch.p[0], ch.p[1], ch.p[2]);
-            ch.contactEdges = edgesOnSegments(tri, segs);
-            addNode(ch);
-          }
-          mRaw.nodes[id].firstChild = first;
-          mRaw.nodes[id].childCount = static_cast<uint8_t>(tris.size());
-          // The size bound of the aspect split is the input triangle's width, not the
-          // child's: a CDT sliver (a contact line passing near a corner) is accepted as a
-          // patch when short, instead of being split into ever thinner needles.
-          for (int32_t c = 0; c < static_cast<int32_t>(tris.size()); ++c) {
-            mWidth = 2.0f * n.area / std::sqrt(longestEdge2(n));
-            splitAspect(first + c, options.maxAspect, 1);
-          }
-          continue;
-        }
-        if (tris.size() > 255) {
-          mRaw.nodes[id].contactEdges = 0;  // not meshed along the contact lines: nothing to keep apart
-          mDiagnostics.push_back({shape.loc, "shape '" + shape.id + "' triangle " + std::to_string(t) +
-                                                 ": contact lines make " + std::to_string(tris.size()) +
-                                                 " triangles, over 255: meshed without them"});
-        }
+      if (s < contacts.size() && t < contacts[s].size() && !contacts[s][t].empty()) {
+        mRaw.nodes[id].contactEdges =
+            edgesOnSegments({Vec2(0.0f, 0.0f), Vec2(1.0f, 0.0f), Vec2(0.0f, 1.0f)}, contacts[s][t]);
+        const size_t unmeshed = meshAlongContacts(id, contacts[s][t], options.maxAspect, 0);
+        if (unmeshed > 0)
+          mDiagnostics.push_back({shape.loc, "shape '" + shape.id + "' triangle " + std::to_string(t) + ": " +
+                                                 std::to_string(contacts[s][t].size()) + " contact segments: " +
+                                                 std::to_string(unmeshed) + " tiles of 1/" +
+                                                 std::to_string(1 << kMaxTileDepth) +
+                                                 " its size still hold over " + std::to_string(kMaxContactSegments) +
+                                                 " and are meshed without contact lines"});
+        continue;
       }
       splitAspect(id, options.maxAspect, 0);
     }
@@ -222,6 +308,79 @@ ElementMesh::ElementMesh(const PreparedScene& scene, const ElementMeshOptions& o
       for (int k = 3; k >= 0; --k) stack.push_back(c + k);
     }
   }
+}
+
+size_t ElementMesh::meshAlongContacts(int32_t id, const std::vector<BarySegment>& segs, float maxAspect, int depth) {
+  const ElementNode n = mRaw.nodes[id];
+  // The node's own contact segments, in the input triangle's barycentrics.
+  std::vector<BarySegment> mine;
+  if (depth == 0) {
+    mine = segs;
+  } else {
+    for (const BarySegment& g : segs) {
+      BarySegment c;
+      if (clipToTriangle(g, n.bary, c)) mine.push_back(c);
+    }
+  }
+  if (mine.empty()) {
+    splitAspect(id, maxAspect, 0);
+    return 0;
+  }
+  if (mine.size() <= kMaxContactSegments) {
+    // The tile's segments in its own barycentrics, for the constrained triangulation.
+    std::vector<BarySegment> local(mine.size());
+    for (size_t k = 0; k < mine.size(); ++k)
+      for (int e = 0; e < 2; ++e) {
+        const glm::dvec3 l = bary2(n.bary, mine[k][e]);
+        local[k][e] = Vec2(static_cast<float>(l.y), static_cast<float>(l.z));
+      }
+    mRaw.nodes[id].contactEdges = edgesOnSegments({Vec2(0.0f, 0.0f), Vec2(1.0f, 0.0f), Vec2(0.0f, 1.0f)}, local);
+    const auto tris = triangulateWithConstraints(n.p, local);
+    if (tris.size() <= 1) {
+      splitAspect(id, maxAspect, 0);
+      return 0;
+    }
+    if (tris.size() <= 255) {
+      // Contact lines: the constrained triangulation's triangles, then the aspect bound.
+      const int32_t first = static_cast<int32_t>(mRaw.nodes.size());
+      const DVec3 a(n.p[0]), e1 = DVec3(n.p[1]) - a, e2 = DVec3(n.p[2]) - a;
+      const glm::dvec2 b0(n.bary[0]), f1 = glm::dvec2(n.bary[1]) - b0, f2 = glm::dvec2(n.bary[2]) - b0;
+      for (const auto& tri : tris) {
+        ElementNode ch = n;
+        ch.parent = id;
+        for (int k = 0; k < 3; ++k) {
+          ch.bary[k] = Vec2(b0 + double(tri[k].x) * f1 + double(tri[k].y) * f2);
+          ch.p[k] = Vec3(a + double(tri[k].x) * e1 + double(tri[k].y) * e2);
+        }
+        ch.area = triArea(ch.p[0], ch.p[1], ch.p[2]);
+        ch.contactEdges = edgesOnSegments(tri, local);
+        addNode(ch);
+      }
+      mRaw.nodes[id].firstChild = first;
+      mRaw.nodes[id].childCount = static_cast<uint8_t>(tris.size());
+      // The size bound of the aspect split is the input triangle's width, not the
+      // child's: a CDT sliver (a contact line passing near a corner) is accepted as a
+      // patch when short, instead of being split into ever thinner needles.
+      for (int32_t c = 0; c < static_cast<int32_t>(tris.size()); ++c) {
+        mWidth = 2.0f * n.area / std::sqrt(longestEdge2(n));
+        splitAspect(first + c, maxAspect, 1);
+      }
+      return 0;
+    }
+  }
+  if (depth >= kMaxTileDepth) {
+    mRaw.nodes[id].contactEdges = 0;  // not meshed along the contact lines: nothing to keep apart
+    splitAspect(id, maxAspect, 0);
+    return 1;
+  }
+  // Too many segments for one triangulation: cut the tile 4-way (midpoints) and mesh
+  // each quarter along the segments that cross it. The quarters stay above the patches
+  // (level 0, not patches): they are tiles of the input triangle, as the CDT's are.
+  const int32_t first = subdivide(id);
+  for (int c = 0; c < 4; ++c) mRaw.nodes[first + c].level = 0;
+  size_t unmeshed = 0;
+  for (int c = 0; c < 4; ++c) unmeshed += meshAlongContacts(first + c, mine, maxAspect, depth + 1);
+  return unmeshed;
 }
 
 int32_t ElementMesh::addNode(const ElementNode& n) {

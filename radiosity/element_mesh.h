@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "core/scene_desc.h"
+#include "radiosity/mesher_cdt.h"
 #include "raytrace/prepared_scene.h"
 
 namespace radray {
@@ -79,6 +80,19 @@ class ElementMesh {
   /// The area (m^2) of the input triangles the constructor makes nodes for (diffuse or
   /// emissive shapes, degenerate faces left out), without building the mesh.
   static double meshedArea(const PreparedScene& scene);
+  /// The area over which a solve spreads its element budget. All of meshedArea, except
+  /// in a scene (100 faces or more) with outlier faces, over 100 times the area of the
+  /// 99th-percentile face: a ground plane of two triangles 221 m wide under a 9 m
+  /// classroom made its finest element 6 m^2. Their area then counts inside the box of
+  /// the other faces' corners (grown to take in the outliers' corners within half its
+  /// diagonal, as a room's walls around its furniture, then by 5 %) only.
+  struct BudgetArea {
+    double area = 0.0;    ///< m^2: the budget's area
+    double meshed = 0.0;  ///< m^2: meshedArea
+    size_t outliers = 0;  ///< outlier faces, clipped to [lo, hi]
+    Vec3 lo{0.0f}, hi{0.0f};
+  };
+  static BudgetArea budgetArea(const PreparedScene& scene);
 
   const std::vector<ElementNode>& nodes() const { return mRaw.nodes; }
   const ElementNode& node(int32_t i) const { return mRaw.nodes[static_cast<size_t>(i)]; }
@@ -125,6 +139,12 @@ class ElementMesh {
  private:
   int32_t addNode(const ElementNode& n);
   void splitAspect(int32_t i, float maxAspect, int depth);
+  /// Meshes node i (an input triangle or a tile of one) along its contact segments `segs`
+  /// (barycentrics of the input triangle; clipped to the tile below the top): a
+  /// constrained triangulation when it has at most kMaxContactSegments, else 4 tiles,
+  /// each meshed in turn. Returns the tiles meshed without their contact lines (too many
+  /// segments at the deepest tile).
+  size_t meshAlongContacts(int32_t i, const std::vector<BarySegment>& segs, float maxAspect, int depth);
 
   Raw mRaw;
   float mWidth = 0.0f;  ///< smallest altitude of the input triangle being split

@@ -275,7 +275,24 @@ namespace {
 /// One solve with `options` (its mesh built here).
 std::unique_ptr<RadiositySolution> solveOnce(const PreparedScene& scene, const RadiosityOptions& options,
                                              Observer* observer, RunStats& stats) {
-  const double area = ElementMesh::meshedArea(scene);
+  const ElementMesh::BudgetArea spread = ElementMesh::budgetArea(scene);
+  const double area = spread.area;
+  if (spread.outliers > 0) {
+    auto num = [](double v) {
+      char b[32];
+      std::snprintf(b, sizeof b, "%.4g", v);
+      return std::string(b);
+    };
+    char box[160];
+    std::snprintf(box, sizeof box, "(%.3g, %.3g, %.3g) to (%.3g, %.3g, %.3g)", spread.lo.x, spread.lo.y, spread.lo.z,
+                  spread.hi.x, spread.hi.y, spread.hi.z);
+    stats.decisions.emplace_back(
+        "radiosity resolution",
+        "element budget spread over " + num(spread.area) + " m^2 of the " + num(spread.meshed) +
+            " m^2 meshed: " + std::to_string(spread.outliers) +
+            " faces over 100 times the typical large face reach beyond the rest of the scene, and count only inside " +
+            box);
+  }
   const int budget = std::max(1, options.elementBudget);
   ElementMeshOptions mo;
   mo.maxAspect = options.maxAspect;

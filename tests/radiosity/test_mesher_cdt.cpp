@@ -89,6 +89,97 @@ TEST(MesherCdt, NoFloorElementStraddlesTheBoxFootprint) {
   EXPECT_GT(straddlers(ElementMesh(*scene, o), 0.3f), 0);
 }
 
+TEST(MesherCdt, AFloorUnderManyObjectsIsTiledAlongAllTheirContactLines) {
+  // Issue 17: the classroom's floor is two triangles under 1549 contact segments (every
+  // desk and chair leg). Over 64 on one triangle, it was meshed without contact lines:
+  // floor elements ran under the walls into the sunlit ground outside and lit the room
+  // 2.2 times too bright. Now the triangle is cut into tiles of at most 64 segments, each
+  // triangulated along its own. Here: 8 x 8 black boxes 0.4 wide on the 10 x 10 floor
+  // (its two triangles get some 150 segments each).
+  SceneDesc d;
+  const int grey = test::addMaterial(d, "grey", Rgb(0.5f));
+  const int black = test::addMaterial(d, "black", Rgb(0.0f));
+  test::addShape(d, "floor", makeRectangle(), test::scaleMatrix(5, 5, 1), grey);
+  std::vector<Vec2> centres;
+  for (int i = 0; i < 8; ++i)
+    for (int j = 0; j < 8; ++j) {
+      const Vec2 c(-3.43f + 0.98f * i, -3.41f + 0.97f * j);  // off the floor's diagonal and the tile midlines
+      centres.push_back(c);
+      test::addShape(d, "box" + std::to_string(i * 8 + j), makeBox(),
+                     test::translateMatrix(c.x, c.y, 0.1) * test::scaleMatrix(0.2, 0.2, 0.1), black);
+    }
+  auto scene = prepareScene(d);
+  const auto contacts = findContactSegments(*scene, std::vector<bool>(scene->shapes.size(), true));
+  ASSERT_GT(contacts[0][0].size(), 64u);
+  ASSERT_GT(contacts[0][1].size(), 64u);
+  ElementMeshOptions o;
+  const ElementMesh mesh(*scene, o);
+  for (const Diagnostic& g : mesh.diagnostics()) ADD_FAILURE() << g.message;
+  auto where = [&](const Vec3& p) {
+    for (const Vec2& c : centres) {
+      const float x = std::abs(p.x - c.x), y = std::abs(p.y - c.y), e = 1e-4f;
+      if (x < 0.2f - e && y < 0.2f - e) return Where::Inside;
+      if (!(x > 0.2f + e || y > 0.2f + e)) return Where::On;
+    }
+    return Where::Outside;
+  };
+  int straddling = 0, under = 0;
+  double floorArea = 0.0;
+  for (int32_t l : mesh.collectLeaves()) {
+    const ElementNode& e = mesh.node(l);
+    if (e.shape != 0) continue;
+    floorArea += e.area;
+    bool in = false, out = false;
+    for (int k = 0; k < 3; ++k) {
+      const Where w = where(e.p[k]);
+      in = in || w == Where::Inside;
+      out = out || w == Where::Outside;
+    }
+    const Where c = where(e.centroid());
+    straddling += (in && out) || (c == Where::Inside && out) || (c == Where::Outside && in);
+    under += c == Where::Inside;
+    EXPECT_EQ(mesh.locate(e.shape, e.prim, mesh.baryOf(e.shape, e.prim, e.centroid())), l);
+  }
+  EXPECT_EQ(straddling, 0);
+  EXPECT_GE(under, 2 * 64);  // each footprint is meshed by triangles of its own
+  EXPECT_NEAR(floorArea, 100.0, 1e-3);
+  // Tiles are not patches: every patch is at level 0 and lies under a tile or the triangle.
+  for (int32_t p : mesh.patches()) EXPECT_EQ(mesh.node(p).level, 0);
+}
+
+TEST(ElementMesh, AGroundPlaneFarBeyondTheSceneDoesNotSetTheElementSize) {
+  // Issue 17: the classroom's 221 m ground plane (2 triangles, 48,800 m^2) under a 9 m
+  // room (about 600 m^2 of other faces) made the hierarchical solve's finest element
+  // (meshed area / 4 budget) 6 m^2: the room's walls and ceiling were solved as a few
+  // patches each. The budget's area counts such outliers only near the other faces.
+  SceneDesc d;
+  const int grey = test::addMaterial(d, "grey", Rgb(0.5f));
+  test::addShape(d, "ground", makeRectangle(), test::scaleMatrix(500, 500, 1), grey);  // 10^6 m^2
+  test::addShape(d, "ball", makeSphere(16, 8), test::translateMatrix(0, 0, 1), grey);  // resting on it
+  test::addShape(d, "wall", makeBox(), test::translateMatrix(0, 3, 0.5) * test::scaleMatrix(2, 0.1, 0.5), grey);
+  auto scene = prepareScene(d);
+  const ElementMesh::BudgetArea b = ElementMesh::budgetArea(*scene);
+  EXPECT_NEAR(b.meshed, ElementMesh::meshedArea(*scene), 1e-6 * b.meshed);
+  EXPECT_EQ(b.outliers, 2u);  // the ground's two triangles; the wall's (2 m^2) are the 99th percentile
+  // The box: the ball's and the wall's bounds, [-2, 2] x [-1, 3.1] x [0, 2], grown by 5 %
+  // of its diagonal. The ground counts inside it.
+  const double margin = 0.05 * std::sqrt(4.0 * 4.0 + 4.1 * 4.1 + 2.0 * 2.0);
+  EXPECT_NEAR(b.lo.x, -2.0 - margin, 1e-4);
+  EXPECT_NEAR(b.lo.y, -1.0 - margin, 1e-4);
+  EXPECT_NEAR(b.hi.y, 3.1 + margin, 1e-4);
+  EXPECT_NEAR(b.lo.z, 0.0 - margin, 1e-4);
+  EXPECT_NEAR(b.hi.z, 2.0 + margin, 1e-4);
+  const double ground = (4.0 + 2 * margin) * (4.1 + 2 * margin);
+  const double others = b.meshed - 1e6;
+  EXPECT_NEAR(b.area, others + ground, 1e-4 * b.area);
+  // Without an outlier (the ground 10 m wide), everything counts.
+  SceneDesc small = d;
+  small.shapes[0].toWorld = test::scaleMatrix(5, 5, 1);
+  const ElementMesh::BudgetArea s = ElementMesh::budgetArea(*prepareScene(small));
+  EXPECT_EQ(s.outliers, 0u);
+  EXPECT_DOUBLE_EQ(s.area, s.meshed);
+}
+
 TEST(MesherCdt, TriangulationKeepsTheSegmentsAsEdges) {
   const Vec3 p[3] = {Vec3(0, 0, 0), Vec3(2, 0, 0), Vec3(0, 2, 0)};
   const std::vector<BarySegment> segs = {{Vec2(0.1f, 0.1f), Vec2(0.6f, 0.2f)}, {Vec2(0.0f, 0.5f), Vec2(0.5f, 0.0f)}};

@@ -11,6 +11,7 @@
 
 #include "core/memory.h"
 #include "raytrace/sampler.h"
+#include "raytrace/sampling.h"
 
 #include "radiosity/form_factor.h"
 #include "radiosity/solver_common.h"
@@ -40,6 +41,16 @@ constexpr int kLinksPerPatch = 128;
 /// the link budget bounds everything else.
 constexpr uint32_t kFinestClusterPatches = 16384;
 constexpr uint32_t kContactRays = 16;
+/// Rays per receiving patch or element side for the near pairs' sampled links
+/// (sampleNear): at least kNearRays, doubled up to kNearRaysMax while the receivers of
+/// one evaluation take at most kNearRayBudget in all, and the link budget is not spent
+/// (a few hundred receivers, as in the Cornell box, get 1,024 each: at 64 its
+/// ceiling's mean was 3.8 % off the dense solve's, at 1,024 1.2 %, as with the point
+/// kernel before; the classroom, past its budget, 64). Powers of two, so the
+/// 4 x (k / 4) strata tile the square.
+constexpr uint32_t kNearRays = 64;
+constexpr uint32_t kNearRaysMax = 1024;
+constexpr uint64_t kNearRayBudget = uint64_t(1) << 22;
 /// gatherClusters: links per chunk (at least), and the most chunks.
 constexpr size_t kGatherChunkLinks = 16384;
 constexpr size_t kGatherChunks = 8;
@@ -111,6 +122,16 @@ struct PendingCluster {
   int32_t rc, sc;
 };
 
+/// A near pair linked where it stands (bounding spheres that overlap, or a finest
+/// cluster's exchange within itself): a receiver and a source, each a cluster (node -1)
+/// or an element node under a patch, and the sides the link serves (-1: both). Its
+/// transfer is sampled by rays (Hierarchy::sampleNear), not by the clusters' point
+/// kernel, which holds only far away.
+struct NearPair {
+  int32_t rNode = -1, rc = -1, sNode = -1, sc = -1;
+  int8_t rSide = -1, sSide = -1;
+};
+
 class Hierarchy {
  public:
   using RgbVec = std::array<Vec3, 3>;    ///< a vector per colour channel
@@ -137,6 +158,8 @@ class Hierarchy {
 
   uint64_t rays() const { return mRays.load(); }
   uint64_t clusterRays() const { return mClusterRays.load(); }
+  uint64_t nearRays() const { return mNearRays.load(); }
+  size_t nearPairs() const { return mNearPairs; }
   uint64_t refineRays() const { return mRefineRays.load(); }
   uint64_t sourceRays() const { return mSourceRays.load(); }
   const std::vector<Link>& links() const { return mLinks; }
@@ -182,6 +205,7 @@ class Hierarchy {
   /// Form factors of the finest links and visibility of the cluster links found by the
   /// last refinement, in parallel; links that carry nothing are dropped.
   void evaluatePending(StageProgress& progress) {
+    evaluateNear(nullptr);
     std::vector<FormFactorSample> f(mPending.size());
     std::atomic<uint64_t> rays{0};
     // The element links, then the cluster links (whose partly visible pairs split into
@@ -385,6 +409,8 @@ class Hierarchy {
     mClusters.reserve(ps.size() * 2);
     buildCluster(ps, 0, ps.size());
     mClusterPatches = std::move(ps);  // each cluster's patches are one range of it
+    mClusterPos.assign(mMesh.nodeCount(), -1);
+    for (size_t i = 0; i < mClusterPatches.size(); ++i) mClusterPos[static_cast<size_t>(mClusterPatches[i])] = static_cast<int32_t>(i);
     // The contact patches in cluster order (clusterVisibility's extra rays).
     mContactPrefix.assign(mClusterPatches.size() + 1, 0);
     mContactPatches.clear();
@@ -594,14 +620,19 @@ class Hierarchy {
         addClusterLinks(b, a);
         refineClusters(a, a, at, 0.5 * width);
         refineClusters(b, b, at + 0.5 * width, 0.5 * width);
+      } else if (!r.leaf()) {
+        addNear({-1, rc, -1, rc});  // a finest cluster: its patches' exchange, sampled
       }
       return;
     }
     const bool splitableR = canSplitCluster(rc), splitableS = canSplitCluster(sc);
     if (rc == sc) {
-      // A finest cluster's exchange within itself is dropped, as a finest element has
-      // none: it is below the resolution the budget asks for.
-      if (!splitableR) return;
+      // A finest cluster's exchange within itself (its patches', which a finest element,
+      // flat, does not have) is sampled by rays: dropping it lost a furnace's light.
+      if (!splitableR) {
+        addNear({-1, rc, -1, rc});
+        return;
+      }
       for (int a = 0; a < 2; ++a)
         for (int b = 0; b < 2; ++b) refineClusters(r.child[a], r.child[b], at + (2 * a + b) * 0.25 * width, 0.25 * width);
       return;
@@ -664,6 +695,10 @@ class Hierarchy {
     const ElementNode& n = mMesh.node(sn);
     const Vec3 d = r.center - n.centroid();
     const float dist = glm::length(d);
+    if (dist <= boundingRadius(n) + r.radius) {
+      addNear({-1, rc, sn, -1, -1, static_cast<int8_t>(side)});
+      return;
+    }
     if (!(dist > 0.0f)) return;
     const Vec3 w = d / dist;
     float rad = 0.0f;
@@ -883,6 +918,10 @@ class Hierarchy {
   void addClusterLinks(int32_t rc, int32_t sc) {
     const Cluster& r = mClusters[rc];
     const Cluster& s = mClusters[sc];
+    if (rc == sc || glm::length(r.center - s.center) <= r.radius + s.radius) {
+      addNear({-1, rc, -1, sc});
+      return;
+    }
     if (r.leaf()) {
       addElementClusterLinks(r.patch, sc);
       return;
@@ -916,12 +955,149 @@ class Hierarchy {
     }
   }
 
+  static float boundingRadius(const ElementNode& n) {
+    const Vec3 c = n.centroid();
+    return std::max({glm::length(n.p[0] - c), glm::length(n.p[1] - c), glm::length(n.p[2] - c)});
+  }
+
+  void addNear(const NearPair& p) {
+    chargeBudget(1);
+    mNear.push_back(p);
+  }
+
+  /// The source end of near pair np that a ray hit (its leaf `leaf`, side ss) lands in:
+  /// the patch (cluster source) or the element (element source), or -1.
+  int32_t nearSourceHit(const NearPair& np, int32_t leaf, int ss) const {
+    if (np.sSide >= 0 && ss != np.sSide) return -1;
+    if (np.sNode >= 0) {
+      for (int32_t a = leaf; a != kNoNode; a = mMesh.node(a).parent)
+        if (a == np.sNode) return a;
+      return -1;
+    }
+    const int32_t pq = mPatchOf[static_cast<size_t>(leaf)];
+    const int32_t at = mClusterPos[static_cast<size_t>(pq)];
+    return at >= 0 && uint32_t(at) >= mClusters[np.sc].lo && uint32_t(at) < mClusters[np.sc].hi ? pq : -1;
+  }
+
+  /// The element links of the near pairs that receiver `r` (a patch, or an element
+  /// node for element receivers) takes part in (`pairs`, their sources disjoint, as
+  /// a hierarchy's links from one receiver are): kNearRays cosine-weighted rays from
+  /// points spread over it, per side that reflects, shared by all of them. A ray whose
+  /// first hit lies in a pair's source adds 1 / kNearRays to the link from the patch
+  /// (or source element) it hit to r's side: an unbiased estimate of each form factor
+  /// with visibility (Monte Carlo form factors, Cohen and Wallace 1993, 4.9), however
+  /// near. Shared rays keep r's sum over the pairs at most its hemisphere's (the share
+  /// of its rays that hit them): with rays of its own per pair, the sums of a closed
+  /// furnace sphere's facets scattered about 1, and 1 / (1 - rho F) turned that noise
+  /// into a bias, 13.1 for 10. The clusters' point kernel between centres, which this
+  /// replaces for near pairs, carried a few percent of the exchange between neighbours
+  /// on a curved surface: the same sphere, its refinement stopped at 2,000 links,
+  /// rendered 1.43.
+  std::vector<Link> sampleNear(int32_t r, const std::vector<const NearPair*>& pairs, uint32_t k, uint64_t& rays) const {
+    const ElementNode& rn = mMesh.node(r);
+    Pcg32 rng(hashCombine(mOptions.seed ^ 0x4e454152u, uint64_t(uint32_t(r))));
+    std::vector<Link> raw;
+    const float w = 1.0f / float(k);
+    for (int rs = 0; rs < 2; ++rs) {
+      if (maxComponent(mSrc[idx(r, rs)].rho) <= 0.0f) continue;
+      bool wanted = false;
+      for (const NearPair* np : pairs) wanted |= np->rSide < 0 || np->rSide == rs;
+      if (!wanted) continue;
+      const Vec3 n = rs ? -rn.n : rn.n;
+      Vec3 t, b;
+      makeBasis(n, t, b);
+      for (uint32_t i = 0; i < k; ++i) {
+        // Stratified: a point per cell of a 4 x (k / 4) grid over the triangle, a
+        // direction per cell of another.
+        const Vec2 u = rng.next2D(), v = rng.next2D();
+        const double su = std::sqrt(double(u.x));
+        const SurfacePoint x = nodeSurfacePoint(mScene, rn, glm::dvec3(1.0 - su, u.y * su, su * (1.0 - u.y)));
+        const Vec2 cell((float(i % 4) + v.x) / 4.0f, (float(i / 4) + v.y) / float(k / 4));
+        const Vec3 l = sampleCosineHemisphere(cell);
+        const Vec3 dir = glm::normalize(l.x * t + l.y * b + l.z * n);
+        Hit h;
+        ++rays;
+        if (!mScene.accel->intersect(spawnRay(x, dir), h)) continue;
+        const int32_t leaf = mMesh.locate(h.shape, h.prim, Vec2(h.b1, h.b2));
+        if (leaf == kNoNode) continue;
+        const int ss = glm::dot(mMesh.node(leaf).n, dir) < 0.0f ? 0 : 1;
+        for (const NearPair* np : pairs) {
+          if (np->rSide >= 0 && np->rSide != rs) continue;
+          const int32_t q = nearSourceHit(*np, leaf, ss);
+          if (q < 0) continue;
+          if (q != r && mSrc[idx(q, ss)].active()) {
+            Link e;
+            e.r = r, e.rs = static_cast<uint8_t>(rs), e.s = q, e.ss = static_cast<uint8_t>(ss);
+            e.f = w;
+            raw.push_back(e);
+          }
+          break;  // the pairs' sources are disjoint
+        }
+      }
+    }
+    auto order = [](const Link& a, const Link& b) {
+      return std::tie(a.r, a.rs, a.s, a.ss) < std::tie(b.r, b.rs, b.s, b.ss);
+    };
+    std::sort(raw.begin(), raw.end(), order);
+    std::vector<Link> out;
+    for (const Link& e : raw) {
+      if (!out.empty() && !order(out.back(), e)) out.back().f += e.f;
+      else out.push_back(e);
+    }
+    for (Link& e : out) e.unoccluded = e.f;  // sampled with visibility: nothing more is known
+    return out;
+  }
+
+  /// Turns the near pairs found so far into their sampled links: each receiving patch
+  /// (of a cluster receiver) or element takes the pairs it receives through, and
+  /// samples them all with one set of rays (in parallel; each receiver its own random
+  /// stream, so the same links on any number of threads).
+  void evaluateNear(StageProgress* progress) {
+    if (mNear.empty()) return;
+    std::vector<std::vector<const NearPair*>> byNode(mMesh.nodeCount());
+    std::vector<int32_t> receivers;
+    for (const NearPair& np : mNear) {
+      if (np.rNode >= 0) {
+        if (byNode[static_cast<size_t>(np.rNode)].empty()) receivers.push_back(np.rNode);
+        byNode[static_cast<size_t>(np.rNode)].push_back(&np);
+        continue;
+      }
+      const Cluster& c = mClusters[np.rc];
+      for (uint32_t i = c.lo; i < c.hi; ++i) {
+        const int32_t p = mClusterPatches[i];
+        if (byNode[static_cast<size_t>(p)].empty()) receivers.push_back(p);
+        byNode[static_cast<size_t>(p)].push_back(&np);
+      }
+    }
+    std::sort(receivers.begin(), receivers.end());
+    uint32_t k = kNearRays;
+    // Past the link budget (or the memory limit's) the fewest: a receiver's sampled
+    // links are at most its rays.
+    while (!budgetSpent() && k < kNearRaysMax && uint64_t(receivers.size()) * 2 * k * 2 <= kNearRayBudget) k *= 2;
+    std::vector<std::vector<Link>> out(receivers.size());
+    std::atomic<uint64_t> rays{0};
+    parallelFor(receivers.size(), mOptions.threads, [&](size_t i) {
+      uint64_t n = 0;
+      out[i] = sampleNear(receivers[i], byNode[static_cast<size_t>(receivers[i])], k, n);
+      rays += n;
+    }, progress);
+    for (auto& links : out) mLinks.insert(mLinks.end(), links.begin(), links.end());
+    mNearPairs += mNear.size();
+    std::vector<NearPair>().swap(mNear);
+    mRays += rays.load();
+    mNearRays += rays.load();
+  }
+
   /// Element node `rn` receiving from cluster sc: E = I_s(w) cos_r V k(d).
   void addElementClusterLinks(int32_t rn, int32_t sc, int side = -1) {
     const ElementNode& n = mMesh.node(rn);
     const Cluster& s = mClusters[sc];
     const Vec3 d = n.centroid() - s.center;
     const float dist = glm::length(d);
+    if (dist <= boundingRadius(n) + s.radius) {
+      addNear({rn, -1, -1, sc, static_cast<int8_t>(side), -1});
+      return;
+    }
     if (!(dist > 0.0f)) return;
     const Vec3 w = d / dist;
     ClusterLink l;
@@ -1415,6 +1591,10 @@ class Hierarchy {
   std::vector<Link> mPending;
   std::vector<WorkPair> mWork;
   std::vector<PendingCluster> mPendingC;
+  std::vector<NearPair> mNear;           ///< near pairs waiting for their sampled links (evaluateNear)
+  std::vector<int32_t> mClusterPos;      ///< patch node -> its index in mClusterPatches (-1: not clustered)
+  size_t mNearPairs = 0;
+  std::atomic<uint64_t> mNearRays{0};
   std::vector<RgbVec> mMoment;           ///< per cluster and side: sum of B A n_side (gatherClusters)
   std::vector<RgbVec> mIncident;         ///< per cluster and side: sum of E toward the source, of links whose patches all face it with that side
   std::vector<std::vector<Rgb>> mChunkG;            ///< gatherClusters' per-chunk gathered values
@@ -1527,6 +1707,8 @@ std::unique_ptr<RadiositySolution> solveHierarchical(const PreparedScene& scene,
     // Of those, the cluster links' visibility and the refinement's oracle estimates (the
     // rest are the finest and budget-spent links' form factors).
     stats.add("radiosity.rays_cluster_visibility", h.clusterRays());
+    stats.add("radiosity.near_pairs", h.nearPairs());
+    stats.add("radiosity.rays_near", h.nearRays());
     stats.add("radiosity.rays_refinement", h.refineRays());
     stats.add("rays.radiosity_sources", h.sourceRays());
   }

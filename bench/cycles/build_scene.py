@@ -334,8 +334,56 @@ def build_world(scene, env):
         mix.inputs[7].default_value = (s[0] + a[0], s[1] + a[1], s[2] + a[2], 1.0)
         nt.links.new(f.outputs["Value"], mix.inputs["Factor"])
         nt.links.new(mix.outputs[2], bg.inputs["Color"])
+    elif env["type"] == "map":
+        # radray's (Mitsuba's) lat-long map in its own frame: d = to_world^-1 w (w the
+        # world direction), u = atan2(d.x, -d.z) / (2 pi), v = acos(d.y) / pi with v = 0
+        # the image's top row; Blender's flat image lookup has v = 0 at the bottom.
+        m = env["to_world"]  # row-major 4 x 4; its 3 x 3 is a rotation
+        rot = Matrix(((m[0], m[1], m[2]), (m[4], m[5], m[6]), (m[8], m[9], m[10])))
+        inv = rot.inverted()
+        tc = nt.nodes.new("ShaderNodeTexCoord")  # 'Generated' in a world = the ray direction
+        comps = []
+        for r in range(3):
+            dot = nt.nodes.new("ShaderNodeVectorMath")
+            dot.operation = "DOT_PRODUCT"
+            dot.inputs[1].default_value = (inv[r][0], inv[r][1], inv[r][2])
+            nt.links.new(tc.outputs["Generated"], dot.inputs[0])
+            comps.append(dot.outputs["Value"])
+
+        def mnode(op, a, b=None, c=None):
+            n = nt.nodes.new("ShaderNodeMath")
+            n.operation = op
+            for i, x in enumerate((a, b, c)):
+                if x is None:
+                    continue
+                if isinstance(x, (int, float)):
+                    n.inputs[i].default_value = x
+                else:
+                    nt.links.new(x, n.inputs[i])
+            return n.outputs["Value"]
+
+        neg_z = mnode("MULTIPLY", comps[2], -1.0)
+        u = mnode("DIVIDE", mnode("ARCTAN2", comps[0], neg_z), 6.283185307179586)
+        v = mnode("DIVIDE", mnode("ARCCOSINE", mnode("MINIMUM", mnode("MAXIMUM", comps[1], -1.0), 1.0)), 3.141592653589793)
+        v_up = mnode("SUBTRACT", 1.0, v)
+        uv = nt.nodes.new("ShaderNodeCombineXYZ")
+        nt.links.new(u, uv.inputs["X"])
+        nt.links.new(v_up, uv.inputs["Y"])
+        tex = nt.nodes.new("ShaderNodeTexImage")
+        tex.image = bpy.data.images.load(env["image"])
+        tex.image.colorspace_settings.name = "Linear"
+        tex.interpolation = "Linear"
+        tex.extension = "REPEAT"
+        tex.projection = "FLAT"
+        nt.links.new(uv.outputs["Vector"], tex.inputs["Vector"])
+        scaled = nt.nodes.new("ShaderNodeVectorMath")
+        scaled.operation = "MULTIPLY_ADD"
+        scaled.inputs[1].default_value = (env["scale"],) * 3
+        scaled.inputs[2].default_value = (a[0], a[1], a[2])
+        nt.links.new(tex.outputs["Color"], scaled.inputs[0])
+        nt.links.new(scaled.outputs["Vector"], bg.inputs["Color"])
     else:
-        fail("environment maps are not exported to Cycles (their lat-long convention is not checked)")
+        fail("unknown environment type %r" % env["type"])
     nt.links.new(bg.outputs["Background"], out.inputs["Surface"])
     world.cycles.sampling_method = "AUTOMATIC"  # world importance sampling (MIS)
     world.cycles.max_bounces = 1024

@@ -173,10 +173,10 @@ TEST(HardFurnace, ASmallMemoryLimitCapsTheLinks) {
   // facets, albedo 0.9) with a limit 4 MB over what the test process holds before it
   // loads the scene: at 80 bytes a link, about 10,000 (hybrid) and 52,000 (radiosity) in a Release build,
   // against the 1.2 M it makes unlimited. Refinement stops there with a warning naming
-  // the limit, and the image stays finite and never brighter than 1/(1 - rho) = 10.
-  // Not yet kept: the energy. What is left past the budget is linked where it stands,
-  // and those coarse near links carry too little: measured mean 2.5 (hybrid) and 1.8
-  // (radiosity) for 10 (docs/radiosity.md, "Memory limit"; issue 16's budget item).
+  // the limit. What is left past the budget is linked where it stands, its near pairs
+  // by sampled links (solve_hierarchical.cpp, sampleNear), and the light stays: measured
+  // mean 10.02 (hybrid) and 10.01 (radiosity) for 1/(1 - rho) = 10, where the clusters'
+  // point kernel for near pairs had kept 2.5 and 1.8.
   for (const char* method : {"hybrid", "radiosity"}) {
     RenderOptions o;
     o.method = method;
@@ -193,9 +193,38 @@ TEST(HardFurnace, ASmallMemoryLimitCapsTheLinks) {
     // AddressSanitizer the load alone passes the 4 MB: a budget of 1 link, all of it
     // linked where it stands), so only its ceiling is asserted.
     EXPECT_LT(r.stats.counter("radiosity.link_budget"), 200000u);
-    EXPECT_LT(mean, 10.0 * 1.01) << method;
-    EXPECT_GT(mean, 1.0) << method;  // the emission and a share of its interreflection stay
+    EXPECT_NEAR(mean, 10.0, 0.2) << method;
   }
+}
+
+TEST(HardFurnace, TheLightStaysWhenRefinementStopsAtTheLinkBudget) {
+  // Issue 16's budget item: past the link budget every pair is linked where it stands.
+  // Near pairs (bounding spheres that overlap: neighbours on the sphere, the cube's
+  // faces at an edge) took the clusters' point kernel between centres, which carries a
+  // few percent of their exchange: the sphere at albedo 0.9 rendered 1.43 (radiosity,
+  // budget 2,000) for 10. Their sampled links keep it. Measured (radiosity / hybrid),
+  // mean and worst pixel: sphere at budget 1 -0.03 % / 0.21 %, at 2,000 -0.57 % / 0.72 %;
+  // cube at 1 -0.52 % / 0.55 % and -0.44 % / 0.70 %; at 2,000 -0.01 % and -0.10 % / 0.54 %.
+  // (Albedo 0.99 magnifies what the far links' kernel still misses: at budget 2,000 the
+  // sphere is 6.5 % low, docs/hard-cases.md.)
+  for (const char* file : {"furnace_sphere_09.json", "furnace_cube_09.json"})
+    for (const char* method : {"radiosity", "hybrid"})
+      for (const uint64_t budget : {uint64_t(1), uint64_t(2000)}) {
+        RenderOptions o;
+        o.method = method;
+        o.threads = 2;
+        o.linkBudget = budget;
+        const RenderResult r = renderScene(kHard + file, o);
+        const double mean = meanChannel(r.image, 1), worst = worstRelative(r.image, 10.0);
+        std::printf("[measured] %s %s link budget %llu: mean %.6g, worst pixel %.3g %%, sampled near pairs %llu\n", file,
+                    method, static_cast<unsigned long long>(budget), mean, 100.0 * worst,
+                    static_cast<unsigned long long>(r.stats.counter("radiosity.near_pairs")));
+        EXPECT_TRUE(allFinite(r.image));
+        EXPECT_TRUE(anyContains(r.stats.warnings, "link budget")) << file << " " << method << " " << budget;
+        if (budget == 1) EXPECT_GT(r.stats.counter("radiosity.near_pairs"), 0u);
+        EXPECT_NEAR(mean, 10.0, 0.1) << file << " " << method << " " << budget;
+        EXPECT_LE(worst, 0.02) << file << " " << method << " " << budget;
+      }
 }
 
 TEST(HardFurnaceSlow, EveryPixelOfTheSphereAtAlbedo099) {

@@ -52,7 +52,7 @@ radray_module(core)
 target_link_libraries(radray_core
   PUBLIC glm::glm TBB::tbb
   PRIVATE OpenImageIO::OpenImageIO OpenImageIO::OpenImageIO_Util nlohmann_json::nlohmann_json
-          pugixml::pugixml assimp::assimp fmt::fmt)
+          pugixml::pugixml assimp::assimp fmt::fmt ZLIB::ZLIB)
 
 radray_module(raytrace)
 target_link_libraries(radray_raytrace PUBLIC radray_core PRIVATE embree)

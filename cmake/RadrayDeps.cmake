@@ -6,6 +6,7 @@ find_package(OpenEXR REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(pugixml REQUIRED)
 find_package(assimp REQUIRED)
+find_package(ZLIB REQUIRED)  # pbrt's .ply.gz meshes
 find_package(fmt REQUIRED)
 find_package(CLI11 REQUIRED)
 

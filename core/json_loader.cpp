@@ -1574,10 +1574,11 @@ SceneDesc loadScene(const std::string& path) {
   std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
   if (ext == ".json") return loadJsonScene(path);
   if (ext == ".xml") return loadMitsubaScene(path);
+  if (ext == ".pbrt") return loadPbrtScene(path);
   throw SceneError(SourceLoc{path},
                    (ext.empty() ? std::string("scene file has no extension")
                                 : "unknown scene file extension '" + ext + "'") +
-                       "; valid extensions: .json, .xml",
+                       "; valid extensions: .json, .pbrt, .xml",
                    ext);
 }
 

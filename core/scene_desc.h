@@ -241,7 +241,8 @@ struct SceneDesc {
   int findMaterial(const std::string& name) const;
 };
 
-/// Loads a scene by its extension: .json (radray's format) or .xml (Mitsuba 3 subset).
+/// Loads a scene by its extension: .json (radray's format), .xml (Mitsuba 3 subset) or
+/// .pbrt (pbrt-v4, docs/pbrt.md).
 /// Throws SceneError with the location of the first problem.
 SceneDesc loadScene(const std::string& path);
 SceneDesc loadJsonScene(const std::string& path);
@@ -251,6 +252,8 @@ SceneDesc loadJsonScene(const std::string& path);
 /// all looking at the target).
 std::vector<CameraDesc> loadJsonViews(const std::string& path, const CameraDesc& base);
 SceneDesc loadMitsubaScene(const std::string& path);
+/// A pbrt-v4 scene (docs/pbrt.md): what radray approximates becomes a warning.
+SceneDesc loadPbrtScene(const std::string& path);
 
 /// How loadMeshFile cuts an OBJ file into shapes.
 enum class MeshFileParts {

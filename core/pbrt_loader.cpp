@@ -770,13 +770,13 @@ class Builder {
       }
       mNamedMaterials[def.name] = mMaterialDefs.size();
     }
-    requireName("material", def.type, d.name == "Material" ? d.args[0].loc : d.loc, materialTypes());
+    if (!def.type.empty()) requireName("material", def.type, d.name == "Material" ? d.args[0].loc : d.loc, materialTypes());
     mMaterialDefs.push_back(std::move(def));
   }
 
   static std::vector<std::string> materialTypes() {
     return {"coateddiffuse", "coatedconductor", "conductor", "dielectric", "diffuse", "diffusetransmission", "hair",
-            "interface", "measured", "mix", "subsurface", "thindielectric", "none", ""};
+            "interface", "measured", "mix", "subsurface", "thindielectric", "none"};
   }
 
   void texture(const Directive& d) {

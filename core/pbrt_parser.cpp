@@ -337,9 +337,10 @@ class Parser {
         if (bracket) tok.take();
         for (int i = 0; i < sig.count; ++i) {
           Token t = tok.take();
-          if (t.kind != TokKind::Word) {
+          if (t.kind != TokKind::Word || findSignature(t.text)) {
             throw SceneError(t.loc, d.name + " needs " + std::to_string(sig.count) + " numbers, got " +
-                                        std::to_string(i) + " before " + describe(t),
+                                        std::to_string(i) + " before " +
+                                        (t.kind == TokKind::Word ? inQuotes(t.text) : std::string(describe(t))),
                              t.text);
           }
           Arg a;

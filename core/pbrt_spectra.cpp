@@ -50,9 +50,11 @@ DVec3 integrateXyz(F&& spectrum) {
 
 Rgb unitLuminance(const DVec3& xyz) {
   if (!(xyz.y > 0.0)) return Rgb(0.0f);
-  const DVec3 rgb = xyzToRgb(xyz / xyz.y);
+  // Outside sRGB's gamut (a deep red blackbody) a channel is negative: clipped, then
+  // the luminance is made 1.
+  const DVec3 rgb = glm::max(xyzToRgb(xyz / xyz.y), DVec3(0.0));
   const double lum = 0.2126 * rgb.x + 0.7152 * rgb.y + 0.0722 * rgb.z;
-  return Rgb(glm::max(rgb / lum, DVec3(0.0)));
+  return lum > 0.0 ? Rgb(rgb / lum) : Rgb(0.0f);
 }
 
 double interpolate(const std::vector<double>& lambda, const std::vector<double>& value, double l) {

@@ -307,6 +307,8 @@ class Builder {
     mDesc.render.spp = 16;
     mDesc.render.pathDepth = 5;
     mDesc.render.mirrorDepth = 5;
+    // pbrt-v4's path integrators start Russian roulette once two bounces are sampled.
+    mDesc.render.rrDepth = 2;
     mDesc.camera.fovDeg = 90.0;
     mDesc.camera.fovAxis = FovAxis::Smaller;
     mDesc.camera.nearClip = 0.0;

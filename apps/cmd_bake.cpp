@@ -18,7 +18,7 @@ void addBakeCommand(CLI::App& parent, std::vector<Command>& commands) {
   auto args = std::make_shared<Args>();
   auto* cmd = parent.add_subcommand(
       "bake", "Solve a scene's radiosity and export the lit mesh (.ply or .glb) with per-vertex radiance colours");
-  cmd->add_option("scene", args->scene, "Scene file (.json or Mitsuba 3 .xml)")->required();
+  cmd->add_option("scene", args->scene, "Scene file (.json, Mitsuba 3 .xml or pbrt-v4 .pbrt)")->required();
   cmd->add_option("-o,--output", args->output, "Mesh file to write: .ply or .glb")->required();
   addRadiosityOptions(*cmd, args->options);
   cmd->add_option("--solution", args->options.solution,

@@ -41,7 +41,7 @@ void addCompareCommand(CLI::App& parent, std::vector<Command>& commands) {
                  "against a reference; write images, error maps, results.csv, a plot and index.html");
   std::string methods = "Methods to compare, comma-separated; valid:";
   for (const auto& m : availableMethods()) methods += " " + m;
-  cmd->add_option("scene", o.scenePath, "Scene file (.json or Mitsuba 3 .xml)")->required();
+  cmd->add_option("scene", o.scenePath, "Scene file (.json, Mitsuba 3 .xml or pbrt-v4 .pbrt)")->required();
   cmd->add_option("--methods", o.methods, methods)->required()->delimiter(',');
   cmd->add_option("--out", o.outDir, "Output directory (created if missing)")->required();
   cmd->add_option("--reference", o.referencePath,

@@ -209,7 +209,7 @@ void addExportCyclesCommand(CLI::App& parent, std::vector<Command>& commands) {
       "export-cycles",
       "Write the prepared scene (world-space triangles, materials, lamps, camera) as JSON for "
       "bench/cycles/build_scene.py (Blender Cycles peer benchmark)");
-  cmd->add_option("scene", args->scene, "Scene file (.json or Mitsuba 3 .xml)")->required();
+  cmd->add_option("scene", args->scene, "Scene file (.json, Mitsuba 3 .xml or pbrt-v4 .pbrt)")->required();
   cmd->add_option("-o,--output", args->output, "JSON file to write")->required();
   cmd->add_option("--width", args->width, "Image width in pixels (overrides the scene's film)")
       ->check(CLI::PositiveNumber);

@@ -84,11 +84,11 @@ int runRender(RenderArgs& a) {
 
 void addRenderCommand(CLI::App& parent, std::vector<Command>& commands) {
   auto args = std::make_shared<RenderArgs>();
-  auto* render = parent.add_subcommand("render", "Render a scene (.json or Mitsuba .xml) to images");
+  auto* render = parent.add_subcommand("render", "Render a scene (.json, Mitsuba .xml or pbrt-v4 .pbrt) to images");
   std::string methodHelp = "Rendering method (default: the scene's, else " + defaultMethod() + "):";
   for (const auto& m : availableMethods()) methodHelp += "\n  " + m + ": " + describeMethod(m);
 
-  render->add_option("scene", args->scene, "Scene file (.json or Mitsuba 3 .xml)")->required();
+  render->add_option("scene", args->scene, "Scene file (.json, Mitsuba 3 .xml or pbrt-v4 .pbrt)")->required();
   render->add_option("-o,--output", args->outputs,
                      "Output image, .exr (linear, with layers) or .png (sRGB); repeatable")
       ->required();
@@ -220,7 +220,7 @@ void addSolveCommand(CLI::App& parent, std::vector<Command>& commands) {
   auto args = std::make_shared<Args>();
   auto* solve = parent.add_subcommand("solve", "Solve a scene's radiosity once and write the solution file (with the "
                                                 "hybrid's defaults: 2048 elements, link epsilon 2e-2)");
-  solve->add_option("scene", args->scene, "Scene file (.json or Mitsuba 3 .xml)")->required();
+  solve->add_option("scene", args->scene, "Scene file (.json, Mitsuba 3 .xml or pbrt-v4 .pbrt)")->required();
   solve->add_option("-o,--output", args->output, "Solution file to write")->required();
   addRadiosityOptions(*solve, args->options);
   solve->add_option("--threads", args->options.threads, "Worker threads (default: all cores)")

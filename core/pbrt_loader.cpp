@@ -617,6 +617,8 @@ class Builder {
     CameraDesc& cam = mDesc.camera;
     cam.loc = d.loc;
     // pbrt-v4 keeps the camera's frame as the named coordinate system "camera".
+    if (!allFinite(mState.ctm) || std::abs(glm::determinant(mState.ctm)) < 1e-300)
+      throw SceneError(d.loc, "the camera transform is singular or not finite");
     const DMat4 worldFromCamera = glm::inverse(mState.ctm);
     mNamedFrames["camera"] = worldFromCamera;
     const DMat4 toWorld = worldFromCamera * scaleMatrix(DVec3(-1.0, 1.0, 1.0));
@@ -680,7 +682,10 @@ class Builder {
     Params p(d, "Sampler " + q(type));
     int64_t spp = 16;
     if (type == "stratified") {
-      spp = p.getInt("xsamples", 4) * p.getInt("ysamples", 4);
+      const int64_t xs = p.getInt("xsamples", 4), ys = p.getInt("ysamples", 4);
+      if (xs <= 0 || ys <= 0 || xs > (1 << 12) || ys > (1 << 12))
+        throw SceneError(d.loc, p.what() + ": 'xsamples' and 'ysamples' must be in [1, 4096]");
+      spp = xs * ys;
       p.getBool("jitter", true);
     } else {
       spp = p.getInt("pixelsamples", 16);
@@ -1172,6 +1177,7 @@ class Builder {
     const double scale = p.getFloat("scale", 1.0);
     const double power = p.getFloat("power", -1.0);
     const DMat4& m = mState.ctm;
+    if (!allFinite(m)) throw SceneError(d.loc, p.what() + ": the current transform is not finite");
     if (type == "infinite") {
       infinite(p, d, scale);
       return;
@@ -1345,6 +1351,7 @@ class Builder {
       mDesc.warnings.push_back({d.loc, "shape " + q(type) + " is not supported (ignored); supported shapes: bilinearmesh, disk, loopsubdiv, plymesh, sphere, trianglemesh"});
       return;
     }
+    if (!allFinite(mState.ctm)) throw SceneError(d.loc, p.what() + ": the current transform is not finite");
     ShapeDesc s;
     s.id = type + "@" + std::to_string(d.loc.line);
     s.loc = d.loc;
@@ -1408,6 +1415,7 @@ class Builder {
           if (!analytic && hi > 1.01 * lo)
             mDesc.warnings.push_back({a.loc, "'power' of an area light: pbrt-v4 gives each triangle the power; radray uses the mean triangle's area (triangles differ in area here)"});
           if (area > 0.0) L *= static_cast<float>(a.power / ((a.twoSided ? 2.0 : 1.0) * kPiD * area));
+          if (!isFinite(L)) throw SceneError(a.loc, "'power' of the area light gives a radiance that is not finite");
         }
         s.emission = L;
         s.emitTwoSided = a.twoSided;

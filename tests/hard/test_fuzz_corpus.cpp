@@ -44,6 +44,10 @@ TEST(HardFuzzCorpus, MitsubaScenesLoadOrThrow) {
   EXPECT_GT(replay("fuzz_mitsuba_scene", ".xml", [](const std::string& p) { loadMitsubaScene(p); }), 5);
 }
 
+TEST(HardFuzzCorpus, PbrtScenesLoadOrThrow) {
+  EXPECT_GT(replay("fuzz_pbrt_scene", ".pbrt", [](const std::string& p) { loadPbrtScene(p); }), 5);
+}
+
 TEST(HardFuzzCorpus, ObjMeshesLoadOrThrow) {
   EXPECT_GT(replay("fuzz_obj_mesh", ".obj",
                    [](const std::string& p) {

@@ -484,6 +484,59 @@ TEST_F(PbrtScratch, UnusedAndUnmodelledParametersAreWarnings) {
   EXPECT_EQ(d.warnings[1].message, "Shape 'sphere': 'alpha' (cut-outs) is not modelled; the shape is opaque");
 }
 
+TEST_F(PbrtScratch, OrthographicAttributesMotionAndInterface) {
+  write("part.pbrt", "Shape \"trianglemesh\" \"point3 P\" [ 0 0 0  1 0 0  0 1 0 ]\n");
+  const SceneDesc d = loadPbrtScene(write("scene.pbrt",
+      "Camera \"orthographic\"\n"
+      "Film \"rgb\" \"integer xresolution\" 100 \"integer yresolution\" 200\n"
+      "WorldBegin\n"
+      "Attribute \"shape\" \"float radius\" 3\n"
+      "Shape \"sphere\"\n"                                   // radius from Attribute
+      "ActiveTransform EndTime\nTranslate 100 0 0\nActiveTransform All\n"
+      "Translate 0 0 2\nIdentity\nTranslate 0 0 1\n"          // Identity resets the CTM
+      "Import \"part.pbrt\"\n"
+      "Material \"interface\"\n"
+      "Shape \"sphere\"\n"                                    // a media boundary: not added
+      "Material \"coatedconductor\" \"float conductor.roughness\" 0.04\n"
+      "AttributeBegin\n"
+      "  AreaLightSource \"diffuse\" \"spectrum L\" [ 400 1  700 1 ]\n"
+      "  Shape \"disk\"\n"
+      "AttributeEnd\n"));
+  EXPECT_EQ(d.camera.type, CameraType::Orthographic);
+  EXPECT_DOUBLE_EQ(d.camera.orthoHeight, 4.0);  // [-1, 1] on the shorter (x) axis: height 2 x 200/100
+  ASSERT_EQ(d.shapes.size(), 3u);
+  EXPECT_NEAR(footprint(d.shapes[0]).hi.x, 3.0, 1e-6);
+  expectVec(corner(d.shapes[1], 0, 1), 1, 0, 1);  // EndTime's Translate ignored, Identity honoured
+  EXPECT_TRUE(hasWarning(d, "motion blur is not modelled"));
+  EXPECT_TRUE(hasWarning(d, "shape with material 'interface'"));
+  // coatedconductor: its conductor (copper by default), roughness 0.04 -> alpha 0.2
+  const MaterialDesc& cc = materialOf(d, d.shapes[2]);
+  EXPECT_EQ(cc.fresnel, FresnelModel::Conductor);
+  EXPECT_NEAR(cc.roughness, 0.2f, 1e-6f);
+  EXPECT_TRUE(hasWarning(d, "is approximated by its conductor alone"));
+  // A flat sampled spectrum as an emitter: unit luminance, about white.
+  ASSERT_TRUE(d.shapes[2].emission);
+  EXPECT_NEAR(luminance(*d.shapes[2].emission), 1.0f, 1e-5f);
+}
+
+TEST_F(PbrtScratch, LatLongEnvironmentIsResampled) {
+  // A 2:1 map, pbrt-v3's lat-long: the top half (theta < 90 degrees from +z) red.
+  Image img(8, 4, {"R", "G", "B"});
+  for (int y = 0; y < 4; ++y)
+    for (int x = 0; x < 8; ++x) img.at(x, y, y < 2 ? 0 : 2) = 1.0f;
+  writeImage(img, (mDir / "sky.exr").string());
+  const SceneDesc d = loadPbrtScene(write("scene.pbrt", "WorldBegin\nLightSource \"infinite\" \"string filename\" \"sky.exr\"\n"));
+  ASSERT_TRUE(d.environment.image);
+  EXPECT_EQ(d.environment.image->width, 8);
+  EXPECT_TRUE(hasWarning(d, "read as pbrt-v3's lat-long map"));
+  const EnvironmentImage& e = *d.environment.image;
+  // radray's row 0 looks along the map frame's +y; its middle column along +z at the
+  // equator rows. Check a pixel whose direction has z = -sin(theta) cos(phi) near 1.
+  const int i = e.width / 2, j = e.height / 2;  // phi ~ pi: d ~ (0, 0, +1) -> red
+  const size_t k = (static_cast<size_t>(j) * e.width + i) * 3;
+  EXPECT_GT(e.rgb[k], 0.5f);
+}
+
 // ------------------------------------------------------------------------------------
 // Malformed input: exact message and location
 

@@ -12,6 +12,7 @@
 // NamedMaterial come before MakeNamedMaterial); every material of the file becomes a
 // MaterialDesc in the order it was defined. What radray approximates is a warning that
 // says how; what it cannot read at all is a SceneError listing what it can.
+#include <unistd.h>
 #include <zlib.h>
 
 #include <algorithm>
@@ -27,7 +28,6 @@
 #include <set>
 #include <sstream>
 #include <string>
-#include <unistd.h>
 #include <vector>
 
 #include "core/pbrt_parser.h"
@@ -67,8 +67,9 @@ std::string joinSorted(std::vector<std::string> names) {
 void requireName(const std::string& kind, const std::string& name, const SourceLoc& loc,
                  std::vector<std::string> valid) {
   if (std::find(valid.begin(), valid.end(), name) != valid.end()) return;
-  throw SceneError(loc, "unknown " + kind + " " + q(name) + "; valid " + kind + "s: " + joinSorted(std::move(valid)),
-                   name);
+  throw SceneError(
+      loc, "unknown " + kind + " " + q(name) + "; valid " + kind + "s: " + joinSorted(std::move(valid)),
+      name);
 }
 
 DMat4 translateMatrix(const DVec3& t) {
@@ -150,10 +151,10 @@ class Params {
     for (const char* t : types)
       if (p->type == t) return p;
     std::vector<std::string> valid(types.begin(), types.end());
-    throw SceneError(p->loc,
-                     "parameter " + q(name) + " of " + mWhat + " must be of type " + joinOr(valid) + ", not " +
-                         q(p->type),
-                     name);
+    throw SceneError(
+        p->loc,
+        "parameter " + q(name) + " of " + mWhat + " must be of type " + joinOr(valid) + ", not " + q(p->type),
+        name);
   }
 
   double getFloat(const std::string& name, double def) const {
@@ -167,7 +168,8 @@ class Params {
     if (!p) return def;
     const double v = one(*p);
     if (v != std::floor(v) || std::abs(v) > 9.0e15)
-      throw SceneError(p->valueLoc, "parameter " + q(name) + " of " + mWhat + " must be an integer, got " + num(v));
+      throw SceneError(p->valueLoc,
+                       "parameter " + q(name) + " of " + mWhat + " must be an integer, got " + num(v));
     return static_cast<int64_t>(v);
   }
 
@@ -186,14 +188,16 @@ class Params {
   }
 
   /// A list of numbers of `type`s, a multiple of `stride` long.
-  std::vector<double> getNumbers(const std::string& name, std::initializer_list<const char*> types, size_t stride) const {
+  std::vector<double> getNumbers(const std::string& name, std::initializer_list<const char*> types,
+                                 size_t stride) const {
     const Param* p = take(name, types);
     if (!p) return {};
     if (!p->strings.empty() || !p->bools.empty())
       throw SceneError(p->valueLoc, "parameter " + q(name) + " of " + mWhat + " must hold numbers");
     if (p->numbers.size() % stride != 0) {
       throw SceneError(p->valueLoc, "parameter " + q(name) + " of " + mWhat + " needs a multiple of " +
-                                        std::to_string(stride) + " numbers, got " + std::to_string(p->numbers.size()));
+                                        std::to_string(stride) + " numbers, got " +
+                                        std::to_string(p->numbers.size()));
     }
     return p->numbers;
   }
@@ -212,8 +216,9 @@ class Params {
   }
 
   [[noreturn]] void countError(const Param& p, size_t n) const {
-    throw SceneError(p.valueLoc, "parameter " + q(p.name) + " of " + mWhat + " needs " + std::to_string(n) +
-                                     (n == 1 ? " value" : " values") + ", got " + std::to_string(p.size()),
+    throw SceneError(p.valueLoc,
+                     "parameter " + q(p.name) + " of " + mWhat + " needs " + std::to_string(n) +
+                         (n == 1 ? " value" : " values") + ", got " + std::to_string(p.size()),
                      p.name);
   }
 
@@ -238,7 +243,7 @@ class Params {
 
 struct AreaLight {
   SourceLoc loc;
-  Rgb radiance{1.0f};   ///< L * scale, W/(m^2 sr)
+  Rgb radiance{1.0f};  ///< L * scale, W/(m^2 sr)
   bool twoSided = false;
   double power = -1.0;  ///< pbrt-v4 "power" (W); > 0 rescales the radiance per shape
 };
@@ -257,8 +262,8 @@ struct GraphicsState {
 /// A material or texture definition kept until the whole file has been read.
 struct Definition {
   Directive d;
-  std::string name;  ///< named materials and textures; empty for Material
-  std::string type;  ///< diffuse, conductor, ... ; a texture's class
+  std::string name;      ///< named materials and textures; empty for Material
+  std::string type;      ///< diffuse, conductor, ... ; a texture's class
   bool spectrum = true;  ///< textures: "spectrum" (true) or "float"
 };
 
@@ -315,9 +320,13 @@ class Builder {
     mDesc.camera.toWorld = scaleMatrix(DVec3(-1.0, 1.0, 1.0));  // pbrt's camera at the origin
     for (const Directive& d : ds) directive(d);
     if (!mStack.empty())
-      mDesc.warnings.push_back({mStack.back().second, "AttributeBegin without AttributeEnd at the end of the file"});
+      mDesc.warnings.push_back(
+          {mStack.back().second, "AttributeBegin without AttributeEnd at the end of the file"});
     if (mInObject) throw SceneError(mObjectLoc, "ObjectBegin " + q(mObjectName) + " has no ObjectEnd");
-    if (!mSawCamera) mDesc.warnings.push_back({SourceLoc{mDesc.path, 0, 0}, "scene has no Camera; pbrt's default camera (at the origin, looking along +z, fov 90) is used"});
+    if (!mSawCamera)
+      mDesc.warnings.push_back(
+          {SourceLoc{mDesc.path, 0, 0},
+           "scene has no Camera; pbrt's default camera (at the origin, looking along +z, fov 90) is used"});
     if (mOrthographic) {
       // pbrt's screen window spans [-1, 1] on the shorter image axis.
       const double w = mDesc.film.width, h = mDesc.film.height;
@@ -325,7 +334,8 @@ class Builder {
     }
     finishMaterials();
     if (mInfinitePower) {
-      mDesc.warnings.push_back({*mInfinitePower, "'illuminance' of an image infinite light is not modelled (ignored)"});
+      mDesc.warnings.push_back(
+          {*mInfinitePower, "'illuminance' of an image infinite light is not modelled (ignored)"});
     }
   }
 
@@ -350,15 +360,15 @@ class Builder {
       // (normalize(cross(up, dir)), up', dir, eye) -- radray's lookAtMatrix exactly.
       const DMat4 worldFromCamera = lookAtMatrix(eye, look, up);
       if (!allFinite(worldFromCamera) || glm::length(look - eye) == 0.0)
-        throw SceneError(d.loc, "LookAt is degenerate: the eye equals the point looked at, or up is parallel to the view");
+        throw SceneError(
+            d.loc, "LookAt is degenerate: the eye equals the point looked at, or up is parallel to the view");
       applyTransform(d, glm::inverse(worldFromCamera));
     } else if (n == "Transform" || n == "ConcatTransform") {
       // pbrt lists the matrix column by column (its Transform takes the transpose of
       // the numbers read row by row): glm's column-major order, as written.
       DMat4 m(1.0);
       for (int i = 0; i < 16; ++i) m[i / 4][i % 4] = d.args[static_cast<size_t>(i)].number;
-      if (std::abs(glm::determinant(m)) < 1e-300)
-        throw SceneError(d.loc, n + ": the matrix is singular");
+      if (std::abs(glm::determinant(m)) < 1e-300) throw SceneError(d.loc, n + ": the matrix is singular");
       if (n == "Transform") {
         if (mActiveStart) mState.ctm = m;
         if (!mActiveStart) motionWarning(d);
@@ -374,7 +384,8 @@ class Builder {
       if (it == mNamedFrames.end()) {
         std::vector<std::string> names;
         for (const auto& [k, v] : mNamedFrames) names.push_back(k);
-        throw SceneError(d.args[0].loc, "unknown coordinate system " + q(d.args[0].text) + "; defined: " + joinSorted(names),
+        throw SceneError(d.args[0].loc,
+                         "unknown coordinate system " + q(d.args[0].text) + "; defined: " + joinSorted(names),
                          d.args[0].text);
       }
       mState.ctm = it->second;
@@ -387,7 +398,8 @@ class Builder {
       } else if (w == "All") {
         mActiveStart = true;
       } else {
-        throw SceneError(d.args[0].loc, "ActiveTransform: unknown " + q(w) + "; valid values: All, EndTime, StartTime", w);
+        throw SceneError(d.args[0].loc,
+                         "ActiveTransform: unknown " + q(w) + "; valid values: All, EndTime, StartTime", w);
       }
     } else if (n == "TransformTimes") {
       // Motion blur is not modelled: only the start transforms are used (see ActiveTransform).
@@ -398,10 +410,12 @@ class Builder {
       mStackKind.push_back(n == "AttributeBegin");
     } else if (n == "AttributeEnd" || n == "TransformEnd") {
       const bool attr = n == "AttributeEnd";
-      if (mStack.empty()) throw SceneError(d.loc, n + " without a matching " + (attr ? "AttributeBegin" : "TransformBegin"));
+      if (mStack.empty())
+        throw SceneError(d.loc, n + " without a matching " + (attr ? "AttributeBegin" : "TransformBegin"));
       if (mStackKind.back() != attr) {
-        throw SceneError(d.loc, n + " closes the " + (mStackKind.back() ? "AttributeBegin" : "TransformBegin") +
-                                    " at " + mStack.back().second.str());
+        throw SceneError(d.loc, n + " closes the " +
+                                    (mStackKind.back() ? "AttributeBegin" : "TransformBegin") + " at " +
+                                    mStack.back().second.str());
       }
       if (attr) {
         mState = mStack.back().first;
@@ -436,14 +450,17 @@ class Builder {
       beforeWorld(d);  // radray builds its own BVH (Embree): nothing to read
     } else if (n == "ColorSpace") {
       if (d.args[0].text != "srgb")
-        mDesc.warnings.push_back({d.loc, "ColorSpace " + q(d.args[0].text) + " is not modelled; colours are read as linear sRGB"});
+        mDesc.warnings.push_back(
+            {d.loc, "ColorSpace " + q(d.args[0].text) + " is not modelled; colours are read as linear sRGB"});
     } else if (n == "Option") {
       for (const Param& p : d.params)
         mDesc.warnings.push_back({p.loc, "Option " + q(p.name) + " is not modelled (ignored)"});
     } else if (n == "Attribute") {
       attribute(d);
     } else if (n == "MakeNamedMedium" || n == "MediumInterface") {
-      if (!mWarnedMedia) mDesc.warnings.push_back({d.loc, "participating media are not modelled; " + n + " and the media it names are ignored"});
+      if (!mWarnedMedia)
+        mDesc.warnings.push_back(
+            {d.loc, "participating media are not modelled; " + n + " and the media it names are ignored"});
       mWarnedMedia = true;
     } else if (n == "Material" || n == "MakeNamedMaterial") {
       inWorld(d);
@@ -452,7 +469,6 @@ class Builder {
       inWorld(d);
       mState.materialName = d.args[0].text;
       mState.materialDef = -1;
-      mNamedUses.emplace_back(d.args[0].text, d.args[0].loc);
     } else if (n == "Texture") {
       inWorld(d);
       texture(d);
@@ -467,9 +483,14 @@ class Builder {
       shape(d);
     } else if (n == "ObjectBegin") {
       inWorld(d);
-      if (mInObject) throw SceneError(d.loc, "ObjectBegin inside ObjectBegin " + q(mObjectName) + " (at " + mObjectLoc.str() + ")");
+      if (mInObject)
+        throw SceneError(
+            d.loc, "ObjectBegin inside ObjectBegin " + q(mObjectName) + " (at " + mObjectLoc.str() + ")");
       const std::string& name = d.args[0].text;
-      if (mObjects.count(name)) throw SceneError(d.args[0].loc, "object " + q(name) + " is defined twice (first at " + mObjects[name].loc.str() + ")", name);
+      if (mObjects.count(name))
+        throw SceneError(
+            d.args[0].loc,
+            "object " + q(name) + " is defined twice (first at " + mObjects[name].loc.str() + ")", name);
       mStack.emplace_back(mState, d.loc);  // ObjectBegin implies AttributeBegin
       mStackKind.push_back(true);
       mInObject = true;
@@ -500,7 +521,9 @@ class Builder {
   }
 
   void motionWarning(const Directive& d) {
-    if (!mWarnedMotion) mDesc.warnings.push_back({d.loc, "motion blur is not modelled: transforms for ActiveTransform EndTime are ignored"});
+    if (!mWarnedMotion)
+      mDesc.warnings.push_back(
+          {d.loc, "motion blur is not modelled: transforms for ActiveTransform EndTime are ignored"});
     mWarnedMotion = true;
   }
 
@@ -517,7 +540,8 @@ class Builder {
     if (it == mState.attributes.end()) return d;
     Directive out = d;
     for (const Param& a : it->second) {
-      const bool given = std::any_of(out.params.begin(), out.params.end(), [&](const Param& p) { return p.name == a.name; });
+      const bool given =
+          std::any_of(out.params.begin(), out.params.end(), [&](const Param& p) { return p.name == a.name; });
       if (!given) out.params.push_back(a);
     }
     return out;
@@ -525,10 +549,12 @@ class Builder {
 
   void attribute(const Directive& d) {
     const std::string& target = d.args[0].text;
-    requireName("attribute target", target, d.args[0].loc, {"light", "material", "medium", "shape", "texture"});
+    requireName("attribute target", target, d.args[0].loc,
+                {"light", "material", "medium", "shape", "texture"});
     auto& list = mState.attributes[target];
     for (const Param& p : d.params) {
-      list.erase(std::remove_if(list.begin(), list.end(), [&](const Param& a) { return a.name == p.name; }), list.end());
+      list.erase(std::remove_if(list.begin(), list.end(), [&](const Param& a) { return a.name == p.name; }),
+                 list.end());
       list.push_back(p);
     }
   }
@@ -543,9 +569,12 @@ class Builder {
     if (q_->type == "rgb" || q_->type == "color") return rgbOf(p, *q_);
     if (q_->type == "blackbody") {
       if (q_->numbers.empty() || q_->numbers.size() > 2) p.countError(*q_, 1);
-      if (!(q_->numbers[0] > 0.0)) p.fail(name, "blackbody temperature of parameter " + ::radray::q(name) + " of " + p.what() + " must be positive, got " + num(q_->numbers[0]));
+      if (!(q_->numbers[0] > 0.0))
+        p.fail(name, "blackbody temperature of parameter " + ::radray::q(name) + " of " + p.what() +
+                         " must be positive, got " + num(q_->numbers[0]));
       if (q_->numbers.size() == 2) {
-        mDesc.warnings.push_back({q_->loc, "pbrt-v3's blackbody scale (the second number) of " + ::radray::q(name) + " is not read by pbrt-v4 (ignored)"});
+        mDesc.warnings.push_back({q_->loc, "pbrt-v3's blackbody scale (the second number) of " +
+                                               ::radray::q(name) + " is not read by pbrt-v4 (ignored)"});
       }
       return pbrt::blackbodyRgb(q_->numbers[0]);
     }
@@ -556,7 +585,8 @@ class Builder {
   Rgb rgbOf(const Params& p, const Param& q_) const {
     if (q_.numbers.size() == 1) return Rgb(static_cast<float>(q_.numbers[0]));
     if (q_.numbers.size() != 3) p.countError(q_, 3);
-    return Rgb(static_cast<float>(q_.numbers[0]), static_cast<float>(q_.numbers[1]), static_cast<float>(q_.numbers[2]));
+    return Rgb(static_cast<float>(q_.numbers[0]), static_cast<float>(q_.numbers[1]),
+               static_cast<float>(q_.numbers[2]));
   }
 
   Rgb spectrumOf(const Params& p, const Param& q_, bool illuminant) {
@@ -567,9 +597,11 @@ class Builder {
       if (const auto named = pbrt::namedSpectrum(s)) return *named;
       const fs::path file = resolve(s, q_.loc);
       if (file.empty()) {
-        throw SceneError(q_.valueLoc, "unknown spectrum " + ::radray::q(s) + " (not a file either); named spectra radray knows: " +
-                                          joinSorted(pbrt::spectrumNames()),
-                         s);
+        throw SceneError(
+            q_.valueLoc,
+            "unknown spectrum " + ::radray::q(s) +
+                " (not a file either); named spectra radray knows: " + joinSorted(pbrt::spectrumNames()),
+            s);
       }
       std::ifstream in(file);
       std::string line;
@@ -577,21 +609,31 @@ class Builder {
       while (std::getline(in, line)) {
         const size_t hash = line.find('#');
         if (hash != std::string::npos) line.resize(hash);
-        for (char& c : line) if (c == ',') c = ' ';
+        for (char& c : line)
+          if (c == ',') c = ' ';
         std::istringstream ls(line);
         double v;
         while (ls >> v) all.push_back(v);
       }
       if (all.size() < 2 || all.size() % 2 != 0)
-        throw SceneError(q_.valueLoc, "spectrum file " + ::radray::q(s) + " must hold wavelength-value pairs", s);
+        throw SceneError(q_.valueLoc, "spectrum file " + ::radray::q(s) + " must hold wavelength-value pairs",
+                         s);
       for (size_t i = 0; i < all.size(); i += 2) lambda.push_back(all[i]), value.push_back(all[i + 1]);
     } else {
       if (q_.numbers.size() < 2 || q_.numbers.size() % 2 != 0)
-        throw SceneError(q_.valueLoc, "parameter " + ::radray::q(q_.name) + " of " + p.what() + ": a spectrum needs wavelength-value pairs, got " + std::to_string(q_.numbers.size()) + " numbers", q_.name);
-      for (size_t i = 0; i < q_.numbers.size(); i += 2) lambda.push_back(q_.numbers[i]), value.push_back(q_.numbers[i + 1]);
+        throw SceneError(q_.valueLoc,
+                         "parameter " + ::radray::q(q_.name) + " of " + p.what() +
+                             ": a spectrum needs wavelength-value pairs, got " +
+                             std::to_string(q_.numbers.size()) + " numbers",
+                         q_.name);
+      for (size_t i = 0; i < q_.numbers.size(); i += 2)
+        lambda.push_back(q_.numbers[i]), value.push_back(q_.numbers[i + 1]);
     }
     for (size_t i = 1; i < lambda.size(); ++i)
-      if (!(lambda[i] > lambda[i - 1])) throw SceneError(q_.valueLoc, "spectrum of parameter " + ::radray::q(q_.name) + ": wavelengths must increase", q_.name);
+      if (!(lambda[i] > lambda[i - 1]))
+        throw SceneError(q_.valueLoc,
+                         "spectrum of parameter " + ::radray::q(q_.name) + ": wavelengths must increase",
+                         q_.name);
     return illuminant ? pbrt::illuminantRgb(lambda, value) : pbrt::reflectanceRgb(lambda, value);
   }
 
@@ -612,7 +654,9 @@ class Builder {
     const std::string& type = d.args[0].text;
     requireName("camera", type, d.args[0].loc, {"orthographic", "perspective", "realistic", "spherical"});
     if (type == "realistic" || type == "spherical")
-      throw SceneError(d.args[0].loc, "camera " + q(type) + " is not supported; supported cameras: orthographic, perspective", type);
+      throw SceneError(
+          d.args[0].loc,
+          "camera " + q(type) + " is not supported; supported cameras: orthographic, perspective", type);
     Params p(d, "Camera " + q(type));
     CameraDesc& cam = mDesc.camera;
     cam.loc = d.loc;
@@ -625,27 +669,33 @@ class Builder {
     cam.toWorld = withUnitAxes(toWorld);
     for (int c = 0; c < 3; ++c) {
       if (std::abs(glm::length(DVec3(toWorld[c])) - 1.0) > 1e-3) {
-        mDesc.warnings.push_back({d.loc, "the camera transform scales; radray keeps its rotation and position only"});
+        mDesc.warnings.push_back(
+            {d.loc, "the camera transform scales; radray keeps its rotation and position only"});
         break;
       }
     }
     cam.nearClip = 0.0;
     const double frame = p.getFloat("frameaspectratio", 0.0);
-    if (frame > 0.0) mDesc.warnings.push_back({d.loc, "'frameaspectratio' of " + p.what() + " is not modelled; the film's aspect ratio is used"});
+    if (frame > 0.0)
+      mDesc.warnings.push_back(
+          {d.loc, "'frameaspectratio' of " + p.what() + " is not modelled; the film's aspect ratio is used"});
     if (p.has("screenwindow")) {
       p.take("screenwindow", {"float"});
       mDesc.warnings.push_back({d.loc, "'screenwindow' of " + p.what() + " is not modelled (ignored)"});
     }
     const double lens = p.getFloat("lensradius", 0.0);
     p.getFloat("focaldistance", 1e6);
-    if (lens > 0.0) mDesc.warnings.push_back({d.loc, "depth of field is not modelled: 'lensradius' " + num(lens) + " of " + p.what() + " is ignored (a pinhole camera)"});
+    if (lens > 0.0)
+      mDesc.warnings.push_back({d.loc, "depth of field is not modelled: 'lensradius' " + num(lens) + " of " +
+                                           p.what() + " is ignored (a pinhole camera)"});
     p.getFloat("shutteropen", 0.0);
     p.getFloat("shutterclose", 1.0);
     if (type == "perspective") {
       cam.type = CameraType::Perspective;
       cam.fovDeg = p.getFloat("fov", 90.0);
       if (!(cam.fovDeg > 0.0 && cam.fovDeg < 180.0))
-        p.fail("fov", "parameter 'fov' of " + p.what() + " must be in (0, 180) degrees, got " + num(cam.fovDeg));
+        p.fail("fov",
+               "parameter 'fov' of " + p.what() + " must be in (0, 180) degrees, got " + num(cam.fovDeg));
       cam.fovAxis = FovAxis::Smaller;  // pbrt's fov spans the shorter image axis
     } else {
       cam.type = CameraType::Orthographic;
@@ -658,12 +708,17 @@ class Builder {
     const std::string& type = d.args[0].text;
     requireName("film", type, d.args[0].loc, {"gbuffer", "rgb", "spectral"});
     Params p(d, "Film " + q(type));
-    if (type != "rgb") mDesc.warnings.push_back({d.loc, "film " + q(type) + " is read as 'rgb' (radray writes RGB images)"});
+    if (type != "rgb")
+      mDesc.warnings.push_back({d.loc, "film " + q(type) + " is read as 'rgb' (radray writes RGB images)"});
     FilmDesc& f = mDesc.film;
     f.loc = d.loc;
     const int64_t w = p.getInt("xresolution", 1280), h = p.getInt("yresolution", 720);
-    if (w <= 0 || w > (1 << 20)) p.fail("xresolution", "parameter 'xresolution' of " + p.what() + " must be positive, got " + std::to_string(w));
-    if (h <= 0 || h > (1 << 20)) p.fail("yresolution", "parameter 'yresolution' of " + p.what() + " must be positive, got " + std::to_string(h));
+    if (w <= 0 || w > (1 << 20))
+      p.fail("xresolution",
+             "parameter 'xresolution' of " + p.what() + " must be positive, got " + std::to_string(w));
+    if (h <= 0 || h > (1 << 20))
+      p.fail("yresolution",
+             "parameter 'yresolution' of " + p.what() + " must be positive, got " + std::to_string(h));
     f.width = static_cast<int>(w);
     f.height = static_cast<int>(h);
     p.getString("filename", "");  // the CLI's -o names the output
@@ -671,14 +726,16 @@ class Builder {
                           "maxcomponentvalue", "diagonal", "savefp16"}) {
       if (!p.has(k)) continue;
       p.find(k)->used = true;
-      mDesc.warnings.push_back({p.find(k)->loc, "parameter " + q(k) + " of " + p.what() + " is not modelled (ignored)"});
+      mDesc.warnings.push_back(
+          {p.find(k)->loc, "parameter " + q(k) + " of " + p.what() + " is not modelled (ignored)"});
     }
     p.warnUnused(mDesc);
   }
 
   void sampler(const Directive& d) {
     const std::string& type = d.args[0].text;
-    requireName("sampler", type, d.args[0].loc, {"halton", "independent", "paddedsobol", "pmj02bn", "sobol", "stratified", "zsobol"});
+    requireName("sampler", type, d.args[0].loc,
+                {"halton", "independent", "paddedsobol", "pmj02bn", "sobol", "stratified", "zsobol"});
     Params p(d, "Sampler " + q(type));
     int64_t spp = 16;
     if (type == "stratified") {
@@ -690,7 +747,9 @@ class Builder {
     } else {
       spp = p.getInt("pixelsamples", 16);
     }
-    if (spp <= 0 || spp > (1 << 24)) throw SceneError(d.loc, "the samples per pixel of " + p.what() + " must be positive, got " + std::to_string(spp));
+    if (spp <= 0 || spp > (1 << 24))
+      throw SceneError(
+          d.loc, "the samples per pixel of " + p.what() + " must be positive, got " + std::to_string(spp));
     mDesc.render.spp = static_cast<int>(spp);
     const int64_t seed = p.getInt("seed", 0);
     if (seed < 0) p.fail("seed", "parameter 'seed' of " + p.what() + " must not be negative");
@@ -701,17 +760,26 @@ class Builder {
 
   void filter(const Directive& d) {
     const std::string& type = d.args[0].text;
-    requireName("filter", type, d.args[0].loc, {"box", "gaussian", "lanczos", "mitchell", "sinc", "triangle"});
+    requireName("filter", type, d.args[0].loc,
+                {"box", "gaussian", "lanczos", "mitchell", "sinc", "triangle"});
     Params p(d, "PixelFilter " + q(type));
     FilmDesc& f = mDesc.film;
-    const double def = type == "box" ? 0.5 : type == "gaussian" ? 1.5 : type == "triangle" || type == "mitchell" ? 2.0 : 4.0;
+    const double def = type == "box"                              ? 0.5
+                       : type == "gaussian"                       ? 1.5
+                       : type == "triangle" || type == "mitchell" ? 2.0
+                                                                  : 4.0;
     const double xr = p.getFloat("xradius", def), yr = p.getFloat("yradius", def);
     if (!(xr > 0.0 && yr > 0.0)) throw SceneError(d.loc, "the radii of " + p.what() + " must be positive");
     double r = 0.5 * (xr + yr);
-    if (xr != yr) mDesc.warnings.push_back({d.loc, p.what() + ": different x and y radii are not modelled; using their mean " + num(r)});
+    if (xr != yr)
+      mDesc.warnings.push_back(
+          {d.loc, p.what() + ": different x and y radii are not modelled; using their mean " + num(r)});
     if (type == "box") {
       f.filter = FilterType::Box;
-      if (r != 0.5) mDesc.warnings.push_back({d.loc, p.what() + ": radray's box filter is one pixel wide (radius 0.5); radius " + num(r) + " is ignored"});
+      if (r != 0.5)
+        mDesc.warnings.push_back({d.loc, p.what() +
+                                             ": radray's box filter is one pixel wide (radius 0.5); radius " +
+                                             num(r) + " is ignored"});
       r = 0.5;
     } else if (type == "triangle") {
       f.filter = FilterType::Tent;
@@ -721,14 +789,17 @@ class Builder {
       if (!(sigma > 0.0)) p.fail("sigma", "parameter 'sigma' of " + p.what() + " must be positive");
       // radray's gaussian has sigma = radius / 4; keep pbrt's sigma.
       if (std::abs(4.0 * sigma - r) > 1e-9)
-        mDesc.warnings.push_back({d.loc, p.what() + ": radray's gaussian is cut at 4 sigma; sigma " + num(sigma) + " is kept, the support is radius " + num(4.0 * sigma) + " instead of " + num(r)});
+        mDesc.warnings.push_back({d.loc, p.what() + ": radray's gaussian is cut at 4 sigma; sigma " +
+                                             num(sigma) + " is kept, the support is radius " +
+                                             num(4.0 * sigma) + " instead of " + num(r)});
       r = 4.0 * sigma;
     } else {
       f.filter = FilterType::Tent;
       p.getFloat("B", 1.0 / 3.0);
       p.getFloat("C", 1.0 / 3.0);
       p.getFloat("tau", 3.0);
-      mDesc.warnings.push_back({d.loc, "filter " + q(type) + " is approximated by a tent (triangle) of the same radius"});
+      mDesc.warnings.push_back(
+          {d.loc, "filter " + q(type) + " is approximated by a tent (triangle) of the same radius"});
     }
     f.filterRadius = r;
     p.warnUnused(mDesc);
@@ -736,8 +807,9 @@ class Builder {
 
   void integrator(const Directive& d) {
     const std::string& type = d.args[0].text;
-    requireName("integrator", type, d.args[0].loc, {"ambientocclusion", "aov", "bdpt", "lightpath", "mlt", "path", "randomwalk",
-                                                   "simplepath", "simplevolpath", "sppm", "volpath"});
+    requireName("integrator", type, d.args[0].loc,
+                {"ambientocclusion", "aov", "bdpt", "lightpath", "mlt", "path", "randomwalk", "simplepath",
+                 "simplevolpath", "sppm", "volpath"});
     Params p(d, "Integrator " + q(type));
     mDesc.render.loc = d.loc;
     const int64_t depth = p.getInt("maxdepth", 5);
@@ -748,7 +820,9 @@ class Builder {
     for (const char* k : {"lightsampler", "regularize", "samplelights", "samplebsdf"}) {
       if (p.has(k)) p.find(k)->used = true;  // sampling choices: the same converged image
     }
-    mDesc.warnings.push_back({d.loc, "integrator " + q(type) + " is not modelled; radray renders with its own method (maxdepth read)"});
+    mDesc.warnings.push_back(
+        {d.loc,
+         "integrator " + q(type) + " is not modelled; radray renders with its own method (maxdepth read)"});
     p.warnUnused(mDesc);
   }
 
@@ -771,19 +845,23 @@ class Builder {
       t->used = true;
       def.type = t->strings[0];
       if (mNamedMaterials.count(def.name)) {
-        throw SceneError(d.args[0].loc, "named material " + q(def.name) + " is defined twice (first at " +
-                                            mMaterialDefs[mNamedMaterials[def.name]].d.loc.str() + ")",
+        throw SceneError(d.args[0].loc,
+                         "named material " + q(def.name) + " is defined twice (first at " +
+                             mMaterialDefs[mNamedMaterials[def.name]].d.loc.str() + ")",
                          def.name);
       }
       mNamedMaterials[def.name] = mMaterialDefs.size();
     }
-    if (!def.type.empty()) requireName("material", def.type, d.name == "Material" ? d.args[0].loc : d.loc, materialTypes());
+    if (!def.type.empty())
+      requireName("material", def.type, d.name == "Material" ? d.args[0].loc : d.loc, materialTypes());
     mMaterialDefs.push_back(std::move(def));
   }
 
   static std::vector<std::string> materialTypes() {
-    return {"coateddiffuse", "coatedconductor", "conductor", "dielectric", "diffuse", "diffusetransmission", "hair",
-            "interface", "measured", "mix", "subsurface", "thindielectric", "none"};
+    return {
+        "coateddiffuse", "coatedconductor", "conductor", "dielectric", "diffuse",    "diffusetransmission",
+        "hair",          "interface",       "measured",  "mix",        "subsurface", "thindielectric",
+        "none"};
   }
 
   void texture(const Directive& d) {
@@ -792,12 +870,15 @@ class Builder {
     def.name = d.args[0].text;
     const std::string& kind = d.args[1].text;
     if (kind != "float" && kind != "spectrum" && kind != "color" && kind != "rgb")
-      throw SceneError(d.args[1].loc, "texture " + q(def.name) + ": unknown texture type " + q(kind) + "; valid types: float, spectrum", kind);
+      throw SceneError(
+          d.args[1].loc,
+          "texture " + q(def.name) + ": unknown texture type " + q(kind) + "; valid types: float, spectrum",
+          kind);
     def.spectrum = kind != "float";
     def.type = d.args[2].text;
     requireName("texture class", def.type, d.args[2].loc,
-                {"bilerp", "checkerboard", "constant", "directionmix", "dots", "fbm", "imagemap", "marble", "mix", "ptex",
-                 "scale", "windy", "wrinkled"});
+                {"bilerp", "checkerboard", "constant", "directionmix", "dots", "fbm", "imagemap", "marble",
+                 "mix", "ptex", "scale", "windy", "wrinkled"});
     auto& table = def.spectrum ? mSpectrumTextures : mFloatTextures;
     table[def.name] = mTextureDefs.size();  // pbrt-v4: a redefinition replaces (with a warning)
     mTextureDefs.push_back(std::move(def));
@@ -832,7 +913,10 @@ class Builder {
     if (it == table.end()) {
       std::vector<std::string> names;
       for (const auto& [k, v] : table) names.push_back(k);
-      throw SceneError(at, std::string("unknown ") + (spectrum ? "spectrum" : "float") + " texture " + q(name) + "; defined: " + joinSorted(names), name);
+      throw SceneError(at,
+                       std::string("unknown ") + (spectrum ? "spectrum" : "float") + " texture " + q(name) +
+                           "; defined: " + joinSorted(names),
+                       name);
     }
     const Definition& def_ = mTextureDefs[it->second];
     const Params p(def_.d, "Texture " + q(name));
@@ -843,7 +927,8 @@ class Builder {
       s = readSlot(p, "value", Rgb(1.0f), spectrum, depth + 1);
     } else if (cls == "imagemap") {
       const std::string file = p.getString("filename", "");
-      if (file.empty()) throw SceneError(def_.d.loc, "texture " + q(name) + ": imagemap needs \"string filename\"");
+      if (file.empty())
+        throw SceneError(def_.d.loc, "texture " + q(name) + ": imagemap needs \"string filename\"");
       const fs::path path = resolve(file, def_.d.loc);
       if (path.empty()) p.fail("filename", "texture image " + q(file) + " not found");
       TextureDesc& t = s.map;
@@ -856,17 +941,21 @@ class Builder {
       } else if (enc == "sRGB") {
         t.encoding = TextureEncoding::Srgb;
       } else if (!enc.empty()) {
-        mDesc.warnings.push_back({def_.d.loc, "texture " + q(name) + ": encoding " + q(enc) + " is read as the file's default"});
+        mDesc.warnings.push_back(
+            {def_.d.loc, "texture " + q(name) + ": encoding " + q(enc) + " is read as the file's default"});
       }
       if (!spectrum && enc.empty()) t.encoding = TextureEncoding::Linear;  // pbrt: float maps are data
       const std::string wrap = p.getString("wrap", "repeat");
       if (wrap == "clamp" || wrap == "black") {
         t.wrap = TextureWrap::Clamp;
-        if (wrap == "black") mDesc.warnings.push_back({def_.d.loc, "texture " + q(name) + ": wrap 'black' is read as 'clamp'"});
+        if (wrap == "black")
+          mDesc.warnings.push_back({def_.d.loc, "texture " + q(name) + ": wrap 'black' is read as 'clamp'"});
       } else if (wrap != "repeat") {
-        mDesc.warnings.push_back({def_.d.loc, "texture " + q(name) + ": wrap " + q(wrap) + " is read as 'repeat'"});
+        mDesc.warnings.push_back(
+            {def_.d.loc, "texture " + q(name) + ": wrap " + q(wrap) + " is read as 'repeat'"});
       }
-      if (p.getBool("invert", false)) mDesc.warnings.push_back({def_.d.loc, "texture " + q(name) + ": 'invert' is not modelled (ignored)"});
+      if (p.getBool("invert", false))
+        mDesc.warnings.push_back({def_.d.loc, "texture " + q(name) + ": 'invert' is not modelled (ignored)"});
       readMapping(p, t, name);
       p.getString("filter", "bilinear");  // OIIO filters (mip-mapped)
       p.getFloat("maxanisotropy", 8.0);
@@ -875,7 +964,9 @@ class Builder {
       const Slot a = readSlot(p, "tex", Rgb(1.0f), spectrum, depth + 1);
       const Slot b = readSlot(p, "scale", Rgb(1.0f), false, depth + 1);
       if (a.map.present() && b.map.present()) {
-        mDesc.warnings.push_back({def_.d.loc, "texture " + q(name) + ": a product of two image maps is not modelled; the second is dropped"});
+        mDesc.warnings.push_back(
+            {def_.d.loc,
+             "texture " + q(name) + ": a product of two image maps is not modelled; the second is dropped"});
       }
       s = a.map.present() ? a : b;
       const Rgb other = a.map.present() ? b.value : a.value;
@@ -893,31 +984,40 @@ class Builder {
         s.value = (1.0f - t) * a.value + t * b.value;
       } else {
         s = t < 0.5f ? a : b;
-        mDesc.warnings.push_back({def_.d.loc, "texture " + q(name) + ": 'mix' with image maps is approximated by its " + (t < 0.5f ? "tex1" : "tex2") + " (amount " + num(t) + ")"});
+        mDesc.warnings.push_back({def_.d.loc, "texture " + q(name) +
+                                                  ": 'mix' with image maps is approximated by its " +
+                                                  (t < 0.5f ? "tex1" : "tex2") + " (amount " + num(t) + ")"});
       }
     } else if (cls == "checkerboard") {
       const Slot a = readSlot(p, "tex1", Rgb(1.0f), spectrum, depth + 1);
       const Slot b = readSlot(p, "tex2", Rgb(0.0f), spectrum, depth + 1);
       s.value = 0.5f * (a.value + b.value);
-      mDesc.warnings.push_back({def_.d.loc, "texture " + q(name) + ": 'checkerboard' is not modelled; its mean colour is used"});
+      mDesc.warnings.push_back(
+          {def_.d.loc, "texture " + q(name) + ": 'checkerboard' is not modelled; its mean colour is used"});
     } else {
-      mDesc.warnings.push_back({def_.d.loc, "texture " + q(name) + ": class " + q(cls) + " is not modelled; the material's default is used"});
+      mDesc.warnings.push_back({def_.d.loc, "texture " + q(name) + ": class " + q(cls) +
+                                                " is not modelled; the material's default is used"});
       return s;
     }
     if (!mWarnedTextures.count(it->second)) {
       mWarnedTextures.insert(it->second);
-      p.warnUnused(mDesc, {"filename", "scale", "tex", "tex1", "tex2", "amount", "value", "mapping", "uscale", "vscale",
-                           "udelta", "vdelta", "encoding", "wrap", "invert", "filter", "maxanisotropy"});
+      p.warnUnused(mDesc,
+                   {"filename", "scale", "tex", "tex1", "tex2", "amount", "value", "mapping", "uscale",
+                    "vscale", "udelta", "vdelta", "encoding", "wrap", "invert", "filter", "maxanisotropy"});
     }
     return s;
   }
 
   void readMapping(const Params& p, TextureDesc& t, const std::string& name) {
     const std::string mapping = p.getString("mapping", "uv");
-    if (mapping != "uv") mDesc.warnings.push_back({p.loc(), "texture " + q(name) + ": mapping " + q(mapping) + " is not modelled; uv is used"});
-    t.uvScale = Vec2(static_cast<float>(p.getFloat("uscale", 1.0)), static_cast<float>(p.getFloat("vscale", 1.0)));
+    if (mapping != "uv")
+      mDesc.warnings.push_back(
+          {p.loc(), "texture " + q(name) + ": mapping " + q(mapping) + " is not modelled; uv is used"});
+    t.uvScale =
+        Vec2(static_cast<float>(p.getFloat("uscale", 1.0)), static_cast<float>(p.getFloat("vscale", 1.0)));
     if (p.getFloat("udelta", 0.0) != 0.0 || p.getFloat("vdelta", 0.0) != 0.0)
-      mDesc.warnings.push_back({p.loc(), "texture " + q(name) + ": 'udelta' / 'vdelta' are not modelled (ignored)"});
+      mDesc.warnings.push_back(
+          {p.loc(), "texture " + q(name) + ": 'udelta' / 'vdelta' are not modelled (ignored)"});
   }
 
   /// pbrt-v4's roughness: alpha = sqrt(roughness) with remaproughness (its default).
@@ -932,12 +1032,16 @@ class Builder {
     if (u.map.present() || v.map.present()) {
       m.roughnessMap = u.map.present() ? u.map : v.map;
       m.roughnessMap.encoding = TextureEncoding::Linear;
-      if (remap) mDesc.warnings.push_back({p.loc(), p.what() + ": a roughness map is read as alpha (remaproughness's sqrt is not applied to maps)"});
+      if (remap)
+        mDesc.warnings.push_back(
+            {p.loc(),
+             p.what() + ": a roughness map is read as alpha (remaproughness's sqrt is not applied to maps)"});
       return 0.5f;
     }
     double ru = u.value.x, rv = v.value.x;
     if (ru != rv) {
-      mDesc.warnings.push_back({p.loc(), p.what() + ": anisotropic roughness (u " + num(ru) + ", v " + num(rv) + ") is not modelled; using their mean"});
+      mDesc.warnings.push_back({p.loc(), p.what() + ": anisotropic roughness (u " + num(ru) + ", v " +
+                                             num(rv) + ") is not modelled; using their mean"});
     }
     double r_ = 0.5 * (ru + rv);
     if (r_ < 0.0) p.fail(prefix + "roughness", "roughness of " + p.what() + " must not be negative");
@@ -973,7 +1077,8 @@ class Builder {
     if (q_->type == "float" || q_->type == "integer") return p.getFloat(name, def);
     if (q_->type == "texture") {
       p.take(name, {"texture"});
-      mDesc.warnings.push_back({q_->loc, p.what() + ": a textured " + ::radray::q(name) + " is read as " + num(def)});
+      mDesc.warnings.push_back(
+          {q_->loc, p.what() + ": a textured " + ::radray::q(name) + " is read as " + num(def)});
       return def;
     }
     const Param* s = p.take(name, {"spectrum", "rgb"});
@@ -984,7 +1089,8 @@ class Builder {
   MaterialDesc buildMaterial(size_t index, int depth) {
     if (depth > 16) throw SceneError(mMaterialDefs[index].d.loc, "material 'mix' refers to itself");
     const Definition& def = mMaterialDefs[index];
-    const std::string what = def.name.empty() ? "Material " + q(def.type) : "material " + q(def.name) + " (" + def.type + ")";
+    const std::string what =
+        def.name.empty() ? "Material " + q(def.type) : "material " + q(def.name) + " (" + def.type + ")";
     const Params p(def.d, what);
     MaterialDesc m;
     m.name = def.name.empty() ? "<anonymous>@" + std::to_string(def.d.loc.line) : def.name;
@@ -1000,14 +1106,18 @@ class Builder {
         readSlot(p, "interface.uroughness", Rgb(0.0f), false);
         readSlot(p, "interface.vroughness", Rgb(0.0f), false);
         readEta(p, "interface.eta", 1.5);
-        for (const char* k : {"thickness", "g", "albedo", "maxdepth", "nsamples"}) if (p.has(k)) p.find(k)->used = true;
-        mDesc.warnings.push_back({def.d.loc, what + " is approximated by its conductor alone (the coating is not modelled)"});
+        for (const char* k : {"thickness", "g", "albedo", "maxdepth", "nsamples"})
+          if (p.has(k)) p.find(k)->used = true;
+        mDesc.warnings.push_back(
+            {def.d.loc, what + " is approximated by its conductor alone (the coating is not modelled)"});
       }
       m.fresnel = FresnelModel::Conductor;
       if (p.has("reflectance")) {
         // pbrt-v4: eta = 1 and k = 2 sqrt(r) / sqrt(1 - r), whose normal-incidence Fresnel is r.
         const Slot r = readSlot(p, "reflectance", Rgb(0.5f), true);
-        if (r.map.present()) mDesc.warnings.push_back({def.d.loc, what + ": a 'reflectance' map of a conductor is not modelled; its scale is used"});
+        if (r.map.present())
+          mDesc.warnings.push_back(
+              {def.d.loc, what + ": a 'reflectance' map of a conductor is not modelled; its scale is used"});
         const Rgb rc = r.map.present() ? r.map.scale : r.value;
         m.eta = Rgb(1.0f);
         for (int c = 0; c < 3; ++c) {
@@ -1026,11 +1136,13 @@ class Builder {
       m.fresnel = FresnelModel::Schlick;
       m.f0 = Rgb(static_cast<float>(f0));
       setLobe(m, readAlpha(p, m), Rgb(1.0f));
-      for (const char* k : {"thickness", "g", "albedo", "maxdepth", "nsamples"}) if (p.has(k)) p.find(k)->used = true;
+      for (const char* k : {"thickness", "g", "albedo", "maxdepth", "nsamples"})
+        if (p.has(k)) p.find(k)->used = true;
       char buf[32];
       std::snprintf(buf, sizeof(buf), "%.4g", f0);
-      mDesc.warnings.push_back({def.d.loc, what + " is approximated as diffuse + Schlick-Fresnel specular (f0 " + buf +
-                                               "); the coating's transmission, thickness and albedo are not modelled"});
+      mDesc.warnings.push_back(
+          {def.d.loc, what + " is approximated as diffuse + Schlick-Fresnel specular (f0 " + buf +
+                          "); the coating's transmission, thickness and albedo are not modelled"});
     } else if (t == "dielectric" || t == "thindielectric") {
       const double eta = readEta(p, "eta", 1.5);
       double f0 = ((eta - 1.0) / (eta + 1.0)) * ((eta - 1.0) / (eta + 1.0));
@@ -1044,38 +1156,48 @@ class Builder {
       }
       char buf[32];
       std::snprintf(buf, sizeof(buf), "%.4g", f0);
-      mDesc.warnings.push_back({def.d.loc, what + ": radray has no glass yet; approximated by its Fresnel reflection alone (Schlick, f0 " +
-                                               buf + "), the transmitted light is lost"});
+      mDesc.warnings.push_back(
+          {def.d.loc,
+           what + ": radray has no glass yet; approximated by its Fresnel reflection alone (Schlick, f0 " +
+               buf + "), the transmitted light is lost"});
     } else if (t == "diffusetransmission") {
       setSlot(readSlot(p, "reflectance", Rgb(0.25f), true), m.kd, m.kdMap);
       readSlot(p, "transmittance", Rgb(0.25f), true);
       p.getFloat("scale", 1.0);
-      mDesc.warnings.push_back({def.d.loc, what + " is approximated as diffuse reflection; its transmittance is not modelled"});
+      mDesc.warnings.push_back(
+          {def.d.loc, what + " is approximated as diffuse reflection; its transmittance is not modelled"});
     } else if (t == "mix") {
       const Param* mats = p.take("materials", {"string"});
-      if (!mats || mats->strings.size() != 2) throw SceneError(def.d.loc, what + " needs \"string materials\" with two material names");
+      if (!mats || mats->strings.size() != 2)
+        throw SceneError(def.d.loc, what + " needs \"string materials\" with two material names");
       const Slot amount = readSlot(p, "amount", Rgb(0.5f), false);
       const float a = amount.map.present() ? 0.5f : amount.value.x;
       const std::string& pick = mats->strings[a <= 0.5f ? 0 : 1];
       const auto it = mNamedMaterials.find(pick);
-      if (it == mNamedMaterials.end()) throw SceneError(mats->valueLoc, "unknown named material " + q(pick) + " in " + what + "; defined: " + namedList(), pick);
+      if (it == mNamedMaterials.end())
+        throw SceneError(mats->valueLoc,
+                         "unknown named material " + q(pick) + " in " + what + "; defined: " + namedList(),
+                         pick);
       const std::string name = m.name;
       const SourceLoc loc = m.loc;
       m = buildMaterial(it->second, depth + 1);
       m.name = name;
       m.loc = loc;
-      mDesc.warnings.push_back({def.d.loc, what + " is approximated by the material it weights more, " + q(pick) + " (amount " + num(a) + ")"});
+      mDesc.warnings.push_back({def.d.loc, what + " is approximated by the material it weights more, " +
+                                               q(pick) + " (amount " + num(a) + ")"});
     } else if (t == "interface" || t == "none" || t.empty()) {
       m.kd = Rgb(0.0f);  // its shapes are not added (see finishMaterials)
-    } else {  // hair, measured, subsurface
+    } else {             // hair, measured, subsurface
       const Slot r = p.has("reflectance") ? readSlot(p, "reflectance", Rgb(0.5f), true) : Slot{Rgb(0.5f), {}};
       setSlot(r, m.kd, m.kdMap);
-      mDesc.warnings.push_back({def.d.loc, what + ": material '" + t + "' is not modelled; approximated as diffuse (reflectance " +
+      mDesc.warnings.push_back({def.d.loc, what + ": material '" + t +
+                                               "' is not modelled; approximated as diffuse (reflectance " +
                                                (r.map.present() ? std::string("map") : num(m.kd.x)) + ")"});
     }
     if (p.has("displacement")) {
       p.find("displacement")->used = true;
-      mDesc.warnings.push_back({p.find("displacement")->loc, what + ": 'displacement' is not modelled (ignored)"});
+      mDesc.warnings.push_back(
+          {p.find("displacement")->loc, what + ": 'displacement' is not modelled (ignored)"});
     }
     if (p.has("normalmap")) {
       p.find("normalmap")->used = true;
@@ -1107,7 +1229,9 @@ class Builder {
       if (!ps.materialName.empty()) {
         const auto it = mNamedMaterials.find(ps.materialName);
         if (it == mNamedMaterials.end())
-          throw SceneError(ps.loc, "unknown named material " + q(ps.materialName) + "; defined: " + namedList(), ps.materialName);
+          throw SceneError(ps.loc,
+                           "unknown named material " + q(ps.materialName) + "; defined: " + namedList(),
+                           ps.materialName);
         def = static_cast<int>(it->second);
       }
       ShapeDesc& s = mDesc.shapes[ps.shape];
@@ -1116,7 +1240,9 @@ class Builder {
       } else if (invisibleType(mMaterialDefs[static_cast<size_t>(def)].type)) {
         drop[ps.shape] = true;
         if (!s.emission) {
-          mDesc.warnings.push_back({s.loc, "shape with material 'interface' (a boundary of media, invisible in pbrt) is not added"});
+          mDesc.warnings.push_back(
+              {s.loc,
+               "shape with material 'interface' (a boundary of media, invisible in pbrt) is not added"});
         } else {
           s.material = defaultMaterial();
           drop[ps.shape] = false;
@@ -1168,10 +1294,13 @@ class Builder {
   void light(const Directive& d0) {
     const Directive d = withAttributes(d0, "light");
     const std::string& type = d.args[0].text;
-    requireName("light", type, d.args[0].loc, {"distant", "goniometric", "infinite", "point", "projection", "spot"});
+    requireName("light", type, d.args[0].loc,
+                {"distant", "goniometric", "infinite", "point", "projection", "spot"});
     Params p(d, "LightSource " + q(type));
     if (type == "goniometric" || type == "projection") {
-      mDesc.warnings.push_back({d.loc, "light " + q(type) + " is not supported (ignored); supported lights: distant, infinite, point, spot"});
+      mDesc.warnings.push_back(
+          {d.loc, "light " + q(type) +
+                      " is not supported (ignored); supported lights: distant, infinite, point, spot"});
       return;
     }
     const double scale = p.getFloat("scale", 1.0);
@@ -1201,14 +1330,18 @@ class Builder {
         if (!(glm::length(dir) > 0.0)) p.fail("to", p.what() + ": 'from' and 'to' are the same point");
         l.direction = glm::normalize(dir);
         const double cone = p.getFloat("coneangle", 30.0), delta = p.getFloat("conedelta", 5.0);
-        if (!(cone > 0.0 && cone <= 180.0)) p.fail("coneangle", "parameter 'coneangle' of " + p.what() + " must be in (0, 180] degrees, got " + num(cone));
-        if (!(delta >= 0.0)) p.fail("conedelta", "parameter 'conedelta' of " + p.what() + " must not be negative");
+        if (!(cone > 0.0 && cone <= 180.0))
+          p.fail("coneangle",
+                 "parameter 'coneangle' of " + p.what() + " must be in (0, 180] degrees, got " + num(cone));
+        if (!(delta >= 0.0))
+          p.fail("conedelta", "parameter 'conedelta' of " + p.what() + " must not be negative");
         l.cutoffDeg = cone;
         l.falloffDeg = std::max(0.0, cone - delta);
         l.falloffCurve = SpotFalloff::Smooth;  // pbrt's smoothstep in cos(theta)
         if (power > 0.0) {
           const double cs = std::cos(l.falloffDeg * kPiD / 180.0), ce = std::cos(cone * kPiD / 180.0);
-          l.intensity *= static_cast<float>(power / (2.0 * kPiD * ((1.0 - cs) + (cs - ce) / 2.0)));  // pbrt-v4's k_e
+          l.intensity *=
+              static_cast<float>(power / (2.0 * kPiD * ((1.0 - cs) + (cs - ce) / 2.0)));  // pbrt-v4's k_e
         }
       }
     } else {  // distant
@@ -1224,9 +1357,14 @@ class Builder {
       l.irradiance = L;  // W/m^2 on a surface facing the light
       const double e = p.getFloat("illuminance", -1.0);
       if (e > 0.0) l.irradiance *= static_cast<float>(e);
-      if (power > 0.0) mDesc.warnings.push_back({d.loc, p.what() + ": 'power' is not read by pbrt-v4's distant light (it takes 'illuminance'); ignored"});
+      if (power > 0.0)
+        mDesc.warnings.push_back(
+            {d.loc,
+             p.what() +
+                 ": 'power' is not read by pbrt-v4's distant light (it takes 'illuminance'); ignored"});
     }
-    if (!isFinite(l.intensity) || !isFinite(l.irradiance)) throw SceneError(d.loc, p.what() + ": the emission must be finite");
+    if (!isFinite(l.intensity) || !isFinite(l.irradiance))
+      throw SceneError(d.loc, p.what() + ": the emission must be finite");
     p.warnUnused(mDesc);
     mDesc.lights.push_back(l);
   }
@@ -1234,7 +1372,8 @@ class Builder {
   void infinite(const Params& p, const Directive& d, double scale) {
     const std::string file = p.getString("filename", "");
     const bool hasL = p.has("L");
-    if (!file.empty() && hasL) throw SceneError(d.loc, p.what() + ": give either 'L' or 'filename', not both");
+    if (!file.empty() && hasL)
+      throw SceneError(d.loc, p.what() + ": give either 'L' or 'filename', not both");
     if (p.has("portal")) {
       p.take("portal", {"point3", "point"});
       mDesc.warnings.push_back({d.loc, p.what() + ": 'portal' (a sampling aid) is ignored"});
@@ -1243,13 +1382,14 @@ class Builder {
     if (file.empty()) {
       Rgb L = readIlluminant(p, "L", Rgb(1.0f)) * static_cast<float>(scale);
       if (e > 0.0) L *= static_cast<float>(e / kPiD);  // pbrt-v4: a constant sky's k_e is pi
-      mDesc.render.ambient += L;  // uniform radiance from every direction
+      mDesc.render.ambient += L;                       // uniform radiance from every direction
       p.warnUnused(mDesc);
       return;
     }
     if (e > 0.0) mInfinitePower = d.loc;
     if (mDesc.environment.type != EnvironmentType::None)
-      throw SceneError(d.loc, "only one image infinite light is supported (the first is at " + mDesc.environment.loc.str() + ")");
+      throw SceneError(d.loc, "only one image infinite light is supported (the first is at " +
+                                  mDesc.environment.loc.str() + ")");
     const fs::path path = resolve(file, d.loc);
     if (path.empty()) p.fail("filename", "environment image " + q(file) + " not found");
     const auto src = loadEnvironmentImage(path.string(), p.find("filename")->valueLoc);
@@ -1263,10 +1403,15 @@ class Builder {
       env.image = equalAreaToLatLong(*src);
     } else if (src->width == 2 * src->height) {
       env.image = pbrtLatLongToRadray(*src);
-      mDesc.warnings.push_back({d.loc, p.what() + ": a 2:1 image is read as pbrt-v3's lat-long map (pbrt-v4 expects an equal-area square)"});
+      mDesc.warnings.push_back(
+          {d.loc,
+           p.what() +
+               ": a 2:1 image is read as pbrt-v3's lat-long map (pbrt-v4 expects an equal-area square)"});
     } else {
-      p.fail("filename", p.what() + ": the image must be square (pbrt-v4's equal-area octahedral map) or 2:1 (lat-long), got " +
-                             std::to_string(src->width) + " x " + std::to_string(src->height));
+      p.fail("filename",
+             p.what() +
+                 ": the image must be square (pbrt-v4's equal-area octahedral map) or 2:1 (lat-long), got " +
+                 std::to_string(src->width) + " x " + std::to_string(src->height));
     }
     p.warnUnused(mDesc);
   }
@@ -1281,7 +1426,8 @@ class Builder {
       const size_t k = (static_cast<size_t>(j) * img.width + i) * 3;
       return Rgb(img.rgb[k], img.rgb[k + 1], img.rgb[k + 2]);
     };
-    return (1 - fy) * ((1 - fx) * at(x0, y0) + fx * at(x1, y0)) + fy * ((1 - fx) * at(x0, y1) + fx * at(x1, y1));
+    return (1 - fy) * ((1 - fx) * at(x0, y0) + fx * at(x1, y0)) +
+           fy * ((1 - fx) * at(x0, y1) + fx * at(x1, y1));
   }
 
   /// radray's lat-long direction (Mitsuba's envmap: u = atan2(d.x, -d.z) / 2 pi,
@@ -1292,7 +1438,8 @@ class Builder {
   }
 
   template <class Lookup>
-  static std::shared_ptr<const EnvironmentImage> resample(const EnvironmentImage& src, int w, int h, Lookup&& lookup) {
+  static std::shared_ptr<const EnvironmentImage> resample(const EnvironmentImage& src, int w, int h,
+                                                          Lookup&& lookup) {
     auto out = std::make_shared<EnvironmentImage>();
     out->path = src.path;
     out->width = w;
@@ -1344,11 +1491,14 @@ class Builder {
   void shape(const Directive& d0) {
     const Directive d = withAttributes(d0, "shape");
     const std::string& type = d.args[0].text;
-    requireName("shape", type, d.args[0].loc,
-                {"bilinearmesh", "curve", "cylinder", "disk", "loopsubdiv", "plymesh", "sphere", "trianglemesh"});
+    requireName(
+        "shape", type, d.args[0].loc,
+        {"bilinearmesh", "curve", "cylinder", "disk", "loopsubdiv", "plymesh", "sphere", "trianglemesh"});
     Params p(d, "Shape " + q(type));
     if (type == "curve" || type == "cylinder") {
-      mDesc.warnings.push_back({d.loc, "shape " + q(type) + " is not supported (ignored); supported shapes: bilinearmesh, disk, loopsubdiv, plymesh, sphere, trianglemesh"});
+      mDesc.warnings.push_back({d.loc, "shape " + q(type) +
+                                           " is not supported (ignored); supported shapes: bilinearmesh, "
+                                           "disk, loopsubdiv, plymesh, sphere, trianglemesh"});
       return;
     }
     if (!allFinite(mState.ctm)) throw SceneError(d.loc, p.what() + ": the current transform is not finite");
@@ -1365,19 +1515,25 @@ class Builder {
     } else if (type == "sphere") {
       s.type = ShapeType::Sphere;
       const double r = p.getFloat("radius", 1.0);
-      if (!(r > 0.0)) p.fail("radius", "parameter 'radius' of " + p.what() + " must be positive, got " + num(r));
-      const double zmin = p.getFloat("zmin", -r), zmax = p.getFloat("zmax", r), phimax = p.getFloat("phimax", 360.0);
+      if (!(r > 0.0))
+        p.fail("radius", "parameter 'radius' of " + p.what() + " must be positive, got " + num(r));
+      const double zmin = p.getFloat("zmin", -r), zmax = p.getFloat("zmax", r),
+                   phimax = p.getFloat("phimax", 360.0);
       if (zmin > -r || zmax < r || phimax < 360.0)
-        mDesc.warnings.push_back({d.loc, p.what() + ": a partial sphere (zmin, zmax, phimax) is not modelled; the whole sphere is used"});
+        mDesc.warnings.push_back(
+            {d.loc,
+             p.what() + ": a partial sphere (zmin, zmax, phimax) is not modelled; the whole sphere is used"});
       s.toWorld = s.toWorld * scaleMatrix(DVec3(r));
       if (!mSphere) mSphere = std::make_shared<TriMesh>(makeSphere());
       s.mesh = mSphere;
     } else {  // disk
       s.type = ShapeType::Disk;
       const double r = p.getFloat("radius", 1.0), h = p.getFloat("height", 0.0);
-      if (!(r > 0.0)) p.fail("radius", "parameter 'radius' of " + p.what() + " must be positive, got " + num(r));
+      if (!(r > 0.0))
+        p.fail("radius", "parameter 'radius' of " + p.what() + " must be positive, got " + num(r));
       if (p.getFloat("innerradius", 0.0) > 0.0 || p.getFloat("phimax", 360.0) < 360.0)
-        mDesc.warnings.push_back({d.loc, p.what() + ": an annulus or partial disk (innerradius, phimax) is not modelled; the whole disk is used"});
+        mDesc.warnings.push_back({d.loc, p.what() + ": an annulus or partial disk (innerradius, phimax) is "
+                                                    "not modelled; the whole disk is used"});
       s.toWorld = s.toWorld * translateMatrix(DVec3(0.0, 0.0, h)) * scaleMatrix(DVec3(r));
       if (!mDisk) mDisk = std::make_shared<TriMesh>(makeDisk());
       s.mesh = mDisk;
@@ -1388,7 +1544,8 @@ class Builder {
     s.flipNormals = mState.reverse;
     if (p.has("alpha")) {
       p.find("alpha")->used = true;
-      mDesc.warnings.push_back({p.find("alpha")->loc, p.what() + ": 'alpha' (cut-outs) is not modelled; the shape is opaque"});
+      mDesc.warnings.push_back(
+          {p.find("alpha")->loc, p.what() + ": 'alpha' (cut-outs) is not modelled; the shape is opaque"});
     }
     for (const char* k : {"emissionfilename", "displacement", "edgelength"}) {
       if (!p.has(k)) continue;
@@ -1397,7 +1554,9 @@ class Builder {
     }
     if (mState.area) {
       if (mInObject) {
-        mDesc.warnings.push_back({d.loc, "area lights inside ObjectBegin are not supported (as in pbrt-v4); the shape does not emit"});
+        mDesc.warnings.push_back(
+            {d.loc,
+             "area lights inside ObjectBegin are not supported (as in pbrt-v4); the shape does not emit"});
       } else {
         const AreaLight& a = *mState.area;
         Rgb L = a.radiance;
@@ -1413,9 +1572,13 @@ class Builder {
           const bool analytic = s.type == ShapeType::Sphere || s.type == ShapeType::Disk;
           const double area = analytic ? total : total / n;  // pbrt's sphere and disk are one shape
           if (!analytic && hi > 1.01 * lo)
-            mDesc.warnings.push_back({a.loc, "'power' of an area light: pbrt-v4 gives each triangle the power; radray uses the mean triangle's area (triangles differ in area here)"});
+            mDesc.warnings.push_back(
+                {a.loc,
+                 "'power' of an area light: pbrt-v4 gives each triangle the power; radray uses the mean "
+                 "triangle's area (triangles differ in area here)"});
           if (area > 0.0) L *= static_cast<float>(a.power / ((a.twoSided ? 2.0 : 1.0) * kPiD * area));
-          if (!isFinite(L)) throw SceneError(a.loc, "'power' of the area light gives a radiance that is not finite");
+          if (!isFinite(L))
+            throw SceneError(a.loc, "'power' of the area light gives a radiance that is not finite");
         }
         s.emission = L;
         s.emitTwoSided = a.twoSided;
@@ -1443,18 +1606,24 @@ class Builder {
     if (nv > (size_t(1) << 31)) throw SceneError(p.loc(), p.what() + ": too many vertices");
     for (size_t i = 0; i < nv; ++i) mesh->positions.emplace_back(P[3 * i], P[3 * i + 1], P[3 * i + 2]);
     const size_t corners = type == "bilinearmesh" ? 4 : 3;
-    std::vector<double> idx = p.getNumbers(type == "loopsubdiv" ? "indices" : "indices", {"integer"}, corners);
+    std::vector<double> idx =
+        p.getNumbers(type == "loopsubdiv" ? "indices" : "indices", {"integer"}, corners);
     if (idx.empty()) {
-      if (nv != corners) throw SceneError(p.loc(), p.what() + " needs \"integer indices\" (it has " + std::to_string(nv) + " vertices, not " + std::to_string(corners) + ")");
+      if (nv != corners)
+        throw SceneError(p.loc(), p.what() + " needs \"integer indices\" (it has " + std::to_string(nv) +
+                                      " vertices, not " + std::to_string(corners) + ")");
       for (size_t i = 0; i < corners; ++i) idx.push_back(static_cast<double>(i));
     }
     for (double v : idx) {
       if (v < 0.0 || v >= static_cast<double>(nv) || v != std::floor(v))
-        p.fail("indices", "parameter 'indices' of " + p.what() + ": index " + num(v) + " is out of range (" + std::to_string(nv) + " vertices)");
+        p.fail("indices", "parameter 'indices' of " + p.what() + ": index " + num(v) + " is out of range (" +
+                              std::to_string(nv) + " vertices)");
     }
     const std::vector<double> N = p.getNumbers("N", {"normal", "normal3"}, 3);
     if (!N.empty()) {
-      if (N.size() != P.size()) p.fail("N", "parameter 'N' of " + p.what() + " needs one normal per vertex (" + std::to_string(nv) + "), got " + std::to_string(N.size() / 3));
+      if (N.size() != P.size())
+        p.fail("N", "parameter 'N' of " + p.what() + " needs one normal per vertex (" + std::to_string(nv) +
+                        "), got " + std::to_string(N.size() / 3));
       for (size_t i = 0; i < nv; ++i) {
         const DVec3 n(N[3 * i], N[3 * i + 1], N[3 * i + 2]);
         const double len = glm::length(n);
@@ -1464,7 +1633,9 @@ class Builder {
     std::vector<double> uv = p.getNumbers("uv", {"point2", "float"}, 2);
     if (uv.empty()) uv = p.getNumbers("st", {"point2", "float"}, 2);
     if (!uv.empty()) {
-      if (uv.size() / 2 != nv) p.fail("uv", "parameter 'uv' of " + p.what() + " needs one point2 per vertex (" + std::to_string(nv) + "), got " + std::to_string(uv.size() / 2));
+      if (uv.size() / 2 != nv)
+        p.fail("uv", "parameter 'uv' of " + p.what() + " needs one point2 per vertex (" + std::to_string(nv) +
+                         "), got " + std::to_string(uv.size() / 2));
       for (size_t i = 0; i < nv; ++i) mesh->uvs.emplace_back(uv[2 * i], uv[2 * i + 1]);
     }
     if (p.has("S")) p.take("S", {"vector3", "vector"});
@@ -1474,7 +1645,8 @@ class Builder {
       UVec3 t(a, b, c);
       if (mesh->hasNormals()) {
         // pbrt orients the geometric normal by the shading normals (N is authoritative).
-        const DVec3 ng = glm::cross(DVec3(mesh->positions[b] - mesh->positions[a]), DVec3(mesh->positions[c] - mesh->positions[a]));
+        const DVec3 ng = glm::cross(DVec3(mesh->positions[b] - mesh->positions[a]),
+                                    DVec3(mesh->positions[c] - mesh->positions[a]));
         const DVec3 ns = DVec3(mesh->normals[a] + mesh->normals[b] + mesh->normals[c]);
         if (glm::dot(ng, ns) < 0.0) std::swap(t[1], t[2]);
       }
@@ -1485,22 +1657,30 @@ class Builder {
       for (size_t i = 0; i < idx.size(); i += 4) {
         const auto v00 = static_cast<uint32_t>(idx[i]), v10 = static_cast<uint32_t>(idx[i + 1]);
         const auto v01 = static_cast<uint32_t>(idx[i + 2]), v11 = static_cast<uint32_t>(idx[i + 3]);
-        const DVec3 a(mesh->positions[v00]), b(mesh->positions[v10]), c(mesh->positions[v01]), e(mesh->positions[v11]);
+        const DVec3 a(mesh->positions[v00]), b(mesh->positions[v10]), c(mesh->positions[v01]),
+            e(mesh->positions[v11]);
         const DVec3 n = glm::cross(b - a, c - a);
         const double size = std::max(glm::length(b - a), glm::length(c - a));
-        if (glm::length(n) > 0.0 && std::abs(glm::dot(glm::normalize(n), e - a)) > 1e-3 * size) nonPlanar = true;
+        if (glm::length(n) > 0.0 && std::abs(glm::dot(glm::normalize(n), e - a)) > 1e-3 * size)
+          nonPlanar = true;
         add(v00, v10, v11);
         add(v00, v11, v01);
       }
-      if (nonPlanar) mDesc.warnings.push_back({p.loc(), p.what() + ": non-planar bilinear patches are approximated by two triangles each"});
+      if (nonPlanar)
+        mDesc.warnings.push_back(
+            {p.loc(), p.what() + ": non-planar bilinear patches are approximated by two triangles each"});
     } else {
       for (size_t i = 0; i < idx.size(); i += 3)
-        add(static_cast<uint32_t>(idx[i]), static_cast<uint32_t>(idx[i + 1]), static_cast<uint32_t>(idx[i + 2]));
+        add(static_cast<uint32_t>(idx[i]), static_cast<uint32_t>(idx[i + 1]),
+            static_cast<uint32_t>(idx[i + 2]));
     }
     if (type == "loopsubdiv") {
       const int64_t levels = p.getInt("levels", 3);
       if (levels > 0)
-        mDesc.warnings.push_back({p.loc(), p.what() + ": Loop subdivision is not applied; the control mesh is rendered as it is (levels " + std::to_string(levels) + ")"});
+        mDesc.warnings.push_back(
+            {p.loc(),
+             p.what() + ": Loop subdivision is not applied; the control mesh is rendered as it is (levels " +
+                 std::to_string(levels) + ")"});
     }
     return mesh;
   }
@@ -1520,7 +1700,8 @@ class Builder {
     }();
     if (lower.size() > 3 && lower.compare(lower.size() - 3, 3, ".gz") == 0) {
       tmp.path = (fs::temp_directory_path() / ("radray-pbrt-" + std::to_string(::getpid()) + "-" +
-                                               std::to_string(mTempCounter++) + ".ply")).string();
+                                               std::to_string(mTempCounter++) + ".ply"))
+                     .string();
       gunzip(name, tmp.path, fp->valueLoc);
       name = tmp.path;
     }
@@ -1541,13 +1722,16 @@ class Builder {
       const auto base = static_cast<uint32_t>(mesh->positions.size());
       for (size_t i = 0; i < s.mesh->positions.size(); ++i) {
         mesh->positions.push_back(Vec3(transformPoint(s.toWorld, DVec3(s.mesh->positions[i]))));
-        if (normals) mesh->normals.push_back(Vec3(glm::normalize(transformNormal(s.toWorld, DVec3(s.mesh->normals[i])))));
+        if (normals)
+          mesh->normals.push_back(
+              Vec3(glm::normalize(transformNormal(s.toWorld, DVec3(s.mesh->normals[i])))));
         if (uvs) mesh->uvs.push_back(s.mesh->uvs[i]);
       }
       for (const UVec3& t : s.mesh->indices) {
         UVec3 tt = t + UVec3(base);
         if (normals) {
-          const DVec3 ng = glm::cross(DVec3(mesh->positions[tt[1]] - mesh->positions[tt[0]]), DVec3(mesh->positions[tt[2]] - mesh->positions[tt[0]]));
+          const DVec3 ng = glm::cross(DVec3(mesh->positions[tt[1]] - mesh->positions[tt[0]]),
+                                      DVec3(mesh->positions[tt[2]] - mesh->positions[tt[0]]));
           const DVec3 ns = DVec3(mesh->normals[tt[0]] + mesh->normals[tt[1]] + mesh->normals[tt[2]]);
           if (glm::dot(ng, ns) < 0.0) std::swap(tt[1], tt[2]);
         }
@@ -1585,7 +1769,8 @@ class Builder {
     if (it == mObjects.end()) {
       std::vector<std::string> names;
       for (const auto& [k, v] : mObjects) names.push_back(k);
-      throw SceneError(d.args[0].loc, "unknown object " + q(name) + "; defined objects: " + joinSorted(names), name);
+      throw SceneError(d.args[0].loc, "unknown object " + q(name) + "; defined objects: " + joinSorted(names),
+                       name);
     }
     // Instances are flattened: a copy of each shape, its mesh shared, placed by
     // CTM(instance) * CTM(definition).
@@ -1608,7 +1793,6 @@ class Builder {
   std::map<std::string, DMat4> mNamedFrames;
   std::vector<Definition> mMaterialDefs;
   std::map<std::string, size_t> mNamedMaterials;
-  std::vector<std::pair<std::string, SourceLoc>> mNamedUses;
   std::vector<Definition> mTextureDefs;
   std::map<std::string, size_t> mSpectrumTextures, mFloatTextures;
   std::set<size_t> mWarnedTextures;

@@ -112,14 +112,30 @@ class Tokenizer {
           const char e = mText[mPos];
           advance();
           switch (e) {
-            case 'n': t.text += '\n'; break;
-            case 't': t.text += '\t'; break;
-            case 'r': t.text += '\r'; break;
-            case 'b': t.text += '\b'; break;
-            case 'f': t.text += '\f'; break;
-            case '\\': t.text += '\\'; break;
-            case '\'': t.text += '\''; break;
-            case '"': t.text += '"'; break;
+            case 'n':
+              t.text += '\n';
+              break;
+            case 't':
+              t.text += '\t';
+              break;
+            case 'r':
+              t.text += '\r';
+              break;
+            case 'b':
+              t.text += '\b';
+              break;
+            case 'f':
+              t.text += '\f';
+              break;
+            case '\\':
+              t.text += '\\';
+              break;
+            case '\'':
+              t.text += '\'';
+              break;
+            case '"':
+              t.text += '"';
+              break;
             default:
               throw SceneError(escLoc, "unknown escape '\\" + std::string(1, e) + "' in string");
           }
@@ -162,31 +178,37 @@ double toNumber(const Token& t, const std::string& what) {
     if (e != std::string_view::npos && e + 1 < s.size() && s[e + 1] == '-') return 0.0;  // underflow
     v = HUGE_VAL;
   }
-  if (!std::isfinite(v)) throw SceneError(t.loc, what + ": " + inQuotes(t.text) + " is not a finite number", t.text);
+  if (!std::isfinite(v))
+    throw SceneError(t.loc, what + ": " + inQuotes(t.text) + " is not a finite number", t.text);
   return v;
 }
 
 const char* describe(const Token& t) {
   switch (t.kind) {
-    case TokKind::Word: return "a word";
-    case TokKind::String: return "a string";
-    case TokKind::Open: return "'['";
-    case TokKind::Close: return "']'";
-    case TokKind::End: return "the end of the file";
+    case TokKind::Word:
+      return "a word";
+    case TokKind::String:
+      return "a string";
+    case TokKind::Open:
+      return "'['";
+    case TokKind::Close:
+      return "']'";
+    case TokKind::End:
+      return "the end of the file";
   }
   return "?";
 }
 
 /// What a directive takes before its parameter list.
 enum class Shape {
-  None,         // WorldBegin
-  Numbers,      // Translate x y z (count fixed; Transform's 16 may be bracketed)
-  String,       // NamedMaterial "name"
-  Word,         // ActiveTransform StartTime
-  OneOrTwo,     // MediumInterface "inside" ["outside"]
-  StringParams, // Shape "type" params...
-  Texture,      // Texture "name" "type" "class" params...
-  Params,       // Option params...
+  None,          // WorldBegin
+  Numbers,       // Translate x y z (count fixed; Transform's 16 may be bracketed)
+  String,        // NamedMaterial "name"
+  Word,          // ActiveTransform StartTime
+  OneOrTwo,      // MediumInterface "inside" ["outside"]
+  StringParams,  // Shape "type" params...
+  Texture,       // Texture "name" "type" "class" params...
+  Params,        // Option params...
 };
 
 struct Signature {
@@ -196,26 +218,46 @@ struct Signature {
 };
 
 constexpr Signature kSignatures[] = {
-    {"AttributeBegin", Shape::None, 0},       {"AttributeEnd", Shape::None, 0},
-    {"TransformBegin", Shape::None, 0},       {"TransformEnd", Shape::None, 0},
-    {"WorldBegin", Shape::None, 0},           {"WorldEnd", Shape::None, 0},
-    {"ReverseOrientation", Shape::None, 0},   {"ObjectEnd", Shape::None, 0},
-    {"Identity", Shape::None, 0},             {"Translate", Shape::Numbers, 3},
-    {"Scale", Shape::Numbers, 3},             {"Rotate", Shape::Numbers, 4},
-    {"LookAt", Shape::Numbers, 9},            {"Transform", Shape::Numbers, 16},
-    {"ConcatTransform", Shape::Numbers, 16},  {"TransformTimes", Shape::Numbers, 2},
-    {"CoordinateSystem", Shape::String, 0},   {"CoordSysTransform", Shape::String, 0},
-    {"NamedMaterial", Shape::String, 0},      {"ObjectBegin", Shape::String, 0},
-    {"ObjectInstance", Shape::String, 0},     {"Include", Shape::String, 0},
-    {"Import", Shape::String, 0},             {"ColorSpace", Shape::String, 0},
-    {"ActiveTransform", Shape::Word, 0},      {"MediumInterface", Shape::OneOrTwo, 0},
-    {"Shape", Shape::StringParams, 0},        {"Material", Shape::StringParams, 0},
-    {"LightSource", Shape::StringParams, 0},  {"AreaLightSource", Shape::StringParams, 0},
-    {"Camera", Shape::StringParams, 0},       {"Film", Shape::StringParams, 0},
-    {"Sampler", Shape::StringParams, 0},      {"PixelFilter", Shape::StringParams, 0},
-    {"Integrator", Shape::StringParams, 0},   {"Accelerator", Shape::StringParams, 0},
-    {"MakeNamedMaterial", Shape::StringParams, 0}, {"MakeNamedMedium", Shape::StringParams, 0},
-    {"Attribute", Shape::StringParams, 0},    {"Texture", Shape::Texture, 0},
+    {"AttributeBegin", Shape::None, 0},
+    {"AttributeEnd", Shape::None, 0},
+    {"TransformBegin", Shape::None, 0},
+    {"TransformEnd", Shape::None, 0},
+    {"WorldBegin", Shape::None, 0},
+    {"WorldEnd", Shape::None, 0},
+    {"ReverseOrientation", Shape::None, 0},
+    {"ObjectEnd", Shape::None, 0},
+    {"Identity", Shape::None, 0},
+    {"Translate", Shape::Numbers, 3},
+    {"Scale", Shape::Numbers, 3},
+    {"Rotate", Shape::Numbers, 4},
+    {"LookAt", Shape::Numbers, 9},
+    {"Transform", Shape::Numbers, 16},
+    {"ConcatTransform", Shape::Numbers, 16},
+    {"TransformTimes", Shape::Numbers, 2},
+    {"CoordinateSystem", Shape::String, 0},
+    {"CoordSysTransform", Shape::String, 0},
+    {"NamedMaterial", Shape::String, 0},
+    {"ObjectBegin", Shape::String, 0},
+    {"ObjectInstance", Shape::String, 0},
+    {"Include", Shape::String, 0},
+    {"Import", Shape::String, 0},
+    {"ColorSpace", Shape::String, 0},
+    {"ActiveTransform", Shape::Word, 0},
+    {"MediumInterface", Shape::OneOrTwo, 0},
+    {"Shape", Shape::StringParams, 0},
+    {"Material", Shape::StringParams, 0},
+    {"LightSource", Shape::StringParams, 0},
+    {"AreaLightSource", Shape::StringParams, 0},
+    {"Camera", Shape::StringParams, 0},
+    {"Film", Shape::StringParams, 0},
+    {"Sampler", Shape::StringParams, 0},
+    {"PixelFilter", Shape::StringParams, 0},
+    {"Integrator", Shape::StringParams, 0},
+    {"Accelerator", Shape::StringParams, 0},
+    {"MakeNamedMaterial", Shape::StringParams, 0},
+    {"MakeNamedMedium", Shape::StringParams, 0},
+    {"Attribute", Shape::StringParams, 0},
+    {"Texture", Shape::Texture, 0},
     {"Option", Shape::Params, 0},
 };
 
@@ -229,8 +271,8 @@ const Signature* findSignature(const std::string& name) {
 /// The parameter types pbrt-v4 knows (and pbrt-v3's "color", "point", "vector", "normal").
 const std::vector<std::string>& paramTypes() {
   static const std::vector<std::string> types = {
-      "blackbody", "bool",    "color",   "float",   "integer", "normal", "normal3", "point",   "point2",
-      "point3",    "rgb",     "spectrum", "string", "texture", "vector", "vector2", "vector3"};
+      "blackbody", "bool", "color",    "float",  "integer", "normal", "normal3", "point",  "point2",
+      "point3",    "rgb",  "spectrum", "string", "texture", "vector", "vector2", "vector3"};
   return types;
 }
 
@@ -252,7 +294,8 @@ class Parser {
     std::ifstream in(path, std::ios::binary);
     if (!in) {
       if (includedAt)
-        throw SceneError(includedAt->loc, "cannot read included file " + inQuotes(includedAt->text), includedAt->text);
+        throw SceneError(includedAt->loc, "cannot read included file " + inQuotes(includedAt->text),
+                         includedAt->text);
       throw SceneError(SourceLoc{path, 0, 0}, "cannot read scene file", path);
     }
     std::ostringstream ss;
@@ -265,15 +308,17 @@ class Parser {
       Token t = tok.take();
       if (t.kind == TokKind::End) break;
       if (t.kind != TokKind::Word) {
-        throw SceneError(t.loc, "expected a directive, got " + std::string(describe(t)) +
-                                    (t.kind == TokKind::String ? " " + inQuotes(t.text) : std::string()),
+        throw SceneError(t.loc,
+                         "expected a directive, got " + std::string(describe(t)) +
+                             (t.kind == TokKind::String ? " " + inQuotes(t.text) : std::string()),
                          t.text);
       }
       const Signature* sig = findSignature(t.text);
       if (!sig) {
-        throw SceneError(t.loc, "unknown directive " + inQuotes(t.text) + "; valid directives: " +
-                                    joinNames(directiveNames()),
-                         t.text);
+        throw SceneError(
+            t.loc,
+            "unknown directive " + inQuotes(t.text) + "; valid directives: " + joinNames(directiveNames()),
+            t.text);
       }
       Directive d;
       d.name = t.text;
@@ -319,7 +364,8 @@ class Parser {
   static Arg stringArg(Tokenizer& tok, const Directive& d, const char* what) {
     Token t = tok.take();
     if (t.kind != TokKind::String) {
-      throw SceneError(t.loc, d.name + ": expected " + what + " (a quoted string), got " + describe(t), t.text);
+      throw SceneError(t.loc, d.name + ": expected " + what + " (a quoted string), got " + describe(t),
+                       t.text);
     }
     Arg a;
     a.isString = true;
@@ -338,9 +384,10 @@ class Parser {
         for (int i = 0; i < sig.count; ++i) {
           Token t = tok.take();
           if (t.kind != TokKind::Word || findSignature(t.text)) {
-            throw SceneError(t.loc, d.name + " needs " + std::to_string(sig.count) + " numbers, got " +
-                                        std::to_string(i) + " before " +
-                                        (t.kind == TokKind::Word ? inQuotes(t.text) : std::string(describe(t))),
+            throw SceneError(t.loc,
+                             d.name + " needs " + std::to_string(sig.count) + " numbers, got " +
+                                 std::to_string(i) + " before " +
+                                 (t.kind == TokKind::Word ? inQuotes(t.text) : std::string(describe(t))),
                              t.text);
           }
           Arg a;
@@ -351,8 +398,8 @@ class Parser {
         if (bracket) {
           Token t = tok.take();
           if (t.kind != TokKind::Close)
-            throw SceneError(t.loc, d.name + " needs exactly " + std::to_string(sig.count) + " numbers in [ ]",
-                             t.text);
+            throw SceneError(
+                t.loc, d.name + " needs exactly " + std::to_string(sig.count) + " numbers in [ ]", t.text);
         }
         break;
       }
@@ -362,7 +409,8 @@ class Parser {
       case Shape::Word: {
         Token t = tok.take();
         if (t.kind != TokKind::Word && t.kind != TokKind::String)
-          throw SceneError(t.loc, d.name + ": expected StartTime, EndTime or All, got " + describe(t), t.text);
+          throw SceneError(t.loc, d.name + ": expected StartTime, EndTime or All, got " + describe(t),
+                           t.text);
         Arg a;
         a.isString = true;
         a.text = t.text;
@@ -422,20 +470,22 @@ class Parser {
       std::string extra;
       words >> p.type >> p.name >> extra;
       if (p.type.empty() || p.name.empty() || !extra.empty()) {
-        throw SceneError(decl.loc, "malformed parameter declaration " + inQuotes(decl.text) +
-                                       " (expected \"type name\")",
-                         decl.text);
+        throw SceneError(
+            decl.loc, "malformed parameter declaration " + inQuotes(decl.text) + " (expected \"type name\")",
+            decl.text);
       }
       const auto& types = paramTypes();
       if (std::find(types.begin(), types.end(), p.type) == types.end()) {
-        throw SceneError(decl.loc, "unknown parameter type " + inQuotes(p.type) + " in " + inQuotes(decl.text) +
-                                       "; valid types: " + joinNames(types),
+        throw SceneError(decl.loc,
+                         "unknown parameter type " + inQuotes(p.type) + " in " + inQuotes(decl.text) +
+                             "; valid types: " + joinNames(types),
                          p.type);
       }
       for (const Param& q : d.params) {
         if (q.name == p.name)
-          throw SceneError(decl.loc, "parameter " + inQuotes(p.name) + " of " + d.name + " is given twice (first at " +
-                                         q.loc.str() + ")",
+          throw SceneError(decl.loc,
+                           "parameter " + inQuotes(p.name) + " of " + d.name + " is given twice (first at " +
+                               q.loc.str() + ")",
                            p.name);
       }
       const Token& next = tok.peek();
@@ -446,9 +496,10 @@ class Parser {
           Token v = tok.take();
           if (v.kind == TokKind::Close) break;
           if (v.kind == TokKind::End || v.kind == TokKind::Open)
-            throw SceneError(v.loc, "parameter " + inQuotes(p.name) + " of " + d.name + ": expected ']', got " +
-                                        describe(v),
-                             v.text);
+            throw SceneError(
+                v.loc,
+                "parameter " + inQuotes(p.name) + " of " + d.name + ": expected ']', got " + describe(v),
+                v.text);
           addValue(v, p, d);
         }
       } else {

@@ -16,12 +16,12 @@ namespace radray::pbrt {
 struct Param {
   std::string type;  ///< as written, e.g. "float", "rgb", "point3", "spectrum"
   std::string name;
-  SourceLoc loc;       ///< the declaration string
-  SourceLoc valueLoc;  ///< the first value
+  SourceLoc loc;                     ///< the declaration string
+  SourceLoc valueLoc;                ///< the first value
   std::vector<double> numbers;       ///< numeric values (integers are exact up to 2^53)
   std::vector<std::string> strings;  ///< string (and texture-name) values
   std::vector<bool> bools;
-  mutable bool used = false;         ///< read by the scene builder
+  mutable bool used = false;  ///< read by the scene builder
 
   size_t size() const { return numbers.size() + strings.size() + bools.size(); }
 };

@@ -88,7 +88,8 @@ Rgb illuminantRgb(const std::vector<double>& lambda, const std::vector<double>& 
 
 Rgb reflectanceRgb(const std::vector<double>& lambda, const std::vector<double>& value) {
   const auto white = xyzToRgb(integrateXyz([](double l) { return planck(l, 6504.0); }));
-  const auto c = xyzToRgb(integrateXyz([&](double l) { return planck(l, 6504.0) * interpolate(lambda, value, l); }));
+  const auto c =
+      xyzToRgb(integrateXyz([&](double l) { return planck(l, 6504.0) * interpolate(lambda, value, l); }));
   return Rgb(c / white);  // a von Kries scaling in RGB: constant spectra stay grey
 }
 

@@ -23,7 +23,8 @@ TEST(PbrtCli, RendersTheBitterliBox) {
                           " --width 16 --height 16 --spp 4 --method path --threads 2");
   ASSERT_EQ(r.exitCode, 0) << r.out;
   // The file's one finding reaches the user with its location.
-  EXPECT_NE(r.out.find(scene + ":1:1: warning: integrator 'path' is not modelled"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find(scene + ":1:1: warning: integrator 'path' is not modelled"), std::string::npos)
+      << r.out;
   const radray::Image img = radray::readImage((d / "box.exr").string());
   EXPECT_EQ(img.width(), 16);
   EXPECT_EQ(img.height(), 16);
@@ -38,10 +39,11 @@ TEST(PbrtCli, BadFileExitsOneWithFileLineColumn) {
   const std::string scene = std::string(RADRAY_SOURCE_DIR) + "/tests/data/pbrt/bad_shape.pbrt";
   const CliRun r = runCli("render " + scene + " -o " + (d / "x.exr").string());
   EXPECT_EQ(r.exitCode, 1);
-  EXPECT_NE(r.out.find(scene +
-                       ":4:7: error: unknown shape 'sphre'; valid shapes: bilinearmesh, curve, cylinder, disk, "
-                       "loopsubdiv, plymesh, sphere, trianglemesh"),
-            std::string::npos)
+  EXPECT_NE(
+      r.out.find(scene +
+                 ":4:7: error: unknown shape 'sphre'; valid shapes: bilinearmesh, curve, cylinder, disk, "
+                 "loopsubdiv, plymesh, sphere, trianglemesh"),
+      std::string::npos)
       << r.out;
   EXPECT_FALSE(fs::exists(d / "x.exr"));
   fs::remove_all(d);

@@ -22,7 +22,8 @@ namespace fs = std::filesystem;
 using ::testing::HasSubstr;
 
 const std::string kData = std::string(RADRAY_SOURCE_DIR) + "/tests/data/pbrt/";
-const std::string kPbrtCornell = std::string(RADRAY_SOURCE_DIR) + "/scenes/cornell-bitterli/pbrt/scene-v4.pbrt";
+const std::string kPbrtCornell =
+    std::string(RADRAY_SOURCE_DIR) + "/scenes/cornell-bitterli/pbrt/scene-v4.pbrt";
 const std::string kMitsubaCornell = std::string(RADRAY_SOURCE_DIR) + "/scenes/cornell-box/scene.xml";
 constexpr double kPiD = 3.14159265358979323846;
 
@@ -92,7 +93,8 @@ TEST(PbrtBitterli, MatchesTheMitsubaVersionFieldByField) {
   // Camera: the same frame (pbrt's left-handed camera space converted), the same fov
   // on a square film (pbrt: the shorter axis; Mitsuba: x).
   for (int c = 0; c < 4; ++c)
-    for (int r = 0; r < 4; ++r) EXPECT_NEAR(p.camera.toWorld[c][r], m.camera.toWorld[c][r], 1e-9) << c << "," << r;
+    for (int r = 0; r < 4; ++r)
+      EXPECT_NEAR(p.camera.toWorld[c][r], m.camera.toWorld[c][r], 1e-9) << c << "," << r;
   EXPECT_EQ(p.camera.type, m.camera.type);
   EXPECT_DOUBLE_EQ(p.camera.fovDeg, m.camera.fovDeg);
   EXPECT_EQ(p.camera.fovAxis, FovAxis::Smaller);
@@ -162,7 +164,8 @@ TEST(PbrtBitterli, MatchesTheMitsubaVersionFieldByField) {
   // The one finding in each: the integrator is not modelled.
   ASSERT_EQ(p.warnings.size(), 1u);
   EXPECT_EQ(p.warnings[0].loc.str(), kPbrtCornell + ":1:1");
-  EXPECT_EQ(p.warnings[0].message, "integrator 'path' is not modelled; radray renders with its own method (maxdepth read)");
+  EXPECT_EQ(p.warnings[0].message,
+            "integrator 'path' is not modelled; radray renders with its own method (maxdepth read)");
 }
 
 TEST(PbrtBitterli, LocationsPointIntoTheFile) {
@@ -299,8 +302,10 @@ TEST(PbrtLights, EachLightKindWithScaleAndPower) {
 }
 
 TEST(PbrtSpectra, BlackbodyHasUnitLuminanceAndTheRightHue) {
-  for (double t : {1500.0, 3000.0, 6504.0, 10000.0}) EXPECT_NEAR(luminance(pbrt::blackbodyRgb(t)), 1.0f, 1e-5f) << t;
-  const Rgb warm = pbrt::blackbodyRgb(2700.0), d65 = pbrt::blackbodyRgb(6504.0), cold = pbrt::blackbodyRgb(12000.0);
+  for (double t : {1500.0, 3000.0, 6504.0, 10000.0})
+    EXPECT_NEAR(luminance(pbrt::blackbodyRgb(t)), 1.0f, 1e-5f) << t;
+  const Rgb warm = pbrt::blackbodyRgb(2700.0), d65 = pbrt::blackbodyRgb(6504.0),
+            cold = pbrt::blackbodyRgb(12000.0);
   EXPECT_GT(warm.x, warm.y);
   EXPECT_GT(warm.y, warm.z);
   EXPECT_GT(cold.z, cold.x);
@@ -343,7 +348,9 @@ TEST(PbrtMaterials, EachMaterialKindAndTextures) {
   EXPECT_EQ(pl.fresnel, FresnelModel::Schlick);
   expectRgb(pl.f0, 0.04f, 0.04f, 0.04f);
   expectRgb(pl.kr, 1, 1, 1);
-  EXPECT_TRUE(hasWarning(d, "material 'plastic' (coateddiffuse) is approximated as diffuse + Schlick-Fresnel specular (f0 0.04)"));
+  EXPECT_TRUE(hasWarning(
+      d,
+      "material 'plastic' (coateddiffuse) is approximated as diffuse + Schlick-Fresnel specular (f0 0.04)"));
   // dielectric: its reflection only, warned
   const MaterialDesc& glass = materialNamed(d, "glass");
   expectRgb(glass.kd, 0, 0, 0);
@@ -381,7 +388,8 @@ TEST(PbrtCamera, ExportersMirrorGivesMitsubasFrame) {
   expectVec(DVec3(d.camera.toWorld[2]), 0, 0, -1, 1e-12);
   expectVec(DVec3(d.camera.toWorld[3]), 0, 1, 5, 1e-12);
   const DMat4 mitsuba = lookAtMatrix(DVec3(0, 1, 5), DVec3(0, 1, 0), DVec3(0, 1, 0));
-  for (int c = 0; c < 4; ++c) expectVec(DVec3(d.camera.toWorld[c]), mitsuba[c].x, mitsuba[c].y, mitsuba[c].z, 1e-12);
+  for (int c = 0; c < 4; ++c)
+    expectVec(DVec3(d.camera.toWorld[c]), mitsuba[c].x, mitsuba[c].y, mitsuba[c].z, 1e-12);
   EXPECT_DOUBLE_EQ(d.camera.fovDeg, 30.0);
   EXPECT_EQ(d.camera.fovAxis, FovAxis::Smaller);  // the 100-pixel height here
   EXPECT_EQ(d.film.width, 200);
@@ -391,7 +399,8 @@ TEST(PbrtCamera, ExportersMirrorGivesMitsubasFrame) {
   EXPECT_EQ(d.render.mirrorDepth, 7);
   EXPECT_EQ(d.film.filter, FilterType::Gaussian);
   EXPECT_DOUBLE_EQ(d.film.filterRadius, 2.0);  // sigma 0.5 kept (radray: radius = 4 sigma)
-  EXPECT_TRUE(hasWarning(d, "depth of field is not modelled: 'lensradius' 0.1 of Camera 'perspective' is ignored"));
+  EXPECT_TRUE(
+      hasWarning(d, "depth of field is not modelled: 'lensradius' 0.1 of Camera 'perspective' is ignored"));
   EXPECT_TRUE(hasWarning(d, "radray's gaussian is cut at 4 sigma"));
   EXPECT_TRUE(hasWarning(d, "integrator 'volpath' is not modelled"));
 }
@@ -403,7 +412,8 @@ class PbrtScratch : public ::testing::Test {
  protected:
   void SetUp() override {
     const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    mDir = fs::path(::testing::TempDir()) / ("radray-pbrt-" + std::to_string(::getpid()) + "-" + info->name());
+    mDir =
+        fs::path(::testing::TempDir()) / ("radray-pbrt-" + std::to_string(::getpid()) + "-" + info->name());
     fs::remove_all(mDir);
     fs::create_directories(mDir);
   }
@@ -431,7 +441,8 @@ class PbrtScratch : public ::testing::Test {
 TEST_F(PbrtScratch, CameraWithoutTheMirrorIsMirrored) {
   // pbrt's LookAt alone puts world +x on the image's left (pbrt renders such a file
   // mirrored against Mitsuba's lookat); the loader keeps pbrt's image.
-  const SceneDesc d = loadPbrtScene(write("scene.pbrt", "LookAt 0 1 5  0 1 0  0 1 0\nCamera \"perspective\"\nWorldBegin\n"));
+  const SceneDesc d =
+      loadPbrtScene(write("scene.pbrt", "LookAt 0 1 5  0 1 0  0 1 0\nCamera \"perspective\"\nWorldBegin\n"));
   expectVec(DVec3(d.camera.toWorld[0]), 1, 0, 0, 1e-12);
   expectVec(DVec3(d.camera.toWorld[2]), 0, 0, -1, 1e-12);
   EXPECT_DOUBLE_EQ(d.camera.fovDeg, 90.0);  // pbrt's default
@@ -449,7 +460,9 @@ TEST_F(PbrtScratch, EqualAreaEnvironmentBecomesLatLong) {
       img.at(x, y, 2) = upper ? 0.0f : 1.0f;
     }
   writeImage(img, (mDir / "sky.exr").string());
-  const SceneDesc d = loadPbrtScene(write("scene.pbrt", "WorldBegin\nRotate -90 1 0 0\nLightSource \"infinite\" \"string filename\" \"sky.exr\" \"float scale\" 2\n"));
+  const SceneDesc d = loadPbrtScene(write("scene.pbrt",
+                                          "WorldBegin\nRotate -90 1 0 0\nLightSource \"infinite\" \"string "
+                                          "filename\" \"sky.exr\" \"float scale\" 2\n"));
   ASSERT_EQ(d.environment.type, EnvironmentType::Map);
   ASSERT_TRUE(d.environment.image);
   const EnvironmentImage& e = *d.environment.image;
@@ -486,22 +499,23 @@ TEST_F(PbrtScratch, UnusedAndUnmodelledParametersAreWarnings) {
 
 TEST_F(PbrtScratch, OrthographicAttributesMotionAndInterface) {
   write("part.pbrt", "Shape \"trianglemesh\" \"point3 P\" [ 0 0 0  1 0 0  0 1 0 ]\n");
-  const SceneDesc d = loadPbrtScene(write("scene.pbrt",
-      "Camera \"orthographic\"\n"
-      "Film \"rgb\" \"integer xresolution\" 100 \"integer yresolution\" 200\n"
-      "WorldBegin\n"
-      "Attribute \"shape\" \"float radius\" 3\n"
-      "Shape \"sphere\"\n"                                   // radius from Attribute
-      "ActiveTransform EndTime\nTranslate 100 0 0\nActiveTransform All\n"
-      "Translate 0 0 2\nIdentity\nTranslate 0 0 1\n"          // Identity resets the CTM
-      "Import \"part.pbrt\"\n"
-      "Material \"interface\"\n"
-      "Shape \"sphere\"\n"                                    // a media boundary: not added
-      "Material \"coatedconductor\" \"float conductor.roughness\" 0.04\n"
-      "AttributeBegin\n"
-      "  AreaLightSource \"diffuse\" \"spectrum L\" [ 400 1  700 1 ]\n"
-      "  Shape \"disk\"\n"
-      "AttributeEnd\n"));
+  const SceneDesc d =
+      loadPbrtScene(write("scene.pbrt",
+                          "Camera \"orthographic\"\n"
+                          "Film \"rgb\" \"integer xresolution\" 100 \"integer yresolution\" 200\n"
+                          "WorldBegin\n"
+                          "Attribute \"shape\" \"float radius\" 3\n"
+                          "Shape \"sphere\"\n"  // radius from Attribute
+                          "ActiveTransform EndTime\nTranslate 100 0 0\nActiveTransform All\n"
+                          "Translate 0 0 2\nIdentity\nTranslate 0 0 1\n"  // Identity resets the CTM
+                          "Import \"part.pbrt\"\n"
+                          "Material \"interface\"\n"
+                          "Shape \"sphere\"\n"  // a media boundary: not added
+                          "Material \"coatedconductor\" \"float conductor.roughness\" 0.04\n"
+                          "AttributeBegin\n"
+                          "  AreaLightSource \"diffuse\" \"spectrum L\" [ 400 1  700 1 ]\n"
+                          "  Shape \"disk\"\n"
+                          "AttributeEnd\n"));
   EXPECT_EQ(d.camera.type, CameraType::Orthographic);
   EXPECT_DOUBLE_EQ(d.camera.orthoHeight, 4.0);  // [-1, 1] on the shorter (x) axis: height 2 x 200/100
   ASSERT_EQ(d.shapes.size(), 3u);
@@ -525,7 +539,8 @@ TEST_F(PbrtScratch, LatLongEnvironmentIsResampled) {
   for (int y = 0; y < 4; ++y)
     for (int x = 0; x < 8; ++x) img.at(x, y, y < 2 ? 0 : 2) = 1.0f;
   writeImage(img, (mDir / "sky.exr").string());
-  const SceneDesc d = loadPbrtScene(write("scene.pbrt", "WorldBegin\nLightSource \"infinite\" \"string filename\" \"sky.exr\"\n"));
+  const SceneDesc d = loadPbrtScene(
+      write("scene.pbrt", "WorldBegin\nLightSource \"infinite\" \"string filename\" \"sky.exr\"\n"));
   ASSERT_TRUE(d.environment.image);
   EXPECT_EQ(d.environment.image->width, 8);
   EXPECT_TRUE(hasWarning(d, "read as pbrt-v3's lat-long map"));
@@ -548,62 +563,83 @@ TEST_F(PbrtScratch, BadFiles) {
   const std::string w = "WorldBegin\n";
   const Case cases[] = {
       {"Shap \"sphere\"\n",
-       "1:1: error: unknown directive 'Shap'; valid directives: Accelerator, ActiveTransform, AreaLightSource, Attribute, "
-       "AttributeBegin, AttributeEnd, Camera, ColorSpace, ConcatTransform, CoordSysTransform, CoordinateSystem, Film, Identity, "
-       "Import, Include, Integrator, LightSource, LookAt, MakeNamedMaterial, MakeNamedMedium, Material, MediumInterface, "
-       "NamedMaterial, ObjectBegin, ObjectEnd, ObjectInstance, Option, PixelFilter, ReverseOrientation, Rotate, Sampler, Scale, "
-       "Shape, Texture, Transform, TransformBegin, TransformEnd, TransformTimes, Translate, WorldBegin, WorldEnd"},
+       "1:1: error: unknown directive 'Shap'; valid directives: Accelerator, ActiveTransform, "
+       "AreaLightSource, Attribute, "
+       "AttributeBegin, AttributeEnd, Camera, ColorSpace, ConcatTransform, CoordSysTransform, "
+       "CoordinateSystem, Film, Identity, "
+       "Import, Include, Integrator, LightSource, LookAt, MakeNamedMaterial, MakeNamedMedium, Material, "
+       "MediumInterface, "
+       "NamedMaterial, ObjectBegin, ObjectEnd, ObjectInstance, Option, PixelFilter, ReverseOrientation, "
+       "Rotate, Sampler, Scale, "
+       "Shape, Texture, Transform, TransformBegin, TransformEnd, TransformTimes, Translate, WorldBegin, "
+       "WorldEnd"},
       {"WorldBegin\nShape \"cube\"\n",
-       "2:7: error: unknown shape 'cube'; valid shapes: bilinearmesh, curve, cylinder, disk, loopsubdiv, plymesh, sphere, "
+       "2:7: error: unknown shape 'cube'; valid shapes: bilinearmesh, curve, cylinder, disk, loopsubdiv, "
+       "plymesh, sphere, "
        "trianglemesh"},
       {"WorldBegin\nMaterial \"plastic\"\n",
-       "2:10: error: unknown material 'plastic'; valid materials: coatedconductor, coateddiffuse, conductor, dielectric, "
+       "2:10: error: unknown material 'plastic'; valid materials: coatedconductor, coateddiffuse, conductor, "
+       "dielectric, "
        "diffuse, diffusetransmission, hair, interface, measured, mix, none, subsurface, thindielectric"},
       {"WorldBegin\nLightSource \"sun\"\n",
-       "2:13: error: unknown light 'sun'; valid lights: distant, goniometric, infinite, point, projection, spot"},
+       "2:13: error: unknown light 'sun'; valid lights: distant, goniometric, infinite, point, projection, "
+       "spot"},
       {"Camera \"fisheye\"\n",
-       "1:8: error: unknown camera 'fisheye'; valid cameras: orthographic, perspective, realistic, spherical"},
-      {"Camera \"perspective\" \"float fov\" [ 45\n", "2:1: error: parameter 'fov' of Camera: expected ']', got the end of the file"},
+       "1:8: error: unknown camera 'fisheye'; valid cameras: orthographic, perspective, realistic, "
+       "spherical"},
+      {"Camera \"perspective\" \"float fov\" [ 45\n",
+       "2:1: error: parameter 'fov' of Camera: expected ']', got the end of the file"},
       {"Camera \"perspective\" \"float fov\" \"wide\"\n",
        "1:34: error: parameter 'fov' of Camera: expected a number, got the string 'wide'"},
-      {"Camera \"perspective\" \"float fov\" 1e999\n", "1:34: error: parameter 'fov' of Camera: '1e999' is not a finite number"},
+      {"Camera \"perspective\" \"float fov\" 1e999\n",
+       "1:34: error: parameter 'fov' of Camera: '1e999' is not a finite number"},
       {"Camera \"perspective\" \"float\" 45\n",
        "1:22: error: malformed parameter declaration 'float' (expected \"type name\")"},
       {"Camera \"perspective\" \"real fov\" 45\n",
-       "1:22: error: unknown parameter type 'real' in 'real fov'; valid types: blackbody, bool, color, float, integer, normal, "
+       "1:22: error: unknown parameter type 'real' in 'real fov'; valid types: blackbody, bool, color, "
+       "float, integer, normal, "
        "normal3, point, point2, point3, rgb, spectrum, string, texture, vector, vector2, vector3"},
       {"Camera \"perspective\" \"float fov\" 45 \"float fov\" 30\n",
        "1:37: error: parameter 'fov' of Camera is given twice (first at <path>:1:22)"},
       {"Camera \"perspective\" \"string fov\" \"45\"\n",
-       "1:22: error: parameter 'fov' of Camera 'perspective' must be of type 'float' or 'integer', not 'string'"},
+       "1:22: error: parameter 'fov' of Camera 'perspective' must be of type 'float' or 'integer', not "
+       "'string'"},
       {"Camera \"perspective\" \"float fov\" 200\n",
        "1:34: error: parameter 'fov' of Camera 'perspective' must be in (0, 180) degrees, got 200"},
       {"Film \"rgb\" \"integer xresolution\" 1.5\n",
        "1:34: error: parameter 'xresolution' of Film 'rgb' must be an integer, got 1.5"},
       {"Translate 1 2\nWorldBegin\n", "2:1: error: Translate needs 3 numbers, got 2 before 'WorldBegin'"},
-      {"Camera \"perspective\" \"float fov\" 45 WorldBegin\n\"oops\"\n", "2:1: error: expected a directive, got a string 'oops'"},
+      {"Camera \"perspective\" \"float fov\" 45 WorldBegin\n\"oops\"\n",
+       "2:1: error: expected a directive, got a string 'oops'"},
       {"Camera \"perspec\n", "1:8: error: newline in string (a string ends on its line)"},
       {"WorldBegin\nAttributeEnd\n", "2:1: error: AttributeEnd without a matching AttributeBegin"},
-      {"WorldBegin\nAttributeBegin\nTransformEnd\n", "3:1: error: TransformEnd closes the AttributeBegin at <path>:2:1"},
+      {"WorldBegin\nAttributeBegin\nTransformEnd\n",
+       "3:1: error: TransformEnd closes the AttributeBegin at <path>:2:1"},
       {"WorldBegin\nCamera \"perspective\"\n", "2:1: error: Camera must come before WorldBegin"},
       {"Shape \"sphere\"\n", "1:1: error: Shape must come after WorldBegin"},
       {"WorldBegin\nNamedMaterial \"nope\"\nShape \"sphere\"\n",
        "3:1: error: unknown named material 'nope'; defined: (none)"},
-      {"WorldBegin\nObjectInstance \"nope\"\n", "2:16: error: unknown object 'nope'; defined objects: (none)"},
+      {"WorldBegin\nObjectInstance \"nope\"\n",
+       "2:16: error: unknown object 'nope'; defined objects: (none)"},
       {"WorldBegin\nShape \"trianglemesh\" \"point3 P\" [0 0 0 1 0 0 0 1 0] \"integer indices\" [0 1 3]\n",
        "2:71: error: parameter 'indices' of Shape 'trianglemesh': index 3 is out of range (3 vertices)"},
       {"WorldBegin\nShape \"trianglemesh\" \"point3 P\" [0 0 0 1 0]\n",
        "2:33: error: parameter 'P' of Shape 'trianglemesh' needs a multiple of 3 numbers, got 5"},
-      {"WorldBegin\nShape \"plymesh\" \"string filename\" \"missing.ply\"\n", "2:35: error: mesh file 'missing.ply' not found"},
+      {"WorldBegin\nShape \"plymesh\" \"string filename\" \"missing.ply\"\n",
+       "2:35: error: mesh file 'missing.ply' not found"},
       {"WorldBegin\nInclude \"missing.pbrt\"\n", "2:9: error: included file 'missing.pbrt' not found"},
-      {"WorldBegin\nInclude \"scene.pbrt\"\n", "2:9: error: include cycle: 'scene.pbrt' is already being read"},
+      {"WorldBegin\nInclude \"scene.pbrt\"\n",
+       "2:9: error: include cycle: 'scene.pbrt' is already being read"},
       {"WorldBegin\nMaterial \"conductor\" \"spectrum eta\" \"metal-Zz-eta\"\nShape \"sphere\"\n",
-       "2:37: error: unknown spectrum 'metal-Zz-eta' (not a file either); named spectra radray knows: glass-BAF10, glass-BK7, "
-       "glass-F10, glass-F11, glass-F5, glass-FK51A, glass-LASF9, metal-Ag-eta, metal-Ag-k, metal-Al-eta, metal-Al-k, "
+       "2:37: error: unknown spectrum 'metal-Zz-eta' (not a file either); named spectra radray knows: "
+       "glass-BAF10, glass-BK7, "
+       "glass-F10, glass-F11, glass-F5, glass-FK51A, glass-LASF9, metal-Ag-eta, metal-Ag-k, metal-Al-eta, "
+       "metal-Al-k, "
        "metal-Au-eta, metal-Au-k, metal-Cu-eta, metal-Cu-k, stdillum-A, stdillum-D65"},
       {"WorldBegin\nMaterial \"diffuse\" \"texture reflectance\" \"nope\"\nShape \"sphere\"\n",
        "2:42: error: unknown spectrum texture 'nope'; defined: (none)"},
-      {"WorldBegin\nAreaLightSource \"spot\"\n", "2:17: error: unknown area light 'spot'; valid area lights: diffuse"},
+      {"WorldBegin\nAreaLightSource \"spot\"\n",
+       "2:17: error: unknown area light 'spot'; valid area lights: diffuse"},
       {"WorldBegin\nLightSource \"spot\" \"float coneangle\" 0\n",
        "2:38: error: parameter 'coneangle' of LightSource 'spot' must be in (0, 180] degrees, got 0"},
       {"LookAt 0 0 0  0 0 0  0 1 0\n",
@@ -613,7 +649,8 @@ TEST_F(PbrtScratch, BadFiles) {
   for (const Case& c : cases) {
     SCOPED_TRACE(c.text);
     std::string expected = scenePath() + ":" + c.error;
-    for (size_t at; (at = expected.find("<path>")) != std::string::npos;) expected.replace(at, 6, scenePath());
+    for (size_t at; (at = expected.find("<path>")) != std::string::npos;)
+      expected.replace(at, 6, scenePath());
     EXPECT_EQ(errorOf(c.text), expected);
   }
 }

@@ -1524,7 +1524,12 @@ class Builder {
             {d.loc,
              p.what() + ": a partial sphere (zmin, zmax, phimax) is not modelled; the whole sphere is used"});
       s.toWorld = s.toWorld * scaleMatrix(DVec3(r));
-      if (!mSphere) mSphere = std::make_shared<TriMesh>(makeSphere());
+      if (!mSphere) {
+        // pbrt's sphere uv: u = phi / 2 pi (as radray's), v = 1 - theta / pi (theta from +z).
+        auto m = std::make_shared<TriMesh>(makeSphere());
+        for (Vec2& uv : m->uvs) uv.y = 1.0f - uv.y;
+        mSphere = m;
+      }
       s.mesh = mSphere;
     } else {  // disk
       s.type = ShapeType::Disk;
@@ -1535,7 +1540,12 @@ class Builder {
         mDesc.warnings.push_back({d.loc, p.what() + ": an annulus or partial disk (innerradius, phimax) is "
                                                     "not modelled; the whole disk is used"});
       s.toWorld = s.toWorld * translateMatrix(DVec3(0.0, 0.0, h)) * scaleMatrix(DVec3(r));
-      if (!mDisk) mDisk = std::make_shared<TriMesh>(makeDisk());
+      if (!mDisk) {
+        // pbrt's disk uv: u = phi / 2 pi, v = 1 - r (radray's, Mitsuba's: u = r, v = phi / 2 pi).
+        auto m = std::make_shared<TriMesh>(makeDisk());
+        for (Vec2& uv : m->uvs) uv = Vec2(uv.y, 1.0f - uv.x);
+        mDisk = m;
+      }
       s.mesh = mDisk;
     }
     // pbrt: the front (the side an area light emits to) follows N where the mesh has
@@ -1606,8 +1616,7 @@ class Builder {
     if (nv > (size_t(1) << 31)) throw SceneError(p.loc(), p.what() + ": too many vertices");
     for (size_t i = 0; i < nv; ++i) mesh->positions.emplace_back(P[3 * i], P[3 * i + 1], P[3 * i + 2]);
     const size_t corners = type == "bilinearmesh" ? 4 : 3;
-    std::vector<double> idx =
-        p.getNumbers(type == "loopsubdiv" ? "indices" : "indices", {"integer"}, corners);
+    std::vector<double> idx = p.getNumbers("indices", {"integer"}, corners);
     if (idx.empty()) {
       if (nv != corners)
         throw SceneError(p.loc(), p.what() + " needs \"integer indices\" (it has " + std::to_string(nv) +
@@ -1637,6 +1646,13 @@ class Builder {
         p.fail("uv", "parameter 'uv' of " + p.what() + " needs one point2 per vertex (" + std::to_string(nv) +
                          "), got " + std::to_string(uv.size() / 2));
       for (size_t i = 0; i < nv; ++i) mesh->uvs.emplace_back(uv[2 * i], uv[2 * i + 1]);
+    }
+    if (uv.empty() && corners == 4 && idx.size() == 4 && nv == 4 &&
+        std::set<double>(idx.begin(), idx.end()).size() == 4) {
+      // One bilinear patch without uv: pbrt's patch parameterisation, p00 (0,0) ... p11 (1,1).
+      mesh->uvs.resize(4);
+      const Vec2 c[4] = {Vec2(0, 0), Vec2(1, 0), Vec2(0, 1), Vec2(1, 1)};
+      for (int k = 0; k < 4; ++k) mesh->uvs[static_cast<size_t>(idx[static_cast<size_t>(k)])] = c[k];
     }
     if (p.has("S")) p.take("S", {"vector3", "vector"});
     if (p.has("faceIndices")) p.take("faceIndices", {"integer"});

@@ -231,6 +231,11 @@ TEST(PbrtShapes, EachShapeKind) {
   expectVec(sphere.lo, -2, -2, 8, 1e-5);
   expectVec(sphere.hi, 2, 2, 12, 1e-5);
   EXPECT_NEAR(sphere.area, 4 * kPiD * 4, 0.01 * 4 * kPiD * 4);  // tessellated
+  // pbrt's sphere uv: v = 1 - theta / pi, 1 at the +z pole
+  for (size_t i = 0; i < d.shapes[0].mesh->positions.size(); ++i) {
+    const Vec3& pos = d.shapes[0].mesh->positions[i];
+    if (pos.z > 0.999f) EXPECT_NEAR(d.shapes[0].mesh->uvs[i].y, 1.0f, 1e-6f);
+  }
   // disk: radius 3 at height 1, facing +z
   const Footprint disk = footprint(d.shapes[1]);
   EXPECT_NEAR(disk.lo.z, 1.0, 1e-9);
@@ -242,6 +247,14 @@ TEST(PbrtShapes, EachShapeKind) {
   expectVec(corner(d.shapes[2], 1, 2), 0, 1, 0);
   EXPECT_NEAR(footprint(d.shapes[2]).area, 1.0, 1e-9);
   EXPECT_NEAR(footprint(d.shapes[2]).normal.z, 1.0, 1e-9);
+  ASSERT_TRUE(d.shapes[2].mesh->hasUvs());  // pbrt's patch (u, v): p11 is (1, 1)
+  EXPECT_EQ(d.shapes[2].mesh->uvs[3], Vec2(1, 1));
+  EXPECT_EQ(d.shapes[2].mesh->uvs[2], Vec2(0, 1));
+  // the disk's uv: u = phi / 2 pi, v = 1 - r (its centre at v = 1)
+  for (size_t i = 0; i < d.shapes[1].mesh->positions.size(); ++i) {
+    const Vec3& pos = d.shapes[1].mesh->positions[i];
+    EXPECT_NEAR(d.shapes[1].mesh->uvs[i].y, 1.0f - glm::length(pos), 1e-6f);
+  }
   // loopsubdiv: the control mesh, with a warning
   EXPECT_EQ(d.shapes[3].mesh->triangleCount(), 4u);
   EXPECT_TRUE(hasWarning(d, "Loop subdivision is not applied"));

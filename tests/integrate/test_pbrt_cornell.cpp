@@ -8,14 +8,16 @@
 //
 // Measured at 32 x 32 (seed 7; path 16 spp, the others 4): path 6.1e-11, Whitted
 // 1.2e-13, hybrid 6.8e-5, radiosity 1.6e-4 -- against 2.3e-3 between two seeds of
-// the Mitsuba load alone. The radiosity display misses the 1e-4: the two files
-// do not hold the same numbers. The exporter wrote the walls' corners with different
-// rounding tilts (pbrt's floor runs from y = +1.7e-7 at x = -1 to -1.7e-7 at x = 1,
-// Mitsuba's rectangle from +8.7e-8 to -8.7e-8) and the boxes' faces in another order
-// and from other corners. With pbrt's walls replaced by Mitsuba's rectangles in memory the
-// radiosity difference is 5.6e-5, with its boxes replaced 1.2e-4: the solve's mesh
-// (contact lines, root patches) follows such differences, as the re-triangulation
-// cases of tests/hard/test_invariance.cpp do (docs/hard-cases.md, "Open"). The bound
+// the Mitsuba load alone. The radiosity display misses the 1e-4, because the
+// two files do not hold the same numbers: the exporter rounded the walls' corners
+// differently (pbrt's floor runs from y = +1.7e-7 at x = -1 to -1.7e-7 at x = 1,
+// Mitsuba's rectangle from +8.7e-8 to -8.7e-8) and wrote the boxes' faces in another
+// order and from other corners. Measured in memory: moving only the pbrt walls'
+// vertices onto the Mitsuba file's positions (shifts of about 1e-7) changes the
+// radiosity image by relMSE 1.0e-4 (their normals: 0); replacing the boxes by
+// Mitsuba's leaves 1.2e-4, the walls 5.6e-5. The solve's mesh (contact lines, root
+// patches) follows such differences, as the re-triangulation cases of
+// tests/hard/test_invariance.cpp do (docs/hard-cases.md, "Open"). The bound
 // for radiosity is therefore 2.5e-4, stated as a gap, not 1e-4.
 #include <gtest/gtest.h>
 

@@ -1270,6 +1270,20 @@ class Builder {
 
   // --- lights
 
+  /// A light's "float scale"; pbrt-v3's spectral scale ("rgb scale") is read too, warned.
+  Rgb lightScale(const Params& p) {
+    const Param* q_ = p.find("scale");
+    if (q_ &&
+        (q_->type == "rgb" || q_->type == "color" || q_->type == "spectrum" || q_->type == "blackbody")) {
+      p.take("scale", {"rgb", "color", "spectrum", "blackbody"});
+      mDesc.warnings.push_back({q_->loc, "pbrt-v3's spectral 'scale' of " + p.what() +
+                                             " is read as a colour (pbrt-v4 takes a float)"});
+      if (q_->type == "blackbody") return pbrt::blackbodyRgb(q_->numbers.empty() ? 0.0 : q_->numbers[0]);
+      return q_->type == "spectrum" ? spectrumOf(p, *q_, false) : rgbOf(p, *q_);
+    }
+    return Rgb(static_cast<float>(p.getFloat("scale", 1.0)));
+  }
+
   void areaLight(const Directive& d0) {
     const Directive d = withAttributes(d0, "light");
     const std::string& type = d.args[0].text;
@@ -1278,7 +1292,7 @@ class Builder {
     AreaLight a;
     a.loc = d.loc;
     const Rgb L = readIlluminant(p, "L", Rgb(1.0f));
-    a.radiance = L * static_cast<float>(p.getFloat("scale", 1.0));
+    a.radiance = L * lightScale(p);
     a.twoSided = p.getBool("twosided", false);
     a.power = p.getFloat("power", -1.0);
     if (p.has("filename")) {
@@ -1303,7 +1317,7 @@ class Builder {
                       " is not supported (ignored); supported lights: distant, infinite, point, spot"});
       return;
     }
-    const double scale = p.getFloat("scale", 1.0);
+    const Rgb scale = lightScale(p);
     const double power = p.getFloat("power", -1.0);
     const DMat4& m = mState.ctm;
     if (!allFinite(m)) throw SceneError(d.loc, p.what() + ": the current transform is not finite");
@@ -1314,7 +1328,7 @@ class Builder {
     LightDesc l;
     l.loc = d.loc;
     if (type == "point" || type == "spot") {
-      const Rgb I = readIlluminant(p, "I", Rgb(1.0f)) * static_cast<float>(scale);  // W/sr
+      const Rgb I = readIlluminant(p, "I", Rgb(1.0f)) * scale;  // W/sr
       const std::vector<double> from = p.getNumbers("from", {"point3", "point"}, 3);
       const DVec3 f = from.empty() ? DVec3(0.0) : DVec3(from[0], from[1], from[2]);
       l.position = transformPoint(m, f);
@@ -1346,7 +1360,7 @@ class Builder {
       }
     } else {  // distant
       l.type = LightType::Directional;
-      const Rgb L = readIlluminant(p, "L", Rgb(1.0f)) * static_cast<float>(scale);
+      const Rgb L = readIlluminant(p, "L", Rgb(1.0f)) * scale;
       const std::vector<double> from = p.getNumbers("from", {"point3", "point"}, 3);
       const std::vector<double> to = p.getNumbers("to", {"point3", "point"}, 3);
       const DVec3 f = from.empty() ? DVec3(0.0) : DVec3(from[0], from[1], from[2]);
@@ -1369,7 +1383,7 @@ class Builder {
     mDesc.lights.push_back(l);
   }
 
-  void infinite(const Params& p, const Directive& d, double scale) {
+  void infinite(const Params& p, const Directive& d, const Rgb& scale) {
     const std::string file = p.getString("filename", "");
     const bool hasL = p.has("L");
     if (!file.empty() && hasL)
@@ -1380,7 +1394,7 @@ class Builder {
     }
     const double e = p.getFloat("illuminance", -1.0);
     if (file.empty()) {
-      Rgb L = readIlluminant(p, "L", Rgb(1.0f)) * static_cast<float>(scale);
+      Rgb L = readIlluminant(p, "L", Rgb(1.0f)) * scale;
       if (e > 0.0) L *= static_cast<float>(e / kPiD);  // pbrt-v4: a constant sky's k_e is pi
       mDesc.render.ambient += L;                       // uniform radiance from every direction
       p.warnUnused(mDesc);
@@ -1396,7 +1410,10 @@ class Builder {
     EnvironmentDesc& env = mDesc.environment;
     env.loc = d.loc;
     env.type = EnvironmentType::Map;
-    env.scale = static_cast<float>(scale);
+    env.scale = (scale.x + scale.y + scale.z) / 3.0f;
+    if (scale.x != scale.y || scale.y != scale.z)
+      mDesc.warnings.push_back(
+          {d.loc, p.what() + ": a coloured 'scale' of an image light is read as its mean"});
     env.toWorld = withUnitAxes(mState.ctm);
     env.toWorld[3] = glm::dvec4(0.0, 0.0, 0.0, 1.0);
     if (src->width == src->height) {

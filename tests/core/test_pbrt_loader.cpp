@@ -546,6 +546,14 @@ TEST_F(PbrtScratch, OrthographicAttributesMotionAndInterface) {
   EXPECT_NEAR(luminance(*d.shapes[2].emission), 1.0f, 1e-5f);
 }
 
+TEST_F(PbrtScratch, PbrtV3SpectralScaleIsAColour) {
+  const SceneDesc d = loadPbrtScene(write(
+      "scene.pbrt", "WorldBegin\nLightSource \"point\" \"rgb I\" [ 2 2 2 ] \"rgb scale\" [ 1 0.5 0.25 ]\n"));
+  ASSERT_EQ(d.lights.size(), 1u);
+  expectRgb(d.lights[0].intensity, 2.0f, 1.0f, 0.5f);
+  EXPECT_TRUE(hasWarning(d, "pbrt-v3's spectral 'scale' of LightSource 'point' is read as a colour"));
+}
+
 TEST_F(PbrtScratch, LatLongEnvironmentIsResampled) {
   // A 2:1 map, pbrt-v3's lat-long: the top half (theta < 90 degrees from +z) red.
   Image img(8, 4, {"R", "G", "B"});

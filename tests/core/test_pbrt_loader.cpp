@@ -470,6 +470,7 @@ TEST_F(PbrtScratch, EqualAreaEnvironmentBecomesLatLong) {
       const double u = 2.0 * (x + 0.5) / n - 1.0, v = 2.0 * (y + 0.5) / n - 1.0;
       const bool upper = std::abs(u) + std::abs(v) < 1.0;
       img.at(x, y, 0) = upper ? 1.0f : 0.0f;
+      img.at(x, y, 1) = u > 0.0 ? 1.0f : 0.0f;  // and green where x > 0 (the map's u > 0)
       img.at(x, y, 2) = upper ? 0.0f : 1.0f;
     }
   writeImage(img, (mDir / "sky.exr").string());
@@ -490,8 +491,10 @@ TEST_F(PbrtScratch, EqualAreaEnvironmentBecomesLatLong) {
       // radray's lat-long direction of the pixel, in the map's frame.
       const double phi = 2 * kPiD * (i + 0.5) / e.width, theta = kPiD * (j + 0.5) / e.height;
       const double z = -std::sin(theta) * std::cos(phi);
-      if (std::abs(z) < 0.6) continue;
+      const double x = std::sin(theta) * std::sin(phi);
       const size_t k = (static_cast<size_t>(j) * e.width + i) * 3;
+      if (std::abs(x) > 0.6) EXPECT_FLOAT_EQ(e.rgb[k + 1], x > 0 ? 1.0f : 0.0f) << i << "," << j;
+      if (std::abs(z) < 0.6) continue;
       EXPECT_FLOAT_EQ(e.rgb[k], z > 0 ? 1.0f : 0.0f) << i << "," << j;
       EXPECT_FLOAT_EQ(e.rgb[k + 2], z > 0 ? 0.0f : 1.0f) << i << "," << j;
       ++checked;

@@ -1512,10 +1512,10 @@ class Builder {
         "shape", type, d.args[0].loc,
         {"bilinearmesh", "curve", "cylinder", "disk", "loopsubdiv", "plymesh", "sphere", "trianglemesh"});
     Params p(d, "Shape " + q(type));
-    if (type == "curve" || type == "cylinder") {
-      mDesc.warnings.push_back({d.loc, "shape " + q(type) +
-                                           " is not supported (ignored); supported shapes: bilinearmesh, "
-                                           "disk, loopsubdiv, plymesh, sphere, trianglemesh"});
+    if (type == "curve") {
+      mDesc.warnings.push_back({d.loc,
+                                "shape 'curve' is not supported (ignored); supported shapes: "
+                                "bilinearmesh, cylinder, disk, loopsubdiv, plymesh, sphere, trianglemesh"});
       return;
     }
     if (!allFinite(mState.ctm)) throw SceneError(d.loc, p.what() + ": the current transform is not finite");
@@ -1548,6 +1548,15 @@ class Builder {
         mSphere = m;
       }
       s.mesh = mSphere;
+    } else if (type == "cylinder") {
+      s.type = ShapeType::Mesh;
+      const double r = p.getFloat("radius", 1.0), z0 = p.getFloat("zmin", -1.0), z1 = p.getFloat("zmax", 1.0);
+      const double phiMax = std::clamp(p.getFloat("phimax", 360.0), 0.0, 360.0);
+      if (!(r > 0.0))
+        p.fail("radius", "parameter 'radius' of " + p.what() + " must be positive, got " + num(r));
+      if (!(z1 > z0)) p.fail("zmax", "parameter 'zmax' of " + p.what() + " must be above 'zmin'");
+      if (!(phiMax > 0.0)) p.fail("phimax", "parameter 'phimax' of " + p.what() + " must be positive");
+      s.mesh = cylinderMesh(r, z0, z1, phiMax);
     } else {  // disk
       s.type = ShapeType::Disk;
       const double r = p.getFloat("radius", 1.0), h = p.getFloat("height", 0.0);
@@ -1623,6 +1632,29 @@ class Builder {
       mDesc.shapes.push_back(std::move(s));
       mPending.push_back(ps);
     }
+  }
+
+  /// pbrt's cylinder (an open tube about z, normals outward), 64 segments a full turn,
+  /// with pbrt's uv: u = phi / phimax, v = (z - zmin) / (zmax - zmin).
+  static std::shared_ptr<const TriMesh> cylinderMesh(double r, double z0, double z1, double phiMaxDeg) {
+    auto m = std::make_shared<TriMesh>();
+    const int n = std::max(3, static_cast<int>(std::ceil(64.0 * phiMaxDeg / 360.0)));
+    for (int j = 0; j <= n; ++j) {
+      const double t = static_cast<double>(j) / n, phi = t * phiMaxDeg * kPiD / 180.0;
+      const Vec3 radial(static_cast<float>(std::cos(phi)), static_cast<float>(std::sin(phi)), 0.0f);
+      for (int k = 0; k < 2; ++k) {
+        m->positions.push_back(Vec3(static_cast<float>(r) * radial.x, static_cast<float>(r) * radial.y,
+                                    static_cast<float>(k == 0 ? z0 : z1)));
+        m->normals.push_back(radial);
+        m->uvs.emplace_back(static_cast<float>(t), static_cast<float>(k));
+      }
+    }
+    for (int j = 0; j < n; ++j) {
+      const auto a = static_cast<uint32_t>(2 * j), b = a + 2, c = a + 3, e = a + 1;
+      m->indices.emplace_back(a, b, c);  // counter-clockwise seen from outside
+      m->indices.emplace_back(a, c, e);
+    }
+    return m;
   }
 
   std::shared_ptr<const TriMesh> meshFromParams(const Params& p, const std::string& type) {

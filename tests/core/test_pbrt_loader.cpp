@@ -549,6 +549,23 @@ TEST_F(PbrtScratch, OrthographicAttributesMotionAndInterface) {
   EXPECT_NEAR(luminance(*d.shapes[2].emission), 1.0f, 1e-5f);
 }
 
+TEST_F(PbrtScratch, CylinderIsAnOpenTubeFacingOut) {
+  const SceneDesc d = loadPbrtScene(write(
+      "scene.pbrt", "WorldBegin\nShape \"cylinder\" \"float radius\" 2 \"float zmin\" 0 \"float zmax\" 3\n"));
+  ASSERT_EQ(d.shapes.size(), 1u);
+  const Footprint f = footprint(d.shapes[0]);
+  expectVec(f.lo, -2, -2, 0, 1e-5);
+  expectVec(f.hi, 2, 2, 3, 1e-5);
+  EXPECT_NEAR(f.area, 2 * kPiD * 2 * 3, 0.01 * 2 * kPiD * 2 * 3);  // 64 segments
+  // Every triangle's front faces away from the axis.
+  const ShapeDesc& s = d.shapes[0];
+  for (size_t t = 0; t < s.mesh->indices.size(); ++t) {
+    const DVec3 a = corner(s, t, 0), b = corner(s, t, 1), c = corner(s, t, 2);
+    const DVec3 centre = (a + b + c) / 3.0;
+    EXPECT_GT(glm::dot(glm::cross(b - a, c - a), DVec3(centre.x, centre.y, 0.0)), 0.0) << t;
+  }
+}
+
 TEST_F(PbrtScratch, PbrtV3SpectralScaleIsAColour) {
   const SceneDesc d = loadPbrtScene(write(
       "scene.pbrt", "WorldBegin\nLightSource \"point\" \"rgb I\" [ 2 2 2 ] \"rgb scale\" [ 1 0.5 0.25 ]\n"));

@@ -640,7 +640,8 @@ class Builder {
   fs::path resolve(const std::string& name, const SourceLoc& at) const {
     const fs::path p(name);
     if (p.is_absolute()) return fs::is_regular_file(p) ? p : fs::path();
-    for (const fs::path& dir : {fs::path(at.file).parent_path(), fs::path(mDesc.path).parent_path()}) {
+    // pbrt's search directory (the main file's) first, then the file that names it.
+    for (const fs::path& dir : {fs::path(mDesc.path).parent_path(), fs::path(at.file).parent_path()}) {
       const fs::path c = (dir / p).lexically_normal();
       if (fs::is_regular_file(c)) return c;
     }

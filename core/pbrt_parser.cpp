@@ -336,12 +336,12 @@ class Parser {
   void include(const Directive& d, const fs::path& dir, int depth) {
     const Arg& a = d.args[0];
     fs::path p(a.text);
-    // pbrt resolves relative names against the directory of the main file ("search
-    // directory"); radray also tries the including file's own directory first.
+    // pbrt resolves relative names against the directory of the main file (its "search
+    // directory"); radray then tries the including file's own directory.
     std::vector<fs::path> candidates;
     if (p.is_relative()) {
-      candidates.push_back(dir / p);
       candidates.push_back(mMainDir / p);
+      candidates.push_back(dir / p);
     } else {
       candidates.push_back(p);
     }

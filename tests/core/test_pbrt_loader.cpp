@@ -566,6 +566,22 @@ TEST_F(PbrtScratch, CylinderIsAnOpenTubeFacingOut) {
   }
 }
 
+TEST_F(PbrtScratch, RelativeNamesResolveAgainstTheMainFileFirst) {
+  // parts/part.pbrt names "part2.pbrt": the main file's folder has one (a sphere of radius
+  // 2), the including file's folder another (radius 5); pbrt's search directory wins.
+  // "only_here.pbrt" exists beside the including file alone: the fallback finds it.
+  fs::create_directories(mDir / "parts");
+  write("parts/part.pbrt", "Include \"part2.pbrt\"\nInclude \"only_here.pbrt\"\n");
+  write("part2.pbrt", "Shape \"sphere\" \"float radius\" 2\n");
+  write("parts/part2.pbrt", "Shape \"sphere\" \"float radius\" 5\n");
+  write("parts/only_here.pbrt", "Shape \"sphere\" \"float radius\" 7\n");
+  const SceneDesc d = loadPbrtScene(write("scene.pbrt", "WorldBegin\nInclude \"parts/part.pbrt\"\n"));
+  ASSERT_EQ(d.shapes.size(), 2u);
+  EXPECT_NEAR(footprint(d.shapes[0]).hi.x, 2.0, 1e-5);
+  EXPECT_NEAR(footprint(d.shapes[1]).hi.x, 7.0, 1e-5);
+  EXPECT_EQ(d.shapes[1].loc.str(), (mDir / "parts" / "only_here.pbrt").string() + ":1:1");
+}
+
 TEST_F(PbrtScratch, PbrtV3SpectralScaleIsAColour) {
   const SceneDesc d = loadPbrtScene(write(
       "scene.pbrt", "WorldBegin\nLightSource \"point\" \"rgb I\" [ 2 2 2 ] \"rgb scale\" [ 1 0.5 0.25 ]\n"));

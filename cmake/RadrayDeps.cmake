@@ -8,5 +8,6 @@ find_package(pugixml REQUIRED)
 find_package(assimp REQUIRED)
 find_package(fmt REQUIRED)
 find_package(CLI11 REQUIRED)
+find_path(TINYGLTF_INCLUDE_DIR tiny_gltf.h REQUIRED)  # libtinygltf-dev: header only to us (core/tiny_gltf_impl.cpp)
 
 include(${CMAKE_CURRENT_LIST_DIR}/RadrayOIIO.cmake)

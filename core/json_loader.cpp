@@ -21,6 +21,7 @@
 #include <unordered_map>
 #include <vector>
 
+#include "core/gltf_loader.h"
 #include "core/scene_desc.h"
 
 namespace radray {
@@ -1574,10 +1575,11 @@ SceneDesc loadScene(const std::string& path) {
   std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
   if (ext == ".json") return loadJsonScene(path);
   if (ext == ".xml") return loadMitsubaScene(path);
+  if (ext == ".gltf" || ext == ".glb") return loadGltfScene(path);
   throw SceneError(SourceLoc{path},
                    (ext.empty() ? std::string("scene file has no extension")
                                 : "unknown scene file extension '" + ext + "'") +
-                       "; valid extensions: .json, .xml",
+                       "; valid extensions: .glb, .gltf, .json, .xml",
                    ext);
 }
 

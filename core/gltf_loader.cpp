@@ -924,14 +924,15 @@ class GltfReader {
     // Emission: radiance = emissiveFactor * emissiveStrength (Blender's convention: its
     // emission strength is this radiance, W/(m^2 sr)), on both sides when doubleSided.
     Emission e;
-    if (g.emissiveFactor.size() != 3) fail(ptr + "/emissiveFactor", "emissiveFactor must have 3 numbers");
+    std::vector<double> ef = g.emissiveFactor;
+    if (ef.empty()) ef = {0.0, 0.0, 0.0};  // the default (tinygltf leaves it empty on a default Material)
+    if (ef.size() != 3) fail(ptr + "/emissiveFactor", "emissiveFactor must have 3 numbers");
     const double strength = number(ext + "/KHR_materials_emissive_strength/emissiveStrength", 1.0);
     if (!(strength >= 0.0)) fail(ext + "/KHR_materials_emissive_strength/emissiveStrength", "emissiveStrength must be >= 0");
-    Rgb emissive(float(g.emissiveFactor[0] * strength), float(g.emissiveFactor[1] * strength),
-                 float(g.emissiveFactor[2] * strength));
+    Rgb emissive(float(ef[0] * strength), float(ef[1] * strength), float(ef[2] * strength));
     for (int c = 0; c < 3; ++c)
-      if (!(g.emissiveFactor[c] >= 0.0 && g.emissiveFactor[c] <= 1.0))
-        fail(ptr + "/emissiveFactor", fmt::format("emissiveFactor must be in [0, 1], got {}", g.emissiveFactor[c]));
+      if (!(ef[c] >= 0.0 && ef[c] <= 1.0))
+        fail(ptr + "/emissiveFactor", fmt::format("emissiveFactor must be in [0, 1], got {}", ef[c]));
     if (g.emissiveTexture.index >= 0 && maxComponent(emissive) > 0.0f) {
       e.map = texture(g.emissiveTexture.index, g.emissiveTexture.texCoord, ptr + "/emissiveTexture", true);
       e.map.scale = emissive;

@@ -5,7 +5,7 @@ if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   message(FATAL_ERROR "RADRAY_FUZZ needs clang (libFuzzer): -DCMAKE_CXX_COMPILER=clang++")
 endif()
 
-foreach(_t fuzz_json_scene fuzz_mitsuba_scene fuzz_obj_mesh fuzz_solution)
+foreach(_t fuzz_json_scene fuzz_mitsuba_scene fuzz_obj_mesh fuzz_solution fuzz_gltf_scene)
   add_executable(${_t} ${_t}.cpp)
   target_link_libraries(${_t} PRIVATE radray_integrate)
   target_compile_options(${_t} PRIVATE -fsanitize=fuzzer,address,undefined)

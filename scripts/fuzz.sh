@@ -21,7 +21,7 @@ JOBS=${JOBS:-2}
 cmake -S . -B build-fuzz -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   -DCMAKE_CXX_COMPILER=clang++ -DRADRAY_FUZZ=ON -DRADRAY_BUILD_TESTS=OFF -DRADRAY_BUILD_BENCH=OFF \
   -DCMAKE_CXX_FLAGS="-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer" >/dev/null
-TARGETS="${FUZZ_TARGETS:-fuzz_json_scene fuzz_mitsuba_scene fuzz_obj_mesh fuzz_solution}"  # FUZZ_TARGETS: a subset
+TARGETS="${FUZZ_TARGETS:-fuzz_json_scene fuzz_mitsuba_scene fuzz_obj_mesh fuzz_solution fuzz_gltf_scene}"  # FUZZ_TARGETS: a subset
 cmake --build build-fuzz -j "$JOBS" --target $TARGETS radray_cli
 
 # The solution target's seed: the solved solution of its fixed scene.

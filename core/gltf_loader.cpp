@@ -403,13 +403,48 @@ class GltfReader {
                                       static_cast<unsigned int>(mJsonText.size()), base);
     }
     if (!ok || !err.empty()) {
-      // tinygltf names the element ("image[3]", "'count' property is missing") but keeps no
-      // positions: the error carries the file only.
-      throw SceneError(SourceLoc{mPath}, "glTF: " + firstLine(err.empty() ? "tinygltf could not read the file" : err));
+      // tinygltf names the element ("image[3]", "'count' property is missing in Accessor")
+      // but keeps no positions: a missing required property is located by finding the
+      // first such element without it; anything else carries the file only.
+      const std::string msg = firstLine(err.empty() ? "tinygltf could not read the file" : err);
+      throw SceneError(locateMissing(msg), "glTF: " + msg);
     }
     std::istringstream ws(warn);
     for (std::string line; std::getline(ws, line);)
       if (!line.empty()) mDesc.warnings.push_back({SourceLoc{mPath}, "glTF: " + line});
+  }
+
+  /// For tinygltf's "'P' property is missing in T.": the first element of type T (top-level
+  /// arrays and mesh primitives) that lacks P; the file alone when there is none.
+  SourceLoc locateMissing(const std::string& msg) const {
+    static const std::map<std::string, std::string> kArrays = {
+        {"Accessor", "accessors"}, {"BufferView", "bufferViews"}, {"Buffer", "buffers"},
+        {"Camera", "cameras"},     {"Skin", "skins"},             {"Primitive", "primitives"}};
+    const std::string tail = "' property is missing in ";
+    const size_t q = msg.find(tail);
+    if (msg.empty() || msg[0] != '\'' || q == std::string::npos) return SourceLoc{mPath};
+    const std::string prop = msg.substr(1, q - 1);
+    std::string type = msg.substr(q + tail.size());
+    if (!type.empty() && type.back() == '.') type.pop_back();
+    auto it = kArrays.find(type);
+    if (it == kArrays.end()) return SourceLoc{mPath};
+    auto firstWithout = [&](const Json& arr, const std::string& ptr) -> std::string {
+      if (!arr.is_array()) return {};
+      for (size_t i = 0; i < arr.size(); ++i)
+        if (arr[i].is_object() && !arr[i].contains(prop)) return ptr + "/" + std::to_string(i);
+      return {};
+    };
+    std::string found;
+    if (type == "Primitive") {
+      const Json* meshes = json("/meshes");
+      for (size_t m = 0; meshes && meshes->is_array() && m < meshes->size() && found.empty(); ++m) {
+        const std::string mp = "/meshes/" + std::to_string(m) + "/primitives";
+        if (const Json* prims = json(mp)) found = firstWithout(*prims, mp);
+      }
+    } else if (const Json* arr = json("/" + it->second)) {
+      found = firstWithout(*arr, "/" + it->second);
+    }
+    return found.empty() ? SourceLoc{mPath} : at(found);
   }
 
   void checkExtensions() {

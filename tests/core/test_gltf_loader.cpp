@@ -281,8 +281,8 @@ const BadFile kBadFiles[] = {
     {"cycle.gltf", ":22:5: error: node 0 is its own ancestor (a cycle in the node hierarchy)"},
     {"roughness.gltf", ":102:24: error: roughnessFactor must be in [0, 1], got 1.5"},
     {"short_buffer.gltf", ":40:3: error: accessor 0 needs 36 bytes, its bufferView has 24"},
-    // tinygltf's own structural checks keep no positions: the file only.
-    {"no_componenttype.gltf", ": error: glTF: 'componentType' property is missing in Accessor."},
+    // tinygltf's own structural check, located at the first accessor without the property.
+    {"no_componenttype.gltf", ":40:3: error: glTF: 'componentType' property is missing in Accessor."},
     {"truncated.glb", ": error: truncated .glb file: the header gives 4000 bytes, the file has 22"},
 };
 

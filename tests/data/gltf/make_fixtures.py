@@ -209,6 +209,30 @@ def textured(glb):
         f.write(out)
 
 
+def emissive_quad():
+    # A 2 x 2 quad in z = 0 facing a camera at (0, 0, 3) (yfov 2 atan(1/3): the quad fills
+    # the square film), emitting the 2 x 2 checker (red, green / blue, white) as an
+    # emissiveTexture: glTF's uv (0, 0) is the image's top-left corner, so the image's top
+    # row (red, green) must appear at the top of the render.
+    doc = {"asset": ASSET, "scene": 0, "scenes": [{"nodes": [0, 1]}]}
+    buf = Buffer(doc)
+    doc["images"] = [{"uri": data_uri(png(2, 2, [[255, 0, 0, 0, 255, 0], [0, 0, 255, 255, 255, 255]]), "image/png")}]
+    doc["samplers"] = [{"magFilter": 9728, "wrapS": 33071, "wrapT": 33071}]
+    doc["textures"] = [{"source": 0, "sampler": 0}]
+    doc["materials"] = [{"name": "screen", "emissiveFactor": [1, 1, 1], "emissiveTexture": {"index": 0},
+                         "pbrMetallicRoughness": {"baseColorFactor": [0, 0, 0, 1], "metallicFactor": 0}}]
+    prim = {"attributes": {
+        "POSITION": buf.accessor([(-1, 1, 0), (1, 1, 0), (-1, -1, 0), (1, -1, 0)], "VEC3"),
+        "TEXCOORD_0": buf.accessor([(0, 0), (1, 0), (0, 1), (1, 1)], "VEC2")},
+        "indices": buf.accessor([2, 3, 1, 2, 1, 0], "SCALAR", 5123), "material": 0}
+    doc["meshes"] = [{"primitives": [prim]}]
+    doc["cameras"] = [{"type": "perspective",
+                       "perspective": {"yfov": 2 * math.atan(1 / 3), "aspectRatio": 1, "znear": 0.1}}]
+    doc["nodes"] = [{"name": "cam", "camera": 0, "translation": [0, 0, 3]}, {"name": "screen", "mesh": 0}]
+    buf.finish()
+    write("emissive_quad.gltf", doc)
+
+
 def bad():
     # The error table's files (the test asserts each message and location).
     os.makedirs(os.path.join(HERE, "bad"), exist_ok=True)
@@ -260,5 +284,6 @@ lights()
 materials()
 textured(False)
 textured(True)
+emissive_quad()
 bad()
 print("make_fixtures: wrote", HERE)

@@ -1,4 +1,4 @@
-// The Cornell box exported from Blender as glTF (scenes/cornell-gltf, built from
+// glTF scenes rendered (issue 18). The Cornell box exported from Blender as glTF (scenes/cornell-gltf, built from
 // scenes/cornell-box/scene.xml by make_gltf.py) renders as the Mitsuba original (issue
 // 18): relMSE <= 1e-3 between the two loads at the same seed, with the path tracer and
 // the hybrid, after the loader's unit conversions (emission: emissiveFactor x
@@ -62,6 +62,29 @@ TEST(GltfCornell, HybridGlbMatchesMitsuba) {
               noise, ratio);
   EXPECT_LE(e, 1e-3);
   EXPECT_NEAR(ratio, 1.0, 5e-3);
+}
+
+// An emissive checker texture seen head-on: glTF's uv (0, 0) is the image's top-left
+// corner, so the top row of the PNG (red, green) is the top of the render, and +x is the
+// image's right.
+TEST(GltfRender, EmissiveTextureIsUprightAndUnmirrored) {
+  RenderOptions o;
+  o.method = "path";
+  o.width = o.height = 32;
+  o.spp = 4;
+  o.seed = 1;
+  const Image img = renderScene(std::string(RADRAY_SOURCE_DIR) + "/tests/data/gltf/emissive_quad.gltf", o).image;
+  struct Expect {
+    int x, y;
+    float r, g, b;
+  };
+  for (const Expect& e : {Expect{8, 8, 1, 0, 0}, Expect{24, 8, 0, 1, 0}, Expect{8, 24, 0, 0, 1}, Expect{24, 24, 1, 1, 1}}) {
+    SCOPED_TRACE(::testing::Message() << "pixel " << e.x << ", " << e.y);
+    // Bilinear filtering of the 2 x 2 texture leaves about 4% of the neighbours there.
+    EXPECT_NEAR(img.at(e.x, e.y, 0), e.r, 0.15f);
+    EXPECT_NEAR(img.at(e.x, e.y, 1), e.g, 0.15f);
+    EXPECT_NEAR(img.at(e.x, e.y, 2), e.b, 0.15f);
+  }
 }
 
 }  // namespace

@@ -46,6 +46,8 @@ using Json = nlohmann::json;
 /// 683 lm/W. KHR_lights_punctual gives point and spot intensity in candela (lm/sr) and
 /// directional illuminance in lux (lm/m^2); radray wants W/sr and W/m^2.
 constexpr double kLumensPerWatt = 683.0;
+/// The deepest JSON nesting accepted (arrays and objects).
+constexpr size_t kMaxJsonDepth = 128;
 
 /// Extensions the loader reads; a file that requires any other is refused.
 const std::set<std::string> kSupportedExtensions = {
@@ -105,6 +107,7 @@ class JsonPositions {
         const std::string p = childPtr();
         record(p);
         st.push_back({c == '[', 0, p, {}, c == '{'});
+        mMaxDepth = std::max(mMaxDepth, st.size());
         advance(1);
       } else if (c == '}' || c == ']') {
         if (!st.empty()) st.pop_back();
@@ -153,6 +156,9 @@ class JsonPositions {
     }
   }
 
+  /// The deepest nesting of arrays and objects in the text.
+  size_t maxDepth() const { return mMaxDepth; }
+
   static std::string escape(const std::string& key) {
     std::string out;
     for (char c : key) {
@@ -166,6 +172,7 @@ class JsonPositions {
  private:
   static constexpr size_t kMaxScalarDepth = 8;
   std::unordered_map<std::string, std::pair<int, int>> mPos;
+  size_t mMaxDepth = 0;
 };
 
 std::string firstLine(std::string s) {
@@ -281,11 +288,13 @@ class GltfReader {
     GltfReader& r = *static_cast<GltfReader*>(user);
     if (image->bufferView >= 0) {
       const auto& views = r.mModel.bufferViews;
-      const bool ok = static_cast<size_t>(image->bufferView) < views.size() &&
-                      static_cast<size_t>(views[image->bufferView].buffer) < r.mModel.buffers.size() &&
-                      views[image->bufferView].byteOffset + views[image->bufferView].byteLength <=
-                          r.mModel.buffers[views[image->bufferView].buffer].data.size() &&
-                      views[image->bufferView].byteOffset <= r.mModel.buffers[views[image->bufferView].buffer].data.size();
+      bool ok = static_cast<size_t>(image->bufferView) < views.size() &&
+                static_cast<size_t>(views[image->bufferView].buffer) < r.mModel.buffers.size();
+      if (ok) {
+        const tg::BufferView& bv = views[image->bufferView];
+        const size_t n = r.mModel.buffers[bv.buffer].data.size();
+        ok = bv.byteOffset <= n && bv.byteLength <= n - bv.byteOffset;  // no wrap-around
+      }
       if (!ok) {
         if (err) *err += "image[" + std::to_string(index) + "]: bufferView outside its buffer\n";
         return false;
@@ -383,6 +392,10 @@ class GltfReader {
     }
     if (!mDoc.is_object()) throw SceneError(SourceLoc{mPath, 1, 1}, "a glTF file's JSON must be an object");
     mPositions.index(mJsonText);
+    // tinygltf converts extras and extensions recursively: bound the nesting (glTF itself
+    // needs fewer than ten levels).
+    if (mPositions.maxDepth() > kMaxJsonDepth)
+      throw SceneError(SourceLoc{mPath, 1, 1}, fmt::format("JSON nested deeper than {} levels", kMaxJsonDepth));
     const Json* version = json("/asset/version");
     if (!version) fail("/asset", "missing asset.version (a glTF 2.0 file has \"asset\": {\"version\": \"2.0\"})");
     if (!version->is_string() || version->get<std::string>().rfind("2.", 0) != 0)
@@ -669,16 +682,17 @@ class GltfReader {
     if (compSize <= 0 || comps <= 0) fail(ptr, fmt::format("accessor {} has an invalid componentType or type", index));
     const uint64_t elem = uint64_t(compSize) * uint64_t(comps);
     const uint64_t stride = bv.byteStride ? bv.byteStride : elem;
-    if (stride < elem) fail(bvPtr + "/byteStride", "byteStride is smaller than the accessor's element");
-    const uint64_t viewEnd = uint64_t(bv.byteOffset) + uint64_t(bv.byteLength);
-    if (viewEnd > buf.data.size())
-      fail(bvPtr, fmt::format("bufferView {} ends at byte {}, past its buffer's {} bytes", a.bufferView, viewEnd,
-                              buf.data.size()));
+    if (stride < elem || stride > 252)
+      fail(bvPtr + "/byteStride", "byteStride must be at least the accessor's element size and at most 252");
+    if (bv.byteOffset > buf.data.size() || bv.byteLength > buf.data.size() - bv.byteOffset)  // no wrap-around
+      fail(bvPtr, fmt::format("bufferView {} (offset {}, length {}) runs past its buffer's {} bytes", a.bufferView,
+                              bv.byteOffset, bv.byteLength, buf.data.size()));
     if (a.count > 0) {
-      const uint64_t need = uint64_t(a.byteOffset) + stride * (uint64_t(a.count) - 1) + elem;
-      if (a.count > (uint64_t(1) << 32) || need > bv.byteLength)
+      const bool tooMany = a.count > (uint64_t(1) << 32) || a.byteOffset > bv.byteLength;
+      const uint64_t need = tooMany ? 0 : uint64_t(a.byteOffset) + stride * (uint64_t(a.count) - 1) + elem;
+      if (tooMany || need > bv.byteLength)
         fail(ptr, fmt::format("accessor {} needs {} bytes, its bufferView has {}", index,
-                              uint64_t(a.byteOffset) + stride * uint64_t(a.count), bv.byteLength));
+                              tooMany ? std::string("more") : std::to_string(need), bv.byteLength));
     }
     View v;
     v.data = buf.data.data() + bv.byteOffset + a.byteOffset;

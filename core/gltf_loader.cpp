@@ -14,6 +14,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <set>
@@ -504,10 +505,35 @@ class GltfReader {
     }
     mOnPath.assign(mModel.nodes.size(), false);
     for (size_t i = 0; i < roots.size(); ++i) readNode(roots[i], DMat4(1.0), mScenePtr + "/" + std::to_string(i));
-    if (!mHaveCamera) {
-      warn("", "the file has no camera in its scene; radray's default camera (at the origin, looking along +z) is used");
-    }
+    if (!mHaveCamera) frameScene();
     if (mDesc.shapes.empty()) warn("", "the scene has no triangle meshes");
+  }
+
+  /// No camera: look at the scene's bounding sphere from +z (glTF's front), along -z, with
+  /// radray's default field of view spanning the smaller image extent, as a viewer does.
+  void frameScene() {
+    DVec3 lo(std::numeric_limits<double>::max()), hi(-std::numeric_limits<double>::max());
+    for (const ShapeDesc& s : mDesc.shapes)
+      for (const Vec3& p : s.mesh->positions) {
+        const DVec3 w = transformPoint(s.toWorld, DVec3(p));
+        lo = glm::min(lo, w);
+        hi = glm::max(hi, w);
+      }
+    if (mDesc.shapes.empty() || !(hi.x >= lo.x)) {
+      warn("", "the file has no camera and no geometry; radray's default camera (at the origin, looking along +z) "
+               "is used");
+      return;
+    }
+    const DVec3 centre = 0.5 * (lo + hi);
+    const double radius = std::max(0.5 * glm::length(hi - lo), 1e-6);
+    CameraDesc& cam = mDesc.camera;
+    cam.fovAxis = FovAxis::Smaller;
+    const double dist = radius / std::sin(glm::radians(cam.fovDeg) / 2.0);
+    cam.toWorld = glm::translate(DMat4(1.0), centre + DVec3(0.0, 0.0, dist)) *
+                  glm::scale(DMat4(1.0), DVec3(-1.0, 1.0, -1.0));
+    warn("", fmt::format("the file has no camera in its scene; a camera at ({:.4g}, {:.4g}, {:.4g}) looks along -z "
+                         "at the scene's bounding sphere (centre ({:.4g}, {:.4g}, {:.4g}), radius {:.4g})",
+                         centre.x, centre.y, centre.z + dist, centre.x, centre.y, centre.z, radius));
   }
 
   DMat4 localMatrix(const tg::Node& n, const std::string& ptr) {

@@ -86,6 +86,16 @@ TEST(GltfLoader, FirstCameraGivesFovAspectAndFrame) {
   EXPECT_TRUE(hasWarning(d, "more than one camera in the scene: the first one is used"));
 }
 
+TEST(GltfLoader, NoCameraFramesTheScenesBoundingSphere) {
+  // hierarchy.gltf's triangle spans (-1, 4, 3) - (1, 6, 3): centre (0, 5, 3), radius sqrt(2).
+  const SceneDesc d = loadScene(kData + "hierarchy.gltf");
+  EXPECT_TRUE(hasWarning(d, "the file has no camera in its scene"));
+  EXPECT_EQ(d.camera.fovAxis, FovAxis::Smaller);
+  const double dist = std::sqrt(2.0) / std::sin(d.camera.fovDeg * kPiD / 360.0);
+  expectVec(transformPoint(d.camera.toWorld, DVec3(0.0)), 0.0, 5.0, 3.0 + dist, 1e-9);
+  expectVec(transformDir(d.camera.toWorld, DVec3(0, 0, 1)), 0.0, 0.0, -1.0);
+}
+
 TEST(GltfLoader, PunctualLightsConvertCandelaAndLuxAt683LumensPerWatt) {
   const SceneDesc d = loadScene(kData + "lights.gltf");
   ASSERT_EQ(d.lights.size(), 3u);

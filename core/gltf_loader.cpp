@@ -900,11 +900,11 @@ class GltfReader {
   }
 
   /// The metallic-roughness model onto radray's (docs/gltf.md "Materials"):
-  ///   kd = base (1 - metallic); a Torrance-Sparrow (Smith G, GGX) lobe with ks = 1,
+  ///   kd = base (1 - metallic) (1 - f0_dielectric); a Torrance-Sparrow (Smith G, GGX) lobe with ks = 1,
   ///   alpha = roughness^2 and Schlick Fresnel f0 = mix(f0_dielectric, base, metallic),
   ///   f0_dielectric = ((ior - 1) / (ior + 1))^2 * specularColor * specular (0.04 by
   ///   default); roughness below 0.03 (alpha < 1e-3) becomes a mirror k_r = 1 with the same
-  ///   Fresnel. Approximated: the diffuse base is not dimmed by (1 - F).
+  ///   Fresnel. Approximated: the diffuse base is dimmed by (1 - f0), not by (1 - F(theta)).
   int mapMaterial(const tg::Material& g, const std::string& ptr) {
     MaterialDesc m;
     m.name = g.name.empty() ? (ptr.empty() ? "<glTF default>" : ptr.substr(1)) : g.name;
@@ -958,7 +958,9 @@ class GltfReader {
                            baked.meanMetallic));
     }
 
-    m.kd = base * (1.0f - metallic);
+    // The dielectric's diffuse is dimmed by (1 - F) in glTF's BRDF; radray's Lambert
+    // base is not, so it takes (1 - f0), the dimming at normal incidence.
+    m.kd = base * (1.0f - metallic) * (Rgb(1.0f) - f0Dielectric);
     m.f0 = glm::mix(f0Dielectric, base, metallic);
     m.fresnel = FresnelModel::Schlick;
     m.twoSided = g.doubleSided;
@@ -981,8 +983,9 @@ class GltfReader {
         m.roughness = std::clamp(alpha, 1e-3f, 1.0f);
       }
       warnOnce("approx", ptr,
-               "metallic-roughness materials are approximated: Lambertian base (1 - metallic) base colour plus a "
-               "GGX Torrance-Sparrow lobe with Schlick Fresnel; the base is not dimmed by (1 - F) (docs/gltf.md)");
+               "metallic-roughness materials are approximated: a Lambertian base (1 - metallic) base colour plus a "
+               "GGX Torrance-Sparrow lobe with Schlick Fresnel; the base is dimmed by (1 - f0), not by (1 - F) "
+               "at each angle (docs/gltf.md)");
     } else {
       m.fresnel = FresnelModel::None;
     }

@@ -5,8 +5,10 @@
 #
 # writes scenes/cornell-gltf/cornell-box.gltf (buffers embedded as data URIs) and
 # cornell-box.glb, plus tests/data/gltf/blender_lamps.gltf (a 100 W point lamp, a 50 W spot
-# and a 3 W/m^2 sun, for the photometric conversion test). Tested with Debian 12's
-# Blender 3.4.1.
+# and a 3 W/m^2 sun, for the photometric conversion test) and
+# tests/data/gltf/blender_materials.glb (a checker-textured floor with its image in the BIN
+# chunk, a gold sphere, a sun and a camera). Tested with Debian 12's Blender 3.4.1 (its
+# exporter needs python3-numpy).
 #
 # Mapping from the Mitsuba file: each rectangle ([-1,1]^2 in z = 0, normal +z) and cube
 # ([-1,1]^3) becomes a mesh object whose object matrix is the shape's to_world (so the
@@ -128,6 +130,55 @@ def build_lamps():
         scene.collection.objects.link(ob)
 
 
+def build_materials():
+    """A textured floor, a gold sphere and a sun, for the Blender -> radray material test."""
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    scene = bpy.context.scene
+    img = bpy.data.images.new("checker", 4, 4)
+    px = []
+    for y in range(4):
+        for x in range(4):
+            c = (0.8, 0.1, 0.1, 1.0) if (x + y) % 2 == 0 else (0.9, 0.9, 0.9, 1.0)
+            px.extend(c)
+    img.pixels = px
+    img.pack()
+    floor_mat = bpy.data.materials.new("CheckerFloor")
+    floor_mat.use_nodes = True
+    nodes = floor_mat.node_tree.nodes
+    bsdf = nodes["Principled BSDF"]
+    bsdf.inputs["Roughness"].default_value = 0.8
+    tex = nodes.new("ShaderNodeTexImage")
+    tex.image = img
+    tex.interpolation = "Closest"
+    floor_mat.node_tree.links.new(tex.outputs["Color"], bsdf.inputs["Base Color"])
+    bpy.ops.mesh.primitive_plane_add(size=4)
+    bpy.context.object.name = "Floor"
+    bpy.context.object.data.materials.append(floor_mat)
+    gold = bpy.data.materials.new("Gold")
+    gold.use_nodes = True
+    g = gold.node_tree.nodes["Principled BSDF"]
+    g.inputs["Base Color"].default_value = (1.0, 0.766, 0.336, 1.0)
+    g.inputs["Metallic"].default_value = 1.0
+    g.inputs["Roughness"].default_value = 0.3
+    bpy.ops.mesh.primitive_uv_sphere_add(radius=0.5, location=(0, 0, 0.5), segments=24, ring_count=12)
+    bpy.ops.object.shade_smooth()
+    bpy.context.object.name = "Sphere"
+    bpy.context.object.data.materials.append(gold)
+    sun = bpy.data.lights.new("Sun", "SUN")
+    sun.energy = 3.0
+    sun_ob = bpy.data.objects.new("Sun", sun)
+    sun_ob.rotation_euler = (math.radians(30), 0, math.radians(20))
+    scene.collection.objects.link(sun_ob)
+    cam = bpy.data.cameras.new("Camera")
+    cam.angle = math.radians(40)
+    cam_ob = bpy.data.objects.new("Camera", cam)
+    cam_ob.location = (0, -5, 2.5)
+    cam_ob.rotation_euler = (math.radians(65), 0, 0)
+    scene.collection.objects.link(cam_ob)
+    scene.camera = cam_ob
+    scene.render.resolution_x, scene.render.resolution_y = 320, 240
+
+
 def export(path, fmt):
     bpy.ops.export_scene.gltf(filepath=path, export_format=fmt, export_lights=True, export_cameras=True,
                               export_yup=True, export_apply=True, export_extras=False,
@@ -139,5 +190,7 @@ export(os.path.join(HERE, "cornell-box.gltf"), "GLTF_EMBEDDED")
 export(os.path.join(HERE, "cornell-box.glb"), "GLB")
 build_lamps()
 export(os.path.join(ROOT, "tests", "data", "gltf", "blender_lamps.gltf"), "GLTF_EMBEDDED")
+build_materials()
+export(os.path.join(ROOT, "tests", "data", "gltf", "blender_materials.glb"), "GLB")
 print("make_gltf: wrote", HERE)
 sys.exit(0)

@@ -134,6 +134,27 @@ TEST(GltfLoader, BlenderLampsComeBackWithTheirWattage) {
   expectRgb(d.lights[2].irradiance, 3.0, 1.5, 0.75, 1e-5);
 }
 
+TEST(GltfLoader, BlenderMaterialsTextureInTheBinChunkGoldAndSun) {
+  const SceneDesc d = loadScene(kData + "blender_materials.glb");
+  const MaterialDesc& floor = materialOf(d, "Floor");
+  ASSERT_TRUE(floor.kdMap.present());
+  EXPECT_TRUE(std::filesystem::exists(floor.kdMap.path)) << floor.kdMap.path;
+  EXPECT_EQ(floor.kdMap.encoding, TextureEncoding::Srgb);
+  expectRgb(floor.kdMap.scale, 0.96, 0.96, 0.96);
+  EXPECT_NEAR(floor.roughness, 0.64f, 1e-5f);  // Blender roughness 0.8
+  const MaterialDesc& gold = materialOf(d, "Sphere");
+  expectRgb(gold.kd, 0, 0, 0);
+  expectRgb(gold.f0, 1.0, 0.766, 0.336, 1e-5);
+  EXPECT_NEAR(gold.roughness, 0.09f, 1e-5f);
+  EXPECT_TRUE(gold.twoSided);
+  ASSERT_EQ(d.lights.size(), 1u);
+  EXPECT_EQ(d.lights[0].type, LightType::Directional);
+  expectRgb(d.lights[0].irradiance, 3.0, 3.0, 3.0);  // Blender's 3 W/m^2 sun, written as 2049 lx
+  EXPECT_EQ(d.film.width, 683);  // aspect 4:3 at radray's default height 512
+  EXPECT_EQ(d.film.height, 512);
+  EXPECT_NEAR(d.camera.fovDeg, 0.5329701873765126 * 180.0 / kPiD, 1e-9);
+}
+
 TEST(GltfLoader, MetallicRoughnessMapsOntoRadraysModel) {
   const SceneDesc d = loadScene(kData + "materials.gltf");
   const MaterialDesc& gold = materialOf(d, "gold");
@@ -147,7 +168,7 @@ TEST(GltfLoader, MetallicRoughnessMapsOntoRadraysModel) {
   EXPECT_FALSE(gold.twoSided);
 
   const MaterialDesc& plastic = materialOf(d, "plastic");
-  expectRgb(plastic.kd, 0.2, 0.4, 0.8);
+  expectRgb(plastic.kd, 0.2 * 0.96, 0.4 * 0.96, 0.8 * 0.96);  // base (1 - f0)
   expectRgb(plastic.f0, 0.04, 0.04, 0.04);  // ((1.5 - 1) / (1.5 + 1))^2
   EXPECT_NEAR(plastic.roughness, 0.09f, 1e-6f);
   EXPECT_TRUE(plastic.twoSided);
@@ -180,7 +201,7 @@ void expectTextured(const std::string& file) {
   EXPECT_EQ(m.kdMap.uvScale, Vec2(2.0f, 3.0f));  // KHR_texture_transform
   // metallicRoughnessTexture: metallic B = 0 -> metallicFactor 1 x 0: a dielectric; the
   // baked alpha map is G^2 = 1 times roughnessFactor^2.
-  expectRgb(m.kdMap.scale, 1.0, 1.0, 1.0);
+  expectRgb(m.kdMap.scale, 0.96, 0.96, 0.96);  // (1 - f0) of the dielectric
   expectRgb(m.f0, 0.04, 0.04, 0.04);
   ASSERT_TRUE(m.roughnessMap.present());
   EXPECT_TRUE(std::filesystem::exists(m.roughnessMap.path)) << m.roughnessMap.path;

@@ -1054,8 +1054,8 @@ class GltfReader {
       const std::vector<double> scale = numbers(xf + "/scale", 2, {1, 1});
       const double rotation = number(xf + "/rotation", 0.0);
       d.uvScale = Vec2(float(scale[0]), float(scale[1]));
-      if (offset[0] != 0.0 || offset[1] != 0.0 || rotation != 0.0)
-        warn(xf, "KHR_texture_transform: only 'scale' is modelled; 'offset' and 'rotation' are ignored");
+      d.uvOffset = Vec2(float(offset[0]), float(offset[1]));
+      d.uvRotation = float(rotation);
       if (const Json* tc = json(xf + "/texCoord"); tc && tc->is_number_integer()) coord = tc->get<int>();
     }
     if (coord != 0) warnOnce("texCoord", ptr, "only TEXCOORD_0 is read: texCoord " + std::to_string(coord) + " uses set 0");

@@ -136,6 +136,11 @@ struct TextureDesc {
   TextureWrap wrap = TextureWrap::Repeat;
   bool vDown = false;  ///< v runs down the image (row 0 at v = 0): Mitsuba's bitmap
   Vec2 uvScale{1.0f};  ///< the map is read at uv * uvScale (> 1 tiles it with wrap Repeat)
+  /// Then rotated and offset (glTF's KHR_texture_transform order): the map is read at
+  /// uvOffset + R (uv * uvScale), R (u, v) = (c u + s v, -s u + c v), c, s = cos, sin of
+  /// uvRotation (radians; counter-clockwise in a vDown image).
+  Vec2 uvOffset{0.0f};
+  float uvRotation = 0.0f;
 
   bool present() const { return !path.empty(); }
 };

@@ -53,7 +53,8 @@ struct TextureStore::Impl {
     int channels = 0;
     TextureWrap wrap = TextureWrap::Repeat;
     bool vDown = false;
-    Vec2 uvScale{1.0f};
+    glm::mat2 uvMatrix{1.0f};  // R(rotation) * diag(uvScale)
+    Vec2 uvOffset{0.0f};
   };
   OIIO::TextureSystem* ts = nullptr;
   std::filesystem::path tempFolder;  // empty until a conversion needs it
@@ -105,7 +106,11 @@ int TextureStore::add(const TextureDesc& desc, TextureUse use, const std::string
   e.scale = desc.scale;
   e.wrap = desc.wrap;
   e.vDown = desc.vDown;
-  e.uvScale = desc.uvScale;
+  {
+    const float c = std::cos(desc.uvRotation), sn = std::sin(desc.uvRotation);
+    e.uvMatrix = glm::mat2(c, -sn, sn, c) * glm::mat2(desc.uvScale.x, 0.0f, 0.0f, desc.uvScale.y);
+    e.uvOffset = desc.uvOffset;
+  }
   e.channels = spec.nchannels;
   const auto key = std::make_pair(desc.path, srgb);
   if (const auto it = im.byFile.find(key); it != im.byFile.end()) {
@@ -153,9 +158,9 @@ int TextureStore::add(const TextureDesc& desc, TextureUse use, const std::string
 
 TextureSample TextureStore::lookup(int id, Vec2 uv, Vec2 duvdx, Vec2 duvdy, bool wantDerivative) const {
   const Impl::Entry& e = mImpl->entries[static_cast<size_t>(id)];
-  uv *= e.uvScale;
-  duvdx *= e.uvScale;
-  duvdy *= e.uvScale;
+  uv = e.uvMatrix * uv + e.uvOffset;
+  duvdx = e.uvMatrix * duvdx;
+  duvdy = e.uvMatrix * duvdy;
   OIIO::TextureOpt opt;
   const auto wrap = e.wrap == TextureWrap::Clamp ? OIIO::TextureOpt::WrapClamp : OIIO::TextureOpt::WrapPeriodic;
   opt.swrap = opt.twrap = wrap;
@@ -172,7 +177,7 @@ TextureSample TextureStore::lookup(int id, Vec2 uv, Vec2 duvdx, Vec2 duvdy, bool
   if (!ok) return out;  // registered files were checked by add(); a lost file reads black
   for (int c = 0; c < 3; ++c) out.value[c] = std::isfinite(result[c]) ? e.scale[c] * result[c] : 0.0f;
   if (wantDerivative) {
-    out.dFirst = e.scale.x * e.uvScale * Vec2(ds[0], tSign * dt[0]);
+    out.dFirst = e.scale.x * (glm::transpose(e.uvMatrix) * Vec2(ds[0], tSign * dt[0]));  // chain rule
     if (!isFinite(Vec3(out.dFirst, 0.0f))) out.dFirst = Vec2(0.0f);
   }
   return out;

@@ -87,5 +87,26 @@ TEST(GltfRender, EmissiveTextureIsUprightAndUnmirrored) {
   }
 }
 
+// KHR_texture_transform, the spec's own example (offset [0, 1], rotation pi/2, scale 0.5:
+// "only the lower left quadrant of the source image, rotated clockwise 90 degrees").
+TEST(GltfRender, TextureTransformRotatesAndOffsetsAsTheSpecsExample) {
+  RenderOptions o;
+  o.method = "path";
+  o.width = o.height = 32;
+  o.spp = 4;
+  o.seed = 1;
+  const Image img =
+      renderScene(std::string(RADRAY_SOURCE_DIR) + "/tests/data/gltf/emissive_quad_transform.gltf", o).image;
+  // Centre: uv (0.5, 0.5) -> (0.25, 0.75), the blue texel's centre.
+  EXPECT_LT(img.at(16, 16, 0), 0.1f);
+  EXPECT_LT(img.at(16, 16, 1), 0.1f);
+  EXPECT_GT(img.at(16, 16, 2), 0.85f);
+  // Top-right corner: uv (1, 0) -> (0, 0.5), the edge between red (row 0) and blue (row 1);
+  // the opposite rotation would read (0, 1.5), clamped to pure blue.
+  EXPECT_NEAR(img.at(30, 1, 0), 0.45f, 0.2f);
+  EXPECT_LT(img.at(30, 1, 1), 0.1f);
+  EXPECT_NEAR(img.at(30, 1, 2), 0.55f, 0.2f);
+}
+
 }  // namespace
 }  // namespace radray

@@ -209,7 +209,7 @@ def textured(glb):
         f.write(out)
 
 
-def emissive_quad():
+def emissive_quad(name="emissive_quad.gltf", transform=None):
     # A 2 x 2 quad in z = 0 facing a camera at (0, 0, 3) (yfov 2 atan(1/3): the quad fills
     # the square film), emitting the 2 x 2 checker (red, green / blue, white) as an
     # emissiveTexture: glTF's uv (0, 0) is the image's top-left corner, so the image's top
@@ -219,7 +219,14 @@ def emissive_quad():
     doc["images"] = [{"uri": data_uri(png(2, 2, [[255, 0, 0, 0, 255, 0], [0, 0, 255, 255, 255, 255]]), "image/png")}]
     doc["samplers"] = [{"magFilter": 9728, "wrapS": 33071, "wrapT": 33071}]
     doc["textures"] = [{"source": 0, "sampler": 0}]
-    doc["materials"] = [{"name": "screen", "emissiveFactor": [1, 1, 1], "emissiveTexture": {"index": 0},
+    # emissive_quad_transform.gltf: the KHR_texture_transform spec's example (offset [0, 1],
+    # rotation pi/2, scale 0.5: the lower-left quadrant turned clockwise): the blue texel at
+    # the centre, red/blue half and half at the top-right corner.
+    tex = {"index": 0}
+    if transform:
+        tex["extensions"] = {"KHR_texture_transform": transform}
+        doc["extensionsUsed"] = ["KHR_texture_transform"]
+    doc["materials"] = [{"name": "screen", "emissiveFactor": [1, 1, 1], "emissiveTexture": tex,
                          "pbrMetallicRoughness": {"baseColorFactor": [0, 0, 0, 1], "metallicFactor": 0}}]
     prim = {"attributes": {
         "POSITION": buf.accessor([(-1, 1, 0), (1, 1, 0), (-1, -1, 0), (1, -1, 0)], "VEC3"),
@@ -230,7 +237,7 @@ def emissive_quad():
                        "perspective": {"yfov": 2 * math.atan(1 / 3), "aspectRatio": 1, "znear": 0.1}}]
     doc["nodes"] = [{"name": "cam", "camera": 0, "translation": [0, 0, 3]}, {"name": "screen", "mesh": 0}]
     buf.finish()
-    write("emissive_quad.gltf", doc)
+    write(name, doc)
 
 
 def bad():
@@ -286,5 +293,6 @@ materials()
 textured(False)
 textured(True)
 emissive_quad()
+emissive_quad("emissive_quad_transform.gltf", {"offset": [0, 1], "rotation": math.pi / 2, "scale": [0.5, 0.5]})
 bad()
 print("make_fixtures: wrote", HERE)

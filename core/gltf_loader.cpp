@@ -20,6 +20,7 @@
 #include <set>
 #include <sstream>
 #include <string>
+#include <tuple>
 #include <unordered_map>
 #include <vector>
 #include <glm/gtc/matrix_transform.hpp>
@@ -390,6 +391,19 @@ class GltfReader {
       const size_t colon = what.find(": ", what.find("parse error"));
       what = colon == std::string::npos ? what : what.substr(colon + 2);
       throw SceneError(SourceLoc{mPath, line, col}, "invalid JSON: " + what);
+    } catch (const Json::exception& e) {
+      // Not a syntax error (a number out of range: "number overflow parsing '1e999'"): no
+      // byte position, so locate the quoted token in the text.
+      std::string what = e.what();
+      const size_t close = what.find_last_of('\'');
+      const size_t open = close == std::string::npos || close == 0 ? std::string::npos : what.rfind('\'', close - 1);
+      SourceLoc loc{mPath};
+      if (open != std::string::npos) {
+        const size_t at = mJsonText.find(what.substr(open + 1, close - open - 1));
+        if (at != std::string::npos) std::tie(loc.line, loc.column) = lineColumn(mJsonText, at);
+      }
+      const size_t bracket = what.find("] ");
+      throw SceneError(loc, "invalid JSON: " + (bracket == std::string::npos ? what : what.substr(bracket + 2)));
     }
     if (!mDoc.is_object()) throw SceneError(SourceLoc{mPath, 1, 1}, "a glTF file's JSON must be an object");
     mPositions.index(mJsonText);

@@ -314,6 +314,8 @@ const BadFile kBadFiles[] = {
     {"short_buffer.gltf", ":40:3: error: accessor 0 needs 36 bytes, its bufferView has 24"},
     // tinygltf's own structural check, located at the first accessor without the property.
     {"no_componenttype.gltf", ":40:3: error: glTF: 'componentType' property is missing in Accessor."},
+    // Found by fuzz_gltf_scene: nlohmann's out_of_range carries no position; the token does.
+    {"overflow.gltf", ":3:29: error: invalid JSON: number overflow parsing '1e999'"},
     {"deep.gltf", ":1:1: error: JSON nested deeper than 128 levels"},
     {"truncated.glb", ": error: truncated .glb file: the header gives 4000 bytes, the file has 22"},
 };

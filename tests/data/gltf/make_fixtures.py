@@ -278,6 +278,7 @@ def bad():
         d["meshes"][0]["primitives"][0].update({"material": 0})))
     raw("short_buffer.gltf", with_mesh(lambda d: d["bufferViews"][0].update({"byteLength": 24})))
     raw("no_componenttype.gltf", with_mesh(lambda d: d["accessors"][0].pop("componentType")))
+    raw("overflow.gltf", '{\n "asset": {"version": "2.0"},\n "nodes": [{"translation": [1e999, 0, 0]}]\n}\n')
     raw("deep.gltf", '{"asset": {"version": "2.0"}, "extras": ' + "[" * 200 + "]" * 200 + "}\n")
     with open(os.path.join(HERE, "bad", "truncated.glb"), "wb") as f:
         f.write(struct.pack("<III", 0x46546C67, 2, 4000) + struct.pack("<II", 100, 0x4E4F534A) + b"{}")

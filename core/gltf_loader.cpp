@@ -423,12 +423,18 @@ class GltfReader {
     std::string err, warn;
     const std::string base = fs::path(mPath).parent_path().string();
     bool ok = false;
-    if (mBinary) {
-      ok = loader.LoadBinaryFromMemory(&mModel, &err, &warn, reinterpret_cast<const unsigned char*>(mBytes.data()),
-                                       static_cast<unsigned int>(mBytes.size()), base);
-    } else {
-      ok = loader.LoadASCIIFromString(&mModel, &err, &warn, mJsonText.data(),
-                                      static_cast<unsigned int>(mJsonText.size()), base);
+    if (mBytes.size() > std::numeric_limits<unsigned int>::max())
+      throw SceneError(SourceLoc{mPath}, "glTF file larger than 4 GB (tinygltf's limit)");
+    try {
+      if (mBinary) {
+        ok = loader.LoadBinaryFromMemory(&mModel, &err, &warn, reinterpret_cast<const unsigned char*>(mBytes.data()),
+                                         static_cast<unsigned int>(mBytes.size()), base);
+      } else {
+        ok = loader.LoadASCIIFromString(&mModel, &err, &warn, mJsonText.data(),
+                                        static_cast<unsigned int>(mJsonText.size()), base);
+      }
+    } catch (const std::exception& e) {  // tinygltf lets std::vector::at and friends throw
+      throw SceneError(SourceLoc{mPath}, std::string("glTF: tinygltf failed: ") + e.what());
     }
     if (!ok || !err.empty()) {
       // tinygltf names the element ("image[3]", "'count' property is missing in Accessor")

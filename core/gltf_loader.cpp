@@ -14,6 +14,8 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <glm/gtc/matrix_transform.hpp>
+#include <glm/gtc/quaternion.hpp>
 #include <limits>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -23,8 +25,6 @@
 #include <tuple>
 #include <unordered_map>
 #include <vector>
-#include <glm/gtc/matrix_transform.hpp>
-#include <glm/gtc/quaternion.hpp>
 
 #include "core/math.h"
 
@@ -52,9 +52,9 @@ constexpr double kLumensPerWatt = 683.0;
 constexpr size_t kMaxJsonDepth = 128;
 
 /// Extensions the loader reads; a file that requires any other is refused.
-const std::set<std::string> kSupportedExtensions = {
-    "KHR_lights_punctual", "KHR_materials_emissive_strength", "KHR_texture_transform",
-    "KHR_materials_specular", "KHR_materials_ior"};
+const std::set<std::string> kSupportedExtensions = {"KHR_lights_punctual", "KHR_materials_emissive_strength",
+                                                    "KHR_texture_transform", "KHR_materials_specular",
+                                                    "KHR_materials_ior"};
 
 std::string joinNames(const std::set<std::string>& names) {
   std::string s;
@@ -67,8 +67,10 @@ std::pair<int, int> lineColumn(std::string_view text, size_t offset) {
   offset = std::min(offset, text.size());
   int line = 1, col = 1;
   for (size_t i = 0; i < offset; ++i) {
-    if (text[i] == '\n') ++line, col = 1;
-    else ++col;
+    if (text[i] == '\n')
+      ++line, col = 1;
+    else
+      ++col;
   }
   return {line, col};
 }
@@ -81,18 +83,20 @@ class JsonPositions {
   void index(std::string_view s) {
     struct Frame {
       bool array;
-      int next;          // array: index of the next element
-      std::string ptr;   // this container's pointer
-      std::string key;   // object: the key just read
-      bool wantKey;      // object: the next string is a key
+      int next;         // array: index of the next element
+      std::string ptr;  // this container's pointer
+      std::string key;  // object: the key just read
+      bool wantKey;     // object: the next string is a key
     };
     std::vector<Frame> st;
     int line = 1, col = 1;
     size_t i = 0;
     auto advance = [&](size_t n) {
       for (size_t k = 0; k < n && i < s.size(); ++k, ++i) {
-        if (s[i] == '\n') ++line, col = 1;
-        else ++col;
+        if (s[i] == '\n')
+          ++line, col = 1;
+        else
+          ++col;
       }
     };
     auto childPtr = [&]() -> std::string {
@@ -116,8 +120,10 @@ class JsonPositions {
         advance(1);
       } else if (c == ',') {
         if (!st.empty()) {
-          if (st.back().array) ++st.back().next;
-          else st.back().wantKey = true;
+          if (st.back().array)
+            ++st.back().next;
+          else
+            st.back().wantKey = true;
         }
         advance(1);
       } else if (c == '"') {
@@ -164,9 +170,12 @@ class JsonPositions {
   static std::string escape(const std::string& key) {
     std::string out;
     for (char c : key) {
-      if (c == '~') out += "~0";
-      else if (c == '/') out += "~1";
-      else out += c;
+      if (c == '~')
+        out += "~0";
+      else if (c == '/')
+        out += "~1";
+      else
+        out += c;
     }
     return out;
   }
@@ -314,7 +323,8 @@ class GltfReader {
     const auto [line, col] = mPositions.find(pointer);
     return SourceLoc{mPath, line, col};
   }
-  [[noreturn]] void fail(const std::string& pointer, const std::string& message, std::string text = {}) const {
+  [[noreturn]] void fail(const std::string& pointer, const std::string& message,
+                         std::string text = {}) const {
     throw SceneError(at(pointer), message, std::move(text));
   }
   void warn(const std::string& pointer, const std::string& message) {
@@ -371,14 +381,16 @@ class GltfReader {
     };
     const SourceLoc loc{mPath};
     if (mBytes.size() < 20) throw SceneError(loc, "truncated .glb file: shorter than its 20-byte header");
-    if (u32(4) != 2) throw SceneError(loc, fmt::format("unsupported .glb container version {}; expected 2", u32(4)));
+    if (u32(4) != 2)
+      throw SceneError(loc, fmt::format("unsupported .glb container version {}; expected 2", u32(4)));
     if (u32(8) > mBytes.size())
-      throw SceneError(loc, fmt::format("truncated .glb file: the header gives {} bytes, the file has {}", u32(8),
-                                        mBytes.size()));
+      throw SceneError(loc, fmt::format("truncated .glb file: the header gives {} bytes, the file has {}",
+                                        u32(8), mBytes.size()));
     const uint32_t jsonLength = u32(12);
     if (u32(16) != 0x4E4F534Au) throw SceneError(loc, "malformed .glb file: the first chunk is not JSON");
     if (jsonLength > mBytes.size() - 20)
-      throw SceneError(loc, fmt::format("truncated .glb file: its JSON chunk of {} bytes runs past the end", jsonLength));
+      throw SceneError(
+          loc, fmt::format("truncated .glb file: its JSON chunk of {} bytes runs past the end", jsonLength));
     mJsonText = mBytes.substr(20, jsonLength);
   }
 
@@ -396,23 +408,27 @@ class GltfReader {
       // byte position, so locate the quoted token in the text.
       std::string what = e.what();
       const size_t close = what.find_last_of('\'');
-      const size_t open = close == std::string::npos || close == 0 ? std::string::npos : what.rfind('\'', close - 1);
+      const size_t open =
+          close == std::string::npos || close == 0 ? std::string::npos : what.rfind('\'', close - 1);
       SourceLoc loc{mPath};
       if (open != std::string::npos) {
         const size_t at = mJsonText.find(what.substr(open + 1, close - open - 1));
         if (at != std::string::npos) std::tie(loc.line, loc.column) = lineColumn(mJsonText, at);
       }
       const size_t bracket = what.find("] ");
-      throw SceneError(loc, "invalid JSON: " + (bracket == std::string::npos ? what : what.substr(bracket + 2)));
+      throw SceneError(loc,
+                       "invalid JSON: " + (bracket == std::string::npos ? what : what.substr(bracket + 2)));
     }
     if (!mDoc.is_object()) throw SceneError(SourceLoc{mPath, 1, 1}, "a glTF file's JSON must be an object");
     mPositions.index(mJsonText);
     // tinygltf converts extras and extensions recursively: bound the nesting (glTF itself
     // needs fewer than ten levels).
     if (mPositions.maxDepth() > kMaxJsonDepth)
-      throw SceneError(SourceLoc{mPath, 1, 1}, fmt::format("JSON nested deeper than {} levels", kMaxJsonDepth));
+      throw SceneError(SourceLoc{mPath, 1, 1},
+                       fmt::format("JSON nested deeper than {} levels", kMaxJsonDepth));
     const Json* version = json("/asset/version");
-    if (!version) fail("/asset", "missing asset.version (a glTF 2.0 file has \"asset\": {\"version\": \"2.0\"})");
+    if (!version)
+      fail("/asset", "missing asset.version (a glTF 2.0 file has \"asset\": {\"version\": \"2.0\"})");
     if (!version->is_string() || version->get<std::string>().rfind("2.", 0) != 0)
       fail("/asset/version", "unsupported glTF version " + version->dump() + "; radray reads glTF 2.x");
   }
@@ -427,7 +443,8 @@ class GltfReader {
       throw SceneError(SourceLoc{mPath}, "glTF file larger than 4 GB (tinygltf's limit)");
     try {
       if (mBinary) {
-        ok = loader.LoadBinaryFromMemory(&mModel, &err, &warn, reinterpret_cast<const unsigned char*>(mBytes.data()),
+        ok = loader.LoadBinaryFromMemory(&mModel, &err, &warn,
+                                         reinterpret_cast<const unsigned char*>(mBytes.data()),
                                          static_cast<unsigned int>(mBytes.size()), base);
       } else {
         ok = loader.LoadASCIIFromString(&mModel, &err, &warn, mJsonText.data(),
@@ -452,8 +469,9 @@ class GltfReader {
   /// arrays and mesh primitives) that lacks P; the file alone when there is none.
   SourceLoc locateMissing(const std::string& msg) const {
     static const std::map<std::string, std::string> kArrays = {
-        {"Accessor", "accessors"}, {"BufferView", "bufferViews"}, {"Buffer", "buffers"},
-        {"Camera", "cameras"},     {"Skin", "skins"},             {"Primitive", "primitives"}};
+        {"Accessor", "accessors"}, {"BufferView", "bufferViews"},
+        {"Buffer", "buffers"},     {"Camera", "cameras"},
+        {"Skin", "skins"},         {"Primitive", "primitives"}};
     const std::string tail = "' property is missing in ";
     const size_t q = msg.find(tail);
     if (msg.empty() || msg[0] != '\'' || q == std::string::npos) return SourceLoc{mPath};
@@ -493,7 +511,8 @@ class GltfReader {
     for (size_t i = 0; i < mModel.extensionsUsed.size(); ++i) {
       const std::string& e = mModel.extensionsUsed[i];
       if (!kSupportedExtensions.count(e))
-        warn("/extensionsUsed/" + std::to_string(i), "extension '" + e + "' is not read; its data is ignored");
+        warn("/extensionsUsed/" + std::to_string(i),
+             "extension '" + e + "' is not read; its data is ignored");
     }
   }
 
@@ -507,8 +526,8 @@ class GltfReader {
       if (static_cast<size_t>(s) >= mModel.scenes.size())
         fail("/scene", fmt::format("scene {} does not exist (the file has {})", s, mModel.scenes.size()));
       if (mModel.scenes.size() > 1)
-        warn("/scenes", fmt::format("the file has {} scenes; reading scene {} ('{}')", mModel.scenes.size(), s,
-                                    mModel.scenes[s].name));
+        warn("/scenes", fmt::format("the file has {} scenes; reading scene {} ('{}')", mModel.scenes.size(),
+                                    s, mModel.scenes[s].name));
       roots = mModel.scenes[s].nodes;
       mScenePtr = "/scenes/" + std::to_string(s) + "/nodes";
     } else {
@@ -524,7 +543,8 @@ class GltfReader {
       if (!roots.empty()) warn("", "the file has no scene; reading every root node");
     }
     mOnPath.assign(mModel.nodes.size(), false);
-    for (size_t i = 0; i < roots.size(); ++i) readNode(roots[i], DMat4(1.0), mScenePtr + "/" + std::to_string(i));
+    for (size_t i = 0; i < roots.size(); ++i)
+      readNode(roots[i], DMat4(1.0), mScenePtr + "/" + std::to_string(i));
     if (!mHaveCamera) frameScene();
     if (mDesc.shapes.empty()) warn("", "the scene has no triangle meshes");
   }
@@ -540,8 +560,10 @@ class GltfReader {
         hi = glm::max(hi, w);
       }
     if (mDesc.shapes.empty() || !(hi.x >= lo.x)) {
-      warn("", "the file has no camera and no geometry; radray's default camera (at the origin, looking along +z) "
-               "is used");
+      warn(
+          "",
+          "the file has no camera and no geometry; radray's default camera (at the origin, looking along +z) "
+          "is used");
       return;
     }
     const DVec3 centre = 0.5 * (lo + hi);
@@ -551,9 +573,10 @@ class GltfReader {
     const double dist = radius / std::sin(glm::radians(cam.fovDeg) / 2.0);
     cam.toWorld = glm::translate(DMat4(1.0), centre + DVec3(0.0, 0.0, dist)) *
                   glm::scale(DMat4(1.0), DVec3(-1.0, 1.0, -1.0));
-    warn("", fmt::format("the file has no camera in its scene; a camera at ({:.4g}, {:.4g}, {:.4g}) looks along -z "
-                         "at the scene's bounding sphere (centre ({:.4g}, {:.4g}, {:.4g}), radius {:.4g})",
-                         centre.x, centre.y, centre.z + dist, centre.x, centre.y, centre.z, radius));
+    warn("", fmt::format(
+                 "the file has no camera in its scene; a camera at ({:.4g}, {:.4g}, {:.4g}) looks along -z "
+                 "at the scene's bounding sphere (centre ({:.4g}, {:.4g}, {:.4g}), radius {:.4g})",
+                 centre.x, centre.y, centre.z + dist, centre.x, centre.y, centre.z, radius));
   }
 
   DMat4 localMatrix(const tg::Node& n, const std::string& ptr) {
@@ -570,10 +593,12 @@ class GltfReader {
       m = glm::translate(m, DVec3(n.translation[0], n.translation[1], n.translation[2]));
     }
     if (!n.rotation.empty()) {
-      if (n.rotation.size() != 4) fail(ptr + "/rotation", "a node's rotation must be a quaternion of 4 numbers");
+      if (n.rotation.size() != 4)
+        fail(ptr + "/rotation", "a node's rotation must be a quaternion of 4 numbers");
       glm::dquat q(n.rotation[3], n.rotation[0], n.rotation[1], n.rotation[2]);  // glTF: x, y, z, w
       const double len = glm::length(q);
-      if (!(len > 0.0) || !std::isfinite(len)) fail(ptr + "/rotation", "a node's rotation quaternion must be non-zero");
+      if (!(len > 0.0) || !std::isfinite(len))
+        fail(ptr + "/rotation", "a node's rotation quaternion must be non-zero");
       if (std::abs(len - 1.0) > 1e-3)
         warn(ptr + "/rotation", fmt::format("rotation quaternion of length {:.6g} normalised", len));
       m = m * glm::mat4_cast(q / len);
@@ -589,22 +614,27 @@ class GltfReader {
     if (index < 0 || static_cast<size_t>(index) >= mModel.nodes.size())
       fail(refPtr, fmt::format("node {} does not exist (the file has {} nodes)", index, mModel.nodes.size()));
     const std::string ptr = "/nodes/" + std::to_string(index);
-    if (mOnPath[index]) fail(refPtr, fmt::format("node {} is its own ancestor (a cycle in the node hierarchy)", index));
-    if (++mNodeVisits > 1000000) fail(refPtr, "the node hierarchy expands to more than a million node instances");
+    if (mOnPath[index])
+      fail(refPtr, fmt::format("node {} is its own ancestor (a cycle in the node hierarchy)", index));
+    if (++mNodeVisits > 1000000)
+      fail(refPtr, "the node hierarchy expands to more than a million node instances");
     mOnPath[index] = true;
     const tg::Node& n = mModel.nodes[index];
     const DMat4 world = parent * localMatrix(n, ptr);
     for (int c = 0; c < 4; ++c)
       for (int r = 0; r < 4; ++r)
         if (!std::isfinite(world[c][r])) fail(ptr, "node transform is not finite");
-    if (n.skin >= 0) warnOnce("skin", ptr + "/skin", "skins are not read: skinned meshes are placed by their node, unposed");
+    if (n.skin >= 0)
+      warnOnce("skin", ptr + "/skin", "skins are not read: skinned meshes are placed by their node, unposed");
     if (n.mesh >= 0) readMesh(n, n.mesh, world, ptr);
     if (n.camera >= 0) readCamera(n.camera, world, ptr);
     if (const Json* l = json(ptr + "/extensions/KHR_lights_punctual/light")) {
-      if (!l->is_number_integer()) fail(ptr + "/extensions/KHR_lights_punctual/light", "the light index must be an integer");
+      if (!l->is_number_integer())
+        fail(ptr + "/extensions/KHR_lights_punctual/light", "the light index must be an integer");
       readLight(l->get<int>(), world, ptr + "/extensions/KHR_lights_punctual/light");
     }
-    for (size_t i = 0; i < n.children.size(); ++i) readNode(n.children[i], world, ptr + "/children/" + std::to_string(i));
+    for (size_t i = 0; i < n.children.size(); ++i)
+      readNode(n.children[i], world, ptr + "/children/" + std::to_string(i));
     mOnPath[index] = false;
   }
 
@@ -612,7 +642,8 @@ class GltfReader {
 
   void readCamera(int index, const DMat4& world, const std::string& nodePtr) {
     if (index < 0 || static_cast<size_t>(index) >= mModel.cameras.size())
-      fail(nodePtr + "/camera", fmt::format("camera {} does not exist (the file has {})", index, mModel.cameras.size()));
+      fail(nodePtr + "/camera",
+           fmt::format("camera {} does not exist (the file has {})", index, mModel.cameras.size()));
     if (mHaveCamera) {
       warnOnce("cameras", nodePtr + "/camera", "more than one camera in the scene: the first one is used");
       return;
@@ -638,7 +669,8 @@ class GltfReader {
       if (c.orthographic.ymag != 0.0) aspect = std::abs(c.orthographic.xmag / c.orthographic.ymag);
       cam.nearClip = std::max(0.0, c.orthographic.znear);
     } else {
-      fail(ptr + "/type", "unknown camera type '" + c.type + "'; valid types: orthographic, perspective", c.type);
+      fail(ptr + "/type", "unknown camera type '" + c.type + "'; valid types: orthographic, perspective",
+           c.type);
     }
     if (aspect > 0.0 && std::isfinite(aspect)) {
       // The film keeps radray's default height; its width follows the camera's aspect.
@@ -673,7 +705,8 @@ class GltfReader {
     if (l.type != "point" && !(len > 0.0)) fail(refPtr, "the light's node transform collapses its direction");
     if (len > 0.0) d.direction = dir / len;
     if (l.range > 0.0)
-      warnOnce("range", ptr + "/range", "light 'range' is not modelled: lamps fall off as 1/r^2 at every distance");
+      warnOnce("range", ptr + "/range",
+               "light 'range' is not modelled: lamps fall off as 1/r^2 at every distance");
     if (l.type == "point") {
       d.type = LightType::Point;
       d.intensity = radiometric;
@@ -682,8 +715,9 @@ class GltfReader {
       d.intensity = radiometric;
       const double inner = l.spot.innerConeAngle, outer = l.spot.outerConeAngle;
       if (!(inner >= 0.0 && inner < outer && outer <= kPi / 2.0 + 1e-9))
-        fail(ptr + "/spot", fmt::format("a spot needs 0 <= innerConeAngle < outerConeAngle <= pi/2, got {} and {}",
-                                        inner, outer));
+        fail(ptr + "/spot",
+             fmt::format("a spot needs 0 <= innerConeAngle < outerConeAngle <= pi/2, got {} and {}", inner,
+                         outer));
       d.cutoffDeg = glm::degrees(outer);
       d.falloffDeg = glm::degrees(inner);
       d.falloffCurve = SpotFalloff::Smooth;
@@ -691,7 +725,8 @@ class GltfReader {
       d.type = LightType::Directional;
       d.irradiance = radiometric;
     } else {
-      fail(ptr + "/type", "unknown light type '" + l.type + "'; valid types: directional, point, spot", l.type);
+      fail(ptr + "/type", "unknown light type '" + l.type + "'; valid types: directional, point, spot",
+           l.type);
     }
     mDesc.lights.push_back(d);
   }
@@ -710,7 +745,8 @@ class GltfReader {
   /// The accessor's elements, bounds-checked against their buffer.
   View accessor(int index, const std::string& refPtr, std::initializer_list<int> types, const char* what) {
     if (index < 0 || static_cast<size_t>(index) >= mModel.accessors.size())
-      fail(refPtr, fmt::format("accessor {} does not exist (the file has {})", index, mModel.accessors.size()));
+      fail(refPtr,
+           fmt::format("accessor {} does not exist (the file has {})", index, mModel.accessors.size()));
     const tg::Accessor& a = mModel.accessors[index];
     const std::string ptr = "/accessors/" + std::to_string(index);
     if (std::find(types.begin(), types.end(), a.type) == types.end())
@@ -725,14 +761,15 @@ class GltfReader {
     const tg::Buffer& buf = mModel.buffers[bv.buffer];
     const int compSize = tg::GetComponentSizeInBytes(static_cast<uint32_t>(a.componentType));
     const int comps = tg::GetNumComponentsInType(static_cast<uint32_t>(a.type));
-    if (compSize <= 0 || comps <= 0) fail(ptr, fmt::format("accessor {} has an invalid componentType or type", index));
+    if (compSize <= 0 || comps <= 0)
+      fail(ptr, fmt::format("accessor {} has an invalid componentType or type", index));
     const uint64_t elem = uint64_t(compSize) * uint64_t(comps);
     const uint64_t stride = bv.byteStride ? bv.byteStride : elem;
     if (stride < elem || stride > 252)
       fail(bvPtr + "/byteStride", "byteStride must be at least the accessor's element size and at most 252");
     if (bv.byteOffset > buf.data.size() || bv.byteLength > buf.data.size() - bv.byteOffset)  // no wrap-around
-      fail(bvPtr, fmt::format("bufferView {} (offset {}, length {}) runs past its buffer's {} bytes", a.bufferView,
-                              bv.byteOffset, bv.byteLength, buf.data.size()));
+      fail(bvPtr, fmt::format("bufferView {} (offset {}, length {}) runs past its buffer's {} bytes",
+                              a.bufferView, bv.byteOffset, bv.byteLength, buf.data.size()));
     if (a.count > 0) {
       const bool tooMany = a.count > (uint64_t(1) << 32) || a.byteOffset > bv.byteLength;
       const uint64_t need = tooMany ? 0 : uint64_t(a.byteOffset) + stride * (uint64_t(a.count) - 1) + elem;
@@ -754,13 +791,36 @@ class GltfReader {
   static double component(const View& v, size_t i, int c) {
     const unsigned char* p = v.data + i * v.stride;
     switch (v.componentType) {
-      case TINYGLTF_COMPONENT_TYPE_FLOAT: { float f; std::memcpy(&f, p + 4 * c, 4); return f; }
-      case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: { const double x = p[c]; return v.normalized ? x / 255.0 : x; }
-      case TINYGLTF_COMPONENT_TYPE_BYTE: { const double x = static_cast<int8_t>(p[c]); return v.normalized ? std::max(x / 127.0, -1.0) : x; }
-      case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: { uint16_t x; std::memcpy(&x, p + 2 * c, 2); return v.normalized ? x / 65535.0 : x; }
-      case TINYGLTF_COMPONENT_TYPE_SHORT: { int16_t x; std::memcpy(&x, p + 2 * c, 2); return v.normalized ? std::max(x / 32767.0, -1.0) : x; }
-      case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT: { uint32_t x; std::memcpy(&x, p + 4 * c, 4); return x; }
-      default: return 0.0;
+      case TINYGLTF_COMPONENT_TYPE_FLOAT: {
+        float f;
+        std::memcpy(&f, p + 4 * c, 4);
+        return f;
+      }
+      case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: {
+        const double x = p[c];
+        return v.normalized ? x / 255.0 : x;
+      }
+      case TINYGLTF_COMPONENT_TYPE_BYTE: {
+        const double x = static_cast<int8_t>(p[c]);
+        return v.normalized ? std::max(x / 127.0, -1.0) : x;
+      }
+      case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: {
+        uint16_t x;
+        std::memcpy(&x, p + 2 * c, 2);
+        return v.normalized ? x / 65535.0 : x;
+      }
+      case TINYGLTF_COMPONENT_TYPE_SHORT: {
+        int16_t x;
+        std::memcpy(&x, p + 2 * c, 2);
+        return v.normalized ? std::max(x / 32767.0, -1.0) : x;
+      }
+      case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT: {
+        uint32_t x;
+        std::memcpy(&x, p + 4 * c, 4);
+        return x;
+      }
+      default:
+        return 0.0;
     }
   }
 
@@ -771,7 +831,8 @@ class GltfReader {
     const tg::Primitive& prim = mModel.meshes[meshIndex].primitives[primIndex];
     auto mesh = std::make_shared<TriMesh>();
     auto pos = prim.attributes.find("POSITION");
-    if (pos == prim.attributes.end()) fail(ptr + "/attributes", "a triangle primitive needs a POSITION attribute");
+    if (pos == prim.attributes.end())
+      fail(ptr + "/attributes", "a triangle primitive needs a POSITION attribute");
     const View p = accessor(pos->second, ptr + "/attributes/POSITION", {TINYGLTF_TYPE_VEC3}, "POSITION");
     if (p.componentType != TINYGLTF_COMPONENT_TYPE_FLOAT)
       fail(ptr + "/attributes/POSITION", "POSITION must be float (KHR_mesh_quantization is not read)");
@@ -779,7 +840,8 @@ class GltfReader {
     for (size_t i = 0; i < p.count; ++i) {
       for (int c = 0; c < 3; ++c) mesh->positions[i][c] = float(component(p, i, c));
       if (!isFinite(mesh->positions[i]))
-        fail(ptr + "/attributes/POSITION", fmt::format("vertex {} of accessor {} is not finite", i, pos->second));
+        fail(ptr + "/attributes/POSITION",
+             fmt::format("vertex {} of accessor {} is not finite", i, pos->second));
     }
     if (auto nrm = prim.attributes.find("NORMAL"); nrm != prim.attributes.end()) {
       const View n = accessor(nrm->second, ptr + "/attributes/NORMAL", {TINYGLTF_TYPE_VEC3}, "NORMAL");
@@ -793,7 +855,8 @@ class GltfReader {
     }
     if (auto uv = prim.attributes.find("TEXCOORD_0"); uv != prim.attributes.end()) {
       const View t = accessor(uv->second, ptr + "/attributes/TEXCOORD_0", {TINYGLTF_TYPE_VEC2}, "TEXCOORD_0");
-      if (t.count != p.count) fail(ptr + "/attributes/TEXCOORD_0", "TEXCOORD_0 and POSITION have different counts");
+      if (t.count != p.count)
+        fail(ptr + "/attributes/TEXCOORD_0", "TEXCOORD_0 and POSITION have different counts");
       mesh->uvs.resize(t.count);
       for (size_t i = 0; i < t.count; ++i) {
         mesh->uvs[i] = Vec2(float(component(t, i, 0)), float(component(t, i, 1)));
@@ -812,7 +875,8 @@ class GltfReader {
       for (size_t i = 0; i < v.count; ++i) {
         const double x = component(View{v.data, v.count, v.stride, 1, v.componentType, false}, i, 0);
         if (x >= double(p.count))
-          fail(ptr + "/indices", fmt::format("index {} at position {} is out of range ({} vertices)", x, i, p.count));
+          fail(ptr + "/indices",
+               fmt::format("index {} at position {} is out of range ({} vertices)", x, i, p.count));
         idx[i] = static_cast<uint32_t>(x);
       }
     } else {
@@ -822,11 +886,14 @@ class GltfReader {
     const int mode = prim.mode < 0 ? TINYGLTF_MODE_TRIANGLES : prim.mode;
     if (mode == TINYGLTF_MODE_TRIANGLES) {
       if (idx.size() % 3 != 0)
-        warn(ptr, fmt::format("{} indices are not a multiple of 3: the last {} are ignored", idx.size(), idx.size() % 3));
-      for (size_t i = 0; i + 2 < idx.size(); i += 3) mesh->indices.emplace_back(idx[i], idx[i + 1], idx[i + 2]);
+        warn(ptr, fmt::format("{} indices are not a multiple of 3: the last {} are ignored", idx.size(),
+                              idx.size() % 3));
+      for (size_t i = 0; i + 2 < idx.size(); i += 3)
+        mesh->indices.emplace_back(idx[i], idx[i + 1], idx[i + 2]);
     } else if (mode == TINYGLTF_MODE_TRIANGLE_STRIP) {
       for (size_t i = 0; i + 2 < idx.size(); ++i)
-        mesh->indices.push_back(i % 2 == 0 ? UVec3(idx[i], idx[i + 1], idx[i + 2]) : UVec3(idx[i + 1], idx[i], idx[i + 2]));
+        mesh->indices.push_back(i % 2 == 0 ? UVec3(idx[i], idx[i + 1], idx[i + 2])
+                                           : UVec3(idx[i + 1], idx[i], idx[i + 2]));
     } else {  // TRIANGLE_FAN
       for (size_t i = 1; i + 1 < idx.size(); ++i) mesh->indices.emplace_back(idx[0], idx[i], idx[i + 1]);
     }
@@ -836,7 +903,8 @@ class GltfReader {
 
   void readMesh(const tg::Node& node, int meshIndex, const DMat4& world, const std::string& nodePtr) {
     if (static_cast<size_t>(meshIndex) >= mModel.meshes.size())
-      fail(nodePtr + "/mesh", fmt::format("mesh {} does not exist (the file has {})", meshIndex, mModel.meshes.size()));
+      fail(nodePtr + "/mesh",
+           fmt::format("mesh {} does not exist (the file has {})", meshIndex, mModel.meshes.size()));
     const tg::Mesh& m = mModel.meshes[meshIndex];
     for (size_t j = 0; j < m.primitives.size(); ++j) {
       const tg::Primitive& prim = m.primitives[j];
@@ -869,7 +937,8 @@ class GltfReader {
         s.emissionMap = e.map;
         s.emitTwoSided = e.twoSided;
         if (e.map.present() && !s.mesh->hasUvs()) {
-          warn(ptr, "emissiveTexture needs TEXCOORD_0, which the primitive lacks: the emissive factor is used");
+          warn(ptr,
+               "emissiveTexture needs TEXCOORD_0, which the primitive lacks: the emissive factor is used");
           s.emissionMap = TextureDesc{};
         }
       }
@@ -906,7 +975,8 @@ class GltfReader {
   /// radray's material for glTF material `index` (-1: the spec's default material).
   int material(int index, const std::string& refPtr) {
     if (index >= 0 && static_cast<size_t>(index) >= mModel.materials.size())
-      fail(refPtr, fmt::format("material {} does not exist (the file has {})", index, mModel.materials.size()));
+      fail(refPtr,
+           fmt::format("material {} does not exist (the file has {})", index, mModel.materials.size()));
     if (index < 0) {
       if (mDefaultMaterial < 0) {
         tg::Material def;  // glTF's default: base colour 1, metallic 1, roughness 1
@@ -915,7 +985,8 @@ class GltfReader {
       }
       return mDefaultMaterial;
     }
-    if (mMaterials[index] < 0) mMaterials[index] = mapMaterial(mModel.materials[index], "/materials/" + std::to_string(index));
+    if (mMaterials[index] < 0)
+      mMaterials[index] = mapMaterial(mModel.materials[index], "/materials/" + std::to_string(index));
     return mMaterials[index];
   }
 
@@ -931,8 +1002,10 @@ class GltfReader {
     m.loc = at(ptr);
     const auto& pbr = g.pbrMetallicRoughness;
     const std::string pbrPtr = ptr + "/pbrMetallicRoughness";
-    if (pbr.baseColorFactor.size() != 4) fail(pbrPtr + "/baseColorFactor", "baseColorFactor must have 4 numbers");
-    const Rgb base(float(pbr.baseColorFactor[0]), float(pbr.baseColorFactor[1]), float(pbr.baseColorFactor[2]));
+    if (pbr.baseColorFactor.size() != 4)
+      fail(pbrPtr + "/baseColorFactor", "baseColorFactor must have 4 numbers");
+    const Rgb base(float(pbr.baseColorFactor[0]), float(pbr.baseColorFactor[1]),
+                   float(pbr.baseColorFactor[2]));
     const double metallicFactor = pbr.metallicFactor, roughnessFactor = pbr.roughnessFactor;
     auto unit = [&](double x, const std::string& p, const char* name) {
       if (!(x >= 0.0 && x <= 1.0)) fail(p, fmt::format("{} must be in [0, 1], got {}", name, x));
@@ -946,25 +1019,31 @@ class GltfReader {
     // KHR_materials_ior and KHR_materials_specular: the dielectric's f0.
     const std::string ext = ptr + "/extensions";
     const double ior = number(ext + "/KHR_materials_ior/ior", 1.5);
-    if (!(ior == 0.0 || ior >= 1.0)) fail(ext + "/KHR_materials_ior/ior", fmt::format("ior must be 0 or >= 1, got {}", ior));
+    if (!(ior == 0.0 || ior >= 1.0))
+      fail(ext + "/KHR_materials_ior/ior", fmt::format("ior must be 0 or >= 1, got {}", ior));
     const double f0Ior = ior == 0.0 ? 1.0 : ((ior - 1.0) / (ior + 1.0)) * ((ior - 1.0) / (ior + 1.0));
     const double specular = number(ext + "/KHR_materials_specular/specularFactor", 1.0);
-    const std::vector<double> specColor = numbers(ext + "/KHR_materials_specular/specularColorFactor", 3, {1, 1, 1});
+    const std::vector<double> specColor =
+        numbers(ext + "/KHR_materials_specular/specularColorFactor", 3, {1, 1, 1});
     unit(specular, ext + "/KHR_materials_specular/specularFactor", "specularFactor");
     if (json(ext + "/KHR_materials_specular/specularTexture") ||
         json(ext + "/KHR_materials_specular/specularColorTexture"))
-      warn(ext + "/KHR_materials_specular", "KHR_materials_specular textures are not read; the factors are used");
+      warn(ext + "/KHR_materials_specular",
+           "KHR_materials_specular textures are not read; the factors are used");
     Rgb f0Dielectric;
-    for (int c = 0; c < 3; ++c) f0Dielectric[c] = float(std::min(f0Ior * std::max(specColor[c], 0.0), 1.0) * specular);
+    for (int c = 0; c < 3; ++c)
+      f0Dielectric[c] = float(std::min(f0Ior * std::max(specColor[c], 0.0), 1.0) * specular);
 
     TextureDesc baseMap;
     if (pbr.baseColorTexture.index >= 0)
-      baseMap = texture(pbr.baseColorTexture.index, pbr.baseColorTexture.texCoord, pbrPtr + "/baseColorTexture", true);
+      baseMap = texture(pbr.baseColorTexture.index, pbr.baseColorTexture.texCoord,
+                        pbrPtr + "/baseColorTexture", true);
     if (pbr.metallicRoughnessTexture.index >= 0) {
       // roughness in G, metallic in B (linear): a baked alpha = (G roughnessFactor)^2 map,
       // and the B channel's mean for the metallic blend.
       const std::string tp = pbrPtr + "/metallicRoughnessTexture";
-      const TextureDesc mr = texture(pbr.metallicRoughnessTexture.index, pbr.metallicRoughnessTexture.texCoord, tp, false);
+      const TextureDesc mr =
+          texture(pbr.metallicRoughnessTexture.index, pbr.metallicRoughnessTexture.texCoord, tp, false);
       MetalRough baked = bakeMetallicRoughness(mr, tp);
       if (!baked.roughness.path.empty()) {
         m.roughnessMap = baked.roughness;
@@ -972,10 +1051,11 @@ class GltfReader {
         roughness = float(std::sqrt(baked.meanAlpha) * roughness);  // the constant stands for the map's mean
       }
       metallic = float(metallic * baked.meanMetallic);
-      warnOnce("metallicMap", tp,
-               fmt::format("metallicRoughnessTexture: roughness is mapped per texel; metallic is approximated by "
-                           "the texture's mean ({:.3g}) times metallicFactor",
-                           baked.meanMetallic));
+      warnOnce(
+          "metallicMap", tp,
+          fmt::format("metallicRoughnessTexture: roughness is mapped per texel; metallic is approximated by "
+                      "the texture's mean ({:.3g}) times metallicFactor",
+                      baked.meanMetallic));
     }
 
     // The dielectric's diffuse is dimmed by (1 - F) in glTF's BRDF; radray's Lambert
@@ -988,9 +1068,10 @@ class GltfReader {
       m.kdMap = baseMap;
       m.kdMap.scale = m.kd;
       if (metallic > 0.0f)
-        warnOnce("metalBaseMap", pbrPtr + "/baseColorTexture",
-                 "baseColorTexture on a metallic material: the texture tints the diffuse part only; the metal's "
-                 "Fresnel colour f0 takes baseColorFactor");
+        warnOnce(
+            "metalBaseMap", pbrPtr + "/baseColorTexture",
+            "baseColorTexture on a metallic material: the texture tints the diffuse part only; the metal's "
+            "Fresnel colour f0 takes baseColorFactor");
     }
     if (maxComponent(m.f0) > 0.0f) {
       const float alpha = roughness * roughness;
@@ -1002,10 +1083,12 @@ class GltfReader {
         m.distribution = MicrofacetDistribution::GGX;
         m.roughness = std::clamp(alpha, 1e-3f, 1.0f);
       }
-      warnOnce("approx", ptr,
-               "metallic-roughness materials are approximated: a Lambertian base (1 - metallic) base colour plus a "
-               "GGX Torrance-Sparrow lobe with Schlick Fresnel; the base is dimmed by (1 - f0), not by (1 - F) "
-               "at each angle (docs/gltf.md)");
+      warnOnce(
+          "approx", ptr,
+          "metallic-roughness materials are approximated: a Lambertian base (1 - metallic) base colour plus "
+          "a "
+          "GGX Torrance-Sparrow lobe with Schlick Fresnel; the base is dimmed by (1 - f0), not by (1 - F) "
+          "at each angle (docs/gltf.md)");
     } else {
       m.fresnel = FresnelModel::None;
     }
@@ -1017,7 +1100,8 @@ class GltfReader {
       warnOnce("occlusion", ptr + "/occlusionTexture",
                "occlusionTexture is ignored: radray computes the occlusion it shows");
     if (g.alphaMode != "OPAQUE")
-      warnOnce("alpha", ptr + "/alphaMode", "alphaMode '" + g.alphaMode + "' is not modelled: surfaces are opaque");
+      warnOnce("alpha", ptr + "/alphaMode",
+               "alphaMode '" + g.alphaMode + "' is not modelled: surfaces are opaque");
 
     // Emission: radiance = emissiveFactor * emissiveStrength (Blender's convention: its
     // emission strength is this radiance, W/(m^2 sr)), on both sides when doubleSided.
@@ -1026,7 +1110,8 @@ class GltfReader {
     if (ef.empty()) ef = {0.0, 0.0, 0.0};  // the default (tinygltf leaves it empty on a default Material)
     if (ef.size() != 3) fail(ptr + "/emissiveFactor", "emissiveFactor must have 3 numbers");
     const double strength = number(ext + "/KHR_materials_emissive_strength/emissiveStrength", 1.0);
-    if (!(strength >= 0.0)) fail(ext + "/KHR_materials_emissive_strength/emissiveStrength", "emissiveStrength must be >= 0");
+    if (!(strength >= 0.0))
+      fail(ext + "/KHR_materials_emissive_strength/emissiveStrength", "emissiveStrength must be >= 0");
     Rgb emissive(float(ef[0] * strength), float(ef[1] * strength), float(ef[2] * strength));
     for (int c = 0; c < 3; ++c)
       if (!(ef[c] >= 0.0 && ef[c] <= 1.0))
@@ -1047,11 +1132,13 @@ class GltfReader {
   /// A glTF texture reference as a TextureDesc (colour = sRGB-encoded per the spec).
   TextureDesc texture(int index, int texCoord, const std::string& ptr, bool color) {
     if (index < 0 || static_cast<size_t>(index) >= mModel.textures.size())
-      fail(ptr + "/index", fmt::format("texture {} does not exist (the file has {})", index, mModel.textures.size()));
+      fail(ptr + "/index",
+           fmt::format("texture {} does not exist (the file has {})", index, mModel.textures.size()));
     const tg::Texture& t = mModel.textures[index];
     const std::string tptr = "/textures/" + std::to_string(index);
     if (t.source < 0 || static_cast<size_t>(t.source) >= mModel.images.size())
-      fail(tptr, fmt::format("texture {} has no image radray can read (webp and basisu sources are not read)", index));
+      fail(tptr, fmt::format("texture {} has no image radray can read (webp and basisu sources are not read)",
+                             index));
     TextureDesc d;
     d.loc = at(ptr);
     d.path = imagePath(t.source);
@@ -1064,7 +1151,8 @@ class GltfReader {
       if (s.wrapS != s.wrapT)
         warnOnce("wrapST", "/samplers/" + std::to_string(t.sampler),
                  "different wrapS and wrapT: wrapS is used in both directions");
-      if (s.wrapS == TINYGLTF_TEXTURE_WRAP_MIRRORED_REPEAT || s.wrapT == TINYGLTF_TEXTURE_WRAP_MIRRORED_REPEAT)
+      if (s.wrapS == TINYGLTF_TEXTURE_WRAP_MIRRORED_REPEAT ||
+          s.wrapT == TINYGLTF_TEXTURE_WRAP_MIRRORED_REPEAT)
         warnOnce("mirrored", "/samplers/" + std::to_string(t.sampler),
                  "MIRRORED_REPEAT is approximated by REPEAT");
     }
@@ -1078,7 +1166,8 @@ class GltfReader {
       d.uvRotation = float(rotation);
       if (const Json* tc = json(xf + "/texCoord"); tc && tc->is_number_integer()) coord = tc->get<int>();
     }
-    if (coord != 0) warnOnce("texCoord", ptr, "only TEXCOORD_0 is read: texCoord " + std::to_string(coord) + " uses set 0");
+    if (coord != 0)
+      warnOnce("texCoord", ptr, "only TEXCOORD_0 is read: texCoord " + std::to_string(coord) + " uses set 0");
     return d;
   }
 
@@ -1103,7 +1192,8 @@ class GltfReader {
     if (!fs::exists(file, ec) || fs::file_size(file, ec) != bytes.size()) {
       fs::create_directories(dir, ec);
       // Written under a temporary name and renamed: a reader never sees half a file.
-      const fs::path tmp = dir / fmt::format("{}.{}.tmp", file.filename().string(), static_cast<const void*>(this));
+      const fs::path tmp =
+          dir / fmt::format("{}.{}.tmp", file.filename().string(), static_cast<const void*>(this));
       {
         std::ofstream out(tmp, std::ios::binary);
         out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
@@ -1153,8 +1243,9 @@ class GltfReader {
     out.meanAlpha = g.empty() ? 1.0 : sa / double(g.size());
     out.meanMetallic = g.empty() ? 1.0 : sm / double(g.size());
     const fs::path dir = fs::temp_directory_path() / "radray-gltf-images";
-    std::vector<unsigned char> hashBytes(reinterpret_cast<const unsigned char*>(alpha.data()),
-                                         reinterpret_cast<const unsigned char*>(alpha.data()) + alpha.size() * 4);
+    std::vector<unsigned char> hashBytes(
+        reinterpret_cast<const unsigned char*>(alpha.data()),
+        reinterpret_cast<const unsigned char*>(alpha.data()) + alpha.size() * 4);
     const fs::path file = dir / fmt::format("{:016x}-{}x{}-alpha.exr", fnv1a(hashBytes), w, h);
     std::error_code ec;
     fs::create_directories(dir, ec);
@@ -1182,9 +1273,9 @@ class GltfReader {
   std::vector<bool> mOnPath;
   size_t mNodeVisits = 0;
   bool mHaveCamera = false;
-  std::vector<int> mMaterials;     // glTF material -> index in mDesc.materials
-  std::vector<Emission> mEmission; // per mDesc.materials entry
-  std::map<int, int> mPlain;       // material -> its copy without maps
+  std::vector<int> mMaterials;      // glTF material -> index in mDesc.materials
+  std::vector<Emission> mEmission;  // per mDesc.materials entry
+  std::map<int, int> mPlain;        // material -> its copy without maps
   int mDefaultMaterial = -1;
   std::map<std::pair<int, size_t>, std::shared_ptr<const TriMesh>> mMeshCache;
   std::map<int, std::vector<unsigned char>> mImageBytes;

@@ -34,7 +34,8 @@ TEST(GltfCli, BadFileExitsOneWithFileLineColumn) {
   const std::string bad = kSrc + "/tests/data/gltf/bad/index_range.gltf";
   const CliRun r = runCli("render " + bad + " -o " + (d / "x.png").string());
   EXPECT_EQ(r.exitCode, 1);
-  EXPECT_NE(r.out.find(bad + ":87:17: error: index 7 at position 2 is out of range (3 vertices)"), std::string::npos)
+  EXPECT_NE(r.out.find(bad + ":87:17: error: index 7 at position 2 is out of range (3 vertices)"),
+            std::string::npos)
       << r.out;
   EXPECT_FALSE(fs::exists(d / "x.png"));
   const std::string glb = kSrc + "/tests/data/gltf/bad/truncated.glb";

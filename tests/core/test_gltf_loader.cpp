@@ -16,8 +16,8 @@
 namespace radray {
 namespace {
 
-using ::testing::HasSubstr;
 using test::shapeById;
+using ::testing::HasSubstr;
 
 const std::string kData = std::string(RADRAY_SOURCE_DIR) + "/tests/data/gltf/";
 const std::string kScenes = std::string(RADRAY_SOURCE_DIR) + "/scenes/";
@@ -33,7 +33,9 @@ void expectRgb(const Rgb& c, double r, double g, double b, double tol = 1e-5) {
   EXPECT_NEAR(c.y, g, tol);
   EXPECT_NEAR(c.z, b, tol);
 }
-DVec3 worldVertex(const ShapeDesc& s, size_t i) { return transformPoint(s.toWorld, DVec3(s.mesh->positions.at(i))); }
+DVec3 worldVertex(const ShapeDesc& s, size_t i) {
+  return transformPoint(s.toWorld, DVec3(s.mesh->positions.at(i)));
+}
 bool hasWarning(const SceneDesc& d, const std::string& part) {
   for (const Diagnostic& w : d.warnings)
     if (w.message.find(part) != std::string::npos) return true;
@@ -150,7 +152,7 @@ TEST(GltfLoader, BlenderMaterialsTextureInTheBinChunkGoldAndSun) {
   ASSERT_EQ(d.lights.size(), 1u);
   EXPECT_EQ(d.lights[0].type, LightType::Directional);
   expectRgb(d.lights[0].irradiance, 3.0, 3.0, 3.0);  // Blender's 3 W/m^2 sun, written as 2049 lx
-  EXPECT_EQ(d.film.width, 683);  // aspect 4:3 at radray's default height 512
+  EXPECT_EQ(d.film.width, 683);                      // aspect 4:3 at radray's default height 512
   EXPECT_EQ(d.film.height, 512);
   EXPECT_NEAR(d.camera.fovDeg, 0.5329701873765126 * 180.0 / kPiD, 1e-9);
 }
@@ -169,7 +171,7 @@ TEST(GltfLoader, MetallicRoughnessMapsOntoRadraysModel) {
 
   const MaterialDesc& plastic = materialOf(d, "plastic");
   expectRgb(plastic.kd, 0.2 * 0.96, 0.4 * 0.96, 0.8 * 0.96);  // base (1 - f0)
-  expectRgb(plastic.f0, 0.04, 0.04, 0.04);  // ((1.5 - 1) / (1.5 + 1))^2
+  expectRgb(plastic.f0, 0.04, 0.04, 0.04);                    // ((1.5 - 1) / (1.5 + 1))^2
   EXPECT_NEAR(plastic.roughness, 0.09f, 1e-6f);
   EXPECT_TRUE(plastic.twoSided);
 
@@ -296,8 +298,9 @@ TEST_P(GltfBadFile, FailsWithExactMessage) {
 }
 
 const BadFile kBadFiles[] = {
-    {"syntax.gltf", ":4:16: error: invalid JSON: syntax error while parsing object key - unexpected '}'; "
-                    "expected string literal"},
+    {"syntax.gltf",
+     ":4:16: error: invalid JSON: syntax error while parsing object key - unexpected '}'; "
+     "expected string literal"},
     {"no_version.gltf",
      ":2:11: error: missing asset.version (a glTF 2.0 file has \"asset\": {\"version\": \"2.0\"})"},
     {"version1.gltf", ":2:23: error: unsupported glTF version \"1.0\"; radray reads glTF 2.x"},

@@ -1,8 +1,7 @@
-// glTF scenes rendered (issue 18). The Cornell box exported from Blender as glTF (scenes/cornell-gltf, built from
-// scenes/cornell-box/scene.xml by make_gltf.py) renders as the Mitsuba original (issue
-// 18): relMSE <= 1e-3 between the two loads at the same seed, with the path tracer and
-// the hybrid, after the loader's unit conversions (emission: emissiveFactor x
-// emissiveStrength = the Mitsuba radiance (17, 12, 4)).
+// glTF scenes rendered (issue 18). The Cornell box exported from Blender as glTF (scenes/cornell-gltf, built
+// from scenes/cornell-box/scene.xml by make_gltf.py) renders as the Mitsuba original (issue 18): relMSE <=
+// 1e-3 between the two loads at the same seed, with the path tracer and the hybrid, after the loader's unit
+// conversions (emission: emissiveFactor x emissiveStrength = the Mitsuba radiance (17, 12, 4)).
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -48,8 +47,8 @@ TEST(GltfCornell, PathTracedGltfMatchesMitsuba) {
   // left is the path tracer's noise. Mean brightness: see the printed ratio.
   double noise = 0.0, ratio = 0.0;
   const double e = gltfAgainstMitsuba("cornell-gltf/cornell-box.gltf", "path", 256, noise, ratio);
-  std::printf("[measured] path: glTF vs Mitsuba relMSE %.3g (Mitsuba seed 11 vs 12: %.3g), mean ratio %.5f\n", e,
-              noise, ratio);
+  std::printf("[measured] path: glTF vs Mitsuba relMSE %.3g (Mitsuba seed 11 vs 12: %.3g), mean ratio %.5f\n",
+              e, noise, ratio);
   EXPECT_LE(e, 1e-3);
   EXPECT_LE(e, 1.5 * noise);
   EXPECT_NEAR(ratio, 1.0, 5e-3);
@@ -58,8 +57,9 @@ TEST(GltfCornell, PathTracedGltfMatchesMitsuba) {
 TEST(GltfCornell, HybridGlbMatchesMitsuba) {
   double noise = 0.0, ratio = 0.0;
   const double e = gltfAgainstMitsuba("cornell-gltf/cornell-box.glb", "hybrid", 16, noise, ratio);
-  std::printf("[measured] hybrid: glb vs Mitsuba relMSE %.3g (Mitsuba seed 11 vs 12: %.3g), mean ratio %.5f\n", e,
-              noise, ratio);
+  std::printf(
+      "[measured] hybrid: glb vs Mitsuba relMSE %.3g (Mitsuba seed 11 vs 12: %.3g), mean ratio %.5f\n", e,
+      noise, ratio);
   EXPECT_LE(e, 1e-3);
   EXPECT_NEAR(ratio, 1.0, 5e-3);
 }
@@ -73,12 +73,14 @@ TEST(GltfRender, EmissiveTextureIsUprightAndUnmirrored) {
   o.width = o.height = 32;
   o.spp = 4;
   o.seed = 1;
-  const Image img = renderScene(std::string(RADRAY_SOURCE_DIR) + "/tests/data/gltf/emissive_quad.gltf", o).image;
+  const Image img =
+      renderScene(std::string(RADRAY_SOURCE_DIR) + "/tests/data/gltf/emissive_quad.gltf", o).image;
   struct Expect {
     int x, y;
     float r, g, b;
   };
-  for (const Expect& e : {Expect{8, 8, 1, 0, 0}, Expect{24, 8, 0, 1, 0}, Expect{8, 24, 0, 0, 1}, Expect{24, 24, 1, 1, 1}}) {
+  for (const Expect& e :
+       {Expect{8, 8, 1, 0, 0}, Expect{24, 8, 0, 1, 0}, Expect{8, 24, 0, 0, 1}, Expect{24, 24, 1, 1, 1}}) {
     SCOPED_TRACE(::testing::Message() << "pixel " << e.x << ", " << e.y);
     // Bilinear filtering of the 2 x 2 texture leaves about 4% of the neighbours there.
     EXPECT_NEAR(img.at(e.x, e.y, 0), e.r, 0.15f);

@@ -21,6 +21,7 @@
 #include <unordered_map>
 #include <vector>
 
+#include "core/gltf_loader.h"
 #include "core/scene_desc.h"
 
 namespace radray {
@@ -1575,10 +1576,11 @@ SceneDesc loadScene(const std::string& path) {
   if (ext == ".json") return loadJsonScene(path);
   if (ext == ".xml") return loadMitsubaScene(path);
   if (ext == ".pbrt") return loadPbrtScene(path);
+  if (ext == ".gltf" || ext == ".glb") return loadGltfScene(path);
   throw SceneError(SourceLoc{path},
                    (ext.empty() ? std::string("scene file has no extension")
                                 : "unknown scene file extension '" + ext + "'") +
-                       "; valid extensions: .json, .pbrt, .xml",
+                       "; valid extensions: .glb, .gltf, .json, .pbrt, .xml",
                    ext);
 }
 

@@ -9,6 +9,7 @@ PKGS=(
   libcgal-dev libtbb-dev libgtest-dev libgmock-dev libbenchmark-dev
   nlohmann-json3-dev libassimp-dev libpugixml-dev libcli11-dev libfmt-dev
   libtinygltf-dev  # the glTF loader; header only to us (core/tiny_gltf_impl.cpp)
+  zlib1g-dev       # pbrt-v4 .ply.gz meshes
 )
 # scripts/sanitize.sh and scripts/fuzz.sh build with clang and its sanitizer runtimes.
 if [ "${RADRAY_CLANG_DEPS:-0}" = 1 ]; then

@@ -46,6 +46,33 @@ inline DVec3 transformNormal(const DMat4& m, const DVec3& n) {
   return glm::transpose(glm::inverse(glm::dmat3(m))) * n;
 }
 
+/// Translation, scale and rotation matrices as the scene loaders write them. Rotation
+/// by `deg` degrees about `axis` (normalised here), right-handed: Mitsuba's
+/// Transform::rotate, and pbrt's Rotate (the same matrix in its left-handed frame).
+inline DMat4 translateMatrix(const DVec3& t) {
+  DMat4 m(1.0);
+  m[3] = glm::dvec4(t, 1.0);
+  return m;
+}
+inline DMat4 scaleMatrix(const DVec3& s) {
+  DMat4 m(1.0);
+  m[0][0] = s.x;
+  m[1][1] = s.y;
+  m[2][2] = s.z;
+  return m;
+}
+inline DMat4 rotateMatrix(const DVec3& axis, double deg) {
+  const DVec3 a = glm::normalize(axis);
+  const double th = deg * 3.14159265358979323846 / 180.0, s = std::sin(th), c = std::cos(th), t = 1.0 - c;
+  const double r[3][3] = {{a.x * a.x * t + c, a.x * a.y * t - a.z * s, a.x * a.z * t + a.y * s},
+                          {a.x * a.y * t + a.z * s, a.y * a.y * t + c, a.y * a.z * t - a.x * s},
+                          {a.x * a.z * t - a.y * s, a.y * a.z * t + a.x * s, a.z * a.z * t + c}};
+  DMat4 m(1.0);
+  for (int row = 0; row < 3; ++row)
+    for (int col = 0; col < 3; ++col) m[col][row] = r[row][col];
+  return m;
+}
+
 /// Camera-to-world (or object-to-world) matrix looking from `eye` toward `target`,
 /// exactly Mitsuba's Transform::look_at: columns left, up', dir, eye, with
 /// dir = normalize(target - eye), left = normalize(cross(up, dir)), up' = cross(dir, left).

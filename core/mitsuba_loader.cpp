@@ -179,31 +179,6 @@ DMat4 matrixFromRows(const double* r, int n) {
   return m;
 }
 
-DMat4 translateMatrix(const DVec3& t) {
-  DMat4 m(1.0);
-  m[3] = glm::dvec4(t, 1.0);
-  return m;
-}
-
-DMat4 scaleMatrix(const DVec3& s) {
-  DMat4 m(1.0);
-  m[0][0] = s.x;
-  m[1][1] = s.y;
-  m[2][2] = s.z;
-  return m;
-}
-
-/// Mitsuba's Transform::rotate: right-handed rotation by `angleDeg` about the (normalised) axis.
-DMat4 rotateMatrix(const DVec3& axis, double angleDeg) {
-  const DVec3 a = glm::normalize(axis);
-  const double th = angleDeg * kPiD / 180.0;
-  const double s = std::sin(th), c = std::cos(th), t = 1.0 - c;
-  const double rows[9] = {a.x * a.x * t + c,       a.x * a.y * t - a.z * s, a.x * a.z * t + a.y * s,
-                          a.x * a.y * t + a.z * s, a.y * a.y * t + c,       a.y * a.z * t - a.x * s,
-                          a.x * a.z * t - a.y * s, a.y * a.z * t + a.x * s, a.z * a.z * t + c};
-  return matrixFromRows(rows, 3);
-}
-
 /// Mitsuba's coordinate_system(n).first (Duff et al. 2017), used when lookat has no up.
 DVec3 anyPerpendicular(const DVec3& n) {
   const double sign = n.z >= 0.0 ? 1.0 : -1.0;

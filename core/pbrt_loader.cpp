@@ -72,34 +72,6 @@ void requireName(const std::string& kind, const std::string& name, const SourceL
       name);
 }
 
-DMat4 translateMatrix(const DVec3& t) {
-  DMat4 m(1.0);
-  m[3] = glm::dvec4(t, 1.0);
-  return m;
-}
-
-DMat4 scaleMatrix(const DVec3& s) {
-  DMat4 m(1.0);
-  m[0][0] = s.x;
-  m[1][1] = s.y;
-  m[2][2] = s.z;
-  return m;
-}
-
-/// Rotation by `deg` about `axis` (pbrt's Rotate: counter-clockwise looking down the axis
-/// toward the origin in a right-handed frame; the same matrix in pbrt's left-handed one).
-DMat4 rotateMatrix(const DVec3& axis, double deg) {
-  const DVec3 a = glm::normalize(axis);
-  const double th = deg * kPiD / 180.0, s = std::sin(th), c = std::cos(th), t = 1.0 - c;
-  DMat4 m(1.0);
-  const double r[3][3] = {{a.x * a.x * t + c, a.x * a.y * t - a.z * s, a.x * a.z * t + a.y * s},
-                          {a.x * a.y * t + a.z * s, a.y * a.y * t + c, a.y * a.z * t - a.x * s},
-                          {a.x * a.z * t - a.y * s, a.y * a.z * t + a.x * s, a.z * a.z * t + c}};
-  for (int row = 0; row < 3; ++row)
-    for (int col = 0; col < 3; ++col) m[col][row] = r[row][col];
-  return m;
-}
-
 bool allFinite(const DMat4& m) {
   for (int c = 0; c < 4; ++c)
     for (int r = 0; r < 4; ++r)

@@ -755,3 +755,41 @@ TEST(HardDegenerate, EmptyMeshAndZeroNormalsAreWarnedAboutByName) {
 
 }  // namespace
 }  // namespace radray
+
+namespace radray {
+namespace {
+
+TEST(HardGround, AGroundPlaneThroughTheWallsKeepsTheOutsideOut) {
+  // Issue 16/17: the window room standing on a 400 m ground plane (two triangles) that
+  // runs under its walls into the sunlit outside, with 22 stools on it: the classroom's
+  // floor in small. The ground counts only near the room in the element budget's area
+  // (without that rule it set the finest element to about 20 m^2) and is meshed along
+  // its contact lines, so no element straddles a wall. At a link bound fine enough for
+  // the room (2e-4: the default's scale is set by the sunlit outside, docs/hard-cases.md,
+  // and leaves the hybrid 10 % dark through its vertex gather) the hybrid matches the
+  // path tracer. Measured (40 x 30): relMSE 2.1e-3 and mean 0.984 of a 4096-spp
+  // reference, 2.7e-3 and 0.985 of this test's 2048-spp one.
+  const std::string file = kHard + "ground_through_wall.json";
+  RenderOptions p;
+  p.method = "path";
+  p.width = 40, p.height = 30, p.spp = 2048;
+  p.threads = 2;
+  const RenderResult ref = renderScene(file, p);
+  RenderOptions h = p;
+  h.method = "hybrid";
+  h.spp = 64;
+  h.linkEpsilon = 2e-4;
+  const RenderResult r = renderScene(file, h);
+  const double e = relMse(r.image, ref.image), ratio = meanChannel(r.image, 1) / meanChannel(ref.image, 1);
+  std::printf("[measured] ground through the wall: hybrid at link bound 2e-4 relMSE %.3g, mean %.4f of the path tracer's\n",
+              e, ratio);
+  for (const std::string& w : r.stats.warnings) EXPECT_EQ(w.find("contact"), std::string::npos) << w;
+  bool spread = false;
+  for (const auto& [what, why] : r.stats.decisions) spread |= what == "radiosity resolution";
+  EXPECT_TRUE(spread);
+  EXPECT_LT(e, 6e-3);
+  EXPECT_NEAR(ratio, 1.0, 0.03);
+}
+
+}  // namespace
+}  // namespace radray

@@ -104,16 +104,29 @@ uint8_t inheritedContactEdges(const ElementNode& parent, const ElementNode& chil
 
 }  // namespace
 
-double ElementMesh::meshedArea(const PreparedScene& scene) {
-  double area = 0.0;
-  for (const PreparedShape& shape : scene.shapes) {
+namespace {
+
+/// Calls fn(shape, prim, corners, area) for every input triangle the mesh makes nodes
+/// for: of a diffuse or emissive shape, and usable (usableFace).
+template <typename Fn>
+void forEachMeshedFace(const PreparedScene& scene, Fn&& fn) {
+  for (uint32_t s = 0; s < scene.shapes.size(); ++s) {
+    const PreparedShape& shape = scene.shapes[s];
     if (!scene.materials[static_cast<size_t>(shape.material)].hasDiffuse() && !shape.emissive()) continue;
-    for (const UVec3& tri : shape.indices) {
+    for (uint32_t t = 0; t < shape.indices.size(); ++t) {
+      const UVec3 tri = shape.indices[t];
       const Vec3 p[3] = {shape.positions[tri.x], shape.positions[tri.y], shape.positions[tri.z]};
       const float a = triArea(p[0], p[1], p[2]);
-      if (usableFace(p, a)) area += a;
+      if (usableFace(p, a)) fn(s, t, p, a);
     }
   }
+}
+
+}  // namespace
+
+double ElementMesh::meshedArea(const PreparedScene& scene) {
+  double area = 0.0;
+  forEachMeshedFace(scene, [&](uint32_t, uint32_t, const Vec3*, float a) { area += a; });
   return area;
 }
 
@@ -150,18 +163,10 @@ ElementMesh::BudgetArea ElementMesh::budgetArea(const PreparedScene& scene) {
   };
   std::vector<Face> faces;
   BudgetArea out;
-  for (uint32_t s = 0; s < scene.shapes.size(); ++s) {
-    const PreparedShape& shape = scene.shapes[s];
-    if (!scene.materials[static_cast<size_t>(shape.material)].hasDiffuse() && !shape.emissive()) continue;
-    for (uint32_t t = 0; t < shape.indices.size(); ++t) {
-      const UVec3 tri = shape.indices[t];
-      const Vec3 p[3] = {shape.positions[tri.x], shape.positions[tri.y], shape.positions[tri.z]};
-      const float a = triArea(p[0], p[1], p[2]);
-      if (!usableFace(p, a)) continue;
-      faces.push_back({s, t, a});
-      out.meshed += a;
-    }
-  }
+  forEachMeshedFace(scene, [&](uint32_t s, uint32_t t, const Vec3*, float a) {
+    faces.push_back({s, t, a});
+    out.meshed += a;
+  });
   out.area = out.meshed;
   if (faces.size() < kDetailMinFaces) return out;
   // The typical large face: the 99th percentile by count.
@@ -282,8 +287,6 @@ ElementMesh::ElementMesh(const PreparedScene& scene, const ElementMeshOptions& o
       const int32_t id = addNode(n);
       mRaw.top[s][t] = id;
       if (s < contacts.size() && t < contacts[s].size() && !contacts[s][t].empty()) {
-        mRaw.nodes[id].contactEdges =
-            edgesOnSegments({Vec2(0.0f, 0.0f), Vec2(1.0f, 0.0f), Vec2(0.0f, 1.0f)}, contacts[s][t]);
         const size_t unmeshed = meshAlongContacts(id, contacts[s][t], options.maxAspect, 0);
         if (unmeshed > 0)
           mDiagnostics.push_back({shape.loc, "shape '" + shape.id + "' triangle " + std::to_string(t) + ": " +
@@ -376,6 +379,9 @@ size_t ElementMesh::meshAlongContacts(int32_t id, const std::vector<BarySegment>
   // Too many segments for one triangulation: cut the tile 4-way (midpoints) and mesh
   // each quarter along the segments that cross it. The quarters stay above the patches
   // (level 0, not patches): they are tiles of the input triangle, as the CDT's are.
+  // The tiles inherit their edges' contact bits from the triangle's (subdivide); a
+  // tile's own come from its triangulation.
+  if (depth == 0) mRaw.nodes[id].contactEdges = edgesOnSegments({Vec2(0.0f, 0.0f), Vec2(1.0f, 0.0f), Vec2(0.0f, 1.0f)}, mine);
   const int32_t first = subdivide(id);
   for (int c = 0; c < 4; ++c) mRaw.nodes[first + c].level = 0;
   size_t unmeshed = 0;

@@ -674,8 +674,7 @@ class Hierarchy {
     const ElementNode& n = mMesh.node(sn);
     const Cluster& r = mClusters[rc];
     const Vec3 c = n.centroid();
-    float rad = 0.0f;
-    for (int k = 0; k < 3; ++k) rad = std::max(rad, glm::length(n.p[k] - c));
+    const float rad = boundingRadius(n);
     const double d = glm::length(c - r.center);
     const double b = std::max(maxComponent(B(sn, 0)), maxComponent(B(sn, 1)));
     const double bound = d <= rad + r.radius ? std::numeric_limits<double>::infinity()
@@ -694,15 +693,13 @@ class Hierarchy {
     const Cluster& r = mClusters[rc];
     const ElementNode& n = mMesh.node(sn);
     const Vec3 d = r.center - n.centroid();
-    const float dist = glm::length(d);
-    if (dist <= boundingRadius(n) + r.radius) {
+    const float dist = glm::length(d), rad = boundingRadius(n);
+    if (dist <= rad + r.radius) {
       addNear({-1, rc, sn, -1, -1, static_cast<int8_t>(side)});
       return;
     }
     if (!(dist > 0.0f)) return;
     const Vec3 w = d / dist;
-    float rad = 0.0f;
-    for (int k = 0; k < 3; ++k) rad = std::max(rad, glm::length(n.p[k] - n.centroid()));
     ClusterLink l;
     l.rcvFacing = facing(rc, -w);
     l.dir = w;
@@ -725,8 +722,7 @@ class Hierarchy {
     const ElementNode& n = mMesh.node(rn);
     const Cluster& s = mClusters[sc];
     const Vec3 c = n.centroid();
-    float rad = 0.0f;
-    for (int k = 0; k < 3; ++k) rad = std::max(rad, glm::length(n.p[k] - c));
+    const float rad = boundingRadius(n);
     const double d = glm::length(c - s.center);
     const double rho = std::max(maxComponent(src(rn, 0).rho), maxComponent(src(rn, 1).rho));
     const double bound = d <= rad + s.radius ? std::numeric_limits<double>::infinity()
@@ -918,7 +914,7 @@ class Hierarchy {
   void addClusterLinks(int32_t rc, int32_t sc) {
     const Cluster& r = mClusters[rc];
     const Cluster& s = mClusters[sc];
-    if (rc == sc || glm::length(r.center - s.center) <= r.radius + s.radius) {
+    if (glm::length(r.center - s.center) <= r.radius + s.radius) {  // near, or the cluster itself
       addNear({-1, rc, -1, sc});
       return;
     }
@@ -981,9 +977,9 @@ class Hierarchy {
 
   /// The element links of the near pairs that receiver `r` (a patch, or an element
   /// node for element receivers) takes part in (`pairs`, their sources disjoint, as
-  /// a hierarchy's links from one receiver are): kNearRays cosine-weighted rays from
-  /// points spread over it, per side that reflects, shared by all of them. A ray whose
-  /// first hit lies in a pair's source adds 1 / kNearRays to the link from the patch
+  /// a hierarchy's links from one receiver are): k cosine-weighted rays from points
+  /// spread over it, per side that reflects, shared by all of them. A ray whose first
+  /// hit lies in a pair's source adds 1 / k to the link from the patch
   /// (or source element) it hit to r's side: an unbiased estimate of each form factor
   /// with visibility (Monte Carlo form factors, Cohen and Wallace 1993, 4.9), however
   /// near. Shared rays keep r's sum over the pairs at most its hemisphere's (the share
@@ -1007,8 +1003,7 @@ class Hierarchy {
       Vec3 t, b;
       makeBasis(n, t, b);
       for (uint32_t i = 0; i < k; ++i) {
-        // Stratified: a point per cell of a 4 x (k / 4) grid over the triangle, a
-        // direction per cell of another.
+        // A random point on the triangle, a direction per cell of a 4 x (k / 4) grid.
         const Vec2 u = rng.next2D(), v = rng.next2D();
         const double su = std::sqrt(double(u.x));
         const SurfacePoint x = nodeSurfacePoint(mScene, rn, glm::dvec3(1.0 - su, u.y * su, su * (1.0 - u.y)));

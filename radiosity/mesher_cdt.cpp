@@ -8,6 +8,7 @@
 #include <cmath>
 #include <list>
 #include <map>
+#include <unordered_map>
 
 namespace radray {
 
@@ -63,37 +64,116 @@ std::vector<std::vector<std::vector<BarySegment>>> findContactSegments(const Pre
                                                                       const std::vector<bool>& wanted) {
   const size_t ns = scene.shapes.size();
   std::vector<std::vector<std::vector<BarySegment>>> out(ns);
-  std::vector<Bounds> shapeBounds(ns);
-  for (size_t s = 0; s < ns; ++s)
-    for (const Vec3& p : scene.shapes[s].positions) shapeBounds[s].add(p);
-  const Vec3 ext = scene.boundsMax - scene.boundsMin;
-  const float sceneEps = 1e-5f * std::max({ext.x, ext.y, ext.z, 1e-6f});
-
-  auto triBounds = [&](const PreparedShape& sh, uint32_t t) {
+  // Every triangle's bounds, grown by its seam tolerance (kContactSeam of its longest
+  // edge), so two triangles that may meet within the tolerance have overlapping bounds.
+  struct Tri {
     Bounds b;
-    for (int k = 0; k < 3; ++k) b.add(sh.positions[sh.indices[t][k]]);
-    return b;
+    float longest = 0.0f;
   };
+  std::vector<std::vector<Tri>> tris(ns);
+  std::vector<Bounds> shapeBounds(ns);
   for (size_t s = 0; s < ns; ++s) {
-    if (s >= wanted.size() || !wanted[s]) continue;
     const PreparedShape& sh = scene.shapes[s];
-    out[s].resize(sh.indices.size());
-    for (size_t u = 0; u < ns; ++u) {
-      if (u == s || !shapeBounds[s].overlaps(shapeBounds[u], sceneEps)) continue;
-      const PreparedShape& other = scene.shapes[u];
-      // Candidates on each side: triangles that overlap the other shape's bounds.
-      std::vector<uint32_t> mine, theirs;
-      std::vector<Bounds> theirBounds;
-      for (uint32_t t = 0; t < sh.indices.size(); ++t)
-        if (triBounds(sh, t).overlaps(shapeBounds[u], sceneEps)) mine.push_back(t);
-      for (uint32_t t = 0; t < other.indices.size(); ++t) {
-        const Bounds b = triBounds(other, t);
-        if (b.overlaps(shapeBounds[s], sceneEps)) theirs.push_back(t), theirBounds.push_back(b);
+    tris[s].resize(sh.indices.size());
+    for (size_t t = 0; t < sh.indices.size(); ++t) {
+      Tri& tr = tris[s][t];
+      for (int k = 0; k < 3; ++k) {
+        const Vec3 p = sh.positions[sh.indices[t][k]], q = sh.positions[sh.indices[t][(k + 1) % 3]];
+        tr.b.add(p);
+        tr.longest = std::max(tr.longest, glm::length(q - p));
       }
-      for (uint32_t t : mine) {
-        const Vec3 p0 = sh.positions[sh.indices[t].x], p1 = sh.positions[sh.indices[t].y],
-                   p2 = sh.positions[sh.indices[t].z];
-        const Bounds tb = triBounds(sh, t);
+      const Vec3 grow(kContactSeam * tr.longest);
+      tr.b.lo -= grow, tr.b.hi += grow;
+      shapeBounds[s].add(tr.b.lo), shapeBounds[s].add(tr.b.hi);
+    }
+  }
+  // A uniform grid over one shape's triangles (cells about the median triangle's size;
+  // a triangle over kMaxCellsPerTri cells, a ground plane under a room, is listed apart
+  // and tested against every query), so a shape's contacts with its own other faces (a
+  // wall meeting the roof of the same mesh) cost its neighbours, not its square.
+  struct Grid {
+    Vec3 lo{0.0f}, hi{0.0f};
+    float cell = 1.0f;
+    std::unordered_map<uint64_t, std::vector<uint32_t>> cells;
+    std::vector<uint32_t> big;
+    std::vector<uint32_t> stamp;
+    uint32_t query = 0;
+    glm::ivec3 cellOf(const Vec3& p) const { return glm::ivec3(glm::floor((p - lo) / cell)); }
+    static uint64_t key(const glm::ivec3& c) {
+      return (uint64_t(uint32_t(c.x) & 0x1fffff) << 42) | (uint64_t(uint32_t(c.y) & 0x1fffff) << 21) |
+             uint64_t(uint32_t(c.z) & 0x1fffff);
+    }
+  };
+  constexpr int64_t kMaxCellsPerTri = 64;
+  auto buildGrid = [&](size_t u) {
+    Grid g;
+    const auto& ts = tris[u];
+    std::vector<float> sizes;
+    sizes.reserve(ts.size());
+    for (const Tri& t : ts) sizes.push_back(maxComponent(t.b.hi - t.b.lo));
+    if (sizes.empty()) return g;
+    std::nth_element(sizes.begin(), sizes.begin() + sizes.size() / 2, sizes.end());
+    const Vec3 ext = shapeBounds[u].hi - shapeBounds[u].lo;
+    g.cell = std::max({sizes[sizes.size() / 2], maxComponent(ext) / 1024.0f, 1e-12f});
+    g.lo = shapeBounds[u].lo, g.hi = shapeBounds[u].hi;
+    g.stamp.assign(ts.size(), 0);
+    for (uint32_t t = 0; t < ts.size(); ++t) {
+      const glm::ivec3 a = g.cellOf(ts[t].b.lo), b = g.cellOf(ts[t].b.hi);
+      const glm::i64vec3 n = glm::i64vec3(b - a) + int64_t(1);
+      if (n.x * n.y * n.z > kMaxCellsPerTri) {
+        g.big.push_back(t);
+        continue;
+      }
+      for (int z = a.z; z <= b.z; ++z)
+        for (int y = a.y; y <= b.y; ++y)
+          for (int x = a.x; x <= b.x; ++x) g.cells[Grid::key({x, y, z})].push_back(t);
+    }
+    return g;
+  };
+  // The triangles of the grid's shape whose grown bounds overlap `q`, each once.
+  auto candidates = [&](Grid& g, const std::vector<Tri>& ts, const Bounds& q, std::vector<uint32_t>& found) {
+    found.clear();
+    if (++g.query == 0) std::fill(g.stamp.begin(), g.stamp.end(), 0), g.query = 1;
+    auto visit = [&](uint32_t t) {
+      if (g.stamp[t] == g.query) return;
+      g.stamp[t] = g.query;
+      if (ts[t].b.overlaps(q, 0.0f)) found.push_back(t);
+    };
+    for (uint32_t t : g.big) visit(t);
+    const glm::ivec3 a = g.cellOf(glm::max(q.lo, g.lo)), b = g.cellOf(glm::min(q.hi, g.hi));
+    const glm::i64vec3 n = glm::i64vec3(b - a) + int64_t(1);
+    if (n.x <= 0 || n.y <= 0 || n.z <= 0) return;
+    if (n.x * n.y * n.z > int64_t(g.cells.size())) {
+      for (const auto& c : g.cells)
+        for (uint32_t t : c.second) visit(t);
+    } else {
+      for (int z = a.z; z <= b.z; ++z)
+        for (int y = a.y; y <= b.y; ++y)
+          for (int x = a.x; x <= b.x; ++x) {
+            const auto it = g.cells.find(Grid::key({x, y, z}));
+            if (it != g.cells.end())
+              for (uint32_t t : it->second) visit(t);
+          }
+    }
+  };
+
+  std::vector<uint32_t> found;
+  for (size_t u = 0; u < ns; ++u) {
+    bool needed = false;
+    for (size_t s = 0; s < ns && !needed; ++s)
+      needed = s < wanted.size() && wanted[s] && shapeBounds[s].overlaps(shapeBounds[u], 0.0f);
+    if (!needed) continue;
+    Grid grid = buildGrid(u);
+    const PreparedShape& other = scene.shapes[u];
+    for (size_t s = 0; s < ns; ++s) {
+      if (s >= wanted.size() || !wanted[s] || !shapeBounds[s].overlaps(shapeBounds[u], 0.0f)) continue;
+      const PreparedShape& sh = scene.shapes[s];
+      const bool self = s == u;
+      out[s].resize(sh.indices.size());
+      for (uint32_t t = 0; t < sh.indices.size(); ++t) {
+        if (!tris[s][t].b.overlaps(shapeBounds[u], 0.0f)) continue;
+        const UVec3 mt = sh.indices[t];
+        const Vec3 p0 = sh.positions[mt.x], p1 = sh.positions[mt.y], p2 = sh.positions[mt.z];
         const glm::dvec3 a(p0), e1 = glm::dvec3(p1) - a, e2 = glm::dvec3(p2) - a;
         const glm::dvec3 n = glm::cross(e1, e2);
         const double nl = glm::length(n);
@@ -106,21 +186,33 @@ std::vector<std::vector<std::vector<BarySegment>>> findContactSegments(const Pre
           const double r1 = glm::dot(e1, d), r2 = glm::dot(e2, d);
           return glm::dvec2((a22 * r1 - a12 * r2) / det, (a11 * r2 - a12 * r1) / det);
         };
-        const double lt = std::sqrt(std::max({a11, a22, glm::dot(e2 - e1, e2 - e1)}));
-        for (size_t c = 0; c < theirs.size(); ++c) {
-          if (!tb.overlaps(theirBounds[c], sceneEps)) continue;
-          const UVec3 ot = other.indices[theirs[c]];
+        candidates(grid, tris[u], tris[s][t].b, found);
+        std::sort(found.begin(), found.end());  // the segments' order, whatever the grid's
+        for (uint32_t c : found) {
+          const UVec3 ot = other.indices[c];
+          if (self) {
+            // A neighbour in its own mesh (a shared corner) meets the triangle at that
+            // corner or along a shared edge: nothing to constrain.
+            bool shares = c == t;
+            for (int i = 0; i < 3 && !shares; ++i)
+              for (int j = 0; j < 3 && !shares; ++j) shares = other.positions[ot[i]] == sh.positions[mt[j]];
+            if (shares) continue;
+          }
           glm::dvec3 q[3];
           double d[3];
-          double lu = 0.0;
           for (int k = 0; k < 3; ++k) q[k] = glm::dvec3(other.positions[ot[k]]);
-          for (int k = 0; k < 3; ++k) lu = std::max(lu, glm::length(q[(k + 1) % 3] - q[k]));
-          const double eps = 1e-5 * std::max(lt, lu);
+          // Within the seam tolerance a corner counts as on the plane (and is moved onto
+          // it): exports leave faces meant to meet a few millimetres apart.
+          const double eps = double(kContactSeam) * std::min(tris[s][t].longest, tris[u][c].longest);
+          // A seam: a corner taken onto the plane that is not on it to rounding.
+          const double exact = 1e-5 * std::max(tris[s][t].longest, tris[u][c].longest);
           int sgn[3], zeros = 0, pos = 0, neg = 0;
+          bool seam = false;
           for (int k = 0; k < 3; ++k) {
             d[k] = glm::dot(un, q[k] - a);
             sgn[k] = std::abs(d[k]) <= eps ? 0 : d[k] > 0 ? 1 : -1;
             zeros += sgn[k] == 0, pos += sgn[k] > 0, neg += sgn[k] < 0;
+            seam = seam || (sgn[k] == 0 && std::abs(d[k]) > exact);
           }
           if (zeros == 3 || (zeros == 0 && (pos == 0 || neg == 0))) continue;  // coplanar, or one side
           std::vector<glm::dvec3> pts;
@@ -129,14 +221,30 @@ std::vector<std::vector<std::vector<BarySegment>>> findContactSegments(const Pre
           for (int k = 0; k < 3; ++k) {
             const int j = (k + 1) % 3;
             if (sgn[k] * sgn[j] < 0) {
-              const double t = d[k] / (d[k] - d[j]);
-              const glm::dvec3 x = q[k] + t * (q[j] - q[k]);
+              const double tt = d[k] / (d[k] - d[j]);
+              const glm::dvec3 x = q[k] + tt * (q[j] - q[k]);
               pts.push_back(x - glm::dot(un, x - a) * un);
             }
           }
           if (pts.size() != 2) continue;  // touches at a point only
           glm::dvec2 b0 = baryOf(pts[0]), b1 = baryOf(pts[1]);
+          // Across a seam, an end within the tolerance of the triangle's boundary is moved
+          // onto it: a roof ending a seam short of two walls then reaches the corner
+          // where they meet, where a segment stopping 5 mm short left a sliver from floor
+          // to parapet that straddled the roof line. (Real contacts keep their ends:
+          // grown past a box's corner, its footprint's sides would cross.)
+          const double len = glm::length(pts[1] - pts[0]);
+          glm::dvec2 g0 = b0, g1 = b1;
+          if (seam && len > 0.0) {
+            const glm::dvec3 grow = (pts[1] - pts[0]) * (eps / len);
+            g0 = baryOf(pts[0] - grow), g1 = baryOf(pts[1] + grow);
+          }
           if (!clipToTriangle(b0, b1)) continue;
+          if (clipToTriangle(g0, g1)) {
+            auto onBoundary = [](const glm::dvec2& b) { return std::min({1.0 - b.x - b.y, b.x, b.y}) < 1e-9; };
+            if (onBoundary(g0) && !onBoundary(b0)) b0 = g0;
+            if (onBoundary(g1) && !onBoundary(b1)) b1 = g1;
+          }
           // Along one of the triangle's own edges: snapped onto it exactly (the edge is a
           // constraint already; the segment only marks it and splits it where it ends).
           const double tol = 1e-6;

@@ -14,9 +14,16 @@ namespace radray {
 /// A segment in the barycentric (b1, b2) space of an input triangle.
 using BarySegment = std::array<Vec2, 2>;
 
+/// A corner within this fraction of the smaller triangle's longest edge from the other's
+/// plane counts as on it (findContactSegments): exports leave faces that are meant to
+/// meet a few millimetres apart (the classroom's ceiling tiles, 1.82 m triangles, end
+/// 5 mm short of its walls), and a seam that is not meshed lets an element straddle it.
+constexpr float kContactSeam = 5e-3f;
+
 /// For every input triangle of every shape in `wanted` (wanted[s] true), the contact
-/// segments: where a triangle of another shape meets its plane (an edge lying in it, or
-/// a triangle crossing it), clipped to the triangle. Coplanar triangles add nothing
+/// segments: where a triangle of another shape, or a triangle of its own shape that
+/// shares no corner with it, meets its plane (an edge lying in it or within
+/// kContactSeam of it, or a triangle crossing it), clipped to the triangle. Coplanar triangles add nothing
 /// themselves: a closed object's contact polygon is bounded by its side faces, which
 /// meet the plane along the polygon's edges. Segments along the triangle's own edges
 /// are kept (they split the edge where the contact ends, and mark it as a contact line

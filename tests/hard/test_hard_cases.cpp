@@ -791,5 +791,34 @@ TEST(HardGround, AGroundPlaneThroughTheWallsKeepsTheOutsideOut) {
   EXPECT_NEAR(ratio, 1.0, 0.03);
 }
 
+TEST(HardSeam, ARoofMeshedWithItsWallsKeepsTheParapetsSunOutside) {
+  // Issue 16/17: scenes/hard/parapet_roof.json is a lamp-lit room whose floor, walls and
+  // roof are one mesh, the walls (a quad each) running 0.5 m past the roof into a sunlit,
+  // sky-lit parapet, the roof ending 5 mm short of them: the classroom's shell in small.
+  // Without contact lines between a shape's own faces (and within a seam), the upper
+  // walls' elements straddled the roof and carried the parapet's light inside: measured
+  // (64 x 48, against a 2048-spp path reference whose own seed-to-seed relMSE is 4.5e-4)
+  // hybrid relMSE 1.9e-2 and mean 1.069, radiosity 3.0e-2 and 1.046. Now 1.2e-3 and
+  // 0.976, 1.2e-3 and 0.981; in this test (48 x 36, 1024 spp) 1.5e-3 and 0.975, 1.5e-3
+  // and 0.980. The path tracer's bright line under the seam (the sun through it) is the
+  // hybrid's too: the sun is a lamp, traced per pixel.
+  const std::string file = kHard + "parapet_roof.json";
+  RenderOptions p;
+  p.method = "path";
+  p.width = 48, p.height = 36, p.spp = 1024;
+  p.threads = 2;
+  const RenderResult ref = renderScene(file, p);
+  for (const std::string method : {"hybrid", "radiosity"}) {
+    RenderOptions o = p;
+    o.method = method;
+    o.spp = 16;
+    const RenderResult r = renderScene(file, o);
+    const double e = relMse(r.image, ref.image), ratio = meanChannel(r.image, 1) / meanChannel(ref.image, 1);
+    std::printf("[measured] parapet roof, %s: relMSE %.3g, mean %.4f of the path tracer's\n", method.c_str(), e, ratio);
+    EXPECT_LT(e, 4e-3) << method;
+    EXPECT_NEAR(ratio, 1.0, 0.04) << method;
+  }
+}
+
 }  // namespace
 }  // namespace radray

@@ -147,6 +147,80 @@ TEST(MesherCdt, AFloorUnderManyObjectsIsTiledAlongAllTheirContactLines) {
   for (int32_t p : mesh.patches()) EXPECT_EQ(mesh.node(p).level, 0);
 }
 
+/// A room whose floor, walls and roof are one mesh (scenes/hard/parapet_roof.json): the
+/// walls (one quad each) run from y = 0 to 3.5, the roof at y = 3 stops `seam` short of them.
+TriMesh roomShell(float seam) {
+  TriMesh m;
+  const float a = seam, b = 4.0f - seam;
+  m.positions = {{0, 0, 0}, {4, 0, 0}, {4, 0, 4}, {0, 0, 4}, {0, 3.5f, 0}, {4, 3.5f, 0},
+                 {4, 3.5f, 4}, {0, 3.5f, 4}, {a, 3, a}, {b, 3, a}, {b, 3, b}, {a, 3, b}};
+  m.indices = {{0, 2, 1}, {0, 3, 2}, {0, 1, 5}, {0, 5, 4}, {1, 2, 6}, {1, 6, 5},
+               {2, 3, 7}, {2, 7, 6}, {3, 0, 4}, {3, 4, 7}, {8, 9, 10}, {8, 10, 11}};
+  return m;
+}
+
+TEST(MesherCdt, AShapesOwnFacesMeetingWithinASeamAreContactLines) {
+  // Issue 17: the classroom's shell is one mesh whose roof ends 1 cm short of its walls,
+  // and the walls run on above it into the sunlit outside. Contacts were only looked for
+  // between shapes and only within 1e-5 of a plane: the walls were meshed without the
+  // roof line, their upper elements straddled it, and the room's upper walls were 1.5
+  // times as bright as the path tracer's. Now a shape's own faces that share no corner
+  // count, and a corner within kContactSeam of the smaller triangle's longest edge is on
+  // the plane.
+  for (const float seam : {0.0f, 0.005f}) {
+    SceneDesc d;
+    const int grey = test::addMaterial(d, "grey", Rgb(0.7f));
+    test::addShape(d, "shell", roomShell(seam), DMat4(1.0), grey);
+    auto scene = prepareScene(d);
+    const PreparedShape& sh = scene->shapes[0];
+    const auto contacts = findContactSegments(*scene, {true});
+    ASSERT_EQ(contacts[0].size(), 12u);
+    for (uint32_t t = 0; t < 12; ++t) {
+      const UVec3 i = sh.indices[t];
+      const Vec3 p0 = sh.positions[i.x], e1 = sh.positions[i.y] - p0, e2 = sh.positions[i.z] - p0;
+      const bool wall = t >= 2 && t < 10;
+      SCOPED_TRACE("seam " + std::to_string(seam) + ", triangle " + std::to_string(t));
+      auto onBoundary = [](const Vec2& b) { return std::min({1.0f - b.x - b.y, b.x, b.y}) < 1e-6f; };
+      // The floor: its neighbours share corners, the roof is parallel. The roof: the
+      // walls meet its plane along its edges only (marked where they touch, seam 0).
+      if (!wall) {
+        if (t < 2) EXPECT_TRUE(contacts[0][t].empty());
+        for (const BarySegment& g : contacts[0][t]) EXPECT_TRUE(onBoundary(g[0]) && onBoundary(g[1]));
+        continue;
+      }
+      // Each wall triangle: the roof line at y = 3, reaching across the whole triangle
+      // (from edge to edge: to the corner where two walls meet, not 5 mm short of it).
+      ASSERT_EQ(contacts[0][t].size(), 1u);
+      const BarySegment& g = contacts[0][t][0];
+      for (const Vec2& b : g) {
+        const Vec3 w = p0 + b.x * e1 + b.y * e2;
+        EXPECT_NEAR(w.y, 3.0f, 1e-5f);
+        EXPECT_TRUE(onBoundary(b));
+      }
+    }
+    // No wall element straddles the roof line.
+    const ElementMesh mesh(*scene, ElementMeshOptions{});
+    int below = 0, above = 0;
+    for (int32_t l : mesh.collectLeaves()) {
+      const ElementNode& e = mesh.node(l);
+      if (std::abs(e.n.y) > 0.5f) continue;
+      float lo = 1e9f, hi = -1e9f;
+      for (const Vec3& p : e.p) lo = std::min(lo, p.y), hi = std::max(hi, p.y);
+      EXPECT_FALSE(lo < 3.0f - 1e-4f && hi > 3.0f + 1e-4f) << "a wall element from y " << lo << " to " << hi;
+      below += hi <= 3.0f + 1e-4f;
+      above += lo >= 3.0f - 1e-4f;
+    }
+    EXPECT_GT(below, 0);
+    EXPECT_GT(above, 0);
+  }
+  // A closed box (its faces all share corners with their neighbours) gets no segments.
+  SceneDesc d;
+  test::addShape(d, "box", makeBox(), DMat4(1.0), test::addMaterial(d, "grey", Rgb(0.7f)));
+  auto box = prepareScene(d);
+  const auto boxContacts = findContactSegments(*box, {true});
+  for (const auto& segments : boxContacts[0]) EXPECT_TRUE(segments.empty());
+}
+
 TEST(ElementMesh, AGroundPlaneFarBeyondTheSceneDoesNotSetTheElementSize) {
   // Issue 17: the classroom's 221 m ground plane (2 triangles, 48,800 m^2) under a 9 m
   // room (about 600 m^2 of other faces) made the hierarchical solve's finest element

@@ -72,6 +72,10 @@ Json materialJson(const Material& m) {
   j["eta"] = vec(m.eta);
   j["k"] = vec(m.k);
   j["f0"] = vec(m.f0);
+  j["glass"] = m.glass == GlassType::Dielectric ? "dielectric" : m.glass == GlassType::Thin ? "thin" : "none";
+  j["ior"] = m.ior;
+  j["glass_reflectance"] = vec(m.glassReflect);
+  j["glass_transmittance"] = vec(m.glassTransmit);
   return j;
 }
 

@@ -54,7 +54,8 @@ constexpr size_t kMaxJsonDepth = 128;
 /// Extensions the loader reads; a file that requires any other is refused.
 const std::set<std::string> kSupportedExtensions = {"KHR_lights_punctual", "KHR_materials_emissive_strength",
                                                     "KHR_texture_transform", "KHR_materials_specular",
-                                                    "KHR_materials_ior"};
+                                                    "KHR_materials_ior", "KHR_materials_transmission",
+                                                    "KHR_materials_volume"};
 
 std::string joinNames(const std::set<std::string>& names) {
   std::string s;
@@ -1091,6 +1092,33 @@ class GltfReader {
           "at each angle (docs/gltf.md)");
     } else {
       m.fresnel = FresnelModel::None;
+    }
+
+    // KHR_materials_transmission: radray's glass of index ior, its transmission tinted by
+    // the base colour. Thin-walled (a pane: straight through) unless KHR_materials_volume
+    // gives it a thickness, then a smooth refracting dielectric (the spec's two cases).
+    const std::string tx = ext + "/KHR_materials_transmission";
+    const double transmission = number(tx + "/transmissionFactor", 0.0);
+    unit(transmission, tx + "/transmissionFactor", "transmissionFactor");
+    if (transmission > 0.0) {
+      const bool volume = number(ext + "/KHR_materials_volume/thicknessFactor", 0.0) > 0.0;
+      m.glass = volume ? GlassType::Dielectric : GlassType::Thin;
+      m.ior = ior == 0.0 ? 1.5f : float(ior);
+      m.glassTransmit = base;
+      m.kd = m.ks = m.kr = Rgb(0.0f);
+      m.kdMap = m.roughnessMap = TextureDesc{};
+      m.model = SpecularModel::BlinnPhong;
+      m.fresnel = FresnelModel::None;
+      m.twoSided = true;
+      std::string approx;
+      if (transmission < 1.0) approx += fmt::format("; transmissionFactor {} is read as 1", transmission);
+      if (roughness * roughness >= 1e-3f) approx += fmt::format("; roughness {} is read as 0 (smooth)", roughness);
+      if (metallic > 0.0f) approx += fmt::format("; metallic {} is ignored", metallic);
+      if (json(tx + "/transmissionTexture")) approx += "; transmissionTexture is not read";
+      if (json(ext + "/KHR_materials_volume/attenuationDistance")) approx += "; the volume's attenuation is not modelled";
+      warn(tx, fmt::format("transmission is read as {} of ior {}{}",
+                           volume ? "a smooth dielectric (KHR_materials_volume)" : "a thin glass pane (thin-walled)",
+                           m.ior, approx));
     }
 
     if (g.normalTexture.index >= 0)

@@ -805,7 +805,7 @@ void readMaterials(Doc& doc, const Json& j) {
     if (name.empty()) doc.failKey(mj, name, "a material name must not be empty");
     Obj o(doc, mj, name, "material",
           {"kd", "nd", "ks", "ns", "phong", "kr", "metal_tint", "two_sided", "model", "distribution",
-           "roughness", "fresnel", "metal", "eta", "k", "f0", "bump", "bump_scale", "reflection_map"});
+           "roughness", "fresnel", "metal", "eta", "k", "f0", "bump", "bump_scale", "reflection_map", "glass"});
     MaterialDesc m;
     m.name = name;
     m.loc = doc.locateKey(mj);
@@ -927,6 +927,23 @@ void readMaterials(Doc& doc, const Json& j) {
       m.metalTint = static_cast<float>(doc.readInRange(*v, "metal_tint", 0.0, 1.0, false, false));
     }
     if (const Json* v = o.take("two_sided")) m.twoSided = doc.readBool(*v, "two_sided");
+    if (const Json* v = o.take("glass")) {
+      // {"type": "dielectric" | "thin", "ior", "reflectance", "transmittance"}: glass's two
+      // delta lobes, which leave no room for kd, ks or kr (validateScene says so).
+      Obj g(doc, *v, "glass", "glass", {"type", "ior", "reflectance", "transmittance"});
+      const Json* typeV = g.take("type");
+      if (typeV == nullptr) doc.fail(*v, "'glass' needs 'type' (\"dielectric\" or \"thin\")");
+      m.glass = doc.readChoice<GlassType>(*typeV, "type", "glass type", false,
+                                          {{"dielectric", GlassType::Dielectric}, {"thin", GlassType::Thin}});
+      if (const Json* iv = g.take("ior")) {
+        const double ior = doc.readPositive(*iv, "ior");
+        if (ior > 10.0) doc.fail(*iv, "'ior' must be at most 10, got " + doc.spell(*iv));
+        m.ior = static_cast<float>(ior);
+      }
+      if (const Json* cv = g.take("reflectance")) m.glassReflect = doc.readColor(*cv, "reflectance", true);
+      if (const Json* cv = g.take("transmittance")) m.glassTransmit = doc.readColor(*cv, "transmittance", true);
+      g.finish();
+    }
     const Json* bumpV = o.take("bump");
     const Json* bumpScaleV = o.take("bump_scale");
     if (bumpV != nullptr) {
@@ -1660,6 +1677,17 @@ void validateScene(const SceneDesc& desc, std::vector<Diagnostic>& warnings) {
                                               who, fmtRgb(m.eta), fmtRgb(m.k)));
         }
       }
+    }
+    if (m.glass != GlassType::None) {
+      if (!(m.ior > 0.0f && std::isfinite(m.ior)))
+        throw SceneError(m.loc, fmt::format("{}: glass needs a finite ior > 0, got {}", who, m.ior));
+      checkColor(m.glassReflect, true, m.loc, who, "glass reflectance");
+      checkColor(m.glassTransmit, true, m.loc, who, "glass transmittance");
+      // Glass is two delta lobes that share the light by Fresnel; another lobe on top
+      // would need a layering model radray does not have.
+      if (maxComponent(m.kd) > 0.0f || maxComponent(m.ks) > 0.0f || maxComponent(m.kr) > 0.0f)
+        throw SceneError(m.loc, who + ": glass cannot have kd, ks or kr (its lobes are Fresnel reflection and "
+                                      "transmission)");
     }
     if (m.fresnel == FresnelModel::Schlick) checkColor(m.f0, true, m.loc, who, "f0");
     if (m.fresnel != FresnelModel::None && m.model == SpecularModel::BlinnPhong &&

@@ -176,10 +176,30 @@ FileMaterial convertMaterial(const aiMaterial& mat, const std::string& path, con
   const std::string who = "material '" + name + "' of '" + path + "': ";
   // MTL's illumination models (the MTL spec): 0-2 colour / diffuse / Blinn-Phong (assimp
   // reports 1 when the file has no illum, so Ks stays a highlight for all three); 3 and 8
-  // a mirror; 5 a Fresnel mirror; 4, 6, 7, 9 glass (its transparency and refraction are
-  // not modelled: the reflection is kept); 10 shadow matte (not modelled).
-  const bool mirror =
-      illum == 3 || illum == 4 || illum == 5 || illum == 6 || illum == 7 || illum == 8 || illum == 9;
+  // a mirror; 5 a Fresnel mirror; 6 and 7 refraction on: radray's dielectric glass of
+  // index Ni; 4 and 9 "glass on" without refraction: a thin pane (light goes straight
+  // through, reflected by the pane's Fresnel R'); 10 shadow matte (not modelled).
+  const bool glass = illum == 4 || illum == 6 || illum == 7 || illum == 9;
+  const bool mirror = illum == 3 || illum == 5 || illum == 8;
+  float ni = 1.0f;
+  const bool hasNi = mat.Get(AI_MATKEY_REFRACTI, ni) == AI_SUCCESS && std::isfinite(ni) && ni > 0.0f;
+  if (glass) {
+    m.glass = illum == 6 || illum == 7 ? GlassType::Dielectric : GlassType::Thin;
+    m.ior = hasNi && ni != 1.0f ? ni : 1.5f;
+    Rgb tf(0.0f);  // Tf, the transmission filter: the transmitted light's tint
+    if (getColor(mat, AI_MATKEY_COLOR_TRANSPARENT, tf) && maxComponent(tf) > 0.0f)
+      m.glassTransmit = clampAlbedo(tf, "Tf", name, path, loc, desc);
+    m.kd = Rgb(0.0f);
+    char buf[64];
+    std::snprintf(buf, sizeof(buf), "%g", m.ior);
+    desc.warnings.push_back({loc, who + "illum " + std::to_string(illum) + " is read as " +
+                                      (m.glass == GlassType::Thin ? "a thin glass pane" : "glass") + " of ior " +
+                                      buf + (hasNi && ni != 1.0f ? "" : " (no Ni other than 1 given)") +
+                                      "; its Kd, Ks, Ns and d are not used (glass reflects and transmits by Fresnel)"});
+    out.index = static_cast<int>(desc.materials.size());
+    desc.materials.push_back(std::move(m));
+    return out;  // glass takes no maps or emission
+  }
   if (mirror) {
     // Ks is the mirror's reflectance. It is not also used as a Phong lobe, or a lamp's
     // light would be reflected twice.
@@ -187,20 +207,14 @@ FileMaterial convertMaterial(const aiMaterial& mat, const std::string& path, con
   } else {
     m.ks = ks;
   }
-  float ni = 1.0f;
-  const bool hasNi = mat.Get(AI_MATKEY_REFRACTI, ni) == AI_SUCCESS && std::isfinite(ni) && ni > 0.0f;
-  if (illum == 5 || illum == 7) {
+  if (illum == 5) {
     // Fresnel on: Schlick with the dielectric f0 of Ni (1.5 when the file gives none).
     const float n = hasNi && ni != 1.0f ? ni : 1.5f;
     const float f = (n - 1.0f) / (n + 1.0f);
     m.fresnel = FresnelModel::Schlick;
     m.f0 = Rgb(f * f);
   }
-  if (illum == 4 || illum == 6 || illum == 7 || illum == 9) {
-    desc.warnings.push_back({loc, who + "illum " + std::to_string(illum) +
-                                      " (glass): transparency and refraction are not modelled; only the "
-                                      "reflection is kept"});
-  } else if (illum == 10 || illum > 10) {
+  if (illum == 10 || illum > 10) {
     desc.warnings.push_back({loc, who + "illum " + std::to_string(illum) + " is not modelled (ignored)"});
   }
   float opacity = 1.0f;

@@ -1131,7 +1131,8 @@ class SceneBuilder {
   }
 
   MaterialDesc buildBsdf(const XmlElem& e) {
-    requireType(e, {"conductor", "diffuse", "twosided", "roughconductor", "plastic", "roughplastic"});
+    requireType(e, {"conductor", "diffuse", "twosided", "roughconductor", "plastic", "roughplastic", "dielectric",
+                    "thindielectric", "roughdielectric"});
     const std::string type = pluginType(e);
     Plugin p(e, type == "twosided" ? std::vector<std::string>{"bsdf", "ref"} : std::vector<std::string>{"texture"});
     MaterialDesc m;
@@ -1149,6 +1150,8 @@ class SceneBuilder {
       m.twoSided = true;
     } else if (type == "conductor" || type == "roughconductor") {
       readConductor(p, m, type == "roughconductor");
+    } else if (type == "dielectric" || type == "thindielectric" || type == "roughdielectric") {
+      readDielectric(p, m, type);
     } else {
       readPlastic(p, m, type == "roughplastic");
     }
@@ -1325,6 +1328,27 @@ class SceneBuilder {
     if (!(ior >= 1.0 && ior < 10.0))
       p.fail(name, "parameter " + inQuotes(std::string(name)) + " of " + p.what() + " must be in [1, 10)");
     return ior;
+  }
+
+  /// dielectric, thindielectric and roughdielectric: radray's glass (GlassType) with
+  /// ior = int_ior / ext_ior (Mitsuba's defaults: bk7 1.5046 in air 1.000277) and the
+  /// tints specular_reflectance / specular_transmittance. roughdielectric is approximated
+  /// as smooth: its microfacet roughness is read and dropped, with a warning.
+  void readDielectric(Plugin& p, MaterialDesc& m, const std::string& type) {
+    const double ior = readIor(p, "int_ior", 1.5046) / readIor(p, "ext_ior", 1.000277);
+    m.glass = type == "thindielectric" ? GlassType::Thin : GlassType::Dielectric;
+    m.ior = static_cast<float>(ior);
+    m.glassReflect = toRgb(p.getColor("specular_reflectance", DVec3(1.0)));
+    m.glassTransmit = toRgb(p.getColor("specular_transmittance", DVec3(1.0)));
+    m.twoSided = true;  // light enters and leaves glass through both sides
+    if (type == "roughdielectric") {
+      double alpha = p.getFloat("alpha", 0.1);
+      if (p.has("alpha_u") || p.has("alpha_v")) alpha = 0.5 * (p.getFloat("alpha_u", alpha) + p.getFloat("alpha_v", alpha));
+      p.getString("distribution", "beckmann");
+      p.take("sample_visible");
+      mDesc.warnings.push_back({p.loc(), p.what() + " is approximated as a smooth dielectric (its roughness alpha " +
+                                             formatNumber(alpha) + " is not modelled)"});
+    }
   }
 
   /// plastic / roughplastic: a diffuse base under a dielectric coating, approximated as

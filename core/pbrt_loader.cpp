@@ -1117,22 +1117,19 @@ class Builder {
           {def.d.loc, what + " is approximated as diffuse + Schlick-Fresnel specular (f0 " + buf +
                           "); the coating's transmission, thickness and albedo are not modelled"});
     } else if (t == "dielectric" || t == "thindielectric") {
-      const double eta = readEta(p, "eta", 1.5);
-      double f0 = ((eta - 1.0) / (eta + 1.0)) * ((eta - 1.0) / (eta + 1.0));
-      if (t == "thindielectric") f0 = 2.0 * f0 / (1.0 + f0);  // both faces' reflections, summed
-      m.fresnel = FresnelModel::Schlick;
-      m.f0 = Rgb(static_cast<float>(f0));
+      // radray's glass (GlassType): eta is the inside's index over the outside's; a
+      // spectral eta is read at its mean (no dispersion).
+      m.glass = t == "thindielectric" ? GlassType::Thin : GlassType::Dielectric;
+      m.ior = static_cast<float>(readEta(p, "eta", 1.5));
       if (t == "dielectric") {
-        setLobe(m, readAlpha(p, m), Rgb(1.0f));
-      } else {
-        m.kr = Rgb(1.0f);
+        MaterialDesc rough;  // pbrt's rough dielectric: read, approximated as smooth
+        const float alpha = readAlpha(p, rough);
+        // pbrt-v4's TrowbridgeReitz is "effectively smooth" below alpha 1e-3.
+        if (alpha >= 1e-3f || rough.roughnessMap.present())
+          mDesc.warnings.push_back(
+              {def.d.loc, what + " is approximated as a smooth dielectric (its roughness, alpha " +
+                              (rough.roughnessMap.present() ? std::string("map") : num(alpha)) + ", is not modelled)"});
       }
-      char buf[32];
-      std::snprintf(buf, sizeof(buf), "%.4g", f0);
-      mDesc.warnings.push_back(
-          {def.d.loc,
-           what + ": radray has no glass yet; approximated by its Fresnel reflection alone (Schlick, f0 " +
-               buf + "), the transmitted light is lost"});
     } else if (t == "diffusetransmission") {
       setSlot(readSlot(p, "reflectance", Rgb(0.25f), true), m.kd, m.kdMap);
       readSlot(p, "transmittance", Rgb(0.25f), true);

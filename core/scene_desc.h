@@ -118,6 +118,14 @@ enum class MicrofacetDistribution { Beckmann, GGX };
 /// approximation with f0, or the exact conductor Fresnel with complex IOR eta + i k.
 enum class FresnelModel { None, Schlick, Conductor };
 
+/// Glass (docs/materials.md "Glass"): none, a smooth dielectric interface (refraction
+/// by Snell's law with the exact unpolarised Fresnel reflectance, total internal
+/// reflection past the critical angle), or a thin dielectric: a window pane of
+/// negligible thickness whose two faces' interreflections are summed (reflectance
+/// R' = R + T^2 R / (1 - R^2), T = 1 - R) and whose transmitted light goes straight
+/// through, undeviated. Both are delta lobes only: a glass material has no kd, ks, kr.
+enum class GlassType { None, Dielectric, Thin };
+
 /// How a texture's stored values become linear values: Auto decodes sRGB for colour maps
 /// (kd, ks) stored as 8- or 16-bit integers (PNG, JPEG, ...) unless the file says it is
 /// linear, and reads everything else (float images, ns / roughness / height maps) as is.
@@ -173,6 +181,12 @@ struct MaterialDesc {
   TextureDesc roughnessMap;  ///< microfacet alpha: scale * first channel, clamped to [1e-3, 1]
   TextureDesc bumpMap;       ///< height: the surface moves bumpScale * h(u, v) m along its normal
   float bumpScale = 0.0f;    ///< metres of displacement per unit of the height map
+  // Glass (GlassType). The outside is the side the shape's normals point to (a closed
+  // mesh's outward normals): a ray arriving there enters the glass.
+  GlassType glass = GlassType::None;
+  float ior = 1.5f;          ///< glass: index of refraction inside over outside (> 0, != 1 to refract)
+  Rgb glassReflect{1.0f};    ///< glass: tint of the Fresnel reflection (Mitsuba's specular_reflectance)
+  Rgb glassTransmit{1.0f};   ///< glass: tint of the transmission (Mitsuba's specular_transmittance)
   /// Reflection map: mirror reflections (k_r) read this lat-long image by the reflected
   /// direction instead of tracing the reflected ray (the classic environment mapping);
   /// type None = trace. It does not light anything (the scene's environment does).

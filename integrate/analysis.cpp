@@ -6,12 +6,13 @@ namespace radray {
 
 SceneNeeds analyzeScene(const PreparedScene& scene) {
   SceneNeeds n;
-  size_t diffuseShapes = 0, mirrorShapes = 0, glossyShapes = 0;
+  size_t diffuseShapes = 0, mirrorShapes = 0, glossyShapes = 0, glassShapes = 0;
   for (const auto& s : scene.shapes) {
     if (s.indices.empty()) continue;
     const Material& m = scene.materials[s.material];
     diffuseShapes += m.hasDiffuse();
     mirrorShapes += m.hasMirror();
+    glassShapes += m.hasGlass();
     glossyShapes += m.hasSpecular();
   }
   const size_t emitters = scene.areaLights.size(), lamps = scene.lights.size();
@@ -40,9 +41,14 @@ SceneNeeds analyzeScene(const PreparedScene& scene) {
                                                           "lamps are judged after the solve (soft lamps)",
                                                           emitters, lamps)
                                             : std::string("skipped: no lamp or emitter"));
-  n.mirrorRays = mirrorShapes > 0;
+  // Glass's reflected and transmitted rays are followed like a mirror's.
+  n.mirrorRays = mirrorShapes + glassShapes > 0;
   n.decisions.emplace_back("mirror rays", n.mirrorRays
-                                              ? fmt::format("modelled: {} mirror shape(s)", mirrorShapes)
+                                              ? fmt::format("modelled: {} mirror shape(s){}", mirrorShapes,
+                                                            glassShapes > 0 ? fmt::format(", {} glass shape(s) "
+                                                                                          "(reflected and transmitted rays)",
+                                                                                          glassShapes)
+                                                                            : std::string())
                                               : std::string("skipped: no surface is a mirror"));
   n.glossyRays = glossyShapes > 0;
   n.decisions.emplace_back("glossy rays", n.glossyRays

@@ -287,6 +287,20 @@ void HybridIntegrator::sample(const Ray& cameraRay, const PixelFootprint& footpr
       out.albedo = mat.kd + mat.kr;
     }
     if (shape.emissive() && (front || shape.emitTwoSided)) add(kEmission, mScene.emissionAt(sp));
+    if (mat.hasGlass()) {
+      // Glass: the chain goes on like a mirror's, through one of its two delta lobes
+      // chosen by its Fresnel share (reflected with probability R, else transmitted, with
+      // weight tint: Material::sampleGlass), to the first diffuse hit. Shadow rays do not
+      // refract: lamps' direct light behind glass is its shadow, as in the solve.
+      if (depth >= mMaxDepth) return;
+      LobeSample bs;
+      if (!mat.sampleGlass(n, wo, front, sampler.next1D(), bs)) return;
+      if ((glm::dot(bs.wi, ng) <= 0.0f) != bs.transmitted) return;  // wrong side of the geometry
+      throughput *= bs.weight;
+      ++counters.reflection;
+      ray = spawnRay(sp, bs.wi);
+      continue;
+    }
     if (!front && !mat.twoSided) return;  // the black back of a one-sided material
 
     const bool diffuse = mat.hasDiffuse(), glossy = mat.hasSpecular();
@@ -378,6 +392,17 @@ void RadiosityDisplayIntegrator::sample(const Ray& cameraRay, const PixelFootpri
       // Half the line width, in world units at this distance.
       const float pixel = footprint.orthographic ? footprint.spread : travelled * footprint.spread;
       if (mSolution->edgeDistance(sp, mOptions.meshEdges) < 0.5f * mOptions.meshLines * pixel) return;
+    }
+    if (mat.hasGlass()) {  // glass holds no radiosity: follow a lobe chosen by Fresnel, as the hybrid does
+      if (depth >= mScene.render.mirrorDepth) return;
+      const Vec3 n = front ? sp.ns : -sp.ns;
+      LobeSample bs;
+      if (!mat.sampleGlass(n, wo, front, sampler.next1D(), bs)) return;
+      if ((glm::dot(bs.wi, front ? sp.ng : -sp.ng) <= 0.0f) != bs.transmitted) return;
+      throughput *= bs.weight;
+      ++counters.reflection;
+      ray = spawnRay(sp, bs.wi);
+      continue;
     }
     const SideValues v = mSolution->at(sp, front, mOptions.shading);
     const Rgb b = v.total, bd = v.direct, be = v.emitted;

@@ -25,6 +25,10 @@ Material Material::fromDesc(const MaterialDesc& d) {
   m.k = d.k;
   m.f0 = d.f0;
   m.bumpScale = d.bumpScale;
+  m.glass = d.glass;
+  m.ior = d.ior;
+  m.glassReflect = d.glassReflect;
+  m.glassTransmit = d.glassTransmit;
   if (d.reflectionMap.type != EnvironmentType::None)
     m.reflectionMap = std::make_shared<const Environment>(d.reflectionMap, Rgb(0.0f));
   return m;
@@ -45,6 +49,47 @@ Rgb Material::fresnel(float cosTheta) const {
 Rgb Material::mirrorReflectance(float cosThetaO) const {
   if (fresnelModel == FresnelModel::None) return kr;
   return kr * fresnel(cosThetaO);
+}
+
+float Material::glassReflectance(float cosThetaO, bool entering) const {
+  switch (glass) {
+    case GlassType::None:
+      return 0.0f;
+    case GlassType::Dielectric:
+      return fresnelDielectric(cosThetaO, entering ? ior : 1.0f / ior);
+    case GlassType::Thin:
+      return fresnelThinDielectric(cosThetaO, ior);
+  }
+  return 0.0f;
+}
+
+bool Material::sampleGlass(const Vec3& n, const Vec3& wo, bool entering, float uLobe, LobeSample& out) const {
+  if (!hasGlass()) return false;
+  const float cosO = glm::dot(n, wo);
+  if (!(cosO > 0.0f)) return false;
+  const float r = glassReflectance(cosO, entering);
+  out.delta = true;
+  out.eta = 1.0f;
+  // Each lobe is chosen with its own probability, so weight = (R or 1 - R) tint / p = tint.
+  if (uLobe < r) {
+    out.wi = glm::reflect(-wo, n);
+    out.weight = glassReflect;
+    out.pdf = r;
+    out.transmitted = false;
+    return true;
+  }
+  out.pdf = 1.0f - r;
+  out.transmitted = true;
+  if (glass == GlassType::Thin) {
+    out.wi = -wo;
+    out.weight = glassTransmit;
+    return true;
+  }
+  const float eta = entering ? ior : 1.0f / ior;
+  if (!refractDirection(wo, n, eta, out.wi)) return false;  // r = 1 there: not reached
+  out.eta = eta;
+  out.weight = glassTransmit / (eta * eta);
+  return true;
 }
 
 Rgb Material::diffuseCos(const Vec3& n, const Vec3& wi) const {

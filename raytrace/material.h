@@ -15,7 +15,9 @@ struct LobeSample {
   Rgb weight{0.0f};    ///< f cos(theta_i) / pdf: the factor the path's throughput takes
   float pdf = 0.0f;    ///< solid-angle density over all non-delta lobes (for MIS); for the
                        ///< mirror, the probability of having chosen it
-  bool delta = false;  ///< the perfect mirror: no density, no next-event estimation through it
+  bool delta = false;  ///< the perfect mirror or glass: no density, no next-event estimation through it
+  bool transmitted = false;  ///< glass: wi is on the other side of the surface from wo
+  float eta = 1.0f;    ///< relative IOR crossed (n_t / n_i of the radiance's way in; 1 unless refracted)
 };
 
 /// A material ready for shading. Lobes are evaluated as f(wo, wi) cos(theta_i): the
@@ -42,6 +44,9 @@ struct Material {
   int kdMap = -1, ksMap = -1, nsMap = -1, roughnessMap = -1;
   int bumpMap = -1;            ///< height map (data); the shading normal follows it
   float bumpScale = 0.0f;      ///< metres of displacement per unit height
+  GlassType glass = GlassType::None;  ///< glass lobes (MaterialDesc::glass); then kd, ks, kr are 0
+  float ior = 1.5f;                   ///< glass: inside over outside
+  Rgb glassReflect{1.0f}, glassTransmit{1.0f};  ///< glass: tints of reflection and transmission
   /// Mirror reflections read this map by the reflected direction instead of tracing.
   std::shared_ptr<const Environment> reflectionMap;
 
@@ -54,6 +59,21 @@ struct Material {
   Rgb fresnel(float cosTheta) const;
   /// The perfect mirror's reflectance toward wo: k_r F(n . wo) (k_r exactly when F = 1).
   Rgb mirrorReflectance(float cosThetaO) const;
+
+  bool hasGlass() const { return glass != GlassType::None; }
+  /// Glass: the fraction of light arriving along -wo (cos(theta_o) = n . wo on wo's side)
+  /// that the surface reflects: the dielectric Fresnel R (1 under total internal
+  /// reflection), or a thin pane's R' (microfacet.h); `entering`: wo is on the outside
+  /// (the side the normals point to). The rest, 1 - R, is transmitted (no absorption
+  /// before the tints).
+  float glassReflectance(float cosThetaO, bool entering) const;
+  /// Glass's two delta lobes: reflection with probability R = glassReflectance (weight
+  /// glassReflect), else transmission (weight glassTransmit): refracted by Snell's law
+  /// for a dielectric, straight through (-wo) for a thin pane. Refraction into a medium of
+  /// relative index eta scales radiance by 1 / eta^2 (L / n^2 is invariant along a ray;
+  /// pbrt-v4 sec. 9.5.2, Mitsuba 3 likewise), which cancels on leaving a closed object.
+  /// `n` is the shading normal on wo's side. False for a non-glass material.
+  bool sampleGlass(const Vec3& n, const Vec3& wo, bool entering, float uLobe, LobeSample& out) const;
 
   bool hasDiffuse() const { return maxComponent(kd) > 0.0f; }
   bool hasSpecular() const { return maxComponent(ks) > 0.0f; }

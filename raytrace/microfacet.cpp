@@ -110,6 +110,39 @@ Vec3 sampleMicrofacetNormal(MicrofacetDistribution dist, float alpha, const Vec3
   return glm::normalize(Vec3(alpha * nh.x, alpha * nh.y, std::max(1e-7f, nh.z)));
 }
 
+float fresnelDielectric(float cosThetaI, float eta) {
+  cosThetaI = glm::clamp(cosThetaI, -1.0f, 1.0f);
+  if (cosThetaI < 0.0f) {  // arriving from the transmitted side: swap the media
+    eta = 1.0f / eta;
+    cosThetaI = -cosThetaI;
+  }
+  const float sin2I = 1.0f - cosThetaI * cosThetaI;
+  const float sin2T = sin2I / (eta * eta);
+  if (sin2T >= 1.0f) return 1.0f;  // total internal reflection
+  const float cosT = std::sqrt(std::max(0.0f, 1.0f - sin2T));
+  const float rPar = (eta * cosThetaI - cosT) / (eta * cosThetaI + cosT);
+  const float rPerp = (cosThetaI - eta * cosT) / (cosThetaI + eta * cosT);
+  return 0.5f * (rPar * rPar + rPerp * rPerp);
+}
+
+float fresnelThinDielectric(float cosThetaI, float eta) {
+  const float r = fresnelDielectric(std::abs(cosThetaI), eta);
+  const float t = 1.0f - r;
+  // r < 1 for any cos > 0 (a pane's two faces share eta, so there is no TIR); at
+  // grazing r -> 1 and R' -> 1.
+  if (!(r < 1.0f)) return 1.0f;
+  return r + t * t * r / (1.0f - r * r);
+}
+
+bool refractDirection(const Vec3& wi, const Vec3& n, float eta, Vec3& wt) {
+  const float cosI = glm::dot(n, wi);
+  const float sin2T = std::max(0.0f, 1.0f - cosI * cosI) / (eta * eta);
+  if (sin2T >= 1.0f) return false;
+  const float cosT = std::sqrt(1.0f - sin2T);
+  wt = glm::normalize(-wi / eta + (cosI / eta - cosT) * n);
+  return true;
+}
+
 float microfacetNormalPdf(MicrofacetDistribution dist, float alpha, const Vec3& wo, const Vec3& h) {
   const float d = microfacetD(dist, alpha, h);
   if (dist == MicrofacetDistribution::Beckmann) return d * h.z;

@@ -32,6 +32,21 @@ float vCavityG(const Vec3& wo, const Vec3& wi, const Vec3& h);
 /// to the outside medium), per channel, at incidence cos(theta) (pbrt-v3 eq. 8.3; exact).
 /// At normal incidence ((eta - 1)^2 + k^2) / ((eta + 1)^2 + k^2); 1 at grazing.
 Rgb fresnelConductor(float cosTheta, const Rgb& eta, const Rgb& k);
+/// Unpolarised Fresnel reflectance of a smooth dielectric interface, the mean of the s-
+/// and p-polarised terms (pbrt-v4 eq. 9.4-9.5). `cosThetaI` is measured on the side the
+/// light arrives from (negative: it arrives from the other side, and eta is inverted);
+/// `eta` = n_t / n_i, the transmitted side's index over the incident side's. 1 past
+/// the critical angle (total internal reflection); ((eta - 1) / (eta + 1))^2 at normal
+/// incidence.
+float fresnelDielectric(float cosThetaI, float eta);
+/// A thin pane's reflectance, both faces and every interreflection between them summed:
+/// R' = R + T^2 R / (1 - R^2) with R = fresnelDielectric(cosThetaI, eta), T = 1 - R
+/// (pbrt-v4 sec. 9.5.1). Its transmittance is 1 - R' (no absorption).
+float fresnelThinDielectric(float cosThetaI, float eta);
+/// Refracts `wi` (unit, pointing away from the surface on the side of `n`) through a
+/// surface with relative IOR `eta` = n_t / n_i into `wt` (unit, on the other side).
+/// False on total internal reflection. Snell: sin(theta_t) = sin(theta_i) / eta.
+bool refractDirection(const Vec3& wi, const Vec3& n, float eta, Vec3& wt);
 /// Schlick's approximation F = f0 + (1 - f0) (1 - cos)^5 (Schlick 1994, eq. 15).
 Rgb fresnelSchlick(float cosTheta, const Rgb& f0);
 

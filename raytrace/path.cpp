@@ -48,6 +48,7 @@ void PathIntegrator::sample(const Ray& cameraRay, const PixelFootprint& footprin
   bool prevDelta = true;  // the camera counts as a delta "bounce": emission counts fully
   float prevPdf = 0.0f;   // solid-angle density of the last non-delta BSDF sample
   Vec3 prevP(0.0f);       // the vertex that sampled it
+  float etaScale = 1.0f;  // product of eta^2 over refractions: roulette undoes glass's 1 / eta^2
   auto add = [&](int bounces, const Rgb& l) { out.terms[std::min(bounces, 2)] += l; };
 
   for (int depth = 0;; ++depth) {
@@ -86,9 +87,11 @@ void PathIntegrator::sample(const Ray& cameraRay, const PixelFootprint& footprin
     }
 
     if (depth >= mMaxDepth) break;
-    if (!front && !mat.twoSided) break;  // one-sided: the back is black
+    if (!front && !mat.twoSided && !mat.hasGlass()) break;  // one-sided: the back is black (glass has two)
 
-    // Next-event estimation through the non-delta lobes.
+    // Next-event estimation through the non-delta lobes (none on glass: its reflection and
+    // transmission are delta lobes, never light-sampled; a lamp seen through glass is
+    // found by the path itself, with full weight as after a mirror).
     if (mat.hasNonDelta()) {
       LightSample ls;
       for (const auto& lamp : mScene.lights) {
@@ -137,14 +140,16 @@ void PathIntegrator::sample(const Ray& cameraRay, const PixelFootprint& footprin
     LobeSample bs;
     const float uLobe = sampler.next1D();
     const Vec2 u = sampler.next2D();
-    if (!mat.sample(n, wo, uLobe, u, bs)) break;
-    if (glm::dot(bs.wi, ng) <= 0.0f) break;  // below the geometric surface
-    if (bs.delta && mat.reflectionMap) {  // reflection mapping: the mirror reads the map
+    // Glass: `front` is the outside (normals point out), where a ray enters.
+    if (!(mat.hasGlass() ? mat.sampleGlass(n, wo, front, uLobe, bs) : mat.sample(n, wo, uLobe, u, bs))) break;
+    if ((glm::dot(bs.wi, ng) <= 0.0f) != bs.transmitted) break;  // on the wrong side of the geometric surface
+    if (bs.delta && mat.reflectionMap && !mat.hasGlass()) {  // reflection mapping: the mirror reads the map
       add(nonDelta, beta * bs.weight * mat.reflectionMap->radiance(bs.wi));
       break;
     }
     beta *= bs.weight;
     if (!bs.delta) ++nonDelta;
+    if (bs.transmitted) etaScale *= bs.eta * bs.eta;
     prevDelta = bs.delta;
     prevPdf = bs.pdf;
     prevP = sp.p;
@@ -152,7 +157,7 @@ void PathIntegrator::sample(const Ray& cameraRay, const PixelFootprint& footprin
 
     // Russian roulette (unbiased: survivors are weighted by 1 / q).
     if (depth + 1 >= mRouletteDepth) {
-      const float q = std::min(maxComponent(beta), kMaxSurvival);
+      const float q = std::min(maxComponent(beta) * etaScale, kMaxSurvival);
       if (sampler.next1D() >= q) break;
       beta /= q;
     }

@@ -43,7 +43,7 @@ Rgb WhittedIntegrator::trace(const Ray& ray, const PixelFootprint& footprint, in
   Rgb emission(0.0f), direct(0.0f), specular(0.0f), ambient(0.0f), reflection(0.0f);
   if (shape.emissive() && (front || shape.emitTwoSided)) emission = mScene.emissionAt(sp);
 
-  if (front || mat.twoSided) {
+  if (front || mat.twoSided || mat.hasGlass()) {
     const bool diffuse = mat.hasDiffuse(), glossy = mat.hasSpecular();
     if (diffuse || glossy) {
       // Lamps' direct light: shadow rays; area lamps sampled (soft shadows), MIS with
@@ -81,6 +81,20 @@ Rgb WhittedIntegrator::trace(const Ray& ray, const PixelFootprint& footprint, in
             mat.mirrorReflectance(glm::dot(n, wo)) *
             (mat.reflectionMap ? mat.reflectionMap->radiance(r)  // reflection mapping
                                : trace(spawnRay(sp, r), footprint, depth + 1, sampler, counters, nullptr));
+      }
+    }
+    if (mat.hasGlass() && depth < mScene.render.mirrorDepth) {
+      // Whitted's refraction: the reflected and the transmitted ray are both traced (a
+      // tree, cut at the mirror depth), each weighted by its lobe's share R or 1 - R
+      // (sampleGlass's pdf) times its weight; past the critical angle R = 1 and only the
+      // reflected ray is traced.
+      for (const bool transmit : {false, true}) {
+        LobeSample bs;  // uLobe 0 reflects unless R = 0; 1 always transmits
+        if (!mat.sampleGlass(n, wo, front, transmit ? 1.0f : 0.0f, bs) || bs.transmitted != transmit) continue;
+        if (!(bs.pdf > 0.0f)) continue;
+        if ((glm::dot(bs.wi, ng) <= 0.0f) != bs.transmitted) continue;  // wrong side of the geometry
+        ++counters.reflection;
+        reflection += bs.pdf * bs.weight * trace(spawnRay(sp, bs.wi), footprint, depth + 1, sampler, counters, nullptr);
       }
     }
   }

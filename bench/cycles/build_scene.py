@@ -193,6 +193,37 @@ def build_material(name, m, emission, emit_two_sided):
         g.inputs["Color"].default_value = (c[0], c[1], c[2], 1.0)
         lobes.append(g.outputs["BSDF"])
 
+    glass = m.get("glass", "none")
+    if glass != "none":
+        tr, rf = m["glass_transmittance"], m["glass_reflectance"]
+        if glass == "dielectric":
+            # Cycles' Glass BSDF, sharp: Fresnel reflection and refraction of index ior (its
+            # colour tints both lobes; radray tints them apart).
+            g = nt.nodes.new("ShaderNodeBsdfGlass")
+            g.distribution = "SHARP"
+            g.inputs["IOR"].default_value = m["ior"]
+            g.inputs["Color"].default_value = (tr[0], tr[1], tr[2], 1.0)
+            if any(abs(a - b) > 1e-6 for a, b in zip(tr, rf)):
+                approx("%s: glass reflectance tint %s differs from its transmittance %s; Cycles' Glass BSDF "
+                       "tints both by the transmittance" % (name, rf, tr))
+            lobes.append(g.outputs["BSDF"])
+        else:
+            # A thin pane: straight-through Transparent BSDF and a sharp mirror, mixed by a
+            # single face's Fresnel (Cycles has no two-face R' = 2R / (1 + R)).
+            fr = nt.nodes.new("ShaderNodeFresnel")
+            fr.inputs["IOR"].default_value = m["ior"]
+            t = nt.nodes.new("ShaderNodeBsdfTransparent")
+            t.inputs["Color"].default_value = (tr[0], tr[1], tr[2], 1.0)
+            r = nt.nodes.new("ShaderNodeBsdfGlossy")
+            r.distribution = "SHARP"
+            r.inputs["Color"].default_value = (rf[0], rf[1], rf[2], 1.0)
+            mix = nt.nodes.new("ShaderNodeMixShader")
+            links.new(fr.outputs["Fac"], mix.inputs["Fac"])
+            links.new(t.outputs["BSDF"], mix.inputs[1])
+            links.new(r.outputs["BSDF"], mix.inputs[2])
+            approx("%s: thin glass approximated by one face's Fresnel mix of transparent and mirror" % name)
+            lobes.append(mix.outputs["Shader"])
+
     def add(a, b):
         n = nt.nodes.new("ShaderNodeAddShader")
         links.new(a, n.inputs[0])

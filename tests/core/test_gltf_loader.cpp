@@ -310,7 +310,7 @@ const BadFile kBadFiles[] = {
     {"required_ext.gltf",
      ":10:3: error: the file requires extension 'KHR_draco_mesh_compression', which radray does not read; it "
      "reads KHR_lights_punctual, KHR_materials_emissive_strength, KHR_materials_ior, KHR_materials_specular, "
-     "KHR_texture_transform"},
+     "KHR_materials_transmission, KHR_materials_volume, KHR_texture_transform"},
     {"light_type.gltf", ":18:14: error: unknown light type 'area'; valid types: directional, point, spot"},
     {"cycle.gltf", ":22:5: error: node 0 is its own ancestor (a cycle in the node hierarchy)"},
     {"roughness.gltf", ":102:24: error: roughnessFactor must be in [0, 1], got 1.5"},

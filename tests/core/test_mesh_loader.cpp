@@ -143,10 +143,17 @@ TEST(MeshLoader, MtlIllumModesNiOpacityAndPbrExtension) {
   expectRgb(fresnel.ks, 0, 0, 0);
   EXPECT_EQ(fresnel.fresnel, FresnelModel::Schlick);
   EXPECT_NEAR(fresnel.f0.x, 0.04f, 1e-6f);
-  // illum 7: glass; the Fresnel reflection of Ni 1.33 is kept, the refraction is not.
+  // illum 7: radray's dielectric glass of index Ni 1.33, its transmission tinted by Tf;
+  // Kd and Ks are not used (no mirror or Phong lobe on top of the Fresnel lobes).
   const MaterialDesc& glass = materialOf(desc, shapes[1]);
-  expectRgb(glass.kr, 0.9f, 0.9f, 0.9f);
-  EXPECT_NEAR(glass.f0.x, (0.33f / 2.33f) * (0.33f / 2.33f), 1e-6f);
+  EXPECT_EQ(glass.glass, GlassType::Dielectric);
+  EXPECT_FLOAT_EQ(glass.ior, 1.33f);
+  expectRgb(glass.glassTransmit, 0.9f, 0.8f, 0.7f);
+  expectRgb(glass.glassReflect, 1, 1, 1);
+  expectRgb(glass.kr, 0, 0, 0);
+  expectRgb(glass.ks, 0, 0, 0);
+  expectRgb(glass.kd, 0, 0, 0);
+  EXPECT_TRUE(glass.twoSided);
   // d < 1: opaque, with a warning.
   expectRgb(materialOf(desc, shapes[2]).kd, 0.6f, 0.6f, 0.6f);
   // Pr / Pm: Torrance-Sparrow GGX, alpha = Pr^2, f0 = mix(0.04, Kd, Pm), kd (1 - Pm).
@@ -161,8 +168,8 @@ TEST(MeshLoader, MtlIllumModesNiOpacityAndPbrExtension) {
 
   ASSERT_EQ(desc.warnings.size(), 2u);
   EXPECT_EQ(desc.warnings[0].message, "material 'glass' of '" + path +
-                                          "': illum 7 (glass): transparency and refraction are not modelled; "
-                                          "only the reflection is kept");
+                                          "': illum 7 is read as glass of ior 1.33; its Kd, Ks, Ns and d are not "
+                                          "used (glass reflects and transmits by Fresnel)");
   EXPECT_EQ(
       desc.warnings[1].message,
       "material 'veil' of '" + path + "': d = 0.25: transparency is not modelled (the surface is opaque)");

@@ -657,10 +657,10 @@ TEST_F(MitsubaScratch, UnknownElementsAndTypes) {
             scenePath() +
                 ":2:16: error: unsupported shape type 'cylinder'; supported types: cube, disk, obj, ply, "
                 "rectangle, sphere");
-  EXPECT_EQ(errorOfScene(head + "  <bsdf type=\"dielectric\" id=\"P\"/>\n</scene>"),
+  EXPECT_EQ(errorOfScene(head + "  <bsdf type=\"principled\" id=\"P\"/>\n</scene>"),
             scenePath() +
-                ":2:15: error: unsupported bsdf type 'dielectric'; supported types: conductor, diffuse, "
-                "plastic, roughconductor, roughplastic, twosided");
+                ":2:15: error: unsupported bsdf type 'principled'; supported types: conductor, dielectric, "
+                "diffuse, plastic, roughconductor, roughdielectric, roughplastic, thindielectric, twosided");
   EXPECT_EQ(
       errorOfScene(head + "  <bsdf type=\"diffuse\">\n    <texture type=\"bitmap\" name=\"reflectance\"/>\n"
                           "  </bsdf>\n</scene>"),
@@ -851,12 +851,12 @@ TEST_F(MitsubaScratch, IncludeErrors) {
             scenePath() + ":2:22: error: included file 'nothere.xml' not found");
   // An error inside an included file is located in that file.
   const std::string bad =
-      write("sub/bad.xml", "<scene version=\"3.0.0\">\n  <bsdf type=\"dielectric\"/>\n</scene>");
+      write("sub/bad.xml", "<scene version=\"3.0.0\">\n  <bsdf type=\"principled\"/>\n</scene>");
   EXPECT_EQ(
       errorOfScene("<scene version=\"3.0.0\">\n  <include filename=\"sub/bad.xml\"/>\n</scene>"),
       bad +
-          ":2:15: error: unsupported bsdf type 'dielectric'; supported types: conductor, diffuse, plastic, "
-          "roughconductor, roughplastic, twosided");
+          ":2:15: error: unsupported bsdf type 'principled'; supported types: conductor, dielectric, diffuse, "
+          "plastic, roughconductor, roughdielectric, roughplastic, thindielectric, twosided");
   const std::string broken = write("sub/broken.xml", "<scene version=\"3.0.0\">\n  <bsdf>\n</scene>");
   EXPECT_EQ(errorOfScene("<scene version=\"3.0.0\">\n  <include filename=\"sub/broken.xml\"/>\n</scene>"),
             broken + ":3:3: error: invalid XML: Start-end tags mismatch");

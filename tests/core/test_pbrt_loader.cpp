@@ -364,11 +364,13 @@ TEST(PbrtMaterials, EachMaterialKindAndTextures) {
   EXPECT_TRUE(hasWarning(
       d,
       "material 'plastic' (coateddiffuse) is approximated as diffuse + Schlick-Fresnel specular (f0 0.04)"));
-  // dielectric: its reflection only, warned
+  // dielectric: radray's glass of eta 1.5; smooth, so nothing is approximated
   const MaterialDesc& glass = materialNamed(d, "glass");
+  EXPECT_EQ(glass.glass, GlassType::Dielectric);
+  EXPECT_FLOAT_EQ(glass.ior, 1.5f);
   expectRgb(glass.kd, 0, 0, 0);
-  expectRgb(glass.f0, 0.04f, 0.04f, 0.04f);
-  EXPECT_TRUE(hasWarning(d, "material 'glass' (dielectric): radray has no glass yet"));
+  expectRgb(glass.kr, 0, 0, 0);
+  EXPECT_FALSE(hasWarning(d, "material 'glass' (dielectric)"));
   // mix with amount 0.8: the second material
   const MaterialDesc& mixed = materialNamed(d, "mixed");
   expectRgb(mixed.kd, 0.5f, 0.1f, 0.1f);

@@ -171,6 +171,29 @@ def materials():
     write("materials.gltf", doc)
 
 
+def glass():
+    # 0 "bottle": KHR_materials_transmission 1 + KHR_materials_volume thickness + ior 1.33,
+    #   base (0.9, 1, 0.9) -> smooth dielectric, ior 1.33, transmittance = base; no warning
+    #   beyond the mapping's.
+    # 1 "window": transmission 0.8, roughness 0.2, no volume -> a thin pane (thin-walled),
+    #   ior 1.5; transmission 0.8 read as 1 and roughness read as 0, warned.
+    doc = {"asset": ASSET, "scene": 0, "scenes": [{"nodes": [0, 1]}],
+           "extensionsUsed": ["KHR_materials_transmission", "KHR_materials_volume", "KHR_materials_ior"]}
+    buf = Buffer(doc)
+    doc["materials"] = [
+        {"name": "bottle", "pbrMetallicRoughness": {"baseColorFactor": [0.9, 1, 0.9, 1], "metallicFactor": 0,
+                                                    "roughnessFactor": 0},
+         "extensions": {"KHR_materials_transmission": {"transmissionFactor": 1},
+                        "KHR_materials_volume": {"thicknessFactor": 0.1},
+                        "KHR_materials_ior": {"ior": 1.33}}},
+        {"name": "window", "pbrMetallicRoughness": {"metallicFactor": 0, "roughnessFactor": 0.2},
+         "extensions": {"KHR_materials_transmission": {"transmissionFactor": 0.8}}}]
+    doc["meshes"] = [triangle_mesh(buf, material=i) for i in range(2)]
+    doc["nodes"] = [{"name": m["name"], "mesh": i} for i, m in enumerate(doc["materials"])]
+    buf.finish()
+    write("glass.gltf", doc)
+
+
 def textured(glb):
     # Base colour: a 2 x 2 PNG (red, green / blue, white) with KHR_texture_transform scale
     # (2, 3), clamped; metallicRoughness: a 2 x 2 PNG with G = 255 (roughness 1) and
@@ -291,6 +314,7 @@ matrix_non_indexed()
 camera()
 lights()
 materials()
+glass()
 textured(False)
 textured(True)
 emissive_quad()

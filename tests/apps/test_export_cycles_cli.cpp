@@ -150,6 +150,28 @@ TEST(ExportCyclesCli, WritesWorldTrianglesMaterialsAndLampsInRadraysUnits) {
   EXPECT_NE(lights[0]["source"].get<std::string>().find("scene.json:"), std::string::npos);
 }
 
+TEST(ExportCyclesCli, WritesGlassForCyclesGlassBsdf) {
+  // build_scene.py turns "dielectric" into Cycles' sharp Glass BSDF of index ior.
+  const fs::path d = freshDir("exportcycles_glass");
+  std::ofstream(d / "glass.json") << R"({
+  "materials": {"ball": {"glass": {"type": "dielectric", "ior": 1.33, "transmittance": [0.9, 1, 0.8]}},
+                "pane": {"glass": {"type": "thin"}}},
+  "shapes": [{"type": "sphere", "material": "ball"}, {"type": "rectangle", "material": "pane"}]
+})";
+  const CliRun r = runCli("export-cycles " + (d / "glass.json").string() + " -o " + (d / "x.json").string() + " -q");
+  ASSERT_EQ(r.exitCode, 0) << r.out;
+  const auto j = readJson(d / "x.json");
+  const auto& ball = j["materials"][0];
+  EXPECT_EQ(ball["glass"], "dielectric");
+  EXPECT_NEAR(ball["ior"].get<double>(), 1.33, 1e-6);
+  EXPECT_NEAR(ball["glass_transmittance"][2].get<double>(), 0.8, 1e-7);
+  EXPECT_NEAR(ball["glass_reflectance"][0].get<double>(), 1.0, 0.0);
+  EXPECT_NEAR(ball["kd"][0].get<double>(), 0.0, 0.0);
+  EXPECT_EQ(j["materials"][1]["glass"], "thin");
+  EXPECT_NEAR(j["materials"][1]["ior"].get<double>(), 1.5, 0.0);
+  EXPECT_EQ(j["materials"][2]["glass"], "none");  // the default grey
+}
+
 TEST(ExportCyclesCli, RefusesABadSceneWithItsLocationAndWritesNothing) {
   const fs::path d = freshDir("exportcycles_bad");
   std::ofstream(d / "bad.json") << "{\n  \"render\": {\"spp\": 0}\n}\n";

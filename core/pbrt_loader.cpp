@@ -1121,6 +1121,8 @@ class Builder {
       // spectral eta is read at its mean (no dispersion).
       m.glass = t == "thindielectric" ? GlassType::Thin : GlassType::Dielectric;
       m.ior = static_cast<float>(readEta(p, "eta", 1.5));
+      if (!(m.ior > 0.0f && std::isfinite(m.ior)))
+        p.fail("eta", "'eta' of " + what + " must be positive, got " + num(m.ior));
       if (t == "dielectric") {
         MaterialDesc rough;  // pbrt's rough dielectric: read, approximated as smooth
         const float alpha = readAlpha(p, rough);

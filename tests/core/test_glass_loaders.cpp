@@ -132,6 +132,28 @@ Shape "sphere"
   EXPECT_EQ(rough, 1) << ::testing::PrintToString(messages(d));
 }
 
+TEST(GlassLoaders, BadIorIsAnErrorAtItsValue) {
+  const test::TempDir dir("glass-bad-ior");
+  const std::string pbrt = dir.write(
+      "bad.pbrt", "Camera \"perspective\"\nWorldBegin\nMakeNamedMaterial \"g\" \"string type\" \"dielectric\" "
+                  "\"float eta\" -1\nNamedMaterial \"g\"\nShape \"sphere\"\n");
+  try {
+    loadPbrtScene(pbrt);
+    ADD_FAILURE() << "no error";
+  } catch (const SceneError& e) {
+    EXPECT_EQ(std::string(e.what()), pbrt + ":3:62: error: 'eta' of material 'g' (dielectric) must be positive, got -1");
+  }
+  const std::string xml = dir.write(
+      "bad.xml", "<scene version=\"3.0.0\">\n<bsdf type=\"thindielectric\">\n<float name=\"int_ior\" value=\"0.5\"/>\n"
+                 "</bsdf>\n</scene>\n");
+  try {
+    loadMitsubaScene(xml);
+    ADD_FAILURE() << "no error";
+  } catch (const SceneError& e) {
+    EXPECT_EQ(std::string(e.what()), xml + ":3:30: error: parameter 'int_ior' of bsdf 'thindielectric' must be in [1, 10)");
+  }
+}
+
 TEST(GlassLoaders, ObjIllumFourIsAThinPaneWithoutNi) {
   const test::TempDir dir("glass-obj");
   dir.write("pane.mtl", "newmtl window\nKd 0.5 0.5 0.5\nKs 0.2 0.2 0.2\nd 0.3\nillum 4\n");

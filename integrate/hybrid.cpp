@@ -24,7 +24,9 @@ HybridIntegrator::HybridIntegrator(const PreparedScene& scene, const RadiositySo
   if (solution) {
     auto images = std::make_unique<SpecularImages>(scene, std::min(mMaxDepth, 2));
     if (!images->empty()) mImages = std::move(images);
-    if (options.closedFormLamps) {
+    // The closed-form lamp visibility clips lamps by blocker triangles, and a thin pane
+    // would be one: with panes every lamp is sampled (shadow rays cross panes).
+    if (options.closedFormLamps && !scene.thinPanes) {
       mVisibility = options.lampVisibility;
       if (!mVisibility) mVisibility = std::make_shared<LampVisibility>(scene, *solution);
       if (mVisibility->empty()) mVisibility.reset();

@@ -49,7 +49,8 @@ DirectLight estimateDirect(const PreparedScene& scene, const SurfacePoint& sp, c
       continue;
     }
     ++counters.shadow;
-    if (!scene.accel->occluded(ls.shadowRay)) addLobes(ls.wi, ls.irradiance);
+    const Rgb tr = shadowTransmittance(scene, ls.shadowRay);  // 0, 1, or through thin panes
+    if (maxComponent(tr) > 0.0f) addLobes(ls.wi, ls.irradiance * tr);
   }
   if (scene.areaLights.empty()) return out;
   // Every area lamp the caller's (the hybrid's lamps seen whole or past a few blockers):
@@ -72,9 +73,10 @@ DirectLight estimateDirect(const PreparedScene& scene, const SurfacePoint& sp, c
       if (done) continue;
       if (!sampleAreaLamp(scene, al, sp, u, ls) || glm::dot(ng, ls.wi) <= 0.0f) continue;
       ++counters.shadow;
-      if (scene.accel->occluded(ls.shadowRay)) continue;
+      const Rgb tr = shadowTransmittance(scene, ls.shadowRay);
+      if (!(maxComponent(tr) > 0.0f)) continue;
       const float w = alone ? 1.0f : powerHeuristic(fk * ls.pdf, mat.pdf(n, wo, ls.wi));
-      addLobes(ls.wi, ls.irradiance * (w / fk));
+      addLobes(ls.wi, ls.irradiance * tr * (w / fk));
     }
   }
 
@@ -86,7 +88,10 @@ DirectLight estimateDirect(const PreparedScene& scene, const SurfacePoint& sp, c
   if (!mat.sample(n, wo, uLobe, u, bs) || bs.delta || glm::dot(bs.wi, ng) <= 0.0f) return out;
   ++counters.shadow;
   Hit hit;
-  if (!scene.accel->intersect(spawnRay(sp, bs.wi), hit)) return out;
+  Rgb tr(1.0f);  // thin panes on the way pass the lamp's light, as the shadow rays above do
+  if (!(scene.thinPanes ? intersectThroughPanes(scene, spawnRay(sp, bs.wi), hit, tr)
+                        : scene.accel->intersect(spawnRay(sp, bs.wi), hit)))
+    return out;
   const PreparedShape& s = scene.shapes[hit.shape];
   if (!s.emissive()) return out;
   const SurfacePoint lp = scene.surfacePoint(hit);
@@ -98,7 +103,7 @@ DirectLight estimateDirect(const PreparedScene& scene, const SurfacePoint& sp, c
   if (!al || (!glossy && smallFrom(*al, sp.p))) return out;
   const float pl = areaLampPdf(scene, *al, sp.p, lp.p, lp.ng);
   // E_perp estimate of this direction: L_e / pdf_b, weighted against area sampling.
-  addLobes(bs.wi, scene.emissionAt(lp) * (powerHeuristic(bs.pdf, fk * pl) / bs.pdf));
+  addLobes(bs.wi, scene.emissionAt(lp) * tr * (powerHeuristic(bs.pdf, fk * pl) / bs.pdf));
   return out;
 }
 

@@ -171,4 +171,40 @@ float areaLampPdf(const PreparedScene& scene, const AreaLight& light, const Vec3
   return omega > 0.0 ? static_cast<float>(1.0 / omega) : areaDensity(light, x, y, ny);
 }
 
+namespace {
+
+/// Panes one shadow ray crosses at most; past them it counts as blocked (a scene of
+/// stacked panes transmits (1 - R')^64 < 1e-2 of the light there anyway).
+constexpr int kMaxPanes = 64;
+
+}  // namespace
+
+bool intersectThroughPanes(const PreparedScene& scene, Ray ray, Hit& hit, Rgb& transmittance) {
+  transmittance = Rgb(1.0f);
+  for (int k = 0; k <= kMaxPanes; ++k) {
+    if (!scene.accel->intersect(ray, hit)) return false;
+    const Material& m = scene.materials[scene.shapes[hit.shape].material];
+    if (m.glass != GlassType::Thin || k == kMaxPanes) return true;
+    // Straight through: the pane's share 1 - R' at this incidence, then on from the far
+    // side with what is left of the ray's extent (t is in units of |dir|, unchanged).
+    const SurfacePoint sp = scene.surfacePoint(hit);
+    const Vec3 d = glm::normalize(ray.dir);
+    transmittance *= (1.0f - m.glassReflectance(std::abs(glm::dot(sp.ng, d)), true)) * m.glassTransmit;
+    const Vec3 from = offsetRayOrigin(sp.p, sp.pError, sp.ng, ray.dir);
+    const float advanced = glm::dot(from - ray.origin, ray.dir) / glm::dot(ray.dir, ray.dir);
+    ray.origin = from;
+    ray.tMax -= advanced;
+    ray.tMin = 0.0f;
+    if (!(ray.tMax > 0.0f)) return false;
+  }
+  return true;
+}
+
+Rgb shadowTransmittance(const PreparedScene& scene, const Ray& shadowRay) {
+  if (!scene.thinPanes) return scene.accel->occluded(shadowRay) ? Rgb(0.0f) : Rgb(1.0f);
+  Hit hit;
+  Rgb t;
+  return intersectThroughPanes(scene, shadowRay, hit, t) ? Rgb(0.0f) : t;
+}
+
 }  // namespace radray

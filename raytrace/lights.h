@@ -50,4 +50,15 @@ bool sampleAreaLamp(const PreparedScene& scene, const AreaLight& light, const Su
 float areaLampPdf(const PreparedScene& scene, const AreaLight& light, const Vec3& x, const Vec3& y,
                   const Vec3& ny);
 
+/// What of the light along a shadow ray reaches its origin: 0 when an opaque surface is
+/// in the way (a refracting dielectric too: it bends the light away), else the product,
+/// over the thin glass panes it crosses, of their transmittance (1 - R'(cos)) times
+/// their tint. A pane passes light undeviated, so light can be sampled through it,
+/// which is how a lamp or the sky lights a room through a window in every method.
+/// Rgb(1) when nothing is in the way; one occlusion query when the scene has no pane.
+Rgb shadowTransmittance(const PreparedScene& scene, const Ray& shadowRay);
+/// The first surface along `ray` that is not a thin pane: true and `hit` when there is
+/// one, and `transmittance` the panes' product before it (as above; Rgb(1) when none).
+bool intersectThroughPanes(const PreparedScene& scene, Ray ray, Hit& hit, Rgb& transmittance);
+
 }  // namespace radray

@@ -49,6 +49,7 @@ void PathIntegrator::sample(const Ray& cameraRay, const PixelFootprint& footprin
   float prevPdf = 0.0f;   // solid-angle density of the last non-delta BSDF sample
   Vec3 prevP(0.0f);       // the vertex that sampled it
   float etaScale = 1.0f;  // product of eta^2 over refractions: roulette undoes glass's 1 / eta^2
+  bool aovsSet = false;
   auto add = [&](int bounces, const Rgb& l) { out.terms[std::min(bounces, 2)] += l; };
 
   for (int depth = 0;; ++depth) {
@@ -70,7 +71,8 @@ void PathIntegrator::sample(const Ray& cameraRay, const PixelFootprint& footprin
     const Vec3 ng = front ? sp.ng : -sp.ng;
     const Vec3 n = front ? sp.ns : -sp.ns;
 
-    if (depth == 0) {
+    if (!aovsSet) {  // the first hit (past nothing: a pane's pass-through is not a hit here)
+      aovsSet = true;
       out.shape = hit.shape;
       out.normal = n;
       out.depth = hit.t * glm::length(ray.dir);
@@ -99,7 +101,8 @@ void PathIntegrator::sample(const Ray& cameraRay, const PixelFootprint& footprin
         const Rgb f = mat.evalCos(n, wo, ls.wi);
         if (!(maxComponent(f) > 0.0f)) continue;
         ++counters.shadow;
-        if (!mScene.accel->occluded(ls.shadowRay)) add(nonDelta + 1, beta * f * ls.irradiance);
+        const Rgb tr = shadowTransmittance(mScene, ls.shadowRay);  // through thin panes
+        if (maxComponent(tr) > 0.0f) add(nonDelta + 1, beta * f * ls.irradiance * tr);
       }
       if (!mLampPick.empty()) {
         float pick = 0.0f;
@@ -110,9 +113,9 @@ void PathIntegrator::sample(const Ray& cameraRay, const PixelFootprint& footprin
           const Rgb f = mat.evalCos(n, wo, ls.wi);
           if (maxComponent(f) > 0.0f) {
             ++counters.shadow;
-            if (!mScene.accel->occluded(ls.shadowRay)) {
+            if (const Rgb tr = shadowTransmittance(mScene, ls.shadowRay); maxComponent(tr) > 0.0f) {
               const float w = powerHeuristic(pick * ls.pdf, mat.pdf(n, wo, ls.wi));
-              add(nonDelta + 1, beta * f * ls.irradiance * (w / pick));
+              add(nonDelta + 1, beta * f * ls.irradiance * tr * (w / pick));
             }
           }
         }
@@ -127,9 +130,9 @@ void PathIntegrator::sample(const Ray& cameraRay, const PixelFootprint& footprin
           const Rgb f = mat.evalCos(n, wo, wi);
           if (maxComponent(f) > 0.0f) {
             ++counters.shadow;
-            if (!mScene.accel->occluded(spawnRay(sp, wi))) {
+            if (const Rgb tr = shadowTransmittance(mScene, spawnRay(sp, wi)); maxComponent(tr) > 0.0f) {
               const float w = powerHeuristic(envPdf, mat.pdf(n, wo, wi));
-              add(nonDelta + 1, beta * f * mScene.environment.radiance(wi) * (w / envPdf));
+              add(nonDelta + 1, beta * f * mScene.environment.radiance(wi) * tr * (w / envPdf));
             }
           }
         }
@@ -150,9 +153,18 @@ void PathIntegrator::sample(const Ray& cameraRay, const PixelFootprint& footprin
     beta *= bs.weight;
     if (!bs.delta) ++nonDelta;
     if (bs.transmitted) etaScale *= bs.eta * bs.eta;
-    prevDelta = bs.delta;
-    prevPdf = bs.pdf;
-    prevP = sp.p;
+    // Straight through a thin pane: not a scattering vertex. Shadow rays cross panes
+    // (shadowTransmittance), so the light this path finds beyond is MIS-weighted against
+    // the last real vertex's next-event estimate, with its density and position, and the
+    // pane is not a bounce of the path depth.
+    const bool passThrough = bs.transmitted && mat.glass == GlassType::Thin;
+    if (passThrough) {
+      --depth;
+    } else {
+      prevDelta = bs.delta;
+      prevPdf = bs.pdf;
+      prevP = sp.p;
+    }
     if (!(maxComponent(beta) > 0.0f)) break;
 
     // Russian roulette (unbiased: survivors are weighted by 1 / q).

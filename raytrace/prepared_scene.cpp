@@ -439,6 +439,7 @@ std::unique_ptr<PreparedScene> prepareScene(const SceneDesc& desc, const Prepare
     scene->materials.push_back(std::move(mat));
   }
   scene->textures = textures;
+  for (const Material& m : scene->materials) scene->thinPanes |= m.glass == GlassType::Thin;
   // Shapes that name no material get a grey Lambertian (albedo 0.5).
   const int defaultMaterial = static_cast<int>(scene->materials.size());
   {

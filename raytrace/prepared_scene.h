@@ -94,6 +94,9 @@ class PreparedScene {
   Environment environment;         ///< the light at infinity: render.ambient + the scene's environment
   Vec3 boundsMin{0.0f}, boundsMax{0.0f};
   std::unique_ptr<Accel> accel;
+  /// Some shape is a thin glass pane (GlassType::Thin): shadow rays cross panes
+  /// (shadowTransmittance, raytrace/lights.h) instead of a plain occlusion test.
+  bool thinPanes = false;
   /// The texture maps of every material: one OIIO TextureSystem for the scene.
   std::shared_ptr<const TextureStore> textures;
   /// The scene's own camera's pixel footprint at the film size, for work that has no

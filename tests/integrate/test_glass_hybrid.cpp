@@ -9,6 +9,8 @@
 
 #include "../raytrace/scene_builder.h"
 #include "integrate/hybrid.h"
+#include "radiosity/radiosity.h"
+#include "raytrace/microfacet.h"
 
 namespace radray {
 namespace {
@@ -47,6 +49,53 @@ TEST(GlassHybrid, SlabAtNormalIncidenceTransmitsTheKnownAnswer) {
   // The lamp seen through glass is the camera chain's: the reflection term.
   EXPECT_GT(img.at(3, 3, img.channelIndex("reflection.G")), 0.0f);
   EXPECT_EQ(stats.counter("rays.shadow"), 0u);
+}
+
+TEST(GlassHybrid, PointLampLightsTheRoomThroughAThinPane) {
+  // A Lambertian plane (k_d 0.5) under a thin pane (ior 1.5) at z = 2, a 10 W/sr point
+  // lamp above at (0.5, 0.3, 4), seen straight down through the pane. The solve sees the
+  // pane as opaque (radiosity/ reads no glass yet), so the solution's indirect is 0 and
+  // its direct is 0; the ray pass's shadow rays cross the pane (and the closed-form lamp
+  // visibility, which would clip the lamp by the pane's triangles, is off), so the image
+  // is (1 - R'(0)) k_d I cos / (pi d^2) (1 - R'(theta)). The camera's Fresnel choice at
+  // the pane is the noise: over seeds 20-27 the path tracer's same image had sigma 1.8e-3
+  // relative (tests/raytrace/test_glass.cpp); measured here with seed 3: 6.0e-4 (0.3
+  // sigma). Bound 4 sigma = 7.2e-3.
+  SceneDesc d;
+  MaterialDesc g;
+  g.name = "pane";
+  g.glass = GlassType::Thin;
+  g.ior = 1.5f;
+  d.materials.push_back(g);
+  test::addShape(d, "pane", makeRectangle(), test::translateMatrix(0, 0, 2) * test::scaleMatrix(10, 10, 1), 0);
+  const int plane = test::addMaterial(d, "plane", Rgb(0.5f));
+  test::addShape(d, "plane", makeRectangle(), test::scaleMatrix(10, 10, 1), plane);
+  LightDesc lamp;
+  lamp.type = LightType::Point;
+  lamp.position = DVec3(0.5, 0.3, 4);
+  lamp.intensity = Rgb(10.0f);
+  d.lights.push_back(lamp);
+  test::lookDown(d, 5.0, 4.0, 32, 32);
+  const auto scene = prepareScene(d);
+  RadiosityOptions o;
+  o.elementBudget = 256;
+  RunStats stats;
+  const auto sol = solveRadiosity(*scene, o, nullptr, stats);
+  const HybridIntegrator h(*scene, sol.get(), HybridOptions{});
+  const Image img = renderImage(*scene, h, test::jobFor(*scene, 64, 3), nullptr, stats);
+  double sumExpected = 0.0, sum = 0.0;
+  for (int y = 0; y < img.height(); ++y)
+    for (int x = 0; x < img.width(); ++x) {
+      const Vec3 p = test::pixelOnGround(d, x, y);
+      const DVec3 l = DVec3(0.5, 0.3, 4) - DVec3(p);
+      const double dist = glm::length(l), cosT = l.z / dist;
+      sumExpected += (1.0 - fresnelThinDielectric(1.0f, 1.5f)) * 0.5 * 10.0 * cosT / (M_PI * dist * dist) *
+                     (1.0 - fresnelThinDielectric(float(cosT), 1.5f));
+      sum += img.at(x, y, 1);
+    }
+  const double rel = sum / sumExpected - 1.0;
+  std::printf("pane room: hybrid mean / closed form - 1 = %.2e\n", rel);
+  EXPECT_NEAR(rel, 0.0, 7.2e-3);
 }
 
 }  // namespace

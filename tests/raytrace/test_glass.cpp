@@ -271,5 +271,102 @@ TEST(Glass, PathTracerSeesTheLampThroughGlassWithoutLightSampling) {
     for (int x = 0; x < img.width(); x += 5) EXPECT_FLOAT_EQ(img.at(x, y, em), img.at(x, y, 1));
 }
 
+/// A Lambertian plane (k_d 0.5) at z = 0 lit through a thin pane (ior 1.5) at z = 2 by a
+/// point lamp (10 W/sr at (0.5, 0.3, 4)) or a small area lamp facing down there, seen
+/// straight down through the same pane.
+SceneDesc paneRoom(bool areaLamp) {
+  SceneDesc d;
+  MaterialDesc g;
+  g.name = "pane";
+  g.glass = GlassType::Thin;
+  g.ior = 1.5f;
+  d.materials.push_back(g);
+  test::addShape(d, "pane", makeRectangle(), test::translateMatrix(0, 0, 2) * test::scaleMatrix(10, 10, 1), 0);
+  const int plane = test::addMaterial(d, "plane", Rgb(0.5f));
+  test::addShape(d, "plane", makeRectangle(), test::scaleMatrix(10, 10, 1), plane);
+  if (areaLamp) {
+    const int black = test::addMaterial(d, "black", Rgb(0.0f));
+    auto& lamp = test::addShape(d, "lamp", makeRectangle(),
+                                test::translateMatrix(0.5, 0.3, 4) * test::scaleMatrix(0.3, 0.3, 1) *
+                                    glm::rotate(DMat4(1.0), M_PI, DVec3(1, 0, 0)),
+                                black);
+    lamp.emission = Rgb(30.0f);
+  } else {
+    LightDesc lamp;
+    lamp.type = LightType::Point;
+    lamp.position = DVec3(0.5, 0.3, 4);
+    lamp.intensity = Rgb(10.0f);
+    d.lights.push_back(lamp);
+  }
+  test::lookDown(d, 5.0, 4.0, 32, 32);
+  return d;
+}
+
+/// A pane's transmittance at incidence theta, from Fresnel's sine/tangent form: 1 - R',
+/// R' = 2R / (1 + R).
+double paneT(double cosTheta) {
+  const double r = cosTheta >= 1.0 ? kR : fresnelByAngles(std::acos(cosTheta), 1.5);
+  return 1.0 - 2.0 * r / (1.0 + r);
+}
+
+TEST(Glass, LampsLightARoomThroughAThinPane) {
+  // Shadow rays cross thin panes: the plane under the pane gets (1 - R'(theta)) of the
+  // point lamp's k_d I cos / (pi d^2), and the camera sees it through the pane at
+  // normal incidence, times 1 - R'(0) = 0.923077 again. Whitted traces both rays at the
+  // pane, so it is exact per pixel; the path tracer, direct light only (path depth 1:
+  // the pane is not a bounce), matches the image mean within its noise: over seeds
+  // 20-27 the relative error's spread was sigma = 1.8e-3 (mean 6e-5, no bias); seed 2
+  // gives 9.8e-4 (0.5 sigma). Bound 4 sigma = 7.2e-3.
+  const SceneDesc d = paneRoom(false);
+  auto scene = prepareScene(d);
+  EXPECT_TRUE(scene->thinPanes);
+  WhittedIntegrator w(*scene);
+  PathOptions po;
+  po.maxDepth = 1;
+  PathIntegrator path(*scene, po);
+  RunStats stats;
+  const Image wi = renderImage(*scene, w, test::jobFor(*scene, 1, 1), nullptr, stats);
+  const Image pi = renderImage(*scene, path, test::jobFor(*scene, 64, 2), nullptr, stats);
+  double worst = 0.0, sumExpected = 0.0, sumPath = 0.0;
+  for (int y = 0; y < wi.height(); ++y)
+    for (int x = 0; x < wi.width(); ++x) {
+      const Vec3 p = test::pixelOnGround(d, x, y);
+      const DVec3 l = DVec3(0.5, 0.3, 4) - DVec3(p);
+      const double dist = glm::length(l), cosT = l.z / dist;
+      const double expected = paneT(1.0) * 0.5 * 10.0 * cosT / (M_PI * dist * dist) * paneT(cosT);
+      worst = std::max(worst, std::abs(wi.at(x, y, 1) - expected) / expected);
+      sumExpected += expected;
+      sumPath += pi.at(x, y, 1);
+    }
+  EXPECT_LT(worst, 2e-5) << "Whitted, largest relative error over all pixels";
+  const double rel = sumPath / sumExpected - 1.0;
+  std::printf("pane room: path tracer mean / closed form - 1 = %.2e\n", rel);
+  EXPECT_NEAR(rel, 0.0, 7.2e-3);
+}
+
+TEST(Glass, AreaLampThroughAPaneAgreesBetweenPathAndWhitted) {
+  // An area lamp through the pane: both methods combine light sampling (shadow rays
+  // through the pane) with BSDF sampling (the path passing the pane to the lamp) by MIS;
+  // without the pane's pass-through in either, one strategy would miss its share. The
+  // image means agree within their noise: over seeds 10-17 (Whitted 64 spp, path 256
+  // spp) path / Whitted - 1 had mean -2.5e-5 and sigma 8.5e-4 (Whitted's means within
+  // 2e-5 of each other); these seeds give 5.8e-4 (0.7 sigma). Bound 4 sigma = 3.4e-3.
+  const SceneDesc d = paneRoom(true);
+  auto scene = prepareScene(d);
+  WhittedIntegrator w(*scene);
+  PathOptions po;
+  po.maxDepth = 1;
+  PathIntegrator path(*scene, po);
+  RunStats stats;
+  const Image wi = renderImage(*scene, w, test::jobFor(*scene, 64, 4), nullptr, stats);
+  const Image pi = renderImage(*scene, path, test::jobFor(*scene, 256, 5), nullptr, stats);
+  double sw = 0.0, sp = 0.0;
+  for (int y = 0; y < wi.height(); ++y)
+    for (int x = 0; x < wi.width(); ++x) sw += wi.at(x, y, 1), sp += pi.at(x, y, 1);
+  const double rel = sp / sw - 1.0;
+  std::printf("pane room, area lamp: path / Whitted - 1 = %.2e\n", rel);
+  EXPECT_NEAR(rel, 0.0, 3.4e-3);
+}
+
 }  // namespace
 }  // namespace radray

@@ -119,6 +119,20 @@ Rgb HybridIntegrator::gatherRadiance(Ray ray, bool emissionViaMirrors, PixelSamp
       sum += throughput * mScene.emissionAt(sp);
     else if (bounce == 0 && softStraight)
       sum += softEmission(hit, sp, dir);
+    if (mat.hasGlass()) {
+      // Glass holds no radiosity: the ray goes on through one lobe chosen by Fresnel, as
+      // the camera chain does, to what lies behind or is reflected (without a sampler to
+      // choose with, glass is dark to it). Lamps seen through glass stay out, as in
+      // mirrors: their light through glass (a caustic) is in no term.
+      if (!glossySampler || bounce >= mMaxDepth) return sum;
+      LobeSample bs;
+      const Vec3 gn = front ? sp.ns : -sp.ns, gg = front ? sp.ng : -sp.ng;
+      if (!mat.sampleGlass(gn, -dir, front, glossySampler->next1D(), bs)) return sum;
+      if ((glm::dot(bs.wi, gg) <= 0.0f) != bs.transmitted) return sum;  // wrong side of the geometry
+      throughput *= bs.weight;
+      ray = spawnRay(sp, bs.wi);
+      continue;
+    }
     if (!front && !mat.twoSided) return sum;
     if (glossySampler && mat.hasSpecular()) {
       const Vec3 gn = front ? sp.ns : -sp.ns, gg = front ? sp.ng : -sp.ng;
@@ -197,13 +211,19 @@ VertexGatherStats gatherAtVertices(const PreparedScene& scene, RadiositySolution
   VertexGatherStats st;
   const auto& fans = solution.fans();
   // The fan sides to gather: those the solve lit, not the black back of a one-sided material.
+  // The solve sees glass as opaque (radiosity/ reads no glass yet), so a side it left
+  // dark may be lit through glass, which the gather's rays pass: with glass in the scene
+  // every diffuse side is gathered.
+  bool glass = false;
+  for (const Material& m : scene.materials) glass |= m.hasGlass();
   std::vector<uint8_t> wanted(fans.size() * 2, 0);
   size_t count = 0;
   for (size_t f = 0; f < fans.size(); ++f)
     for (int side = 0; side < 2; ++side) {
       const Material& mat = scene.materials[scene.shapes[fans[f].shape].material];
       const SideValues& v = solution.values(fans[f].element, side);
-      const bool want = (side == 0 || mat.twoSided) && maxComponent(v.total - v.emitted) > 0.0f;
+      const bool lit = maxComponent(v.total - v.emitted) > 0.0f || (glass && mat.hasDiffuse());
+      const bool want = (side == 0 || mat.twoSided) && lit;
       wanted[f * 2 + static_cast<size_t>(side)] = want;
       count += want;
     }

@@ -129,7 +129,8 @@ class HybridIntegrator : public Integrator {
   /// without emission: (B - B_emitted) / pi on the side facing wo (0 off the solution).
   Rgb reflectedFromSolution(const Hit& hit, const Vec3& wo) const;
   /// Radiance arriving along `ray` as seen by a gather or glossy ray: follows perfect
-  /// mirrors (up to the mirror chain length); emission counts only after a mirror and
+  /// mirrors (up to the mirror chain length), and glass through one Fresnel-chosen lobe
+  /// when it has `glossySampler` to choose with; emission counts only after a mirror and
   /// only when `emissionViaMirrors`. With `glossySampler` (final-gather rays), a glossy
   /// surface it lands on adds what its lobe reflects: lamps' highlights (shadow rays)
   /// and one lobe-sampled ray into the solution, as the solve does (L S_g D, D S_g D).

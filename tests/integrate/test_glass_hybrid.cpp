@@ -11,6 +11,7 @@
 #include "integrate/hybrid.h"
 #include "radiosity/radiosity.h"
 #include "raytrace/microfacet.h"
+#include "raytrace/path.h"
 
 namespace radray {
 namespace {
@@ -96,6 +97,57 @@ TEST(GlassHybrid, PointLampLightsTheRoomThroughAThinPane) {
   const double rel = sum / sumExpected - 1.0;
   std::printf("pane room: hybrid mean / closed form - 1 = %.2e\n", rel);
   EXPECT_NEAR(rel, 0.0, 7.2e-3);
+}
+
+TEST(GlassHybrid, GatherRaysSeeTheLitCeilingThroughAPane) {
+  // A floor (k_d 0.5) at z = 0, a thin pane at z = 1, a ceiling (k_d 0.5) at z = 2 facing
+  // down, a 10 W/sr point lamp at z = 1.6 under the ceiling; the camera at z = 0.5 looks
+  // down at the floor. The solve sees the pane as opaque: the floor is dark in it, and
+  // its light comes from the ray pass, the direct through the pane by shadow rays and
+  // the indirect by the vertex gather, whose rays go on through glass to the lit ceiling
+  // (and which gathers every diffuse side when the scene has glass, since the solve's
+  // darkness is no evidence there). Measured: hybrid 0.35544 (indirect 0.12098), path
+  // tracer 0.39523, ratio 0.899; without the gather through glass the hybrid was
+  // 0.23446 with no indirect (ratio 0.593). The rest is what the solve misses: the
+  // ceiling lit by the floor through the pane, and the pane's own reflections. Bound:
+  // the ratio within 0.02 of 0.90 (both means' noise is under 0.5% here).
+  SceneDesc d;
+  MaterialDesc g;
+  g.name = "pane";
+  g.glass = GlassType::Thin;
+  g.ior = 1.5f;
+  d.materials.push_back(g);
+  test::addShape(d, "pane", makeRectangle(), test::translateMatrix(0, 0, 1) * test::scaleMatrix(3, 3, 1), 0);
+  const int white = test::addMaterial(d, "white", Rgb(0.5f));
+  test::addShape(d, "floor", makeRectangle(), test::scaleMatrix(3, 3, 1), white);
+  test::addShape(d, "ceiling", makeRectangle(),
+                 test::translateMatrix(0, 0, 2) * test::scaleMatrix(3, 3, 1) * glm::rotate(DMat4(1.0), M_PI, DVec3(1, 0, 0)),
+                 white);
+  LightDesc lamp;
+  lamp.type = LightType::Point;
+  lamp.position = DVec3(0.3, 0.2, 1.6);
+  lamp.intensity = Rgb(10.0f);
+  d.lights.push_back(lamp);
+  test::lookDown(d, 0.5, 4.0, 16, 16);
+  const auto scene = prepareScene(d);
+  RadiosityOptions o;
+  o.elementBudget = 512;
+  RunStats stats;
+  const auto sol = solveRadiosity(*scene, o, nullptr, stats);
+  VertexGatherOptions vg;
+  vg.rays = 256;
+  gatherAtVertices(*scene, *sol, vg);
+  const HybridIntegrator h(*scene, sol.get(), HybridOptions{});
+  const Image hi = renderImage(*scene, h, test::jobFor(*scene, 16, 3), nullptr, stats);
+  PathIntegrator path(*scene);
+  const Image pi = renderImage(*scene, path, test::jobFor(*scene, 1024, 4), nullptr, stats);
+  double sh = 0.0, sp = 0.0, si = 0.0;
+  const int ind = hi.channelIndex("indirect.G");
+  for (int y = 0; y < hi.height(); ++y)
+    for (int x = 0; x < hi.width(); ++x) sh += hi.at(x, y, 1), sp += pi.at(x, y, 1), si += hi.at(x, y, ind);
+  std::printf("pane gather: hybrid %.5f path %.5f (hybrid indirect %.5f)\n", sh / 256, sp / 256, si / 256);
+  EXPECT_GT(si / 256, 0.1);
+  EXPECT_NEAR(sh / sp, 0.90, 0.02);
 }
 
 }  // namespace

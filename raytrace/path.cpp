@@ -92,8 +92,9 @@ void PathIntegrator::sample(const Ray& cameraRay, const PixelFootprint& footprin
     if (!front && !mat.twoSided && !mat.hasGlass()) break;  // one-sided: the back is black (glass has two)
 
     // Next-event estimation through the non-delta lobes (none on glass: its reflection and
-    // transmission are delta lobes, never light-sampled; a lamp seen through glass is
-    // found by the path itself, with full weight as after a mirror).
+    // transmission are delta lobes, never light-sampled; a lamp beyond refracting glass
+    // is found by the path itself, with full weight as after a mirror, one beyond a thin
+    // pane by both, see the pass-through below).
     if (mat.hasNonDelta()) {
       LightSample ls;
       for (const auto& lamp : mScene.lights) {

@@ -46,8 +46,13 @@ constexpr int kMaxPathBounces = 1 << 20;
 ///   (Veach 1997, ch. 9) when a BSDF-sampled ray hits an emitter;
 /// - the perfect mirror k_r is a delta lobe: no next-event estimation through it, and
 ///   emission seen through it counts fully;
+/// - glass (Material::sampleGlass) is two delta lobes, chosen by Fresnel, likewise; a
+///   refraction scales radiance by 1 / eta^2. Shadow rays cross thin panes
+///   (shadowTransmittance), and the path's own pass through a pane is not a vertex: what
+///   it finds beyond is MIS-weighted against the last real vertex, and it is no bounce;
 /// - Russian roulette after PathOptions::rouletteDepth bounces: the path survives with
-///   q = min(max component of the throughput, kMaxSurvival) and its throughput is divided by q.
+///   q = min(max component of the throughput times the refractions' eta^2, kMaxSurvival)
+///   and its throughput is divided by q.
 /// Constant ambient RenderSettings::ambient is radiance W/(m^2 sr) arriving along every
 /// ray that escapes the scene, the camera's too (so the background shows it): it is
 /// shadowed and interreflected, unlike Whitted's unshadowed k_d L_ambient term.

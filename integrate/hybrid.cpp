@@ -24,7 +24,9 @@ HybridIntegrator::HybridIntegrator(const PreparedScene& scene, const RadiositySo
   if (solution) {
     auto images = std::make_unique<SpecularImages>(scene, std::min(mMaxDepth, 2));
     if (!images->empty()) mImages = std::move(images);
-    if (options.closedFormLamps) {
+    // The closed-form lamp visibility clips lamps by blocker triangles, and a thin pane
+    // would be one: with panes every lamp is sampled (shadow rays cross panes).
+    if (options.closedFormLamps && !scene.thinPanes) {
       mVisibility = options.lampVisibility;
       if (!mVisibility) mVisibility = std::make_shared<LampVisibility>(scene, *solution);
       if (mVisibility->empty()) mVisibility.reset();
@@ -117,6 +119,20 @@ Rgb HybridIntegrator::gatherRadiance(Ray ray, bool emissionViaMirrors, PixelSamp
       sum += throughput * mScene.emissionAt(sp);
     else if (bounce == 0 && softStraight)
       sum += softEmission(hit, sp, dir);
+    if (mat.hasGlass()) {
+      // Glass holds no radiosity: the ray goes on through one lobe chosen by Fresnel, as
+      // the camera chain does, to what lies behind or is reflected (without a sampler to
+      // choose with, glass is dark to it). Lamps seen through glass stay out, as in
+      // mirrors: their light through glass (a caustic) is in no term.
+      if (!glossySampler || bounce >= mMaxDepth) return sum;
+      LobeSample bs;
+      const Vec3 gn = front ? sp.ns : -sp.ns, gg = front ? sp.ng : -sp.ng;
+      if (!mat.sampleGlass(gn, -dir, front, glossySampler->next1D(), bs)) return sum;
+      if ((glm::dot(bs.wi, gg) <= 0.0f) != bs.transmitted) return sum;  // wrong side of the geometry
+      throughput *= bs.weight;
+      ray = spawnRay(sp, bs.wi);
+      continue;
+    }
     if (!front && !mat.twoSided) return sum;
     if (glossySampler && mat.hasSpecular()) {
       const Vec3 gn = front ? sp.ns : -sp.ns, gg = front ? sp.ng : -sp.ng;
@@ -195,13 +211,19 @@ VertexGatherStats gatherAtVertices(const PreparedScene& scene, RadiositySolution
   VertexGatherStats st;
   const auto& fans = solution.fans();
   // The fan sides to gather: those the solve lit, not the black back of a one-sided material.
+  // The solve sees glass as opaque (radiosity/ reads no glass yet), so a side it left
+  // dark may be lit through glass, which the gather's rays pass: with glass in the scene
+  // every diffuse side is gathered.
+  bool glass = false;
+  for (const Material& m : scene.materials) glass |= m.hasGlass();
   std::vector<uint8_t> wanted(fans.size() * 2, 0);
   size_t count = 0;
   for (size_t f = 0; f < fans.size(); ++f)
     for (int side = 0; side < 2; ++side) {
       const Material& mat = scene.materials[scene.shapes[fans[f].shape].material];
       const SideValues& v = solution.values(fans[f].element, side);
-      const bool want = (side == 0 || mat.twoSided) && maxComponent(v.total - v.emitted) > 0.0f;
+      const bool lit = maxComponent(v.total - v.emitted) > 0.0f || (glass && mat.hasDiffuse());
+      const bool want = (side == 0 || mat.twoSided) && lit;
       wanted[f * 2 + static_cast<size_t>(side)] = want;
       count += want;
     }
@@ -287,6 +309,20 @@ void HybridIntegrator::sample(const Ray& cameraRay, const PixelFootprint& footpr
       out.albedo = mat.kd + mat.kr;
     }
     if (shape.emissive() && (front || shape.emitTwoSided)) add(kEmission, mScene.emissionAt(sp));
+    if (mat.hasGlass()) {
+      // Glass: the chain goes on like a mirror's, through one of its two delta lobes
+      // chosen by its Fresnel share (reflected with probability R, else transmitted, with
+      // weight tint: Material::sampleGlass), to the first diffuse hit. Shadow rays do not
+      // refract: lamps' direct light behind glass is its shadow, as in the solve.
+      if (depth >= mMaxDepth) return;
+      LobeSample bs;
+      if (!mat.sampleGlass(n, wo, front, sampler.next1D(), bs)) return;
+      if ((glm::dot(bs.wi, ng) <= 0.0f) != bs.transmitted) return;  // wrong side of the geometry
+      throughput *= bs.weight;
+      ++counters.reflection;
+      ray = spawnRay(sp, bs.wi);
+      continue;
+    }
     if (!front && !mat.twoSided) return;  // the black back of a one-sided material
 
     const bool diffuse = mat.hasDiffuse(), glossy = mat.hasSpecular();
@@ -378,6 +414,17 @@ void RadiosityDisplayIntegrator::sample(const Ray& cameraRay, const PixelFootpri
       // Half the line width, in world units at this distance.
       const float pixel = footprint.orthographic ? footprint.spread : travelled * footprint.spread;
       if (mSolution->edgeDistance(sp, mOptions.meshEdges) < 0.5f * mOptions.meshLines * pixel) return;
+    }
+    if (mat.hasGlass()) {  // glass holds no radiosity: follow a lobe chosen by Fresnel, as the hybrid does
+      if (depth >= mScene.render.mirrorDepth) return;
+      const Vec3 n = front ? sp.ns : -sp.ns;
+      LobeSample bs;
+      if (!mat.sampleGlass(n, wo, front, sampler.next1D(), bs)) return;
+      if ((glm::dot(bs.wi, front ? sp.ng : -sp.ng) <= 0.0f) != bs.transmitted) return;
+      throughput *= bs.weight;
+      ++counters.reflection;
+      ray = spawnRay(sp, bs.wi);
+      continue;
     }
     const SideValues v = mSolution->at(sp, front, mOptions.shading);
     const Rgb b = v.total, bd = v.direct, be = v.emitted;

@@ -48,6 +48,8 @@ void PathIntegrator::sample(const Ray& cameraRay, const PixelFootprint& footprin
   bool prevDelta = true;  // the camera counts as a delta "bounce": emission counts fully
   float prevPdf = 0.0f;   // solid-angle density of the last non-delta BSDF sample
   Vec3 prevP(0.0f);       // the vertex that sampled it
+  float etaScale = 1.0f;  // product of eta^2 over refractions: roulette undoes glass's 1 / eta^2
+  bool aovsSet = false;
   auto add = [&](int bounces, const Rgb& l) { out.terms[std::min(bounces, 2)] += l; };
 
   for (int depth = 0;; ++depth) {
@@ -69,7 +71,8 @@ void PathIntegrator::sample(const Ray& cameraRay, const PixelFootprint& footprin
     const Vec3 ng = front ? sp.ng : -sp.ng;
     const Vec3 n = front ? sp.ns : -sp.ns;
 
-    if (depth == 0) {
+    if (!aovsSet) {  // the first hit (past nothing: a pane's pass-through is not a hit here)
+      aovsSet = true;
       out.shape = hit.shape;
       out.normal = n;
       out.depth = hit.t * glm::length(ray.dir);
@@ -86,9 +89,12 @@ void PathIntegrator::sample(const Ray& cameraRay, const PixelFootprint& footprin
     }
 
     if (depth >= mMaxDepth) break;
-    if (!front && !mat.twoSided) break;  // one-sided: the back is black
+    if (!front && !mat.twoSided && !mat.hasGlass()) break;  // one-sided: the back is black (glass has two)
 
-    // Next-event estimation through the non-delta lobes.
+    // Next-event estimation through the non-delta lobes (none on glass: its reflection and
+    // transmission are delta lobes, never light-sampled; a lamp beyond refracting glass
+    // is found by the path itself, with full weight as after a mirror, one beyond a thin
+    // pane by both, see the pass-through below).
     if (mat.hasNonDelta()) {
       LightSample ls;
       for (const auto& lamp : mScene.lights) {
@@ -96,7 +102,8 @@ void PathIntegrator::sample(const Ray& cameraRay, const PixelFootprint& footprin
         const Rgb f = mat.evalCos(n, wo, ls.wi);
         if (!(maxComponent(f) > 0.0f)) continue;
         ++counters.shadow;
-        if (!mScene.accel->occluded(ls.shadowRay)) add(nonDelta + 1, beta * f * ls.irradiance);
+        const Rgb tr = shadowTransmittance(mScene, ls.shadowRay);  // through thin panes
+        if (maxComponent(tr) > 0.0f) add(nonDelta + 1, beta * f * ls.irradiance * tr);
       }
       if (!mLampPick.empty()) {
         float pick = 0.0f;
@@ -107,9 +114,9 @@ void PathIntegrator::sample(const Ray& cameraRay, const PixelFootprint& footprin
           const Rgb f = mat.evalCos(n, wo, ls.wi);
           if (maxComponent(f) > 0.0f) {
             ++counters.shadow;
-            if (!mScene.accel->occluded(ls.shadowRay)) {
+            if (const Rgb tr = shadowTransmittance(mScene, ls.shadowRay); maxComponent(tr) > 0.0f) {
               const float w = powerHeuristic(pick * ls.pdf, mat.pdf(n, wo, ls.wi));
-              add(nonDelta + 1, beta * f * ls.irradiance * (w / pick));
+              add(nonDelta + 1, beta * f * ls.irradiance * tr * (w / pick));
             }
           }
         }
@@ -124,9 +131,9 @@ void PathIntegrator::sample(const Ray& cameraRay, const PixelFootprint& footprin
           const Rgb f = mat.evalCos(n, wo, wi);
           if (maxComponent(f) > 0.0f) {
             ++counters.shadow;
-            if (!mScene.accel->occluded(spawnRay(sp, wi))) {
+            if (const Rgb tr = shadowTransmittance(mScene, spawnRay(sp, wi)); maxComponent(tr) > 0.0f) {
               const float w = powerHeuristic(envPdf, mat.pdf(n, wo, wi));
-              add(nonDelta + 1, beta * f * mScene.environment.radiance(wi) * (w / envPdf));
+              add(nonDelta + 1, beta * f * mScene.environment.radiance(wi) * tr * (w / envPdf));
             }
           }
         }
@@ -137,22 +144,33 @@ void PathIntegrator::sample(const Ray& cameraRay, const PixelFootprint& footprin
     LobeSample bs;
     const float uLobe = sampler.next1D();
     const Vec2 u = sampler.next2D();
-    if (!mat.sample(n, wo, uLobe, u, bs)) break;
-    if (glm::dot(bs.wi, ng) <= 0.0f) break;  // below the geometric surface
-    if (bs.delta && mat.reflectionMap) {  // reflection mapping: the mirror reads the map
+    // Glass: `front` is the outside (normals point out), where a ray enters.
+    if (!(mat.hasGlass() ? mat.sampleGlass(n, wo, front, uLobe, bs) : mat.sample(n, wo, uLobe, u, bs))) break;
+    if ((glm::dot(bs.wi, ng) <= 0.0f) != bs.transmitted) break;  // on the wrong side of the geometric surface
+    if (bs.delta && mat.reflectionMap && !mat.hasGlass()) {  // reflection mapping: the mirror reads the map
       add(nonDelta, beta * bs.weight * mat.reflectionMap->radiance(bs.wi));
       break;
     }
     beta *= bs.weight;
     if (!bs.delta) ++nonDelta;
-    prevDelta = bs.delta;
-    prevPdf = bs.pdf;
-    prevP = sp.p;
+    if (bs.transmitted) etaScale *= bs.eta * bs.eta;
+    // Straight through a thin pane: not a scattering vertex. Shadow rays cross panes
+    // (shadowTransmittance), so the light this path finds beyond is MIS-weighted against
+    // the last real vertex's next-event estimate, with its density and position, and the
+    // pane is not a bounce of the path depth.
+    const bool passThrough = bs.transmitted && mat.glass == GlassType::Thin;
+    if (passThrough) {
+      --depth;
+    } else {
+      prevDelta = bs.delta;
+      prevPdf = bs.pdf;
+      prevP = sp.p;
+    }
     if (!(maxComponent(beta) > 0.0f)) break;
 
     // Russian roulette (unbiased: survivors are weighted by 1 / q).
     if (depth + 1 >= mRouletteDepth) {
-      const float q = std::min(maxComponent(beta), kMaxSurvival);
+      const float q = std::min(maxComponent(beta) * etaScale, kMaxSurvival);
       if (sampler.next1D() >= q) break;
       beta /= q;
     }

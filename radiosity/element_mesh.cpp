@@ -196,12 +196,17 @@ ElementMesh::BudgetArea ElementMesh::budgetArea(const PreparedScene& scene) {
   const DVec3 margin(0.05 * glm::length(hi2 - lo2));
   out.lo = Vec3(lo2 - margin);
   out.hi = Vec3(hi2 + margin);
+  out.outlierArea = outlier;
   out.area = 0.0;
   for (const Face& f : faces) {
     const Vec3 p[3] = {corner(f, 0), corner(f, 1), corner(f, 2)};
-    out.area += f.area > outlier ? clippedArea(p, DVec3(out.lo), DVec3(out.hi)) : double(f.area);
+    out.area += out.counted(p, f.area);
   }
   return out;
+}
+
+double ElementMesh::BudgetArea::counted(const Vec3 p[3], double a) const {
+  return a > outlierArea ? clippedArea(p, DVec3(lo), DVec3(hi)) : a;
 }
 
 ElementMesh::ElementMesh(const PreparedScene& scene, const ElementMeshOptions& options) {

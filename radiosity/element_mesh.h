@@ -6,6 +6,7 @@
 #pragma once
 
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 #include "core/scene_desc.h"
@@ -91,6 +92,11 @@ class ElementMesh {
     double meshed = 0.0;  ///< m^2: meshedArea
     size_t outliers = 0;  ///< outlier faces, clipped to [lo, hi]
     Vec3 lo{0.0f}, hi{0.0f};
+    double outlierArea = std::numeric_limits<double>::infinity();  ///< m^2: faces over this are outliers
+    /// What a face of area `a` with corners p counts for: all of it, or an outlier's
+    /// part inside [lo, hi]. (Other area-weighted decisions use it too: the mirror
+    /// pre-pass's glossy share.)
+    double counted(const Vec3 p[3], double a) const;
   };
   static BudgetArea budgetArea(const PreparedScene& scene);
 

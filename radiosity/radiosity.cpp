@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstdio>
 
+#include "radiosity/element_mesh.h"
 #include "radiosity/form_factor.h"
 #include "radiosity/solver_common.h"
 #include "raytrace/direct.h"
@@ -365,15 +366,29 @@ double specularAlbedo(const Material& m) {
 }
 
 /// The share of the light the scene's surfaces reflect that mirrors and glossy lobes
-/// reflect: sum of area * specular albedo over sum of area * (kd + specular albedo).
+/// reflect: sum of area * specular albedo over sum of area * (kd + specular albedo),
+/// with the areas the element budget counts (ElementMesh::budgetArea: a ground plane
+/// far larger than the rest only near it). Weighed by the whole area, the classroom's
+/// 48,800 m^2 ground made its chairs' and frames' lobes 0.11 % of the light, and the
+/// solve left out their interreflection (the room 13 % dark).
 double specularShare(const PreparedScene& scene) {
   std::vector<double> albedo(scene.materials.size(), -1.0);
+  const ElementMesh::BudgetArea region = ElementMesh::budgetArea(scene);
   double specular = 0.0, all = 0.0;
   for (const PreparedShape& s : scene.shapes) {
     const size_t mi = static_cast<size_t>(s.material);
     if (albedo[mi] < 0.0) albedo[mi] = specularAlbedo(scene.materials[mi]);
-    specular += s.area * albedo[mi];
-    all += s.area * (albedo[mi] + maxComponent(scene.materials[mi].kd));
+    if (albedo[mi] <= 0.0 && !(maxComponent(scene.materials[mi].kd) > 0.0f)) continue;
+    double area = s.area;
+    if (region.outliers > 0) {
+      area = 0.0;
+      for (const UVec3& t : s.indices) {
+        const Vec3 p[3] = {s.positions[t.x], s.positions[t.y], s.positions[t.z]};
+        area += region.counted(p, 0.5 * double(glm::length(glm::cross(p[1] - p[0], p[2] - p[0]))));
+      }
+    }
+    specular += area * albedo[mi];
+    all += area * (albedo[mi] + maxComponent(scene.materials[mi].kd));
   }
   return all > 0.0 ? specular / all : 0.0;
 }

@@ -378,6 +378,42 @@ TEST(SpecularTransfer, PerfectMirrorUnderUniformAmbientIsInvisibleToTheFloor) {
   EXPECT_LT(darkest, 0.8f * expected);  // next to the wall, a black wall hides a quarter of the sky or more
 }
 
+TEST(SpecularTransfer, AGroundPlaneFarBeyondTheSceneDoesNotDiluteTheMirrorsShare) {
+  // Issue 17: the pre-pass decision weighed the mirrors' and lobes' area against the
+  // whole scene's, and the classroom's 48,800 m^2 ground made its chairs' lobes and
+  // metal frames 0.11 % of the light: their interreflection was left out and the room
+  // rendered 13 % dark. The shares now count areas as the element budget does (a face
+  // far larger than the rest only near them; ElementMesh::budgetArea). Here: the floor
+  // with a 0.4 x 0.5 m mirror and 18 small boxes (220 faces: the ground's two are
+  // outliers above the 99th percentile), alone and on a 400 m ground plane.
+  double shares[2] = {0.0, 0.0};
+  uint64_t passes[2] = {0, 0};
+  for (int ground = 0; ground < 2; ++ground) {
+    SceneDesc d = floorWithMirrorWall(0.2, 0.25);
+    const int grey = test::addMaterial(d, "grey", Rgb(0.5f));
+    for (int i = 0; i < 18; ++i)
+      test::addShape(d, "box" + std::to_string(i), makeBox(),
+                     test::translateMatrix(-0.6 + 0.3 * (i % 3), -0.8 + 0.3 * (i / 3), 0.05) * test::scaleMatrix(0.05, 0.05, 0.05), grey);
+    if (ground) addRect(d, "ground", 200, 200, test::translateMatrix(0, 0, -0.01), grey);
+    const auto scene = prepareScene(d);
+    RadiosityOptions o;  // hierarchical: the boxes' contact lines make too many patches for dense
+    o.elementBudget = 64;
+    o.threads = 2;
+    o.mirrorPasses = 1;
+    RunStats stats;
+    solveRadiosity(*scene, o, nullptr, stats);
+    shares[ground] = stats.counter("radiosity.specular_share_ppm") * 1e-6;
+    passes[ground] = stats.counter("radiosity.mirror_passes");
+  }
+  std::printf("[measured] mirror share without the ground %.4f, on a 400 m ground %.4f\n", shares[0], shares[1]);
+  // Weighed by the whole area the ground made it 0.2 / 80,000: 2.5e-6.
+  EXPECT_GT(shares[1], 0.3 * shares[0]);  // the ground counts near the floor only
+  EXPECT_LT(shares[1], shares[0]);
+  EXPECT_GT(shares[1], 0.02);
+  EXPECT_EQ(passes[0], 1u);
+  EXPECT_EQ(passes[1], 1u);
+}
+
 TEST(SpecularTransfer, MirrorPrePassRunsWhereMirrorsReflectAShareOfTheLight) {
   // The D S+ D pre-pass serves the diffuse light mirrors pass on; it runs when they
   // reflect at least RadiosityOptions::minSpecularShare (2 %) of what the surfaces

@@ -120,6 +120,11 @@ double triangleToPolygonFormFactor(const DVec3 recv[3], const DVec3& n, const DV
   return f / static_cast<double>(tris.size());
 }
 
+float paneVisibility(const PreparedScene& scene, const Ray& shadowRay) {
+  const Rgb t = shadowTransmittance(scene, shadowRay);
+  return (t.x + t.y + t.z) * (1.0f / 3.0f);
+}
+
 SurfacePoint nodeSurfacePoint(const PreparedScene& scene, const ElementNode& n, const glm::dvec3& l) {
   Hit h;
   h.shape = n.shape;
@@ -245,7 +250,7 @@ FormFactorSample FormFactorEstimator::run(int32_t recv, int recvSide, int32_t sr
         wAll += k;
         Ray shadow = spawnRayTo(xp, target);
         shadow.tMax = 1.0f;  // target is already off the source: stopping 1e-4 short lets rays pass under an occluder standing on it
-        if (!mScene.accel->occluded(shadow)) ++passed, wPassed += k;
+        if (const float t = paneVisibility(mScene, shadow); t > 0.0f) ++passed, wPassed += k * t;
       }
     out.rays += static_cast<uint32_t>(cast);
     passedAll += passed;

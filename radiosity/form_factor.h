@@ -183,4 +183,11 @@ class SpecularImages {
 /// SurfacePoint (position with error bound, for offsetting rays).
 SurfacePoint nodeSurfacePoint(const PreparedScene& scene, const ElementNode& n, const glm::dvec3& l);
 
+/// The share of the light along a shadow ray that reaches its end, for the solve's
+/// scalar visibility: 0 when an opaque surface is in the way, else the mean over the
+/// channels of the thin panes' transmittance (shadowTransmittance, raytrace/lights.h):
+/// the sky and the ground outside reach a room through its windows. One occlusion query
+/// when the scene has no pane.
+float paneVisibility(const PreparedScene& scene, const Ray& shadowRay);
+
 }  // namespace radray

@@ -105,8 +105,9 @@ SideSource SourceEvaluator::evaluate(int32_t node, int side, uint64_t& rays) con
           const float c = glm::dot(nside, ls.wi);
           if (c <= 0.0f) continue;
           ++rays;
-          if (mScene.accel->occluded(ls.shadowRay)) continue;
-          h += ls.irradiance * c;
+          const Rgb through = shadowTransmittance(mScene, ls.shadowRay);  // opaque: 0; panes pass light
+          if (!(maxComponent(through) > 0.0f)) continue;
+          h += through * ls.irradiance * c;
         }
         sum += h;
         if (haveImages) {
@@ -161,7 +162,10 @@ SideSource SourceEvaluator::evaluate(int32_t node, int side, uint64_t& rays) con
         for (int bounce = 0;; ++bounce) {
           Hit hit;
           ++rays;
-          if (!mScene.accel->intersect(ray, hit)) {
+          Rgb panes(1.0f);  // window panes pass the sky and what lies beyond them
+          const bool found = intersectThroughPanes(mScene, ray, hit, panes);
+          through *= panes;
+          if (!found) {
             if (!haveEnv) break;
             Rgb w = through;
             if (mis && bounce == 0) w *= (cosX * kInvPi) / (cosX * kInvPi + env.pdf(dir));  // balance heuristic
@@ -223,8 +227,7 @@ SideSource SourceEvaluator::evaluate(int32_t node, int side, uint64_t& rays) con
             if (c > 0.0f) {
               const SurfacePoint sp2 = pointOn(rng.next2D());
               ++rays;
-              if (!mScene.accel->occluded(spawnRay(sp2, wi)))
-                envSum += env.radiance(wi) * (c / (c * kInvPi + pdf));
+              envSum += shadowTransmittance(mScene, spawnRay(sp2, wi)) * env.radiance(wi) * (c / (c * kInvPi + pdf));
             }
           }
         }

@@ -117,6 +117,10 @@ uint64_t hashSceneForRadiosity(const PreparedScene& scene) {
     const Material& m = scene.materials[static_cast<size_t>(s.material)];
     h.add(m.kd), h.add(m.ks), h.add(m.ns), h.add(m.kr), h.add(m.metalTint);
     h.add(static_cast<uint64_t>(m.twoSided));
+    if (m.hasGlass()) {  // panes pass light into the solve (only then: other scenes' hashes stay)
+      h.add(static_cast<uint64_t>(m.glass)), h.add(m.ior);
+      h.add(m.glassReflect), h.add(m.glassTransmit);
+    }
   }
   h.add(static_cast<uint64_t>(scene.lights.size()));
   for (const PointLight& l : scene.lights) {

@@ -15,6 +15,7 @@
 
 #include "radiosity/form_factor.h"
 #include "radiosity/solver_common.h"
+#include "raytrace/lights.h"
 
 namespace radray::detail {
 
@@ -801,7 +802,7 @@ class Hierarchy {
       const Vec3 target = offsetRayOrigin(y.p, y.pError, y.ng, x.p - y.p);
       Ray shadow = spawnRayTo(x, target);
       shadow.tMax = 1.0f;  // target already off the source (as in FormFactorEstimator): 1e-4 short passes under a wall
-      if (!mScene.accel->occluded(shadow)) wPass[sx] += k, bPass[sx] += kb;
+      if (const double t = paneVisibility(mScene, shadow); t > 0.0) wPass[sx] += k * t, bPass[sx] += kb * t;
     }
     // Contact patches (an edge on a contact line: the floor at a box's foot, inside and
     // outside it) are where a receiver cluster's visibility changes over a patch's
@@ -832,7 +833,7 @@ class Hierarchy {
         ++cast;
         Ray shadow = spawnRayTo(x, offsetRayOrigin(y.p, y.pError, y.ng, x.p - y.p));
         shadow.tMax = 1.0f;
-        (mScene.accel->occluded(shadow) ? contactBlocked : contactPassed) = true;
+        (paneVisibility(mScene, shadow) > 0.0f ? contactPassed : contactBlocked) = true;
       }
     }
     mRays += static_cast<uint64_t>(cast);
@@ -1012,7 +1013,9 @@ class Hierarchy {
         const Vec3 dir = glm::normalize(l.x * t + l.y * b + l.z * n);
         Hit h;
         ++rays;
-        if (!mScene.accel->intersect(spawnRay(x, dir), h)) continue;
+        Rgb panes(1.0f);  // a window's panes pass the ray on, and keep their share of it
+        if (!intersectThroughPanes(mScene, spawnRay(x, dir), h, panes)) continue;
+        const float pass = (panes.x + panes.y + panes.z) * (1.0f / 3.0f);
         const int32_t leaf = mMesh.locate(h.shape, h.prim, Vec2(h.b1, h.b2));
         if (leaf == kNoNode) continue;
         const int ss = glm::dot(mMesh.node(leaf).n, dir) < 0.0f ? 0 : 1;
@@ -1023,7 +1026,7 @@ class Hierarchy {
           if (q != r && mSrc[idx(q, ss)].active()) {
             Link e;
             e.r = r, e.rs = static_cast<uint8_t>(rs), e.s = q, e.ss = static_cast<uint8_t>(ss);
-            e.f = w;
+            e.f = w * pass;
             raw.push_back(e);
           }
           break;  // the pairs' sources are disjoint

@@ -54,9 +54,9 @@ TEST(GlassHybrid, SlabAtNormalIncidenceTransmitsTheKnownAnswer) {
 
 TEST(GlassHybrid, PointLampLightsTheRoomThroughAThinPane) {
   // A Lambertian plane (k_d 0.5) under a thin pane (ior 1.5) at z = 2, a 10 W/sr point
-  // lamp above at (0.5, 0.3, 4), seen straight down through the pane. The solve sees the
-  // pane as opaque (radiosity/ reads no glass yet), so the solution's indirect is 0 and
-  // its direct is 0; the ray pass's shadow rays cross the pane (and the closed-form lamp
+  // lamp above at (0.5, 0.3, 4), seen straight down through the pane. The solve passes
+  // the lamp through the pane too (its direct part), with nothing to interreflect, so the
+  // solution's indirect is 0; the ray pass's shadow rays cross the pane (and the closed-form lamp
   // visibility, which would clip the lamp by the pane's triangles, is off), so the image
   // is (1 - R'(0)) k_d I cos / (pi d^2) (1 - R'(theta)). The camera's Fresnel choice at
   // the pane is the noise: over seeds 20-27 the path tracer's same image had sigma 1.8e-3
@@ -102,15 +102,14 @@ TEST(GlassHybrid, PointLampLightsTheRoomThroughAThinPane) {
 TEST(GlassHybrid, GatherRaysSeeTheLitCeilingThroughAPane) {
   // A floor (k_d 0.5) at z = 0, a thin pane at z = 1, a ceiling (k_d 0.5) at z = 2 facing
   // down, a 10 W/sr point lamp at z = 1.6 under the ceiling; the camera at z = 0.5 looks
-  // down at the floor. The solve sees the pane as opaque: the floor is dark in it, and
-  // its light comes from the ray pass, the direct through the pane by shadow rays and
-  // the indirect by the vertex gather, whose rays go on through glass to the lit ceiling
-  // (and which gathers every diffuse side when the scene has glass, since the solve's
-  // darkness is no evidence there). Measured: hybrid 0.35544 (indirect 0.12098), path
-  // tracer 0.39523, ratio 0.899; without the gather through glass the hybrid was
-  // 0.23446 with no indirect (ratio 0.593). The rest is what the solve misses: the
-  // ceiling lit by the floor through the pane, and the pane's own reflections. Bound:
-  // the ratio within 0.02 of 0.90 (both means' noise is under 0.5% here).
+  // down at the floor. The floor's light comes from the ray pass, the direct through the
+  // pane by shadow rays and the indirect by the vertex gather, whose rays go on through
+  // glass to the lit ceiling. Measured: hybrid 0.38762 (indirect 0.15316), path tracer
+  // 0.39523, ratio 0.981. With the pane opaque to the solve (before it read panes:
+  // the ceiling unlit by the floor through it) 0.899; without the gather through glass
+  // as well 0.593. The rest is the pane's own reflections, which the solve leaves out
+  // (it passes 1 - R' and drops R'). Bound: the ratio within 0.02 of 0.98 (both means'
+  // noise is under 0.5 % here).
   SceneDesc d;
   MaterialDesc g;
   g.name = "pane";
@@ -147,7 +146,48 @@ TEST(GlassHybrid, GatherRaysSeeTheLitCeilingThroughAPane) {
     for (int x = 0; x < hi.width(); ++x) sh += hi.at(x, y, 1), sp += pi.at(x, y, 1), si += hi.at(x, y, ind);
   std::printf("pane gather: hybrid %.5f path %.5f (hybrid indirect %.5f)\n", sh / 256, sp / 256, si / 256);
   EXPECT_GT(si / 256, 0.1);
-  EXPECT_NEAR(sh / sp, 0.90, 0.02);
+  EXPECT_NEAR(sh / sp, 0.98, 0.02);
+}
+
+TEST(GlassHybrid, TheSkyLightsARoomThroughAGlassRoofInTheSolve) {
+  // Issue 18: a thin pane transmits the light at infinity into a room in the radiosity
+  // solve. A 2 x 2 x 2 room (k_d 0.6, floor, four walls) under a glass roof (a thin pane,
+  // ior 1.5), lit by a uniform sky of radiance 1 only; the camera inside looks down at
+  // the floor. With the pane opaque to the solve (before), the solution was black.
+  // Measured: radiosity 0.19950, path tracer 0.20626, ratio 0.967: the solve passes the
+  // pane's 1 - R' and drops the R' it reflects back into the room. Bound: within 0.05.
+  SceneDesc d;
+  MaterialDesc g;
+  g.name = "pane";
+  g.glass = GlassType::Thin;
+  g.ior = 1.5f;
+  d.materials.push_back(g);
+  test::addShape(d, "roof", makeRectangle(),
+                 test::translateMatrix(0, 0, 2) * glm::rotate(DMat4(1.0), M_PI, DVec3(1, 0, 0)), 0);
+  const int white = test::addMaterial(d, "white", Rgb(0.6f));
+  test::addShape(d, "floor", makeRectangle(), DMat4(1.0), white);
+  for (int k = 0; k < 4; ++k)
+    test::addShape(d, "wall" + std::to_string(k), makeRectangle(),
+                   glm::rotate(DMat4(1.0), k * M_PI / 2, DVec3(0, 0, 1)) * test::translateMatrix(1, 0, 1) *
+                       glm::rotate(DMat4(1.0), -M_PI / 2, DVec3(0, 1, 0)),
+                   white);
+  d.render.ambient = Rgb(1.0f);
+  test::lookDown(d, 1.5, 1.6, 16, 16);
+  const auto scene = prepareScene(d);
+  RadiosityOptions o;
+  o.elementBudget = 512;
+  RunStats stats;
+  const auto sol = solveRadiosity(*scene, o, nullptr, stats);
+  const RadiosityDisplayIntegrator r(*scene, sol.get(), RadiosityDisplayOptions{});
+  const Image ri = renderImage(*scene, r, test::jobFor(*scene, 4, 3), nullptr, stats);
+  PathIntegrator path(*scene);
+  const Image pi = renderImage(*scene, path, test::jobFor(*scene, 1024, 4), nullptr, stats);
+  double sr = 0.0, sp = 0.0;
+  for (int y = 0; y < ri.height(); ++y)
+    for (int x = 0; x < ri.width(); ++x) sr += ri.at(x, y, 1), sp += pi.at(x, y, 1);
+  std::printf("[measured] glass roof: radiosity %.5f path %.5f ratio %.4f\n", sr / 256, sp / 256, sr / sp);
+  EXPECT_GT(sp / 256, 0.1);
+  EXPECT_NEAR(sr / sp, 1.0, 0.05);
 }
 
 }  // namespace

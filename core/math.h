@@ -28,6 +28,7 @@ inline bool isFinite(const Vec3& v) {
 }
 inline float luminance(const Rgb& c) { return 0.2126f * c.x + 0.7152f * c.y + 0.0722f * c.z; }
 inline float maxComponent(const Vec3& v) { return glm::max(v.x, glm::max(v.y, v.z)); }
+inline float meanComponent(const Vec3& v) { return (v.x + v.y + v.z) * (1.0f / 3.0f); }
 
 /// An orthonormal basis around a unit normal n (Duff et al. 2017, "Building an
 /// orthonormal basis, revisited").

@@ -121,8 +121,7 @@ double triangleToPolygonFormFactor(const DVec3 recv[3], const DVec3& n, const DV
 }
 
 float paneVisibility(const PreparedScene& scene, const Ray& shadowRay) {
-  const Rgb t = shadowTransmittance(scene, shadowRay);
-  return (t.x + t.y + t.z) * (1.0f / 3.0f);
+  return meanComponent(shadowTransmittance(scene, shadowRay));
 }
 
 SurfacePoint nodeSurfacePoint(const PreparedScene& scene, const ElementNode& n, const glm::dvec3& l) {

@@ -233,17 +233,15 @@ std::vector<std::vector<std::vector<BarySegment>>> findContactSegments(const Pre
           // where they meet, where a segment stopping 5 mm short left a sliver from floor
           // to parapet that straddled the roof line. (Real contacts keep their ends:
           // grown past a box's corner, its footprint's sides would cross.)
-          const double len = glm::length(pts[1] - pts[0]);
-          glm::dvec2 g0 = b0, g1 = b1;
-          if (seam && len > 0.0) {
-            const glm::dvec3 grow = (pts[1] - pts[0]) * (eps / len);
-            g0 = baryOf(pts[0] - grow), g1 = baryOf(pts[1] + grow);
-          }
           if (!clipToTriangle(b0, b1)) continue;
-          if (clipToTriangle(g0, g1)) {
+          if (const double len = glm::length(pts[1] - pts[0]); seam && len > 0.0) {
+            const glm::dvec3 grow = (pts[1] - pts[0]) * (eps / len);
+            glm::dvec2 g0 = baryOf(pts[0] - grow), g1 = baryOf(pts[1] + grow);
             auto onBoundary = [](const glm::dvec2& b) { return std::min({1.0 - b.x - b.y, b.x, b.y}) < 1e-9; };
-            if (onBoundary(g0) && !onBoundary(b0)) b0 = g0;
-            if (onBoundary(g1) && !onBoundary(b1)) b1 = g1;
+            if (clipToTriangle(g0, g1)) {
+              if (onBoundary(g0) && !onBoundary(b0)) b0 = g0;
+              if (onBoundary(g1) && !onBoundary(b1)) b1 = g1;
+            }
           }
           // Along one of the triangle's own edges: snapped onto it exactly (the edge is a
           // constraint already; the segment only marks it and splits it where it ends).

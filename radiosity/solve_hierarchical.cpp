@@ -1015,7 +1015,7 @@ class Hierarchy {
         ++rays;
         Rgb panes(1.0f);  // a window's panes pass the ray on, and keep their share of it
         if (!intersectThroughPanes(mScene, spawnRay(x, dir), h, panes)) continue;
-        const float pass = (panes.x + panes.y + panes.z) * (1.0f / 3.0f);
+        const float pass = meanComponent(panes);
         const int32_t leaf = mMesh.locate(h.shape, h.prim, Vec2(h.b1, h.b2));
         if (leaf == kNoNode) continue;
         const int ss = glm::dot(mMesh.node(leaf).n, dir) < 0.0f ? 0 : 1;

@@ -52,6 +52,15 @@ TEST(GlassHybrid, SlabAtNormalIncidenceTransmitsTheKnownAnswer) {
   EXPECT_EQ(stats.counter("rays.shadow"), 0u);
 }
 
+/// A thin pane (ior 1.5) as the next material of `d` (material 0 in the tests below).
+void addPaneMaterial(SceneDesc& d) {
+  MaterialDesc g;
+  g.name = "pane";
+  g.glass = GlassType::Thin;
+  g.ior = 1.5f;
+  d.materials.push_back(g);
+}
+
 TEST(GlassHybrid, PointLampLightsTheRoomThroughAThinPane) {
   // A Lambertian plane (k_d 0.5) under a thin pane (ior 1.5) at z = 2, a 10 W/sr point
   // lamp above at (0.5, 0.3, 4), seen straight down through the pane. The solve passes
@@ -63,11 +72,7 @@ TEST(GlassHybrid, PointLampLightsTheRoomThroughAThinPane) {
   // relative (tests/raytrace/test_glass.cpp); measured here with seed 3: 6.0e-4 (0.3
   // sigma). Bound 4 sigma = 7.2e-3.
   SceneDesc d;
-  MaterialDesc g;
-  g.name = "pane";
-  g.glass = GlassType::Thin;
-  g.ior = 1.5f;
-  d.materials.push_back(g);
+  addPaneMaterial(d);
   test::addShape(d, "pane", makeRectangle(), test::translateMatrix(0, 0, 2) * test::scaleMatrix(10, 10, 1), 0);
   const int plane = test::addMaterial(d, "plane", Rgb(0.5f));
   test::addShape(d, "plane", makeRectangle(), test::scaleMatrix(10, 10, 1), plane);
@@ -111,11 +116,7 @@ TEST(GlassHybrid, GatherRaysSeeTheLitCeilingThroughAPane) {
   // (it passes 1 - R' and drops R'). Bound: the ratio within 0.02 of 0.98 (both means'
   // noise is under 0.5 % here).
   SceneDesc d;
-  MaterialDesc g;
-  g.name = "pane";
-  g.glass = GlassType::Thin;
-  g.ior = 1.5f;
-  d.materials.push_back(g);
+  addPaneMaterial(d);
   test::addShape(d, "pane", makeRectangle(), test::translateMatrix(0, 0, 1) * test::scaleMatrix(3, 3, 1), 0);
   const int white = test::addMaterial(d, "white", Rgb(0.5f));
   test::addShape(d, "floor", makeRectangle(), test::scaleMatrix(3, 3, 1), white);
@@ -157,11 +158,7 @@ TEST(GlassHybrid, TheSkyLightsARoomThroughAGlassRoofInTheSolve) {
   // Measured: radiosity 0.19950, path tracer 0.20626, ratio 0.967: the solve passes the
   // pane's 1 - R' and drops the R' it reflects back into the room. Bound: within 0.05.
   SceneDesc d;
-  MaterialDesc g;
-  g.name = "pane";
-  g.glass = GlassType::Thin;
-  g.ior = 1.5f;
-  d.materials.push_back(g);
+  addPaneMaterial(d);
   test::addShape(d, "roof", makeRectangle(),
                  test::translateMatrix(0, 0, 2) * glm::rotate(DMat4(1.0), M_PI, DVec3(1, 0, 0)), 0);
   const int white = test::addMaterial(d, "white", Rgb(0.6f));

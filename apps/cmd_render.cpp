@@ -176,6 +176,11 @@ void addRadiosityOptions(CLI::App& cmd, RenderOptions& options) {
                  "Longest chain of mirror reflections the radiosity solve follows (extended form factors; "
                  "0: mirrors are dark to the solve; default 2)")
       ->check(CLI::Range(0, 8));
+  cmd.add_option("--mirror-passes", options.mirrorPasses,
+                 "Most mirror passes of the radiosity solve: its diffuse light gathered through mirrors and "
+                 "glossy lobes (D S+ D) and solved again, each pass one more mirror hop; they stop once a pass "
+                 "changes the light by less than 10 times the tolerance (0: none; default 64, and 1 coarser solve first for the dense and progressive solvers)")
+      ->check(CLI::Range(0, 1000));
   cmd.add_option("--link-budget", options.linkBudget,
                  "Hierarchical radiosity: most links before refinement stops and links the rest where they "
                  "stand, with a warning (default: 4000 per budget element + 128 per input patch)")

@@ -7,6 +7,7 @@
 
 #include "core/progress.h"
 #include "raytrace/direct.h"
+#include "raytrace/lights.h"
 #include "raytrace/sampling.h"
 
 namespace radray {
@@ -21,6 +22,7 @@ HybridIntegrator::HybridIntegrator(const PreparedScene& scene, const RadiositySo
   // or the vertex gather already on the solution (the vertex gather's own integrator,
   // made before it, counts their emission along its rays and never shades a pixel).
   if (solution && (options.gather > 0 || solution->hasGatheredIndirect())) mSoftAtPixels = options.softLamps;
+  mSunAtPixels = solution && scene.environment.hasSun();
   if (solution) {
     auto images = std::make_unique<SpecularImages>(scene, std::min(mMaxDepth, 2));
     if (!images->empty()) mImages = std::move(images);
@@ -76,7 +78,23 @@ DirectLight HybridIntegrator::directLight(const SurfacePoint& sp, const Solution
     only.restDone = true;
     dl.specular += estimateDirect(mScene, sp, n, ng, wo, mat, sampler, counters, mOptions.lampSamples, only).specular;
   }
+  if (mSunAtPixels) dl.diffuse += sunDirect(sp, n, ng, mat, sampler, counters);
   return dl;
+}
+
+Rgb HybridIntegrator::sunDirect(const SurfacePoint& sp, const Vec3& n, const Vec3& ng, const Material& mat,
+                                PixelSampler& sampler, RayCounters& counters) const {
+  const Vec2 u = sampler.next2D();
+  if (!mat.hasDiffuse()) return Rgb(0.0f);
+  Vec3 wi;
+  float pdf = 0.0f;
+  if (!mScene.environment.sampleSun(u, wi, pdf)) return Rgb(0.0f);
+  const float c = glm::dot(n, wi);
+  if (c <= 0.0f || glm::dot(ng, wi) <= 0.0f) return Rgb(0.0f);
+  ++counters.shadow;
+  const Rgb through = shadowTransmittance(mScene, spawnRay(sp, wi));  // opaque: 0; panes pass it
+  if (!(maxComponent(through) > 0.0f)) return Rgb(0.0f);
+  return mat.kd * kInvPi * through * mScene.environment.sunRadiance(wi) * (c / pdf);
 }
 
 Rgb HybridIntegrator::softEmission(const Hit& hit, const SurfacePoint& sp, const Vec3& dir) const {
@@ -109,7 +127,9 @@ Rgb HybridIntegrator::gatherRadiance(Ray ray, bool emissionViaMirrors, PixelSamp
     ++counters.reflection;
     Hit hit;
     const Vec3 dir = glm::normalize(ray.dir);
-    if (!mScene.accel->intersect(ray, hit)) return sum + throughput * mScene.environment.radiance(dir);
+    if (!mScene.accel->intersect(ray, hit))  // straight from a diffuse point, the sun is the ray pass's
+      return sum + throughput * (bounce == 0 && softStraight && mSunAtPixels ? mScene.environment.skyRadiance(dir)
+                                                                             : mScene.environment.radiance(dir));
     sum += throughput * reflectedFromSolution(hit, -dir);
     const PreparedShape& shape = mScene.shapes[hit.shape];
     const Material& mat = mScene.materials[shape.material];
@@ -158,7 +178,8 @@ Rgb HybridIntegrator::gatherExactDirect(const Ray& ray, const PixelFootprint& fo
   ++counters.reflection;
   Hit hit;
   const Vec3 dir = glm::normalize(ray.dir);
-  if (!mScene.accel->intersect(ray, hit)) return mScene.environment.radiance(dir);
+  if (!mScene.accel->intersect(ray, hit))  // the sun straight is the ray pass's (directLight)
+    return mSunAtPixels ? mScene.environment.skyRadiance(dir) : mScene.environment.radiance(dir);
   SurfacePoint sp = mScene.surfacePoint(hit);  // materialAt may bend its normal (bump)
   const Rgb soft = softEmission(hit, sp, dir);     // a soft lamp's light arrives by the gather
   const Material mat = mScene.materialAt(sp, ray.dir, footprint);

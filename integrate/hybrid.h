@@ -134,7 +134,9 @@ class HybridIntegrator : public Integrator {
   /// only when `emissionViaMirrors`. With `glossySampler` (final-gather rays), a glossy
   /// surface it lands on adds what its lobe reflects: lamps' highlights (shadow rays)
   /// and one lobe-sampled ray into the solution, as the solve does (L S_g D, D S_g D).
-  /// `softStraight`: a soft lamp's emission counts also where the ray reaches it first.
+  /// `softStraight`: the ray leaves a diffuse point to gather there: a soft lamp's
+  /// emission counts also where the ray reaches it first, and escaping straight away it
+  /// sees the sky without the sun (mSunAtPixels: the sun is directLight's).
   Rgb gatherRadiance(Ray ray, bool emissionViaMirrors, PixelSampler* glossySampler, RayCounters& counters,
                      bool softStraight = false) const;
   /// The emission of a soft lamp at sp seen along dir (0 for any other surface, or its back).
@@ -146,6 +148,9 @@ class HybridIntegrator : public Integrator {
   /// `withSoft`: soft lamps too (a gather ray's hit: the light they send on from there);
   /// else their diffuse light is left out (the gather holds it) and only glossy lobes
   /// sample them.
+  /// The sun's straight light on the diffuse lobe (mSunAtPixels), one sample of it.
+  Rgb sunDirect(const SurfacePoint& sp, const Vec3& n, const Vec3& ng, const Material& mat, PixelSampler& sampler,
+                RayCounters& counters) const;
   DirectLight directLight(const SurfacePoint& sp, const SolutionPoint& at, const Vec3& n, const Vec3& ng,
                           const Vec3& wo, const Material& mat, bool front, PixelSampler& sampler,
                           RayCounters& counters, bool withSoft) const;
@@ -157,6 +162,9 @@ class HybridIntegrator : public Integrator {
   std::unique_ptr<SpecularImages> mImages;  ///< --gather with mirrors: lamps and emitters seen in them
   std::shared_ptr<const LampVisibility> mVisibility;  ///< null: every lamp sampled
   uint64_t mSoftAtPixels = 0;  ///< softLamps when a gather holds them, else 0
+  /// The environment map's sun lights diffuse lobes per pixel (directLight), and gathers
+  /// from diffuse points see the sky without it: the solution holds it in "direct".
+  bool mSunAtPixels = false;
 };
 
 /// `--method radiosity`: shows the solution itself, B / pi at the first hit (following

@@ -227,6 +227,7 @@ RadiosityOptions radiosityOptions(const RenderOptions& o, uint64_t seed, bool fo
   if (o.elements > 0) r.elementBudget = o.elements;
   if (o.tolerance > 0.0) r.tolerance = o.tolerance;
   if (o.mirrorBounces >= 0) r.mirrorBounces = o.mirrorBounces;
+  if (o.mirrorPasses >= 0) r.mirrorPasses = o.mirrorPasses;
   r.shadowConstraints = o.shadowConstraints;
   r.linkBudget = o.linkBudget;
   r.memoryLimit = o.memoryLimit;

@@ -123,120 +123,159 @@ SideSource SourceEvaluator::evaluate(int32_t node, int side, uint64_t& rays) con
     out.lampSpread = hi - lo;
     out.lampBound = rhoMax * lampIrradianceBounds(n, nside);
   }
-  // The light at infinity (uniform ambient, gradient or map), and through mirrors the
-  // previous pass's diffuse light: E = integral L(w) cos dw over cosine-weighted rays
-  // (pi * mean L), where a ray that hits a perfect mirror follows its reflection (up to
-  // mirrorBounces, times k_r) and, after at least one reflection, reads (B - B_emitted) / pi
-  // of the previous solution where it lands (emitters there are in specularH). Maps are
-  // also importance-sampled and combined with the straight cosine rays by the balance
-  // heuristic (Veach 1997, eq. 9.10). A ray landing on a glossy lobe (Blinn-Phong or
-  // microfacet) takes what that lobe reflects toward the element: the lamps' and
-  // emitters' highlights (estimateDirect's specular part, L S_g x), and along one
-  // lobe-sampled ray the light at infinity and the previous solution (D S_g x).
-  if ((haveEnv || gather || glossyLamps) && mOptions.ambientRays > 0) {
-    const int g = std::max(1, static_cast<int>(std::ceil(std::sqrt(double(mOptions.ambientRays)) - 1e-9)));
-    const int count = g * g;
-    const bool mis = haveEnv && env.canSample();
-    Vec3 t, b;
-    makeBasis(nside, t, b);
-    auto pointOn = [&](Vec2 v) {
-      const double su = std::sqrt(double(v.x));
-      return nodeSurfacePoint(mScene, n, glm::dvec3(1.0 - su, v.y * su, su * (1.0 - v.y)));
-    };
-    Rgb envSum(0.0f), gatherSum(0.0f);  // of L cos / pdf
-    PixelSampler lampSampler(mOptions.seed ^ 0x9e3779b9, static_cast<uint64_t>(node) * 2 + side,
-                             static_cast<uint32_t>(count));
-    RayCounters lampRays;
-    for (int gy = 0; gy < g; ++gy)
-      for (int gx = 0; gx < g; ++gx) {
-        lampSampler.startSample(static_cast<uint32_t>(gy * g + gx));
-        const Vec2 u = rng.next2D(), v = rng.next2D();
-        const SurfacePoint sp = pointOn(v);
-        // Cosine-weighted direction (Malley): a stratified disk point lifted to the hemisphere.
-        const float r = std::sqrt((gx + u.x) / g), phi = 2.0f * kPi * (gy + u.y) / g;
-        const float x = r * std::cos(phi), y = r * std::sin(phi), z = std::sqrt(std::max(0.0f, 1.0f - r * r));
-        Vec3 dir = glm::normalize(x * t + y * b + z * nside);
-        const float cosX = std::max(glm::dot(dir, nside), 1e-8f);
-        Ray ray = spawnRay(sp, dir);
-        Rgb through(kPi);  // 1 / pdf * cos = pi for cosine-weighted rays
-        for (int bounce = 0;; ++bounce) {
-          Hit hit;
-          ++rays;
-          Rgb panes(1.0f);  // window panes pass the sky and what lies beyond them
-          const bool found = intersectThroughPanes(mScene, ray, hit, panes);
-          through *= panes;
-          if (!found) {
-            if (!haveEnv) break;
-            Rgb w = through;
-            if (mis && bounce == 0) w *= (cosX * kInvPi) / (cosX * kInvPi + env.pdf(dir));  // balance heuristic
+  if ((haveEnv || gather || glossyLamps) && mOptions.ambientRays > 0)
+    ambient(node, side, rng, gather ? mOptions.gatherFrom : nullptr, true, out, rays);
+  return out;
+}
+
+// The light at infinity (uniform ambient, gradient or map), and through mirrors the
+// previous pass's diffuse light: E = integral L(w) cos dw over cosine-weighted rays
+// (pi * mean L), where a ray that hits a perfect mirror follows its reflection (up to
+// mirrorBounces, times k_r) and, after at least one reflection, reads (B - B_emitted) / pi
+// of the previous solution where it lands (emitters there are in specularH). Maps are
+// also importance-sampled and combined with the straight cosine rays by the balance
+// heuristic (Veach 1997, eq. 9.10). A ray landing on a glossy lobe (Blinn-Phong or
+// microfacet) takes what that lobe reflects toward the element: the lamps' and
+// emitters' highlights (estimateDirect's specular part, L S_g x), and along one
+// lobe-sampled ray the light at infinity and the previous solution (D S_g x).
+void SourceEvaluator::ambient(int32_t node, int side, Pcg32& rng, const RadiositySolution* from, bool straightEnvRays,
+                              SideSource& out, uint64_t& rays) const {
+  out.ambientTraced = true;
+  out.seesSpecular = false;
+  const ElementNode& n = mMesh.node(node);
+  const Vec3 nside = side ? -n.n : n.n;
+  const Environment& env = mScene.environment;
+  const bool haveEnv = env.emits(), gather = from != nullptr;
+  const bool glossyLamps = mHasGlossy && mOptions.mirrorBounces > 0 && (!mScene.lights.empty() || !mScene.areaLights.empty());
+  const int g = std::max(1, static_cast<int>(std::ceil(std::sqrt(double(mOptions.ambientRays)) - 1e-9)));
+  const int count = g * g;
+  const bool mis = straightEnvRays && haveEnv && env.canSample();
+  const bool sun = env.hasSun();
+  Vec3 t, b;
+  makeBasis(nside, t, b);
+  auto pointOn = [&](Vec2 v) {
+    const double su = std::sqrt(double(v.x));
+    return nodeSurfacePoint(mScene, n, glm::dvec3(1.0 - su, v.y * su, su * (1.0 - v.y)));
+  };
+  Rgb envSum(0.0f), sunSum(0.0f), gatherSum(0.0f);  // of L cos / pdf
+  PixelSampler lampSampler(mOptions.seed ^ 0x9e3779b9, static_cast<uint64_t>(node) * 2 + side,
+                           static_cast<uint32_t>(count));
+  RayCounters lampRays;
+  for (int gy = 0; gy < g; ++gy)
+    for (int gx = 0; gx < g; ++gx) {
+      lampSampler.startSample(static_cast<uint32_t>(gy * g + gx));
+      const Vec2 u = rng.next2D(), v = rng.next2D();
+      const SurfacePoint sp = pointOn(v);
+      // Cosine-weighted direction (Malley): a stratified disk point lifted to the hemisphere.
+      const float r = std::sqrt((gx + u.x) / g), phi = 2.0f * kPi * (gy + u.y) / g;
+      const float x = r * std::cos(phi), y = r * std::sin(phi), z = std::sqrt(std::max(0.0f, 1.0f - r * r));
+      Vec3 dir = glm::normalize(x * t + y * b + z * nside);
+      const float cosX = std::max(glm::dot(dir, nside), 1e-8f);
+      Ray ray = spawnRay(sp, dir);
+      Rgb through(kPi);  // 1 / pdf * cos = pi for cosine-weighted rays
+      for (int bounce = 0;; ++bounce) {
+        Hit hit;
+        ++rays;
+        Rgb panes(1.0f);  // window panes pass the sky and what lies beyond them
+        const bool found = intersectThroughPanes(mScene, ray, hit, panes);
+        through *= panes;
+        if (!found) {
+          if (!haveEnv) break;
+          Rgb w = through;
+          if (mis && bounce == 0) w *= (cosX * kInvPi) / (cosX * kInvPi + env.pdf(dir));  // balance heuristic
+          if (bounce == 0 && sun) {  // the sun straight: the ray pass's (SideSource::sunH)
+            sunSum += w * env.sunRadiance(dir);
+            envSum += w * env.skyRadiance(dir);
+          } else {
             envSum += w * env.radiance(dir);
-            break;
           }
-          const SurfacePoint hp = mScene.surfacePoint(hit);
-          const bool front = glm::dot(hp.ng, dir) < 0.0f;
-          if (gather && bounce > 0) {
-            const Rgb bl = mOptions.gatherFrom->radiosity(hp, front, Shading::Gouraud);
-            const Rgb be = mOptions.gatherFrom->emitted(hp, front, Shading::Gouraud);
-            gatherSum += through * glm::max(bl - be, Rgb(0.0f)) * kInvPi;
-          }
-          const Material& m = mScene.materials[static_cast<size_t>(mScene.shapes[hit.shape].material)];
-          if (!front && !m.twoSided) break;
-          if (m.hasSpecular() && mOptions.mirrorBounces > 0) {
-            const Vec3 gn = front ? hp.ns : -hp.ns, gg = front ? hp.ng : -hp.ng, wo = -dir;
-            if (glossyLamps) {
-              Material lobe = m;  // the glossy lobe alone: the diffuse part is in the linear system
-              lobe.kd = Rgb(0.0f);
-              const DirectLight dl = estimateDirect(mScene, hp, gn, gg, wo, lobe, lampSampler, lampRays);
-              gatherSum += through * dl.specular;
-            }
-            LobeSample ls;
-            if ((haveEnv || gather) && m.sampleSpecular(gn, wo, lampSampler.next2D(), ls) &&
-                glm::dot(ls.wi, gg) > 0.0f) {
-              Hit gh;
-              ++rays;
-              if (!mScene.accel->intersect(spawnRay(hp, ls.wi), gh)) {
-                if (haveEnv) envSum += through * ls.weight * env.radiance(ls.wi);
-              } else if (gather) {
-                const SurfacePoint gp = mScene.surfacePoint(gh);
-                const bool gfront = glm::dot(gp.ng, ls.wi) < 0.0f;
-                const Rgb bl = mOptions.gatherFrom->radiosity(gp, gfront, Shading::Gouraud);
-                const Rgb be = mOptions.gatherFrom->emitted(gp, gfront, Shading::Gouraud);
-                gatherSum += through * ls.weight * glm::max(bl - be, Rgb(0.0f)) * kInvPi;
-              }
-            }
-          }
-          if (!m.hasMirror() || bounce >= mOptions.mirrorBounces) break;
-          const Vec3 ns = front ? hp.ns : -hp.ns, ng = front ? hp.ng : -hp.ng;
-          const Vec3 rdir = glm::reflect(dir, ns);
-          if (glm::dot(rdir, ng) <= 0.0f) break;
-          through *= m.mirrorReflectance(-glm::dot(ns, dir));
-          if (m.reflectionMap) {  // a reflection-mapped mirror shows its map, as in the ray pass
-            envSum += through * m.reflectionMap->radiance(rdir);
-            break;
-          }
-          dir = rdir;
-          ray = spawnRay(hp, dir);
+          break;
         }
-        if (mis) {
-          // One environment-sampled straight ray per stratum.
-          Vec3 wi;
-          float pdf = 0.0f;
-          const Vec2 e = rng.next2D();
-          if (env.sample(e, wi, pdf) && pdf > 0.0f) {
-            const float c = glm::dot(wi, nside);
-            if (c > 0.0f) {
-              const SurfacePoint sp2 = pointOn(rng.next2D());
-              ++rays;
-              envSum += shadowTransmittance(mScene, spawnRay(sp2, wi)) * env.radiance(wi) * (c / (c * kInvPi + pdf));
+        const SurfacePoint hp = mScene.surfacePoint(hit);
+        const bool front = glm::dot(hp.ng, dir) < 0.0f;
+        if (gather && bounce > 0) {
+          const Rgb bl = from->radiosity(hp, front, Shading::Gouraud);
+          const Rgb be = from->emitted(hp, front, Shading::Gouraud);
+          gatherSum += through * glm::max(bl - be, Rgb(0.0f)) * kInvPi;
+        }
+        const Material& m = mScene.materials[static_cast<size_t>(mScene.shapes[hit.shape].material)];
+        if (!front && !m.twoSided) break;
+        if (mOptions.mirrorBounces > 0 && (m.hasSpecular() || m.hasMirror())) out.seesSpecular = true;
+        if (m.hasSpecular() && mOptions.mirrorBounces > 0) {
+          const Vec3 gn = front ? hp.ns : -hp.ns, gg = front ? hp.ng : -hp.ng, wo = -dir;
+          if (glossyLamps) {
+            Material lobe = m;  // the glossy lobe alone: the diffuse part is in the linear system
+            lobe.kd = Rgb(0.0f);
+            const DirectLight dl = estimateDirect(mScene, hp, gn, gg, wo, lobe, lampSampler, lampRays);
+            gatherSum += through * dl.specular;
+          }
+          LobeSample ls;
+          if ((haveEnv || gather) && m.sampleSpecular(gn, wo, lampSampler.next2D(), ls) &&
+              glm::dot(ls.wi, gg) > 0.0f) {
+            Hit gh;
+            ++rays;
+            if (!mScene.accel->intersect(spawnRay(hp, ls.wi), gh)) {
+              if (haveEnv) envSum += through * ls.weight * env.radiance(ls.wi);
+            } else if (gather) {
+              const SurfacePoint gp = mScene.surfacePoint(gh);
+              const bool gfront = glm::dot(gp.ng, ls.wi) < 0.0f;
+              const Rgb bl = from->radiosity(gp, gfront, Shading::Gouraud);
+              const Rgb be = from->emitted(gp, gfront, Shading::Gouraud);
+              gatherSum += through * ls.weight * glm::max(bl - be, Rgb(0.0f)) * kInvPi;
+            }
+          }
+        }
+        if (!m.hasMirror() || bounce >= mOptions.mirrorBounces) break;
+        const Vec3 ns = front ? hp.ns : -hp.ns, ng = front ? hp.ng : -hp.ng;
+        const Vec3 rdir = glm::reflect(dir, ns);
+        if (glm::dot(rdir, ng) <= 0.0f) break;
+        through *= m.mirrorReflectance(-glm::dot(ns, dir));
+        if (m.reflectionMap) {  // a reflection-mapped mirror shows its map, as in the ray pass
+          envSum += through * m.reflectionMap->radiance(rdir);
+          break;
+        }
+        dir = rdir;
+        ray = spawnRay(hp, dir);
+      }
+      if (mis) {
+        // One environment-sampled straight ray per stratum.
+        Vec3 wi;
+        float pdf = 0.0f;
+        const Vec2 e = rng.next2D();
+        if (env.sample(e, wi, pdf) && pdf > 0.0f) {
+          const float c = glm::dot(wi, nside);
+          if (c > 0.0f) {
+            const SurfacePoint sp2 = pointOn(rng.next2D());
+            ++rays;
+            const Rgb t = shadowTransmittance(mScene, spawnRay(sp2, wi)) * (c / (c * kInvPi + pdf));
+            if (sun) {
+              sunSum += t * env.sunRadiance(wi);
+              envSum += t * env.skyRadiance(wi);
+            } else {
+              envSum += t * env.radiance(wi);
             }
           }
         }
       }
-    out.ambientH = envSum / static_cast<float>(count);
-    out.reflectedH = gatherSum / static_cast<float>(count);
-    rays += lampRays.shadow + lampRays.reflection;
-  }
-  return out;
+    }
+  out.ambientH = envSum / static_cast<float>(count);
+  out.sunH = sunSum / static_cast<float>(count);
+  out.reflectedH = gatherSum / static_cast<float>(count);
+  rays += lampRays.shadow + lampRays.reflection;
+}
+
+void SourceEvaluator::regather(int32_t node, int side, const RadiositySolution& from, SideSource& out,
+                               uint64_t& rays) const {
+  if (maxComponent(out.rho) <= 0.0f || mOptions.mirrorBounces <= 0 || !(mHasMirrors || mHasGlossy) ||
+      mOptions.ambientRays <= 0)
+    return;
+  // Its own stream, the same in every re-gather: the passes iterate one fixed operator.
+  Pcg32 rng(hashCombine(mOptions.seed ^ 0x5f3759df, static_cast<uint64_t>(node) * 2 + side));
+  SideSource fresh = out;
+  ambient(node, side, rng, &from, false, fresh, rays);
+  out.reflectedH = fresh.reflectedH;
+  out.seesSpecular = fresh.seesSpecular;
+  out.ambientTraced = true;
 }
 
 void parallelFor(size_t n, int threads, const std::function<void(size_t)>& body, StageProgress* progress) {
@@ -430,7 +469,7 @@ std::unique_ptr<RadiositySolution> solveRadiosity(const PreparedScene& scene, co
   // The pre-passes serve only the diffuse light that mirrors and glossy lobes pass on
   // (D S+ D): where those reflect a small share of the scene's light, that term is
   // below the solve's accuracy and they are skipped, saying so.
-  int passes = o.mirrorPasses;
+  int passes = o.mirrorPasses >= 0 ? o.mirrorPasses : options.method == RadiosityMethod::Hierarchical ? 64 : 1;
   if (mirrors && diffuse && o.mirrorBounces > 0 && passes > 0) {
     const double share = specularShare(scene);
     stats.add("radiosity.specular_share_ppm", static_cast<uint64_t>(share * 1e6 + 0.5));
@@ -446,14 +485,22 @@ std::unique_ptr<RadiositySolution> solveRadiosity(const PreparedScene& scene, co
               " % below which the diffuse light they pass on (D S+ D) is left out of the solve; their "
               "reflections of lamps, emitters and the sky are kept, and the ray pass traces them per pixel");
     } else {
-      stats.decisions.emplace_back("mirror pre-pass",
-                                   std::string("modelled: mirrors and glossy lobes reflect ") + pct +
-                                       " of the light: " + std::to_string(passes) +
-                                       " coarser solve(s) first, whose diffuse light the final solve gathers "
-                                       "through them (D S+ D)");
+      stats.decisions.emplace_back(
+          "mirror pre-pass",
+          std::string("modelled: mirrors and glossy lobes reflect ") + pct + " of the light: " +
+              (options.method == RadiosityMethod::Hierarchical
+                   ? "up to " + std::to_string(passes) +
+                         " mirror pass(es) gather the solve's own diffuse light through them (D S+ D) and solve "
+                         "again, until a pass changes the light by less than 10 times the tolerance"
+                   : std::to_string(passes) +
+                         " coarser solve(s) first, whose diffuse light the final solve gathers through them (D S+ D)"));
     }
   }
-  if (mirrors && diffuse && o.mirrorBounces > 0 && passes > 0) {
+  // The hierarchical solver runs its mirror passes itself, at its own resolution and
+  // from its own result (solve_hierarchical.cpp); the others solve coarser first.
+  const bool hierarchical = options.method == RadiosityMethod::Hierarchical;
+  if (hierarchical) o.mirrorPasses = mirrors && diffuse && o.mirrorBounces > 0 ? passes : 0;
+  if (!hierarchical && mirrors && diffuse && o.mirrorBounces > 0 && passes > 0) {
     PrePassObserver prePass(observer);
     const auto t0 = std::chrono::steady_clock::now();
     for (int pass = 0; pass < passes; ++pass) {

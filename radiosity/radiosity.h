@@ -40,7 +40,12 @@ struct RadiosityOptions {
   // Extended form factors: perfect mirrors in the solve (docs/radiosity.md section 3).
   int mirrorBounces = 2;         ///< longest chain of mirror reflections followed (0: mirrors black and glossy lobes dark to the solve, as before extended form factors)
   int mirrorRaysPerImage = 1;    ///< shadow rays per emitter image per sample point (lampSamples points per element)
-  int mirrorPasses = 1;          ///< extra solves that gather diffuse light through mirrors (D S+ D) from the previous one
+  /// Most mirror passes (D S+ D). Hierarchical: each gathers the diffuse light that
+  /// mirrors and glossy lobes pass on from the solve's own result and solves again (one
+  /// more mirror hop a pass), stopping once a pass changes the reflected light by less
+  /// than 10 x tolerance; dense and progressive: coarser solves first (a quarter of the
+  /// elements), each gathering from the one before. -1: 64 (hierarchical), 1 (the others).
+  int mirrorPasses = -1;
   /// The pre-passes run only when mirrors and glossy lobes reflect at least this share
   /// of the light the surfaces reflect (area times albedo; the run's decisions say which):
   /// below it their D S+ D light is under the solve's accuracy. 0: whenever there are any.

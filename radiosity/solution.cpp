@@ -17,7 +17,9 @@ namespace radray {
 namespace {
 
 constexpr char kMagic[8] = {'R', 'R', 'A', 'Y', 'R', 'A', 'D', '\0'};
-constexpr uint32_t kVersion = 2;  // 2: ElementNode::contactEdges (version 1 files still load)
+// 2: ElementNode::contactEdges (version 1 files still load); 3: the sun of an environment
+// map is in SideValues::direct (older files of a scene with a sun are refused).
+constexpr uint32_t kVersion = 3;
 
 uint64_t bitsOf(float f) {
   uint32_t u;
@@ -568,9 +570,13 @@ std::unique_ptr<RadiositySolution> RadiositySolution::load(const std::string& pa
     throw Error("'" + path + "' is not a radray radiosity solution file");
   uint32_t version = 0;
   r.pod(version);
-  if (version != kVersion && version != 1)
+  if (version < 1 || version > kVersion)
     throw Error("solution file '" + path + "' has version " + std::to_string(version) + "; this build reads versions 1 to " +
                 std::to_string(kVersion));
+  if (version < 3 && scene.environment.hasSun())
+    throw Error("solution file '" + path + "' has version " + std::to_string(version) +
+                ", which kept the environment's sun in the indirect light; the hybrid now lights with it per pixel: "
+                "solve again");
   auto sol = std::make_unique<RadiositySolution>();
   r.pod(sol->mSceneHash);
   if (sol->mSceneHash != hashSceneForRadiosity(scene))

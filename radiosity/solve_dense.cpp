@@ -250,7 +250,7 @@ std::unique_ptr<RadiositySolution> solveDense(const PreparedScene& scene, Elemen
     if (maxComponent(ps.src[i].rho) > 0.0f)
       for (size_t j = 0; j < n; ++j)
         if (F[i * n + j] != 0.0f && maxComponent(ps.src[j].emit) > 0.0f) fe += F[i * n + j] * ps.src[j].emit;
-    direct[i] = ps.src[i].rho * (fe + ps.src[i].lampH);
+    direct[i] = ps.src[i].rho * (fe + ps.src[i].directH());
   }
   storePatchValues(*sol, ps, B, direct);
   sol->setResiduals(std::move(history));

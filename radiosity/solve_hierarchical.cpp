@@ -349,6 +349,42 @@ class Hierarchy {
     return false;
   }
 
+  /// The mirror passes: gathers again, from `from` (this solve's result), the diffuse
+  /// light that mirrors and glossy lobes pass to the leaves (SideSource::reflectedH,
+  /// SourceEvaluator::regather), on the leaf sides whose cosine rays met a mirror or a
+  /// lobe (all of them where the rays did not run yet). Returns the change of the
+  /// leaves' source term relative to their reflected radiosity: sum A |rho dH| /
+  /// sum A (B - emitted), largest channel.
+  double regather(const RadiositySolution& from, StageProgress& progress) {
+    std::vector<size_t> todo;
+    double reflected = 0.0;
+    for (int32_t i = 0; i < static_cast<int32_t>(mMesh.nodeCount()); ++i) {
+      if (!mMesh.node(i).leaf()) continue;
+      for (int side = 0; side < 2; ++side) {
+        const SideSource& s = mSrc[idx(i, side)];
+        if (!(maxComponent(s.rho) > 0.0f)) continue;
+        reflected += mMesh.node(i).area * double(maxComponent(glm::max(B(i, side) - s.emit, Rgb(0.0f))));
+        if (!s.ambientTraced || s.seesSpecular) todo.push_back(idx(i, side));
+      }
+    }
+    std::vector<double> change(todo.size(), 0.0);
+    progress.range(0.0, 1.0, todo.size());
+    parallelFor(todo.size(), mOptions.threads, [&](size_t k) {
+      const int32_t node = static_cast<int32_t>(todo[k] / 2);
+      SideSource& s = mSrc[todo[k]];
+      const Rgb before = s.reflectedH;
+      uint64_t r = 0;
+      mSources.regather(node, int(todo[k] % 2), from, s, r);
+      mSourceRays += r;
+      change[k] = mMesh.node(node).area * double(maxComponent(glm::abs(s.rho * (s.reflectedH - before))));
+    }, &progress);
+    mRegathered += todo.size();
+    double sum = 0.0;
+    for (double c : change) sum += c;
+    return reflected > 0.0 ? sum / reflected : 0.0;
+  }
+  size_t regathered() const { return mRegathered; }
+
   /// The area-weighted mean source term (emission or rho * lamp and ambient
   /// irradiance, largest channel) over the active sides of the patches, W/m^2.
   double meanSourceRadiosity() const {
@@ -1565,7 +1601,7 @@ class Hierarchy {
     const ElementNode& n = mMesh.node(i);
     if (n.leaf()) {
       const SideSource& s = src(i, side);
-      return direct[idx(i, side)] = down + s.rho * s.lampH;  // ambient stays indirect
+      return direct[idx(i, side)] = down + s.rho * s.directH();  // the sky stays indirect, the sun not
     }
     Rgb sum(0.0f);
     for (int c = 0; c < n.childCount; ++c)
@@ -1592,6 +1628,7 @@ class Hierarchy {
   std::vector<NearPair> mNear;           ///< near pairs waiting for their sampled links (evaluateNear)
   std::vector<int32_t> mClusterPos;      ///< patch node -> its index in mClusterPatches (-1: not clustered)
   size_t mNearPairs = 0;
+  size_t mRegathered = 0;                ///< leaf sides the mirror passes gathered again
   std::atomic<uint64_t> mNearRays{0};
   std::vector<RgbVec> mMoment;           ///< per cluster and side: sum of B A n_side (gatherClusters)
   std::vector<RgbVec> mIncident;         ///< per cluster and side: sum of E toward the source, of links whose patches all face it with that side
@@ -1626,6 +1663,9 @@ std::unique_ptr<RadiositySolution> solveHierarchical(const PreparedScene& scene,
   bool converged = true;
   uint64_t links = 0;
   std::string budgetMessage;
+  int mirrorPasses = 0;
+  bool regatherConverged = true;
+  std::vector<double> passChanges;
   {
     auto t = Clock::now();
     Hierarchy h(scene, mesh, options, observer);
@@ -1692,6 +1732,50 @@ std::unique_ptr<RadiositySolution> solveHierarchical(const PreparedScene& scene,
       stats.addStage("radiosity.gather", since(t));
     }
     values = h.store();
+    // Mirror passes (D S+ D, D S_g D): the diffuse light that mirrors and glossy lobes
+    // pass on, gathered from this solve's own result at its own resolution, then the
+    // links solved again from where they stand; each pass one more specular hop. They
+    // stop when the change a pass makes, or its geometric extrapolation of what the
+    // rest would make, is under 10 times the tolerance (the first rounds' tolerance).
+    // (A closed box of albedo 0.99 with a mirror lid takes about 50: each pass returns
+    // 0.93 of the last one's light through the lid.)
+    if (options.mirrorPasses > 0 && options.gatherFrom == nullptr && options.mirrorBounces > 0) {
+      t = Clock::now();
+      const double tol = options.tolerance * 10.0;
+      double last = 0.0, change = 0.0, q = 0.0, lastRatio = 0.0;
+      int pass = 0;
+      regatherConverged = false;
+      while (pass < options.mirrorPasses) {
+        const std::string suffix = pass == 0 ? "" : " " + std::to_string(pass + 1);
+        RadiositySolution from(scene, mesh);
+        for (size_t i = 0; i < values.size(); ++i) from.setValues(static_cast<int32_t>(i / 2), int(i % 2), values[i]);
+        from.finalize();
+        {
+          StageProgress progress(observer, "radiosity mirror pass" + suffix);
+          change = h.regather(from, progress);
+          progress.finish();
+        }
+        ++pass;
+        StageProgress progress(observer, "radiosity gather, mirror pass" + suffix);
+        if (!h.solve(options.tolerance, options.maxIterations, history, progress)) converged = false;
+        values = h.store();
+        passChanges.push_back(change);
+        // What the passes left would add, about change q / (1 - q) for their ratio q (the
+        // larger of the last two); after the first pass, whose ratio is unknown, only a
+        // tenth of the bound stops them.
+        const double ratio = last > 0.0 ? change / last : 1.0;
+        q = std::max(ratio, lastRatio);
+        lastRatio = ratio;
+        if (pass == 1 ? change <= 0.1 * tol : q < 1.0 && change * q / (1.0 - q) <= tol) {
+          regatherConverged = true;
+          break;
+        }
+        last = change;
+      }
+      mirrorPasses = pass;
+      stats.add("radiosity.regathered_sides", h.regathered());
+      stats.addStage("radiosity.mirror_passes", since(t));
+    }
     if (h.linkBudgetHit())
       budgetMessage = "hierarchical radiosity: refinement stopped at its link budget (" + std::to_string(linkBudget) +
                       " links: " + budgetSource + "; " + std::to_string(h.pairsExamined()) +
@@ -1719,6 +1803,18 @@ std::unique_ptr<RadiositySolution> solveHierarchical(const PreparedScene& scene,
          "hierarchical radiosity stopped at its iteration budget (" + std::to_string(options.maxIterations) +
              " gathers) before reaching tolerance " + std::to_string(options.tolerance) + "; last relative change " +
              std::to_string(history.empty() ? 0.0 : history.back()));
+  if (mirrorPasses > 0) {
+    stats.add("radiosity.mirror_passes", static_cast<uint64_t>(mirrorPasses));
+    stats.series.emplace_back("radiosity.mirror_pass_change", passChanges);
+    if (!regatherConverged) {
+      char change[32];
+      std::snprintf(change, sizeof change, "%.2g", passChanges.back());
+      warn(observer, stats, sol.get(),
+           "hierarchical radiosity: the diffuse light mirrors and glossy lobes pass on (D S+ D) still changed by " +
+               std::string(change) + " of the reflected light in the last of its " + std::to_string(mirrorPasses) +
+               " mirror passes (RadiosityOptions::mirrorPasses): light that keeps returning through mirrors is cut there");
+    }
+  }
   sol->setResiduals(std::move(history));
   sol->finalize();
   return sol;

@@ -122,7 +122,7 @@ std::unique_ptr<RadiositySolution> solveProgressive(const PreparedScene& scene, 
   // Direct: emitters' columns (rho F E) plus lamps (the ambient's first bounce stays
   // in the indirect part: the ray pass does not compute it per pixel).
   std::vector<Rgb> direct(n);
-  for (size_t i = 0; i < n; ++i) direct[i] = ps.src[i].rho * ps.src[i].lampH;
+  for (size_t i = 0; i < n; ++i) direct[i] = ps.src[i].rho * ps.src[i].directH();
   for (size_t j = 0; j < n; ++j) {
     if (maxComponent(ps.src[j].emit) <= 0.0f) continue;
     const std::vector<float>& col = column(j);

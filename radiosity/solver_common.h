@@ -14,6 +14,7 @@
 #include "radiosity/form_factor.h"
 #include "core/progress.h"
 #include "radiosity/radiosity.h"
+#include "raytrace/sampler.h"
 
 namespace radray::detail {
 
@@ -23,7 +24,10 @@ struct SideSource {
   Rgb rho{0.0f};      ///< kd when the side reflects, else 0
   Rgb emit{0.0f};     ///< pi * L_e when the side emits, else 0
   Rgb lampH{0.0f};    ///< irradiance from point / spot / directional lamps (shadow-tested)
-  Rgb ambientH{0.0f}; ///< irradiance from the light at infinity (ambient, gradient or map) through the unoccluded sky, straight or via mirrors
+  Rgb ambientH{0.0f}; ///< irradiance from the light at infinity (ambient, gradient or map) through the unoccluded sky, straight or via mirrors; without the sun straight
+  /// Irradiance straight from the sun of an environment map (Environment::hasSun): like
+  /// lampH, the ray pass's to compute per pixel, so in "direct".
+  Rgb sunH{0.0f};
   /// Irradiance from lamps and area emitters via perfect mirrors (L S+ x; virtual
   /// images, SpecularImages): not lamp-direct for the ray pass, so never in "direct".
   Rgb specularH{0.0f};
@@ -35,10 +39,14 @@ struct SideSource {
   /// rho * (upper - lower bound) of the point and spot lamps' unshadowed irradiance over
   /// the element (max channel): catches a cone edge or a nearby lamp the samples missed.
   float lampBound = 0.0f;
+  bool ambientTraced = false;  ///< the cosine rays ran (SourceEvaluator::ambient): seesSpecular is known
+  bool seesSpecular = false;   ///< one of them met a mirror or a glossy lobe (a re-gather can change reflectedH)
 
   bool active() const { return maxComponent(rho) > 0.0f || maxComponent(emit) > 0.0f; }
-  /// The source term of the linear system: B0 = emit + rho (lampH + ambientH + specularH + reflectedH).
-  Rgb b0() const { return emit + rho * (lampH + ambientH + specularH + reflectedH); }
+  /// The source term of the linear system: B0 = emit + rho (lampH + sunH + ambientH + specularH + reflectedH).
+  Rgb b0() const { return emit + rho * (lampH + sunH + ambientH + specularH + reflectedH); }
+  /// What the ray pass computes itself: the lamps' and the sun's straight irradiance.
+  Rgb directH() const { return lampH + sunH; }
 };
 
 /// The stopping rule of the fixed-point iterations (Gauss-Seidel, the hierarchical
@@ -75,8 +83,18 @@ class SourceEvaluator {
   SideSource evaluate(int32_t node, int side, uint64_t& rays) const;
   /// Reflectance and emission only (no rays).
   SideSource material(int32_t node, int side) const;
+  /// Gathers out.reflectedH again, reading `from` where the cosine rays land after a
+  /// mirror or a glossy lobe (D S+ x, D S_g x; the lamps' highlights, L S_g x, as in
+  /// evaluate()): solveHierarchical's mirror passes, from its own solve at its own
+  /// resolution. The same rays every call, so the passes iterate one linear operator.
+  void regather(int32_t node, int side, const RadiositySolution& from, SideSource& out, uint64_t& rays) const;
 
  private:
+  /// The cosine-weighted rays of evaluate() (see there): out.ambientH and out.reflectedH,
+  /// gathering through mirrors and lobes from `from` when not null; `straightEnvRays`
+  /// adds the environment-sampled rays (the ambient light's MIS half).
+  void ambient(int32_t node, int side, Pcg32& rng, const RadiositySolution* from, bool straightEnvRays,
+               SideSource& out, uint64_t& rays) const;
   float lampIrradianceBounds(const ElementNode& n, const Vec3& nside) const;
 
   const PreparedScene& mScene;

@@ -70,30 +70,56 @@ Environment::Environment(const EnvironmentDesc& desc, const Rgb& ambient)
     mToWorld = glm::mat3(desc.toWorld);
     mToLocal = glm::inverse(mToWorld);
     const int w = mImage->width, h = mImage->height;
-    mWeight.resize(static_cast<size_t>(w) * h);
-    mRowCdf.assign(static_cast<size_t>(h) + 1, 0.0);
-    mColCdf.assign(static_cast<size_t>(h) * (w + 1), 0.0);
+    const size_t n = static_cast<size_t>(w) * h;
+    mAll.weight.resize(n);
+    std::vector<float> lum(n);
+    float maxLum = 0.0f;
     for (int y = 0; y < h; ++y) {
-      const double theta = M_PI * (y + 0.5) / h, st = std::sin(theta);
-      double row = 0.0;
+      const double st = std::sin(M_PI * (y + 0.5) / h);
       for (int x = 0; x < w; ++x) {
-        const Rgb c = texel(x, y) * mScale;
-        const float wgt = static_cast<float>(std::max(0.0f, luminance(c)) * st);
-        mWeight[static_cast<size_t>(y) * w + x] = wgt;
-        row += wgt;
-        mColCdf[static_cast<size_t>(y) * (w + 1) + x + 1] = row;
+        const size_t i = static_cast<size_t>(y) * w + x;
+        lum[i] = std::max(0.0f, luminance(texel(x, y) * mScale));
+        mAll.weight[i] = static_cast<float>(lum[i] * st);
+        maxLum = std::max(maxLum, lum[i]);
       }
-      if (row > 0.0) {
-        for (int x = 1; x <= w; ++x) mColCdf[static_cast<size_t>(y) * (w + 1) + x] /= row;
-      } else {
-        for (int x = 1; x <= w; ++x) mColCdf[static_cast<size_t>(y) * (w + 1) + x] = double(x) / w;
-      }
-      mRowCdf[static_cast<size_t>(y) + 1] = mRowCdf[static_cast<size_t>(y)] + row;
-      mTotal += row;
     }
-    if (mTotal > 0.0) {
-      for (double& c : mRowCdf) c /= mTotal;
-      mRowCdf.back() = 1.0;
+    mAll.build(w, h);
+    mTotal = mAll.total;
+    // The sun: texels of at least kSunThreshold of the brightest, if compact and bright.
+    if (mTotal > 0.0 && maxLum > 0.0f) {
+      std::vector<uint8_t> mask(n, 0);
+      double omega = 0.0, power = 0.0;
+      for (int y = 0; y < h; ++y) {
+        const double st = std::sin(M_PI * (y + 0.5) / h);
+        for (int x = 0; x < w; ++x) {
+          const size_t i = static_cast<size_t>(y) * w + x;
+          if (!(lum[i] >= kSunThreshold * maxLum)) continue;
+          mask[i] = 1;
+          omega += (2.0 * M_PI / w) * (M_PI / h) * st;
+          power += mAll.weight[i];
+        }
+      }
+      if (omega <= kSunMaxSolidAngle && power >= kSunMinShare * mTotal) {
+        mSunMask = std::move(mask);
+        mSunShare = power / mTotal;
+        // Sampling weights over the sun's texels and their neighbours: the largest sun
+        // luminance within one texel (what the bilinear filter of the sun can reach there).
+        mSun.weight.assign(n, 0.0f);
+        for (int y = 0; y < h; ++y) {
+          const double st = std::sin(M_PI * (y + 0.5) / h);
+          for (int x = 0; x < w; ++x) {
+            float m = 0.0f;
+            for (int dy = -1; dy <= 1; ++dy)
+              for (int dx = -1; dx <= 1; ++dx) {
+                const int yy = std::clamp(y + dy, 0, h - 1), xx = ((x + dx) % w + w) % w;
+                const size_t j = static_cast<size_t>(yy) * w + xx;
+                if (mSunMask[j]) m = std::max(m, lum[j]);
+              }
+            mSun.weight[static_cast<size_t>(y) * w + x] = static_cast<float>(m * st);
+          }
+        }
+        mSun.build(w, h);
+      }
     }
     // SH projection of the filtered map as radiance() returns it, in the world frame, on a
     // grid of 256 x 128 to 1024 x 512 with each row's exact solid angle (small maps are
@@ -169,22 +195,41 @@ Rgb Environment::ambientCos(const Vec3& n) const {
   return mAmbient;
 }
 
-bool Environment::sample(Vec2 u, Vec3& dir, float& pdfOut) const {
-  if (!canSample()) return false;
-  const int w = mImage->width, h = mImage->height;
-  double ty, tx;
-  const size_t y = findBin(mRowCdf.data(), static_cast<size_t>(h), u.y, ty);
-  const size_t x = findBin(&mColCdf[y * (w + 1)], static_cast<size_t>(w), u.x, tx);
-  const Vec2 uv(static_cast<float>((x + tx) / w), static_cast<float>((y + ty) / h));
-  dir = glm::normalize(mToWorld * uvToDirection(uv));
-  pdfOut = pdf(dir);
-  return pdfOut > 0.0f;
+void Environment::Table::build(int w, int h) {
+  rowCdf.assign(static_cast<size_t>(h) + 1, 0.0);
+  colCdf.assign(static_cast<size_t>(h) * (w + 1), 0.0);
+  total = 0.0;
+  for (int y = 0; y < h; ++y) {
+    double row = 0.0;
+    for (int x = 0; x < w; ++x) {
+      row += weight[static_cast<size_t>(y) * w + x];
+      colCdf[static_cast<size_t>(y) * (w + 1) + x + 1] = row;
+    }
+    if (row > 0.0) {
+      for (int x = 1; x <= w; ++x) colCdf[static_cast<size_t>(y) * (w + 1) + x] /= row;
+    } else {
+      for (int x = 1; x <= w; ++x) colCdf[static_cast<size_t>(y) * (w + 1) + x] = double(x) / w;
+    }
+    rowCdf[static_cast<size_t>(y) + 1] = rowCdf[static_cast<size_t>(y)] + row;
+    total += row;
+  }
+  if (total > 0.0) {
+    for (double& c : rowCdf) c /= total;
+    rowCdf.back() = 1.0;
+  }
 }
 
-float Environment::pdf(const Vec3& dir) const {
-  if (!canSample()) return 0.0f;
-  const int w = mImage->width, h = mImage->height;
-  const Vec3 local = toLocal(dir);
+bool Environment::Table::sample(Vec2 u, int w, int h, Vec2& uv) const {
+  if (!(total > 0.0)) return false;
+  double ty, tx;
+  const size_t y = findBin(rowCdf.data(), static_cast<size_t>(h), u.y, ty);
+  const size_t x = findBin(&colCdf[y * (w + 1)], static_cast<size_t>(w), u.x, tx);
+  uv = Vec2(static_cast<float>((x + tx) / w), static_cast<float>((y + ty) / h));
+  return true;
+}
+
+float Environment::Table::pdf(const Vec3& local, int w, int h) const {
+  if (!(total > 0.0)) return 0.0f;
   const Vec2 uv = directionToUv(local);
   const int x = std::min(w - 1, static_cast<int>(uv.x * w));
   const int y = std::min(h - 1, static_cast<int>(uv.y * h));
@@ -192,8 +237,50 @@ float Environment::pdf(const Vec3& dir) const {
   const double st = std::sqrt(double(local.x) * local.x + double(local.z) * local.z);
   if (!(st > 0.0)) return 0.0f;
   // p(uv) = weight / total * w * h; p(omega) = p(uv) / (2 pi^2 sin(theta)).
-  const double puv = mWeight[static_cast<size_t>(y) * w + x] / mTotal * w * h;
+  const double puv = weight[static_cast<size_t>(y) * w + x] / total * w * h;
   return static_cast<float>(puv / (2.0 * M_PI * M_PI * st));
+}
+
+bool Environment::sampleTable(const Table& t, Vec2 u, Vec3& dir, float& pdfOut) const {
+  if (mType != EnvironmentType::Map) return false;
+  Vec2 uv;
+  if (!t.sample(u, mImage->width, mImage->height, uv)) return false;
+  dir = glm::normalize(mToWorld * uvToDirection(uv));
+  pdfOut = pdfTable(t, dir);
+  return pdfOut > 0.0f;
+}
+
+float Environment::pdfTable(const Table& t, const Vec3& dir) const {
+  if (mType != EnvironmentType::Map) return 0.0f;
+  return t.pdf(toLocal(dir), mImage->width, mImage->height);
+}
+
+bool Environment::sample(Vec2 u, Vec3& dir, float& pdfOut) const {
+  return canSample() && sampleTable(mAll, u, dir, pdfOut);
+}
+
+float Environment::pdf(const Vec3& dir) const { return canSample() ? pdfTable(mAll, dir) : 0.0f; }
+
+bool Environment::sampleSun(Vec2 u, Vec3& dir, float& pdfOut) const {
+  return hasSun() && sampleTable(mSun, u, dir, pdfOut);
+}
+
+float Environment::sunPdf(const Vec3& dir) const { return hasSun() ? pdfTable(mSun, dir) : 0.0f; }
+
+Rgb Environment::sunRadiance(const Vec3& dir) const {
+  if (!hasSun()) return Rgb(0.0f);
+  const int w = mImage->width, h = mImage->height;
+  const Vec2 uv = directionToUv(toLocal(dir));
+  const float fx = uv.x * w - 0.5f, fy = uv.y * h - 0.5f;
+  const int x0 = static_cast<int>(std::floor(fx)), y0 = static_cast<int>(std::floor(fy));
+  const float tx = fx - x0, ty = fy - y0;
+  auto sun = [&](int x, int y) {
+    const int xx = ((x % w) + w) % w, yy = std::clamp(y, 0, h - 1);
+    return mSunMask[static_cast<size_t>(yy) * w + xx] ? texel(x, y) : Rgb(0.0f);
+  };
+  const Rgb c = (sun(x0, y0) * (1 - tx) + sun(x0 + 1, y0) * tx) * (1 - ty) +
+                (sun(x0, y0 + 1) * (1 - tx) + sun(x0 + 1, y0 + 1) * tx) * ty;
+  return c * mScale;
 }
 
 }  // namespace radray

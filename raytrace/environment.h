@@ -43,6 +43,26 @@ class Environment {
   /// Density per steradian with which sample() draws world direction `dir`.
   float pdf(const Vec3& dir) const;
 
+  /// The sun of a map: its compact bright part, which the hybrid's ray pass lights
+  /// diffuse surfaces with per pixel (sharp shadows through windows) while the solution
+  /// keeps the rest of the sky. Texels of at least kSunThreshold of the brightest one's
+  /// luminance are the sun when they cover at most kSunMaxSolidAngle sr and carry at
+  /// least kSunMinShare of the map's light; otherwise the map has none.
+  static constexpr float kSunThreshold = 0.05f;
+  static constexpr double kSunMaxSolidAngle = 0.05;
+  static constexpr double kSunMinShare = 0.25;
+  bool hasSun() const { return mSun.total > 0.0; }
+  /// The sun's part of radiance() (bilinear over the sun's texels; 0 without a sun).
+  Rgb sunRadiance(const Vec3& dir) const;
+  /// radiance() without the sun.
+  Rgb skyRadiance(const Vec3& dir) const { return hasSun() ? glm::max(radiance(dir) - sunRadiance(dir), Rgb(0.0f)) : radiance(dir); }
+  /// Draws a direction toward the sun (over its texels and their neighbours, so that
+  /// every direction sunRadiance() lights has a density); false without a sun.
+  bool sampleSun(Vec2 u, Vec3& dir, float& pdf) const;
+  float sunPdf(const Vec3& dir) const;
+  /// The sun's share of the map's light (luminance times solid angle); 0 without one.
+  double sunShare() const { return mSunShare; }
+
   /// Lat-long mapping in the map's frame (EnvironmentDesc): direction -> (u, v) in [0, 1)^2
   /// and back. Exposed for the tests.
   static Vec2 directionToUv(const Vec3& localDir);
@@ -61,12 +81,24 @@ class Environment {
   float mScale = 1.0f;
   glm::mat3 mToWorld{1.0f}, mToLocal{1.0f};
   Rgb mSh[9];  ///< radiance SH coefficients of the map (world frame)
-  // Piecewise-constant sampling over pixels: weight = luminance * sin(theta) * (pixel's
-  // solid angle / sin(theta) = const), marginal over rows and conditional within rows.
-  std::vector<double> mRowCdf;  ///< height + 1 entries, 0 .. 1
-  std::vector<double> mColCdf;  ///< height * (width + 1), each row 0 .. 1
-  std::vector<float> mWeight;   ///< width * height, luminance * sin(theta)
-  double mTotal = 0.0;          ///< sum of mWeight
+  /// Piecewise-constant sampling over pixels: weight = luminance * sin(theta) * (pixel's
+  /// solid angle / sin(theta) = const), marginal over rows and conditional within rows.
+  struct Table {
+    std::vector<double> rowCdf;  ///< height + 1 entries, 0 .. 1
+    std::vector<double> colCdf;  ///< height * (width + 1), each row 0 .. 1
+    std::vector<float> weight;   ///< width * height
+    double total = 0.0;          ///< sum of weight
+    void build(int w, int h);    ///< the CDFs from `weight`
+    bool sample(Vec2 u, int w, int h, Vec2& uv) const;
+    float pdf(const Vec3& local, int w, int h) const;
+  };
+  bool sampleTable(const Table& t, Vec2 u, Vec3& dir, float& pdf) const;
+  float pdfTable(const Table& t, const Vec3& dir) const;
+  Table mAll;                   ///< the whole map: weight = luminance * sin(theta)
+  Table mSun;                   ///< the sun's texels dilated by one (empty: no sun)
+  std::vector<uint8_t> mSunMask;  ///< width * height: the sun's texels
+  double mSunShare = 0.0;
+  double mTotal = 0.0;          ///< mAll.total
 };
 
 }  // namespace radray

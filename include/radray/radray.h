@@ -35,6 +35,10 @@ struct RenderOptions {
   int elements = 0;                ///< element budget; 0: the solver's default
   double tolerance = 0.0;          ///< solver tolerance; 0: the solver's default
   int mirrorBounces = -1;          ///< longest chain of mirror reflections the solve follows; -1: its default (2); 0: mirrors dark to the solve
+  /// most mirror passes (D S+ D: the solve's diffuse light gathered through mirrors and
+  /// glossy lobes, then solved again); they stop earlier once a pass changes little;
+  /// -1: the solver's default (RadiosityOptions::mirrorPasses); 0: none
+  int mirrorPasses = -1;
   bool shadowConstraints = true;   ///< mesh along sharp lamps' shadow edges (CDT constraints; docs/radiosity.md)
   uint64_t linkBudget = 0;         ///< hierarchical: most links before refinement stops; 0: 4000 per budget element + 128 per input patch
   double linkEpsilon = 0.0;        ///< hierarchical: link error bound relative to the mean source radiosity (RadiosityOptions::bfEpsilon); 0: its default

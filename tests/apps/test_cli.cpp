@@ -251,13 +251,24 @@ TEST(Cli, MemoryLimitTakesASizeAndReachesTheSolve) {
 TEST(Cli, MirrorBouncesAndShadowConstraintsReachTheSolve) {
   const fs::path d = freshDir("solve_flags");
   const std::string mirror = std::string(RADRAY_SOURCE_DIR) + "/scenes/cornell-mirror/scene.json";
-  // Default: mirrors followed 2 deep, with one pre-solve gathering through them.
+  // Default: mirrors followed 2 deep, and mirror passes until what the rest would add is
+  // small (three here, measured: they change the reflected light by 9.4e-2, 1.6e-2 and
+  // 3.3e-3, whose ratio 0.21 leaves about 9e-4 for the rest).
   CliRun r = runCli("solve " + mirror + " -o " + (d / "a.sol").string() + " --elements 64 -q --stats " +
                     (d / "a.json").string());
   ASSERT_EQ(r.exitCode, 0) << r.out;
   nlohmann::json c = countersOf(d / "a.json");
   EXPECT_EQ(c.at("radiosity.mirror_bounces"), 2);
-  EXPECT_EQ(c.at("radiosity.mirror_passes"), 1);
+  EXPECT_EQ(c.at("radiosity.mirror_passes"), 3);
+  // --mirror-passes caps them; 0: none.
+  r = runCli("solve " + mirror + " -o " + (d / "c.sol").string() + " --elements 64 -q --mirror-passes 1 --stats " +
+             (d / "c.json").string());
+  ASSERT_EQ(r.exitCode, 0) << r.out;
+  EXPECT_EQ(countersOf(d / "c.json").at("radiosity.mirror_passes"), 1);
+  r = runCli("solve " + mirror + " -o " + (d / "c.sol").string() + " --elements 64 -q --mirror-passes 0 --stats " +
+             (d / "c.json").string());
+  ASSERT_EQ(r.exitCode, 0) << r.out;
+  EXPECT_FALSE(countersOf(d / "c.json").contains("radiosity.mirror_passes"));
   EXPECT_EQ(c.at("radiosity.shadow_constraints"), 1);  // on by default
   // --mirror-bounces 0: mirrors dark to the solve, no pre-solve.
   r = runCli("solve " + mirror + " -o " + (d / "b.sol").string() + " --elements 64 -q --mirror-bounces 0 --stats " +

@@ -159,6 +159,29 @@ TEST(HardFurnace, EveryPixelOfTheCubeAtDefaultSettings) {
   expectFurnaceEveryPixel("furnace_cube_0999.json", 0.999, 0.02, all);
 }
 
+TEST(HardFurnace, AMirrorLidReturnsItsLightThroughTheMirrorPasses) {
+  // Issue 16: the cube with its lid a perfect mirror (kr = rho, emitting too); every
+  // pixel is still 1/(1 - rho). The solve follows the light the lid passes on (D S+ D)
+  // by mirror passes until what the rest would add is under its bound: 10 passes at
+  // 0.9. Measured worst pixels at default settings: radiosity 1.9 %, hybrid 1.9 %
+  // (means 9.93 and 9.99). With one coarser pre-solve they were 7.1 and 7.6.
+  expectFurnaceEveryPixel("furnace_mirror_lid_09.json", 0.9, 0.03, {{"hybrid", 0}, {"radiosity", 0}});
+  // At 0.99 each pass returns 0.93 of the last one's light: the 64 passes of the
+  // default stop short, with a warning. Measured at 128 elements: radiosity 111.2 and
+  // hybrid 110.9 (the per-bounce error of reading the walls through the lid, about
+  // +0.07 % at this resolution, magnified a hundredfold; at the default 2,048
+  // elements radiosity 92.8, hybrid 104.1). With one pre-solve: 12.7 and 14.2.
+  for (const std::string method : {"radiosity", "hybrid"}) {
+    RecordingObserver obs;
+    const RenderResult r = render("furnace_mirror_lid_099.json", method, {}, &obs);
+    const double mean = meanChannel(r.image, 1);
+    std::printf("[measured] mirror lid 0.99 %s: mean %.4g\n", method.c_str(), mean);
+    EXPECT_TRUE(allFinite(r.image));
+    EXPECT_NEAR(mean, 100.0, 15.0) << method;
+    EXPECT_TRUE(anyContains(obs.warnings, "in the last of its 64 mirror passes")) << method;
+  }
+}
+
 TEST(HardFurnace, EveryPixelOfTheSphereAtDefaultSettings) {
   // Issue 16: a closed sphere of 528 flat facets, albedo 0.9, where every patch sees every
   // other and cluster links carry most of the light. Measured worst pixels: hybrid
@@ -751,6 +774,42 @@ TEST(HardDegenerate, EmptyMeshAndZeroNormalsAreWarnedAboutByName) {
   for (const auto& x : scene->warnings) w.push_back(x.message);
   EXPECT_TRUE(anyContains(w, "shape 'nothing' has no triangles")) << ::testing::PrintToString(w);
   EXPECT_TRUE(anyContains(w, "shape 'zero_normals': 3 zero-length normals")) << ::testing::PrintToString(w);
+}
+
+TEST(HardSun, TheSunThroughAWindowIsLitPerPixelInTheHybrid) {
+  // Issue 17 (light at infinity entering through openings): scenes/hard/sun_window.json
+  // is a room with a window in each wall under the classroom's sky map, whose sun (82 %
+  // of its light) throws the window's shape onto the floor and a wall. The solution
+  // held all of the map's light, so the patch was an element-sized blur: measured at
+  // 64 x 48 against a 1024-spp path reference, hybrid relMSE 0.32 (0.24 with
+  // --vertex-gather 0). The map's sun is now the ray pass's, a lamp sampled per pixel
+  // (Environment::hasSun), and the solution keeps the rest of the sky: 0.010 (0.016).
+  // Here (32 x 24) against tests/data/hard/sun_window_ref.exr (path, 16384 spp, seed 7:
+  //   radray render scenes/hard/sun_window.json --method path --spp 16384 --seed 7 -o ref.exr
+  // whose own noise is about 3e-3 relMSE against a 4096-spp render), measured: hybrid
+  // 8.2e-3 (mean 0.981), --vertex-gather 0 5.9e-3 (1.017); the radiosity method, which
+  // shows the solution as it is, 6.4e-2: the sun's edges are the ray pass's.
+  const Image ref = readImage(std::string(RADRAY_SOURCE_DIR) + "/tests/data/hard/sun_window_ref.exr");
+  struct Case {
+    const char* method;
+    int vertexGather;
+    double lo, hi;  // relMSE bounds
+  };
+  for (const Case& c : {Case{"hybrid", -1, 0.0, 0.02}, Case{"hybrid", 0, 0.0, 0.015}, Case{"radiosity", -1, 0.04, 1e9}}) {
+    RenderOptions o;
+    o.method = c.method;
+    o.vertexGather = c.vertexGather;
+    o.threads = 2;
+    RecordingObserver obs;
+    const RenderResult r = renderScene(kHard + "sun_window.json", o, &obs);
+    const double e = relMse(r.image, ref), ratio = meanChannel(r.image, 1) / meanChannel(ref, 1);
+    std::printf("[measured] sun window, %s vertex gather %d: relMSE %.3g, mean %.4f of the path tracer's\n", c.method,
+                c.vertexGather, e, ratio);
+    EXPECT_TRUE(allFinite(r.image));
+    EXPECT_GT(e, c.lo) << c.method;
+    EXPECT_LT(e, c.hi) << c.method;
+    EXPECT_NEAR(ratio, 1.0, 0.03) << c.method;
+  }
 }
 
 }  // namespace

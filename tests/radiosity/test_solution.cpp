@@ -351,6 +351,48 @@ TEST_F(SolutionFile, RoundTripsAndChecksTheScene) {
   EXPECT_THROW(RadiositySolution::load(path, *prepareScene(moved)), Error);
 }
 
+TEST_F(SolutionFile, AnOlderFileIsRefusedWhereTheSunMovedToTheRayPass) {
+  // Version 3 keeps the environment map's sun in "direct" (the hybrid lights with it per
+  // pixel); a version-2 file of a scene with a sun held it as indirect light and would
+  // count it twice, so it is refused; without a sun it still loads.
+  auto img = std::make_shared<EnvironmentImage>();
+  img->width = 64;
+  img->height = 32;
+  img->rgb.assign(64 * 32 * 3, 0.2f);
+  for (int c = 0; c < 3; ++c) img->rgb[(8 * 64 + 20) * 3 + c] = 400.0f;
+  for (const bool sun : {false, true}) {
+    SceneDesc d = floorAndWall();
+    if (sun) {
+      d.environment.type = EnvironmentType::Map;
+      d.environment.image = img;
+    }
+    auto scene = prepareScene(d);
+    ASSERT_EQ(scene->environment.hasSun(), sun);
+    RunStats stats;
+    const auto sol = solveRadiosity(*scene, denseOptions(), nullptr, stats);
+    const std::string path = (mDir / (sun ? "sun.rrsol" : "nosun.rrsol")).string();
+    sol->save(path);
+    {
+      std::fstream f(path, std::ios::in | std::ios::out | std::ios::binary);
+      f.seekp(8);  // after the magic: the version
+      const uint32_t v2 = 2;
+      f.write(reinterpret_cast<const char*>(&v2), sizeof v2);
+    }
+    if (!sun) {
+      EXPECT_EQ(RadiositySolution::load(path, *scene)->elementCount(), sol->elementCount());
+      continue;
+    }
+    try {
+      RadiositySolution::load(path, *scene);
+      FAIL() << "loaded a version-2 file of a scene with a sun";
+    } catch (const Error& e) {
+      EXPECT_EQ(std::string(e.what()), "solution file '" + path +
+                                           "' has version 2, which kept the environment's sun in the indirect light; "
+                                           "the hybrid now lights with it per pixel: solve again");
+    }
+  }
+}
+
 TEST_F(SolutionFile, TruncatedAndForeignFilesAreErrors) {
   SceneDesc d = floorAndWall();
   auto scene = prepareScene(d);

@@ -357,6 +357,51 @@ SceneDesc floorWithMirrorWall(double hw, double hh) {
   return d;
 }
 
+TEST(SpecularTransfer, AMapsSunIsDirectLightForTheRayPassAndTheRestOfTheSkyIndirect) {
+  // A map with a sun (one 400 texel in a 0.2 sky: Environment::hasSun): the floor's
+  // straight sunlight goes to the solution's "direct" (the hybrid computes it per pixel,
+  // with sharp shadows), the rest of the sky stays indirect. Against a midpoint rule of
+  // sunRadiance and skyRadiance times cos over the upper hemisphere.
+  auto img = std::make_shared<EnvironmentImage>();
+  img->width = 64;
+  img->height = 32;
+  img->rgb.assign(64 * 32 * 3, 0.2f);
+  for (int c = 0; c < 3; ++c) img->rgb[(8 * 64 + 20) * 3 + c] = 400.0f;
+  EnvironmentDesc env;
+  env.type = EnvironmentType::Map;
+  env.image = img;
+  env.toWorld = glm::rotate(DMat4(1.0), kPiD / 2, DVec3(1, 0, 0));  // the map's zenith (+y) to +z
+  const auto scene = prepareScene(openFloor(env, Rgb(0.0f)));
+  ASSERT_TRUE(scene->environment.hasSun());
+  double eSun = 0.0, eSky = 0.0;
+  const int nt = 800, np = 1600;
+  for (int i = 0; i < nt; ++i)
+    for (int j = 0; j < np; ++j) {
+      const double th = (i + 0.5) / nt * kPiD / 2, ph = (j + 0.5) / np * 2 * kPiD;
+      const Vec3 w(float(std::sin(th) * std::cos(ph)), float(std::sin(th) * std::sin(ph)), float(std::cos(th)));
+      const double dw = std::cos(th) * std::sin(th) * (kPiD / 2 / nt) * (2 * kPiD / np);
+      eSun += scene->environment.sunRadiance(w).x * dw;
+      eSky += scene->environment.skyRadiance(w).x * dw;
+    }
+  RadiosityOptions o = denseOptions(16);
+  o.ambientRays = 1024;
+  RunStats stats;
+  const auto sol = solveRadiosity(*scene, o, nullptr, stats);
+  double direct = 0.0, indirect = 0.0, area = 0.0;
+  for (int32_t e : leavesOf(*sol, 0)) {
+    const double a = sol->mesh().node(e).area;
+    const SideValues& v = sol->values(e, 0);
+    direct += a * v.direct.x / 0.5;
+    indirect += a * (v.total.x - v.direct.x) / 0.5;
+    area += a;
+  }
+  direct /= area, indirect /= area;
+  std::printf("[measured] sun %.4f (quadrature %.4f), sky %.4f (quadrature %.4f)\n", direct, eSun, indirect, eSky);
+  ASSERT_GT(eSun, 2.0 * eSky);  // the sun holds most of the light here
+  EXPECT_NEAR(direct, eSun, 0.02 * eSun);
+  EXPECT_NEAR(indirect, eSky, 0.03 * eSky);
+}
+
 TEST(SpecularTransfer, PerfectMirrorUnderUniformAmbientIsInvisibleToTheFloor) {
   // A white furnace in the open: a k_r = 1 mirror wall standing across the floor reflects
   // the uniform sky (every reflected ray still rises and escapes), so the floor receives

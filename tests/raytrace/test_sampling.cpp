@@ -583,5 +583,90 @@ TEST(Sampling, EnvironmentMapSamplingFitsItsPdf) {
   EXPECT_FITS(chiSquareTest(obs, exp));
 }
 
+TEST(Sampling, AMapsSunIsItsCompactBrightPartAndSampledOverAllItLights) {
+  // A 64 x 32 map: a sky gradient 0.1 .. 0.73 and one texel at 400 (at theta 61 degrees:
+  // 0.0084 sr, 38 % of the map's light by luminance times solid angle). The texels at
+  // >= 5 % of the brightest are the sun (Environment::kSunThreshold); here that one.
+  auto img = std::make_shared<EnvironmentImage>();
+  img->width = 64;
+  img->height = 32;
+  img->rgb.resize(64 * 32 * 3);
+  for (int y = 0; y < 32; ++y)
+    for (int x = 0; x < 64; ++x)
+      for (int c = 0; c < 3; ++c)
+        img->rgb[(y * 64 + x) * 3 + c] = 0.1f + 0.01f * x + (x == 20 && y == 10 ? 400.0f : 0.0f);
+  EnvironmentDesc e;
+  e.type = EnvironmentType::Map;
+  e.image = img;
+  e.toWorld = glm::rotate(DMat4(1.0), 0.7, DVec3(0.3, 1.0, 0.2));
+  const Environment env(e, Rgb(0.0f));
+  ASSERT_TRUE(env.hasSun());
+  double total = 0.0, sun = 0.0;
+  for (int y = 0; y < 32; ++y)
+    for (int x = 0; x < 64; ++x) {
+      const double w = luminance(Rgb(img->rgb[(y * 64 + x) * 3])) * std::sin(M_PI * (y + 0.5) / 32);
+      total += w;
+      if (x == 20 && y == 10) sun = w;
+    }
+  EXPECT_NEAR(env.sunShare(), sun / total, 1e-6);
+  // The split is exact: sun + sky = radiance, neither negative; and every direction the
+  // sun lights (its texel and the bilinear filter's reach around it) has a density.
+  const glm::mat3 toWorld(e.toWorld);
+  Pcg32 rng(5, 9);
+  for (int i = 0; i < 20000; ++i) {
+    // Directions near the sun texel (u 20.5 / 64, v 10.5 / 32) within two texels, and anywhere.
+    const Vec2 r = rng.next2D();
+    const Vec2 uv = i % 2 ? r : Vec2((20.5f + 4.0f * (r.x - 0.5f)) / 64.0f, (10.5f + 4.0f * (r.y - 0.5f)) / 32.0f);
+    const Vec3 d = glm::normalize(toWorld * Environment::uvToDirection(uv));
+    const Rgb all = env.radiance(d), s = env.sunRadiance(d), k = env.skyRadiance(d);
+    ASSERT_NEAR(s.x + k.x, all.x, 1e-4f * all.x) << i;
+    ASSERT_GE(k.x, 0.0f);
+    if (s.x > 0.0f) ASSERT_GT(env.sunPdf(d), 0.0f) << i;
+  }
+  // Sampling the sun: sample()'s density is sunPdf(), and L_sun cos / pdf estimates the
+  // sun's irradiance on a plane, against a quadrature of sunRadiance (2048 x 1024).
+  const Vec3 n = glm::normalize(Vec3(0.2f, 0.9f, -0.4f));
+  double quad = 0.0;
+  for (int y = 0; y < 1024; ++y)
+    for (int x = 0; x < 2048; ++x) {
+      const Vec3 d = glm::normalize(toWorld * Environment::uvToDirection(Vec2((x + 0.5f) / 2048, (y + 0.5f) / 1024)));
+      const double omega = (2 * M_PI / 2048) * (std::cos(M_PI * y / 1024) - std::cos(M_PI * (y + 1) / 1024));
+      quad += env.sunRadiance(d).x * std::max(0.0f, glm::dot(n, d)) * omega;
+    }
+  double est = 0.0;
+  const int kN = 200000;
+  int refused = 0;  // a sample on a texel's far edge that rounds into a zero-weight neighbour
+  for (int i = 0; i < kN; ++i) {
+    Vec3 d;
+    float pdf;
+    if (!env.sampleSun(rng.next2D(), d, pdf)) {
+      ++refused;
+      continue;
+    }
+    ASSERT_NEAR(pdf, env.sunPdf(d), 1e-3f * pdf);
+    est += env.sunRadiance(d).x * std::max(0.0f, glm::dot(n, d)) / pdf;
+  }
+  est /= kN;
+  EXPECT_LT(refused, kN / 10000);
+  std::printf("[measured] sun irradiance: sampled %.5f, quadrature %.5f\n", est, quad);
+  ASSERT_GT(quad, 0.0);
+  EXPECT_NEAR(est, quad, 0.01 * quad);
+  // No sun: a gradient; the same map with its bright texel at 20 (8 % of the light);
+  // a map where the bright part is broad (a 16 x 8 map: one texel is 0.13 sr).
+  EnvironmentDesc g;
+  g.type = EnvironmentType::Gradient;
+  g.sky = Rgb(1.0f);
+  EXPECT_FALSE(Environment(g, Rgb(0.0f)).hasSun());
+  for (int c = 0; c < 3; ++c) img->rgb[(10 * 64 + 20) * 3 + c] = 20.0f;
+  EXPECT_FALSE(Environment(e, Rgb(0.0f)).hasSun());
+  auto small = std::make_shared<EnvironmentImage>();
+  small->width = 16;
+  small->height = 8;
+  small->rgb.assign(16 * 8 * 3, 0.1f);
+  for (int c = 0; c < 3; ++c) small->rgb[(2 * 16 + 5) * 3 + c] = 400.0f;
+  e.image = small;
+  EXPECT_FALSE(Environment(e, Rgb(0.0f)).hasSun());
+}
+
 }  // namespace
 }  // namespace radray

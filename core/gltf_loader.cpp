@@ -27,6 +27,7 @@
 #include <vector>
 
 #include "core/math.h"
+#include "core/text.h"
 
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wall"
@@ -56,12 +57,6 @@ const std::set<std::string> kSupportedExtensions = {"KHR_lights_punctual", "KHR_
                                                     "KHR_texture_transform", "KHR_materials_specular",
                                                     "KHR_materials_ior", "KHR_materials_transmission",
                                                     "KHR_materials_volume"};
-
-std::string joinNames(const std::set<std::string>& names) {
-  std::string s;
-  for (const std::string& n : names) s += (s.empty() ? "" : ", ") + n;
-  return s;
-}
 
 /// 1-based line and column (bytes) of a byte offset in `text`.
 std::pair<int, int> lineColumn(std::string_view text, size_t offset) {
@@ -506,7 +501,7 @@ class GltfReader {
       if (!kSupportedExtensions.count(e))
         fail("/extensionsRequired/" + std::to_string(i),
              "the file requires extension '" + e + "', which radray does not read; it reads " +
-                 joinNames(kSupportedExtensions),
+                 joinSorted({kSupportedExtensions.begin(), kSupportedExtensions.end()}),
              e);
     }
     for (size_t i = 0; i < mModel.extensionsUsed.size(); ++i) {
@@ -670,7 +665,7 @@ class GltfReader {
       if (c.orthographic.ymag != 0.0) aspect = std::abs(c.orthographic.xmag / c.orthographic.ymag);
       cam.nearClip = std::max(0.0, c.orthographic.znear);
     } else {
-      fail(ptr + "/type", "unknown camera type '" + c.type + "'; valid types: orthographic, perspective",
+      fail(ptr + "/type", unknownName("camera type", c.type, "types", {"orthographic", "perspective"}),
            c.type);
     }
     if (aspect > 0.0 && std::isfinite(aspect)) {
@@ -726,7 +721,7 @@ class GltfReader {
       d.type = LightType::Directional;
       d.irradiance = radiometric;
     } else {
-      fail(ptr + "/type", "unknown light type '" + l.type + "'; valid types: directional, point, spot",
+      fail(ptr + "/type", unknownName("light type", l.type, "types", {"directional", "point", "spot"}),
            l.type);
     }
     mDesc.lights.push_back(d);

@@ -43,6 +43,7 @@
 #include <vector>
 
 #include "core/scene_desc.h"
+#include "core/text.h"
 
 namespace radray {
 
@@ -62,33 +63,8 @@ constexpr double kPiD = 3.14159265358979323846;
 // ------------------------------------------------------------------------------------
 // Text helpers
 
-std::string formatNumber(double v) {
-  char buf[64];
-  const auto r = std::to_chars(buf, buf + sizeof(buf), v);
-  return std::string(buf, r.ptr);
-}
-
 std::string formatTriple(const DVec3& v) {
   return "(" + formatNumber(v.x) + ", " + formatNumber(v.y) + ", " + formatNumber(v.z) + ")";
-}
-
-/// "a, b, c" sorted and without repeats; "(none)" when empty.
-std::string joinSorted(std::vector<std::string> names) {
-  std::sort(names.begin(), names.end());
-  names.erase(std::unique(names.begin(), names.end()), names.end());
-  if (names.empty()) return "(none)";
-  std::string s;
-  for (const std::string& n : names) s += (s.empty() ? "" : ", ") + n;
-  return s;
-}
-
-std::string inQuotes(std::string_view s) {
-  std::string q;
-  q.reserve(s.size() + 2);
-  q.push_back('\'');
-  q.append(s);
-  q.push_back('\'');
-  return q;
 }
 
 /// Mitsuba's string::tokenize: commas and white space separate, empty tokens dropped.
@@ -127,7 +103,7 @@ double parseNumber(std::string_view tok, const std::string& what, const SourceLo
   const auto r = std::from_chars(s.data(), s.data() + s.size(), v, std::chars_format::general);
   const bool whole = !s.empty() && r.ptr == s.data() + s.size();
   if (!whole || (r.ec != std::errc() && r.ec != std::errc::result_out_of_range)) {
-    throw SceneError(loc, what + ": expected a number, got " + inQuotes(tok), std::string(tok));
+    throw SceneError(loc, what + ": expected a number, got " + quote(tok), std::string(tok));
   }
   if (r.ec == std::errc::result_out_of_range) {
     // Underflow (a negative exponent) is a zero; overflow is not a finite number.
@@ -136,7 +112,7 @@ double parseNumber(std::string_view tok, const std::string& what, const SourceLo
     v = HUGE_VAL;
   }
   if (!std::isfinite(v))
-    throw SceneError(loc, what + ": " + inQuotes(tok) + " is not a finite number", std::string(tok));
+    throw SceneError(loc, what + ": " + quote(tok) + " is not a finite number", std::string(tok));
   return v;
 }
 
@@ -147,7 +123,7 @@ int64_t parseInteger(std::string_view tok, const std::string& what, const Source
   int64_t v = 0;
   const auto r = std::from_chars(s.data(), s.data() + s.size(), v);
   if (s.empty() || r.ec != std::errc() || r.ptr != s.data() + s.size()) {
-    throw SceneError(loc, what + ": expected an integer, got " + inQuotes(tok), std::string(tok));
+    throw SceneError(loc, what + ": expected an integer, got " + quote(tok), std::string(tok));
   }
   return v;
 }
@@ -316,7 +292,7 @@ const std::set<std::string, std::less<>>& mitsubaTags() {
 
 std::string unexpectedElement(const XmlElem& e, const std::string& where, std::vector<std::string> valid) {
   const bool known = mitsubaTags().count(e.tag) > 0;
-  return std::string(known ? "unsupported" : "unknown") + " element " + inQuotes(e.tag) + " in " + where +
+  return std::string(known ? "unsupported" : "unknown") + " element " + quote(e.tag) + " in " + where +
          "; valid elements: " + joinSorted(std::move(valid));
 }
 
@@ -328,16 +304,16 @@ void checkAttributes(const XmlElem& e, std::initializer_list<std::string_view> a
     if (std::find(allowed.begin(), allowed.end(), a.name) == allowed.end()) {
       std::vector<std::string> names(allowed.begin(), allowed.end());
       throw SceneError(a.nameLoc,
-                       "unexpected attribute " + inQuotes(a.name) + " in <" + e.tag +
+                       "unexpected attribute " + quote(a.name) + " in <" + e.tag +
                            ">; valid attributes: " + joinSorted(names),
                        a.name);
     }
   }
   for (std::string_view r : required) {
     const XmlAttr* a = e.attr(r);
-    if (a == nullptr) throw SceneError(e.loc, "missing attribute " + inQuotes(r) + " in <" + e.tag + ">");
+    if (a == nullptr) throw SceneError(e.loc, "missing attribute " + quote(r) + " in <" + e.tag + ">");
     if (trimmed(a->value).empty()) {
-      throw SceneError(a->valueLoc, "empty attribute " + inQuotes(r) + " in <" + e.tag + ">");
+      throw SceneError(a->valueLoc, "empty attribute " + quote(r) + " in <" + e.tag + ">");
     }
   }
 }
@@ -373,7 +349,7 @@ class TreeReader {
   SourceFile& load(const std::string& path, const SourceLoc* includedAt) {
     std::ifstream in(path, std::ios::binary);
     if (!in) {
-      if (includedAt) throw SceneError(*includedAt, "cannot read included file " + inQuotes(path), path);
+      if (includedAt) throw SceneError(*includedAt, "cannot read included file " + quote(path), path);
       throw SceneError(SourceLoc{path, 0, 0}, "cannot read scene file", path);
     }
     std::ostringstream ss;
@@ -406,7 +382,7 @@ class TreeReader {
     if (!ok) {
       throw SceneError(
           version.valueLoc,
-          "invalid version " + inQuotes(version.value) + " in <scene>; expected major.minor.patch",
+          "invalid version " + quote(version.value) + " in <scene>; expected major.minor.patch",
           version.value);
     }
     return nums[0] < 2;
@@ -436,7 +412,7 @@ class TreeReader {
         std::vector<std::string> defined;
         for (const auto& p : mParams) defined.push_back(p.first);
         throw SceneError(loc,
-                         "undefined parameter " + inQuotes(name) +
+                         "undefined parameter " + quote(name) +
                              "; parameters defined with <default>: " + joinSorted(defined),
                          name);
       }
@@ -478,7 +454,7 @@ class TreeReader {
         std::string text = trimmed(c.value());
         if (text.empty()) continue;
         if (text.size() > 24) text = text.substr(0, 24) + "...";
-        throw SceneError(f.ofText(c), "unexpected text " + inQuotes(text) + " in <" + parent.tag + ">", text);
+        throw SceneError(f.ofText(c), "unexpected text " + quote(text) + " in <" + parent.tag + ">", text);
       }
       if (c.type() != pugi::node_element) continue;  // comments, processing instructions
       XmlElem e = makeElement(f, c, upgrade, &parent);
@@ -496,7 +472,7 @@ class TreeReader {
         fs::path dir(e.value("value"));
         if (dir.is_relative()) dir = f.dir() / dir;
         if (!fs::is_directory(dir)) {
-          throw SceneError(e.attr("value")->valueLoc, "folder " + inQuotes(e.value("value")) + " not found",
+          throw SceneError(e.attr("value")->valueLoc, "folder " + quote(e.value("value")) + " not found",
                            e.value("value"));
         }
         mSearchDirs.push_back(dir);
@@ -525,13 +501,13 @@ class TreeReader {
     const XmlAttr& fa = *e.attr("filename");
     const fs::path path = resolve(fs::path(fa.value), from.dir());
     if (path.empty())
-      throw SceneError(fa.valueLoc, "included file " + inQuotes(fa.value) + " not found", fa.value);
+      throw SceneError(fa.valueLoc, "included file " + quote(fa.value) + " not found", fa.value);
     if (depth + 1 > kMaxIncludeDepth) {
       throw SceneError(e.loc, "<include> nested deeper than " + std::to_string(kMaxIncludeDepth) + " levels");
     }
     const std::string canon = canonical(path.string());
     if (std::find(mIncludeStack.begin(), mIncludeStack.end(), canon) != mIncludeStack.end()) {
-      throw SceneError(fa.valueLoc, "include cycle: " + inQuotes(fa.value) + " is already being read",
+      throw SceneError(fa.valueLoc, "include cycle: " + quote(fa.value) + " is already being read",
                        fa.value);
     }
     SourceFile& f = load(path.string(), &e.loc);
@@ -606,7 +582,7 @@ DVec3 readXyz(const XmlElem& e, double def, const std::string& what, bool requir
     if (t.size() != 3) {
       throw SceneError(value->valueLoc,
                        what + ": 'value' needs 1 or 3 numbers, got " + std::to_string(t.size()) + " (" +
-                           inQuotes(value->value) + ")",
+                           quote(value->value) + ")",
                        value->value);
     }
     return DVec3(parseNumber(t[0], what, value->valueLoc), parseNumber(t[1], what, value->valueLoc),
@@ -618,7 +594,7 @@ DVec3 readXyz(const XmlElem& e, double def, const std::string& what, bool requir
     if (xyz[k]) {
       out[k] = parseNumber(xyz[k]->value, what, xyz[k]->valueLoc);
     } else if (requireAll) {
-      throw SceneError(e.loc, what + ": missing attribute " + inQuotes(names[k]));
+      throw SceneError(e.loc, what + ": missing attribute " + quote(names[k]));
     }
   }
   return out;
@@ -629,7 +605,7 @@ DVec3 readNamedTriple(const XmlElem& e, const XmlAttr& a, const std::string& wha
   if (t.size() != 3) {
     throw SceneError(
         a.valueLoc,
-        what + ": attribute " + inQuotes(a.name) + " needs 3 numbers, got " + std::to_string(t.size()),
+        what + ": attribute " + quote(a.name) + " needs 3 numbers, got " + std::to_string(t.size()),
         a.value);
   }
   return DVec3(parseNumber(t[0], what, a.valueLoc), parseNumber(t[1], what, a.valueLoc),
@@ -638,7 +614,7 @@ DVec3 readNamedTriple(const XmlElem& e, const XmlAttr& a, const std::string& wha
 
 /// <transform>: each operation is applied after the ones before it (M = T_n ... T_1).
 DMat4 readTransform(const XmlElem& e, const std::string& name) {
-  const std::string where = "transform " + inQuotes(name);
+  const std::string where = "transform " + quote(name);
   DMat4 m(1.0);
   for (const XmlElem& op : e.children) {
     const std::string what = op.tag + " in " + where;
@@ -686,7 +662,7 @@ DMat4 readTransform(const XmlElem& e, const std::string& name) {
     }
     if (!op.children.empty()) {
       throw SceneError(op.children[0].loc,
-                       "unexpected element " + inQuotes(op.children[0].tag) + " inside <" + op.tag + ">",
+                       "unexpected element " + quote(op.children[0].tag) + " inside <" + op.tag + ">",
                        op.children[0].tag);
     }
     m = t * m;
@@ -711,11 +687,11 @@ Prop readProp(const XmlElem& e) {
   p.name = trimmed(e.value("name"));
   const XmlAttr* va = e.attr("value");
   p.valueLoc = va ? va->valueLoc : e.loc;
-  const std::string what = "parameter " + inQuotes(p.name);
+  const std::string what = "parameter " + quote(p.name);
   const std::string value = va ? va->value : std::string();
   if (e.tag != "transform" && !e.children.empty()) {
     throw SceneError(e.children[0].loc,
-                     "unexpected element " + inQuotes(e.children[0].tag) + " inside <" + e.tag + ">",
+                     "unexpected element " + quote(e.children[0].tag) + " inside <" + e.tag + ">",
                      e.children[0].tag);
   }
 
@@ -723,7 +699,7 @@ Prop readProp(const XmlElem& e) {
     p.kind = PropKind::Boolean;
     const std::string v = toLower(trimmed(value));
     if (v != "true" && v != "false") {
-      throw SceneError(p.valueLoc, what + ": expected true or false, got " + inQuotes(value), value);
+      throw SceneError(p.valueLoc, what + ": expected true or false, got " + quote(value), value);
     }
     p.b = v == "true";
   } else if (e.tag == "integer") {
@@ -747,7 +723,7 @@ Prop readProp(const XmlElem& e) {
     } else {
       throw SceneError(
           p.valueLoc,
-          what + ": rgb needs 1 or 3 numbers, got " + std::to_string(t.size()) + " (" + inQuotes(value) + ")",
+          what + ": rgb needs 1 or 3 numbers, got " + std::to_string(t.size()) + " (" + quote(value) + ")",
           value);
     }
   } else if (e.tag == "spectrum") {
@@ -760,7 +736,7 @@ Prop readProp(const XmlElem& e) {
     const std::vector<std::string> t = tokenize(value);
     if (t.size() != 1) {
       throw SceneError(p.valueLoc,
-                       what + ": only constant spectra (one number) are supported, got " + inQuotes(value),
+                       what + ": only constant spectra (one number) are supported, got " + quote(value),
                        value);
     }
     p.v = DVec3(parseNumber(t[0], what, p.valueLoc));
@@ -813,7 +789,7 @@ class Plugin {
         for (const Prop& q : mProps) {
           if (q.name == p.name) {
             throw SceneError(p.loc,
-                             "parameter " + inQuotes(p.name) + " of " + what() +
+                             "parameter " + quote(p.name) + " of " + what() +
                                  " is given twice (first at " + q.loc.str() + ")",
                              p.name);
           }
@@ -833,7 +809,7 @@ class Plugin {
   const SourceLoc& loc() const { return mElem.loc; }
   const std::vector<const XmlElem*>& children() const { return mChildren; }
   /// "shape 'rectangle'", for messages.
-  std::string what() const { return mElem.tag + " " + inQuotes(mType); }
+  std::string what() const { return mElem.tag + " " + quote(mType); }
 
   bool has(std::string_view name) const { return find(name) != nullptr; }
 
@@ -893,7 +869,7 @@ class Plugin {
     }
     if (nonNegative && (c.x < 0.0 || c.y < 0.0 || c.z < 0.0)) {
       throw SceneError(p->valueLoc,
-                       "parameter " + inQuotes(p->name) + " of " + what() + " must not be negative, got " +
+                       "parameter " + quote(p->name) + " of " + what() + " must not be negative, got " +
                            formatTriple(c),
                        p->name);
     }
@@ -918,7 +894,7 @@ class Plugin {
     for (const Prop& p : mProps) {
       if (p.used || std::find(silenced.begin(), silenced.end(), p.name) != silenced.end()) continue;
       desc.warnings.push_back(
-          {p.loc, "unused parameter " + inQuotes(p.name) + " of " + what() + " (ignored)"});
+          {p.loc, "unused parameter " + quote(p.name) + " of " + what() + " (ignored)"});
     }
   }
 
@@ -938,7 +914,7 @@ class Plugin {
 
   [[noreturn]] void wrongKind(const Prop& p, const char* expected) const {
     throw SceneError(p.loc,
-                     "parameter " + inQuotes(p.name) + " of " + what() + " must be " + expected + ", not " +
+                     "parameter " + quote(p.name) + " of " + what() + " must be " + expected + ", not " +
                          kindName(p.kind) + " (<" + p.tag + ">)",
                      p.name);
   }
@@ -962,7 +938,7 @@ void requireType(const XmlElem& e, std::vector<std::string> supported, const std
   if (std::find(supported.begin(), supported.end(), type) != supported.end()) return;
   const XmlAttr* t = e.attr("type");
   throw SceneError(t->valueLoc,
-                   "unsupported " + e.tag + " type " + inQuotes(type) +
+                   "unsupported " + e.tag + " type " + quote(type) +
                        "; supported types: " + joinSorted(std::move(supported)) + extra,
                    type);
 }
@@ -1065,7 +1041,7 @@ class SceneBuilder {
         if (it != mIds.end()) {
           throw SceneError(
               c.attr("id")->valueLoc,
-              "duplicate id " + inQuotes(id) + " (first defined at " + it->second->loc.str() + ")", id);
+              "duplicate id " + quote(id) + " (first defined at " + it->second->loc.str() + ")", id);
         }
         mIds.emplace(id, &c);
       }
@@ -1085,11 +1061,11 @@ class SceneBuilder {
       }
       throw SceneError(
           ref.attr("id")->valueLoc,
-          "unknown bsdf id " + inQuotes(id) + " in <ref>; defined bsdf ids: " + joinSorted(bsdfs), id);
+          "unknown bsdf id " + quote(id) + " in <ref>; defined bsdf ids: " + joinSorted(bsdfs), id);
     }
     if (it->second->tag != "bsdf") {
       throw SceneError(ref.attr("id")->valueLoc,
-                       "<ref> id " + inQuotes(id) + " names a " + it->second->tag + " (at " +
+                       "<ref> id " + quote(id) + " names a " + it->second->tag + " (at " +
                            it->second->loc.str() + "), not a bsdf",
                        id);
     }
@@ -1104,7 +1080,7 @@ class SceneBuilder {
     const auto it = mMaterialOf.find(&e);
     if (it != mMaterialOf.end()) return it->second;
     if (mBuilding.count(&e) > 0) {
-      throw SceneError(e.loc, "bsdf " + inQuotes(materialName(e)) + " contains itself through <ref>");
+      throw SceneError(e.loc, "bsdf " + quote(materialName(e)) + " contains itself through <ref>");
     }
     mBuilding.insert(&e);
     MaterialDesc m = buildBsdf(e);
@@ -1177,7 +1153,7 @@ class SceneBuilder {
     const fs::path path = resolveFile(fileProp->s, c.dir, searched);
     if (path.empty()) {
       throw SceneError(fileProp->loc,
-                       "texture image " + inQuotes(fileProp->s) + " not found" +
+                       "texture image " + quote(fileProp->s) + " not found" +
                            (searched.empty() ? std::string() : " (looked in " + searched + ")"),
                        fileProp->s);
     }
@@ -1187,7 +1163,7 @@ class SceneBuilder {
     if (wrap == "clamp") {
       td.wrap = TextureWrap::Clamp;
     } else if (wrap != "repeat") {
-      if (wrap != "mirror") t.fail("wrap_mode", "unsupported wrap_mode " + inQuotes(wrap) + " of " + t.what() +
+      if (wrap != "mirror") t.fail("wrap_mode", "unsupported wrap_mode " + quote(wrap) + " of " + t.what() +
                                                     "; supported: clamp, mirror, repeat");
       mDesc.warnings.push_back({t.loc(), t.what() + ": wrap_mode 'mirror' is read as 'repeat'"});
     }
@@ -1224,7 +1200,7 @@ class SceneBuilder {
         td.encoding = TextureEncoding::Linear;
         m.roughnessMap = td;
       } else {
-        mDesc.warnings.push_back({c->loc, "texture " + inQuotes(name) + " of " + p.what() +
+        mDesc.warnings.push_back({c->loc, "texture " + quote(name) + " of " + p.what() +
                                               " is not mapped (supported: reflectance of diffuse, "
                                               "diffuse_reflectance of plastics, specular_reflectance of "
                                               "rough lobes, alpha); ignored"});
@@ -1241,7 +1217,7 @@ class SceneBuilder {
     } else if (dist == "ggx") {
       m.distribution = MicrofacetDistribution::GGX;
     } else {
-      p.fail("distribution", "unsupported microfacet distribution " + inQuotes(dist) + " of " + p.what() +
+      p.fail("distribution", "unsupported microfacet distribution " + quote(dist) + " of " + p.what() +
                                  "; supported: beckmann, ggx");
     }
     double alpha = 0.1;
@@ -1271,7 +1247,7 @@ class SceneBuilder {
       const DVec3 eta = p.getColor("eta", DVec3(0.0), false);
       const DVec3 k = p.getColor("k", DVec3(1.0), false);
       if (material != "none")
-        p.fail("material", "bsdf " + inQuotes(p.type()) + ": give either eta and k or a material, not both");
+        p.fail("material", "bsdf " + quote(p.type()) + ": give either eta and k or a material, not both");
       if (eta == DVec3(0.0) && k == DVec3(1.0)) {
         m.fresnel = FresnelModel::None;  // F = 1 at every angle, exactly
       } else {
@@ -1286,7 +1262,7 @@ class SceneBuilder {
       if (!found) {
         std::vector<std::string> names = metalNames();
         names.emplace_back("none");
-        p.fail("material", "unsupported conductor material " + inQuotes(material) +
+        p.fail("material", "unsupported conductor material " + quote(material) +
                                "; supported materials: " + joinSorted(names));
       }
       m.fresnel = FresnelModel::Conductor;
@@ -1316,17 +1292,17 @@ class SceneBuilder {
       if (!found) {
         std::vector<std::string> names;
         for (const NamedIor& n : kIors) names.emplace_back(n.name);
-        p.fail(name, "unknown index of refraction " + inQuotes(q->s) + " for parameter " +
-                         inQuotes(std::string(name)) + "; known: " + joinSorted(names));
+        p.fail(name, "unknown index of refraction " + quote(q->s) + " for parameter " +
+                         quote(std::string(name)) + "; known: " + joinSorted(names));
       }
     } else if (q->kind == PropKind::Float || q->kind == PropKind::Integer) {
       ior = q->f;
     } else {
       p.fail(name,
-             "parameter " + inQuotes(std::string(name)) + " of " + p.what() + " must be a float or a name");
+             "parameter " + quote(std::string(name)) + " of " + p.what() + " must be a float or a name");
     }
     if (!(ior >= 1.0 && ior < 10.0))
-      p.fail(name, "parameter " + inQuotes(std::string(name)) + " of " + p.what() + " must be in [1, 10)");
+      p.fail(name, "parameter " + quote(std::string(name)) + " of " + p.what() + " must be in [1, 10)");
     return ior;
   }
 
@@ -1428,7 +1404,7 @@ class SceneBuilder {
     const fs::path path = resolveFile(fileProp->s, p.elem().dir, searched);
     if (path.empty()) {
       throw SceneError(fileProp->loc,
-                       "mesh file " + inQuotes(fileProp->s) + " not found" +
+                       "mesh file " + quote(fileProp->s) + " not found" +
                            (searched.empty() ? std::string() : " (looked in " + searched + ")"),
                        fileProp->s);
     }
@@ -1524,7 +1500,7 @@ class SceneBuilder {
       const std::string type = pluginType(*emitter);
       if (type != "area") {
         throw SceneError(emitter->attr("type")->valueLoc,
-                         "emitter " + inQuotes(type) + " cannot be nested in a shape; only 'area' can", type);
+                         "emitter " + quote(type) + " cannot be nested in a shape; only 'area' can", type);
       }
       Plugin ep(*emitter, {"texture"});
       // Radiance W/(m^2 sr) leaving the front side (the side the normal points to); a
@@ -1538,7 +1514,7 @@ class SceneBuilder {
           s.emissionMap.scale = Rgb(1.0f);
           s.emission = Rgb(1.0f);
         } else {
-          mDesc.warnings.push_back({c->loc, "<" + c->tag + (name.empty() ? "" : " name=" + inQuotes(name)) +
+          mDesc.warnings.push_back({c->loc, "<" + c->tag + (name.empty() ? "" : " name=" + quote(name)) +
                                                 "> in emitter 'area' is not mapped (supported: a bitmap "
                                                 "texture named radiance); ignored"});
         }
@@ -1630,7 +1606,7 @@ class SceneBuilder {
     const fs::path path = resolveFile(fileProp->s, p.elem().dir, searched);
     if (path.empty()) {
       throw SceneError(fileProp->loc,
-                       "environment image " + inQuotes(fileProp->s) + " not found" +
+                       "environment image " + quote(fileProp->s) + " not found" +
                            (searched.empty() ? std::string() : " (looked in " + searched + ")"),
                        fileProp->s);
     }
@@ -1693,7 +1669,7 @@ class SceneBuilder {
         p.fail("fov_axis",
                "parameter 'fov_axis' of sensor 'perspective' must be one of diagonal, larger, smaller, "
                "x, y; got " +
-                   inQuotes(axis));
+                   quote(axis));
       }
       cam.fovAxis = it->second;
     } else if (p.has("focal_length")) {
@@ -1810,7 +1786,7 @@ class SceneBuilder {
         mDesc.warnings.push_back(
             {e.loc, "max_depth 0 renders nothing in Mitsuba; radray shows emitters only (path depth 0)"});
     }
-    mDesc.warnings.push_back({e.loc, "integrator " + inQuotes(p.type()) +
+    mDesc.warnings.push_back({e.loc, "integrator " + quote(p.type()) +
                                          " is not modelled; radray renders with its own method (ignored)"});
     p.warnUnused(mDesc);
   }

@@ -33,6 +33,7 @@
 #include "core/pbrt_parser.h"
 #include "core/pbrt_spectra.h"
 #include "core/scene_desc.h"
+#include "core/text.h"
 
 namespace radray {
 
@@ -46,30 +47,11 @@ constexpr double kPiD = 3.14159265358979323846;
 /// Nesting of named textures (scale of mix of ...) deeper than this is a cycle.
 constexpr int kMaxTextureDepth = 64;
 
-std::string q(const std::string& s) { return "'" + s + "'"; }
-
-std::string num(double v) {
-  char buf[64];
-  const auto r = std::to_chars(buf, buf + sizeof(buf), v);
-  return std::string(buf, r.ptr);
-}
-
-std::string joinSorted(std::vector<std::string> names) {
-  std::sort(names.begin(), names.end());
-  names.erase(std::unique(names.begin(), names.end()), names.end());
-  if (names.empty()) return "(none)";
-  std::string s;
-  for (const std::string& n : names) s += (s.empty() ? "" : ", ") + n;
-  return s;
-}
-
-/// "unsupported shape 'x'; supported shapes: ..." when `name` is not one of `valid`.
+/// "unknown shape 'x'; valid shapes: ..." when `name` is not one of `valid`.
 void requireName(const std::string& kind, const std::string& name, const SourceLoc& loc,
                  std::vector<std::string> valid) {
   if (std::find(valid.begin(), valid.end(), name) != valid.end()) return;
-  throw SceneError(
-      loc, "unknown " + kind + " " + q(name) + "; valid " + kind + "s: " + joinSorted(std::move(valid)),
-      name);
+  throw SceneError(loc, unknownName(kind, name, kind + "s", std::move(valid)), name);
 }
 
 bool allFinite(const DMat4& m) {
@@ -125,7 +107,7 @@ class Params {
     std::vector<std::string> valid(types.begin(), types.end());
     throw SceneError(
         p->loc,
-        "parameter " + q(name) + " of " + mWhat + " must be of type " + joinOr(valid) + ", not " + q(p->type),
+        "parameter " + quote(name) + " of " + mWhat + " must be of type " + joinOr(valid) + ", not " + quote(p->type),
         name);
   }
 
@@ -141,7 +123,7 @@ class Params {
     const double v = one(*p);
     if (v != std::floor(v) || std::abs(v) > 9.0e15)
       throw SceneError(p->valueLoc,
-                       "parameter " + q(name) + " of " + mWhat + " must be an integer, got " + num(v));
+                       "parameter " + quote(name) + " of " + mWhat + " must be an integer, got " + formatNumber(v));
     return static_cast<int64_t>(v);
   }
 
@@ -165,9 +147,9 @@ class Params {
     const Param* p = take(name, types);
     if (!p) return {};
     if (!p->strings.empty() || !p->bools.empty())
-      throw SceneError(p->valueLoc, "parameter " + q(name) + " of " + mWhat + " must hold numbers");
+      throw SceneError(p->valueLoc, "parameter " + quote(name) + " of " + mWhat + " must hold numbers");
     if (p->numbers.size() % stride != 0) {
-      throw SceneError(p->valueLoc, "parameter " + q(name) + " of " + mWhat + " needs a multiple of " +
+      throw SceneError(p->valueLoc, "parameter " + quote(name) + " of " + mWhat + " needs a multiple of " +
                                         std::to_string(stride) + " numbers, got " +
                                         std::to_string(p->numbers.size()));
     }
@@ -183,13 +165,13 @@ class Params {
     for (const Param& p : mD.params) {
       if (p.used) continue;
       if (std::any_of(silenced.begin(), silenced.end(), [&](const char* s) { return p.name == s; })) continue;
-      desc.warnings.push_back({p.loc, "unused parameter " + q(p.name) + " of " + mWhat + " (ignored)"});
+      desc.warnings.push_back({p.loc, "unused parameter " + quote(p.name) + " of " + mWhat + " (ignored)"});
     }
   }
 
   [[noreturn]] void countError(const Param& p, size_t n) const {
     throw SceneError(p.valueLoc,
-                     "parameter " + q(p.name) + " of " + mWhat + " needs " + std::to_string(n) +
+                     "parameter " + quote(p.name) + " of " + mWhat + " needs " + std::to_string(n) +
                          (n == 1 ? " value" : " values") + ", got " + std::to_string(p.size()),
                      p.name);
   }
@@ -197,7 +179,7 @@ class Params {
  private:
   static std::string joinOr(const std::vector<std::string>& v) {
     std::string s;
-    for (size_t i = 0; i < v.size(); ++i) s += (i == 0 ? "" : (i + 1 == v.size() ? " or " : ", ")) + q(v[i]);
+    for (size_t i = 0; i < v.size(); ++i) s += (i == 0 ? "" : (i + 1 == v.size() ? " or " : ", ")) + quote(v[i]);
     return s;
   }
 
@@ -294,7 +276,7 @@ class Builder {
     if (!mStack.empty())
       mDesc.warnings.push_back(
           {mStack.back().second, "AttributeBegin without AttributeEnd at the end of the file"});
-    if (mInObject) throw SceneError(mObjectLoc, "ObjectBegin " + q(mObjectName) + " has no ObjectEnd");
+    if (mInObject) throw SceneError(mObjectLoc, "ObjectBegin " + quote(mObjectName) + " has no ObjectEnd");
     if (!mSawCamera)
       mDesc.warnings.push_back(
           {SourceLoc{mDesc.path, 0, 0},
@@ -357,7 +339,7 @@ class Builder {
         std::vector<std::string> names;
         for (const auto& [k, v] : mNamedFrames) names.push_back(k);
         throw SceneError(d.args[0].loc,
-                         "unknown coordinate system " + q(d.args[0].text) + "; defined: " + joinSorted(names),
+                         "unknown coordinate system " + quote(d.args[0].text) + "; defined: " + joinSorted(names),
                          d.args[0].text);
       }
       mState.ctm = it->second;
@@ -371,7 +353,7 @@ class Builder {
         mActiveStart = true;
       } else {
         throw SceneError(d.args[0].loc,
-                         "ActiveTransform: unknown " + q(w) + "; valid values: All, EndTime, StartTime", w);
+                         "ActiveTransform: unknown " + quote(w) + "; valid values: All, EndTime, StartTime", w);
       }
     } else if (n == "TransformTimes") {
       // Motion blur is not modelled: only the start transforms are used (see ActiveTransform).
@@ -423,10 +405,10 @@ class Builder {
     } else if (n == "ColorSpace") {
       if (d.args[0].text != "srgb")
         mDesc.warnings.push_back(
-            {d.loc, "ColorSpace " + q(d.args[0].text) + " is not modelled; colours are read as linear sRGB"});
+            {d.loc, "ColorSpace " + quote(d.args[0].text) + " is not modelled; colours are read as linear sRGB"});
     } else if (n == "Option") {
       for (const Param& p : d.params)
-        mDesc.warnings.push_back({p.loc, "Option " + q(p.name) + " is not modelled (ignored)"});
+        mDesc.warnings.push_back({p.loc, "Option " + quote(p.name) + " is not modelled (ignored)"});
     } else if (n == "Attribute") {
       attribute(d);
     } else if (n == "MakeNamedMedium" || n == "MediumInterface") {
@@ -457,12 +439,12 @@ class Builder {
       inWorld(d);
       if (mInObject)
         throw SceneError(
-            d.loc, "ObjectBegin inside ObjectBegin " + q(mObjectName) + " (at " + mObjectLoc.str() + ")");
+            d.loc, "ObjectBegin inside ObjectBegin " + quote(mObjectName) + " (at " + mObjectLoc.str() + ")");
       const std::string& name = d.args[0].text;
       if (mObjects.count(name))
         throw SceneError(
             d.args[0].loc,
-            "object " + q(name) + " is defined twice (first at " + mObjects[name].loc.str() + ")", name);
+            "object " + quote(name) + " is defined twice (first at " + mObjects[name].loc.str() + ")", name);
       mStack.emplace_back(mState, d.loc);  // ObjectBegin implies AttributeBegin
       mStackKind.push_back(true);
       mInObject = true;
@@ -480,7 +462,7 @@ class Builder {
       inWorld(d);
       instance(d);
     } else {
-      throw SceneError(d.loc, "directive " + q(n) + " is not handled", n);  // parser and builder disagree
+      throw SceneError(d.loc, "directive " + quote(n) + " is not handled", n);  // parser and builder disagree
     }
   }
 
@@ -542,11 +524,11 @@ class Builder {
     if (q_->type == "blackbody") {
       if (q_->numbers.empty() || q_->numbers.size() > 2) p.countError(*q_, 1);
       if (!(q_->numbers[0] > 0.0))
-        p.fail(name, "blackbody temperature of parameter " + ::radray::q(name) + " of " + p.what() +
-                         " must be positive, got " + num(q_->numbers[0]));
+        p.fail(name, "blackbody temperature of parameter " + ::radray::quote(name) + " of " + p.what() +
+                         " must be positive, got " + formatNumber(q_->numbers[0]));
       if (q_->numbers.size() == 2) {
         mDesc.warnings.push_back({q_->loc, "pbrt-v3's blackbody scale (the second number) of " +
-                                               ::radray::q(name) + " is not read by pbrt-v4 (ignored)"});
+                                               ::radray::quote(name) + " is not read by pbrt-v4 (ignored)"});
       }
       return pbrt::blackbodyRgb(q_->numbers[0]);
     }
@@ -571,7 +553,7 @@ class Builder {
       if (file.empty()) {
         throw SceneError(
             q_.valueLoc,
-            "unknown spectrum " + ::radray::q(s) +
+            "unknown spectrum " + ::radray::quote(s) +
                 " (not a file either); named spectra radray knows: " + joinSorted(pbrt::spectrumNames()),
             s);
       }
@@ -588,13 +570,13 @@ class Builder {
         while (ls >> v) all.push_back(v);
       }
       if (all.size() < 2 || all.size() % 2 != 0)
-        throw SceneError(q_.valueLoc, "spectrum file " + ::radray::q(s) + " must hold wavelength-value pairs",
+        throw SceneError(q_.valueLoc, "spectrum file " + ::radray::quote(s) + " must hold wavelength-value pairs",
                          s);
       for (size_t i = 0; i < all.size(); i += 2) lambda.push_back(all[i]), value.push_back(all[i + 1]);
     } else {
       if (q_.numbers.size() < 2 || q_.numbers.size() % 2 != 0)
         throw SceneError(q_.valueLoc,
-                         "parameter " + ::radray::q(q_.name) + " of " + p.what() +
+                         "parameter " + ::radray::quote(q_.name) + " of " + p.what() +
                              ": a spectrum needs wavelength-value pairs, got " +
                              std::to_string(q_.numbers.size()) + " numbers",
                          q_.name);
@@ -604,7 +586,7 @@ class Builder {
     for (size_t i = 1; i < lambda.size(); ++i)
       if (!(lambda[i] > lambda[i - 1]))
         throw SceneError(q_.valueLoc,
-                         "spectrum of parameter " + ::radray::q(q_.name) + ": wavelengths must increase",
+                         "spectrum of parameter " + ::radray::quote(q_.name) + ": wavelengths must increase",
                          q_.name);
     return illuminant ? pbrt::illuminantRgb(lambda, value) : pbrt::reflectanceRgb(lambda, value);
   }
@@ -629,8 +611,8 @@ class Builder {
     if (type == "realistic" || type == "spherical")
       throw SceneError(
           d.args[0].loc,
-          "camera " + q(type) + " is not supported; supported cameras: orthographic, perspective", type);
-    Params p(d, "Camera " + q(type));
+          "camera " + quote(type) + " is not supported; supported cameras: orthographic, perspective", type);
+    Params p(d, "Camera " + quote(type));
     CameraDesc& cam = mDesc.camera;
     cam.loc = d.loc;
     // pbrt-v4 keeps the camera's frame as the named coordinate system "camera".
@@ -659,7 +641,7 @@ class Builder {
     const double lens = p.getFloat("lensradius", 0.0);
     p.getFloat("focaldistance", 1e6);
     if (lens > 0.0)
-      mDesc.warnings.push_back({d.loc, "depth of field is not modelled: 'lensradius' " + num(lens) + " of " +
+      mDesc.warnings.push_back({d.loc, "depth of field is not modelled: 'lensradius' " + formatNumber(lens) + " of " +
                                            p.what() + " is ignored (a pinhole camera)"});
     p.getFloat("shutteropen", 0.0);
     p.getFloat("shutterclose", 1.0);
@@ -668,7 +650,7 @@ class Builder {
       cam.fovDeg = p.getFloat("fov", 90.0);
       if (!(cam.fovDeg > 0.0 && cam.fovDeg < 180.0))
         p.fail("fov",
-               "parameter 'fov' of " + p.what() + " must be in (0, 180) degrees, got " + num(cam.fovDeg));
+               "parameter 'fov' of " + p.what() + " must be in (0, 180) degrees, got " + formatNumber(cam.fovDeg));
       cam.fovAxis = FovAxis::Smaller;  // pbrt's fov spans the shorter image axis
     } else {
       cam.type = CameraType::Orthographic;
@@ -680,9 +662,9 @@ class Builder {
   void film(const Directive& d) {
     const std::string& type = d.args[0].text;
     requireName("film", type, d.args[0].loc, {"gbuffer", "rgb", "spectral"});
-    Params p(d, "Film " + q(type));
+    Params p(d, "Film " + quote(type));
     if (type != "rgb")
-      mDesc.warnings.push_back({d.loc, "film " + q(type) + " is read as 'rgb' (radray writes RGB images)"});
+      mDesc.warnings.push_back({d.loc, "film " + quote(type) + " is read as 'rgb' (radray writes RGB images)"});
     FilmDesc& f = mDesc.film;
     f.loc = d.loc;
     const int64_t w = p.getInt("xresolution", 1280), h = p.getInt("yresolution", 720);
@@ -700,7 +682,7 @@ class Builder {
       if (!p.has(k)) continue;
       p.find(k)->used = true;
       mDesc.warnings.push_back(
-          {p.find(k)->loc, "parameter " + q(k) + " of " + p.what() + " is not modelled (ignored)"});
+          {p.find(k)->loc, "parameter " + quote(k) + " of " + p.what() + " is not modelled (ignored)"});
     }
     p.warnUnused(mDesc);
   }
@@ -709,7 +691,7 @@ class Builder {
     const std::string& type = d.args[0].text;
     requireName("sampler", type, d.args[0].loc,
                 {"halton", "independent", "paddedsobol", "pmj02bn", "sobol", "stratified", "zsobol"});
-    Params p(d, "Sampler " + q(type));
+    Params p(d, "Sampler " + quote(type));
     int64_t spp = 16;
     if (type == "stratified") {
       const int64_t xs = p.getInt("xsamples", 4), ys = p.getInt("ysamples", 4);
@@ -735,7 +717,7 @@ class Builder {
     const std::string& type = d.args[0].text;
     requireName("filter", type, d.args[0].loc,
                 {"box", "gaussian", "lanczos", "mitchell", "sinc", "triangle"});
-    Params p(d, "PixelFilter " + q(type));
+    Params p(d, "PixelFilter " + quote(type));
     FilmDesc& f = mDesc.film;
     const double def = type == "box"                              ? 0.5
                        : type == "gaussian"                       ? 1.5
@@ -746,13 +728,13 @@ class Builder {
     double r = 0.5 * (xr + yr);
     if (xr != yr)
       mDesc.warnings.push_back(
-          {d.loc, p.what() + ": different x and y radii are not modelled; using their mean " + num(r)});
+          {d.loc, p.what() + ": different x and y radii are not modelled; using their mean " + formatNumber(r)});
     if (type == "box") {
       f.filter = FilterType::Box;
       if (r != 0.5)
         mDesc.warnings.push_back({d.loc, p.what() +
                                              ": radray's box filter is one pixel wide (radius 0.5); radius " +
-                                             num(r) + " is ignored"});
+                                             formatNumber(r) + " is ignored"});
       r = 0.5;
     } else if (type == "triangle") {
       f.filter = FilterType::Tent;
@@ -763,8 +745,8 @@ class Builder {
       // radray's gaussian has sigma = radius / 4; keep pbrt's sigma.
       if (std::abs(4.0 * sigma - r) > 1e-9)
         mDesc.warnings.push_back({d.loc, p.what() + ": radray's gaussian is cut at 4 sigma; sigma " +
-                                             num(sigma) + " is kept, the support is radius " +
-                                             num(4.0 * sigma) + " instead of " + num(r)});
+                                             formatNumber(sigma) + " is kept, the support is radius " +
+                                             formatNumber(4.0 * sigma) + " instead of " + formatNumber(r)});
       r = 4.0 * sigma;
     } else {
       f.filter = FilterType::Tent;
@@ -772,7 +754,7 @@ class Builder {
       p.getFloat("C", 1.0 / 3.0);
       p.getFloat("tau", 3.0);
       mDesc.warnings.push_back(
-          {d.loc, "filter " + q(type) + " is approximated by a tent (triangle) of the same radius"});
+          {d.loc, "filter " + quote(type) + " is approximated by a tent (triangle) of the same radius"});
     }
     f.filterRadius = r;
     p.warnUnused(mDesc);
@@ -783,7 +765,7 @@ class Builder {
     requireName("integrator", type, d.args[0].loc,
                 {"ambientocclusion", "aov", "bdpt", "lightpath", "mlt", "path", "randomwalk", "simplepath",
                  "simplevolpath", "sppm", "volpath"});
-    Params p(d, "Integrator " + q(type));
+    Params p(d, "Integrator " + quote(type));
     mDesc.render.loc = d.loc;
     const int64_t depth = p.getInt("maxdepth", 5);
     if (depth < 0) p.fail("maxdepth", "parameter 'maxdepth' of " + p.what() + " must not be negative");
@@ -795,7 +777,7 @@ class Builder {
     }
     mDesc.warnings.push_back(
         {d.loc,
-         "integrator " + q(type) + " is not modelled; radray renders with its own method (maxdepth read)"});
+         "integrator " + quote(type) + " is not modelled; radray renders with its own method (maxdepth read)"});
     p.warnUnused(mDesc);
   }
 
@@ -814,12 +796,12 @@ class Builder {
       for (const Param& p : d.params)
         if (p.name == "type") t = &p;
       if (!t || t->type != "string" || t->strings.size() != 1)
-        throw SceneError(d.loc, "MakeNamedMaterial " + q(def.name) + " needs a parameter \"string type\"");
+        throw SceneError(d.loc, "MakeNamedMaterial " + quote(def.name) + " needs a parameter \"string type\"");
       t->used = true;
       def.type = t->strings[0];
       if (mNamedMaterials.count(def.name)) {
         throw SceneError(d.args[0].loc,
-                         "named material " + q(def.name) + " is defined twice (first at " +
+                         "named material " + quote(def.name) + " is defined twice (first at " +
                              mMaterialDefs[mNamedMaterials[def.name]].d.loc.str() + ")",
                          def.name);
       }
@@ -845,7 +827,7 @@ class Builder {
     if (kind != "float" && kind != "spectrum" && kind != "color" && kind != "rgb")
       throw SceneError(
           d.args[1].loc,
-          "texture " + q(def.name) + ": unknown texture type " + q(kind) + "; valid types: float, spectrum",
+          "texture " + quote(def.name) + ": unknown texture type " + quote(kind) + "; valid types: float, spectrum",
           kind);
     def.spectrum = kind != "float";
     def.type = d.args[2].text;
@@ -880,19 +862,19 @@ class Builder {
   }
 
   Slot textureSlot(const std::string& name, bool spectrum, const SourceLoc& at, const Rgb& def, int depth) {
-    if (depth > kMaxTextureDepth) throw SceneError(at, "texture " + q(name) + " refers to itself");
+    if (depth > kMaxTextureDepth) throw SceneError(at, "texture " + quote(name) + " refers to itself");
     auto& table = spectrum ? mSpectrumTextures : mFloatTextures;
     const auto it = table.find(name);
     if (it == table.end()) {
       std::vector<std::string> names;
       for (const auto& [k, v] : table) names.push_back(k);
       throw SceneError(at,
-                       std::string("unknown ") + (spectrum ? "spectrum" : "float") + " texture " + q(name) +
+                       std::string("unknown ") + (spectrum ? "spectrum" : "float") + " texture " + quote(name) +
                            "; defined: " + joinSorted(names),
                        name);
     }
     const Definition& def_ = mTextureDefs[it->second];
-    const Params p(def_.d, "Texture " + q(name));
+    const Params p(def_.d, "Texture " + quote(name));
     Slot s;
     s.value = def;
     const std::string& cls = def_.type;
@@ -901,9 +883,9 @@ class Builder {
     } else if (cls == "imagemap") {
       const std::string file = p.getString("filename", "");
       if (file.empty())
-        throw SceneError(def_.d.loc, "texture " + q(name) + ": imagemap needs \"string filename\"");
+        throw SceneError(def_.d.loc, "texture " + quote(name) + ": imagemap needs \"string filename\"");
       const fs::path path = resolve(file, def_.d.loc);
-      if (path.empty()) p.fail("filename", "texture image " + q(file) + " not found");
+      if (path.empty()) p.fail("filename", "texture image " + quote(file) + " not found");
       TextureDesc& t = s.map;
       t.path = path.string();
       t.loc = def_.d.loc;
@@ -915,20 +897,20 @@ class Builder {
         t.encoding = TextureEncoding::Srgb;
       } else if (!enc.empty()) {
         mDesc.warnings.push_back(
-            {def_.d.loc, "texture " + q(name) + ": encoding " + q(enc) + " is read as the file's default"});
+            {def_.d.loc, "texture " + quote(name) + ": encoding " + quote(enc) + " is read as the file's default"});
       }
       if (!spectrum && enc.empty()) t.encoding = TextureEncoding::Linear;  // pbrt: float maps are data
       const std::string wrap = p.getString("wrap", "repeat");
       if (wrap == "clamp" || wrap == "black") {
         t.wrap = TextureWrap::Clamp;
         if (wrap == "black")
-          mDesc.warnings.push_back({def_.d.loc, "texture " + q(name) + ": wrap 'black' is read as 'clamp'"});
+          mDesc.warnings.push_back({def_.d.loc, "texture " + quote(name) + ": wrap 'black' is read as 'clamp'"});
       } else if (wrap != "repeat") {
         mDesc.warnings.push_back(
-            {def_.d.loc, "texture " + q(name) + ": wrap " + q(wrap) + " is read as 'repeat'"});
+            {def_.d.loc, "texture " + quote(name) + ": wrap " + quote(wrap) + " is read as 'repeat'"});
       }
       if (p.getBool("invert", false))
-        mDesc.warnings.push_back({def_.d.loc, "texture " + q(name) + ": 'invert' is not modelled (ignored)"});
+        mDesc.warnings.push_back({def_.d.loc, "texture " + quote(name) + ": 'invert' is not modelled (ignored)"});
       readMapping(p, t, name);
       p.getString("filter", "bilinear");  // OIIO filters (mip-mapped)
       p.getFloat("maxanisotropy", 8.0);
@@ -939,7 +921,7 @@ class Builder {
       if (a.map.present() && b.map.present()) {
         mDesc.warnings.push_back(
             {def_.d.loc,
-             "texture " + q(name) + ": a product of two image maps is not modelled; the second is dropped"});
+             "texture " + quote(name) + ": a product of two image maps is not modelled; the second is dropped"});
       }
       s = a.map.present() ? a : b;
       const Rgb other = a.map.present() ? b.value : a.value;
@@ -957,18 +939,18 @@ class Builder {
         s.value = (1.0f - t) * a.value + t * b.value;
       } else {
         s = t < 0.5f ? a : b;
-        mDesc.warnings.push_back({def_.d.loc, "texture " + q(name) +
+        mDesc.warnings.push_back({def_.d.loc, "texture " + quote(name) +
                                                   ": 'mix' with image maps is approximated by its " +
-                                                  (t < 0.5f ? "tex1" : "tex2") + " (amount " + num(t) + ")"});
+                                                  (t < 0.5f ? "tex1" : "tex2") + " (amount " + formatNumber(t) + ")"});
       }
     } else if (cls == "checkerboard") {
       const Slot a = readSlot(p, "tex1", Rgb(1.0f), spectrum, depth + 1);
       const Slot b = readSlot(p, "tex2", Rgb(0.0f), spectrum, depth + 1);
       s.value = 0.5f * (a.value + b.value);
       mDesc.warnings.push_back(
-          {def_.d.loc, "texture " + q(name) + ": 'checkerboard' is not modelled; its mean colour is used"});
+          {def_.d.loc, "texture " + quote(name) + ": 'checkerboard' is not modelled; its mean colour is used"});
     } else {
-      mDesc.warnings.push_back({def_.d.loc, "texture " + q(name) + ": class " + q(cls) +
+      mDesc.warnings.push_back({def_.d.loc, "texture " + quote(name) + ": class " + quote(cls) +
                                                 " is not modelled; the material's default is used"});
       return s;
     }
@@ -985,12 +967,12 @@ class Builder {
     const std::string mapping = p.getString("mapping", "uv");
     if (mapping != "uv")
       mDesc.warnings.push_back(
-          {p.loc(), "texture " + q(name) + ": mapping " + q(mapping) + " is not modelled; uv is used"});
+          {p.loc(), "texture " + quote(name) + ": mapping " + quote(mapping) + " is not modelled; uv is used"});
     t.uvScale =
         Vec2(static_cast<float>(p.getFloat("uscale", 1.0)), static_cast<float>(p.getFloat("vscale", 1.0)));
     if (p.getFloat("udelta", 0.0) != 0.0 || p.getFloat("vdelta", 0.0) != 0.0)
       mDesc.warnings.push_back(
-          {p.loc(), "texture " + q(name) + ": 'udelta' / 'vdelta' are not modelled (ignored)"});
+          {p.loc(), "texture " + quote(name) + ": 'udelta' / 'vdelta' are not modelled (ignored)"});
   }
 
   /// pbrt-v4's roughness: alpha = sqrt(roughness) with remaproughness (its default).
@@ -1013,8 +995,8 @@ class Builder {
     }
     double ru = u.value.x, rv = v.value.x;
     if (ru != rv) {
-      mDesc.warnings.push_back({p.loc(), p.what() + ": anisotropic roughness (u " + num(ru) + ", v " +
-                                             num(rv) + ") is not modelled; using their mean"});
+      mDesc.warnings.push_back({p.loc(), p.what() + ": anisotropic roughness (u " + formatNumber(ru) + ", v " +
+                                             formatNumber(rv) + ") is not modelled; using their mean"});
     }
     double r_ = 0.5 * (ru + rv);
     if (r_ < 0.0) p.fail(prefix + "roughness", "roughness of " + p.what() + " must not be negative");
@@ -1051,7 +1033,7 @@ class Builder {
     if (q_->type == "texture") {
       p.take(name, {"texture"});
       mDesc.warnings.push_back(
-          {q_->loc, p.what() + ": a textured " + ::radray::q(name) + " is read as " + num(def)});
+          {q_->loc, p.what() + ": a textured " + ::radray::quote(name) + " is read as " + formatNumber(def)});
       return def;
     }
     const Param* s = p.take(name, {"spectrum", "rgb"});
@@ -1063,7 +1045,7 @@ class Builder {
     if (depth > 16) throw SceneError(mMaterialDefs[index].d.loc, "material 'mix' refers to itself");
     const Definition& def = mMaterialDefs[index];
     const std::string what =
-        def.name.empty() ? "Material " + q(def.type) : "material " + q(def.name) + " (" + def.type + ")";
+        def.name.empty() ? "Material " + quote(def.type) : "material " + quote(def.name) + " (" + def.type + ")";
     const Params p(def.d, what);
     MaterialDesc m;
     m.name = def.name.empty() ? "<anonymous>@" + std::to_string(def.d.loc.line) : def.name;
@@ -1122,7 +1104,7 @@ class Builder {
       m.glass = t == "thindielectric" ? GlassType::Thin : GlassType::Dielectric;
       m.ior = static_cast<float>(readEta(p, "eta", 1.5));
       if (!(m.ior > 0.0f && std::isfinite(m.ior)))
-        p.fail("eta", "'eta' of " + what + " must be positive, got " + num(m.ior));
+        p.fail("eta", "'eta' of " + what + " must be positive, got " + formatNumber(m.ior));
       if (t == "dielectric") {
         MaterialDesc rough;  // pbrt's rough dielectric: read, approximated as smooth
         const float alpha = readAlpha(p, rough);
@@ -1130,7 +1112,7 @@ class Builder {
         if (alpha >= 1e-3f || rough.roughnessMap.present())
           mDesc.warnings.push_back(
               {def.d.loc, what + " is approximated as a smooth dielectric (its roughness, alpha " +
-                              (rough.roughnessMap.present() ? std::string("map") : num(alpha)) + ", is not modelled)"});
+                              (rough.roughnessMap.present() ? std::string("map") : formatNumber(alpha)) + ", is not modelled)"});
       }
     } else if (t == "diffusetransmission") {
       setSlot(readSlot(p, "reflectance", Rgb(0.25f), true), m.kd, m.kdMap);
@@ -1148,7 +1130,7 @@ class Builder {
       const auto it = mNamedMaterials.find(pick);
       if (it == mNamedMaterials.end())
         throw SceneError(mats->valueLoc,
-                         "unknown named material " + q(pick) + " in " + what + "; defined: " + namedList(),
+                         "unknown named material " + quote(pick) + " in " + what + "; defined: " + namedList(),
                          pick);
       const std::string name = m.name;
       const SourceLoc loc = m.loc;
@@ -1156,7 +1138,7 @@ class Builder {
       m.name = name;
       m.loc = loc;
       mDesc.warnings.push_back({def.d.loc, what + " is approximated by the material it weights more, " +
-                                               q(pick) + " (amount " + num(a) + ")"});
+                                               quote(pick) + " (amount " + formatNumber(a) + ")"});
     } else if (t == "interface" || t == "none" || t.empty()) {
       m.kd = Rgb(0.0f);  // its shapes are not added (see finishMaterials)
     } else {             // hair, measured, subsurface
@@ -1164,7 +1146,7 @@ class Builder {
       setSlot(r, m.kd, m.kdMap);
       mDesc.warnings.push_back({def.d.loc, what + ": material '" + t +
                                                "' is not modelled; approximated as diffuse (reflectance " +
-                                               (r.map.present() ? std::string("map") : num(m.kd.x)) + ")"});
+                                               (r.map.present() ? std::string("map") : formatNumber(m.kd.x)) + ")"});
     }
     if (p.has("displacement")) {
       p.find("displacement")->used = true;
@@ -1202,7 +1184,7 @@ class Builder {
         const auto it = mNamedMaterials.find(ps.materialName);
         if (it == mNamedMaterials.end())
           throw SceneError(ps.loc,
-                           "unknown named material " + q(ps.materialName) + "; defined: " + namedList(),
+                           "unknown named material " + quote(ps.materialName) + "; defined: " + namedList(),
                            ps.materialName);
         def = static_cast<int>(it->second);
       }
@@ -1260,7 +1242,7 @@ class Builder {
     const Directive d = withAttributes(d0, "light");
     const std::string& type = d.args[0].text;
     requireName("area light", type, d.args[0].loc, {"diffuse"});
-    Params p(d, "AreaLightSource " + q(type));
+    Params p(d, "AreaLightSource " + quote(type));
     AreaLight a;
     a.loc = d.loc;
     const Rgb L = readIlluminant(p, "L", Rgb(1.0f));
@@ -1282,10 +1264,10 @@ class Builder {
     const std::string& type = d.args[0].text;
     requireName("light", type, d.args[0].loc,
                 {"distant", "goniometric", "infinite", "point", "projection", "spot"});
-    Params p(d, "LightSource " + q(type));
+    Params p(d, "LightSource " + quote(type));
     if (type == "goniometric" || type == "projection") {
       mDesc.warnings.push_back(
-          {d.loc, "light " + q(type) +
+          {d.loc, "light " + quote(type) +
                       " is not supported (ignored); supported lights: distant, infinite, point, spot"});
       return;
     }
@@ -1318,7 +1300,7 @@ class Builder {
         const double cone = p.getFloat("coneangle", 30.0), delta = p.getFloat("conedelta", 5.0);
         if (!(cone > 0.0 && cone <= 180.0))
           p.fail("coneangle",
-                 "parameter 'coneangle' of " + p.what() + " must be in (0, 180] degrees, got " + num(cone));
+                 "parameter 'coneangle' of " + p.what() + " must be in (0, 180] degrees, got " + formatNumber(cone));
         if (!(delta >= 0.0))
           p.fail("conedelta", "parameter 'conedelta' of " + p.what() + " must not be negative");
         l.cutoffDeg = cone;
@@ -1377,7 +1359,7 @@ class Builder {
       throw SceneError(d.loc, "only one image infinite light is supported (the first is at " +
                                   mDesc.environment.loc.str() + ")");
     const fs::path path = resolve(file, d.loc);
-    if (path.empty()) p.fail("filename", "environment image " + q(file) + " not found");
+    if (path.empty()) p.fail("filename", "environment image " + quote(file) + " not found");
     const auto src = loadEnvironmentImage(path.string(), p.find("filename")->valueLoc);
     EnvironmentDesc& env = mDesc.environment;
     env.loc = d.loc;
@@ -1483,7 +1465,7 @@ class Builder {
     requireName(
         "shape", type, d.args[0].loc,
         {"bilinearmesh", "curve", "cylinder", "disk", "loopsubdiv", "plymesh", "sphere", "trianglemesh"});
-    Params p(d, "Shape " + q(type));
+    Params p(d, "Shape " + quote(type));
     if (type == "curve") {
       mDesc.warnings.push_back({d.loc,
                                 "shape 'curve' is not supported (ignored); supported shapes: "
@@ -1505,7 +1487,7 @@ class Builder {
       s.type = ShapeType::Sphere;
       const double r = p.getFloat("radius", 1.0);
       if (!(r > 0.0))
-        p.fail("radius", "parameter 'radius' of " + p.what() + " must be positive, got " + num(r));
+        p.fail("radius", "parameter 'radius' of " + p.what() + " must be positive, got " + formatNumber(r));
       const double zmin = p.getFloat("zmin", -r), zmax = p.getFloat("zmax", r),
                    phimax = p.getFloat("phimax", 360.0);
       if (zmin > -r || zmax < r || phimax < 360.0)
@@ -1525,7 +1507,7 @@ class Builder {
       const double r = p.getFloat("radius", 1.0), z0 = p.getFloat("zmin", -1.0), z1 = p.getFloat("zmax", 1.0);
       const double phiMax = std::clamp(p.getFloat("phimax", 360.0), 0.0, 360.0);
       if (!(r > 0.0))
-        p.fail("radius", "parameter 'radius' of " + p.what() + " must be positive, got " + num(r));
+        p.fail("radius", "parameter 'radius' of " + p.what() + " must be positive, got " + formatNumber(r));
       if (!(z1 > z0)) p.fail("zmax", "parameter 'zmax' of " + p.what() + " must be above 'zmin'");
       if (!(phiMax > 0.0)) p.fail("phimax", "parameter 'phimax' of " + p.what() + " must be positive");
       s.mesh = cylinderMesh(r, z0, z1, phiMax);
@@ -1533,7 +1515,7 @@ class Builder {
       s.type = ShapeType::Disk;
       const double r = p.getFloat("radius", 1.0), h = p.getFloat("height", 0.0);
       if (!(r > 0.0))
-        p.fail("radius", "parameter 'radius' of " + p.what() + " must be positive, got " + num(r));
+        p.fail("radius", "parameter 'radius' of " + p.what() + " must be positive, got " + formatNumber(r));
       if (p.getFloat("innerradius", 0.0) > 0.0 || p.getFloat("phimax", 360.0) < 360.0)
         mDesc.warnings.push_back({d.loc, p.what() + ": an annulus or partial disk (innerradius, phimax) is "
                                                     "not modelled; the whole disk is used"});
@@ -1558,7 +1540,7 @@ class Builder {
     for (const char* k : {"emissionfilename", "displacement", "edgelength"}) {
       if (!p.has(k)) continue;
       p.find(k)->used = true;
-      mDesc.warnings.push_back({p.find(k)->loc, p.what() + ": " + q(k) + " is not modelled (ignored)"});
+      mDesc.warnings.push_back({p.find(k)->loc, p.what() + ": " + quote(k) + " is not modelled (ignored)"});
     }
     if (mState.area) {
       if (mInObject) {
@@ -1646,7 +1628,7 @@ class Builder {
     }
     for (double v : idx) {
       if (v < 0.0 || v >= static_cast<double>(nv) || v != std::floor(v))
-        p.fail("indices", "parameter 'indices' of " + p.what() + ": index " + num(v) + " is out of range (" +
+        p.fail("indices", "parameter 'indices' of " + p.what() + ": index " + formatNumber(v) + " is out of range (" +
                               std::to_string(nv) + " vertices)");
     }
     const std::vector<double> N = p.getNumbers("N", {"normal", "normal3"}, 3);
@@ -1727,7 +1709,7 @@ class Builder {
     if (file.empty()) throw SceneError(p.loc(), p.what() + " needs \"string filename\"");
     const Param* fp = p.find("filename");
     const fs::path path = resolve(file, p.loc());
-    if (path.empty()) throw SceneError(fp->valueLoc, "mesh file " + q(file) + " not found", file);
+    if (path.empty()) throw SceneError(fp->valueLoc, "mesh file " + quote(file) + " not found", file);
     std::string name = path.string();
     TempFile tmp;
     const std::string lower = [&] {
@@ -1780,18 +1762,18 @@ class Builder {
 
   static void gunzip(const std::string& from, const std::string& to, const SourceLoc& loc) {
     gzFile in = gzopen(from.c_str(), "rb");
-    if (!in) throw SceneError(loc, "cannot open compressed mesh " + q(from), from);
+    if (!in) throw SceneError(loc, "cannot open compressed mesh " + quote(from), from);
     std::ofstream out(to, std::ios::binary);
     if (!out) {
       gzclose(in);
-      throw SceneError(loc, "cannot write a temporary file for " + q(from), from);
+      throw SceneError(loc, "cannot write a temporary file for " + quote(from), from);
     }
     std::vector<char> buf(1 << 16);
     for (;;) {
       const int n = gzread(in, buf.data(), static_cast<unsigned>(buf.size()));
       if (n < 0) {
         gzclose(in);
-        throw SceneError(loc, "compressed mesh " + q(from) + " is corrupt", from);
+        throw SceneError(loc, "compressed mesh " + quote(from) + " is corrupt", from);
       }
       if (n == 0) break;
       out.write(buf.data(), n);
@@ -1801,12 +1783,12 @@ class Builder {
 
   void instance(const Directive& d) {
     const std::string& name = d.args[0].text;
-    if (mInObject) throw SceneError(d.loc, "ObjectInstance inside ObjectBegin " + q(mObjectName));
+    if (mInObject) throw SceneError(d.loc, "ObjectInstance inside ObjectBegin " + quote(mObjectName));
     const auto it = mObjects.find(name);
     if (it == mObjects.end()) {
       std::vector<std::string> names;
       for (const auto& [k, v] : mObjects) names.push_back(k);
-      throw SceneError(d.args[0].loc, "unknown object " + q(name) + "; defined objects: " + joinSorted(names),
+      throw SceneError(d.args[0].loc, "unknown object " + quote(name) + "; defined objects: " + joinSorted(names),
                        name);
     }
     // Instances are flattened: a copy of each shape, its mesh shared, placed by

@@ -1,5 +1,6 @@
 // pbrt-v4 tokens, directives and parameter lists (core/pbrt_parser.h).
 #include "core/pbrt_parser.h"
+#include "core/text.h"
 
 #include <algorithm>
 #include <charconv>
@@ -17,14 +18,6 @@ namespace fs = std::filesystem;
 
 /// Deeper Include / Import nesting than this is reported (a cycle otherwise recurses).
 constexpr int kMaxIncludeDepth = 32;
-
-std::string inQuotes(const std::string& s) { return "'" + s + "'"; }
-
-std::string joinNames(const std::vector<std::string>& names) {
-  std::string s;
-  for (const std::string& n : names) s += (s.empty() ? "" : ", ") + n;
-  return s;
-}
 
 enum class TokKind { Word, String, Open, Close, End };
 
@@ -171,7 +164,7 @@ double toNumber(const Token& t, const std::string& what) {
   const auto r = std::from_chars(s.data(), s.data() + s.size(), v, std::chars_format::general);
   const bool whole = !s.empty() && r.ptr == s.data() + s.size();
   if (!whole || (r.ec != std::errc() && r.ec != std::errc::result_out_of_range)) {
-    throw SceneError(t.loc, what + ": expected a number, got " + inQuotes(t.text), t.text);
+    throw SceneError(t.loc, what + ": expected a number, got " + quote(t.text), t.text);
   }
   if (r.ec == std::errc::result_out_of_range) {
     const size_t e = s.find_first_of("eE");
@@ -179,7 +172,7 @@ double toNumber(const Token& t, const std::string& what) {
     v = HUGE_VAL;
   }
   if (!std::isfinite(v))
-    throw SceneError(t.loc, what + ": " + inQuotes(t.text) + " is not a finite number", t.text);
+    throw SceneError(t.loc, what + ": " + quote(t.text) + " is not a finite number", t.text);
   return v;
 }
 
@@ -294,7 +287,7 @@ class Parser {
     std::ifstream in(path, std::ios::binary);
     if (!in) {
       if (includedAt)
-        throw SceneError(includedAt->loc, "cannot read included file " + inQuotes(includedAt->text),
+        throw SceneError(includedAt->loc, "cannot read included file " + quote(includedAt->text),
                          includedAt->text);
       throw SceneError(SourceLoc{path, 0, 0}, "cannot read scene file", path);
     }
@@ -310,14 +303,14 @@ class Parser {
       if (t.kind != TokKind::Word) {
         throw SceneError(t.loc,
                          "expected a directive, got " + std::string(describe(t)) +
-                             (t.kind == TokKind::String ? " " + inQuotes(t.text) : std::string()),
+                             (t.kind == TokKind::String ? " " + quote(t.text) : std::string()),
                          t.text);
       }
       const Signature* sig = findSignature(t.text);
       if (!sig) {
         throw SceneError(
             t.loc,
-            "unknown directive " + inQuotes(t.text) + "; valid directives: " + joinNames(directiveNames()),
+            unknownName("directive", t.text, "directives", directiveNames()),
             t.text);
       }
       Directive d;
@@ -352,12 +345,12 @@ class Parser {
         break;
       }
     }
-    if (found.empty()) throw SceneError(a.loc, "included file " + inQuotes(a.text) + " not found", a.text);
+    if (found.empty()) throw SceneError(a.loc, "included file " + quote(a.text) + " not found", a.text);
     if (depth + 1 > kMaxIncludeDepth)
       throw SceneError(d.loc, d.name + " nested deeper than " + std::to_string(kMaxIncludeDepth) + " levels");
     const std::string canon = canonical(found.string());
     if (std::find(mStack.begin(), mStack.end(), canon) != mStack.end())
-      throw SceneError(a.loc, "include cycle: " + inQuotes(a.text) + " is already being read", a.text);
+      throw SceneError(a.loc, "include cycle: " + quote(a.text) + " is already being read", a.text);
     readFile(found.string(), &a, depth + 1);
   }
 
@@ -387,7 +380,7 @@ class Parser {
             throw SceneError(t.loc,
                              d.name + " needs " + std::to_string(sig.count) + " numbers, got " +
                                  std::to_string(i) + " before " +
-                                 (t.kind == TokKind::Word ? inQuotes(t.text) : std::string(describe(t))),
+                                 (t.kind == TokKind::Word ? quote(t.text) : std::string(describe(t))),
                              t.text);
           }
           Arg a;
@@ -439,22 +432,22 @@ class Parser {
   }
 
   static void addValue(const Token& t, Param& p, const Directive& d) {
-    const std::string what = "parameter " + inQuotes(p.name) + " of " + d.name;
+    const std::string what = "parameter " + quote(p.name) + " of " + d.name;
     const bool wantString = p.type == "string" || p.type == "texture";
     const bool wantBool = p.type == "bool";
     if (t.kind != TokKind::Word && t.kind != TokKind::String)
       throw SceneError(t.loc, what + ": expected a value, got " + describe(t), t.text);
     if (wantBool) {
       if (t.text != "true" && t.text != "false")
-        throw SceneError(t.loc, what + ": expected true or false, got " + inQuotes(t.text), t.text);
+        throw SceneError(t.loc, what + ": expected true or false, got " + quote(t.text), t.text);
       p.bools.push_back(t.text == "true");
     } else if (wantString || (p.type == "spectrum" && t.kind == TokKind::String)) {
       if (t.kind != TokKind::String)
-        throw SceneError(t.loc, what + ": expected a quoted string, got " + inQuotes(t.text), t.text);
+        throw SceneError(t.loc, what + ": expected a quoted string, got " + quote(t.text), t.text);
       p.strings.push_back(t.text);
     } else {
       if (t.kind == TokKind::String)
-        throw SceneError(t.loc, what + ": expected a number, got the string " + inQuotes(t.text), t.text);
+        throw SceneError(t.loc, what + ": expected a number, got the string " + quote(t.text), t.text);
       p.numbers.push_back(toNumber(t, what));
     }
     if (!p.strings.empty() && !p.numbers.empty())
@@ -471,20 +464,20 @@ class Parser {
       words >> p.type >> p.name >> extra;
       if (p.type.empty() || p.name.empty() || !extra.empty()) {
         throw SceneError(
-            decl.loc, "malformed parameter declaration " + inQuotes(decl.text) + " (expected \"type name\")",
+            decl.loc, "malformed parameter declaration " + quote(decl.text) + " (expected \"type name\")",
             decl.text);
       }
       const auto& types = paramTypes();
       if (std::find(types.begin(), types.end(), p.type) == types.end()) {
         throw SceneError(decl.loc,
-                         "unknown parameter type " + inQuotes(p.type) + " in " + inQuotes(decl.text) +
-                             "; valid types: " + joinNames(types),
+                         "unknown parameter type " + quote(p.type) + " in " + quote(decl.text) +
+                             "; valid types: " + joinList(types),
                          p.type);
       }
       for (const Param& q : d.params) {
         if (q.name == p.name)
           throw SceneError(decl.loc,
-                           "parameter " + inQuotes(p.name) + " of " + d.name + " is given twice (first at " +
+                           "parameter " + quote(p.name) + " of " + d.name + " is given twice (first at " +
                                q.loc.str() + ")",
                            p.name);
       }
@@ -498,18 +491,18 @@ class Parser {
           if (v.kind == TokKind::End || v.kind == TokKind::Open)
             throw SceneError(
                 v.loc,
-                "parameter " + inQuotes(p.name) + " of " + d.name + ": expected ']', got " + describe(v),
+                "parameter " + quote(p.name) + " of " + d.name + ": expected ']', got " + describe(v),
                 v.text);
           addValue(v, p, d);
         }
       } else {
         Token v = tok.take();
         if (v.kind == TokKind::End)
-          throw SceneError(v.loc, "parameter " + inQuotes(p.name) + " of " + d.name + " has no value");
+          throw SceneError(v.loc, "parameter " + quote(p.name) + " of " + d.name + " has no value");
         addValue(v, p, d);
       }
       if (p.size() == 0)
-        throw SceneError(p.valueLoc, "parameter " + inQuotes(p.name) + " of " + d.name + " has no value");
+        throw SceneError(p.valueLoc, "parameter " + quote(p.name) + " of " + d.name + " has no value");
       d.params.push_back(std::move(p));
     }
   }

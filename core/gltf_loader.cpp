@@ -4,8 +4,8 @@
 // parameters, and a structural scan of the same text gives every JSON value's
 // line:column, so a bad value is reported at its place in the file.
 #include "core/gltf_loader.h"
+#include "core/image_io.h"
 
-#include <OpenImageIO/imageio.h>
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -223,48 +223,20 @@ std::string percentDecode(const std::string& s) {
 /// The G and B channels of an image (as stored, normalised to [0, 1]); false when OIIO
 /// cannot read it. A one- or two-channel image gives its first channel for both.
 bool readChannels(const std::string& path, int& w, int& h, std::vector<float>& g, std::vector<float>& b) {
-  auto in = OIIO::ImageInput::open(path);
-  if (!in) {
-    (void)OIIO::geterror();
-    return false;
-  }
-  const OIIO::ImageSpec& spec = in->spec();
-  w = spec.width;
-  h = spec.height;
-  const int nc = spec.nchannels;
+  ImageFileReader in(path);
+  if (!in.ok()) return false;
+  w = in.width();
+  h = in.height();
+  const int nc = in.channels();
   if (w <= 0 || h <= 0 || nc <= 0 || int64_t(w) * h > (int64_t(1) << 28)) return false;
-  std::vector<float> px(size_t(w) * size_t(h) * size_t(nc));
-  if (!in->read_image(0, 0, 0, nc, OIIO::TypeDesc::FLOAT, px.data())) {
-    (void)in->geterror();
-    return false;
-  }
+  std::vector<float> px;
+  if (!in.read(nc, px)) return false;
   const int gi = nc >= 3 ? 1 : 0, bi = nc >= 3 ? 2 : 0;
   g.resize(size_t(w) * h);
   b.resize(size_t(w) * h);
   for (size_t i = 0; i < g.size(); ++i) {
     g[i] = std::clamp(px[i * nc + gi], 0.0f, 1.0f);
     b[i] = std::clamp(px[i * nc + bi], 0.0f, 1.0f);
-  }
-  return true;
-}
-
-/// Writes a one-channel float image (EXR) under a temporary name, then renames it.
-bool writeChannel(const std::string& path, int w, int h, const std::vector<float>& v) {
-  const std::string tmp = path + ".tmp.exr";
-  auto out = OIIO::ImageOutput::create(tmp);
-  if (!out) {
-    (void)OIIO::geterror();
-    return false;
-  }
-  const OIIO::ImageSpec spec(w, h, 1, OIIO::TypeDesc::FLOAT);
-  bool ok = out->open(tmp, spec) && out->write_image(OIIO::TypeDesc::FLOAT, v.data());
-  ok = out->close() && ok;
-  std::error_code ec;
-  if (ok) fs::rename(tmp, path, ec);
-  if (!ok || ec) {
-    (void)out->geterror();
-    fs::remove(tmp, ec);
-    return false;
   }
   return true;
 }
@@ -1272,7 +1244,7 @@ class GltfReader {
     const fs::path file = dir / fmt::format("{:016x}-{}x{}-alpha.exr", fnv1a(hashBytes), w, h);
     std::error_code ec;
     fs::create_directories(dir, ec);
-    if (!fs::exists(file, ec) && !writeChannel(file.string(), w, h, alpha)) {
+    if (!fs::exists(file, ec) && !writeFloatExr(file.string(), w, h, alpha)) {
       warn(ptr, "cannot write the roughness map's cache file: the factors are used");
       mBaked[key] = out;
       return out;

@@ -1,5 +1,6 @@
 // writeImage / readImage through OpenImageIO: EXR (all channels, 32-bit float, metadata) and
-// PNG (R,G,B, sRGB, 8 bits), written atomically through a temporary file beside the target.
+// PNG (R,G,B, sRGB, 8 bits), written atomically through a temporary file beside the target;
+// and core's own image file reader and float EXR writer (core/image_io.h).
 #include <fcntl.h>
 #include <unistd.h>
 
@@ -21,6 +22,7 @@
 #include <memory>
 #include <thread>
 
+#include "core/image_io.h"
 #include "radray/error.h"
 #include "radray/image.h"
 
@@ -345,6 +347,55 @@ Image readImage(const std::string& path) {
     }
   }
   return image;
+}
+
+struct ImageFileReader::Impl {
+  std::unique_ptr<OIIO::ImageInput> in;
+  std::string error;
+};
+
+ImageFileReader::ImageFileReader(const std::string& path) : mImpl(std::make_unique<Impl>()) {
+  mImpl->in = OIIO::ImageInput::open(path);
+  if (!mImpl->in) mImpl->error = OIIO::geterror();
+}
+
+ImageFileReader::~ImageFileReader() = default;
+
+bool ImageFileReader::ok() const { return mImpl->in != nullptr; }
+const std::string& ImageFileReader::error() const { return mImpl->error; }
+int ImageFileReader::width() const { return mImpl->in->spec().width; }
+int ImageFileReader::height() const { return mImpl->in->spec().height; }
+int ImageFileReader::channels() const { return mImpl->in->spec().nchannels; }
+
+bool ImageFileReader::read(int count, std::vector<float>& pixels) {
+  const OIIO::ImageSpec& spec = mImpl->in->spec();
+  pixels.resize(static_cast<size_t>(spec.width) * spec.height * count);
+  if (!mImpl->in->read_image(0, 0, 0, count, OIIO::TypeDesc::FLOAT, pixels.data())) {
+    mImpl->error = mImpl->in->geterror();
+    return false;
+  }
+  mImpl->in->close();
+  return true;
+}
+
+bool writeFloatExr(const std::string& path, int width, int height, const std::vector<float>& values) {
+  const std::string tmp = path + ".tmp.exr";
+  auto out = OIIO::ImageOutput::create(tmp);
+  if (!out) {
+    (void)OIIO::geterror();
+    return false;
+  }
+  const OIIO::ImageSpec spec(width, height, 1, OIIO::TypeDesc::FLOAT);
+  bool ok = out->open(tmp, spec) && out->write_image(OIIO::TypeDesc::FLOAT, values.data());
+  ok = out->close() && ok;
+  std::error_code ec;
+  if (ok) fs::rename(tmp, path, ec);
+  if (!ok || ec) {
+    (void)out->geterror();
+    fs::remove(tmp, ec);
+    return false;
+  }
+  return true;
 }
 
 }  // namespace radray

@@ -3,7 +3,6 @@
 // environment). Every error carries the file:line:column of the key or value at fault;
 // the document and its typed accessors are core/json_doc.h's, transforms and the camera
 // core/json_camera.h's.
-#include <OpenImageIO/imageio.h>
 #include <fmt/format.h>
 
 #include <cmath>
@@ -12,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "core/image_io.h"
 #include "core/json_camera.h"
 #include "core/json_doc.h"
 #include "core/scene_desc.h"
@@ -439,29 +439,24 @@ std::shared_ptr<const TriMesh> readHeightField(Doc& doc, Obj& o, const Json& sha
   } else {
     const std::string rel = doc.readString(*imageV, "image");
     const std::string path = doc.resolve(rel);
-    auto in = OIIO::ImageInput::open(path);
-    if (!in) {
-      std::string reason = OIIO::geterror();
-      if (reason.empty()) reason = "unknown error";
+    ImageFileReader in(path);
+    if (!in.ok()) {
+      const std::string reason = in.error().empty() ? std::string("unknown error") : in.error();
       doc.fail(*imageV, "cannot read height field image '" + path + "': " + reason);
     }
-    const OIIO::ImageSpec& spec = in->spec();
-    nx = spec.width;
-    ny = spec.height;
+    nx = in.width();
+    ny = in.height();
     if (nx < 2 || ny < 2 || nx > kMaxImageSide || ny > kMaxImageSide) {
       doc.fail(*imageV, "height field image '" + path + "' must be between 2 x 2 and " +
                             std::to_string(kMaxImageSide) + " pixels a side, got " + std::to_string(nx) +
                             " x " + std::to_string(ny));
     }
-    if (spec.nchannels > 1) {
-      doc.warn(*imageV, "height field image '" + path + "' has " + std::to_string(spec.nchannels) +
+    if (in.channels() > 1) {
+      doc.warn(*imageV, "height field image '" + path + "' has " + std::to_string(in.channels()) +
                             " channels; using the first");
     }
-    std::vector<float> pixels(static_cast<size_t>(nx) * ny);
-    if (!in->read_image(0, 0, 0, 1, OIIO::TypeDesc::FLOAT, pixels.data())) {
-      doc.fail(*imageV, "cannot read height field image '" + path + "': " + in->geterror());
-    }
-    in->close();
+    std::vector<float> pixels;
+    if (!in.read(1, pixels)) doc.fail(*imageV, "cannot read height field image '" + path + "': " + in.error());
     // Image row 0 is the top of the picture: the largest y.
     heights.resize(pixels.size());
     for (int r = 0; r < ny; ++r) {

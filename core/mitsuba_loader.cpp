@@ -1145,18 +1145,7 @@ class SceneBuilder {
     TextureDesc td;
     td.loc = c.loc;
     td.vDown = true;
-    Prop* fileProp = t.take("filename");
-    if (!fileProp) throw SceneError(t.loc(), t.what() + " needs parameter 'filename'");
-    if (fileProp->kind != PropKind::String)
-      throw SceneError(fileProp->loc, "parameter 'filename' of " + t.what() + " must be a string", "filename");
-    std::string searched;
-    const fs::path path = resolveFile(fileProp->s, c.dir, searched);
-    if (path.empty()) {
-      throw SceneError(fileProp->loc,
-                       "texture image " + quote(fileProp->s) + " not found" +
-                           (searched.empty() ? std::string() : " (looked in " + searched + ")"),
-                       fileProp->s);
-    }
+    const auto [path, fileProp] = requireFile(t, "texture image");
     td.path = path.string();
     if (t.getBool("raw", false)) td.encoding = TextureEncoding::Linear;
     const std::string wrap = toLower(trimmed(t.getString("wrap_mode", "repeat")));
@@ -1393,7 +1382,10 @@ class SceneBuilder {
     return {};
   }
 
-  std::shared_ptr<const TriMesh> loadMesh(Plugin& p) {
+  /// Plugin `p`'s required string parameter 'filename', resolved from its element's
+  /// folder (resolveFile): the file and the parameter. SceneError when the parameter is
+  /// missing or not a string, or when no file has that name ("<what> 'x' not found").
+  std::pair<fs::path, const Prop*> requireFile(Plugin& p, const std::string& what) const {
     Prop* fileProp = p.take("filename");
     if (!fileProp) throw SceneError(p.loc(), p.what() + " needs parameter 'filename'");
     if (fileProp->kind != PropKind::String) {
@@ -1401,13 +1393,18 @@ class SceneBuilder {
                        "filename");
     }
     std::string searched;
-    const fs::path path = resolveFile(fileProp->s, p.elem().dir, searched);
+    fs::path path = resolveFile(fileProp->s, p.elem().dir, searched);
     if (path.empty()) {
       throw SceneError(fileProp->loc,
-                       "mesh file " + quote(fileProp->s) + " not found" +
+                       what + " " + quote(fileProp->s) + " not found" +
                            (searched.empty() ? std::string() : " (looked in " + searched + ")"),
                        fileProp->s);
     }
+    return {std::move(path), fileProp};
+  }
+
+  std::shared_ptr<const TriMesh> loadMesh(Plugin& p) {
+    const auto [path, fileProp] = requireFile(p, "mesh file");
     // Mitsuba's obj plugin keys a vertex by its v/vt/vn triple over the whole file (one
     // mesh); its ply plugin keeps the file's vertex list. loadMeshFile does both.
     const std::vector<ShapeDesc> parts =
@@ -1596,20 +1593,7 @@ class SceneBuilder {
       throw SceneError(p.loc(), "only one envmap emitter is supported (the first is at " +
                                     mDesc.environment.loc.str() + ")");
     }
-    Prop* fileProp = p.take("filename");
-    if (!fileProp) throw SceneError(p.loc(), p.what() + " needs parameter 'filename'");
-    if (fileProp->kind != PropKind::String) {
-      throw SceneError(fileProp->loc, "parameter 'filename' of " + p.what() + " must be a string",
-                       "filename");
-    }
-    std::string searched;
-    const fs::path path = resolveFile(fileProp->s, p.elem().dir, searched);
-    if (path.empty()) {
-      throw SceneError(fileProp->loc,
-                       "environment image " + quote(fileProp->s) + " not found" +
-                           (searched.empty() ? std::string() : " (looked in " + searched + ")"),
-                       fileProp->s);
-    }
+    const auto [path, fileProp] = requireFile(p, "environment image");
     EnvironmentDesc& env = mDesc.environment;
     env.loc = p.loc();
     env.type = EnvironmentType::Map;

@@ -4,19 +4,14 @@
 #include <iostream>
 
 #include "cli_common.h"
+#include "core/atomic_file.h"
 
 namespace radray::cli {
 
 void writeTextAtomically(const std::string& path, const std::string& text) {
   const std::filesystem::path target(path);
   if (target.has_parent_path()) std::filesystem::create_directories(target.parent_path());
-  const std::filesystem::path tmp = target.parent_path() / ("." + target.filename().string() + ".tmp");
-  {
-    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-    f << text;
-    if (!f) throw Error("cannot write '" + path + "'");
-  }
-  std::filesystem::rename(tmp, target);
+  writeFileAtomically(path, text);
 }
 
 void addExportCyclesCommand(CLI::App& parent, std::vector<Command>& commands);  // cmd_export_cycles.cpp

@@ -3,6 +3,7 @@
 // a second time, for the location of syntax errors and to read the KHR extensions'
 // parameters, and a structural scan of the same text gives every JSON value's
 // line:column, so a bad value is reported at its place in the file.
+#include "core/atomic_file.h"
 #include "core/gltf_loader.h"
 #include "core/image_io.h"
 
@@ -1187,21 +1188,14 @@ class GltfReader {
     if (!fs::exists(file, ec) || fs::file_size(file, ec) != bytes.size()) {
       fs::create_directories(dir, ec);
       // Written under a temporary name and renamed: a reader never sees half a file.
-      const fs::path tmp =
-          dir / fmt::format("{}.{}.tmp", file.filename().string(), static_cast<const void*>(this));
+      AtomicFile tmp(file);
       {
-        std::ofstream out(tmp, std::ios::binary);
+        std::ofstream out(tmp.path(), std::ios::binary);
         out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
-        if (!out) {
-          fs::remove(tmp, ec);
-          throw SceneError(at(ptr), "cannot write the embedded image to its cache file " + file.string());
-        }
+        if (!out) throw SceneError(at(ptr), "cannot write the embedded image to its cache file " + file.string());
       }
-      fs::rename(tmp, file, ec);
-      if (ec) {
-        fs::remove(tmp, ec);
+      if (!tmp.commit(ec))
         throw SceneError(at(ptr), "cannot write the embedded image to its cache file " + file.string());
-      }
     }
     mImagePaths[index] = file.string();
     return file.string();

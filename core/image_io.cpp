@@ -13,15 +13,14 @@
 #include <array>
 #include <cctype>
 #include <cerrno>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <functional>
 #include <memory>
-#include <thread>
 
+#include "core/atomic_file.h"
 #include "core/image_io.h"
 #include "radray/error.h"
 #include "radray/image.h"
@@ -111,41 +110,6 @@ void ensureParentDirectory(const fs::path& parent, const std::string& path) {
   fs::create_directories(parent, ec);
   if (ec) failWrite(path, "cannot create directory '" + parent.string() + "': " + ec.message());
 }
-
-/// ".name.tmp-<pid>-<thread>-<ns><ext>" beside the target, keeping the extension so the file
-/// is recognisable; unique per process, thread and instant without any shared counter.
-fs::path temporaryPath(const fs::path& target, const std::string& ext) {
-  const auto tid = std::hash<std::thread::id>{}(std::this_thread::get_id());
-  const auto ns = std::chrono::steady_clock::now().time_since_epoch().count();
-  char suffix[96];
-  std::snprintf(suffix, sizeof(suffix), ".tmp-%ld-%zx-%lld", static_cast<long>(::getpid()), tid,
-                static_cast<long long>(ns));
-  std::string name = target.filename().string();
-  name.insert(name.begin(), '.');
-  name += suffix;
-  name += ext;
-  return target.parent_path() / name;
-}
-
-/// Removes the temporary file unless the write was committed by renaming it onto the target.
-class TemporaryFile {
- public:
-  explicit TemporaryFile(fs::path path) : mPath(std::move(path)) {}
-  TemporaryFile(const TemporaryFile&) = delete;
-  TemporaryFile& operator=(const TemporaryFile&) = delete;
-  ~TemporaryFile() {
-    if (!mCommitted) {
-      std::error_code ec;
-      fs::remove(mPath, ec);
-    }
-  }
-  const fs::path& path() const { return mPath; }
-  void commit() { mCommitted = true; }
-
- private:
-  fs::path mPath;
-  bool mCommitted = false;
-};
 
 /// Opens `file` with a writer for `formatName`, writes float pixels and closes; "" on success.
 /// With `memory`, the writer encodes into it instead and `file` only names the output.
@@ -273,15 +237,13 @@ void writeImage(const Image& image, const std::string& path, const ImageWriteOpt
   }
   ensureParentDirectory(target.parent_path(), path);
 
-  TemporaryFile temp(temporaryPath(target, ext));
+  AtomicFile temp(target, ext);
   std::string reason = format == ImageFormat::Exr ? writeExr(image, temp.path())
                                                   : writePng(image, rgb, options.exposure, temp.path());
   if (reason.empty() && format == ImageFormat::Exr) reason = syncFile(temp.path());  // PNG synced
   if (!reason.empty()) failWrite(path, reason);
   std::error_code ec;
-  fs::rename(temp.path(), target, ec);
-  if (ec) failWrite(path, "cannot move the finished file into place: " + ec.message());
-  temp.commit();
+  if (!temp.commit(ec)) failWrite(path, "cannot move the finished file into place: " + ec.message());
 }
 
 Image readImage(const std::string& path) {
@@ -379,7 +341,8 @@ bool ImageFileReader::read(int count, std::vector<float>& pixels) {
 }
 
 bool writeFloatExr(const std::string& path, int width, int height, const std::vector<float>& values) {
-  const std::string tmp = path + ".tmp.exr";
+  AtomicFile temp{fs::path(path), ".exr"};
+  const std::string tmp = temp.path().string();
   auto out = OIIO::ImageOutput::create(tmp);
   if (!out) {
     (void)OIIO::geterror();
@@ -389,10 +352,8 @@ bool writeFloatExr(const std::string& path, int width, int height, const std::ve
   bool ok = out->open(tmp, spec) && out->write_image(OIIO::TypeDesc::FLOAT, values.data());
   ok = out->close() && ok;
   std::error_code ec;
-  if (ok) fs::rename(tmp, path, ec);
-  if (!ok || ec) {
+  if (!ok || !temp.commit(ec)) {
     (void)out->geterror();
-    fs::remove(tmp, ec);
     return false;
   }
   return true;

@@ -13,6 +13,7 @@
 #include <filesystem>
 #include <unordered_map>
 
+#include "core/atomic_file.h"
 #include "core/scene_desc.h"
 
 namespace radray {
@@ -194,20 +195,12 @@ BakeCounts writeBakedMesh(const PreparedScene& scene, const RadiositySolution& s
   }
 
   if (target.has_parent_path()) std::filesystem::create_directories(target.parent_path());
-  const std::filesystem::path tmp =
-      target.parent_path() / ("." + target.filename().string() + ".tmp-" + std::to_string(getpid()) + ext);
+  AtomicFile tmp(target, ext);
   Assimp::Exporter exporter;
-  if (exporter.Export(ai.get(), format, tmp.string()) != aiReturn_SUCCESS) {
-    std::error_code ec;
-    std::filesystem::remove(tmp, ec);
+  if (exporter.Export(ai.get(), format, tmp.path().string()) != aiReturn_SUCCESS)
     throw Error("cannot write '" + path + "': " + exporter.GetErrorString());
-  }
   std::error_code ec;
-  std::filesystem::rename(tmp, target, ec);
-  if (ec) {
-    std::filesystem::remove(tmp, ec);
-    throw Error("cannot write '" + path + "': " + ec.message());
-  }
+  if (!tmp.commit(ec)) throw Error("cannot write '" + path + "': " + ec.message());
   return counts;
 }
 

@@ -10,6 +10,7 @@
 
 #include <unistd.h>
 
+#include "core/atomic_file.h"
 #include "core/scene_desc.h"
 #include "integrate/compare_plot.h"
 #include "radray/error.h"
@@ -37,23 +38,7 @@ std::string formatG(double v, int digits = 6) {
 
 /// Writes to a temporary name beside `path`, then renames it into place.
 void writeTextFile(const fs::path& path, const std::string& text) {
-  const fs::path tmp = path.parent_path() / (std::string(".") + path.filename().string() + ".tmp-" + std::to_string(::getpid()));
-  {
-    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-    f << text;
-    f.flush();
-    if (!f) {
-      std::error_code ec;
-      fs::remove(tmp, ec);
-      throw Error("cannot write '" + path.string() + "'");
-    }
-  }
-  std::error_code ec;
-  fs::rename(tmp, path, ec);
-  if (ec) {
-    fs::remove(tmp, ec);
-    throw Error("cannot write '" + path.string() + "': " + ec.message());
-  }
+  writeFileAtomically(path.string(), text);
 }
 
 std::string joined(const std::vector<std::string>& v) {

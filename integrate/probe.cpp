@@ -12,6 +12,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "core/atomic_file.h"
 #include "integrate/bake.h"
 #include "raytrace/direct.h"
 #include "raytrace/sampler.h"
@@ -195,25 +196,7 @@ RunStats probeScene(const std::string& scenePath, const RenderOptions& options, 
 
   const std::filesystem::path target(outputPath);
   if (target.has_parent_path()) std::filesystem::create_directories(target.parent_path());
-  const std::filesystem::path tmp =
-      target.parent_path() / ("." + target.filename().string() + ".tmp-" + std::to_string(getpid()));
-  {
-    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-    f << probeCsv(points, values);
-    f.flush();
-    if (!f) {
-      f.close();
-      std::error_code ec;
-      std::filesystem::remove(tmp, ec);
-      throw Error("cannot write '" + outputPath + "'");
-    }
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, target, ec);
-  if (ec) {
-    std::filesystem::remove(tmp, ec);
-    throw Error("cannot write '" + outputPath + "': " + ec.message());
-  }
+  writeFileAtomically(outputPath, probeCsv(points, values));
   return stats;
 }
 

@@ -10,6 +10,7 @@
 #include <type_traits>
 #include <unordered_map>
 
+#include "core/atomic_file.h"
 #include "raytrace/sampler.h"
 
 namespace radray {
@@ -513,9 +514,9 @@ float RadiositySolution::edgeDistance(const SurfacePoint& sp, EdgeKind kind) con
 
 void RadiositySolution::save(const std::string& path) const {
   namespace fs = std::filesystem;
-  const std::string tmp = path + ".tmp-" + std::to_string(mix64(reinterpret_cast<uintptr_t>(this) ^ mSceneHash) & 0xffffff);
+  AtomicFile tmp{fs::path(path)};
   {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    std::ofstream out(tmp.path(), std::ios::binary | std::ios::trunc);
     if (!out) throw Error("cannot write solution file '" + path + "'");
     Writer w(out);
     out.write(kMagic, sizeof(kMagic));
@@ -543,19 +544,10 @@ void RadiositySolution::save(const std::string& path) const {
       w.str(d.message);
     }
     out.flush();
-    if (!out) {
-      out.close();
-      std::error_code ec;
-      fs::remove(tmp, ec);
-      throw Error("cannot write solution file '" + path + "'");
-    }
+    if (!out) throw Error("cannot write solution file '" + path + "'");
   }
   std::error_code ec;
-  fs::rename(tmp, path, ec);
-  if (ec) {
-    fs::remove(tmp, ec);
-    throw Error("cannot write solution file '" + path + "': " + ec.message());
-  }
+  if (!tmp.commit(ec)) throw Error("cannot write solution file '" + path + "': " + ec.message());
 }
 
 std::unique_ptr<RadiositySolution> RadiositySolution::load(const std::string& path, const PreparedScene& scene) {

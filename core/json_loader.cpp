@@ -33,10 +33,9 @@ using json::readTransform;
 constexpr int kMaxImageSide = 1 << 16;
 
 ShadingModel readShading(Doc& doc, const Json& v) {
-  return doc.readChoice<ShadingModel>(v, "shading", "shading", false,
-                                      {{"flat", ShadingModel::Flat},
-                                       {"gouraud", ShadingModel::Gouraud},
-                                       {"phong", ShadingModel::Phong}});
+  return doc.readChoice<ShadingModel>(
+      v, "shading", "shading", false,
+      {{"flat", ShadingModel::Flat}, {"gouraud", ShadingModel::Gouraud}, {"phong", ShadingModel::Phong}});
 }
 
 void readFilm(Doc& doc, const Json& j, FilmDesc& film) {
@@ -88,7 +87,6 @@ void readRender(Doc& doc, const Json& j, RenderSettings& r) {
   o.finish();
 }
 
-
 /// A texture map: {"texture": file, "scale": number or [r, g, b], "encoding": "auto" |
 /// "linear" | "srgb", "wrap": "repeat" | "clamp", "uv_scale": number or [su, sv]};
 /// `albedo`: scale at most 1.
@@ -107,15 +105,17 @@ TextureDesc readTexture(Doc& doc, const Json& j, const std::string& name, bool a
     doc.fail(*fileV, "texture file '" + t.path + "' does not exist");
   if (const Json* v = o.take("scale")) t.scale = doc.readColor(*v, "scale", albedo);
   if (const Json* v = o.take("uv_scale")) {
-    const glm::dvec2 s = v->is_number() ? glm::dvec2(doc.readPositive(*v, "uv_scale")) : doc.readVec2(*v, "uv_scale");
+    const glm::dvec2 s =
+        v->is_number() ? glm::dvec2(doc.readPositive(*v, "uv_scale")) : doc.readVec2(*v, "uv_scale");
     if (!(s.x > 0.0 && s.y > 0.0 && s.x < 1e6 && s.y < 1e6))
       doc.fail(*v, "'uv_scale' must be positive and below 1e6, got " + doc.spell(*v));
     t.uvScale = Vec2(s);
   }
   if (const Json* v = o.take("encoding")) {
-    t.encoding = doc.readChoice<TextureEncoding>(
-        *v, "encoding", "encoding", false,
-        {{"auto", TextureEncoding::Auto}, {"linear", TextureEncoding::Linear}, {"srgb", TextureEncoding::Srgb}});
+    t.encoding = doc.readChoice<TextureEncoding>(*v, "encoding", "encoding", false,
+                                                 {{"auto", TextureEncoding::Auto},
+                                                  {"linear", TextureEncoding::Linear},
+                                                  {"srgb", TextureEncoding::Srgb}});
   }
   if (const Json* v = o.take("wrap")) {
     t.wrap = doc.readChoice<TextureWrap>(*v, "wrap", "wrap", false,
@@ -164,8 +164,9 @@ void readMaterials(Doc& doc, const Json& j) {
     const Json& mj = *it;
     if (name.empty()) doc.failKey(mj, name, "a material name must not be empty");
     Obj o(doc, mj, name, "material",
-          {"kd", "nd", "ks", "ns", "phong", "kr", "metal_tint", "two_sided", "model", "distribution",
-           "roughness", "fresnel", "metal", "eta", "k", "f0", "bump", "bump_scale", "reflection_map", "glass"});
+          {"kd",        "nd",    "ks",           "ns",         "phong",          "kr",    "metal_tint",
+           "two_sided", "model", "distribution", "roughness",  "fresnel",        "metal", "eta",
+           "k",         "f0",    "bump",         "bump_scale", "reflection_map", "glass"});
     MaterialDesc m;
     m.name = name;
     m.loc = doc.locateKey(mj);
@@ -215,8 +216,10 @@ void readMaterials(Doc& doc, const Json& j) {
             {{"beckmann", MicrofacetDistribution::Beckmann}, {"ggx", MicrofacetDistribution::GGX}});
       }
       if (const Json* v = o.take("roughness")) {
-        if (v->is_object()) m.roughnessMap = readTexture(doc, *v, "roughness", false);
-        else m.roughness = static_cast<float>(doc.readInRange(*v, "roughness", 0.0, 1.0, true, false));
+        if (v->is_object())
+          m.roughnessMap = readTexture(doc, *v, "roughness", false);
+        else
+          m.roughness = static_cast<float>(doc.readInRange(*v, "roughness", 0.0, 1.0, true, false));
       }
     }
     // Fresnel: of the microfacet lobe and the mirror; from 'metal' or 'eta'/'k' (conductor)
@@ -242,8 +245,7 @@ void readMaterials(Doc& doc, const Json& j) {
       if (metalV != nullptr) {
         const std::string metal = doc.readString(*metalV, "metal");
         const MetalIor* ior = findMetal(metal);
-        if (ior == nullptr)
-          doc.fail(*metalV, unknownName("metal", metal, "values", metalNames()));
+        if (ior == nullptr) doc.fail(*metalV, unknownName("metal", metal, "values", metalNames()));
         m.eta = ior->eta;
         m.k = ior->k;
       } else {
@@ -301,16 +303,19 @@ void readMaterials(Doc& doc, const Json& j) {
         m.ior = static_cast<float>(ior);
       }
       if (const Json* cv = g.take("reflectance")) m.glassReflect = doc.readColor(*cv, "reflectance", true);
-      if (const Json* cv = g.take("transmittance")) m.glassTransmit = doc.readColor(*cv, "transmittance", true);
+      if (const Json* cv = g.take("transmittance"))
+        m.glassTransmit = doc.readColor(*cv, "transmittance", true);
       g.finish();
     }
     const Json* bumpV = o.take("bump");
     const Json* bumpScaleV = o.take("bump_scale");
     if (bumpV != nullptr) {
       m.bumpMap = readTexture(doc, *bumpV, "bump", false);
-      if (bumpScaleV == nullptr) doc.failKey(*bumpV, "bump", "'bump' needs 'bump_scale' (metres per unit height)");
+      if (bumpScaleV == nullptr)
+        doc.failKey(*bumpV, "bump", "'bump' needs 'bump_scale' (metres per unit height)");
       const double bs = doc.readNumber(*bumpScaleV, "bump_scale");
-      if (std::abs(bs) > 1e6) doc.fail(*bumpScaleV, "'bump_scale' must be at most 1e6 in size, got " + doc.spell(*bumpScaleV));
+      if (std::abs(bs) > 1e6)
+        doc.fail(*bumpScaleV, "'bump_scale' must be at most 1e6 in size, got " + doc.spell(*bumpScaleV));
       m.bumpScale = static_cast<float>(bs);
     } else if (bumpScaleV != nullptr) {
       doc.failKey(*bumpScaleV, "bump_scale", "'bump_scale' needs a 'bump' height map");
@@ -318,8 +323,9 @@ void readMaterials(Doc& doc, const Json& j) {
     if (const Json* v = o.take("reflection_map")) {
       m.reflectionMap = readReflectionMap(doc, *v);
       if (!(maxComponent(m.kr) > 0.0f))
-        doc.warnKey(*v, "material '" + name + "': its reflection map has no effect (it replaces the mirror kr's "
-                        "traced reflection; kr is 0)");
+        doc.warnKey(*v, "material '" + name +
+                            "': its reflection map has no effect (it replaces the mirror kr's "
+                            "traced reflection; kr is 0)");
     }
     o.finish();
     doc.desc().materials.push_back(std::move(m));
@@ -456,7 +462,8 @@ std::shared_ptr<const TriMesh> readHeightField(Doc& doc, Obj& o, const Json& sha
                             " channels; using the first");
     }
     std::vector<float> pixels;
-    if (!in.read(1, pixels)) doc.fail(*imageV, "cannot read height field image '" + path + "': " + in.error());
+    if (!in.read(1, pixels))
+      doc.fail(*imageV, "cannot read height field image '" + path + "': " + in.error());
     // Image row 0 is the top of the picture: the largest y.
     heights.resize(pixels.size());
     for (int r = 0; r < ny; ++r) {
@@ -478,11 +485,11 @@ std::shared_ptr<const TriMesh> readHeightField(Doc& doc, Obj& o, const Json& sha
 
 void readShape(Doc& doc, const Json& j, size_t index, ShapeCache& cache) {
   const std::string name = "shapes[" + std::to_string(index) + "]";
-  Obj o(doc, j, name, "shape",
-        {"type",    "id",     "material", "emission", "emit_two_sided", "flip_normals", "transform", "shading",
-         "center",  "radius", "min",      "max",      "size",           "file",         "use_file_materials",
-         "values",  "image",  "x",        "y",        "z_scale",        "positions",    "indices",
-         "normals", "uvs", "segments"});
+  Obj o(doc, j, name, "shape", {"type",         "id",        "material", "emission", "emit_two_sided",
+                                "flip_normals", "transform", "shading",  "center",   "radius",
+                                "min",          "max",       "size",     "file",     "use_file_materials",
+                                "values",       "image",     "x",        "y",        "z_scale",
+                                "positions",    "indices",   "normals",  "uvs",      "segments"});
   enum class Kind { Rectangle, Box, Disk, Sphere, Mesh, HeightField, Triangles };
   const Json* typeV = o.take("type");
   if (typeV == nullptr) {
@@ -518,8 +525,10 @@ void readShape(Doc& doc, const Json& j, size_t index, ShapeCache& cache) {
     if (emissionV->is_object()) {
       // An emission map: radiance = scale * texture(u, v); the shape needs uvs.
       s.emissionMap = readTexture(doc, *emissionV, "emission", false);
-      if (maxComponent(s.emissionMap.scale) > 0.0f) s.emission = s.emissionMap.scale;
-      else s.emissionMap = TextureDesc{};  // scale 0: no emission, as "emission": 0
+      if (maxComponent(s.emissionMap.scale) > 0.0f)
+        s.emission = s.emissionMap.scale;
+      else
+        s.emissionMap = TextureDesc{};  // scale 0: no emission, as "emission": 0
     } else {
       const Rgb e = doc.readColor(*emissionV, "emission", false);
       if (maxComponent(e) > 0.0f) s.emission = e;

@@ -9,11 +9,11 @@
 
 namespace radray {
 
+using json::describeType;
 using json::Doc;
 using json::Json;
 using json::Obj;
 using json::parseDocument;
-using json::describeType;
 using json::readCamera;
 using json::readSceneFile;
 

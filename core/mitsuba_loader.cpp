@@ -61,30 +61,6 @@ constexpr int kUnlimitedMirrorDepth = 64;
 constexpr int kMitsubaRrDepth = 5;
 constexpr double kPiD = 3.14159265358979323846;
 
-/// Mitsuba's vertex normals for a mesh that has none: face normals weighted by the angle
-/// at the vertex (Thuermer and Wuethrich 1998, as Mesh::recompute_vertex_normals).
-void computeVertexNormals(TriMesh& m) {
-  std::vector<DVec3> acc(m.positions.size(), DVec3(0.0));
-  for (const UVec3& t : m.indices) {
-    const DVec3 p[3] = {DVec3(m.positions[t[0]]), DVec3(m.positions[t[1]]), DVec3(m.positions[t[2]])};
-    DVec3 n = glm::cross(p[1] - p[0], p[2] - p[0]);
-    const double len = glm::length(n);
-    if (!(len > 0.0)) continue;
-    n /= len;
-    for (int k = 0; k < 3; ++k) {
-      const DVec3 d0 = glm::normalize(p[(k + 1) % 3] - p[k]);
-      const DVec3 d1 = glm::normalize(p[(k + 2) % 3] - p[k]);
-      const double angle = std::acos(std::clamp(glm::dot(d0, d1), -1.0, 1.0));
-      if (std::isfinite(angle)) acc[t[k]] += n * angle;
-    }
-  }
-  m.normals.resize(m.positions.size());
-  for (size_t i = 0; i < acc.size(); ++i) {
-    const double len = glm::length(acc[i]);
-    m.normals[i] = len > 0.0 ? Vec3(acc[i] / len) : Vec3(0.0f, 0.0f, 1.0f);
-  }
-}
-
 class SceneBuilder {
  public:
   SceneBuilder(SceneDesc& desc, const XmlScene& xml) : mDesc(desc), mXml(xml) {}
@@ -137,9 +113,9 @@ class SceneBuilder {
         const std::string id = trimmed(c.value("id"));
         const auto it = mIds.find(id);
         if (it != mIds.end()) {
-          throw SceneError(
-              c.attr("id")->valueLoc,
-              "duplicate id " + quote(id) + " (first defined at " + it->second->loc.str() + ")", id);
+          throw SceneError(c.attr("id")->valueLoc,
+                           "duplicate id " + quote(id) + " (first defined at " + it->second->loc.str() + ")",
+                           id);
         }
         mIds.emplace(id, &c);
       }
@@ -157,9 +133,9 @@ class SceneBuilder {
       for (const auto& [k, e] : mIds) {
         if (e->tag == "bsdf") bsdfs.push_back(k);
       }
-      throw SceneError(
-          ref.attr("id")->valueLoc,
-          "unknown bsdf id " + quote(id) + " in <ref>; defined bsdf ids: " + joinSorted(bsdfs), id);
+      throw SceneError(ref.attr("id")->valueLoc,
+                       "unknown bsdf id " + quote(id) + " in <ref>; defined bsdf ids: " + joinSorted(bsdfs),
+                       id);
     }
     if (it->second->tag != "bsdf") {
       throw SceneError(ref.attr("id")->valueLoc,
@@ -205,10 +181,11 @@ class SceneBuilder {
   }
 
   MaterialDesc buildBsdf(const XmlElem& e) {
-    requireType(e, {"conductor", "diffuse", "twosided", "roughconductor", "plastic", "roughplastic", "dielectric",
-                    "thindielectric", "roughdielectric"});
+    requireType(e, {"conductor", "diffuse", "twosided", "roughconductor", "plastic", "roughplastic",
+                    "dielectric", "thindielectric", "roughdielectric"});
     const std::string type = pluginType(e);
-    Plugin p(e, type == "twosided" ? std::vector<std::string>{"bsdf", "ref"} : std::vector<std::string>{"texture"});
+    Plugin p(e, type == "twosided" ? std::vector<std::string>{"bsdf", "ref"}
+                                   : std::vector<std::string>{"texture"});
     MaterialDesc m;
     if (type == "diffuse") {
       m.kd = toRgb(p.getColor("reflectance", DVec3(0.5)));
@@ -250,8 +227,9 @@ class SceneBuilder {
     if (wrap == "clamp") {
       td.wrap = TextureWrap::Clamp;
     } else if (wrap != "repeat") {
-      if (wrap != "mirror") t.fail("wrap_mode", "unsupported wrap_mode " + quote(wrap) + " of " + t.what() +
-                                                    "; supported: clamp, mirror, repeat");
+      if (wrap != "mirror")
+        t.fail("wrap_mode", "unsupported wrap_mode " + quote(wrap) + " of " + t.what() +
+                                "; supported: clamp, mirror, repeat");
       mDesc.warnings.push_back({t.loc(), t.what() + ": wrap_mode 'mirror' is read as 'repeat'"});
     }
     t.take("filter_type");  // OIIO filters (MIP-mapped) whatever Mitsuba would
@@ -275,8 +253,9 @@ class SceneBuilder {
       requireType(*c, {"bitmap"});
       const std::string name = trimmed(c->value("name"));
       TextureDesc td = readBitmap(*c);
-      const bool diffuseSlot = (type == "diffuse" && name == "reflectance") ||
-                               ((type == "plastic" || type == "roughplastic") && name == "diffuse_reflectance");
+      const bool diffuseSlot =
+          (type == "diffuse" && name == "reflectance") ||
+          ((type == "plastic" || type == "roughplastic") && name == "diffuse_reflectance");
       if (diffuseSlot) {
         td.scale = Rgb(1.0f);
         m.kdMap = td;
@@ -406,10 +385,12 @@ class SceneBuilder {
     m.twoSided = true;  // light enters and leaves glass through both sides
     if (type == "roughdielectric") {
       double alpha = p.getFloat("alpha", 0.1);
-      if (p.has("alpha_u") || p.has("alpha_v")) alpha = 0.5 * (p.getFloat("alpha_u", alpha) + p.getFloat("alpha_v", alpha));
+      if (p.has("alpha_u") || p.has("alpha_v"))
+        alpha = 0.5 * (p.getFloat("alpha_u", alpha) + p.getFloat("alpha_v", alpha));
       p.getString("distribution", "beckmann");
       p.take("sample_visible");
-      mDesc.warnings.push_back({p.loc(), p.what() + " is approximated as a smooth dielectric (its roughness alpha " +
+      mDesc.warnings.push_back({p.loc(), p.what() +
+                                             " is approximated as a smooth dielectric (its roughness alpha " +
                                              formatNumber(alpha) + " is not modelled)"});
     }
   }

@@ -102,8 +102,7 @@ DVec3 readNamedTriple(const XmlElem& e, const XmlAttr& a, const std::string& wha
   if (t.size() != 3) {
     throw SceneError(
         a.valueLoc,
-        what + ": attribute " + quote(a.name) + " needs 3 numbers, got " + std::to_string(t.size()),
-        a.value);
+        what + ": attribute " + quote(a.name) + " needs 3 numbers, got " + std::to_string(t.size()), a.value);
   }
   return DVec3(parseNumber(t[0], what, a.valueLoc), parseNumber(t[1], what, a.valueLoc),
                parseNumber(t[2], what, a.valueLoc));

@@ -40,7 +40,6 @@ Prop readProp(const XmlElem& e);
 
 const char* kindName(PropKind k);
 
-
 /// A plugin element (<shape type="...">): its parameters, read once each, and its nested
 /// plugins. Parameters nobody read become warnings.
 class Plugin {
@@ -57,8 +56,8 @@ class Plugin {
         for (const Prop& q : mProps) {
           if (q.name == p.name) {
             throw SceneError(p.loc,
-                             "parameter " + quote(p.name) + " of " + what() +
-                                 " is given twice (first at " + q.loc.str() + ")",
+                             "parameter " + quote(p.name) + " of " + what() + " is given twice (first at " +
+                                 q.loc.str() + ")",
                              p.name);
           }
         }
@@ -136,10 +135,10 @@ class Plugin {
       wrongKind(*p, "a colour (rgb, spectrum or float)");
     }
     if (nonNegative && (c.x < 0.0 || c.y < 0.0 || c.z < 0.0)) {
-      throw SceneError(p->valueLoc,
-                       "parameter " + quote(p->name) + " of " + what() + " must not be negative, got " +
-                           formatTriple(c),
-                       p->name);
+      throw SceneError(
+          p->valueLoc,
+          "parameter " + quote(p->name) + " of " + what() + " must not be negative, got " + formatTriple(c),
+          p->name);
     }
     return c;
   }
@@ -161,8 +160,7 @@ class Plugin {
   void warnUnused(SceneDesc& desc, std::initializer_list<std::string_view> silenced = {}) const {
     for (const Prop& p : mProps) {
       if (p.used || std::find(silenced.begin(), silenced.end(), p.name) != silenced.end()) continue;
-      desc.warnings.push_back(
-          {p.loc, "unused parameter " + quote(p.name) + " of " + what() + " (ignored)"});
+      desc.warnings.push_back({p.loc, "unused parameter " + quote(p.name) + " of " + what() + " (ignored)"});
     }
   }
 

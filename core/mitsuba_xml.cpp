@@ -106,7 +106,6 @@ class SourceFile {
   pugi::xml_document mDoc;
 };
 
-
 /// Every tag Mitsuba 3 knows, so that an unsupported one is told apart from a typo.
 const std::set<std::string, std::less<>>& mitsubaTags() {
   static const std::set<std::string, std::less<>> tags = {
@@ -179,10 +178,9 @@ class TreeReader {
       ok = r.ec == std::errc() && r.ptr == parts[i].data() + parts[i].size() && nums[i] >= 0;
     }
     if (!ok) {
-      throw SceneError(
-          version.valueLoc,
-          "invalid version " + quote(version.value) + " in <scene>; expected major.minor.patch",
-          version.value);
+      throw SceneError(version.valueLoc,
+                       "invalid version " + quote(version.value) + " in <scene>; expected major.minor.patch",
+                       version.value);
     }
     return nums[0] < 2;
   }
@@ -306,8 +304,7 @@ class TreeReader {
     }
     const std::string canon = canonical(path.string());
     if (std::find(mIncludeStack.begin(), mIncludeStack.end(), canon) != mIncludeStack.end()) {
-      throw SceneError(fa.valueLoc, "include cycle: " + quote(fa.value) + " is already being read",
-                       fa.value);
+      throw SceneError(fa.valueLoc, "include cycle: " + quote(fa.value) + " is already being read", fa.value);
     }
     SourceFile& f = load(path.string(), &e.loc);
     const pugi::xml_node root = f.root();

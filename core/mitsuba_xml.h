@@ -68,8 +68,8 @@ void checkAttributes(const XmlElem& e, std::initializer_list<std::string_view> a
 
 /// The element tree of a scene file and where its files are looked for.
 struct XmlScene {
-  XmlElem scene;                    ///< the <scene> element
-  fs::path mainDir;                 ///< the folder of the main scene file
+  XmlElem scene;                     ///< the <scene> element
+  fs::path mainDir;                  ///< the folder of the main scene file
   std::vector<fs::path> searchDirs;  ///< <path> elements' folders, in document order
 };
 

@@ -1,12 +1,12 @@
 // The format-neutral scene description's own code (core/scene_desc.h): findMaterial and
 // validateScene, the invariants every loader guarantees, checked entity by entity.
+#include "core/scene_desc.h"
+
 #include <fmt/format.h>
 
 #include <cmath>
 #include <string>
 #include <vector>
-
-#include "core/scene_desc.h"
 
 namespace radray {
 
@@ -121,15 +121,15 @@ void validateMaterial(const MaterialDesc& m, std::vector<Diagnostic>& warnings) 
     // Glass is two delta lobes that share the light by Fresnel; another lobe on top
     // would need a layering model radray does not have.
     if (maxComponent(m.kd) > 0.0f || maxComponent(m.ks) > 0.0f || maxComponent(m.kr) > 0.0f)
-      throw SceneError(m.loc, who + ": glass cannot have kd, ks or kr (its lobes are Fresnel reflection and "
-                                    "transmission)");
+      throw SceneError(m.loc, who +
+                                  ": glass cannot have kd, ks or kr (its lobes are Fresnel reflection and "
+                                  "transmission)");
   }
   if (m.fresnel == FresnelModel::Schlick) checkColor(m.f0, true, m.loc, who, "f0");
   if (m.fresnel != FresnelModel::None && m.model == SpecularModel::BlinnPhong &&
       !(maxComponent(m.kr) > 0.0f)) {
-    warnings.push_back({m.loc, who +
-                                   ": its Fresnel term has no effect (it weights microfacet lobes and the "
-                                   "mirror kr only; this material has neither)"});
+    warnings.push_back({m.loc, who + ": its Fresnel term has no effect (it weights microfacet lobes and the "
+                                     "mirror kr only; this material has neither)"});
   }
   // Schlick-weighted lobes reflect about f0 of k_s and k_r away from grazing angles.
   const Rgb fresnelScale = m.fresnel == FresnelModel::Schlick ? m.f0 : Rgb(1.0f);
@@ -148,8 +148,8 @@ void validateMaterial(const MaterialDesc& m, std::vector<Diagnostic>& warnings) 
 void validateShape(const ShapeDesc& s, size_t si, size_t materialCount) {
   const std::string who = s.id.empty() ? "shape " + std::to_string(si) : "shape '" + s.id + "'";
   if (s.material < -1 || s.material >= static_cast<int>(materialCount)) {
-    throw SceneError(s.loc, fmt::format("{}: material index {} out of range ({} materials)", who,
-                                        s.material, materialCount));
+    throw SceneError(s.loc, fmt::format("{}: material index {} out of range ({} materials)", who, s.material,
+                                        materialCount));
   }
   checkTransform(s.toWorld, s.loc, who);
   if (s.emission) checkColor(*s.emission, false, s.loc, who, "emission");
@@ -248,7 +248,8 @@ void validateScene(const SceneDesc& desc, std::vector<Diagnostic>& warnings) {
   validateFilm(desc.film);
   validateRender(desc.render);
   for (const MaterialDesc& m : desc.materials) validateMaterial(m, warnings);
-  for (size_t si = 0; si < desc.shapes.size(); ++si) validateShape(desc.shapes[si], si, desc.materials.size());
+  for (size_t si = 0; si < desc.shapes.size(); ++si)
+    validateShape(desc.shapes[si], si, desc.materials.size());
   validateEnvironment(desc.environment);
   for (size_t li = 0; li < desc.lights.size(); ++li) validateLight(desc.lights[li], li);
 }

@@ -1,4 +1,5 @@
 // Object-space tessellations of the analytic shapes (Mitsuba's conventions; see tri_mesh.h).
+#include <algorithm>
 #include <cmath>
 #include <string>
 
@@ -168,6 +169,28 @@ TriMesh makeHeightField(const std::vector<float>& heights, int nx, int ny, float
     }
   }
   return m;
+}
+
+void computeVertexNormals(TriMesh& m) {
+  std::vector<DVec3> acc(m.positions.size(), DVec3(0.0));
+  for (const UVec3& t : m.indices) {
+    const DVec3 p[3] = {DVec3(m.positions[t[0]]), DVec3(m.positions[t[1]]), DVec3(m.positions[t[2]])};
+    DVec3 n = glm::cross(p[1] - p[0], p[2] - p[0]);
+    const double len = glm::length(n);
+    if (!(len > 0.0)) continue;
+    n /= len;
+    for (int k = 0; k < 3; ++k) {
+      const DVec3 d0 = glm::normalize(p[(k + 1) % 3] - p[k]);
+      const DVec3 d1 = glm::normalize(p[(k + 2) % 3] - p[k]);
+      const double angle = std::acos(std::clamp(glm::dot(d0, d1), -1.0, 1.0));
+      if (std::isfinite(angle)) acc[t[k]] += n * angle;
+    }
+  }
+  m.normals.resize(m.positions.size());
+  for (size_t i = 0; i < acc.size(); ++i) {
+    const double len = glm::length(acc[i]);
+    m.normals[i] = len > 0.0 ? Vec3(acc[i] / len) : Vec3(0.0f, 0.0f, 1.0f);
+  }
 }
 
 }  // namespace radray

@@ -33,4 +33,9 @@ TriMesh makeSphere(int segmentsU = 96, int segmentsV = 48);
 TriMesh makeHeightField(const std::vector<float>& heights, int nx, int ny, float x0, float x1,
                         float y0, float y1);
 
+/// Vertex normals for a mesh that has none: face normals weighted by the angle at the
+/// vertex (Thuermer and Wuethrich 1998, as Mitsuba's Mesh::recompute_vertex_normals);
+/// a vertex of only degenerate faces gets +z.
+void computeVertexNormals(TriMesh& mesh);
+
 }  // namespace radray

@@ -110,11 +110,11 @@ class PreparedScene {
   uint64_t triangleCount() const;
   /// World-space surface geometry at a hit (position with its error bound, normals, uv).
   SurfacePoint surfacePoint(const Hit& hit) const;
-  /// Samples a point on an area light uniformly by area: returns the point and its
-  /// geometric normal; `pdfArea` = 1 / area of the lamp.
   /// World distance from `sp` to the nearest input-polygon edge of its triangle.
   float polygonEdgeDistance(const SurfacePoint& sp) const;
-  /// `radiance` (optional): the emitted radiance at the sampled point (emissionAt).
+  /// Samples a point on an area light uniformly by area: returns the point and its
+  /// geometric normal; `pdfArea` = 1 / area of the lamp. `radiance` (optional): the
+  /// emitted radiance at the sampled point (emissionAt).
   void sampleAreaLight(const AreaLight& light, Vec2 u, Vec3& p, Vec3& n, float& pdfArea,
                        Rgb* radiance = nullptr) const;
   /// The radiance W/(m^2 sr) a shape emits at a point (its emitting side; the caller

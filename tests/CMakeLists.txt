@@ -46,6 +46,11 @@ endforeach()
 add_library(test_headers_alone OBJECT ${_header_tus})
 target_include_directories(test_headers_alone PRIVATE ${PROJECT_SOURCE_DIR}/include)
 
+# The layering (DESIGN.md section 4): Embree, CGAL and OpenImageIO headers appear only in
+# their home files (scripts/check_includes.sh).
+add_test(NAME Layering.ThirdPartyHeadersOnlyInTheirHomeFiles
+         COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/check_includes.sh ${PROJECT_SOURCE_DIR})
+
 # The hard cases (issue 7): scenes known to break renderers, each with a property test.
 radray_tests(hard radray_integrate)
 if(TARGET test_hard)

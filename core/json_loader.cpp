@@ -21,14 +21,7 @@ namespace radray {
 
 namespace {
 
-using json::describeType;
-using json::Doc;
-using json::Json;
-using json::Obj;
-using json::parseDocument;
-using json::readCamera;
-using json::readSceneFile;
-using json::readTransform;
+using namespace json;  // the document, its accessors and the shared schema parts
 
 constexpr int kMaxImageSide = 1 << 16;
 

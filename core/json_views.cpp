@@ -9,13 +9,7 @@
 
 namespace radray {
 
-using json::describeType;
-using json::Doc;
-using json::Json;
-using json::Obj;
-using json::parseDocument;
-using json::readCamera;
-using json::readSceneFile;
+using namespace json;  // the document, its accessors and the shared schema parts
 
 std::vector<CameraDesc> loadJsonViews(const std::string& path, const CameraDesc& base) {
   SceneDesc desc;

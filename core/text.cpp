@@ -38,7 +38,7 @@ std::string formatNumber(double v) {
 }
 
 std::string unknownName(std::string_view what, std::string_view name, std::string_view validWhat,
-                        std::vector<std::string> valid) {
+                        std::vector<std::string> valid, NameOrder order) {
   std::string s = "unknown ";
   s.append(what);
   s += " ";
@@ -46,7 +46,7 @@ std::string unknownName(std::string_view what, std::string_view name, std::strin
   s += "; valid ";
   s.append(validWhat);
   s += ": ";
-  s += joinSorted(std::move(valid));
+  s += order == NameOrder::Sorted ? joinSorted(std::move(valid)) : joinList(valid);
   return s;
 }
 

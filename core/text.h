@@ -20,9 +20,15 @@ std::string joinSorted(std::vector<std::string> items);
 /// The shortest text that reads back as `v` (std::to_chars): 0.5, 1e+30, 3.
 std::string formatNumber(double v);
 
-/// "unknown <what> '<name>'; valid <validWhat>: <valid, sorted>", e.g. unknownName("shape
-/// type", "cube", "types", {...}) -> "unknown shape type 'cube'; valid types: box, disk".
+/// How unknownName lists the valid names.
+enum class NameOrder {
+  Sorted,   ///< sorted, each once (joinSorted)
+  AsGiven,  ///< in the order given, e.g. methods from the default down (joinList)
+};
+
+/// "unknown <what> '<name>'; valid <validWhat>: <valid>", e.g. unknownName("shape type",
+/// "cube", "types", {...}) -> "unknown shape type 'cube'; valid types: box, disk".
 std::string unknownName(std::string_view what, std::string_view name, std::string_view validWhat,
-                        std::vector<std::string> valid);
+                        std::vector<std::string> valid, NameOrder order = NameOrder::Sorted);
 
 }  // namespace radray

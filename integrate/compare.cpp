@@ -12,6 +12,7 @@
 
 #include "core/atomic_file.h"
 #include "core/scene_desc.h"
+#include "core/text.h"
 #include "integrate/compare_plot.h"
 #include "radray/error.h"
 #include "radray/radray.h"
@@ -41,12 +42,6 @@ void writeTextFile(const fs::path& path, const std::string& text) {
   writeFileAtomically(path.string(), text);
 }
 
-std::string joined(const std::vector<std::string>& v) {
-  std::string s;
-  for (const auto& x : v) s += (s.empty() ? "" : ", ") + x;
-  return s;
-}
-
 /// "t0.5s", "t2s": a time budget as a file-name suffix.
 std::string budgetSetting(double seconds) { return std::string("t") + formatG(seconds, 4) + "s"; }
 
@@ -55,7 +50,7 @@ void checkOptions(const CompareOptions& o) {
   const auto& valid = availableMethods();
   for (const auto& m : o.methods)
     if (std::find(valid.begin(), valid.end(), m) == valid.end())
-      throw Error("unknown method '" + m + "'; valid methods: " + joined(valid));
+      throw Error(unknownName("method", m, "methods", valid, NameOrder::AsGiven));
   for (size_t i = 0; i < o.methods.size(); ++i)
     for (size_t j = 0; j < i; ++j)
       if (o.methods[i] == o.methods[j]) throw Error("compare: method '" + o.methods[i] + "' is given twice");

@@ -5,6 +5,7 @@
 #include <fmt/format.h>
 
 #include "core/scene_desc.h"
+#include "core/text.h"
 #include "integrate/analysis.h"
 #include "integrate/bake.h"
 #include "integrate/hybrid.h"
@@ -23,12 +24,6 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
-std::string joined(const std::vector<std::string>& v) {
-  std::string s;
-  for (const auto& x : v) s += (s.empty() ? "" : ", ") + x;
-  return s;
-}
-
 template <class E>
 E parseChoice(const std::string& what, const std::string& value,
               const std::vector<std::pair<std::string, E>>& choices) {
@@ -37,7 +32,7 @@ E parseChoice(const std::string& what, const std::string& value,
     if (n == value) return e;
     names.push_back(n);
   }
-  throw Error("unknown " + what + " '" + value + "'; valid values: " + joined(names));
+  throw Error(unknownName(what, value, "values", std::move(names), NameOrder::AsGiven));
 }
 
 /// How the radiosity solution is read: flat per element, or vertex values interpolated
@@ -352,7 +347,7 @@ Session startSession(const std::string& scenePath, const RenderOptions& options,
     return it == all.end() ? nullptr : &*it;
   };
   if (!options.method.empty() && !find(options.method))
-    throw Error("unknown method '" + options.method + "'; valid methods: " + joined(availableMethods()));
+    throw Error(unknownName("method", options.method, "methods", availableMethods(), NameOrder::AsGiven));
 
   Session s;
   s.scene = loadAndPrepare(scenePath, options, observer, stats, given);
@@ -360,7 +355,7 @@ Session startSession(const std::string& scenePath, const RenderOptions& options,
                            : !s.scene->render.method.empty() ? s.scene->render.method
                                                              : defaultMethod();
   s.method = find(name);
-  if (!s.method) throw Error("unknown method '" + name + "'; valid methods: " + joined(availableMethods()));
+  if (!s.method) throw Error(unknownName("method", name, "methods", availableMethods(), NameOrder::AsGiven));
 
   RenderJob& job = s.job;
   job.width = s.scene->film.width;

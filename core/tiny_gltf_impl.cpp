@@ -1,6 +1,6 @@
 // tinygltf's implementation, compiled once here (Debian's libtinygltf-dev is header-only
 // to us: no link dependency, and the fuzz build instruments it). No stb: radray never
-// decodes images here (OIIO reads them from their files, core/gltf_loader.cpp), and never
+// decodes images here (OIIO reads them from their files: core/gltf_materials.cpp), and never
 // writes glTF. The JSON backend is nlohmann-json (nlohmann-json3-dev).
 #define TINYGLTF_IMPLEMENTATION
 #define TINYGLTF_NO_STB_IMAGE

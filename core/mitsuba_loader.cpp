@@ -26,6 +26,8 @@
 //   film file_format, pixel_format, component_format  (radray picks the output format from
 //                                                       the output file's extension)
 //   sampler type, jitter, strength                     (every sampler converges to the same image)
+// The first pass is core/mitsuba_xml.cpp's, the reading of plugin parameters
+// core/mitsuba_plugin.cpp's; this file maps the plugins onto SceneDesc.
 #include <algorithm>
 #include <charconv>
 #include <cmath>
@@ -35,985 +37,33 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
-#include <pugixml.hpp>
 #include <set>
 #include <sstream>
 #include <string>
 #include <string_view>
 #include <vector>
 
+#include "core/mitsuba_plugin.h"
+#include "core/mitsuba_xml.h"
 #include "core/scene_desc.h"
+#include "core/text.h"
 
 namespace radray {
 
 namespace {
 
-namespace fs = std::filesystem;
+using namespace mitsuba;
 
 /// Whitted's and the hybrid's mirror recursion limit where Mitsuba's max_depth is -1
 /// (unlimited); the path tracer's path length is then unlimited.
 constexpr int kUnlimitedMirrorDepth = 64;
 /// Mitsuba's default rr_depth.
 constexpr int kMitsubaRrDepth = 5;
-/// Deeper <include> nesting than this is reported (Mitsuba's MI_XML_INCLUDE_MAX_RECURSION).
-constexpr int kMaxIncludeDepth = 15;
 constexpr double kPiD = 3.14159265358979323846;
-
-// ------------------------------------------------------------------------------------
-// Text helpers
-
-std::string formatNumber(double v) {
-  char buf[64];
-  const auto r = std::to_chars(buf, buf + sizeof(buf), v);
-  return std::string(buf, r.ptr);
-}
-
-std::string formatTriple(const DVec3& v) {
-  return "(" + formatNumber(v.x) + ", " + formatNumber(v.y) + ", " + formatNumber(v.z) + ")";
-}
-
-/// "a, b, c" sorted and without repeats; "(none)" when empty.
-std::string joinSorted(std::vector<std::string> names) {
-  std::sort(names.begin(), names.end());
-  names.erase(std::unique(names.begin(), names.end()), names.end());
-  if (names.empty()) return "(none)";
-  std::string s;
-  for (const std::string& n : names) s += (s.empty() ? "" : ", ") + n;
-  return s;
-}
-
-std::string inQuotes(std::string_view s) {
-  std::string q;
-  q.reserve(s.size() + 2);
-  q.push_back('\'');
-  q.append(s);
-  q.push_back('\'');
-  return q;
-}
-
-/// Mitsuba's string::tokenize: commas and white space separate, empty tokens dropped.
-std::vector<std::string> tokenize(std::string_view s) {
-  std::vector<std::string> out;
-  size_t i = 0;
-  const auto isDelim = [](char c) { return c == ',' || c == ' ' || c == '\t' || c == '\n' || c == '\r'; };
-  while (i < s.size()) {
-    while (i < s.size() && isDelim(s[i])) ++i;
-    size_t j = i;
-    while (j < s.size() && !isDelim(s[j])) ++j;
-    if (j > i) out.emplace_back(s.substr(i, j - i));
-    i = j;
-  }
-  return out;
-}
-
-std::string toLower(std::string s) {
-  for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  return s;
-}
-
-std::string trimmed(std::string_view s) {
-  size_t b = 0, e = s.size();
-  while (b < e && std::isspace(static_cast<unsigned char>(s[b]))) ++b;
-  while (e > b && std::isspace(static_cast<unsigned char>(s[e - 1]))) --e;
-  return std::string(s.substr(b, e - b));
-}
-
-/// Parses a whole token as a finite double; `what` names the value for the message.
-double parseNumber(std::string_view tok, const std::string& what, const SourceLoc& loc) {
-  const std::string t = trimmed(tok);
-  std::string_view s = t;
-  if (s.size() > 1 && s[0] == '+' && s[1] != '-' && s[1] != '+') s.remove_prefix(1);
-  double v = 0.0;
-  const auto r = std::from_chars(s.data(), s.data() + s.size(), v, std::chars_format::general);
-  const bool whole = !s.empty() && r.ptr == s.data() + s.size();
-  if (!whole || (r.ec != std::errc() && r.ec != std::errc::result_out_of_range)) {
-    throw SceneError(loc, what + ": expected a number, got " + inQuotes(tok), std::string(tok));
-  }
-  if (r.ec == std::errc::result_out_of_range) {
-    // Underflow (a negative exponent) is a zero; overflow is not a finite number.
-    const size_t e = s.find_first_of("eE");
-    if (e != std::string_view::npos && e + 1 < s.size() && s[e + 1] == '-') return 0.0;
-    v = HUGE_VAL;
-  }
-  if (!std::isfinite(v))
-    throw SceneError(loc, what + ": " + inQuotes(tok) + " is not a finite number", std::string(tok));
-  return v;
-}
-
-int64_t parseInteger(std::string_view tok, const std::string& what, const SourceLoc& loc) {
-  const std::string t = trimmed(tok);
-  std::string_view s = t;
-  if (s.size() > 1 && s[0] == '+' && s[1] != '-') s.remove_prefix(1);
-  int64_t v = 0;
-  const auto r = std::from_chars(s.data(), s.data() + s.size(), v);
-  if (s.empty() || r.ec != std::errc() || r.ptr != s.data() + s.size()) {
-    throw SceneError(loc, what + ": expected an integer, got " + inQuotes(tok), std::string(tok));
-  }
-  return v;
-}
-
-/// Mitsuba's upgrade of pre-2.0 parameter names: "toWorld" -> "to_world", "intIOR" -> "int_ior".
-std::string camelToSnake(std::string name) {
-  for (size_t i = 0; i + 1 < name.size(); ++i) {
-    if (std::islower(static_cast<unsigned char>(name[i])) &&
-        std::isupper(static_cast<unsigned char>(name[i + 1]))) {
-      name.insert(i + 1, "_");
-      i += 2;
-      while (i < name.size() && std::isupper(static_cast<unsigned char>(name[i]))) {
-        name[i] = static_cast<char>(std::tolower(static_cast<unsigned char>(name[i])));
-        ++i;
-      }
-    }
-  }
-  return name;
-}
-
-// ------------------------------------------------------------------------------------
-// Matrices (glm is column-major: m[column][row])
-
-DMat4 matrixFromRows(const double* r, int n) {
-  DMat4 m(1.0);
-  for (int row = 0; row < n; ++row) {
-    for (int col = 0; col < n; ++col) m[col][row] = r[row * n + col];
-  }
-  return m;
-}
-
-/// Mitsuba's coordinate_system(n).first (Duff et al. 2017), used when lookat has no up.
-DVec3 anyPerpendicular(const DVec3& n) {
-  const double sign = n.z >= 0.0 ? 1.0 : -1.0;
-  const double a = -1.0 / (sign + n.z);
-  const double b = n.x * n.y * a;
-  return DVec3(1.0 + sign * n.x * n.x * a, sign * b, -sign * n.x);
-}
-
-bool allFinite(const DMat4& m) {
-  for (int c = 0; c < 4; ++c) {
-    for (int r = 0; r < 4; ++r) {
-      if (!std::isfinite(m[c][r])) return false;
-    }
-  }
-  return true;
-}
-
-// ------------------------------------------------------------------------------------
-// Pass 1: XML files and the element tree
-
-/// One XML file, parsed in place so that names and values point into `mBuffer`.
-class SourceFile {
- public:
-  SourceFile(std::string path, std::string text) : mPath(std::move(path)), mText(std::move(text)) {
-    mBuffer.assign(mText.begin(), mText.end());
-    mLineStarts.push_back(0);
-    for (size_t i = 0; i < mText.size(); ++i) {
-      if (mText[i] == '\n') mLineStarts.push_back(i + 1);
-    }
-    mDir = fs::path(mPath).parent_path();
-  }
-
-  const std::string& path() const { return mPath; }
-  const fs::path& dir() const { return mDir; }
-
-  /// Parses; a malformed file is a SceneError at the offset pugixml stopped at.
-  void parse() {
-    const pugi::xml_parse_result r =
-        mDoc.load_buffer_inplace(mBuffer.data(), mBuffer.size(), pugi::parse_default, pugi::encoding_auto);
-    if (!r)
-      throw SceneError(at(static_cast<size_t>(std::max<ptrdiff_t>(r.offset, 0))),
-                       std::string("invalid XML: ") + r.description());
-  }
-
-  pugi::xml_node root() const { return mDoc.document_element(); }
-
-  /// 1-based line and column (columns count UTF-8 code points) of a byte offset.
-  SourceLoc at(size_t offset) const {
-    offset = std::min(offset, mText.size());
-    const auto it = std::upper_bound(mLineStarts.begin(), mLineStarts.end(), offset);
-    const size_t line = static_cast<size_t>(it - mLineStarts.begin());
-    int col = 1;
-    size_t start = mLineStarts[line - 1];
-    if (line == 1 && mText.compare(0, 3, "\xEF\xBB\xBF") == 0)
-      start = std::min<size_t>(3, offset);  // UTF-8 BOM
-    for (size_t i = start; i < offset; ++i) {
-      if ((static_cast<unsigned char>(mText[i]) & 0xC0) != 0x80) ++col;
-    }
-    return SourceLoc{mPath, static_cast<int>(line), col};
-  }
-
-  /// Location of a pointer into the parse buffer (file only, when it is not one).
-  SourceLoc at(const char* p) const {
-    if (p == nullptr || p < mBuffer.data() || p > mBuffer.data() + mBuffer.size())
-      return SourceLoc{mPath, 0, 0};
-    return at(static_cast<size_t>(p - mBuffer.data()));
-  }
-
-  /// Location of an element: its '<'.
-  SourceLoc of(const pugi::xml_node& n) const {
-    const char* name = n.name();
-    if (name >= mBuffer.data() && name <= mBuffer.data() + mBuffer.size()) {
-      size_t off = static_cast<size_t>(name - mBuffer.data());
-      if (off > 0 && mText[off - 1] == '<') --off;
-      return at(off);
-    }
-    return SourceLoc{mPath, 0, 0};
-  }
-
-  /// Location of the first non-blank character of a text node.
-  SourceLoc ofText(const pugi::xml_node& n) const {
-    const char* v = n.value();
-    if (v >= mBuffer.data() && v < mBuffer.data() + mBuffer.size()) {
-      size_t off = static_cast<size_t>(v - mBuffer.data());
-      while (off < mText.size() && std::isspace(static_cast<unsigned char>(mText[off]))) ++off;
-      return at(off);
-    }
-    return SourceLoc{mPath, 0, 0};
-  }
-
- private:
-  std::string mPath;
-  fs::path mDir;
-  std::string mText;          // the file as read, for positions
-  std::vector<char> mBuffer;  // pugixml's in-place copy; outlives mDoc (declared first)
-  std::vector<size_t> mLineStarts;
-  pugi::xml_document mDoc;
-};
-
-struct XmlAttr {
-  std::string name;
-  std::string value;  // after "$name" substitution
-  SourceLoc nameLoc;
-  SourceLoc valueLoc;  // the first character inside the quotes
-};
-
-struct XmlElem {
-  std::string tag;
-  SourceLoc loc;
-  fs::path dir;  // directory of the file the element came from
-  std::vector<XmlAttr> attrs;
-  std::vector<XmlElem> children;
-
-  const XmlAttr* attr(std::string_view name) const {
-    for (const XmlAttr& a : attrs) {
-      if (a.name == name) return &a;
-    }
-    return nullptr;
-  }
-  std::string value(std::string_view name) const {
-    const XmlAttr* a = attr(name);
-    return a ? a->value : std::string();
-  }
-};
-
-/// Every tag Mitsuba 3 knows, so that an unsupported one is told apart from a typo.
-const std::set<std::string, std::less<>>& mitsubaTags() {
-  static const std::set<std::string, std::less<>> tags = {
-      "boolean",   "integer",   "float",   "string",     "point",   "vector", "spectrum", "rgb",
-      "transform", "translate", "matrix",  "rotate",     "scale",   "lookat", "ref",      "include",
-      "alias",     "default",   "path",    "scene",      "shape",   "bsdf",   "emitter",  "sensor",
-      "film",      "rfilter",   "sampler", "integrator", "texture", "medium", "phase",    "volume"};
-  return tags;
-}
-
-std::string unexpectedElement(const XmlElem& e, const std::string& where, std::vector<std::string> valid) {
-  const bool known = mitsubaTags().count(e.tag) > 0;
-  return std::string(known ? "unsupported" : "unknown") + " element " + inQuotes(e.tag) + " in " + where +
-         "; valid elements: " + joinSorted(std::move(valid));
-}
-
-/// Checks an element's attributes: none outside `allowed`, all of `required` present and
-/// not empty.
-void checkAttributes(const XmlElem& e, std::initializer_list<std::string_view> allowed,
-                     std::initializer_list<std::string_view> required) {
-  for (const XmlAttr& a : e.attrs) {
-    if (std::find(allowed.begin(), allowed.end(), a.name) == allowed.end()) {
-      std::vector<std::string> names(allowed.begin(), allowed.end());
-      throw SceneError(a.nameLoc,
-                       "unexpected attribute " + inQuotes(a.name) + " in <" + e.tag +
-                           ">; valid attributes: " + joinSorted(names),
-                       a.name);
-    }
-  }
-  for (std::string_view r : required) {
-    const XmlAttr* a = e.attr(r);
-    if (a == nullptr) throw SceneError(e.loc, "missing attribute " + inQuotes(r) + " in <" + e.tag + ">");
-    if (trimmed(a->value).empty()) {
-      throw SceneError(a->valueLoc, "empty attribute " + inQuotes(r) + " in <" + e.tag + ">");
-    }
-  }
-}
-
-/// Reads the main file and its includes into one element tree.
-class TreeReader {
- public:
-  XmlElem readScene(const std::string& path) {
-    mMainDir = fs::path(path).parent_path();
-    SourceFile& f = load(path, nullptr);
-    const pugi::xml_node root = f.root();
-    XmlElem scene = makeElement(f, root, false, nullptr);
-    if (scene.tag != "scene") {
-      throw SceneError(scene.loc, "root element must be <scene>, not <" + scene.tag + ">", scene.tag);
-    }
-    checkAttributes(scene, {"version"}, {"version"});
-    const bool upgrade = needsUpgrade(*scene.attr("version"));
-    mIncludeStack.push_back(canonical(path));
-    readChildren(f, root, scene, upgrade, 0);
-    return scene;
-  }
-
-  const std::vector<fs::path>& searchDirs() const { return mSearchDirs; }
-  const fs::path& mainDir() const { return mMainDir; }
-
- private:
-  static std::string canonical(const std::string& p) {
-    std::error_code ec;
-    const fs::path c = fs::weakly_canonical(fs::path(p), ec);
-    return ec ? fs::path(p).lexically_normal().string() : c.string();
-  }
-
-  SourceFile& load(const std::string& path, const SourceLoc* includedAt) {
-    std::ifstream in(path, std::ios::binary);
-    if (!in) {
-      if (includedAt) throw SceneError(*includedAt, "cannot read included file " + inQuotes(path), path);
-      throw SceneError(SourceLoc{path, 0, 0}, "cannot read scene file", path);
-    }
-    std::ostringstream ss;
-    ss << in.rdbuf();
-    mFiles.emplace_back(path, ss.str());
-    SourceFile& f = mFiles.back();
-    f.parse();
-    return f;
-  }
-
-  /// Mitsuba's version check: three numbers; before 2.0.0 the tree is upgraded.
-  static bool needsUpgrade(const XmlAttr& version) {
-    std::vector<std::string> parts;
-    std::string cur;
-    for (char c : version.value) {
-      if (c == '.' || c == ' ') {
-        if (!cur.empty()) parts.push_back(cur);
-        cur.clear();
-      } else {
-        cur += c;
-      }
-    }
-    if (!cur.empty()) parts.push_back(cur);
-    int nums[3] = {0, 0, 0};
-    bool ok = parts.size() == 3;
-    for (size_t i = 0; ok && i < 3; ++i) {
-      const auto r = std::from_chars(parts[i].data(), parts[i].data() + parts[i].size(), nums[i]);
-      ok = r.ec == std::errc() && r.ptr == parts[i].data() + parts[i].size() && nums[i] >= 0;
-    }
-    if (!ok) {
-      throw SceneError(
-          version.valueLoc,
-          "invalid version " + inQuotes(version.value) + " in <scene>; expected major.minor.patch",
-          version.value);
-    }
-    return nums[0] < 2;
-  }
-
-  /// Replaces every "$name" by its <default> value, the longest defined name first (as
-  /// Mitsuba does); a "$" that names no parameter is an error.
-  std::string substitute(const std::string& v, const SourceLoc& loc) const {
-    if (v.find('$') == std::string::npos) return v;
-    std::string out;
-    for (size_t i = 0; i < v.size();) {
-      if (v[i] != '$') {
-        out += v[i++];
-        continue;
-      }
-      const std::pair<std::string, std::string>* best = nullptr;
-      for (const auto& p : mParams) {
-        if (v.compare(i + 1, p.first.size(), p.first) == 0 &&
-            (!best || p.first.size() > best->first.size())) {
-          best = &p;
-        }
-      }
-      if (!best) {
-        size_t j = i + 1;
-        while (j < v.size() && (std::isalnum(static_cast<unsigned char>(v[j])) || v[j] == '_')) ++j;
-        const std::string name = v.substr(i, j - i);
-        std::vector<std::string> defined;
-        for (const auto& p : mParams) defined.push_back(p.first);
-        throw SceneError(loc,
-                         "undefined parameter " + inQuotes(name) +
-                             "; parameters defined with <default>: " + joinSorted(defined),
-                         name);
-      }
-      out += best->second;
-      i += 1 + best->first.size();
-    }
-    return out;
-  }
-
-  XmlElem makeElement(const SourceFile& f, const pugi::xml_node& n, bool upgrade, const XmlElem* parent) {
-    XmlElem e;
-    e.tag = n.name();
-    if (upgrade && e.tag == "lookAt") e.tag = "lookat";
-    e.loc = f.of(n);
-    e.dir = f.dir();
-    for (pugi::xml_attribute a = n.first_attribute(); a; a = a.next_attribute()) {
-      XmlAttr x;
-      x.name = a.name();
-      x.nameLoc = f.at(a.name());
-      x.valueLoc = f.at(a.value());
-      if (x.valueLoc.line == 0) x.valueLoc = e.loc;
-      if (x.nameLoc.line == 0) x.nameLoc = e.loc;
-      x.value = substitute(a.value(), x.valueLoc);
-      if (upgrade && x.name == "name" && e.tag != "default") {
-        x.value = camelToSnake(x.value);
-        if (x.value == "diffuse_reflectance" && parent && parent->tag == "bsdf" &&
-            parent->value("type") == "diffuse") {
-          x.value = "reflectance";
-        }
-      }
-      e.attrs.push_back(std::move(x));
-    }
-    return e;
-  }
-
-  void readChildren(SourceFile& f, const pugi::xml_node& node, XmlElem& parent, bool upgrade, int depth) {
-    for (pugi::xml_node c = node.first_child(); c; c = c.next_sibling()) {
-      if (c.type() == pugi::node_pcdata || c.type() == pugi::node_cdata) {
-        std::string text = trimmed(c.value());
-        if (text.empty()) continue;
-        if (text.size() > 24) text = text.substr(0, 24) + "...";
-        throw SceneError(f.ofText(c), "unexpected text " + inQuotes(text) + " in <" + parent.tag + ">", text);
-      }
-      if (c.type() != pugi::node_element) continue;  // comments, processing instructions
-      XmlElem e = makeElement(f, c, upgrade, &parent);
-      if (e.tag == "default") {
-        checkAttributes(e, {"name", "value"}, {"name"});
-        if (!e.attr("value")) throw SceneError(e.loc, "missing attribute 'value' in <default>");
-        const std::string name = trimmed(e.value("name"));
-        const bool known =
-            std::any_of(mParams.begin(), mParams.end(), [&](const auto& p) { return p.first == name; });
-        if (!known) mParams.emplace_back(name, e.value("value"));  // the first definition wins
-      } else if (e.tag == "include") {
-        include(f, e, parent, depth);
-      } else if (e.tag == "path") {
-        checkAttributes(e, {"value"}, {"value"});
-        fs::path dir(e.value("value"));
-        if (dir.is_relative()) dir = f.dir() / dir;
-        if (!fs::is_directory(dir)) {
-          throw SceneError(e.attr("value")->valueLoc, "folder " + inQuotes(e.value("value")) + " not found",
-                           e.value("value"));
-        }
-        mSearchDirs.push_back(dir);
-      } else {
-        readChildren(f, c, e, upgrade, depth);
-        parent.children.push_back(std::move(e));
-      }
-    }
-  }
-
-  /// Resolves a relative file name: the including file's folder, then the main scene's,
-  /// then the <path> folders. Empty when none has it.
-  fs::path resolve(const fs::path& name, const fs::path& fromDir) const {
-    if (name.is_absolute()) return fs::exists(name) ? name : fs::path();
-    std::vector<fs::path> dirs{fromDir, mMainDir};
-    dirs.insert(dirs.end(), mSearchDirs.begin(), mSearchDirs.end());
-    for (const fs::path& d : dirs) {
-      const fs::path p = (d / name).lexically_normal();
-      if (fs::exists(p)) return p;
-    }
-    return {};
-  }
-
-  void include(const SourceFile& from, const XmlElem& e, XmlElem& parent, int depth) {
-    checkAttributes(e, {"filename"}, {"filename"});
-    const XmlAttr& fa = *e.attr("filename");
-    const fs::path path = resolve(fs::path(fa.value), from.dir());
-    if (path.empty())
-      throw SceneError(fa.valueLoc, "included file " + inQuotes(fa.value) + " not found", fa.value);
-    if (depth + 1 > kMaxIncludeDepth) {
-      throw SceneError(e.loc, "<include> nested deeper than " + std::to_string(kMaxIncludeDepth) + " levels");
-    }
-    const std::string canon = canonical(path.string());
-    if (std::find(mIncludeStack.begin(), mIncludeStack.end(), canon) != mIncludeStack.end()) {
-      throw SceneError(fa.valueLoc, "include cycle: " + inQuotes(fa.value) + " is already being read",
-                       fa.value);
-    }
-    SourceFile& f = load(path.string(), &e.loc);
-    const pugi::xml_node root = f.root();
-    mIncludeStack.push_back(canon);
-    if (std::string_view(root.name()) == "scene") {
-      // An included <scene>: its children stand where the <include> was.
-      XmlElem scene = makeElement(f, root, false, nullptr);
-      checkAttributes(scene, {"version"}, {});
-      const bool upgrade = scene.attr("version") ? needsUpgrade(*scene.attr("version")) : false;
-      readChildren(f, root, parent, upgrade, depth + 1);
-    } else {
-      // Any other root element is one element in place of the <include>.
-      XmlElem one = makeElement(f, root, false, &parent);
-      readChildren(f, root, one, false, depth + 1);
-      parent.children.push_back(std::move(one));
-    }
-    mIncludeStack.pop_back();
-  }
-
-  std::deque<SourceFile> mFiles;  // stable addresses
-  std::vector<std::pair<std::string, std::string>> mParams;
-  std::vector<fs::path> mSearchDirs;
-  std::vector<std::string> mIncludeStack;
-  fs::path mMainDir;
-};
-
-// ------------------------------------------------------------------------------------
-// Pass 2: plugins and their parameters
-
-enum class PropKind { Boolean, Integer, Float, String, Rgb, Vector, Transform };
-
-struct Prop {
-  std::string name;
-  std::string tag;  // the element it came from: "float", "rgb", ...
-  PropKind kind = PropKind::Float;
-  SourceLoc loc;       // the element
-  SourceLoc valueLoc;  // its value attribute (the element when it has none)
-  bool b = false;
-  int64_t i = 0;
-  double f = 0.0;
-  std::string s;
-  DVec3 v{0.0};
-  DMat4 m{1.0};
-  bool used = false;
-};
-
-const std::vector<std::string>& propertyTags() {
-  static const std::vector<std::string> tags = {"boolean",  "float",  "integer",   "point", "rgb",
-                                                "spectrum", "string", "transform", "vector"};
-  return tags;
-}
-
-bool isPropertyTag(std::string_view tag) {
-  const auto& t = propertyTags();
-  return std::find(t.begin(), t.end(), tag) != t.end();
-}
-
-/// Reads x/y/z or value ("a", or "a b c") of point, vector, translate, scale and rotate.
-DVec3 readXyz(const XmlElem& e, double def, const std::string& what, bool requireAll) {
-  const XmlAttr* value = e.attr("value");
-  const XmlAttr* xyz[3] = {e.attr("x"), e.attr("y"), e.attr("z")};
-  if (value) {
-    if (xyz[0] || xyz[1] || xyz[2]) {
-      throw SceneError(e.loc, what + ": give either 'value' or 'x', 'y', 'z', not both");
-    }
-    const std::vector<std::string> t = tokenize(value->value);
-    if (t.size() == 1) {
-      const double a = parseNumber(t[0], what, value->valueLoc);
-      return DVec3(a);
-    }
-    if (t.size() != 3) {
-      throw SceneError(value->valueLoc,
-                       what + ": 'value' needs 1 or 3 numbers, got " + std::to_string(t.size()) + " (" +
-                           inQuotes(value->value) + ")",
-                       value->value);
-    }
-    return DVec3(parseNumber(t[0], what, value->valueLoc), parseNumber(t[1], what, value->valueLoc),
-                 parseNumber(t[2], what, value->valueLoc));
-  }
-  DVec3 out(def);
-  const char* names[3] = {"x", "y", "z"};
-  for (int k = 0; k < 3; ++k) {
-    if (xyz[k]) {
-      out[k] = parseNumber(xyz[k]->value, what, xyz[k]->valueLoc);
-    } else if (requireAll) {
-      throw SceneError(e.loc, what + ": missing attribute " + inQuotes(names[k]));
-    }
-  }
-  return out;
-}
-
-DVec3 readNamedTriple(const XmlElem& e, const XmlAttr& a, const std::string& what) {
-  const std::vector<std::string> t = tokenize(a.value);
-  if (t.size() != 3) {
-    throw SceneError(
-        a.valueLoc,
-        what + ": attribute " + inQuotes(a.name) + " needs 3 numbers, got " + std::to_string(t.size()),
-        a.value);
-  }
-  return DVec3(parseNumber(t[0], what, a.valueLoc), parseNumber(t[1], what, a.valueLoc),
-               parseNumber(t[2], what, a.valueLoc));
-}
-
-/// <transform>: each operation is applied after the ones before it (M = T_n ... T_1).
-DMat4 readTransform(const XmlElem& e, const std::string& name) {
-  const std::string where = "transform " + inQuotes(name);
-  DMat4 m(1.0);
-  for (const XmlElem& op : e.children) {
-    const std::string what = op.tag + " in " + where;
-    DMat4 t(1.0);
-    if (op.tag == "translate") {
-      checkAttributes(op, {"value", "x", "y", "z"}, {});
-      if (op.attrs.empty()) throw SceneError(op.loc, what + ": missing attribute 'value' (or 'x', 'y', 'z')");
-      t = translateMatrix(readXyz(op, 0.0, what, false));
-    } else if (op.tag == "scale") {
-      checkAttributes(op, {"value", "x", "y", "z"}, {});
-      if (op.attrs.empty()) throw SceneError(op.loc, what + ": missing attribute 'value' (or 'x', 'y', 'z')");
-      t = scaleMatrix(readXyz(op, 1.0, what, false));
-    } else if (op.tag == "rotate") {
-      checkAttributes(op, {"value", "x", "y", "z", "angle"}, {"angle"});
-      const DVec3 axis = readXyz(op, 0.0, what, false);
-      const double angle = parseNumber(op.value("angle"), what, op.attr("angle")->valueLoc);
-      if (glm::length(axis) == 0.0) throw SceneError(op.loc, what + ": the rotation axis is zero");
-      t = rotateMatrix(axis, angle);
-    } else if (op.tag == "lookat") {
-      checkAttributes(op, {"origin", "target", "up"}, {"origin", "target"});
-      const DVec3 origin = readNamedTriple(op, *op.attr("origin"), what);
-      const DVec3 target = readNamedTriple(op, *op.attr("target"), what);
-      DVec3 up = op.attr("up") ? readNamedTriple(op, *op.attr("up"), what) : DVec3(0.0);
-      if (glm::dot(up, up) == 0.0) up = anyPerpendicular(glm::normalize(target - origin));
-      t = lookAtMatrix(origin, target, up);
-      if (!allFinite(t)) {
-        throw SceneError(op.loc, what +
-                                     " is degenerate: the target equals the origin, or up is parallel to the "
-                                     "viewing direction");
-      }
-    } else if (op.tag == "matrix") {
-      checkAttributes(op, {"value"}, {"value"});
-      const XmlAttr& a = *op.attr("value");
-      const std::vector<std::string> tok = tokenize(a.value);
-      if (tok.size() != 16 && tok.size() != 9) {
-        throw SceneError(a.valueLoc, what + " needs 16 numbers (or 9), got " + std::to_string(tok.size()),
-                         a.value);
-      }
-      double v[16];
-      for (size_t k = 0; k < tok.size(); ++k) v[k] = parseNumber(tok[k], what, a.valueLoc);
-      t = matrixFromRows(v, tok.size() == 16 ? 4 : 3);
-    } else {
-      throw SceneError(
-          op.loc, unexpectedElement(op, where, {"lookat", "matrix", "rotate", "scale", "translate"}), op.tag);
-    }
-    if (!op.children.empty()) {
-      throw SceneError(op.children[0].loc,
-                       "unexpected element " + inQuotes(op.children[0].tag) + " inside <" + op.tag + ">",
-                       op.children[0].tag);
-    }
-    m = t * m;
-  }
-  return m;
-}
-
-Prop readProp(const XmlElem& e) {
-  Prop p;
-  p.tag = e.tag;
-  p.loc = e.loc;
-  if (e.tag == "transform") {
-    checkAttributes(e, {"name"}, {"name"});
-  } else if (e.tag == "point" || e.tag == "vector") {
-    checkAttributes(e, {"name", "value", "x", "y", "z"}, {"name"});
-  } else if (e.tag == "spectrum") {
-    checkAttributes(e, {"name", "value", "filename"}, {"name"});
-  } else {
-    checkAttributes(e, {"name", "value"}, {"name"});
-    if (!e.attr("value")) throw SceneError(e.loc, "missing attribute 'value' in <" + e.tag + ">");
-  }
-  p.name = trimmed(e.value("name"));
-  const XmlAttr* va = e.attr("value");
-  p.valueLoc = va ? va->valueLoc : e.loc;
-  const std::string what = "parameter " + inQuotes(p.name);
-  const std::string value = va ? va->value : std::string();
-  if (e.tag != "transform" && !e.children.empty()) {
-    throw SceneError(e.children[0].loc,
-                     "unexpected element " + inQuotes(e.children[0].tag) + " inside <" + e.tag + ">",
-                     e.children[0].tag);
-  }
-
-  if (e.tag == "boolean") {
-    p.kind = PropKind::Boolean;
-    const std::string v = toLower(trimmed(value));
-    if (v != "true" && v != "false") {
-      throw SceneError(p.valueLoc, what + ": expected true or false, got " + inQuotes(value), value);
-    }
-    p.b = v == "true";
-  } else if (e.tag == "integer") {
-    p.kind = PropKind::Integer;
-    p.i = parseInteger(value, what, p.valueLoc);
-    p.f = static_cast<double>(p.i);
-  } else if (e.tag == "float") {
-    p.kind = PropKind::Float;
-    p.f = parseNumber(value, what, p.valueLoc);
-  } else if (e.tag == "string") {
-    p.kind = PropKind::String;
-    p.s = value;
-  } else if (e.tag == "rgb") {
-    p.kind = PropKind::Rgb;
-    const std::vector<std::string> t = tokenize(value);
-    if (t.size() == 1) {
-      p.v = DVec3(parseNumber(t[0], what, p.valueLoc));
-    } else if (t.size() == 3) {
-      p.v = DVec3(parseNumber(t[0], what, p.valueLoc), parseNumber(t[1], what, p.valueLoc),
-                  parseNumber(t[2], what, p.valueLoc));
-    } else {
-      throw SceneError(
-          p.valueLoc,
-          what + ": rgb needs 1 or 3 numbers, got " + std::to_string(t.size()) + " (" + inQuotes(value) + ")",
-          value);
-    }
-  } else if (e.tag == "spectrum") {
-    p.kind = PropKind::Rgb;
-    if (e.attr("filename")) {
-      throw SceneError(e.attr("filename")->valueLoc, what + ": spectra from files are not supported",
-                       e.value("filename"));
-    }
-    if (!va) throw SceneError(e.loc, "missing attribute 'value' in <spectrum>");
-    const std::vector<std::string> t = tokenize(value);
-    if (t.size() != 1) {
-      throw SceneError(p.valueLoc,
-                       what + ": only constant spectra (one number) are supported, got " + inQuotes(value),
-                       value);
-    }
-    p.v = DVec3(parseNumber(t[0], what, p.valueLoc));
-  } else if (e.tag == "point" || e.tag == "vector") {
-    p.kind = PropKind::Vector;
-    if (!va && !e.attr("x") && !e.attr("y") && !e.attr("z")) {
-      throw SceneError(e.loc, what + ": missing attribute 'value' (or 'x', 'y', 'z')");
-    }
-    p.v = readXyz(e, 0.0, what, true);
-  } else {  // transform
-    p.kind = PropKind::Transform;
-    p.m = readTransform(e, p.name);
-  }
-  return p;
-}
-
-const char* kindName(PropKind k) {
-  switch (k) {
-    case PropKind::Boolean:
-      return "a boolean";
-    case PropKind::Integer:
-      return "an integer";
-    case PropKind::Float:
-      return "a float";
-    case PropKind::String:
-      return "a string";
-    case PropKind::Rgb:
-      return "a colour (rgb)";
-    case PropKind::Vector:
-      return "a point or vector";
-    case PropKind::Transform:
-      return "a transform";
-  }
-  return "?";
-}
-
-/// A plugin element (<shape type="...">): its parameters, read once each, and its nested
-/// plugins. Parameters nobody read become warnings.
-class Plugin {
- public:
-  Plugin(const XmlElem& e, std::vector<std::string> childTags) : mElem(e) {
-    checkAttributes(e, {"type", "id", "name"}, {"type"});
-    mType = trimmed(e.value("type"));
-    mId = trimmed(e.value("id"));
-    std::vector<std::string> valid = propertyTags();
-    valid.insert(valid.end(), childTags.begin(), childTags.end());
-    for (const XmlElem& c : e.children) {
-      if (isPropertyTag(c.tag)) {
-        Prop p = readProp(c);
-        for (const Prop& q : mProps) {
-          if (q.name == p.name) {
-            throw SceneError(p.loc,
-                             "parameter " + inQuotes(p.name) + " of " + what() +
-                                 " is given twice (first at " + q.loc.str() + ")",
-                             p.name);
-          }
-        }
-        mProps.push_back(std::move(p));
-      } else if (std::find(childTags.begin(), childTags.end(), c.tag) != childTags.end()) {
-        mChildren.push_back(&c);
-      } else {
-        throw SceneError(c.loc, unexpectedElement(c, what(), valid), c.tag);
-      }
-    }
-  }
-
-  const XmlElem& elem() const { return mElem; }
-  const std::string& type() const { return mType; }
-  const std::string& id() const { return mId; }
-  const SourceLoc& loc() const { return mElem.loc; }
-  const std::vector<const XmlElem*>& children() const { return mChildren; }
-  /// "shape 'rectangle'", for messages.
-  std::string what() const { return mElem.tag + " " + inQuotes(mType); }
-
-  bool has(std::string_view name) const { return find(name) != nullptr; }
-
-  /// Marks a parameter as read and returns it (null when absent).
-  Prop* take(std::string_view name) {
-    Prop* p = find(name);
-    if (p) p->used = true;
-    return p;
-  }
-
-  double getFloat(std::string_view name, double def) {
-    Prop* p = take(name);
-    if (!p) return def;
-    if (p->kind != PropKind::Float && p->kind != PropKind::Integer) wrongKind(*p, "a float");
-    return p->f;
-  }
-
-  int64_t getInteger(std::string_view name, int64_t def) {
-    Prop* p = take(name);
-    if (!p) return def;
-    if (p->kind != PropKind::Integer) wrongKind(*p, "an integer");
-    return p->i;
-  }
-
-  bool getBool(std::string_view name, bool def) {
-    Prop* p = take(name);
-    if (!p) return def;
-    if (p->kind != PropKind::Boolean) wrongKind(*p, "a boolean");
-    return p->b;
-  }
-
-  std::string getString(std::string_view name, const std::string& def) {
-    Prop* p = take(name);
-    if (!p) return def;
-    if (p->kind != PropKind::String) wrongKind(*p, "a string");
-    return p->s;
-  }
-
-  DVec3 getVector(std::string_view name, const DVec3& def) {
-    Prop* p = take(name);
-    if (!p) return def;
-    if (p->kind != PropKind::Vector) wrongKind(*p, "a point or vector");
-    return p->v;
-  }
-
-  /// rgb, constant spectrum, or a plain number (a grey), like Mitsuba's textures.
-  DVec3 getColor(std::string_view name, const DVec3& def, bool nonNegative = true) {
-    Prop* p = take(name);
-    if (!p) return def;
-    DVec3 c;
-    if (p->kind == PropKind::Rgb) {
-      c = p->v;
-    } else if (p->kind == PropKind::Float || p->kind == PropKind::Integer) {
-      c = DVec3(p->f);
-    } else {
-      wrongKind(*p, "a colour (rgb, spectrum or float)");
-    }
-    if (nonNegative && (c.x < 0.0 || c.y < 0.0 || c.z < 0.0)) {
-      throw SceneError(p->valueLoc,
-                       "parameter " + inQuotes(p->name) + " of " + what() + " must not be negative, got " +
-                           formatTriple(c),
-                       p->name);
-    }
-    return c;
-  }
-
-  DMat4 getTransform(std::string_view name) {
-    Prop* p = take(name);
-    if (!p) return DMat4(1.0);
-    if (p->kind != PropKind::Transform) wrongKind(*p, "a transform");
-    return p->m;
-  }
-
-  /// A SceneError located at parameter `name` (at the plugin when it is absent).
-  [[noreturn]] void fail(std::string_view name, const std::string& message) const {
-    const Prop* p = find(name);
-    throw SceneError(p ? p->valueLoc : mElem.loc, message, std::string(name));
-  }
-
-  /// Warns about every parameter nobody read, except the `silenced` ones.
-  void warnUnused(SceneDesc& desc, std::initializer_list<std::string_view> silenced = {}) const {
-    for (const Prop& p : mProps) {
-      if (p.used || std::find(silenced.begin(), silenced.end(), p.name) != silenced.end()) continue;
-      desc.warnings.push_back(
-          {p.loc, "unused parameter " + inQuotes(p.name) + " of " + what() + " (ignored)"});
-    }
-  }
-
- private:
-  const Prop* find(std::string_view name) const {
-    for (const Prop& p : mProps) {
-      if (p.name == name) return &p;
-    }
-    return nullptr;
-  }
-  Prop* find(std::string_view name) {
-    for (Prop& p : mProps) {
-      if (p.name == name) return &p;
-    }
-    return nullptr;
-  }
-
-  [[noreturn]] void wrongKind(const Prop& p, const char* expected) const {
-    throw SceneError(p.loc,
-                     "parameter " + inQuotes(p.name) + " of " + what() + " must be " + expected + ", not " +
-                         kindName(p.kind) + " (<" + p.tag + ">)",
-                     p.name);
-  }
-
-  const XmlElem& mElem;
-  std::string mType;
-  std::string mId;
-  std::vector<Prop> mProps;
-  std::vector<const XmlElem*> mChildren;
-};
-
-/// The type attribute of a plugin element (checking the element's attributes).
-std::string pluginType(const XmlElem& e) {
-  checkAttributes(e, {"type", "id", "name"}, {"type"});
-  return trimmed(e.value("type"));
-}
-
-/// Throws "unsupported shape type 'x'; supported types: ..." unless the type is one of `supported`.
-void requireType(const XmlElem& e, std::vector<std::string> supported, const std::string& extra = {}) {
-  const std::string type = pluginType(e);
-  if (std::find(supported.begin(), supported.end(), type) != supported.end()) return;
-  const XmlAttr* t = e.attr("type");
-  throw SceneError(t->valueLoc,
-                   "unsupported " + e.tag + " type " + inQuotes(type) +
-                       "; supported types: " + joinSorted(std::move(supported)) + extra,
-                   type);
-}
-
-/// Mitsuba's named dielectric IORs (its ior.h table) for int_ior / ext_ior strings.
-struct NamedIor {
-  const char* name;
-  double ior;
-};
-constexpr NamedIor kIors[] = {
-    {"vacuum", 1.0},      {"helium", 1.000036},        {"hydrogen", 1.000132},
-    {"air", 1.000277},    {"carbon dioxide", 1.00045}, {"water", 1.3330},
-    {"acetone", 1.36},    {"ethanol", 1.361},          {"carbon tetrachloride", 1.461},
-    {"glycerol", 1.4729}, {"benzene", 1.501},          {"silicone oil", 1.52045},
-    {"bromine", 1.661},   {"water ice", 1.31},         {"fused quartz", 1.458},
-    {"pyrex", 1.470},     {"acrylic glass", 1.49},     {"polypropylene", 1.49},
-    {"bk7", 1.5046},      {"sodium chloride", 1.544},  {"amber", 1.55},
-    {"pet", 1.5750},      {"diamond", 2.419},
-};
-
-Rgb toRgb(const DVec3& v) {
-  return Rgb(static_cast<float>(v.x), static_cast<float>(v.y), static_cast<float>(v.z));
-}
-
-/// Mitsuba's vertex normals for a mesh that has none: face normals weighted by the angle
-/// at the vertex (Thuermer and Wuethrich 1998, as Mesh::recompute_vertex_normals).
-void computeVertexNormals(TriMesh& m) {
-  std::vector<DVec3> acc(m.positions.size(), DVec3(0.0));
-  for (const UVec3& t : m.indices) {
-    const DVec3 p[3] = {DVec3(m.positions[t[0]]), DVec3(m.positions[t[1]]), DVec3(m.positions[t[2]])};
-    DVec3 n = glm::cross(p[1] - p[0], p[2] - p[0]);
-    const double len = glm::length(n);
-    if (!(len > 0.0)) continue;
-    n /= len;
-    for (int k = 0; k < 3; ++k) {
-      const DVec3 d0 = glm::normalize(p[(k + 1) % 3] - p[k]);
-      const DVec3 d1 = glm::normalize(p[(k + 2) % 3] - p[k]);
-      const double angle = std::acos(std::clamp(glm::dot(d0, d1), -1.0, 1.0));
-      if (std::isfinite(angle)) acc[t[k]] += n * angle;
-    }
-  }
-  m.normals.resize(m.positions.size());
-  for (size_t i = 0; i < acc.size(); ++i) {
-    const double len = glm::length(acc[i]);
-    m.normals[i] = len > 0.0 ? Vec3(acc[i] / len) : Vec3(0.0f, 0.0f, 1.0f);
-  }
-}
 
 class SceneBuilder {
  public:
-  SceneBuilder(SceneDesc& desc, const TreeReader& reader) : mDesc(desc), mReader(reader) {}
+  SceneBuilder(SceneDesc& desc, const XmlScene& xml) : mDesc(desc), mXml(xml) {}
 
   void build(const XmlElem& scene) {
     collectIds(scene);
@@ -1063,9 +113,9 @@ class SceneBuilder {
         const std::string id = trimmed(c.value("id"));
         const auto it = mIds.find(id);
         if (it != mIds.end()) {
-          throw SceneError(
-              c.attr("id")->valueLoc,
-              "duplicate id " + inQuotes(id) + " (first defined at " + it->second->loc.str() + ")", id);
+          throw SceneError(c.attr("id")->valueLoc,
+                           "duplicate id " + quote(id) + " (first defined at " + it->second->loc.str() + ")",
+                           id);
         }
         mIds.emplace(id, &c);
       }
@@ -1083,13 +133,13 @@ class SceneBuilder {
       for (const auto& [k, e] : mIds) {
         if (e->tag == "bsdf") bsdfs.push_back(k);
       }
-      throw SceneError(
-          ref.attr("id")->valueLoc,
-          "unknown bsdf id " + inQuotes(id) + " in <ref>; defined bsdf ids: " + joinSorted(bsdfs), id);
+      throw SceneError(ref.attr("id")->valueLoc,
+                       "unknown bsdf id " + quote(id) + " in <ref>; defined bsdf ids: " + joinSorted(bsdfs),
+                       id);
     }
     if (it->second->tag != "bsdf") {
       throw SceneError(ref.attr("id")->valueLoc,
-                       "<ref> id " + inQuotes(id) + " names a " + it->second->tag + " (at " +
+                       "<ref> id " + quote(id) + " names a " + it->second->tag + " (at " +
                            it->second->loc.str() + "), not a bsdf",
                        id);
     }
@@ -1104,7 +154,7 @@ class SceneBuilder {
     const auto it = mMaterialOf.find(&e);
     if (it != mMaterialOf.end()) return it->second;
     if (mBuilding.count(&e) > 0) {
-      throw SceneError(e.loc, "bsdf " + inQuotes(materialName(e)) + " contains itself through <ref>");
+      throw SceneError(e.loc, "bsdf " + quote(materialName(e)) + " contains itself through <ref>");
     }
     mBuilding.insert(&e);
     MaterialDesc m = buildBsdf(e);
@@ -1131,10 +181,11 @@ class SceneBuilder {
   }
 
   MaterialDesc buildBsdf(const XmlElem& e) {
-    requireType(e, {"conductor", "diffuse", "twosided", "roughconductor", "plastic", "roughplastic", "dielectric",
-                    "thindielectric", "roughdielectric"});
+    requireType(e, {"conductor", "diffuse", "twosided", "roughconductor", "plastic", "roughplastic",
+                    "dielectric", "thindielectric", "roughdielectric"});
     const std::string type = pluginType(e);
-    Plugin p(e, type == "twosided" ? std::vector<std::string>{"bsdf", "ref"} : std::vector<std::string>{"texture"});
+    Plugin p(e, type == "twosided" ? std::vector<std::string>{"bsdf", "ref"}
+                                   : std::vector<std::string>{"texture"});
     MaterialDesc m;
     if (type == "diffuse") {
       m.kd = toRgb(p.getColor("reflectance", DVec3(0.5)));
@@ -1169,26 +220,16 @@ class SceneBuilder {
     TextureDesc td;
     td.loc = c.loc;
     td.vDown = true;
-    Prop* fileProp = t.take("filename");
-    if (!fileProp) throw SceneError(t.loc(), t.what() + " needs parameter 'filename'");
-    if (fileProp->kind != PropKind::String)
-      throw SceneError(fileProp->loc, "parameter 'filename' of " + t.what() + " must be a string", "filename");
-    std::string searched;
-    const fs::path path = resolveFile(fileProp->s, c.dir, searched);
-    if (path.empty()) {
-      throw SceneError(fileProp->loc,
-                       "texture image " + inQuotes(fileProp->s) + " not found" +
-                           (searched.empty() ? std::string() : " (looked in " + searched + ")"),
-                       fileProp->s);
-    }
+    const auto [path, fileProp] = requireFile(t, "texture image");
     td.path = path.string();
     if (t.getBool("raw", false)) td.encoding = TextureEncoding::Linear;
     const std::string wrap = toLower(trimmed(t.getString("wrap_mode", "repeat")));
     if (wrap == "clamp") {
       td.wrap = TextureWrap::Clamp;
     } else if (wrap != "repeat") {
-      if (wrap != "mirror") t.fail("wrap_mode", "unsupported wrap_mode " + inQuotes(wrap) + " of " + t.what() +
-                                                    "; supported: clamp, mirror, repeat");
+      if (wrap != "mirror")
+        t.fail("wrap_mode", "unsupported wrap_mode " + quote(wrap) + " of " + t.what() +
+                                "; supported: clamp, mirror, repeat");
       mDesc.warnings.push_back({t.loc(), t.what() + ": wrap_mode 'mirror' is read as 'repeat'"});
     }
     t.take("filter_type");  // OIIO filters (MIP-mapped) whatever Mitsuba would
@@ -1212,8 +253,9 @@ class SceneBuilder {
       requireType(*c, {"bitmap"});
       const std::string name = trimmed(c->value("name"));
       TextureDesc td = readBitmap(*c);
-      const bool diffuseSlot = (type == "diffuse" && name == "reflectance") ||
-                               ((type == "plastic" || type == "roughplastic") && name == "diffuse_reflectance");
+      const bool diffuseSlot =
+          (type == "diffuse" && name == "reflectance") ||
+          ((type == "plastic" || type == "roughplastic") && name == "diffuse_reflectance");
       if (diffuseSlot) {
         td.scale = Rgb(1.0f);
         m.kdMap = td;
@@ -1224,7 +266,7 @@ class SceneBuilder {
         td.encoding = TextureEncoding::Linear;
         m.roughnessMap = td;
       } else {
-        mDesc.warnings.push_back({c->loc, "texture " + inQuotes(name) + " of " + p.what() +
+        mDesc.warnings.push_back({c->loc, "texture " + quote(name) + " of " + p.what() +
                                               " is not mapped (supported: reflectance of diffuse, "
                                               "diffuse_reflectance of plastics, specular_reflectance of "
                                               "rough lobes, alpha); ignored"});
@@ -1241,7 +283,7 @@ class SceneBuilder {
     } else if (dist == "ggx") {
       m.distribution = MicrofacetDistribution::GGX;
     } else {
-      p.fail("distribution", "unsupported microfacet distribution " + inQuotes(dist) + " of " + p.what() +
+      p.fail("distribution", "unsupported microfacet distribution " + quote(dist) + " of " + p.what() +
                                  "; supported: beckmann, ggx");
     }
     double alpha = 0.1;
@@ -1271,7 +313,7 @@ class SceneBuilder {
       const DVec3 eta = p.getColor("eta", DVec3(0.0), false);
       const DVec3 k = p.getColor("k", DVec3(1.0), false);
       if (material != "none")
-        p.fail("material", "bsdf " + inQuotes(p.type()) + ": give either eta and k or a material, not both");
+        p.fail("material", "bsdf " + quote(p.type()) + ": give either eta and k or a material, not both");
       if (eta == DVec3(0.0) && k == DVec3(1.0)) {
         m.fresnel = FresnelModel::None;  // F = 1 at every angle, exactly
       } else {
@@ -1286,7 +328,7 @@ class SceneBuilder {
       if (!found) {
         std::vector<std::string> names = metalNames();
         names.emplace_back("none");
-        p.fail("material", "unsupported conductor material " + inQuotes(material) +
+        p.fail("material", "unsupported conductor material " + quote(material) +
                                "; supported materials: " + joinSorted(names));
       }
       m.fresnel = FresnelModel::Conductor;
@@ -1316,17 +358,17 @@ class SceneBuilder {
       if (!found) {
         std::vector<std::string> names;
         for (const NamedIor& n : kIors) names.emplace_back(n.name);
-        p.fail(name, "unknown index of refraction " + inQuotes(q->s) + " for parameter " +
-                         inQuotes(std::string(name)) + "; known: " + joinSorted(names));
+        p.fail(name, "unknown index of refraction " + quote(q->s) + " for parameter " +
+                         quote(std::string(name)) + "; known: " + joinSorted(names));
       }
     } else if (q->kind == PropKind::Float || q->kind == PropKind::Integer) {
       ior = q->f;
     } else {
       p.fail(name,
-             "parameter " + inQuotes(std::string(name)) + " of " + p.what() + " must be a float or a name");
+             "parameter " + quote(std::string(name)) + " of " + p.what() + " must be a float or a name");
     }
     if (!(ior >= 1.0 && ior < 10.0))
-      p.fail(name, "parameter " + inQuotes(std::string(name)) + " of " + p.what() + " must be in [1, 10)");
+      p.fail(name, "parameter " + quote(std::string(name)) + " of " + p.what() + " must be in [1, 10)");
     return ior;
   }
 
@@ -1343,10 +385,12 @@ class SceneBuilder {
     m.twoSided = true;  // light enters and leaves glass through both sides
     if (type == "roughdielectric") {
       double alpha = p.getFloat("alpha", 0.1);
-      if (p.has("alpha_u") || p.has("alpha_v")) alpha = 0.5 * (p.getFloat("alpha_u", alpha) + p.getFloat("alpha_v", alpha));
+      if (p.has("alpha_u") || p.has("alpha_v"))
+        alpha = 0.5 * (p.getFloat("alpha_u", alpha) + p.getFloat("alpha_v", alpha));
       p.getString("distribution", "beckmann");
       p.take("sample_visible");
-      mDesc.warnings.push_back({p.loc(), p.what() + " is approximated as a smooth dielectric (its roughness alpha " +
+      mDesc.warnings.push_back({p.loc(), p.what() +
+                                             " is approximated as a smooth dielectric (its roughness alpha " +
                                              formatNumber(alpha) + " is not modelled)"});
     }
   }
@@ -1403,8 +447,8 @@ class SceneBuilder {
       searched = "";
       return fs::exists(p) ? p : fs::path();
     }
-    std::vector<fs::path> dirs{fromDir, mReader.mainDir()};
-    dirs.insert(dirs.end(), mReader.searchDirs().begin(), mReader.searchDirs().end());
+    std::vector<fs::path> dirs{fromDir, mXml.mainDir};
+    dirs.insert(dirs.end(), mXml.searchDirs.begin(), mXml.searchDirs.end());
     std::vector<std::string> shown;
     for (const fs::path& d : dirs) {
       const fs::path c = (d / p).lexically_normal();
@@ -1417,7 +461,10 @@ class SceneBuilder {
     return {};
   }
 
-  std::shared_ptr<const TriMesh> loadMesh(Plugin& p) {
+  /// Plugin `p`'s required string parameter 'filename', resolved from its element's
+  /// folder (resolveFile): the file and the parameter. SceneError when the parameter is
+  /// missing or not a string, or when no file has that name ("<what> 'x' not found").
+  std::pair<fs::path, const Prop*> requireFile(Plugin& p, const std::string& what) const {
     Prop* fileProp = p.take("filename");
     if (!fileProp) throw SceneError(p.loc(), p.what() + " needs parameter 'filename'");
     if (fileProp->kind != PropKind::String) {
@@ -1425,13 +472,18 @@ class SceneBuilder {
                        "filename");
     }
     std::string searched;
-    const fs::path path = resolveFile(fileProp->s, p.elem().dir, searched);
+    fs::path path = resolveFile(fileProp->s, p.elem().dir, searched);
     if (path.empty()) {
       throw SceneError(fileProp->loc,
-                       "mesh file " + inQuotes(fileProp->s) + " not found" +
+                       what + " " + quote(fileProp->s) + " not found" +
                            (searched.empty() ? std::string() : " (looked in " + searched + ")"),
                        fileProp->s);
     }
+    return {std::move(path), fileProp};
+  }
+
+  std::shared_ptr<const TriMesh> loadMesh(Plugin& p) {
+    const auto [path, fileProp] = requireFile(p, "mesh file");
     // Mitsuba's obj plugin keys a vertex by its v/vt/vn triple over the whole file (one
     // mesh); its ply plugin keeps the file's vertex list. loadMeshFile does both.
     const std::vector<ShapeDesc> parts =
@@ -1524,7 +576,7 @@ class SceneBuilder {
       const std::string type = pluginType(*emitter);
       if (type != "area") {
         throw SceneError(emitter->attr("type")->valueLoc,
-                         "emitter " + inQuotes(type) + " cannot be nested in a shape; only 'area' can", type);
+                         "emitter " + quote(type) + " cannot be nested in a shape; only 'area' can", type);
       }
       Plugin ep(*emitter, {"texture"});
       // Radiance W/(m^2 sr) leaving the front side (the side the normal points to); a
@@ -1538,7 +590,7 @@ class SceneBuilder {
           s.emissionMap.scale = Rgb(1.0f);
           s.emission = Rgb(1.0f);
         } else {
-          mDesc.warnings.push_back({c->loc, "<" + c->tag + (name.empty() ? "" : " name=" + inQuotes(name)) +
+          mDesc.warnings.push_back({c->loc, "<" + c->tag + (name.empty() ? "" : " name=" + quote(name)) +
                                                 "> in emitter 'area' is not mapped (supported: a bitmap "
                                                 "texture named radiance); ignored"});
         }
@@ -1620,20 +672,7 @@ class SceneBuilder {
       throw SceneError(p.loc(), "only one envmap emitter is supported (the first is at " +
                                     mDesc.environment.loc.str() + ")");
     }
-    Prop* fileProp = p.take("filename");
-    if (!fileProp) throw SceneError(p.loc(), p.what() + " needs parameter 'filename'");
-    if (fileProp->kind != PropKind::String) {
-      throw SceneError(fileProp->loc, "parameter 'filename' of " + p.what() + " must be a string",
-                       "filename");
-    }
-    std::string searched;
-    const fs::path path = resolveFile(fileProp->s, p.elem().dir, searched);
-    if (path.empty()) {
-      throw SceneError(fileProp->loc,
-                       "environment image " + inQuotes(fileProp->s) + " not found" +
-                           (searched.empty() ? std::string() : " (looked in " + searched + ")"),
-                       fileProp->s);
-    }
+    const auto [path, fileProp] = requireFile(p, "environment image");
     EnvironmentDesc& env = mDesc.environment;
     env.loc = p.loc();
     env.type = EnvironmentType::Map;
@@ -1693,7 +732,7 @@ class SceneBuilder {
         p.fail("fov_axis",
                "parameter 'fov_axis' of sensor 'perspective' must be one of diagonal, larger, smaller, "
                "x, y; got " +
-                   inQuotes(axis));
+                   quote(axis));
       }
       cam.fovAxis = it->second;
     } else if (p.has("focal_length")) {
@@ -1810,13 +849,13 @@ class SceneBuilder {
         mDesc.warnings.push_back(
             {e.loc, "max_depth 0 renders nothing in Mitsuba; radray shows emitters only (path depth 0)"});
     }
-    mDesc.warnings.push_back({e.loc, "integrator " + inQuotes(p.type()) +
+    mDesc.warnings.push_back({e.loc, "integrator " + quote(p.type()) +
                                          " is not modelled; radray renders with its own method (ignored)"});
     p.warnUnused(mDesc);
   }
 
   SceneDesc& mDesc;
-  const TreeReader& mReader;
+  const XmlScene& mXml;
   std::map<std::string, const XmlElem*> mIds;
   std::map<const XmlElem*, int> mMaterialOf;
   std::set<const XmlElem*> mBuilding;
@@ -1831,9 +870,8 @@ SceneDesc loadMitsubaScene(const std::string& path) {
   SceneDesc desc;
   desc.path = path;
   desc.camera.loc = desc.film.loc = desc.render.loc = SourceLoc{path, 0, 0};
-  TreeReader reader;
-  const XmlElem scene = reader.readScene(path);
-  SceneBuilder(desc, reader).build(scene);
+  const XmlScene xml = readXmlScene(path);
+  SceneBuilder(desc, xml).build(xml.scene);
   validateScene(desc, desc.warnings);
   return desc;
 }

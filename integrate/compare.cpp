@@ -10,7 +10,9 @@
 
 #include <unistd.h>
 
+#include "core/atomic_file.h"
 #include "core/scene_desc.h"
+#include "core/text.h"
 #include "integrate/compare_plot.h"
 #include "radray/error.h"
 #include "radray/radray.h"
@@ -37,29 +39,7 @@ std::string formatG(double v, int digits = 6) {
 
 /// Writes to a temporary name beside `path`, then renames it into place.
 void writeTextFile(const fs::path& path, const std::string& text) {
-  const fs::path tmp = path.parent_path() / (std::string(".") + path.filename().string() + ".tmp-" + std::to_string(::getpid()));
-  {
-    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-    f << text;
-    f.flush();
-    if (!f) {
-      std::error_code ec;
-      fs::remove(tmp, ec);
-      throw Error("cannot write '" + path.string() + "'");
-    }
-  }
-  std::error_code ec;
-  fs::rename(tmp, path, ec);
-  if (ec) {
-    fs::remove(tmp, ec);
-    throw Error("cannot write '" + path.string() + "': " + ec.message());
-  }
-}
-
-std::string joined(const std::vector<std::string>& v) {
-  std::string s;
-  for (const auto& x : v) s += (s.empty() ? "" : ", ") + x;
-  return s;
+  writeFileAtomically(path.string(), text);
 }
 
 /// "t0.5s", "t2s": a time budget as a file-name suffix.
@@ -70,7 +50,7 @@ void checkOptions(const CompareOptions& o) {
   const auto& valid = availableMethods();
   for (const auto& m : o.methods)
     if (std::find(valid.begin(), valid.end(), m) == valid.end())
-      throw Error("unknown method '" + m + "'; valid methods: " + joined(valid));
+      throw Error(unknownName("method", m, "methods", valid, NameOrder::AsGiven));
   for (size_t i = 0; i < o.methods.size(); ++i)
     for (size_t j = 0; j < i; ++j)
       if (o.methods[i] == o.methods[j]) throw Error("compare: method '" + o.methods[i] + "' is given twice");

@@ -328,20 +328,8 @@ std::string describeMethod(const std::string& name) {
 
 std::string defaultMethod() { return "hybrid"; }
 
-namespace {
-
-/// Everything a render needs once the scene is prepared: the method, the job, the
-/// analysis and (for radiosity and hybrid) the solution.
-struct Session {
-  std::unique_ptr<PreparedScene> scene;
-  const Method* method = nullptr;
-  RenderJob job;
-  std::unique_ptr<RadiositySolution> solution;
-  std::unique_ptr<Integrator> integrator;
-};
-
-Session startSession(const std::string& scenePath, const RenderOptions& options, Observer* observer,
-                     RunStats& stats, SceneDesc* given = nullptr) {
+StagedScene stageLoad(const std::string& scenePath, SceneDesc* given, const RenderOptions& options,
+                      Observer* observer, RunStats& stats) {
   stats.scene = scenePath;
   if (options.width < 0 || options.height < 0 || options.spp < 0 || options.threads < 0)
     throw Error("width, height, spp and threads must not be negative");
@@ -354,13 +342,16 @@ Session startSession(const std::string& scenePath, const RenderOptions& options,
   if (!options.method.empty() && !find(options.method))
     throw Error("unknown method '" + options.method + "'; valid methods: " + joined(availableMethods()));
 
-  Session s;
+  StagedScene s;
+  s.options = options;
   s.scene = loadAndPrepare(scenePath, options, observer, stats, given);
   const std::string name = !options.method.empty()          ? options.method
                            : !s.scene->render.method.empty() ? s.scene->render.method
                                                              : defaultMethod();
-  s.method = find(name);
-  if (!s.method) throw Error("unknown method '" + name + "'; valid methods: " + joined(availableMethods()));
+  const Method* method = find(name);
+  if (!method) throw Error("unknown method '" + name + "'; valid methods: " + joined(availableMethods()));
+  s.method = name;
+  s.needsSolution = method->needsSolution;
 
   RenderJob& job = s.job;
   job.width = s.scene->film.width;
@@ -385,18 +376,25 @@ Session startSession(const std::string& scenePath, const RenderOptions& options,
                   "--mesh-edges polygons)");
     job.meshLines = options.meshLines;
   }
-  const SceneNeeds needs = analyzeScene(*s.scene);
-  stats.decisions = needs.decisions;
-  if (s.method->needsSolution && (needs.radiosityPass || !options.solution.empty()))
-    s.solution = solveOrLoad(*s.scene, options, job.seed, observer, stats, gathersAtVertices(name, options));
-  s.integrator = s.method->make(MethodContext{*s.scene, s.solution.get(), options, job, stats, observer});
+  s.needs = analyzeScene(*s.scene);
+  stats.decisions = s.needs.decisions;
+  s.solveWanted = s.needsSolution && (s.needs.radiosityPass || !options.solution.empty());
+  s.vertexGather = gathersAtVertices(name, options);
   return s;
 }
 
-Image renderSession(const Session& s, const RenderJob& job, const RenderOptions& options, Observer* observer,
-                    RunStats& stats) {
-  if (options.timeBudget > 0.0) {
-    Image img = renderWithinBudget(*s.scene, *s.integrator, job, options.timeBudget, observer, stats);
+void stageSolve(StagedScene& s, Observer* observer, RunStats& stats) {
+  if (s.integrator) return;
+  if (s.solveWanted) s.solution = solveOrLoad(*s.scene, s.options, s.job.seed, observer, stats, s.vertexGather);
+  const auto& all = methods();
+  const auto it = std::find_if(all.begin(), all.end(), [&](const Method& m) { return m.name == s.method; });
+  s.integrator = it->make(MethodContext{*s.scene, s.solution.get(), s.options, s.job, stats, observer});
+}
+
+Image stageRender(const StagedScene& s, const RenderJob& job, Observer* observer, RunStats& stats) {
+  if (!s.integrator) throw Error("render before solve (internal: stageSolve makes the integrator)");
+  if (s.options.timeBudget > 0.0) {
+    Image img = renderWithinBudget(*s.scene, *s.integrator, job, s.options.timeBudget, observer, stats);
     stats.spp = std::stoi(img.metadata()["spp"]);
     return img;
   }
@@ -404,13 +402,22 @@ Image renderSession(const Session& s, const RenderJob& job, const RenderOptions&
   return renderImage(*s.scene, *s.integrator, job, observer, stats);
 }
 
+namespace {
+
+StagedScene startSession(const std::string& scenePath, const RenderOptions& options, Observer* observer,
+                         RunStats& stats, SceneDesc* given = nullptr) {
+  StagedScene s = stageLoad(scenePath, given, options, observer, stats);
+  stageSolve(s, observer, stats);
+  return s;
+}
+
 /// renderScene and renderSceneDesc: `given`, when set, is the scene already loaded.
 RenderResult renderFrom(const std::string& name, SceneDesc* given, const RenderOptions& options, Observer* observer) {
   RenderResult result;
-  const Session s = startSession(name, options, observer, result.stats, given);
+  const StagedScene s = startSession(name, options, observer, result.stats, given);
   RenderJob job = s.job;
   job.partialOnCancel = options.partialOnCancel;
-  result.image = renderSession(s, job, options, observer, result.stats);
+  result.image = stageRender(s, job, observer, result.stats);
   result.image.metadata()["scene"] = name;
   return result;
 }
@@ -429,7 +436,7 @@ RenderResult renderScene(const std::string& scenePath, const RenderOptions& opti
 RunStats renderViews(const std::string& scenePath, const std::string& viewsPath, const RenderOptions& options,
                      const std::function<void(int, const Image&)>& onView, Observer* observer) {
   RunStats stats;
-  const Session s = startSession(scenePath, options, observer, stats);
+  const StagedScene s = startSession(scenePath, options, observer, stats);
   // Views are in the scene's world; the prepared scene is relative to its origin.
   CameraDesc base = s.scene->cameraDesc;
   base.toWorld[3] += glm::dvec4(s.scene->origin, 0.0);
@@ -440,7 +447,7 @@ RunStats renderViews(const std::string& scenePath, const std::string& viewsPath,
     job.camera = &views[i];
     RunStats viewStats;
     const auto t0 = Clock::now();
-    Image img = renderSession(s, job, options, observer, viewStats);
+    Image img = stageRender(s, job, observer, viewStats);
     stats.addStage("view " + std::to_string(i), since(t0));
     for (const auto& [c, v] : viewStats.counters) stats.add(c, v);
     stats.spp = viewStats.spp;

@@ -1,13 +1,17 @@
-// Internal to radray (not installed): the pipeline behind the public renderScene,
-// started from a scene already in memory. Tests perturb a loaded SceneDesc (scale,
-// translation, re-triangulation, duplicates) and render it through the very path the
-// command line takes; issue 19's stage API will make this public.
+// Internal to radray (not installed): the pipeline behind the public renderScene and
+// Session, in stages a caller can hold: load and prepare (with the analysis), solve
+// (with the method's set-up), render any number of views.
 #pragma once
 
+#include <memory>
 #include <string>
 
 #include "core/scene_desc.h"
+#include "integrate/analysis.h"
+#include "radiosity/radiosity.h"
 #include "radray/radray.h"
+#include "raytrace/integrator.h"
+#include "raytrace/prepared_scene.h"
 
 namespace radray {
 
@@ -15,5 +19,30 @@ namespace radray {
 /// statistics and metadata (file-relative paths inside `desc` are already resolved).
 RenderResult renderSceneDesc(SceneDesc desc, const std::string& name, const RenderOptions& options,
                              Observer* observer = nullptr);
+
+/// A scene between the stages: prepared and analysed (stageLoad), then solved with its
+/// integrator made (stageSolve); rendered by stageRender any number of times.
+struct StagedScene {
+  std::unique_ptr<PreparedScene> scene;
+  RenderOptions options;      ///< what the stages were asked for
+  std::string method;         ///< the method resolved (options, else the scene's, else the default)
+  bool needsSolution = false; ///< the method reads a radiosity solution
+  RenderJob job;              ///< the scene's view at its film size
+  SceneNeeds needs;
+  bool solveWanted = false;   ///< needsSolution and (a diffuse surface is lit or a solution file is given)
+  bool vertexGather = false;  ///< the hybrid's solve for a gather at the vertices
+  std::unique_ptr<RadiositySolution> solution;
+  std::unique_ptr<Integrator> integrator;  ///< null until stageSolve
+};
+
+/// Checks the options, loads (or takes `given`) and prepares the scene, resolves the
+/// method and analyses the scene. Stages and decisions go to `stats`.
+StagedScene stageLoad(const std::string& name, SceneDesc* given, const RenderOptions& options, Observer* observer,
+                      RunStats& stats);
+/// Solves (or loads options.solution) where the plan wants it and makes the integrator
+/// (the hybrid's lamp visibility, soft lamps and vertex gather happen here). Once.
+void stageSolve(StagedScene& s, Observer* observer, RunStats& stats);
+/// Renders `job` (a copy of s.job, perhaps with another camera and size) after stageSolve.
+Image stageRender(const StagedScene& s, const RenderJob& job, Observer* observer, RunStats& stats);
 
 }  // namespace radray

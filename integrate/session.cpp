@@ -1,0 +1,334 @@
+// radray::Session (include/radray/session.h): the public face of the pipeline's stages
+// (integrate/pipeline_internal.h), with per-session progress and cancellation.
+#include "radray/session.h"
+
+#include <chrono>
+#include <mutex>
+
+#include "core/scene_desc.h"
+#include "integrate/pipeline_internal.h"
+#include "integrate/scene_builder_impl.h"
+#include "radray/scene_builder.h"
+
+namespace radray {
+
+template <>
+const std::vector<std::pair<std::string, RenderMethod>>& enumNames<RenderMethod>() {
+  static const std::vector<std::pair<std::string, RenderMethod>> k = {{"whitted", RenderMethod::Whitted},
+                                                                       {"path", RenderMethod::Path},
+                                                                       {"radiosity", RenderMethod::Radiosity},
+                                                                       {"hybrid", RenderMethod::Hybrid}};
+  return k;
+}
+template <>
+const std::vector<std::pair<std::string, SolverKind>>& enumNames<SolverKind>() {
+  static const std::vector<std::pair<std::string, SolverKind>> k = {{"dense", SolverKind::Dense},
+                                                                     {"progressive", SolverKind::Progressive},
+                                                                     {"hierarchical", SolverKind::Hierarchical}};
+  return k;
+}
+template <>
+const std::vector<std::pair<std::string, ShadingMode>>& enumNames<ShadingMode>() {
+  static const std::vector<std::pair<std::string, ShadingMode>> k = {
+      {"flat", ShadingMode::Flat}, {"gouraud", ShadingMode::Gouraud}, {"phong", ShadingMode::Phong}};
+  return k;
+}
+template <>
+const std::vector<std::pair<std::string, MeshEdges>>& enumNames<MeshEdges>() {
+  static const std::vector<std::pair<std::string, MeshEdges>> k = {{"elements", MeshEdges::Elements},
+                                                                    {"polygons", MeshEdges::Polygons}};
+  return k;
+}
+
+RenderOptions toRenderOptions(const SessionOptions& s) {
+  RenderOptions o;
+  if (s.method) o.method = nameOf(*s.method);
+  o.width = s.width.value_or(0);
+  o.height = s.height.value_or(0);
+  o.spp = s.spp.value_or(0);
+  o.seed = s.seed;
+  o.threads = s.threads;
+  o.mirrorDepth = s.mirrorDepth.value_or(-1);
+  if (s.pathUnlimited) o.pathDepth = -1;
+  else if (s.pathDepth) o.pathDepth = *s.pathDepth;
+  o.adaptiveError = s.adaptiveError.value_or(-1.0f);
+  o.solver = nameOf(s.radiosity.solver);
+  o.elements = s.radiosity.elements.value_or(0);
+  o.tolerance = s.radiosity.tolerance.value_or(0.0);
+  o.mirrorBounces = s.radiosity.mirrorBounces.value_or(-1);
+  o.shadowConstraints = s.radiosity.shadowConstraints;
+  o.linkBudget = s.radiosity.linkBudget.value_or(0);
+  o.linkEpsilon = s.radiosity.linkEpsilon.value_or(0.0);
+  o.memoryLimit = s.radiosity.memoryLimit.value_or(0);
+  o.solution = s.radiosity.solutionFile;
+  o.gather = s.hybrid.gather.value_or(0);
+  o.vertexGather = s.hybrid.vertexGather.value_or(-1);
+  o.localGather = s.hybrid.localGather;
+  o.lampSamples = s.hybrid.lampSamples.value_or(0);
+  o.closedFormLamps = s.hybrid.closedFormLamps;
+  if (s.display.shading) o.shading = nameOf(*s.display.shading);
+  o.meshLines = s.display.meshLines;
+  o.meshEdges = nameOf(s.display.meshEdges);
+  o.maxPixels = s.limits.maxPixels;
+  o.maxTriangles = s.limits.maxTriangles;
+  o.maxElements = s.limits.maxElements;
+  return o;
+}
+
+SessionOptions fromRenderOptions(const RenderOptions& o) {
+  SessionOptions s;
+  if (!o.method.empty()) s.method = parseName<RenderMethod>("method", o.method);
+  if (o.width > 0) s.width = o.width;
+  if (o.height > 0) s.height = o.height;
+  if (o.spp > 0) s.spp = o.spp;
+  s.seed = o.seed;
+  s.threads = o.threads;
+  if (o.mirrorDepth >= 0) s.mirrorDepth = o.mirrorDepth;
+  if (o.pathDepth) {
+    if (*o.pathDepth < 0) s.pathUnlimited = true;
+    else s.pathDepth = *o.pathDepth;
+  }
+  if (o.adaptiveError >= 0.0f) s.adaptiveError = o.adaptiveError;
+  s.radiosity.solver = parseName<SolverKind>("solver", o.solver);
+  if (o.elements > 0) s.radiosity.elements = o.elements;
+  if (o.tolerance > 0.0) s.radiosity.tolerance = o.tolerance;
+  if (o.mirrorBounces >= 0) s.radiosity.mirrorBounces = o.mirrorBounces;
+  s.radiosity.shadowConstraints = o.shadowConstraints;
+  if (o.linkBudget > 0) s.radiosity.linkBudget = o.linkBudget;
+  if (o.linkEpsilon > 0.0) s.radiosity.linkEpsilon = o.linkEpsilon;
+  if (o.memoryLimit > 0) s.radiosity.memoryLimit = o.memoryLimit;
+  s.radiosity.solutionFile = o.solution;
+  if (o.gather > 0) s.hybrid.gather = o.gather;
+  if (o.vertexGather >= 0) s.hybrid.vertexGather = o.vertexGather;
+  s.hybrid.localGather = o.localGather;
+  if (o.lampSamples > 0) s.hybrid.lampSamples = o.lampSamples;
+  s.hybrid.closedFormLamps = o.closedFormLamps;
+  if (!o.shading.empty()) s.display.shading = parseName<ShadingMode>("shading", o.shading);
+  s.display.meshLines = o.meshLines;
+  s.display.meshEdges = parseName<MeshEdges>("mesh edges", o.meshEdges);
+  s.limits = {o.maxPixels, o.maxTriangles, o.maxElements};
+  return s;
+}
+
+const Decision* Plan::find(const std::string& what) const {
+  for (const Decision& d : decisions)
+    if (d.what == what) return &d;
+  return nullptr;
+}
+
+CameraSpec CameraSpec::lookAt(std::array<double, 3> eye, std::array<double, 3> target, std::array<double, 3> up,
+                              double fovDeg) {
+  CameraSpec c;
+  c.eye = eye, c.target = target, c.up = up, c.fovDeg = fovDeg;
+  return c;
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+/// Decisions as the analysis words them: "modelled: why" / "skipped: why".
+Decision toDecision(const std::string& what, const std::string& text) {
+  Decision d{what, true, text};
+  for (const char* prefix : {"modelled: ", "skipped: "}) {
+    const std::string p = prefix;
+    if (text.compare(0, p.size(), p) == 0) {
+      d.modelled = p[0] == 'm';
+      d.reason = text.substr(p.size());
+    }
+  }
+  return d;
+}
+
+/// The session's Observer: progress with the stage's elapsed time and ETA to the
+/// callback, and the cancel token read on every report.
+class SessionObserver : public Observer {
+ public:
+  ProgressCallback callback;
+  CancelToken token;
+
+  bool progress(const std::string& stage, double fraction) override {
+    const auto now = Clock::now();
+    if (stage != mStage || fraction < mLast) mStage = stage, mStart = now;
+    mLast = fraction;
+    if (callback) {
+      Progress p;
+      p.stage = stage;
+      p.fraction = fraction;
+      p.elapsedSeconds = std::chrono::duration<double>(now - mStart).count();
+      if (fraction >= 0.01) p.etaSeconds = p.elapsedSeconds * (1.0 - fraction) / fraction;
+      callback(p);
+    }
+    return !token.cancelled();
+  }
+
+ private:
+  std::string mStage;
+  double mLast = 0.0;
+  Clock::time_point mStart = Clock::now();
+};
+
+}  // namespace
+
+DMat4 toDMat4(const std::array<double, 16>& rowMajor) {
+  DMat4 m(1.0);
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) m[c][r] = rowMajor[r * 4 + c];
+  return m;
+}
+
+CameraDesc toCameraDesc(const CameraSpec& c, const SourceLoc& loc) {
+  CameraDesc d;
+  d.loc = loc;
+  d.type = c.projection == Projection::Orthographic ? CameraType::Orthographic : CameraType::Perspective;
+  if (c.matrix) {
+    d.toWorld = toDMat4(*c.matrix);
+  } else {
+    const DVec3 eye(c.eye[0], c.eye[1], c.eye[2]), target(c.target[0], c.target[1], c.target[2]),
+        up(c.up[0], c.up[1], c.up[2]);
+    if (!(glm::length(target - eye) > 0.0)) throw SceneError(loc, "camera: eye and target are the same point");
+    if (!(glm::length(glm::cross(target - eye, up)) > 0.0))
+      throw SceneError(loc, "camera: up is parallel to the viewing direction (or zero)");
+    d.toWorld = lookAtMatrix(eye, target, up);
+  }
+  d.fovDeg = c.fovDeg;
+  d.fovAxis = static_cast<FovAxis>(static_cast<int>(c.fovSpan));
+  d.orthoHeight = c.orthoHeight;
+  d.nearClip = c.nearClip;
+  return d;
+}
+
+struct Session::Impl {
+  std::string name;
+  StagedScene staged;
+  RunStats stats;
+  Plan plan;
+  SessionObserver observer;
+};
+
+Session::Session(std::unique_ptr<Impl> impl) : mImpl(std::move(impl)) {}
+Session::Session(Session&&) noexcept = default;
+Session& Session::operator=(Session&&) noexcept = default;
+Session::~Session() = default;
+
+namespace {
+
+std::unique_ptr<Session::Impl> startImpl(const std::string& name, SceneDesc* given, const SessionOptions& options) {
+  auto impl = std::make_unique<Session::Impl>();
+  impl->name = name;
+  impl->staged = stageLoad(name, given, toRenderOptions(options), &impl->observer, impl->stats);
+  Plan& p = impl->plan;
+  const StagedScene& s = impl->staged;
+  p.method = parseName<RenderMethod>("method", s.method);
+  p.radiosityPass = s.needs.radiosityPass;
+  p.mirrorRays = s.needs.mirrorRays;
+  p.glossyRays = s.needs.glossyRays;
+  p.lampShadowRays = s.needs.lampShadowRays;
+  p.solve = s.solveWanted;
+  p.vertexGather = s.solveWanted && s.vertexGather;
+  for (const auto& [what, text] : s.needs.decisions) p.decisions.push_back(toDecision(what, text));
+  return impl;
+}
+
+}  // namespace
+
+Session Session::load(const std::string& path, const SessionOptions& options) {
+  return Session(startImpl(path, nullptr, options));
+}
+
+Session Session::build(const SceneBuilder& builder, const SessionOptions& options) {
+  SceneDesc desc = builder.impl().desc;
+  validateScene(desc, desc.warnings);
+  return Session(startImpl(builder.impl().desc.path, &desc, options));
+}
+
+const Plan& Session::plan() const { return mImpl->plan; }
+
+void Session::solve() {
+  if (mImpl->staged.integrator) return;
+  stageSolve(mImpl->staged, &mImpl->observer, mImpl->stats);
+}
+
+bool Session::solved() const { return mImpl->staged.integrator != nullptr; }
+
+Frame Session::render(const CameraSpec& camera, FrameOptions frame) {
+  frame.camera = camera;
+  return render(frame);
+}
+
+Frame Session::render(const FrameOptions& frame) {
+  solve();
+  const StagedScene& s = mImpl->staged;
+  RenderJob job = s.job;
+  job.partialOnCancel = true;
+  if (frame.width) job.width = *frame.width;
+  if (frame.height) job.height = *frame.height;
+  if (frame.spp) job.spp = *frame.spp;
+  if (frame.seed) job.seed = *frame.seed;
+  if (job.width <= 0 || job.height <= 0 || job.spp <= 0)
+    throw Error("render: width, height and spp must be positive, got " + std::to_string(job.width) + " x " +
+                std::to_string(job.height) + " at " + std::to_string(job.spp) + " spp");
+  const uint64_t pixels = uint64_t(job.width) * uint64_t(job.height);
+  if (s.options.maxPixels > 0 && pixels > s.options.maxPixels)
+    throw Error("image size " + std::to_string(job.width) + " x " + std::to_string(job.height) +
+                " exceeds the limit of " + std::to_string(s.options.maxPixels) + " pixels (Limits::maxPixels)");
+  CameraDesc view;
+  if (frame.camera) {
+    view = toCameraDesc(*frame.camera, SourceLoc{mImpl->name});
+    SceneDesc check;  // the loaders' checks of a camera, on the camera alone
+    check.camera = view;
+    validateScene(check);
+    view.toWorld = s.scene->toLocal(view.toWorld);
+    job.camera = &view;
+  } else if (job.width != s.job.width || job.height != s.job.height) {
+    job.camera = &s.scene->cameraDesc;  // the scene's view at another size
+  }
+  Frame out;
+  if (!(frame.timeBudget >= 0.0)) throw Error("render: the time budget must not be negative");
+  if (frame.timeBudget > 0.0) {
+    Image img = renderWithinBudget(*s.scene, *s.integrator, job, frame.timeBudget, &mImpl->observer, out.stats);
+    out.stats.spp = std::stoi(img.metadata()["spp"]);
+    out.image = std::move(img);
+  } else {
+    out.image = stageRender(s, job, &mImpl->observer, out.stats);
+  }
+  out.stats.scene = mImpl->name;
+  out.stats.method = s.method;
+  out.stats.width = job.width;
+  out.stats.height = job.height;
+  out.stats.seed = job.seed;
+  out.stats.triangles = mImpl->stats.triangles;
+  out.image.metadata()["scene"] = mImpl->name;
+  out.partial = out.image.metadata().count("radray:partial") > 0;
+  return out;
+}
+
+CameraSpec Session::camera() const {
+  const PreparedScene& scene = *mImpl->staged.scene;
+  const CameraDesc& d = scene.cameraDesc;
+  CameraSpec c;
+  c.projection = d.type == CameraType::Orthographic ? Projection::Orthographic : Projection::Perspective;
+  DMat4 m = d.toWorld;
+  m[3] += glm::dvec4(scene.origin, 0.0);
+  std::array<double, 16> rm{};
+  for (int r = 0; r < 4; ++r)
+    for (int col = 0; col < 4; ++col) rm[r * 4 + col] = m[col][r];
+  c.matrix = rm;
+  c.fovDeg = d.fovDeg;
+  c.fovSpan = static_cast<FovSpan>(static_cast<int>(d.fovAxis));
+  c.orthoHeight = d.orthoHeight;
+  c.nearClip = d.nearClip;
+  return c;
+}
+
+void Session::setProgress(ProgressCallback callback) { mImpl->observer.callback = std::move(callback); }
+CancelToken Session::cancelToken() const { return mImpl->observer.token; }
+const RunStats& Session::stats() const { return mImpl->stats; }
+
+void Session::saveSolution(const std::string& path) const {
+  if (!mImpl->staged.solution) throw Error("saveSolution: the session holds no radiosity solution (solve first; "
+                                           "method " + mImpl->staged.method + (mImpl->staged.needsSolution ? "" : " reads none") + ")");
+  mImpl->staged.solution->save(path);
+}
+
+}  // namespace radray

@@ -1,0 +1,448 @@
+// The stage API (radray/session.h) and the scene builder (radray/scene_builder.h):
+// known answers (the albedo-0.99 furnace), bit-identity with the file path and with
+// renderScene, the plan, the walkthrough at no solve cost, per-session progress and
+// cancellation across threads, and the builder's errors word for word.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <thread>
+
+#include "radray/radray.h"
+#include "radray/scene_builder.h"
+#include "radray/session.h"
+
+namespace radray {
+namespace {
+
+const std::string kSrc = RADRAY_SOURCE_DIR;
+const std::string kFurnace = kSrc + "/scenes/hard/furnace_099.json";
+const std::string kCornellMirror = kSrc + "/scenes/cornell-mirror/scene.json";
+
+double meanOf(const Image& img, const std::string& channel) {
+  const int c = img.channelIndex(channel);
+  double s = 0.0;
+  for (int y = 0; y < img.height(); ++y)
+    for (int x = 0; x < img.width(); ++x) s += img.at(x, y, c);
+  return s / (double(img.width()) * img.height());
+}
+
+/// Every channel of every pixel equal, bit for bit (and the same channel names).
+void expectBitIdentical(const Image& a, const Image& b) {
+  ASSERT_EQ(a.width(), b.width());
+  ASSERT_EQ(a.height(), b.height());
+  ASSERT_EQ(a.channelNames(), b.channelNames());
+  size_t differ = 0;
+  for (size_t i = 0; i < a.data().size(); ++i)
+    if (std::memcmp(&a.data()[i], &b.data()[i], sizeof(float)) != 0) ++differ;
+  EXPECT_EQ(differ, 0u) << "of " << a.data().size() << " values";
+}
+
+/// scenes/hard/furnace_099.json built by hand: a closed box of albedo 0.99 whose inside
+/// emits radiance 1, seen from inside.
+SceneBuilder furnaceBuilder() {
+  SceneBuilder b("furnace");
+  MaterialSpec wall;
+  wall.name = "wall";
+  wall.kd = {0.99f, 0.99f, 0.99f};
+  b.addMaterial(wall);
+  ShapeSpec box;
+  box.material = "wall";
+  box.emission = Rgb3{1.0f, 1.0f, 1.0f};
+  box.flipNormals = true;
+  b.addBox("furnace", box);
+  CameraSpec cam = CameraSpec::lookAt({0.1, -0.2, 0.05}, {0.4, 0.3, 1.0}, {0, 1, 0}, 90.0);
+  b.setCamera(cam);
+  b.setFilm(8, 8);
+  b.setSpp(4);
+  b.setMirrorDepth(65536);
+  return b;
+}
+
+/// scenes/cornell-mirror/scene.json built by hand, number for number.
+SceneBuilder cornellMirrorBuilder() {
+  SceneBuilder b("cornell-mirror (built)");
+  auto mat = [&](const std::string& name, Rgb3 kd) {
+    MaterialSpec m;
+    m.name = name;
+    m.kd = kd;
+    return m;
+  };
+  b.addMaterial(mat("left", {0.63f, 0.065f, 0.05f}));
+  b.addMaterial(mat("right", {0.14f, 0.45f, 0.091f}));
+  b.addMaterial(mat("white", {0.725f, 0.71f, 0.68f}));
+  MaterialSpec mirror;
+  mirror.name = "mirror";
+  mirror.kr = {1.0f, 1.0f, 1.0f};
+  b.addMaterial(mirror);
+  MaterialSpec glossy = mat("glossy", {0.45f, 0.44f, 0.42f});
+  glossy.ks = {0.35f, 0.35f, 0.35f};
+  glossy.ns = 60.0f;
+  glossy.phong = PhongNormalization::Energy;
+  b.addMaterial(glossy);
+  b.addMaterial(mat("light", {0.0f, 0.0f, 0.0f}));
+  auto shape = [](const std::string& material, Matrix4 m) {
+    ShapeSpec s;
+    s.material = material;
+    s.toWorld = m;
+    return s;
+  };
+  b.addRectangle("Floor", shape("white", {-4.37114e-008, 1, 4.37114e-008, 0, 0, -8.74228e-008, 2, 0, 1,
+                                          4.37114e-008, 1.91069e-015, 0, 0, 0, 0, 1}));
+  b.addRectangle("Ceiling", shape("white", {-1, 7.64274e-015, -1.74846e-007, 0, 8.74228e-008, 8.74228e-008, -2, 2,
+                                            0, -1, -4.37114e-008, 0, 0, 0, 0, 1}));
+  b.addRectangle("BackWall", shape("white", {1.91069e-015, 1, 1.31134e-007, 0, 1, 3.82137e-015, -8.74228e-008, 1,
+                                             -4.37114e-008, 1.31134e-007, -2, -1, 0, 0, 0, 1}));
+  b.addRectangle("RightWall", shape("right", {4.37114e-008, -1.74846e-007, 2, 1, 1, 3.82137e-015, -8.74228e-008, 1,
+                                              3.82137e-015, 1, 2.18557e-007, 0, 0, 0, 0, 1}));
+  b.addRectangle("LeftWall", shape("left", {-4.37114e-008, 8.74228e-008, -2, -1, 1, 3.82137e-015, -8.74228e-008, 1,
+                                            0, -1, -4.37114e-008, 0, 0, 0, 0, 1}));
+  b.addBox("ShortBox", shape("glossy", {0.0851643, 0.289542, 1.31134e-008, 0.328631, 3.72265e-009, 1.26563e-008,
+                                        -0.3, 0.3, -0.284951, 0.0865363, 5.73206e-016, 0.374592, 0, 0, 0, 1}));
+  b.addBox("TallBox", shape("mirror", {0.286776, 0.098229, -2.29282e-015, -0.335439, -4.36233e-009, 1.23382e-008,
+                                       -0.6, 0.6, -0.0997984, 0.282266, 2.62268e-008, -0.291415, 0, 0, 0, 1}));
+  ShapeSpec light = shape("light", {0.235, -1.66103e-008, -7.80685e-009, -0.005, -2.05444e-008, 3.90343e-009,
+                                    -0.0893, 1.98, 2.05444e-008, 0.19, 8.30516e-009, -0.03, 0, 0, 0, 1});
+  light.emission = Rgb3{17.0f, 12.0f, 4.0f};
+  b.addRectangle("Light", light);
+  CameraSpec cam;
+  cam.matrix = Matrix4{-1, 0, 0, 0, 0, 1, 0, 1, 0, 0, -1, 6.8, 0, 0, 0, 1};
+  cam.fovDeg = 19.5;
+  cam.fovSpan = FovSpan::X;
+  b.setCamera(cam);
+  b.setFilm(256, 256, PixelFilter::Tent);
+  b.setSpp(64);
+  b.setMirrorDepth(8);
+  return b;
+}
+
+SessionOptions smallHybrid() {
+  SessionOptions o;
+  o.method = RenderMethod::Hybrid;
+  o.width = 32;
+  o.height = 32;
+  o.spp = 2;
+  o.radiosity.elements = 96;
+  o.hybrid.vertexGather = 16;
+  return o;
+}
+
+TEST(Session, BuiltFurnaceGivesOneHundred) {
+  SessionOptions o;
+  o.method = RenderMethod::Hybrid;
+  o.radiosity.elements = 96;
+  Session s = Session::build(furnaceBuilder(), o);
+  const Frame f = s.render();
+  // B = E / (1 - rho) = 1 / 0.01 = 100 (DESIGN.md section 6).
+  for (const char* c : {"R", "G", "B"}) EXPECT_NEAR(meanOf(f.image, c), 100.0, 0.5) << c;
+  EXPECT_FALSE(f.partial);
+}
+
+TEST(Session, BuiltFurnaceIsBitIdenticalToTheFile) {
+  SessionOptions o;
+  o.method = RenderMethod::Hybrid;
+  o.radiosity.elements = 96;
+  expectBitIdentical(Session::load(kFurnace, o).render().image, Session::build(furnaceBuilder(), o).render().image);
+}
+
+TEST(Session, BuiltCornellBoxIsBitIdenticalToTheFile) {
+  for (RenderMethod m : {RenderMethod::Hybrid, RenderMethod::Path}) {
+    SessionOptions o = smallHybrid();
+    o.method = m;
+    SCOPED_TRACE(nameOf(m));
+    const Frame fromFile = Session::load(kCornellMirror, o).render();
+    const Frame built = Session::build(cornellMirrorBuilder(), o).render();
+    EXPECT_GT(meanOf(fromFile.image, "R"), 0.01);  // not a black image compared with a black one
+    expectBitIdentical(fromFile.image, built.image);
+  }
+}
+
+TEST(Session, RenderIsBitIdenticalToRenderScene) {
+  const SessionOptions o = smallHybrid();
+  const RenderResult r = renderScene(kCornellMirror, toRenderOptions(o));
+  expectBitIdentical(Session::load(kCornellMirror, o).render().image, r.image);
+}
+
+TEST(Session, PlanSaysWhatTheAnalysisDecided) {
+  const Session mirror = Session::load(kCornellMirror, smallHybrid());
+  const Plan& p = mirror.plan();
+  EXPECT_EQ(p.method, RenderMethod::Hybrid);
+  EXPECT_TRUE(p.radiosityPass);
+  EXPECT_TRUE(p.mirrorRays);
+  EXPECT_TRUE(p.glossyRays);
+  EXPECT_TRUE(p.solve);
+  EXPECT_TRUE(p.vertexGather);
+  ASSERT_NE(p.find("mirror rays"), nullptr);
+  EXPECT_TRUE(p.find("mirror rays")->modelled);
+  EXPECT_EQ(p.find("mirror rays")->reason.rfind("1 mirror shape(s)", 0), 0u) << p.find("mirror rays")->reason;
+  EXPECT_FALSE(mirror.solved());
+
+  // Nothing lit: no radiosity pass, so solve() has nothing to compute.
+  SceneBuilder dark("dark");
+  MaterialSpec grey;
+  grey.name = "grey";
+  grey.kd = {0.5f, 0.5f, 0.5f};
+  dark.addMaterial(grey);
+  ShapeSpec floor;
+  floor.material = "grey";
+  dark.addRectangle("floor", floor);
+  dark.setCamera(CameraSpec::lookAt({0, 0, 3}, {0, 0, 0}));
+  Session s = Session::build(dark, smallHybrid());
+  EXPECT_FALSE(s.plan().radiosityPass);
+  EXPECT_FALSE(s.plan().solve);
+  ASSERT_NE(s.plan().find("radiosity pass"), nullptr);
+  EXPECT_FALSE(s.plan().find("radiosity pass")->modelled);
+  EXPECT_EQ(s.plan().find("radiosity pass")->reason, "nothing emits light (no emitter, lamp, ambient or environment)");
+  s.solve();
+  EXPECT_EQ(s.stats().stage("radiosity"), 0.0);
+  EXPECT_EQ(meanOf(s.render().image, "G"), 0.0);
+}
+
+TEST(Session, WalkthroughSolvesOnce) {
+  Session s = Session::load(kCornellMirror, smallHybrid());
+  s.solve();
+  const size_t stagesAfterSolve = s.stats().stageSeconds.size();
+  const CameraSpec a = CameraSpec::lookAt({-0.6, 1.2, 5.0}, {0, 1, 0}, {0, 1, 0}, 30.0);
+  const CameraSpec b = CameraSpec::lookAt({0.6, 0.8, 5.0}, {0, 1, 0}, {0, 1, 0}, 30.0);
+  const Frame fa = s.render(a);
+  const Frame fb = s.render(b);
+  const Frame fa2 = s.render(a);
+  EXPECT_EQ(s.stats().stageSeconds.size(), stagesAfterSolve);  // no solve stage added by a render
+  for (const Frame* f : {&fa, &fb}) {
+    EXPECT_EQ(f->stats.stage("radiosity"), 0.0);
+    EXPECT_GT(f->stats.stage("render"), 0.0);
+  }
+  expectBitIdentical(fa.image, fa2.image);  // the solution is not changed by rendering
+  // Another camera, another image.
+  EXPECT_NE(fa.image.data(), fb.image.data());
+  // The scene's camera at another size: the frame's size.
+  FrameOptions big;
+  big.width = 48;
+  big.height = 24;
+  const Frame f = s.render(big);
+  EXPECT_EQ(f.image.width(), 48);
+  EXPECT_EQ(f.image.height(), 24);
+}
+
+TEST(Session, SceneCameraRoundTripsThroughCameraSpec) {
+  Session s = Session::load(kCornellMirror, smallHybrid());
+  expectBitIdentical(s.render().image, s.render(s.camera()).image);
+}
+
+TEST(Session, CancelFromAnotherThreadLeavesAPartialImage) {
+  SessionOptions o = smallHybrid();
+  o.method = RenderMethod::Path;
+  o.width = 256;
+  o.height = 256;
+  o.spp = 256;  // 64 tiles of 32 x 32 pixels, about a minute uncancelled on 2 cores
+  o.threads = 2;
+  Session s = Session::load(kCornellMirror, o);
+  const CancelToken token = s.cancelToken();
+  std::atomic<int> reports{0};
+  s.setProgress([&](const Progress& p) {
+    if (p.stage == "render") ++reports;
+  });
+  std::chrono::steady_clock::time_point cancelledAt;
+  std::thread canceller([&] {
+    while (reports.load() == 0) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    cancelledAt = std::chrono::steady_clock::now();
+    token.cancel();
+  });
+  const Frame f = s.render();
+  const auto returned = std::chrono::steady_clock::now();
+  canceller.join();
+  const double latency = std::chrono::duration<double>(returned - cancelledAt).count();
+  // The render stops once the tiles in flight (one a thread, each 1/64 of the image) are
+  // done: stated bound 5 s on this shared machine (measured about 0.5 s).
+  EXPECT_LT(latency, 5.0);
+  RecordProperty("cancel_latency_seconds", std::to_string(latency));
+  std::printf("cancel latency %.3f s\n", latency);
+  EXPECT_TRUE(f.partial);
+  EXPECT_EQ(f.image.metadata().at("radray:partial"), "true");
+  EXPECT_EQ(f.image.width(), 256);
+  size_t black = 0, lit = 0;
+  for (int y = 0; y < f.image.height(); ++y)
+    for (int x = 0; x < f.image.width(); ++x) (f.image.at(x, y, 1) == 0.0f ? black : lit)++;
+  EXPECT_GT(black, 0u);
+  for (float v : f.image.data()) ASSERT_TRUE(std::isfinite(v));
+  // Reset, and the session renders again in full.
+  token.reset();
+  FrameOptions quick;
+  quick.spp = 1;
+  quick.width = 16;
+  quick.height = 16;
+  EXPECT_FALSE(s.render(quick).partial);
+}
+
+TEST(Session, TwoSessionsInTwoThreadsShareNoProgressOrCancel) {
+  SessionOptions o = smallHybrid();
+  o.method = RenderMethod::Path;
+  o.threads = 1;
+  SessionOptions slow = o;
+  slow.width = 128;
+  slow.height = 128;
+  slow.spp = 512;
+  Session a = Session::load(kCornellMirror, slow);
+  Session b = Session::load(kCornellMirror, o);
+  std::atomic<int> aReports{0}, bReports{0};
+  std::atomic<bool> bOtherStage{false};
+  a.setProgress([&](const Progress& p) {
+    ++aReports;
+    if (p.stage == "render") a.cancelToken().cancel();  // a cancels itself, never b
+  });
+  b.setProgress([&](const Progress&) { ++bReports; });
+  Frame fa, fb;
+  std::thread ta([&] { fa = a.render(); });
+  std::thread tb([&] { fb = b.render(); });
+  ta.join();
+  tb.join();
+  EXPECT_TRUE(fa.partial);
+  EXPECT_FALSE(fb.partial);
+  EXPECT_FALSE(b.cancelToken().cancelled());
+  EXPECT_GT(bReports.load(), 0);
+  // b's image is the one it renders alone.
+  expectBitIdentical(fb.image, Session::load(kCornellMirror, o).render().image);
+}
+
+TEST(Session, ProgressHasFractionAndEta) {
+  Session s = Session::load(kCornellMirror, smallHybrid());
+  std::vector<Progress> seen;
+  s.setProgress([&](const Progress& p) { seen.push_back(p); });
+  s.render();
+  bool render1 = false, eta = false;
+  for (const Progress& p : seen) {
+    EXPECT_GE(p.fraction, 0.0);
+    EXPECT_LE(p.fraction, 1.0);
+    if (p.stage == "render" && p.fraction == 1.0) render1 = true;
+    if (p.etaSeconds) {
+      eta = true;
+      EXPECT_GE(*p.etaSeconds, 0.0);
+    }
+  }
+  EXPECT_TRUE(render1);
+  EXPECT_TRUE(eta);
+}
+
+TEST(Session, TypedOptionsRoundTripAndNamesAreShared) {
+  EXPECT_EQ(nameOf(RenderMethod::Hybrid), "hybrid");
+  EXPECT_EQ(parseName<SolverKind>("solver", "dense"), SolverKind::Dense);
+  try {
+    parseName<MeshEdges>("mesh edges", "faces");
+    FAIL() << "no throw";
+  } catch (const Error& e) {
+    EXPECT_STREQ(e.what(), "unknown mesh edges 'faces'; valid values: elements, polygons");
+  }
+  // Every method renderScene knows has a name in the table, in the same order.
+  std::vector<std::string> names;
+  for (const auto& [n, e] : enumNames<RenderMethod>()) names.push_back(n);
+  EXPECT_EQ(names, availableMethods());
+  SessionOptions o = smallHybrid();
+  o.radiosity.solver = SolverKind::Progressive;
+  o.display.shading = ShadingMode::Flat;
+  o.pathUnlimited = true;
+  const RenderOptions r = toRenderOptions(o);
+  EXPECT_EQ(r.method, "hybrid");
+  EXPECT_EQ(r.solver, "progressive");
+  EXPECT_EQ(r.shading, "flat");
+  EXPECT_EQ(r.pathDepth, std::optional<int>(-1));
+  EXPECT_EQ(r.vertexGather, 16);
+  const RenderOptions back = toRenderOptions(fromRenderOptions(r));
+  EXPECT_EQ(back.method, r.method);
+  EXPECT_EQ(back.solver, r.solver);
+  EXPECT_EQ(back.elements, 96);
+  EXPECT_EQ(back.pathDepth, r.pathDepth);
+  EXPECT_EQ(back.adaptiveError, r.adaptiveError);
+}
+
+/// The message of the SceneError `f` throws.
+template <class F>
+std::string errorOf(F&& f) {
+  try {
+    f();
+  } catch (const SceneError& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
+TEST(SceneBuilder, ErrorsNameTheObject) {
+  const std::vector<float> tri = {0, 0, 0, 1, 0, 0, 0, 1, 0};
+  SceneBuilder b("my scene");
+  ShapeSpec s;
+  s.material = "steel";
+  EXPECT_EQ(errorOf([&] { b.addMesh("tri", tri, {0, 1, 2}, s); }),
+            "my scene: error: shape 'tri': unknown material 'steel'; defined: none");
+  s.material.clear();
+  EXPECT_EQ(errorOf([&] { b.addMesh("tri", {0, 0, 0, 1}, {0, 1, 2}, s); }),
+            "my scene: error: shape 'tri': 4 position values, not a multiple of 3");
+  EXPECT_EQ(errorOf([&] { b.addMesh("tri", tri, {0, 1, 2}, s, {0, 0, 1}); }),
+            "my scene: error: shape 'tri': 1 normals for 3 vertices");
+  // What only the whole scene can check: validateScene, as every loader.
+  b.addMesh("tri", tri, {0, 1, 5}, s);
+  EXPECT_EQ(errorOf([&] { b.validate(); }), "my scene: error: shape 'tri': triangle 0 uses vertex 5 of 3");
+  EXPECT_EQ(errorOf([&] { Session::build(b); }), "my scene: error: shape 'tri': triangle 0 uses vertex 5 of 3");
+
+  SceneBuilder c("c");
+  MaterialSpec m;
+  m.name = "hot";
+  m.kd = {1.5f, 0.5f, 0.5f};
+  c.addMaterial(m);
+  EXPECT_EQ(errorOf([&] { c.addMaterial(m); }), "c: error: material 'hot': defined twice");
+  const std::string albedo = errorOf([&] { c.validate(); });
+  EXPECT_EQ(albedo.rfind("c: error: material 'hot': kd", 0), 0u) << albedo;
+  MaterialSpec gold;
+  gold.name = "gold";
+  gold.metal = "Xx";
+  gold.fresnel = Fresnel::Conductor;
+  EXPECT_EQ(errorOf([&] { c.addMaterial(gold); }).rfind("c: error: material 'gold': unknown metal 'Xx'; valid values: ", 0),
+            0u);
+  LampSpec spot;
+  spot.kind = LampKind::Spot;
+  spot.direction = {0, 0, 0};
+  EXPECT_EQ(errorOf([&] { c.addLamp(spot); }), "c: error: light 0: direction must not be zero");
+  EXPECT_EQ(errorOf([&] { c.setCamera(CameraSpec::lookAt({1, 2, 3}, {1, 2, 3})); }),
+            "c: error: camera: eye and target are the same point");
+  ShapeSpec bad;
+  bad.toWorld = kIdentity4;
+  bad.toWorld[15] = 2.0;
+  EXPECT_EQ(errorOf([&] { c.addBox("b", bad); }), "c: error: shape 'b': toWorld must be affine (last row 0 0 0 1)");
+}
+
+TEST(SceneBuilder, EveryLampKindLights) {
+  // A floor of albedo 0.5 under each lamp kind, seen from above by whitted: the floor's
+  // centre has the lamp's irradiance E times 0.5 / pi.
+  for (LampKind kind : {LampKind::Point, LampKind::Directional, LampKind::Spot}) {
+    SceneBuilder b("lamps");
+    MaterialSpec grey;
+    grey.name = "grey";
+    grey.kd = {0.5f, 0.5f, 0.5f};
+    b.addMaterial(grey);
+    ShapeSpec floor;
+    floor.material = "grey";
+    b.addRectangle("floor", floor);  // z = 0, normal +z
+    LampSpec l;
+    l.kind = kind;
+    l.position = {0, 0, 2};
+    l.direction = {0, 0, -1};
+    l.intensity = {8, 8, 8};     // E = I / d^2 = 2 W/m^2 at the centre
+    l.irradiance = {2, 2, 2};
+    l.cutoffDeg = 80;
+    b.addLamp(l);
+    CameraSpec cam = CameraSpec::lookAt({0, 0, 1}, {0, 0, 0}, {0, 1, 0}, 2.0);
+    b.setCamera(cam);
+    b.setFilm(4, 4, PixelFilter::Box);
+    SessionOptions o;
+    o.method = RenderMethod::Whitted;
+    o.spp = 1;
+    o.adaptiveError = 0.0f;
+    Session s = Session::build(b, o);
+    SCOPED_TRACE(static_cast<int>(kind));
+    EXPECT_NEAR(meanOf(s.render().image, "G"), 2.0 * 0.5 / 3.14159265358979, 2e-3);
+  }
+}
+
+}  // namespace
+}  // namespace radray

@@ -10,6 +10,8 @@ PKGS=(
   nlohmann-json3-dev libassimp-dev libpugixml-dev libcli11-dev libfmt-dev
   libtinygltf-dev  # the glTF loader; header only to us (core/tiny_gltf_impl.cpp)
   zlib1g-dev       # pbrt-v4 .ply.gz meshes
+  # The Python module (python/, docs/python.md) and its pytest tests; Debian's python3.
+  pybind11-dev python3-dev python3-numpy python3-pytest
 )
 # scripts/sanitize.sh and scripts/fuzz.sh build with clang and its sanitizer runtimes.
 if [ "${RADRAY_CLANG_DEPS:-0}" = 1 ]; then

@@ -612,4 +612,16 @@ PYBIND11_MODULE(radray, m) {
      "Render a scene file; returns a float32 numpy array (height, width, 3) of linear radiance (a view, no copy)");
 
   m.def("methods", [] { return availableMethods(); });
+
+  m.def("write_image", [](py::array_t<float, py::array::c_style | py::array::forcecast> a, const std::string& path,
+                          float exposure) {
+    if (a.ndim() != 3 || a.shape(2) != 3) throw py::value_error("write_image: the array must have shape (h, w, 3)");
+    Image img(static_cast<int>(a.shape(1)), static_cast<int>(a.shape(0)), {"R", "G", "B"});
+    std::copy(a.data(), a.data() + a.size(), img.data().begin());
+    ImageWriteOptions o;
+    o.exposure = exposure;
+    py::gil_scoped_release release;
+    writeImage(img, path, o);
+  }, py::arg("array"), py::arg("path"), py::arg("exposure") = 0.0f,
+     "Write a linear (h, w, 3) array: .exr as floats, .png sRGB 8-bit (radray's writer, atomic)");
 }

@@ -81,7 +81,6 @@ target_link_libraries(radray_cli PRIVATE radray::radray CLI11::CLI11)
 
 if(RADRAY_BUILD_TESTS)
   enable_testing()
-  add_subdirectory(tests)
 endif()
 
 # The Python module (python/, docs/python.md), when pybind11 is installed. Debian's
@@ -99,6 +98,11 @@ if(RADRAY_BUILD_PYTHON)
   else()
     message(STATUS "radray: pybind11 or Python not found; the Python module is not built")
   endif()
+endif()
+
+# After the Python module: the install test passes the module's install directory on.
+if(RADRAY_BUILD_TESTS)
+  add_subdirectory(tests)
 endif()
 
 # examples/: programs that embed radray, built (and run by ctest) to keep them working.

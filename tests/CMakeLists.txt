@@ -61,5 +61,7 @@ add_test(NAME Install.ConsumerProjectBuildsAndRenders
          COMMAND ${CMAKE_COMMAND} -DBIN=${PROJECT_BINARY_DIR} -DSRC=${PROJECT_SOURCE_DIR}
                  -DCXX=${CMAKE_CXX_COMPILER} "-DCXX_FLAGS=${CMAKE_CXX_FLAGS}"
                  "-DLINK_FLAGS=${CMAKE_EXE_LINKER_FLAGS}"
+                 "-DPYTHON=$<$<TARGET_EXISTS:radray_python>:${Python_EXECUTABLE}>"
+                 "-DPYDIR=$<$<TARGET_EXISTS:radray_python>:${RADRAY_PYTHON_INSTALL_DIR}>"
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/install/run.cmake)
 set_tests_properties(Install.ConsumerProjectBuildsAndRenders PROPERTIES LABELS install TIMEOUT 300)

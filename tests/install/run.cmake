@@ -19,6 +19,19 @@ foreach(step
   endif()
 endforeach()
 message(STATUS "${out}")
+# The Python module, when it was built: importable from the prefix with the documented
+# PYTHONPATH (docs/python.md), and it renders the furnace.
+if(PYTHON AND PYDIR)
+  execute_process(
+    COMMAND ${CMAKE_COMMAND} -E env PYTHONPATH=${prefix}/${PYDIR} ${PYTHON} -c
+            "import radray, sys; a = radray.render(sys.argv[1], width=8, height=8, elements=96); m = float(a.mean()); print('python: mean', m, radray.__file__); sys.exit(0 if abs(m - 100) <= 0.5 and a.shape == (8, 8, 3) else 1)"
+            ${SRC}/scenes/hard/furnace_099.json
+    RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+  if(NOT rc EQUAL 0 OR NOT out MATCHES "${prefix}")
+    message(FATAL_ERROR "the installed Python module failed (${rc}):\n${out}\n${err}")
+  endif()
+  message(STATUS "${out}")
+endif()
 if(NOT EXISTS ${prefix}/bin/radray OR NOT EXISTS ${prefix}/include/radray/radray.h)
   message(FATAL_ERROR "install is missing bin/radray or include/radray/radray.h")
 endif()

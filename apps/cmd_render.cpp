@@ -5,6 +5,7 @@
 #include <memory>
 
 #include "cli_common.h"
+#include "radray/session.h"
 
 namespace radray::cli {
 
@@ -121,14 +122,14 @@ void addRenderCommand(CLI::App& parent, std::vector<Command>& commands) {
                      "Shading model of every shape: flat (faceted), gouraud (lighting at vertices, "
                      "interpolated) or phong (normals interpolated); the radiosity solution is read "
                      "flat (per element) or interpolated (gouraud, phong). Default: each shape's own")
-      ->check(CLI::IsMember({"flat", "gouraud", "phong"}));
+      ->check(CLI::IsMember(namesOf<ShadingMode>()));
   render->add_option("--mesh-lines", args->options.meshLines,
                      "Draw black mesh lines this many pixels wide: element or polygon edges (radiosity), "
                      "polygon edges (every other method, with --mesh-edges polygons)")
       ->check(CLI::NonNegativeNumber);
   render->add_option("--mesh-edges", args->options.meshEdges,
                      "radiosity: which edges --mesh-lines draws: elements or polygons (the input faces)")
-      ->check(CLI::IsMember({"elements", "polygons"}));
+      ->check(CLI::IsMember(namesOf<MeshEdges>()));
   render->add_option("--gather", args->options.gather,
                      "hybrid: final-gather rays per diffuse hit instead of reading the solution there")
       ->check(CLI::NonNegativeNumber);
@@ -166,7 +167,7 @@ void addRenderCommand(CLI::App& parent, std::vector<Command>& commands) {
 
 void addRadiosityOptions(CLI::App& cmd, RenderOptions& options) {
   cmd.add_option("--solver", options.solver, "Radiosity solver: dense, progressive or hierarchical")
-      ->check(CLI::IsMember({"dense", "progressive", "hierarchical"}));
+      ->check(CLI::IsMember(namesOf<SolverKind>()));
   cmd.add_option("--elements", options.elements,
                  "Radiosity element budget (default: the solver's, 1024; 2048 for the hybrid's vertex gather)")
       ->check(CLI::PositiveNumber);

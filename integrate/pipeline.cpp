@@ -11,6 +11,7 @@
 #include "integrate/pipeline_internal.h"
 #include "radiosity/radiosity.h"
 #include "radray/radray.h"
+#include "radray/session.h"
 #include "raytrace/integrator.h"
 #include "raytrace/path.h"
 #include "raytrace/prepared_scene.h"
@@ -29,32 +30,22 @@ std::string joined(const std::vector<std::string>& v) {
   return s;
 }
 
-template <class E>
-E parseChoice(const std::string& what, const std::string& value,
-              const std::vector<std::pair<std::string, E>>& choices) {
-  std::vector<std::string> names;
-  for (const auto& [n, e] : choices) {
-    if (n == value) return e;
-    names.push_back(n);
-  }
-  throw Error("unknown " + what + " '" + value + "'; valid values: " + joined(names));
-}
-
 /// How the radiosity solution is read: flat per element, or vertex values interpolated
 /// (Gouraud; Phong has no other meaning for a solution of radiosities).
 Shading parseShading(const RenderOptions& o) {
   if (o.shading.empty()) return Shading::Gouraud;
-  return parseChoice<Shading>("shading", o.shading,
-                              {{"flat", Shading::Flat}, {"gouraud", Shading::Gouraud}, {"phong", Shading::Gouraud}});
+  return parseName<ShadingMode>("shading", o.shading) == ShadingMode::Flat ? Shading::Flat : Shading::Gouraud;
 }
 
 /// The shading model of every shape when --shading is given.
 ShadingModel parseShadingModel(const RenderOptions& o) {
   if (o.shading.empty()) return ShadingModel::Default;
-  return parseChoice<ShadingModel>("shading", o.shading,
-                                   {{"flat", ShadingModel::Flat},
-                                    {"gouraud", ShadingModel::Gouraud},
-                                    {"phong", ShadingModel::Phong}});
+  switch (parseName<ShadingMode>("shading", o.shading)) {
+    case ShadingMode::Flat: return ShadingModel::Flat;
+    case ShadingMode::Gouraud: return ShadingModel::Gouraud;
+    case ShadingMode::Phong: break;
+  }
+  return ShadingModel::Phong;
 }
 
 struct MethodContext {
@@ -128,8 +119,9 @@ const std::vector<Method>& methods() {
          RadiosityDisplayOptions o;
          o.shading = parseShading(c.options);
          o.meshLines = c.options.meshLines;
-         o.meshEdges = parseChoice<EdgeKind>("mesh edges", c.options.meshEdges,
-                                             {{"elements", EdgeKind::Elements}, {"polygons", EdgeKind::Polygons}});
+         o.meshEdges = parseName<MeshEdges>("mesh edges", c.options.meshEdges) == MeshEdges::Elements
+                           ? EdgeKind::Elements
+                           : EdgeKind::Polygons;
          return std::make_unique<RadiosityDisplayIntegrator>(c.scene, c.solution, o);
        }},
       {"hybrid", "radiosity for diffuse interreflection + ray tracing for lamps, highlights and mirrors", true,
@@ -207,8 +199,8 @@ constexpr int kGatherElementBudget = 2048;
 constexpr float kDefaultAdaptiveError = 0.1f;
 constexpr double kGatherLinkEpsilon = 2e-2;
 
-bool gathersAtVertices(const std::string& method, const RenderOptions& o) {
-  return method == "hybrid" && o.gather == 0 && o.vertexGather != 0;
+bool gathersAtVertices(RenderMethod method, const RenderOptions& o) {
+  return method == RenderMethod::Hybrid && o.gather == 0 && o.vertexGather != 0;
 }
 
 RadiosityOptions radiosityOptions(const RenderOptions& o, uint64_t seed, bool forVertexGather = false) {
@@ -217,10 +209,11 @@ RadiosityOptions radiosityOptions(const RenderOptions& o, uint64_t seed, bool fo
     r.elementBudget = kGatherElementBudget;
     r.bfEpsilon = kGatherLinkEpsilon;
   }
-  r.method = parseChoice<RadiosityMethod>("solver", o.solver,
-                                          {{"dense", RadiosityMethod::Dense},
-                                           {"progressive", RadiosityMethod::Progressive},
-                                           {"hierarchical", RadiosityMethod::Hierarchical}});
+  switch (parseName<SolverKind>("solver", o.solver)) {
+    case SolverKind::Dense: r.method = RadiosityMethod::Dense; break;
+    case SolverKind::Progressive: r.method = RadiosityMethod::Progressive; break;
+    case SolverKind::Hierarchical: r.method = RadiosityMethod::Hierarchical; break;
+  }
   if (o.maxElements > 0 && o.elements > o.maxElements)
     throw Error("element budget " + std::to_string(o.elements) + " exceeds the limit of " +
                 std::to_string(o.maxElements) + " elements (RenderOptions::maxElements)");
@@ -351,6 +344,7 @@ StagedScene stageLoad(const std::string& scenePath, SceneDesc* given, const Rend
   const Method* method = find(name);
   if (!method) throw Error("unknown method '" + name + "'; valid methods: " + joined(availableMethods()));
   s.method = name;
+  s.kind = parseName<RenderMethod>("method", name);
   s.needsSolution = method->needsSolution;
 
   RenderJob& job = s.job;
@@ -370,7 +364,7 @@ StagedScene stageLoad(const std::string& scenePath, SceneDesc* given, const Rend
 
   // The mesh overlay: the radiosity display draws element or polygon edges itself; every
   // other method gets the renderer's overlay of the input polygons' edges.
-  if (options.meshLines > 0.0f && name != "radiosity") {
+  if (options.meshLines > 0.0f && s.kind != RenderMethod::Radiosity) {
     if (options.meshEdges == "elements")
       throw Error("--mesh-edges elements needs --method radiosity (the other methods draw polygon edges: "
                   "--mesh-edges polygons)");
@@ -379,7 +373,7 @@ StagedScene stageLoad(const std::string& scenePath, SceneDesc* given, const Rend
   s.needs = analyzeScene(*s.scene);
   stats.decisions = s.needs.decisions;
   s.solveWanted = s.needsSolution && (s.needs.radiosityPass || !options.solution.empty());
-  s.vertexGather = gathersAtVertices(name, options);
+  s.vertexGather = gathersAtVertices(s.kind, options);
   return s;
 }
 

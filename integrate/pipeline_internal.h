@@ -10,6 +10,7 @@
 #include "integrate/analysis.h"
 #include "radiosity/radiosity.h"
 #include "radray/radray.h"
+#include "radray/session.h"
 #include "raytrace/integrator.h"
 #include "raytrace/prepared_scene.h"
 
@@ -26,6 +27,7 @@ struct StagedScene {
   std::unique_ptr<PreparedScene> scene;
   RenderOptions options;      ///< what the stages were asked for
   std::string method;         ///< the method resolved (options, else the scene's, else the default)
+  RenderMethod kind = RenderMethod::Hybrid;  ///< the same, typed
   bool needsSolution = false; ///< the method reads a radiosity solution
   RenderJob job;              ///< the scene's view at its film size
   SceneNeeds needs;

@@ -219,7 +219,7 @@ std::unique_ptr<Session::Impl> startImpl(const std::string& name, SceneDesc* giv
   impl->staged = stageLoad(name, given, toRenderOptions(options), &impl->observer, impl->stats);
   Plan& p = impl->plan;
   const StagedScene& s = impl->staged;
-  p.method = parseName<RenderMethod>("method", s.method);
+  p.method = s.kind;
   p.radiosityPass = s.needs.radiosityPass;
   p.mirrorRays = s.needs.mirrorRays;
   p.glossyRays = s.needs.glossyRays;

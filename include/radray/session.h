@@ -50,6 +50,13 @@ std::string nameOf(E value) {
     if (e == value) return n;
   return {};
 }
+/// Every name of the table, in order (a command line's choices).
+template <class E>
+std::vector<std::string> namesOf() {
+  std::vector<std::string> out;
+  for (const auto& [n, e] : enumNames<E>()) out.push_back(n);
+  return out;
+}
 /// The value of a name; throws Error "unknown <what> 'x'; valid values: a, b, c".
 template <class E>
 E parseName(const std::string& what, const std::string& name) {

@@ -66,7 +66,8 @@ int main(int argc, char** argv) {
     o.spp = spp;
     radray::Session session = radray::Session::build(makeRoom(), o);
     for (const radray::Decision& d : session.plan().decisions)
-      std::printf("plan: %s: %s (%s)\n", d.what.c_str(), d.modelled ? "modelled" : "skipped", d.reason.c_str());
+      std::printf("plan: %s: %s (%s)\n", d.what.c_str(), d.modelled ? "modelled" : "skipped",
+                  d.reason.c_str());
     session.setProgress([](const radray::Progress& p) {
       if (p.fraction == 1.0) std::printf("  %s done in %.2f s\n", p.stage.c_str(), p.elapsedSeconds);
     });
@@ -75,8 +76,8 @@ int main(int argc, char** argv) {
     constexpr int kViews = 8;
     for (int i = 0; i < kViews; ++i) {
       const double a = 2.0 * 3.14159265358979 * i / kViews;
-      const radray::CameraSpec cam =
-          radray::CameraSpec::lookAt({2.6 * std::sin(a), 1.6, 2.6 * std::cos(a)}, {0, 0.5, 0}, {0, 1, 0}, 60.0);
+      const radray::CameraSpec cam = radray::CameraSpec::lookAt({2.6 * std::sin(a), 1.6, 2.6 * std::cos(a)},
+                                                                {0, 0.5, 0}, {0, 1, 0}, 60.0);
       const radray::Frame f = session.render(cam);
       if (f.stats.stage("radiosity") != 0.0) {
         std::fprintf(stderr, "view %d re-solved\n", i);

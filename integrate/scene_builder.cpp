@@ -14,7 +14,8 @@ DVec3 toDVec3(const Vec3d& v) { return DVec3(v[0], v[1], v[2]); }
 
 SourceLoc where(const SceneBuilder::Impl& b) { return SourceLoc{b.desc.path}; }
 
-TextureDesc toTexture(const TextureSpec& t, const SourceLoc& loc, const std::string& who, const std::string& key) {
+TextureDesc toTexture(const TextureSpec& t, const SourceLoc& loc, const std::string& who,
+                      const std::string& key) {
   TextureDesc d;
   if (t.path.empty()) return d;
   std::error_code ec;
@@ -65,8 +66,8 @@ SceneBuilder& SceneBuilder::addMaterial(const MaterialSpec& s) {
   m.metalTint = s.metalTint;
   m.twoSided = s.twoSided;
   m.model = static_cast<SpecularModel>(static_cast<int>(s.model));
-  m.distribution = s.distribution == Microfacet::Beckmann ? MicrofacetDistribution::Beckmann
-                                                          : MicrofacetDistribution::GGX;
+  m.distribution =
+      s.distribution == Microfacet::Beckmann ? MicrofacetDistribution::Beckmann : MicrofacetDistribution::GGX;
   m.roughness = s.roughness;
   m.fresnel = static_cast<FresnelModel>(static_cast<int>(s.fresnel));
   m.eta = toRgb(s.eta);
@@ -78,13 +79,15 @@ SceneBuilder& SceneBuilder::addMaterial(const MaterialSpec& s) {
       for (const auto& n : metalNames()) valid += (valid.empty() ? "" : ", ") + n;
       throw SceneError(loc, who + ": unknown metal '" + s.metal + "'; valid values: " + valid, s.metal);
     }
-    if (s.fresnel != Fresnel::Conductor) throw SceneError(loc, who + ": 'metal' needs fresnel Conductor", s.metal);
+    if (s.fresnel != Fresnel::Conductor)
+      throw SceneError(loc, who + ": 'metal' needs fresnel Conductor", s.metal);
     m.eta = ior->eta;
     m.k = ior->k;
   }
   m.f0 = toRgb(s.f0);
   m.kdMap = toTexture(s.kdMap, loc, who, "kd");
-  if (m.kdMap.present()) m.kd = m.kdMap.scale;  // stands for the map until prepareScene reads it (as the loaders)
+  if (m.kdMap.present())
+    m.kd = m.kdMap.scale;  // stands for the map until prepareScene reads it (as the loaders)
   m.ksMap = toTexture(s.ksMap, loc, who, "ks");
   if (m.ksMap.present()) m.ks = m.ksMap.scale;
   m.nsMap = toTexture(s.nsMap, loc, who, "ns");
@@ -125,8 +128,10 @@ ShapeDesc makeShape(SceneBuilder::Impl& b, const std::string& id, const ShapeSpe
     if (d.material < 0) {
       std::string valid;
       for (const auto& mat : desc.materials) valid += (valid.empty() ? "" : ", ") + mat.name;
-      throw SceneError(loc, who + ": unknown material '" + s.material + "'; defined: " +
-                                (valid.empty() ? std::string("none") : valid), s.material);
+      throw SceneError(loc,
+                       who + ": unknown material '" + s.material +
+                           "'; defined: " + (valid.empty() ? std::string("none") : valid),
+                       s.material);
     }
   }
   if (s.emission) d.emission = toRgb(*s.emission);
@@ -142,7 +147,8 @@ SceneBuilder& SceneBuilder::addMesh(const std::string& id, const float* position
                                     const uint32_t* indices, size_t triangleCount, const ShapeSpec& shape,
                                     const float* normals, const float* uvs) {
   ShapeDesc d = makeShape(*mImpl, id, shape, ShapeType::Mesh);
-  const std::string who = id.empty() ? "shape " + std::to_string(mImpl->desc.shapes.size()) : "shape '" + id + "'";
+  const std::string who =
+      id.empty() ? "shape " + std::to_string(mImpl->desc.shapes.size()) : "shape '" + id + "'";
   if (vertexCount == 0 || positions == nullptr) throw SceneError(d.loc, who + ": mesh has no vertices");
   if (triangleCount == 0 || indices == nullptr) throw SceneError(d.loc, who + ": mesh has no triangles");
   auto mesh = std::make_shared<TriMesh>();
@@ -169,33 +175,39 @@ SceneBuilder& SceneBuilder::addMesh(const std::string& id, const float* position
 SceneBuilder& SceneBuilder::addMesh(const std::string& id, const std::vector<float>& positions,
                                     const std::vector<uint32_t>& indices, const ShapeSpec& shape,
                                     const std::vector<float>& normals, const std::vector<float>& uvs) {
-  const std::string who = id.empty() ? "shape " + std::to_string(mImpl->desc.shapes.size()) : "shape '" + id + "'";
+  const std::string who =
+      id.empty() ? "shape " + std::to_string(mImpl->desc.shapes.size()) : "shape '" + id + "'";
   const SourceLoc loc = where(*mImpl);
   if (positions.size() % 3 != 0)
-    throw SceneError(loc, who + ": " + std::to_string(positions.size()) + " position values, not a multiple of 3");
+    throw SceneError(loc,
+                     who + ": " + std::to_string(positions.size()) + " position values, not a multiple of 3");
   if (indices.size() % 3 != 0)
     throw SceneError(loc, who + ": " + std::to_string(indices.size()) + " indices, not a multiple of 3");
   const size_t n = positions.size() / 3;
   if (!normals.empty() && normals.size() != 3 * n)
-    throw SceneError(loc, who + ": " + std::to_string(normals.size() / 3) + " normals for " + std::to_string(n) +
-                              " vertices");
+    throw SceneError(loc, who + ": " + std::to_string(normals.size() / 3) + " normals for " +
+                              std::to_string(n) + " vertices");
   if (!uvs.empty() && uvs.size() != 2 * n)
-    throw SceneError(loc, who + ": " + std::to_string(uvs.size() / 2) + " uvs for " + std::to_string(n) + " vertices");
+    throw SceneError(
+        loc, who + ": " + std::to_string(uvs.size() / 2) + " uvs for " + std::to_string(n) + " vertices");
   return addMesh(id, positions.data(), n, indices.data(), indices.size() / 3, shape,
                  normals.empty() ? nullptr : normals.data(), uvs.empty() ? nullptr : uvs.data());
 }
 
 namespace {
 
-SceneBuilder& addAnalytic(SceneBuilder& self, SceneBuilder::Impl& b, const std::string& id, const ShapeSpec& s,
-                          ShapeType type) {
+SceneBuilder& addAnalytic(SceneBuilder& self, SceneBuilder::Impl& b, const std::string& id,
+                          const ShapeSpec& s, ShapeType type) {
   ShapeDesc d = makeShape(b, id, s, type);
   // One tessellation per kind, shared as the loaders share theirs.
   static const auto rectangle = std::make_shared<const TriMesh>(makeRectangle());
   static const auto box = std::make_shared<const TriMesh>(makeBox());
   static const auto disk = std::make_shared<const TriMesh>(makeDisk());
   static const auto sphere = std::make_shared<const TriMesh>(makeSphere());
-  d.mesh = type == ShapeType::Rectangle ? rectangle : type == ShapeType::Box ? box : type == ShapeType::Disk ? disk : sphere;
+  d.mesh = type == ShapeType::Rectangle ? rectangle
+           : type == ShapeType::Box     ? box
+           : type == ShapeType::Disk    ? disk
+                                        : sphere;
   b.desc.shapes.push_back(std::move(d));
   return self;
 }
@@ -247,7 +259,9 @@ SceneBuilder& SceneBuilder::setFilm(int width, int height, PixelFilter filter, s
   f.height = height;
   f.filter = static_cast<FilterType>(static_cast<int>(filter));
   // The loaders' default radii: box 0.5, tent 1, gaussian 2 (4 sigma, sigma 0.5).
-  f.filterRadius = radius.value_or(filter == PixelFilter::Box ? 0.5 : filter == PixelFilter::Tent ? 1.0 : 2.0);
+  f.filterRadius = radius.value_or(filter == PixelFilter::Box    ? 0.5
+                                   : filter == PixelFilter::Tent ? 1.0
+                                                                 : 2.0);
   return *this;
 }
 

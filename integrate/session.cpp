@@ -2,6 +2,7 @@
 // (integrate/pipeline_internal.h), with per-session progress and cancellation.
 #include "radray/session.h"
 
+#include <algorithm>
 #include <chrono>
 #include <mutex>
 
@@ -15,16 +16,17 @@ namespace radray {
 template <>
 const std::vector<std::pair<std::string, RenderMethod>>& enumNames<RenderMethod>() {
   static const std::vector<std::pair<std::string, RenderMethod>> k = {{"whitted", RenderMethod::Whitted},
-                                                                       {"path", RenderMethod::Path},
-                                                                       {"radiosity", RenderMethod::Radiosity},
-                                                                       {"hybrid", RenderMethod::Hybrid}};
+                                                                      {"path", RenderMethod::Path},
+                                                                      {"radiosity", RenderMethod::Radiosity},
+                                                                      {"hybrid", RenderMethod::Hybrid}};
   return k;
 }
 template <>
 const std::vector<std::pair<std::string, SolverKind>>& enumNames<SolverKind>() {
-  static const std::vector<std::pair<std::string, SolverKind>> k = {{"dense", SolverKind::Dense},
-                                                                     {"progressive", SolverKind::Progressive},
-                                                                     {"hierarchical", SolverKind::Hierarchical}};
+  static const std::vector<std::pair<std::string, SolverKind>> k = {
+      {"dense", SolverKind::Dense},
+      {"progressive", SolverKind::Progressive},
+      {"hierarchical", SolverKind::Hierarchical}};
   return k;
 }
 template <>
@@ -36,7 +38,7 @@ const std::vector<std::pair<std::string, ShadingMode>>& enumNames<ShadingMode>()
 template <>
 const std::vector<std::pair<std::string, MeshEdges>>& enumNames<MeshEdges>() {
   static const std::vector<std::pair<std::string, MeshEdges>> k = {{"elements", MeshEdges::Elements},
-                                                                    {"polygons", MeshEdges::Polygons}};
+                                                                   {"polygons", MeshEdges::Polygons}};
   return k;
 }
 
@@ -49,8 +51,10 @@ RenderOptions toRenderOptions(const SessionOptions& s) {
   o.seed = s.seed;
   o.threads = s.threads;
   o.mirrorDepth = s.mirrorDepth.value_or(-1);
-  if (s.pathUnlimited) o.pathDepth = -1;
-  else if (s.pathDepth) o.pathDepth = *s.pathDepth;
+  if (s.pathUnlimited)
+    o.pathDepth = -1;
+  else if (s.pathDepth)
+    o.pathDepth = *s.pathDepth;
   o.adaptiveError = s.adaptiveError.value_or(-1.0f);
   o.solver = nameOf(s.radiosity.solver);
   o.elements = s.radiosity.elements.value_or(0);
@@ -85,8 +89,10 @@ SessionOptions fromRenderOptions(const RenderOptions& o) {
   s.threads = o.threads;
   if (o.mirrorDepth >= 0) s.mirrorDepth = o.mirrorDepth;
   if (o.pathDepth) {
-    if (*o.pathDepth < 0) s.pathUnlimited = true;
-    else s.pathDepth = *o.pathDepth;
+    if (*o.pathDepth < 0)
+      s.pathUnlimited = true;
+    else
+      s.pathDepth = *o.pathDepth;
   }
   if (o.adaptiveError >= 0.0f) s.adaptiveError = o.adaptiveError;
   s.radiosity.solver = parseName<SolverKind>("solver", o.solver);
@@ -116,8 +122,8 @@ const Decision* Plan::find(const std::string& what) const {
   return nullptr;
 }
 
-CameraSpec CameraSpec::lookAt(std::array<double, 3> eye, std::array<double, 3> target, std::array<double, 3> up,
-                              double fovDeg) {
+CameraSpec CameraSpec::lookAt(std::array<double, 3> eye, std::array<double, 3> target,
+                              std::array<double, 3> up, double fovDeg) {
   CameraSpec c;
   c.eye = eye, c.target = target, c.up = up, c.fovDeg = fovDeg;
   return c;
@@ -186,7 +192,8 @@ CameraDesc toCameraDesc(const CameraSpec& c, const SourceLoc& loc) {
   } else {
     const DVec3 eye(c.eye[0], c.eye[1], c.eye[2]), target(c.target[0], c.target[1], c.target[2]),
         up(c.up[0], c.up[1], c.up[2]);
-    if (!(glm::length(target - eye) > 0.0)) throw SceneError(loc, "camera: eye and target are the same point");
+    if (!(glm::length(target - eye) > 0.0))
+      throw SceneError(loc, "camera: eye and target are the same point");
     if (!(glm::length(glm::cross(target - eye, up)) > 0.0))
       throw SceneError(loc, "camera: up is parallel to the viewing direction (or zero)");
     d.toWorld = lookAtMatrix(eye, target, up);
@@ -200,6 +207,8 @@ CameraDesc toCameraDesc(const CameraSpec& c, const SourceLoc& loc) {
 
 struct Session::Impl {
   std::string name;
+  SessionOptions options;
+  SceneDesc desc;  ///< the scene as loaded or built, kept for edits (meshes are shared, not copied)
   StagedScene staged;
   RunStats stats;
   Plan plan;
@@ -213,12 +222,16 @@ Session::~Session() = default;
 
 namespace {
 
-std::unique_ptr<Session::Impl> startImpl(const std::string& name, SceneDesc* given, const SessionOptions& options) {
-  auto impl = std::make_unique<Session::Impl>();
-  impl->name = name;
-  impl->staged = stageLoad(name, given, toRenderOptions(options), &impl->observer, impl->stats);
-  Plan& p = impl->plan;
-  const StagedScene& s = impl->staged;
+/// Prepares and plans `impl->desc` (a copy: stageLoad consumes what it is given).
+void stage(Session::Impl& impl, double loadSeconds) {
+  SceneDesc copy = impl.desc;
+  impl.stats = RunStats{};
+  impl.staged = stageLoad(impl.name, &copy, toRenderOptions(impl.options), &impl.observer, impl.stats);
+  for (auto& [stageName, seconds] : impl.stats.stageSeconds)
+    if (stageName == "load") seconds = loadSeconds;
+  Plan& p = impl.plan;
+  p = Plan{};
+  const StagedScene& s = impl.staged;
   p.method = s.kind;
   p.radiosityPass = s.needs.radiosityPass;
   p.mirrorRays = s.needs.mirrorRays;
@@ -227,19 +240,64 @@ std::unique_ptr<Session::Impl> startImpl(const std::string& name, SceneDesc* giv
   p.solve = s.solveWanted;
   p.vertexGather = s.solveWanted && s.vertexGather;
   for (const auto& [what, text] : s.needs.decisions) p.decisions.push_back(toDecision(what, text));
-  return impl;
 }
 
 }  // namespace
 
 Session Session::load(const std::string& path, const SessionOptions& options) {
-  return Session(startImpl(path, nullptr, options));
+  auto impl = std::make_unique<Impl>();
+  impl->name = path;
+  impl->options = options;
+  const auto t0 = Clock::now();
+  impl->desc = loadScene(path);
+  stage(*impl, std::chrono::duration<double>(Clock::now() - t0).count());
+  return Session(std::move(impl));
 }
 
 Session Session::build(const SceneBuilder& builder, const SessionOptions& options) {
-  SceneDesc desc = builder.impl().desc;
-  validateScene(desc, desc.warnings);
-  return Session(startImpl(builder.impl().desc.path, &desc, options));
+  auto impl = std::make_unique<Impl>();
+  impl->name = builder.impl().desc.path;
+  impl->options = options;
+  impl->desc = builder.impl().desc;
+  validateScene(impl->desc, impl->desc.warnings);
+  stage(*impl, 0.0);
+  return Session(std::move(impl));
+}
+
+size_t Session::lampCount() const { return mImpl->desc.lights.size(); }
+
+void Session::setLampPower(size_t lamp, const std::array<float, 3>& value) {
+  SceneDesc& d = mImpl->desc;
+  if (lamp >= d.lights.size())
+    throw Error("setLampPower: lamp " + std::to_string(lamp) + " out of range (" +
+                std::to_string(d.lights.size()) + " lamps)");
+  const LightDesc before = d.lights[lamp];
+  LightDesc& l = d.lights[lamp];
+  (l.type == LightType::Directional ? l.irradiance : l.intensity) = Rgb(value[0], value[1], value[2]);
+  try {
+    validateScene(d);
+  } catch (...) {
+    l = before;
+    throw;
+  }
+  stage(*mImpl, 0.0);
+}
+
+void Session::setEmission(const std::string& shapeId, const std::array<float, 3>& radiance) {
+  SceneDesc& d = mImpl->desc;
+  const auto it =
+      std::find_if(d.shapes.begin(), d.shapes.end(), [&](const ShapeDesc& s) { return s.id == shapeId; });
+  if (it == d.shapes.end()) throw Error("setEmission: the scene has no shape '" + shapeId + "'");
+  const std::optional<Rgb> before = it->emission;
+  if (it->emissionMap.present()) throw Error("setEmission: shape '" + shapeId + "' emits through a map");
+  it->emission = Rgb(radiance[0], radiance[1], radiance[2]);
+  try {
+    validateScene(d);
+  } catch (...) {
+    it->emission = before;
+    throw;
+  }
+  stage(*mImpl, 0.0);
 }
 
 const Plan& Session::plan() const { return mImpl->plan; }
@@ -271,7 +329,8 @@ Frame Session::render(const FrameOptions& frame) {
   const uint64_t pixels = uint64_t(job.width) * uint64_t(job.height);
   if (s.options.maxPixels > 0 && pixels > s.options.maxPixels)
     throw Error("image size " + std::to_string(job.width) + " x " + std::to_string(job.height) +
-                " exceeds the limit of " + std::to_string(s.options.maxPixels) + " pixels (Limits::maxPixels)");
+                " exceeds the limit of " + std::to_string(s.options.maxPixels) +
+                " pixels (Limits::maxPixels)");
   CameraDesc view;
   if (frame.camera) {
     view = toCameraDesc(*frame.camera, SourceLoc{mImpl->name});
@@ -286,7 +345,8 @@ Frame Session::render(const FrameOptions& frame) {
   Frame out;
   if (!(frame.timeBudget >= 0.0)) throw Error("render: the time budget must not be negative");
   if (frame.timeBudget > 0.0) {
-    Image img = renderWithinBudget(*s.scene, *s.integrator, job, frame.timeBudget, &mImpl->observer, out.stats);
+    Image img =
+        renderWithinBudget(*s.scene, *s.integrator, job, frame.timeBudget, &mImpl->observer, out.stats);
     out.stats.spp = std::stoi(img.metadata()["spp"]);
     out.image = std::move(img);
   } else {
@@ -326,8 +386,11 @@ CancelToken Session::cancelToken() const { return mImpl->observer.token; }
 const RunStats& Session::stats() const { return mImpl->stats; }
 
 void Session::saveSolution(const std::string& path) const {
-  if (!mImpl->staged.solution) throw Error("saveSolution: the session holds no radiosity solution (solve first; "
-                                           "method " + mImpl->staged.method + (mImpl->staged.needsSolution ? "" : " reads none") + ")");
+  if (!mImpl->staged.solution)
+    throw Error(
+        "saveSolution: the session holds no radiosity solution (solve first; "
+        "method " +
+        mImpl->staged.method + (mImpl->staged.needsSolution ? "" : " reads none") + ")");
   mImpl->staged.solution->save(path);
 }
 

@@ -38,10 +38,14 @@ enum class MeshEdges { Elements, Polygons };
 /// files use ("hybrid", "hierarchical", "gouraud", "polygons").
 template <class E>
 const std::vector<std::pair<std::string, E>>& enumNames();
-template <> const std::vector<std::pair<std::string, RenderMethod>>& enumNames<RenderMethod>();
-template <> const std::vector<std::pair<std::string, SolverKind>>& enumNames<SolverKind>();
-template <> const std::vector<std::pair<std::string, ShadingMode>>& enumNames<ShadingMode>();
-template <> const std::vector<std::pair<std::string, MeshEdges>>& enumNames<MeshEdges>();
+template <>
+const std::vector<std::pair<std::string, RenderMethod>>& enumNames<RenderMethod>();
+template <>
+const std::vector<std::pair<std::string, SolverKind>>& enumNames<SolverKind>();
+template <>
+const std::vector<std::pair<std::string, ShadingMode>>& enumNames<ShadingMode>();
+template <>
+const std::vector<std::pair<std::string, MeshEdges>>& enumNames<MeshEdges>();
 
 /// The name of a value ("hybrid").
 template <class E>
@@ -74,35 +78,35 @@ struct SessionOptions {
   std::optional<RenderMethod> method;  ///< unset: the scene's render.method, else hybrid
   std::optional<int> width;            ///< the scene's film size unless set (renders may override)
   std::optional<int> height;
-  std::optional<int> spp;              ///< samples per pixel; unset: the scene's render.spp
-  std::optional<uint64_t> seed;        ///< unset: the scene's render.seed
-  int threads = 0;                     ///< 0: all cores
+  std::optional<int> spp;        ///< samples per pixel; unset: the scene's render.spp
+  std::optional<uint64_t> seed;  ///< unset: the scene's render.seed
+  int threads = 0;               ///< 0: all cores
   /// whitted, hybrid, radiosity: the longest chain of mirror reflections a camera ray follows.
   std::optional<int> mirrorDepth;
   /// path: the most bounces on a path (0: emitters and background only).
   std::optional<int> pathDepth;
-  bool pathUnlimited = false;          ///< path: no bounce limit (Russian roulette ends paths)
+  bool pathUnlimited = false;  ///< path: no bounce limit (Russian roulette ends paths)
   /// Adaptive sampling threshold (relative standard error); 0: off; unset: 0.1.
   std::optional<float> adaptiveError;
 
   struct Radiosity {
     SolverKind solver = SolverKind::Hierarchical;
-    std::optional<int> elements;         ///< element budget; unset: the solver's default
-    std::optional<double> tolerance;     ///< solver tolerance; unset: the solver's default
-    std::optional<int> mirrorBounces;    ///< mirror chains the solve follows; unset: 2
-    bool shadowConstraints = true;       ///< mesh along sharp lamps' shadow edges
-    std::optional<uint64_t> linkBudget;  ///< hierarchical: most links
-    std::optional<double> linkEpsilon;   ///< hierarchical: link error bound (relative)
-    std::optional<uint64_t> memoryLimit; ///< bytes the hierarchical solve plans to fit; unset: half of RAM
-    std::string solutionFile;            ///< read this solution instead of solving (empty: solve)
+    std::optional<int> elements;          ///< element budget; unset: the solver's default
+    std::optional<double> tolerance;      ///< solver tolerance; unset: the solver's default
+    std::optional<int> mirrorBounces;     ///< mirror chains the solve follows; unset: 2
+    bool shadowConstraints = true;        ///< mesh along sharp lamps' shadow edges
+    std::optional<uint64_t> linkBudget;   ///< hierarchical: most links
+    std::optional<double> linkEpsilon;    ///< hierarchical: link error bound (relative)
+    std::optional<uint64_t> memoryLimit;  ///< bytes the hierarchical solve plans to fit; unset: half of RAM
+    std::string solutionFile;             ///< read this solution instead of solving (empty: solve)
   } radiosity;
 
   struct Hybrid {
-    std::optional<int> gather;           ///< final-gather rays per diffuse hit; unset: 0 (read the solution)
-    std::optional<int> vertexGather;     ///< gather rays per vertex after the solve; unset: 256; 0: off
-    int localGather = 0;                 ///< per-pixel gather where corners differ > 2x; 0: off
-    std::optional<int> lampSamples;      ///< points per area lamp per hit; unset: the hybrid's default
-    bool closedFormLamps = true;         ///< elements that see a lamp whole: closed form, no shadow rays
+    std::optional<int> gather;        ///< final-gather rays per diffuse hit; unset: 0 (read the solution)
+    std::optional<int> vertexGather;  ///< gather rays per vertex after the solve; unset: 256; 0: off
+    int localGather = 0;              ///< per-pixel gather where corners differ > 2x; 0: off
+    std::optional<int> lampSamples;   ///< points per area lamp per hit; unset: the hybrid's default
+    bool closedFormLamps = true;      ///< elements that see a lamp whole: closed form, no shadow rays
   } hybrid;
 
   struct Display {
@@ -126,20 +130,20 @@ SessionOptions fromRenderOptions(const RenderOptions& options);
 
 /// One decision of the analysis or the method's set-up, with its reason.
 struct Decision {
-  std::string what;     ///< "radiosity pass", "mirror rays", "soft lamps", ...
-  bool modelled = true; ///< false: skipped
+  std::string what;      ///< "radiosity pass", "mirror rays", "soft lamps", ...
+  bool modelled = true;  ///< false: skipped
   std::string reason;
 };
 
 /// What the session will do, decided from the scene and the options before any solve.
 struct Plan {
   RenderMethod method = RenderMethod::Hybrid;
-  bool radiosityPass = false;   ///< some diffuse surface is lit (the analysis)
-  bool mirrorRays = false;      ///< some surface is a perfect mirror
-  bool glossyRays = false;      ///< some surface has a glossy lobe
-  bool lampShadowRays = false;  ///< lamps or emitters give per-pixel direct light
-  bool solve = false;           ///< solve() computes (or reads) a radiosity solution
-  bool vertexGather = false;    ///< the hybrid gathers at the solution's vertices after the solve
+  bool radiosityPass = false;       ///< some diffuse surface is lit (the analysis)
+  bool mirrorRays = false;          ///< some surface is a perfect mirror
+  bool glossyRays = false;          ///< some surface has a glossy lobe
+  bool lampShadowRays = false;      ///< lamps or emitters give per-pixel direct light
+  bool solve = false;               ///< solve() computes (or reads) a radiosity solution
+  bool vertexGather = false;        ///< the hybrid gathers at the solution's vertices after the solve
   std::vector<Decision> decisions;  ///< the analysis' decisions, in a fixed order
 
   /// The decision named `what`, or null.
@@ -149,9 +153,9 @@ struct Plan {
 /// Progress of one stage ("load", "radiosity sources", "vertex gather", "render", ...).
 struct Progress {
   std::string stage;
-  double fraction = 0.0;               ///< of the stage, in [0, 1]
-  double elapsedSeconds = 0.0;         ///< since the stage started
-  std::optional<double> etaSeconds;    ///< remaining, extrapolated; unset below 1 % done
+  double fraction = 0.0;             ///< of the stage, in [0, 1]
+  double elapsedSeconds = 0.0;       ///< since the stage started
+  std::optional<double> etaSeconds;  ///< remaining, extrapolated; unset below 1 % done
 };
 /// Called from any thread, never two calls at once, on the thread doing the work.
 using ProgressCallback = std::function<void(const Progress&)>;
@@ -182,10 +186,10 @@ struct CameraSpec {
   std::array<double, 3> up{0.0, 1.0, 0.0};
   /// Camera-to-world, row-major, affine; replaces eye, target and up when set.
   std::optional<std::array<double, 16>> matrix;
-  double fovDeg = 39.3077;              ///< perspective: full field of view, degrees
+  double fovDeg = 39.3077;  ///< perspective: full field of view, degrees
   FovSpan fovSpan = FovSpan::X;
-  double orthoHeight = 2.0;             ///< orthographic: visible height, world units
-  double nearClip = 0.0;                ///< world units
+  double orthoHeight = 2.0;  ///< orthographic: visible height, world units
+  double nearClip = 0.0;     ///< world units
 
   static CameraSpec lookAt(std::array<double, 3> eye, std::array<double, 3> target,
                            std::array<double, 3> up = {0.0, 1.0, 0.0}, double fovDeg = 39.3077);
@@ -198,7 +202,7 @@ struct FrameOptions {
   std::optional<int> height;
   std::optional<int> spp;
   std::optional<uint64_t> seed;
-  double timeBudget = 0.0;           ///< seconds; > 0 renders passes until it is spent (spp ignored)
+  double timeBudget = 0.0;  ///< seconds; > 0 renders passes until it is spent (spp ignored)
 };
 
 /// A rendered image: channels R,G,B, the method's term layers ("direct.R", ...),
@@ -242,6 +246,22 @@ class Session {
   const RunStats& stats() const;
   /// Writes the solution (versioned binary; needs a solve that computed one).
   void saveSolution(const std::string& path) const;
+
+  // Edits after the solve. Cost: the scene is prepared again from the session's copy of
+  // the loaded (or built) scene and the next solve() or render() solves again (meshing
+  // included): the file is not read again and every option, the progress callback and
+  // the cancel token are kept. The result equals a fresh session of the edited scene
+  // bit for bit (test Session.LampEditEqualsAFreshRun). A camera or frame change costs
+  // no solve at all (render()).
+
+  /// The scene's lamps without extent (point, spot, directional), in the scene's order.
+  size_t lampCount() const;
+  /// A point or spot lamp's intensity (W/sr) or a directional lamp's irradiance (W/m^2).
+  /// Throws Error for an index out of range, SceneError for a bad value.
+  void setLampPower(size_t lamp, const std::array<float, 3>& value);
+  /// An emissive shape's radiance (W/(m^2 sr), front side), by id; a shape that did not
+  /// emit becomes an area lamp. Throws Error naming the shape when there is none.
+  void setEmission(const std::string& shapeId, const std::array<float, 3>& radiance);
 
   struct Impl;
 

@@ -67,7 +67,7 @@ def m4(*v):
     return np.array(v, dtype=np.float64).reshape(4, 4)
 
 
-def cornell_builder():
+def cornell_builder(light=(17, 12, 4)):
     """scenes/cornell-mirror/scene.json, every mesh from numpy arrays."""
     b = radray.SceneBuilder("cornell (arrays)")
     b.add_material("left", kd=[0.63, 0.065, 0.05])
@@ -94,7 +94,7 @@ def cornell_builder():
     add(b, "box", "TallBox", material="mirror", to_world=m4(
         0.286776, 0.098229, -2.29282e-015, -0.335439, -4.36233e-009, 1.23382e-008, -0.6, 0.6, -0.0997984, 0.282266,
         2.62268e-008, -0.291415, 0, 0, 0, 1))
-    add(b, "rectangle", "Light", material="light", emission=[17, 12, 4], to_world=m4(
+    add(b, "rectangle", "Light", material="light", emission=list(light), to_world=m4(
         0.235, -1.66103e-008, -7.80685e-009, -0.005, -2.05444e-008, 3.90343e-009, -0.0893, 1.98, 2.05444e-008, 0.19,
         8.30516e-009, -0.03, 0, 0, 0, 1))
     b.set_camera(radray.Camera(matrix=m4(-1, 0, 0, 0, 0, 1, 0, 1, 0, 0, -1, 6.8, 0, 0, 0, 1), fov=19.5,
@@ -165,6 +165,19 @@ def test_walkthrough_solves_once_and_plan_says_why():
     assert list(s.stats["stages"]) == stages  # nothing re-solved
     assert all("radiosity" not in f.stats["stages"] for f in frames)
     assert not np.array_equal(frames[0].rgb, frames[1].rgb)
+
+
+def test_lamp_edit_equals_a_fresh_run():
+    s = radray.load(CORNELL, **SMALL)
+    before = np.asarray(s.render()).copy()
+    s.set_emission("Light", [8.5, 6.0, 2.0])
+    assert not s.solved  # the cost: the next render solves again
+    after = np.asarray(s.render())
+    fresh = np.asarray(cornell_builder(light=(8.5, 6.0, 2.0)).session(**SMALL).render())
+    assert after.tobytes() == fresh.tobytes()
+    assert not np.array_equal(after, before)
+    with pytest.raises(radray.Error, match="setEmission: the scene has no shape 'Lamp'"):
+        s.set_emission("Lamp", 1.0)
 
 
 def test_progress_is_a_python_callable():

@@ -54,7 +54,8 @@ int main(int argc, char** argv) {
     ok = ok && loaded.plan().radiosityPass && loaded.plan().solve;
     loaded.solve();
     const radray::Frame scene = loaded.render();
-    const radray::Frame other = loaded.render(radray::CameraSpec::lookAt({0.0, 0.0, 0.0}, {1.0, 0.2, 0.1}, {0, 1, 0}, 60.0));
+    const radray::Frame other =
+        loaded.render(radray::CameraSpec::lookAt({0.0, 0.0, 0.0}, {1.0, 0.2, 0.1}, {0, 1, 0}, 60.0));
     ok = near100("session, scene camera", meanG(scene.image)) && ok;
     ok = near100("session, another camera", meanG(other.image)) && ok;
 

@@ -63,7 +63,7 @@ SceneBuilder furnaceBuilder() {
 }
 
 /// scenes/cornell-mirror/scene.json built by hand, number for number.
-SceneBuilder cornellMirrorBuilder() {
+SceneBuilder cornellMirrorBuilder(Rgb3 lightRadiance = {17.0f, 12.0f, 4.0f}) {
   SceneBuilder b("cornell-mirror (built)");
   auto mat = [&](const std::string& name, Rgb3 kd) {
     MaterialSpec m;
@@ -92,21 +92,24 @@ SceneBuilder cornellMirrorBuilder() {
   };
   b.addRectangle("Floor", shape("white", {-4.37114e-008, 1, 4.37114e-008, 0, 0, -8.74228e-008, 2, 0, 1,
                                           4.37114e-008, 1.91069e-015, 0, 0, 0, 0, 1}));
-  b.addRectangle("Ceiling", shape("white", {-1, 7.64274e-015, -1.74846e-007, 0, 8.74228e-008, 8.74228e-008, -2, 2,
-                                            0, -1, -4.37114e-008, 0, 0, 0, 0, 1}));
-  b.addRectangle("BackWall", shape("white", {1.91069e-015, 1, 1.31134e-007, 0, 1, 3.82137e-015, -8.74228e-008, 1,
-                                             -4.37114e-008, 1.31134e-007, -2, -1, 0, 0, 0, 1}));
-  b.addRectangle("RightWall", shape("right", {4.37114e-008, -1.74846e-007, 2, 1, 1, 3.82137e-015, -8.74228e-008, 1,
-                                              3.82137e-015, 1, 2.18557e-007, 0, 0, 0, 0, 1}));
-  b.addRectangle("LeftWall", shape("left", {-4.37114e-008, 8.74228e-008, -2, -1, 1, 3.82137e-015, -8.74228e-008, 1,
-                                            0, -1, -4.37114e-008, 0, 0, 0, 0, 1}));
-  b.addBox("ShortBox", shape("glossy", {0.0851643, 0.289542, 1.31134e-008, 0.328631, 3.72265e-009, 1.26563e-008,
-                                        -0.3, 0.3, -0.284951, 0.0865363, 5.73206e-016, 0.374592, 0, 0, 0, 1}));
-  b.addBox("TallBox", shape("mirror", {0.286776, 0.098229, -2.29282e-015, -0.335439, -4.36233e-009, 1.23382e-008,
-                                       -0.6, 0.6, -0.0997984, 0.282266, 2.62268e-008, -0.291415, 0, 0, 0, 1}));
+  b.addRectangle("Ceiling", shape("white", {-1, 7.64274e-015, -1.74846e-007, 0, 8.74228e-008, 8.74228e-008,
+                                            -2, 2, 0, -1, -4.37114e-008, 0, 0, 0, 0, 1}));
+  b.addRectangle("BackWall", shape("white", {1.91069e-015, 1, 1.31134e-007, 0, 1, 3.82137e-015, -8.74228e-008,
+                                             1, -4.37114e-008, 1.31134e-007, -2, -1, 0, 0, 0, 1}));
+  b.addRectangle("RightWall",
+                 shape("right", {4.37114e-008, -1.74846e-007, 2, 1, 1, 3.82137e-015, -8.74228e-008, 1,
+                                 3.82137e-015, 1, 2.18557e-007, 0, 0, 0, 0, 1}));
+  b.addRectangle("LeftWall", shape("left", {-4.37114e-008, 8.74228e-008, -2, -1, 1, 3.82137e-015,
+                                            -8.74228e-008, 1, 0, -1, -4.37114e-008, 0, 0, 0, 0, 1}));
+  b.addBox("ShortBox",
+           shape("glossy", {0.0851643, 0.289542, 1.31134e-008, 0.328631, 3.72265e-009, 1.26563e-008, -0.3,
+                            0.3, -0.284951, 0.0865363, 5.73206e-016, 0.374592, 0, 0, 0, 1}));
+  b.addBox("TallBox",
+           shape("mirror", {0.286776, 0.098229, -2.29282e-015, -0.335439, -4.36233e-009, 1.23382e-008, -0.6,
+                            0.6, -0.0997984, 0.282266, 2.62268e-008, -0.291415, 0, 0, 0, 1}));
   ShapeSpec light = shape("light", {0.235, -1.66103e-008, -7.80685e-009, -0.005, -2.05444e-008, 3.90343e-009,
                                     -0.0893, 1.98, 2.05444e-008, 0.19, 8.30516e-009, -0.03, 0, 0, 0, 1});
-  light.emission = Rgb3{17.0f, 12.0f, 4.0f};
+  light.emission = lightRadiance;
   b.addRectangle("Light", light);
   CameraSpec cam;
   cam.matrix = Matrix4{-1, 0, 0, 0, 0, 1, 0, 1, 0, 0, -1, 6.8, 0, 0, 0, 1};
@@ -145,7 +148,8 @@ TEST(Session, BuiltFurnaceIsBitIdenticalToTheFile) {
   SessionOptions o;
   o.method = RenderMethod::Hybrid;
   o.radiosity.elements = 96;
-  expectBitIdentical(Session::load(kFurnace, o).render().image, Session::build(furnaceBuilder(), o).render().image);
+  expectBitIdentical(Session::load(kFurnace, o).render().image,
+                     Session::build(furnaceBuilder(), o).render().image);
 }
 
 TEST(Session, BuiltCornellBoxIsBitIdenticalToTheFile) {
@@ -195,7 +199,8 @@ TEST(Session, PlanSaysWhatTheAnalysisDecided) {
   EXPECT_FALSE(s.plan().solve);
   ASSERT_NE(s.plan().find("radiosity pass"), nullptr);
   EXPECT_FALSE(s.plan().find("radiosity pass")->modelled);
-  EXPECT_EQ(s.plan().find("radiosity pass")->reason, "nothing emits light (no emitter, lamp, ambient or environment)");
+  EXPECT_EQ(s.plan().find("radiosity pass")->reason,
+            "nothing emits light (no emitter, lamp, ambient or environment)");
   s.solve();
   EXPECT_EQ(s.stats().stage("radiosity"), 0.0);
   EXPECT_EQ(meanOf(s.render().image, "G"), 0.0);
@@ -357,6 +362,77 @@ TEST(Session, TypedOptionsRoundTripAndNamesAreShared) {
   EXPECT_EQ(back.adaptiveError, r.adaptiveError);
 }
 
+TEST(Session, LampEditEqualsAFreshRun) {
+  // An area lamp's colour, after a solve: the session re-prepares and re-solves.
+  Session s = Session::load(kCornellMirror, smallHybrid());
+  const Frame before = s.render();
+  EXPECT_TRUE(s.solved());
+  const Rgb3 warm{8.5f, 6.0f, 2.0f};
+  s.setEmission("Light", warm);
+  EXPECT_FALSE(s.solved());
+  const Frame after = s.render();
+  EXPECT_GT(s.stats().stage("radiosity"), 0.0);  // the cost: a new solve (no file read)
+  EXPECT_EQ(s.stats().stage("load"), 0.0);
+  const Frame fresh = Session::build(cornellMirrorBuilder(warm), smallHybrid()).render();
+  expectBitIdentical(after.image, fresh.image);
+  EXPECT_NE(after.image.data(), before.image.data());
+
+  // A point lamp's intensity: whitted's direct light is linear in it.
+  auto floorUnder = [](Rgb3 intensity) {
+    SceneBuilder b("edit");
+    MaterialSpec grey;
+    grey.name = "grey";
+    grey.kd = {0.5f, 0.5f, 0.5f};
+    b.addMaterial(grey);
+    ShapeSpec floor;
+    floor.material = "grey";
+    b.addRectangle("floor", floor);
+    LampSpec l;
+    l.position = {0, 0, 2};
+    l.intensity = intensity;
+    b.addLamp(l);
+    b.setCamera(CameraSpec::lookAt({0, 0, 1}, {0, 0, 0}, {0, 1, 0}, 2.0));
+    b.setFilm(4, 4, PixelFilter::Box);
+    return b;
+  };
+  for (RenderMethod m : {RenderMethod::Whitted, RenderMethod::Hybrid}) {
+    SCOPED_TRACE(nameOf(m));
+    SessionOptions o = smallHybrid();
+    o.method = m;
+    o.width = o.height = 4;
+    Session p = Session::build(floorUnder({8, 8, 8}), o);
+    EXPECT_EQ(p.lampCount(), 1u);
+    const double e8 = meanOf(p.render().image, "G");
+    p.setLampPower(0, {16, 16, 16});
+    const Frame f16 = p.render();
+    expectBitIdentical(f16.image, Session::build(floorUnder({16, 16, 16}), o).render().image);
+    // E = I / d^2: 2 and 4 W/m^2 at the centre, radiance kd E / pi.
+    EXPECT_NEAR(e8, 2.0 * 0.5 / 3.14159265358979, 2e-3);
+    EXPECT_NEAR(meanOf(f16.image, "G"), 2.0 * e8, 1e-5 * e8);
+  }
+  Session p = Session::build(floorUnder({8, 8, 8}));
+  try {
+    p.setLampPower(3, {1, 1, 1});
+    ADD_FAILURE() << "no throw";
+  } catch (const Error& e) {
+    EXPECT_STREQ(e.what(), "setLampPower: lamp 3 out of range (1 lamps)");
+  }
+  try {
+    p.setEmission("lamp", {1, 1, 1});
+    ADD_FAILURE() << "no throw";
+  } catch (const Error& e) {
+    EXPECT_STREQ(e.what(), "setEmission: the scene has no shape 'lamp'");
+  }
+  try {
+    p.setLampPower(0, {-1, 1, 1});
+    ADD_FAILURE() << "no throw";
+  } catch (const SceneError& e) {
+    EXPECT_EQ(std::string(e.what()).rfind("edit: error: light 0: intensity", 0), 0u) << e.what();
+  }
+  EXPECT_NEAR(meanOf(p.render().image, "G"), 2.0 * 0.5 / 3.14159265358979,
+              2e-3);  // the bad edit left no trace
+}
+
 /// The message of the SceneError `f` throws.
 template <class F>
 std::string errorOf(F&& f) {
@@ -373,17 +449,24 @@ TEST(SceneBuilder, ErrorsNameTheObject) {
   SceneBuilder b("my scene");
   ShapeSpec s;
   s.material = "steel";
-  EXPECT_EQ(errorOf([&] { b.addMesh("tri", tri, {0, 1, 2}, s); }),
+  EXPECT_EQ(errorOf([&] {
+              b.addMesh("tri", tri, {0, 1, 2}, s);
+            }),
             "my scene: error: shape 'tri': unknown material 'steel'; defined: none");
   s.material.clear();
-  EXPECT_EQ(errorOf([&] { b.addMesh("tri", {0, 0, 0, 1}, {0, 1, 2}, s); }),
+  EXPECT_EQ(errorOf([&] {
+              b.addMesh("tri", {0, 0, 0, 1}, {0, 1, 2}, s);
+            }),
             "my scene: error: shape 'tri': 4 position values, not a multiple of 3");
-  EXPECT_EQ(errorOf([&] { b.addMesh("tri", tri, {0, 1, 2}, s, {0, 0, 1}); }),
+  EXPECT_EQ(errorOf([&] {
+              b.addMesh("tri", tri, {0, 1, 2}, s, {0, 0, 1});
+            }),
             "my scene: error: shape 'tri': 1 normals for 3 vertices");
   // What only the whole scene can check: validateScene, as every loader.
   b.addMesh("tri", tri, {0, 1, 5}, s);
   EXPECT_EQ(errorOf([&] { b.validate(); }), "my scene: error: shape 'tri': triangle 0 uses vertex 5 of 3");
-  EXPECT_EQ(errorOf([&] { Session::build(b); }), "my scene: error: shape 'tri': triangle 0 uses vertex 5 of 3");
+  EXPECT_EQ(errorOf([&] { Session::build(b); }),
+            "my scene: error: shape 'tri': triangle 0 uses vertex 5 of 3");
 
   SceneBuilder c("c");
   MaterialSpec m;
@@ -397,18 +480,23 @@ TEST(SceneBuilder, ErrorsNameTheObject) {
   gold.name = "gold";
   gold.metal = "Xx";
   gold.fresnel = Fresnel::Conductor;
-  EXPECT_EQ(errorOf([&] { c.addMaterial(gold); }).rfind("c: error: material 'gold': unknown metal 'Xx'; valid values: ", 0),
+  EXPECT_EQ(errorOf([&] {
+              c.addMaterial(gold);
+            }).rfind("c: error: material 'gold': unknown metal 'Xx'; valid values: ", 0),
             0u);
   LampSpec spot;
   spot.kind = LampKind::Spot;
   spot.direction = {0, 0, 0};
   EXPECT_EQ(errorOf([&] { c.addLamp(spot); }), "c: error: light 0: direction must not be zero");
-  EXPECT_EQ(errorOf([&] { c.setCamera(CameraSpec::lookAt({1, 2, 3}, {1, 2, 3})); }),
+  EXPECT_EQ(errorOf([&] {
+              c.setCamera(CameraSpec::lookAt({1, 2, 3}, {1, 2, 3}));
+            }),
             "c: error: camera: eye and target are the same point");
   ShapeSpec bad;
   bad.toWorld = kIdentity4;
   bad.toWorld[15] = 2.0;
-  EXPECT_EQ(errorOf([&] { c.addBox("b", bad); }), "c: error: shape 'b': toWorld must be affine (last row 0 0 0 1)");
+  EXPECT_EQ(errorOf([&] { c.addBox("b", bad); }),
+            "c: error: shape 'b': toWorld must be affine (last row 0 0 0 1)");
 }
 
 TEST(SceneBuilder, EveryLampKindLights) {
@@ -427,7 +515,7 @@ TEST(SceneBuilder, EveryLampKindLights) {
     l.kind = kind;
     l.position = {0, 0, 2};
     l.direction = {0, 0, -1};
-    l.intensity = {8, 8, 8};     // E = I / d^2 = 2 W/m^2 at the centre
+    l.intensity = {8, 8, 8};  // E = I / d^2 = 2 W/m^2 at the centre
     l.irradiance = {2, 2, 2};
     l.cutoffDeg = 80;
     b.addLamp(l);

@@ -277,6 +277,14 @@ SceneBuilder& SceneBuilder::setMirrorDepth(int depth) {
   mImpl->desc.render.mirrorDepth = depth;
   return *this;
 }
+SceneBuilder& SceneBuilder::setPathDepth(std::optional<int> bounces) {
+  mImpl->desc.render.pathDepth = bounces;
+  return *this;
+}
+SceneBuilder& SceneBuilder::setRouletteDepth(int bounces) {
+  mImpl->desc.render.rrDepth = bounces;
+  return *this;
+}
 SceneBuilder& SceneBuilder::setAmbient(const Rgb3& radiance) {
   mImpl->desc.render.ambient = toRgb(radiance);
   return *this;

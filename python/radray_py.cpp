@@ -738,7 +738,12 @@ PYBIND11_MODULE(radray, m) {
       .def(
           "set_render",
           [](SceneBuilder& b, py::object spp, py::object seed, py::object mirrorDepth, py::object ambient,
-             py::object method) {
+             py::object method, py::object pathDepth, py::object rrDepth) {
+            if (!pathDepth.is_none()) {
+              const int d = py::cast<int>(pathDepth);
+              b.setPathDepth(d < 0 ? std::nullopt : std::optional<int>(d));
+            }
+            if (!rrDepth.is_none()) b.setRouletteDepth(py::cast<int>(rrDepth));
             if (!spp.is_none()) b.setSpp(py::cast<int>(spp));
             if (!seed.is_none()) b.setSeed(py::cast<uint64_t>(seed));
             if (!mirrorDepth.is_none()) b.setMirrorDepth(py::cast<int>(mirrorDepth));
@@ -747,8 +752,8 @@ PYBIND11_MODULE(radray, m) {
             return &b;
           },
           py::arg("spp") = py::none(), py::arg("seed") = py::none(), py::arg("mirror_depth") = py::none(),
-          py::arg("ambient") = py::none(), py::arg("method") = py::none(),
-          py::return_value_policy::reference_internal)
+          py::arg("ambient") = py::none(), py::arg("method") = py::none(), py::arg("path_depth") = py::none(),
+          py::arg("rr_depth") = py::none(), py::return_value_policy::reference_internal)
       .def(
           "set_environment",
           [](SceneBuilder& b, const std::string& type, py::object sky, py::object ground, py::object path,

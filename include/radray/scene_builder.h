@@ -143,6 +143,10 @@ class SceneBuilder {
   SceneBuilder& setSpp(int spp);
   SceneBuilder& setSeed(uint64_t seed);
   SceneBuilder& setMirrorDepth(int depth);
+  /// The path tracer's most bounces (unset: unlimited, Russian roulette ends paths) and
+  /// the bounces before Russian roulette starts (>= 1).
+  SceneBuilder& setPathDepth(std::optional<int> bounces);
+  SceneBuilder& setRouletteDepth(int bounces);
   SceneBuilder& setAmbient(const Rgb3& radiance);
   SceneBuilder& setMethod(RenderMethod method);
   SceneBuilder& setEnvironment(const EnvironmentSpec& environment);

@@ -122,6 +122,65 @@ SceneBuilder cornellMirrorBuilder(Rgb3 lightRadiance = {17.0f, 12.0f, 4.0f}) {
   return b;
 }
 
+/// scenes/cornell-box/scene.xml (Mitsuba 3, the default scene) built by hand: its
+/// walls, blocks and lamp as cornellMirrorBuilder's, all diffuse, with Mitsuba's
+/// settings (max_depth 65: 64 bounces; rr_depth 5; near clip 0.01).
+SceneBuilder cornellXmlBuilder() {
+  SceneBuilder b("cornell-box (built)");
+  auto mat = [&](const std::string& name, Rgb3 kd) {
+    MaterialSpec m;
+    m.name = name;
+    m.kd = kd;
+    b.addMaterial(m);
+  };
+  const Rgb3 white{0.725f, 0.71f, 0.68f};
+  mat("LeftWallBSDF", {0.63f, 0.065f, 0.05f});
+  mat("RightWallBSDF", {0.14f, 0.45f, 0.091f});
+  for (const char* n : {"FloorBSDF", "CeilingBSDF", "BackWallBSDF", "ShortBoxBSDF", "TallBoxBSDF"})
+    mat(n, white);
+  mat("LightBSDF", {0.0f, 0.0f, 0.0f});
+  auto shape = [](const std::string& material, Matrix4 m) {
+    ShapeSpec s;
+    s.material = material;
+    s.toWorld = m;
+    return s;
+  };
+  b.addRectangle("Floor", shape("FloorBSDF", {-4.37114e-008, 1, 4.37114e-008, 0, 0, -8.74228e-008, 2, 0, 1,
+                                              4.37114e-008, 1.91069e-015, 0, 0, 0, 0, 1}));
+  b.addRectangle("Ceiling", shape("CeilingBSDF", {-1, 7.64274e-015, -1.74846e-007, 0, 8.74228e-008,
+                                                  8.74228e-008, -2, 2, 0, -1, -4.37114e-008, 0, 0, 0, 0, 1}));
+  b.addRectangle("BackWall",
+                 shape("BackWallBSDF", {1.91069e-015, 1, 1.31134e-007, 0, 1, 3.82137e-015, -8.74228e-008, 1,
+                                        -4.37114e-008, 1.31134e-007, -2, -1, 0, 0, 0, 1}));
+  b.addRectangle("RightWall",
+                 shape("RightWallBSDF", {4.37114e-008, -1.74846e-007, 2, 1, 1, 3.82137e-015, -8.74228e-008, 1,
+                                         3.82137e-015, 1, 2.18557e-007, 0, 0, 0, 0, 1}));
+  b.addRectangle("LeftWall", shape("LeftWallBSDF", {-4.37114e-008, 8.74228e-008, -2, -1, 1, 3.82137e-015,
+                                                    -8.74228e-008, 1, 0, -1, -4.37114e-008, 0, 0, 0, 0, 1}));
+  b.addBox("ShortBox",
+           shape("ShortBoxBSDF", {0.0851643, 0.289542, 1.31134e-008, 0.328631, 3.72265e-009, 1.26563e-008,
+                                  -0.3, 0.3, -0.284951, 0.0865363, 5.73206e-016, 0.374592, 0, 0, 0, 1}));
+  b.addBox("TallBox",
+           shape("TallBoxBSDF", {0.286776, 0.098229, -2.29282e-015, -0.335439, -4.36233e-009, 1.23382e-008,
+                                 -0.6, 0.6, -0.0997984, 0.282266, 2.62268e-008, -0.291415, 0, 0, 0, 1}));
+  ShapeSpec light =
+      shape("LightBSDF", {0.235, -1.66103e-008, -7.80685e-009, -0.005, -2.05444e-008, 3.90343e-009, -0.0893,
+                          1.98, 2.05444e-008, 0.19, 8.30516e-009, -0.03, 0, 0, 0, 1});
+  light.emission = Rgb3{17.0f, 12.0f, 4.0f};
+  b.addRectangle("Light", light);
+  CameraSpec cam;
+  cam.matrix = Matrix4{-1, 0, 0, 0, 0, 1, 0, 1, 0, 0, -1, 6.8, 0, 0, 0, 1};
+  cam.fovDeg = 19.5;
+  cam.nearClip = 0.01;
+  b.setCamera(cam);
+  b.setFilm(1024, 1024, PixelFilter::Tent);
+  b.setSpp(64);
+  b.setMirrorDepth(64);
+  b.setPathDepth(64);
+  b.setRouletteDepth(5);
+  return b;
+}
+
 SessionOptions smallHybrid() {
   SessionOptions o;
   o.method = RenderMethod::Hybrid;
@@ -160,6 +219,18 @@ TEST(Session, BuiltCornellBoxIsBitIdenticalToTheFile) {
     const Frame fromFile = Session::load(kCornellMirror, o).render();
     const Frame built = Session::build(cornellMirrorBuilder(), o).render();
     EXPECT_GT(meanOf(fromFile.image, "R"), 0.01);  // not a black image compared with a black one
+    expectBitIdentical(fromFile.image, built.image);
+  }
+}
+
+TEST(Session, BuiltMitsubaCornellBoxIsBitIdenticalToTheFile) {
+  for (RenderMethod m : {RenderMethod::Hybrid, RenderMethod::Path}) {
+    SessionOptions o = smallHybrid();
+    o.method = m;
+    SCOPED_TRACE(nameOf(m));
+    const Frame fromFile = Session::load(kSrc + "/scenes/cornell-box/scene.xml", o).render();
+    const Frame built = Session::build(cornellXmlBuilder(), o).render();
+    EXPECT_GT(meanOf(fromFile.image, "R"), 0.01);
     expectBitIdentical(fromFile.image, built.image);
   }
 }

@@ -11,8 +11,10 @@ QUICK=0
 [[ "${1:-}" == "--quick" ]] && QUICK=1
 JOBS=${JOBS:-2}
 
+# No Python module: an ASan-instrumented extension cannot load into an uninstrumented
+# python3 (the ASan runtime must come first); the C++ tests cover the code it calls.
 cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER=clang++ \
-  -DRADRAY_BUILD_BENCH=OFF \
+  -DRADRAY_BUILD_BENCH=OFF -DRADRAY_BUILD_PYTHON=OFF \
   -DCMAKE_CXX_FLAGS="-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer" \
   -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" >/dev/null
 

@@ -353,6 +353,27 @@ TEST(Session, CancelFromAnotherThreadLeavesAPartialImage) {
   EXPECT_FALSE(s.render(quick).partial);
 }
 
+TEST(Session, ACancelledSolveThrowsAndASecondSolveEqualsAFreshOne) {
+  const Image fresh = Session::load(kCornellMirror, smallHybrid()).render().image;
+  // Cancelled before it starts, and cancelled in the hybrid's set-up (the vertex
+  // gather, after the radiosity solve): solve() throws Cancelled, the session stays usable.
+  for (const std::string stage : {std::string(), std::string("vertex gather")}) {
+    SCOPED_TRACE(stage);
+    Session s = Session::load(kCornellMirror, smallHybrid());
+    const CancelToken token = s.cancelToken();
+    if (stage.empty()) token.cancel();
+    s.setProgress([&](const Progress& p) {
+      if (p.stage == stage) token.cancel();
+    });
+    EXPECT_THROW(s.solve(), Cancelled);
+    EXPECT_FALSE(s.solved());
+    token.reset();
+    s.setProgress({});
+    s.solve();
+    expectBitIdentical(s.render().image, fresh);
+  }
+}
+
 TEST(Session, TwoSessionsInTwoThreadsShareNoProgressOrCancel) {
   SessionOptions o = smallHybrid();
   o.method = RenderMethod::Path;

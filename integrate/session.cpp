@@ -222,6 +222,37 @@ Session::~Session() = default;
 
 namespace {
 
+/// A value that is set must mean something: unset is how the scene's value is asked for.
+void checkOptions(const SessionOptions& o) {
+  auto positive = [](const char* name, const auto& v) {
+    if (v && !(*v > 0))
+      throw Error(std::string("SessionOptions::") + name + " must be positive, got " + std::to_string(*v));
+  };
+  auto nonNegative = [](const char* name, const auto& v) {
+    if (v && !(*v >= 0))
+      throw Error(std::string("SessionOptions::") + name + " must not be negative, got " +
+                  std::to_string(*v));
+  };
+  positive("width", o.width);
+  positive("height", o.height);
+  positive("spp", o.spp);
+  positive("radiosity.elements", o.radiosity.elements);
+  positive("radiosity.tolerance", o.radiosity.tolerance);
+  positive("radiosity.linkEpsilon", o.radiosity.linkEpsilon);
+  nonNegative("mirrorDepth", o.mirrorDepth);
+  nonNegative("pathDepth", o.pathDepth);
+  nonNegative("adaptiveError", o.adaptiveError);
+  nonNegative("radiosity.mirrorBounces", o.radiosity.mirrorBounces);
+  nonNegative("hybrid.gather", o.hybrid.gather);
+  nonNegative("hybrid.vertexGather", o.hybrid.vertexGather);
+  positive("hybrid.lampSamples", o.hybrid.lampSamples);
+  if (o.threads < 0)
+    throw Error("SessionOptions::threads must not be negative, got " + std::to_string(o.threads));
+  if (o.hybrid.localGather < 0)
+    throw Error("SessionOptions::hybrid.localGather must not be negative, got " +
+                std::to_string(o.hybrid.localGather));
+}
+
 /// Prepares and plans `impl->desc` (a copy: stageLoad consumes what it is given).
 void stage(Session::Impl& impl, double loadSeconds) {
   SceneDesc copy = impl.desc;
@@ -245,6 +276,7 @@ void stage(Session::Impl& impl, double loadSeconds) {
 }  // namespace
 
 Session Session::load(const std::string& path, const SessionOptions& options) {
+  checkOptions(options);
   auto impl = std::make_unique<Impl>();
   impl->name = path;
   impl->options = options;
@@ -255,6 +287,7 @@ Session Session::load(const std::string& path, const SessionOptions& options) {
 }
 
 Session Session::build(const SceneBuilder& builder, const SessionOptions& options) {
+  checkOptions(options);
   auto impl = std::make_unique<Impl>();
   impl->name = builder.impl().desc.path;
   impl->options = options;

@@ -446,6 +446,18 @@ TEST(Session, TypedOptionsRoundTripAndNamesAreShared) {
   EXPECT_EQ(r.shading, "flat");
   EXPECT_EQ(r.pathDepth, std::optional<int>(-1));
   EXPECT_EQ(r.vertexGather, 16);
+  // A value that is set must mean something (unset asks for the scene's).
+  SessionOptions zero;
+  zero.width = 0;
+  try {
+    Session::load(kFurnace, zero);
+    ADD_FAILURE() << "no throw";
+  } catch (const Error& e) {
+    EXPECT_STREQ(e.what(), "SessionOptions::width must be positive, got 0");
+  }
+  SessionOptions neg;
+  neg.hybrid.vertexGather = -1;
+  EXPECT_THROW(Session::build(furnaceBuilder(), neg), Error);
   const RenderOptions back = toRenderOptions(fromRenderOptions(r));
   EXPECT_EQ(back.method, r.method);
   EXPECT_EQ(back.solver, r.solver);

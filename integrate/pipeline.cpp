@@ -98,6 +98,71 @@ std::string describeSoftness(const PreparedScene& scene, const LampSoftness& sof
   return out;
 }
 
+/// The hybrid's inputs, a named step after the solve (docs/hybrid.md): which elements
+/// see which lamps whole (lamp visibility), which area lamps are soft (left to the
+/// gather), and the final gather at the solution's vertices, each with its stage, its
+/// counters and its decision in the stats.
+HybridOptions prepareHybridInputs(const MethodContext& c) {
+  HybridOptions o;
+  o.shading = parseShading(c.options);
+  o.gather = c.options.gather;
+  if (c.options.lampSamples > 0) o.lampSamples = c.options.lampSamples;
+  o.closedFormLamps = c.options.closedFormLamps;
+  o.localGatherRays = c.options.localGather;
+  if (c.solution && o.closedFormLamps) {
+    const auto t0 = Clock::now();
+    auto vis = std::make_shared<LampVisibility>(c.scene, *c.solution, c.options.threads);
+    c.stats.addStage("lamp visibility", since(t0));
+    const LampVisibility::Stats& ls = vis->stats();
+    c.stats.add("lamp_visibility.pairs", ls.pairs);
+    c.stats.add("lamp_visibility.whole", ls.whole);
+    c.stats.add("lamp_visibility.blocked", ls.blocked);
+    c.stats.add("lamp_visibility.dark", ls.dark);
+    c.stats.add("lamp_visibility.sampled", ls.sampled);
+    c.stats.add("lamp_visibility.triangle_tests", ls.triangleTests);
+    if (ls.pairs > 0)
+      c.stats.decisions.emplace_back(
+          "lamp visibility",
+          fmt::format("of {} element-lamp pairs, {} see the whole lamp (flat lamps: Lambert's closed form; "
+                      "point lamps: no shadow ray), {} a flat lamp past at most {} triangles (exact by "
+                      "clipping), {} none of it; {} sampled",
+                      ls.pairs, ls.whole, ls.blocked, LampVisibility::kMaxBlockers, ls.dark, ls.sampled));
+    o.lampVisibility = std::move(vis);
+  }
+  const int vertexRays = c.options.vertexGather >= 0 ? c.options.vertexGather : VertexGatherOptions{}.rays;
+  if (c.solution && !c.scene.areaLights.empty()) {
+    // Soft lamps: left to the gather, where there is one (docs/hybrid.md, "Soft lamps").
+    if (o.gather > 0 || vertexRays > 0) {
+      const auto t0 = Clock::now();
+      const LampSoftness soft = judgeLampSoftness(c.scene, *c.solution, c.options.threads);
+      c.stats.addStage("lamp softness", since(t0));
+      o.softLamps = soft.soft;
+      c.stats.add("soft_lamps", static_cast<uint64_t>(std::popcount(soft.soft)));
+      c.stats.decisions.emplace_back("soft lamps", describeSoftness(c.scene, soft));
+    } else {
+      c.stats.decisions.emplace_back(
+          "soft lamps", "skipped: without a gather (--vertex-gather 0) the hybrid reads the elements, whose "
+                        "direct light is not kept per lamp: every area lamp is sampled per pixel");
+    }
+  }
+  if (c.solution && o.gather == 0 && vertexRays > 0 && !c.solution->hasGatheredIndirect()) {
+    const auto t0 = Clock::now();
+    VertexGatherOptions vg;
+    vg.rays = vertexRays;
+    vg.seed = c.job.seed;
+    vg.threads = c.options.threads;
+    vg.softLamps = o.softLamps;
+    vg.observer = c.observer;
+    const VertexGatherStats st = gatherAtVertices(c.scene, *c.solution, vg);
+    c.stats.addStage("vertex gather", since(t0));
+    c.stats.add("vertex_gather.points", st.points);
+    c.stats.add("vertex_gather.rays_per_point", st.raysPerPoint);
+    c.stats.add("rays.vertex_gather", st.rays);
+    c.stats.add("rays.vertex_gather_shadow", st.shadowRays);
+  }
+  return o;
+}
+
 const std::vector<Method>& methods() {
   static const std::vector<Method> kMethods = {
       {"whitted", "classic ray tracer: lamps' direct light, Blinn-Phong, mirrors, constant ambient", false,
@@ -126,64 +191,7 @@ const std::vector<Method>& methods() {
        }},
       {"hybrid", "radiosity for diffuse interreflection + ray tracing for lamps, highlights and mirrors", true,
        [](const MethodContext& c) {
-         HybridOptions o;
-         o.shading = parseShading(c.options);
-         o.gather = c.options.gather;
-         if (c.options.lampSamples > 0) o.lampSamples = c.options.lampSamples;
-         o.closedFormLamps = c.options.closedFormLamps;
-         o.localGatherRays = c.options.localGather;
-         if (c.solution && o.closedFormLamps) {
-           const auto t0 = Clock::now();
-           auto vis = std::make_shared<LampVisibility>(c.scene, *c.solution, c.options.threads);
-           c.stats.addStage("lamp visibility", since(t0));
-           const LampVisibility::Stats& ls = vis->stats();
-           c.stats.add("lamp_visibility.pairs", ls.pairs);
-           c.stats.add("lamp_visibility.whole", ls.whole);
-           c.stats.add("lamp_visibility.blocked", ls.blocked);
-           c.stats.add("lamp_visibility.dark", ls.dark);
-           c.stats.add("lamp_visibility.sampled", ls.sampled);
-           c.stats.add("lamp_visibility.triangle_tests", ls.triangleTests);
-           if (ls.pairs > 0)
-             c.stats.decisions.emplace_back(
-                 "lamp visibility",
-                 fmt::format("of {} element-lamp pairs, {} see the whole lamp (flat lamps: Lambert's closed form; "
-                             "point lamps: no shadow ray), {} a flat lamp past at most {} triangles (exact by "
-                             "clipping), {} none of it; {} sampled",
-                             ls.pairs, ls.whole, ls.blocked, LampVisibility::kMaxBlockers, ls.dark, ls.sampled));
-           o.lampVisibility = std::move(vis);
-         }
-         const int vertexRays = c.options.vertexGather >= 0 ? c.options.vertexGather : VertexGatherOptions{}.rays;
-         if (c.solution && !c.scene.areaLights.empty()) {
-           // Soft lamps: left to the gather, where there is one (docs/hybrid.md, "Soft lamps").
-           if (o.gather > 0 || vertexRays > 0) {
-             const auto t0 = Clock::now();
-             const LampSoftness soft = judgeLampSoftness(c.scene, *c.solution, c.options.threads);
-             c.stats.addStage("lamp softness", since(t0));
-             o.softLamps = soft.soft;
-             c.stats.add("soft_lamps", static_cast<uint64_t>(std::popcount(soft.soft)));
-             c.stats.decisions.emplace_back("soft lamps", describeSoftness(c.scene, soft));
-           } else {
-             c.stats.decisions.emplace_back(
-                 "soft lamps", "skipped: without a gather (--vertex-gather 0) the hybrid reads the elements, whose "
-                               "direct light is not kept per lamp: every area lamp is sampled per pixel");
-           }
-         }
-         if (c.solution && o.gather == 0 && vertexRays > 0 && !c.solution->hasGatheredIndirect()) {
-           const auto t0 = Clock::now();
-           VertexGatherOptions vg;
-           vg.rays = vertexRays;
-           vg.seed = c.job.seed;
-           vg.threads = c.options.threads;
-           vg.softLamps = o.softLamps;
-           vg.observer = c.observer;
-           const VertexGatherStats st = gatherAtVertices(c.scene, *c.solution, vg);
-           c.stats.addStage("vertex gather", since(t0));
-           c.stats.add("vertex_gather.points", st.points);
-           c.stats.add("vertex_gather.rays_per_point", st.raysPerPoint);
-           c.stats.add("rays.vertex_gather", st.rays);
-           c.stats.add("rays.vertex_gather_shadow", st.shadowRays);
-         }
-         return std::make_unique<HybridIntegrator>(c.scene, c.solution, o);
+         return std::make_unique<HybridIntegrator>(c.scene, c.solution, prepareHybridInputs(c));
        }},
   };
   return kMethods;

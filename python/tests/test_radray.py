@@ -203,11 +203,11 @@ def test_an_exception_in_progress_stops_and_is_raised():
 
 
 def slow_session():
-    # 64 tiles of 32 x 32 pixels at 256 spp: about a minute on 2 cores if not cancelled.
-    return radray.load(CORNELL, method="path", width=256, height=256, spp=256, threads=2)
+    # 256 tiles of 32 x 32 pixels at 64 spp: about a minute on 2 cores if not cancelled.
+    return radray.load(CORNELL, method="path", width=512, height=512, spp=64, threads=2)
 
 
-CANCEL_BOUND_S = 5.0  # stated bound: the tiles in flight finish (measured ~0.5 s)
+CANCEL_BOUND_S = 5.0  # stated bound: the tiles in flight finish (measured 0.1-0.3 s)
 
 
 def test_cancel_from_a_second_thread_stops_within_bound():
@@ -225,6 +225,7 @@ def test_cancel_from_a_second_thread_stops_within_bound():
     img = s.render()
     latency = time.monotonic() - when["t"]
     t.join()
+    print(f"cancel latency {latency:.3f} s")
     assert img.partial
     assert img.metadata["radray:partial"] == "true"
     assert latency < CANCEL_BOUND_S, latency

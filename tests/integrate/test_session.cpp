@@ -311,9 +311,9 @@ TEST(Session, SceneCameraRoundTripsThroughCameraSpec) {
 TEST(Session, CancelFromAnotherThreadLeavesAPartialImage) {
   SessionOptions o = smallHybrid();
   o.method = RenderMethod::Path;
-  o.width = 256;
-  o.height = 256;
-  o.spp = 256;  // 64 tiles of 32 x 32 pixels, about a minute uncancelled on 2 cores
+  o.width = 512;
+  o.height = 512;
+  o.spp = 64;  // 256 tiles of 32 x 32 pixels, about a minute uncancelled on 2 cores
   o.threads = 2;
   Session s = Session::load(kCornellMirror, o);
   const CancelToken token = s.cancelToken();
@@ -331,14 +331,14 @@ TEST(Session, CancelFromAnotherThreadLeavesAPartialImage) {
   const auto returned = std::chrono::steady_clock::now();
   canceller.join();
   const double latency = std::chrono::duration<double>(returned - cancelledAt).count();
-  // The render stops once the tiles in flight (one a thread, each 1/64 of the image) are
-  // done: stated bound 5 s on this shared machine (measured about 0.5 s).
+  // The render stops once the tiles in flight (one a thread, each 1/256 of the image)
+  // are done: stated bound 5 s on this shared machine (measured 0.1-0.3 s).
   EXPECT_LT(latency, 5.0);
   RecordProperty("cancel_latency_seconds", std::to_string(latency));
   std::printf("cancel latency %.3f s\n", latency);
   EXPECT_TRUE(f.partial);
   EXPECT_EQ(f.image.metadata().at("radray:partial"), "true");
-  EXPECT_EQ(f.image.width(), 256);
+  EXPECT_EQ(f.image.width(), 512);
   size_t black = 0, lit = 0;
   for (int y = 0; y < f.image.height(); ++y)
     for (int x = 0; x < f.image.width(); ++x) (f.image.at(x, y, 1) == 0.0f ? black : lit)++;

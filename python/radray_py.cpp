@@ -812,6 +812,18 @@ PYBIND11_MODULE(radray, m) {
   m.def("methods", [] { return availableMethods(); });
 
   m.def(
+      "read_image",
+      [](const std::string& path) {
+        auto img = std::make_shared<PyImage>();
+        {
+          py::gil_scoped_release release;
+          img->image = readImage(path);
+        }
+        return img;
+      },
+      py::arg("path"), "Read an image (EXR with its layers, or any format OIIO reads) as a radray.Image");
+
+  m.def(
       "write_image",
       [](py::array_t<float, py::array::c_style | py::array::forcecast> a, const std::string& path,
          float exposure) {

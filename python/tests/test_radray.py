@@ -154,6 +154,15 @@ def test_images_and_layers_are_views_without_copy():
         img.layer("nope")
 
 
+def test_exr_round_trip_keeps_every_layer(tmp_path):
+    img = radray.load(CORNELL, **SMALL).render()
+    path = str(tmp_path / "frame.exr")
+    img.write(path)
+    back = radray.read_image(path)
+    assert back.channels == img.channels
+    assert np.asarray(back).tobytes() == np.asarray(img).tobytes()
+
+
 def test_walkthrough_solves_once_and_plan_says_why():
     s = radray.load(CORNELL, **SMALL)
     assert s.plan.method == "hybrid"

@@ -303,6 +303,32 @@ TEST(Session, WalkthroughSolvesOnce) {
   EXPECT_EQ(f.image.height(), 24);
 }
 
+TEST(Session, FrameOptionsApplyToOneRenderOnly) {
+  Session s = Session::load(kCornellMirror, smallHybrid());
+  FrameOptions other;
+  other.seed = 7;
+  other.spp = 3;
+  const Frame a = s.render();
+  const Frame b = s.render(other);
+  EXPECT_EQ(b.image.metadata().at("seed"), "7");
+  EXPECT_EQ(b.image.metadata().at("spp"), "3");
+  EXPECT_NE(a.image.data(), b.image.data());
+  expectBitIdentical(s.render().image, a.image);  // the next render is the session's again
+  FrameOptions budget;
+  budget.timeBudget = 0.2;
+  const Frame t = s.render(budget);
+  EXPECT_GE(t.stats.spp, 1);
+  EXPECT_EQ(t.image.metadata().at("spp"), std::to_string(t.stats.spp));
+  FrameOptions bad;
+  bad.width = 0;
+  try {
+    s.render(bad);
+    ADD_FAILURE() << "no throw";
+  } catch (const Error& e) {
+    EXPECT_STREQ(e.what(), "render: width, height and spp must be positive, got 0 x 32 at 2 spp");
+  }
+}
+
 TEST(Session, SceneCameraRoundTripsThroughCameraSpec) {
   Session s = Session::load(kCornellMirror, smallHybrid());
   expectBitIdentical(s.render().image, s.render(s.camera()).image);

@@ -263,6 +263,24 @@ def test_keyboard_interrupt_stops_the_render():
     assert not s.render(width=8, height=8, spp=1).partial
 
 
+def test_keyboard_interrupt_stops_the_solve_and_the_session_solves_again():
+    s = radray.load(CORNELL, **SMALL)
+    fired = []
+
+    def interrupt(p):
+        if p.stage.startswith("radiosity") and not fired:
+            fired.append(p.stage)
+            _thread.interrupt_main()
+    s.set_progress(interrupt)
+    with pytest.raises(KeyboardInterrupt):
+        s.solve()
+    assert fired and not s.solved
+    s.set_progress(None)
+    s.solve()
+    fresh = radray.load(CORNELL, **SMALL).render()
+    assert np.asarray(s.render()).tobytes() == np.asarray(fresh).tobytes()
+
+
 def test_two_sessions_in_two_threads_do_not_share_cancel():
     a = radray.load(CORNELL, method="path", width=128, height=128, spp=512, threads=1)
     b = radray.load(CORNELL, method="path", width=32, height=32, spp=2, threads=1)

@@ -81,7 +81,34 @@ target_link_libraries(radray_cli PRIVATE radray::radray CLI11::CLI11)
 
 if(RADRAY_BUILD_TESTS)
   enable_testing()
+endif()
+
+# The Python module (python/, docs/python.md), when pybind11 is installed. Debian's
+# /usr/bin/python3 is the default interpreter: it is the one that sees python3-numpy.
+option(RADRAY_BUILD_PYTHON "Build the Python module when pybind11 is found" ON)
+if(RADRAY_BUILD_PYTHON)
+  if(NOT DEFINED Python_EXECUTABLE AND EXISTS /usr/bin/python3)
+    set(Python_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "The Python the module is built for")
+  endif()
+  find_package(Python 3 COMPONENTS Interpreter Development.Module)
+  set(PYBIND11_FINDPYTHON ON)
+  find_package(pybind11 CONFIG QUIET)
+  if(pybind11_FOUND AND Python_FOUND)
+    add_subdirectory(python)
+  else()
+    message(STATUS "radray: pybind11 or Python not found; the Python module is not built")
+  endif()
+endif()
+
+# After the Python module: the install test passes the module's install directory on.
+if(RADRAY_BUILD_TESTS)
   add_subdirectory(tests)
+endif()
+
+# examples/: programs that embed radray, built (and run by ctest) to keep them working.
+option(RADRAY_BUILD_EXAMPLES "Build the examples/ programs" ON)
+if(RADRAY_BUILD_EXAMPLES)
+  add_subdirectory(examples)
 endif()
 if(RADRAY_BUILD_BENCH)
   add_subdirectory(bench)

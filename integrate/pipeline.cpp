@@ -12,6 +12,7 @@
 #include "integrate/pipeline_internal.h"
 #include "radiosity/radiosity.h"
 #include "radray/radray.h"
+#include "radray/session.h"
 #include "raytrace/integrator.h"
 #include "raytrace/path.h"
 #include "raytrace/prepared_scene.h"
@@ -24,32 +25,22 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
-template <class E>
-E parseChoice(const std::string& what, const std::string& value,
-              const std::vector<std::pair<std::string, E>>& choices) {
-  std::vector<std::string> names;
-  for (const auto& [n, e] : choices) {
-    if (n == value) return e;
-    names.push_back(n);
-  }
-  throw Error(unknownName(what, value, "values", std::move(names), NameOrder::AsGiven));
-}
-
 /// How the radiosity solution is read: flat per element, or vertex values interpolated
 /// (Gouraud; Phong has no other meaning for a solution of radiosities).
 Shading parseShading(const RenderOptions& o) {
   if (o.shading.empty()) return Shading::Gouraud;
-  return parseChoice<Shading>("shading", o.shading,
-                              {{"flat", Shading::Flat}, {"gouraud", Shading::Gouraud}, {"phong", Shading::Gouraud}});
+  return parseName<ShadingMode>("shading", o.shading) == ShadingMode::Flat ? Shading::Flat : Shading::Gouraud;
 }
 
 /// The shading model of every shape when --shading is given.
 ShadingModel parseShadingModel(const RenderOptions& o) {
   if (o.shading.empty()) return ShadingModel::Default;
-  return parseChoice<ShadingModel>("shading", o.shading,
-                                   {{"flat", ShadingModel::Flat},
-                                    {"gouraud", ShadingModel::Gouraud},
-                                    {"phong", ShadingModel::Phong}});
+  switch (parseName<ShadingMode>("shading", o.shading)) {
+    case ShadingMode::Flat: return ShadingModel::Flat;
+    case ShadingMode::Gouraud: return ShadingModel::Gouraud;
+    case ShadingMode::Phong: break;
+  }
+  return ShadingModel::Phong;
 }
 
 struct MethodContext {
@@ -102,6 +93,71 @@ std::string describeSoftness(const PreparedScene& scene, const LampSoftness& sof
   return out;
 }
 
+/// The hybrid's inputs, a named step after the solve (docs/hybrid.md): which elements
+/// see which lamps whole (lamp visibility), which area lamps are soft (left to the
+/// gather), and the final gather at the solution's vertices, each with its stage, its
+/// counters and its decision in the stats.
+HybridOptions prepareHybridInputs(const MethodContext& c) {
+  HybridOptions o;
+  o.shading = parseShading(c.options);
+  o.gather = c.options.gather;
+  if (c.options.lampSamples > 0) o.lampSamples = c.options.lampSamples;
+  o.closedFormLamps = c.options.closedFormLamps;
+  o.localGatherRays = c.options.localGather;
+  if (c.solution && o.closedFormLamps) {
+    const auto t0 = Clock::now();
+    auto vis = std::make_shared<LampVisibility>(c.scene, *c.solution, c.options.threads);
+    c.stats.addStage("lamp visibility", since(t0));
+    const LampVisibility::Stats& ls = vis->stats();
+    c.stats.add("lamp_visibility.pairs", ls.pairs);
+    c.stats.add("lamp_visibility.whole", ls.whole);
+    c.stats.add("lamp_visibility.blocked", ls.blocked);
+    c.stats.add("lamp_visibility.dark", ls.dark);
+    c.stats.add("lamp_visibility.sampled", ls.sampled);
+    c.stats.add("lamp_visibility.triangle_tests", ls.triangleTests);
+    if (ls.pairs > 0)
+      c.stats.decisions.emplace_back(
+          "lamp visibility",
+          fmt::format("of {} element-lamp pairs, {} see the whole lamp (flat lamps: Lambert's closed form; "
+                      "point lamps: no shadow ray), {} a flat lamp past at most {} triangles (exact by "
+                      "clipping), {} none of it; {} sampled",
+                      ls.pairs, ls.whole, ls.blocked, LampVisibility::kMaxBlockers, ls.dark, ls.sampled));
+    o.lampVisibility = std::move(vis);
+  }
+  const int vertexRays = c.options.vertexGather >= 0 ? c.options.vertexGather : VertexGatherOptions{}.rays;
+  if (c.solution && !c.scene.areaLights.empty()) {
+    // Soft lamps: left to the gather, where there is one (docs/hybrid.md, "Soft lamps").
+    if (o.gather > 0 || vertexRays > 0) {
+      const auto t0 = Clock::now();
+      const LampSoftness soft = judgeLampSoftness(c.scene, *c.solution, c.options.threads);
+      c.stats.addStage("lamp softness", since(t0));
+      o.softLamps = soft.soft;
+      c.stats.add("soft_lamps", static_cast<uint64_t>(std::popcount(soft.soft)));
+      c.stats.decisions.emplace_back("soft lamps", describeSoftness(c.scene, soft));
+    } else {
+      c.stats.decisions.emplace_back(
+          "soft lamps", "skipped: without a gather (--vertex-gather 0) the hybrid reads the elements, whose "
+                        "direct light is not kept per lamp: every area lamp is sampled per pixel");
+    }
+  }
+  if (c.solution && o.gather == 0 && vertexRays > 0 && !c.solution->hasGatheredIndirect()) {
+    const auto t0 = Clock::now();
+    VertexGatherOptions vg;
+    vg.rays = vertexRays;
+    vg.seed = c.job.seed;
+    vg.threads = c.options.threads;
+    vg.softLamps = o.softLamps;
+    vg.observer = c.observer;
+    const VertexGatherStats st = gatherAtVertices(c.scene, *c.solution, vg);
+    c.stats.addStage("vertex gather", since(t0));
+    c.stats.add("vertex_gather.points", st.points);
+    c.stats.add("vertex_gather.rays_per_point", st.raysPerPoint);
+    c.stats.add("rays.vertex_gather", st.rays);
+    c.stats.add("rays.vertex_gather_shadow", st.shadowRays);
+  }
+  return o;
+}
+
 const std::vector<Method>& methods() {
   static const std::vector<Method> kMethods = {
       {"whitted", "classic ray tracer: lamps' direct light, Blinn-Phong, mirrors, constant ambient", false,
@@ -123,70 +179,14 @@ const std::vector<Method>& methods() {
          RadiosityDisplayOptions o;
          o.shading = parseShading(c.options);
          o.meshLines = c.options.meshLines;
-         o.meshEdges = parseChoice<EdgeKind>("mesh edges", c.options.meshEdges,
-                                             {{"elements", EdgeKind::Elements}, {"polygons", EdgeKind::Polygons}});
+         o.meshEdges = parseName<MeshEdges>("mesh edges", c.options.meshEdges) == MeshEdges::Elements
+                           ? EdgeKind::Elements
+                           : EdgeKind::Polygons;
          return std::make_unique<RadiosityDisplayIntegrator>(c.scene, c.solution, o);
        }},
       {"hybrid", "radiosity for diffuse interreflection + ray tracing for lamps, highlights and mirrors", true,
        [](const MethodContext& c) {
-         HybridOptions o;
-         o.shading = parseShading(c.options);
-         o.gather = c.options.gather;
-         if (c.options.lampSamples > 0) o.lampSamples = c.options.lampSamples;
-         o.closedFormLamps = c.options.closedFormLamps;
-         o.localGatherRays = c.options.localGather;
-         if (c.solution && o.closedFormLamps) {
-           const auto t0 = Clock::now();
-           auto vis = std::make_shared<LampVisibility>(c.scene, *c.solution, c.options.threads);
-           c.stats.addStage("lamp visibility", since(t0));
-           const LampVisibility::Stats& ls = vis->stats();
-           c.stats.add("lamp_visibility.pairs", ls.pairs);
-           c.stats.add("lamp_visibility.whole", ls.whole);
-           c.stats.add("lamp_visibility.blocked", ls.blocked);
-           c.stats.add("lamp_visibility.dark", ls.dark);
-           c.stats.add("lamp_visibility.sampled", ls.sampled);
-           c.stats.add("lamp_visibility.triangle_tests", ls.triangleTests);
-           if (ls.pairs > 0)
-             c.stats.decisions.emplace_back(
-                 "lamp visibility",
-                 fmt::format("of {} element-lamp pairs, {} see the whole lamp (flat lamps: Lambert's closed form; "
-                             "point lamps: no shadow ray), {} a flat lamp past at most {} triangles (exact by "
-                             "clipping), {} none of it; {} sampled",
-                             ls.pairs, ls.whole, ls.blocked, LampVisibility::kMaxBlockers, ls.dark, ls.sampled));
-           o.lampVisibility = std::move(vis);
-         }
-         const int vertexRays = c.options.vertexGather >= 0 ? c.options.vertexGather : VertexGatherOptions{}.rays;
-         if (c.solution && !c.scene.areaLights.empty()) {
-           // Soft lamps: left to the gather, where there is one (docs/hybrid.md, "Soft lamps").
-           if (o.gather > 0 || vertexRays > 0) {
-             const auto t0 = Clock::now();
-             const LampSoftness soft = judgeLampSoftness(c.scene, *c.solution, c.options.threads);
-             c.stats.addStage("lamp softness", since(t0));
-             o.softLamps = soft.soft;
-             c.stats.add("soft_lamps", static_cast<uint64_t>(std::popcount(soft.soft)));
-             c.stats.decisions.emplace_back("soft lamps", describeSoftness(c.scene, soft));
-           } else {
-             c.stats.decisions.emplace_back(
-                 "soft lamps", "skipped: without a gather (--vertex-gather 0) the hybrid reads the elements, whose "
-                               "direct light is not kept per lamp: every area lamp is sampled per pixel");
-           }
-         }
-         if (c.solution && o.gather == 0 && vertexRays > 0 && !c.solution->hasGatheredIndirect()) {
-           const auto t0 = Clock::now();
-           VertexGatherOptions vg;
-           vg.rays = vertexRays;
-           vg.seed = c.job.seed;
-           vg.threads = c.options.threads;
-           vg.softLamps = o.softLamps;
-           vg.observer = c.observer;
-           const VertexGatherStats st = gatherAtVertices(c.scene, *c.solution, vg);
-           c.stats.addStage("vertex gather", since(t0));
-           c.stats.add("vertex_gather.points", st.points);
-           c.stats.add("vertex_gather.rays_per_point", st.raysPerPoint);
-           c.stats.add("rays.vertex_gather", st.rays);
-           c.stats.add("rays.vertex_gather_shadow", st.shadowRays);
-         }
-         return std::make_unique<HybridIntegrator>(c.scene, c.solution, o);
+         return std::make_unique<HybridIntegrator>(c.scene, c.solution, prepareHybridInputs(c));
        }},
   };
   return kMethods;
@@ -202,8 +202,8 @@ constexpr int kGatherElementBudget = 2048;
 constexpr float kDefaultAdaptiveError = 0.1f;
 constexpr double kGatherLinkEpsilon = 2e-2;
 
-bool gathersAtVertices(const std::string& method, const RenderOptions& o) {
-  return method == "hybrid" && o.gather == 0 && o.vertexGather != 0;
+bool gathersAtVertices(RenderMethod method, const RenderOptions& o) {
+  return method == RenderMethod::Hybrid && o.gather == 0 && o.vertexGather != 0;
 }
 
 RadiosityOptions radiosityOptions(const RenderOptions& o, uint64_t seed, bool forVertexGather = false) {
@@ -212,10 +212,11 @@ RadiosityOptions radiosityOptions(const RenderOptions& o, uint64_t seed, bool fo
     r.elementBudget = kGatherElementBudget;
     r.bfEpsilon = kGatherLinkEpsilon;
   }
-  r.method = parseChoice<RadiosityMethod>("solver", o.solver,
-                                          {{"dense", RadiosityMethod::Dense},
-                                           {"progressive", RadiosityMethod::Progressive},
-                                           {"hierarchical", RadiosityMethod::Hierarchical}});
+  switch (parseName<SolverKind>("solver", o.solver)) {
+    case SolverKind::Dense: r.method = RadiosityMethod::Dense; break;
+    case SolverKind::Progressive: r.method = RadiosityMethod::Progressive; break;
+    case SolverKind::Hierarchical: r.method = RadiosityMethod::Hierarchical; break;
+  }
   if (o.maxElements > 0 && o.elements > o.maxElements)
     throw Error("element budget " + std::to_string(o.elements) + " exceeds the limit of " +
                 std::to_string(o.maxElements) + " elements (RenderOptions::maxElements)");
@@ -324,20 +325,8 @@ std::string describeMethod(const std::string& name) {
 
 std::string defaultMethod() { return "hybrid"; }
 
-namespace {
-
-/// Everything a render needs once the scene is prepared: the method, the job, the
-/// analysis and (for radiosity and hybrid) the solution.
-struct Session {
-  std::unique_ptr<PreparedScene> scene;
-  const Method* method = nullptr;
-  RenderJob job;
-  std::unique_ptr<RadiositySolution> solution;
-  std::unique_ptr<Integrator> integrator;
-};
-
-Session startSession(const std::string& scenePath, const RenderOptions& options, Observer* observer,
-                     RunStats& stats, SceneDesc* given = nullptr) {
+StagedScene stageLoad(const std::string& scenePath, SceneDesc* given, const RenderOptions& options,
+                      Observer* observer, RunStats& stats) {
   stats.scene = scenePath;
   if (options.width < 0 || options.height < 0 || options.spp < 0 || options.threads < 0)
     throw Error("width, height, spp and threads must not be negative");
@@ -350,13 +339,17 @@ Session startSession(const std::string& scenePath, const RenderOptions& options,
   if (!options.method.empty() && !find(options.method))
     throw Error(unknownName("method", options.method, "methods", availableMethods(), NameOrder::AsGiven));
 
-  Session s;
+  StagedScene s;
+  s.options = options;
   s.scene = loadAndPrepare(scenePath, options, observer, stats, given);
   const std::string name = !options.method.empty()          ? options.method
                            : !s.scene->render.method.empty() ? s.scene->render.method
                                                              : defaultMethod();
-  s.method = find(name);
-  if (!s.method) throw Error(unknownName("method", name, "methods", availableMethods(), NameOrder::AsGiven));
+  const Method* method = find(name);
+  if (!method) throw Error(unknownName("method", name, "methods", availableMethods(), NameOrder::AsGiven));
+  s.method = name;
+  s.kind = parseName<RenderMethod>("method", name);
+  s.needsSolution = method->needsSolution;
 
   RenderJob& job = s.job;
   job.width = s.scene->film.width;
@@ -375,24 +368,31 @@ Session startSession(const std::string& scenePath, const RenderOptions& options,
 
   // The mesh overlay: the radiosity display draws element or polygon edges itself; every
   // other method gets the renderer's overlay of the input polygons' edges.
-  if (options.meshLines > 0.0f && name != "radiosity") {
+  if (options.meshLines > 0.0f && s.kind != RenderMethod::Radiosity) {
     if (options.meshEdges == "elements")
       throw Error("--mesh-edges elements needs --method radiosity (the other methods draw polygon edges: "
                   "--mesh-edges polygons)");
     job.meshLines = options.meshLines;
   }
-  const SceneNeeds needs = analyzeScene(*s.scene);
-  stats.decisions = needs.decisions;
-  if (s.method->needsSolution && (needs.radiosityPass || !options.solution.empty()))
-    s.solution = solveOrLoad(*s.scene, options, job.seed, observer, stats, gathersAtVertices(name, options));
-  s.integrator = s.method->make(MethodContext{*s.scene, s.solution.get(), options, job, stats, observer});
+  s.needs = analyzeScene(*s.scene);
+  stats.decisions = s.needs.decisions;
+  s.solveWanted = s.needsSolution && (s.needs.radiosityPass || !options.solution.empty());
+  s.vertexGather = gathersAtVertices(s.kind, options);
   return s;
 }
 
-Image renderSession(const Session& s, const RenderJob& job, const RenderOptions& options, Observer* observer,
-                    RunStats& stats) {
-  if (options.timeBudget > 0.0) {
-    Image img = renderWithinBudget(*s.scene, *s.integrator, job, options.timeBudget, observer, stats);
+void stageSolve(StagedScene& s, Observer* observer, RunStats& stats) {
+  if (s.integrator) return;
+  if (s.solveWanted) s.solution = solveOrLoad(*s.scene, s.options, s.job.seed, observer, stats, s.vertexGather);
+  const auto& all = methods();
+  const auto it = std::find_if(all.begin(), all.end(), [&](const Method& m) { return m.name == s.method; });
+  s.integrator = it->make(MethodContext{*s.scene, s.solution.get(), s.options, s.job, stats, observer});
+}
+
+Image stageRender(const StagedScene& s, const RenderJob& job, Observer* observer, RunStats& stats) {
+  if (!s.integrator) throw Error("render before solve (internal: stageSolve makes the integrator)");
+  if (s.options.timeBudget > 0.0) {
+    Image img = renderWithinBudget(*s.scene, *s.integrator, job, s.options.timeBudget, observer, stats);
     stats.spp = std::stoi(img.metadata()["spp"]);
     return img;
   }
@@ -400,13 +400,22 @@ Image renderSession(const Session& s, const RenderJob& job, const RenderOptions&
   return renderImage(*s.scene, *s.integrator, job, observer, stats);
 }
 
+namespace {
+
+StagedScene startSession(const std::string& scenePath, const RenderOptions& options, Observer* observer,
+                         RunStats& stats, SceneDesc* given = nullptr) {
+  StagedScene s = stageLoad(scenePath, given, options, observer, stats);
+  stageSolve(s, observer, stats);
+  return s;
+}
+
 /// renderScene and renderSceneDesc: `given`, when set, is the scene already loaded.
 RenderResult renderFrom(const std::string& name, SceneDesc* given, const RenderOptions& options, Observer* observer) {
   RenderResult result;
-  const Session s = startSession(name, options, observer, result.stats, given);
+  const StagedScene s = startSession(name, options, observer, result.stats, given);
   RenderJob job = s.job;
   job.partialOnCancel = options.partialOnCancel;
-  result.image = renderSession(s, job, options, observer, result.stats);
+  result.image = stageRender(s, job, observer, result.stats);
   result.image.metadata()["scene"] = name;
   return result;
 }
@@ -425,7 +434,7 @@ RenderResult renderScene(const std::string& scenePath, const RenderOptions& opti
 RunStats renderViews(const std::string& scenePath, const std::string& viewsPath, const RenderOptions& options,
                      const std::function<void(int, const Image&)>& onView, Observer* observer) {
   RunStats stats;
-  const Session s = startSession(scenePath, options, observer, stats);
+  const StagedScene s = startSession(scenePath, options, observer, stats);
   // Views are in the scene's world; the prepared scene is relative to its origin.
   CameraDesc base = s.scene->cameraDesc;
   base.toWorld[3] += glm::dvec4(s.scene->origin, 0.0);
@@ -436,7 +445,7 @@ RunStats renderViews(const std::string& scenePath, const std::string& viewsPath,
     job.camera = &views[i];
     RunStats viewStats;
     const auto t0 = Clock::now();
-    Image img = renderSession(s, job, options, observer, viewStats);
+    Image img = stageRender(s, job, observer, viewStats);
     stats.addStage("view " + std::to_string(i), since(t0));
     for (const auto& [c, v] : viewStats.counters) stats.add(c, v);
     stats.spp = viewStats.spp;

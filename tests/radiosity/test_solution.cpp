@@ -355,11 +355,7 @@ TEST_F(SolutionFile, AnOlderFileIsRefusedWhereTheSunMovedToTheRayPass) {
   // Version 3 keeps the environment map's sun in "direct" (the hybrid lights with it per
   // pixel); a version-2 file of a scene with a sun held it as indirect light and would
   // count it twice, so it is refused; without a sun it still loads.
-  auto img = std::make_shared<EnvironmentImage>();
-  img->width = 64;
-  img->height = 32;
-  img->rgb.assign(64 * 32 * 3, 0.2f);
-  for (int c = 0; c < 3; ++c) img->rgb[(8 * 64 + 20) * 3 + c] = 400.0f;
+  const auto img = test::skyWithSun();
   for (const bool sun : {false, true}) {
     SceneDesc d = floorAndWall();
     if (sun) {

@@ -362,14 +362,9 @@ TEST(SpecularTransfer, AMapsSunIsDirectLightForTheRayPassAndTheRestOfTheSkyIndir
   // straight sunlight goes to the solution's "direct" (the hybrid computes it per pixel,
   // with sharp shadows), the rest of the sky stays indirect. Against a midpoint rule of
   // sunRadiance and skyRadiance times cos over the upper hemisphere.
-  auto img = std::make_shared<EnvironmentImage>();
-  img->width = 64;
-  img->height = 32;
-  img->rgb.assign(64 * 32 * 3, 0.2f);
-  for (int c = 0; c < 3; ++c) img->rgb[(8 * 64 + 20) * 3 + c] = 400.0f;
   EnvironmentDesc env;
   env.type = EnvironmentType::Map;
-  env.image = img;
+  env.image = test::skyWithSun();
   env.toWorld = glm::rotate(DMat4(1.0), kPiD / 2, DVec3(1, 0, 0));  // the map's zenith (+y) to +z
   const auto scene = prepareScene(openFloor(env, Rgb(0.0f)));
   ASSERT_TRUE(scene->environment.hasSun());

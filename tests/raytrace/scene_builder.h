@@ -87,4 +87,15 @@ inline Hit randomHit(const PreparedScene& scene, uint32_t shape, Pcg32& rng) {
   return h;
 }
 
+/// A 64 x 32 lat-long map of uniform `sky` with one texel (20, 8) at `sun`: with the
+/// defaults a map that has a sun (Environment::hasSun).
+inline std::shared_ptr<EnvironmentImage> skyWithSun(float sky = 0.2f, float sun = 400.0f) {
+  auto img = std::make_shared<EnvironmentImage>();
+  img->width = 64;
+  img->height = 32;
+  img->rgb.assign(64 * 32 * 3, sky);
+  for (int c = 0; c < 3; ++c) img->rgb[(8 * 64 + 20) * 3 + c] = sun;
+  return img;
+}
+
 }  // namespace radray::test

@@ -23,28 +23,12 @@ include(cmake/RadrayDeps.cmake)
 
 function(radray_module name)
   file(GLOB _src CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${name}/*.cpp)
-  if(_src)
-    add_library(radray_${name} STATIC ${_src})
-    set(_vis PUBLIC)
-    target_compile_options(radray_${name} PRIVATE -Wall -Wextra -Wno-unused-parameter)
-  else()
-    add_library(radray_${name} INTERFACE)  # module not written yet
-    set(_vis INTERFACE)
-  endif()
+  add_library(radray_${name} STATIC ${_src})
+  target_compile_options(radray_${name} PRIVATE -Wall -Wextra -Wno-unused-parameter)
   target_include_directories(radray_${name}
-    ${_vis} $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
-            $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
-            $<INSTALL_INTERFACE:include>)
-endfunction()
-
-# Links a module to the one below it (INTERFACE while a module has no sources yet).
-function(radray_link name below)
-  get_target_property(_type radray_${name} TYPE)
-  if(_type STREQUAL "INTERFACE_LIBRARY")
-    target_link_libraries(radray_${name} INTERFACE ${below})
-  else()
-    target_link_libraries(radray_${name} PUBLIC ${below})
-  endif()
+    PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+           $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
+           $<INSTALL_INTERFACE:include>)
 endfunction()
 
 # core <- raytrace <- radiosity <- integrate <- apps
@@ -58,17 +42,11 @@ radray_module(raytrace)
 target_link_libraries(radray_raytrace PUBLIC radray_core PRIVATE embree)
 
 radray_module(radiosity)
-radray_link(radiosity radray_raytrace)
-if(TARGET radray_radiosity)
-  get_target_property(_rtype radray_radiosity TYPE)
-  if(NOT _rtype STREQUAL "INTERFACE_LIBRARY")
-    find_package(CGAL REQUIRED)
-    target_link_libraries(radray_radiosity PRIVATE CGAL::CGAL)  # only the mesher meshes
-  endif()
-endif()
+find_package(CGAL REQUIRED)
+target_link_libraries(radray_radiosity PUBLIC radray_raytrace PRIVATE CGAL::CGAL)  # only the mesher meshes
 
 radray_module(integrate)
-radray_link(integrate radray_radiosity)
+target_link_libraries(radray_integrate PUBLIC radray_radiosity)
 
 add_library(radray INTERFACE)
 target_link_libraries(radray INTERFACE radray_integrate)

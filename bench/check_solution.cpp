@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "integrate/bake.h"
+#include "integrate/pipeline_internal.h"
 #include "radiosity/form_factor.h"
 #include "raytrace/lights.h"
 #include "raytrace/path.h"

@@ -1,4 +1,5 @@
 #include "integrate/bake.h"
+#include "integrate/pipeline_internal.h"
 
 #include <unistd.h>
 

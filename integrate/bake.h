@@ -12,18 +12,6 @@
 
 namespace radray {
 
-/// A prepared scene and its radiosity solution (solved, or loaded from options.solution).
-struct SolvedScene {
-  std::unique_ptr<PreparedScene> scene;
-  std::unique_ptr<RadiositySolution> solution;
-};
-
-/// Loads, prepares and solves (or loads the solution file of) `scenePath` the way
-/// `solveScene` does: scene warnings to the observer and the stats, stages "load",
-/// "prepare", "radiosity" (or "load solution").
-SolvedScene loadPrepareAndSolve(const std::string& scenePath, const RenderOptions& options, Observer* observer,
-                                RunStats& stats);
-
 struct BakeCounts {
   size_t meshes = 0;     ///< one per shape with elements
   size_t vertices = 0;   ///< distinct (shape, position, normal to ~1 degree) vertices

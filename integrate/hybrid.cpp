@@ -112,9 +112,8 @@ std::vector<std::string> HybridIntegrator::termNames() const {
   return {"emission", "direct", "specular", "indirect", "glossy", "reflection"};
 }
 
-Rgb HybridIntegrator::reflectedFromSolution(const Hit& hit, const Vec3& wo) const {
+Rgb HybridIntegrator::reflectedFromSolution(const SurfacePoint& sp, const Vec3& wo) const {
   if (!mSolution) return Rgb(0.0f);
-  const SurfacePoint sp = mScene.surfacePoint(hit);
   const bool front = glm::dot(sp.ng, wo) > 0.0f;
   const SideValues v = mSolution->at(sp, front, mOptions.shading);
   return glm::max(v.total - v.emitted, Rgb(0.0f)) * kInvPi;
@@ -130,10 +129,10 @@ Rgb HybridIntegrator::gatherRadiance(Ray ray, bool emissionViaMirrors, PixelSamp
     if (!mScene.accel->intersect(ray, hit))  // straight from a diffuse point, the sun is the ray pass's
       return sum + throughput * (bounce == 0 && softStraight && mSunAtPixels ? mScene.environment.skyRadiance(dir)
                                                                              : mScene.environment.radiance(dir));
-    sum += throughput * reflectedFromSolution(hit, -dir);
+    const SurfacePoint sp = mScene.surfacePoint(hit);
+    sum += throughput * reflectedFromSolution(sp, -dir);
     const PreparedShape& shape = mScene.shapes[hit.shape];
     const Material& mat = mScene.materials[shape.material];
-    const SurfacePoint sp = mScene.surfacePoint(hit);
     const bool front = glm::dot(sp.ng, dir) < 0.0f;
     if (bounce > 0 && emissionViaMirrors && shape.emissive() && (front || shape.emitTwoSided))
       sum += throughput * mScene.emissionAt(sp);

@@ -125,9 +125,9 @@ class HybridIntegrator : public Integrator {
                             RayCounters& counters) const;
 
  private:
-  /// Outgoing radiance of the surface at `hit` toward `wo` that the solution holds
+  /// Outgoing radiance of the surface at `sp` toward `wo` that the solution holds
   /// without emission: (B - B_emitted) / pi on the side facing wo (0 off the solution).
-  Rgb reflectedFromSolution(const Hit& hit, const Vec3& wo) const;
+  Rgb reflectedFromSolution(const SurfacePoint& sp, const Vec3& wo) const;
   /// Radiance arriving along `ray` as seen by a gather or glossy ray: follows perfect
   /// mirrors (up to the mirror chain length), and glass through one Fresnel-chosen lobe
   /// when it has `glossySampler` to choose with; emission counts only after a mirror and

@@ -286,6 +286,13 @@ std::unique_ptr<RadiositySolution> solveOrLoad(const PreparedScene& scene, const
     const auto t0 = Clock::now();
     auto sol = RadiositySolution::load(options.solution, scene);
     stats.addStage("load solution", since(t0));
+    // What the solve that wrote the file warned of (a fresh solve's warnings reached the
+    // observer and the stats as they were found).
+    for (const auto& d : sol->diagnostics()) {
+      const std::string msg = (d.loc.str().empty() ? "" : d.loc.str() + ": ") + "warning: " + d.message;
+      stats.warnings.push_back(msg);
+      if (observer) observer->diagnostic(Severity::Warning, msg);
+    }
     return sol;
   }
   const RadiosityOptions ro = radiosityOptions(options, seed, forVertexGather);
@@ -298,12 +305,7 @@ std::unique_ptr<RadiositySolution> solveOrLoad(const PreparedScene& scene, const
                                                                        : fmt::format(" (the radiosity display's: {}, {:g})",
                                                                                      RadiosityOptions{}.elementBudget,
                                                                                      RadiosityOptions{}.bfEpsilon)));
-  auto sol = solveRadiosity(scene, ro, observer, stats);
-  for (const auto& d : sol->diagnostics()) {
-    const std::string msg = d.loc.str() + ": warning: " + d.message;
-    stats.warnings.push_back(msg);
-  }
-  return sol;
+  return solveRadiosity(scene, ro, observer, stats);
 }
 
 }  // namespace

@@ -47,4 +47,16 @@ void stageSolve(StagedScene& s, Observer* observer, RunStats& stats);
 /// Renders `job` (a copy of s.job, perhaps with another camera and size) after stageSolve.
 Image stageRender(const StagedScene& s, const RenderJob& job, Observer* observer, RunStats& stats);
 
+/// A prepared scene and its radiosity solution (solved, or loaded from options.solution).
+struct SolvedScene {
+  std::unique_ptr<PreparedScene> scene;
+  std::unique_ptr<RadiositySolution> solution;
+};
+
+/// Loads, prepares and solves (or loads the solution file of) `scenePath` the way
+/// `solveScene` does: scene warnings to the observer and the stats, stages "load",
+/// "prepare", "radiosity" (or "load solution").
+SolvedScene loadPrepareAndSolve(const std::string& scenePath, const RenderOptions& options, Observer* observer,
+                                RunStats& stats);
+
 }  // namespace radray

@@ -14,6 +14,7 @@
 
 #include "core/atomic_file.h"
 #include "integrate/bake.h"
+#include "integrate/pipeline_internal.h"
 #include "raytrace/direct.h"
 #include "raytrace/sampler.h"
 #include "raytrace/sampling.h"

@@ -105,7 +105,7 @@ class RadiositySolution {
 
   /// A vertex fan (finalize()): the corners of leaves around one vertex that Gouraud
   /// shading joins (same shape, no contact line or crease between them). The final
-  /// gather at vertices (integrate/vertex_gather.h) estimates one value per fan and side.
+  /// gather at vertices (gatherAtVertices, integrate/hybrid.h) estimates one value per fan and side.
   struct Fan {
     Vec3 p;          ///< the vertex
     Vec3 n;          ///< unit mean geometric normal of the fan's front sides

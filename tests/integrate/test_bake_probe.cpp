@@ -10,6 +10,7 @@
 #include <fstream>
 
 #include "integrate/bake.h"
+#include "integrate/pipeline_internal.h"
 #include "integrate/probe.h"
 #include "radiosity/radiosity.h"
 #include "tests/raytrace/scene_builder.h"

@@ -158,6 +158,16 @@ void SourceEvaluator::ambient(int32_t node, int side, Pcg32& rng, const Radiosit
     return nodeSurfacePoint(mScene, n, glm::dvec3(1.0 - su, v.y * su, su * (1.0 - v.y)));
   };
   Rgb envSum(0.0f), sunSum(0.0f), gatherSum(0.0f);  // of L cos / pdf
+  // The sky straight from the element, weight w: its sun is the ray pass's (sunH).
+  auto straight = [&](const Rgb& w, const Vec3& d) {
+    if (!sun) {
+      envSum += w * env.radiance(d);
+      return;
+    }
+    Rgb s;
+    envSum += w * env.skyRadiance(d, &s);
+    sunSum += w * s;
+  };
   PixelSampler lampSampler(mOptions.seed ^ 0x9e3779b9, static_cast<uint64_t>(node) * 2 + side,
                            static_cast<uint32_t>(count));
   RayCounters lampRays;
@@ -183,12 +193,8 @@ void SourceEvaluator::ambient(int32_t node, int side, Pcg32& rng, const Radiosit
           if (!haveEnv) break;
           Rgb w = through;
           if (mis && bounce == 0) w *= (cosX * kInvPi) / (cosX * kInvPi + env.pdf(dir));  // balance heuristic
-          if (bounce == 0 && sun) {  // the sun straight: the ray pass's (SideSource::sunH)
-            sunSum += w * env.sunRadiance(dir);
-            envSum += w * env.skyRadiance(dir);
-          } else {
-            envSum += w * env.radiance(dir);
-          }
+          if (bounce == 0) straight(w, dir);
+          else envSum += w * env.radiance(dir);
           break;
         }
         const SurfacePoint hp = mScene.surfacePoint(hit);
@@ -247,13 +253,7 @@ void SourceEvaluator::ambient(int32_t node, int side, Pcg32& rng, const Radiosit
           if (c > 0.0f) {
             const SurfacePoint sp2 = pointOn(rng.next2D());
             ++rays;
-            const Rgb t = shadowTransmittance(mScene, spawnRay(sp2, wi)) * (c / (c * kInvPi + pdf));
-            if (sun) {
-              sunSum += t * env.sunRadiance(wi);
-              envSum += t * env.skyRadiance(wi);
-            } else {
-              envSum += t * env.radiance(wi);
-            }
+            straight(shadowTransmittance(mScene, spawnRay(sp2, wi)) * (c / (c * kInvPi + pdf)), wi);
           }
         }
       }
@@ -454,7 +454,9 @@ std::unique_ptr<RadiositySolution> solveRadiosity(const PreparedScene& scene, co
   std::unique_ptr<RadiositySolution> previous;
   RadiosityOptions o = options;
   o.gatherFrom = nullptr;
-  if (mirrors && diffuse && o.mirrorBounces > 0) {
+  const bool hierarchical = options.method == RadiosityMethod::Hierarchical;
+  const bool specularTransfer = mirrors && diffuse && o.mirrorBounces > 0;
+  if (specularTransfer) {
     const SpecularImages probe(scene, options.mirrorBounces);
     if (probe.truncated())
       detail::warn(observer, stats, nullptr,
@@ -469,8 +471,8 @@ std::unique_ptr<RadiositySolution> solveRadiosity(const PreparedScene& scene, co
   // The pre-passes serve only the diffuse light that mirrors and glossy lobes pass on
   // (D S+ D): where those reflect a small share of the scene's light, that term is
   // below the solve's accuracy and they are skipped, saying so.
-  int passes = o.mirrorPasses >= 0 ? o.mirrorPasses : options.method == RadiosityMethod::Hierarchical ? 64 : 1;
-  if (mirrors && diffuse && o.mirrorBounces > 0 && passes > 0) {
+  int passes = o.mirrorPasses >= 0 ? o.mirrorPasses : hierarchical ? 64 : 1;
+  if (specularTransfer && passes > 0) {
     const double share = specularShare(scene);
     stats.add("radiosity.specular_share_ppm", static_cast<uint64_t>(share * 1e6 + 0.5));
     char pct[32];
@@ -488,19 +490,18 @@ std::unique_ptr<RadiositySolution> solveRadiosity(const PreparedScene& scene, co
       stats.decisions.emplace_back(
           "mirror pre-pass",
           std::string("modelled: mirrors and glossy lobes reflect ") + pct + " of the light: " +
-              (options.method == RadiosityMethod::Hierarchical
-                   ? "up to " + std::to_string(passes) +
-                         " mirror pass(es) gather the solve's own diffuse light through them (D S+ D) and solve "
-                         "again, until a pass changes the light by less than 10 times the tolerance"
-                   : std::to_string(passes) +
-                         " coarser solve(s) first, whose diffuse light the final solve gathers through them (D S+ D)"));
+              (hierarchical ? "up to " + std::to_string(passes) +
+                                  " mirror pass(es) gather the solve's own diffuse light through them (D S+ D) and "
+                                  "solve again, until a pass changes the light by less than 10 times the tolerance"
+                            : std::to_string(passes) +
+                                  " coarser solve(s) first, whose diffuse light the final solve gathers through them "
+                                  "(D S+ D)"));
     }
   }
   // The hierarchical solver runs its mirror passes itself, at its own resolution and
   // from its own result (solve_hierarchical.cpp); the others solve coarser first.
-  const bool hierarchical = options.method == RadiosityMethod::Hierarchical;
-  if (hierarchical) o.mirrorPasses = mirrors && diffuse && o.mirrorBounces > 0 ? passes : 0;
-  if (!hierarchical && mirrors && diffuse && o.mirrorBounces > 0 && passes > 0) {
+  if (hierarchical) o.mirrorPasses = specularTransfer ? passes : 0;
+  if (!hierarchical && specularTransfer && passes > 0) {
     PrePassObserver prePass(observer);
     const auto t0 = std::chrono::steady_clock::now();
     for (int pass = 0; pass < passes; ++pass) {

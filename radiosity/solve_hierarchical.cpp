@@ -1650,6 +1650,11 @@ class Hierarchy {
   bool mBudgetSpent = false;
 };
 
+/// Every node's values (index node * 2 + side, Hierarchy::store) into `sol`.
+void setAll(RadiositySolution& sol, const std::vector<SideValues>& values) {
+  for (size_t i = 0; i < values.size(); ++i) sol.setValues(static_cast<int32_t>(i / 2), int(i % 2), values[i]);
+}
+
 }  // namespace
 
 std::unique_ptr<RadiositySolution> solveHierarchical(const PreparedScene& scene, ElementMesh meshIn,
@@ -1735,20 +1740,22 @@ std::unique_ptr<RadiositySolution> solveHierarchical(const PreparedScene& scene,
     // Mirror passes (D S+ D, D S_g D): the diffuse light that mirrors and glossy lobes
     // pass on, gathered from this solve's own result at its own resolution, then the
     // links solved again from where they stand; each pass one more specular hop. They
-    // stop when the change a pass makes, or its geometric extrapolation of what the
-    // rest would make, is under 10 times the tolerance (the first rounds' tolerance).
+    // stop when the geometric extrapolation of what the rest would add is under 10
+    // times the tolerance (the first rounds' tolerance): ConvergenceTest's rule over a
+    // window of two passes, not four, so that a scene whose first pass changes little
+    // stops after it.
     // (A closed box of albedo 0.99 with a mirror lid takes about 50: each pass returns
     // 0.93 of the last one's light through the lid.)
     if (options.mirrorPasses > 0 && options.gatherFrom == nullptr && options.mirrorBounces > 0) {
       t = Clock::now();
       const double tol = options.tolerance * 10.0;
-      double last = 0.0, change = 0.0, q = 0.0, lastRatio = 0.0;
+      double last = 0.0, change = 0.0, lastRatio = 0.0;
       int pass = 0;
       regatherConverged = false;
       while (pass < options.mirrorPasses) {
         const std::string suffix = pass == 0 ? "" : " " + std::to_string(pass + 1);
-        RadiositySolution from(scene, mesh);
-        for (size_t i = 0; i < values.size(); ++i) from.setValues(static_cast<int32_t>(i / 2), int(i % 2), values[i]);
+        RadiositySolution from(scene, mesh);  // over a copy of the mesh, which the hierarchy still holds
+        setAll(from, values);
         from.finalize();
         {
           StageProgress progress(observer, "radiosity mirror pass" + suffix);
@@ -1764,7 +1771,7 @@ std::unique_ptr<RadiositySolution> solveHierarchical(const PreparedScene& scene,
         // larger of the last two); after the first pass, whose ratio is unknown, only a
         // tenth of the bound stops them.
         const double ratio = last > 0.0 ? change / last : 1.0;
-        q = std::max(ratio, lastRatio);
+        const double q = std::max(ratio, lastRatio);
         lastRatio = ratio;
         if (pass == 1 ? change <= 0.1 * tol : q < 1.0 && change * q / (1.0 - q) <= tol) {
           regatherConverged = true;
@@ -1795,7 +1802,7 @@ std::unique_ptr<RadiositySolution> solveHierarchical(const PreparedScene& scene,
     stats.add("rays.radiosity_sources", h.sourceRays());
   }
   auto sol = std::make_unique<RadiositySolution>(scene, std::move(mesh));
-  for (size_t i = 0; i < values.size(); ++i) sol->setValues(static_cast<int32_t>(i / 2), int(i % 2), values[i]);
+  setAll(*sol, values);
   sol->setLinkCount(links);
   if (!budgetMessage.empty()) warn(observer, stats, sol.get(), budgetMessage);
   if (!converged)

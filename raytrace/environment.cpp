@@ -84,9 +84,8 @@ Environment::Environment(const EnvironmentDesc& desc, const Rgb& ambient)
       }
     }
     mAll.build(w, h);
-    mTotal = mAll.total;
     // The sun: texels of at least kSunThreshold of the brightest, if compact and bright.
-    if (mTotal > 0.0 && maxLum > 0.0f) {
+    if (mAll.total > 0.0 && maxLum > 0.0f) {
       std::vector<uint8_t> mask(n, 0);
       double omega = 0.0, power = 0.0;
       for (int y = 0; y < h; ++y) {
@@ -99,9 +98,9 @@ Environment::Environment(const EnvironmentDesc& desc, const Rgb& ambient)
           power += mAll.weight[i];
         }
       }
-      if (omega <= kSunMaxSolidAngle && power >= kSunMinShare * mTotal) {
+      if (omega <= kSunMaxSolidAngle && power >= kSunMinShare * mAll.total) {
         mSunMask = std::move(mask);
-        mSunShare = power / mTotal;
+        mSunShare = power / mAll.total;
         // Sampling weights over the sun's texels and their neighbours: the largest sun
         // luminance within one texel (what the bilinear filter of the sun can reach there).
         mSun.weight.assign(n, 0.0f);
@@ -139,7 +138,7 @@ Environment::Environment(const EnvironmentDesc& desc, const Rgb& ambient)
       }
     }
     for (int i = 0; i < 9; ++i) mSh[i] = Rgb(float(sh[i][0]), float(sh[i][1]), float(sh[i][2]));
-    mEmits = mEmits || mTotal > 0.0;
+    mEmits = mEmits || mAll.total > 0.0;
   }
 }
 
@@ -161,17 +160,47 @@ Rgb Environment::radiance(const Vec3& dir) const {
       const float t = 0.5f * (1.0f + glm::clamp(glm::dot(glm::normalize(dir), mUp), -1.0f, 1.0f));
       return mAmbient + mGround + (mSky - mGround) * t;
     }
-    case EnvironmentType::Map: {
-      const Vec2 uv = directionToUv(toLocal(dir));
-      const float fx = uv.x * mImage->width - 0.5f, fy = uv.y * mImage->height - 0.5f;
-      const int x0 = static_cast<int>(std::floor(fx)), y0 = static_cast<int>(std::floor(fy));
-      const float tx = fx - x0, ty = fy - y0;
-      const Rgb c = (texel(x0, y0) * (1 - tx) + texel(x0 + 1, y0) * tx) * (1 - ty) +
-                    (texel(x0, y0 + 1) * (1 - tx) + texel(x0 + 1, y0 + 1) * tx) * ty;
-      return mAmbient + c * mScale;
-    }
+    case EnvironmentType::Map:
+      return mAmbient + filtered(dir, nullptr);
   }
   return mAmbient;
+}
+
+Rgb Environment::filtered(const Vec3& dir, Rgb* sun) const {
+  const int w = mImage->width, h = mImage->height;
+  const Vec2 uv = directionToUv(toLocal(dir));
+  const float fx = uv.x * w - 0.5f, fy = uv.y * h - 0.5f;
+  const int x0 = static_cast<int>(std::floor(fx)), y0 = static_cast<int>(std::floor(fy));
+  const float tx = fx - x0, ty = fy - y0;
+  auto bilinear = [&](auto&& at) {
+    return (at(x0, y0) * (1 - tx) + at(x0 + 1, y0) * tx) * (1 - ty) +
+           (at(x0, y0 + 1) * (1 - tx) + at(x0 + 1, y0 + 1) * tx) * ty;
+  };
+  if (sun) {
+    *sun = bilinear([&](int x, int y) {
+             const int xx = ((x % w) + w) % w, yy = std::clamp(y, 0, h - 1);
+             return mSunMask[static_cast<size_t>(yy) * w + xx] ? texel(x, y) : Rgb(0.0f);
+           }) *
+           mScale;
+  }
+  return bilinear([&](int x, int y) { return texel(x, y); }) * mScale;
+}
+
+Rgb Environment::skyRadiance(const Vec3& dir, Rgb* sunOut) const {
+  if (!hasSun()) {
+    if (sunOut) *sunOut = Rgb(0.0f);
+    return radiance(dir);
+  }
+  Rgb sun;
+  const Rgb all = mAmbient + filtered(dir, &sun);
+  if (sunOut) *sunOut = sun;
+  return glm::max(all - sun, Rgb(0.0f));
+}
+
+Rgb Environment::sunRadiance(const Vec3& dir) const {
+  Rgb sun(0.0f);
+  if (hasSun()) filtered(dir, &sun);
+  return sun;
 }
 
 Rgb Environment::ambientCos(const Vec3& n) const {
@@ -266,21 +295,5 @@ bool Environment::sampleSun(Vec2 u, Vec3& dir, float& pdfOut) const {
 }
 
 float Environment::sunPdf(const Vec3& dir) const { return hasSun() ? pdfTable(mSun, dir) : 0.0f; }
-
-Rgb Environment::sunRadiance(const Vec3& dir) const {
-  if (!hasSun()) return Rgb(0.0f);
-  const int w = mImage->width, h = mImage->height;
-  const Vec2 uv = directionToUv(toLocal(dir));
-  const float fx = uv.x * w - 0.5f, fy = uv.y * h - 0.5f;
-  const int x0 = static_cast<int>(std::floor(fx)), y0 = static_cast<int>(std::floor(fy));
-  const float tx = fx - x0, ty = fy - y0;
-  auto sun = [&](int x, int y) {
-    const int xx = ((x % w) + w) % w, yy = std::clamp(y, 0, h - 1);
-    return mSunMask[static_cast<size_t>(yy) * w + xx] ? texel(x, y) : Rgb(0.0f);
-  };
-  const Rgb c = (sun(x0, y0) * (1 - tx) + sun(x0 + 1, y0) * tx) * (1 - ty) +
-                (sun(x0, y0 + 1) * (1 - tx) + sun(x0 + 1, y0 + 1) * tx) * ty;
-  return c * mScale;
-}
 
 }  // namespace radray

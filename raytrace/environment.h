@@ -38,7 +38,7 @@ class Environment {
   /// Maps only: draws a direction with density proportional to the map's luminance
   /// times sin(theta) per pixel (piecewise constant), for next-event estimation.
   /// Returns false for other environments. `pdf` is per steradian.
-  bool canSample() const { return mType == EnvironmentType::Map && mTotal > 0.0; }
+  bool canSample() const { return mType == EnvironmentType::Map && mAll.total > 0.0; }
   bool sample(Vec2 u, Vec3& dir, float& pdf) const;
   /// Density per steradian with which sample() draws world direction `dir`.
   float pdf(const Vec3& dir) const;
@@ -54,8 +54,9 @@ class Environment {
   bool hasSun() const { return mSun.total > 0.0; }
   /// The sun's part of radiance() (bilinear over the sun's texels; 0 without a sun).
   Rgb sunRadiance(const Vec3& dir) const;
-  /// radiance() without the sun.
-  Rgb skyRadiance(const Vec3& dir) const { return hasSun() ? glm::max(radiance(dir) - sunRadiance(dir), Rgb(0.0f)) : radiance(dir); }
+  /// radiance() without the sun; with `sun`, also the sun's part there (one lookup for
+  /// both: radiance() = the two summed).
+  Rgb skyRadiance(const Vec3& dir, Rgb* sun = nullptr) const;
   /// Draws a direction toward the sun (over its texels and their neighbours, so that
   /// every direction sunRadiance() lights has a density); false without a sun.
   bool sampleSun(Vec2 u, Vec3& dir, float& pdf) const;
@@ -98,7 +99,8 @@ class Environment {
   Table mSun;                   ///< the sun's texels dilated by one (empty: no sun)
   std::vector<uint8_t> mSunMask;  ///< width * height: the sun's texels
   double mSunShare = 0.0;
-  double mTotal = 0.0;          ///< mAll.total
+  /// The map at `dir`, bilinear, times the scale; with `sun`, also its sun's texels alone.
+  Rgb filtered(const Vec3& dir, Rgb* sun) const;
 };
 
 }  // namespace radray

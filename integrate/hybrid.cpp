@@ -9,6 +9,7 @@
 #include "raytrace/direct.h"
 #include "raytrace/lights.h"
 #include "raytrace/sampling.h"
+#include "raytrace/shading_frame.h"
 
 namespace radray {
 
@@ -179,14 +180,15 @@ Rgb HybridIntegrator::gatherExactDirect(const Ray& ray, const PixelFootprint& fo
   const Vec3 dir = glm::normalize(ray.dir);
   if (!mScene.accel->intersect(ray, hit))  // the sun straight is the ray pass's (directLight)
     return mSunAtPixels ? mScene.environment.skyRadiance(dir) : mScene.environment.radiance(dir);
-  SurfacePoint sp = mScene.surfacePoint(hit);  // materialAt may bend its normal (bump)
-  const Rgb soft = softEmission(hit, sp, dir);     // a soft lamp's light arrives by the gather
-  const Material mat = mScene.materialAt(sp, ray.dir, footprint);
+  const ShadingFrame frame(mScene, ray, hit, footprint);  // wo = -dir exactly
+  const SurfacePoint& sp = frame.sp;
+  const Material& mat = frame.mat;
+  const bool front = frame.front;
+  const Rgb soft = softEmission(hit, sp, dir);  // a soft lamp's light arrives by the gather
   if (mat.hasMirror() || mat.hasSpecular() || !mat.hasDiffuse()) {
     --counters.reflection;  // gatherRadiance traces this ray again and counts it
     return soft + gatherRadiance(ray, false, &sampler, counters);
   }
-  const bool front = glm::dot(sp.ng, dir) < 0.0f;
   if (!front && !mat.twoSided) return soft;
   if (!mSolution) return soft;
   const SideValues v = mSolution->at(sp, front, mOptions.shading);
@@ -194,11 +196,9 @@ Rgb HybridIntegrator::gatherExactDirect(const Ray& ray, const PixelFootprint& fo
   // Cornell box: relMSE 5.45e-4 against 5.41e-4 with every hit's exact, 5.70e-4 with
   // none), and casts no shadow ray; nearer, its bright and shadowed parts differ from
   // what the gather point sees of them.
-  const float dist = hit.t * glm::length(ray.dir);
-  if (dist > mSolution->elementSize(sp)) return soft + glm::max(v.total - v.emitted, Rgb(0.0f)) * kInvPi;
-  const Vec3 n = front ? sp.ns : -sp.ns, ng = front ? sp.ng : -sp.ng;
+  if (frame.distance > mSolution->elementSize(sp)) return soft + glm::max(v.total - v.emitted, Rgb(0.0f)) * kInvPi;
   const SolutionPoint at = mVisibility ? mSolution->place(sp) : SolutionPoint{};
-  return soft + directLight(sp, at, n, ng, -dir, mat, front, sampler, counters, true).diffuse +
+  return soft + directLight(sp, at, frame.n, frame.ng, frame.wo, mat, front, sampler, counters, true).diffuse +
          glm::max(v.total - v.direct - v.emitted, Rgb(0.0f)) * kInvPi;
 }
 
@@ -315,20 +315,13 @@ void HybridIntegrator::sample(const Ray& cameraRay, const PixelFootprint& footpr
       add(kEmission, mScene.environment.radiance(glm::normalize(ray.dir)));  // the light at infinity
       return;
     }
-    SurfacePoint sp = mScene.surfacePoint(hit);
-    const PreparedShape& shape = mScene.shapes[hit.shape];
-    const Material mat = mScene.materialAt(sp, ray.dir, footprint);  // texture maps and bump, resolved once
-    const Vec3 wo = -glm::normalize(ray.dir);
-    const bool front = glm::dot(sp.ng, wo) > 0.0f;
-    const Vec3 ng = front ? sp.ng : -sp.ng;
-    const Vec3 n = front ? sp.ns : -sp.ns;
-    if (first) {
-      out.shape = hit.shape;
-      out.normal = n;
-      out.depth = hit.t * glm::length(ray.dir);
-      out.albedo = mat.kd + mat.kr;
-    }
-    if (shape.emissive() && (front || shape.emitTwoSided)) add(kEmission, mScene.emissionAt(sp));
+    const ShadingFrame frame(mScene, ray, hit, footprint);
+    const SurfacePoint& sp = frame.sp;
+    const Material& mat = frame.mat;
+    const Vec3 &wo = frame.wo, &ng = frame.ng, &n = frame.n;
+    const bool front = frame.front;
+    if (first) frame.recordFirstHit(out);
+    if (frame.emitsTowardWo()) add(kEmission, mScene.emissionAt(sp));
     if (mat.hasGlass()) {
       // Glass: the chain goes on like a mirror's, through one of its two delta lobes
       // chosen by its Fresnel share (reflected with probability R, else transmitted, with
@@ -414,20 +407,15 @@ void RadiosityDisplayIntegrator::sample(const Ray& cameraRay, const PixelFootpri
       out.terms[0] += throughput * mScene.environment.radiance(glm::normalize(ray.dir));
       return;
     }
-    const SurfacePoint sp = mScene.surfacePoint(hit);
-    const Material& mat = mScene.materials[mScene.shapes[hit.shape].material];
-    const Vec3 wo = -glm::normalize(ray.dir);
-    const bool front = glm::dot(sp.ng, wo) > 0.0f;
-    travelled += hit.t * glm::length(ray.dir);
-    if (depth == 0) {
-      out.shape = hit.shape;
-      out.normal = front ? sp.ns : -sp.ns;
-      out.depth = travelled;
-      out.albedo = mat.kd + mat.kr;
-    }
+    const ShadingFrame frame(mScene, ray, hit, footprint);
+    const SurfacePoint& sp = frame.sp;
+    const Material& mat = frame.mat;
+    const Vec3 &wo = frame.wo, &n = frame.n, &ng = frame.ng;
+    const bool front = frame.front;
+    travelled += frame.distance;
+    if (depth == 0) frame.recordFirstHit(out);
     if (!mSolution) {
-      const PreparedShape& shape = mScene.shapes[hit.shape];
-      if (shape.emissive() && (front || shape.emitTwoSided)) out.terms[0] += throughput * mScene.emissionAt(sp);
+      if (frame.emitsTowardWo()) out.terms[0] += throughput * mScene.emissionAt(sp);
       return;
     }
     if (mOptions.meshLines > 0.0f) {
@@ -437,10 +425,9 @@ void RadiosityDisplayIntegrator::sample(const Ray& cameraRay, const PixelFootpri
     }
     if (mat.hasGlass()) {  // glass holds no radiosity: follow a lobe chosen by Fresnel, as the hybrid does
       if (depth >= mScene.render.mirrorDepth) return;
-      const Vec3 n = front ? sp.ns : -sp.ns;
       LobeSample bs;
       if (!mat.sampleGlass(n, wo, front, sampler.next1D(), bs)) return;
-      if ((glm::dot(bs.wi, front ? sp.ng : -sp.ng) <= 0.0f) != bs.transmitted) return;
+      if ((glm::dot(bs.wi, ng) <= 0.0f) != bs.transmitted) return;
       throughput *= bs.weight;
       ++counters.reflection;
       ray = spawnRay(sp, bs.wi);
@@ -452,9 +439,8 @@ void RadiosityDisplayIntegrator::sample(const Ray& cameraRay, const PixelFootpri
     out.terms[1] += throughput * bd * kInvPi;
     out.terms[2] += throughput * glm::max(b - bd - be, Rgb(0.0f)) * kInvPi;
     if (!mat.hasMirror() || depth >= mScene.render.mirrorDepth) return;
-    const Vec3 n = front ? sp.ns : -sp.ns;
     const Vec3 r = glm::reflect(-wo, n);
-    if (glm::dot(r, front ? sp.ng : -sp.ng) <= 0.0f) return;
+    if (glm::dot(r, ng) <= 0.0f) return;
     throughput *= mat.kr;
     ++counters.reflection;
     ray = spawnRay(sp, r);

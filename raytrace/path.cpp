@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "raytrace/lights.h"
+#include "raytrace/shading_frame.h"
 
 namespace radray {
 
@@ -63,25 +64,20 @@ void PathIntegrator::sample(const Ray& cameraRay, const PixelFootprint& footprin
       add(nonDelta, beta * env.radiance(ray.dir) * w);
       break;
     }
-    SurfacePoint sp = mScene.surfacePoint(hit);
-    const PreparedShape& shape = mScene.shapes[hit.shape];
-    const Material mat = mScene.materialAt(sp, ray.dir, footprint);  // texture maps and bump, resolved once
-    const Vec3 wo = -glm::normalize(ray.dir);
-    const bool front = glm::dot(sp.ng, wo) > 0.0f;
-    const Vec3 ng = front ? sp.ng : -sp.ng;
-    const Vec3 n = front ? sp.ns : -sp.ns;
+    const ShadingFrame frame(mScene, ray, hit, footprint);
+    const SurfacePoint& sp = frame.sp;
+    const Material& mat = frame.mat;
+    const Vec3 &wo = frame.wo, &ng = frame.ng, &n = frame.n;
+    const bool front = frame.front;
 
     if (!aovsSet) {  // the first hit (past nothing: a pane's pass-through is not a hit here)
       aovsSet = true;
-      out.shape = hit.shape;
-      out.normal = n;
-      out.depth = hit.t * glm::length(ray.dir);
-      out.albedo = mat.kd + mat.kr;
+      frame.recordFirstHit(out);
     }
 
     // Emission reached by this ray: fully after the camera or a mirror, else MIS-weighted
     // against the next-event estimate at the previous vertex.
-    if (shape.emissive() && (front || shape.emitTwoSided)) {
+    if (frame.emitsTowardWo()) {
       float w = 1.0f;
       const int li = mAreaLightOfShape[hit.shape];
       if (!prevDelta && li >= 0) w = powerHeuristic(prevPdf, areaLampPdf(li, prevP, sp.p, sp.ng));

@@ -1,6 +1,7 @@
 #include "raytrace/whitted.h"
 
 #include "raytrace/direct.h"
+#include "raytrace/shading_frame.h"
 
 namespace radray {
 
@@ -25,23 +26,16 @@ Rgb WhittedIntegrator::trace(const Ray& ray, const PixelFootprint& footprint, in
     if (first) first->terms[kEmission] = sky;
     return sky;
   }
-  SurfacePoint sp = mScene.surfacePoint(hit);
-  const PreparedShape& shape = mScene.shapes[hit.shape];
-  const Material mat = mScene.materialAt(sp, ray.dir, footprint);  // texture maps and bump, resolved once
-  const Vec3 wo = -glm::normalize(ray.dir);
-  const bool front = glm::dot(sp.ng, wo) > 0.0f;
-  const Vec3 ng = front ? sp.ng : -sp.ng;
-  Vec3 n = front ? sp.ns : -sp.ns;
-
-  if (first) {
-    first->shape = hit.shape;
-    first->normal = n;
-    first->depth = hit.t * glm::length(ray.dir);
-    first->albedo = mat.kd + mat.kr;
-  }
+  const ShadingFrame frame(mScene, ray, hit, footprint);
+  const SurfacePoint& sp = frame.sp;
+  const PreparedShape& shape = frame.shape;
+  const Material& mat = frame.mat;
+  const Vec3 &wo = frame.wo, &ng = frame.ng, &n = frame.n;
+  const bool front = frame.front;
+  if (first) frame.recordFirstHit(*first);
 
   Rgb emission(0.0f), direct(0.0f), specular(0.0f), ambient(0.0f), reflection(0.0f);
-  if (shape.emissive() && (front || shape.emitTwoSided)) emission = mScene.emissionAt(sp);
+  if (frame.emitsTowardWo()) emission = mScene.emissionAt(sp);
 
   if (front || mat.twoSided || mat.hasGlass()) {
     const bool diffuse = mat.hasDiffuse(), glossy = mat.hasSpecular();

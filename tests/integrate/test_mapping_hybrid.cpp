@@ -12,6 +12,7 @@
 
 #include "../raytrace/scene_builder.h"
 #include "integrate/hybrid.h"
+#include "raytrace/path.h"
 #include "raytrace/whitted.h"
 
 namespace radray {
@@ -31,9 +32,10 @@ Image render(const PreparedScene& scene, const Integrator& integrator) {
   return renderImage(scene, integrator, test::jobFor(scene, 1, 0), nullptr, stats);
 }
 
-TEST(HybridMapping, DirectLightOfAMappedPlaneEqualsWhittedsAtEveryPixel) {
-  // 8 x 8 kd map of a smooth colour ramp and a bump map of a bump; both methods call
-  // PreparedScene::materialAt, so the direct terms agree to rounding.
+/// A kd-mapped, bump-mapped 2 x 2 plane under a point lamp, seen from above at 24 x 24:
+/// an 8 x 8 kd map of a smooth colour ramp and a bump map of a bump. The maps' files are
+/// in d.materials[0]; the caller removes them.
+SceneDesc mappedPlane() {
   std::vector<float> kd(8 * 8 * 3), h(8 * 8);
   for (int y = 0; y < 8; ++y)
     for (int x = 0; x < 8; ++x) {
@@ -53,6 +55,13 @@ TEST(HybridMapping, DirectLightOfAMappedPlaneEqualsWhittedsAtEveryPixel) {
   lamp.intensity = Rgb(8.0f);
   d.lights.push_back(lamp);
   test::lookDown(d, 5.0, 4.0, 24, 24);
+  return d;
+}
+
+TEST(HybridMapping, DirectLightOfAMappedPlaneEqualsWhittedsAtEveryPixel) {
+  // Both methods call PreparedScene::materialAt, so the direct terms agree to rounding.
+  const SceneDesc d = mappedPlane();
+  const int mat = 0;
   auto scene = prepareScene(d);
   const Image w = render(*scene, WhittedIntegrator(*scene));
   const Image hy = render(*scene, HybridIntegrator(*scene, nullptr, HybridOptions{}));
@@ -69,6 +78,32 @@ TEST(HybridMapping, DirectLightOfAMappedPlaneEqualsWhittedsAtEveryPixel) {
   EXPECT_GT(spread, 0.01);  // the maps do vary across the image
   std::filesystem::remove(d.materials[mat].kdMap.path);
   std::filesystem::remove(d.materials[mat].bumpMap.path);
+}
+
+TEST(HybridMapping, FirstHitLayersAreTheSameInEveryMethod) {
+  // ShadingFrame (raytrace/shading_frame.h) records the first hit for the hybrid, the
+  // path tracer, Whitted and the radiosity display alike: the same albedo (the kd map's
+  // value), bumped normal and depth at every pixel, bit for bit.
+  const SceneDesc d = mappedPlane();
+  auto scene = prepareScene(d);
+  const Image ref = render(*scene, HybridIntegrator(*scene, nullptr, HybridOptions{}));
+  const Image others[] = {render(*scene, PathIntegrator(*scene)), render(*scene, WhittedIntegrator(*scene)),
+                          render(*scene, RadiosityDisplayIntegrator(*scene, nullptr, RadiosityDisplayOptions{}))};
+  double spread = 0.0;
+  for (const Image& other : others)
+    for (const char* layer : {"albedo.R", "albedo.G", "albedo.B", "N.X", "N.Y", "N.Z", "Z"}) {
+      const int a = ref.channelIndex(layer), b = other.channelIndex(layer);
+      ASSERT_GE(a, 0) << layer;
+      ASSERT_GE(b, 0) << layer;
+      for (int y = 0; y < 24; ++y)
+        for (int x = 0; x < 24; ++x) {
+          ASSERT_EQ(other.at(x, y, b), ref.at(x, y, a)) << layer << " at " << x << ", " << y;
+          spread = std::max(spread, std::abs(double(ref.at(x, y, a)) - ref.at(0, 0, a)));
+        }
+    }
+  EXPECT_GT(spread, 0.01);  // the maps do vary across the image
+  std::filesystem::remove(d.materials[0].kdMap.path);
+  std::filesystem::remove(d.materials[0].bumpMap.path);
 }
 
 TEST(HybridMapping, ReflectionMappedMirrorShowsTheMap) {

@@ -1,10 +1,14 @@
-// Lamps' direct light at a surface point: the one estimator the classic ray tracer and
-// the hybrid share (the path tracer does the same inside its path loop).
+// Lamps' direct light at a surface point: the one next-event estimator the classic ray
+// tracer, the hybrid and the path tracer share (as Tungsten's TraceBase shares one), each
+// with its light-selection policy (DirectPolicy).
 #pragma once
+
+#include <vector>
 
 #include "raytrace/integrator.h"
 #include "raytrace/prepared_scene.h"
 #include "raytrace/sampler.h"
+#include "raytrace/sampling.h"
 
 namespace radray {
 
@@ -30,6 +34,9 @@ struct DirectLight {
 /// light is the noise (penumbrae) k points per hit reach an error sooner than k
 /// camera samples.
 ///
+/// `policy`: which lamps are sampled, and who samples the material (DirectPolicy).
+/// A lamp direction that no lobe reflects casts no shadow ray.
+///
 /// `known` (the hybrid's lamps seen whole, integrate/lamp_visibility.h): area lamps whose
 /// light at sp the caller has computed itself are left out of both strategies (their
 /// 2D samples are still drawn, so the sampler's later dimensions stay aligned, unless
@@ -44,8 +51,46 @@ struct KnownLamps {
   /// (point). For a call that asks for some lamps only.
   bool restDone = false;
 };
+
+/// A light-selection policy: one area lamp per estimate, picked with probability
+/// proportional to its power (mean emitted radiance x area x sides), the path tracer's.
+class PowerLampPicker {
+ public:
+  explicit PowerLampPicker(const PreparedScene& scene);
+  bool empty() const { return mPick.empty(); }
+  /// Picks an area lamp (an index into PreparedScene::areaLights); `pmf` its probability.
+  size_t pick(float u, float& pmf) const { return mPick.sample(u, pmf); }
+  /// The area lamp that is shape `shape`, or -1.
+  int areaLightOf(uint32_t shape) const { return mAreaLightOfShape[shape]; }
+  /// Solid-angle density with which estimateDirect, picking with this, samples the point
+  /// `y` (normal `ny`) of area lamp `light` as seen from `x`: P(light) d^2 / (|cos theta_y| A).
+  /// The other half of the MIS pair: a path that reaches y weights its emission with it.
+  float pdf(size_t light, const Vec3& x, const Vec3& y, const Vec3& ny) const;
+
+ private:
+  const PreparedScene& mScene;
+  Distribution1D mPick;                ///< over mScene.areaLights, by power
+  std::vector<int> mAreaLightOfShape;  ///< shape index -> area light index, or -1
+};
+
+/// The light-selection policy of estimateDirect, and with it who takes the material half
+/// of MIS.
+struct DirectPolicy {
+  /// null (the classic ray tracer, the hybrid): every area lamp, `areaSamples` points
+  /// each, and one material direction of the estimator's own (a ray) as the other half of
+  /// their MIS pairs; diffuse lobes lit by diffuseCos (with the Lambert exponent n_d).
+  /// Set (the path tracer): a path vertex. One area lamp picked by this (its light divided
+  /// by its probability), and the caller's next path segment, drawn from the same
+  /// material, is the material half: it weights the emission it reaches by the power
+  /// heuristic against PowerLampPicker::pdf (area lamps) and Environment::pdf. The
+  /// environment map, when it can be importance-sampled, is light-sampled here too (one
+  /// direction, MIS against that segment). Lobes are evalCos's (n_d = 1): the BSDF the
+  /// path's bounces sample.
+  const PowerLampPicker* picker = nullptr;
+};
+
 DirectLight estimateDirect(const PreparedScene& scene, const SurfacePoint& sp, const Vec3& n, const Vec3& ng,
                            const Vec3& wo, const Material& mat, PixelSampler& sampler, RayCounters& counters,
-                           int areaSamples = 1, const KnownLamps& known = {});
+                           int areaSamples = 1, const KnownLamps& known = {}, const DirectPolicy& policy = {});
 
 }  // namespace radray

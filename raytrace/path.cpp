@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "raytrace/direct.h"
 #include "raytrace/lights.h"
 #include "raytrace/shading_frame.h"
 
@@ -23,23 +24,9 @@ PathIntegrator::PathIntegrator(const PreparedScene& scene, const PathOptions& op
       mMaxDepth(options.maxDepth ? std::clamp(*options.maxDepth, 0, kMaxPathBounces) : kMaxPathBounces),
       mUnlimited(!options.maxDepth),
       mRouletteDepth(std::max(1, options.rouletteDepth)),
-      mAreaLightOfShape(scene.shapes.size(), -1) {
-  std::vector<float> power;
-  for (size_t i = 0; i < scene.areaLights.size(); ++i) {
-    const AreaLight& al = scene.areaLights[i];
-    const PreparedShape& s = scene.shapes[al.shape];
-    const Rgb& e = s.emission;
-    power.push_back(static_cast<float>((e.x + e.y + e.z) / 3.0 * al.area * (s.emitTwoSided ? 2.0 : 1.0)));
-    mAreaLightOfShape[al.shape] = static_cast<int>(i);
-  }
-  mLampPick = Distribution1D(power);
-}
+      mLampPick(scene) {}
 
 std::vector<std::string> PathIntegrator::termNames() const { return {"emission", "direct", "indirect"}; }
-
-float PathIntegrator::areaLampPdf(int light, const Vec3& x, const Vec3& y, const Vec3& ny) const {
-  return mLampPick.pmf(static_cast<size_t>(light)) * radray::areaLampPdf(mScene, mScene.areaLights[light], x, y, ny);
-}
 
 void PathIntegrator::sample(const Ray& cameraRay, const PixelFootprint& footprint, PixelSampler& sampler,
                             SampleResult& out, RayCounters& counters) const {
@@ -79,8 +66,8 @@ void PathIntegrator::sample(const Ray& cameraRay, const PixelFootprint& footprin
     // against the next-event estimate at the previous vertex.
     if (frame.emitsTowardWo()) {
       float w = 1.0f;
-      const int li = mAreaLightOfShape[hit.shape];
-      if (!prevDelta && li >= 0) w = powerHeuristic(prevPdf, areaLampPdf(li, prevP, sp.p, sp.ng));
+      const int li = mLampPick.areaLightOf(hit.shape);
+      if (!prevDelta && li >= 0) w = powerHeuristic(prevPdf, mLampPick.pdf(static_cast<size_t>(li), prevP, sp.p, sp.ng));
       add(nonDelta, beta * mScene.emissionAt(sp) * w);
     }
 
@@ -90,50 +77,14 @@ void PathIntegrator::sample(const Ray& cameraRay, const PixelFootprint& footprin
     // Next-event estimation through the non-delta lobes (none on glass: its reflection and
     // transmission are delta lobes, never light-sampled; a lamp beyond refracting glass
     // is found by the path itself, with full weight as after a mirror, one beyond a thin
-    // pane by both, see the pass-through below).
+    // pane by both, see the pass-through below): the one estimator, at a path vertex
+    // (DirectPolicy): one area lamp picked by power and the environment map, MIS with
+    // the material sample below that continues the path.
     if (mat.hasNonDelta()) {
-      LightSample ls;
-      for (const auto& lamp : mScene.lights) {
-        if (!sampleLamp(lamp, sp, ls) || glm::dot(ng, ls.wi) <= 0.0f) continue;
-        const Rgb f = mat.evalCos(n, wo, ls.wi);
-        if (!(maxComponent(f) > 0.0f)) continue;
-        ++counters.shadow;
-        const Rgb tr = shadowTransmittance(mScene, ls.shadowRay);  // through thin panes
-        if (maxComponent(tr) > 0.0f) add(nonDelta + 1, beta * f * ls.irradiance * tr);
-      }
-      if (!mLampPick.empty()) {
-        float pick = 0.0f;
-        const size_t li = mLampPick.sample(sampler.next1D(), pick);
-        const Vec2 u = sampler.next2D();
-        const AreaLight& al = mScene.areaLights[li];
-        if (pick > 0.0f && sampleAreaLamp(mScene, al, sp, u, ls) && glm::dot(ng, ls.wi) > 0.0f) {
-          const Rgb f = mat.evalCos(n, wo, ls.wi);
-          if (maxComponent(f) > 0.0f) {
-            ++counters.shadow;
-            if (const Rgb tr = shadowTransmittance(mScene, ls.shadowRay); maxComponent(tr) > 0.0f) {
-              const float w = powerHeuristic(pick * ls.pdf, mat.pdf(n, wo, ls.wi));
-              add(nonDelta + 1, beta * f * ls.irradiance * tr * (w / pick));
-            }
-          }
-        }
-      }
-
-      // The environment map, importance-sampled by luminance, MIS with BSDF sampling.
-      if (mScene.environment.canSample()) {
-        Vec3 wi;
-        float envPdf = 0.0f;
-        const Vec2 u = sampler.next2D();
-        if (mScene.environment.sample(u, wi, envPdf) && glm::dot(ng, wi) > 0.0f) {
-          const Rgb f = mat.evalCos(n, wo, wi);
-          if (maxComponent(f) > 0.0f) {
-            ++counters.shadow;
-            if (const Rgb tr = shadowTransmittance(mScene, spawnRay(sp, wi)); maxComponent(tr) > 0.0f) {
-              const float w = powerHeuristic(envPdf, mat.pdf(n, wo, wi));
-              add(nonDelta + 1, beta * f * mScene.environment.radiance(wi) * tr * (w / envPdf));
-            }
-          }
-        }
-      }
+      DirectPolicy vertex;
+      vertex.picker = &mLampPick;
+      const DirectLight dl = estimateDirect(mScene, sp, n, ng, wo, mat, sampler, counters, 1, {}, vertex);
+      add(nonDelta + 1, beta * (dl.diffuse + dl.specular));
     }
 
     // Continue the path by sampling the material.

@@ -5,6 +5,7 @@
 #include <optional>
 #include <vector>
 
+#include "raytrace/direct.h"
 #include "raytrace/integrator.h"
 #include "raytrace/sampling.h"
 
@@ -38,7 +39,8 @@ constexpr float kMaxSurvival = 0.9999f;
 /// path's cost where roulette starts late.
 constexpr int kMaxPathBounces = 1 << 20;
 
-/// Unidirectional path tracing (Kajiya 1986) with next-event estimation:
+/// Unidirectional path tracing (Kajiya 1986) with next-event estimation (estimateDirect at
+/// a path vertex, DirectPolicy):
 /// - point, spot and directional lamps: one deterministic shadow ray each per vertex;
 /// - area lamps (emissive shapes): one picked per vertex with probability proportional
 ///   to its power (mean emitted radiance x area x sides), a point on it uniform by area;
@@ -78,16 +80,11 @@ class PathIntegrator : public Integrator {
   int rouletteDepth() const { return mRouletteDepth; }
 
  private:
-  /// Solid-angle density with which next-event estimation picks the point `y` (normal
-  /// `ny`) of area light `light` as seen from `x`: P(light) d^2 / (|cos theta_y| A).
-  float areaLampPdf(int light, const Vec3& x, const Vec3& y, const Vec3& ny) const;
-
   const PreparedScene& mScene;
   int mMaxDepth;  ///< kMaxPathBounces when unlimited
   bool mUnlimited;
   int mRouletteDepth;
-  Distribution1D mLampPick;            ///< over mScene.areaLights, by power
-  std::vector<int> mAreaLightOfShape;  ///< shape index -> area light index, or -1
+  PowerLampPicker mLampPick;  ///< next-event estimation's light selection (estimateDirect)
 };
 
 }  // namespace radray

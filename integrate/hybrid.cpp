@@ -41,7 +41,7 @@ DirectLight HybridIntegrator::directLight(const SurfacePoint& sp, const Solution
                                           const Vec3& ng, const Vec3& wo, const Material& mat, bool front,
                                           PixelSampler& sampler, RayCounters& counters, bool withSoft) const {
   KnownLamps known;
-  const uint64_t soft = withSoft ? 0 : mSoftAtPixels;
+  const LampSet soft = withSoft ? LampSet() : mSoftAtPixels;
   known.areaDone = soft;
   Rgb closed(0.0f);
   // Diffuse-only Lambert (n_d = 1): a glossy lobe keeps every lamp's samples (its MIS
@@ -51,7 +51,7 @@ DirectLight HybridIntegrator::directLight(const SurfacePoint& sp, const Solution
     if (leaf != kNoNode) {
       const size_t na = std::min(mScene.areaLights.size(), LampVisibility::kMaxLamps);
       for (size_t i = 0; i < na; ++i) {
-        if (soft & (uint64_t(1) << i)) continue;
+        if (soft.contains(i)) continue;
         const LampView v = mVisibility->areaLampView(leaf, i, front);
         if (v == LampView::Sampled) continue;
         if (v == LampView::Exact) {
@@ -59,24 +59,23 @@ DirectLight HybridIntegrator::directLight(const SurfacePoint& sp, const Solution
           if (!mVisibility->exactIrradiance(i, leaf, front, sp.p, n, ng, e)) continue;  // sampled after all
           closed += e;
         }
-        known.areaDone |= uint64_t(1) << i;  // exact, or nothing of it on this side
+        known.areaDone.insert(i);  // exact, or nothing of it on this side
       }
       const size_t np = std::min(mScene.lights.size(), LampVisibility::kMaxLamps);
       for (size_t j = 0; j < np; ++j) {
         const LampView v = mVisibility->pointLampView(leaf, j, front);
-        if (v == LampView::Exact) known.pointVisible |= uint64_t(1) << j;
-        if (v == LampView::Dark) known.pointHidden |= uint64_t(1) << j;
+        if (v == LampView::Exact) known.pointVisible.insert(j);
+        if (v == LampView::Dark) known.pointHidden.insert(j);
       }
     }
   }
   DirectLight dl = estimateDirect(mScene, sp, n, ng, wo, mat, sampler, counters, mOptions.lampSamples, known);
   dl.diffuse += mat.kd * kInvPi * closed;
-  if (soft != 0 && mat.hasSpecular()) {
+  if (!soft.empty() && mat.hasSpecular()) {
     // The soft lamps' highlights: sampled on their own, the glossy lobe's part kept.
     KnownLamps only;
-    only.areaDone = ~soft;
-    only.pointHidden = ~uint64_t(0);
-    only.restDone = true;
+    only.areaDone = soft.complement();
+    only.pointHidden = LampSet::all();
     dl.specular += estimateDirect(mScene, sp, n, ng, wo, mat, sampler, counters, mOptions.lampSamples, only).specular;
   }
   if (mSunAtPixels) dl.diffuse += sunDirect(sp, n, ng, mat, sampler, counters);
@@ -99,13 +98,12 @@ Rgb HybridIntegrator::sunDirect(const SurfacePoint& sp, const Vec3& n, const Vec
 }
 
 Rgb HybridIntegrator::softEmission(const Hit& hit, const SurfacePoint& sp, const Vec3& dir) const {
-  if (mOptions.softLamps == 0) return Rgb(0.0f);
+  if (mOptions.softLamps.empty()) return Rgb(0.0f);
   const PreparedShape& shape = mScene.shapes[hit.shape];
   if (!shape.emissive() || !(glm::dot(sp.ng, dir) < 0.0f || shape.emitTwoSided)) return Rgb(0.0f);
-  const size_t na = std::min(mScene.areaLights.size(), LampVisibility::kMaxLamps);
-  for (size_t i = 0; i < na; ++i)
+  for (size_t i = 0; i < mScene.areaLights.size(); ++i)
     if (mScene.areaLights[i].shape == hit.shape)
-      return (mOptions.softLamps >> i) & 1u ? mScene.emissionAt(sp) : Rgb(0.0f);
+      return mOptions.softLamps.contains(i) ? mScene.emissionAt(sp) : Rgb(0.0f);
   return Rgb(0.0f);
 }
 

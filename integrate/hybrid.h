@@ -25,12 +25,12 @@ struct HybridOptions {
   bool closedFormLamps = true;
   /// The classification to use; null: the constructor makes one (with a solution).
   std::shared_ptr<const LampVisibility> lampVisibility;
-  /// Bit i: area lamp i is soft (judgeLampSoftness): its direct light on diffuse lobes
+  /// The soft area lamps (judgeLampSoftness): their direct light on diffuse lobes
   /// comes from the gather (the vertex gather's or --gather's rays count its emission
   /// where they reach it), not from per-pixel samples; glossy lobes still sample it for
   /// their highlights. Only with a gather (gather > 0, or the solution's vertex gather
   /// set before this integrator is made): the elements' direct part is not per lamp.
-  uint64_t softLamps = 0;
+  LampSet softLamps;
   /// With the vertex gather: where a leaf's corner values differ by more than
   /// kLocalGatherSpread (largest over smallest luminance), the pixel gathers itself with
   /// this many rays per sample (the vertex gather's own per-ray estimator) instead of
@@ -63,7 +63,7 @@ struct VertexGatherOptions {
   uint64_t maxTotalRays = uint64_t(1) << 21;
   uint64_t seed = 0;
   int threads = 0;    ///< 0: all cores
-  uint64_t softLamps = 0;  ///< HybridOptions::softLamps: the gather rays count these lamps' emission
+  LampSet softLamps;  ///< HybridOptions::softLamps: the gather rays count these lamps' emission
   Observer* observer = nullptr;  ///< progress ("vertex gather") and cancellation
 };
 struct VertexGatherStats {
@@ -161,7 +161,7 @@ class HybridIntegrator : public Integrator {
   int mMaxDepth;
   std::unique_ptr<SpecularImages> mImages;  ///< --gather with mirrors: lamps and emitters seen in them
   std::shared_ptr<const LampVisibility> mVisibility;  ///< null: every lamp sampled
-  uint64_t mSoftAtPixels = 0;  ///< softLamps when a gather holds them, else 0
+  LampSet mSoftAtPixels;  ///< softLamps when a gather holds them, else none
   /// The environment map's sun lights diffuse lobes per pixel (directLight), and gathers
   /// from diffuse points see the sky without it: the solution holds it in "direct".
   bool mSunAtPixels = false;

@@ -960,7 +960,7 @@ LampSoftness judgeLampSoftness(const PreparedScene& scene, const RadiositySoluti
       });
     });
     out.occluded[i] = blocked.load();
-    if (!out.occluded[i]) out.soft |= uint64_t(1) << i;
+    if (!out.occluded[i]) out.soft.insert(i);
   }
   return out;
 }

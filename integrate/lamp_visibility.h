@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "radiosity/solution.h"
+#include "raytrace/lamp_set.h"
 #include "raytrace/prepared_scene.h"
 
 namespace radray {
@@ -64,8 +65,9 @@ class LampVisibility {
     uint64_t sampled = 0;
     uint64_t triangleTests = 0;  ///< blocker candidates tested against shafts
   };
-  /// Lamps beyond this many area lamps (or point lamps) are not classified (Sampled).
-  static constexpr size_t kMaxLamps = 64;
+  /// Lamps beyond this many area lamps (or point lamps) are not classified (Sampled): the
+  /// hybrid's sets of lamps hold this many one by one (LampSet).
+  static constexpr size_t kMaxLamps = LampSet::kSingles;
   /// More occluder candidates than this near a shaft: Sampled.
   static constexpr size_t kMaxCandidates = 512;
   /// More blockers than this in a leaf's shaft: Sampled (the clipping's cost grows with them).
@@ -148,7 +150,7 @@ constexpr uint64_t kMaxSoftnessPairs = uint64_t(1) << 24;
 /// Shadow rays per lit side that must all reach the lamp for it to be soft.
 constexpr uint32_t kSoftnessRays = 64;
 struct LampSoftness {
-  uint64_t soft = 0;                   ///< bit i: area lamp i is soft
+  LampSet soft;                        ///< the soft area lamps
   std::vector<double> leastViewFactor; ///< per area lamp: the least F over the sides it lights (-1: none, or not judged)
   std::vector<bool> judged;            ///< per area lamp: judged (false: too many pairs, or beyond kMaxLamps)
   std::vector<uint64_t> litSides;      ///< per area lamp: element sides with F > kGrazingViewFactor

@@ -1,5 +1,4 @@
 #include <algorithm>
-#include <bit>
 #include <chrono>
 #include <functional>
 #include <fmt/format.h>
@@ -65,7 +64,7 @@ std::string describeSoftness(const PreparedScene& scene, const LampSoftness& sof
   std::vector<std::string> softNames, sharpNames;
   for (size_t i = 0; i < scene.areaLights.size(); ++i) {
     const std::string id = "'" + scene.shapes[scene.areaLights[i].shape].id + "'";
-    const bool isSoft = i < 64 && ((soft.soft >> i) & 1u);
+    const bool isSoft = soft.soft.contains(i);
     std::string why;
     if (!soft.judged[i]) why = i < LampVisibility::kMaxLamps ? "too many triangles to judge" : "beyond the first 64";
     else if (soft.leastViewFactor[i] < 0.0) why = "lights no diffuse surface";
@@ -132,7 +131,7 @@ HybridOptions prepareHybridInputs(const MethodContext& c) {
       const LampSoftness soft = judgeLampSoftness(c.scene, *c.solution, c.options.threads);
       c.stats.addStage("lamp softness", since(t0));
       o.softLamps = soft.soft;
-      c.stats.add("soft_lamps", static_cast<uint64_t>(std::popcount(soft.soft)));
+      c.stats.add("soft_lamps", static_cast<uint64_t>(soft.soft.count(c.scene.areaLights.size())));
       c.stats.decisions.emplace_back("soft lamps", describeSoftness(c.scene, soft));
     } else {
       c.stats.decisions.emplace_back(

@@ -70,15 +70,14 @@ DirectLight estimateDirect(const PreparedScene& scene, const SurfacePoint& sp, c
     if (glossy) out.specular += f.specular * irradiance;
   };
 
-  auto bit = [](size_t i) { return i < 64 ? uint64_t(1) << i : uint64_t(0); };
-  auto areaDone = [&](size_t i) { return i < 64 ? (known.areaDone & bit(i)) != 0 : known.restDone; };
+  auto areaDone = [&](size_t i) { return known.areaDone.contains(i); };
   LightSample ls;
   for (size_t j = 0; j < scene.lights.size(); ++j) {
-    if (j < 64 ? (known.pointHidden & bit(j)) != 0 : known.restDone) continue;
+    if (known.pointHidden.contains(j)) continue;
     if (!sampleLamp(scene.lights[j], sp, ls) || glm::dot(ng, ls.wi) <= 0.0f) continue;
     const DirectLight f = lobes(ls.wi);
     if (!carries(f)) continue;  // nothing to reflect: no shadow ray
-    if (known.pointVisible & bit(j)) {
+    if (known.pointVisible.contains(j)) {
       add(f, ls.irradiance);
       continue;
     }
@@ -135,10 +134,7 @@ DirectLight estimateDirect(const PreparedScene& scene, const SurfacePoint& sp, c
   if (scene.areaLights.empty()) return out;
   // Every area lamp the caller's (the hybrid's lamps seen whole or past a few blockers):
   // nothing to sample, and no sample dimensions drawn for nothing (each costs a scramble).
-  const size_t nArea = scene.areaLights.size();
-  if ((nArea <= 64 || known.restDone) &&
-      (known.areaDone | (nArea >= 64 ? 0 : ~((uint64_t(1) << nArea) - 1))) == ~uint64_t(0))
-    return out;
+  if (known.areaDone.containsFirst(scene.areaLights.size())) return out;
 
   // Area sampling: k points per lamp, each from its own 2D dimension of the sampler. A
   // lamp small from a diffuse-only point is left to area sampling alone (smallFrom).

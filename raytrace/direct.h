@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "raytrace/integrator.h"
+#include "raytrace/lamp_set.h"
 #include "raytrace/prepared_scene.h"
 #include "raytrace/sampler.h"
 #include "raytrace/sampling.h"
@@ -44,12 +45,9 @@ struct DirectLight {
 /// spot and directional lamps known to be unoccluded there are added without a shadow
 /// ray, and those known to be hidden are left out.
 struct KnownLamps {
-  uint64_t areaDone = 0;      ///< bit i: area lamp i is the caller's
-  uint64_t pointVisible = 0;  ///< bit j: point lamp j is unoccluded at sp
-  uint64_t pointHidden = 0;   ///< bit j: point lamp j sends nothing to sp
-  /// Lamps past the 64 the masks hold: the caller's too (area) and sending nothing
-  /// (point). For a call that asks for some lamps only.
-  bool restDone = false;
+  LampSet areaDone;      ///< area lamps that are the caller's
+  LampSet pointVisible;  ///< point lamps unoccluded at sp
+  LampSet pointHidden;   ///< point lamps that send nothing to sp
 };
 
 /// A light-selection policy: one area lamp per estimate, picked with probability

@@ -451,7 +451,7 @@ TEST(LampSoftness, TheLeastViewFactorIsTheClosedFormsAtTheFloorsCentroids) {
   EXPECT_NEAR(soft.leastViewFactor[0], least, 1e-6);
   EXPECT_EQ(soft.litSides[0], leaves);
   EXPECT_EQ(soft.filledSides[0], 0u);
-  EXPECT_EQ(soft.soft, 0u);
+  EXPECT_TRUE(soft.soft.empty());
 }
 
 }  // namespace

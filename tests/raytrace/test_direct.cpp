@@ -181,11 +181,39 @@ TEST(DirectLight, AFlatLampSampledBySolidAngleHasTheCornerFormulasMeanAndLessSpr
 }
 
 
-TEST(DirectLight, LampsPastTheMasksSixtyFourAreTheCallersWithRestDone) {
-  // 70 point lamps of 1 W/sr, 1 m over a white point: KnownLamps' masks hold 64 of them.
-  // All hidden by the masks, the 6 past them still shine, each I / r^2 (kd / pi) with a
-  // shadow ray; with restDone nothing is sampled and nothing added (the hybrid's call for
-  // its soft lamps alone must not count the others again).
+TEST(LampSet, HoldsSixtyFourLampsOneByOneAndTheRestTogether) {
+  LampSet s;
+  EXPECT_TRUE(s.empty());
+  EXPECT_TRUE(s.insert(3));
+  EXPECT_TRUE(s.insert(63));
+  EXPECT_FALSE(s.insert(64));  // past the singles: only all() or complement() hold it
+  EXPECT_TRUE(s.contains(3) && s.contains(63));
+  EXPECT_FALSE(s.contains(4) || s.contains(64) || s.contains(1000));
+  EXPECT_EQ(s.count(70), 2u);
+  EXPECT_EQ(s.count(4), 1u);
+  const LampSet c = s.complement();
+  EXPECT_FALSE(c.contains(3) || c.contains(63));
+  EXPECT_TRUE(c.contains(0) && c.contains(64) && c.contains(1000));
+  EXPECT_EQ(c.count(70), 68u);
+  EXPECT_FALSE(c.containsFirst(4));
+  EXPECT_TRUE(LampSet::all().containsFirst(1000));
+  EXPECT_TRUE(LampSet::all().complement().empty());
+  LampSet first;
+  for (size_t i = 0; i < 64; ++i) first.insert(i);
+  EXPECT_TRUE(first.containsFirst(64));
+  EXPECT_FALSE(first.containsFirst(65));
+  LampSet two;
+  two.insert(0);
+  two.insert(1);
+  EXPECT_TRUE(two.containsFirst(2));
+  EXPECT_FALSE(two.containsFirst(3));
+}
+
+TEST(DirectLight, LampsPastTheSixtyFourSinglesAreHiddenOnlyByTheWholeSet) {
+  // 70 point lamps of 1 W/sr, 1 m over a white point: a LampSet holds 64 of them one by
+  // one. All 64 hidden, the 6 past them still shine, each I / r^2 (kd / pi) with a
+  // shadow ray; with LampSet::all() nothing is sampled and nothing added (the hybrid's
+  // call for its soft lamps alone must not count the others again).
   SceneDesc d;
   const int white = test::addMaterial(d, "white", Rgb(1.0f));
   test::addShape(d, "floor", makeRectangle(), test::scaleMatrix(4, 4, 1), white);
@@ -203,16 +231,17 @@ TEST(DirectLight, LampsPastTheMasksSixtyFourAreTheCallersWithRestDone) {
   sp.p = Vec3(0.0f);
   sp.ng = sp.ns = Vec3(0, 0, 1);
   sp.pError = Vec3(1e-6f);
+  LampSet first;
+  for (size_t j = 0; j < 64; ++j) first.insert(j);
   KnownLamps known;
-  known.pointHidden = ~uint64_t(0);
   for (const bool rest : {false, true}) {
-    known.restDone = rest;
+    known.pointHidden = rest ? LampSet::all() : first;
     RayCounters rc;
     PixelSampler s(1, 2, 1);
     const DirectLight dl = estimateDirect(*scene, sp, sp.ns, sp.ng, Vec3(0, 0, 1), mat, s, rc, 1, known);
     const float expected = rest ? 0.0f : 6.0f / static_cast<float>(kPiD);
-    EXPECT_NEAR(dl.diffuse.x, expected, 1e-6f) << "restDone " << rest;
-    EXPECT_EQ(rc.shadow, rest ? 0u : 6u) << "restDone " << rest;
+    EXPECT_NEAR(dl.diffuse.x, expected, 1e-6f) << "all " << rest;
+    EXPECT_EQ(rc.shadow, rest ? 0u : 6u) << "all " << rest;
   }
 }
 

@@ -12,6 +12,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "integrate/lamp_geometry.h"
 #include "radiosity/solution.h"
 #include "raytrace/lamp_set.h"
 #include "raytrace/prepared_scene.h"
@@ -23,19 +24,6 @@ enum class LampView : uint8_t {
   Sampled = 0,  ///< not known (the element straddles the lamp's plane, too much in the way, or not a lamp this handles): sample it
   Exact = 1,    ///< the part of the lamp on this side's half-space is known with at most kMaxBlockers triangles that can come between (none: it is seen whole)
   Dark = 2,     ///< nothing of the lamp reaches this side (it is behind the element's plane, the element is behind a one-sided lamp's, or one blocker hides every lamp corner from every element corner)
-};
-
-/// A triangle that may come between an element and a lamp (world space, double).
-struct BlockerTriangle {
-  std::array<DVec3, 3> v;
-  /// Its shape is closed (every edge shared by two of its triangles, wound oppositely; at
-  /// most 4096 triangles) and the element lies outside it: a segment between two points
-  /// outside it that crosses it enters through a triangle facing the point (with either
-  /// consistent winding, one facing each end), so the triangles facing away from a
-  /// point can be left out there.
-  bool closed = false;  ///< and the element's points lie outside it
-  uint32_t shape = 0;
-  bool operator==(const BlockerTriangle& o) const { return v == o.v; }
 };
 
 /// The shaft test (Haines and Wallace 1994, "Shaft culling for efficient ray-cast
@@ -159,13 +147,5 @@ struct LampSoftness {
   std::vector<bool> occluded;          ///< per area lamp: some side it lights sees part of it blocked (sharp)
 };
 LampSoftness judgeLampSoftness(const PreparedScene& scene, const RadiositySolution& solution, int threads = 0);
-
-/// Lambert's polygon formula: the signed sum over the edges of the polygon `p` (n points,
-/// planar, convex or not) of theta_i (n . gamma_i), gamma_i the unit normal of the plane
-/// through x and the edge, theta_i the edge's angle at x. The irradiance from a polygon
-/// of radiance L_e wholly above n's plane is L_e / 2 times its absolute value. Double.
-double lambertPolygonSum(const DVec3& x, const DVec3& n, const DVec3* p, size_t count);
-/// atan2(s, c) for s >= 0, to within 5e-16 of std::atan2 and about 2.7 times cheaper.
-double atan2NonNegative(double s, double c);
 
 }  // namespace radray

@@ -11,12 +11,14 @@ double atan2NonNegative(double s, double c) {
   // minimax coefficients of S. L. Moshier's Cephes library (atan.c); the pi/2 and pi/4
   // offsets carry their low bits. 2.7 times cheaper than glibc's atan2 here, within
   // 5e-16 of it (tests/integrate/test_lamp_visibility.cpp).
-  constexpr double kP[] = {-8.750608600031904122785e-1, -1.615753718733365076637e1, -7.500855792314704667340e1,
-                           -1.228866684490136173410e2, -6.485021904942025371773e1};
+  constexpr double kP[] = {-8.750608600031904122785e-1, -1.615753718733365076637e1,
+                           -7.500855792314704667340e1, -1.228866684490136173410e2,
+                           -6.485021904942025371773e1};
   constexpr double kQ[] = {2.485846490142306297962e1, 1.650270098316988542046e2, 4.328810604912902668951e2,
                            4.853903996359136964868e2, 1.945506571482613964425e2};
   constexpr double kTan3Pi8 = 2.41421356237309504880, kMoreBits = 6.123233995736765886130e-17;
-  constexpr double kPi = 3.14159265358979323846, kHalfPi = 1.57079632679489661923, kQuarterPi = 0.78539816339744830962;
+  constexpr double kPi = 3.14159265358979323846, kHalfPi = 1.57079632679489661923,
+                   kQuarterPi = 0.78539816339744830962;
   auto atanPositive = [&](double x) {
     double base = 0.0, low = 0.0;
     if (x > kTan3Pi8) {
@@ -124,15 +126,17 @@ void addFaceIfSupporting(const DVec3& a, const DVec3& b, const DVec3& c, const s
     lo = std::min(lo, s);
     hi = std::max(hi, s);
   }
-  if (hi <= tol) faces.push_back({m, d});
-  else if (lo >= -tol) faces.push_back({-m, -d});
+  if (hi <= tol)
+    faces.push_back({m, d});
+  else if (lo >= -tol)
+    faces.push_back({-m, -d});
 }
 
 /// Where the line o + s d meets the plane of triangle (a, b, c): its barycentrics u (of
 /// b), v (of c) and the line's parameter s (Moller and Trumbore 1997, double precision).
 /// False when the line is parallel to the triangle.
-bool lineMeetsTriangle(const DVec3& o, const DVec3& d, const DVec3& a, const DVec3& b, const DVec3& c, double& u,
-                       double& v, double& s) {
+bool lineMeetsTriangle(const DVec3& o, const DVec3& d, const DVec3& a, const DVec3& b, const DVec3& c,
+                       double& u, double& v, double& s) {
   const DVec3 e1 = b - a, e2 = c - a, pv = glm::cross(d, e2);
   const double det = glm::dot(e1, pv);
   if (!(std::abs(det) > 0.0)) return false;
@@ -163,7 +167,8 @@ Shaft makeShaft(const ElementNode& el, const LampShape& lamp, double sign, bool 
   // 1e-6 of the shaft, and at most 1e-3 of the element's width: a needle along a wall
   // keeps the wall that stands 2e-5 m beside it (window room, measured).
   double longest2 = 0.0;
-  for (int k = 0; k < 3; ++k) longest2 = std::max(longest2, glm::dot(e[(k + 1) % 3] - e[k], e[(k + 1) % 3] - e[k]));
+  for (int k = 0; k < 3; ++k)
+    longest2 = std::max(longest2, glm::dot(e[(k + 1) % 3] - e[k], e[(k + 1) % 3] - e[k]));
   const double width = glm::length(glm::cross(e[1] - e[0], e[2] - e[0])) / std::sqrt(longest2);
   s.tol = std::min(1e-6 * s.radius, 1e-3 * width);
   const DVec3 n(el.n);
@@ -186,8 +191,9 @@ Shaft makeShaft(const ElementNode& el, const LampShape& lamp, double sign, bool 
 /// (a parent's blockers) or else everything the BVH finds near it. False when there are
 /// more than `maxBlockers` of them, or more than `maxCandidates` candidates to test.
 bool collectBlockers(const PreparedScene& scene, const std::vector<uint8_t>& closedShape, const Shaft& s,
-                     const LampShape& lamp, const std::vector<BlockerTriangle>* candidates, size_t maxCandidates,
-                     size_t maxBlockers, std::vector<BlockerTriangle>& out, uint64_t& tests) {
+                     const LampShape& lamp, const std::vector<BlockerTriangle>* candidates,
+                     size_t maxCandidates, size_t maxBlockers, std::vector<BlockerTriangle>& out,
+                     uint64_t& tests) {
   out.clear();
   bool ok = true;
   Poly3 tri, sliced, poly;
@@ -197,8 +203,10 @@ bool collectBlockers(const PreparedScene& scene, const std::vector<uint8_t>& clo
     tri.n = 0;
     for (const DVec3& c : v.v) tri.push(c);
     clip3(tri, s.clipElement, sliced, s.tol);
-    if (s.hasLampPlane) clip3(sliced, s.clipLamp, poly, s.tol);
-    else poly.assign(sliced);
+    if (s.hasLampPlane)
+      clip3(sliced, s.clipLamp, poly, s.tol);
+    else
+      poly.assign(sliced);
     if (poly.n < 3 || separated(s, poly)) return true;
     if (out.size() >= maxBlockers) return ok = false;
     out.push_back(v);
@@ -210,25 +218,28 @@ bool collectBlockers(const PreparedScene& scene, const std::vector<uint8_t>& clo
     return ok;
   }
   size_t seen = 0;
-  scene.accel->trianglesNear(Vec3(s.centre), static_cast<float>(s.radius * (1.0 + 1e-5)),
-                             [&](uint32_t shape, uint32_t prim) {
-    if (shape == lamp.shape) return true;
-    if (++seen > maxCandidates) return ok = false;  // too much near the shaft: sample it
-    const PreparedShape& sh = scene.shapes[shape];
-    const UVec3 t = sh.indices[prim];
-    const BlockerTriangle v{{DVec3(sh.positions[t.x]), DVec3(sh.positions[t.y]), DVec3(sh.positions[t.z])},
-                            closedShape[shape] != 0, shape};
-    // Spatial splits may report a triangle twice: keep one.
-    for (const BlockerTriangle& b : out)
-      if (b == v) return true;
-    return test(v);
-  });
+  scene.accel->trianglesNear(
+      Vec3(s.centre), static_cast<float>(s.radius * (1.0 + 1e-5)), [&](uint32_t shape, uint32_t prim) {
+        if (shape == lamp.shape) return true;
+        if (++seen > maxCandidates) return ok = false;  // too much near the shaft: sample it
+        const PreparedShape& sh = scene.shapes[shape];
+        const UVec3 t = sh.indices[prim];
+        const BlockerTriangle v{
+            {DVec3(sh.positions[t.x]), DVec3(sh.positions[t.y]), DVec3(sh.positions[t.z])},
+            closedShape[shape] != 0,
+            shape};
+        // Spatial splits may report a triangle twice: keep one.
+        for (const BlockerTriangle& b : out)
+          if (b == v) return true;
+        return test(v);
+      });
   return ok;
 }
 
 /// P minus the convex counter-clockwise polygon T, as convex pieces added to `out`: the
 /// part of P outside T's first edge, then of the rest outside its second, ...
-void subtractConvex(const Poly2& P, const Poly2& T, double minArea2, PieceList& out, Poly2& restA, Poly2& restB) {
+void subtractConvex(const Poly2& P, const Poly2& T, double minArea2, PieceList& out, Poly2& restA,
+                    Poly2& restB) {
   // Wholly outside one of T's edges (touching along it, as the shadows of a closed shape's
   // neighbouring faces do): P stays whole, not cut along T's other edges' lines.
   for (int i = 0; i < T.n; ++i) {
@@ -269,12 +280,15 @@ bool isClosed(const PreparedShape& s) {
     for (int k = 0; k < 3; ++k) {
       const Vec3 a = s.positions[t[k]], b = s.positions[t[(k + 1) % 3]];
       const Key ka{a.x, a.y, a.z, b.x, b.y, b.z}, kb{b.x, b.y, b.z, a.x, a.y, a.z};
-      if (ka < kb) edges.emplace_back(ka, 1);
-      else edges.emplace_back(kb, -1);
+      if (ka < kb)
+        edges.emplace_back(ka, 1);
+      else
+        edges.emplace_back(kb, -1);
     }
   std::sort(edges.begin(), edges.end());
   for (size_t i = 0; i < edges.size(); i += 2)
-    if (i + 1 >= edges.size() || edges[i].first != edges[i + 1].first || edges[i].second + edges[i + 1].second != 0 ||
+    if (i + 1 >= edges.size() || edges[i].first != edges[i + 1].first ||
+        edges[i].second + edges[i + 1].second != 0 ||
         (i + 2 < edges.size() && edges[i + 2].first == edges[i].first))
       return false;
   return true;
@@ -295,8 +309,8 @@ bool insideClosed(const PreparedShape& s, const DVec3& q) {
   int crossings = 0;
   for (const UVec3& t : s.indices) {
     double u, v, along;
-    if (!lineMeetsTriangle(q, d, DVec3(s.positions[t.x]), DVec3(s.positions[t.y]), DVec3(s.positions[t.z]), u, v,
-                           along))
+    if (!lineMeetsTriangle(q, d, DVec3(s.positions[t.x]), DVec3(s.positions[t.y]), DVec3(s.positions[t.z]), u,
+                           v, along))
       continue;
     if (u >= 0.0 && u <= 1.0 && v >= 0.0 && u + v <= 1.0 && along > 0.0) ++crossings;
   }

@@ -54,10 +54,11 @@ struct Shaft {
   Plane clipLamp;     ///< the lamp's plane, negative on the element's side
   bool hasLampPlane = false;
   std::vector<DVec3> hull;   ///< the element's and the lamp's vertices
-  std::vector<DVec3> edges;  ///< directions of every edge the hull may have: the element's, the lamp's, and element vertex to lamp vertex
+  std::vector<DVec3> edges;  ///< directions of every edge the hull may have: the element's, the lamp's, and
+                             ///< element vertex to lamp vertex
   DVec3 centre{0.0};
   double radius = 0.0;
-  double tol = 0.0;   ///< 1e-6 of the shaft's size
+  double tol = 0.0;  ///< 1e-6 of the shaft's size
 };
 
 /// The lamp as the shaft sees it: points of its hull and the edges between them.
@@ -68,7 +69,7 @@ struct LampShape {
   DVec3 normal{0.0};
   double offset = 0.0;
   bool twoSided = false;
-  uint32_t shape = kInvalidId;  ///< its own triangles are never occluders
+  uint32_t shape = kInvalidId;             ///< its own triangles are never occluders
   std::vector<std::array<DVec3, 3>> tris;  ///< a flat lamp's triangles
 };
 
@@ -84,8 +85,10 @@ struct SmallPoly {
   int n = 0;
   bool bad = false;
   void push(const V& v) {
-    if (n < N) p[n++] = v;
-    else bad = true;
+    if (n < N)
+      p[n++] = v;
+    else
+      bad = true;
   }
   /// Copies only the corners in use (a whole-object copy moves all N).
   void assign(const SmallPoly& o) {
@@ -155,12 +158,14 @@ Shaft makeShaft(const ElementNode& el, const LampShape& lamp, double sign, bool 
 /// (a parent's blockers) or else everything the BVH finds near it. False when there are
 /// more than `maxBlockers` of them, or more than `maxCandidates` candidates to test.
 bool collectBlockers(const PreparedScene& scene, const std::vector<uint8_t>& closedShape, const Shaft& s,
-                     const LampShape& lamp, const std::vector<BlockerTriangle>* candidates, size_t maxCandidates,
-                     size_t maxBlockers, std::vector<BlockerTriangle>& out, uint64_t& tests);
+                     const LampShape& lamp, const std::vector<BlockerTriangle>* candidates,
+                     size_t maxCandidates, size_t maxBlockers, std::vector<BlockerTriangle>& out,
+                     uint64_t& tests);
 
 /// P minus the convex counter-clockwise polygon T, as convex pieces added to `out`: the
 /// part of P outside T's first edge, then of the rest outside its second, ...
-void subtractConvex(const Poly2& P, const Poly2& T, double minArea2, PieceList& out, Poly2& restA, Poly2& restB);
+void subtractConvex(const Poly2& P, const Poly2& T, double minArea2, PieceList& out, Poly2& restA,
+                    Poly2& restB);
 
 /// Every edge (by its corners' positions: vertices split for normals or uvs still meet)
 /// shared by exactly two triangles, which run it in opposite directions. Shapes of more

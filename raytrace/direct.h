@@ -89,6 +89,7 @@ struct DirectPolicy {
 
 DirectLight estimateDirect(const PreparedScene& scene, const SurfacePoint& sp, const Vec3& n, const Vec3& ng,
                            const Vec3& wo, const Material& mat, PixelSampler& sampler, RayCounters& counters,
-                           int areaSamples = 1, const KnownLamps& known = {}, const DirectPolicy& policy = {});
+                           int areaSamples = 1, const KnownLamps& known = {},
+                           const DirectPolicy& policy = {});
 
 }  // namespace radray

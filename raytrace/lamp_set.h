@@ -42,7 +42,8 @@ class LampSet {
   /// How many lamps of a list of `lamps` lamps are in the set.
   size_t count(size_t lamps) const {
     const uint64_t within = lamps >= kSingles ? ~uint64_t(0) : (uint64_t(1) << lamps) - 1;
-    return static_cast<size_t>(std::popcount(mSingles & within)) + (mRest && lamps > kSingles ? lamps - kSingles : 0);
+    return static_cast<size_t>(std::popcount(mSingles & within)) +
+           (mRest && lamps > kSingles ? lamps - kSingles : 0);
   }
   bool operator==(const LampSet& o) const { return mSingles == o.mSingles && mRest == o.mRest; }
 

@@ -1,9 +1,10 @@
 // Checks a radiosity solution against the path tracer, element by element: for a sample
-// of leaves, the irradiance the solve holds, (B - B_emitted) / rho, against the
-// irradiance the path tracer finds there, pi times the mean radiance along cosine-
+// of leaves, the reflected radiosity the solve holds, B - B_emitted, against rho times
+// the irradiance the path tracer finds there: pi times the mean radiance along cosine-
 // weighted rays from random points on the element (the real materials: glossy lobes,
-// mirrors, textures, the sky). Per shape and overall, area-weighted; the shapes listed
-// by how much light they hold. Not a test: a diagnostic for where a solve is off.
+// mirrors, textures, the sky), plus the point, spot and directional lamps straight.
+// Per shape and overall, area-weighted; the shapes listed by how much light they hold.
+// Not a test: a diagnostic for where a solve is off.
 //
 //   bench_check_solution SCENE SOLUTION [leaves] [rays]
 //
@@ -93,6 +94,14 @@ int main(int argc, char** argv) {
             path.sample(spawnRay(sp, dir), PixelFootprint{}, sampler, out, rc);
             const float l = out.beauty(terms)[ch];
             if (std::isfinite(l)) sum += l;
+          }
+          // Point, spot and directional lamps straight (no ray finds them): E / pi, in
+          // the cosine estimator's units.
+          for (const PointLight& lamp : scene.lights) {
+            LightSample ls;
+            if (!sampleLamp(lamp, sp, ls)) continue;
+            const float c = glm::dot(nside, ls.wi);
+            if (c > 0.0f) sum += double(shadowTransmittance(scene, ls.shadowRay)[ch] * ls.irradiance[ch]) * c * kInvPi;
           }
           Vec3 wi;
           float pe = 0.0f;

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 
 #include "raytrace/lights.h"
 #include "raytrace/sampler.h"
@@ -157,17 +158,17 @@ bool FormFactorEstimator::mayInteract(int32_t recv, int recvSide, int32_t src, i
 }
 
 FormFactorSample FormFactorEstimator::estimate(int32_t recv, int recvSide, int32_t src, int srcSide) const {
-  return run(recv, recvSide, src, srcSide, mGrid > 0);
+  return run(recv, recvSide, src, srcSide, mGrid > 0, true);
 }
 
 FormFactorSample FormFactorEstimator::estimate(int32_t recv, int recvSide, int32_t src, int srcSide,
                                                double raysPerUnitF) const {
-  return run(recv, recvSide, src, srcSide, mGrid > 0, raysPerUnitF);
+  return run(recv, recvSide, src, srcSide, mGrid > 0, true, raysPerUnitF);
 }
 
 FormFactorSample FormFactorEstimator::estimateUnoccluded(int32_t recv, int recvSide, int32_t src,
                                                          int srcSide) const {
-  return run(recv, recvSide, src, srcSide, false);
+  return run(recv, recvSide, src, srcSide, false, false);
 }
 
 int FormFactorEstimator::gridFor(double unoccluded, double raysPerUnitF) const {
@@ -176,7 +177,7 @@ int FormFactorEstimator::gridFor(double unoccluded, double raysPerUnitF) const {
 }
 
 FormFactorSample FormFactorEstimator::run(int32_t recv, int recvSide, int32_t src, int srcSide,
-                                          bool visibility, double raysPerUnitF) const {
+                                          bool visibility, bool link, double raysPerUnitF) const {
   FormFactorSample out;
   if (recv == src) return out;
   const ElementNode& r = mMesh.node(recv);
@@ -190,6 +191,7 @@ FormFactorSample FormFactorEstimator::run(int32_t recv, int recvSide, int32_t sr
   int passedAll = 0, castAll = 0;
   constexpr size_t kMaxRule = 16;
   double fqs[kMaxRule];
+  double fine7 = -1.0;
   if (rule.points.size() > kMaxRule) throw std::logic_error("triangle rule with more than 16 points");
   for (size_t q = 0; q < rule.points.size(); ++q) {
     const glm::dvec3& l = rule.points[q];
@@ -201,6 +203,24 @@ FormFactorSample FormFactorEstimator::run(int32_t recv, int recvSide, int32_t sr
     fmin = std::min(fmin, fq);
     fmax = std::max(fmax, fq);
     out.unoccluded += rule.weights[q] * fq;
+  }
+  // The transfer a link carries: its unoccluded part by the 7-point rule (degree 5),
+  // its visible fraction from the rule points' rays (below). Lambert's formula rises
+  // steeply toward a near source, so the 3-point rule is low there (2.7 % for two equal
+  // right triangles meeting at a right angle), and by the same fraction at every level:
+  // a receiver's links to near sources at its own level and to the rest at its
+  // ancestors' then sum to less than its hemisphere (0.992 of it, area-weighted, in a
+  // closed box lit by a lamp at the default bound: 0.8 % of each bounce lost). The
+  // 3-point values still decide the refinement (estimateUnoccluded, spread). One rule
+  // for all of a receiver's links keeps a closed box's row sums exactly 1.
+  if (link && out.unoccluded > 0.0 && rule.points.size() < 7) {
+    const TriangleRule& fine = triangleRule(7);
+    fine7 = 0.0;
+    for (size_t q = 0; q < fine.points.size(); ++q) {
+      const glm::dvec3& l = fine.points[q];
+      const DVec3 x = l.x * rv[0] + l.y * rv[1] + l.z * rv[2];
+      if (glm::dot(x - sv[0], ns) > 0.0) fine7 += fine.weights[q] * pointPolygonFormFactor(x, nr, sv, 3);
+    }
   }
   // The stratification grid: all of raysPerPoint, or as many as the transfer needs.
   const int grid = mGrid > 0 ? gridFor(out.unoccluded, raysPerUnitF) : 0;
@@ -259,6 +279,10 @@ FormFactorSample FormFactorEstimator::run(int32_t recv, int recvSide, int32_t sr
   }
   out.spread = fmax > 0.0 ? fmax - fmin : 0.0;
   out.partial = passedAll > 0 && passedAll < castAll;
+  if (fine7 >= 0.0) {  // the rule points' visible fraction of the 7-point transfer
+    out.f = out.f / out.unoccluded * fine7;
+    out.unoccluded = fine7;
+  }
   return out;
 }
 

@@ -61,6 +61,8 @@ class FormFactorEstimator {
 
   /// F from node `recv` (side `recvSide`) to node `src` (side `srcSide`), averaged over
   /// the receiver; 0 when the source side faces away or lies in the receiver's plane.
+  /// The unoccluded part by at least the 7-point rule, the visible fraction from the
+  /// shadow rays of the `rulePoints` points.
   FormFactorSample estimate(int32_t recv, int recvSide, int32_t src, int srcSide) const;
   /// The same with the shadow rays scaled to what the link can carry: `raysPerUnitF` is
   /// the stratification grid's side per unit of unoccluded F (the caller's rho B / eps),
@@ -68,7 +70,7 @@ class FormFactorEstimator {
   /// The visible fraction's standard error, about 1 / (2 grid), then stays below half
   /// the error bound in the transfer rho B F; <= 0: raysPerPoint everywhere.
   FormFactorSample estimate(int32_t recv, int recvSide, int32_t src, int srcSide, double raysPerUnitF) const;
-  /// Cheap unoccluded value at the receiver's points (for refinement oracles).
+  /// Cheap unoccluded value at the receiver's `rulePoints` points (for refinement oracles).
   FormFactorSample estimateUnoccluded(int32_t recv, int recvSide, int32_t src, int srcSide) const;
   /// True when the two sides can exchange light at all (each is partly in front of the other).
   bool mayInteract(int32_t recv, int recvSide, int32_t src, int srcSide) const;
@@ -78,7 +80,9 @@ class FormFactorEstimator {
   int gridFor(double unoccluded, double raysPerUnitF) const;
 
  private:
-  FormFactorSample run(int32_t recv, int recvSide, int32_t src, int srcSide, bool visibility,
+  /// `link`: the value a link carries (estimate(): the 7-point unoccluded part), not
+  /// the oracle's (estimateUnoccluded()).
+  FormFactorSample run(int32_t recv, int recvSide, int32_t src, int srcSide, bool visibility, bool link,
                        double raysPerUnitF = 0.0) const;
 
   const PreparedScene& mScene;

@@ -82,15 +82,18 @@ SideSource SourceEvaluator::evaluate(int32_t node, int side, uint64_t& rays) con
   const Vec3 nside = side ? -n.n : n.n;
   const Environment& env = mScene.environment;
   const bool haveLamps = !mScene.lights.empty(), haveEnv = env.emits(), haveImages = mImages != nullptr;
+  const bool haveSun = haveEnv && env.hasSun();
   const bool gather = mOptions.gatherFrom != nullptr && mOptions.mirrorBounces > 0 && (mHasMirrors || mHasGlossy);
   const bool glossyLamps = mHasGlossy && mOptions.mirrorBounces > 0 && (haveLamps || !mScene.areaLights.empty());
   if (!haveLamps && !haveEnv && !haveImages && !gather && !glossyLamps) return out;
   Pcg32 rng(hashCombine(mOptions.seed ^ 0x1a3b5c7d, static_cast<uint64_t>(node) * 2 + side));
-  // Lamps, and lamps and emitters seen in mirrors: stratified jittered points over the
-  // element (sqrt warp), shadow-tested.
-  if (haveLamps || haveImages) {
+  // Lamps, the map's sun, and lamps and emitters seen in mirrors: stratified jittered
+  // points over the element (sqrt warp), shadow-tested. The sun is drawn from its own
+  // table at each point, as a directional lamp is lit, so that its spread over the
+  // element refines the sunlit patches' edges (refineLampNode) as a lamp's shadow is.
+  if (haveLamps || haveImages || haveSun) {
     const int g = std::max(1, static_cast<int>(std::ceil(std::sqrt(double(std::max(1, mOptions.lampSamples))) - 1e-9)));
-    Rgb sum(0.0f), sumSpecular(0.0f);
+    Rgb sum(0.0f), sumSpecular(0.0f), sumSun(0.0f);
     float lo = std::numeric_limits<float>::infinity(), hi = 0.0f;
     const float rhoMax = maxComponent(out.rho);
     for (int gy = 0; gy < g; ++gy)
@@ -110,6 +113,25 @@ SideSource SourceEvaluator::evaluate(int32_t node, int side, uint64_t& rays) con
           h += through * ls.irradiance * c;
         }
         sum += h;
+        if (haveSun) {
+          Vec3 wi;
+          float pdf = 0.0f;
+          // The sun's unshadowed irradiance (its moment: no sampling noise) times the
+          // transmittance toward one direction drawn from it, stratified over its table
+          // too (stratum (gy, gx) at point (gx, gy)). sunRadiance cos / pdf at one draw
+          // per point scattered over 0 to 4 times the mean (the table is flat per texel,
+          // the radiance bilinear), which spread the points as a shadow edge does and
+          // refined every sunlit element to the floor.
+          const Vec2 r = rng.next2D();
+          const Vec2 us((gy + r.x) / g, (gx + r.y) / g);
+          const Rgb e = env.sunIrradiance(nside);
+          if (maxComponent(e) > 0.0f && env.sampleSun(us, wi, pdf) && glm::dot(nside, wi) > 0.0f) {
+            ++rays;
+            const Rgb hs = shadowTransmittance(mScene, spawnRay(sp, wi)) * e;
+            sumSun += hs;
+            h += hs;
+          }
+        }
         if (haveImages) {
           const Rgb hs = mImages->irradiance(sp, nside, rng, mOptions.mirrorRaysPerImage, rays);
           sumSpecular += hs;
@@ -119,6 +141,7 @@ SideSource SourceEvaluator::evaluate(int32_t node, int side, uint64_t& rays) con
         hi = std::max(hi, rhoMax * maxComponent(h));
       }
     out.lampH = sum / static_cast<float>(g * g);
+    out.sunH = sumSun / static_cast<float>(g * g);
     out.specularH = sumSpecular / static_cast<float>(g * g);
     out.lampSpread = hi - lo;
     out.lampBound = rhoMax * lampIrradianceBounds(n, nside);
@@ -150,24 +173,16 @@ void SourceEvaluator::ambient(int32_t node, int side, Pcg32& rng, const Radiosit
   const int g = std::max(1, static_cast<int>(std::ceil(std::sqrt(double(mOptions.ambientRays)) - 1e-9)));
   const int count = g * g;
   const bool mis = straightEnvRays && haveEnv && env.canSample();
-  const bool sun = env.hasSun();
+  const bool sun = env.hasSun();  // then straight rays see the sky without it: evaluate() lit the element with it
   Vec3 t, b;
   makeBasis(nside, t, b);
   auto pointOn = [&](Vec2 v) {
     const double su = std::sqrt(double(v.x));
     return nodeSurfacePoint(mScene, n, glm::dvec3(1.0 - su, v.y * su, su * (1.0 - v.y)));
   };
-  Rgb envSum(0.0f), sunSum(0.0f), gatherSum(0.0f);  // of L cos / pdf
-  // The sky straight from the element, weight w: its sun is the ray pass's (sunH).
-  auto straight = [&](const Rgb& w, const Vec3& d) {
-    if (!sun) {
-      envSum += w * env.radiance(d);
-      return;
-    }
-    Rgb s;
-    envSum += w * env.skyRadiance(d, &s);
-    sunSum += w * s;
-  };
+  Rgb envSum(0.0f), gatherSum(0.0f);  // of L cos / pdf
+  // The sky straight from the element, weight w: its sun is in sunH (evaluate()).
+  auto straight = [&](const Rgb& w, const Vec3& d) { envSum += w * (sun ? env.skyRadiance(d) : env.radiance(d)); };
   PixelSampler lampSampler(mOptions.seed ^ 0x9e3779b9, static_cast<uint64_t>(node) * 2 + side,
                            static_cast<uint32_t>(count));
   RayCounters lampRays;
@@ -259,7 +274,6 @@ void SourceEvaluator::ambient(int32_t node, int side, Pcg32& rng, const Radiosit
       }
     }
   out.ambientH = envSum / static_cast<float>(count);
-  out.sunH = sunSum / static_cast<float>(count);
   out.reflectedH = gatherSum / static_cast<float>(count);
   rays += lampRays.shadow + lampRays.reflection;
 }

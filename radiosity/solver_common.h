@@ -25,8 +25,9 @@ struct SideSource {
   Rgb emit{0.0f};     ///< pi * L_e when the side emits, else 0
   Rgb lampH{0.0f};    ///< irradiance from point / spot / directional lamps (shadow-tested)
   Rgb ambientH{0.0f}; ///< irradiance from the light at infinity (ambient, gradient or map) through the unoccluded sky, straight or via mirrors; without the sun straight
-  /// Irradiance straight from the sun of an environment map (Environment::hasSun): like
-  /// lampH, the ray pass's to compute per pixel, so in "direct".
+  /// Irradiance straight from the sun of an environment map (Environment::hasSun), drawn
+  /// from the sun's table at the lamps' sample points: like lampH, the ray pass's to
+  /// compute per pixel, so in "direct".
   Rgb sunH{0.0f};
   /// Irradiance from lamps and area emitters via perfect mirrors (L S+ x; virtual
   /// images, SpecularImages): not lamp-direct for the ray pass, so never in "direct".
@@ -35,7 +36,7 @@ struct SideSource {
   /// previous solve's solution (RadiosityOptions::gatherFrom; 0 in a first solve), and
   /// from lamps, emitters and the previous solution via glossy lobes (L S_g x, D S_g x).
   Rgb reflectedH{0.0f};
-  float lampSpread = 0.0f;  ///< max - min of rho * (lampH + specularH) over the sample points (max channel)
+  float lampSpread = 0.0f;  ///< max - min of rho * (lampH + sunH + specularH) over the sample points (max channel)
   /// rho * (upper - lower bound) of the point and spot lamps' unshadowed irradiance over
   /// the element (max channel): catches a cone edge or a nearby lamp the samples missed.
   float lampBound = 0.0f;

@@ -118,6 +118,25 @@ Environment::Environment(const EnvironmentDesc& desc, const Rgb& ambient)
           }
         }
         mSun.build(w, h);
+        // The sun's moment: sunRadiance (bilinear) times direction over the dilated
+        // texels, 4 x 4 points each with their exact solid angle.
+        glm::dvec3 moment[3] = {};
+        constexpr int kSub = 4;
+        for (int y = 0; y < h; ++y)
+          for (int x = 0; x < w; ++x) {
+            if (!(mSun.weight[static_cast<size_t>(y) * w + x] > 0.0f)) continue;
+            for (int sy = 0; sy < kSub; ++sy) {
+              const double v0 = (y + double(sy) / kSub) / h, v1 = (y + double(sy + 1) / kSub) / h;
+              const double omega = (2.0 * M_PI / (w * kSub)) * (std::cos(M_PI * v0) - std::cos(M_PI * v1));
+              for (int sx = 0; sx < kSub; ++sx) {
+                const Vec2 uv(float((x + (sx + 0.5) / kSub) / w), float(0.5 * (v0 + v1)));
+                const Vec3 d = glm::normalize(mToWorld * uvToDirection(uv));
+                const Rgb l = sunRadiance(d);
+                for (int c = 0; c < 3; ++c) moment[c] += glm::dvec3(d) * (double(l[c]) * omega);
+              }
+            }
+          }
+        for (int c = 0; c < 3; ++c) mSunMoment[c] = Vec3(moment[c]);
       }
     }
     // SH projection of the filtered map as radiance() returns it, in the world frame, on a
@@ -295,5 +314,12 @@ bool Environment::sampleSun(Vec2 u, Vec3& dir, float& pdfOut) const {
 }
 
 float Environment::sunPdf(const Vec3& dir) const { return hasSun() ? pdfTable(mSun, dir) : 0.0f; }
+
+Rgb Environment::sunIrradiance(const Vec3& n) const {
+  if (!hasSun()) return Rgb(0.0f);
+  Rgb e;
+  for (int c = 0; c < 3; ++c) e[c] = std::max(0.0f, glm::dot(n, mSunMoment[c]));
+  return e;
+}
 
 }  // namespace radray

@@ -61,6 +61,10 @@ class Environment {
   /// every direction sunRadiance() lights has a density); false without a sun.
   bool sampleSun(Vec2 u, Vec3& dir, float& pdf) const;
   float sunPdf(const Vec3& dir) const;
+  /// The sun's unshadowed irradiance on a plane of unit normal `n`: n . M per channel,
+  /// with M the sun's moment (the integral of sunRadiance(w) w over the sphere), clamped
+  /// at 0. Exact while all of the sun is above the plane; 0 without a sun.
+  Rgb sunIrradiance(const Vec3& n) const;
   /// The sun's share of the map's light (luminance times solid angle); 0 without one.
   double sunShare() const { return mSunShare; }
 
@@ -99,6 +103,7 @@ class Environment {
   Table mSun;                   ///< the sun's texels dilated by one (empty: no sun)
   std::vector<uint8_t> mSunMask;  ///< width * height: the sun's texels
   double mSunShare = 0.0;
+  Vec3 mSunMoment[3];  ///< per channel, world frame (sunIrradiance)
   /// The map at `dir`, bilinear, times the scale; with `sun`, also its sun's texels alone.
   Rgb filtered(const Vec3& dir, Rgb* sun) const;
 };

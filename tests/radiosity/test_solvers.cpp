@@ -128,6 +128,39 @@ INSTANTIATE_TEST_SUITE_P(AllSolvers, LampRoom,
                                                               RadiosityMethod::Hierarchical),
                                             ::testing::Values(0.5f, 0.8f)));
 
+TEST(LampRoom, AClosedRoomReflectsTheLampsFluxTimesRhoOverOneMinusRho) {
+  // Energy balance at the hybrid's default bound: a closed 4 x 4 x 3 m room of albedo
+  // rho lit by a point lamp 0.8 m under the ceiling, off centre, absorbs all of the
+  // lamp's flux, so its reflected power sum(A B) is rho / (1 - rho) times the flux,
+  // whatever the light's distribution. The hierarchical solve's links integrated
+  // Lambert's formula by the 3-point rule, low toward near sources by the same fraction
+  // at every level: measured 0.9937, 0.9890, 0.9912 of the answer at rho 0.3, 0.75, 0.9.
+  // With the 7-point rule for the transfer: 0.9976, 0.9964, 1.0005 (the LampRoom test
+  // above, a cube lit from its centre with 384 elements, did not show it).
+  for (const float rho : {0.3f, 0.75f, 0.9f}) {
+    SceneDesc d = closedBox(Rgb(rho), Rgb(0.0f));
+    d.shapes[0].toWorld = test::scaleMatrix(2.0, 2.0, 1.5);
+    LightDesc lamp;
+    lamp.type = LightType::Point;
+    lamp.position = DVec3(1.2, 0.7, 0.7);
+    lamp.intensity = Rgb(10.0f);  // W/sr
+    d.lights.push_back(lamp);
+    auto scene = prepareScene(d);
+    RadiosityOptions o;  // hierarchical, with the hybrid's default budget and bound
+    o.elementBudget = 2048;
+    o.bfEpsilon = 2e-2;
+    o.threads = 2;
+    RunStats stats;
+    const auto sol = solveRadiosity(*scene, o, nullptr, stats);
+    double power = 0.0;
+    for (int32_t e : sol->leaves()) power += sol->mesh().node(e).area * sol->values(e, 0).total.x;
+    const double exact = rho / (1.0 - rho) * 4.0 * kPiD * 10.0;
+    std::printf("[lamp room] off centre, rho %.2f: reflected power %.4f of rho / (1 - rho) flux, %zu elements\n",
+                rho, power / exact, sol->elementCount());
+    EXPECT_NEAR(power / exact, 1.0, 0.005) << "rho " << rho;
+  }
+}
+
 TEST(Radiosity, InterreflectionHappensPerChannel) {
   // Same luminous reflectance, stronger colour: brighter, and B_c = E / (1 - rho_c).
   const Rgb coloured(0.9f, 0.3f, 0.1f);

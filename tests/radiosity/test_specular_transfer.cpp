@@ -361,7 +361,10 @@ TEST(SpecularTransfer, AMapsSunIsDirectLightForTheRayPassAndTheRestOfTheSkyIndir
   // A map with a sun (one 400 texel in a 0.2 sky: Environment::hasSun): the floor's
   // straight sunlight goes to the solution's "direct" (the hybrid computes it per pixel,
   // with sharp shadows), the rest of the sky stays indirect. Against a midpoint rule of
-  // sunRadiance and skyRadiance times cos over the upper hemisphere.
+  // sunRadiance and skyRadiance times cos over the upper hemisphere. The solve lights
+  // with the sun's moment (Environment::sunIrradiance) times the visibility of a drawn
+  // direction: on the open floor no noise, measured 1.9120 against 1.9122 (a draw of
+  // sunRadiance cos / pdf per point was 1.9690 at 16 points an element, 1.9052 at 256).
   EnvironmentDesc env;
   env.type = EnvironmentType::Map;
   env.image = test::skyWithSun();
@@ -393,7 +396,7 @@ TEST(SpecularTransfer, AMapsSunIsDirectLightForTheRayPassAndTheRestOfTheSkyIndir
   direct /= area, indirect /= area;
   std::printf("[measured] sun %.4f (quadrature %.4f), sky %.4f (quadrature %.4f)\n", direct, eSun, indirect, eSky);
   ASSERT_GT(eSun, 2.0 * eSky);  // the sun holds most of the light here
-  EXPECT_NEAR(direct, eSun, 0.02 * eSun);
+  EXPECT_NEAR(direct, eSun, 2e-3 * eSun);
   EXPECT_NEAR(indirect, eSky, 0.03 * eSky);
 }
 

@@ -13,6 +13,9 @@ set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 
 option(RADRAY_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(RADRAY_BUILD_BENCH "Build the bench/ runners" ON)
+# The radray binary across MPI ranks (docs/mpi.md): on when Open MPI (libopenmpi-dev) is
+# found; without it, or OFF, the binary runs as one process exactly as it always did.
+option(RADRAY_MPI "Build the radray binary to run under mpirun when MPI is found" ON)
 
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)
@@ -56,6 +59,22 @@ file(GLOB _apps_src CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/apps/*.cpp)
 add_executable(radray_cli ${_apps_src})
 set_target_properties(radray_cli PROPERTIES OUTPUT_NAME radray)
 target_link_libraries(radray_cli PRIVATE radray::radray CLI11::CLI11)
+# MPI lives in one file, apps/mpi/mpi_cluster.cpp (the Cluster of integrate/cluster.h);
+# without it apps/local_cluster.cpp's one-process Cluster stands in.
+set(RADRAY_WITH_MPI OFF)
+if(RADRAY_MPI)
+  set(MPI_CXX_SKIP_MPICXX ON)  # MPI's C API only (the C++ bindings are deprecated)
+  find_package(MPI COMPONENTS CXX)
+  if(MPI_CXX_FOUND)
+    set(RADRAY_WITH_MPI ON)
+    target_sources(radray_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/apps/mpi/mpi_cluster.cpp)
+    target_link_libraries(radray_cli PRIVATE MPI::MPI_CXX)
+    target_compile_definitions(radray_cli PRIVATE RADRAY_WITH_MPI=1)
+    message(STATUS "radray: MPI found (${MPI_CXX_LIBRARIES}); radray runs under ${MPIEXEC_EXECUTABLE}")
+  else()
+    message(STATUS "radray: MPI not found; the radray binary runs as one process (RADRAY_MPI off)")
+  endif()
+endif()
 
 if(RADRAY_BUILD_TESTS)
   enable_testing()

@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "integrate/cluster.h"
 #include "radray/radray.h"
 
 namespace radray::cli {
@@ -106,7 +107,8 @@ struct Command {
 /// Writes text to a temporary name beside `path`, then renames it into place.
 void writeTextAtomically(const std::string& path, const std::string& text);
 
-void addRenderCommand(CLI::App& parent, std::vector<Command>& commands);
+/// `render`; under mpirun (cluster.size() > 1) its views or tiles go across the ranks.
+void addRenderCommand(CLI::App& parent, std::vector<Command>& commands, radray::Cluster& cluster);
 void addCompareCommand(CLI::App& parent, std::vector<Command>& commands);
 void addSolveCommand(CLI::App& parent, std::vector<Command>& commands);
 void addBakeCommand(CLI::App& parent, std::vector<Command>& commands);

@@ -1,10 +1,12 @@
 // `radray render`: one scene, one method, images out.
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <iostream>
 #include <memory>
 
 #include "cli_common.h"
+#include "integrate/distributed.h"
 #include "radray/session.h"
 
 namespace radray::cli {
@@ -27,6 +29,8 @@ struct RenderArgs {
   CLI::Option* seedOpt = nullptr;
   int pathDepth = -1;
   CLI::Option* pathDepthOpt = nullptr;
+  bool resume = false;
+  int mpiTile = 128;
 };
 
 /// `pattern` with every "{i}" replaced by the view index.
@@ -36,7 +40,58 @@ std::string viewPath(const std::string& pattern, int index) {
   return s;
 }
 
-int runRender(RenderArgs& a) {
+/// A view is written whole when every output of it exists under its final name (images
+/// are written to a temporary and renamed); `--resume` skips those.
+bool viewWritten(const std::vector<std::string>& outputs, int index) {
+  for (const auto& o : outputs)
+    if (!std::filesystem::is_regular_file(viewPath(o, index))) return false;
+  return true;
+}
+
+/// Temporaries a stopped run left beside the outputs (".<name>.tmp-<pid>-...", core/
+/// atomic_file.h): `--resume` removes those of the views it will render again.
+void removeStaleTemporaries(const std::vector<std::string>& outputs, int views) {
+  namespace fs = std::filesystem;
+  for (const auto& o : outputs) {
+    const fs::path dir = fs::path(viewPath(o, 0)).parent_path();
+    std::error_code ec;
+    for (const auto& entry : fs::directory_iterator(dir.empty() ? fs::path(".") : dir, ec)) {
+      const std::string name = entry.path().filename().string();
+      for (int i = 0; i < views; ++i) {
+        const std::string prefix = "." + fs::path(viewPath(o, i)).filename().string() + ".tmp-";
+        if (name.compare(0, prefix.size(), prefix) == 0) fs::remove(entry.path(), ec);
+      }
+    }
+  }
+}
+
+/// The views of a run across MPI ranks, or of a resumed one (integrate/distributed.h):
+/// each view written by the rank that rendered it, the summary by rank 0.
+int runViewsAcross(RenderArgs& a, Cluster& cluster, CliObserver& observer, const ImageWriteOptions& wo) {
+  const bool root = cluster.rank() == 0;
+  int viewCount = 0;
+  auto skip = [&](int i) {
+    viewCount = std::max(viewCount, i + 1);
+    return a.resume && viewWritten(a.outputs, i);
+  };
+  RunStats stats = renderViewsAcross(cluster, a.scene, a.views, a.options, skip, [&](int i, const Image& img) {
+    for (const auto& o : a.outputs) writeImage(img, viewPath(o, i), wo);
+  }, &observer);
+  if (!root) return 0;
+  if (a.resume) removeStaleTemporaries(a.outputs, viewCount);
+  if (!a.statsPath.empty()) writeTextAtomically(a.statsPath, stats.toJson());
+  if (!a.quiet) {
+    std::cout << stats.summary();
+    for (const auto& [stage, seconds] : stats.stageSeconds)
+      if (stage.compare(0, 5, "view ") == 0)
+        for (const auto& o : a.outputs) std::cout << "  wrote " << viewPath(o, std::stoi(stage.substr(5))) << "\n";
+    if (const uint64_t skipped = stats.counter("views.skipped"))
+      std::cout << "  skipped " << skipped << " view(s) already written (--resume)\n";
+  }
+  return 0;
+}
+
+int runRender(RenderArgs& a, Cluster& cluster) {
   if (*a.seedOpt) a.options.seed = a.seed;
   if (*a.pathDepthOpt) a.options.pathDepth = a.pathDepth;
   for (const auto& o : a.outputs)
@@ -45,10 +100,13 @@ int runRender(RenderArgs& a) {
   CliObserver observer(a.quiet);
   ImageWriteOptions wo;
   wo.exposure = a.exposure;
+  if (a.resume && a.views.empty())
+    throw Error("--resume skips the views already written: it needs --views");
   if (!a.views.empty()) {
     for (const auto& o : a.outputs)
       if (o.find("{i}") == std::string::npos)
         throw Error("with --views every output needs '{i}' for the view index, e.g. out/view_{i}.exr; got '" + o + "'");
+    if (cluster.size() > 1 || a.resume) return runViewsAcross(a, cluster, observer, wo);
     std::vector<std::string> written;
     RunStats stats = renderViews(a.scene, a.views, a.options, [&](int i, const Image& img) {
       for (const auto& o : a.outputs) {
@@ -60,6 +118,19 @@ int runRender(RenderArgs& a) {
     if (!a.quiet) {
       std::cout << stats.summary();
       for (const auto& o : written) std::cout << "  wrote " << o << "\n";
+    }
+    return 0;
+  }
+  if (cluster.size() > 1) {  // one image, its tiles across the ranks, written by rank 0
+    RenderResult result = renderTilesAcross(cluster, a.scene, a.options, a.mpiTile, &observer);
+    if (cluster.rank() != 0) return 0;
+    const auto t0 = std::chrono::steady_clock::now();
+    for (const auto& o : a.outputs) writeImage(result.image, o, wo);
+    result.stats.addStage("write", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    if (!a.statsPath.empty()) writeTextAtomically(a.statsPath, result.stats.toJson());
+    if (!a.quiet) {
+      std::cout << result.stats.summary();
+      for (const auto& o : a.outputs) std::cout << "  wrote " << o << "\n";
     }
     return 0;
   }
@@ -83,7 +154,7 @@ int runRender(RenderArgs& a) {
 
 }  // namespace
 
-void addRenderCommand(CLI::App& parent, std::vector<Command>& commands) {
+void addRenderCommand(CLI::App& parent, std::vector<Command>& commands, Cluster& cluster) {
   auto args = std::make_shared<RenderArgs>();
   auto* render = parent.add_subcommand("render", "Render a scene (.json, Mitsuba .xml, pbrt-v4 .pbrt or glTF .gltf/.glb) to images");
   std::string methodHelp = "Rendering method (default: the scene's, else " + defaultMethod() + "):";
@@ -162,7 +233,14 @@ void addRenderCommand(CLI::App& parent, std::vector<Command>& commands) {
   render->add_option("--exposure", args->exposure, "PNG exposure in stops (pixel values times 2^exposure)");
   render->add_option("--stats", args->statsPath, "Write the run summary as JSON to this file");
   render->add_flag("-q,--quiet", args->quiet, "No progress and no summary");
-  commands.push_back({render, [args] { return runRender(*args); }});
+  render->add_flag("--resume", args->resume,
+                   "With --views: skip every view whose outputs all exist (images are written whole or not at all), "
+                   "so a run after a failure renders only the rest");
+  render->add_option("--mpi-tile", args->mpiTile,
+                     "Under mpirun without --views: the ranks render the image in tiles of this many pixels square, "
+                     "each dealt to the next rank that asks (default 128; docs/mpi.md)")
+      ->check(CLI::PositiveNumber);
+  commands.push_back({render, [args, &cluster] { return runRender(*args, cluster); }});
 }
 
 void addRadiosityOptions(CLI::App& cmd, RenderOptions& options) {

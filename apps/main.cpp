@@ -2,7 +2,10 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <memory>
+#include <sstream>
 
+#include "apps/cluster_start.h"
 #include "cli_common.h"
 #include "core/atomic_file.h"
 
@@ -18,12 +21,18 @@ void addExportCyclesCommand(CLI::App& parent, std::vector<Command>& commands);  
 
 }  // namespace radray::cli
 
-int main(int argc, char** argv) {
+namespace {
+
+/// The program after MPI's start (if any): parse, run the command, report an error. Under
+/// mpirun only rank 0 reports what every rank finds alike (a bad flag, a bad scene); a
+/// failure of one rank alone is reported by that rank through Cluster::fail.
+int runProgram(int argc, char** argv, radray::Cluster& cluster) {
   using namespace radray::cli;
+  const bool report = cluster.rank() == 0;
   CLI::App app{"radray: a hybrid radiosity and ray-tracing renderer"};
   app.require_subcommand(1);
   std::vector<Command> commands;
-  addRenderCommand(app, commands);
+  addRenderCommand(app, commands, cluster);
   addCompareCommand(app, commands);
   addSolveCommand(app, commands);
   addBakeCommand(app, commands);
@@ -33,21 +42,44 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    std::ostringstream quiet;
+    return report ? app.exit(e) : app.exit(e, quiet, quiet);
   }
   installInterruptHandler();
   try {
     for (auto& c : commands)
-      if (*c.app) return c.run();
+      if (*c.app) {
+        if (cluster.size() > 1 && c.app->get_name() != "render")
+          throw radray::Error("under mpirun only `radray render` works across ranks; run `radray " +
+                              c.app->get_name() + "` as one process (or mpirun -np 1)");
+        return c.run();
+      }
+  } catch (const radray::PeerFailed&) {
+    return 1;  // rank 0 reported it
   } catch (const radray::SceneError& e) {
-    std::cerr << e.what() << "\n";
+    if (report) std::cerr << e.what() << "\n";
     return 1;
   } catch (const radray::Cancelled&) {
-    std::cerr << "radray: cancelled\n";
+    if (report) std::cerr << "radray: cancelled\n";
     return 130;
+  } catch (const std::exception& e) {
+    if (report) std::cerr << "radray: error: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::unique_ptr<radray::Cluster> cluster;
+  try {
+    cluster = radray::cli::startCluster(argc, argv);
   } catch (const std::exception& e) {
     std::cerr << "radray: error: " << e.what() << "\n";
     return 1;
   }
-  return 0;
+  const int status = runProgram(argc, argv, *cluster);
+  radray::cli::stopCluster();
+  return status;
 }

@@ -383,9 +383,14 @@ StagedScene stageLoad(const std::string& scenePath, SceneDesc* given, const Rend
   return s;
 }
 
+void stageSolveRadiosity(StagedScene& s, Observer* observer, RunStats& stats) {
+  if (s.solveWanted && !s.solution)
+    s.solution = solveOrLoad(*s.scene, s.options, s.job.seed, observer, stats, s.vertexGather);
+}
+
 void stageSolve(StagedScene& s, Observer* observer, RunStats& stats) {
   if (s.integrator) return;
-  if (s.solveWanted) s.solution = solveOrLoad(*s.scene, s.options, s.job.seed, observer, stats, s.vertexGather);
+  stageSolveRadiosity(s, observer, stats);
   const auto& all = methods();
   const auto it = std::find_if(all.begin(), all.end(), [&](const Method& m) { return m.name == s.method; });
   s.integrator = it->make(MethodContext{*s.scene, s.solution.get(), s.options, s.job, stats, observer});

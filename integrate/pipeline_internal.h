@@ -42,8 +42,11 @@ struct StagedScene {
 StagedScene stageLoad(const std::string& name, SceneDesc* given, const RenderOptions& options, Observer* observer,
                       RunStats& stats);
 /// Solves (or loads options.solution) where the plan wants it and makes the integrator
-/// (the hybrid's lamp visibility, soft lamps and vertex gather happen here). Once.
+/// (the hybrid's lamp visibility, soft lamps and vertex gather happen here). Once. A
+/// solution already in s.solution (another MPI rank's, docs/mpi.md) is used as it is.
 void stageSolve(StagedScene& s, Observer* observer, RunStats& stats);
+/// stageSolve's first half: the radiosity solution only (solved or loaded), no integrator.
+void stageSolveRadiosity(StagedScene& s, Observer* observer, RunStats& stats);
 /// Renders `job` (a copy of s.job, perhaps with another camera and size) after stageSolve.
 Image stageRender(const StagedScene& s, const RenderJob& job, Observer* observer, RunStats& stats);
 

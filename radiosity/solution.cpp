@@ -7,6 +7,7 @@
 #include <fstream>
 #include <functional>
 #include <iterator>
+#include <sstream>
 #include <type_traits>
 #include <unordered_map>
 
@@ -45,7 +46,7 @@ float pointSegmentDistance(const Vec3& p, const Vec3& a, const Vec3& b) {
 // Binary writing and reading of trivially copyable values and vectors of them.
 class Writer {
  public:
-  explicit Writer(std::ofstream& out) : mOut(out) {}
+  explicit Writer(std::ostream& out) : mOut(out) {}
   template <class T>
   void pod(const T& v) {
     static_assert(std::is_trivially_copyable_v<T>);
@@ -62,12 +63,12 @@ class Writer {
   }
 
  private:
-  std::ofstream& mOut;
+  std::ostream& mOut;
 };
 
 class Reader {
  public:
-  Reader(std::ifstream& in, const std::string& path) : mIn(in), mPath(path) {
+  Reader(std::istream& in, const std::string& path) : mIn(in), mPath(path) {
     mIn.seekg(0, std::ios::end);
     mSize = static_cast<uint64_t>(mIn.tellg());
     mIn.seekg(0, std::ios::beg);
@@ -100,7 +101,7 @@ class Reader {
   void check() const {
     if (!mIn) corrupt();
   }
-  std::ifstream& mIn;
+  std::istream& mIn;
   std::string mPath;
   uint64_t mSize = 0;
 };
@@ -520,6 +521,28 @@ void RadiositySolution::save(const std::string& path) const {
   {
     std::ofstream out(tmp.path(), std::ios::binary | std::ios::trunc);
     if (!out) throw Error("cannot write solution file '" + path + "'");
+    write(out);
+    out.flush();
+    if (!out) throw Error("cannot write solution file '" + path + "'");
+  }
+  std::error_code ec;
+  if (!tmp.commit(ec)) throw Error("cannot write solution file '" + path + "': " + ec.message());
+}
+
+std::string RadiositySolution::toBytes() const {
+  std::ostringstream out(std::ios::binary);
+  write(out);
+  return std::move(out).str();
+}
+
+std::unique_ptr<RadiositySolution> RadiositySolution::fromBytes(const std::string& bytes, const std::string& name,
+                                                                 const PreparedScene& scene) {
+  std::istringstream in(bytes, std::ios::binary);
+  return read(in, name, scene);
+}
+
+void RadiositySolution::write(std::ostream& out) const {
+  {
     Writer w(out);
     out.write(kMagic, sizeof(kMagic));
     w.pod(kVersion);
@@ -545,16 +568,17 @@ void RadiositySolution::save(const std::string& path) const {
       w.pod(d.loc.column);
       w.str(d.message);
     }
-    out.flush();
-    if (!out) throw Error("cannot write solution file '" + path + "'");
   }
-  std::error_code ec;
-  if (!tmp.commit(ec)) throw Error("cannot write solution file '" + path + "': " + ec.message());
 }
 
 std::unique_ptr<RadiositySolution> RadiositySolution::load(const std::string& path, const PreparedScene& scene) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw Error("cannot open solution file '" + path + "'");
+  return read(in, path, scene);
+}
+
+std::unique_ptr<RadiositySolution> RadiositySolution::read(std::istream& in, const std::string& path,
+                                                           const PreparedScene& scene) {
   Reader r(in, path);
   char magic[8];
   in.read(magic, sizeof(magic));

@@ -11,6 +11,7 @@
 #pragma once
 
 #include <cstdint>
+#include <iosfwd>
 #include <memory>
 #include <string>
 #include <vector>
@@ -127,9 +128,16 @@ class RadiositySolution {
   /// Reads a file written by save(); throws Error "solution file 'x' was made for
   /// another scene" when its scene hash differs from `scene`'s.
   static std::unique_ptr<RadiositySolution> load(const std::string& path, const PreparedScene& scene);
+  /// The bytes save() writes (the solution file format), e.g. to broadcast to MPI ranks.
+  std::string toBytes() const;
+  /// A solution from toBytes()'s bytes; `name` stands for the file in load()'s errors.
+  static std::unique_ptr<RadiositySolution> fromBytes(const std::string& bytes, const std::string& name,
+                                                      const PreparedScene& scene);
 
  private:
   enum Quantity { kTotal = 0, kDirect = 1, kEmitted = 2 };
+  void write(std::ostream& out) const;
+  static std::unique_ptr<RadiositySolution> read(std::istream& in, const std::string& path, const PreparedScene& scene);
   Rgb lookup(const SurfacePoint& sp, bool frontSide, Shading mode, Quantity q) const;
   /// Gouraud weights of the leaf's corners at input-triangle barycentrics b (clamped
   /// to the leaf, summing to 1).

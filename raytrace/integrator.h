@@ -86,7 +86,19 @@ struct RenderJob {
   /// image's noise, including pixels whose own samples all missed it. 0: every pixel
   /// takes spp samples.
   float adaptiveError = 0.0f;
+  /// One rectangle of the width x height image, [x0, x1) x [y0, y1) (x1 <= x0: the whole
+  /// image): the image returned is this rectangle, each pixel bit for bit the one the whole
+  /// image holds there (pixels draw their samples from their own streams; adaptive
+  /// sampling's first pass also covers the neighbours within the filter's reach, whose
+  /// errors decide the second). A tile of a distributed render (docs/mpi.md).
+  struct Region {
+    int x0 = 0, y0 = 0, x1 = 0, y1 = 0;
+    bool whole() const { return x1 <= x0 || y1 <= y0; }
+  } region;
 };
+
+/// The channels of an image `integrator` renders: R,G,B, its terms' layers, albedo, N, Z.
+std::vector<std::string> imageChannels(const Integrator& integrator);
 
 /// The most extra samples adaptive sampling gives a pixel, in units of the job's spp.
 constexpr int kAdaptiveMaxFactor = 16;

@@ -2,10 +2,12 @@
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <mutex>
 
+#include "radray/error.h"
 #include "raytrace/integrator.h"
 
 namespace radray {
@@ -36,22 +38,39 @@ Vec2 sampleFilter(FilterType filter, float radius, Vec2 u) {
   return Vec2(0.0f);
 }
 
-Image renderImage(const PreparedScene& scene, const Integrator& integrator, const RenderJob& job,
-                  Observer* observer, RunStats& stats) {
-  const std::vector<std::string> terms = integrator.termNames();
-  const int nTerms = static_cast<int>(terms.size());
+std::vector<std::string> imageChannels(const Integrator& integrator) {
   std::vector<std::string> channels = {"R", "G", "B"};
-  for (const auto& t : terms)
+  for (const auto& t : integrator.termNames())
     for (const char* c : {".R", ".G", ".B"}) channels.push_back(t + c);
   for (const char* c : {"albedo.R", "albedo.G", "albedo.B", "N.X", "N.Y", "N.Z", "Z"}) channels.push_back(c);
-  Image image(job.width, job.height, channels);
+  return channels;
+}
+
+Image renderImage(const PreparedScene& scene, const Integrator& integrator, const RenderJob& job,
+                  Observer* observer, RunStats& stats) {
+  const int nTerms = static_cast<int>(integrator.termNames().size());
+  const std::vector<std::string> channels = imageChannels(integrator);
+  const bool adaptive = job.adaptiveError > 0.0f;
+  const int passes = adaptive ? 2 : 1;
+  const int reach = std::max(1, static_cast<int>(std::ceil(job.filterRadius - 0.5f)));
+  // The rectangle asked for (R) and the one pass 0 renders (P): R and, with adaptive
+  // sampling, the neighbours within reach whose errors pass 1 reads. Buffers cover P.
+  RenderJob::Region rr = job.region;
+  if (rr.whole()) rr = {0, 0, job.width, job.height};
+  if (rr.x0 < 0 || rr.y0 < 0 || rr.x1 > job.width || rr.y1 > job.height)
+    throw Error("render region outside the " + std::to_string(job.width) + " x " + std::to_string(job.height) +
+                " image");
+  const RenderJob::Region pr = adaptive ? RenderJob::Region{std::max(0, rr.x0 - reach), std::max(0, rr.y0 - reach),
+                                                            std::min(job.width, rr.x1 + reach),
+                                                            std::min(job.height, rr.y1 + reach)}
+                                        : rr;
+  const int pw = pr.x1 - pr.x0, ph = pr.y1 - pr.y0;
+  Image image(pw, ph, channels);
   const int nc = image.channels();
 
   const int ts = job.tileSize;
-  const int tilesX = (job.width + ts - 1) / ts, tilesY = (job.height + ts - 1) / ts;
+  const int tilesX = (pw + ts - 1) / ts, tilesY = (ph + ts - 1) / ts;
   const int nTiles = tilesX * tilesY;
-  const bool adaptive = job.adaptiveError > 0.0f;
-  const int passes = adaptive ? 2 : 1;
   std::atomic<int> tilesDone{0};
   std::atomic<bool> cancelled{false};
   std::atomic<uint64_t> nonFinite{0};
@@ -61,24 +80,25 @@ Image renderImage(const PreparedScene& scene, const Integrator& integrator, cons
   bool reportedNonFinite = false;
   // Per pixel: the image holds the sums of its samples until the end; `good` counts
   // them; `sigma` and `mean` are pass 0's standard error and mean of its luminance.
-  const size_t nPixels = static_cast<size_t>(job.width) * job.height;
+  // Indexed by the pixel's place in P: local(x, y) = (y - P.y0) pw + x - P.x0.
+  const size_t nPixels = static_cast<size_t>(pw) * ph;
+  auto local = [&](int x, int y) { return static_cast<size_t>(y - pr.y0) * pw + static_cast<size_t>(x - pr.x0); };
   std::vector<uint32_t> good(nPixels, 0);
   std::vector<float> sigma(adaptive ? nPixels : 0, 0.0f), mean(adaptive ? nPixels : 0, 0.0f);
   // Pass 1's decision: the largest pass-0 standard error within the filter's reach,
   // relative to the pixel's own mean. A pixel whose own samples all missed a bright lamp
   // beside it has no spread of its own, yet its filter tail crosses that lamp's edge.
-  const int reach = std::max(1, static_cast<int>(std::ceil(job.filterRadius - 0.5f)));
 
   // Pass 0 works in tiles; pass 1 in rows, since its extra samples gather in the few
   // tiles that hold a lamp's edge, which one thread would otherwise take alone.
-  const int units = nTiles + (adaptive ? job.height : 0);
+  const int units = nTiles + (adaptive ? rr.y1 - rr.y0 : 0);
   auto renderTile = [&](int unit, int pass) {
     Accel::prepareThread();
     RayCounters counters;
-    int x0 = 0, y0 = unit, x1 = job.width, y1 = unit + 1;
+    int x0 = rr.x0, y0 = rr.y0 + unit, x1 = rr.x1, y1 = y0 + 1;
     if (pass == 0) {
-      x0 = (unit % tilesX) * ts, y0 = (unit / tilesX) * ts;
-      x1 = std::min(x0 + ts, job.width), y1 = std::min(y0 + ts, job.height);
+      x0 = pr.x0 + (unit % tilesX) * ts, y0 = pr.y0 + (unit / tilesX) * ts;
+      x1 = std::min(x0 + ts, pr.x1), y1 = std::min(y0 + ts, pr.y1);
     }
     const CameraDesc& camDesc = job.camera ? *job.camera : scene.cameraDesc;
     Camera camera(camDesc, job.width, job.height);
@@ -87,7 +107,7 @@ Image renderImage(const PreparedScene& scene, const Integrator& integrator, cons
     for (int y = y0; y < y1 && !cancelled.load(std::memory_order_relaxed); ++y) {
       for (int x = x0; x < x1; ++x) {
         const uint64_t pixelIndex = static_cast<uint64_t>(y) * job.width + x;
-        float* acc = image.pixel(x, y);
+        float* acc = image.pixel(x - pr.x0, y - pr.y0);
         double lum = 0.0, lumSq = 0.0;
         int n = 0;
         // `count` stratified samples from the sampler of (pixel, set): set 0 is the
@@ -150,7 +170,7 @@ Image renderImage(const PreparedScene& scene, const Integrator& integrator, cons
             acc[c++] += r.depth;
           }
         };
-        const size_t pi = static_cast<size_t>(pixelIndex);
+        const size_t pi = local(x, y);
         if (pass == 0) {
           samples(static_cast<uint32_t>(job.spp), 0);
           good[pi] = static_cast<uint32_t>(n);
@@ -167,7 +187,7 @@ Image renderImage(const PreparedScene& scene, const Integrator& integrator, cons
         float sd = 0.0f, lo = mean[pi], hi = mean[pi];
         for (int v = std::max(0, y - reach); v <= std::min(job.height - 1, y + reach); ++v)
           for (int u = std::max(0, x - reach); u <= std::min(job.width - 1, x + reach); ++u) {
-            const size_t q = static_cast<size_t>(v) * job.width + u;
+            const size_t q = local(u, v);
             sd = std::max(sd, sigma[q]);
             lo = std::min(lo, mean[q]), hi = std::max(hi, mean[q]);
           }
@@ -204,18 +224,25 @@ Image renderImage(const PreparedScene& scene, const Integrator& integrator, cons
   tbb::task_arena arena(threads);
   for (int pass = 0; pass < passes && !cancelled; ++pass)
     arena.execute([&] {
-      tbb::parallel_for(tbb::blocked_range<int>(0, pass == 0 ? nTiles : job.height, 1), [&](const tbb::blocked_range<int>& r) {
+      tbb::parallel_for(tbb::blocked_range<int>(0, pass == 0 ? nTiles : rr.y1 - rr.y0, 1), [&](const tbb::blocked_range<int>& r) {
         for (int t = r.begin(); t < r.end(); ++t) renderTile(t, pass);
       });
     });
   // The sums to means (a pixel no sample reached, or that a cancel left out, stays black).
-  for (int y = 0; y < job.height; ++y)
-    for (int x = 0; x < job.width; ++x) {
+  for (int y = 0; y < ph; ++y)
+    for (int x = 0; x < pw; ++x) {
       float* px = image.pixel(x, y);
-      const uint32_t g = good[static_cast<size_t>(y) * job.width + x];
+      const uint32_t g = good[static_cast<size_t>(y) * pw + x];
       const float inv = g > 0 ? 1.0f / static_cast<float>(g) : 0.0f;
       for (int c = 0; c < nc; ++c) px[c] *= inv;
     }
+  if (pr.x0 != rr.x0 || pr.y0 != rr.y0 || pr.x1 != rr.x1 || pr.y1 != rr.y1) {  // P cropped to R
+    Image cropped(rr.x1 - rr.x0, rr.y1 - rr.y0, channels);
+    for (int y = rr.y0; y < rr.y1; ++y)
+      std::copy_n(image.pixel(rr.x0 - pr.x0, y - pr.y0), static_cast<size_t>(rr.x1 - rr.x0) * nc,
+                  cropped.pixel(0, y - rr.y0));
+    image = std::move(cropped);
+  }
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (cancelled && !job.partialOnCancel) throw Cancelled();
 

@@ -12,6 +12,8 @@ PKGS=(
   zlib1g-dev       # pbrt-v4 .ply.gz meshes
   # The Python module (python/, docs/python.md) and its pytest tests; Debian's python3.
   pybind11-dev python3-dev python3-numpy python3-pytest
+  # The binary under mpirun (RADRAY_MPI, docs/mpi.md): Open MPI's headers and mpirun.
+  libopenmpi-dev openmpi-bin
 )
 # scripts/sanitize.sh and scripts/fuzz.sh build with clang and its sanitizer runtimes.
 if [ "${RADRAY_CLANG_DEPS:-0}" = 1 ]; then

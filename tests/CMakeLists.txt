@@ -30,6 +30,10 @@ radray_tests(apps radray_integrate)
 if(TARGET test_apps)
   add_dependencies(test_apps radray_cli)
   target_compile_definitions(test_apps PRIVATE RADRAY_CLI="$<TARGET_FILE:radray_cli>")
+  # The runs under mpirun (tests/apps/test_mpi_cli.cpp) when the binary is built with MPI.
+  if(RADRAY_WITH_MPI)
+    target_compile_definitions(test_apps PRIVATE RADRAY_MPIEXEC="${MPIEXEC_EXECUTABLE}")
+  endif()
 endif()
 
 # Every public header compiles on its own, with only the include/ directory and the

@@ -1,0 +1,23 @@
+// startCluster without MPI in the build (RADRAY_MPI off or MPI not found): one process.
+#ifndef RADRAY_WITH_MPI
+#include <cstdlib>
+#include <string>
+
+#include "apps/cluster_start.h"
+
+namespace radray::cli {
+
+std::unique_ptr<Cluster> startCluster(int&, char**&) {
+  // Started by mpirun with more than one rank: each process would do the whole job.
+  const char* n = std::getenv("OMPI_COMM_WORLD_SIZE");
+  if (!n) n = std::getenv("PMI_SIZE");
+  if (n && std::atoi(n) > 1)
+    throw Error("this radray was built without MPI (RADRAY_MPI off or MPI not found), so the " + std::string(n) +
+                " processes mpirun started would each do the whole job; rebuild with libopenmpi-dev installed, or "
+                "run one process");
+  return std::make_unique<LocalCluster>();
+}
+void stopCluster() {}
+
+}  // namespace radray::cli
+#endif

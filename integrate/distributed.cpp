@@ -1,0 +1,275 @@
+// Rendering across the ranks of a Cluster (integrate/distributed.h, docs/mpi.md).
+#include "integrate/distributed.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstring>
+#include <exception>
+#include <type_traits>
+
+#include "core/scene_desc.h"
+#include "integrate/pipeline_internal.h"
+#include "radiosity/solution.h"
+
+namespace radray {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+/// An item's result: plain values and the render's counters, appended as bytes.
+class Packer {
+ public:
+  template <class T>
+  void pod(const T& v) {
+    static_assert(std::is_trivially_copyable_v<T>);
+    mBytes.append(reinterpret_cast<const char*>(&v), sizeof(T));
+  }
+  void str(const std::string& s) {
+    pod(static_cast<uint64_t>(s.size()));
+    mBytes += s;
+  }
+  void floats(const std::vector<float>& v) {
+    pod(static_cast<uint64_t>(v.size()));
+    mBytes.append(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(float));
+  }
+  void counters(const RunStats& s) {
+    pod(static_cast<uint64_t>(s.counters.size()));
+    for (const auto& [name, n] : s.counters) str(name), pod(n);
+  }
+  Cluster::Bytes take() { return std::move(mBytes); }
+
+ private:
+  Cluster::Bytes mBytes;
+};
+
+class Unpacker {
+ public:
+  explicit Unpacker(const Cluster::Bytes& b) : mBytes(b) {}
+  template <class T>
+  T pod() {
+    T v;
+    need(sizeof(T));
+    std::memcpy(&v, mBytes.data() + mAt, sizeof(T));
+    mAt += sizeof(T);
+    return v;
+  }
+  std::string str() {
+    const auto n = pod<uint64_t>();
+    need(n);
+    std::string s = mBytes.substr(mAt, n);
+    mAt += n;
+    return s;
+  }
+  const float* floats(size_t& n) {
+    n = pod<uint64_t>();
+    need(n * sizeof(float));
+    const float* p = reinterpret_cast<const float*>(mBytes.data() + mAt);
+    mAt += n * sizeof(float);
+    return p;
+  }
+  void counters(RunStats& into) {
+    const auto n = pod<uint64_t>();
+    for (uint64_t i = 0; i < n; ++i) {
+      std::string name = str();
+      into.add(name, pod<uint64_t>());
+    }
+  }
+
+ private:
+  void need(size_t n) const {
+    if (mAt + n > mBytes.size()) throw Error("a rank's result is truncated (internal)");
+  }
+  const Cluster::Bytes& mBytes;
+  size_t mAt = 0;
+};
+
+/// Every rank loads and prepares the scene (and runs `afterLoad`, e.g. reading the views);
+/// rank 0 solves, or reads --solution, and broadcasts the solution in its file format,
+/// which the others take instead of solving; then each makes the method's integrator (the
+/// hybrid's vertex gather is seeded, so every rank's equals rank 0's). A failure on rank 0
+/// before the broadcast is thrown there as in one process (the others throw PeerFailed);
+/// any later one, or another rank's, ends the job through Cluster::fail.
+StagedScene startAcross(Cluster& cluster, const std::string& scenePath, const RenderOptions& options,
+                        Observer* observer, RunStats& stats, const std::function<void(StagedScene&)>& afterLoad) {
+  const bool root = cluster.rank() == 0;
+  StagedScene s;
+  std::exception_ptr failed;
+  std::string failedWhile = "loading the scene";
+  Cluster::Bytes bytes;
+  bool ok = true;
+  try {
+    cluster.setStage("loading the scene");
+    s = stageLoad(scenePath, nullptr, options, root ? observer : nullptr, stats);
+    afterLoad(s);
+    if (root) {
+      failedWhile = "solving";
+      cluster.setStage(options.solution.empty() ? "solving the radiosity" : "reading the solution");
+      stageSolveRadiosity(s, observer, stats);
+      if (s.solution && cluster.size() > 1) bytes = s.solution->toBytes();
+    }
+  } catch (...) {
+    failed = std::current_exception();
+    ok = false;
+  }
+  if (root) {
+    cluster.setStage("broadcasting the solution");
+    cluster.broadcast(bytes, ok);
+    if (failed) std::rethrow_exception(failed);
+  } else {
+    cluster.setStage("waiting for rank 0's solution");
+    bool rootOk = true;
+    cluster.broadcast(bytes, rootOk);
+    if (!rootOk) throw PeerFailed();
+    if (failed) {
+      try {
+        std::rethrow_exception(failed);
+      } catch (const std::exception& e) {
+        cluster.setStage(failedWhile);
+        cluster.fail(e.what());
+      }
+    }
+  }
+  try {
+    if (!root && !bytes.empty())
+      s.solution = RadiositySolution::fromBytes(bytes, "the solution broadcast by rank 0", *s.scene);
+    cluster.setStage("preparing the method");
+    stageSolve(s, root ? observer : nullptr, stats);
+  } catch (const std::exception& e) {
+    cluster.fail(e.what());
+  }
+  stats.add("mpi.ranks", static_cast<uint64_t>(cluster.size()));
+  stats.add("mpi.solution_bytes", bytes.size());
+  return s;
+}
+
+}  // namespace
+
+RunStats renderViewsAcross(Cluster& cluster, const std::string& scenePath, const std::string& viewsPath,
+                           const RenderOptions& options, const std::function<bool(int)>& skip,
+                           const std::function<void(int, const Image&)>& onView, Observer* observer) {
+  RunStats stats;
+  std::vector<CameraDesc> views;
+  const StagedScene s = startAcross(cluster, scenePath, options, observer, stats, [&](StagedScene& st) {
+    // Views are in the scene's world; the prepared scene is relative to its origin.
+    CameraDesc base = st.scene->cameraDesc;
+    base.toWorld[3] += glm::dvec4(st.scene->origin, 0.0);
+    views = loadJsonViews(viewsPath, base);
+    for (CameraDesc& v : views) v.toWorld = st.scene->toLocal(v.toWorld);
+  });
+  const bool root = cluster.rank() == 0;
+  std::vector<int> todo;
+  uint64_t skipped = 0;
+  for (int i = 0; i < static_cast<int>(views.size()); ++i)
+    if (!(root && skip && skip(i))) todo.push_back(i);
+    else ++skipped;
+  size_t done = 0;
+  if (root && observer && !todo.empty()) observer->progress("render views", 0.0);
+  std::vector<uint64_t> perRank(static_cast<size_t>(cluster.size()), 0);
+  cluster.deal(
+      todo,
+      [&](int i) {
+        RenderJob job = s.job;
+        job.camera = &views[static_cast<size_t>(i)];
+        RunStats viewStats;
+        const auto t0 = Clock::now();
+        Image img = stageRender(s, job, nullptr, viewStats);
+        const double seconds = since(t0);
+        img.metadata()["scene"] = scenePath;
+        img.metadata()["view"] = std::to_string(i);
+        onView(i, img);
+        Packer p;
+        p.pod(seconds);
+        p.pod(viewStats.spp);
+        p.pod(viewStats.threads);
+        p.counters(viewStats);
+        return p.take();
+      },
+      [&](int i, int rank, Cluster::Bytes&& result) {
+        Unpacker u(result);
+        stats.addStage("view " + std::to_string(i), u.pod<double>());
+        stats.spp = u.pod<int>();
+        stats.threads = u.pod<int>();
+        u.counters(stats);
+        ++perRank[static_cast<size_t>(rank)];
+        ++done;
+        if (observer) observer->progress("render views", static_cast<double>(done) / todo.size());
+      },
+      [](int i) { return "rendering view " + std::to_string(i); });
+  stats.add("views", root ? todo.size() : 0);
+  if (skipped > 0) stats.add("views.skipped", skipped);
+  if (root && cluster.size() > 1)
+    for (size_t r = 0; r < perRank.size(); ++r) stats.add("mpi.rank_" + std::to_string(r) + ".views", perRank[r]);
+  return stats;
+}
+
+RenderResult renderTilesAcross(Cluster& cluster, const std::string& scenePath, const RenderOptions& options, int tile,
+                               Observer* observer) {
+  if (options.timeBudget > 0.0 && cluster.size() > 1)
+    throw Error("--time-budget cannot split one image across MPI ranks: each tile would stop at its own clock, "
+                "so the image would not be the one of a single process; use --spp, or --views for many images");
+  if (tile <= 0) throw Error("the tile size must be positive, got " + std::to_string(tile));
+  RenderResult result;
+  RunStats& stats = result.stats;
+  const StagedScene s = startAcross(cluster, scenePath, options, observer, stats, [](StagedScene&) {});
+  const bool root = cluster.rank() == 0;
+  const int w = s.job.width, h = s.job.height;
+  const int tilesX = (w + tile - 1) / tile, tilesY = (h + tile - 1) / tile;
+  std::vector<int> items;
+  for (int t = 0; t < tilesX * tilesY; ++t) items.push_back(t);
+  auto region = [&](int t) {
+    const int x0 = (t % tilesX) * tile, y0 = (t / tilesX) * tile;
+    return RenderJob::Region{x0, y0, std::min(w, x0 + tile), std::min(h, y0 + tile)};
+  };
+  Image& image = result.image;
+  if (root) image = Image(w, h, imageChannels(*s.integrator));
+  const int nc = image.channels();
+  size_t done = 0;
+  if (root && observer) observer->progress("render tiles", 0.0);
+  const auto t0 = Clock::now();
+  cluster.deal(
+      items,
+      [&](int t) {
+        RenderJob job = s.job;
+        job.region = region(t);
+        RunStats tileStats;
+        const Image img = stageRender(s, job, nullptr, tileStats);
+        Packer p;
+        p.pod(tileStats.threads);
+        p.counters(tileStats);
+        p.floats(img.data());
+        return p.take();
+      },
+      [&](int t, int, Cluster::Bytes&& result) {
+        Unpacker u(result);
+        stats.threads = u.pod<int>();
+        u.counters(stats);
+        const RenderJob::Region r = region(t);
+        const size_t row = static_cast<size_t>(r.x1 - r.x0) * nc;
+        size_t n = 0;
+        const float* px = u.floats(n);
+        if (n != row * static_cast<size_t>(r.y1 - r.y0)) throw Error("a rank's tile has the wrong size (internal)");
+        for (int y = r.y0; y < r.y1; ++y) std::copy_n(px + (y - r.y0) * row, row, image.pixel(r.x0, y));
+        ++done;
+        if (observer) observer->progress("render tiles", static_cast<double>(done) / items.size());
+      },
+      [&](int t) {
+        const RenderJob::Region r = region(t);
+        return fmt::format("rendering tile {} (x {}-{}, y {}-{})", t, r.x0, r.x1 - 1, r.y0, r.y1 - 1);
+      });
+  stats.addStage("render", since(t0));
+  stats.spp = s.job.spp;
+  stats.add("tiles", root ? items.size() : 0);
+  if (root) {
+    image.metadata()["method"] = s.integrator->name();
+    image.metadata()["spp"] = std::to_string(s.job.spp);
+    image.metadata()["seed"] = std::to_string(s.job.seed);
+    image.metadata()["scene"] = scenePath;
+  }
+  return result;
+}
+
+}  // namespace radray

@@ -82,4 +82,34 @@ TEST(Views, SolveOnceThenRenderFromTheSolution) {
   EXPECT_FALSE(fs::exists(d / "c.exr"));
 }
 
+// --resume (one process; tests/apps/test_mpi_cli.cpp runs it across ranks): the views
+// written whole are skipped, the others rendered as a full run renders them.
+TEST(Views, ResumeRendersOnlyTheViewsNotWritten) {
+  const fs::path d = freshDir("views_resume");
+  const std::string args = "render " + data("room.json") + " --method hybrid --elements 200 --seed 3 --views " +
+                           data("room_views.json");
+  const CliRun full = runCli(args + " -q -o " + (d / "full_{i}.exr").string());
+  ASSERT_EQ(full.exitCode, 0) << full.out;
+  fs::copy_file(d / "full_1.exr", d / "v_1.exr");
+  std::ofstream(d / ".v_2.exr.tmp-1-2-3.exr") << "a write a killed run left";
+  const CliRun r = runCli(args + " --resume -o " + (d / "v_{i}.exr").string());
+  ASSERT_EQ(r.exitCode, 0) << r.out;
+  EXPECT_NE(r.out.find("  skipped 1 view(s) already written (--resume)"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("  wrote " + (d / "v_0.exr").string() + "\n"), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find("  wrote " + (d / "v_1.exr").string()), std::string::npos) << r.out;
+  for (int i : {0, 2})
+    EXPECT_TRUE(sameImage(radray::readImage((d / ("full_" + std::to_string(i) + ".exr")).string()),
+                          radray::readImage((d / ("v_" + std::to_string(i) + ".exr")).string())));
+  EXPECT_FALSE(fs::exists(d / ".v_2.exr.tmp-1-2-3.exr"));
+  // Everything written: nothing to do.
+  const CliRun again = runCli(args + " --resume -o " + (d / "v_{i}.exr").string());
+  ASSERT_EQ(again.exitCode, 0) << again.out;
+  EXPECT_NE(again.out.find("  skipped 3 view(s) already written (--resume)"), std::string::npos) << again.out;
+  // Without --views there is nothing to resume.
+  const CliRun bad = runCli("render " + data("room.json") + " --resume -o " + (d / "x.exr").string());
+  EXPECT_EQ(bad.exitCode, 1);
+  EXPECT_NE(bad.out.find("--resume skips the views already written: it needs --views"), std::string::npos) << bad.out;
+  EXPECT_FALSE(fs::exists(d / "x.exr"));
+}
+
 }  // namespace

@@ -568,3 +568,39 @@ TEST(Solution, LocateCacheGivesTheDescentsLeaf) {
 
 }  // namespace
 }  // namespace radray
+
+namespace radray {
+namespace {
+
+// The bytes a run across MPI ranks broadcasts (docs/mpi.md) are the solution file's, and
+// read back to the same values, with the file's errors under the given name.
+TEST_F(SolutionFile, BytesAreTheFileFormat) {
+  SceneDesc d = floorAndWall();
+  auto scene = prepareScene(d);
+  RunStats stats;
+  RadiosityOptions o = denseOptions();
+  o.method = RadiosityMethod::Hierarchical;
+  const auto sol = solveRadiosity(*scene, o, nullptr, stats);
+  const std::string path = (mDir / "floor.rrsol").string();
+  sol->save(path);
+  std::ifstream in(path, std::ios::binary);
+  const std::string file((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::string bytes = sol->toBytes();
+  EXPECT_GT(bytes.size(), 1000u);
+  EXPECT_EQ(bytes, file);
+  const auto back = RadiositySolution::fromBytes(bytes, "the broadcast", *scene);
+  EXPECT_EQ(back->toBytes(), bytes);
+  for (float b1 : {0.1f, 0.7f}) {
+    const SurfacePoint sp = pointOn(*scene, 1, 0, b1, 0.2f);
+    EXPECT_EQ(back->radiosity(sp, true, Shading::Gouraud), sol->radiosity(sp, true, Shading::Gouraud));
+  }
+  try {
+    RadiositySolution::fromBytes(bytes.substr(0, bytes.size() / 2), "the broadcast", *scene);
+    FAIL() << "read a truncated solution";
+  } catch (const Error& e) {
+    EXPECT_STREQ(e.what(), "solution file 'the broadcast' is truncated or corrupt");
+  }
+}
+
+}  // namespace
+}  // namespace radray

@@ -287,5 +287,49 @@ TEST(Render, AdaptiveSamplingJudgesAPixelWithoutSpreadByItsNeighboursContrast) {
   EXPECT_NEAR(mean[1], 3.125, 2.1);
 }
 
+// A rectangle of the image (RenderJob::region, the tiles of a render across MPI ranks)
+// holds bit for bit the pixels the whole image holds there, with adaptive sampling on,
+// whose second pass reads the first pass's errors of the neighbours within the filter's
+// reach: for the tent's one pixel and a Gaussian of radius 2.5's two, at the image's
+// edges and in the middle. The Cornell box with its lamp's bright edge, at 8 spp.
+TEST(Render, ARegionHoldsTheWholeImagesPixelsBitForBit) {
+  SceneDesc d = loadScene(std::string(RADRAY_SOURCE_DIR) + "/scenes/cornell-box/scene.xml");
+  PrepareOptions po;
+  po.width = 40;
+  po.height = 30;
+  const auto scene = prepareScene(d, po);
+  WhittedIntegrator w(*scene);
+  for (const auto& [filter, radius] : {std::pair{FilterType::Tent, 1.0f}, std::pair{FilterType::Gaussian, 2.5f}}) {
+    RenderJob job = test::jobFor(*scene, 8, 5);
+    job.tileSize = 8;
+    job.adaptiveError = 0.05f;
+    job.filter = filter;
+    job.filterRadius = radius;
+    RunStats stats;
+    const Image whole = renderImage(*scene, w, job, nullptr, stats);
+    ASSERT_GT(stats.counter("samples.adaptive_pixels"), 0u) << "the second pass must run for this test to mean anything";
+    for (const RenderJob::Region r : {RenderJob::Region{0, 0, 13, 11}, RenderJob::Region{13, 11, 29, 22},
+                                      RenderJob::Region{29, 22, 40, 30}, RenderJob::Region{0, 17, 40, 18}}) {
+      RenderJob part = job;
+      part.region = r;
+      RunStats ps;
+      const Image tile = renderImage(*scene, w, part, nullptr, ps);
+      ASSERT_EQ(tile.width(), r.x1 - r.x0);
+      ASSERT_EQ(tile.height(), r.y1 - r.y0);
+      ASSERT_EQ(tile.channels(), whole.channels());
+      for (int y = r.y0; y < r.y1; ++y)
+        ASSERT_EQ(0, std::memcmp(tile.pixel(0, y - r.y0), whole.pixel(r.x0, y),
+                                 sizeof(float) * static_cast<size_t>(whole.channels() * (r.x1 - r.x0))))
+            << "row " << y << " of region (" << r.x0 << ", " << r.y0 << ")-(" << r.x1 << ", " << r.y1 << "), radius "
+            << radius;
+    }
+  }
+  // A region outside the image is refused.
+  RenderJob bad = test::jobFor(*scene, 1, 5);
+  bad.region = {30, 0, 41, 10};
+  RunStats bs;
+  EXPECT_THROW(renderImage(*scene, w, bad, nullptr, bs), Error);
+}
+
 }  // namespace
 }  // namespace radray

@@ -169,6 +169,7 @@ RunStats renderViewsAcross(Cluster& cluster, const std::string& scenePath, const
   size_t done = 0;
   if (root && observer && !todo.empty()) observer->progress("render views", 0.0);
   std::vector<uint64_t> perRank(static_cast<size_t>(cluster.size()), 0);
+  const auto t0 = Clock::now();
   cluster.deal(
       todo,
       [&](int i) {
@@ -199,6 +200,7 @@ RunStats renderViewsAcross(Cluster& cluster, const std::string& scenePath, const
         if (observer) observer->progress("render views", static_cast<double>(done) / todo.size());
       },
       [](int i) { return "rendering view " + std::to_string(i); });
+  stats.addStage("render views", since(t0));  // the views' wall time, all ranks together
   stats.add("views", root ? todo.size() : 0);
   if (skipped > 0) stats.add("views.skipped", skipped);
   if (root && cluster.size() > 1)

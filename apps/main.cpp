@@ -75,6 +75,8 @@ int main(int argc, char** argv) {
   std::unique_ptr<radray::Cluster> cluster;
   try {
     cluster = radray::cli::startCluster(argc, argv);
+  } catch (const radray::PeerFailed&) {
+    return 1;
   } catch (const std::exception& e) {
     std::cerr << "radray: error: " << e.what() << "\n";
     return 1;

@@ -71,6 +71,13 @@ int hiddenFiles(const fs::path& d) {
   return n;
 }
 
+/// Files in `d` whose names start with `prefix`.
+int viewFiles(const fs::path& d, const std::string& prefix) {
+  int n = 0;
+  for (const auto& e : fs::directory_iterator(d)) n += e.path().filename().string().rfind(prefix, 0) == 0;
+  return n;
+}
+
 /// The views file of these tests: `count` cameras along a path through the room.
 fs::path writeViews(const fs::path& d, int count) {
   const fs::path p = d / "views.json";
@@ -164,6 +171,19 @@ TEST(Mpi, RefusalsAreReportedOnceWithNothingWritten) {
   EXPECT_TRUE(fs::is_empty(d));
 }
 
+TEST(Mpi, AnErrorAfterTheSolveNamesTheRankAndItsStage) {
+  // The views cannot be written (their folder is a file): the first rank to find it says
+  // which rank, doing what, and the job stops with nothing written.
+  const fs::path d = freshDir("mpi_rank_error");
+  std::ofstream(d / "blocker") << "a file, not a folder";
+  const CliRun r = runMpi(2, "render " + kRoom + " --width 16 --height 12 --views " + writeViews(d, 4).string() +
+                                 " -o " + (d / "blocker" / "v_{i}.exr").string());
+  EXPECT_NE(r.exitCode, 0);
+  EXPECT_TRUE(std::regex_search(r.out, std::regex(R"(radray: rank [01] of 2 failed while rendering view \d: cannot write image)")))
+      << r.out;
+  EXPECT_EQ(viewFiles(d, "v_"), 0);
+}
+
 /// The pid of rank `rank` among mpirun's children (one machine: mpirun starts them).
 pid_t rankPid(pid_t mpirun, int rank) {
   const std::string want = "OMPI_COMM_WORLD_RANK=" + std::to_string(rank);
@@ -181,17 +201,11 @@ pid_t rankPid(pid_t mpirun, int rank) {
   return -1;
 }
 
-int viewFiles(const fs::path& d, const std::string& prefix) {
-  int n = 0;
-  for (const auto& e : fs::directory_iterator(d)) n += e.path().filename().string().rfind(prefix, 0) == 0;
-  return n;
-}
-
 TEST(Mpi, AKilledRankEndsTheJobNamingItsStageAndResumeFinishesTheRest) {
   const fs::path d = freshDir("mpi_kill");
   const int kViews = 8;
   const fs::path views = writeViews(d, kViews);
-  const std::string args = kRoom + " --width 96 --height 96 --spp 32 --views " + views.string();
+  const std::string args = kRoom + " --width 80 --height 80 --spp 24 --views " + views.string();
   const CliRun ref = runCli("render " + args + " -q -o " + (d / "ref_{i}.exr").string());
   ASSERT_EQ(ref.exitCode, 0) << ref.out;
 

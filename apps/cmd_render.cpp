@@ -74,9 +74,12 @@ int runViewsAcross(RenderArgs& a, Cluster& cluster, CliObserver& observer, const
     viewCount = std::max(viewCount, i + 1);
     return a.resume && viewWritten(a.outputs, i);
   };
-  RunStats stats = renderViewsAcross(cluster, a.scene, a.views, a.options, skip, [&](int i, const Image& img) {
-    for (const auto& o : a.outputs) writeImage(img, viewPath(o, i), wo);
-  }, &observer);
+  RunStats stats = renderViewsAcross(
+      cluster, a.scene, a.views, a.options, skip,
+      [&](int i, const Image& img) {
+        for (const auto& o : a.outputs) writeImage(img, viewPath(o, i), wo);
+      },
+      &observer);
   if (!root) return 0;
   if (a.resume) removeStaleTemporaries(a.outputs, viewCount);
   if (!a.statsPath.empty()) writeTextAtomically(a.statsPath, stats.toJson());
@@ -84,7 +87,8 @@ int runViewsAcross(RenderArgs& a, Cluster& cluster, CliObserver& observer, const
     std::cout << stats.summary();
     for (const auto& [stage, seconds] : stats.stageSeconds)
       if (stage.compare(0, 5, "view ") == 0)
-        for (const auto& o : a.outputs) std::cout << "  wrote " << viewPath(o, std::stoi(stage.substr(5))) << "\n";
+        for (const auto& o : a.outputs)
+          std::cout << "  wrote " << viewPath(o, std::stoi(stage.substr(5))) << "\n";
     if (const uint64_t skipped = stats.counter("views.skipped"))
       std::cout << "  skipped " << skipped << " view(s) already written (--resume)\n";
   }
@@ -100,8 +104,7 @@ int runRender(RenderArgs& a, Cluster& cluster) {
   CliObserver observer(a.quiet);
   ImageWriteOptions wo;
   wo.exposure = a.exposure;
-  if (a.resume && a.views.empty())
-    throw Error("--resume skips the views already written: it needs --views");
+  if (a.resume && a.views.empty()) throw Error("--resume skips the views already written: it needs --views");
   if (!a.views.empty()) {
     for (const auto& o : a.outputs)
       if (o.find("{i}") == std::string::npos)
@@ -126,7 +129,8 @@ int runRender(RenderArgs& a, Cluster& cluster) {
     if (cluster.rank() != 0) return 0;
     const auto t0 = std::chrono::steady_clock::now();
     for (const auto& o : a.outputs) writeImage(result.image, o, wo);
-    result.stats.addStage("write", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    result.stats.addStage("write",
+                          std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
     if (!a.statsPath.empty()) writeTextAtomically(a.statsPath, result.stats.toJson());
     if (!a.quiet) {
       std::cout << result.stats.summary();
@@ -233,12 +237,15 @@ void addRenderCommand(CLI::App& parent, std::vector<Command>& commands, Cluster&
   render->add_option("--exposure", args->exposure, "PNG exposure in stops (pixel values times 2^exposure)");
   render->add_option("--stats", args->statsPath, "Write the run summary as JSON to this file");
   render->add_flag("-q,--quiet", args->quiet, "No progress and no summary");
-  render->add_flag("--resume", args->resume,
-                   "With --views: skip every view whose outputs all exist (images are written whole or not at all), "
-                   "so a run after a failure renders only the rest");
-  render->add_option("--mpi-tile", args->mpiTile,
-                     "Under mpirun without --views: the ranks render the image in tiles of this many pixels square, "
-                     "each dealt to the next rank that asks (default 128; docs/mpi.md)")
+  render->add_flag(
+      "--resume", args->resume,
+      "With --views: skip every view whose outputs all exist (images are written whole or not at all), "
+      "so a run after a failure renders only the rest");
+  render
+      ->add_option(
+          "--mpi-tile", args->mpiTile,
+          "Under mpirun without --views: the ranks render the image in tiles of this many pixels square, "
+          "each dealt to the next rank that asks (default 128; docs/mpi.md)")
       ->check(CLI::PositiveNumber);
   commands.push_back({render, [args, &cluster] { return runRender(*args, cluster); }});
 }

@@ -94,7 +94,8 @@ class Unpacker {
 /// before the broadcast is thrown there as in one process (the others throw PeerFailed);
 /// any later one, or another rank's, ends the job through Cluster::fail.
 StagedScene startAcross(Cluster& cluster, const std::string& scenePath, const RenderOptions& options,
-                        Observer* observer, RunStats& stats, const std::function<void(StagedScene&)>& afterLoad) {
+                        Observer* observer, RunStats& stats,
+                        const std::function<void(StagedScene&)>& afterLoad) {
   const bool root = cluster.rank() == 0;
   StagedScene s;
   std::exception_ptr failed;
@@ -164,8 +165,10 @@ RunStats renderViewsAcross(Cluster& cluster, const std::string& scenePath, const
   std::vector<int> todo;
   uint64_t skipped = 0;
   for (int i = 0; i < static_cast<int>(views.size()); ++i)
-    if (!(root && skip && skip(i))) todo.push_back(i);
-    else ++skipped;
+    if (!(root && skip && skip(i)))
+      todo.push_back(i);
+    else
+      ++skipped;
   size_t done = 0;
   if (root && observer && !todo.empty()) observer->progress("render views", 0.0);
   std::vector<uint64_t> perRank(static_cast<size_t>(cluster.size()), 0);
@@ -204,15 +207,17 @@ RunStats renderViewsAcross(Cluster& cluster, const std::string& scenePath, const
   stats.add("views", root ? todo.size() : 0);
   if (skipped > 0) stats.add("views.skipped", skipped);
   if (root && cluster.size() > 1)
-    for (size_t r = 0; r < perRank.size(); ++r) stats.add("mpi.rank_" + std::to_string(r) + ".views", perRank[r]);
+    for (size_t r = 0; r < perRank.size(); ++r)
+      stats.add("mpi.rank_" + std::to_string(r) + ".views", perRank[r]);
   return stats;
 }
 
-RenderResult renderTilesAcross(Cluster& cluster, const std::string& scenePath, const RenderOptions& options, int tile,
-                               Observer* observer) {
+RenderResult renderTilesAcross(Cluster& cluster, const std::string& scenePath, const RenderOptions& options,
+                               int tile, Observer* observer) {
   if (options.timeBudget > 0.0 && cluster.size() > 1)
-    throw Error("--time-budget cannot split one image across MPI ranks: each tile would stop at its own clock, "
-                "so the image would not be the one of a single process; use --spp, or --views for many images");
+    throw Error(
+        "--time-budget cannot split one image across MPI ranks: each tile would stop at its own clock, "
+        "so the image would not be the one of a single process; use --spp, or --views for many images");
   if (tile <= 0) throw Error("the tile size must be positive, got " + std::to_string(tile));
   RenderResult result;
   RunStats& stats = result.stats;
@@ -253,7 +258,8 @@ RenderResult renderTilesAcross(Cluster& cluster, const std::string& scenePath, c
         const size_t row = static_cast<size_t>(r.x1 - r.x0) * nc;
         size_t n = 0;
         const float* px = u.floats(n);
-        if (n != row * static_cast<size_t>(r.y1 - r.y0)) throw Error("a rank's tile has the wrong size (internal)");
+        if (n != row * static_cast<size_t>(r.y1 - r.y0))
+          throw Error("a rank's tile has the wrong size (internal)");
         for (int y = r.y0; y < r.y1; ++y) std::copy_n(px + (y - r.y0) * row, row, image.pixel(r.x0, y));
         ++done;
         if (observer) observer->progress("render tiles", static_cast<double>(done) / items.size());

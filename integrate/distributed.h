@@ -21,7 +21,8 @@ namespace radray {
 /// goes to rank 0's observer for the whole job. The other ranks return their own stats.
 RunStats renderViewsAcross(Cluster& cluster, const std::string& scenePath, const std::string& viewsPath,
                            const RenderOptions& options, const std::function<bool(int)>& skip,
-                           const std::function<void(int, const Image&)>& onView, Observer* observer = nullptr);
+                           const std::function<void(int, const Image&)>& onView,
+                           Observer* observer = nullptr);
 
 /// renderScene across `cluster`: tiles of tile x tile pixels dealt out and gathered on
 /// rank 0, whose result holds the whole image (the others' an empty one). Refuses a time

@@ -535,8 +535,9 @@ std::string RadiositySolution::toBytes() const {
   return std::move(out).str();
 }
 
-std::unique_ptr<RadiositySolution> RadiositySolution::fromBytes(const std::string& bytes, const std::string& name,
-                                                                 const PreparedScene& scene) {
+std::unique_ptr<RadiositySolution> RadiositySolution::fromBytes(const std::string& bytes,
+                                                                const std::string& name,
+                                                                const PreparedScene& scene) {
   std::istringstream in(bytes, std::ios::binary);
   return read(in, name, scene);
 }

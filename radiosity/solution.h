@@ -137,7 +137,8 @@ class RadiositySolution {
  private:
   enum Quantity { kTotal = 0, kDirect = 1, kEmitted = 2 };
   void write(std::ostream& out) const;
-  static std::unique_ptr<RadiositySolution> read(std::istream& in, const std::string& path, const PreparedScene& scene);
+  static std::unique_ptr<RadiositySolution> read(std::istream& in, const std::string& path,
+                                                 const PreparedScene& scene);
   Rgb lookup(const SurfacePoint& sp, bool frontSide, Shading mode, Quantity q) const;
   /// Gouraud weights of the leaf's corners at input-triangle barycentrics b (clamped
   /// to the leaf, summing to 1).

@@ -58,12 +58,12 @@ Image renderImage(const PreparedScene& scene, const Integrator& integrator, cons
   RenderJob::Region rr = job.region;
   if (rr.whole()) rr = {0, 0, job.width, job.height};
   if (rr.x0 < 0 || rr.y0 < 0 || rr.x1 > job.width || rr.y1 > job.height)
-    throw Error("render region outside the " + std::to_string(job.width) + " x " + std::to_string(job.height) +
-                " image");
-  const RenderJob::Region pr = adaptive ? RenderJob::Region{std::max(0, rr.x0 - reach), std::max(0, rr.y0 - reach),
-                                                            std::min(job.width, rr.x1 + reach),
-                                                            std::min(job.height, rr.y1 + reach)}
-                                        : rr;
+    throw Error("render region outside the " + std::to_string(job.width) + " x " +
+                std::to_string(job.height) + " image");
+  const RenderJob::Region pr =
+      adaptive ? RenderJob::Region{std::max(0, rr.x0 - reach), std::max(0, rr.y0 - reach),
+                                   std::min(job.width, rr.x1 + reach), std::min(job.height, rr.y1 + reach)}
+               : rr;
   const int pw = pr.x1 - pr.x0, ph = pr.y1 - pr.y0;
   Image image(pw, ph, channels);
   const int nc = image.channels();
@@ -82,7 +82,9 @@ Image renderImage(const PreparedScene& scene, const Integrator& integrator, cons
   // them; `sigma` and `mean` are pass 0's standard error and mean of its luminance.
   // Indexed by the pixel's place in P: local(x, y) = (y - P.y0) pw + x - P.x0.
   const size_t nPixels = static_cast<size_t>(pw) * ph;
-  auto local = [&](int x, int y) { return static_cast<size_t>(y - pr.y0) * pw + static_cast<size_t>(x - pr.x0); };
+  auto local = [&](int x, int y) {
+    return static_cast<size_t>(y - pr.y0) * pw + static_cast<size_t>(x - pr.x0);
+  };
   std::vector<uint32_t> good(nPixels, 0);
   std::vector<float> sigma(adaptive ? nPixels : 0, 0.0f), mean(adaptive ? nPixels : 0, 0.0f);
   // Pass 1's decision: the largest pass-0 standard error within the filter's reach,
@@ -224,9 +226,10 @@ Image renderImage(const PreparedScene& scene, const Integrator& integrator, cons
   tbb::task_arena arena(threads);
   for (int pass = 0; pass < passes && !cancelled; ++pass)
     arena.execute([&] {
-      tbb::parallel_for(tbb::blocked_range<int>(0, pass == 0 ? nTiles : rr.y1 - rr.y0, 1), [&](const tbb::blocked_range<int>& r) {
-        for (int t = r.begin(); t < r.end(); ++t) renderTile(t, pass);
-      });
+      tbb::parallel_for(tbb::blocked_range<int>(0, pass == 0 ? nTiles : rr.y1 - rr.y0, 1),
+                        [&](const tbb::blocked_range<int>& r) {
+                          for (int t = r.begin(); t < r.end(); ++t) renderTile(t, pass);
+                        });
     });
   // The sums to means (a pixel no sample reached, or that a cancel left out, stays black).
   for (int y = 0; y < ph; ++y)

@@ -111,8 +111,10 @@ class MpiCluster : public Cluster {
       }
       return;
     }
-    if (mRank == 0) dealOnRoot(items, work, collect, describe);
-    else workForRoot(work, describe);
+    if (mRank == 0)
+      dealOnRoot(items, work, collect, describe);
+    else
+      workForRoot(work, describe);
     setStage(mRank == 0 ? "finishing" : "done, waiting for the other ranks");
   }
 
@@ -124,7 +126,8 @@ class MpiCluster : public Cluster {
       std::lock_guard<std::mutex> lock(mMutex);
       stage = mStages[static_cast<size_t>(mRank)];
     }
-    std::fprintf(stderr, "radray: rank %d of %d failed while %s: %s\n", mRank, mSize, stage.c_str(), message.c_str());
+    std::fprintf(stderr, "radray: rank %d of %d failed while %s: %s\n", mRank, mSize, stage.c_str(),
+                 message.c_str());
     std::fflush(stderr);
     ::signal(SIGTERM, SIG_DFL);  // the report is this line, not the stage table
     MPI_Abort(MPI_COMM_WORLD, 1);
@@ -138,10 +141,12 @@ class MpiCluster : public Cluster {
     mStages[static_cast<size_t>(rank)] = stage;
     std::string text;
     if (mRank == 0) {
-      text = "radray: the MPI job was stopped (mpirun's message names the rank that ended it); rank 0's record of "
-             "what each rank was doing then:\n";
-      for (int r = 0; r < mSize; ++r) text += "  rank " + std::to_string(r) + ": " + mStages[static_cast<size_t>(r)] + "\n";
-      text += "radray: outputs are written whole or not at all; `--resume` renders only the views not written yet\n";
+      text = "radray: the MPI job was stopped (mpirun's message names the rank that ended it); "
+             "rank 0's record of what each rank was doing then:\n";
+      for (int r = 0; r < mSize; ++r)
+        text += "  rank " + std::to_string(r) + ": " + mStages[static_cast<size_t>(r)] + "\n";
+      text += "radray: outputs are written whole or not at all; "
+              "`--resume` renders only the views not written yet\n";
     } else {
       text = "radray: rank " + std::to_string(mRank) + " was stopped while " + stage + "\n";
     }
@@ -216,7 +221,8 @@ class MpiCluster : public Cluster {
           int count = 0;
           MPI_Get_count(&status, MPI_BYTE, &count);
           buffer.resize(static_cast<size_t>(std::max(count, 0)));
-          MPI_Recv(buffer.data(), count, MPI_BYTE, status.MPI_SOURCE, kTagResult, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+          MPI_Recv(buffer.data(), count, MPI_BYTE, status.MPI_SOURCE, kTagResult, MPI_COMM_WORLD,
+                   MPI_STATUS_IGNORE);
           int32_t item = -1;
           if (count >= 4) std::memcpy(&item, buffer.data(), 4);
           if (item >= 0) {
@@ -233,8 +239,10 @@ class MpiCluster : public Cluster {
           }
           busy = true;
         }
-        if (busy) backoff.reset();
-        else backoff.idle();
+        if (busy)
+          backoff.reset();
+        else
+          backoff.idle();
       }
     } catch (const std::exception& e) {
       setRankStage(0, "collecting the results");
@@ -248,9 +256,11 @@ class MpiCluster : public Cluster {
     const int32_t none = -1;
     std::memcpy(message.data(), &none, 4);
     for (;;) {
-      if (message.size() > static_cast<size_t>(INT_MAX)) fail("a result of more than 2 GB (use smaller tiles)");
+      if (message.size() > static_cast<size_t>(INT_MAX))
+        fail("a result of more than 2 GB (use smaller tiles)");
       MPI_Request req;
-      MPI_Isend(message.data(), static_cast<int>(message.size()), MPI_BYTE, 0, kTagResult, MPI_COMM_WORLD, &req);
+      MPI_Isend(message.data(), static_cast<int>(message.size()), MPI_BYTE, 0, kTagResult, MPI_COMM_WORLD,
+                &req);
       waitFor(req);
       int32_t item = -1;
       MPI_Irecv(&item, 1, MPI_INT32_T, 0, kTagAssign, MPI_COMM_WORLD, &req);

@@ -105,7 +105,7 @@ TEST(Mpi, TilesOfOneImageOnTwoAndThreeRanksAreTheSingleProcessImage) {
   expectSamePixels(d / "one.exr", d / "two.exr");
   expectSamePixels(d / "one.exr", d / "three.exr");
   // One solve, broadcast; rank 0 alone reports: the tiles' progress once, one summary.
-  EXPECT_NE(two.out.find("tiles                  20\n"), std::string::npos) << two.out;  // 5 x 4
+  EXPECT_NE(two.out.find("tiles                  20\n"), std::string::npos) << two.out;     // 5 x 4
   EXPECT_NE(three.out.find("tiles                  9\n"), std::string::npos) << three.out;  // 3 x 3
   EXPECT_NE(three.out.find("mpi.ranks              3\n"), std::string::npos) << three.out;
   EXPECT_EQ(count(three.out, "render tiles: 0%"), 1u) << three.out;
@@ -133,7 +133,8 @@ TEST(Mpi, ViewsOnTwoAndThreeRanksAreTheSingleProcessViews) {
   // Every view went to some rank, each counted once.
   const std::regex perRank(R"(mpi\.rank_(\d)\.views +(\d+))");
   int total = 0;
-  for (auto it = std::sregex_iterator(three.out.begin(), three.out.end(), perRank); it != std::sregex_iterator(); ++it)
+  for (auto it = std::sregex_iterator(three.out.begin(), three.out.end(), perRank);
+       it != std::sregex_iterator(); ++it)
     total += std::stoi((*it)[2]);
   EXPECT_EQ(total, 7) << three.out;
   EXPECT_EQ(count(three.out, "render views: 0%"), 1u) << three.out;
@@ -164,7 +165,8 @@ TEST(Mpi, RefusalsAreReportedOnceWithNothingWritten) {
   EXPECT_NE(bad.exitCode, 0);
   EXPECT_EQ(count(bad.out, "error: cannot read scene file"), 1u) << bad.out;
   // Commands other than render run as one process.
-  const CliRun solve = runMpi(2, "solve " + data("room.json") + " --elements 200 -o " + (d / "s.sol").string());
+  const CliRun solve =
+      runMpi(2, "solve " + data("room.json") + " --elements 200 -o " + (d / "s.sol").string());
   EXPECT_NE(solve.exitCode, 0);
   EXPECT_EQ(count(solve.out, "radray: error: under mpirun only `radray render` works across ranks"), 1u)
       << solve.out;
@@ -176,10 +178,11 @@ TEST(Mpi, AnErrorAfterTheSolveNamesTheRankAndItsStage) {
   // which rank, doing what, and the job stops with nothing written.
   const fs::path d = freshDir("mpi_rank_error");
   std::ofstream(d / "blocker") << "a file, not a folder";
-  const CliRun r = runMpi(2, "render " + kRoom + " --width 16 --height 12 --views " + writeViews(d, 4).string() +
-                                 " -o " + (d / "blocker" / "v_{i}.exr").string());
+  const CliRun r = runMpi(2, "render " + kRoom + " --width 16 --height 12 --views " +
+                                 writeViews(d, 4).string() + " -o " + (d / "blocker" / "v_{i}.exr").string());
   EXPECT_NE(r.exitCode, 0);
-  EXPECT_TRUE(std::regex_search(r.out, std::regex(R"(radray: rank [01] of 2 failed while rendering view \d: cannot write image)")))
+  EXPECT_TRUE(std::regex_search(
+      r.out, std::regex(R"(radray: rank [01] of 2 failed while rendering view \d: cannot write image)")))
       << r.out;
   EXPECT_EQ(viewFiles(d, "v_"), 0);
 }
@@ -211,8 +214,8 @@ TEST(Mpi, AKilledRankEndsTheJobNamingItsStageAndResumeFinishesTheRest) {
 
   // Three ranks; once the first view is written, rank 1 is killed mid-view.
   const fs::path log = d / "killed.log";
-  const std::string cmd = mpirunPrefix(3) + RADRAY_CLI + " render " + args + " -q -o " + (d / "v_{i}.exr").string() +
-                          " > " + log.string() + " 2>&1";
+  const std::string cmd = mpirunPrefix(3) + RADRAY_CLI + " render " + args + " -q -o " +
+                          (d / "v_{i}.exr").string() + " > " + log.string() + " 2>&1";
   const pid_t shell = fork();
   ASSERT_GE(shell, 0);
   if (shell == 0) {
@@ -221,8 +224,10 @@ TEST(Mpi, AKilledRankEndsTheJobNamingItsStageAndResumeFinishesTheRest) {
   }
   pid_t victim = -1;
   for (int t = 0; t < 3000 && victim < 0; ++t) {  // up to 30 s
-    if (viewFiles(d, "v_") > 0) victim = rankPid(shell, 1);
-    else std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    if (viewFiles(d, "v_") > 0)
+      victim = rankPid(shell, 1);
+    else
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
   ASSERT_GT(victim, 0) << "no view was written, or rank 1 was not found";
   ASSERT_EQ(kill(victim, SIGKILL), 0);
@@ -250,7 +255,8 @@ TEST(Mpi, AKilledRankEndsTheJobNamingItsStageAndResumeFinishesTheRest) {
   EXPECT_NE(resumed.out.find("  skipped " + std::to_string(written) + " view(s) already written (--resume)"),
             std::string::npos)
       << resumed.out;
-  EXPECT_NE(resumed.out.find("views                  " + std::to_string(kViews - written) + "\n"), std::string::npos)
+  EXPECT_NE(resumed.out.find("views                  " + std::to_string(kViews - written) + "\n"),
+            std::string::npos)
       << resumed.out;
   for (int i = 0; i < kViews; ++i)
     expectSamePixels(d / ("ref_" + std::to_string(i) + ".exr"), d / ("v_" + std::to_string(i) + ".exr"));

@@ -86,8 +86,8 @@ TEST(Views, SolveOnceThenRenderFromTheSolution) {
 // written whole are skipped, the others rendered as a full run renders them.
 TEST(Views, ResumeRendersOnlyTheViewsNotWritten) {
   const fs::path d = freshDir("views_resume");
-  const std::string args = "render " + data("room.json") + " --method hybrid --elements 200 --seed 3 --views " +
-                           data("room_views.json");
+  const std::string args = "render " + data("room.json") +
+                           " --method hybrid --elements 200 --seed 3 --views " + data("room_views.json");
   const CliRun full = runCli(args + " -q -o " + (d / "full_{i}.exr").string());
   ASSERT_EQ(full.exitCode, 0) << full.out;
   fs::copy_file(d / "full_1.exr", d / "v_1.exr");
@@ -108,7 +108,8 @@ TEST(Views, ResumeRendersOnlyTheViewsNotWritten) {
   // Without --views there is nothing to resume.
   const CliRun bad = runCli("render " + data("room.json") + " --resume -o " + (d / "x.exr").string());
   EXPECT_EQ(bad.exitCode, 1);
-  EXPECT_NE(bad.out.find("--resume skips the views already written: it needs --views"), std::string::npos) << bad.out;
+  EXPECT_NE(bad.out.find("--resume skips the views already written: it needs --views"), std::string::npos)
+      << bad.out;
   EXPECT_FALSE(fs::exists(d / "x.exr"));
 }
 

@@ -299,7 +299,8 @@ TEST(Render, ARegionHoldsTheWholeImagesPixelsBitForBit) {
   po.height = 30;
   const auto scene = prepareScene(d, po);
   WhittedIntegrator w(*scene);
-  for (const auto& [filter, radius] : {std::pair{FilterType::Tent, 1.0f}, std::pair{FilterType::Gaussian, 2.5f}}) {
+  for (const auto& [filter, radius] :
+       {std::pair{FilterType::Tent, 1.0f}, std::pair{FilterType::Gaussian, 2.5f}}) {
     RenderJob job = test::jobFor(*scene, 8, 5);
     job.tileSize = 8;
     job.adaptiveError = 0.05f;
@@ -307,7 +308,8 @@ TEST(Render, ARegionHoldsTheWholeImagesPixelsBitForBit) {
     job.filterRadius = radius;
     RunStats stats;
     const Image whole = renderImage(*scene, w, job, nullptr, stats);
-    ASSERT_GT(stats.counter("samples.adaptive_pixels"), 0u) << "the second pass must run for this test to mean anything";
+    ASSERT_GT(stats.counter("samples.adaptive_pixels"), 0u)
+        << "the second pass must run for this test to mean anything";
     for (const RenderJob::Region r : {RenderJob::Region{0, 0, 13, 11}, RenderJob::Region{13, 11, 29, 22},
                                       RenderJob::Region{29, 22, 40, 30}, RenderJob::Region{0, 17, 40, 18}}) {
       RenderJob part = job;
@@ -320,8 +322,8 @@ TEST(Render, ARegionHoldsTheWholeImagesPixelsBitForBit) {
       for (int y = r.y0; y < r.y1; ++y)
         ASSERT_EQ(0, std::memcmp(tile.pixel(0, y - r.y0), whole.pixel(r.x0, y),
                                  sizeof(float) * static_cast<size_t>(whole.channels() * (r.x1 - r.x0))))
-            << "row " << y << " of region (" << r.x0 << ", " << r.y0 << ")-(" << r.x1 << ", " << r.y1 << "), radius "
-            << radius;
+            << "row " << y << " of region (" << r.x0 << ", " << r.y0 << ")-(" << r.x1 << ", " << r.y1
+            << "), radius " << radius;
     }
   }
   // A region outside the image is refused.

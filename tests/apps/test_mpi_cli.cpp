@@ -141,6 +141,28 @@ TEST(Mpi, ViewsOnTwoAndThreeRanksAreTheSingleProcessViews) {
   EXPECT_EQ(hiddenFiles(d), 0);
 }
 
+TEST(Mpi, ASolutionFileIsReadByRankZeroAndBroadcast) {
+  const fs::path d = freshDir("mpi_solution");
+  const CliRun solve = runCli("solve " + data("room.json") + " --elements 200 --seed 7 -o " + (d / "room.sol").string());
+  ASSERT_EQ(solve.exitCode, 0) << solve.out;
+  const fs::path views = writeViews(d, 3);
+  const std::string args =
+      kRoom + " --width 24 --height 18 --solution " + (d / "room.sol").string() + " --views " + views.string();
+  ASSERT_EQ(runCli("render " + args + " -q -o " + (d / "one_{i}.exr").string()).exitCode, 0);
+  const CliRun two = runMpi(2, "render " + args + " -o " + (d / "two_{i}.exr").string());
+  ASSERT_EQ(two.exitCode, 0) << two.out;
+  for (int i = 0; i < 3; ++i)
+    expectSamePixels(d / ("one_" + std::to_string(i) + ".exr"), d / ("two_" + std::to_string(i) + ".exr"));
+  EXPECT_EQ(count(two.out, "\n  load solution "), 1u) << two.out;
+  EXPECT_EQ(two.out.find("\n  radiosity    "), std::string::npos) << "no solve when the solution is given\n" << two.out;
+  // A solution for another scene: rank 0's error, once, and nothing written.
+  const CliRun other = runMpi(2, "render " + data("lamp_plane.json") + " --solution " + (d / "room.sol").string() +
+                                     " -o " + (d / "other.exr").string());
+  EXPECT_NE(other.exitCode, 0);
+  EXPECT_EQ(count(other.out, "was made for another scene"), 1u) << other.out;
+  EXPECT_FALSE(fs::exists(d / "other.exr"));
+}
+
 TEST(Mpi, OneRankIsTheSingleProcessRun) {
   const fs::path d = freshDir("mpi_one");
   const std::string args = kRoom + " --width 24 --height 18";

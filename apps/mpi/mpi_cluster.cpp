@@ -273,6 +273,7 @@ class MpiCluster : public Cluster {
       } catch (const std::exception& e) {
         fail(e.what());
       }
+      setStage("waiting for rank 0 after " + describe(item));
       message.assign(4, '\0');
       std::memcpy(message.data(), &item, 4);
       message += result;

@@ -16,10 +16,10 @@ struct CliRun {
   std::string out;  ///< stdout and stderr together
 };
 
-/// `radray ARGS` (RADRAY_CLI is the program's path), waited for.
-inline CliRun runCli(const std::string& args) {
+/// A shell command line, waited for, its stdout and stderr together.
+inline CliRun runCommand(const std::string& commandLine) {
   CliRun r;
-  FILE* p = popen((std::string(RADRAY_CLI) + " " + args + " 2>&1").c_str(), "r");
+  FILE* p = popen((commandLine + " 2>&1").c_str(), "r");
   std::array<char, 4096> buf{};
   size_t n;
   while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) r.out.append(buf.data(), n);
@@ -27,6 +27,9 @@ inline CliRun runCli(const std::string& args) {
   r.exitCode = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   return r;
 }
+
+/// `radray ARGS` (RADRAY_CLI is the program's path), waited for.
+inline CliRun runCli(const std::string& args) { return runCommand(std::string(RADRAY_CLI) + " " + args); }
 
 /// A new empty directory for one test's files.
 inline std::filesystem::path freshDir(const std::string& name) {

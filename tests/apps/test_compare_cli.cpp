@@ -13,6 +13,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "cli_runner.h"
 #include "integrate/compare.h"
 #include "radray/image.h"
 #include "radray/radray.h"
@@ -21,23 +22,9 @@ namespace fs = std::filesystem;
 
 namespace {
 
-struct CmdRun {
-  int exitCode = -1;
-  std::string out;  // stdout and stderr together
-};
-
-CmdRun runCommand(const std::string& cmd) {
-  CmdRun r;
-  FILE* p = popen((cmd + " 2>&1").c_str(), "r");
-  std::array<char, 4096> buf{};
-  size_t n;
-  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) r.out.append(buf.data(), n);
-  const int status = pclose(p);
-  r.exitCode = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
-
-CmdRun runCli(const std::string& args) { return runCommand(std::string(RADRAY_CLI) + " " + args); }
+using CmdRun = radray::test::CliRun;
+using radray::test::runCli;
+using radray::test::runCommand;
 
 const std::string kCornell = std::string(RADRAY_SOURCE_DIR) + "/scenes/cornell-box/scene.xml";
 

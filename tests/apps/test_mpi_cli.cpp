@@ -37,16 +37,7 @@ std::string mpirunPrefix(int ranks) {
 }
 
 /// `mpirun -np N radray ARGS`, waited for.
-CliRun runMpi(int ranks, const std::string& args) {
-  CliRun r;
-  FILE* p = popen((mpirunPrefix(ranks) + RADRAY_CLI + " " + args + " 2>&1").c_str(), "r");
-  std::array<char, 4096> buf{};
-  size_t n;
-  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) r.out.append(buf.data(), n);
-  const int status = pclose(p);
-  r.exitCode = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+CliRun runMpi(int ranks, const std::string& args) { return radray::test::runCommand(mpirunPrefix(ranks) + RADRAY_CLI + " " + args); }
 
 size_t count(const std::string& s, const std::string& what) {
   size_t n = 0;

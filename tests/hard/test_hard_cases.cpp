@@ -787,15 +787,17 @@ TEST(HardSun, TheSunThroughAWindowIsLitPerPixelInTheHybrid) {
   // Here (32 x 24) against tests/data/hard/sun_window_ref.exr (path, 16384 spp, seed 7:
   //   radray render scenes/hard/sun_window.json --method path --spp 16384 --seed 7 -o ref.exr
   // whose own noise is about 3e-3 relMSE against a 4096-spp render), measured: hybrid
-  // 8.2e-3 (mean 0.981), --vertex-gather 0 5.9e-3 (1.017); the radiosity method, which
-  // shows the solution as it is, 6.4e-2: the sun's edges are the ray pass's.
+  // 8.2e-3 (mean 0.979), --vertex-gather 0 1.1e-2 (0.981) with the solve's 3-point
+  // transfer and the sun drawn by single samples; with the 7-point transfer and the sun
+  // from its moment (session 14), 6.7e-3 (0.987) and 5.3e-3 (1.007); the radiosity
+  // method, which shows the solution as it is, 7.1e-2: the sun's edges are the ray pass's.
   const Image ref = readImage(std::string(RADRAY_SOURCE_DIR) + "/tests/data/hard/sun_window_ref.exr");
   struct Case {
     const char* method;
     int vertexGather;
     double lo, hi;  // relMSE bounds
   };
-  for (const Case& c : {Case{"hybrid", -1, 0.0, 0.02}, Case{"hybrid", 0, 0.0, 0.015}, Case{"radiosity", -1, 0.04, 1e9}}) {
+  for (const Case& c : {Case{"hybrid", -1, 0.0, 0.012}, Case{"hybrid", 0, 0.0, 0.009}, Case{"radiosity", -1, 0.04, 1e9}}) {
     RenderOptions o;
     o.method = c.method;
     o.vertexGather = c.vertexGather;

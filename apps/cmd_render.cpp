@@ -156,6 +156,9 @@ void addRenderCommand(CLI::App& parent, std::vector<Command>& commands) {
                    "one (the default), or sample every lamp everywhere");
   render->add_option("--solution", args->options.solution,
                      "Read this radiosity solution (from `radray solve`) instead of solving");
+  render->add_option("--vertex-gather-file", args->options.vertexGatherFile,
+                     "hybrid, with --solution: read the gather at the solution's vertices from this file (from "
+                     "`radray solve --vertex-gather-out`, same seed) instead of gathering again");
   render->add_option("--views", args->views,
                      "Views file (JSON: cameras or a camera path): render each after one radiosity solve; "
                      "outputs need {i}, e.g. -o out/view_{i}.exr");

@@ -19,6 +19,12 @@ void addSolveCommand(CLI::App& parent, std::vector<Command>& commands) {
   solve->add_option("scene", args->scene, "Scene file (.json, Mitsuba 3 .xml, pbrt-v4 .pbrt or glTF 2.0 .gltf/.glb)")->required();
   solve->add_option("-o,--output", args->output, "Solution file to write")->required();
   addRadiosityOptions(*solve, args->options);
+  solve->add_option("--vertex-gather-out", args->options.vertexGatherOut,
+                    "Also gather at the solution's vertices as the hybrid does and write the gather to this file, "
+                    "for `radray render --solution S --vertex-gather-file G` (the same --seed)");
+  solve->add_option("--vertex-gather", args->options.vertexGather,
+                    "With --vertex-gather-out: gather rays per vertex (default 256)")
+      ->check(CLI::PositiveNumber);
   solve->add_option("--threads", args->options.threads, "Worker threads (default: all cores)")
       ->check(CLI::PositiveNumber);
   auto* seedOpt = solve->add_option("--seed", args->seed, "Random seed of the solver's sampling");

@@ -20,9 +20,9 @@ HybridIntegrator::HybridIntegrator(const PreparedScene& scene, const RadiositySo
       mOptions(options),
       mMaxDepth(options.maxDepth >= 0 ? options.maxDepth : std::max(0, scene.render.mirrorDepth)) {
   // Pixels leave soft lamps to a gather only where there is one to hold them: --gather,
-  // or the vertex gather already on the solution (the vertex gather's own integrator,
-  // made before it, counts their emission along its rays and never shades a pixel).
-  if (solution && (options.gather > 0 || solution->hasGatheredIndirect())) mSoftAtPixels = options.softLamps;
+  // or a vertex gather (the vertex gather's own integrator, made without one, counts
+  // their emission along its rays and never shades a pixel).
+  if (solution && (options.gather > 0 || options.vertexGather)) mSoftAtPixels = options.softLamps;
   mSunAtPixels = solution && scene.environment.hasSun();
   if (solution) {
     auto images = std::make_unique<SpecularImages>(scene, std::min(mMaxDepth, 2));
@@ -224,8 +224,8 @@ Rgb HybridIntegrator::gatherHere(const SurfacePoint& sp, const Vec3& n, const Ve
   return sum / static_cast<float>(rays) + mirrorImageIrradiance(sp, n, sampler, counters) * kInvPi;
 }
 
-VertexGatherStats gatherAtVertices(const PreparedScene& scene, RadiositySolution& solution,
-                                   const VertexGatherOptions& options) {
+std::shared_ptr<const VertexGather> gatherAtVertices(const PreparedScene& scene, const RadiositySolution& solution,
+                                                     const VertexGatherOptions& options) {
   VertexGatherStats st;
   const auto& fans = solution.fans();
   // The fan sides to gather: those the solve lit, not the black back of a one-sided material.
@@ -297,8 +297,7 @@ VertexGatherStats gatherAtVertices(const PreparedScene& scene, RadiositySolution
   }); });
   st.points = count;
   for (const RayCounters& c : perFan) st.rays += c.reflection, st.shadowRays += c.shadow;
-  solution.setGatheredIndirect(values);
-  return st;
+  return std::make_shared<const VertexGather>(solution, std::move(values), st);
 }
 
 void HybridIntegrator::sample(const Ray& cameraRay, const PixelFootprint& footprint, PixelSampler& sampler,
@@ -352,8 +351,9 @@ void HybridIntegrator::sample(const Ray& cameraRay, const PixelFootprint& footpr
         if (mOptions.gather > 0) {
           // (k_d / pi) * pi * the mean incident radiance: the cosine-weighted estimate.
           indirect = mat.kd * gatherHere(sp, n, ng, mOptions.gather, false, footprint, sampler, counters);
-        } else if (Rgb gathered; mSolution->gatheredIndirect(at, front, mOptions.shading, gathered)) {
-          if (mOptions.localGatherRays > 0 && mSolution->gatheredSpread(at, front) > kLocalGatherSpread) {
+        } else if (Rgb gathered;
+                   mOptions.vertexGather && mOptions.vertexGather->at(at, front, mOptions.shading, gathered)) {
+          if (mOptions.localGatherRays > 0 && mOptions.vertexGather->spread(at, front) > kLocalGatherSpread) {
             // The corners disagree: gather here, as the vertex gather does at a corner.
             ++counters.localGather;
             gathered = gatherHere(sp, n, ng, mOptions.localGatherRays, true, footprint, sampler, counters);

@@ -7,6 +7,7 @@
 #include "radray/observer.h"
 
 #include "integrate/lamp_visibility.h"
+#include "integrate/vertex_gather.h"
 #include "radiosity/form_factor.h"
 #include "radiosity/solution.h"
 #include "raytrace/direct.h"
@@ -28,9 +29,13 @@ struct HybridOptions {
   /// The soft area lamps (judgeLampSoftness): their direct light on diffuse lobes
   /// comes from the gather (the vertex gather's or --gather's rays count its emission
   /// where they reach it), not from per-pixel samples; glossy lobes still sample it for
-  /// their highlights. Only with a gather (gather > 0, or the solution's vertex gather
-  /// set before this integrator is made): the elements' direct part is not per lamp.
+  /// their highlights. Only with a gather (gather > 0, or vertexGather): the elements'
+  /// direct part is not per lamp.
   LampSet softLamps;
+  /// The final gather at the solution's vertices (gatherAtVertices, or VertexGather::
+  /// load), gathered over the solution this integrator reads: at diffuse hits its values,
+  /// times k_d, stand for the elements' interreflected light. Null: read the elements.
+  std::shared_ptr<const VertexGather> vertexGather;
   /// With the vertex gather: where a leaf's corner values differ by more than
   /// kLocalGatherSpread (largest over smallest luminance), the pixel gathers itself with
   /// this many rays per sample (the vertex gather's own per-ray estimator) instead of
@@ -48,8 +53,9 @@ constexpr float kLocalGatherSpread = 2.0f;
 /// element's size, lamps' and area emitters' direct light is computed exactly (shadow
 /// rays, as the ray pass does at a pixel) and only the interreflected rest is read
 /// from the solution (farther, all of it is the solution's); mirrors and
-/// glossy lobes as in gatherRadiance. The mean is set on the solution
-/// (RadiositySolution::setGatheredIndirect), and the hybrid reads it, times k_d, for the
+/// glossy lobes as in gatherRadiance. The means are a VertexGather of their own (the
+/// solution is not written), and the hybrid given it (HybridOptions::vertexGather) reads
+/// them, times k_d, for the
 /// interreflected light instead of the elements' (B - B_direct - B_emitted): vertex
 /// values are then point values, not averages of the elements around them, and what
 /// falls on a surface from a coarse source element's bright or shadowed part follows
@@ -66,14 +72,8 @@ struct VertexGatherOptions {
   LampSet softLamps;  ///< HybridOptions::softLamps: the gather rays count these lamps' emission
   Observer* observer = nullptr;  ///< progress ("vertex gather") and cancellation
 };
-struct VertexGatherStats {
-  size_t points = 0;     ///< fan sides gathered
-  uint32_t raysPerPoint = 0;
-  uint64_t rays = 0;     ///< gather rays
-  uint64_t shadowRays = 0;
-};
-VertexGatherStats gatherAtVertices(const PreparedScene& scene, RadiositySolution& solution,
-                                   const VertexGatherOptions& options);
+std::shared_ptr<const VertexGather> gatherAtVertices(const PreparedScene& scene, const RadiositySolution& solution,
+                                                     const VertexGatherOptions& options);
 
 /// Camera rays follow perfect mirrors (E S*) to the first non-mirror hit. There:
 ///  - emission seen directly (term "emission");

@@ -44,11 +44,14 @@ ShadingModel parseShadingModel(const RenderOptions& o) {
 
 struct MethodContext {
   const PreparedScene& scene;
-  RadiositySolution* solution;  ///< the hybrid adds its vertex gather to it
+  const RadiositySolution* solution;  ///< never written after the solve
   const RenderOptions& options;
   const RenderJob& job;
   RunStats& stats;
   Observer* observer;  ///< progress of the method's own set-up (the vertex gather)
+  /// The hybrid's vertex gather: in, one loaded (options.vertexGatherFile); out, the one
+  /// prepareHybridInputs made. Null for the other methods.
+  std::shared_ptr<const VertexGather>* vertexGather = nullptr;
 };
 
 struct Method {
@@ -139,7 +142,11 @@ HybridOptions prepareHybridInputs(const MethodContext& c) {
                         "direct light is not kept per lamp: every area lamp is sampled per pixel");
     }
   }
-  if (c.solution && o.gather == 0 && vertexRays > 0 && !c.solution->hasGatheredIndirect()) {
+  std::shared_ptr<const VertexGather> given = c.vertexGather ? *c.vertexGather : nullptr;
+  if (given) {
+    o.vertexGather = std::move(given);
+    c.stats.decisions.emplace_back("vertex gather", "read from the file given (gathered over this solution)");
+  } else if (c.solution && o.gather == 0 && vertexRays > 0) {
     const auto t0 = Clock::now();
     VertexGatherOptions vg;
     vg.rays = vertexRays;
@@ -147,13 +154,15 @@ HybridOptions prepareHybridInputs(const MethodContext& c) {
     vg.threads = c.options.threads;
     vg.softLamps = o.softLamps;
     vg.observer = c.observer;
-    const VertexGatherStats st = gatherAtVertices(c.scene, *c.solution, vg);
+    o.vertexGather = gatherAtVertices(c.scene, *c.solution, vg);
+    const VertexGatherStats& st = o.vertexGather->stats();
     c.stats.addStage("vertex gather", since(t0));
     c.stats.add("vertex_gather.points", st.points);
     c.stats.add("vertex_gather.rays_per_point", st.raysPerPoint);
     c.stats.add("rays.vertex_gather", st.rays);
     c.stats.add("rays.vertex_gather_shadow", st.shadowRays);
   }
+  if (c.vertexGather) *c.vertexGather = o.vertexGather;
   return o;
 }
 
@@ -379,15 +388,33 @@ StagedScene stageLoad(const std::string& scenePath, SceneDesc* given, const Rend
   stats.decisions = s.needs.decisions;
   s.solveWanted = s.needsSolution && (s.needs.radiosityPass || !options.solution.empty());
   s.vertexGather = gathersAtVertices(s.kind, options);
+  if (!options.vertexGatherFile.empty()) {
+    // A gather belongs to the solution it was gathered over: only with that solution's file.
+    if (s.kind != RenderMethod::Hybrid)
+      throw Error("a vertex gather file ('" + options.vertexGatherFile + "') is read by method hybrid only, not " +
+                  name);
+    if (options.solution.empty())
+      throw Error("a vertex gather file ('" + options.vertexGatherFile +
+                  "') needs the solution file it was gathered over (--solution)");
+    if (!s.vertexGather)
+      throw Error("a vertex gather file ('" + options.vertexGatherFile +
+                  "') with --gather or --vertex-gather 0: those read no vertex gather");
+  }
   return s;
 }
 
 void stageSolve(StagedScene& s, Observer* observer, RunStats& stats) {
   if (s.integrator) return;
   if (s.solveWanted) s.solution = solveOrLoad(*s.scene, s.options, s.job.seed, observer, stats, s.vertexGather);
+  if (s.solution && !s.options.vertexGatherFile.empty()) {
+    const auto t0 = Clock::now();
+    s.gather = VertexGather::load(s.options.vertexGatherFile, *s.solution);
+    stats.addStage("load vertex gather", since(t0));
+  }
   const auto& all = methods();
   const auto it = std::find_if(all.begin(), all.end(), [&](const Method& m) { return m.name == s.method; });
-  s.integrator = it->make(MethodContext{*s.scene, s.solution.get(), s.options, s.job, stats, observer});
+  s.integrator = it->make(MethodContext{*s.scene, s.solution.get(), s.options, s.job, stats, observer,
+                                        s.kind == RenderMethod::Hybrid ? &s.gather : nullptr});
 }
 
 Image stageRender(const StagedScene& s, const RenderJob& job, Observer* observer, RunStats& stats) {
@@ -470,6 +497,22 @@ RunStats solveScene(const std::string& scenePath, const RenderOptions& options, 
   const auto t0 = Clock::now();
   sol->save(solutionPath);
   stats.addStage("write", since(t0));
+  if (!options.vertexGatherOut.empty()) {
+    // The hybrid's own set-up over this solution (soft lamps, then the gather), as
+    // `render --solution` would run it: rendering with the file gives the same image.
+    if (options.gather > 0 || options.vertexGather == 0)
+      throw Error("a vertex gather file ('" + options.vertexGatherOut +
+                  "') with --gather or --vertex-gather 0: those make no vertex gather");
+    RenderOptions ho = options;
+    ho.closedFormLamps = false;  // the lamp visibility is the render's; the gather does not read it
+    RenderJob job;
+    job.seed = options.seed.value_or(scene->render.seed);
+    std::shared_ptr<const VertexGather> gather;
+    prepareHybridInputs(MethodContext{*scene, sol.get(), ho, job, stats, observer, &gather});
+    const auto t1 = Clock::now();
+    gather->save(options.vertexGatherOut);
+    stats.addStage("write vertex gather", since(t1));
+  }
   return stats;
 }
 

@@ -8,6 +8,7 @@
 
 #include "core/scene_desc.h"
 #include "integrate/analysis.h"
+#include "integrate/vertex_gather.h"
 #include "radiosity/radiosity.h"
 #include "radray/radray.h"
 #include "radray/session.h"
@@ -33,7 +34,10 @@ struct StagedScene {
   SceneNeeds needs;
   bool solveWanted = false;   ///< needsSolution and (a diffuse surface is lit or a solution file is given)
   bool vertexGather = false;  ///< the hybrid's solve for a gather at the vertices
-  std::unique_ptr<RadiositySolution> solution;
+  std::unique_ptr<const RadiositySolution> solution;  ///< never written after the solve
+  /// The hybrid's vertex gather (gathered by stageSolve, or read from
+  /// options.vertexGatherFile); null for the other methods or without one.
+  std::shared_ptr<const VertexGather> gather;
   std::unique_ptr<Integrator> integrator;  ///< null until stageSolve
 };
 

@@ -71,6 +71,7 @@ RenderOptions toRenderOptions(const SessionOptions& s) {
   o.localGather = s.hybrid.localGather;
   o.lampSamples = s.hybrid.lampSamples.value_or(0);
   o.closedFormLamps = s.hybrid.closedFormLamps;
+  o.vertexGatherFile = s.hybrid.vertexGatherFile;
   if (s.display.shading) o.shading = nameOf(*s.display.shading);
   o.meshLines = s.display.meshLines;
   o.meshEdges = nameOf(s.display.meshEdges);
@@ -111,6 +112,7 @@ SessionOptions fromRenderOptions(const RenderOptions& o) {
   s.hybrid.localGather = o.localGather;
   if (o.lampSamples > 0) s.hybrid.lampSamples = o.lampSamples;
   s.hybrid.closedFormLamps = o.closedFormLamps;
+  s.hybrid.vertexGatherFile = o.vertexGatherFile;
   if (!o.shading.empty()) s.display.shading = parseName<ShadingMode>("shading", o.shading);
   s.display.meshLines = o.meshLines;
   s.display.meshEdges = parseName<MeshEdges>("mesh edges", o.meshEdges);
@@ -428,6 +430,13 @@ void Session::saveSolution(const std::string& path) const {
         "method " +
         mImpl->staged.method + (mImpl->staged.needsSolution ? "" : " reads none") + ")");
   mImpl->staged.solution->save(path);
+}
+
+void Session::saveVertexGather(const std::string& path) const {
+  if (!mImpl->staged.gather)
+    throw Error("saveVertexGather: the session holds no vertex gather (solve first; method " + mImpl->staged.method +
+                (mImpl->staged.kind == RenderMethod::Hybrid ? " with the vertex gather on" : " gathers none") + ")");
+  mImpl->staged.gather->save(path);
 }
 
 }  // namespace radray

@@ -88,6 +88,7 @@ SessionOptions sessionOptions(const py::kwargs& kw) {
                                                  "local_gather",
                                                  "lamp_samples",
                                                  "closed_form_lamps",
+                                                 "vertex_gather_file",
                                                  "shading",
                                                  "mesh_lines",
                                                  "mesh_edges"};
@@ -147,6 +148,8 @@ SessionOptions sessionOptions(const py::kwargs& kw) {
       o.hybrid.lampSamples = py::cast<int>(v);
     else if (key == "closed_form_lamps")
       o.hybrid.closedFormLamps = py::cast<bool>(v);
+    else if (key == "vertex_gather_file")
+      o.hybrid.vertexGatherFile = py::cast<std::string>(v);
     else if (key == "shading")
       o.display.shading = enumArg<ShadingMode>("shading", v);
     else if (key == "mesh_lines")
@@ -540,6 +543,9 @@ PYBIND11_MODULE(radray, m) {
           "set_progress", [](PySession& s, py::object f) { s.progress = std::move(f); }, py::arg("callback"),
           "callback(radray.Progress) with stage, fraction, elapsed, eta; raising in it cancels the work")
       .def("save_solution", [](PySession& s, const std::string& path) { s.session->saveSolution(path); })
+      .def(
+          "save_vertex_gather", [](PySession& s, const std::string& path) { s.session->saveVertexGather(path); },
+          "Write the hybrid's gather at the vertices (read back with solution=..., vertex_gather_file=...)")
       .def_property_readonly("lamp_count", [](PySession& s) { return s.session->lampCount(); })
       .def(
           "set_lamp_power",

@@ -46,6 +46,12 @@ struct RenderOptions {
   /// memoryLimit); 0: half the machine's physical memory.
   uint64_t memoryLimit = 0;
   std::string solution;            ///< read this solution file instead of solving
+  /// hybrid, with `solution`: read the gather at the vertices from this file (written by
+  /// solveScene's vertexGatherOut over that solution) instead of gathering again
+  std::string vertexGatherFile;
+  /// solveScene: also gather at the solution's vertices as the hybrid does (its soft
+  /// lamps, `vertexGather` rays, the seed) and write the gather to this file
+  std::string vertexGatherOut;
   /// flat, gouraud or phong for every shape (empty: each shape's own); for the radiosity
   /// solution: flat per element, gouraud (and phong) vertex values interpolated.
   std::string shading;

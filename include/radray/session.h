@@ -108,6 +108,9 @@ struct SessionOptions {
     int localGather = 0;              ///< per-pixel gather where corners differ > 2x; 0: off
     std::optional<int> lampSamples;   ///< points per area lamp per hit; unset: the hybrid's default
     bool closedFormLamps = true;      ///< elements that see a lamp whole: closed form, no shadow rays
+    /// With radiosity.solutionFile: read the vertex gather from this file (Session::
+    /// saveVertexGather, `radray solve --vertex-gather-out`) instead of gathering again.
+    std::string vertexGatherFile;
   } hybrid;
 
   struct Display {
@@ -247,6 +250,10 @@ class Session {
   const RunStats& stats() const;
   /// Writes the solution (versioned binary; needs a solve that computed one).
   void saveSolution(const std::string& path) const;
+  /// Writes the hybrid's gather at the solution's vertices (versioned binary, atomic),
+  /// for a later session with the same solution file and hybrid.vertexGatherFile; needs
+  /// a solve that gathered (method hybrid, vertex gather on).
+  void saveVertexGather(const std::string& path) const;
 
   // Edits after the solve. Cost: the scene is prepared again from the session's copy of
   // the loaded (or built) scene and the next solve() or render() solves again (meshing

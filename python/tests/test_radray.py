@@ -163,6 +163,17 @@ def test_exr_round_trip_keeps_every_layer(tmp_path):
     assert np.asarray(back).tobytes() == np.asarray(img).tobytes()
 
 
+def test_saved_solution_and_vertex_gather_render_the_same_image(tmp_path):
+    s = radray.load(CORNELL, **SMALL)
+    s.solve()
+    sol, gather = str(tmp_path / "s.sol"), str(tmp_path / "g.vg")
+    s.save_solution(sol)
+    s.save_vertex_gather(gather)
+    t = radray.load(CORNELL, solution=sol, vertex_gather_file=gather, **SMALL)
+    assert np.asarray(t.render()).tobytes() == np.asarray(s.render()).tobytes()
+    assert "vertex gather" not in t.stats["stages"] and "load vertex gather" in t.stats["stages"]
+
+
 def test_walkthrough_solves_once_and_plan_says_why():
     s = radray.load(CORNELL, **SMALL)
     assert s.plan.method == "hybrid"

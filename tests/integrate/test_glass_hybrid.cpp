@@ -136,8 +136,9 @@ TEST(GlassHybrid, GatherRaysSeeTheLitCeilingThroughAPane) {
   const auto sol = solveRadiosity(*scene, o, nullptr, stats);
   VertexGatherOptions vg;
   vg.rays = 256;
-  gatherAtVertices(*scene, *sol, vg);
-  const HybridIntegrator h(*scene, sol.get(), HybridOptions{});
+  HybridOptions ho;
+  ho.vertexGather = gatherAtVertices(*scene, *sol, vg);
+  const HybridIntegrator h(*scene, sol.get(), ho);
   const Image hi = renderImage(*scene, h, test::jobFor(*scene, 16, 3), nullptr, stats);
   PathIntegrator path(*scene);
   const Image pi = renderImage(*scene, path, test::jobFor(*scene, 1024, 4), nullptr, stats);

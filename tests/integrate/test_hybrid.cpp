@@ -75,11 +75,12 @@ TEST(Hybrid, VertexGatherKeepsTheFurnaceAtEOverOneMinusRho) {
     const auto sol = solve(*scene, 600);
     VertexGatherOptions vg;
     vg.rays = 64;
-    const VertexGatherStats st = gatherAtVertices(*scene, *sol, vg);
-    ASSERT_TRUE(sol->hasGatheredIndirect());
+    HybridOptions ho;
+    ho.vertexGather = gatherAtVertices(*scene, *sol, vg);
+    const VertexGatherStats& st = ho.vertexGather->stats();
     EXPECT_EQ(st.points, sol->fans().size());  // one side each: the box's inside
     EXPECT_EQ(st.rays, st.points * 64u);
-    HybridIntegrator h(*scene, sol.get(), HybridOptions{});
+    HybridIntegrator h(*scene, sol.get(), ho);
     RunStats stats;
     const Image img = renderImage(*scene, h, jobFor(*scene, 16, 3), nullptr, stats);
     const double expected = 1.0 / (1.0 - rho);
@@ -104,8 +105,9 @@ TEST(Hybrid, VertexGatherIsTheSameOnAnyThreadCount) {
     vg.rays = 16;
     vg.threads = threads;
     vg.seed = 7;
-    gatherAtVertices(*scene, *sol, vg);
-    HybridIntegrator h(*scene, sol.get(), HybridOptions{});
+    HybridOptions ho;
+    ho.vertexGather = gatherAtVertices(*scene, *sol, vg);
+    HybridIntegrator h(*scene, sol.get(), ho);
     RunStats stats;
     return renderImage(*scene, h, jobFor(*scene, 2, 1), nullptr, stats);
   };
@@ -210,8 +212,9 @@ TEST(Hybrid, CornellBoxAgreesWithThePathTracedReference) {
   // The gather at the vertices (the pipeline's default) against reading the elements.
   VertexGatherOptions vg;
   vg.seed = 3;
-  gatherAtVertices(*scene, *sol, vg);
-  HybridIntegrator h(*scene, sol.get(), HybridOptions{});
+  HybridOptions ho;
+  ho.vertexGather = gatherAtVertices(*scene, *sol, vg);
+  HybridIntegrator h(*scene, sol.get(), ho);
   const Image img = renderImage(*scene, h, jobFor(*scene, 256, 5), nullptr, stats);
   const double e = relMse(img, ref);
   std::printf("hybrid vertex gather: relMSE %.3g (elements %.3g)\n", e, elements);

@@ -40,8 +40,9 @@ TEST(PathVsRadiosity, DenseSolverAgreesWithThePathTracerOnTheCornellBox) {
   auto hsol = solveRadiosity(*scene, hopt, nullptr, stats);
   VertexGatherOptions vg;
   vg.seed = 3;
-  gatherAtVertices(*scene, *hsol, vg);
-  HybridIntegrator hybrid(*scene, hsol.get(), HybridOptions{});
+  HybridOptions ho;
+  ho.vertexGather = gatherAtVertices(*scene, *hsol, vg);
+  HybridIntegrator hybrid(*scene, hsol.get(), ho);
   RenderJob hj = job;
   hj.spp = 64;
   const Image hy = renderImage(*scene, hybrid, hj, nullptr, stats);

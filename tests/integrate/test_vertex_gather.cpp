@@ -1,0 +1,222 @@
+// The gather at the solution's vertices as a value of its own (integrate/vertex_gather.h):
+// the solution is not written by it, a saved and loaded gather renders the same image bit
+// for bit as a fresh one (library, renderScene and Session), and a bad or mismatched
+// gather file is refused with its exact message.
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <fstream>
+
+#include "../raytrace/scene_builder.h"
+#include "../temp_dir.h"
+#include "core/scene_desc.h"
+#include "integrate/hybrid.h"
+#include "radiosity/radiosity.h"
+#include "radray/radray.h"
+#include "radray/session.h"
+#include "raytrace/integrator.h"
+
+namespace radray {
+namespace {
+
+const std::string kCornell = std::string(RADRAY_SOURCE_DIR) + "/scenes/cornell-box/scene.xml";
+
+void expectBitIdentical(const Image& a, const Image& b) {
+  ASSERT_EQ(a.width(), b.width());
+  ASSERT_EQ(a.height(), b.height());
+  ASSERT_EQ(a.channelNames(), b.channelNames());
+  size_t differ = 0;
+  for (size_t i = 0; i < a.data().size(); ++i)
+    if (std::memcmp(&a.data()[i], &b.data()[i], sizeof(float)) != 0) ++differ;
+  EXPECT_EQ(differ, 0u) << "of " << a.data().size() << " values";
+}
+
+std::string errorOf(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
+
+struct Cornell {
+  std::unique_ptr<PreparedScene> scene;
+  std::unique_ptr<RadiositySolution> solution;
+  explicit Cornell(int elements) {
+    PrepareOptions po;
+    po.width = 16;
+    po.height = 12;
+    scene = prepareScene(loadScene(kCornell), po);
+    RadiosityOptions o;
+    o.elementBudget = elements;
+    RunStats stats;
+    solution = solveRadiosity(*scene, o, nullptr, stats);
+  }
+  Image render(const std::shared_ptr<const VertexGather>& gather) const {
+    HybridOptions ho;
+    ho.vertexGather = gather;
+    const HybridIntegrator h(*scene, solution.get(), ho);
+    RunStats stats;
+    return renderImage(*scene, h, test::jobFor(*scene, 2, 5), nullptr, stats);
+  }
+};
+
+VertexGatherOptions fewRays() {
+  VertexGatherOptions vg;
+  vg.rays = 16;
+  vg.seed = 7;
+  return vg;
+}
+
+TEST(VertexGather, LeavesTheSolutionUnchanged) {
+  const Cornell c(200);
+  const RadiositySolution& sol = *c.solution;
+  std::vector<SideValues> before;
+  for (size_t n = 0; n < sol.mesh().nodeCount(); ++n)
+    for (int side = 0; side < 2; ++side) before.push_back(sol.values(static_cast<int32_t>(n), side));
+  const uint64_t fingerprint = fingerprintSolution(sol);
+  const auto gather = gatherAtVertices(*c.scene, sol, fewRays());
+  const Image img = c.render(gather);  // the hybrid prepared and run with it
+  EXPECT_FALSE(sol.hasGatheredIndirect());
+  EXPECT_EQ(fingerprintSolution(sol), fingerprint);
+  EXPECT_EQ(gather->solutionFingerprint(), fingerprint);
+  size_t i = 0, differ = 0;
+  for (size_t n = 0; n < sol.mesh().nodeCount(); ++n)
+    for (int side = 0; side < 2; ++side, ++i) {
+      const SideValues& v = sol.values(static_cast<int32_t>(n), side);
+      differ += std::memcmp(&v, &before[i], sizeof(SideValues)) != 0;
+    }
+  EXPECT_EQ(differ, 0u);
+  // The gather changes the image (it is read), and a render without it is as before.
+  const Image without = c.render(nullptr);
+  EXPECT_NE(std::memcmp(img.data().data(), without.data().data(), img.data().size() * sizeof(float)), 0);
+  expectBitIdentical(without, Cornell(200).render(nullptr));
+}
+
+TEST(VertexGather, LoadedGatherRendersTheSameImage) {
+  const test::TempDir dir("vertex-gather");
+  const Cornell c(200);
+  const auto fresh = gatherAtVertices(*c.scene, *c.solution, fewRays());
+  fresh->save(dir.file("g.vg"));
+  const auto loaded = VertexGather::load(dir.file("g.vg"), *c.solution);
+  ASSERT_EQ(loaded->values().size(), fresh->values().size());
+  EXPECT_EQ(std::memcmp(loaded->values().data(), fresh->values().data(), fresh->values().size() * sizeof(Rgb)), 0);
+  EXPECT_EQ(loaded->stats().rays, fresh->stats().rays);
+  expectBitIdentical(c.render(fresh), c.render(loaded));
+  // No temporary is left beside the file.
+  size_t files = 0;
+  for (const auto& e : std::filesystem::directory_iterator(dir.path)) files += e.is_regular_file();
+  EXPECT_EQ(files, 1u);
+}
+
+TEST(VertexGather, BadFilesAreRefusedWithTheirExactMessage) {
+  const test::TempDir dir("vertex-gather");
+  const Cornell c(200);
+  const auto gather = gatherAtVertices(*c.scene, *c.solution, fewRays());
+  const std::string path = dir.file("g.vg");
+  gather->save(path);
+  // Gathered over another solution of the same scene (another element budget).
+  const Cornell other(120);
+  EXPECT_EQ(errorOf([&] { VertexGather::load(path, *other.solution); }),
+            "vertex gather file '" + path + "' was gathered over another radiosity solution (" +
+                std::to_string(c.solution->fans().size()) + " vertex fans; this solution has " +
+                std::to_string(other.solution->fans().size()) + "): gather again");
+  // Truncated.
+  std::ifstream in(path, std::ios::binary);
+  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::string cut = dir.file("cut.vg");
+  std::ofstream(cut, std::ios::binary) << bytes.substr(0, bytes.size() - 5);
+  EXPECT_EQ(errorOf([&] { VertexGather::load(cut, *c.solution); }),
+            "vertex gather file '" + cut + "' is truncated or corrupt");
+  // Trailing bytes.
+  const std::string longer = dir.file("long.vg");
+  std::ofstream(longer, std::ios::binary) << bytes << "x";
+  EXPECT_EQ(errorOf([&] { VertexGather::load(longer, *c.solution); }),
+            "vertex gather file '" + longer + "' is truncated or corrupt");
+  // Not a gather file at all, another version, none there.
+  const std::string junk = dir.write("junk.vg", "not a gather");
+  EXPECT_EQ(errorOf([&] { VertexGather::load(junk, *c.solution); }),
+            "'" + junk + "' is not a radray vertex gather file");
+  std::string v2 = bytes;
+  v2[8] = 2;
+  const std::string version = dir.file("v2.vg");
+  std::ofstream(version, std::ios::binary) << v2;
+  EXPECT_EQ(errorOf([&] { VertexGather::load(version, *c.solution); }),
+            "vertex gather file '" + version + "' has version 2; this build reads version 1");
+  EXPECT_EQ(errorOf([&] { VertexGather::load(dir.file("none.vg"), *c.solution); }),
+            "cannot open vertex gather file '" + dir.file("none.vg") + "'");
+  EXPECT_EQ(errorOf([&] { VertexGather(*c.solution, std::vector<Rgb>(3)); }),
+            "setGatheredIndirect: 3 values for " + std::to_string(c.solution->fans().size()) +
+                " fans (two sides each)");
+}
+
+TEST(VertexGather, SolveWritesAGatherThatRenderSceneReads) {
+  // `radray solve --vertex-gather-out` then `radray render --solution --vertex-gather-file`:
+  // the same image as `render --solution` gathering afresh.
+  const test::TempDir dir("vertex-gather");
+  RenderOptions o;
+  o.width = 16;
+  o.height = 12;
+  o.spp = 2;
+  o.vertexGather = 16;
+  o.vertexGatherOut = dir.file("g.vg");
+  solveScene(kCornell, o, dir.file("s.sol"));
+  o.vertexGatherOut.clear();
+  o.solution = dir.file("s.sol");
+  const RenderResult fresh = renderScene(kCornell, o);
+  o.vertexGatherFile = dir.file("g.vg");
+  const RenderResult loaded = renderScene(kCornell, o);
+  expectBitIdentical(fresh.image, loaded.image);
+  EXPECT_GT(fresh.stats.stageSeconds.size(), 0u);
+  bool gathered = false, read = false;
+  for (const auto& [stage, s] : fresh.stats.stageSeconds) gathered |= stage == "vertex gather";
+  for (const auto& [stage, s] : loaded.stats.stageSeconds) read |= stage == "load vertex gather";
+  EXPECT_TRUE(gathered);
+  EXPECT_TRUE(read);
+  for (const auto& [stage, s] : loaded.stats.stageSeconds) EXPECT_NE(stage, "vertex gather");
+
+  // Only with the solution it was gathered over, and only for a method that reads it.
+  RenderOptions bad = o;
+  bad.solution.clear();
+  EXPECT_EQ(errorOf([&] { renderScene(kCornell, bad); }),
+            "a vertex gather file ('" + o.vertexGatherFile +
+                "') needs the solution file it was gathered over (--solution)");
+  bad = o;
+  bad.method = "path";
+  EXPECT_EQ(errorOf([&] { renderScene(kCornell, bad); }),
+            "a vertex gather file ('" + o.vertexGatherFile + "') is read by method hybrid only, not path");
+  bad = o;
+  bad.vertexGather = 0;
+  EXPECT_EQ(errorOf([&] { renderScene(kCornell, bad); }),
+            "a vertex gather file ('" + o.vertexGatherFile +
+                "') with --gather or --vertex-gather 0: those read no vertex gather");
+}
+
+TEST(VertexGather, SessionHoldsTheGatherAndSavesIt) {
+  const test::TempDir dir("vertex-gather");
+  SessionOptions so;
+  so.width = 16;
+  so.height = 12;
+  so.spp = 2;
+  so.hybrid.vertexGather = 16;
+  Session a = Session::load(kCornell, so);
+  a.solve();
+  a.saveSolution(dir.file("s.sol"));
+  a.saveVertexGather(dir.file("g.vg"));
+  so.radiosity.solutionFile = dir.file("s.sol");
+  so.hybrid.vertexGatherFile = dir.file("g.vg");
+  Session b = Session::load(kCornell, so);
+  expectBitIdentical(a.render().image, b.render().image);
+  SessionOptions path = so;
+  path.method = RenderMethod::Path;
+  path.radiosity.solutionFile.clear();
+  path.hybrid.vertexGatherFile.clear();
+  Session p = Session::load(kCornell, path);
+  p.solve();
+  EXPECT_EQ(errorOf([&] { p.saveVertexGather(dir.file("p.vg")); }),
+            "saveVertexGather: the session holds no vertex gather (solve first; method path gathers none)");
+}
+
+}  // namespace
+}  // namespace radray

@@ -3,7 +3,6 @@
 #include <cmath>
 
 #include <tbb/parallel_for.h>
-#include <tbb/task_arena.h>
 
 #include "core/progress.h"
 #include "raytrace/direct.h"
@@ -225,7 +224,8 @@ Rgb HybridIntegrator::gatherHere(const SurfacePoint& sp, const Vec3& n, const Ve
 }
 
 std::shared_ptr<const VertexGather> gatherAtVertices(const PreparedScene& scene, const RadiositySolution& solution,
-                                                     const VertexGatherOptions& options) {
+                                                     const VertexGatherOptions& options,
+                                                     const RenderContext& context) {
   VertexGatherStats st;
   const auto& fans = solution.fans();
   // The fan sides to gather: those the solve lit, not the black back of a one-sided material.
@@ -261,10 +261,8 @@ std::shared_ptr<const VertexGather> gatherAtVertices(const PreparedScene& scene,
   const HybridIntegrator integ(scene, &solution, ho);
   std::vector<Rgb> values(fans.size() * 2, Rgb(0.0f));
   std::vector<RayCounters> perFan(fans.size());
-  const int threads = options.threads > 0 ? options.threads : tbb::this_task_arena::max_concurrency();
-  tbb::task_arena arena(threads);
-  StageProgress progress(options.observer, "vertex gather", fans.size());
-  arena.execute([&] { tbb::parallel_for(size_t(0), fans.size(), [&](size_t f) {
+  StageProgress progress(context.observer, "vertex gather", fans.size());
+  context.arena.run([&] { tbb::parallel_for(size_t(0), fans.size(), [&](size_t f) {
     const RadiositySolution::Fan& fan = fans[f];
     const ElementNode& el = solution.mesh().node(fan.element);
     Hit h;

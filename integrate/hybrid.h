@@ -68,12 +68,13 @@ struct VertexGatherOptions {
   /// are near). 2^21 rays are about a 4-spp 256 x 256 render's camera rays and shadow rays.
   uint64_t maxTotalRays = uint64_t(1) << 21;
   uint64_t seed = 0;
-  int threads = 0;    ///< 0: all cores
   LampSet softLamps;  ///< HybridOptions::softLamps: the gather rays count these lamps' emission
-  Observer* observer = nullptr;  ///< progress ("vertex gather") and cancellation
 };
+/// Runs in `context`'s arena; progress ("vertex gather") and cancellation through its
+/// observer (its stats are not written: the caller records VertexGather::stats()).
 std::shared_ptr<const VertexGather> gatherAtVertices(const PreparedScene& scene, const RadiositySolution& solution,
-                                                     const VertexGatherOptions& options);
+                                                     const VertexGatherOptions& options,
+                                                     const RenderContext& context = {});
 
 /// Camera rays follow perfect mirrors (E S*) to the first non-mirror hit. There:
 ///  - emission seen directly (term "emission");

@@ -6,7 +6,6 @@
 #include <functional>
 
 #include <tbb/parallel_for.h>
-#include <tbb/task_arena.h>
 
 #include "raytrace/lights.h"
 #include "raytrace/sampler.h"
@@ -74,7 +73,8 @@ struct ClipScratch {
 
 }  // namespace
 
-LampVisibility::LampVisibility(const PreparedScene& scene, const RadiositySolution& solution, int threads) {
+LampVisibility::LampVisibility(const PreparedScene& scene, const RadiositySolution& solution,
+                               const RenderContext& context) {
   const ElementMesh& mesh = solution.mesh();
   mNodes = mesh.nodeCount();
   mAreaCount = std::min(scene.areaLights.size(), kMaxLamps);
@@ -155,9 +155,7 @@ LampVisibility::LampVisibility(const PreparedScene& scene, const RadiositySoluti
   const size_t jobs = tops.size() * lamps * 2;
   std::vector<std::vector<LeafBlockers>> found(jobs);
   std::vector<Stats> jobStats(jobs);
-  const int nt = threads > 0 ? threads : tbb::this_task_arena::max_concurrency();
-  tbb::task_arena arena(nt);
-  arena.execute([&] {
+  context.arena.run([&] {
     tbb::parallel_for(size_t(0), jobs, [&](size_t job) {
       const int32_t top = tops[job / (2 * lamps)];
       const size_t lamp = (job / 2) % lamps;
@@ -452,7 +450,8 @@ bool LampVisibility::exactIrradiance(size_t areaLamp, int32_t leaf, bool front, 
   return true;
 }
 
-LampSoftness judgeLampSoftness(const PreparedScene& scene, const RadiositySolution& solution, int threads) {
+LampSoftness judgeLampSoftness(const PreparedScene& scene, const RadiositySolution& solution,
+                               const RenderContext& context) {
   LampSoftness out;
   const size_t nArea = std::min(scene.areaLights.size(), LampVisibility::kMaxLamps);
   out.leastViewFactor.assign(scene.areaLights.size(), -1.0);
@@ -479,8 +478,6 @@ LampSoftness judgeLampSoftness(const PreparedScene& scene, const RadiositySoluti
     sides.push_back({DVec3(el.centroid()), DVec3(el.n), exponent});
     if (mat.twoSided) sides.push_back({DVec3(el.centroid()), -DVec3(el.n), exponent});
   }
-  const int nt = threads > 0 ? threads : tbb::this_task_arena::max_concurrency();
-  tbb::task_arena arena(nt);
   for (size_t i = 0; i < nArea; ++i) {
     const AreaLight& al = scene.areaLights[i];
     const PreparedShape& s = scene.shapes[al.shape];
@@ -489,7 +486,7 @@ LampSoftness judgeLampSoftness(const PreparedScene& scene, const RadiositySoluti
     // Per side: F = |sum over the lamp's triangles facing it of Lambert's sum over the
     // part above its plane| / 2 pi, the unoccluded view factor to the lamp.
     std::vector<double> f(sides.size(), 0.0);
-    arena.execute([&] {
+    context.arena.run([&] {
       tbb::parallel_for(size_t(0), sides.size(), [&](size_t k) {
         const Side& sd = sides[k];
         const Plane above{-sd.n, -glm::dot(sd.n, sd.x)};  // negative: n . (p - x) > 0
@@ -523,7 +520,7 @@ LampSoftness judgeLampSoftness(const PreparedScene& scene, const RadiositySoluti
     // on the lamp, none blocked. An occluder's contact shadow (a box on the ground under
     // an emitting dome) is finer than the solution's mesh; per-pixel samples show it.
     std::atomic<bool> blocked{false};
-    arena.execute([&] {
+    context.arena.run([&] {
       tbb::parallel_for(size_t(0), sides.size(), [&](size_t k) {
         if (!(f[k] > kGrazingViewFactor) || blocked.load(std::memory_order_relaxed)) return;
         Accel::prepareThread();

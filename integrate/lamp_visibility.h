@@ -16,6 +16,7 @@
 #include "radiosity/solution.h"
 #include "raytrace/lamp_set.h"
 #include "raytrace/prepared_scene.h"
+#include "raytrace/render_context.h"
 
 namespace radray {
 
@@ -64,7 +65,8 @@ class LampVisibility {
   /// corners: sampled there (PieceList in the .cpp).
 
   LampVisibility() = default;
-  LampVisibility(const PreparedScene& scene, const RadiositySolution& solution, int threads = 0);
+  /// Runs in `context`'s arena.
+  LampVisibility(const PreparedScene& scene, const RadiositySolution& solution, const RenderContext& context = {});
 
   /// Area lamp `i` is a flat polygon of constant emission (AreaLight::planar, no
   /// emission map): exactIrradiance handles it.
@@ -146,6 +148,8 @@ struct LampSoftness {
   std::vector<uint64_t> exponentSides; ///< of those, of a material with a Lambert exponent n_d != 1 (any: sharp)
   std::vector<bool> occluded;          ///< per area lamp: some side it lights sees part of it blocked (sharp)
 };
-LampSoftness judgeLampSoftness(const PreparedScene& scene, const RadiositySolution& solution, int threads = 0);
+/// Runs in `context`'s arena.
+LampSoftness judgeLampSoftness(const PreparedScene& scene, const RadiositySolution& solution,
+                               const RenderContext& context = {});
 
 }  // namespace radray

@@ -49,6 +49,7 @@ struct MethodContext {
   const RenderJob& job;
   RunStats& stats;
   Observer* observer;  ///< progress of the method's own set-up (the vertex gather)
+  const ThreadArena& arena;  ///< the run's threads (options.threads)
   /// The hybrid's vertex gather: in, one loaded (options.vertexGatherFile); out, the one
   /// prepareHybridInputs made. Null for the other methods.
   std::shared_ptr<const VertexGather>* vertexGather = nullptr;
@@ -108,7 +109,7 @@ HybridOptions prepareHybridInputs(const MethodContext& c) {
   o.localGatherRays = c.options.localGather;
   if (c.solution && o.closedFormLamps) {
     const auto t0 = Clock::now();
-    auto vis = std::make_shared<LampVisibility>(c.scene, *c.solution, c.options.threads);
+    auto vis = std::make_shared<LampVisibility>(c.scene, *c.solution, RenderContext{c.arena});
     c.stats.addStage("lamp visibility", since(t0));
     const LampVisibility::Stats& ls = vis->stats();
     c.stats.add("lamp_visibility.pairs", ls.pairs);
@@ -131,7 +132,7 @@ HybridOptions prepareHybridInputs(const MethodContext& c) {
     // Soft lamps: left to the gather, where there is one (docs/hybrid.md, "Soft lamps").
     if (o.gather > 0 || vertexRays > 0) {
       const auto t0 = Clock::now();
-      const LampSoftness soft = judgeLampSoftness(c.scene, *c.solution, c.options.threads);
+      const LampSoftness soft = judgeLampSoftness(c.scene, *c.solution, RenderContext{c.arena});
       c.stats.addStage("lamp softness", since(t0));
       o.softLamps = soft.soft;
       c.stats.add("soft_lamps", static_cast<uint64_t>(soft.soft.count(c.scene.areaLights.size())));
@@ -151,10 +152,8 @@ HybridOptions prepareHybridInputs(const MethodContext& c) {
     VertexGatherOptions vg;
     vg.rays = vertexRays;
     vg.seed = c.job.seed;
-    vg.threads = c.options.threads;
     vg.softLamps = o.softLamps;
-    vg.observer = c.observer;
-    o.vertexGather = gatherAtVertices(c.scene, *c.solution, vg);
+    o.vertexGather = gatherAtVertices(c.scene, *c.solution, vg, RenderContext{c.arena, c.observer, &c.stats});
     const VertexGatherStats& st = o.vertexGather->stats();
     c.stats.addStage("vertex gather", since(t0));
     c.stats.add("vertex_gather.points", st.points);
@@ -351,6 +350,7 @@ StagedScene stageLoad(const std::string& scenePath, SceneDesc* given, const Rend
 
   StagedScene s;
   s.options = options;
+  s.arena = ThreadArena(options.threads);
   s.scene = loadAndPrepare(scenePath, options, observer, stats, given);
   const std::string name = !options.method.empty()          ? options.method
                            : !s.scene->render.method.empty() ? s.scene->render.method
@@ -413,19 +413,20 @@ void stageSolve(StagedScene& s, Observer* observer, RunStats& stats) {
   }
   const auto& all = methods();
   const auto it = std::find_if(all.begin(), all.end(), [&](const Method& m) { return m.name == s.method; });
-  s.integrator = it->make(MethodContext{*s.scene, s.solution.get(), s.options, s.job, stats, observer,
+  s.integrator = it->make(MethodContext{*s.scene, s.solution.get(), s.options, s.job, stats, observer, s.arena,
                                         s.kind == RenderMethod::Hybrid ? &s.gather : nullptr});
 }
 
 Image stageRender(const StagedScene& s, const RenderJob& job, Observer* observer, RunStats& stats) {
   if (!s.integrator) throw Error("render before solve (internal: stageSolve makes the integrator)");
   if (s.options.timeBudget > 0.0) {
-    Image img = renderWithinBudget(*s.scene, *s.integrator, job, s.options.timeBudget, observer, stats);
+    Image img = renderWithinBudget(*s.scene, *s.integrator, job, s.options.timeBudget,
+                                   RenderContext{s.arena, observer, &stats});
     stats.spp = std::stoi(img.metadata()["spp"]);
     return img;
   }
   stats.spp = job.spp;
-  return renderImage(*s.scene, *s.integrator, job, observer, stats);
+  return renderImage(*s.scene, *s.integrator, job, RenderContext{s.arena, observer, &stats});
 }
 
 namespace {
@@ -508,7 +509,7 @@ RunStats solveScene(const std::string& scenePath, const RenderOptions& options, 
     RenderJob job;
     job.seed = options.seed.value_or(scene->render.seed);
     std::shared_ptr<const VertexGather> gather;
-    prepareHybridInputs(MethodContext{*scene, sol.get(), ho, job, stats, observer, &gather});
+    prepareHybridInputs(MethodContext{*scene, sol.get(), ho, job, stats, observer, ThreadArena(options.threads), &gather});
     const auto t1 = Clock::now();
     gather->save(options.vertexGatherOut);
     stats.addStage("write vertex gather", since(t1));

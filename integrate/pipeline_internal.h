@@ -31,6 +31,9 @@ struct StagedScene {
   RenderMethod kind = RenderMethod::Hybrid;  ///< the same, typed
   bool needsSolution = false; ///< the method reads a radiosity solution
   RenderJob job;              ///< the scene's view at its film size
+  /// The threads every parallel stage of this scene runs in (options.threads): the
+  /// render context's arena, built once (RenderContext, raytrace/render_context.h).
+  ThreadArena arena;
   SceneNeeds needs;
   bool solveWanted = false;   ///< needsSolution and (a diffuse surface is lit or a solution file is given)
   bool vertexGather = false;  ///< the hybrid's solve for a gather at the vertices

@@ -1,7 +1,6 @@
 #include "integrate/probe.h"
 
 #include <tbb/parallel_for.h>
-#include <tbb/task_arena.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -95,7 +94,7 @@ std::vector<ProbePoint> readProbePoints(const std::string& path) {
 
 std::vector<ProbeValue> probeIrradiance(const PreparedScene& scene, const RadiositySolution* solution,
                                         const std::vector<ProbePoint>& points, const ProbeSettings& settings,
-                                        RayCounters& counters) {
+                                        RayCounters& counters, const RenderContext& context) {
   std::vector<ProbeValue> values(points.size());
   std::vector<RayCounters> perPoint(points.size());
   const Vec3 ext = scene.boundsMax - scene.boundsMin;
@@ -147,9 +146,7 @@ std::vector<ProbeValue> probeIrradiance(const PreparedScene& scene, const Radios
     values[i].indirect = kPi * gathered / static_cast<float>(grid * grid);
   };
 
-  const int threads = settings.threads > 0 ? settings.threads : tbb::this_task_arena::max_concurrency();
-  tbb::task_arena arena(threads);
-  arena.execute([&] {
+  context.arena.run([&] {
     tbb::parallel_for(size_t(0), points.size(), [&](size_t i) {
       Accel::prepareThread();
       probeOne(i);
@@ -186,10 +183,10 @@ RunStats probeScene(const std::string& scenePath, const RenderOptions& options, 
   ps.directSamples = probe.directSamples;
   ps.gatherRays = probe.gatherRays;
   ps.seed = stats.seed;
-  ps.threads = options.threads;
   RayCounters rc;
   const auto t0 = std::chrono::steady_clock::now();
-  const std::vector<ProbeValue> values = probeIrradiance(*solved.scene, solved.solution.get(), points, ps, rc);
+  const std::vector<ProbeValue> values = probeIrradiance(*solved.scene, solved.solution.get(), points, ps, rc,
+                                                         RenderContext{ThreadArena(options.threads), observer, &stats});
   stats.addStage("probe", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
   stats.add("probe.points", points.size());
   stats.add("rays.probe_shadow", rc.shadow);

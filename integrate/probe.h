@@ -33,7 +33,6 @@ struct ProbeSettings {
   int directSamples = 4096;
   int gatherRays = 4096;  ///< rounded up to a square (stratified grid)
   uint64_t seed = 0;
-  int threads = 0;        ///< 0: all cores
 };
 
 /// Direct: the mean of `directSamples` estimateDirect() calls (raytrace/direct.h) with
@@ -44,7 +43,7 @@ struct ProbeSettings {
 /// Points are offset off any surface they lie on by 4e-6 of the scene's size.
 std::vector<ProbeValue> probeIrradiance(const PreparedScene& scene, const RadiositySolution* solution,
                                         const std::vector<ProbePoint>& points, const ProbeSettings& settings,
-                                        RayCounters& counters);
+                                        RayCounters& counters, const RenderContext& context = {});
 
 /// The output CSV: header x,y,z,direct_r,direct_g,direct_b,indirect_r,indirect_g,indirect_b.
 std::string probeCsv(const std::vector<ProbePoint>& points, const std::vector<ProbeValue>& values);

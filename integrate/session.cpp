@@ -384,7 +384,8 @@ Frame Session::render(const FrameOptions& frame) {
   if (!(frame.timeBudget >= 0.0)) throw Error("render: the time budget must not be negative");
   if (frame.timeBudget > 0.0) {
     Image img =
-        renderWithinBudget(*s.scene, *s.integrator, job, frame.timeBudget, &mImpl->observer, out.stats);
+        renderWithinBudget(*s.scene, *s.integrator, job, frame.timeBudget,
+                           RenderContext{s.arena, &mImpl->observer, &out.stats});
     out.stats.spp = std::stoi(img.metadata()["spp"]);
     out.image = std::move(img);
   } else {

@@ -13,6 +13,12 @@ void blendImages(Image& a, const Image& b, double wa, double wb) {
 
 Image renderWithinBudget(const PreparedScene& scene, const Integrator& integrator, const RenderJob& job,
                          double seconds, Observer* observer, RunStats& stats) {
+  return renderWithinBudget(scene, integrator, job, seconds,
+                            RenderContext{ThreadArena(job.threads), observer, &stats});
+}
+
+Image renderWithinBudget(const PreparedScene& scene, const Integrator& integrator, const RenderJob& job,
+                         double seconds, const RenderContext& context) {
   const auto t0 = std::chrono::steady_clock::now();
   auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
   Image acc;
@@ -26,7 +32,7 @@ Image renderWithinBudget(const PreparedScene& scene, const Integrator& integrato
     RenderJob j = job;
     j.spp = spp;
     j.seed = hashCombine(job.seed, static_cast<uint64_t>(pass));
-    Image img = renderImage(scene, integrator, j, observer, stats);
+    Image img = renderImage(scene, integrator, j, context);  // one arena for every pass
     if (img.metadata().count("radray:partial")) {
       // Cancelled mid-pass: keep the finished passes (a partial pass would darken them).
       if (pass == 0) {

@@ -11,6 +11,7 @@
 #include "radray/observer.h"
 #include "radray/stats.h"
 #include "raytrace/prepared_scene.h"
+#include "raytrace/render_context.h"
 #include "raytrace/sampler.h"
 
 namespace radray {
@@ -64,7 +65,7 @@ struct RenderJob {
   int height = 0;
   int spp = 1;
   uint64_t seed = 0;
-  int threads = 0;  ///< 0 = all cores
+  int threads = 0;  ///< 0 = all cores; read only by the overloads without a RenderContext
   FilterType filter = FilterType::Tent;
   float filterRadius = 1.0f;
   int tileSize = 32;
@@ -96,6 +97,11 @@ constexpr int kAdaptiveMaxFactor = 16;
 /// stream: the image depends on the seed only, not on threads or tile order.
 /// Channels: R,G,B, one layer per term ("direct.R", ...), albedo.RGB, N.XYZ, Z.
 /// A non-finite sample is dropped, counted, and its first occurrence reported.
+/// Runs in `context`'s arena (job.threads is not read), reports to its observer and
+/// stats.
+Image renderImage(const PreparedScene& scene, const Integrator& integrator, const RenderJob& job,
+                  const RenderContext& context);
+/// The same in an arena of job.threads of its own (tests, one-off renders).
 Image renderImage(const PreparedScene& scene, const Integrator& integrator, const RenderJob& job,
                   Observer* observer, RunStats& stats);
 
@@ -106,6 +112,9 @@ void blendImages(Image& a, const Image& b, double wa, double wb);
 /// own seed derived from job.seed), averaged by their sample counts; a pass that would
 /// not finish in the time left (predicted from the passes so far) is not started. At
 /// least one pass always runs. job.spp is ignored; the metadata "spp" is the total.
+Image renderWithinBudget(const PreparedScene& scene, const Integrator& integrator, const RenderJob& job,
+                         double seconds, const RenderContext& context);
+/// The same in an arena of job.threads of its own.
 Image renderWithinBudget(const PreparedScene& scene, const Integrator& integrator, const RenderJob& job,
                          double seconds, Observer* observer, RunStats& stats);
 

@@ -1,6 +1,5 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
-#include <tbb/task_arena.h>
 
 #include <chrono>
 #include <cmath>
@@ -38,6 +37,14 @@ Vec2 sampleFilter(FilterType filter, float radius, Vec2 u) {
 
 Image renderImage(const PreparedScene& scene, const Integrator& integrator, const RenderJob& job,
                   Observer* observer, RunStats& stats) {
+  return renderImage(scene, integrator, job, RenderContext{ThreadArena(job.threads), observer, &stats});
+}
+
+Image renderImage(const PreparedScene& scene, const Integrator& integrator, const RenderJob& job,
+                  const RenderContext& context) {
+  Observer* observer = context.observer;
+  RunStats unused;
+  RunStats& stats = context.stats ? *context.stats : unused;
   const std::vector<std::string> terms = integrator.termNames();
   const int nTerms = static_cast<int>(terms.size());
   std::vector<std::string> channels = {"R", "G", "B"};
@@ -200,10 +207,9 @@ Image renderImage(const PreparedScene& scene, const Integrator& integrator, cons
   };
 
   const auto t0 = std::chrono::steady_clock::now();
-  const int threads = job.threads > 0 ? job.threads : tbb::this_task_arena::max_concurrency();
-  tbb::task_arena arena(threads);
+  const int threads = context.arena.threads();
   for (int pass = 0; pass < passes && !cancelled; ++pass)
-    arena.execute([&] {
+    context.arena.run([&] {
       tbb::parallel_for(tbb::blocked_range<int>(0, pass == 0 ? nTiles : job.height, 1), [&](const tbb::blocked_range<int>& r) {
         for (int t = r.begin(); t < r.end(); ++t) renderTile(t, pass);
       });

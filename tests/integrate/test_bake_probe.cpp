@@ -216,9 +216,8 @@ TEST(Probe, PointUnderASquareLampMatchesTheCornerFormula) {
                                   (cornerFormFactor(0.5, 0.25, 0.5) + cornerFormFactor(1.5, 0.25, 0.5) +
                                    cornerFormFactor(0.5, 0.75, 0.5) + cornerFormFactor(1.5, 0.75, 0.5))};
   ProbeSettings ps;
-  ps.threads = 2;
   RayCounters rc;
-  const std::vector<ProbeValue> v = probeIrradiance(*s.scene, s.solution.get(), pts, ps, rc);
+  const std::vector<ProbeValue> v = probeIrradiance(*s.scene, s.solution.get(), pts, ps, rc, RenderContext{ThreadArena(2)});
   for (size_t i = 0; i < pts.size(); ++i) {
     for (int c = 0; c < 3; ++c) {
       EXPECT_NEAR(v[i].direct[c] / expected[i], 1.0, 5e-3) << "point " << i;
@@ -227,7 +226,7 @@ TEST(Probe, PointUnderASquareLampMatchesTheCornerFormula) {
     RecordProperty("relative_error_" + std::to_string(i), std::to_string(v[i].direct[0] / expected[i] - 1.0));
   }
   // Facing away from the lamp: nothing.
-  const std::vector<ProbeValue> away = probeIrradiance(*s.scene, s.solution.get(), {{Vec3(1, 0.5f, 0), Vec3(0, 0, -1)}}, ps, rc);
+  const std::vector<ProbeValue> away = probeIrradiance(*s.scene, s.solution.get(), {{Vec3(1, 0.5f, 0), Vec3(0, 0, -1)}}, ps, rc, RenderContext{ThreadArena(2)});
   EXPECT_EQ(maxComponent(away[0].direct), 0.0f);
 }
 
@@ -254,9 +253,8 @@ TEST_P(ProbeFurnace, DirectIsPiLAndInterreflectedIsPiLRhoOverOneMinusRho) {
                                        {Vec3(0.2f, 0.1f, -1.0f), Vec3(0, 0, 1)},
                                        {Vec3(0.99f, 0.99f, -0.99f), glm::normalize(Vec3(-1, -1, 1))}};
   ProbeSettings ps;
-  ps.threads = 2;
   RayCounters rc;
-  const std::vector<ProbeValue> v = probeIrradiance(*scene, sol.get(), pts, ps, rc);
+  const std::vector<ProbeValue> v = probeIrradiance(*scene, sol.get(), pts, ps, rc, RenderContext{ThreadArena(2)});
   double worstDirect = 0.0, worstIndirect = 0.0;
   for (size_t i = 0; i < pts.size(); ++i)
     for (int c = 0; c < 3; ++c) {
@@ -283,10 +281,9 @@ TEST(Probe, AmbientLightIsInterreflectedForEscapingRays) {
   RunStats stats;
   const auto sol = solveRadiosity(*scene, ro, nullptr, stats);
   ProbeSettings ps;
-  ps.threads = 2;
   RayCounters rc;
   // Above the floor, looking up: the whole sky, E = pi L_a; no lamps: no direct light.
-  const auto v = probeIrradiance(*scene, sol.get(), {{Vec3(0, 0, 0.0f), Vec3(0, 0, 1)}}, ps, rc);
+  const auto v = probeIrradiance(*scene, sol.get(), {{Vec3(0, 0, 0.0f), Vec3(0, 0, 1)}}, ps, rc, RenderContext{ThreadArena(2)});
   EXPECT_NEAR(v[0].indirect[0], kPi * 0.25f, 1e-5);
   EXPECT_EQ(maxComponent(v[0].direct), 0.0f);
 }

@@ -103,10 +103,9 @@ TEST(Hybrid, VertexGatherIsTheSameOnAnyThreadCount) {
     const auto sol = solve(*scene, 200);
     VertexGatherOptions vg;
     vg.rays = 16;
-    vg.threads = threads;
     vg.seed = 7;
     HybridOptions ho;
-    ho.vertexGather = gatherAtVertices(*scene, *sol, vg);
+    ho.vertexGather = gatherAtVertices(*scene, *sol, vg, RenderContext{ThreadArena(threads)});
     HybridIntegrator h(*scene, sol.get(), ho);
     RunStats stats;
     return renderImage(*scene, h, jobFor(*scene, 2, 1), nullptr, stats);

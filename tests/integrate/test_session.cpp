@@ -11,6 +11,7 @@
 #include <cstring>
 #include <thread>
 
+#include "../bit_identical.h"
 #include "radray/radray.h"
 #include "radray/scene_builder.h"
 #include "radray/session.h"
@@ -30,16 +31,7 @@ double meanOf(const Image& img, const std::string& channel) {
   return s / (double(img.width()) * img.height());
 }
 
-/// Every channel of every pixel equal, bit for bit (and the same channel names).
-void expectBitIdentical(const Image& a, const Image& b) {
-  ASSERT_EQ(a.width(), b.width());
-  ASSERT_EQ(a.height(), b.height());
-  ASSERT_EQ(a.channelNames(), b.channelNames());
-  size_t differ = 0;
-  for (size_t i = 0; i < a.data().size(); ++i)
-    if (std::memcmp(&a.data()[i], &b.data()[i], sizeof(float)) != 0) ++differ;
-  EXPECT_EQ(differ, 0u) << "of " << a.data().size() << " values";
-}
+using test::expectBitIdentical;
 
 /// scenes/hard/furnace_099.json built by hand: a closed box of albedo 0.99 whose inside
 /// emits radiance 1, seen from inside.

@@ -8,6 +8,7 @@
 #include <fstream>
 
 #include "../raytrace/scene_builder.h"
+#include "../bit_identical.h"
 #include "../temp_dir.h"
 #include "core/scene_desc.h"
 #include "integrate/hybrid.h"
@@ -21,15 +22,7 @@ namespace {
 
 const std::string kCornell = std::string(RADRAY_SOURCE_DIR) + "/scenes/cornell-box/scene.xml";
 
-void expectBitIdentical(const Image& a, const Image& b) {
-  ASSERT_EQ(a.width(), b.width());
-  ASSERT_EQ(a.height(), b.height());
-  ASSERT_EQ(a.channelNames(), b.channelNames());
-  size_t differ = 0;
-  for (size_t i = 0; i < a.data().size(); ++i)
-    if (std::memcmp(&a.data()[i], &b.data()[i], sizeof(float)) != 0) ++differ;
-  EXPECT_EQ(differ, 0u) << "of " << a.data().size() << " values";
-}
+using test::expectBitIdentical;
 
 std::string errorOf(const std::function<void()>& f) {
   try {

@@ -44,11 +44,15 @@ ShadingModel parseShadingModel(const RenderOptions& o) {
 
 struct MethodContext {
   const PreparedScene& scene;
-  RadiositySolution* solution;  ///< the hybrid adds its vertex gather to it
+  const RadiositySolution* solution;  ///< never written after the solve
   const RenderOptions& options;
   const RenderJob& job;
   RunStats& stats;
   Observer* observer;  ///< progress of the method's own set-up (the vertex gather)
+  const ThreadArena& arena;  ///< the run's threads (options.threads)
+  /// The hybrid's vertex gather: in, one loaded (options.vertexGatherFile); out, the one
+  /// prepareHybridInputs made. Null for the other methods.
+  std::shared_ptr<const VertexGather>* vertexGather = nullptr;
 };
 
 struct Method {
@@ -105,7 +109,7 @@ HybridOptions prepareHybridInputs(const MethodContext& c) {
   o.localGatherRays = c.options.localGather;
   if (c.solution && o.closedFormLamps) {
     const auto t0 = Clock::now();
-    auto vis = std::make_shared<LampVisibility>(c.scene, *c.solution, c.options.threads);
+    auto vis = std::make_shared<LampVisibility>(c.scene, *c.solution, RenderContext{c.arena});
     c.stats.addStage("lamp visibility", since(t0));
     const LampVisibility::Stats& ls = vis->stats();
     c.stats.add("lamp_visibility.pairs", ls.pairs);
@@ -128,7 +132,7 @@ HybridOptions prepareHybridInputs(const MethodContext& c) {
     // Soft lamps: left to the gather, where there is one (docs/hybrid.md, "Soft lamps").
     if (o.gather > 0 || vertexRays > 0) {
       const auto t0 = Clock::now();
-      const LampSoftness soft = judgeLampSoftness(c.scene, *c.solution, c.options.threads);
+      const LampSoftness soft = judgeLampSoftness(c.scene, *c.solution, RenderContext{c.arena});
       c.stats.addStage("lamp softness", since(t0));
       o.softLamps = soft.soft;
       c.stats.add("soft_lamps", static_cast<uint64_t>(soft.soft.count(c.scene.areaLights.size())));
@@ -139,21 +143,25 @@ HybridOptions prepareHybridInputs(const MethodContext& c) {
                         "direct light is not kept per lamp: every area lamp is sampled per pixel");
     }
   }
-  if (c.solution && o.gather == 0 && vertexRays > 0 && !c.solution->hasGatheredIndirect()) {
+  std::shared_ptr<const VertexGather> given = c.vertexGather ? *c.vertexGather : nullptr;
+  if (given) {
+    o.vertexGather = std::move(given);
+    c.stats.decisions.emplace_back("vertex gather", "read from the file given (gathered over this solution)");
+  } else if (c.solution && o.gather == 0 && vertexRays > 0) {
     const auto t0 = Clock::now();
     VertexGatherOptions vg;
     vg.rays = vertexRays;
     vg.seed = c.job.seed;
-    vg.threads = c.options.threads;
     vg.softLamps = o.softLamps;
-    vg.observer = c.observer;
-    const VertexGatherStats st = gatherAtVertices(c.scene, *c.solution, vg);
+    o.vertexGather = gatherAtVertices(c.scene, *c.solution, vg, RenderContext{c.arena, c.observer, &c.stats});
+    const VertexGatherStats& st = o.vertexGather->stats();
     c.stats.addStage("vertex gather", since(t0));
     c.stats.add("vertex_gather.points", st.points);
     c.stats.add("vertex_gather.rays_per_point", st.raysPerPoint);
     c.stats.add("rays.vertex_gather", st.rays);
     c.stats.add("rays.vertex_gather_shadow", st.shadowRays);
   }
+  if (c.vertexGather) *c.vertexGather = o.vertexGather;
   return o;
 }
 
@@ -342,6 +350,7 @@ StagedScene stageLoad(const std::string& scenePath, SceneDesc* given, const Rend
 
   StagedScene s;
   s.options = options;
+  s.arena = ThreadArena(options.threads);
   s.scene = loadAndPrepare(scenePath, options, observer, stats, given);
   const std::string name = !options.method.empty()          ? options.method
                            : !s.scene->render.method.empty() ? s.scene->render.method
@@ -379,6 +388,18 @@ StagedScene stageLoad(const std::string& scenePath, SceneDesc* given, const Rend
   stats.decisions = s.needs.decisions;
   s.solveWanted = s.needsSolution && (s.needs.radiosityPass || !options.solution.empty());
   s.vertexGather = gathersAtVertices(s.kind, options);
+  if (!options.vertexGatherFile.empty()) {
+    // A gather belongs to the solution it was gathered over: only with that solution's file.
+    if (s.kind != RenderMethod::Hybrid)
+      throw Error("a vertex gather file ('" + options.vertexGatherFile + "') is read by method hybrid only, not " +
+                  name);
+    if (options.solution.empty())
+      throw Error("a vertex gather file ('" + options.vertexGatherFile +
+                  "') needs the solution file it was gathered over (--solution)");
+    if (!s.vertexGather)
+      throw Error("a vertex gather file ('" + options.vertexGatherFile +
+                  "') with --gather or --vertex-gather 0: those read no vertex gather");
+  }
   return s;
 }
 
@@ -390,20 +411,27 @@ void stageSolveRadiosity(StagedScene& s, Observer* observer, RunStats& stats) {
 void stageSolve(StagedScene& s, Observer* observer, RunStats& stats) {
   if (s.integrator) return;
   stageSolveRadiosity(s, observer, stats);
+  if (s.solution && !s.options.vertexGatherFile.empty()) {
+    const auto t0 = Clock::now();
+    s.gather = VertexGather::load(s.options.vertexGatherFile, *s.solution);
+    stats.addStage("load vertex gather", since(t0));
+  }
   const auto& all = methods();
   const auto it = std::find_if(all.begin(), all.end(), [&](const Method& m) { return m.name == s.method; });
-  s.integrator = it->make(MethodContext{*s.scene, s.solution.get(), s.options, s.job, stats, observer});
+  s.integrator = it->make(MethodContext{*s.scene, s.solution.get(), s.options, s.job, stats, observer, s.arena,
+                                        s.kind == RenderMethod::Hybrid ? &s.gather : nullptr});
 }
 
 Image stageRender(const StagedScene& s, const RenderJob& job, Observer* observer, RunStats& stats) {
   if (!s.integrator) throw Error("render before solve (internal: stageSolve makes the integrator)");
   if (s.options.timeBudget > 0.0) {
-    Image img = renderWithinBudget(*s.scene, *s.integrator, job, s.options.timeBudget, observer, stats);
+    Image img = renderWithinBudget(*s.scene, *s.integrator, job, s.options.timeBudget,
+                                   RenderContext{s.arena, observer, &stats});
     stats.spp = std::stoi(img.metadata()["spp"]);
     return img;
   }
   stats.spp = job.spp;
-  return renderImage(*s.scene, *s.integrator, job, observer, stats);
+  return renderImage(*s.scene, *s.integrator, job, RenderContext{s.arena, observer, &stats});
 }
 
 namespace {
@@ -475,6 +503,22 @@ RunStats solveScene(const std::string& scenePath, const RenderOptions& options, 
   const auto t0 = Clock::now();
   sol->save(solutionPath);
   stats.addStage("write", since(t0));
+  if (!options.vertexGatherOut.empty()) {
+    // The hybrid's own set-up over this solution (soft lamps, then the gather), as
+    // `render --solution` would run it: rendering with the file gives the same image.
+    if (options.gather > 0 || options.vertexGather == 0)
+      throw Error("a vertex gather file ('" + options.vertexGatherOut +
+                  "') with --gather or --vertex-gather 0: those make no vertex gather");
+    RenderOptions ho = options;
+    ho.closedFormLamps = false;  // the lamp visibility is the render's; the gather does not read it
+    RenderJob job;
+    job.seed = options.seed.value_or(scene->render.seed);
+    std::shared_ptr<const VertexGather> gather;
+    prepareHybridInputs(MethodContext{*scene, sol.get(), ho, job, stats, observer, ThreadArena(options.threads), &gather});
+    const auto t1 = Clock::now();
+    gather->save(options.vertexGatherOut);
+    stats.addStage("write vertex gather", since(t1));
+  }
   return stats;
 }
 

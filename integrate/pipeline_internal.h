@@ -8,6 +8,7 @@
 
 #include "core/scene_desc.h"
 #include "integrate/analysis.h"
+#include "integrate/vertex_gather.h"
 #include "radiosity/radiosity.h"
 #include "radray/radray.h"
 #include "radray/session.h"
@@ -30,10 +31,16 @@ struct StagedScene {
   RenderMethod kind = RenderMethod::Hybrid;  ///< the same, typed
   bool needsSolution = false; ///< the method reads a radiosity solution
   RenderJob job;              ///< the scene's view at its film size
+  /// The threads every parallel stage of this scene runs in (options.threads): the
+  /// render context's arena, built once (RenderContext, raytrace/render_context.h).
+  ThreadArena arena;
   SceneNeeds needs;
   bool solveWanted = false;   ///< needsSolution and (a diffuse surface is lit or a solution file is given)
   bool vertexGather = false;  ///< the hybrid's solve for a gather at the vertices
-  std::unique_ptr<RadiositySolution> solution;
+  std::unique_ptr<const RadiositySolution> solution;  ///< never written after the solve
+  /// The hybrid's vertex gather (gathered by stageSolve, or read from
+  /// options.vertexGatherFile); null for the other methods or without one.
+  std::shared_ptr<const VertexGather> gather;
   std::unique_ptr<Integrator> integrator;  ///< null until stageSolve
 };
 

@@ -97,12 +97,8 @@ int main(int argc, char** argv) {
           }
           // Point, spot and directional lamps straight (no ray finds them): E / pi, in
           // the cosine estimator's units.
-          for (const PointLight& lamp : scene.lights) {
-            LightSample ls;
-            if (!sampleLamp(lamp, sp, ls)) continue;
-            const float c = glm::dot(nside, ls.wi);
-            if (c > 0.0f) sum += double(shadowTransmittance(scene, ls.shadowRay)[ch] * ls.irradiance[ch]) * c * kInvPi;
-          }
+          uint64_t lampRays = 0;
+          sum += double(pointLampsIrradiance(scene, sp, nside, lampRays)[ch]) * kInvPi;
           Vec3 wi;
           float pe = 0.0f;
           if (env.canSample() && env.sample(rng.next2D(), wi, pe) && pe > 0.0f) {

@@ -193,12 +193,14 @@ FormFactorSample FormFactorEstimator::run(int32_t recv, int recvSide, int32_t sr
   double fqs[kMaxRule];
   double fine7 = -1.0;
   if (rule.points.size() > kMaxRule) throw std::logic_error("triangle rule with more than 16 points");
-  for (size_t q = 0; q < rule.points.size(); ++q) {
-    const glm::dvec3& l = rule.points[q];
+  // Lambert's formula at receiver point l (barycentric); 0 unless the source side faces
+  // it (the point strictly in front of the source's plane).
+  auto lambertAt = [&](const glm::dvec3& l) {
     const DVec3 x = l.x * rv[0] + l.y * rv[1] + l.z * rv[2];
-    // The source side must face x (x strictly in front of the source's plane).
-    double fq = 0.0;
-    if (glm::dot(x - sv[0], ns) > 0.0) fq = pointPolygonFormFactor(x, nr, sv, 3);
+    return glm::dot(x - sv[0], ns) > 0.0 ? pointPolygonFormFactor(x, nr, sv, 3) : 0.0;
+  };
+  for (size_t q = 0; q < rule.points.size(); ++q) {
+    const double fq = lambertAt(rule.points[q]);
     fqs[q] = fq;
     fmin = std::min(fmin, fq);
     fmax = std::max(fmax, fq);
@@ -216,11 +218,7 @@ FormFactorSample FormFactorEstimator::run(int32_t recv, int recvSide, int32_t sr
   if (link && out.unoccluded > 0.0 && rule.points.size() < 7) {
     const TriangleRule& fine = triangleRule(7);
     fine7 = 0.0;
-    for (size_t q = 0; q < fine.points.size(); ++q) {
-      const glm::dvec3& l = fine.points[q];
-      const DVec3 x = l.x * rv[0] + l.y * rv[1] + l.z * rv[2];
-      if (glm::dot(x - sv[0], ns) > 0.0) fine7 += fine.weights[q] * pointPolygonFormFactor(x, nr, sv, 3);
-    }
+    for (size_t q = 0; q < fine.points.size(); ++q) fine7 += fine.weights[q] * lambertAt(fine.points[q]);
   }
   // The stratification grid: all of raysPerPoint, or as many as the transfer needs.
   const int grid = mGrid > 0 ? gridFor(out.unoccluded, raysPerUnitF) : 0;

@@ -96,22 +96,13 @@ SideSource SourceEvaluator::evaluate(int32_t node, int side, uint64_t& rays) con
     Rgb sum(0.0f), sumSpecular(0.0f), sumSun(0.0f);
     float lo = std::numeric_limits<float>::infinity(), hi = 0.0f;
     const float rhoMax = maxComponent(out.rho);
+    const Rgb sunE = haveSun ? env.sunIrradiance(nside) : Rgb(0.0f);  // unshadowed, the same at every point
     for (int gy = 0; gy < g; ++gy)
       for (int gx = 0; gx < g; ++gx) {
         const Vec2 u = rng.next2D();
         const double u1 = (gx + u.x) / g, u2 = (gy + u.y) / g, su = std::sqrt(u1);
         const SurfacePoint sp = nodeSurfacePoint(mScene, n, glm::dvec3(1.0 - su, u2 * su, su * (1.0 - u2)));
-        Rgb h(0.0f);
-        for (const PointLight& lamp : mScene.lights) {
-          LightSample ls;
-          if (!sampleLamp(lamp, sp, ls)) continue;
-          const float c = glm::dot(nside, ls.wi);
-          if (c <= 0.0f) continue;
-          ++rays;
-          const Rgb through = shadowTransmittance(mScene, ls.shadowRay);  // opaque: 0; panes pass light
-          if (!(maxComponent(through) > 0.0f)) continue;
-          h += through * ls.irradiance * c;
-        }
+        Rgb h = pointLampsIrradiance(mScene, sp, nside, rays);
         sum += h;
         if (haveSun) {
           Vec3 wi;
@@ -124,10 +115,9 @@ SideSource SourceEvaluator::evaluate(int32_t node, int side, uint64_t& rays) con
           // refined every sunlit element to the floor.
           const Vec2 r = rng.next2D();
           const Vec2 us((gy + r.x) / g, (gx + r.y) / g);
-          const Rgb e = env.sunIrradiance(nside);
-          if (maxComponent(e) > 0.0f && env.sampleSun(us, wi, pdf) && glm::dot(nside, wi) > 0.0f) {
+          if (maxComponent(sunE) > 0.0f && env.sampleSun(us, wi, pdf) && glm::dot(nside, wi) > 0.0f) {
             ++rays;
-            const Rgb hs = shadowTransmittance(mScene, spawnRay(sp, wi)) * e;
+            const Rgb hs = shadowTransmittance(mScene, spawnRay(sp, wi)) * sunE;
             sumSun += hs;
             h += hs;
           }

@@ -200,6 +200,21 @@ bool intersectThroughPanes(const PreparedScene& scene, Ray ray, Hit& hit, Rgb& t
   return true;
 }
 
+Rgb pointLampsIrradiance(const PreparedScene& scene, const SurfacePoint& sp, const Vec3& n, uint64_t& shadowRays) {
+  Rgb h(0.0f);
+  for (const PointLight& lamp : scene.lights) {
+    LightSample ls;
+    if (!sampleLamp(lamp, sp, ls)) continue;
+    const float c = glm::dot(n, ls.wi);
+    if (c <= 0.0f) continue;
+    ++shadowRays;
+    const Rgb through = shadowTransmittance(scene, ls.shadowRay);  // opaque: 0; panes pass light
+    if (!(maxComponent(through) > 0.0f)) continue;
+    h += through * ls.irradiance * c;
+  }
+  return h;
+}
+
 Rgb shadowTransmittance(const PreparedScene& scene, const Ray& shadowRay) {
   if (!scene.thinPanes) return scene.accel->occluded(shadowRay) ? Rgb(0.0f) : Rgb(1.0f);
   Hit hit;

@@ -57,6 +57,10 @@ float areaLampPdf(const PreparedScene& scene, const AreaLight& light, const Vec3
 /// which is how a lamp or the sky lights a room through a window in every method.
 /// Rgb(1) when nothing is in the way; one occlusion query when the scene has no pane.
 Rgb shadowTransmittance(const PreparedScene& scene, const Ray& shadowRay);
+/// Irradiance at `sp` on a plane of unit normal `n` straight from the point, spot and
+/// directional lamps (sampleLamp), each shadow-tested through panes; `shadowRays`
+/// counts the rays cast.
+Rgb pointLampsIrradiance(const PreparedScene& scene, const SurfacePoint& sp, const Vec3& n, uint64_t& shadowRays);
 /// The first surface along `ray` that is not a thin pane: true and `hit` when there is
 /// one, and `transmittance` the panes' product before it (as above; Rgb(1) when none).
 bool intersectThroughPanes(const PreparedScene& scene, Ray ray, Hit& hit, Rgb& transmittance);

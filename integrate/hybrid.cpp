@@ -228,29 +228,57 @@ std::shared_ptr<const VertexGather> gatherAtVertices(const PreparedScene& scene,
                                                      const RenderContext& context) {
   VertexGatherStats st;
   const auto& fans = solution.fans();
-  // The fan sides to gather: those the solve lit, not the black back of a one-sided material.
+  const auto& leaves = solution.leaves();
+  const ElementMesh& mesh = solution.mesh();
+  // The sides to gather: those the solve lit, not the black back of a one-sided material.
   // The solve sees glass as opaque (radiosity/ reads no glass yet), so a side it left
   // dark may be lit through glass, which the gather's rays pass: with glass in the scene
   // every diffuse side is gathered.
   bool glass = false;
   for (const Material& m : scene.materials) glass |= m.hasGlass();
-  std::vector<uint8_t> wanted(fans.size() * 2, 0);
-  size_t count = 0;
-  for (size_t f = 0; f < fans.size(); ++f)
+  auto wantedSide = [&](int32_t element, int side) {
+    const Material& mat = scene.materials[scene.shapes[mesh.node(element).shape].material];
+    const SideValues& v = solution.values(element, side);
+    const bool lit = maxComponent(v.total - v.emitted) > 0.0f || (glass && mat.hasDiffuse());
+    return (side == 0 || mat.twoSided) && lit;
+  };
+  // Points 0 .. fans - 1 are the fans (gathered a twentieth of the way into their largest
+  // element), the rest the leaves (their means, for the bubble: options.leafMeans).
+  const size_t points = fans.size() + (options.leafMeans ? leaves.size() : 0);
+  std::vector<uint8_t> wanted(points * 2, 0);
+  size_t count = 0, fanCount = 0;
+  for (size_t i = 0; i < points; ++i)
     for (int side = 0; side < 2; ++side) {
-      const Material& mat = scene.materials[scene.shapes[fans[f].shape].material];
-      const SideValues& v = solution.values(fans[f].element, side);
-      const bool lit = maxComponent(v.total - v.emitted) > 0.0f || (glass && mat.hasDiffuse());
-      const bool want = (side == 0 || mat.twoSided) && lit;
-      wanted[f * 2 + static_cast<size_t>(side)] = want;
+      const bool want = wantedSide(i < fans.size() ? fans[i].element : leaves[i - fans.size()], side);
+      wanted[i * 2 + static_cast<size_t>(side)] = want;
       count += want;
+      fanCount += want && i < fans.size();
     }
+  // The budget holds the fans' rays (the leaves' means add about as many again).
   int grid = std::max(1, static_cast<int>(std::ceil(std::sqrt(double(std::max(1, options.rays))) - 1e-9)));
-  if (count > 0 && uint64_t(grid) * grid * count > options.maxTotalRays)
+  if (fanCount > 0 && uint64_t(grid) * grid * fanCount > options.maxTotalRays)
     grid = std::max(std::min(grid, 4),
-                    static_cast<int>(std::floor(std::sqrt(double(options.maxTotalRays) / double(count)))));
+                    static_cast<int>(std::floor(std::sqrt(double(options.maxTotalRays) / double(fanCount)))));
   const uint32_t rays = static_cast<uint32_t>(grid * grid);
   st.raysPerPoint = rays;
+  // A leaf's mean is read over its whole area, so its rays go with its area (the image's
+  // error from it grows with the area it covers): a point's count for a leaf of the median
+  // area, from a quarter of it (at least 4) to 8 times it. The median, not the mean: a
+  // ground plane's few huge leaves would set a mean (the classroom's: 16 times the rays).
+  std::vector<uint32_t> leafRays(points - fans.size(), rays);
+  if (!leafRays.empty()) {
+    std::vector<float> areas;
+    for (size_t l = 0; l < leafRays.size(); ++l)
+      if (wanted[(fans.size() + l) * 2] || wanted[(fans.size() + l) * 2 + 1]) areas.push_back(mesh.node(leaves[l]).area);
+    if (!areas.empty()) {
+      std::nth_element(areas.begin(), areas.begin() + static_cast<std::ptrdiff_t>(areas.size() / 2), areas.end());
+      const double median = std::max(double(areas[areas.size() / 2]), 1e-30);
+      for (size_t l = 0; l < leafRays.size(); ++l) {
+        const double scale = std::clamp(double(mesh.node(leaves[l]).area) / median, 0.25, 8.0);
+        leafRays[l] = std::max<uint32_t>(4, static_cast<uint32_t>(std::lround(rays * scale)));
+      }
+    }
+  }
   HybridOptions ho;
   ho.shading = Shading::Gouraud;
   // Lamps sampled, not in closed form: the gather's 256 rays average the lamp samples'
@@ -259,43 +287,92 @@ std::shared_ptr<const VertexGather> gatherAtVertices(const PreparedScene& scene,
   ho.closedFormLamps = false;
   ho.softLamps = options.softLamps;
   const HybridIntegrator integ(scene, &solution, ho);
-  std::vector<Rgb> values(fans.size() * 2, Rgb(0.0f));
-  std::vector<RayCounters> perFan(fans.size());
-  StageProgress progress(context.observer, "vertex gather", fans.size());
-  context.arena.run([&] { tbb::parallel_for(size_t(0), fans.size(), [&](size_t f) {
-    const RadiositySolution::Fan& fan = fans[f];
-    const ElementNode& el = solution.mesh().node(fan.element);
+  std::vector<Rgb> values(points * 2, Rgb(0.0f));
+  std::vector<float> variance(points * 2, 0.0f);  // of a leaf side's mean (luminance)
+  std::vector<RayCounters> counters(points);
+  StageProgress progress(context.observer, "vertex gather", points);
+  auto pointAt = [&](const ElementNode& el, const Vec2& b) {
     Hit h;
-    h.shape = fan.shape;
+    h.shape = el.shape;
     h.prim = el.prim;
-    h.b1 = fan.insideBary.x;
-    h.b2 = fan.insideBary.y;
+    h.b1 = b.x;
+    h.b2 = b.y;
     h.t = 0.0f;
-    const SurfacePoint sp = scene.surfacePoint(h);
+    return scene.surfacePoint(h);
+  };
+  // A fan gathers at one point; a leaf over its whole area (each ray from its own point,
+  // uniform over the leaf, stratified with the directions): the leaf's mean.
+  auto gatherPoint = [&](size_t i) {
+    const bool isFan = i < fans.size();
+    const ElementNode& el = mesh.node(isFan ? fans[i].element : leaves[i - fans.size()]);
+    const SurfacePoint fanPoint = isFan ? pointAt(el, fans[i].insideBary) : SurfacePoint{};
+    const Vec3 front = isFan ? fans[i].n : el.n;
     for (int side = 0; side < 2; ++side) {
-      if (!wanted[f * 2 + static_cast<size_t>(side)]) continue;
-      const Vec3 ng = side == 0 ? fan.n : -fan.n;
-      const Vec3 ns = glm::dot(sp.ns, ng) >= 0.0f ? sp.ns : -sp.ns;
-      SurfacePoint at = sp;
-      at.ng = side == 0 ? sp.ng : -sp.ng;  // spawnRay offsets along ng: to this side
-      PixelSampler sampler(options.seed, hashCombine(f, static_cast<uint64_t>(side) + 0x9a7e), rays);
-      Rgb sum(0.0f);
-      for (uint32_t i = 0; i < rays; ++i) {
-        sampler.startSample(i);
+      if (!wanted[i * 2 + static_cast<size_t>(side)]) continue;
+      const Vec3 ng = side == 0 ? front : -front;
+      // The fans' streams as before the leaves' means existed; the leaves' their own.
+      const uint64_t stream = isFan ? hashCombine(i, static_cast<uint64_t>(side) + 0x9a7e)
+                                    : hashCombine(i - fans.size(), static_cast<uint64_t>(side) + 0xce27);
+      const uint32_t n = isFan ? rays : leafRays[i - fans.size()];
+      PixelSampler sampler(options.seed, stream, n);
+      Rgb sum(0.0f), mirrored(0.0f);
+      double sumL = 0.0, sumL2 = 0.0;
+      for (uint32_t r = 0; r < n; ++r) {
+        sampler.startSample(r);
+        SurfacePoint at = fanPoint;
+        if (!isFan) {
+          const Vec2 u = sampler.next2D();
+          const float su = std::sqrt(u.x), l0 = 1.0f - su, l1 = u.y * su;
+          at = pointAt(el, l0 * el.bary[0] + l1 * el.bary[1] + (1.0f - l0 - l1) * el.bary[2]);
+        }
+        const Vec3 ns = glm::dot(at.ns, ng) >= 0.0f ? at.ns : -at.ns;
+        at.ng = side == 0 ? at.ng : -at.ng;  // spawnRay offsets along ng: to this side
         const Vec3 wi = toWorld(sampleCosineHemisphere(sampler.next2D()), ns);
-        if (glm::dot(wi, at.ng) <= 0.0f) continue;
+        Rgb l(0.0f);
         // View-independent: the scene camera's footprint, whatever view renders later.
-        sum += integ.gatherExactDirect(spawnRay(at, wi), scene.cameraFootprint, sampler, perFan[f]);
+        if (glm::dot(wi, at.ng) > 0.0f) l = integ.gatherExactDirect(spawnRay(at, wi), scene.cameraFootprint, sampler, counters[i]);
+        // Lamps in mirrors (L S+ D), which the gather rays leave out: once at a fan's point,
+        // at every ray's point over a leaf.
+        if (!isFan) {
+          l += integ.mirrorImageIrradiance(at, ns, sampler, counters[i]) * kInvPi;
+          sumL += luminance(l), sumL2 += double(luminance(l)) * luminance(l);
+        } else if (r + 1 == n) {
+          mirrored = integ.mirrorImageIrradiance(at, ns, sampler, counters[i]);
+        }
+        sum += l;
       }
-      Rgb value = sum / static_cast<float>(rays);
-      value += integ.mirrorImageIrradiance(at, ns, sampler, perFan[f]) * kInvPi;
-      values[f * 2 + static_cast<size_t>(side)] = value;
+      values[i * 2 + static_cast<size_t>(side)] = sum / static_cast<float>(n) + mirrored * kInvPi;
+      if (!isFan && n > 1)
+        variance[i * 2 + static_cast<size_t>(side)] =
+            static_cast<float>(std::max(0.0, (sumL2 - sumL * sumL / n) / (double(n) - 1.0)) / n);
     }
     progress.advance();
-  }); });
-  st.points = count;
-  for (const RayCounters& c : perFan) st.rays += c.reflection, st.shadowRays += c.shadow;
-  return std::make_shared<const VertexGather>(solution, std::move(values), st);
+  };
+  context.arena.run([&] { tbb::parallel_for(size_t(0), points, gatherPoint); });
+  st.points = fanCount;
+  st.leafSides = count - fanCount;
+  for (size_t l = 0; l < leafRays.size(); ++l)
+    for (int side = 0; side < 2; ++side) st.leafRays += wanted[(fans.size() + l) * 2 + side] ? leafRays[l] : 0;
+  for (const RayCounters& c : counters) st.rays += c.reflection, st.shadowRays += c.shadow;
+  std::vector<Rgb> means(values.begin() + static_cast<std::ptrdiff_t>(fans.size() * 2), values.end());
+  values.resize(fans.size() * 2);
+  // A leaf's mean departs from its corners' by d; its own noise is sigma. The bubble takes
+  // d d / (d d + sigma sigma) of d (a Wiener filter's shrinkage): all of it where the corners
+  // are surely darker or brighter than the middle, little where d is the mean's own noise,
+  // which the bubble would otherwise show as a blot per element.
+  if (!means.empty()) {
+    const std::vector<Rgb> corners = solution.spreadToCorners(values);
+    for (size_t l = 0; l < leaves.size(); ++l)
+      for (size_t side = 0; side < 2; ++side) {
+        const size_t ns = static_cast<size_t>(leaves[l]) * 2 + side;
+        const Rgb m = (corners[ns * 3] + corners[ns * 3 + 1] + corners[ns * 3 + 2]) * (1.0f / 3.0f);
+        Rgb& mean = means[l * 2 + side];
+        const float d = luminance(mean - m), s2 = variance[(fans.size() + l) * 2 + side];
+        const float keep = d * d + s2 > 0.0f ? d * d / (d * d + s2) : 0.0f;
+        mean = m + keep * (mean - m);
+      }
+  }
+  return std::make_shared<const VertexGather>(solution, std::move(values), std::move(means), st);
 }
 
 void HybridIntegrator::sample(const Ray& cameraRay, const PixelFootprint& footprint, PixelSampler& sampler,

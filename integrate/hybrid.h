@@ -68,6 +68,10 @@ struct VertexGatherOptions {
   /// are near). 2^21 rays are about a 4-spp 256 x 256 render's camera rays and shadow rays.
   uint64_t maxTotalRays = uint64_t(1) << 21;
   uint64_t seed = 0;
+  /// Gather each leaf's mean too (its rays spread over its area), for the interpolant's
+  /// bubble (VertexGather): about twice the points, and each element's mean right where
+  /// its corners are darker or brighter than its middle.
+  bool leafMeans = true;
   LampSet softLamps;  ///< HybridOptions::softLamps: the gather rays count these lamps' emission
 };
 /// Runs in `context`'s arena; progress ("vertex gather") and cancellation through its

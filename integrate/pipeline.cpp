@@ -157,6 +157,8 @@ HybridOptions prepareHybridInputs(const MethodContext& c) {
     const VertexGatherStats& st = o.vertexGather->stats();
     c.stats.addStage("vertex gather", since(t0));
     c.stats.add("vertex_gather.points", st.points);
+    c.stats.add("vertex_gather.leaf_sides", st.leafSides);
+    c.stats.add("vertex_gather.leaf_rays", st.leafRays);
     c.stats.add("vertex_gather.rays_per_point", st.raysPerPoint);
     c.stats.add("rays.vertex_gather", st.rays);
     c.stats.add("rays.vertex_gather_shadow", st.shadowRays);

@@ -1,5 +1,6 @@
 #include "integrate/vertex_gather.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <fstream>
@@ -13,7 +14,7 @@ namespace radray {
 namespace {
 
 constexpr char kMagic[8] = {'R', 'R', 'V', 'G', 'A', 'T', 'H', '\n'};
-constexpr uint32_t kVersion = 1;
+constexpr uint32_t kVersion = 2;  // 2: the leaves' means (the bubble)
 
 /// FNV-1a over raw bytes, continued from `h`.
 uint64_t hashBytes(uint64_t h, const void* data, size_t n) {
@@ -30,6 +31,13 @@ template <class T>
 void put(std::ostream& out, const T& v) {
   out.write(reinterpret_cast<const char*>(&v), sizeof(T));
 }
+
+/// The bubble's shape, zero on a leaf's edges and 1 at its centroid: sqrt(27 w0 w1 w2), a
+/// plateau rather than the cubic 27 w0 w1 w2's peak (darker corners and edges beside a flat
+/// middle are the common case: classroom relMSE 0.0131 against the cubic's 0.0156).
+inline float bubbleAt(const Vec3& w) { return std::sqrt(std::max(27.0f * w.x * w.y * w.z, 0.0f)); }
+/// Its mean over a triangle: sqrt(27) 2 Gamma(3/2)^3 / Gamma(9/2) = 4 pi sqrt(3) / 35.
+constexpr float kBubbleMean = 0.62187f;
 
 }  // namespace
 
@@ -51,19 +59,48 @@ uint64_t fingerprintSolution(const RadiositySolution& solution) {
   return h;
 }
 
-VertexGather::VertexGather(const RadiositySolution& solution, std::vector<Rgb> perFanSide, VertexGatherStats stats)
-    : mValues(std::move(perFanSide)), mStats(stats), mFingerprint(fingerprintSolution(solution)) {
-  auto corners = std::make_shared<RadiositySolution>(solution);
-  corners->setGatheredIndirect(mValues);  // throws Error for a wrong count
-  mCorners = std::move(corners);
+VertexGather::VertexGather(const RadiositySolution& solution, std::vector<Rgb> perFanSide,
+                           std::vector<Rgb> leafMeans, VertexGatherStats stats)
+    : mValues(std::move(perFanSide)),
+      mLeafMeans(std::move(leafMeans)),
+      mStats(stats),
+      mFingerprint(fingerprintSolution(solution)) {
+  const auto& leaves = solution.leaves();
+  if (!mLeafMeans.empty() && mLeafMeans.size() != leaves.size() * 2)
+    throw Error("VertexGather: " + std::to_string(mLeafMeans.size()) + " leaf means for " +
+                std::to_string(leaves.size()) + " leaves (two sides each)");
+  mCorners = solution.spreadToCorners(mValues);  // throws Error for a wrong count
+  if (mLeafMeans.empty()) return;
+  mBubble.assign(solution.mesh().nodeCount() * 2, Rgb(0.0f));
+  for (size_t i = 0; i < leaves.size(); ++i)
+    for (size_t side = 0; side < 2; ++side) {
+      const size_t ns = static_cast<size_t>(leaves[i]) * 2 + side;
+      const Rgb* c = &mCorners[ns * 3];
+      mBubble[ns] = (mLeafMeans[i * 2 + side] - (c[0] + c[1] + c[2]) * (1.0f / 3.0f)) * (1.0f / kBubbleMean);
+    }
 }
 
 bool VertexGather::at(const SolutionPoint& at, bool frontSide, Shading mode, Rgb& out) const {
-  return mCorners->gatheredIndirect(at, frontSide, mode, out);
+  if (at.leaf == kNoNode || static_cast<size_t>(at.leaf) * 6 + 5 >= mCorners.size()) return false;
+  const size_t ns = static_cast<size_t>(at.leaf) * 2 + (frontSide ? 0 : 1);
+  const Rgb* c = &mCorners[ns * 3];
+  const Rgb bubble = mBubble.empty() ? Rgb(0.0f) : mBubble[ns];
+  if (mode == Shading::Flat) {  // the leaf's mean (the corners' without leaf means)
+    out = glm::max((c[0] + c[1] + c[2]) * (1.0f / 3.0f) + kBubbleMean * bubble, Rgb(0.0f));
+    return true;
+  }
+  const Vec3& w = at.w;
+  out = glm::max(w.x * c[0] + w.y * c[1] + w.z * c[2] + bubbleAt(w) * bubble, Rgb(0.0f));
+  return true;
 }
 
 float VertexGather::spread(const SolutionPoint& at, bool frontSide) const {
-  return mCorners->gatheredSpread(at, frontSide);
+  if (at.leaf == kNoNode || static_cast<size_t>(at.leaf) * 6 + 5 >= mCorners.size()) return 1.0f;
+  const Rgb* c = &mCorners[(static_cast<size_t>(at.leaf) * 2 + (frontSide ? 0 : 1)) * 3];
+  const float a = luminance(c[0]), b = luminance(c[1]), d = luminance(c[2]);
+  const float lo = std::min(a, std::min(b, d)), hi = std::max(a, std::max(b, d));
+  if (!(hi > 0.0f)) return 1.0f;
+  return lo > 0.0f ? hi / lo : INFINITY;
 }
 
 void VertexGather::save(const std::string& path) const {
@@ -72,11 +109,15 @@ void VertexGather::save(const std::string& path) const {
   put(out, kVersion);
   put(out, mFingerprint);
   put(out, static_cast<uint64_t>(mValues.size() / 2));  // fans
+  put(out, static_cast<uint64_t>(mLeafMeans.size() / 2));  // leaves with means (0: none)
   put(out, static_cast<uint64_t>(mStats.points));
+  put(out, static_cast<uint64_t>(mStats.leafSides));
+  put(out, mStats.leafRays);
   put(out, mStats.raysPerPoint);
   put(out, mStats.rays);
   put(out, mStats.shadowRays);
   for (const Rgb& v : mValues) put(out, v.x), put(out, v.y), put(out, v.z);
+  for (const Rgb& v : mLeafMeans) put(out, v.x), put(out, v.y), put(out, v.z);
   try {
     writeFileAtomically(path, out.str());
   } catch (const Error& e) {
@@ -101,26 +142,36 @@ std::shared_ptr<const VertexGather> VertexGather::load(const std::string& path, 
   if (version != kVersion)
     throw Error("vertex gather file '" + path + "' has version " + std::to_string(version) +
                 "; this build reads version " + std::to_string(kVersion));
-  uint64_t fingerprint = 0, fans = 0, points = 0;
+  uint64_t fingerprint = 0, fans = 0, leaves = 0, points = 0, leafSides = 0;
   VertexGatherStats st;
   get(fingerprint);
   get(fans);
+  get(leaves);
   get(points);
+  get(leafSides);
+  get(st.leafRays);
   get(st.raysPerPoint);
   get(st.rays);
   get(st.shadowRays);
   st.points = static_cast<size_t>(points);
+  st.leafSides = static_cast<size_t>(leafSides);
   if (fans != solution.fans().size() || fingerprint != fingerprintSolution(solution))
     throw Error("vertex gather file '" + path + "' was gathered over another radiosity solution (" +
                 std::to_string(fans) + " vertex fans; this solution has " + std::to_string(solution.fans().size()) +
                 (fans == solution.fans().size() ? ", with other values" : "") + "): gather again");
-  std::vector<Rgb> values(static_cast<size_t>(fans) * 2);
-  for (Rgb& v : values) {
-    get(v.x), get(v.y), get(v.z);
-    if (!std::isfinite(v.x) || !std::isfinite(v.y) || !std::isfinite(v.z)) throw corrupt();
-  }
+  if (leaves != 0 && leaves != solution.leaves().size()) throw corrupt();
+  auto read = [&](uint64_t count) {
+    std::vector<Rgb> values(static_cast<size_t>(count) * 2);
+    for (Rgb& v : values) {
+      get(v.x), get(v.y), get(v.z);
+      if (!std::isfinite(v.x) || !std::isfinite(v.y) || !std::isfinite(v.z)) throw corrupt();
+    }
+    return values;
+  };
+  std::vector<Rgb> values = read(fans);
+  std::vector<Rgb> means = read(leaves);
   if (in.peek() != std::char_traits<char>::eof()) throw corrupt();
-  return std::make_shared<const VertexGather>(solution, std::move(values), st);
+  return std::make_shared<const VertexGather>(solution, std::move(values), std::move(means), st);
 }
 
 }  // namespace radray

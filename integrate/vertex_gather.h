@@ -15,6 +15,8 @@ namespace radray {
 /// What gatherAtVertices counted.
 struct VertexGatherStats {
   size_t points = 0;     ///< fan sides gathered
+  size_t leafSides = 0;  ///< leaf sides whose means were gathered
+  uint64_t leafRays = 0; ///< their rays (with their area: VertexGatherOptions::leafMeans)
   uint32_t raysPerPoint = 0;
   uint64_t rays = 0;     ///< gather rays
   uint64_t shadowRays = 0;
@@ -25,29 +27,39 @@ struct VertexGatherStats {
 uint64_t fingerprintSolution(const RadiositySolution& solution);
 
 /// The gathered incident radiance W/(m^2 sr) (cosine-weighted mean; times k_d: what
-/// leaves) per vertex fan and side of one solution, and its interpolation over the
-/// solution's leaves (Gouraud over a leaf's corners, T-vertices as for the solution's own
-/// vertex values). Immutable; share it with std::shared_ptr<const VertexGather>.
+/// leaves) per vertex fan and side of one solution, and its mean over each leaf side, and
+/// their interpolation over the solution's leaves: Gouraud over a leaf's corners
+/// (T-vertices as for the solution's own vertex values) plus a bubble sqrt(27 w0 w1 w2) A,
+/// zero on the leaf's edges (the interpolant stays continuous), with A set so that the
+/// interpolant's mean over the leaf is the gathered mean M: A = (M - mean of the corners)
+/// / 0.62187 (the bubble's mean). Corners alone read the lower irradiance at corners and edges (beside walls and
+/// frames, under furniture) into the elements' middles (docs/hybrid.md, "The vertex
+/// gather"). Immutable; share it with std::shared_ptr<const VertexGather>.
 class VertexGather {
  public:
-  /// `perFanSide`: index 2 fan + side, size 2 solution.fans().size(); throws Error
-  /// otherwise. The solution is read, not kept (a gather may outlive it).
-  VertexGather(const RadiositySolution& solution, std::vector<Rgb> perFanSide, VertexGatherStats stats = {});
+  /// `perFanSide`: index 2 fan + side, size 2 solution.fans().size(); `leafMeans`: the
+  /// gathered mean over the i-th of solution.leaves() at index 2 i + side, size 2
+  /// leaves().size(), or empty for no bubble (corners only). Throws Error for other sizes.
+  /// The solution is read, not kept (a gather may outlive it).
+  VertexGather(const RadiositySolution& solution, std::vector<Rgb> perFanSide, std::vector<Rgb> leafMeans = {},
+               VertexGatherStats stats = {});
 
-  /// The gathered value at `at` (a place in the solution it was made for), Gouraud or
-  /// flat (the corners' mean). False off the solution.
+  /// The gathered value at `at` (a place in the solution it was made for): Gouraud with
+  /// the bubble, or flat (the leaf's mean). False off the solution.
   bool at(const SolutionPoint& at, bool frontSide, Shading mode, Rgb& out) const;
   /// The largest corner luminance over the smallest at `at` (infinity when the smallest
   /// is 0 and the largest not; 1 off the solution).
   float spread(const SolutionPoint& at, bool frontSide) const;
 
   const std::vector<Rgb>& values() const { return mValues; }
+  /// The gathered means per leaf and side (solution.leaves() order), empty without them.
+  const std::vector<Rgb>& leafMeans() const { return mLeafMeans; }
   const VertexGatherStats& stats() const { return mStats; }
   /// fingerprintSolution of the solution it was gathered over.
   uint64_t solutionFingerprint() const { return mFingerprint; }
 
   /// Writes a versioned binary file atomically (core/atomic_file.h): the values, the
-  /// solution's fingerprint and fan count, and the stats. Throws Error naming the file.
+  /// solution's fingerprint, fan and leaf counts, and the stats. Throws Error naming the file.
   void save(const std::string& path) const;
   /// Reads a file written by save() for `solution`. Throws Error naming the file when it
   /// cannot be opened, is not a gather file, has another version, is truncated, or was
@@ -56,12 +68,14 @@ class VertexGather {
 
  private:
   std::vector<Rgb> mValues;
+  std::vector<Rgb> mLeafMeans;
   VertexGatherStats mStats;
   uint64_t mFingerprint = 0;
-  /// The values spread over the leaves' corners: a copy of the solution that holds them
-  /// (RadiositySolution::setGatheredIndirect; radiosity/ keeps the corner and T-vertex
-  /// bookkeeping private). The caller's solution is never written.
-  std::shared_ptr<const RadiositySolution> mCorners;
+  /// mValues spread over the leaves' corners (RadiositySolution::spreadToCorners): per
+  /// node, 2 sides, 3 corners.
+  std::vector<Rgb> mCorners;
+  /// Per node and side: the bubble's amplitude A (empty without leaf means).
+  std::vector<Rgb> mBubble;
 };
 
 }  // namespace radray

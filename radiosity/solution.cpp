@@ -264,7 +264,6 @@ void RadiositySolution::finalize() {
   mCorners.assign(mMesh.nodeCount() * 6, SideValues{});
   mCornerFan.assign(mMesh.nodeCount() * 3, -1);
   mFans.clear();
-  mGatheredCorners.clear();
   const CornerGroups groups = groupCorners(mMesh, mLeaves);
   mVertexCount = groups.size();
   const float cosCrease = std::cos(kCreaseDegrees * kPi / 180.0f);
@@ -374,22 +373,22 @@ void RadiositySolution::finalize() {
   fixTVertices(mMesh, mLeaves, groups, cosCrease, mCorners);
 }
 
-void RadiositySolution::setGatheredIndirect(const std::vector<Rgb>& perFanSide) {
+std::vector<Rgb> RadiositySolution::spreadToCorners(const std::vector<Rgb>& perFanSide) const {
   if (perFanSide.size() != mFans.size() * 2)
-    throw Error("setGatheredIndirect: " + std::to_string(perFanSide.size()) + " values for " +
+    throw Error("spreadToCorners: " + std::to_string(perFanSide.size()) + " values for " +
                 std::to_string(mFans.size()) + " fans (two sides each)");
-  if (mCornerFan.size() != mMesh.nodeCount() * 3)
-    throw Error("setGatheredIndirect: the solution was not finalized");
-  mGatheredCorners.assign(mMesh.nodeCount() * 6, Rgb(0.0f));
+  if (mCornerFan.size() != mMesh.nodeCount() * 3) throw Error("spreadToCorners: the solution was not finalized");
+  std::vector<Rgb> corners(mMesh.nodeCount() * 6, Rgb(0.0f));
   for (int32_t e : mLeaves)
     for (int k = 0; k < 3; ++k) {
       const int32_t f = mCornerFan[static_cast<size_t>(e) * 3 + k];
       if (f < 0) continue;
       for (int side = 0; side < 2; ++side)
-        mGatheredCorners[(static_cast<size_t>(e) * 2 + side) * 3 + k] = perFanSide[static_cast<size_t>(f) * 2 + side];
+        corners[(static_cast<size_t>(e) * 2 + side) * 3 + k] = perFanSide[static_cast<size_t>(f) * 2 + side];
     }
   const float cosCrease = std::cos(kCreaseDegrees * kPi / 180.0f);
-  fixTVertices(mMesh, mLeaves, groupCorners(mMesh, mLeaves), cosCrease, mGatheredCorners);
+  fixTVertices(mMesh, mLeaves, groupCorners(mMesh, mLeaves), cosCrease, corners);
+  return corners;
 }
 
 Vec3 RadiositySolution::cornerWeights(int32_t leaf, const Vec2& b) const {
@@ -400,41 +399,12 @@ Vec3 RadiositySolution::cornerWeights(int32_t leaf, const Vec2& b) const {
   return Vec3(static_cast<float>(l.x), static_cast<float>(l.y), static_cast<float>(l.z));
 }
 
-bool RadiositySolution::gatheredIndirect(const SurfacePoint& sp, bool frontSide, Shading mode, Rgb& out) const {
-  if (mGatheredCorners.empty()) return false;
-  return gatheredIndirect(place(sp), frontSide, mode, out);
-}
-
 SolutionPoint RadiositySolution::place(const SurfacePoint& sp) const {
   SolutionPoint at;
   at.b = mMesh.baryOf(sp.shape, sp.prim, sp.p);
   at.leaf = mMesh.locate(sp.shape, sp.prim, at.b);
+  if (at.leaf != kNoNode) at.w = cornerWeights(at.leaf, at.b);
   return at;
-}
-
-bool RadiositySolution::gatheredIndirect(const SolutionPoint& at, bool frontSide, Shading mode, Rgb& out) const {
-  const int32_t leaf = at.leaf;
-  if (mGatheredCorners.empty()) return false;
-  if (leaf == kNoNode || static_cast<size_t>(leaf) * 6 + 5 >= mGatheredCorners.size()) return false;
-  const Rgb* c = &mGatheredCorners[(static_cast<size_t>(leaf) * 2 + (frontSide ? 0 : 1)) * 3];
-  if (mode == Shading::Flat) {
-    out = (c[0] + c[1] + c[2]) * (1.0f / 3.0f);
-    return true;
-  }
-  const Vec3 w = cornerWeights(leaf, at.b);
-  out = w.x * c[0] + w.y * c[1] + w.z * c[2];
-  return true;
-}
-
-float RadiositySolution::gatheredSpread(const SolutionPoint& at, bool frontSide) const {
-  const int32_t leaf = at.leaf;
-  if (mGatheredCorners.empty() || leaf == kNoNode || static_cast<size_t>(leaf) * 6 + 5 >= mGatheredCorners.size())
-    return 1.0f;
-  const Rgb* c = &mGatheredCorners[(static_cast<size_t>(leaf) * 2 + (frontSide ? 0 : 1)) * 3];
-  const float a = luminance(c[0]), b = luminance(c[1]), d = luminance(c[2]);
-  const float lo = std::min(a, std::min(b, d)), hi = std::max(a, std::max(b, d));
-  if (!(hi > 0.0f)) return 1.0f;
-  return lo > 0.0f ? hi / lo : INFINITY;
 }
 
 Rgb RadiositySolution::lookup(const SurfacePoint& sp, bool frontSide, Shading mode, Quantity q) const {
@@ -457,7 +427,7 @@ SideValues RadiositySolution::at(const SolutionPoint& at, bool frontSide, Shadin
   if (leaf == kNoNode || static_cast<size_t>(leaf) * 2 + 1 >= mValues.size()) return SideValues{};
   const int side = frontSide ? 0 : 1;
   if (mode == Shading::Flat || mCorners.empty()) return values(leaf, side);
-  const Vec3 w = cornerWeights(leaf, at.b);
+  const Vec3& w = at.w;
   const SideValues* c = &mCorners[(static_cast<size_t>(leaf) * 2 + side) * 3];
   const float w0 = w.x, w1 = w.y, w2 = w.z;
   SideValues out;

@@ -40,6 +40,7 @@ uint64_t hashSceneForRadiosity(const PreparedScene& scene);
 struct SolutionPoint {
   int32_t leaf = kNoNode;
   Vec2 b{0.0f};
+  Vec3 w{1.0f / 3.0f};  ///< Gouraud weights of the leaf's corners at b (cornerWeights)
 };
 
 class RadiositySolution {
@@ -67,16 +68,6 @@ class RadiositySolution {
   /// below: one search of the hierarchy for every lookup at a hit.
   SolutionPoint place(const SurfacePoint& sp) const;
   SideValues at(const SolutionPoint& at, bool frontSide, Shading mode) const;
-  bool gatheredIndirect(const SolutionPoint& at, bool frontSide, Shading mode, Rgb& out) const;
-  /// The gathered values' spread over the leaf's corners at `at`: the largest corner
-  /// luminance over the smallest (infinity when the smallest is 0 and the largest not;
-  /// 1 without a gather or off the solution).
-  float gatheredSpread(const SolutionPoint& at, bool frontSide) const;
-  /// The final gather at the vertices (setGatheredIndirect()) at sp: the interreflected
-  /// light arriving there as cosine-weighted mean incident radiance W/(m^2 sr) (times
-  /// k_d: what leaves), Gouraud over the leaf's corners (Flat: their mean). False when
-  /// no gather ran or sp is off the solution: the caller reads the solution's values.
-  bool gatheredIndirect(const SurfacePoint& sp, bool frontSide, Shading mode, Rgb& out) const;
   /// Square root of the area of the leaf element at sp (its size), 0 off the solution.
   float elementSize(const SurfacePoint& sp) const;
   /// World-space distance from sp to the nearest element edge or input-polygon edge.
@@ -116,11 +107,14 @@ class RadiositySolution {
     Vec2 insideBary; ///< `inside` as (b1, b2) of the element's input triangle
   };
   const std::vector<Fan>& fans() const { return mFans; }
-  /// Sets the gathered incident radiance per fan and side (index 2 fan + side; size 2
-  /// fans().size()) and spreads it to the leaves' corners, T-vertices interpolated as for
-  /// the solution's own vertex values. Not saved by save().
-  void setGatheredIndirect(const std::vector<Rgb>& perFanSide);
-  bool hasGatheredIndirect() const { return !mGatheredCorners.empty(); }
+  /// Values given per fan and side (index 2 fan + side; size 2 fans().size(), else Error)
+  /// spread to the leaves' corners as the solution's own vertex values are, T-vertices
+  /// interpolated: index (2 node + side) 3 + corner, zero off the leaves. The final
+  /// gather at the vertices (integrate/vertex_gather.h) keeps its values this way.
+  std::vector<Rgb> spreadToCorners(const std::vector<Rgb>& perFanSide) const;
+  /// Gouraud weights of the leaf's corners at input-triangle barycentrics b (clamped
+  /// to the leaf, summing to 1).
+  Vec3 cornerWeights(int32_t leaf, const Vec2& b) const;
 
   /// Writes a versioned binary file atomically (temporary name, then rename).
   /// Throws Error when the file cannot be written.
@@ -140,9 +134,6 @@ class RadiositySolution {
   static std::unique_ptr<RadiositySolution> read(std::istream& in, const std::string& path,
                                                  const PreparedScene& scene);
   Rgb lookup(const SurfacePoint& sp, bool frontSide, Shading mode, Quantity q) const;
-  /// Gouraud weights of the leaf's corners at input-triangle barycentrics b (clamped
-  /// to the leaf, summing to 1).
-  Vec3 cornerWeights(int32_t leaf, const Vec2& b) const;
   static const Rgb& pick(const SideValues& v, Quantity q) {
     return q == kTotal ? v.total : q == kDirect ? v.direct : v.emitted;
   }
@@ -153,7 +144,6 @@ class RadiositySolution {
   std::vector<int32_t> mLeaves;
   std::vector<Fan> mFans;                  ///< finalize(): every vertex fan
   std::vector<int32_t> mCornerFan;         ///< per node, 3 corners: the corner's fan (leaves only; -1 elsewhere)
-  std::vector<Rgb> mGatheredCorners;       ///< per node, 2 sides, 3 corners: gathered incident radiance
   size_t mVertexCount = 0;
   uint64_t mLinkCount = 0;
   uint64_t mSceneHash = 0;

@@ -154,12 +154,14 @@ TEST(Cli, VertexGatherIsTheHybridsDefaultAndCanBeTurnedOff) {
   auto counters = [&](const std::string& flag, const std::string& name) {
     return cornellCounters(d, "--spp 2 " + flag, name);
   };
-  // Default: 256 rays (a 16 x 16 grid) per lit fan side; --vertex-gather 64: 64.
+  // Default: 256 rays (a 16 x 16 grid) per lit fan side; --vertex-gather 64: 64. Each lit
+  // leaf side's mean besides: a point's count at the median leaf area (4 at least).
   const auto on = counters("", "a"), less = counters("--vertex-gather 64", "b"), off = counters("--vertex-gather 0", "c");
   const uint64_t points = on.at("vertex_gather.points").get<uint64_t>();
   EXPECT_GT(points, 64u);
-  EXPECT_EQ(on.at("rays.vertex_gather").get<uint64_t>(), 256u * points);
-  EXPECT_EQ(less.at("rays.vertex_gather").get<uint64_t>(), 64u * points);
+  EXPECT_GT(on.at("vertex_gather.leaf_sides").get<uint64_t>(), points / 2);
+  EXPECT_EQ(on.at("rays.vertex_gather").get<uint64_t>(), 256u * points + on.at("vertex_gather.leaf_rays").get<uint64_t>());
+  EXPECT_EQ(less.at("rays.vertex_gather").get<uint64_t>(), 64u * points + less.at("vertex_gather.leaf_rays").get<uint64_t>());
   EXPECT_FALSE(off.contains("rays.vertex_gather"));
   // Per-pixel gather replaces it; the radiosity display never gathers.
   EXPECT_FALSE(counters("--gather 2", "d").contains("rays.vertex_gather"));

@@ -79,7 +79,9 @@ TEST(Hybrid, VertexGatherKeepsTheFurnaceAtEOverOneMinusRho) {
     ho.vertexGather = gatherAtVertices(*scene, *sol, vg);
     const VertexGatherStats& st = ho.vertexGather->stats();
     EXPECT_EQ(st.points, sol->fans().size());  // one side each: the box's inside
-    EXPECT_EQ(st.rays, st.points * 64u);
+    EXPECT_EQ(st.leafSides, sol->leaves().size());
+    EXPECT_GE(st.leafRays, 4u * st.leafSides);
+    EXPECT_EQ(st.rays, st.points * 64u + st.leafRays);
     HybridIntegrator h(*scene, sol.get(), ho);
     RunStats stats;
     const Image img = renderImage(*scene, h, jobFor(*scene, 16, 3), nullptr, stats);

@@ -71,7 +71,6 @@ TEST(VertexGather, LeavesTheSolutionUnchanged) {
   const uint64_t fingerprint = fingerprintSolution(sol);
   const auto gather = gatherAtVertices(*c.scene, sol, fewRays());
   const Image img = c.render(gather);  // the hybrid prepared and run with it
-  EXPECT_FALSE(sol.hasGatheredIndirect());
   EXPECT_EQ(fingerprintSolution(sol), fingerprint);
   EXPECT_EQ(gather->solutionFingerprint(), fingerprint);
   size_t i = 0, differ = 0;
@@ -85,6 +84,51 @@ TEST(VertexGather, LeavesTheSolutionUnchanged) {
   const Image without = c.render(nullptr);
   EXPECT_NE(std::memcmp(img.data().data(), without.data().data(), img.data().size() * sizeof(float)), 0);
   expectBitIdentical(without, Cornell(200).render(nullptr));
+}
+
+TEST(VertexGather, TheBubbleKeepsEachLeafsMeanAndItsEdges) {
+  // Corners 1 everywhere, every leaf's gathered mean 2: on a leaf's edges the interpolant is
+  // its corners' (1), at its centroid 1 + 1 / 0.62187 (the bubble sqrt(27 w0 w1 w2), mean
+  // 4 pi sqrt(3) / 35), flat shading reads the mean (2), and so does the interpolant's
+  // average over the leaf (midpoint rule on 160^2 sub-triangles; its error about 3e-4).
+  const Cornell c(200);
+  const RadiositySolution& sol = *c.solution;
+  const VertexGather g(sol, std::vector<Rgb>(sol.fans().size() * 2, Rgb(1.0f)),
+                       std::vector<Rgb>(sol.leaves().size() * 2, Rgb(2.0f)));
+  const int32_t leaf = sol.leaves()[sol.leaves().size() / 2];
+  auto value = [&](const Vec3& w, Shading mode = Shading::Gouraud) {
+    SolutionPoint at;
+    at.leaf = leaf;
+    at.w = w;
+    Rgb out(-1.0f);
+    EXPECT_TRUE(g.at(at, true, mode, out));
+    return out.y;
+  };
+  EXPECT_FLOAT_EQ(value(Vec3(0.3f, 0.7f, 0.0f)), 1.0f);
+  EXPECT_FLOAT_EQ(value(Vec3(1.0f, 0.0f, 0.0f)), 1.0f);
+  EXPECT_NEAR(value(Vec3(1.0f / 3.0f)), 1.0f + 1.0f / 0.621874f, 3e-5f);  // w as floats
+  EXPECT_NEAR(value(Vec3(1.0f / 3.0f), Shading::Flat), 2.0f, 1e-6f);
+  constexpr int kN = 160;
+  double sum = 0.0;
+  int cells = 0;
+  for (int i = 0; i < kN; ++i)
+    for (int j = 0; i + j < kN; ++j)
+      for (int up = 0; up < (i + j + 1 < kN ? 2 : 1); ++up) {  // the grid's upright and inverted cells
+        const float a = (i + (up ? 2.0f : 1.0f) / 3.0f) / kN, b = (j + (up ? 2.0f : 1.0f) / 3.0f) / kN;
+        sum += value(Vec3(a, b, 1.0f - a - b));
+        ++cells;
+      }
+  EXPECT_EQ(cells, kN * kN);
+  EXPECT_NEAR(sum / cells, 2.0, 1e-3);
+  // Without leaf means the interpolant is the corners' alone.
+  const VertexGather corners(sol, std::vector<Rgb>(sol.fans().size() * 2, Rgb(1.0f)));
+  SolutionPoint mid;
+  mid.leaf = leaf;
+  Rgb out(0.0f);
+  ASSERT_TRUE(corners.at(mid, true, Shading::Gouraud, out));
+  EXPECT_FLOAT_EQ(out.y, 1.0f);
+  EXPECT_EQ(errorOf([&] { VertexGather(sol, std::vector<Rgb>(sol.fans().size() * 2), std::vector<Rgb>(4)); }),
+            "VertexGather: 4 leaf means for " + std::to_string(sol.leaves().size()) + " leaves (two sides each)");
 }
 
 TEST(VertexGather, LoadedGatherRendersTheSameImage) {
@@ -131,16 +175,16 @@ TEST(VertexGather, BadFilesAreRefusedWithTheirExactMessage) {
   const std::string junk = dir.write("junk.vg", "not a gather");
   EXPECT_EQ(errorOf([&] { VertexGather::load(junk, *c.solution); }),
             "'" + junk + "' is not a radray vertex gather file");
-  std::string v2 = bytes;
-  v2[8] = 2;
-  const std::string version = dir.file("v2.vg");
-  std::ofstream(version, std::ios::binary) << v2;
+  std::string v3 = bytes;
+  v3[8] = 3;
+  const std::string version = dir.file("v3.vg");
+  std::ofstream(version, std::ios::binary) << v3;
   EXPECT_EQ(errorOf([&] { VertexGather::load(version, *c.solution); }),
-            "vertex gather file '" + version + "' has version 2; this build reads version 1");
+            "vertex gather file '" + version + "' has version 3; this build reads version 2");
   EXPECT_EQ(errorOf([&] { VertexGather::load(dir.file("none.vg"), *c.solution); }),
             "cannot open vertex gather file '" + dir.file("none.vg") + "'");
   EXPECT_EQ(errorOf([&] { VertexGather(*c.solution, std::vector<Rgb>(3)); }),
-            "setGatheredIndirect: 3 values for " + std::to_string(c.solution->fans().size()) +
+            "spreadToCorners: 3 values for " + std::to_string(c.solution->fans().size()) +
                 " fans (two sides each)");
 }
 

@@ -12,6 +12,7 @@
 #include "core/scene_desc.h"
 #include "integrate/pipeline_internal.h"
 #include "radiosity/solution.h"
+#include "raytrace/film.h"
 
 namespace radray {
 

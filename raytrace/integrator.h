@@ -98,17 +98,17 @@ struct RenderJob {
   } region;
 };
 
-/// The channels of an image `integrator` renders: R,G,B, its terms' layers, albedo, N, Z.
-std::vector<std::string> imageChannels(const Integrator& integrator);
-
 /// The most extra samples adaptive sampling gives a pixel, in units of the job's spp.
 constexpr int kAdaptiveMaxFactor = 16;
 
-/// Renders the image in tiles over TBB. Pixel samples are drawn from the
-/// reconstruction filter (filter importance sampling), each pixel with its own random
-/// stream: the image depends on the seed only, not on threads or tile order.
-/// Channels: R,G,B, one layer per term ("direct.R", ...), albedo.RGB, N.XYZ, Z.
-/// A non-finite sample is dropped, counted, and its first occurrence reported.
+/// Renders the image in tiles over TBB (raytrace/render.cpp). Pixel samples are drawn
+/// from the reconstruction filter (filter importance sampling), each pixel with its own
+/// random stream: the image depends on the seed only, not on threads or tile order.
+/// The samples go to a Film (raytrace/film.h: channels R,G,B, one layer per term
+/// ("direct.R", ...), albedo.RGB, N.XYZ, Z); a non-finite sample is dropped, counted,
+/// and its first occurrence reported. job.adaptiveError adds AdaptiveSampling's second
+/// pass (raytrace/adaptive_sampling.h), job.meshLines wraps the integrator in a
+/// MeshLineOverlay (raytrace/mesh_line_overlay.h).
 /// Runs in `context`'s arena (job.threads is not read), reports to its observer and
 /// stats.
 Image renderImage(const PreparedScene& scene, const Integrator& integrator, const RenderJob& job,

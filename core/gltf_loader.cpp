@@ -127,13 +127,6 @@ std::string firstLine(std::string s) {
   return s;
 }
 
-/// FNV-1a, 64 bits: the name of an embedded image's cache file.
-uint64_t fnv1a(const std::vector<unsigned char>& bytes) {
-  uint64_t h = 1469598103934665603ull;
-  for (unsigned char b : bytes) h = (h ^ b) * 1099511628211ull;
-  return h;
-}
-
 /// The image file extension for embedded bytes: from the MIME type, else the magic number.
 std::string imageExtension(const std::string& mime, const std::vector<unsigned char>& b) {
   if (mime == "image/png") return ".png";

@@ -2,6 +2,7 @@
 // mapped onto MaterialDesc, textures, embedded images and their cache files (GltfReader members,
 // core/gltf_reader.h).
 #include "core/gltf_reader.h"
+#include "core/hash.h"
 
 namespace radray::gltf {
 
@@ -250,7 +251,7 @@ std::string GltfReader::imagePath(int index) {
   const std::string ext = imageExtension(img.mimeType, bytes);
   if (ext.empty()) fail(ptr, "embedded image is neither PNG nor JPEG (glTF's two image types)");
   const fs::path dir = fs::temp_directory_path() / "radray-gltf-images";
-  const fs::path file = dir / fmt::format("{:016x}{}", fnv1a(bytes), ext);
+  const fs::path file = dir / fmt::format("{:016x}{}", fnv1a(bytes.data(), bytes.size()), ext);
   std::error_code ec;
   if (!fs::exists(file, ec) || fs::file_size(file, ec) != bytes.size()) {
     fs::create_directories(dir, ec);
@@ -292,10 +293,8 @@ GltfReader::MetalRough GltfReader::bakeMetallicRoughness(const TextureDesc& src,
   out.meanAlpha = g.empty() ? 1.0 : sa / double(g.size());
   out.meanMetallic = g.empty() ? 1.0 : sm / double(g.size());
   const fs::path dir = fs::temp_directory_path() / "radray-gltf-images";
-  std::vector<unsigned char> hashBytes(
-      reinterpret_cast<const unsigned char*>(alpha.data()),
-      reinterpret_cast<const unsigned char*>(alpha.data()) + alpha.size() * 4);
-  const fs::path file = dir / fmt::format("{:016x}-{}x{}-alpha.exr", fnv1a(hashBytes), w, h);
+  const fs::path file =
+      dir / fmt::format("{:016x}-{}x{}-alpha.exr", fnv1a(alpha.data(), alpha.size() * sizeof(float)), w, h);
   std::error_code ec;
   fs::create_directories(dir, ec);
   if (!fs::exists(file, ec) && !writeFloatExr(file.string(), w, h, alpha)) {

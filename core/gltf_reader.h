@@ -85,9 +85,6 @@ class JsonPositions {
 
 std::string firstLine(std::string s);
 
-/// FNV-1a, 64 bits: the name of an embedded image's cache file.
-uint64_t fnv1a(const std::vector<unsigned char>& bytes);
-
 /// The image file extension for embedded bytes: from the MIME type, else the magic number.
 std::string imageExtension(const std::string& mime, const std::vector<unsigned char>& b);
 

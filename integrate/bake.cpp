@@ -15,6 +15,7 @@
 #include <unordered_map>
 
 #include "core/atomic_file.h"
+#include "core/hash.h"
 #include "core/scene_desc.h"
 
 namespace radray {
@@ -59,11 +60,7 @@ struct VertexKey {
   bool operator==(const VertexKey& o) const { return std::memcmp(bits, o.bits, sizeof bits) == 0; }
 };
 struct VertexKeyHash {
-  size_t operator()(const VertexKey& k) const {
-    uint64_t h = 1469598103934665603ull;
-    for (uint32_t b : k.bits) h = (h ^ b) * 1099511628211ull;
-    return static_cast<size_t>(h);
-  }
+  size_t operator()(const VertexKey& k) const { return static_cast<size_t>(fnv1aOf(k.bits)); }
 };
 /// Position bits and the normal to about a degree: leaves of one plane share a vertex
 /// (their Gouraud corner values are the same, up to the rounding of cornerValues()),

@@ -5,10 +5,9 @@
 
 #include <algorithm>
 #include <chrono>
-#include <cstring>
 #include <exception>
-#include <type_traits>
 
+#include "core/binary_io.h"
 #include "core/scene_desc.h"
 #include "integrate/pipeline_internal.h"
 #include "radiosity/solution.h"
@@ -21,72 +20,20 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
-/// An item's result: plain values and the render's counters, appended as bytes.
-class Packer {
- public:
-  template <class T>
-  void pod(const T& v) {
-    static_assert(std::is_trivially_copyable_v<T>);
-    mBytes.append(reinterpret_cast<const char*>(&v), sizeof(T));
+/// An item's result holds plain values, the render's counters and a tile's pixels, as
+/// bytes (core/binary_io.h); these write and read the counters.
+void writeCounters(BinaryWriter& w, const RunStats& s) {
+  w.pod(static_cast<uint64_t>(s.counters.size()));
+  for (const auto& [name, n] : s.counters) w.str(name), w.pod(n);
+}
+void readCounters(BinaryReader& r, RunStats& into) {
+  const auto n = r.pod<uint64_t>();
+  for (uint64_t i = 0; i < n; ++i) {
+    std::string name = r.str();
+    into.add(name, r.pod<uint64_t>());
   }
-  void str(const std::string& s) {
-    pod(static_cast<uint64_t>(s.size()));
-    mBytes += s;
-  }
-  void floats(const std::vector<float>& v) {
-    pod(static_cast<uint64_t>(v.size()));
-    mBytes.append(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(float));
-  }
-  void counters(const RunStats& s) {
-    pod(static_cast<uint64_t>(s.counters.size()));
-    for (const auto& [name, n] : s.counters) str(name), pod(n);
-  }
-  Cluster::Bytes take() { return std::move(mBytes); }
-
- private:
-  Cluster::Bytes mBytes;
-};
-
-class Unpacker {
- public:
-  explicit Unpacker(const Cluster::Bytes& b) : mBytes(b) {}
-  template <class T>
-  T pod() {
-    T v;
-    need(sizeof(T));
-    std::memcpy(&v, mBytes.data() + mAt, sizeof(T));
-    mAt += sizeof(T);
-    return v;
-  }
-  std::string str() {
-    const auto n = pod<uint64_t>();
-    need(n);
-    std::string s = mBytes.substr(mAt, n);
-    mAt += n;
-    return s;
-  }
-  const float* floats(size_t& n) {
-    n = pod<uint64_t>();
-    need(n * sizeof(float));
-    const float* p = reinterpret_cast<const float*>(mBytes.data() + mAt);
-    mAt += n * sizeof(float);
-    return p;
-  }
-  void counters(RunStats& into) {
-    const auto n = pod<uint64_t>();
-    for (uint64_t i = 0; i < n; ++i) {
-      std::string name = str();
-      into.add(name, pod<uint64_t>());
-    }
-  }
-
- private:
-  void need(size_t n) const {
-    if (mAt + n > mBytes.size()) throw Error("a rank's result is truncated (internal)");
-  }
-  const Cluster::Bytes& mBytes;
-  size_t mAt = 0;
-};
+}
+constexpr const char* kTruncatedResult = "a rank's result is truncated (internal)";
 
 /// Every rank loads and prepares the scene (and runs `afterLoad`, e.g. reading the views);
 /// rank 0 solves, or reads --solution, and broadcasts the solution in its file format,
@@ -186,19 +133,20 @@ RunStats renderViewsAcross(Cluster& cluster, const std::string& scenePath, const
         img.metadata()["scene"] = scenePath;
         img.metadata()["view"] = std::to_string(i);
         onView(i, img);
-        Packer p;
+        Cluster::Bytes bytes;
+        BinaryWriter p(bytes);
         p.pod(seconds);
         p.pod(viewStats.spp);
         p.pod(viewStats.threads);
-        p.counters(viewStats);
-        return p.take();
+        writeCounters(p, viewStats);
+        return bytes;
       },
       [&](int i, int rank, Cluster::Bytes&& result) {
-        Unpacker u(result);
+        BinaryReader u(result, kTruncatedResult);
         stats.addStage("view " + std::to_string(i), u.pod<double>());
         stats.spp = u.pod<int>();
         stats.threads = u.pod<int>();
-        u.counters(stats);
+        readCounters(u, stats);
         ++perRank[static_cast<size_t>(rank)];
         ++done;
         if (observer) observer->progress("render views", static_cast<double>(done) / todo.size());
@@ -245,20 +193,21 @@ RenderResult renderTilesAcross(Cluster& cluster, const std::string& scenePath, c
         job.region = region(t);
         RunStats tileStats;
         const Image img = stageRender(s, job, nullptr, tileStats);
-        Packer p;
+        Cluster::Bytes bytes;
+        BinaryWriter p(bytes);
         p.pod(tileStats.threads);
-        p.counters(tileStats);
-        p.floats(img.data());
-        return p.take();
+        writeCounters(p, tileStats);
+        p.vec(img.data());
+        return bytes;
       },
       [&](int t, int, Cluster::Bytes&& result) {
-        Unpacker u(result);
+        BinaryReader u(result, kTruncatedResult);
         stats.threads = u.pod<int>();
-        u.counters(stats);
+        readCounters(u, stats);
         const RenderJob::Region r = region(t);
         const size_t row = static_cast<size_t>(r.x1 - r.x0) * nc;
         size_t n = 0;
-        const float* px = u.floats(n);
+        const float* px = u.view<float>(n);
         if (n != row * static_cast<size_t>(r.y1 - r.y0))
           throw Error("a rank's tile has the wrong size (internal)");
         for (int y = r.y0; y < r.y1; ++y) std::copy_n(px + (y - r.y0) * row, row, image.pixel(r.x0, y));

@@ -8,10 +8,10 @@
 #include <functional>
 #include <iterator>
 #include <sstream>
-#include <type_traits>
 #include <unordered_map>
 
 #include "core/atomic_file.h"
+#include "core/binary_io.h"
 #include "raytrace/sampler.h"
 
 namespace radray {
@@ -42,69 +42,6 @@ float pointSegmentDistance(const Vec3& p, const Vec3& a, const Vec3& b) {
   const float t = l2 > 0.0f ? glm::clamp(glm::dot(p - a, ab) / l2, 0.0f, 1.0f) : 0.0f;
   return glm::length(p - (a + t * ab));
 }
-
-// Binary writing and reading of trivially copyable values and vectors of them.
-class Writer {
- public:
-  explicit Writer(std::ostream& out) : mOut(out) {}
-  template <class T>
-  void pod(const T& v) {
-    static_assert(std::is_trivially_copyable_v<T>);
-    mOut.write(reinterpret_cast<const char*>(&v), sizeof(T));
-  }
-  template <class T>
-  void vec(const std::vector<T>& v) {
-    pod(static_cast<uint64_t>(v.size()));
-    if (!v.empty()) mOut.write(reinterpret_cast<const char*>(v.data()), static_cast<std::streamsize>(v.size() * sizeof(T)));
-  }
-  void str(const std::string& s) {
-    pod(static_cast<uint64_t>(s.size()));
-    mOut.write(s.data(), static_cast<std::streamsize>(s.size()));
-  }
-
- private:
-  std::ostream& mOut;
-};
-
-class Reader {
- public:
-  Reader(std::istream& in, const std::string& path) : mIn(in), mPath(path) {
-    mIn.seekg(0, std::ios::end);
-    mSize = static_cast<uint64_t>(mIn.tellg());
-    mIn.seekg(0, std::ios::beg);
-  }
-  template <class T>
-  void pod(T& v) {
-    mIn.read(reinterpret_cast<char*>(&v), sizeof(T));
-    check();
-  }
-  template <class T>
-  void vec(std::vector<T>& v) {
-    uint64_t n = 0;
-    pod(n);
-    if (n > mSize / std::max<size_t>(sizeof(T), 1)) corrupt();
-    v.resize(n);
-    if (n) mIn.read(reinterpret_cast<char*>(v.data()), static_cast<std::streamsize>(n * sizeof(T)));
-    check();
-  }
-  void str(std::string& s) {
-    uint64_t n = 0;
-    pod(n);
-    if (n > mSize) corrupt();
-    s.resize(n);
-    mIn.read(s.data(), static_cast<std::streamsize>(n));
-    check();
-  }
-  [[noreturn]] void corrupt() const { throw Error("solution file '" + mPath + "' is truncated or corrupt"); }
-
- private:
-  void check() const {
-    if (!mIn) corrupt();
-  }
-  std::istream& mIn;
-  std::string mPath;
-  uint64_t mSize = 0;
-};
 
 }  // namespace
 
@@ -544,8 +481,8 @@ std::unique_ptr<RadiositySolution> RadiositySolution::fromBytes(const std::strin
 
 void RadiositySolution::write(std::ostream& out) const {
   {
-    Writer w(out);
-    out.write(kMagic, sizeof(kMagic));
+    BinaryWriter w(out);
+    w.bytes(kMagic, sizeof(kMagic));
     w.pod(kVersion);
     w.pod(mSceneHash);
     const ElementMesh::Raw& r = mMesh.raw();
@@ -580,10 +517,9 @@ std::unique_ptr<RadiositySolution> RadiositySolution::load(const std::string& pa
 
 std::unique_ptr<RadiositySolution> RadiositySolution::read(std::istream& in, const std::string& path,
                                                            const PreparedScene& scene) {
-  Reader r(in, path);
+  BinaryReader r(in, "solution file '" + path + "' is truncated or corrupt");
   char magic[8];
-  in.read(magic, sizeof(magic));
-  if (!in || std::memcmp(magic, kMagic, sizeof(kMagic)) != 0)
+  if (!r.tryBytes(magic, sizeof(magic)) || std::memcmp(magic, kMagic, sizeof(kMagic)) != 0)
     throw Error("'" + path + "' is not a radray radiosity solution file");
   uint32_t version = 0;
   r.pod(version);

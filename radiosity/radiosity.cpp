@@ -9,6 +9,8 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <map>
+#include <array>
 
 #include "radiosity/element_mesh.h"
 #include "radiosity/form_factor.h"
@@ -20,8 +22,73 @@
 namespace radray {
 namespace detail {
 
-SourceEvaluator::SourceEvaluator(const PreparedScene& scene, const ElementMesh& mesh, const RadiosityOptions& options)
+namespace {
+/// Area lamps sampled into the source terms: flat ones (Lambert's formula over their
+/// outline) of at most kMaxSampledOutlineEdges outline edges, others of at most
+/// kMaxSampledLampTriangles triangles (the formula per triangle at every sample point).
+/// Larger emissive meshes (a glowing sphere, a closed furnace of many facets) and
+/// emission maps shoot through the links as before.
+constexpr size_t kMaxSampledLampTriangles = 64;
+constexpr size_t kMaxSampledOutlineEdges = 1024;
+}  // namespace
+
+SourceEvaluator::SourceEvaluator(const PreparedScene& scene, const ElementMesh& mesh, const RadiosityOptions& options,
+                                 bool sampleAreaLamps)
     : mScene(scene), mMesh(mesh), mOptions(options) {
+  mSampledShape.assign(scene.shapes.size(), 0);
+  if (sampleAreaLamps) {
+    for (const AreaLight& l : scene.areaLights) {
+      const PreparedShape& s = scene.shapes[l.shape];
+      if (s.emissionMap >= 0 || s.indices.empty()) continue;
+      SampledLamp lamp;
+      lamp.radiance = s.emission;
+      lamp.twoSided = s.emitTwoSided;
+      double area = 0.0;
+      std::map<std::array<float, 6>, int> edges;  // directed edge (bits of its ends) -> net count
+      for (const UVec3& t : s.indices) {
+        LampTri lt;
+        for (int k = 0; k < 3; ++k) lt.p[k] = DVec3(s.positions[t[k]]);
+        const DVec3 c = glm::cross(lt.p[1] - lt.p[0], lt.p[2] - lt.p[0]);
+        const double len = glm::length(c);
+        if (!(len > 0.0) || !std::isfinite(len)) continue;  // degenerate: emits nothing
+        lt.n = Vec3(c / len);
+        lamp.tris.push_back(lt);
+        area += 0.5 * len;
+        lamp.cdf.push_back(area);
+        for (int k = 0; k < 3; ++k) {
+          const Vec3 a = s.positions[t[k]], b = s.positions[t[(k + 1) % 3]];
+          const std::array<float, 6> fwd{a.x, a.y, a.z, b.x, b.y, b.z}, rev{b.x, b.y, b.z, a.x, a.y, a.z};
+          auto it = edges.find(rev);
+          if (it != edges.end() && it->second > 0) {
+            if (--it->second == 0) edges.erase(it);
+          } else {
+            ++edges[fwd];
+          }
+        }
+      }
+      if (lamp.tris.empty()) continue;
+      for (double& c : lamp.cdf) c /= area;
+      // Flat and wound alike: every normal within 1e-5 of the first, every corner on its plane.
+      lamp.normal = lamp.tris.front().n;
+      lamp.offset = glm::dot(DVec3(lamp.normal), lamp.tris.front().p[0]);
+      const double size = std::sqrt(area);
+      lamp.planar = true;
+      for (const LampTri& t : lamp.tris) {
+        if (glm::dot(t.n, lamp.normal) < 1.0f - 1e-5f) lamp.planar = false;
+        for (int k = 0; k < 3; ++k)
+          if (std::abs(glm::dot(DVec3(lamp.normal), t.p[k]) - lamp.offset) > 1e-6 * size) lamp.planar = false;
+      }
+      if (lamp.planar)
+        for (const auto& [e, count] : edges)
+          for (int c = 0; c < count; ++c)
+            lamp.outline.emplace_back(DVec3(e[0], e[1], e[2]), DVec3(e[3], e[4], e[5]));
+      const bool small = lamp.planar ? lamp.outline.size() <= kMaxSampledOutlineEdges
+                                     : lamp.tris.size() <= kMaxSampledLampTriangles;
+      if (!small) continue;
+      mSampledShape[l.shape] = 1;
+      mLamps.push_back(std::move(lamp));
+    }
+  }
   for (const PreparedShape& s : scene.shapes) {
     if (s.indices.empty()) continue;
     mHasMirrors |= scene.materials[static_cast<size_t>(s.material)].hasMirror();
@@ -39,8 +106,85 @@ SideSource SourceEvaluator::material(int32_t node, int side) const {
   const PreparedShape& shape = mScene.shapes[n.shape];
   const Material& m = mScene.materials[static_cast<size_t>(shape.material)];
   if (m.hasDiffuse() && (side == 0 || m.twoSided)) out.rho = mScene.meanAlbedo(n.shape, n.prim, n.bary);  // kd map: mean
-  if (shape.emissive() && (side == 0 || shape.emitTwoSided)) out.emit = kPi * mScene.meanEmission(n.shape, n.prim, n.bary);  // B = pi L; map: mean
+  if (shape.emissive() && (side == 0 || shape.emitTwoSided)) {
+    const Rgb e = kPi * mScene.meanEmission(n.shape, n.prim, n.bary);  // B = pi L; map: mean
+    (mSampledShape[n.shape] ? out.emitSampled : out.emit) = e;
+  }
   return out;
+}
+
+Rgb SourceEvaluator::areaLampsIrradiance(const SurfacePoint& sp, const Vec3& n, Vec2 u, Vec2 v, uint64_t& rays) const {
+  // E = sum pi L_e F(x -> lamp), F by Lambert's contour formula (pointPolygonFormFactor:
+  // clipped to the half space above x's plane, exact, any winding). A flat lamp wholly
+  // above the plane takes the formula over its outline (the triangles' shared edges
+  // cancel), any other per triangle whose emitting side faces x.
+  constexpr size_t kMaxLamps = 64;
+  double share[kMaxLamps];
+  Rgb lampE[kMaxLamps];
+  const DVec3 x(sp.p), nx(n);
+  double total = 0.0;
+  const size_t count = std::min(mLamps.size(), kMaxLamps);
+  for (size_t i = 0; i < count; ++i) {
+    const SampledLamp& lamp = mLamps[i];
+    share[i] = 0.0;
+    lampE[i] = Rgb(0.0f);
+    double f = 0.0;
+    bool whole = lamp.planar;
+    if (lamp.planar) {
+      const double side = glm::dot(DVec3(lamp.normal), x) - lamp.offset;
+      if (!(side > 0.0) && !(lamp.twoSided && side < 0.0)) continue;
+      for (const LampTri& t : lamp.tris)
+        for (int k = 0; k < 3 && whole; ++k) whole = glm::dot(nx, t.p[k] - x) > 0.0;
+      if (whole) {
+        double sum = 0.0;
+        for (const auto& [pa, pb] : lamp.outline) {
+          const DVec3 a = pa - x, b = pb - x, c = glm::cross(a, b);
+          const double cl = glm::length(c);
+          if (!(cl > 0.0)) continue;
+          sum += std::atan2(cl, glm::dot(a, b)) * glm::dot(nx, c) / cl;
+        }
+        f = std::abs(sum) / (2.0 * kPi);
+      }
+    }
+    if (!whole) {
+      for (const LampTri& t : lamp.tris) {
+        const double side = glm::dot(DVec3(t.n), x - t.p[0]);
+        if (!(side > 0.0) && !(lamp.twoSided && side < 0.0)) continue;
+        f += pointPolygonFormFactor(x, nx, t.p, 3);
+      }
+    }
+    if (!(f > 0.0)) continue;
+    lampE[i] = static_cast<float>(kPi * f) * lamp.radiance;
+    share[i] = f * double(maxComponent(lamp.radiance));
+    total += share[i];
+  }
+  if (!(total > 0.0)) return Rgb(0.0f);
+  // Visibility: one shadow ray, to a lamp picked by its share of the light, at a point
+  // uniform by area over it (so spread as the lamp is, however it is cut). A point that
+  // x cannot see the emitting side of (below x's plane, or on a triangle turned away)
+  // is drawn again, up to seven times, then the point counts as shadowed.
+  for (int attempt = 0; attempt < 8; ++attempt) {
+    double target = double(u.x) * total, acc = 0.0;
+    size_t i = 0;
+    while (i + 1 < count && (share[i] <= 0.0 || acc + share[i] <= target)) acc += share[i++];
+    while (share[i] <= 0.0 && i > 0) --i;  // rounding at the top end
+    const SampledLamp& lamp = mLamps[i];
+    const double w = glm::clamp((target - acc) / share[i], 0.0, 1.0);  // u.x reused within the lamp
+    const size_t k = std::min<size_t>(std::lower_bound(lamp.cdf.begin(), lamp.cdf.end(), w) - lamp.cdf.begin(),
+                                      lamp.tris.size() - 1);
+    const LampTri& t = lamp.tris[k];
+    const double su = std::sqrt(double(v.x));
+    const DVec3 y = (1.0 - su) * t.p[0] + su * (1.0 - double(v.y)) * t.p[1] + su * double(v.y) * t.p[2];
+    const double facing = glm::dot(DVec3(t.n), x - y);
+    if (glm::dot(nx, y - x) > 0.0 && (facing > 0.0 || (lamp.twoSided && facing < 0.0))) {
+      ++rays;
+      return shadowTransmittance(mScene, spawnRayTo(sp, Vec3(y), t.n)) * lampE[i];
+    }
+    // Another draw (u's and v's digits scrambled: cheap and deterministic).
+    u = Vec2(std::fmod(u.x * 7.0f + 0.37f, 1.0f), std::fmod(u.y * 5.0f + 0.61f, 1.0f));
+    v = Vec2(std::fmod(v.x * 3.0f + 0.29f, 1.0f), std::fmod(v.y * 11.0f + 0.53f, 1.0f));
+  }
+  return Rgb(0.0f);
 }
 
 float SourceEvaluator::lampIrradianceBounds(const ElementNode& n, const Vec3& nside) const {
@@ -82,18 +226,19 @@ SideSource SourceEvaluator::evaluate(int32_t node, int side, uint64_t& rays) con
   const Vec3 nside = side ? -n.n : n.n;
   const Environment& env = mScene.environment;
   const bool haveLamps = !mScene.lights.empty(), haveEnv = env.emits(), haveImages = mImages != nullptr;
+  const bool haveArea = !mLamps.empty();
   const bool haveSun = haveEnv && env.hasSun();
   const bool gather = mOptions.gatherFrom != nullptr && mOptions.mirrorBounces > 0 && (mHasMirrors || mHasGlossy);
   const bool glossyLamps = mHasGlossy && mOptions.mirrorBounces > 0 && (haveLamps || !mScene.areaLights.empty());
-  if (!haveLamps && !haveEnv && !haveImages && !gather && !glossyLamps) return out;
+  if (!haveLamps && !haveArea && !haveEnv && !haveImages && !gather && !glossyLamps) return out;
   Pcg32 rng(hashCombine(mOptions.seed ^ 0x1a3b5c7d, static_cast<uint64_t>(node) * 2 + side));
   // Lamps, the map's sun, and lamps and emitters seen in mirrors: stratified jittered
   // points over the element (sqrt warp), shadow-tested. The sun is drawn from its own
   // table at each point, as a directional lamp is lit, so that its spread over the
   // element refines the sunlit patches' edges (refineLampNode) as a lamp's shadow is.
-  if (haveLamps || haveImages || haveSun) {
+  if (haveLamps || haveImages || haveSun || haveArea) {
     const int g = std::max(1, static_cast<int>(std::ceil(std::sqrt(double(std::max(1, mOptions.lampSamples))) - 1e-9)));
-    Rgb sum(0.0f), sumSpecular(0.0f), sumSun(0.0f);
+    Rgb sum(0.0f), sumSpecular(0.0f), sumSun(0.0f), sumArea(0.0f);
     float lo = std::numeric_limits<float>::infinity(), hi = 0.0f;
     const float rhoMax = maxComponent(out.rho);
     const Rgb sunE = haveSun ? env.sunIrradiance(nside) : Rgb(0.0f);  // unshadowed, the same at every point
@@ -102,8 +247,17 @@ SideSource SourceEvaluator::evaluate(int32_t node, int side, uint64_t& rays) con
         const Vec2 u = rng.next2D();
         const double u1 = (gx + u.x) / g, u2 = (gy + u.y) / g, su = std::sqrt(u1);
         const SurfacePoint sp = nodeSurfacePoint(mScene, n, glm::dvec3(1.0 - su, u2 * su, su * (1.0 - u2)));
-        Rgb h = pointLampsIrradiance(mScene, sp, nside, rays);
+        Rgb h = haveLamps ? pointLampsIrradiance(mScene, sp, nside, rays) : Rgb(0.0f);
         sum += h;
+        if (haveArea) {
+          // Its own draws (the sun's and the images' sequences stay as they were); the
+          // lamp point's stratum crosses the receiver point's, as the sun's does.
+          Pcg32 arng(hashCombine(mOptions.seed ^ 0x5a3e1f27, (static_cast<uint64_t>(node) * 2 + side) * 64 + gy * g + gx));
+          const Vec2 r = arng.next2D();
+          const Rgb ha = areaLampsIrradiance(sp, nside, Vec2((gy + r.x) / g, (gx + r.y) / g), arng.next2D(), rays);
+          sumArea += ha;
+          h += ha;
+        }
         if (haveSun) {
           Vec3 wi;
           float pdf = 0.0f;
@@ -133,6 +287,7 @@ SideSource SourceEvaluator::evaluate(int32_t node, int side, uint64_t& rays) con
     out.lampH = sum / static_cast<float>(g * g);
     out.sunH = sumSun / static_cast<float>(g * g);
     out.specularH = sumSpecular / static_cast<float>(g * g);
+    out.areaH = sumArea / static_cast<float>(g * g);
     out.lampSpread = hi - lo;
     out.lampBound = rhoMax * lampIrradianceBounds(n, nside);
   }

@@ -138,7 +138,7 @@ class Hierarchy {
   using RgbVec = std::array<Vec3, 3>;    ///< a vector per colour channel
   static constexpr RgbVec kZeroRgbVec{Vec3(0.0f), Vec3(0.0f), Vec3(0.0f)};
   Hierarchy(const PreparedScene& scene, ElementMesh& mesh, const RadiosityOptions& options, Observer* observer)
-      : mScene(scene), mMesh(mesh), mOptions(options), mSources(scene, mesh, options),
+      : mScene(scene), mMesh(mesh), mOptions(options), mSources(scene, mesh, options, options.sampleAreaLamps),
         mEstimator(scene, mesh, [&] {
           FormFactorOptions fo;
           fo.rulePoints = options.rulePoints;
@@ -392,8 +392,10 @@ class Hierarchy {
     for (int32_t p : mMesh.patches())
       for (int side = 0; side < 2; ++side) {
         const SideSource& s = mSrc[idx(p, side)];
-        if (!s.active()) continue;
-        sum += mMesh.node(p).area * double(maxComponent(s.b0()));
+        if (!s.active() && !(maxComponent(s.emitSampled) > 0.0f)) continue;
+        // The sampled area lamps count by their emission, as the linked ones do, and not
+        // by their first bounce (areaH): the bound is the same however the lamp is lit in.
+        sum += mMesh.node(p).area * double(maxComponent(s.b0() - s.rho * s.areaH + s.emitSampled));
         area += mMesh.node(p).area;
       }
     if (!(area > 0.0)) return 0.0;
@@ -421,11 +423,20 @@ class Hierarchy {
     if (!mCLinks.empty()) gatherClusters(em, g);
     for (int32_t p : mMesh.patches())
       for (int side = 0; side < 2; ++side) pushDirect(p, side, Rgb(0.0f), g, direct);
+    // The sampled area lamps' emission (not in the solve's B: its light came in as the
+    // receivers' areaH) is added back to their total and emitted.
+    std::vector<Rgb> sampled;
+    if (mSources.samplesAreaLamps()) {
+      sampled.assign(nn * 2, Rgb(0.0f));
+      for (int32_t p : mMesh.patches())
+        for (int side = 0; side < 2; ++side) pullEmission(p, side, sampled, true);
+    }
     std::vector<SideValues> out(nn * 2);
     for (size_t i = 0; i < nn * 2; ++i) {
-      out[i].total = mB[i];
+      const Rgb extra = sampled.empty() ? Rgb(0.0f) : sampled[i];
+      out[i].total = mB[i] + extra;
       out[i].direct = direct[i];
-      out[i].emitted = em[i];
+      out[i].emitted = em[i] + extra;
     }
     return out;
   }
@@ -1587,12 +1598,13 @@ class Hierarchy {
     return nb;
   }
 
-  Rgb pullEmission(int32_t i, int side, std::vector<Rgb>& em) {
+  /// The emission (of the sampled area lamps with `sampled`) pulled up the trees.
+  Rgb pullEmission(int32_t i, int side, std::vector<Rgb>& em, bool sampled = false) {
     const ElementNode& n = mMesh.node(i);
-    if (n.leaf()) return em[idx(i, side)] = src(i, side).emit;
+    if (n.leaf()) return em[idx(i, side)] = sampled ? src(i, side).emitSampled : src(i, side).emit;
     Rgb sum(0.0f);
     for (int c = 0; c < n.childCount; ++c)
-      sum += mMesh.node(n.firstChild + c).area * pullEmission(n.firstChild + c, side, em);
+      sum += mMesh.node(n.firstChild + c).area * pullEmission(n.firstChild + c, side, em, sampled);
     return em[idx(i, side)] = sum / n.area;
   }
 

@@ -36,7 +36,15 @@ struct SideSource {
   /// previous solve's solution (RadiosityOptions::gatherFrom; 0 in a first solve), and
   /// from lamps, emitters and the previous solution via glossy lobes (L S_g x, D S_g x).
   Rgb reflectedH{0.0f};
-  float lampSpread = 0.0f;  ///< max - min of rho * (lampH + sunH + specularH) over the sample points (max channel)
+  /// Irradiance straight from the area lamps sampled into the source terms
+  /// (RadiosityOptions::sampleAreaLamps: Lambert's formula per lamp triangle, times a
+  /// shadow ray, at the lamps' sample points): like lampH, in "direct".
+  Rgb areaH{0.0f};
+  /// pi * L_e of a side of such a lamp: its light reaches the others through their areaH,
+  /// so it is not in emit (the links do not carry it); the solution's total and emitted
+  /// add it back.
+  Rgb emitSampled{0.0f};
+  float lampSpread = 0.0f;  ///< max - min of rho * (lampH + sunH + specularH + areaH) over the sample points (max channel)
   /// rho * (upper - lower bound) of the point and spot lamps' unshadowed irradiance over
   /// the element (max channel): catches a cone edge or a nearby lamp the samples missed.
   float lampBound = 0.0f;
@@ -44,10 +52,10 @@ struct SideSource {
   bool seesSpecular = false;   ///< one of them met a mirror or a glossy lobe (a re-gather can change reflectedH)
 
   bool active() const { return maxComponent(rho) > 0.0f || maxComponent(emit) > 0.0f; }
-  /// The source term of the linear system: B0 = emit + rho (lampH + sunH + ambientH + specularH + reflectedH).
-  Rgb b0() const { return emit + rho * (lampH + sunH + ambientH + specularH + reflectedH); }
-  /// What the ray pass computes itself: the lamps' and the sun's straight irradiance.
-  Rgb directH() const { return lampH + sunH; }
+  /// The source term of the linear system: B0 = emit + rho (lampH + sunH + areaH + ambientH + specularH + reflectedH).
+  Rgb b0() const { return emit + rho * (lampH + sunH + areaH + ambientH + specularH + reflectedH); }
+  /// What the ray pass computes itself: the lamps', the sampled area lamps' and the sun's straight irradiance.
+  Rgb directH() const { return lampH + sunH + areaH; }
 };
 
 /// The stopping rule of the fixed-point iterations (Gauss-Seidel, the hierarchical
@@ -80,7 +88,13 @@ class ConvergenceTest {
 /// Computes SideSource for nodes of an ElementMesh (thread-safe).
 class SourceEvaluator {
  public:
-  SourceEvaluator(const PreparedScene& scene, const ElementMesh& mesh, const RadiosityOptions& options);
+  /// `sampleAreaLamps`: the small area lamps' straight light into the source terms
+  /// (SideSource::areaH, emitSampled) rather than through the solver's form factors; the
+  /// hierarchical solver's choice (RadiosityOptions::sampleAreaLamps).
+  SourceEvaluator(const PreparedScene& scene, const ElementMesh& mesh, const RadiosityOptions& options,
+                  bool sampleAreaLamps = false);
+  /// True when some area lamp is sampled into the source terms.
+  bool samplesAreaLamps() const { return !mLamps.empty(); }
   SideSource evaluate(int32_t node, int side, uint64_t& rays) const;
   /// Reflectance and emission only (no rays).
   SideSource material(int32_t node, int side) const;
@@ -97,6 +111,33 @@ class SourceEvaluator {
   void ambient(int32_t node, int side, Pcg32& rng, const RadiositySolution* from, bool straightEnvRays,
                SideSource& out, uint64_t& rays) const;
   float lampIrradianceBounds(const ElementNode& n, const Vec3& nside) const;
+  /// Irradiance at sp (plane normal n) straight from the sampled area lamps: Lambert's
+  /// formula, exact unoccluded, times the transmittance of one shadow ray to a lamp point
+  /// drawn with u (which lamp, which triangle) and v (where in it).
+  Rgb areaLampsIrradiance(const SurfacePoint& sp, const Vec3& n, Vec2 u, Vec2 v, uint64_t& rays) const;
+
+  /// A triangle of a sampled area lamp.
+  struct LampTri {
+    DVec3 p[3];
+    Vec3 n;  ///< unit geometric normal (the emitting front side)
+  };
+  /// A sampled area lamp (one emissive shape).
+  struct SampledLamp {
+    std::vector<LampTri> tris;
+    std::vector<double> cdf;  ///< cumulative triangle areas, ending at 1
+    Rgb radiance{0.0f};       ///< L_e, W/(m^2 sr)
+    bool twoSided = false;
+    /// Flat, all triangles wound alike: the sum of Lambert's formula over its triangles
+    /// is the formula over its outline, the directed edges that no triangle shares in the
+    /// opposite direction (`outline`), evaluated so where the lamp lies wholly above x's
+    /// plane. The same sum to rounding however the polygon is cut.
+    bool planar = false;
+    Vec3 normal{0.0f};
+    double offset = 0.0;
+    std::vector<std::pair<DVec3, DVec3>> outline;
+  };
+  std::vector<SampledLamp> mLamps;
+  std::vector<uint8_t> mSampledShape;             ///< per shape: its emission is in areaH, not emit
 
   const PreparedScene& mScene;
   const ElementMesh& mMesh;

@@ -162,20 +162,18 @@ void expectInvariant(const std::string& scene, const std::string& method,
 // The Cornell box (Mitsuba XML: rectangles, cubes, a quad lamp).
 TEST(Invariance, CornellBoxWhitted) { expectInvariant("cornell-box/scene.xml", "whitted"); }
 TEST(Invariance, CornellBoxPath) { expectInvariant("cornell-box/scene.xml", "path"); }
-// Re-triangulation is open for the solve (docs/hard-cases.md, "Open"): the link bound is
-// per link, and a lamp in many pieces gives each receiver one link per piece, each under
-// it. Measured at 24 x 24: grid split 1.6e-4 (hybrid) and 2.6e-4 (radiosity), sliver fan
-// 1.9e-3 and 0.14, against noise of 5e-4.
-TEST(Invariance, CornellBoxHybrid) {
-  expectInvariant("cornell-box/scene.xml", "hybrid", {"grid split", "sliver fan"});
-}
-TEST(Invariance, CornellBoxRadiosity) {
-  expectInvariant("cornell-box/scene.xml", "radiosity", {"grid split", "sliver fan"});
-}
+// Re-triangulation (issue 16): the link bound is per link, and a lamp in many pieces gave
+// each receiver one link per piece, each under it, where the uncut lamp's one link
+// refined the receiver: sliver fan 1.9e-3 (hybrid) and 0.14 (radiosity). The lamp's
+// straight light is now sampled into the elements' source terms (RadiosityOptions::
+// sampleAreaLamps), so the receivers' refinement no longer depends on its cut: measured
+// at 24 x 24 grid split 1.7e-4 and 2.5e-4, sliver fan 7.7e-4 and 9.1e-4, noise 5e-4.
+TEST(Invariance, CornellBoxHybrid) { expectInvariant("cornell-box/scene.xml", "hybrid"); }
+TEST(Invariance, CornellBoxRadiosity) { expectInvariant("cornell-box/scene.xml", "radiosity"); }
 // The window room (JSON: a sky through a window, a sun). Moved by 1e4 units, before the
 // prepared scene was re-centred (PreparedScene::origin), its floats held positions to
 // about 1 mm and the image changed by relMSE 3.7e-3 (hybrid) and 7.9e-3 (path).
-TEST(Invariance, WindowRoomHybrid) { expectInvariant("window-room/scene.json", "hybrid", {"grid split", "sliver fan"}); }
+TEST(Invariance, WindowRoomHybrid) { expectInvariant("window-room/scene.json", "hybrid"); }
 TEST(Invariance, WindowRoomPath) { expectInvariant("window-room/scene.json", "path"); }
 
 TEST(Invariance, AFarSceneIsPreparedRelativeToItsCentre) {

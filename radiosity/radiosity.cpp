@@ -23,12 +23,9 @@ namespace radray {
 namespace detail {
 
 namespace {
-/// Area lamps sampled into the source terms: flat ones (Lambert's formula over their
-/// outline) of at most kMaxSampledOutlineEdges outline edges, others of at most
-/// kMaxSampledLampTriangles triangles (the formula per triangle at every sample point).
-/// Larger emissive meshes (a glowing sphere, a closed furnace of many facets) and
-/// emission maps shoot through the links as before.
-constexpr size_t kMaxSampledLampTriangles = 64;
+/// Area lamps sampled into the source terms: flat ones without an emission map, of at
+/// most this many outline edges (Lambert's formula over the outline at every sample
+/// point). Other emitters shoot through the links as before.
 constexpr size_t kMaxSampledOutlineEdges = 1024;
 }  // namespace
 
@@ -72,6 +69,7 @@ SourceEvaluator::SourceEvaluator(const PreparedScene& scene, const ElementMesh& 
       lamp.normal = lamp.tris.front().n;
       lamp.offset = glm::dot(DVec3(lamp.normal), lamp.tris.front().p[0]);
       const double size = std::sqrt(area);
+      lamp.size = size;
       lamp.planar = true;
       for (const LampTri& t : lamp.tris) {
         if (glm::dot(t.n, lamp.normal) < 1.0f - 1e-5f) lamp.planar = false;
@@ -82,9 +80,10 @@ SourceEvaluator::SourceEvaluator(const PreparedScene& scene, const ElementMesh& 
         for (const auto& [e, count] : edges)
           for (int c = 0; c < count; ++c)
             lamp.outline.emplace_back(DVec3(e[0], e[1], e[2]), DVec3(e[3], e[4], e[5]));
-      const bool small = lamp.planar ? lamp.outline.size() <= kMaxSampledOutlineEdges
-                                     : lamp.tris.size() <= kMaxSampledLampTriangles;
-      if (!small) continue;
+      // Flat lamps only: an emissive enclosure or a glowing sphere, where the one shadow
+      // ray per sample point to a point uniform by area would weigh its near and far
+      // parts alike (the closed furnaces with a ball inside: 1.8 % off), keeps its links.
+      if (!lamp.planar || lamp.outline.size() > kMaxSampledOutlineEdges) continue;
       mSampledShape[l.shape] = 1;
       mLamps.push_back(std::move(lamp));
     }
@@ -131,10 +130,10 @@ Rgb SourceEvaluator::areaLampsIrradiance(const SurfacePoint& sp, const Vec3& n, 
     double f = 0.0;
     bool whole = lamp.planar;
     if (lamp.planar) {
-      const double side = glm::dot(DVec3(lamp.normal), x) - lamp.offset;
-      if (!(side > 0.0) && !(lamp.twoSided && side < 0.0)) continue;
+      const double side = glm::dot(DVec3(lamp.normal), x) - lamp.offset, tol = 1e-6 * lamp.size;
+      if (!(side > tol) && !(lamp.twoSided && side < -tol)) continue;
       for (const LampTri& t : lamp.tris)
-        for (int k = 0; k < 3 && whole; ++k) whole = glm::dot(nx, t.p[k] - x) > 0.0;
+        for (int k = 0; k < 3 && whole; ++k) whole = glm::dot(nx, t.p[k] - x) > tol;
       if (whole) {
         double sum = 0.0;
         for (const auto& [pa, pb] : lamp.outline) {
@@ -148,8 +147,16 @@ Rgb SourceEvaluator::areaLampsIrradiance(const SurfacePoint& sp, const Vec3& n, 
     }
     if (!whole) {
       for (const LampTri& t : lamp.tris) {
-        const double side = glm::dot(DVec3(t.n), x - t.p[0]);
-        if (!(side > 0.0) && !(lamp.twoSided && side < 0.0)) continue;
+        // A triangle in x's own plane (x's own face, or a coplanar neighbour) subtends
+        // nothing, but Lambert's formula on it is 0 / 0 and rounding made it up to 1:
+        // it must lie off that plane and turn its emitting side to x by more than
+        // rounding, relative to its size.
+        const double size = glm::length(t.p[1] - t.p[0]) + glm::length(t.p[2] - t.p[0]);
+        const double side = glm::dot(DVec3(t.n), x - t.p[0]), tol = 1e-6 * size;
+        if (!(side > tol) && !(lamp.twoSided && side < -tol)) continue;
+        double top = 0.0;
+        for (int k = 0; k < 3; ++k) top = std::max(top, glm::dot(nx, t.p[k] - x));
+        if (!(top > tol)) continue;
         f += pointPolygonFormFactor(x, nx, t.p, 3);
       }
     }

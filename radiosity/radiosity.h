@@ -36,11 +36,11 @@ struct RadiosityOptions {
   int rulePoints = 3;            ///< receiver quadrature points (1, 3, 6, 7)
   int raysPerPoint = 4;          ///< shadow rays per receiver point per link (0: no visibility)
   int lampSamples = 16;          ///< sample points per element for point / spot / directional lamps
-  /// Hierarchical: the straight light of small area lamps (at most kMaxSampledLampTriangles
-  /// triangles, no emission map) goes into the elements' source terms, Lambert's formula
-  /// per lamp triangle at the lampSamples points times a shadow ray, as point lamps' does,
-  /// instead of through links: the receivers' refinement then no longer depends on how
-  /// the lamp is cut into triangles (docs/hard-cases.md, "A lamp cut into many triangles").
+  /// Hierarchical: the straight light of flat area lamps (no emission map, at most 1024
+  /// outline edges) goes into the elements' source terms, Lambert's formula over the
+  /// lamp's outline at the lampSamples points times a shadow ray each, as point lamps'
+  /// does, instead of through links: the receivers' refinement then no longer depends on
+  /// how the lamp is cut into triangles (docs/hard-cases.md, "A lamp cut into many triangles").
   bool sampleAreaLamps = true;
   int ambientRays = 64;          ///< cosine-weighted rays per element to gather the light at infinity (and, through mirrors, the previous pass's solution)
   // Extended form factors: perfect mirrors in the solve (docs/radiosity.md section 3).

@@ -127,6 +127,7 @@ class SourceEvaluator {
     std::vector<double> cdf;  ///< cumulative triangle areas, ending at 1
     Rgb radiance{0.0f};       ///< L_e, W/(m^2 sr)
     bool twoSided = false;
+    double size = 0.0;        ///< sqrt of its area (m)
     /// Flat, all triangles wound alike: the sum of Lambert's formula over its triangles
     /// is the formula over its outline, the directed edges that no triangle shares in the
     /// opposite direction (`outline`), evaluated so where the lamp lies wholly above x's

@@ -185,7 +185,10 @@ Rgb SourceEvaluator::areaLampsIrradiance(const SurfacePoint& sp, const Vec3& n, 
     const double facing = glm::dot(DVec3(t.n), x - y);
     if (glm::dot(nx, y - x) > 0.0 && (facing > 0.0 || (lamp.twoSided && facing < 0.0))) {
       ++rays;
-      return shadowTransmittance(mScene, spawnRayTo(sp, Vec3(y), t.n)) * lampE[i];
+      // The picked lamp's light over its probability share / total: for lamps of one
+      // colour exactly the unoccluded total, times what the ray lets through.
+      return shadowTransmittance(mScene, spawnRayTo(sp, Vec3(y), t.n)) * lampE[i] *
+             static_cast<float>(total / share[i]);
     }
     // Another draw (u's and v's digits scrambled: cheap and deterministic).
     u = Vec2(std::fmod(u.x * 7.0f + 0.37f, 1.0f), std::fmod(u.y * 5.0f + 0.61f, 1.0f));

@@ -9,6 +9,8 @@
 #include <functional>
 #include <string>
 
+#include <glm/gtc/matrix_transform.hpp>
+
 #include "radiosity/radiosity.h"
 #include "tests/raytrace/scene_builder.h"
 
@@ -121,6 +123,57 @@ TEST(LampCut, TheFloorUnderALampIsLitAsTheClosedFormHoweverTheLampIsCut) {
     EXPECT_LT(r.worst, 0.02) << cut;
     if (cut == "quad") quadLeaves = r.leaves;
     EXPECT_EQ(r.leaves, quadLeaves) << cut << ": the floor is meshed as under the uncut lamp";
+  }
+}
+
+}  // namespace
+}  // namespace radray
+
+namespace radray {
+namespace {
+
+// A closed unit cube of six separate emitting rectangles (each a flat lamp, sampled into
+// the source terms), albedo rho: the furnace B = pi L / (1 - rho) on every inside leaf.
+TEST(LampCut, AFurnaceOfSixFlatLampsGivesEmissionOverOneMinusAlbedo) {
+  for (const bool sampled : {false, true}) {
+    SceneDesc d;
+    const float rho = 0.5f;
+    const int wall = test::addMaterial(d, "wall", Rgb(rho));
+    // The six faces of [-1, 1]^3, normals inward: makeRectangle's +z face turned.
+    const DMat4 faces[6] = {
+        test::translateMatrix(0, 0, -1),
+        test::translateMatrix(0, 0, 1) * glm::rotate(DMat4(1.0), kPiD, DVec3(1, 0, 0)),
+        test::translateMatrix(0, -1, 0) * glm::rotate(DMat4(1.0), -kPiD / 2, DVec3(1, 0, 0)),
+        test::translateMatrix(0, 1, 0) * glm::rotate(DMat4(1.0), kPiD / 2, DVec3(1, 0, 0)),
+        test::translateMatrix(-1, 0, 0) * glm::rotate(DMat4(1.0), kPiD / 2, DVec3(0, 1, 0)),
+        test::translateMatrix(1, 0, 0) * glm::rotate(DMat4(1.0), -kPiD / 2, DVec3(0, 1, 0))};
+    for (int f = 0; f < 6; ++f) {
+      ShapeDesc& s = test::addShape(d, "face" + std::to_string(f), makeRectangle(), faces[f], wall);
+      s.emission = Rgb(1.0f);
+    }
+    auto scene = prepareScene(d);
+    RadiosityOptions o;
+    o.threads = 2;
+    o.elementBudget = 96;
+    o.tolerance = 1e-5;
+    o.sampleAreaLamps = sampled;
+    RunStats stats;
+    const auto sol = solveRadiosity(*scene, o, nullptr, stats);
+    double worst = 0.0, worstDirect = 0.0;
+    for (int32_t e : sol->leaves()) {
+      const ElementNode& n = sol->mesh().node(e);
+      // The inside: the side the face's normal points to (towards the centre).
+      const int side = glm::dot(n.n, -n.centroid()) > 0.0f ? 0 : 1;
+      worst = std::max(worst, std::abs(sol->values(e, side).total.x / (kPiD / (1.0 - rho)) - 1.0));
+      const double dd = std::abs(sol->values(e, side).direct.x / (rho * kPiD) - 1.0);
+      worstDirect = std::max(worstDirect, dd);
+    }
+    std::printf("[measured] six flat lamps, sampled %d: %zu leaves, worst %.2e, direct worst %.2e\n", sampled,
+                sol->leaves().size(), worst, worstDirect);
+    // Measured: 1.2e-7 and 1.0e-7 (direct 1.2e-7, 1.8e-7). Before the picked lamp's light
+    // was divided by its share, the faces lit by the others' light got a fifth of it.
+    EXPECT_LT(worst, 2e-3) << "sampled " << sampled;
+    EXPECT_LT(worstDirect, 2e-3) << "sampled " << sampled;
   }
 }
 

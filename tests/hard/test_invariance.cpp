@@ -176,6 +176,74 @@ TEST(Invariance, CornellBoxRadiosity) { expectInvariant("cornell-box/scene.xml",
 TEST(Invariance, WindowRoomHybrid) { expectInvariant("window-room/scene.json", "hybrid"); }
 TEST(Invariance, WindowRoomPath) { expectInvariant("window-room/scene.json", "path"); }
 
+double meanRgb(const Image& im) {
+  double sum = 0.0;
+  for (int y = 0; y < im.height(); ++y)
+    for (int x = 0; x < im.width(); ++x)
+      for (int c = 0; c < 3; ++c) sum += im.at(x, y, c);
+  return sum / (3.0 * im.width() * im.height());
+}
+
+/// The Cornell box's lamp (shape "Light", a rectangle: [-1, 1]^2 in its own frame) cut
+/// into `n` x `n` squares of two triangles, or into 2 `n` slivers (n strips of two).
+void cutLamp(SceneDesc& d, int n, bool strips) {
+  for (ShapeDesc& sh : d.shapes) {
+    if (sh.id != "Light") continue;
+    auto out = std::make_shared<TriMesh>();
+    auto corner = [](double u, double v) { return Vec3(float(2 * u - 1), float(2 * v - 1), 0.0f); };
+    auto quad = [&](double u0, double u1, double v0, double v1) {
+      const uint32_t b = static_cast<uint32_t>(out->positions.size());
+      for (const Vec3& p : {corner(u0, v0), corner(u1, v0), corner(u1, v1), corner(u0, v1)}) {
+        out->positions.push_back(p);
+        out->normals.push_back(Vec3(0, 0, 1));
+        out->uvs.push_back(Vec2(0.5f * (p.x + 1), 0.5f * (p.y + 1)));
+      }
+      out->indices.push_back(UVec3(b, b + 1, b + 2));
+      out->indices.push_back(UVec3(b, b + 2, b + 3));
+    };
+    for (int i = 0; i < n; ++i)
+      if (strips) quad(double(i) / n, double(i + 1) / n, 0.0, 1.0);
+      else
+        for (int j = 0; j < n; ++j) quad(double(i) / n, double(i + 1) / n, double(j) / n, double(j + 1) / n);
+    sh.type = ShapeType::Mesh;
+    sh.mesh = out;
+  }
+}
+
+// Issue 16, "a lamp cut into many triangles": the Cornell box's lamp as a 16 x 16 grid
+// (512 triangles) or as 200 slivers (aspect 100), hybrid at 64 x 64, against the one-quad
+// lamp at the same settings. Through the links the hybrid was 1.5 % / 2.5 % brighter at
+// 128 x 128 (relMSE 2.2e-3 / 3.4e-3, seeds 7.5e-5 apart); with the lamp sampled into the
+// source terms the solve's receivers no longer depend on the cut.
+TEST(Invariance, TheCornellBoxsLampCutIntoAGridOrSliversRendersAsTheQuad) {
+  const std::string scene = "cornell-box/scene.xml";
+  const SceneDesc base = loadScene(kScenes + scene);
+  for (const int vertexGather : {-1, 0}) {
+    auto opts = [&](uint64_t seed) {
+      RenderOptions o = options("hybrid", seed);
+      o.width = o.height = 64;
+      o.spp = 16;
+      o.vertexGather = vertexGather;
+      return o;
+    };
+    const Image ref = renderSceneDesc(base, scene, opts(1)).image;
+    const double noise = relMse(renderSceneDesc(base, scene, opts(2)).image, ref);
+    const double refMean = meanRgb(ref);
+    for (const bool strips : {false, true}) {
+      SceneDesc d = base;
+      cutLamp(d, strips ? 100 : 16, strips);
+      const Image img = renderSceneDesc(d, scene, opts(1)).image;
+      const double e = relMse(img, ref);
+      const double mean = meanRgb(img);
+      std::printf("[measured] Cornell lamp as %s, vertex gather %d: relMSE %.3g, mean %.4f of the quad's "
+                  "(noise between seeds %.3g)\n",
+                  strips ? "200 slivers" : "16 x 16 grid", vertexGather, e, mean / refMean, noise);
+      EXPECT_LE(e, 1e-3 + noise) << (strips ? "slivers" : "grid") << " vertex gather " << vertexGather;
+      EXPECT_NEAR(mean / refMean, 1.0, 0.005) << (strips ? "slivers" : "grid") << " vertex gather " << vertexGather;
+    }
+  }
+}
+
 TEST(Invariance, AFarSceneIsPreparedRelativeToItsCentre) {
   // The window room moved by (1e4, -1e4, 1e4): prepared relative to its bounds' centre,
   // its vertices, lamps and camera are the unmoved scene's less that centre; the

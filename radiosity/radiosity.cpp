@@ -27,6 +27,9 @@ namespace {
 /// most this many outline edges (Lambert's formula over the outline at every sample
 /// point). Other emitters shoot through the links as before.
 constexpr size_t kMaxSampledOutlineEdges = 1024;
+/// At most this many lamps are sampled (areaLampsIrradiance holds their shares on the
+/// stack); any further ones shoot through the links.
+constexpr size_t kMaxSampledLamps = 64;
 }  // namespace
 
 SourceEvaluator::SourceEvaluator(const PreparedScene& scene, const ElementMesh& mesh, const RadiosityOptions& options,
@@ -84,6 +87,7 @@ SourceEvaluator::SourceEvaluator(const PreparedScene& scene, const ElementMesh& 
       // ray per sample point to a point uniform by area would weigh its near and far
       // parts alike (the closed furnaces with a ball inside: 1.8 % off), keeps its links.
       if (!lamp.planar || lamp.outline.size() > kMaxSampledOutlineEdges) continue;
+      if (mLamps.size() >= kMaxSampledLamps) continue;  // the rest keep their links
       mSampledShape[l.shape] = 1;
       mLamps.push_back(std::move(lamp));
     }
@@ -117,12 +121,11 @@ Rgb SourceEvaluator::areaLampsIrradiance(const SurfacePoint& sp, const Vec3& n, 
   // clipped to the half space above x's plane, exact, any winding). A flat lamp wholly
   // above the plane takes the formula over its outline (the triangles' shared edges
   // cancel), any other per triangle whose emitting side faces x.
-  constexpr size_t kMaxLamps = 64;
-  double share[kMaxLamps];
-  Rgb lampE[kMaxLamps];
+  double share[kMaxSampledLamps];
+  Rgb lampE[kMaxSampledLamps];
   const DVec3 x(sp.p), nx(n);
   double total = 0.0;
-  const size_t count = std::min(mLamps.size(), kMaxLamps);
+  const size_t count = mLamps.size();  // at most kMaxSampledLamps
   for (size_t i = 0; i < count; ++i) {
     const SampledLamp& lamp = mLamps[i];
     share[i] = 0.0;

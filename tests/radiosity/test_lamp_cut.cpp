@@ -179,3 +179,64 @@ TEST(LampCut, AFurnaceOfSixFlatLampsGivesEmissionOverOneMinusAlbedo) {
 
 }  // namespace
 }  // namespace radray
+
+namespace radray {
+namespace {
+
+double cornerF2(double a, double b, double h) {
+  if (a == 0.0 || b == 0.0) return 0.0;
+  const double sa = std::sqrt(a * a + h * h), sb = std::sqrt(b * b + h * h);
+  return (a / sa * std::atan(b / sa) + b / sb * std::atan(a / sb)) / (2.0 * kPiD);
+}
+double rectF2(double x0, double x1, double y0, double y1, double h, double px, double py) {
+  auto part = [&](double x, double y) {
+    const double s = ((x >= px) == (y >= py)) ? 1.0 : -1.0;
+    return s * cornerF2(std::abs(x - px), std::abs(y - py), h);
+  };
+  return part(x1, y1) - part(x0, y1) - part(x1, y0) + part(x0, y0);
+}
+
+// More flat lamps than are sampled (64): 80 lamps of 0.1 x 0.1 in a 10 x 8 grid 1 m over
+// a 2 x 2 floor; the first 64 are sampled, the rest shoot through their links, and the
+// floor's centre gets the light of all of them (the closed form summed over the lamps).
+TEST(LampCut, MoreLampsThanAreSampledStillLightTheFloor) {
+  SceneDesc d;
+  const float rho = 0.5f;
+  const int white = test::addMaterial(d, "white", Rgb(rho));
+  const int black = test::addMaterial(d, "black", Rgb(0.0f));
+  test::addShape(d, "floor", makeRectangle(), DMat4(1.0), white);
+  double exact = 0.0;
+  for (int i = 0; i < 10; ++i)
+    for (int j = 0; j < 8; ++j) {
+      const double cx = -0.9 + 0.2 * i, cy = -0.7 + 0.2 * j;
+      // makeRectangle is [-1, 1]^2 facing +z: scaled to 0.1 x 0.1, turned to face -z.
+      ShapeDesc& s = test::addShape(d, "lamp" + std::to_string(i * 8 + j), makeRectangle(),
+                                    test::translateMatrix(cx, cy, 1.0) *
+                                        glm::rotate(DMat4(1.0), kPiD, DVec3(1, 0, 0)) * test::scaleMatrix(0.05, 0.05, 1),
+                                    black);
+      s.emission = Rgb(1.0f);
+      exact += rectF2(cx - 0.05, cx + 0.05, cy - 0.05, cy + 0.05, 1.0, 0.0, 0.0);
+    }
+  exact *= rho * kPiD;
+  auto scene = prepareScene(d);
+  RadiosityOptions o;
+  o.threads = 2;
+  o.elementBudget = 256;
+  o.minElementArea = 4.0 / 1024.0;
+  RunStats stats;
+  const auto sol = solveRadiosity(*scene, o, nullptr, stats);
+  double best = 1e30, centre = 0.0;
+  for (int32_t e : sol->leaves()) {
+    const ElementNode& n = sol->mesh().node(e);
+    if (scene->shapes[n.shape].emissive()) continue;
+    const Vec3 c = n.centroid();
+    if (std::hypot(c.x, c.y) < best) best = std::hypot(c.x, c.y), centre = sol->values(e, 0).total.x;
+  }
+  std::printf("[measured] 80 lamps: floor centre %.4f of the closed form %.4f\n", centre / exact, exact);
+  // Measured 1.0058 (the centre leaf's mean against the closed form at the centre); with
+  // the 16 lamps past the first 64 marked sampled but not evaluated it was 0.863.
+  EXPECT_NEAR(centre / exact, 1.0, 0.02);
+}
+
+}  // namespace
+}  // namespace radray

@@ -4,9 +4,10 @@
 #include <cmath>
 #include <cstring>
 #include <fstream>
-#include <sstream>
 
 #include "core/atomic_file.h"
+#include "core/binary_io.h"
+#include "core/hash.h"
 #include "radray/error.h"
 
 namespace radray {
@@ -15,22 +16,6 @@ namespace {
 
 constexpr char kMagic[8] = {'R', 'R', 'V', 'G', 'A', 'T', 'H', '\n'};
 constexpr uint32_t kVersion = 2;  // 2: the leaves' means (the bubble)
-
-/// FNV-1a over raw bytes, continued from `h`.
-uint64_t hashBytes(uint64_t h, const void* data, size_t n) {
-  const auto* p = static_cast<const unsigned char*>(data);
-  for (size_t i = 0; i < n; ++i) h = (h ^ p[i]) * 1099511628211ull;
-  return h;
-}
-template <class T>
-uint64_t hashPod(uint64_t h, const T& v) {
-  return hashBytes(h, &v, sizeof(T));
-}
-
-template <class T>
-void put(std::ostream& out, const T& v) {
-  out.write(reinterpret_cast<const char*>(&v), sizeof(T));
-}
 
 /// The bubble's shape, zero on a leaf's edges and 1 at its centroid: sqrt(27 w0 w1 w2), a
 /// plateau rather than the cubic 27 w0 w1 w2's peak (darker corners and edges beside a flat
@@ -42,19 +27,19 @@ constexpr float kBubbleMean = 0.62187f;
 }  // namespace
 
 uint64_t fingerprintSolution(const RadiositySolution& solution) {
-  uint64_t h = 14695981039346656037ull;
-  h = hashPod(h, solution.sceneHash());
+  uint64_t h = kFnv1aOffsetBasis;
+  h = fnv1aOf(solution.sceneHash(), h);
   const size_t nodes = solution.mesh().nodeCount();
-  h = hashPod(h, static_cast<uint64_t>(nodes));
-  h = hashPod(h, static_cast<uint64_t>(solution.elementCount()));
+  h = fnv1aOf(static_cast<uint64_t>(nodes), h);
+  h = fnv1aOf(static_cast<uint64_t>(solution.elementCount()), h);
   for (const RadiositySolution::Fan& f : solution.fans()) {
-    h = hashPod(h, f.p), h = hashPod(h, f.n), h = hashPod(h, f.element);
-    h = hashPod(h, f.shape), h = hashPod(h, f.insideBary);
+    h = fnv1aOf(f.p, h), h = fnv1aOf(f.n, h), h = fnv1aOf(f.element, h);
+    h = fnv1aOf(f.shape, h), h = fnv1aOf(f.insideBary, h);
   }
   for (size_t n = 0; n < nodes; ++n)
     for (int side = 0; side < 2; ++side) {
       const SideValues& v = solution.values(static_cast<int32_t>(n), side);
-      h = hashPod(h, v.total), h = hashPod(h, v.direct), h = hashPod(h, v.emitted);
+      h = fnv1aOf(v.total, h), h = fnv1aOf(v.direct, h), h = fnv1aOf(v.emitted, h);
     }
   return h;
 }
@@ -104,73 +89,64 @@ float VertexGather::spread(const SolutionPoint& at, bool frontSide) const {
 }
 
 void VertexGather::save(const std::string& path) const {
-  std::ostringstream out(std::ios::binary);
-  out.write(kMagic, sizeof(kMagic));
-  put(out, kVersion);
-  put(out, mFingerprint);
-  put(out, static_cast<uint64_t>(mValues.size() / 2));  // fans
-  put(out, static_cast<uint64_t>(mLeafMeans.size() / 2));  // leaves with means (0: none)
-  put(out, static_cast<uint64_t>(mStats.points));
-  put(out, static_cast<uint64_t>(mStats.leafSides));
-  put(out, mStats.leafRays);
-  put(out, mStats.raysPerPoint);
-  put(out, mStats.rays);
-  put(out, mStats.shadowRays);
-  for (const Rgb& v : mValues) put(out, v.x), put(out, v.y), put(out, v.z);
-  for (const Rgb& v : mLeafMeans) put(out, v.x), put(out, v.y), put(out, v.z);
+  std::string bytes;
+  BinaryWriter out(bytes);
+  out.bytes(kMagic, sizeof(kMagic));
+  out.pod(kVersion);
+  out.pod(mFingerprint);
+  out.pod(static_cast<uint64_t>(mValues.size() / 2));     // fans
+  out.pod(static_cast<uint64_t>(mLeafMeans.size() / 2));  // leaves with means (0: none)
+  out.pod(static_cast<uint64_t>(mStats.points));
+  out.pod(static_cast<uint64_t>(mStats.leafSides));
+  out.pod(mStats.leafRays);
+  out.pod(mStats.raysPerPoint);
+  out.pod(mStats.rays);
+  out.pod(mStats.shadowRays);
+  for (const Rgb& v : mValues) out.pod(v);
+  for (const Rgb& v : mLeafMeans) out.pod(v);
   try {
-    writeFileAtomically(path, out.str());
+    writeFileAtomically(path, bytes);
   } catch (const Error& e) {
     throw Error(std::string("vertex gather file: ") + e.what());
   }
 }
 
 std::shared_ptr<const VertexGather> VertexGather::load(const std::string& path, const RadiositySolution& solution) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw Error("cannot open vertex gather file '" + path + "'");
-  auto corrupt = [&] { return Error("vertex gather file '" + path + "' is truncated or corrupt"); };
-  auto get = [&](auto& v) {
-    in.read(reinterpret_cast<char*>(&v), sizeof(v));
-    if (!in) throw corrupt();
-  };
+  std::ifstream file(path, std::ios::binary);
+  if (!file) throw Error("cannot open vertex gather file '" + path + "'");
+  BinaryReader in(file, "vertex gather file '" + path + "' is truncated or corrupt");
   char magic[8];
-  in.read(magic, sizeof(magic));
-  if (!in || std::memcmp(magic, kMagic, sizeof(kMagic)) != 0)
+  if (!in.tryBytes(magic, sizeof(magic)) || std::memcmp(magic, kMagic, sizeof(kMagic)) != 0)
     throw Error("'" + path + "' is not a radray vertex gather file");
-  uint32_t version = 0;
-  get(version);
+  const auto version = in.pod<uint32_t>();
   if (version != kVersion)
     throw Error("vertex gather file '" + path + "' has version " + std::to_string(version) +
                 "; this build reads version " + std::to_string(kVersion));
-  uint64_t fingerprint = 0, fans = 0, leaves = 0, points = 0, leafSides = 0;
+  const auto fingerprint = in.pod<uint64_t>(), fans = in.pod<uint64_t>(), leaves = in.pod<uint64_t>();
   VertexGatherStats st;
-  get(fingerprint);
-  get(fans);
-  get(leaves);
-  get(points);
-  get(leafSides);
-  get(st.leafRays);
-  get(st.raysPerPoint);
-  get(st.rays);
-  get(st.shadowRays);
-  st.points = static_cast<size_t>(points);
-  st.leafSides = static_cast<size_t>(leafSides);
+  st.points = static_cast<size_t>(in.pod<uint64_t>());
+  st.leafSides = static_cast<size_t>(in.pod<uint64_t>());
+  in.pod(st.leafRays);
+  in.pod(st.raysPerPoint);
+  in.pod(st.rays);
+  in.pod(st.shadowRays);
   if (fans != solution.fans().size() || fingerprint != fingerprintSolution(solution))
     throw Error("vertex gather file '" + path + "' was gathered over another radiosity solution (" +
                 std::to_string(fans) + " vertex fans; this solution has " + std::to_string(solution.fans().size()) +
                 (fans == solution.fans().size() ? ", with other values" : "") + "): gather again");
-  if (leaves != 0 && leaves != solution.leaves().size()) throw corrupt();
+  if (leaves != 0 && leaves != solution.leaves().size()) in.corrupt();
   auto read = [&](uint64_t count) {
+    if (count * 2 > in.remaining() / sizeof(Rgb)) in.corrupt();
     std::vector<Rgb> values(static_cast<size_t>(count) * 2);
     for (Rgb& v : values) {
-      get(v.x), get(v.y), get(v.z);
-      if (!std::isfinite(v.x) || !std::isfinite(v.y) || !std::isfinite(v.z)) throw corrupt();
+      in.pod(v);
+      if (!std::isfinite(v.x) || !std::isfinite(v.y) || !std::isfinite(v.z)) in.corrupt();
     }
     return values;
   };
   std::vector<Rgb> values = read(fans);
   std::vector<Rgb> means = read(leaves);
-  if (in.peek() != std::char_traits<char>::eof()) throw corrupt();
+  if (in.remaining() != 0) in.corrupt();
   return std::make_shared<const VertexGather>(solution, std::move(values), std::move(means), st);
 }
 

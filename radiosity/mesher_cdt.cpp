@@ -7,7 +7,9 @@
 #include <algorithm>
 #include <cmath>
 #include <list>
+#include <cstring>
 #include <map>
+#include <string>
 #include <unordered_map>
 
 namespace radray {
@@ -65,7 +67,8 @@ std::vector<std::vector<std::vector<BarySegment>>> findContactSegments(const Pre
   const size_t ns = scene.shapes.size();
   std::vector<std::vector<std::vector<BarySegment>>> out(ns);
   // Every triangle's bounds, grown by its seam tolerance (kContactSeam of its longest
-  // edge), so two triangles that may meet within the tolerance have overlapping bounds.
+  // edge) or the hovering gap (kNearGap), so two triangles that may meet within the
+  // tolerance, or one hover near the other, have overlapping bounds.
   struct Tri {
     Bounds b;
     float longest = 0.0f;
@@ -82,7 +85,7 @@ std::vector<std::vector<std::vector<BarySegment>>> findContactSegments(const Pre
         tr.b.add(p);
         tr.longest = std::max(tr.longest, glm::length(q - p));
       }
-      const Vec3 grow(kContactSeam * tr.longest);
+      const Vec3 grow(std::max(kContactSeam, kNearGap) * tr.longest);  // a seam, or a face hovering near
       tr.b.lo -= grow, tr.b.hi += grow;
       shapeBounds[s].add(tr.b.lo), shapeBounds[s].add(tr.b.hi);
     }
@@ -157,6 +160,33 @@ std::vector<std::vector<std::vector<BarySegment>>> findContactSegments(const Pre
     }
   };
 
+  // Across each edge of a shape's triangle: the triangle on its other side (by position),
+  // -1 where there is none (an open mesh's outline), -2 where there are several.
+  auto edgeNeighbours = [&](const PreparedShape& sh) {
+    std::vector<int32_t> across(sh.indices.size() * 3, -1);
+    std::unordered_map<std::string, std::pair<uint32_t, int>> open;  // edge -> first (triangle, edge)
+    auto key = [&](uint32_t t, int k) {
+      Vec3 p = sh.positions[sh.indices[t][k]], q = sh.positions[sh.indices[t][(k + 1) % 3]];
+      if (std::memcmp(&q, &p, sizeof(Vec3)) < 0) std::swap(p, q);
+      std::string kk(2 * sizeof(Vec3), '\0');
+      std::memcpy(kk.data(), &p, sizeof(Vec3));
+      std::memcpy(kk.data() + sizeof(Vec3), &q, sizeof(Vec3));
+      return kk;
+    };
+    for (uint32_t t = 0; t < sh.indices.size(); ++t)
+      for (int k = 0; k < 3; ++k) {
+        const auto [it, first] = open.emplace(key(t, k), std::make_pair(t, k));
+        if (first) continue;
+        const auto [t0, k0] = it->second;
+        int32_t& a = across[size_t(t0) * 3 + size_t(k0)];
+        int32_t& b = across[size_t(t) * 3 + size_t(k)];
+        const bool many = a != -1;
+        a = many ? -2 : static_cast<int32_t>(t);
+        b = many ? -2 : static_cast<int32_t>(t0);
+      }
+    return across;
+  };
+
   std::vector<uint32_t> found;
   for (size_t u = 0; u < ns; ++u) {
     bool needed = false;
@@ -165,6 +195,7 @@ std::vector<std::vector<std::vector<BarySegment>>> findContactSegments(const Pre
     if (!needed) continue;
     Grid grid = buildGrid(u);
     const PreparedShape& other = scene.shapes[u];
+    std::vector<int32_t> across;  // edgeNeighbours(other), when a face of it hovers near a plane
     for (size_t s = 0; s < ns; ++s) {
       if (s >= wanted.size() || !wanted[s] || !shapeBounds[s].overlaps(shapeBounds[u], 0.0f)) continue;
       const PreparedShape& sh = scene.shapes[s];
@@ -214,7 +245,40 @@ std::vector<std::vector<std::vector<BarySegment>>> findContactSegments(const Pre
             zeros += sgn[k] == 0, pos += sgn[k] > 0, neg += sgn[k] < 0;
             seam = seam || (sgn[k] == 0 && std::abs(d[k]) > exact);
           }
-          if (zeros == 3 || (zeros == 0 && (pos == 0 || neg == 0))) continue;  // coplanar, or one side
+          if (zeros == 0 && (pos == 0 || neg == 0)) {
+            // On one side. A face of another shape hovering near the plane and parallel
+            // to it (a lamp hung 2 cm under a ceiling, a board on a wall) shades the
+            // plane's patch under it from the room: its outline, projected onto the
+            // plane, is where the light changes, so it is a contact line too (else the
+            // elements straddle it and the dark patch's vertices darken the lit ceiling
+            // around the lamp: the Cornell box's halo). Only faces within kNearGap of
+            // their own size and kNearCos of parallel; the outline is the edges whose
+            // neighbour across is not such a face itself.
+            if (self) continue;
+            auto hovers = [&](uint32_t f) {
+              const UVec3 ft = other.indices[f];
+              const glm::dvec3 f0(other.positions[ft[0]]), f1(other.positions[ft[1]]), f2(other.positions[ft[2]]);
+              const glm::dvec3 fn = glm::cross(f1 - f0, f2 - f0);
+              const double fl = glm::length(fn);
+              if (!(fl > 0.0)) return false;
+              if (std::abs(glm::dot(fn / fl, un)) < kNearCos) return false;
+              const double gap = double(kNearGap) * tris[u][f].longest;
+              for (const glm::dvec3& x : {f0, f1, f2})
+                if (std::abs(glm::dot(un, x - a)) > gap) return false;
+              return true;
+            };
+            if (!hovers(c)) continue;
+            if (across.empty()) across = edgeNeighbours(other);
+            for (int k = 0; k < 3; ++k) {
+              const int32_t nb = across[size_t(c) * 3 + size_t(k)];
+              if (nb >= 0 && hovers(static_cast<uint32_t>(nb))) continue;  // inside the hovering part
+              const glm::dvec3 x0 = q[k] - d[k] * un, x1 = q[(k + 1) % 3] - d[(k + 1) % 3] * un;
+              glm::dvec2 b0 = baryOf(x0), b1 = baryOf(x1);
+              if (clipToTriangle(b0, b1)) out[s][t].push_back({Vec2(b0), Vec2(b1)});
+            }
+            continue;
+          }
+          if (zeros == 3) continue;  // coplanar
           std::vector<glm::dvec3> pts;
           for (int k = 0; k < 3; ++k)
             if (sgn[k] == 0) pts.push_back(q[k] - d[k] * un);

@@ -20,10 +20,17 @@ using BarySegment = std::array<Vec2, 2>;
 /// 5 mm short of its walls), and a seam that is not meshed lets an element straddle it.
 constexpr float kContactSeam = 5e-3f;
 
+/// A face of another shape parallel to a plane within kNearCos (15 degrees) and within
+/// kNearGap of its own longest edge from it hovers near the plane: its outline projected
+/// onto the plane is a contact line (findContactSegments).
+constexpr float kNearGap = 0.1f;
+constexpr float kNearCos = 0.9659f;
+
 /// For every input triangle of every shape in `wanted` (wanted[s] true), the contact
 /// segments: where a triangle of another shape, or a triangle of its own shape that
 /// shares no corner with it, meets its plane (an edge lying in it or within
-/// kContactSeam of it, or a triangle crossing it), clipped to the triangle. Coplanar triangles add nothing
+/// kContactSeam of it, or a triangle crossing it), clipped to the triangle, and the
+/// projected outline of another shape's faces hovering near it (kNearGap). Coplanar triangles add nothing
 /// themselves: a closed object's contact polygon is bounded by its side faces, which
 /// meet the plane along the polygon's edges. Segments along the triangle's own edges
 /// are kept (they split the edge where the contact ends, and mark it as a contact line

@@ -155,6 +155,10 @@ TEST(Scenes, CornellBoxLocalGatherClearsTheDarkRimAroundTheLamp) {
   // tracer does not show). --local-gather 4 gathers at such pixels instead. The row
   // just above the lamp at 128 x 128 (y = 7, x = 52..75), against the path tracer at
   // 128 spp: measured 0.054 in the reference, 0.037 interpolated, 0.053 gathered.
+  // Since the lamp's outline is a contact line on the ceiling (a face hovering near a
+  // plane, radiosity/mesher_cdt.h) and the vertex gather keeps each leaf's mean, the
+  // default itself (no local gather): 0.0493 against 0.0541 (docs/hard-cases.md, "The
+  // ceiling halo").
   const std::string path = scenePath("cornell-box/scene.xml");
   RenderOptions o;
   o.width = o.height = 128;
@@ -179,6 +183,7 @@ TEST(Scenes, CornellBoxLocalGatherClearsTheDarkRimAroundTheLamp) {
   EXPECT_EQ(plain.stats.counter("samples.local_gather"), 0u);  // off by default
   EXPECT_GT(local.stats.counter("samples.local_gather"), 0u);
   EXPECT_NEAR(l, r, 0.08 * r);
+  EXPECT_NEAR(p, r, 0.12 * r);  // the default image: no dark rim
 }
 
 TEST(Scenes, CornellMirror) {

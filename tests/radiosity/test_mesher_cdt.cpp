@@ -221,6 +221,53 @@ TEST(MesherCdt, AShapesOwnFacesMeetingWithinASeamAreContactLines) {
   for (const auto& segments : boxContacts[0]) EXPECT_TRUE(segments.empty());
 }
 
+TEST(MesherCdt, AFaceHoveringNearAPlaneIsOutlinedOnIt) {
+  // Issue 16 (the ceiling halo): the Cornell box's lamp hangs 2 cm under the ceiling, and
+  // the ceiling's patch over it is in its shade. Unmeshed, that outline let elements
+  // straddle it, and their dark corners darkened the lit ceiling around the lamp. A face
+  // of another shape parallel to the plane (within 15 degrees) and within kNearGap of its
+  // own size from it is outlined: the outline's four edges, not the quad's diagonal.
+  auto outline = [](double height, double tiltDegrees) {
+    SceneDesc d;
+    const int grey = test::addMaterial(d, "grey", Rgb(0.7f));
+    test::addShape(d, "floor", makeRectangle(), test::scaleMatrix(2, 2, 1), grey);
+    const double t = tiltDegrees * 3.14159265358979 / 180.0;
+    const DMat4 tilt(DMat4::col_type(1, 0, 0, 0), DMat4::col_type(0, std::cos(t), std::sin(t), 0),
+                     DMat4::col_type(0, -std::sin(t), std::cos(t), 0), DMat4::col_type(0, 0, 0, 1));
+    test::addShape(d, "plate", makeRectangle(), test::translateMatrix(0.2, 0.1, height) * tilt * test::scaleMatrix(0.3, 0.25, 1),
+                   grey);
+    auto scene = prepareScene(d);
+    const auto contacts = findContactSegments(*scene, {true, false});
+    std::vector<std::array<Vec3, 2>> world;
+    const PreparedShape& fl = scene->shapes[0];
+    for (uint32_t tri = 0; tri < contacts[0].size(); ++tri) {
+      const UVec3 i = fl.indices[tri];
+      const Vec3 p0 = fl.positions[i.x], e1 = fl.positions[i.y] - p0, e2 = fl.positions[i.z] - p0;
+      for (const BarySegment& g : contacts[0][tri])
+        world.push_back({p0 + g[0].x * e1 + g[0].y * e2, p0 + g[1].x * e1 + g[1].y * e2});
+    }
+    return world;
+  };
+  // 2 cm under a 0.6 x 0.5 plate: its outline on the floor, each edge on x = -0.1, 0.5 or
+  // y = -0.15, 0.35 (cut where the floor's diagonal crosses it), 2 m of it in all.
+  const auto near = outline(0.02, 0.0);
+  ASSERT_FALSE(near.empty());
+  double length = 0.0;
+  for (const auto& [a, b] : near) {
+    EXPECT_NEAR(a.z, 0.0f, 1e-6f);
+    EXPECT_NEAR(b.z, 0.0f, 1e-6f);
+    const bool onX = std::abs(a.x - b.x) < 1e-5f && (std::abs(a.x + 0.1f) < 1e-5f || std::abs(a.x - 0.5f) < 1e-5f);
+    const bool onY = std::abs(a.y - b.y) < 1e-5f && (std::abs(a.y + 0.15f) < 1e-5f || std::abs(a.y - 0.35f) < 1e-5f);
+    EXPECT_TRUE(onX || onY) << "(" << a.x << ", " << a.y << ") - (" << b.x << ", " << b.y << ")";
+    length += glm::length(b - a);
+  }
+  EXPECT_NEAR(length, 2.2, 1e-4);
+  // Farther than a tenth of its size (its longest edge 0.78 m), or tilted by 30 degrees
+  // above the floor without touching it: nothing.
+  EXPECT_TRUE(outline(0.2, 0.0).empty());
+  EXPECT_TRUE(outline(0.15, 30.0).empty());
+}
+
 TEST(ElementMesh, AGroundPlaneFarBeyondTheSceneDoesNotSetTheElementSize) {
   // Issue 17: the classroom's 221 m ground plane (2 triangles, 48,800 m^2) under a 9 m
   // room (about 600 m^2 of other faces) made the hierarchical solve's finest element

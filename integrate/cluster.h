@@ -34,6 +34,9 @@ class Cluster {
   /// Rank 0's `bytes` and `ok` to every rank (the others' are replaced). Collective. A
   /// waiting rank sleeps rather than spins (rank 0 may be solving on every core).
   virtual void broadcast(Bytes& bytes, bool& ok) = 0;
+  /// Every rank's `mine`, on rank 0, indexed by rank (the others get an empty list), e.g.
+  /// each rank's own statistics. Collective; a waiting rank sleeps rather than spins.
+  virtual std::vector<Bytes> gather(const Bytes& mine) = 0;
   /// Deals the items out one at a time to whichever rank asks next, rank 0 included (it
   /// works on a thread of its own while it deals): dynamic load balancing. Only rank 0's
   /// `items` count. Every result reaches `collect` on rank 0, on the calling thread, one at
@@ -56,6 +59,7 @@ class LocalCluster : public Cluster {
   int rank() const override { return 0; }
   int size() const override { return 1; }
   void broadcast(Bytes&, bool&) override {}
+  std::vector<Bytes> gather(const Bytes& mine) override { return {mine}; }
   void deal(const std::vector<int>& items, const Work& work, const Collect& collect,
             const std::function<std::string(int)>&) override {
     for (int item : items) collect(item, 0, work(item));

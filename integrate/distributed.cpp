@@ -35,21 +35,46 @@ void readCounters(BinaryReader& r, RunStats& into) {
 }
 constexpr const char* kTruncatedResult = "a rank's result is truncated (internal)";
 
+/// Rank 0's failure `failed` before a broadcast, or its success, to every rank: rank 0
+/// rethrows it there as one process would; another rank throws PeerFailed when rank 0
+/// failed, and ends the job through Cluster::fail when it failed itself (`failed`).
+void broadcastOrFail(Cluster& cluster, Cluster::Bytes& bytes, const std::exception_ptr& failed,
+                     const std::string& failedWhile) {
+  bool ok = !failed;
+  cluster.broadcast(bytes, ok);
+  if (cluster.rank() == 0) {
+    if (failed) std::rethrow_exception(failed);
+    return;
+  }
+  if (!ok) throw PeerFailed();
+  if (failed) {
+    try {
+      std::rethrow_exception(failed);
+    } catch (const std::exception& e) {
+      cluster.setStage(failedWhile);
+      cluster.fail(e.what());
+    }
+  }
+}
+
 /// Every rank loads and prepares the scene (and runs `afterLoad`, e.g. reading the views);
 /// rank 0 solves, or reads --solution, and broadcasts the solution in its file format,
-/// which the others take instead of solving; then each makes the method's integrator (the
-/// hybrid's vertex gather is seeded, so every rank's equals rank 0's). A failure on rank 0
-/// before the broadcast is thrown there as in one process (the others throw PeerFailed);
-/// any later one, or another rank's, ends the job through Cluster::fail.
+/// which the others take instead of solving. Then rank 0 makes the method's integrator,
+/// the hybrid's vertex gather with it (or its read of --vertex-gather-file), and
+/// broadcasts the gather in its file format; the others take it instead of gathering
+/// (stage "receive vertex gather") and make the rest of the integrator themselves (the
+/// lamp visibility). A failure on rank 0 before either broadcast is thrown there as in
+/// one process (the others throw PeerFailed); any later one, or another rank's, ends the
+/// job through Cluster::fail.
 StagedScene startAcross(Cluster& cluster, const std::string& scenePath, const RenderOptions& options,
                         Observer* observer, RunStats& stats,
                         const std::function<void(StagedScene&)>& afterLoad) {
   const bool root = cluster.rank() == 0;
+  const bool several = cluster.size() > 1;
   StagedScene s;
   std::exception_ptr failed;
   std::string failedWhile = "loading the scene";
   Cluster::Bytes bytes;
-  bool ok = true;
   try {
     cluster.setStage("loading the scene");
     s = stageLoad(scenePath, nullptr, options, root ? observer : nullptr, stats);
@@ -58,41 +83,91 @@ StagedScene startAcross(Cluster& cluster, const std::string& scenePath, const Re
       failedWhile = "solving";
       cluster.setStage(options.solution.empty() ? "solving the radiosity" : "reading the solution");
       stageSolveRadiosity(s, observer, stats);
-      if (s.solution && cluster.size() > 1) bytes = s.solution->toBytes();
+      if (s.solution && several) bytes = s.solution->toBytes();
     }
   } catch (...) {
     failed = std::current_exception();
-    ok = false;
   }
-  if (root) {
-    cluster.setStage("broadcasting the solution");
-    cluster.broadcast(bytes, ok);
-    if (failed) std::rethrow_exception(failed);
-  } else {
-    cluster.setStage("waiting for rank 0's solution");
-    bool rootOk = true;
-    cluster.broadcast(bytes, rootOk);
-    if (!rootOk) throw PeerFailed();
-    if (failed) {
-      try {
-        std::rethrow_exception(failed);
-      } catch (const std::exception& e) {
-        cluster.setStage(failedWhile);
-        cluster.fail(e.what());
-      }
+  auto t0 = Clock::now();
+  cluster.setStage(root ? "broadcasting the solution" : "waiting for rank 0's solution");
+  broadcastOrFail(cluster, bytes, failed, failedWhile);
+  stats.add("mpi.ranks", static_cast<uint64_t>(cluster.size()));
+  stats.add("mpi.solution_bytes", bytes.size());
+  if (!root) {
+    try {
+      if (!bytes.empty())
+        s.solution = RadiositySolution::fromBytes(bytes, "the solution broadcast by rank 0", *s.scene);
+    } catch (const std::exception& e) {
+      cluster.fail(e.what());
     }
+    stats.addStage("receive solution", since(t0));  // with the wait for rank 0's solve
   }
+  Cluster::Bytes().swap(bytes);
+
+  // The method's inputs: the vertex gather on rank 0 only.
+  Cluster::Bytes gather;
+  if (root) {
+    try {
+      cluster.setStage("preparing the method");
+      stageSolve(s, observer, stats);
+      if (s.gather && several) gather = s.gather->toBytes();
+    } catch (...) {
+      failed = std::current_exception();
+    }
+    if (!several) {
+      if (failed) std::rethrow_exception(failed);
+      return s;
+    }
+    cluster.setStage("broadcasting the vertex gather");
+    broadcastOrFail(cluster, gather, failed, "preparing the method");
+    stats.add("mpi.vertex_gather_bytes", gather.size());
+    return s;
+  }
+  t0 = Clock::now();
+  cluster.setStage("waiting for rank 0's vertex gather");
+  broadcastOrFail(cluster, gather, nullptr, "");
   try {
-    if (!root && !bytes.empty())
-      s.solution = RadiositySolution::fromBytes(bytes, "the solution broadcast by rank 0", *s.scene);
     cluster.setStage("preparing the method");
-    stageSolve(s, root ? observer : nullptr, stats);
+    if (!gather.empty()) {
+      s.gather = VertexGather::fromBytes(gather, "the vertex gather broadcast by rank 0", *s.solution);
+      stats.addStage("receive vertex gather", since(t0));  // with the wait for rank 0's gather
+    }
+    s.options.vertexGatherFile.clear();  // rank 0 read it; its gather is s.gather
+    stageSolve(s, nullptr, stats);
+    for (auto& [what, why] : stats.decisions)  // the pipeline's words for a gather it was given
+      if (what == "vertex gather" && s.gather) why = "received from rank 0 (gathered or read there over this solution)";
   } catch (const std::exception& e) {
     cluster.fail(e.what());
   }
-  stats.add("mpi.ranks", static_cast<uint64_t>(cluster.size()));
-  stats.add("mpi.solution_bytes", bytes.size());
+  stats.add("mpi.vertex_gather_bytes", gather.size());
   return s;
+}
+
+/// Each rank's set-up stages (`setup`: its stats after startAcross) to rank 0, as the
+/// series "mpi.seconds_by_rank.<stage>" of `stats` there: one value per rank, 0 where the
+/// rank did not run that stage (e.g. "vertex gather" on rank 0 only, "receive vertex
+/// gather" on the others). Collective; one rank adds nothing.
+void collectSetupStages(Cluster& cluster, const RunStats& setup, RunStats& stats) {
+  if (cluster.size() < 2) return;
+  Cluster::Bytes mine;
+  BinaryWriter w(mine);
+  w.pod(static_cast<uint64_t>(setup.stageSeconds.size()));
+  for (const auto& [name, seconds] : setup.stageSeconds) w.str(name), w.pod(seconds);
+  const std::vector<Cluster::Bytes> all = cluster.gather(mine);
+  if (cluster.rank() != 0) return;
+  std::vector<std::pair<std::string, std::vector<double>>> byStage;
+  for (size_t r = 0; r < all.size(); ++r) {
+    BinaryReader u(all[r], kTruncatedResult);
+    const auto n = u.pod<uint64_t>();
+    for (uint64_t i = 0; i < n; ++i) {
+      std::string name = u.str();
+      const double seconds = u.pod<double>();
+      auto it = std::find_if(byStage.begin(), byStage.end(), [&](const auto& p) { return p.first == name; });
+      if (it == byStage.end()) it = byStage.insert(byStage.end(), {name, std::vector<double>(all.size(), 0.0)});
+      it->second[r] += seconds;
+    }
+  }
+  for (auto& [name, values] : byStage) stats.series.emplace_back("mpi.seconds_by_rank." + name, std::move(values));
 }
 
 }  // namespace
@@ -109,6 +184,7 @@ RunStats renderViewsAcross(Cluster& cluster, const std::string& scenePath, const
     views = loadJsonViews(viewsPath, base);
     for (CameraDesc& v : views) v.toWorld = st.scene->toLocal(v.toWorld);
   });
+  const RunStats setup = stats;
   const bool root = cluster.rank() == 0;
   std::vector<int> todo;
   uint64_t skipped = 0;
@@ -153,6 +229,7 @@ RunStats renderViewsAcross(Cluster& cluster, const std::string& scenePath, const
       },
       [](int i) { return "rendering view " + std::to_string(i); });
   stats.addStage("render views", since(t0));  // the views' wall time, all ranks together
+  collectSetupStages(cluster, setup, stats);
   stats.add("views", root ? todo.size() : 0);
   if (skipped > 0) stats.add("views.skipped", skipped);
   if (root && cluster.size() > 1)
@@ -171,6 +248,7 @@ RenderResult renderTilesAcross(Cluster& cluster, const std::string& scenePath, c
   RenderResult result;
   RunStats& stats = result.stats;
   const StagedScene s = startAcross(cluster, scenePath, options, observer, stats, [](StagedScene&) {});
+  const RunStats setup = stats;
   const bool root = cluster.rank() == 0;
   const int w = s.job.width, h = s.job.height;
   const int tilesX = (w + tile - 1) / tile, tilesY = (h + tile - 1) / tile;
@@ -219,6 +297,7 @@ RenderResult renderTilesAcross(Cluster& cluster, const std::string& scenePath, c
         return fmt::format("rendering tile {} (x {}-{}, y {}-{})", t, r.x0, r.x1 - 1, r.y0, r.y1 - 1);
       });
   stats.addStage("render", since(t0));
+  collectSetupStages(cluster, setup, stats);
   stats.spp = s.job.spp;
   stats.add("tiles", root ? items.size() : 0);
   if (root) {

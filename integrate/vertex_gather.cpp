@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstring>
 #include <fstream>
+#include <sstream>
 
 #include "core/atomic_file.h"
 #include "core/binary_io.h"
@@ -88,7 +89,7 @@ float VertexGather::spread(const SolutionPoint& at, bool frontSide) const {
   return lo > 0.0f ? hi / lo : INFINITY;
 }
 
-void VertexGather::save(const std::string& path) const {
+std::string VertexGather::toBytes() const {
   std::string bytes;
   BinaryWriter out(bytes);
   out.bytes(kMagic, sizeof(kMagic));
@@ -104,6 +105,11 @@ void VertexGather::save(const std::string& path) const {
   out.pod(mStats.shadowRays);
   for (const Rgb& v : mValues) out.pod(v);
   for (const Rgb& v : mLeafMeans) out.pod(v);
+  return bytes;
+}
+
+void VertexGather::save(const std::string& path) const {
+  const std::string bytes = toBytes();
   try {
     writeFileAtomically(path, bytes);
   } catch (const Error& e) {
@@ -111,16 +117,15 @@ void VertexGather::save(const std::string& path) const {
   }
 }
 
-std::shared_ptr<const VertexGather> VertexGather::load(const std::string& path, const RadiositySolution& solution) {
-  std::ifstream file(path, std::ios::binary);
-  if (!file) throw Error("cannot open vertex gather file '" + path + "'");
-  BinaryReader in(file, "vertex gather file '" + path + "' is truncated or corrupt");
+std::shared_ptr<const VertexGather> VertexGather::fromBytes(const std::string& bytes, const std::string& name,
+                                                            const RadiositySolution& solution) {
+  BinaryReader in(bytes, "vertex gather file '" + name + "' is truncated or corrupt");
   char magic[8];
   if (!in.tryBytes(magic, sizeof(magic)) || std::memcmp(magic, kMagic, sizeof(kMagic)) != 0)
-    throw Error("'" + path + "' is not a radray vertex gather file");
+    throw Error("'" + name + "' is not a radray vertex gather file");
   const auto version = in.pod<uint32_t>();
   if (version != kVersion)
-    throw Error("vertex gather file '" + path + "' has version " + std::to_string(version) +
+    throw Error("vertex gather file '" + name + "' has version " + std::to_string(version) +
                 "; this build reads version " + std::to_string(kVersion));
   const auto fingerprint = in.pod<uint64_t>(), fans = in.pod<uint64_t>(), leaves = in.pod<uint64_t>();
   VertexGatherStats st;
@@ -131,7 +136,7 @@ std::shared_ptr<const VertexGather> VertexGather::load(const std::string& path, 
   in.pod(st.rays);
   in.pod(st.shadowRays);
   if (fans != solution.fans().size() || fingerprint != fingerprintSolution(solution))
-    throw Error("vertex gather file '" + path + "' was gathered over another radiosity solution (" +
+    throw Error("vertex gather file '" + name + "' was gathered over another radiosity solution (" +
                 std::to_string(fans) + " vertex fans; this solution has " + std::to_string(solution.fans().size()) +
                 (fans == solution.fans().size() ? ", with other values" : "") + "): gather again");
   if (leaves != 0 && leaves != solution.leaves().size()) in.corrupt();
@@ -148,6 +153,15 @@ std::shared_ptr<const VertexGather> VertexGather::load(const std::string& path, 
   std::vector<Rgb> means = read(leaves);
   if (in.remaining() != 0) in.corrupt();
   return std::make_shared<const VertexGather>(solution, std::move(values), std::move(means), st);
+}
+
+std::shared_ptr<const VertexGather> VertexGather::load(const std::string& path, const RadiositySolution& solution) {
+  std::ifstream file(path, std::ios::binary);
+  if (!file) throw Error("cannot open vertex gather file '" + path + "'");
+  std::ostringstream bytes;
+  bytes << file.rdbuf();
+  if (file.bad()) throw Error("vertex gather file '" + path + "' is truncated or corrupt");
+  return fromBytes(std::move(bytes).str(), path, solution);
 }
 
 }  // namespace radray

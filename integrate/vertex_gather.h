@@ -58,12 +58,18 @@ class VertexGather {
   /// fingerprintSolution of the solution it was gathered over.
   uint64_t solutionFingerprint() const { return mFingerprint; }
 
-  /// Writes a versioned binary file atomically (core/atomic_file.h): the values, the
-  /// solution's fingerprint, fan and leaf counts, and the stats. Throws Error naming the file.
+  /// The bytes of the versioned gather file: the values, the solution's fingerprint, fan
+  /// and leaf counts, and the stats (what save() writes; e.g. to broadcast to MPI ranks).
+  std::string toBytes() const;
+  /// A gather from toBytes()'s bytes, for `solution`; `name` stands for the file in the
+  /// errors, which are load()'s: not a gather file, another version, truncated or corrupt,
+  /// or "gathered over another radiosity solution" (its fingerprint or fan count differ).
+  static std::shared_ptr<const VertexGather> fromBytes(const std::string& bytes, const std::string& name,
+                                                       const RadiositySolution& solution);
+  /// Writes toBytes() to a file atomically (core/atomic_file.h). Throws Error naming the file.
   void save(const std::string& path) const;
-  /// Reads a file written by save() for `solution`. Throws Error naming the file when it
-  /// cannot be opened, is not a gather file, has another version, is truncated, or was
-  /// "gathered over another radiosity solution" (its fingerprint or fan count differ).
+  /// Reads a file written by save() for `solution` (fromBytes of its bytes). Throws Error
+  /// naming the file when it cannot be opened, and fromBytes's errors.
   static std::shared_ptr<const VertexGather> load(const std::string& path, const RadiositySolution& solution);
 
  private:

@@ -102,6 +102,30 @@ class MpiCluster : public Cluster {
     }
   }
 
+  std::vector<Bytes> gather(const Bytes& mine) override {
+    if (mSize == 1) return {mine};
+    if (mine.size() > static_cast<size_t>(INT_MAX)) fail("a rank's part of a gather is more than 2 GB (internal)");
+    const int size = static_cast<int>(mine.size());
+    std::vector<int> sizes(mRank == 0 ? static_cast<size_t>(mSize) : 0);
+    MPI_Request req;
+    MPI_Igather(&size, 1, MPI_INT, sizes.data(), 1, MPI_INT, 0, MPI_COMM_WORLD, &req);
+    waitFor(req);
+    std::vector<int> offsets(sizes.size(), 0);
+    int64_t total = 0;
+    for (size_t r = 0; r < sizes.size(); ++r) {
+      if (total + sizes[r] > INT_MAX) fail("the gathered parts are more than 2 GB (internal)");
+      offsets[r] = static_cast<int>(total);
+      total += sizes[r];
+    }
+    std::vector<char> all(static_cast<size_t>(total));
+    MPI_Igatherv(mine.data(), size, MPI_BYTE, all.data(), sizes.data(), offsets.data(), MPI_BYTE, 0,
+                 MPI_COMM_WORLD, &req);
+    waitFor(req);
+    std::vector<Bytes> parts;
+    for (size_t r = 0; r < sizes.size(); ++r) parts.emplace_back(all.data() + offsets[r], static_cast<size_t>(sizes[r]));
+    return parts;
+  }
+
   void deal(const std::vector<int>& items, const Work& work, const Collect& collect,
             const std::function<std::string(int)>& describe) override {
     if (mSize == 1) {

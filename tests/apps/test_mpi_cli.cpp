@@ -16,6 +16,8 @@
 #include <sstream>
 #include <thread>
 
+#include <nlohmann/json.hpp>
+
 #include "cli_runner.h"
 #include "radray/image.h"
 
@@ -78,8 +80,33 @@ fs::path writeViews(const fs::path& d, int count) {
   return p;
 }
 
-// Small and quick: the room at 200 elements with a light vertex gather (which every rank
-// runs after the broadcast: it is seeded, so theirs equal rank 0's).
+/// The job's stats (--stats, written by rank 0): the seconds each rank spent in set-up
+/// stage `stage` (the series "mpi.seconds_by_rank.<stage>", 0 where a rank did not run
+/// it), or an empty list when no rank ran it.
+std::vector<double> secondsByRank(const fs::path& stats, const std::string& stage) {
+  std::ifstream in(stats);
+  const nlohmann::json j = nlohmann::json::parse(in);
+  const auto& series = j.at("series");
+  const std::string name = "mpi.seconds_by_rank." + stage;
+  return series.contains(name) ? series.at(name).get<std::vector<double>>() : std::vector<double>{};
+}
+
+/// Rank 0 alone ran `stage` (e.g. "vertex gather"), every other rank `elsewhere` (e.g.
+/// "receive vertex gather") instead, on a job of `ranks` ranks.
+void expectOnRankZeroOnly(const fs::path& stats, int ranks, const std::string& stage, const std::string& elsewhere) {
+  const std::vector<double> here = secondsByRank(stats, stage), there = secondsByRank(stats, elsewhere);
+  ASSERT_EQ(here.size(), static_cast<size_t>(ranks)) << stage;
+  ASSERT_EQ(there.size(), static_cast<size_t>(ranks)) << elsewhere;
+  EXPECT_GT(here[0], 0.0) << stage << " on rank 0";
+  EXPECT_EQ(there[0], 0.0) << elsewhere << " on rank 0";
+  for (int r = 1; r < ranks; ++r) {
+    EXPECT_EQ(here[static_cast<size_t>(r)], 0.0) << stage << " on rank " << r;
+    EXPECT_GT(there[static_cast<size_t>(r)], 0.0) << elsewhere << " on rank " << r;
+  }
+}
+
+// Small and quick: the room at 200 elements with a light vertex gather (which rank 0
+// alone runs, and broadcasts in its file format with the solution).
 const std::string kRoom = data("room.json") + " --elements 200 --vertex-gather 32 --seed 7 --threads 1";
 
 TEST(Mpi, TilesOfOneImageOnTwoAndThreeRanksAreTheSingleProcessImage) {
@@ -89,7 +116,8 @@ TEST(Mpi, TilesOfOneImageOnTwoAndThreeRanksAreTheSingleProcessImage) {
   const std::string args = kRoom + " --width 70 --height 50 --spp 4";
   const CliRun one = runCli("render " + args + " -q -o " + (d / "one.exr").string());
   ASSERT_EQ(one.exitCode, 0) << one.out;
-  const CliRun two = runMpi(2, "render " + args + " --mpi-tile 16 -o " + (d / "two.exr").string());
+  const CliRun two = runMpi(2, "render " + args + " --mpi-tile 16 --stats " + (d / "two.json").string() + " -o " +
+                                   (d / "two.exr").string());
   ASSERT_EQ(two.exitCode, 0) << two.out;
   const CliRun three = runMpi(3, "render " + args + " --mpi-tile 24 -o " + (d / "three.exr").string());
   ASSERT_EQ(three.exitCode, 0) << three.out;
@@ -102,6 +130,10 @@ TEST(Mpi, TilesOfOneImageOnTwoAndThreeRanksAreTheSingleProcessImage) {
   EXPECT_EQ(count(three.out, "render tiles: 0%"), 1u) << three.out;
   EXPECT_EQ(count(three.out, "\n  radiosity    "), 1u) << three.out;
   EXPECT_EQ(count(three.out, "radray: hybrid 70x50"), 1u) << three.out;
+  // One vertex gather, on rank 0; rank 1 took its bytes (and solved nothing).
+  expectOnRankZeroOnly(d / "two.json", 2, "vertex gather", "receive vertex gather");
+  expectOnRankZeroOnly(d / "two.json", 2, "radiosity", "receive solution");
+  fs::remove(d / "two.json");
   EXPECT_EQ(hiddenFiles(d), 0);
 }
 
@@ -112,8 +144,14 @@ TEST(Mpi, ViewsOnTwoAndThreeRanksAreTheSingleProcessViews) {
   ASSERT_EQ(runCli("render " + args + " -q -o " + (d / "one_{i}.exr").string()).exitCode, 0);
   const CliRun two = runMpi(2, "render " + args + " -o " + (d / "two_{i}.exr").string());
   ASSERT_EQ(two.exitCode, 0) << two.out;
-  const CliRun three = runMpi(3, "render " + args + " -o " + (d / "three_{i}.exr").string());
+  const CliRun three = runMpi(3, "render " + args + " --stats " + (d / "three.json").string() + " -o " +
+                                     (d / "three_{i}.exr").string());
   ASSERT_EQ(three.exitCode, 0) << three.out;
+  // The vertex gather ran once, on rank 0: the job's stats have it there only, ranks 1
+  // and 2 received it; and its rays are counted once.
+  expectOnRankZeroOnly(d / "three.json", 3, "vertex gather", "receive vertex gather");
+  EXPECT_EQ(count(three.out, "\n  vertex gather    "), 1u) << three.out;
+  EXPECT_NE(three.out.find("mpi.vertex_gather_bytes"), std::string::npos) << three.out;
   for (int i = 0; i < 7; ++i) {
     const std::string n = "_" + std::to_string(i) + ".exr";
     expectSamePixels(d / ("one" + n), d / ("two" + n));
@@ -152,6 +190,35 @@ TEST(Mpi, ASolutionFileIsReadByRankZeroAndBroadcast) {
   EXPECT_NE(other.exitCode, 0);
   EXPECT_EQ(count(other.out, "was made for another scene"), 1u) << other.out;
   EXPECT_FALSE(fs::exists(d / "other.exr"));
+}
+
+TEST(Mpi, AVertexGatherFileIsReadByRankZeroAndBroadcast) {
+  const fs::path d = freshDir("mpi_gather_file");
+  const CliRun solve = runCli("solve " + data("room.json") + " --elements 200 --seed 7 --vertex-gather 32 -o " +
+                              (d / "room.sol").string() + " --vertex-gather-out " + (d / "room.vg").string());
+  ASSERT_EQ(solve.exitCode, 0) << solve.out;
+  const fs::path views = writeViews(d, 3);
+  const std::string args = kRoom + " --width 24 --height 18 --solution " + (d / "room.sol").string() +
+                           " --vertex-gather-file " + (d / "room.vg").string() + " --views " + views.string();
+  ASSERT_EQ(runCli("render " + args + " -q -o " + (d / "one_{i}.exr").string()).exitCode, 0);
+  const CliRun two = runMpi(2, "render " + args + " --stats " + (d / "two.json").string() + " -o " +
+                                   (d / "two_{i}.exr").string());
+  ASSERT_EQ(two.exitCode, 0) << two.out;
+  for (int i = 0; i < 3; ++i)
+    expectSamePixels(d / ("one_" + std::to_string(i) + ".exr"), d / ("two_" + std::to_string(i) + ".exr"));
+  // Rank 0 read the file; rank 1 took its bytes; nobody gathered.
+  expectOnRankZeroOnly(d / "two.json", 2, "load vertex gather", "receive vertex gather");
+  EXPECT_TRUE(secondsByRank(d / "two.json", "vertex gather").empty());
+  // A gather over another solution: rank 0's error, once, and nothing written.
+  const CliRun other = runCli("solve " + data("room.json") + " --elements 120 --seed 7 --vertex-gather 32 -o " +
+                              (d / "other.sol").string() + " --vertex-gather-out " + (d / "other.vg").string());
+  ASSERT_EQ(other.exitCode, 0) << other.out;
+  const CliRun bad = runMpi(2, "render " + kRoom + " --solution " + (d / "room.sol").string() +
+                                   " --vertex-gather-file " + (d / "other.vg").string() + " -o " +
+                                   (d / "bad.exr").string());
+  EXPECT_NE(bad.exitCode, 0);
+  EXPECT_EQ(count(bad.out, "was gathered over another radiosity solution"), 1u) << bad.out;
+  EXPECT_FALSE(fs::exists(d / "bad.exr"));
 }
 
 TEST(Mpi, OneRankIsTheSingleProcessRun) {

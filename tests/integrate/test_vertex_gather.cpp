@@ -188,6 +188,39 @@ TEST(VertexGather, BadFilesAreRefusedWithTheirExactMessage) {
                 " fans (two sides each)");
 }
 
+TEST(VertexGather, ItsBytesAreItsFilesAndReadBackTheSame) {
+  // toBytes() is what save() writes (an MPI job broadcasts them, docs/mpi.md); fromBytes
+  // reads them with load()'s errors, `name` standing for the file.
+  const test::TempDir dir("vertex-gather");
+  const Cornell c(200);
+  const auto fresh = gatherAtVertices(*c.scene, *c.solution, fewRays());
+  fresh->save(dir.file("g.vg"));
+  std::ifstream in(dir.file("g.vg"), std::ios::binary);
+  const std::string file((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::string bytes = fresh->toBytes();
+  EXPECT_EQ(bytes, file);
+  const auto back = VertexGather::fromBytes(bytes, "the broadcast gather", *c.solution);
+  ASSERT_EQ(back->values().size(), fresh->values().size());
+  EXPECT_EQ(std::memcmp(back->values().data(), fresh->values().data(), fresh->values().size() * sizeof(Rgb)), 0);
+  ASSERT_EQ(back->leafMeans().size(), fresh->leafMeans().size());
+  EXPECT_EQ(std::memcmp(back->leafMeans().data(), fresh->leafMeans().data(), fresh->leafMeans().size() * sizeof(Rgb)),
+            0);
+  EXPECT_EQ(back->stats().rays, fresh->stats().rays);
+  EXPECT_EQ(back->stats().leafRays, fresh->stats().leafRays);
+  EXPECT_EQ(back->solutionFingerprint(), fresh->solutionFingerprint());
+  EXPECT_EQ(back->toBytes(), bytes);
+  expectBitIdentical(c.render(fresh), c.render(back));
+  EXPECT_EQ(errorOf([&] { VertexGather::fromBytes(bytes.substr(0, bytes.size() - 1), "the broadcast gather", *c.solution); }),
+            "vertex gather file 'the broadcast gather' is truncated or corrupt");
+  EXPECT_EQ(errorOf([&] { VertexGather::fromBytes("", "the broadcast gather", *c.solution); }),
+            "'the broadcast gather' is not a radray vertex gather file");
+  const Cornell other(120);
+  EXPECT_EQ(errorOf([&] { VertexGather::fromBytes(bytes, "the broadcast gather", *other.solution); }),
+            "vertex gather file 'the broadcast gather' was gathered over another radiosity solution (" +
+                std::to_string(c.solution->fans().size()) + " vertex fans; this solution has " +
+                std::to_string(other.solution->fans().size()) + "): gather again");
+}
+
 TEST(VertexGather, SolveWritesAGatherThatRenderSceneReads) {
   // `radray solve --vertex-gather-out` then `radray render --solution --vertex-gather-file`:
   // the same image as `render --solution` gathering afresh.

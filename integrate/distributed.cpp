@@ -143,16 +143,19 @@ StagedScene startAcross(Cluster& cluster, const std::string& scenePath, const Re
   return s;
 }
 
-/// Each rank's set-up stages (`setup`: its stats after startAcross) to rank 0, as the
-/// series "mpi.seconds_by_rank.<stage>" of `stats` there: one value per rank, 0 where the
-/// rank did not run that stage (e.g. "vertex gather" on rank 0 only, "receive vertex
-/// gather" on the others). Collective; one rank adds nothing.
+/// Each rank's set-up stages (`setup`: its stats after startAcross; not their parts,
+/// "stage.part") to rank 0, as the series "mpi.seconds_by_rank.<stage>" of `stats` there:
+/// one value per rank, 0 where the rank did not run that stage (e.g. "vertex gather" on
+/// rank 0 only, "receive vertex gather" on the others). Collective; one rank adds nothing.
 void collectSetupStages(Cluster& cluster, const RunStats& setup, RunStats& stats) {
   if (cluster.size() < 2) return;
+  std::vector<std::pair<std::string, double>> stages;
+  for (const auto& stage : setup.stageSeconds)
+    if (stage.first.find('.') == std::string::npos) stages.push_back(stage);
   Cluster::Bytes mine;
   BinaryWriter w(mine);
-  w.pod(static_cast<uint64_t>(setup.stageSeconds.size()));
-  for (const auto& [name, seconds] : setup.stageSeconds) w.str(name), w.pod(seconds);
+  w.pod(static_cast<uint64_t>(stages.size()));
+  for (const auto& [name, seconds] : stages) w.str(name), w.pod(seconds);
   const std::vector<Cluster::Bytes> all = cluster.gather(mine);
   if (cluster.rank() != 0) return;
   std::vector<std::pair<std::string, std::vector<double>>> byStage;

@@ -26,10 +26,8 @@
 #include "integrate/hybrid.h"
 #include "integrate/pipeline_internal.h"
 #include "integrate/vertex_gather.h"
-#include "radiosity/form_factor.h"
 #include "raytrace/camera.h"
 #include "raytrace/sampler.h"
-#include "raytrace/sampling.h"
 
 using namespace radray;
 

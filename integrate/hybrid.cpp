@@ -288,24 +288,15 @@ std::shared_ptr<const VertexGather> gatherAtVertices(const PreparedScene& scene,
   ho.softLamps = options.softLamps;
   const HybridIntegrator integ(scene, &solution, ho);
   std::vector<Rgb> values(points * 2, Rgb(0.0f));
-  std::vector<float> variance(points * 2, 0.0f);  // of a leaf side's mean (luminance)
+  std::vector<float> variance(points * 2, 0.0f);  // of a leaf side's mean (luminance; 0 for the fans)
   std::vector<RayCounters> counters(points);
   StageProgress progress(context.observer, "vertex gather", points);
-  auto pointAt = [&](const ElementNode& el, const Vec2& b) {
-    Hit h;
-    h.shape = el.shape;
-    h.prim = el.prim;
-    h.b1 = b.x;
-    h.b2 = b.y;
-    h.t = 0.0f;
-    return scene.surfacePoint(h);
-  };
   // A fan gathers at one point; a leaf over its whole area (each ray from its own point,
   // uniform over the leaf, stratified with the directions): the leaf's mean.
   auto gatherPoint = [&](size_t i) {
     const bool isFan = i < fans.size();
     const ElementNode& el = mesh.node(isFan ? fans[i].element : leaves[i - fans.size()]);
-    const SurfacePoint fanPoint = isFan ? pointAt(el, fans[i].insideBary) : SurfacePoint{};
+    const SurfacePoint fanPoint = isFan ? scene.surfacePoint(el.shape, el.prim, fans[i].insideBary) : SurfacePoint{};
     const Vec3 front = isFan ? fans[i].n : el.n;
     for (int side = 0; side < 2; ++side) {
       if (!wanted[i * 2 + static_cast<size_t>(side)]) continue;
@@ -323,7 +314,7 @@ std::shared_ptr<const VertexGather> gatherAtVertices(const PreparedScene& scene,
         if (!isFan) {
           const Vec2 u = sampler.next2D();
           const float su = std::sqrt(u.x), l0 = 1.0f - su, l1 = u.y * su;
-          at = pointAt(el, l0 * el.bary[0] + l1 * el.bary[1] + (1.0f - l0 - l1) * el.bary[2]);
+          at = scene.surfacePoint(el.shape, el.prim, l0 * el.bary[0] + l1 * el.bary[1] + (1.0f - l0 - l1) * el.bary[2]);
         }
         const Vec3 ns = glm::dot(at.ns, ng) >= 0.0f ? at.ns : -at.ns;
         at.ng = side == 0 ? at.ng : -at.ng;  // spawnRay offsets along ng: to this side
@@ -356,23 +347,9 @@ std::shared_ptr<const VertexGather> gatherAtVertices(const PreparedScene& scene,
   for (const RayCounters& c : counters) st.rays += c.reflection, st.shadowRays += c.shadow;
   std::vector<Rgb> means(values.begin() + static_cast<std::ptrdiff_t>(fans.size() * 2), values.end());
   values.resize(fans.size() * 2);
-  // A leaf's mean departs from its corners' by d; its own noise is sigma. The bubble takes
-  // d d / (d d + sigma sigma) of d (a Wiener filter's shrinkage): all of it where the corners
-  // are surely darker or brighter than the middle, little where d is the mean's own noise,
-  // which the bubble would otherwise show as a blot per element.
-  if (!means.empty()) {
-    const std::vector<Rgb> corners = solution.spreadToCorners(values);
-    for (size_t l = 0; l < leaves.size(); ++l)
-      for (size_t side = 0; side < 2; ++side) {
-        const size_t ns = static_cast<size_t>(leaves[l]) * 2 + side;
-        const Rgb m = (corners[ns * 3] + corners[ns * 3 + 1] + corners[ns * 3 + 2]) * (1.0f / 3.0f);
-        Rgb& mean = means[l * 2 + side];
-        const float d = luminance(mean - m), s2 = variance[(fans.size() + l) * 2 + side];
-        const float keep = d * d + s2 > 0.0f ? d * d / (d * d + s2) : 0.0f;
-        mean = m + keep * (mean - m);
-      }
-  }
-  return std::make_shared<const VertexGather>(solution, std::move(values), std::move(means), st);
+  variance.erase(variance.begin(), variance.begin() + static_cast<std::ptrdiff_t>(fans.size() * 2));
+  // The means are shrunk toward their corners by their own noise there (VertexGather).
+  return std::make_shared<const VertexGather>(solution, std::move(values), std::move(means), st, variance);
 }
 
 void HybridIntegrator::sample(const Ray& cameraRay, const PixelFootprint& footprint, PixelSampler& sampler,

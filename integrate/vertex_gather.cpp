@@ -46,7 +46,8 @@ uint64_t fingerprintSolution(const RadiositySolution& solution) {
 }
 
 VertexGather::VertexGather(const RadiositySolution& solution, std::vector<Rgb> perFanSide,
-                           std::vector<Rgb> leafMeans, VertexGatherStats stats)
+                           std::vector<Rgb> leafMeans, VertexGatherStats stats,
+                           const std::vector<float>& meanVariances)
     : mValues(std::move(perFanSide)),
       mLeafMeans(std::move(leafMeans)),
       mStats(stats),
@@ -55,6 +56,9 @@ VertexGather::VertexGather(const RadiositySolution& solution, std::vector<Rgb> p
   if (!mLeafMeans.empty() && mLeafMeans.size() != leaves.size() * 2)
     throw Error("VertexGather: " + std::to_string(mLeafMeans.size()) + " leaf means for " +
                 std::to_string(leaves.size()) + " leaves (two sides each)");
+  if (!meanVariances.empty() && meanVariances.size() != mLeafMeans.size())
+    throw Error("VertexGather: " + std::to_string(meanVariances.size()) + " variances for " +
+                std::to_string(mLeafMeans.size()) + " leaf means");
   mCorners = solution.spreadToCorners(mValues);  // throws Error for a wrong count
   if (mLeafMeans.empty()) return;
   mBubble.assign(solution.mesh().nodeCount() * 2, Rgb(0.0f));
@@ -62,7 +66,14 @@ VertexGather::VertexGather(const RadiositySolution& solution, std::vector<Rgb> p
     for (size_t side = 0; side < 2; ++side) {
       const size_t ns = static_cast<size_t>(leaves[i]) * 2 + side;
       const Rgb* c = &mCorners[ns * 3];
-      mBubble[ns] = (mLeafMeans[i * 2 + side] - (c[0] + c[1] + c[2]) * (1.0f / 3.0f)) * (1.0f / kBubbleMean);
+      const Rgb m = (c[0] + c[1] + c[2]) * (1.0f / 3.0f);
+      Rgb& mean = mLeafMeans[i * 2 + side];
+      if (!meanVariances.empty()) {
+        const float d = luminance(mean - m), s2 = meanVariances[i * 2 + side];
+        const float keep = d * d + s2 > 0.0f ? d * d / (d * d + s2) : 0.0f;
+        mean = m + keep * (mean - m);
+      }
+      mBubble[ns] = (mean - m) * (1.0f / kBubbleMean);
     }
 }
 

@@ -39,10 +39,14 @@ class VertexGather {
  public:
   /// `perFanSide`: index 2 fan + side, size 2 solution.fans().size(); `leafMeans`: the
   /// gathered mean over the i-th of solution.leaves() at index 2 i + side, size 2
-  /// leaves().size(), or empty for no bubble (corners only). Throws Error for other sizes.
+  /// leaves().size(), or empty for no bubble (corners only). `meanVariances` (empty, or
+  /// one per leaf mean): each mean's own noise sigma^2 (luminance); a mean departing from
+  /// its corners' mean by d keeps d^2 / (d^2 + sigma^2) of d (a Wiener filter's
+  /// shrinkage), so that a difference that is only the mean's noise does not show as a
+  /// blot per element. leafMeans() are the shrunk means. Throws Error for other sizes.
   /// The solution is read, not kept (a gather may outlive it).
   VertexGather(const RadiositySolution& solution, std::vector<Rgb> perFanSide, std::vector<Rgb> leafMeans = {},
-               VertexGatherStats stats = {});
+               VertexGatherStats stats = {}, const std::vector<float>& meanVariances = {});
 
   /// The gathered value at `at` (a place in the solution it was made for): Gouraud with
   /// the bubble, or flat (the leaf's mean). False off the solution.

@@ -126,14 +126,8 @@ float paneVisibility(const PreparedScene& scene, const Ray& shadowRay) {
 }
 
 SurfacePoint nodeSurfacePoint(const PreparedScene& scene, const ElementNode& n, const glm::dvec3& l) {
-  Hit h;
-  h.shape = n.shape;
-  h.prim = n.prim;
   const glm::dvec2 b = l.x * glm::dvec2(n.bary[0]) + l.y * glm::dvec2(n.bary[1]) + l.z * glm::dvec2(n.bary[2]);
-  h.b1 = static_cast<float>(b.x);
-  h.b2 = static_cast<float>(b.y);
-  h.t = 0.0f;
-  return scene.surfacePoint(h);
+  return scene.surfacePoint(n.shape, n.prim, Vec2(b));
 }
 
 FormFactorEstimator::FormFactorEstimator(const PreparedScene& scene, const ElementMesh& mesh,

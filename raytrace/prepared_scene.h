@@ -109,6 +109,17 @@ class PreparedScene {
 
   uint64_t triangleCount() const;
   /// World-space surface geometry at a hit (position with its error bound, normals, uv).
+  /// The surface point of triangle `prim` of `shape` at barycentrics b = (b1, b2), as
+  /// for a hit there (no ray: t 0).
+  SurfacePoint surfacePoint(uint32_t shape, uint32_t prim, const Vec2& b) const {
+    Hit h;
+    h.shape = shape;
+    h.prim = prim;
+    h.b1 = b.x;
+    h.b2 = b.y;
+    h.t = 0.0f;
+    return surfacePoint(h);
+  }
   SurfacePoint surfacePoint(const Hit& hit) const;
   /// World distance from `sp` to the nearest input-polygon edge of its triangle.
   float polygonEdgeDistance(const SurfacePoint& sp) const;

@@ -127,6 +127,25 @@ TEST(VertexGather, TheBubbleKeepsEachLeafsMeanAndItsEdges) {
   Rgb out(0.0f);
   ASSERT_TRUE(corners.at(mid, true, Shading::Gouraud, out));
   EXPECT_FLOAT_EQ(out.y, 1.0f);
+  // With each mean's noise given: d = 1 (luminance) above the corners, sigma^2 = 1 keeps
+  // d^2 / (d^2 + sigma^2) = half of it, sigma^2 = 0 all of it.
+  auto shrunk = [&](float variance) {
+    const VertexGather v(sol, std::vector<Rgb>(sol.fans().size() * 2, Rgb(1.0f)),
+                         std::vector<Rgb>(sol.leaves().size() * 2, Rgb(2.0f)), {},
+                         std::vector<float>(sol.leaves().size() * 2, variance));
+    SolutionPoint at;
+    at.leaf = leaf;
+    Rgb out(-1.0f);
+    EXPECT_TRUE(v.at(at, true, Shading::Flat, out));
+    return out.y;
+  };
+  EXPECT_NEAR(shrunk(1.0f), 1.5f, 1e-6f);
+  EXPECT_NEAR(shrunk(0.0f), 2.0f, 1e-6f);
+  EXPECT_EQ(errorOf([&] {
+              VertexGather(sol, std::vector<Rgb>(sol.fans().size() * 2), std::vector<Rgb>(sol.leaves().size() * 2), {},
+                           std::vector<float>(3));
+            }),
+            "VertexGather: 3 variances for " + std::to_string(sol.leaves().size() * 2) + " leaf means");
   EXPECT_EQ(errorOf([&] { VertexGather(sol, std::vector<Rgb>(sol.fans().size() * 2), std::vector<Rgb>(4)); }),
             "VertexGather: 4 leaf means for " + std::to_string(sol.leaves().size()) + " leaves (two sides each)");
 }

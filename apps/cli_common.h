@@ -33,9 +33,12 @@ inline void installInterruptHandler() {
 inline std::string formatDuration(double seconds) {
   const long s = static_cast<long>(seconds + 0.5);
   char buf[32];
-  if (s < 60) std::snprintf(buf, sizeof buf, "%ld s", s);
-  else if (s < 3600) std::snprintf(buf, sizeof buf, "%ld:%02ld", s / 60, s % 60);
-  else std::snprintf(buf, sizeof buf, "%ld:%02ld:%02ld", s / 3600, (s / 60) % 60, s % 60);
+  if (s < 60)
+    std::snprintf(buf, sizeof buf, "%ld s", s);
+  else if (s < 3600)
+    std::snprintf(buf, sizeof buf, "%ld:%02ld", s / 60, s % 60);
+  else
+    std::snprintf(buf, sizeof buf, "%ld:%02ld:%02ld", s / 3600, (s / 60) % 60, s % 60);
   return buf;
 }
 
@@ -63,7 +66,8 @@ class CliObserver : public radray::Observer {
     std::string timing;
     if (elapsed >= 0.5) {
       timing = "(" + formatDuration(elapsed);
-      if (fraction >= 0.01 && fraction < 1.0) timing += ", " + formatDuration(elapsed * (1.0 - fraction) / fraction) + " left";
+      if (fraction >= 0.01 && fraction < 1.0)
+        timing += ", " + formatDuration(elapsed * (1.0 - fraction) / fraction) + " left";
       timing += ")";
     }
     const int pct = static_cast<int>(fraction * 100.0 + 1e-9);

@@ -17,8 +17,11 @@ void addBakeCommand(CLI::App& parent, std::vector<Command>& commands) {
   };
   auto args = std::make_shared<Args>();
   auto* cmd = parent.add_subcommand(
-      "bake", "Solve a scene's radiosity and export the lit mesh (.ply or .glb) with per-vertex radiance colours");
-  cmd->add_option("scene", args->scene, "Scene file (.json, Mitsuba 3 .xml, pbrt-v4 .pbrt or glTF 2.0 .gltf/.glb)")->required();
+      "bake",
+      "Solve a scene's radiosity and export the lit mesh (.ply or .glb) with per-vertex radiance colours");
+  cmd->add_option("scene", args->scene,
+                  "Scene file (.json, Mitsuba 3 .xml, pbrt-v4 .pbrt or glTF 2.0 .gltf/.glb)")
+      ->required();
   cmd->add_option("-o,--output", args->output, "Mesh file to write: .ply or .glb")->required();
   addRadiosityOptions(*cmd, args->options);
   cmd->add_option("--solution", args->options.solution,
@@ -36,7 +39,8 @@ void addBakeCommand(CLI::App& parent, std::vector<Command>& commands) {
   commands.push_back({cmd, [args, seedOpt] {
                         if (*seedOpt) args->options.seed = args->seed;
                         CliObserver observer(args->quiet);
-                        RunStats stats = bakeScene(args->scene, args->options, args->output, args->bake, &observer);
+                        RunStats stats =
+                            bakeScene(args->scene, args->options, args->output, args->bake, &observer);
                         if (!args->statsPath.empty()) writeTextAtomically(args->statsPath, stats.toJson());
                         if (!args->quiet)
                           std::cout << stats.summary() << "  wrote " << args->output << " ("

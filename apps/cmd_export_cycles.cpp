@@ -213,7 +213,9 @@ void addExportCyclesCommand(CLI::App& parent, std::vector<Command>& commands) {
       "export-cycles",
       "Write the prepared scene (world-space triangles, materials, lamps, camera) as JSON for "
       "bench/cycles/build_scene.py (Blender Cycles peer benchmark)");
-  cmd->add_option("scene", args->scene, "Scene file (.json, Mitsuba 3 .xml, pbrt-v4 .pbrt or glTF 2.0 .gltf/.glb)")->required();
+  cmd->add_option("scene", args->scene,
+                  "Scene file (.json, Mitsuba 3 .xml, pbrt-v4 .pbrt or glTF 2.0 .gltf/.glb)")
+      ->required();
   cmd->add_option("-o,--output", args->output, "JSON file to write")->required();
   cmd->add_option("--width", args->width, "Image width in pixels (overrides the scene's film)")
       ->check(CLI::PositiveNumber);

@@ -17,7 +17,9 @@ void addProbeCommand(CLI::App& parent, std::vector<Command>& commands) {
   auto args = std::make_shared<Args>();
   auto* cmd = parent.add_subcommand(
       "probe", "Irradiance (W/m^2) at points, direct and interreflected separately, from a radiosity solve");
-  cmd->add_option("scene", args->scene, "Scene file (.json, Mitsuba 3 .xml, pbrt-v4 .pbrt or glTF 2.0 .gltf/.glb)")->required();
+  cmd->add_option("scene", args->scene,
+                  "Scene file (.json, Mitsuba 3 .xml, pbrt-v4 .pbrt or glTF 2.0 .gltf/.glb)")
+      ->required();
   cmd->add_option("--points", args->points, "Points CSV with the header x,y,z,nx,ny,nz")->required();
   cmd->add_option("-o,--output", args->output,
                   "Output CSV: x,y,z,direct_r,direct_g,direct_b,indirect_r,indirect_g,indirect_b")

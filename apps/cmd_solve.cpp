@@ -14,16 +14,22 @@ void addSolveCommand(CLI::App& parent, std::vector<Command>& commands) {
     bool quiet = false;
   };
   auto args = std::make_shared<Args>();
-  auto* solve = parent.add_subcommand("solve", "Solve a scene's radiosity once and write the solution file (with the "
-                                                "hybrid's defaults: 2048 elements, link epsilon 2e-2)");
-  solve->add_option("scene", args->scene, "Scene file (.json, Mitsuba 3 .xml, pbrt-v4 .pbrt or glTF 2.0 .gltf/.glb)")->required();
+  auto* solve = parent.add_subcommand("solve",
+                                      "Solve a scene's radiosity once and write the solution file (with the "
+                                      "hybrid's defaults: 2048 elements, link epsilon 2e-2)");
+  solve
+      ->add_option("scene", args->scene,
+                   "Scene file (.json, Mitsuba 3 .xml, pbrt-v4 .pbrt or glTF 2.0 .gltf/.glb)")
+      ->required();
   solve->add_option("-o,--output", args->output, "Solution file to write")->required();
   addRadiosityOptions(*solve, args->options);
-  solve->add_option("--vertex-gather-out", args->options.vertexGatherOut,
-                    "Also gather at the solution's vertices as the hybrid does and write the gather to this file, "
-                    "for `radray render --solution S --vertex-gather-file G` (the same --seed)");
-  solve->add_option("--vertex-gather", args->options.vertexGather,
-                    "With --vertex-gather-out: gather rays per vertex (default 256)")
+  solve->add_option(
+      "--vertex-gather-out", args->options.vertexGatherOut,
+      "Also gather at the solution's vertices as the hybrid does and write the gather to this file, "
+      "for `radray render --solution S --vertex-gather-file G` (the same --seed)");
+  solve
+      ->add_option("--vertex-gather", args->options.vertexGather,
+                   "With --vertex-gather-out: gather rays per vertex (default 256)")
       ->check(CLI::PositiveNumber);
   solve->add_option("--threads", args->options.threads, "Worker threads (default: all cores)")
       ->check(CLI::PositiveNumber);

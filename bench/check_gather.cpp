@@ -33,7 +33,9 @@ using namespace radray;
 
 int main(int argc, char** argv) {
   if (argc < 3) {
-    std::fprintf(stderr, "usage: %s SCENE SOLUTION [width] [rays] [gather rays] [leaf means 0/1] [most gather rays]\n", argv[0]);
+    std::fprintf(
+        stderr, "usage: %s SCENE SOLUTION [width] [rays] [gather rays] [leaf means 0/1] [most gather rays]\n",
+        argv[0]);
     return 2;
   }
   try {
@@ -115,13 +117,15 @@ int main(int argc, char** argv) {
     std::vector<std::pair<double, uint32_t>> order;
     for (const auto& [shape, r] : byShape) order.emplace_back(-r.exact, shape);
     std::sort(order.begin(), order.end());
-    std::printf("%-28s %10s %12s %12s %12s %8s %8s\n", "shape", "area", "vertex E.A", "exact E.A", "solution E.A",
-                "vtx/ex", "sol/ex");
+    std::printf("%-28s %10s %12s %12s %12s %8s %8s\n", "shape", "area", "vertex E.A", "exact E.A",
+                "solution E.A", "vtx/ex", "sol/ex");
     auto line = [](const char* name, const Row& r) {
-      std::printf("%-28s %10.4g %12.5g %12.5g %12.5g %8.3f %8.3f\n", name, r.area, r.vertex, r.exact, r.solution,
-                  r.exact > 0.0 ? r.vertex / r.exact : 0.0, r.exact > 0.0 ? r.solution / r.exact : 0.0);
+      std::printf("%-28s %10.4g %12.5g %12.5g %12.5g %8.3f %8.3f\n", name, r.area, r.vertex, r.exact,
+                  r.solution, r.exact > 0.0 ? r.vertex / r.exact : 0.0,
+                  r.exact > 0.0 ? r.solution / r.exact : 0.0);
     };
-    for (size_t i = 0; i < order.size() && i < 30; ++i) line(scene.shapes[order[i].second].id.c_str(), byShape[order[i].second]);
+    for (size_t i = 0; i < order.size() && i < 30; ++i)
+      line(scene.shapes[order[i].second].id.c_str(), byShape[order[i].second]);
     line("ALL", all);
     std::printf("(%d x %d pixels' first diffuse hits, %d rays a point; area: pixels)\n", width, height, rays);
   } catch (const std::exception& ex) {

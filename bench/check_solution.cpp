@@ -87,7 +87,8 @@ int main(int argc, char** argv) {
           const float cosD = std::max(glm::dot(dir, nside), 1e-8f);
           if (!scene.accel->intersect(spawnRay(sp, dir), hit)) {
             const float pc = cosD * kInvPi, pe = env.canSample() ? env.pdf(dir) : 0.0f;
-            sum += double(env.radiance(dir)[ch]) * (pc / (pc + pe));  // L w_c: the cosine estimate pi L, over pi
+            sum +=
+                double(env.radiance(dir)[ch]) * (pc / (pc + pe));  // L w_c: the cosine estimate pi L, over pi
           } else {
             SampleResult out;
             RayCounters rc;
@@ -134,8 +135,9 @@ int main(int argc, char** argv) {
         }
         if (dump) {
           const Vec3 c = n.centroid();
-          std::printf("L %s %d %.3f %.3f %.3f %.2f %.2f %.2f %.4g %.5g %.5g\n", scene.shapes[n.shape].id.c_str(), side,
-                      c.x, c.y, c.z, n.n.x, n.n.y, n.n.z, r.area, r.solveB, r.pathB);
+          std::printf("L %s %d %.3f %.3f %.3f %.2f %.2f %.2f %.4g %.5g %.5g\n",
+                      scene.shapes[n.shape].id.c_str(), side, c.x, c.y, c.z, n.n.x, n.n.y, n.n.z, r.area,
+                      r.solveB, r.pathB);
         }
       }
     std::vector<std::pair<double, uint32_t>> order;
@@ -144,11 +146,12 @@ int main(int argc, char** argv) {
     std::printf("%-28s %10s %12s %12s %7s\n", "shape", "area", "solve B.A", "path B.A", "ratio");
     for (const auto& [neg, shape] : order) {
       const Row& r = byShape[shape];
-      std::printf("%-28s %10.4g %12.5g %12.5g %7.3f\n", scene.shapes[shape].id.c_str(), r.area, r.solveB, r.pathB,
-                  r.pathB > 0.0 ? r.solveB / r.pathB : 0.0);
+      std::printf("%-28s %10.4g %12.5g %12.5g %7.3f\n", scene.shapes[shape].id.c_str(), r.area, r.solveB,
+                  r.pathB, r.pathB > 0.0 ? r.solveB / r.pathB : 0.0);
     }
-    std::printf("%-28s %10.4g %12.5g %12.5g %7.3f  (%zu of %zu leaves, %d rays a side)\n", "ALL", all.area, all.solveB,
-                all.pathB, all.pathB > 0.0 ? all.solveB / all.pathB : 0.0, picked.size(), leaves.size(), rays);
+    std::printf("%-28s %10.4g %12.5g %12.5g %7.3f  (%zu of %zu leaves, %d rays a side)\n", "ALL", all.area,
+                all.solveB, all.pathB, all.pathB > 0.0 ? all.solveB / all.pathB : 0.0, picked.size(),
+                leaves.size(), rays);
   } catch (const std::exception& ex) {
     std::fprintf(stderr, "bench_check_solution: %s\n", ex.what());
     return 1;

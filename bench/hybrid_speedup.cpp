@@ -142,7 +142,8 @@ int main(int argc, char** argv) {
   std::fflush(stdout);
 
   // 2. The ladders, one after another in this process.
-  auto run = [&](const std::string& method, int spp, int elements, int lampSamples = 0, int vertexGather = -1) {
+  auto run = [&](const std::string& method, int spp, int elements, int lampSamples = 0,
+                 int vertexGather = -1) {
     RenderOptions o;
     o.lampSamples = lampSamples;
     o.vertexGather = vertexGather;
@@ -161,11 +162,12 @@ int main(int argc, char** argv) {
     g.elements = elements;
     g.solveSeconds = r.stats.stage("radiosity") + r.stats.stage("vertex gather");
     g.relMse = relMse(r.image, ref);
-    std::printf("  %-7s elements %-7s lamp samples %d vertex gather %4s spp %5d: %8.3f s (solve + gather %6.3f s)  "
-                "relMSE %.3g\n",
-                method.c_str(), elements ? std::to_string(elements).c_str() : "default", std::max(1, lampSamples),
-                vertexGather < 0 ? "dflt" : std::to_string(vertexGather).c_str(), spp, g.seconds, g.solveSeconds,
-                g.relMse);
+    std::printf(
+        "  %-7s elements %-7s lamp samples %d vertex gather %4s spp %5d: %8.3f s (solve + gather %6.3f s)  "
+        "relMSE %.3g\n",
+        method.c_str(), elements ? std::to_string(elements).c_str() : "default", std::max(1, lampSamples),
+        vertexGather < 0 ? "dflt" : std::to_string(vertexGather).c_str(), spp, g.seconds, g.solveSeconds,
+        g.relMse);
     std::fflush(stdout);
     return g;
   };
@@ -177,7 +179,8 @@ int main(int argc, char** argv) {
   // The default hybrid on a finer ladder (1, 2, 3, 4, 6, 8, 12, 16, ...): with its lamps'
   // light exact where elements see them, its error falls steeply with spp, and the
   // walkthrough below runs at this ladder's first rung at the target.
-  for (int spp = 1; spp <= 256; spp = spp < 2 ? spp + 1 : ((spp & (spp - 1)) == 0 ? spp * 3 / 2 : spp * 4 / 3)) {
+  for (int spp = 1; spp <= 256;
+       spp = spp < 2 ? spp + 1 : ((spp & (spp - 1)) == 0 ? spp * 3 / 2 : spp * 4 / 3)) {
     hybrid.push_back(run("hybrid", spp, 0));
     if (hybrid.back().relMse <= target * 0.7) break;
   }
@@ -224,8 +227,8 @@ int main(int argc, char** argv) {
     int spp = 16;
     double solve = 0.0, first = 0.0, rest = 0.0;
   };
-  auto walk = [&](const std::string& name, const std::string& sceneFile, const std::string& viewsFile, int w, int h,
-                  int spp) {
+  auto walk = [&](const std::string& name, const std::string& sceneFile, const std::string& viewsFile, int w,
+                  int h, int spp) {
     RenderOptions wo;
     wo.method = "hybrid";
     wo.width = w;
@@ -233,9 +236,8 @@ int main(int argc, char** argv) {
     wo.seed = 5;
     wo.spp = spp;
     int width = 0, height = 0;
-    const RunStats ws = renderViews(sceneFile, viewsFile, wo, [&](int, const Image& img) {
-      width = img.width(), height = img.height();
-    });
+    const RunStats ws = renderViews(
+        sceneFile, viewsFile, wo, [&](int, const Image& img) { width = img.width(), height = img.height(); });
     Walk r;
     r.name = name;
     r.spp = spp;
@@ -248,9 +250,11 @@ int main(int argc, char** argv) {
         r.rest += sec, ++nRest;
     }
     r.rest /= std::max(1, nRest);
-    std::printf("\nwalkthrough %s: %llu views at %dx%d, %d spp, one solve and vertex gather %.3f s\n", name.c_str(),
-                static_cast<unsigned long long>(ws.counter("views")), width, height, spp, r.solve);
-    std::printf("| first view (solve and gather + render) | mean of the other %d | ratio |\n|---|---|---|\n", nRest);
+    std::printf("\nwalkthrough %s: %llu views at %dx%d, %d spp, one solve and vertex gather %.3f s\n",
+                name.c_str(), static_cast<unsigned long long>(ws.counter("views")), width, height, spp,
+                r.solve);
+    std::printf("| first view (solve and gather + render) | mean of the other %d | ratio |\n|---|---|---|\n",
+                nRest);
     std::printf("| %.3f s (%.3f + %.3f) | %.3f s | %.3f |\n", r.solve + r.first, r.solve, r.first, r.rest,
                 r.rest / (r.solve + r.first));
     std::fflush(stdout);
@@ -262,7 +266,8 @@ int main(int argc, char** argv) {
     walks.push_back(walk(variants ? "cornell" : "scene", scene, views, width, height, spp));
     if (variants)
       walks.push_back(walk("window-room", std::string(RADRAY_SOURCE_DIR) + "/scenes/window-room/scene.json",
-                         std::string(RADRAY_SOURCE_DIR) + "/scenes/window-room/walkthrough.json", 0, 0, spp));
+                           std::string(RADRAY_SOURCE_DIR) + "/scenes/window-room/walkthrough.json", 0, 0,
+                           spp));
   }
 
   if (!csv.empty()) {
@@ -273,7 +278,8 @@ int main(int argc, char** argv) {
         f << g.method << ',' << g.elements << ',' << g.spp << ',' << g.seconds << ',' << g.solveSeconds << ','
           << g.relMse << '\n';
     for (const Walk& w : walks) {
-      f << "walkthrough_" << w.name << "_first,0," << w.spp << ',' << w.solve + w.first << ',' << w.solve << ",\n";
+      f << "walkthrough_" << w.name << "_first,0," << w.spp << ',' << w.solve + w.first << ',' << w.solve
+        << ",\n";
       f << "walkthrough_" << w.name << "_rest_mean,0," << w.spp << ',' << w.rest << ",0,\n";
     }
   }

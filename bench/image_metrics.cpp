@@ -25,9 +25,9 @@
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
-#include <vector>
 #include <exception>
 #include <string>
+#include <vector>
 
 #include "core/metrics.h"
 #include "radray/error.h"
@@ -65,7 +65,11 @@ int printMeans(const std::string& box, int argc, char** argv) {
 int printBlocks(int n, const std::string& refPath, const std::string& imgPath) {
   if (n <= 0) throw radray::Error("--blocks needs a positive block size");
   const radray::Image map = radray::relMseMap(radray::readImage(imgPath), radray::readImage(refPath));
-  struct Block { int x0, y0; double sum; int count; };
+  struct Block {
+    int x0, y0;
+    double sum;
+    int count;
+  };
   std::vector<Block> blocks;
   double total = 0.0;
   for (int by = 0; by < map.height(); by += n)
@@ -79,13 +83,15 @@ int printBlocks(int n, const std::string& refPath, const std::string& imgPath) {
   std::sort(blocks.begin(), blocks.end(), [](const Block& a, const Block& b) { return a.sum > b.sum; });
   std::printf("x0,y0,share,mean_relmse\n");
   for (const Block& b : blocks)
-    std::printf("%d,%d,%.4f,%.4g\n", b.x0, b.y0, total > 0.0 ? b.sum / total : 0.0, b.sum / std::max(1, b.count));
+    std::printf("%d,%d,%.4f,%.4g\n", b.x0, b.y0, total > 0.0 ? b.sum / total : 0.0,
+                b.sum / std::max(1, b.count));
   return 0;
 }
 
 /// The signed relative difference of luminance, red (brighter) and blue (darker), for
 /// seeing a bias's shape, which the squared map hides.
-int writeSignedMap(double scale, int radius, const std::string& refPath, const std::string& imgPath, const std::string& out) {
+int writeSignedMap(double scale, int radius, const std::string& refPath, const std::string& imgPath,
+                   const std::string& out) {
   if (!(scale > 0.0)) throw radray::Error("--signed-map needs a positive scale");
   if (radius < 0) throw radray::Error("--signed-map needs a radius >= 0");
   const radray::Image ref = radray::readImage(refPath), img = radray::readImage(imgPath);
@@ -114,8 +120,10 @@ int writeSignedMap(double scale, int radius, const std::string& refPath, const s
 }
 
 int printNoise(const std::string& refPath, const std::string& aPath, const std::string& bPath) {
-  const radray::Image ref = radray::readImage(refPath), a = radray::readImage(aPath), b = radray::readImage(bPath);
-  if (a.width() != ref.width() || a.height() != ref.height() || b.width() != ref.width() || b.height() != ref.height())
+  const radray::Image ref = radray::readImage(refPath), a = radray::readImage(aPath),
+                      b = radray::readImage(bPath);
+  if (a.width() != ref.width() || a.height() != ref.height() || b.width() != ref.width() ||
+      b.height() != ref.height())
     throw radray::Error("'" + aPath + "', '" + bPath + "' and '" + refPath + "' differ in size");
   const int rr = ref.channelIndex("R"), rg = ref.channelIndex("G"), rb = ref.channelIndex("B");
   if (rr < 0 || rg < 0 || rb < 0) throw radray::Error("'" + refPath + "' has no R, G, B");
@@ -171,7 +179,8 @@ int main(int argc, char** argv) {
       return printBlocks(std::atoi(argv[2]), argv[3], argv[4]);
     }
     if (std::string(argv[1]) == "--signed-map") {
-      if (argc < 7) throw radray::Error("--signed-map needs a scale, a radius, a reference, an image and an output");
+      if (argc < 7)
+        throw radray::Error("--signed-map needs a scale, a radius, a reference, an image and an output");
       return writeSignedMap(std::atof(argv[2]), std::atoi(argv[3]), argv[4], argv[5], argv[6]);
     }
     if (std::string(argv[1]) == "--noise") {

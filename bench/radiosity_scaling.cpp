@@ -3,14 +3,15 @@
 // Stanford bunny (69k triangles) in a box, by growing prefixes of its triangles.
 // Prints CSV rows and the fitted growth exponents (log-log least squares).
 //
-//   bench_radiosity_scaling [--quick] [--csv FILE] [--source DIR] [--bunny-eps E] [--bunny-only N]... [--no-shadow-constraints] [--link-budget N] [--reference-eps E [--reference-cache FILE]]
+//   bench_radiosity_scaling [--quick] [--csv FILE] [--source DIR] [--bunny-eps E] [--bunny-only N]...
+//   [--no-shadow-constraints] [--link-budget N] [--reference-eps E [--reference-cache FILE]]
 #include <algorithm>
 #include <chrono>
-#include <ctime>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <ctime>
 #include <fstream>
 #include <string>
 #include <vector>
@@ -30,7 +31,7 @@ struct Row {
   int iterations = 0;
   double seconds = 0.0;
   double cpuSeconds = 0.0;  // process CPU time (all threads): less sensitive to other users of the machine
-  double meanB = 0.0;  // area-weighted mean radiosity (max channel, both sides), W/m^2
+  double meanB = 0.0;       // area-weighted mean radiosity (max channel, both sides), W/m^2
   std::string stages;
   std::vector<double> patchB;  // per root patch and side (max channel): for --reference-eps
   std::vector<double> patchArea;
@@ -38,13 +39,15 @@ struct Row {
 };
 
 const char* name(RadiosityMethod m) {
-  return m == RadiosityMethod::Dense ? "dense" : m == RadiosityMethod::Progressive ? "progressive" : "hierarchical";
+  return m == RadiosityMethod::Dense         ? "dense"
+         : m == RadiosityMethod::Progressive ? "progressive"
+                                             : "hierarchical";
 }
 
 bool gShadowConstraints = RadiosityOptions{}.shadowConstraints;  ///< --no-shadow-constraints
 uint64_t gLinkBudget = 0;                                        ///< --link-budget N (0: the default)
 double gReferenceEps = 0.0;                                      ///< --reference-eps E (0: no reference)
-std::string gReferenceCache;                                     ///< --reference-cache FILE: load it if it exists, else save the reference there
+std::string gReferenceCache;  ///< --reference-cache FILE: load it if it exists, else save the reference there
 
 /// The reference's mean and per-patch B, as text: "meanB n" then n lines "area b".
 bool loadReference(const std::string& path, size_t triangles, Row& ref) {
@@ -93,9 +96,13 @@ Row run(const std::string& sceneName, const PreparedScene& scene, RadiosityMetho
   r.pairs = stats.counter("radiosity.pairs_examined");
   r.clusterRays = stats.counter("radiosity.rays_cluster_visibility");
   r.refineRays = stats.counter("radiosity.rays_refinement");
-  r.budgetHit = !sol->diagnostics().empty() && std::any_of(sol->diagnostics().begin(), sol->diagnostics().end(), [](const Diagnostic& d) { return d.message.find("link budget") != std::string::npos; });
+  r.budgetHit = !sol->diagnostics().empty() &&
+                std::any_of(sol->diagnostics().begin(), sol->diagnostics().end(), [](const Diagnostic& d) {
+                  return d.message.find("link budget") != std::string::npos;
+                });
   for (const auto& [n, t] : stats.stageSeconds)
-    if (n.rfind("radiosity.", 0) == 0) r.stages += n.substr(10) + " " + std::to_string(t).substr(0, 6) + " s  ";
+    if (n.rfind("radiosity.", 0) == 0)
+      r.stages += n.substr(10) + " " + std::to_string(t).substr(0, 6) + " s  ";
   r.iterations = sol->iterations();
   double sum = 0.0, area = 0.0;
   for (int32_t e : sol->leaves()) {
@@ -126,22 +133,25 @@ void compare(Row& r, const Row& ref) {
 }
 
 void print(const Row& r, std::FILE* csv) {
-  std::printf("%-14s %-12s budget %6d  tris %6zu  elements %7zu  links %10llu (clusters %8llu)  iters %4d  rays %11llu  %8.3f s (cpu %8.3f s)  meanB %.5f\n",
-              r.scene.c_str(), r.method.c_str(), r.budget, r.inputTriangles, r.elements,
-              static_cast<unsigned long long>(r.links), static_cast<unsigned long long>(r.clusterLinks), r.iterations,
-              static_cast<unsigned long long>(r.rays),
-              r.seconds, r.cpuSeconds, r.meanB);
+  std::printf(
+      "%-14s %-12s budget %6d  tris %6zu  elements %7zu  links %10llu (clusters %8llu)  iters %4d  rays "
+      "%11llu  %8.3f s (cpu %8.3f s)  meanB %.5f\n",
+      r.scene.c_str(), r.method.c_str(), r.budget, r.inputTriangles, r.elements,
+      static_cast<unsigned long long>(r.links), static_cast<unsigned long long>(r.clusterLinks), r.iterations,
+      static_cast<unsigned long long>(r.rays), r.seconds, r.cpuSeconds, r.meanB);
   if (!r.stages.empty())
-    std::printf("    stages: %s pairs examined %llu, rays: cluster visibility %llu, refinement %llu%s\n", r.stages.c_str(),
-                static_cast<unsigned long long>(r.pairs), static_cast<unsigned long long>(r.clusterRays),
-                static_cast<unsigned long long>(r.refineRays), r.budgetHit ? "  LINK BUDGET HIT" : "");
+    std::printf("    stages: %s pairs examined %llu, rays: cluster visibility %llu, refinement %llu%s\n",
+                r.stages.c_str(), static_cast<unsigned long long>(r.pairs),
+                static_cast<unsigned long long>(r.clusterRays), static_cast<unsigned long long>(r.refineRays),
+                r.budgetHit ? "  LINK BUDGET HIT" : "");
   if (r.meanError > -1.0)
-    std::printf("    against the reference: mean B %+.4f%%, patch L1 %.4f%%\n", 100.0 * r.meanError, 100.0 * r.patchError);
+    std::printf("    against the reference: mean B %+.4f%%, patch L1 %.4f%%\n", 100.0 * r.meanError,
+                100.0 * r.patchError);
   std::fflush(stdout);
   if (csv)
-    std::fprintf(csv, "%s,%s,%d,%zu,%zu,%llu,%d,%llu,%.6f,%.6f,%.6f\n", r.scene.c_str(), r.method.c_str(), r.budget,
-                 r.inputTriangles, r.elements, static_cast<unsigned long long>(r.links), r.iterations,
-                 static_cast<unsigned long long>(r.rays), r.seconds, r.cpuSeconds, r.meanB);
+    std::fprintf(csv, "%s,%s,%d,%zu,%zu,%llu,%d,%llu,%.6f,%.6f,%.6f\n", r.scene.c_str(), r.method.c_str(),
+                 r.budget, r.inputTriangles, r.elements, static_cast<unsigned long long>(r.links),
+                 r.iterations, static_cast<unsigned long long>(r.rays), r.seconds, r.cpuSeconds, r.meanB);
 }
 
 /// Least-squares slope of log(y) against log(x).
@@ -156,8 +166,8 @@ double exponent(const std::vector<double>& x, const std::vector<double>& y) {
   return (n * sxy - sx * sy) / (n * sxx - sx * sx);
 }
 
-void exponents(const std::vector<Row>& rows, const std::string& scene, const std::string& method, bool byInput,
-               int minBudget = 0) {
+void exponents(const std::vector<Row>& rows, const std::string& scene, const std::string& method,
+               bool byInput, int minBudget = 0) {
   std::vector<double> x, links, secs, cpu;
   for (const Row& r : rows)
     if (r.scene == scene && r.method == method && r.budget >= minBudget) {
@@ -167,10 +177,11 @@ void exponents(const std::vector<Row>& rows, const std::string& scene, const std
       cpu.push_back(r.cpuSeconds);
     }
   if (x.size() < 2) return;
-  std::printf("growth %-14s %-12s links ~ n^%.2f, seconds ~ n^%.2f, cpu seconds ~ n^%.2f (n = %s, %zu points%s)\n",
-              scene.c_str(), method.c_str(), exponent(x, links), exponent(x, secs), exponent(x, cpu),
-              byInput ? "input triangles" : "elements", x.size(),
-              minBudget > 0 ? (", budget >= " + std::to_string(minBudget)).c_str() : "");
+  std::printf(
+      "growth %-14s %-12s links ~ n^%.2f, seconds ~ n^%.2f, cpu seconds ~ n^%.2f (n = %s, %zu points%s)\n",
+      scene.c_str(), method.c_str(), exponent(x, links), exponent(x, secs), exponent(x, cpu),
+      byInput ? "input triangles" : "elements", x.size(),
+      minBudget > 0 ? (", budget >= " + std::to_string(minBudget)).c_str() : "");
 }
 
 /// The bunny (its first `triangles` faces) standing in a closed 2 x 2 x 2 box lit by a
@@ -220,18 +231,30 @@ int main(int argc, char** argv) {
   double bunnyEps = 0.2;
   std::vector<size_t> prefixes;
   for (int i = 1; i < argc; ++i) {
-    if (!std::strcmp(argv[i], "--quick")) quick = true;
-    else if (!std::strcmp(argv[i], "--csv") && i + 1 < argc) csvPath = argv[++i];
-    else if (!std::strcmp(argv[i], "--source") && i + 1 < argc) sourceDir = argv[++i];
-    else if (!std::strcmp(argv[i], "--bunny-eps") && i + 1 < argc) bunnyEps = std::atof(argv[++i]);
-    else if (!std::strcmp(argv[i], "--bunny-only") && i + 1 < argc) prefixes.push_back(std::strtoull(argv[++i], nullptr, 10));
-    else if (!std::strcmp(argv[i], "--no-shadow-constraints")) gShadowConstraints = false;
-    else if (!std::strcmp(argv[i], "--link-budget") && i + 1 < argc) gLinkBudget = std::strtoull(argv[++i], nullptr, 10);
-    else if (!std::strcmp(argv[i], "--reference-eps") && i + 1 < argc) gReferenceEps = std::atof(argv[++i]);
-    else if (!std::strcmp(argv[i], "--reference-cache") && i + 1 < argc) gReferenceCache = argv[++i];
+    if (!std::strcmp(argv[i], "--quick"))
+      quick = true;
+    else if (!std::strcmp(argv[i], "--csv") && i + 1 < argc)
+      csvPath = argv[++i];
+    else if (!std::strcmp(argv[i], "--source") && i + 1 < argc)
+      sourceDir = argv[++i];
+    else if (!std::strcmp(argv[i], "--bunny-eps") && i + 1 < argc)
+      bunnyEps = std::atof(argv[++i]);
+    else if (!std::strcmp(argv[i], "--bunny-only") && i + 1 < argc)
+      prefixes.push_back(std::strtoull(argv[++i], nullptr, 10));
+    else if (!std::strcmp(argv[i], "--no-shadow-constraints"))
+      gShadowConstraints = false;
+    else if (!std::strcmp(argv[i], "--link-budget") && i + 1 < argc)
+      gLinkBudget = std::strtoull(argv[++i], nullptr, 10);
+    else if (!std::strcmp(argv[i], "--reference-eps") && i + 1 < argc)
+      gReferenceEps = std::atof(argv[++i]);
+    else if (!std::strcmp(argv[i], "--reference-cache") && i + 1 < argc)
+      gReferenceCache = argv[++i];
   }
   std::FILE* csv = csvPath.empty() ? nullptr : std::fopen(csvPath.c_str(), "w");
-  if (csv) std::fprintf(csv, "scene,method,budget,input_triangles,elements,links,iterations,rays,seconds,cpu_seconds,mean_b\n");
+  if (csv)
+    std::fprintf(
+        csv,
+        "scene,method,budget,input_triangles,elements,links,iterations,rays,seconds,cpu_seconds,mean_b\n");
   std::vector<Row> rows;
   try {
     // The source tree: --source DIR, else two levels above this file (CMake passes an absolute path).
@@ -264,7 +287,8 @@ int main(int argc, char** argv) {
 
     const std::string ply = src + "/scenes/meshes-stanford-mitsuba/bunny.ply";
     if (prefixes.empty())
-      prefixes = quick ? std::vector<size_t>{1000, 4000, 16000} : std::vector<size_t>{1000, 4000, 16000, 69451};
+      prefixes =
+          quick ? std::vector<size_t>{1000, 4000, 16000} : std::vector<size_t>{1000, 4000, 16000, 69451};
     for (size_t n : prefixes) {
       auto b = bunnyInABox(ply, n);
       Row ref;

@@ -60,10 +60,14 @@ int main(int argc, char** argv) {
   int width = 512, height = 512, reps = 5;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
-    if (a == "--width" && i + 1 < argc) width = std::stoi(argv[++i]);
-    else if (a == "--height" && i + 1 < argc) height = std::stoi(argv[++i]);
-    else if (a == "--reps" && i + 1 < argc) reps = std::stoi(argv[++i]);
-    else if (a.rfind("--", 0) != 0) scenePath = a;
+    if (a == "--width" && i + 1 < argc)
+      width = std::stoi(argv[++i]);
+    else if (a == "--height" && i + 1 < argc)
+      height = std::stoi(argv[++i]);
+    else if (a == "--reps" && i + 1 < argc)
+      reps = std::stoi(argv[++i]);
+    else if (a.rfind("--", 0) != 0)
+      scenePath = a;
     else {
       std::fprintf(stderr, "usage: %s [SCENE] [--width W --height H] [--reps N]\n", argv[0]);
       return 2;
@@ -160,7 +164,8 @@ int main(int argc, char** argv) {
   const double mapI = primary.size() / median(tMapI);
   const double rawO = shadow.size() / median(tRawO), ownO = shadow.size() / median(tOwnO);
   std::printf("%-34s %10s %10s %8s\n", "single thread", "raw Mray/s", "radray", "ratio");
-  std::printf("%-34s %10.2f %10.2f %8.3f\n", "intersect (camera rays)", rawI * 1e-6, ownI * 1e-6, ownI / rawI);
+  std::printf("%-34s %10.2f %10.2f %8.3f\n", "intersect (camera rays)", rawI * 1e-6, ownI * 1e-6,
+              ownI / rawI);
   std::printf("%-34s %10.2f %10.2f %8.3f\n", "intersect + surface point", rawI * 1e-6, mapI * 1e-6,
               mapI / rawI);
   std::printf("%-34s %10.2f %10.2f %8.3f\n", "occluded (shadow rays)", rawO * 1e-6, ownO * 1e-6, ownO / rawO);

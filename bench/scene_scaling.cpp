@@ -81,8 +81,8 @@ int runChild(const std::string& scene, int copies, int threads, int fd) {
   for (const std::string& w : s.warnings) budget |= w.find("link budget") != std::string::npos;
   std::ostringstream line;
   line.precision(17);
-  line << s.triangles << ' ' << s.counter("radiosity.patches") << ' ' << s.counter("radiosity.elements") << ' '
-       << s.counter("radiosity.links") << ' ' << s.counter("radiosity.cluster_links") << ' '
+  line << s.triangles << ' ' << s.counter("radiosity.patches") << ' ' << s.counter("radiosity.elements")
+       << ' ' << s.counter("radiosity.links") << ' ' << s.counter("radiosity.cluster_links") << ' '
        << s.counter("rays.radiosity_form_factors") + s.counter("rays.radiosity_sources") << ' '
        << s.stage("radiosity") << ' ' << s.stage("vertex gather") << ' ' << total << ' ' << budget << '\n';
   const std::string text = line.str();
@@ -159,8 +159,10 @@ int main(int argc, char** argv) {
     }
   }
   std::vector<Row> rows;
-  std::printf("| copies | triangles | patches | elements | links (cluster) | solve rays | solve s | vertex gather s | "
-              "whole run s | peak MB |\n|---|---|---|---|---|---|---|---|---|---|\n");
+  std::printf(
+      "| copies | triangles | patches | elements | links (cluster) | solve rays | solve s | vertex gather s "
+      "| "
+      "whole run s | peak MB |\n|---|---|---|---|---|---|---|---|---|---|\n");
   for (int c : copies) {
     Row r;
     if (!runSize(scene, c, threads, r)) {
@@ -168,21 +170,23 @@ int main(int argc, char** argv) {
       return 1;
     }
     rows.push_back(r);
-    std::printf("| %d | %.0f | %.0f | %.0f | %.0f (%.0f) | %.3g | %.1f | %.1f | %.1f | %.0f%s |\n", r.copies, r.triangles,
-                r.patches, r.elements, r.links, r.clusterLinks, r.rays, r.solveSeconds, r.gatherSeconds,
-                r.totalSeconds, r.peakMb, r.budgetHit ? " (link budget hit)" : "");
+    std::printf("| %d | %.0f | %.0f | %.0f | %.0f (%.0f) | %.3g | %.1f | %.1f | %.1f | %.0f%s |\n", r.copies,
+                r.triangles, r.patches, r.elements, r.links, r.clusterLinks, r.rays, r.solveSeconds,
+                r.gatherSeconds, r.totalSeconds, r.peakMb, r.budgetHit ? " (link budget hit)" : "");
     std::fflush(stdout);
   }
   if (rows.size() >= 2)
-    std::printf("\ngrowth against triangles: solve seconds n^%.2f, links n^%.2f, solve rays n^%.2f, peak MB n^%.2f "
-                "(n log n over this range is about n^%.2f)\n",
-                exponent(rows, &Row::solveSeconds), exponent(rows, &Row::links), exponent(rows, &Row::rays),
-                exponent(rows, &Row::peakMb),
-                1.0 + std::log(std::log(rows.back().triangles) / std::log(rows.front().triangles)) /
-                          std::log(rows.back().triangles / rows.front().triangles));
+    std::printf(
+        "\ngrowth against triangles: solve seconds n^%.2f, links n^%.2f, solve rays n^%.2f, peak MB n^%.2f "
+        "(n log n over this range is about n^%.2f)\n",
+        exponent(rows, &Row::solveSeconds), exponent(rows, &Row::links), exponent(rows, &Row::rays),
+        exponent(rows, &Row::peakMb),
+        1.0 + std::log(std::log(rows.back().triangles) / std::log(rows.front().triangles)) /
+                  std::log(rows.back().triangles / rows.front().triangles));
   if (!csv.empty()) {
     std::ofstream f(csv);
-    f << "copies,triangles,patches,elements,links,cluster_links,solve_rays,solve_s,vertex_gather_s,total_s,peak_mb,"
+    f << "copies,triangles,patches,elements,links,cluster_links,solve_rays,solve_s,vertex_gather_s,total_s,"
+         "peak_mb,"
          "budget_hit\n";
     for (const Row& r : rows)
       f << r.copies << ',' << r.triangles << ',' << r.patches << ',' << r.elements << ',' << r.links << ','

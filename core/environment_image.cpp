@@ -22,8 +22,7 @@ std::shared_ptr<const EnvironmentImage> loadEnvironmentImage(const std::string& 
   }
   const int width = in.width();
   const int height = in.height();
-  if (width < 1 || height < 1 || width > kMaxEnvironmentSide ||
-      height > kMaxEnvironmentSide) {
+  if (width < 1 || height < 1 || width > kMaxEnvironmentSide || height > kMaxEnvironmentSide) {
     throw SceneError(loc,
                      "environment image '" + path + "' must be between 1 x 1 and " +
                          std::to_string(kMaxEnvironmentSide) + " pixels a side, got " +

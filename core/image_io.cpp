@@ -1,13 +1,14 @@
 // writeImage / readImage through OpenImageIO: EXR (all channels, 32-bit float, metadata) and
 // PNG (R,G,B, sRGB, 8 bits), written atomically through a temporary file beside the target;
 // and core's own image file reader and float EXR writer (core/image_io.h).
-#include <fcntl.h>
-#include <unistd.h>
+#include "core/image_io.h"
 
 #include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imagebuf.h>
 #include <OpenImageIO/imagebufalgo.h>
 #include <OpenImageIO/imageio.h>
+#include <fcntl.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <array>
@@ -21,7 +22,6 @@
 #include <memory>
 
 #include "core/atomic_file.h"
-#include "core/image_io.h"
 #include "radray/error.h"
 #include "radray/image.h"
 
@@ -63,7 +63,8 @@ std::string lowerExtension(const fs::path& path) {
 ImageFormat formatFor(const std::string& path, const std::string& ext) {
   if (ext == ".exr") return ImageFormat::Exr;
   if (ext == ".png") return ImageFormat::Png;
-  if (ext.empty()) failWrite(path, std::string("no file extension (supported: ") + kSupportedExtensions + ")");
+  if (ext.empty())
+    failWrite(path, std::string("no file extension (supported: ") + kSupportedExtensions + ")");
   failWrite(path, "unsupported extension '" + fs::path(path).extension().string() +
                       "' (supported: " + kSupportedExtensions + ")");
 }
@@ -78,8 +79,8 @@ void checkImage(const Image& image, const std::string& path) {
   const size_t expected =
       static_cast<size_t>(image.width()) * static_cast<size_t>(image.height()) * image.channels();
   if (image.data().size() != expected) {
-    failWrite(path, "the pixel buffer holds " + std::to_string(image.data().size()) +
-                        " floats, expected " + std::to_string(expected));
+    failWrite(path, "the pixel buffer holds " + std::to_string(image.data().size()) + " floats, expected " +
+                        std::to_string(expected));
   }
 }
 

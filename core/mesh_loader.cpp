@@ -80,7 +80,8 @@ void convertTextures(const aiMaterial& mat, MaterialDesc& m, FileMaterial& fm, b
     std::string r = rel.C_Str();
     std::replace(r.begin(), r.end(), '\\', '/');
     if (!r.empty() && r[0] == '*') {
-      desc.warnings.push_back({loc, who + mtl + " '" + r + "' is an embedded texture: not supported, ignored"});
+      desc.warnings.push_back(
+          {loc, who + mtl + " '" + r + "' is an embedded texture: not supported, ignored"});
       return {};
     }
     const std::filesystem::path p(r);
@@ -94,7 +95,9 @@ void convertTextures(const aiMaterial& mat, MaterialDesc& m, FileMaterial& fm, b
       desc.warnings.push_back({loc, who + "only the first " + mtl + " map is used"});
     return full;
   };
-  const auto scaleOr = [](const Rgb& c, float fallback) { return maxComponent(c) > 0.0f ? c : Rgb(fallback); };
+  const auto scaleOr = [](const Rgb& c, float fallback) {
+    return maxComponent(c) > 0.0f ? c : Rgb(fallback);
+  };
   if (std::string f = fileOf(aiTextureType_DIFFUSE, "map_Kd"); !f.empty()) {
     m.kdMap.path = f;
     m.kdMap.loc = loc;
@@ -103,8 +106,9 @@ void convertTextures(const aiMaterial& mat, MaterialDesc& m, FileMaterial& fm, b
   }
   if (std::string f = fileOf(aiTextureType_SPECULAR, "map_Ks"); !f.empty()) {
     if (mirror) {
-      desc.warnings.push_back({loc, who + "map_Ks on a mirror (illum 3-9): a map of the mirror's reflectance is "
-                                          "not supported; ignored"});
+      desc.warnings.push_back(
+          {loc, who + "map_Ks on a mirror (illum 3-9): a map of the mirror's reflectance is "
+                      "not supported; ignored"});
     } else {
       m.ksMap.path = f;
       m.ksMap.loc = loc;
@@ -128,9 +132,13 @@ void convertTextures(const aiMaterial& mat, MaterialDesc& m, FileMaterial& fm, b
     m.reflectionMap.type = EnvironmentType::Map;
     m.reflectionMap.loc = loc;
     m.reflectionMap.image = loadEnvironmentImage(f, loc);
-    desc.warnings.push_back({loc, who + "refl '" + f + "' is read as a lat-long map (sphere and cube "
-                                        "reflection maps are not supported)" +
-                                        (maxComponent(m.kr) > 0.0f ? std::string() : "; it has no effect: the material is not a mirror (illum 3-9)")});
+    desc.warnings.push_back(
+        {loc,
+         who + "refl '" + f +
+             "' is read as a lat-long map (sphere and cube "
+             "reflection maps are not supported)" +
+             (maxComponent(m.kr) > 0.0f ? std::string()
+                                        : "; it has no effect: the material is not a mirror (illum 3-9)")});
   }
   if (std::string f = fileOf(aiTextureType_EMISSIVE, "map_Ke"); !f.empty()) {
     // The emitted radiance is Ke times the map (white where the file gives no Ke).
@@ -141,10 +149,14 @@ void convertTextures(const aiMaterial& mat, MaterialDesc& m, FileMaterial& fm, b
   }
   const std::pair<aiTextureType, const char*> unmapped[] = {
       {aiTextureType_AMBIENT, "map_Ka"},
-      {aiTextureType_OPACITY, "map_d"},                   {aiTextureType_NORMALS, "norm (normal map)"},
-      {aiTextureType_DISPLACEMENT, "disp"},               {aiTextureType_BASE_COLOR, "base colour map"},
-      {aiTextureType_METALNESS, "metallic map"},          {aiTextureType_DIFFUSE_ROUGHNESS, "roughness map"},
-      {aiTextureType_LIGHTMAP, "light map"},              {aiTextureType_UNKNOWN, "unknown map"}};
+      {aiTextureType_OPACITY, "map_d"},
+      {aiTextureType_NORMALS, "norm (normal map)"},
+      {aiTextureType_DISPLACEMENT, "disp"},
+      {aiTextureType_BASE_COLOR, "base colour map"},
+      {aiTextureType_METALNESS, "metallic map"},
+      {aiTextureType_DIFFUSE_ROUGHNESS, "roughness map"},
+      {aiTextureType_LIGHTMAP, "light map"},
+      {aiTextureType_UNKNOWN, "unknown map"}};
   for (const auto& [type, what] : unmapped) {
     if (mat.GetTextureCount(type) > 0)
       desc.warnings.push_back({loc, who + what + " is not supported; ignored"});
@@ -192,10 +204,11 @@ FileMaterial convertMaterial(const aiMaterial& mat, const std::string& path, con
     m.kd = Rgb(0.0f);
     char buf[64];
     std::snprintf(buf, sizeof(buf), "%g", m.ior);
-    desc.warnings.push_back({loc, who + "illum " + std::to_string(illum) + " is read as " +
-                                      (m.glass == GlassType::Thin ? "a thin glass pane" : "glass") + " of ior " +
-                                      buf + (hasNi && ni != 1.0f ? "" : " (no Ni other than 1 given)") +
-                                      "; its Kd, Ks, Ns and d are not used (glass reflects and transmits by Fresnel)"});
+    desc.warnings.push_back(
+        {loc, who + "illum " + std::to_string(illum) + " is read as " +
+                  (m.glass == GlassType::Thin ? "a thin glass pane" : "glass") + " of ior " + buf +
+                  (hasNi && ni != 1.0f ? "" : " (no Ni other than 1 given)") +
+                  "; its Kd, Ks, Ns and d are not used (glass reflects and transmits by Fresnel)"});
     out.index = static_cast<int>(desc.materials.size());
     desc.materials.push_back(std::move(m));
     return out;  // glass takes no maps or emission
@@ -295,8 +308,8 @@ RawMesh rawMeshOf(const aiMesh& am) {
 /// A file's mesh as radray keeps it: triangles only, degenerate ones dropped, vertices
 /// compacted (in the file's order; no vertex is merged or split). Returns null when
 /// nothing is left.
-std::shared_ptr<const TriMesh> finishMesh(const RawMesh& raw, const std::string& label, const std::string& path,
-                                          const SourceLoc& loc, SceneDesc& desc) {
+std::shared_ptr<const TriMesh> finishMesh(const RawMesh& raw, const std::string& label,
+                                          const std::string& path, const SourceLoc& loc, SceneDesc& desc) {
   auto mesh = std::make_shared<TriMesh>();
   size_t degenerate = 0;
   const size_t nv = raw.positions.size();
@@ -415,8 +428,8 @@ std::vector<ShapeDesc> loadObjFile(const std::string& path, const SourceLoc& loc
   if (useFileMaterials && obj.usesMaterials) {
     scene = importer.ReadFile(path, 0);  // only its materials are used: the MTL, as assimp reads it
     if (scene == nullptr)
-      throw SceneError(loc, "cannot read the materials of mesh file '" + path + "': " + readerReason(importer),
-                       path);
+      throw SceneError(
+          loc, "cannot read the materials of mesh file '" + path + "': " + readerReason(importer), path);
     for (unsigned i = 0; i < scene->mNumMaterials; ++i) {
       aiString name;
       scene->mMaterials[i]->Get(AI_MATKEY_NAME, name);
@@ -441,12 +454,15 @@ std::vector<ShapeDesc> loadObjFile(const std::string& path, const SourceLoc& loc
       const auto named = materialByName.find(raw.material);
       if (named == materialByName.end()) {
         desc.warnings.push_back({loc, "mesh '" + labels[i] + "' in '" + path + "' uses material '" +
-                                          raw.material + "', which its MTL does not define; it takes the default"});
+                                          raw.material +
+                                          "', which its MTL does not define; it takes the default"});
       } else {
         auto it = materials.find(named->second);
         if (it == materials.end())
-          it = materials.emplace(named->second, convertMaterial(*scene->mMaterials[named->second], path, loc, desc))
-                   .first;
+          it =
+              materials
+                  .emplace(named->second, convertMaterial(*scene->mMaterials[named->second], path, loc, desc))
+                  .first;
         s.material = it->second.index;
         s.emission = it->second.emission;
         s.emissionMap = it->second.emissionMap;
@@ -476,7 +492,8 @@ std::vector<ShapeDesc> loadMeshFile(const std::string& path, const SourceLoc& lo
   const unsigned flags = aiProcess_Triangulate | aiProcess_SortByPType | aiProcess_ValidateDataStructure |
                          (indexed ? 0u : static_cast<unsigned>(aiProcess_JoinIdenticalVertices));
   const aiScene* scene = importer.ReadFile(path, flags);
-  if (scene == nullptr) throw SceneError(loc, "cannot read mesh file '" + path + "': " + readerReason(importer), path);
+  if (scene == nullptr)
+    throw SceneError(loc, "cannot read mesh file '" + path + "': " + readerReason(importer), path);
   if ((scene->mFlags & AI_SCENE_FLAGS_INCOMPLETE) != 0 || scene->mRootNode == nullptr) {
     throw SceneError(loc, "cannot read mesh file '" + path + "': the file holds no complete scene", path);
   }

@@ -1,6 +1,5 @@
 // pbrt-v4 tokens, directives and parameter lists (core/pbrt_parser.h).
 #include "core/pbrt_parser.h"
-#include "core/text.h"
 
 #include <algorithm>
 #include <charconv>
@@ -9,6 +8,8 @@
 #include <fstream>
 #include <memory>
 #include <sstream>
+
+#include "core/text.h"
 
 namespace radray::pbrt {
 
@@ -308,10 +309,7 @@ class Parser {
       }
       const Signature* sig = findSignature(t.text);
       if (!sig) {
-        throw SceneError(
-            t.loc,
-            unknownName("directive", t.text, "directives", directiveNames()),
-            t.text);
+        throw SceneError(t.loc, unknownName("directive", t.text, "directives", directiveNames()), t.text);
       }
       Directive d;
       d.name = t.text;
@@ -463,9 +461,9 @@ class Parser {
       std::string extra;
       words >> p.type >> p.name >> extra;
       if (p.type.empty() || p.name.empty() || !extra.empty()) {
-        throw SceneError(
-            decl.loc, "malformed parameter declaration " + quote(decl.text) + " (expected \"type name\")",
-            decl.text);
+        throw SceneError(decl.loc,
+                         "malformed parameter declaration " + quote(decl.text) + " (expected \"type name\")",
+                         decl.text);
       }
       const auto& types = paramTypes();
       if (std::find(types.begin(), types.end(), p.type) == types.end()) {
@@ -490,8 +488,7 @@ class Parser {
           if (v.kind == TokKind::Close) break;
           if (v.kind == TokKind::End || v.kind == TokKind::Open)
             throw SceneError(
-                v.loc,
-                "parameter " + quote(p.name) + " of " + d.name + ": expected ']', got " + describe(v),
+                v.loc, "parameter " + quote(p.name) + " of " + d.name + ": expected ']', got " + describe(v),
                 v.text);
           addValue(v, p, d);
         }

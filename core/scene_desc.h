@@ -29,10 +29,10 @@ struct CameraDesc {
   SourceLoc loc;
   CameraType type = CameraType::Perspective;
   DMat4 toWorld{1.0};
-  double fovDeg = 39.3077;          ///< perspective: full field of view, degrees
+  double fovDeg = 39.3077;  ///< perspective: full field of view, degrees
   FovAxis fovAxis = FovAxis::X;
-  double orthoHeight = 2.0;         ///< orthographic: visible height in world units
-  double nearClip = 0.0;            ///< world units; 0 = start at the eye
+  double orthoHeight = 2.0;  ///< orthographic: visible height in world units
+  double nearClip = 0.0;     ///< world units; 0 = start at the eye
 };
 
 /// The text's shading models: flat (one geometric normal per polygon), Gouraud
@@ -48,12 +48,12 @@ struct FilmDesc {
   int width = 512;
   int height = 512;
   FilterType filter = FilterType::Tent;
-  double filterRadius = 1.0;        ///< support radius in pixels (box 0.5, tent 1; gaussian: sigma = radius / 4)
+  double filterRadius = 1.0;  ///< support radius in pixels (box 0.5, tent 1; gaussian: sigma = radius / 4)
 };
 
 struct RenderSettings {
   SourceLoc loc;
-  int spp = 16;                     ///< samples per pixel
+  int spp = 16;  ///< samples per pixel
   /// Whitted, the hybrid and the radiosity display: the longest chain of perfect-mirror
   /// reflections a camera ray follows (JSON `max_depth`).
   int mirrorDepth = 8;
@@ -64,9 +64,9 @@ struct RenderSettings {
   /// The path tracer's bounces before Russian roulette starts (>= 1; JSON `rr_depth`,
   /// Mitsuba's `rr_depth`, whose default is 5).
   int rrDepth = 3;
-  Rgb ambient{0.0f};                ///< the text's constant ambient light, radiance W/(m^2 sr)
+  Rgb ambient{0.0f};  ///< the text's constant ambient light, radiance W/(m^2 sr)
   uint64_t seed = 0;
-  std::string method;               ///< empty = the program's default
+  std::string method;                            ///< empty = the program's default
   ShadingModel shading = ShadingModel::Default;  ///< for every shape that names none
 };
 
@@ -98,8 +98,8 @@ struct EnvironmentDesc {
   // Map: Mitsuba's envmap convention in the map's own frame (toWorld maps it to the
   // world): u = atan2(d.x, -d.z) / (2 pi), v = acos(d.y) / pi, d pointing to the sky.
   std::shared_ptr<const EnvironmentImage> image;
-  float scale = 1.0f;        ///< multiplies the image's pixels
-  DMat4 toWorld{1.0};        ///< rotation of the map (its +y is the map's zenith)
+  float scale = 1.0f;  ///< multiplies the image's pixels
+  DMat4 toWorld{1.0};  ///< rotation of the map (its +y is the map's zenith)
 };
 
 /// How the Blinn-Phong lobe is scaled: the text's raw k_s (N.H)^n_s, or normalised by the
@@ -139,7 +139,7 @@ enum class TextureWrap { Repeat, Clamp };
 struct TextureDesc {
   std::string path;  ///< the file (resolved against the scene file); empty = no map
   SourceLoc loc;
-  Rgb scale{1.0f};   ///< multiplies the looked-up value (grey maps: its first channel)
+  Rgb scale{1.0f};  ///< multiplies the looked-up value (grey maps: its first channel)
   TextureEncoding encoding = TextureEncoding::Auto;
   TextureWrap wrap = TextureWrap::Repeat;
   bool vDown = false;  ///< v runs down the image (row 0 at v = 0): Mitsuba's bitmap
@@ -157,9 +157,9 @@ struct TextureDesc {
 struct MaterialDesc {
   std::string name;
   SourceLoc loc;
-  Rgb kd{0.0f};            ///< Lambertian albedo (BRDF kd / pi)
-  Rgb ks{0.0f};            ///< Blinn-Phong specular reflectance
-  float ns = 0.0f;         ///< Blinn-Phong exponent
+  Rgb kd{0.0f};     ///< Lambertian albedo (BRDF kd / pi)
+  Rgb ks{0.0f};     ///< Blinn-Phong specular reflectance
+  float ns = 0.0f;  ///< Blinn-Phong exponent
   PhongNorm phongNorm = PhongNorm::Raw;
   Rgb kr{0.0f};            ///< perfect mirror reflectance
   float metalTint = 0.0f;  ///< 0: highlight takes the lamp's colour; 1: the object's (kd)
@@ -170,9 +170,9 @@ struct MaterialDesc {
   MicrofacetDistribution distribution = MicrofacetDistribution::GGX;
   float roughness = 0.1f;  ///< microfacet alpha, in (0, 1]
   FresnelModel fresnel = FresnelModel::None;
-  Rgb eta{1.0f};           ///< conductor: real part of the IOR per channel
-  Rgb k{0.0f};             ///< conductor: imaginary part (extinction) per channel
-  Rgb f0{0.04f};           ///< Schlick: reflectance at normal incidence
+  Rgb eta{1.0f};  ///< conductor: real part of the IOR per channel
+  Rgb k{0.0f};    ///< conductor: imaginary part (extinction) per channel
+  Rgb f0{0.04f};  ///< Schlick: reflectance at normal incidence
   // Maps (docs/materials.md "Texture, bump and reflection maps"). A map replaces the
   // constant it names by scale * texture(u, v); the shape needs texture coordinates.
   TextureDesc kdMap;         ///< Lambertian albedo (colour; sRGB-decoded when 8-bit)
@@ -184,9 +184,9 @@ struct MaterialDesc {
   // Glass (GlassType). The outside is the side the shape's normals point to (a closed
   // mesh's outward normals): a ray arriving there enters the glass.
   GlassType glass = GlassType::None;
-  float ior = 1.5f;          ///< glass: index of refraction inside over outside (> 0, != 1 to refract)
-  Rgb glassReflect{1.0f};    ///< glass: tint of the Fresnel reflection (Mitsuba's specular_reflectance)
-  Rgb glassTransmit{1.0f};   ///< glass: tint of the transmission (Mitsuba's specular_transmittance)
+  float ior = 1.5f;         ///< glass: index of refraction inside over outside (> 0, != 1 to refract)
+  Rgb glassReflect{1.0f};   ///< glass: tint of the Fresnel reflection (Mitsuba's specular_reflectance)
+  Rgb glassTransmit{1.0f};  ///< glass: tint of the transmission (Mitsuba's specular_transmittance)
   /// Reflection map: mirror reflections (k_r) read this lat-long image by the reflected
   /// direction instead of tracing the reflected ray (the classic environment mapping);
   /// type None = trace. It does not light anything (the scene's environment does).
@@ -216,8 +216,8 @@ struct ShapeDesc {
   SourceLoc loc;
   ShapeType type = ShapeType::Mesh;
   DMat4 toWorld{1.0};
-  int material = -1;                     ///< index into SceneDesc::materials (-1: default grey)
-  std::optional<Rgb> emission;           ///< area emitter radiance W/(m^2 sr), front side
+  int material = -1;            ///< index into SceneDesc::materials (-1: default grey)
+  std::optional<Rgb> emission;  ///< area emitter radiance W/(m^2 sr), front side
   /// Emission map (docs/materials.md): the radiance at a point is emissionMap.scale *
   /// texture(u, v) (colour, sRGB-decoded when 8-bit); `emission` then holds the scale
   /// until prepareScene replaces it by the map's mean. The shape needs uvs.
@@ -225,7 +225,7 @@ struct ShapeDesc {
   bool emitTwoSided = false;
   bool flipNormals = false;
   ShadingModel shading = ShadingModel::Default;  ///< overrides RenderSettings::shading
-  std::shared_ptr<const TriMesh> mesh;   ///< object-space triangles (every type has one)
+  std::shared_ptr<const TriMesh> mesh;           ///< object-space triangles (every type has one)
 };
 
 enum class LightType { Point, Directional, Spot };
@@ -236,24 +236,24 @@ enum class SpotFalloff { Smooth, Linear };
 struct LightDesc {
   SourceLoc loc;
   LightType type = LightType::Point;
-  DVec3 position{0.0};      ///< point, spot: world position
-  DVec3 direction{0, -1, 0};///< directional, spot: direction light travels (unit)
-  Rgb intensity{0.0f};      ///< point, spot: W/sr
-  Rgb irradiance{0.0f};     ///< directional: W/m^2 on a surface facing the light
-  double cutoffDeg = 30.0;  ///< spot: half-angle of the cone
-  double falloffDeg = 25.0; ///< spot: full intensity inside this half-angle
+  DVec3 position{0.0};        ///< point, spot: world position
+  DVec3 direction{0, -1, 0};  ///< directional, spot: direction light travels (unit)
+  Rgb intensity{0.0f};        ///< point, spot: W/sr
+  Rgb irradiance{0.0f};       ///< directional: W/m^2 on a surface facing the light
+  double cutoffDeg = 30.0;    ///< spot: half-angle of the cone
+  double falloffDeg = 25.0;   ///< spot: full intensity inside this half-angle
   SpotFalloff falloffCurve = SpotFalloff::Smooth;
 };
 
 struct SceneDesc {
-  std::string path;                 ///< the file the scene came from
+  std::string path;  ///< the file the scene came from
   CameraDesc camera;
   FilmDesc film;
   RenderSettings render;
   std::vector<MaterialDesc> materials;
   std::vector<ShapeDesc> shapes;
   std::vector<LightDesc> lights;
-  EnvironmentDesc environment;      ///< adds to render.ambient
+  EnvironmentDesc environment;  ///< adds to render.ambient
   std::vector<Diagnostic> warnings;
 
   /// Index of the material named `name`, or -1.

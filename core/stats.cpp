@@ -44,8 +44,8 @@ uint64_t RunStats::totalRays() const {
 }
 
 std::string RunStats::summary() const {
-  std::string s = fmt::format("radray: {} {}x{} {} spp, {} threads, {} triangles\n", method, width,
-                              height, spp, threads, triangles);
+  std::string s = fmt::format("radray: {} {}x{} {} spp, {} threads, {} triangles\n", method, width, height,
+                              spp, threads, triangles);
   double total = 0.0;
   for (const auto& [n, t] : stageSeconds) {
     // "stage.part" names are parts of "stage": shown indented, not added again.
@@ -63,8 +63,7 @@ std::string RunStats::summary() const {
   for (const auto& [c, v] : counters) s += fmt::format("  {:<22} {}\n", c, v);
   const double rt = stage("render");
   if (rays > 0 && rt > 0.0)
-    s += fmt::format("  {:<22} {:.2f} Mrays/s ({} rays in render)\n", "throughput", rays / rt * 1e-6,
-                     rays);
+    s += fmt::format("  {:<22} {:.2f} Mrays/s ({} rays in render)\n", "throughput", rays / rt * 1e-6, rays);
   return s;
 }
 

@@ -4,7 +4,6 @@
 #include <OpenImageIO/imagebuf.h>
 #include <OpenImageIO/imagebufalgo.h>
 #include <OpenImageIO/texture.h>
-
 #include <unistd.h>
 
 #include <algorithm>
@@ -65,9 +64,9 @@ struct TextureStore::Impl {
   OIIO::TextureSystem& system() {
     if (ts == nullptr) {
       ts = OIIO::TextureSystem::create(/*shared=*/false);
-      ts->attribute("automip", 1);       // MIP levels for plain (untiled, single-level) images
+      ts->attribute("automip", 1);  // MIP levels for plain (untiled, single-level) images
       ts->attribute("autotile", 64);
-      ts->attribute("gray_to_rgb", 1);   // a grey map reads the same in all three channels
+      ts->attribute("gray_to_rgb", 1);  // a grey map reads the same in all three channels
       ts->attribute("max_memory_MB", 512.0f);
     }
     return *ts;
@@ -147,8 +146,8 @@ int TextureStore::add(const TextureDesc& desc, TextureUse use, const std::string
     e.handle = im.system().get_texture_handle(e.file);
     if (e.handle == nullptr) fail(im.ts->geterror());
     int res[2] = {0, 0};
-    if (!im.ts->get_texture_info(e.handle, nullptr, 0, OIIO::ustring("resolution"), OIIO::TypeDesc(OIIO::TypeDesc::INT, 2),
-                                 res))
+    if (!im.ts->get_texture_info(e.handle, nullptr, 0, OIIO::ustring("resolution"),
+                                 OIIO::TypeDesc(OIIO::TypeDesc::INT, 2), res))
       fail(im.ts->geterror());
     im.byFile.emplace(key, im.entries.size());
   }
@@ -162,7 +161,8 @@ TextureSample TextureStore::lookup(int id, Vec2 uv, Vec2 duvdx, Vec2 duvdy, bool
   duvdx = e.uvMatrix * duvdx;
   duvdy = e.uvMatrix * duvdy;
   OIIO::TextureOpt opt;
-  const auto wrap = e.wrap == TextureWrap::Clamp ? OIIO::TextureOpt::WrapClamp : OIIO::TextureOpt::WrapPeriodic;
+  const auto wrap =
+      e.wrap == TextureWrap::Clamp ? OIIO::TextureOpt::WrapClamp : OIIO::TextureOpt::WrapPeriodic;
   opt.swrap = opt.twrap = wrap;
   // Bilinear within a MIP level (texel centres read exactly); bicubic where derivatives
   // are wanted (bump maps), so the perturbed normal is continuous across texels.
@@ -171,8 +171,8 @@ TextureSample TextureStore::lookup(int id, Vec2 uv, Vec2 duvdx, Vec2 duvdy, bool
   const float t = e.vDown ? uv.y : 1.0f - uv.y, tSign = e.vDown ? 1.0f : -1.0f;
   float result[3] = {0.0f, 0.0f, 0.0f}, ds[3] = {0.0f, 0.0f, 0.0f}, dt[3] = {0.0f, 0.0f, 0.0f};
   const bool ok = mImpl->ts->texture(e.handle, mImpl->ts->get_perthread_info(), opt, uv.x, t, duvdx.x,
-                                     tSign * duvdx.y, duvdy.x, tSign * duvdy.y, 3, result, wantDerivative ? ds : nullptr,
-                                     wantDerivative ? dt : nullptr);
+                                     tSign * duvdx.y, duvdy.x, tSign * duvdy.y, 3, result,
+                                     wantDerivative ? ds : nullptr, wantDerivative ? dt : nullptr);
   TextureSample out;
   if (!ok) return out;  // registered files were checked by add(); a lost file reads black
   for (int c = 0; c < 3; ++c) out.value[c] = std::isfinite(result[c]) ? e.scale[c] * result[c] : 0.0f;

@@ -17,7 +17,7 @@ enum class TextureUse { Color, Data };
 
 /// One result of TextureStore::lookup.
 struct TextureSample {
-  Rgb value{0.0f};   ///< scale * filtered texture (grey maps: the grey in all three)
+  Rgb value{0.0f};    ///< scale * filtered texture (grey maps: the grey in all three)
   Vec2 dFirst{0.0f};  ///< derivative of scale.x * the first channel w.r.t. (u, v)
 };
 

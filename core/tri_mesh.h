@@ -30,8 +30,8 @@ TriMesh makeDisk(int segments = 64);
 TriMesh makeSphere(int segmentsU = 96, int segmentsV = 48);
 /// Height field: z = heights[j * nx + i] over a regular grid spanning x in [x0,x1],
 /// y in [y0,y1] (nx, ny >= 2), with normals from central differences, uv in [0,1]^2.
-TriMesh makeHeightField(const std::vector<float>& heights, int nx, int ny, float x0, float x1,
-                        float y0, float y1);
+TriMesh makeHeightField(const std::vector<float>& heights, int nx, int ny, float x0, float x1, float y0,
+                        float y1);
 
 /// Vertex normals for a mesh that has none: face normals weighted by the angle at the
 /// vertex (Thuermer and Wuethrich 1998, as Mitsuba's Mesh::recompute_vertex_normals);

@@ -21,35 +21,39 @@ SceneNeeds analyzeScene(const PreparedScene& scene) {
   const Environment& env = scene.environment;
   const bool atInfinity = env.emits();
   const bool anyLight = emitters + lamps > 0 || atInfinity;
-  const char* envKind = !atInfinity ? ""
+  const char* envKind = !atInfinity                               ? ""
                         : env.type() == EnvironmentType::Gradient ? " and light at infinity (sky gradient)"
                         : env.type() == EnvironmentType::Map      ? " and light at infinity (environment map)"
                                                                   : " and light at infinity";
   n.radiosityPass = diffuseShapes > 0 && anyLight;
   n.decisions.emplace_back(
       "radiosity pass",
-      n.radiosityPass ? fmt::format("modelled: {} diffuse shape(s) lit by {} emitter(s), {} lamp(s){}{}", diffuseShapes,
-                                    emitters, lamps, envKind,
-                                    mirrorShapes > 0 ? fmt::format("; {} mirror shape(s) in the solve", mirrorShapes)
-                                                     : std::string())
-      : diffuseShapes == 0 ? std::string("skipped: no surface is diffuse")
-                           : std::string("skipped: nothing emits light (no emitter, lamp, ambient or environment)"));
+      n.radiosityPass
+          ? fmt::format("modelled: {} diffuse shape(s) lit by {} emitter(s), {} lamp(s){}{}", diffuseShapes,
+                        emitters, lamps, envKind,
+                        mirrorShapes > 0 ? fmt::format("; {} mirror shape(s) in the solve", mirrorShapes)
+                                         : std::string())
+      : diffuseShapes == 0
+          ? std::string("skipped: no surface is diffuse")
+          : std::string("skipped: nothing emits light (no emitter, lamp, ambient or environment)"));
   n.lampShadowRays = emitters + lamps > 0;
   n.decisions.emplace_back("per-pixel lamp light",
-                           n.lampShadowRays ? fmt::format("modelled: {} area lamp(s) and {} point/spot/directional "
-                                                          "lamp(s); point, spot and directional lamps are sharp, area "
-                                                          "lamps are judged after the solve (soft lamps)",
-                                                          emitters, lamps)
-                                            : std::string("skipped: no lamp or emitter"));
+                           n.lampShadowRays
+                               ? fmt::format("modelled: {} area lamp(s) and {} point/spot/directional "
+                                             "lamp(s); point, spot and directional lamps are sharp, area "
+                                             "lamps are judged after the solve (soft lamps)",
+                                             emitters, lamps)
+                               : std::string("skipped: no lamp or emitter"));
   // Glass's reflected and transmitted rays are followed like a mirror's.
   n.mirrorRays = mirrorShapes + glassShapes > 0;
-  n.decisions.emplace_back("mirror rays", n.mirrorRays
-                                              ? fmt::format("modelled: {} mirror shape(s){}", mirrorShapes,
-                                                            glassShapes > 0 ? fmt::format(", {} glass shape(s) "
-                                                                                          "(reflected and transmitted rays)",
-                                                                                          glassShapes)
-                                                                            : std::string())
-                                              : std::string("skipped: no surface is a mirror"));
+  n.decisions.emplace_back("mirror rays",
+                           n.mirrorRays
+                               ? fmt::format("modelled: {} mirror shape(s){}", mirrorShapes,
+                                             glassShapes > 0 ? fmt::format(", {} glass shape(s) "
+                                                                           "(reflected and transmitted rays)",
+                                                                           glassShapes)
+                                                             : std::string())
+                               : std::string("skipped: no surface is a mirror"));
   n.glossyRays = glossyShapes > 0;
   n.decisions.emplace_back("glossy rays", n.glossyRays
                                               ? fmt::format("modelled: {} glossy shape(s)", glossyShapes)

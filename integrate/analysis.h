@@ -10,10 +10,10 @@
 namespace radray {
 
 struct SceneNeeds {
-  bool radiosityPass = true;     ///< some diffuse surface receives light
-  bool mirrorRays = true;        ///< some surface is a perfect mirror
-  bool glossyRays = true;        ///< some surface has a glossy (specular) lobe
-  bool lampShadowRays = true;    ///< the scene has lamps or emitters for per-pixel direct light
+  bool radiosityPass = true;   ///< some diffuse surface receives light
+  bool mirrorRays = true;      ///< some surface is a perfect mirror
+  bool glossyRays = true;      ///< some surface has a glossy (specular) lobe
+  bool lampShadowRays = true;  ///< the scene has lamps or emitters for per-pixel direct light
   /// (decision, "modelled: reason" / "skipped: reason"), in a fixed order.
   std::vector<std::pair<std::string, std::string>> decisions;
 };

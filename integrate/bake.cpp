@@ -1,13 +1,12 @@
 #include "integrate/bake.h"
-#include "integrate/pipeline_internal.h"
 
-#include <unistd.h>
-
-#include <assimp/Exporter.hpp>
 #include <assimp/material.h>
 #include <assimp/mesh.h>
 #include <assimp/scene.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <assimp/Exporter.hpp>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -17,6 +16,7 @@
 #include "core/atomic_file.h"
 #include "core/hash.h"
 #include "core/scene_desc.h"
+#include "integrate/pipeline_internal.h"
 
 namespace radray {
 
@@ -24,7 +24,6 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
-
 
 void warn(const std::string& msg, Observer* observer, RunStats& stats) {
   stats.warnings.push_back(msg);
@@ -36,7 +35,6 @@ float srgbEncode(float x) {
   return x <= 0.0031308f ? 12.92f * x : 1.055f * std::pow(x, 1.0f / 2.4f) - 0.055f;
 }
 
-
 /// Gouraud corner values of one leaf side. The solution interpolates its corner values
 /// linearly inside the leaf, so three interior lookups at barycentrics (4,1,1)/6 and
 /// permutations recover them exactly: c_i = 2 v_i - (v_0 + v_1 + v_2) / 3.
@@ -44,7 +42,8 @@ void cornerValues(const RadiositySolution& sol, const ElementNode& leaf, bool fr
   Rgb v[3];
   for (int i = 0; i < 3; ++i) {
     SurfacePoint sp;
-    const float w[3] = {i == 0 ? 4.0f / 6 : 1.0f / 6, i == 1 ? 4.0f / 6 : 1.0f / 6, i == 2 ? 4.0f / 6 : 1.0f / 6};
+    const float w[3] = {i == 0 ? 4.0f / 6 : 1.0f / 6, i == 1 ? 4.0f / 6 : 1.0f / 6,
+                        i == 2 ? 4.0f / 6 : 1.0f / 6};
     sp.p = w[0] * leaf.p[0] + w[1] * leaf.p[1] + w[2] * leaf.p[2];
     sp.ng = sp.ns = leaf.n;
     sp.shape = leaf.shape;
@@ -69,12 +68,12 @@ VertexKey keyOf(const Vec3& p, const Vec3& n) {
   VertexKey k;
   const float f[3] = {p.x, p.y, p.z};
   std::memcpy(k.bits, f, sizeof f);
-  for (int i = 0; i < 3; ++i) k.bits[3 + i] = static_cast<uint32_t>(static_cast<int32_t>(std::lround(n[i] * 64.0f)));
+  for (int i = 0; i < 3; ++i)
+    k.bits[3 + i] = static_cast<uint32_t>(static_cast<int32_t>(std::lround(n[i] * 64.0f)));
   return k;
 }
 
 }  // namespace
-
 
 Rgb bakeColor(const Rgb& radiosity, const BakeOptions& options) {
   const Rgb c = radiosity * (kInvPi * static_cast<float>(std::exp2(options.exposure)));
@@ -83,8 +82,8 @@ Rgb bakeColor(const Rgb& radiosity, const BakeOptions& options) {
   throw Error("unknown bake colors '" + options.colors + "'; valid values: linear, srgb");
 }
 
-BakeCounts writeBakedMesh(const PreparedScene& scene, const RadiositySolution& solution, const std::string& path,
-                          const BakeOptions& options) {
+BakeCounts writeBakedMesh(const PreparedScene& scene, const RadiositySolution& solution,
+                          const std::string& path, const BakeOptions& options) {
   const std::filesystem::path target(path);
   const std::string ext = target.extension().string();
   const char* format = ext == ".ply" ? "ply" : ext == ".glb" ? "glb2" : nullptr;

@@ -13,9 +13,9 @@
 namespace radray {
 
 struct BakeCounts {
-  size_t meshes = 0;     ///< one per shape with elements
-  size_t vertices = 0;   ///< distinct (shape, position, normal to ~1 degree) vertices
-  size_t triangles = 0;  ///< element leaves
+  size_t meshes = 0;           ///< one per shape with elements
+  size_t vertices = 0;         ///< distinct (shape, position, normal to ~1 degree) vertices
+  size_t triangles = 0;        ///< element leaves
   size_t clampedVertices = 0;  ///< PLY: vertices with a colour channel above 1 before clamping
 };
 
@@ -30,7 +30,7 @@ Rgb bakeColor(const Rgb& radiosity, const BakeOptions& options);
 /// Each shape is written with the side that carries more light (the front unless its
 /// back side's area-weighted radiosity is larger; a back side is written with reversed
 /// winding, so its normal faces the lit side). Written to a temporary file and renamed.
-BakeCounts writeBakedMesh(const PreparedScene& scene, const RadiositySolution& solution, const std::string& path,
-                          const BakeOptions& options);
+BakeCounts writeBakedMesh(const PreparedScene& scene, const RadiositySolution& solution,
+                          const std::string& path, const BakeOptions& options);
 
 }  // namespace radray

@@ -1,5 +1,7 @@
 #include "integrate/compare.h"
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -7,8 +9,6 @@
 #include <filesystem>
 #include <fstream>
 #include <set>
-
-#include <unistd.h>
 
 #include "core/atomic_file.h"
 #include "core/scene_desc.h"
@@ -60,10 +60,12 @@ void checkOptions(const CompareOptions& o) {
       if (s < 1) throw Error("compare: ladder spp must be positive (got " + std::to_string(s) + ")");
   } else {
     for (double t : o.timeBudgets)
-      if (!(t > 0.0) || !std::isfinite(t)) throw Error("compare: time budgets must be positive (got " + formatG(t) + ")");
+      if (!(t > 0.0) || !std::isfinite(t))
+        throw Error("compare: time budgets must be positive (got " + formatG(t) + ")");
   }
   if (!(o.referenceRelMse > 0.0)) throw Error("compare: the reference relMSE must be positive");
-  if (o.width < 0 || o.height < 0 || o.threads < 0) throw Error("compare: width, height and threads must not be negative");
+  if (o.width < 0 || o.height < 0 || o.threads < 0)
+    throw Error("compare: width, height and threads must not be negative");
   if (o.outDir.empty()) throw Error("compare: no output directory given");
 }
 
@@ -141,8 +143,9 @@ CompareResult runCompare(const CompareOptions& options, Observer* callerObserver
     reference = readImage(options.referencePath);
     if (reference.width() != result.width || reference.height() != result.height)
       throw Error("reference '" + options.referencePath + "' is " + std::to_string(reference.width()) + "x" +
-                  std::to_string(reference.height()) + " but the renders are " + std::to_string(result.width) + "x" +
-                  std::to_string(result.height) + "; give --width and --height to match it");
+                  std::to_string(reference.height()) + " but the renders are " +
+                  std::to_string(result.width) + "x" + std::to_string(result.height) +
+                  "; give --width and --height to match it");
     if (reference.channelIndex("R") < 0 || reference.channelIndex("G") < 0 || reference.channelIndex("B") < 0)
       throw Error("reference '" + options.referencePath + "' has no R, G, B channels");
     result.referenceSource = options.referencePath;
@@ -245,7 +248,8 @@ CompareResult runCompare(const CompareOptions& options, Observer* callerObserver
   PlotSpec plot;
   const fs::path scenePath(options.scenePath);
   const std::string parent = scenePath.parent_path().filename().string();
-  plot.title = "relMSE against wall time: " + (parent.empty() ? "" : parent + "/") + scenePath.filename().string();
+  plot.title =
+      "relMSE against wall time: " + (parent.empty() ? "" : parent + "/") + scenePath.filename().string();
   for (const auto& method : options.methods) {
     PlotSeries s;
     s.name = method;

@@ -21,9 +21,9 @@ struct CompareOptions {
   /// An existing reference EXR (read with readImage); empty: render one with the path
   /// tracer and write it as <outDir>/reference.exr.
   std::string referencePath;
-  double referenceRelMse = 1e-3;      ///< the made reference's target noise (estimated relMSE)
-  double referenceSeconds = 300.0;    ///< the made reference's wall-time cap (0 = none)
-  int width = 0;   ///< 0: the scene's film
+  double referenceRelMse = 1e-3;    ///< the made reference's target noise (estimated relMSE)
+  double referenceSeconds = 300.0;  ///< the made reference's wall-time cap (0 = none)
+  int width = 0;                    ///< 0: the scene's film
   int height = 0;
   /// The quality ladder: samples per pixel, or, when timeBudgets is not empty, time budgets
   /// in seconds (RenderOptions::timeBudget) instead.

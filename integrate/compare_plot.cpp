@@ -54,9 +54,7 @@ double textWidth(const std::string& s, double size) {
   return s.empty() ? 0.0 : 6.0 * k * static_cast<double>(s.size()) - k;
 }
 
-float srgbToLinear(float c) {
-  return c <= 0.04045f ? c / 12.92f : std::pow((c + 0.055f) / 1.055f, 2.4f);
-}
+float srgbToLinear(float c) { return c <= 0.04045f ? c / 12.92f : std::pow((c + 0.055f) / 1.055f, 2.4f); }
 
 /// An sRGB canvas with coverage-weighted ("over") painting.
 class Canvas {
@@ -92,9 +90,10 @@ class Canvas {
   }
 
   void disc(double cx, double cy, double r, SrgbColor c) {
-    for (int y = std::max(0, static_cast<int>(cy - r - 1)); y <= std::min(mH - 1, static_cast<int>(cy + r + 1)); ++y)
-      for (int x = std::max(0, static_cast<int>(cx - r - 1)); x <= std::min(mW - 1, static_cast<int>(cx + r + 1));
-           ++x) {
+    for (int y = std::max(0, static_cast<int>(cy - r - 1));
+         y <= std::min(mH - 1, static_cast<int>(cy + r + 1)); ++y)
+      for (int x = std::max(0, static_cast<int>(cx - r - 1));
+           x <= std::min(mW - 1, static_cast<int>(cx + r + 1)); ++x) {
         const double d = std::hypot(x + 0.5 - cx, y + 0.5 - cy);
         blend(x, y, c, std::clamp(r + 0.5 - d, 0.0, 1.0));
       }
@@ -102,8 +101,8 @@ class Canvas {
 
   /// Exact area coverage of an axis-aligned rectangle.
   void fillRect(double x, double y, double w, double h, SrgbColor c) {
-    for (int py = std::max(0, static_cast<int>(std::floor(y))); py < std::min(mH, static_cast<int>(std::ceil(y + h)));
-         ++py)
+    for (int py = std::max(0, static_cast<int>(std::floor(y)));
+         py < std::min(mH, static_cast<int>(std::ceil(y + h))); ++py)
       for (int px = std::max(0, static_cast<int>(std::floor(x)));
            px < std::min(mW, static_cast<int>(std::ceil(x + w))); ++px) {
         const double cx = std::min(px + 1.0, x + w) - std::max<double>(px, x);
@@ -124,12 +123,15 @@ class Canvas {
       for (int col = 0; col < 5; ++col)
         for (int row = 0; row < 8; ++row) {
           if (!(g[col] >> row & 1)) continue;
-          const int u = static_cast<int>(std::lround(start)) + static_cast<int>(i) * 6 * k + col * k;  // along
+          const int u =
+              static_cast<int>(std::lround(start)) + static_cast<int>(i) * 6 * k + col * k;  // along
           const int v = (row - 7) * k;  // down from the baseline
           for (int a = 0; a < k; ++a)
             for (int b = 0; b < k; ++b) {
-              if (vertical) blend(bx + v + b, by - u - a - 1, c, 1.0);
-              else blend(bx + u + a, by + v + b, c, 1.0);
+              if (vertical)
+                blend(bx + v + b, by - u - a - 1, c, 1.0);
+              else
+                blend(bx + u + a, by + v + b, c, 1.0);
             }
         }
     }
@@ -165,7 +167,6 @@ std::string decadeLabel(int k) {
   }
   return "1e" + std::to_string(k);
 }
-
 
 std::string num(double v) {
   char buf[32];
@@ -228,7 +229,8 @@ Image colorBar(const ErrorScale& scale, int width, int height) {
 }
 
 SrgbColor seriesColor(int i) {
-  static const uint32_t kPalette[] = {0x0072b2, 0xd55e00, 0x009e73, 0xcc79a7, 0xe69f00, 0x56b4e9, 0xf0e442, 0x000000};
+  static const uint32_t kPalette[] = {0x0072b2, 0xd55e00, 0x009e73, 0xcc79a7,
+                                      0xe69f00, 0x56b4e9, 0xf0e442, 0x000000};
   return fromHex(kPalette[i % 8]);
 }
 
@@ -244,8 +246,10 @@ std::vector<PlotShape> layoutLogLogPlot(const PlotSpec& spec) {
         ymin = std::min(ymin, p[1]), ymax = std::max(ymax, p[1]);
       }
   if (!std::isfinite(xmin)) xmin = 0.1, xmax = 10, ymin = 1e-3, ymax = 1;
-  int kx0 = static_cast<int>(std::floor(std::log10(xmin))), kx1 = static_cast<int>(std::ceil(std::log10(xmax)));
-  int ky0 = static_cast<int>(std::floor(std::log10(ymin))), ky1 = static_cast<int>(std::ceil(std::log10(ymax)));
+  int kx0 = static_cast<int>(std::floor(std::log10(xmin))),
+      kx1 = static_cast<int>(std::ceil(std::log10(xmax)));
+  int ky0 = static_cast<int>(std::floor(std::log10(ymin))),
+      ky1 = static_cast<int>(std::ceil(std::log10(ymax)));
   if (kx1 <= kx0) kx1 = kx0 + 1;
   if (ky1 <= ky0) ky1 = ky0 + 1;
 
@@ -272,9 +276,11 @@ std::vector<PlotShape> layoutLogLogPlot(const PlotSpec& spec) {
   // Grid: minor lines at 2..9 x 10^k, major at the decades.
   const int xStep = (kx1 - kx0) > 8 ? 2 : 1, yStep = (ky1 - ky0) > 8 ? 2 : 1;
   for (int k = kx0; k < kx1; ++k)
-    for (int m = 2; m <= 9; ++m) line(X(m * std::pow(10.0, k)), top, X(m * std::pow(10.0, k)), bottom, 1, minorGrid);
+    for (int m = 2; m <= 9; ++m)
+      line(X(m * std::pow(10.0, k)), top, X(m * std::pow(10.0, k)), bottom, 1, minorGrid);
   for (int k = ky0; k < ky1; ++k)
-    for (int m = 2; m <= 9; ++m) line(left, Y(m * std::pow(10.0, k)), right, Y(m * std::pow(10.0, k)), 1, minorGrid);
+    for (int m = 2; m <= 9; ++m)
+      line(left, Y(m * std::pow(10.0, k)), right, Y(m * std::pow(10.0, k)), 1, minorGrid);
   for (int k = kx0; k <= kx1; ++k) {
     const double x = X(std::pow(10.0, k));
     line(x, top, x, bottom, 1, grid);
@@ -290,7 +296,8 @@ std::vector<PlotShape> layoutLogLogPlot(const PlotSpec& spec) {
   // Axes box, labels, title.
   PlotShape box;
   box.kind = PlotShape::Kind::Rect;
-  box.x0 = left, box.y0 = top, box.x1 = right - left, box.y1 = bottom - top, box.width = 1.5, box.color = black;
+  box.x0 = left, box.y0 = top, box.x1 = right - left, box.y1 = bottom - top, box.width = 1.5,
+  box.color = black;
   out.push_back(box);
   text(0.5 * (left + right), spec.height - 14, spec.xLabel, 14, 0);
   text(20, 0.5 * (top + bottom), spec.yLabel, 14, 0, true);
@@ -303,7 +310,8 @@ std::vector<PlotShape> layoutLogLogPlot(const PlotSpec& spec) {
     poly.width = 2;
     poly.color = seriesColor(static_cast<int>(i));
     for (const auto& p : spec.series[i].points)
-      if (p[0] > 0 && p[1] > 0 && std::isfinite(p[0]) && std::isfinite(p[1])) poly.points.push_back({X(p[0]), Y(p[1])});
+      if (p[0] > 0 && p[1] > 0 && std::isfinite(p[0]) && std::isfinite(p[1]))
+        poly.points.push_back({X(p[0]), Y(p[1])});
     for (const auto& q : poly.points) {
       PlotShape c;
       c.kind = PlotShape::Kind::Circle;
@@ -333,23 +341,28 @@ std::vector<PlotShape> layoutLogLogPlot(const PlotSpec& spec) {
 }
 
 std::string plotToSvg(const PlotSpec& spec, const std::vector<PlotShape>& shapes) {
-  std::string s = "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" +
-                  std::to_string(spec.width) + "\" height=\"" + std::to_string(spec.height) + "\" viewBox=\"0 0 " +
-                  std::to_string(spec.width) + " " + std::to_string(spec.height) +
-                  "\" font-family=\"DejaVu Sans Mono, monospace\">\n";
-  s += "<rect x=\"0\" y=\"0\" width=\"" + std::to_string(spec.width) + "\" height=\"" + std::to_string(spec.height) +
-       "\" fill=\"#ffffff\"/>\n";
+  std::string s =
+      "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" +
+      std::to_string(spec.width) + "\" height=\"" + std::to_string(spec.height) + "\" viewBox=\"0 0 " +
+      std::to_string(spec.width) + " " + std::to_string(spec.height) +
+      "\" font-family=\"DejaVu Sans Mono, monospace\">\n";
+  s += "<rect x=\"0\" y=\"0\" width=\"" + std::to_string(spec.width) + "\" height=\"" +
+       std::to_string(spec.height) + "\" fill=\"#ffffff\"/>\n";
   for (const auto& p : shapes) {
     switch (p.kind) {
       case PlotShape::Kind::Line:
-        s += "<line x1=\"" + num(p.x0) + "\" y1=\"" + num(p.y0) + "\" x2=\"" + num(p.x1) + "\" y2=\"" + num(p.y1) +
-             "\" stroke=\"" + hexColor(p.color) + "\" stroke-width=\"" + num(p.width) + "\"/>\n";
+        s += "<line x1=\"" + num(p.x0) + "\" y1=\"" + num(p.y0) + "\" x2=\"" + num(p.x1) + "\" y2=\"" +
+             num(p.y1) + "\" stroke=\"" + hexColor(p.color) + "\" stroke-width=\"" + num(p.width) + "\"/>\n";
         break;
       case PlotShape::Kind::Polyline: {
         s += "<polyline fill=\"none\" stroke=\"" + hexColor(p.color) + "\" stroke-width=\"" + num(p.width) +
              "\" points=\"";
-        for (size_t i = 0; i < p.points.size(); ++i)
-          { if (i) s += " "; s += num(p.points[i][0]); s += ","; s += num(p.points[i][1]); }
+        for (size_t i = 0; i < p.points.size(); ++i) {
+          if (i) s += " ";
+          s += num(p.points[i][0]);
+          s += ",";
+          s += num(p.points[i][1]);
+        }
         s += "\"/>\n";
         break;
       }
@@ -367,7 +380,9 @@ std::string plotToSvg(const PlotSpec& spec, const std::vector<PlotShape>& shapes
         s += "<text x=\"" + num(p.x0) + "\" y=\"" + num(p.y0) + "\" font-size=\"" + num(p.size) +
              "\" text-anchor=\"" + anchor + "\" fill=\"" + hexColor(p.color) + "\"";
         if (p.vertical) s += " transform=\"rotate(-90 " + num(p.x0) + " " + num(p.y0) + ")\"";
-        s += ">"; s += escapeMarkup(p.text); s += "</text>\n";
+        s += ">";
+        s += escapeMarkup(p.text);
+        s += "</text>\n";
         break;
       }
     }
@@ -380,7 +395,9 @@ Image plotToImage(const PlotSpec& spec, const std::vector<PlotShape>& shapes) {
   Canvas cv(spec.width, spec.height);
   for (const auto& p : shapes) {
     switch (p.kind) {
-      case PlotShape::Kind::Line: cv.line(p.x0, p.y0, p.x1, p.y1, p.width, p.color); break;
+      case PlotShape::Kind::Line:
+        cv.line(p.x0, p.y0, p.x1, p.y1, p.width, p.color);
+        break;
       case PlotShape::Kind::Polyline:
         for (size_t i = 1; i < p.points.size(); ++i)
           cv.line(p.points[i - 1][0], p.points[i - 1][1], p.points[i][0], p.points[i][1], p.width, p.color);
@@ -395,8 +412,12 @@ Image plotToImage(const PlotSpec& spec, const std::vector<PlotShape>& shapes) {
           cv.line(p.x0, y1, p.x0, p.y0, p.width, p.color);
         }
         break;
-      case PlotShape::Kind::Circle: cv.disc(p.x0, p.y0, p.x1, p.color); break;
-      case PlotShape::Kind::Text: cv.text(p.x0, p.y0, p.text, p.size, p.anchor, p.vertical, p.color); break;
+      case PlotShape::Kind::Circle:
+        cv.disc(p.x0, p.y0, p.x1, p.color);
+        break;
+      case PlotShape::Kind::Text:
+        cv.text(p.x0, p.y0, p.text, p.size, p.anchor, p.vertical, p.color);
+        break;
     }
   }
   return cv.toImage();
@@ -406,12 +427,23 @@ std::string escapeMarkup(const std::string& s) {
   std::string o;
   for (char c : s) {
     switch (c) {
-      case '&': o += "&amp;"; break;
-      case '<': o += "&lt;"; break;
-      case '>': o += "&gt;"; break;
-      case '"': o += "&quot;"; break;
-      case '\'': o += "&#39;"; break;
-      default: o += c;
+      case '&':
+        o += "&amp;";
+        break;
+      case '<':
+        o += "&lt;";
+        break;
+      case '>':
+        o += "&gt;";
+        break;
+      case '"':
+        o += "&quot;";
+        break;
+      case '\'':
+        o += "&#39;";
+        break;
+      default:
+        o += c;
     }
   }
   return o;

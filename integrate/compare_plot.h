@@ -57,16 +57,16 @@ struct PlotSpec {
 /// The shapes of a plot, in pixels (y down), in drawing order.
 struct PlotShape {
   enum class Kind { Line, Polyline, Rect, Circle, Text } kind = Kind::Line;
-  double x0 = 0, y0 = 0, x1 = 0, y1 = 0;  ///< line ends; rect corner + size; circle centre + radius (x1)
-  double width = 1;                       ///< line width; rect stroke width (0 = none)
-  SrgbColor color;                        ///< stroke / text / circle fill
-  SrgbColor fill;                         ///< rect fill
-  bool filled = false;                    ///< rect
+  double x0 = 0, y0 = 0, x1 = 0, y1 = 0;      ///< line ends; rect corner + size; circle centre + radius (x1)
+  double width = 1;                           ///< line width; rect stroke width (0 = none)
+  SrgbColor color;                            ///< stroke / text / circle fill
+  SrgbColor fill;                             ///< rect fill
+  bool filled = false;                        ///< rect
   std::vector<std::array<double, 2>> points;  ///< polyline
   std::string text;
-  double size = 12;                       ///< text height in pixels
-  int anchor = 0;                         ///< text: -1 start, 0 middle, 1 end
-  bool vertical = false;                  ///< text rotated 90 degrees counter-clockwise
+  double size = 12;       ///< text height in pixels
+  int anchor = 0;         ///< text: -1 start, 0 middle, 1 end
+  bool vertical = false;  ///< text rotated 90 degrees counter-clockwise
 };
 
 /// Lays out a log-log plot: decade ticks on both axes (the range widened to whole decades

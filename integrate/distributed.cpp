@@ -135,7 +135,8 @@ StagedScene startAcross(Cluster& cluster, const std::string& scenePath, const Re
     s.options.vertexGatherFile.clear();  // rank 0 read it; its gather is s.gather
     stageSolve(s, nullptr, stats);
     for (auto& [what, why] : stats.decisions)  // the pipeline's words for a gather it was given
-      if (what == "vertex gather" && s.gather) why = "received from rank 0 (gathered or read there over this solution)";
+      if (what == "vertex gather" && s.gather)
+        why = "received from rank 0 (gathered or read there over this solution)";
   } catch (const std::exception& e) {
     cluster.fail(e.what());
   }
@@ -166,11 +167,13 @@ void collectSetupStages(Cluster& cluster, const RunStats& setup, RunStats& stats
       std::string name = u.str();
       const double seconds = u.pod<double>();
       auto it = std::find_if(byStage.begin(), byStage.end(), [&](const auto& p) { return p.first == name; });
-      if (it == byStage.end()) it = byStage.insert(byStage.end(), {name, std::vector<double>(all.size(), 0.0)});
+      if (it == byStage.end())
+        it = byStage.insert(byStage.end(), {name, std::vector<double>(all.size(), 0.0)});
       it->second[r] += seconds;
     }
   }
-  for (auto& [name, values] : byStage) stats.series.emplace_back("mpi.seconds_by_rank." + name, std::move(values));
+  for (auto& [name, values] : byStage)
+    stats.series.emplace_back("mpi.seconds_by_rank." + name, std::move(values));
 }
 
 }  // namespace

@@ -1,8 +1,8 @@
 #include "integrate/hybrid.h"
 
-#include <cmath>
-
 #include <tbb/parallel_for.h>
+
+#include <cmath>
 
 #include "core/progress.h"
 #include "raytrace/direct.h"
@@ -75,7 +75,8 @@ DirectLight HybridIntegrator::directLight(const SurfacePoint& sp, const Solution
     KnownLamps only;
     only.areaDone = soft.complement();
     only.pointHidden = LampSet::all();
-    dl.specular += estimateDirect(mScene, sp, n, ng, wo, mat, sampler, counters, mOptions.lampSamples, only).specular;
+    dl.specular +=
+        estimateDirect(mScene, sp, n, ng, wo, mat, sampler, counters, mOptions.lampSamples, only).specular;
   }
   if (mSunAtPixels) dl.diffuse += sunDirect(sp, n, ng, mat, sampler, counters);
   return dl;
@@ -125,8 +126,9 @@ Rgb HybridIntegrator::gatherRadiance(Ray ray, bool emissionViaMirrors, PixelSamp
     Hit hit;
     const Vec3 dir = glm::normalize(ray.dir);
     if (!mScene.accel->intersect(ray, hit))  // straight from a diffuse point, the sun is the ray pass's
-      return sum + throughput * (bounce == 0 && softStraight && mSunAtPixels ? mScene.environment.skyRadiance(dir)
-                                                                             : mScene.environment.radiance(dir));
+      return sum + throughput * (bounce == 0 && softStraight && mSunAtPixels
+                                     ? mScene.environment.skyRadiance(dir)
+                                     : mScene.environment.radiance(dir));
     const SurfacePoint sp = mScene.surfacePoint(hit);
     sum += throughput * reflectedFromSolution(sp, -dir);
     const PreparedShape& shape = mScene.shapes[hit.shape];
@@ -193,9 +195,11 @@ Rgb HybridIntegrator::gatherExactDirect(const Ray& ray, const PixelFootprint& fo
   // Cornell box: relMSE 5.45e-4 against 5.41e-4 with every hit's exact, 5.70e-4 with
   // none), and casts no shadow ray; nearer, its bright and shadowed parts differ from
   // what the gather point sees of them.
-  if (frame.distance > mSolution->elementSize(sp)) return soft + glm::max(v.total - v.emitted, Rgb(0.0f)) * kInvPi;
+  if (frame.distance > mSolution->elementSize(sp))
+    return soft + glm::max(v.total - v.emitted, Rgb(0.0f)) * kInvPi;
   const SolutionPoint at = mVisibility ? mSolution->place(sp) : SolutionPoint{};
-  return soft + directLight(sp, at, frame.n, frame.ng, frame.wo, mat, front, sampler, counters, true).diffuse +
+  return soft +
+         directLight(sp, at, frame.n, frame.ng, frame.wo, mat, front, sampler, counters, true).diffuse +
          glm::max(v.total - v.direct - v.emitted, Rgb(0.0f)) * kInvPi;
 }
 
@@ -223,7 +227,8 @@ Rgb HybridIntegrator::gatherHere(const SurfacePoint& sp, const Vec3& n, const Ve
   return sum / static_cast<float>(rays) + mirrorImageIrradiance(sp, n, sampler, counters) * kInvPi;
 }
 
-std::shared_ptr<const VertexGather> gatherAtVertices(const PreparedScene& scene, const RadiositySolution& solution,
+std::shared_ptr<const VertexGather> gatherAtVertices(const PreparedScene& scene,
+                                                     const RadiositySolution& solution,
                                                      const VertexGatherOptions& options,
                                                      const RenderContext& context) {
   VertexGatherStats st;
@@ -269,9 +274,11 @@ std::shared_ptr<const VertexGather> gatherAtVertices(const PreparedScene& scene,
   if (!leafRays.empty()) {
     std::vector<float> areas;
     for (size_t l = 0; l < leafRays.size(); ++l)
-      if (wanted[(fans.size() + l) * 2] || wanted[(fans.size() + l) * 2 + 1]) areas.push_back(mesh.node(leaves[l]).area);
+      if (wanted[(fans.size() + l) * 2] || wanted[(fans.size() + l) * 2 + 1])
+        areas.push_back(mesh.node(leaves[l]).area);
     if (!areas.empty()) {
-      std::nth_element(areas.begin(), areas.begin() + static_cast<std::ptrdiff_t>(areas.size() / 2), areas.end());
+      std::nth_element(areas.begin(), areas.begin() + static_cast<std::ptrdiff_t>(areas.size() / 2),
+                       areas.end());
       const double median = std::max(double(areas[areas.size() / 2]), 1e-30);
       for (size_t l = 0; l < leafRays.size(); ++l) {
         const double scale = std::clamp(double(mesh.node(leaves[l]).area) / median, 0.25, 8.0);
@@ -296,7 +303,8 @@ std::shared_ptr<const VertexGather> gatherAtVertices(const PreparedScene& scene,
   auto gatherPoint = [&](size_t i) {
     const bool isFan = i < fans.size();
     const ElementNode& el = mesh.node(isFan ? fans[i].element : leaves[i - fans.size()]);
-    const SurfacePoint fanPoint = isFan ? scene.surfacePoint(el.shape, el.prim, fans[i].insideBary) : SurfacePoint{};
+    const SurfacePoint fanPoint =
+        isFan ? scene.surfacePoint(el.shape, el.prim, fans[i].insideBary) : SurfacePoint{};
     const Vec3 front = isFan ? fans[i].n : el.n;
     for (int side = 0; side < 2; ++side) {
       if (!wanted[i * 2 + static_cast<size_t>(side)]) continue;
@@ -314,14 +322,16 @@ std::shared_ptr<const VertexGather> gatherAtVertices(const PreparedScene& scene,
         if (!isFan) {
           const Vec2 u = sampler.next2D();
           const float su = std::sqrt(u.x), l0 = 1.0f - su, l1 = u.y * su;
-          at = scene.surfacePoint(el.shape, el.prim, l0 * el.bary[0] + l1 * el.bary[1] + (1.0f - l0 - l1) * el.bary[2]);
+          at = scene.surfacePoint(el.shape, el.prim,
+                                  l0 * el.bary[0] + l1 * el.bary[1] + (1.0f - l0 - l1) * el.bary[2]);
         }
         const Vec3 ns = glm::dot(at.ns, ng) >= 0.0f ? at.ns : -at.ns;
         at.ng = side == 0 ? at.ng : -at.ng;  // spawnRay offsets along ng: to this side
         const Vec3 wi = toWorld(sampleCosineHemisphere(sampler.next2D()), ns);
         Rgb l(0.0f);
         // View-independent: the scene camera's footprint, whatever view renders later.
-        if (glm::dot(wi, at.ng) > 0.0f) l = integ.gatherExactDirect(spawnRay(at, wi), scene.cameraFootprint, sampler, counters[i]);
+        if (glm::dot(wi, at.ng) > 0.0f)
+          l = integ.gatherExactDirect(spawnRay(at, wi), scene.cameraFootprint, sampler, counters[i]);
         // Lamps in mirrors (L S+ D), which the gather rays leave out: once at a fan's point,
         // at every ray's point over a leaf.
         if (!isFan) {
@@ -343,7 +353,8 @@ std::shared_ptr<const VertexGather> gatherAtVertices(const PreparedScene& scene,
   st.points = fanCount;
   st.leafSides = count - fanCount;
   for (size_t l = 0; l < leafRays.size(); ++l)
-    for (int side = 0; side < 2; ++side) st.leafRays += wanted[(fans.size() + l) * 2 + side] ? leafRays[l] : 0;
+    for (int side = 0; side < 2; ++side)
+      st.leafRays += wanted[(fans.size() + l) * 2 + side] ? leafRays[l] : 0;
   for (const RayCounters& c : counters) st.rays += c.reflection, st.shadowRays += c.shadow;
   std::vector<Rgb> means(values.begin() + static_cast<std::ptrdiff_t>(fans.size() * 2), values.end());
   values.resize(fans.size() * 2);
@@ -403,8 +414,8 @@ void HybridIntegrator::sample(const Ray& cameraRay, const PixelFootprint& footpr
         if (mOptions.gather > 0) {
           // (k_d / pi) * pi * the mean incident radiance: the cosine-weighted estimate.
           indirect = mat.kd * gatherHere(sp, n, ng, mOptions.gather, false, footprint, sampler, counters);
-        } else if (Rgb gathered;
-                   mOptions.vertexGather && mOptions.vertexGather->at(at, front, mOptions.shading, gathered)) {
+        } else if (Rgb gathered; mOptions.vertexGather &&
+                                 mOptions.vertexGather->at(at, front, mOptions.shading, gathered)) {
           if (mOptions.localGatherRays > 0 && mOptions.vertexGather->spread(at, front) > kLocalGatherSpread) {
             // The corners disagree: gather here, as the vertex gather does at a corner.
             ++counters.localGather;

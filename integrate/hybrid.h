@@ -4,12 +4,11 @@
 
 #include <memory>
 
-#include "radray/observer.h"
-
 #include "integrate/lamp_visibility.h"
 #include "integrate/vertex_gather.h"
 #include "radiosity/form_factor.h"
 #include "radiosity/solution.h"
+#include "radray/observer.h"
 #include "raytrace/direct.h"
 #include "raytrace/integrator.h"
 
@@ -61,7 +60,7 @@ constexpr float kLocalGatherSpread = 2.0f;
 /// falls on a surface from a coarse source element's bright or shadowed part follows
 /// the exact direct light there. Deterministic: each fan and side has its own sampler.
 struct VertexGatherOptions {
-  int rays = 256;     ///< per fan and side (rounded up to a square: the stratification grid)
+  int rays = 256;  ///< per fan and side (rounded up to a square: the stratification grid)
   /// Most gather rays in all: a mesh with more fan sides than this / rays gets fewer
   /// per point (the grid's side rounded down, at least 4 x 4), so the cost is bounded
   /// by the budget and not the mesh (a vertex's noise then shows less: its neighbours
@@ -76,7 +75,8 @@ struct VertexGatherOptions {
 };
 /// Runs in `context`'s arena; progress ("vertex gather") and cancellation through its
 /// observer (its stats are not written: the caller records VertexGather::stats()).
-std::shared_ptr<const VertexGather> gatherAtVertices(const PreparedScene& scene, const RadiositySolution& solution,
+std::shared_ptr<const VertexGather> gatherAtVertices(const PreparedScene& scene,
+                                                     const RadiositySolution& solution,
                                                      const VertexGatherOptions& options,
                                                      const RenderContext& context = {});
 
@@ -101,7 +101,8 @@ class HybridIntegrator : public Integrator {
  public:
   /// `solution` may be null when the scene analysis skipped the radiosity pass: then
   /// there is no diffuse interreflection to add.
-  HybridIntegrator(const PreparedScene& scene, const RadiositySolution* solution, const HybridOptions& options);
+  HybridIntegrator(const PreparedScene& scene, const RadiositySolution* solution,
+                   const HybridOptions& options);
   std::string name() const override { return "hybrid"; }
   std::vector<std::string> termNames() const override;
   void sample(const Ray& ray, const PixelFootprint& footprint, PixelSampler& sampler, SampleResult& out,
@@ -154,8 +155,8 @@ class HybridIntegrator : public Integrator {
   /// else their diffuse light is left out (the gather holds it) and only glossy lobes
   /// sample them.
   /// The sun's straight light on the diffuse lobe (mSunAtPixels), one sample of it.
-  Rgb sunDirect(const SurfacePoint& sp, const Vec3& n, const Vec3& ng, const Material& mat, PixelSampler& sampler,
-                RayCounters& counters) const;
+  Rgb sunDirect(const SurfacePoint& sp, const Vec3& n, const Vec3& ng, const Material& mat,
+                PixelSampler& sampler, RayCounters& counters) const;
   DirectLight directLight(const SurfacePoint& sp, const SolutionPoint& at, const Vec3& n, const Vec3& ng,
                           const Vec3& wo, const Material& mat, bool front, PixelSampler& sampler,
                           RayCounters& counters, bool withSoft) const;
@@ -166,7 +167,7 @@ class HybridIntegrator : public Integrator {
   int mMaxDepth;
   std::unique_ptr<SpecularImages> mImages;  ///< --gather with mirrors: lamps and emitters seen in them
   std::shared_ptr<const LampVisibility> mVisibility;  ///< null: every lamp sampled
-  LampSet mSoftAtPixels;  ///< softLamps when a gather holds them, else none
+  LampSet mSoftAtPixels;                              ///< softLamps when a gather holds them, else none
   /// The environment map's sun lights diffuse lobes per pixel (directLight), and gathers
   /// from diffuse points see the sky without it: the solution holds it in "direct".
   bool mSunAtPixels = false;
@@ -176,7 +177,7 @@ class HybridIntegrator : public Integrator {
 /// perfect mirrors), flat or Gouraud, with optional black mesh lines.
 struct RadiosityDisplayOptions {
   Shading shading = Shading::Gouraud;
-  float meshLines = 0.0f;              ///< line width in pixels; 0 = none
+  float meshLines = 0.0f;  ///< line width in pixels; 0 = none
   EdgeKind meshEdges = EdgeKind::Elements;
 };
 

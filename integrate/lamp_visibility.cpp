@@ -1,11 +1,11 @@
 #include "integrate/lamp_visibility.h"
 
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <functional>
-
-#include <tbb/parallel_for.h>
 
 #include "raytrace/lights.h"
 #include "raytrace/sampler.h"
@@ -46,7 +46,8 @@ LampView lampOnSide(const ElementNode& el, const LampShape& lamp, double sign, d
     for (const DVec3& p : lamp.points)
       if (away.at(p) < -tol) out.points.push_back(p);
     out.edges = lamp.edges;
-    if (out.points.size() != lamp.points.size()) return out.points.empty() ? LampView::Dark : LampView::Sampled;
+    if (out.points.size() != lamp.points.size())
+      return out.points.empty() ? LampView::Dark : LampView::Sampled;
     return LampView::Exact;
   }
   Poly3 tri, clipped;
@@ -183,79 +184,85 @@ LampVisibility::LampVisibility(const PreparedScene& scene, const RadiositySoluti
       // Depth first; `candidates` null: the BVH's.
       std::function<void(int32_t, const std::vector<BlockerTriangle>*)> visit =
           [&](int32_t i, const std::vector<BlockerTriangle>* candidates) {
-        const ElementNode& el = mesh.node(i);
-        auto below = [&](const std::vector<BlockerTriangle>* c) {
-          if (el.leaf()) {
-            ++st.sampled;
-            return;
-          }
-          for (int k = 0; k < el.childCount; ++k) visit(el.firstChild + k, c);
-        };
-        LampShape local;
-        const LampShape* ls = &shapes[lamp];
-        if (directional) {
-          // The element moved out of the scene's bounds toward the sun: its shadow's prism.
-          // One length for every node (the bounds' diagonal), so a child's prism lies in
-          // its parent's and the parent's blockers are all the child can have (the exit
-          // distance from a triangle's corners is no bound for its inside).
-          const double far = 1.001 * sceneSize;
-          for (int k = 0; k < 3; ++k) local.points.push_back(DVec3(el.p[k]) + far * toSun);
-          for (int k = 0; k < 3; ++k) local.edges.emplace_back(local.points[k], local.points[(k + 1) % 3]);
-          ls = &local;
-        }
-        // A sliver (the constrained triangulation's, along contact lines) has no shaft
-        // worth its name: its faces' normals are rounding. Sampled.
-        double edge2 = 0.0;
-        for (int k = 0; k < 3; ++k) edge2 = std::max(edge2, double(glm::dot(el.p[(k + 1) % 3] - el.p[k], el.p[(k + 1) % 3] - el.p[k])));
-        const DVec3 cr = glm::cross(DVec3(el.p[1]) - DVec3(el.p[0]), DVec3(el.p[2]) - DVec3(el.p[0]));
-        if (!(glm::length(cr) > 1e-6 * edge2)) return below(candidates);
-        LampShape part;
-        const LampView v = lampOnSide(el, *ls, sign, tol, part);
-        if (v == LampView::Dark) return setBelow(i, v);
-        if (v == LampView::Sampled) return below(candidates);
-        bool elementSide = true;
-        if (part.hasPlane) elementSide = glm::dot(part.normal, DVec3(el.p[0])) - part.offset > 0.0;
-        const Shaft shaft = makeShaft(el, part, sign, elementSide);
-        std::vector<BlockerTriangle> blockers;
-        const bool okc = collectBlockers(scene, closedShape, shaft, part, candidates, kMaxCandidates, kMaxBlockers,
-                                         blockers, st.triangleTests);
-        if (!okc) return below(nullptr);
-        if (blockers.empty()) return setBelow(i, v);
-        // One blocker that every segment from a corner of the element to a corner of the
-        // lamp crosses inside hides the whole lamp from the whole element (the points a
-        // convex blocker hides, seen from a fixed end, are convex): dark, no clipping.
-        for (const BlockerTriangle& b : blockers) {
-          bool all = true;
-          for (int k = 0; k < 3 && all; ++k) {
-            const DVec3 e(el.p[k]);
-            if (directional) all = segmentCrossesInside(e, part.points[static_cast<size_t>(k)], b);
-            else
-              for (size_t j = 0; j < part.points.size() && all; ++j) all = segmentCrossesInside(e, part.points[j], b);
-          }
-          if (all) return setBelow(i, LampView::Dark);
-        }
-        if (!el.leaf()) return below(&blockers);
-        if (isPoint) {
-          ++st.sampled;  // a point lamp's shadow ray is as cheap as clipping
-          return;
-        }
-        // A closed blocker's back faces may be left out only where the element is outside
-        // it: test a point just off the element on this side.
-        const DVec3 q = DVec3(el.centroid()) + sign * 1e-4 * std::sqrt(double(el.area)) * DVec3(el.n);
-        std::vector<std::pair<uint32_t, bool>> insideOf;  // per closed shape met
-        for (BlockerTriangle& b : blockers) {
-          if (!b.closed) continue;
-          auto it = std::find_if(insideOf.begin(), insideOf.end(), [&](const auto& p) { return p.first == b.shape; });
-          if (it == insideOf.end()) {
-            insideOf.emplace_back(b.shape, insideClosed(scene.shapes[b.shape], q));
-            it = insideOf.end() - 1;
-          }
-          b.closed = !it->second;
-        }
-        mEntries[static_cast<size_t>(i) * lamps * 2 + slot].view = v;
-        ++st.blocked;
-        found[job].push_back({i, std::move(blockers)});
-      };
+            const ElementNode& el = mesh.node(i);
+            auto below = [&](const std::vector<BlockerTriangle>* c) {
+              if (el.leaf()) {
+                ++st.sampled;
+                return;
+              }
+              for (int k = 0; k < el.childCount; ++k) visit(el.firstChild + k, c);
+            };
+            LampShape local;
+            const LampShape* ls = &shapes[lamp];
+            if (directional) {
+              // The element moved out of the scene's bounds toward the sun: its shadow's prism.
+              // One length for every node (the bounds' diagonal), so a child's prism lies in
+              // its parent's and the parent's blockers are all the child can have (the exit
+              // distance from a triangle's corners is no bound for its inside).
+              const double far = 1.001 * sceneSize;
+              for (int k = 0; k < 3; ++k) local.points.push_back(DVec3(el.p[k]) + far * toSun);
+              for (int k = 0; k < 3; ++k)
+                local.edges.emplace_back(local.points[k], local.points[(k + 1) % 3]);
+              ls = &local;
+            }
+            // A sliver (the constrained triangulation's, along contact lines) has no shaft
+            // worth its name: its faces' normals are rounding. Sampled.
+            double edge2 = 0.0;
+            for (int k = 0; k < 3; ++k)
+              edge2 =
+                  std::max(edge2, double(glm::dot(el.p[(k + 1) % 3] - el.p[k], el.p[(k + 1) % 3] - el.p[k])));
+            const DVec3 cr = glm::cross(DVec3(el.p[1]) - DVec3(el.p[0]), DVec3(el.p[2]) - DVec3(el.p[0]));
+            if (!(glm::length(cr) > 1e-6 * edge2)) return below(candidates);
+            LampShape part;
+            const LampView v = lampOnSide(el, *ls, sign, tol, part);
+            if (v == LampView::Dark) return setBelow(i, v);
+            if (v == LampView::Sampled) return below(candidates);
+            bool elementSide = true;
+            if (part.hasPlane) elementSide = glm::dot(part.normal, DVec3(el.p[0])) - part.offset > 0.0;
+            const Shaft shaft = makeShaft(el, part, sign, elementSide);
+            std::vector<BlockerTriangle> blockers;
+            const bool okc = collectBlockers(scene, closedShape, shaft, part, candidates, kMaxCandidates,
+                                             kMaxBlockers, blockers, st.triangleTests);
+            if (!okc) return below(nullptr);
+            if (blockers.empty()) return setBelow(i, v);
+            // One blocker that every segment from a corner of the element to a corner of the
+            // lamp crosses inside hides the whole lamp from the whole element (the points a
+            // convex blocker hides, seen from a fixed end, are convex): dark, no clipping.
+            for (const BlockerTriangle& b : blockers) {
+              bool all = true;
+              for (int k = 0; k < 3 && all; ++k) {
+                const DVec3 e(el.p[k]);
+                if (directional)
+                  all = segmentCrossesInside(e, part.points[static_cast<size_t>(k)], b);
+                else
+                  for (size_t j = 0; j < part.points.size() && all; ++j)
+                    all = segmentCrossesInside(e, part.points[j], b);
+              }
+              if (all) return setBelow(i, LampView::Dark);
+            }
+            if (!el.leaf()) return below(&blockers);
+            if (isPoint) {
+              ++st.sampled;  // a point lamp's shadow ray is as cheap as clipping
+              return;
+            }
+            // A closed blocker's back faces may be left out only where the element is outside
+            // it: test a point just off the element on this side.
+            const DVec3 q = DVec3(el.centroid()) + sign * 1e-4 * std::sqrt(double(el.area)) * DVec3(el.n);
+            std::vector<std::pair<uint32_t, bool>> insideOf;  // per closed shape met
+            for (BlockerTriangle& b : blockers) {
+              if (!b.closed) continue;
+              auto it = std::find_if(insideOf.begin(), insideOf.end(),
+                                     [&](const auto& p) { return p.first == b.shape; });
+              if (it == insideOf.end()) {
+                insideOf.emplace_back(b.shape, insideClosed(scene.shapes[b.shape], q));
+                it = insideOf.end() - 1;
+              }
+              b.closed = !it->second;
+            }
+            mEntries[static_cast<size_t>(i) * lamps * 2 + slot].view = v;
+            ++st.blocked;
+            found[job].push_back({i, std::move(blockers)});
+          };
       visit(top, nullptr);
     });
   });
@@ -305,10 +312,12 @@ bool LampVisibility::exactIrradiance(size_t areaLamp, int32_t leaf, bool front, 
   const double hx = glm::dot(fl.N, dx) - fl.offset;  // height above the lamp's plane
   if (!(hx > 0.0) && !(fl.twoSided && hx < 0.0)) return false;
   bool whole = true;  // the whole lamp above both horizons (shading and geometric)
-  for (const DVec3& v : fl.vertices) whole = whole && glm::dot(dn, v - dx) > 0.0 && glm::dot(dng, v - dx) > 0.0;
+  for (const DVec3& v : fl.vertices)
+    whole = whole && glm::dot(dn, v - dx) > 0.0 && glm::dot(dng, v - dx) > 0.0;
   double sum = 0.0;
   if (e.count == 0 && whole) {
-    if (fl.convex) sum = lambertPolygonSum(dx, dn, fl.hull.data(), fl.hull.size());
+    if (fl.convex)
+      sum = lambertPolygonSum(dx, dn, fl.hull.data(), fl.hull.size());
     else
       for (const auto& t : fl.tris) sum += lambertPolygonSum(dx, dn, t.data(), 3);
     irradiance = fl.emission * static_cast<float>(0.5 * std::abs(sum));
@@ -351,7 +360,8 @@ bool LampVisibility::exactIrradiance(size_t areaLamp, int32_t leaf, bool front, 
         if (c > 0.0) continue;  // the lamp's plane parallel to the horizon, above it
         return false;
       }
-      const DVec2 p0 = -c / len2 * DVec2(a, b), dir(b, -a);  // the line, the kept side (a u + b v + c > 0) on its left
+      const DVec2 p0 = -c / len2 * DVec2(a, b),
+                  dir(b, -a);  // the line, the kept side (a u + b v + c > 0) on its left
       next->n = 0;
       for (int i = 0; i < pieces->n; ++i) {
         Poly2* kept = next->add();
@@ -365,7 +375,7 @@ bool LampVisibility::exactIrradiance(size_t areaLamp, int32_t leaf, bool front, 
   // the slab between x and the lamp's plane, along the lamp's normal.
   Plane clip[2 + 16];
   int planes = 0;
-  clip[planes++] = {-side * fl.N, -side * fl.offset};                  // negative: in front of the lamp
+  clip[planes++] = {-side * fl.N, -side * fl.offset};                   // negative: in front of the lamp
   clip[planes++] = {side * fl.N, side * fl.offset + h * (1.0 - 1e-9)};  // negative: nearer the lamp than x
   if (e.count > 0) {
     const size_t nh = fl.hull.size();
@@ -500,7 +510,8 @@ LampSoftness judgeLampSoftness(const PreparedScene& scene, const RadiositySoluti
           tri.bad = false;
           tri.p[0] = a, tri.p[1] = b, tri.p[2] = c;
           clip3(tri, above, clipped, 1e-9 * (1.0 + glm::length(sd.x)));
-          if (clipped.n >= 3) sum += std::abs(lambertPolygonSum(sd.x, sd.n, clipped.p, static_cast<size_t>(clipped.n)));
+          if (clipped.n >= 3)
+            sum += std::abs(lambertPolygonSum(sd.x, sd.n, clipped.p, static_cast<size_t>(clipped.n)));
         }
         f[k] = sum / (2.0 * 3.14159265358979323846);
       });
@@ -532,7 +543,8 @@ LampSoftness judgeLampSoftness(const PreparedScene& scene, const RadiositySoluti
         LightSample ls;
         for (uint32_t r = 0; r < kSoftnessRays; ++r) {
           sampler.startSample(r);
-          if (!sampleAreaLamp(scene, al, sp, sampler.next2D(), ls) || glm::dot(sp.ng, ls.wi) <= 0.0f) continue;
+          if (!sampleAreaLamp(scene, al, sp, sampler.next2D(), ls) || glm::dot(sp.ng, ls.wi) <= 0.0f)
+            continue;
           if (scene.accel->occluded(ls.shadowRay)) {
             blocked.store(true, std::memory_order_relaxed);
             return;

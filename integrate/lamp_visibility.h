@@ -22,9 +22,12 @@ namespace radray {
 
 /// What an element sees of one lamp, per element side (front: the side of ElementNode::n).
 enum class LampView : uint8_t {
-  Sampled = 0,  ///< not known (the element straddles the lamp's plane, too much in the way, or not a lamp this handles): sample it
-  Exact = 1,    ///< the part of the lamp on this side's half-space is known with at most kMaxBlockers triangles that can come between (none: it is seen whole)
-  Dark = 2,     ///< nothing of the lamp reaches this side (it is behind the element's plane, the element is behind a one-sided lamp's, or one blocker hides every lamp corner from every element corner)
+  Sampled = 0,  ///< not known (the element straddles the lamp's plane, too much in the way, or not a lamp
+                ///< this handles): sample it
+  Exact = 1,  ///< the part of the lamp on this side's half-space is known with at most kMaxBlockers triangles
+              ///< that can come between (none: it is seen whole)
+  Dark = 2,   ///< nothing of the lamp reaches this side (it is behind the element's plane, the element is
+             ///< behind a one-sided lamp's, or one blocker hides every lamp corner from every element corner)
 };
 
 /// The shaft test (Haines and Wallace 1994, "Shaft culling for efficient ray-cast
@@ -36,8 +39,8 @@ enum class LampView : uint8_t {
 /// shaft's faces, the triangle's normal, and cross products of edges); the ones that
 /// meet the shaft are the element's blockers. The test is conservative: a triangle is
 /// left out only when it misses the shaft or touches its boundary within 1e-6 of the
-/// shaft's size (at most 1e-3 of the element's width). It visits the hierarchy top down: a node's blockers are its children's
-/// candidates, and a node with none passes that to every node below it.
+/// shaft's size (at most 1e-3 of the element's width). It visits the hierarchy top down: a node's blockers
+/// are its children's candidates, and a node with none passes that to every node below it.
 ///
 /// With the blockers, the light of a flat lamp at a point x of the element is exact
 /// (exactIrradiance): each blocker, clipped to the cone from x over the lamp, is
@@ -47,9 +50,9 @@ enum class LampView : uint8_t {
 class LampVisibility {
  public:
   struct Stats {
-    uint64_t pairs = 0;        ///< leaf element sides x lamps classified
-    uint64_t whole = 0;        ///< Exact with no blockers: the whole lamp (its part on that side) is seen
-    uint64_t blocked = 0;      ///< Exact with blockers (area lamps: exact by clipping)
+    uint64_t pairs = 0;    ///< leaf element sides x lamps classified
+    uint64_t whole = 0;    ///< Exact with no blockers: the whole lamp (its part on that side) is seen
+    uint64_t blocked = 0;  ///< Exact with blockers (area lamps: exact by clipping)
     uint64_t dark = 0;
     uint64_t sampled = 0;
     uint64_t triangleTests = 0;  ///< blocker candidates tested against shafts
@@ -66,7 +69,8 @@ class LampVisibility {
 
   LampVisibility() = default;
   /// Runs in `context`'s arena.
-  LampVisibility(const PreparedScene& scene, const RadiositySolution& solution, const RenderContext& context = {});
+  LampVisibility(const PreparedScene& scene, const RadiositySolution& solution,
+                 const RenderContext& context = {});
 
   /// Area lamp `i` is a flat polygon of constant emission (AreaLight::planar, no
   /// emission map): exactIrradiance handles it.
@@ -85,8 +89,8 @@ class LampVisibility {
   /// samples of that lamp estimate. False (nothing set) when the view there is not Exact,
   /// x is on the lamp's plane, or the cut-out leaves too many pieces: then the caller
   /// samples the lamp.
-  bool exactIrradiance(size_t areaLamp, int32_t leaf, bool front, const Vec3& x, const Vec3& n, const Vec3& ng,
-                       Rgb& irradiance) const;
+  bool exactIrradiance(size_t areaLamp, int32_t leaf, bool front, const Vec3& x, const Vec3& n,
+                       const Vec3& ng, Rgb& irradiance) const;
   const Stats& stats() const { return mStats; }
   bool empty() const { return mAreaCount + mPointCount == 0; }
 
@@ -103,18 +107,19 @@ class LampVisibility {
     Rgb emission{0.0f};
     DVec3 o{0.0}, U{0.0}, V{0.0}, N{0.0};
     double offset = 0.0;
-    std::vector<DVec3> vertices;              ///< distinct
-    std::vector<std::array<DVec3, 3>> tris;   ///< world
+    std::vector<DVec3> vertices;                    ///< distinct
+    std::vector<std::array<DVec3, 3>> tris;         ///< world
     std::vector<std::array<glm::dvec2, 3>> tris2d;  ///< counter-clockwise in (U, V)
-    std::vector<DVec3> hull;                  ///< the polygon's convex hull, counter-clockwise in (U, V), world
-    bool convex = false;                      ///< the hull is the lamp (its area is the triangles'): one piece, its boundary's edges only
+    std::vector<DVec3> hull;  ///< the polygon's convex hull, counter-clockwise in (U, V), world
+    bool convex =
+        false;  ///< the hull is the lamp (its area is the triangles'): one piece, its boundary's edges only
     std::vector<glm::dvec2> hull2d;
   };
   const Entry& entry(int32_t node, size_t lamp, bool front) const;
 
   size_t mNodes = 0, mAreaCount = 0, mPointCount = 0;
   std::vector<FlatLamp> mLamps;
-  std::vector<Entry> mEntries;                ///< (node * (areas + points) + lamp) * 2 + side
+  std::vector<Entry> mEntries;  ///< (node * (areas + points) + lamp) * 2 + side
   std::vector<BlockerTriangle> mBlockers;
   Stats mStats;
 };
@@ -140,13 +145,15 @@ constexpr uint64_t kMaxSoftnessPairs = uint64_t(1) << 24;
 /// Shadow rays per lit side that must all reach the lamp for it to be soft.
 constexpr uint32_t kSoftnessRays = 64;
 struct LampSoftness {
-  LampSet soft;                        ///< the soft area lamps
-  std::vector<double> leastViewFactor; ///< per area lamp: the least F over the sides it lights (-1: none, or not judged)
-  std::vector<bool> judged;            ///< per area lamp: judged (false: too many pairs, or beyond kMaxLamps)
-  std::vector<uint64_t> litSides;      ///< per area lamp: element sides with F > kGrazingViewFactor
-  std::vector<uint64_t> filledSides;   ///< of those, with F >= kSoftViewFactor
-  std::vector<uint64_t> exponentSides; ///< of those, of a material with a Lambert exponent n_d != 1 (any: sharp)
-  std::vector<bool> occluded;          ///< per area lamp: some side it lights sees part of it blocked (sharp)
+  LampSet soft;  ///< the soft area lamps
+  std::vector<double>
+      leastViewFactor;  ///< per area lamp: the least F over the sides it lights (-1: none, or not judged)
+  std::vector<bool> judged;           ///< per area lamp: judged (false: too many pairs, or beyond kMaxLamps)
+  std::vector<uint64_t> litSides;     ///< per area lamp: element sides with F > kGrazingViewFactor
+  std::vector<uint64_t> filledSides;  ///< of those, with F >= kSoftViewFactor
+  std::vector<uint64_t>
+      exponentSides;           ///< of those, of a material with a Lambert exponent n_d != 1 (any: sharp)
+  std::vector<bool> occluded;  ///< per area lamp: some side it lights sees part of it blocked (sharp)
 };
 /// Runs in `context`'s arena.
 LampSoftness judgeLampSoftness(const PreparedScene& scene, const RadiositySolution& solution,

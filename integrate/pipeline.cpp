@@ -1,7 +1,8 @@
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <chrono>
 #include <functional>
-#include <fmt/format.h>
 
 #include "core/scene_desc.h"
 #include "core/text.h"
@@ -35,9 +36,12 @@ Shading parseShading(const RenderOptions& o) {
 ShadingModel parseShadingModel(const RenderOptions& o) {
   if (o.shading.empty()) return ShadingModel::Default;
   switch (parseName<ShadingMode>("shading", o.shading)) {
-    case ShadingMode::Flat: return ShadingModel::Flat;
-    case ShadingMode::Gouraud: return ShadingModel::Gouraud;
-    case ShadingMode::Phong: break;
+    case ShadingMode::Flat:
+      return ShadingModel::Flat;
+    case ShadingMode::Gouraud:
+      return ShadingModel::Gouraud;
+    case ShadingMode::Phong:
+      break;
   }
   return ShadingModel::Phong;
 }
@@ -48,7 +52,7 @@ struct MethodContext {
   const RenderOptions& options;
   const RenderJob& job;
   RunStats& stats;
-  Observer* observer;  ///< progress of the method's own set-up (the vertex gather)
+  Observer* observer;        ///< progress of the method's own set-up (the vertex gather)
   const ThreadArena& arena;  ///< the run's threads (options.threads)
   /// The hybrid's vertex gather: in, one loaded (options.vertexGatherFile); out, the one
   /// prepareHybridInputs made. Null for the other methods.
@@ -70,15 +74,17 @@ std::string describeSoftness(const PreparedScene& scene, const LampSoftness& sof
     const std::string id = "'" + scene.shapes[scene.areaLights[i].shape].id + "'";
     const bool isSoft = soft.soft.contains(i);
     std::string why;
-    if (!soft.judged[i]) why = i < LampVisibility::kMaxLamps ? "too many triangles to judge" : "beyond the first 64";
-    else if (soft.leastViewFactor[i] < 0.0) why = "lights no diffuse surface";
+    if (!soft.judged[i])
+      why = i < LampVisibility::kMaxLamps ? "too many triangles to judge" : "beyond the first 64";
+    else if (soft.leastViewFactor[i] < 0.0)
+      why = "lights no diffuse surface";
     else
-      why = fmt::format("{} of {} element sides it lights see it fill {:g} or more; least {:.3g}{}", soft.filledSides[i],
-                        soft.litSides[i], kSoftViewFactor, soft.leastViewFactor[i],
+      why = fmt::format("{} of {} element sides it lights see it fill {:g} or more; least {:.3g}{}",
+                        soft.filledSides[i], soft.litSides[i], kSoftViewFactor, soft.leastViewFactor[i],
                         soft.exponentSides[i] > 0
                             ? fmt::format("; {} have a Lambert exponent other than 1", soft.exponentSides[i])
                         : soft.occluded[i] ? std::string("; something stands between it and what it lights")
-                                                    : std::string());
+                                           : std::string());
     (isSoft ? softNames : sharpNames).push_back(id + " (" + why + ")");
   }
   auto list = [](const std::vector<std::string>& v) {
@@ -87,10 +93,13 @@ std::string describeSoftness(const PreparedScene& scene, const LampSoftness& sof
     if (v.size() > 4) out += fmt::format(" and {} more", v.size() - 4);
     return out;
   };
-  std::string out = softNames.empty() ? std::string("none") : fmt::format("modelled: {} of {} area lamp(s)", softNames.size(), scene.areaLights.size());
-  out += fmt::format(" (soft: every diffuse element side it lights sees it fill at least {:g} of its hemisphere; "
-                     "its direct light then comes from the gather, not per-pixel samples)",
-                     kSoftViewFactor);
+  std::string out = softNames.empty() ? std::string("none")
+                                      : fmt::format("modelled: {} of {} area lamp(s)", softNames.size(),
+                                                    scene.areaLights.size());
+  out += fmt::format(
+      " (soft: every diffuse element side it lights sees it fill at least {:g} of its hemisphere; "
+      "its direct light then comes from the gather, not per-pixel samples)",
+      kSoftViewFactor);
   if (!softNames.empty()) out += "; soft: " + list(softNames);
   if (!sharpNames.empty()) out += "; sharp, per pixel: " + list(sharpNames);
   return out;
@@ -139,8 +148,9 @@ HybridOptions prepareHybridInputs(const MethodContext& c) {
       c.stats.decisions.emplace_back("soft lamps", describeSoftness(c.scene, soft));
     } else {
       c.stats.decisions.emplace_back(
-          "soft lamps", "skipped: without a gather (--vertex-gather 0) the hybrid reads the elements, whose "
-                        "direct light is not kept per lamp: every area lamp is sampled per pixel");
+          "soft lamps",
+          "skipped: without a gather (--vertex-gather 0) the hybrid reads the elements, whose "
+          "direct light is not kept per lamp: every area lamp is sampled per pixel");
     }
   }
   std::shared_ptr<const VertexGather> given = c.vertexGather ? *c.vertexGather : nullptr;
@@ -193,7 +203,8 @@ const std::vector<Method>& methods() {
                            : EdgeKind::Polygons;
          return std::make_unique<RadiosityDisplayIntegrator>(c.scene, c.solution, o);
        }},
-      {"hybrid", "radiosity for diffuse interreflection + ray tracing for lamps, highlights and mirrors", true,
+      {"hybrid", "radiosity for diffuse interreflection + ray tracing for lamps, highlights and mirrors",
+       true,
        [](const MethodContext& c) {
          return std::make_unique<HybridIntegrator>(c.scene, c.solution, prepareHybridInputs(c));
        }},
@@ -222,9 +233,15 @@ RadiosityOptions radiosityOptions(const RenderOptions& o, uint64_t seed, bool fo
     r.bfEpsilon = kGatherLinkEpsilon;
   }
   switch (parseName<SolverKind>("solver", o.solver)) {
-    case SolverKind::Dense: r.method = RadiosityMethod::Dense; break;
-    case SolverKind::Progressive: r.method = RadiosityMethod::Progressive; break;
-    case SolverKind::Hierarchical: r.method = RadiosityMethod::Hierarchical; break;
+    case SolverKind::Dense:
+      r.method = RadiosityMethod::Dense;
+      break;
+    case SolverKind::Progressive:
+      r.method = RadiosityMethod::Progressive;
+      break;
+    case SolverKind::Hierarchical:
+      r.method = RadiosityMethod::Hierarchical;
+      break;
   }
   if (o.maxElements > 0 && o.elements > o.maxElements)
     throw Error("element budget " + std::to_string(o.elements) + " exceeds the limit of " +
@@ -260,7 +277,8 @@ void checkLimits(const SceneDesc& desc, const RenderOptions& o) {
 /// Loads and prepares a scene, reporting its warnings; `given`, when set, is the scene
 /// already loaded (renderSceneDesc), `scenePath` then only its name.
 std::unique_ptr<PreparedScene> loadAndPrepare(const std::string& scenePath, const RenderOptions& options,
-                                              Observer* observer, RunStats& stats, SceneDesc* given = nullptr) {
+                                              Observer* observer, RunStats& stats,
+                                              SceneDesc* given = nullptr) {
   auto t0 = Clock::now();
   SceneDesc desc = given ? std::move(*given) : loadScene(scenePath);
   stats.addStage("load", since(t0));
@@ -308,12 +326,12 @@ std::unique_ptr<RadiositySolution> solveOrLoad(const PreparedScene& scene, const
   if (forVertexGather)
     stats.decisions.emplace_back(
         "radiosity solve",
-        fmt::format("{} elements, link epsilon {:g}{}: read through the hybrid's gather at the vertices", ro.elementBudget,
-                    ro.bfEpsilon,
-                    options.elements > 0 || options.linkEpsilon > 0.0 ? " (as asked)"
-                                                                       : fmt::format(" (the radiosity display's: {}, {:g})",
-                                                                                     RadiosityOptions{}.elementBudget,
-                                                                                     RadiosityOptions{}.bfEpsilon)));
+        fmt::format("{} elements, link epsilon {:g}{}: read through the hybrid's gather at the vertices",
+                    ro.elementBudget, ro.bfEpsilon,
+                    options.elements > 0 || options.linkEpsilon > 0.0
+                        ? " (as asked)"
+                        : fmt::format(" (the radiosity display's: {}, {:g})",
+                                      RadiosityOptions{}.elementBudget, RadiosityOptions{}.bfEpsilon)));
   return solveRadiosity(scene, ro, observer, stats);
 }
 
@@ -354,7 +372,7 @@ StagedScene stageLoad(const std::string& scenePath, SceneDesc* given, const Rend
   s.options = options;
   s.arena = ThreadArena(options.threads);
   s.scene = loadAndPrepare(scenePath, options, observer, stats, given);
-  const std::string name = !options.method.empty()          ? options.method
+  const std::string name = !options.method.empty()           ? options.method
                            : !s.scene->render.method.empty() ? s.scene->render.method
                                                              : defaultMethod();
   const Method* method = find(name);
@@ -382,8 +400,9 @@ StagedScene stageLoad(const std::string& scenePath, SceneDesc* given, const Rend
   // other method gets the renderer's overlay of the input polygons' edges.
   if (options.meshLines > 0.0f && s.kind != RenderMethod::Radiosity) {
     if (options.meshEdges == "elements")
-      throw Error("--mesh-edges elements needs --method radiosity (the other methods draw polygon edges: "
-                  "--mesh-edges polygons)");
+      throw Error(
+          "--mesh-edges elements needs --method radiosity (the other methods draw polygon edges: "
+          "--mesh-edges polygons)");
     job.meshLines = options.meshLines;
   }
   s.needs = analyzeScene(*s.scene);
@@ -393,8 +412,8 @@ StagedScene stageLoad(const std::string& scenePath, SceneDesc* given, const Rend
   if (!options.vertexGatherFile.empty()) {
     // A gather belongs to the solution it was gathered over: only with that solution's file.
     if (s.kind != RenderMethod::Hybrid)
-      throw Error("a vertex gather file ('" + options.vertexGatherFile + "') is read by method hybrid only, not " +
-                  name);
+      throw Error("a vertex gather file ('" + options.vertexGatherFile +
+                  "') is read by method hybrid only, not " + name);
     if (options.solution.empty())
       throw Error("a vertex gather file ('" + options.vertexGatherFile +
                   "') needs the solution file it was gathered over (--solution)");
@@ -420,8 +439,8 @@ void stageSolve(StagedScene& s, Observer* observer, RunStats& stats) {
   }
   const auto& all = methods();
   const auto it = std::find_if(all.begin(), all.end(), [&](const Method& m) { return m.name == s.method; });
-  s.integrator = it->make(MethodContext{*s.scene, s.solution.get(), s.options, s.job, stats, observer, s.arena,
-                                        s.kind == RenderMethod::Hybrid ? &s.gather : nullptr});
+  s.integrator = it->make(MethodContext{*s.scene, s.solution.get(), s.options, s.job, stats, observer,
+                                        s.arena, s.kind == RenderMethod::Hybrid ? &s.gather : nullptr});
 }
 
 Image stageRender(const StagedScene& s, const RenderJob& job, Observer* observer, RunStats& stats) {
@@ -446,7 +465,8 @@ StagedScene startSession(const std::string& scenePath, const RenderOptions& opti
 }
 
 /// renderScene and renderSceneDesc: `given`, when set, is the scene already loaded.
-RenderResult renderFrom(const std::string& name, SceneDesc* given, const RenderOptions& options, Observer* observer) {
+RenderResult renderFrom(const std::string& name, SceneDesc* given, const RenderOptions& options,
+                        Observer* observer) {
   RenderResult result;
   const StagedScene s = startSession(name, options, observer, result.stats, given);
   RenderJob job = s.job;
@@ -493,15 +513,15 @@ RunStats renderViews(const std::string& scenePath, const std::string& viewsPath,
   return stats;
 }
 
-RunStats solveScene(const std::string& scenePath, const RenderOptions& options, const std::string& solutionPath,
-                    Observer* observer) {
+RunStats solveScene(const std::string& scenePath, const RenderOptions& options,
+                    const std::string& solutionPath, Observer* observer) {
   RunStats stats;
   stats.scene = scenePath;
   stats.method = "solve";
   const auto scene = loadAndPrepare(scenePath, options, observer, stats);
   // For `render --solution`, whose default method is the hybrid: its solve's defaults.
-  auto sol = solveRadiosity(*scene, radiosityOptions(options, options.seed.value_or(scene->render.seed), true),
-                            observer, stats);
+  auto sol = solveRadiosity(
+      *scene, radiosityOptions(options, options.seed.value_or(scene->render.seed), true), observer, stats);
   const auto t0 = Clock::now();
   sol->save(solutionPath);
   stats.addStage("write", since(t0));
@@ -516,7 +536,8 @@ RunStats solveScene(const std::string& scenePath, const RenderOptions& options, 
     RenderJob job;
     job.seed = options.seed.value_or(scene->render.seed);
     std::shared_ptr<const VertexGather> gather;
-    prepareHybridInputs(MethodContext{*scene, sol.get(), ho, job, stats, observer, ThreadArena(options.threads), &gather});
+    prepareHybridInputs(
+        MethodContext{*scene, sol.get(), ho, job, stats, observer, ThreadArena(options.threads), &gather});
     const auto t1 = Clock::now();
     gather->save(options.vertexGatherOut);
     stats.addStage("write vertex gather", since(t1));
@@ -524,8 +545,8 @@ RunStats solveScene(const std::string& scenePath, const RenderOptions& options, 
   return stats;
 }
 
-SolvedScene loadPrepareAndSolve(const std::string& scenePath, const RenderOptions& options, Observer* observer,
-                                RunStats& stats) {
+SolvedScene loadPrepareAndSolve(const std::string& scenePath, const RenderOptions& options,
+                                Observer* observer, RunStats& stats) {
   stats.scene = scenePath;
   if (options.threads < 0) throw Error("threads must not be negative");
   SolvedScene out;

@@ -26,11 +26,11 @@ RenderResult renderSceneDesc(SceneDesc desc, const std::string& name, const Rend
 /// integrator made (stageSolve); rendered by stageRender any number of times.
 struct StagedScene {
   std::unique_ptr<PreparedScene> scene;
-  RenderOptions options;      ///< what the stages were asked for
-  std::string method;         ///< the method resolved (options, else the scene's, else the default)
+  RenderOptions options;  ///< what the stages were asked for
+  std::string method;     ///< the method resolved (options, else the scene's, else the default)
   RenderMethod kind = RenderMethod::Hybrid;  ///< the same, typed
-  bool needsSolution = false; ///< the method reads a radiosity solution
-  RenderJob job;              ///< the scene's view at its film size
+  bool needsSolution = false;                ///< the method reads a radiosity solution
+  RenderJob job;                             ///< the scene's view at its film size
   /// The threads every parallel stage of this scene runs in (options.threads): the
   /// render context's arena, built once (RenderContext, raytrace/render_context.h).
   ThreadArena arena;
@@ -46,8 +46,8 @@ struct StagedScene {
 
 /// Checks the options, loads (or takes `given`) and prepares the scene, resolves the
 /// method and analyses the scene. Stages and decisions go to `stats`.
-StagedScene stageLoad(const std::string& name, SceneDesc* given, const RenderOptions& options, Observer* observer,
-                      RunStats& stats);
+StagedScene stageLoad(const std::string& name, SceneDesc* given, const RenderOptions& options,
+                      Observer* observer, RunStats& stats);
 /// Solves (or loads options.solution) where the plan wants it and makes the integrator
 /// (the hybrid's lamp visibility, soft lamps and vertex gather happen here). Once. A
 /// solution already in s.solution (another MPI rank's, docs/mpi.md) is used as it is.
@@ -66,7 +66,7 @@ struct SolvedScene {
 /// Loads, prepares and solves (or loads the solution file of) `scenePath` the way
 /// `solveScene` does: scene warnings to the observer and the stats, stages "load",
 /// "prepare", "radiosity" (or "load solution").
-SolvedScene loadPrepareAndSolve(const std::string& scenePath, const RenderOptions& options, Observer* observer,
-                                RunStats& stats);
+SolvedScene loadPrepareAndSolve(const std::string& scenePath, const RenderOptions& options,
+                                Observer* observer, RunStats& stats);
 
 }  // namespace radray

@@ -27,8 +27,10 @@ constexpr const char* kHeader = "x,y,z,nx,ny,nz";
 std::vector<std::string> splitCommas(const std::string& s) {
   std::vector<std::string> out(1);
   for (char c : s) {
-    if (c == ',') out.emplace_back();
-    else out.back() += c;
+    if (c == ',')
+      out.emplace_back();
+    else
+      out.back() += c;
   }
   return out;
 }
@@ -63,7 +65,8 @@ std::vector<ProbePoint> readProbePoints(const std::string& path) {
     if (trimmed(line).empty()) continue;
     const std::vector<std::string> cells = splitCommas(line);
     if (cells.size() != 6)
-      throw Error(where + std::to_string(lineNo) + ": expected 6 comma-separated numbers (x,y,z,nx,ny,nz), got " +
+      throw Error(where + std::to_string(lineNo) +
+                  ": expected 6 comma-separated numbers (x,y,z,nx,ny,nz), got " +
                   std::to_string(cells.size()) + " fields");
     double v[6];
     for (int i = 0; i < 6; ++i) {
@@ -80,14 +83,15 @@ std::vector<ProbePoint> readProbePoints(const std::string& path) {
     const glm::dvec3 n(v[3], v[4], v[5]);
     const double len = glm::length(n);
     if (!(len > 1e-12) || !std::isfinite(len))
-      throw Error(where + std::to_string(lineNo) + ": the normal (" + trimmed(cells[3]) + ", " + trimmed(cells[4]) +
-                  ", " + trimmed(cells[5]) + ") has zero length");
+      throw Error(where + std::to_string(lineNo) + ": the normal (" + trimmed(cells[3]) + ", " +
+                  trimmed(cells[4]) + ", " + trimmed(cells[5]) + ") has zero length");
     ProbePoint p;
     p.p = Vec3(static_cast<float>(v[0]), static_cast<float>(v[1]), static_cast<float>(v[2]));
     p.n = Vec3(n / len);
     points.push_back(p);
   }
-  if (!header) throw Error(where + "1: the header must be exactly '" + std::string(kHeader) + "', got an empty file");
+  if (!header)
+    throw Error(where + "1: the header must be exactly '" + std::string(kHeader) + "', got an empty file");
   if (points.empty()) throw Error(where + std::to_string(lineNo) + ": no points after the header");
   return points;
 }
@@ -100,7 +104,8 @@ std::vector<ProbeValue> probeIrradiance(const PreparedScene& scene, const Radios
   const Vec3 ext = scene.boundsMax - scene.boundsMin;
   const float sceneSize = std::max({std::abs(ext.x), std::abs(ext.y), std::abs(ext.z), 1e-6f});
   const int directN = std::max(1, settings.directSamples);
-  const int grid = std::max(1, static_cast<int>(std::ceil(std::sqrt(double(std::max(1, settings.gatherRays))))));
+  const int grid =
+      std::max(1, static_cast<int>(std::ceil(std::sqrt(double(std::max(1, settings.gatherRays))))));
   Material white;  // Lambertian, k_d = 1: reflected radiance = irradiance / pi
   white.kd = Rgb(1.0f);
 
@@ -163,8 +168,8 @@ std::string probeCsv(const std::vector<ProbePoint>& points, const std::vector<Pr
     const Vec3& p = points[i].p;
     const Rgb& d = values[i].direct;
     const Rgb& r = values[i].indirect;
-    std::snprintf(buf, sizeof buf, "%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g\n", p.x, p.y, p.z, d[0], d[1], d[2],
-                  r[0], r[1], r[2]);
+    std::snprintf(buf, sizeof buf, "%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g\n", p.x, p.y, p.z, d[0],
+                  d[1], d[2], r[0], r[1], r[2]);
     out += buf;
   }
   return out;
@@ -185,8 +190,9 @@ RunStats probeScene(const std::string& scenePath, const RenderOptions& options, 
   ps.seed = stats.seed;
   RayCounters rc;
   const auto t0 = std::chrono::steady_clock::now();
-  const std::vector<ProbeValue> values = probeIrradiance(*solved.scene, solved.solution.get(), points, ps, rc,
-                                                         RenderContext{ThreadArena(options.threads), observer, &stats});
+  const std::vector<ProbeValue> values =
+      probeIrradiance(*solved.scene, solved.solution.get(), points, ps, rc,
+                      RenderContext{ThreadArena(options.threads), observer, &stats});
   stats.addStage("probe", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
   stats.add("probe.points", points.size());
   stats.add("rays.probe_shadow", rc.shadow);

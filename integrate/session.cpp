@@ -383,9 +383,8 @@ Frame Session::render(const FrameOptions& frame) {
   Frame out;
   if (!(frame.timeBudget >= 0.0)) throw Error("render: the time budget must not be negative");
   if (frame.timeBudget > 0.0) {
-    Image img =
-        renderWithinBudget(*s.scene, *s.integrator, job, frame.timeBudget,
-                           RenderContext{s.arena, &mImpl->observer, &out.stats});
+    Image img = renderWithinBudget(*s.scene, *s.integrator, job, frame.timeBudget,
+                                   RenderContext{s.arena, &mImpl->observer, &out.stats});
     out.stats.spp = std::stoi(img.metadata()["spp"]);
     out.image = std::move(img);
   } else {
@@ -435,8 +434,9 @@ void Session::saveSolution(const std::string& path) const {
 
 void Session::saveVertexGather(const std::string& path) const {
   if (!mImpl->staged.gather)
-    throw Error("saveVertexGather: the session holds no vertex gather (solve first; method " + mImpl->staged.method +
-                (mImpl->staged.kind == RenderMethod::Hybrid ? " with the vertex gather on" : " gathers none") + ")");
+    throw Error(
+        "saveVertexGather: the session holds no vertex gather (solve first; method " + mImpl->staged.method +
+        (mImpl->staged.kind == RenderMethod::Hybrid ? " with the vertex gather on" : " gathers none") + ")");
   mImpl->staged.gather->save(path);
 }
 

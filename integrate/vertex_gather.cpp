@@ -148,7 +148,8 @@ std::shared_ptr<const VertexGather> VertexGather::fromBytes(const std::string& b
   in.pod(st.shadowRays);
   if (fans != solution.fans().size() || fingerprint != fingerprintSolution(solution))
     throw Error("vertex gather file '" + name + "' was gathered over another radiosity solution (" +
-                std::to_string(fans) + " vertex fans; this solution has " + std::to_string(solution.fans().size()) +
+                std::to_string(fans) + " vertex fans; this solution has " +
+                std::to_string(solution.fans().size()) +
                 (fans == solution.fans().size() ? ", with other values" : "") + "): gather again");
   if (leaves != 0 && leaves != solution.leaves().size()) in.corrupt();
   auto read = [&](uint64_t count) {
@@ -166,7 +167,8 @@ std::shared_ptr<const VertexGather> VertexGather::fromBytes(const std::string& b
   return std::make_shared<const VertexGather>(solution, std::move(values), std::move(means), st);
 }
 
-std::shared_ptr<const VertexGather> VertexGather::load(const std::string& path, const RadiositySolution& solution) {
+std::shared_ptr<const VertexGather> VertexGather::load(const std::string& path,
+                                                       const RadiositySolution& solution) {
   std::ifstream file(path, std::ios::binary);
   if (!file) throw Error("cannot open vertex gather file '" + path + "'");
   std::ostringstream bytes;

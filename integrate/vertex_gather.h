@@ -14,11 +14,11 @@ namespace radray {
 
 /// What gatherAtVertices counted.
 struct VertexGatherStats {
-  size_t points = 0;     ///< fan sides gathered
-  size_t leafSides = 0;  ///< leaf sides whose means were gathered
-  uint64_t leafRays = 0; ///< their rays (with their area: VertexGatherOptions::leafMeans)
+  size_t points = 0;      ///< fan sides gathered
+  size_t leafSides = 0;   ///< leaf sides whose means were gathered
+  uint64_t leafRays = 0;  ///< their rays (with their area: VertexGatherOptions::leafMeans)
   uint32_t raysPerPoint = 0;
-  uint64_t rays = 0;     ///< gather rays
+  uint64_t rays = 0;  ///< gather rays
   uint64_t shadowRays = 0;
 };
 
@@ -32,9 +32,9 @@ uint64_t fingerprintSolution(const RadiositySolution& solution);
 /// (T-vertices as for the solution's own vertex values) plus a bubble sqrt(27 w0 w1 w2) A,
 /// zero on the leaf's edges (the interpolant stays continuous), with A set so that the
 /// interpolant's mean over the leaf is the gathered mean M: A = (M - mean of the corners)
-/// / 0.62187 (the bubble's mean). Corners alone read the lower irradiance at corners and edges (beside walls and
-/// frames, under furniture) into the elements' middles (docs/hybrid.md, "The vertex
-/// gather"). Immutable; share it with std::shared_ptr<const VertexGather>.
+/// / 0.62187 (the bubble's mean). Corners alone read the lower irradiance at corners and edges (beside walls
+/// and frames, under furniture) into the elements' middles (docs/hybrid.md, "The vertex gather"). Immutable;
+/// share it with std::shared_ptr<const VertexGather>.
 class VertexGather {
  public:
   /// `perFanSide`: index 2 fan + side, size 2 solution.fans().size(); `leafMeans`: the
@@ -45,8 +45,9 @@ class VertexGather {
   /// shrinkage), so that a difference that is only the mean's noise does not show as a
   /// blot per element. leafMeans() are the shrunk means. Throws Error for other sizes.
   /// The solution is read, not kept (a gather may outlive it).
-  VertexGather(const RadiositySolution& solution, std::vector<Rgb> perFanSide, std::vector<Rgb> leafMeans = {},
-               VertexGatherStats stats = {}, const std::vector<float>& meanVariances = {});
+  VertexGather(const RadiositySolution& solution, std::vector<Rgb> perFanSide,
+               std::vector<Rgb> leafMeans = {}, VertexGatherStats stats = {},
+               const std::vector<float>& meanVariances = {});
 
   /// The gathered value at `at` (a place in the solution it was made for): Gouraud with
   /// the bubble, or flat (the leaf's mean). False off the solution.

@@ -544,7 +544,8 @@ PYBIND11_MODULE(radray, m) {
           "callback(radray.Progress) with stage, fraction, elapsed, eta; raising in it cancels the work")
       .def("save_solution", [](PySession& s, const std::string& path) { s.session->saveSolution(path); })
       .def(
-          "save_vertex_gather", [](PySession& s, const std::string& path) { s.session->saveVertexGather(path); },
+          "save_vertex_gather",
+          [](PySession& s, const std::string& path) { s.session->saveVertexGather(path); },
           "Write the hybrid's gather at the vertices (read back with solution=..., vertex_gather_file=...)")
       .def_property_readonly("lamp_count", [](PySession& s) { return s.session->lampCount(); })
       .def(

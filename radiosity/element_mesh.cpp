@@ -97,7 +97,8 @@ uint8_t inheritedContactEdges(const ElementNode& parent, const ElementNode& chil
     for (int k = 0; k < 3; ++k) {
       if (!(parent.contactEdges & (1u << k))) continue;
       const int opp = (k + 2) % 3;
-      if (std::abs(l[j][opp]) < 1e-4 && std::abs(l[(j + 1) % 3][opp]) < 1e-4) bits |= static_cast<uint8_t>(1u << j);
+      if (std::abs(l[j][opp]) < 1e-4 && std::abs(l[(j + 1) % 3][opp]) < 1e-4)
+        bits |= static_cast<uint8_t>(1u << j);
     }
   return bits;
 }
@@ -175,11 +176,14 @@ ElementMesh::BudgetArea ElementMesh::budgetArea(const PreparedScene& scene) {
   const size_t q = faces.size() * 99 / 100;
   std::nth_element(areas.begin(), areas.begin() + static_cast<std::ptrdiff_t>(q), areas.end());
   const double outlier = kDetailOutlierRatio * double(areas[q]);
-  auto corner = [&](const Face& f, int k) { return scene.shapes[f.shape].positions[scene.shapes[f.shape].indices[f.prim][k]]; };
+  auto corner = [&](const Face& f, int k) {
+    return scene.shapes[f.shape].positions[scene.shapes[f.shape].indices[f.prim][k]];
+  };
   DVec3 lo(std::numeric_limits<double>::infinity()), hi(-std::numeric_limits<double>::infinity());
   for (const Face& f : faces)
     if (f.area <= outlier)
-      for (int k = 0; k < 3; ++k) lo = glm::min(lo, DVec3(corner(f, k))), hi = glm::max(hi, DVec3(corner(f, k)));
+      for (int k = 0; k < 3; ++k)
+        lo = glm::min(lo, DVec3(corner(f, k))), hi = glm::max(hi, DVec3(corner(f, k)));
   // The outliers' corners near the detail (a room's walls around its furniture) widen it.
   const double reach = 0.5 * glm::length(hi - lo);
   DVec3 lo2 = lo, hi2 = hi;
@@ -294,12 +298,12 @@ ElementMesh::ElementMesh(const PreparedScene& scene, const ElementMeshOptions& o
       if (s < contacts.size() && t < contacts[s].size() && !contacts[s][t].empty()) {
         const size_t unmeshed = meshAlongContacts(id, contacts[s][t], options.maxAspect, 0);
         if (unmeshed > 0)
-          mDiagnostics.push_back({shape.loc, "shape '" + shape.id + "' triangle " + std::to_string(t) + ": " +
-                                                 std::to_string(contacts[s][t].size()) + " contact segments: " +
-                                                 std::to_string(unmeshed) + " tiles of 1/" +
-                                                 std::to_string(1 << kMaxTileDepth) +
-                                                 " its size still hold over " + std::to_string(kMaxContactSegments) +
-                                                 " and are meshed without contact lines"});
+          mDiagnostics.push_back(
+              {shape.loc, "shape '" + shape.id + "' triangle " + std::to_string(t) + ": " +
+                              std::to_string(contacts[s][t].size()) +
+                              " contact segments: " + std::to_string(unmeshed) + " tiles of 1/" +
+                              std::to_string(1 << kMaxTileDepth) + " its size still hold over " +
+                              std::to_string(kMaxContactSegments) + " and are meshed without contact lines"});
         continue;
       }
       splitAspect(id, options.maxAspect, 0);
@@ -318,7 +322,8 @@ ElementMesh::ElementMesh(const PreparedScene& scene, const ElementMeshOptions& o
   }
 }
 
-size_t ElementMesh::meshAlongContacts(int32_t id, const std::vector<BarySegment>& segs, float maxAspect, int depth) {
+size_t ElementMesh::meshAlongContacts(int32_t id, const std::vector<BarySegment>& segs, float maxAspect,
+                                      int depth) {
   const ElementNode n = mRaw.nodes[id];
   // The node's own contact segments, in the input triangle's barycentrics.
   std::vector<BarySegment> mine;
@@ -342,7 +347,8 @@ size_t ElementMesh::meshAlongContacts(int32_t id, const std::vector<BarySegment>
         const glm::dvec3 l = bary2(n.bary, mine[k][e]);
         local[k][e] = Vec2(static_cast<float>(l.y), static_cast<float>(l.z));
       }
-    mRaw.nodes[id].contactEdges = edgesOnSegments({Vec2(0.0f, 0.0f), Vec2(1.0f, 0.0f), Vec2(0.0f, 1.0f)}, local);
+    mRaw.nodes[id].contactEdges =
+        edgesOnSegments({Vec2(0.0f, 0.0f), Vec2(1.0f, 0.0f), Vec2(0.0f, 1.0f)}, local);
     const auto tris = triangulateWithConstraints(n.p, local);
     if (tris.size() <= 1) {
       splitAspect(id, maxAspect, 0);
@@ -386,7 +392,9 @@ size_t ElementMesh::meshAlongContacts(int32_t id, const std::vector<BarySegment>
   // (level 0, not patches): they are tiles of the input triangle, as the CDT's are.
   // The tiles inherit their edges' contact bits from the triangle's (subdivide); a
   // tile's own come from its triangulation.
-  if (depth == 0) mRaw.nodes[id].contactEdges = edgesOnSegments({Vec2(0.0f, 0.0f), Vec2(1.0f, 0.0f), Vec2(0.0f, 1.0f)}, mine);
+  if (depth == 0)
+    mRaw.nodes[id].contactEdges =
+        edgesOnSegments({Vec2(0.0f, 0.0f), Vec2(1.0f, 0.0f), Vec2(0.0f, 1.0f)}, mine);
   const int32_t first = subdivide(id);
   for (int c = 0; c < 4; ++c) mRaw.nodes[first + c].level = 0;
   size_t unmeshed = 0;
@@ -409,7 +417,8 @@ void ElementMesh::splitAspect(int32_t i, float maxAspect, int depth) {
   // element is about that long; the clusters carry what is finer). 1.5: the two triangles
   // of a trapezoid cut that long have a diagonal a little longer.
   const float floor2 = 2.25f * mPatchLength * mPatchLength;
-  if (aspectOf(n) <= maxAspect || longestEdge2(n) <= std::max(4.0f * mWidth * mWidth, floor2) || depth >= 200) {
+  if (aspectOf(n) <= maxAspect || longestEdge2(n) <= std::max(4.0f * mWidth * mWidth, floor2) ||
+      depth >= 200) {
     mRaw.nodes[i].isPatch = true;
     mRaw.patches.push_back(i);
     return;
@@ -452,7 +461,8 @@ void ElementMesh::splitAspect(int32_t i, float maxAspect, int depth) {
     const Vec3 mid = 0.5f * (n.p[p] + n.p[q]);
     const float h = glm::length(n.p[r] - mid);
     const float t = std::min(0.5f, std::max(std::sqrt(len2[ks]), mPatchLength) / h);
-    const Vec3 cp[5] = {n.p[p], n.p[q], n.p[r], n.p[p] + t * (n.p[r] - n.p[p]), n.p[q] + t * (n.p[r] - n.p[q])};
+    const Vec3 cp[5] = {n.p[p], n.p[q], n.p[r], n.p[p] + t * (n.p[r] - n.p[p]),
+                        n.p[q] + t * (n.p[r] - n.p[q])};
     const Vec2 cb[5] = {n.bary[p], n.bary[q], n.bary[r], n.bary[p] + t * (n.bary[r] - n.bary[p]),
                         n.bary[q] + t * (n.bary[r] - n.bary[q])};
     const int c0[3] = {0, 1, 4}, c1[3] = {0, 4, 3}, c2[3] = {3, 4, 2};  // p q q', p q' p', p' q' r
@@ -464,7 +474,8 @@ void ElementMesh::splitAspect(int32_t i, float maxAspect, int depth) {
   for (const ElementNode& k : kids) addNode(k);
   mRaw.nodes[i].firstChild = first;
   mRaw.nodes[i].childCount = static_cast<uint8_t>(kids.size());
-  for (int32_t c = 0; c < static_cast<int32_t>(kids.size()); ++c) splitAspect(first + c, maxAspect, depth + 1);
+  for (int32_t c = 0; c < static_cast<int32_t>(kids.size()); ++c)
+    splitAspect(first + c, maxAspect, depth + 1);
 }
 
 // Midpoint subdivision: which of a child's edges lie on the parent's edge of the same
@@ -478,7 +489,8 @@ int32_t ElementMesh::subdivide(int32_t i) {
   const Vec2 b01 = 0.5f * (n.bary[0] + n.bary[1]), b12 = 0.5f * (n.bary[1] + n.bary[2]),
              b20 = 0.5f * (n.bary[2] + n.bary[0]);
   const Vec3 cp[4][3] = {{n.p[0], m01, m20}, {m01, n.p[1], m12}, {m20, m12, n.p[2]}, {m01, m12, m20}};
-  const Vec2 cb[4][3] = {{n.bary[0], b01, b20}, {b01, n.bary[1], b12}, {b20, b12, n.bary[2]}, {b01, b12, b20}};
+  const Vec2 cb[4][3] = {
+      {n.bary[0], b01, b20}, {b01, n.bary[1], b12}, {b20, b12, n.bary[2]}, {b01, b12, b20}};
   const int32_t first = static_cast<int32_t>(mRaw.nodes.size());
   for (int c = 0; c < 4; ++c) {
     ElementNode ch = n;
@@ -592,7 +604,8 @@ Vec2 ElementMesh::baryOf(uint32_t shape, uint32_t prim, const Vec3& p) const {
   const double r1 = glm::dot(e1, d), r2 = glm::dot(e2, d);
   const double det = a11 * a22 - a12 * a12;
   if (!(det > 0.0)) return Vec2(1.0f / 3.0f);
-  return Vec2(static_cast<float>((a22 * r1 - a12 * r2) / det), static_cast<float>((a11 * r2 - a12 * r1) / det));
+  return Vec2(static_cast<float>((a22 * r1 - a12 * r2) / det),
+              static_cast<float>((a11 * r2 - a12 * r1) / det));
 }
 
 bool ElementMesh::polygonEdge(uint32_t shape, uint32_t prim, int k) const {

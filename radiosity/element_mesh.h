@@ -27,7 +27,8 @@ struct ElementNode {
   float area = 0.0f;         ///< m^2
   int32_t parent = kNoNode;
   int32_t firstChild = kNoNode;  ///< children are stored contiguously
-  uint8_t childCount = 0;        ///< 0 (leaf), 2 or 3 (aspect split), 4 (subdivision), or the triangles of a contact-line CDT (<= 255)
+  uint8_t childCount = 0;        ///< 0 (leaf), 2 or 3 (aspect split), 4 (subdivision), or the triangles of a
+                                 ///< contact-line CDT (<= 255)
   uint8_t level = 0;             ///< 4-way subdivisions below the root patch
   bool isPatch = false;          ///< a root patch: aspect ratio bounded, level 0
   /// Bit k set: edge k (corner k to corner k+1) lies on a contact line (mesher_cdt.h).
@@ -45,14 +46,14 @@ struct ElementMeshOptions {
   /// Caps (an angle > 120 degrees) are split at the altitude's foot into two needles;
   /// needles lose, one after another, trapezoids as long as their short end is wide.
   float maxAspect = 4.0f;
-  double maxElementArea = 0.0; ///< m^2: subdivide patches uniformly down to this; 0: no uniform subdivision
+  double maxElementArea = 0.0;  ///< m^2: subdivide patches uniformly down to this; 0: no uniform subdivision
   /// m: a piece of an aspect split whose longest edge is at most this is a patch, however
   /// thin, and a needle is cut into pieces at least this long. Without the floor, a needle
   /// is cut into pieces as long as it is wide: the classroom's 124-triangle curtain rail
   /// made 3.1 million patches (10.3 million for its 103,830 triangles), far below the
   /// solver's finest element, which its clusters then had to carry. 0: no floor.
   double patchLength = 0.0;
-  int maxLevel = 12;           ///< deepest 4-way subdivision below a patch
+  int maxLevel = 12;  ///< deepest 4-way subdivision below a patch
   /// Contact lines (where another shape's faces meet an input triangle's plane, e.g. a
   /// box standing on a floor) become constraints of a constrained Delaunay triangulation
   /// of the triangle (radiosity/mesher_cdt.h), whose triangles are then aspect-split into
@@ -153,7 +154,7 @@ class ElementMesh {
   size_t meshAlongContacts(int32_t i, const std::vector<BarySegment>& segs, float maxAspect, int depth);
 
   Raw mRaw;
-  float mWidth = 0.0f;  ///< smallest altitude of the input triangle being split
+  float mWidth = 0.0f;        ///< smallest altitude of the input triangle being split
   float mPatchLength = 0.0f;  ///< ElementMeshOptions::patchLength
   std::vector<Diagnostic> mDiagnostics;
 };

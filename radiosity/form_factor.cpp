@@ -1,11 +1,10 @@
 #include "radiosity/form_factor.h"
 
-#include <stdexcept>
-
 #include <algorithm>
 #include <array>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 
 #include "raytrace/lights.h"
 #include "raytrace/sampler.h"
@@ -51,10 +50,14 @@ TriangleRule makeRule(int points) {
 const TriangleRule& triangleRule(int points) {
   static const TriangleRule r1 = makeRule(1), r3 = makeRule(3), r6 = makeRule(6), r7 = makeRule(7);
   switch (points) {
-    case 1: return r1;
-    case 3: return r3;
-    case 6: return r6;
-    default: return r7;
+    case 1:
+      return r1;
+    case 3:
+      return r3;
+    case 6:
+      return r6;
+    default:
+      return r7;
   }
 }
 
@@ -126,14 +129,17 @@ float paneVisibility(const PreparedScene& scene, const Ray& shadowRay) {
 }
 
 SurfacePoint nodeSurfacePoint(const PreparedScene& scene, const ElementNode& n, const glm::dvec3& l) {
-  const glm::dvec2 b = l.x * glm::dvec2(n.bary[0]) + l.y * glm::dvec2(n.bary[1]) + l.z * glm::dvec2(n.bary[2]);
+  const glm::dvec2 b =
+      l.x * glm::dvec2(n.bary[0]) + l.y * glm::dvec2(n.bary[1]) + l.z * glm::dvec2(n.bary[2]);
   return scene.surfacePoint(n.shape, n.prim, Vec2(b));
 }
 
 FormFactorEstimator::FormFactorEstimator(const PreparedScene& scene, const ElementMesh& mesh,
                                          const FormFactorOptions& options)
     : mScene(scene), mMesh(mesh), mOptions(options) {
-  mGrid = options.raysPerPoint <= 0 ? 0 : static_cast<int>(std::ceil(std::sqrt(double(options.raysPerPoint)) - 1e-9));
+  mGrid = options.raysPerPoint <= 0
+              ? 0
+              : static_cast<int>(std::ceil(std::sqrt(double(options.raysPerPoint)) - 1e-9));
 }
 
 bool FormFactorEstimator::mayInteract(int32_t recv, int recvSide, int32_t src, int srcSide) const {
@@ -244,25 +250,28 @@ FormFactorSample FormFactorEstimator::run(int32_t recv, int recvSide, int32_t sr
     int passed = 0, cast = 0;
     double wPassed = 0.0, wAll = 0.0;
     for (int round = 0; round < rounds && wAll == 0.0; ++round)
-    for (int gy = 0; gy < grid; ++gy)
-      for (int gx = 0; gx < grid; ++gx) {
-        const Vec2 u = rng.next2D();
-        const double u1 = (gx + u.x) / grid, u2 = (gy + u.y) / grid;
-        const double su = std::sqrt(u1);
-        const glm::dvec3 ls(1.0 - su, u2 * su, su * (1.0 - u2));
-        const DVec3 y = ls.x * sv[0] + ls.y * sv[1] + ls.z * sv[2];
-        const DVec3 dxy = y - x;
-        const double r2 = glm::dot(dxy, dxy);
-        const double k = r2 > 0.0 ? std::max(0.0, glm::dot(nr, dxy)) * std::max(0.0, -glm::dot(ns, dxy)) / (r2 * r2) : 0.0;
-        if (!(k > 0.0)) continue;  // no ray needed
-        const SurfacePoint yp = nodeSurfacePoint(mScene, s, ls);
-        const Vec3 target = offsetRayOrigin(yp.p, yp.pError, yp.ng, xp.p - yp.p);
-        ++cast;
-        wAll += k;
-        Ray shadow = spawnRayTo(xp, target);
-        shadow.tMax = 1.0f;  // target is already off the source: stopping 1e-4 short lets rays pass under an occluder standing on it
-        if (const float t = paneVisibility(mScene, shadow); t > 0.0f) ++passed, wPassed += k * t;
-      }
+      for (int gy = 0; gy < grid; ++gy)
+        for (int gx = 0; gx < grid; ++gx) {
+          const Vec2 u = rng.next2D();
+          const double u1 = (gx + u.x) / grid, u2 = (gy + u.y) / grid;
+          const double su = std::sqrt(u1);
+          const glm::dvec3 ls(1.0 - su, u2 * su, su * (1.0 - u2));
+          const DVec3 y = ls.x * sv[0] + ls.y * sv[1] + ls.z * sv[2];
+          const DVec3 dxy = y - x;
+          const double r2 = glm::dot(dxy, dxy);
+          const double k =
+              r2 > 0.0 ? std::max(0.0, glm::dot(nr, dxy)) * std::max(0.0, -glm::dot(ns, dxy)) / (r2 * r2)
+                       : 0.0;
+          if (!(k > 0.0)) continue;  // no ray needed
+          const SurfacePoint yp = nodeSurfacePoint(mScene, s, ls);
+          const Vec3 target = offsetRayOrigin(yp.p, yp.pError, yp.ng, xp.p - yp.p);
+          ++cast;
+          wAll += k;
+          Ray shadow = spawnRayTo(xp, target);
+          shadow.tMax = 1.0f;  // target is already off the source: stopping 1e-4 short lets rays pass under
+                               // an occluder standing on it
+          if (const float t = paneVisibility(mScene, shadow); t > 0.0f) ++passed, wPassed += k * t;
+        }
     out.rays += static_cast<uint32_t>(cast);
     passedAll += passed;
     castAll += cast;
@@ -329,7 +338,8 @@ SpecularImages::SpecularImages(const PreparedScene& scene, int maxBounces, size_
   for (uint32_t s = 0; s < scene.shapes.size(); ++s) {
     const PreparedShape& sh = scene.shapes[s];
     const Material& m = scene.materials[static_cast<size_t>(sh.material)];
-    if (!m.hasMirror() || m.reflectionMap || sh.indices.empty()) continue;  // a reflection map shows its image, not the scene
+    if (!m.hasMirror() || m.reflectionMap || sh.indices.empty())
+      continue;  // a reflection map shows its image, not the scene
     // Curved (vertex normals off the face normal): the facets' images are not what the
     // ray pass reflects (it reflects about the shading normal).
     bool curved = false;
@@ -354,13 +364,15 @@ SpecularImages::SpecularImages(const PreparedScene& scene, int maxBounces, size_
       f.shape = s;
       f.prim = t;
       const UVec3 tri = sh.indices[t];
-      f.p[0] = DVec3(sh.positions[tri.x]), f.p[1] = DVec3(sh.positions[tri.y]), f.p[2] = DVec3(sh.positions[tri.z]);
+      f.p[0] = DVec3(sh.positions[tri.x]), f.p[1] = DVec3(sh.positions[tri.y]),
+      f.p[2] = DVec3(sh.positions[tri.z]);
       f.n = DVec3(sh.faceNormals[t]);
       const double scale = std::max({glm::length(f.p[1] - f.p[0]), glm::length(f.p[2] - f.p[0]), 1e-30});
       const double off = glm::dot(f.n, f.p[0]);
       int id = -1;
       for (size_t k = 0; k < shapePlanes.size(); ++k)
-        if (glm::dot(shapePlanes[k].first, f.n) > 1.0 - 1e-6 && std::abs(shapePlanes[k].second - off) < 1e-5 * scale)
+        if (glm::dot(shapePlanes[k].first, f.n) > 1.0 - 1e-6 &&
+            std::abs(shapePlanes[k].second - off) < 1e-5 * scale)
           id = shapePlaneIds[k];
       if (id < 0) {
         id = planes++;
@@ -384,7 +396,8 @@ SpecularImages::SpecularImages(const PreparedScene& scene, int maxBounces, size_
       e.shape = al.shape;
       e.prim = t;
       const UVec3 tri = sh.indices[t];
-      e.p[0] = DVec3(sh.positions[tri.x]), e.p[1] = DVec3(sh.positions[tri.y]), e.p[2] = DVec3(sh.positions[tri.z]);
+      e.p[0] = DVec3(sh.positions[tri.x]), e.p[1] = DVec3(sh.positions[tri.y]),
+      e.p[2] = DVec3(sh.positions[tri.z]);
       e.n = DVec3(sh.faceNormals[t]);
       const Vec2 whole[3] = {Vec2(0.0f), Vec2(1.0f, 0.0f), Vec2(0.0f, 1.0f)};
       e.radiance = scene.meanEmission(al.shape, t, whole);  // an emission map: its mean over the triangle
@@ -394,7 +407,9 @@ SpecularImages::SpecularImages(const PreparedScene& scene, int maxBounces, size_
   }
   // Chains, breadth first: extend each chain of length k by every facet f with
   // f partly in front of the last facet and the last partly in front of f.
-  auto eps = [](const Facet& f) { return 1e-7 * (glm::length(f.p[1] - f.p[0]) + glm::length(f.p[2] - f.p[0])); };
+  auto eps = [](const Facet& f) {
+    return 1e-7 * (glm::length(f.p[1] - f.p[0]) + glm::length(f.p[2] - f.p[0]));
+  };
   std::vector<std::vector<int>> level;
   for (int f = 0; f < static_cast<int>(mFacets.size()); ++f) level.push_back({f});
   std::vector<std::vector<int>> all = level;
@@ -483,16 +498,17 @@ bool SpecularImages::tracePath(const Chain& c, const SurfacePoint& x, Vec3 dir, 
     if (exactFacet && h.prim != f.prim) return false;  // the image through the neighbour counts it
     const Vec3 fn = Vec3(f.n);
     const float cosI = -glm::dot(dir, fn);
-    if (!(cosI > 0.0f)) return false;                                  // the facet's other side
+    if (!(cosI > 0.0f)) return false;  // the facet's other side
     cur = mScene.surfacePoint(h);
     const Material& m = mScene.materials[static_cast<size_t>(mScene.shapes[h.shape].material)];
     kr *= m.mirrorReflectance(cosI);
-    dir = glm::normalize(dir + 2.0f * cosI * fn);                      // reflect in the facet's plane
+    dir = glm::normalize(dir + 2.0f * cosI * fn);  // reflect in the facet's plane
   }
   ++rays;
   if (toInfinity) return !mScene.accel->occluded(spawnRay(cur, dir));
   if (!(glm::dot(dir, target - cur.p) > 0.0f)) return false;
-  return !mScene.accel->occluded(targetNormal ? spawnRayTo(cur, target, *targetNormal) : spawnRayTo(cur, target));
+  return !mScene.accel->occluded(targetNormal ? spawnRayTo(cur, target, *targetNormal)
+                                              : spawnRayTo(cur, target));
 }
 
 Rgb SpecularImages::irradiance(const SurfacePoint& sp, const Vec3& n, Pcg32& rng, int raysPerImage,

@@ -8,10 +8,9 @@
 #include <cstdint>
 #include <vector>
 
-#include "raytrace/sampler.h"
-
 #include "radiosity/element_mesh.h"
 #include "raytrace/prepared_scene.h"
+#include "raytrace/sampler.h"
 
 namespace radray {
 
@@ -38,19 +37,20 @@ double triangleToPolygonFormFactor(const DVec3 recv[3], const DVec3& n, const DV
                                    int rulePoints = 7, int subdivisions = 0);
 
 struct FormFactorOptions {
-  int rulePoints = 3;       ///< receiver quadrature points per element (1, 3, 6 or 7)
-  int raysPerPoint = 4;     ///< stratified shadow rays per receiver point (rounded up to a square); 0: no visibility test
+  int rulePoints = 3;  ///< receiver quadrature points per element (1, 3, 6 or 7)
+  int raysPerPoint =
+      4;  ///< stratified shadow rays per receiver point (rounded up to a square); 0: no visibility test
   uint64_t seed = 0;
 };
 
 /// One receiver-to-source estimate.
 struct FormFactorSample {
-  double f = 0.0;            ///< with visibility
-  double unoccluded = 0.0;   ///< without
-  double spread = 0.0;       ///< max - min of the unoccluded point values over the receiver points
-  int grid = 0;              ///< side of the stratification grid of shadow rays per point (0: none cast)
-  bool partial = false;      ///< some but not all shadow rays passed
-  uint32_t rays = 0;         ///< shadow rays cast
+  double f = 0.0;           ///< with visibility
+  double unoccluded = 0.0;  ///< without
+  double spread = 0.0;      ///< max - min of the unoccluded point values over the receiver points
+  int grid = 0;             ///< side of the stratification grid of shadow rays per point (0: none cast)
+  bool partial = false;     ///< some but not all shadow rays passed
+  uint32_t rays = 0;        ///< shadow rays cast
 };
 
 /// Estimates element-to-element form factors of an ElementMesh on its scene. Side 0 is
@@ -101,9 +101,9 @@ class FormFactorEstimator {
 /// pi L_e F(x -> the image clipped to the frustum) by Lambert's formula. Occlusion
 /// (before, between and after the mirrors) is tested by tracing the reflected path.
 /// Every triangle of a flat shape (its vertex normals, if any, within 0.5 degrees of
-/// the face normals) whose material has k_r > 0 (and no reflection map) is a facet, reflective on its front, and on its back too when the material is
-/// two-sided. Curved mirrors (interpolated normals) are left out: their facets' images
-/// are not what the ray pass reflects (the solve's stochastic rays still follow them).
+/// the face normals) whose material has k_r > 0 (and no reflection map) is a facet, reflective on its front,
+/// and on its back too when the material is two-sided. Curved mirrors (interpolated normals) are left out:
+/// their facets' images are not what the ray pass reflects (the solve's stochastic rays still follow them).
 /// Immutable after construction; thread-safe.
 class SpecularImages {
  public:
@@ -128,9 +128,9 @@ class SpecularImages {
  private:
   struct Facet {
     uint32_t shape = 0, prim = 0;
-    int plane = 0;        ///< facets of one shape in one plane share an id
+    int plane = 0;  ///< facets of one shape in one plane share an id
     DVec3 p[3];
-    DVec3 n;              ///< unit normal of the reflective side
+    DVec3 n;  ///< unit normal of the reflective side
   };
   /// An affine map y -> A y + b (a product of reflections).
   struct Affine {
@@ -140,20 +140,20 @@ class SpecularImages {
     DVec3 vector(const DVec3& v) const { return a * v; }
   };
   struct EmitterImage {
-    int emitter = 0;      ///< index into mEmitters
-    DVec3 v[3];           ///< the emitter triangle's image
-    DVec3 n;              ///< its emitting normal's image (front side)
+    int emitter = 0;  ///< index into mEmitters
+    DVec3 v[3];       ///< the emitter triangle's image
+    DVec3 n;          ///< its emitting normal's image (front side)
   };
   struct LampImage {
     int lamp = 0;
-    PointLight light;     ///< the image lamp (position and direction mirrored)
+    PointLight light;  ///< the image lamp (position and direction mirrored)
   };
   struct Chain {
-    std::vector<int> facets;        ///< f_1..f_k
-    std::vector<DVec3> imageFacets; ///< 3 per facet: f_j's image under R_1..R_{j-1}
-    std::vector<DVec3> imageNormals;///< the reflective normals of those images
-    Affine toImage;                 ///< M = R_1 ... R_k (real -> image)
-    Affine toReal;                  ///< M^-1 = R_k ... R_1
+    std::vector<int> facets;          ///< f_1..f_k
+    std::vector<DVec3> imageFacets;   ///< 3 per facet: f_j's image under R_1..R_{j-1}
+    std::vector<DVec3> imageNormals;  ///< the reflective normals of those images
+    Affine toImage;                   ///< M = R_1 ... R_k (real -> image)
+    Affine toReal;                    ///< M^-1 = R_k ... R_1
     std::vector<EmitterImage> emitters;
     std::vector<LampImage> lamps;
   };
@@ -171,8 +171,8 @@ class SpecularImages {
   /// each hit must be the chain's own triangle, not a coplanar neighbour (a lamp's image
   /// is the same through both triangles of a quad: its one ray must count once); emitter
   /// samples, drawn inside the facet's frustum, accept the neighbour along a shared edge.
-  bool tracePath(const Chain& c, const SurfacePoint& x, Vec3 dir, const Vec3& target, const Vec3* targetNormal,
-                 bool toInfinity, bool exactFacet, Rgb& kr, uint64_t& rays) const;
+  bool tracePath(const Chain& c, const SurfacePoint& x, Vec3 dir, const Vec3& target,
+                 const Vec3* targetNormal, bool toInfinity, bool exactFacet, Rgb& kr, uint64_t& rays) const;
 
   const PreparedScene& mScene;
   std::vector<Facet> mFacets;

@@ -6,8 +6,8 @@
 
 #include <algorithm>
 #include <cmath>
-#include <list>
 #include <cstring>
+#include <list>
 #include <map>
 #include <string>
 #include <unordered_map>
@@ -51,8 +51,10 @@ bool clipToTriangle(glm::dvec2& a, glm::dvec2& b) {
       continue;
     }
     const double t = -fa / fd;
-    if (fd > 0.0) t0 = std::max(t0, t);
-    else t1 = std::min(t1, t);
+    if (fd > 0.0)
+      t0 = std::max(t0, t);
+    else
+      t1 = std::min(t1, t);
   }
   if (t1 - t0 <= 1e-7) return false;
   const glm::dvec2 na = a + t0 * d, nb = a + t1 * d;
@@ -63,7 +65,7 @@ bool clipToTriangle(glm::dvec2& a, glm::dvec2& b) {
 }  // namespace
 
 std::vector<std::vector<std::vector<BarySegment>>> findContactSegments(const PreparedScene& scene,
-                                                                      const std::vector<bool>& wanted) {
+                                                                       const std::vector<bool>& wanted) {
   const size_t ns = scene.shapes.size();
   std::vector<std::vector<std::vector<BarySegment>>> out(ns);
   // Every triangle's bounds, grown by its seam tolerance (kContactSeam of its longest
@@ -257,7 +259,8 @@ std::vector<std::vector<std::vector<BarySegment>>> findContactSegments(const Pre
             if (self) continue;
             auto hovers = [&](uint32_t f) {
               const UVec3 ft = other.indices[f];
-              const glm::dvec3 f0(other.positions[ft[0]]), f1(other.positions[ft[1]]), f2(other.positions[ft[2]]);
+              const glm::dvec3 f0(other.positions[ft[0]]), f1(other.positions[ft[1]]),
+                  f2(other.positions[ft[2]]);
               const glm::dvec3 fn = glm::cross(f1 - f0, f2 - f0);
               const double fl = glm::length(fn);
               if (!(fl > 0.0)) return false;
@@ -301,7 +304,9 @@ std::vector<std::vector<std::vector<BarySegment>>> findContactSegments(const Pre
           if (const double len = glm::length(pts[1] - pts[0]); seam && len > 0.0) {
             const glm::dvec3 grow = (pts[1] - pts[0]) * (eps / len);
             glm::dvec2 g0 = baryOf(pts[0] - grow), g1 = baryOf(pts[1] + grow);
-            auto onBoundary = [](const glm::dvec2& b) { return std::min({1.0 - b.x - b.y, b.x, b.y}) < 1e-9; };
+            auto onBoundary = [](const glm::dvec2& b) {
+              return std::min({1.0 - b.x - b.y, b.x, b.y}) < 1e-9;
+            };
             if (clipToTriangle(g0, g1)) {
               if (onBoundary(g0) && !onBoundary(b0)) b0 = g0;
               if (onBoundary(g1) && !onBoundary(b1)) b1 = g1;
@@ -311,9 +316,12 @@ std::vector<std::vector<std::vector<BarySegment>>> findContactSegments(const Pre
           // constraint already; the segment only marks it and splits it where it ends).
           const double tol = 1e-6;
           const glm::dvec3 l0(1 - b0.x - b0.y, b0.x, b0.y), l1(1 - b1.x - b1.y, b1.x, b1.y);
-          if (std::abs(l0.y) < tol && std::abs(l1.y) < tol) b0.x = b1.x = 0.0;            // edge 2: b1 = 0
-          else if (std::abs(l0.z) < tol && std::abs(l1.z) < tol) b0.y = b1.y = 0.0;       // edge 0: b2 = 0
-          else if (std::abs(l0.x) < tol && std::abs(l1.x) < tol) b0.y = 1.0 - b0.x, b1.y = 1.0 - b1.x;  // edge 1
+          if (std::abs(l0.y) < tol && std::abs(l1.y) < tol)
+            b0.x = b1.x = 0.0;  // edge 2: b1 = 0
+          else if (std::abs(l0.z) < tol && std::abs(l1.z) < tol)
+            b0.y = b1.y = 0.0;  // edge 0: b2 = 0
+          else if (std::abs(l0.x) < tol && std::abs(l1.x) < tol)
+            b0.y = 1.0 - b0.x, b1.y = 1.0 - b1.x;  // edge 1
           out[s][t].push_back({Vec2(b0), Vec2(b1)});
         }
       }
@@ -323,8 +331,8 @@ std::vector<std::vector<std::vector<BarySegment>>> findContactSegments(const Pre
 }
 
 std::vector<std::vector<std::vector<BarySegment>>> findShadowSegments(const PreparedScene& scene,
-                                                                     const std::vector<bool>& wanted,
-                                                                     double maxWork) {
+                                                                      const std::vector<bool>& wanted,
+                                                                      double maxWork) {
   const size_t ns = scene.shapes.size();
   std::vector<std::vector<std::vector<BarySegment>>> out(ns);
   bool anySharp = false;
@@ -381,7 +389,7 @@ std::vector<std::vector<std::vector<BarySegment>>> findShadowSegments(const Prep
       const PreparedShape& sh = scene.shapes[s];
       for (uint32_t t = 0; t < sh.indices.size(); ++t) {
         const glm::dvec3 a(sh.positions[sh.indices[t].x]), e1 = glm::dvec3(sh.positions[sh.indices[t].y]) - a,
-            e2 = glm::dvec3(sh.positions[sh.indices[t].z]) - a;
+                                                           e2 = glm::dvec3(sh.positions[sh.indices[t].z]) - a;
         glm::dvec3 n = glm::cross(e1, e2);
         const double nl = glm::length(n);
         if (!(nl > 0.0) || !std::isfinite(nl)) continue;
@@ -417,7 +425,8 @@ std::vector<std::vector<std::vector<BarySegment>>> findShadowSegments(const Prep
           if (!clipAbove(eps, true)) continue;
           if (!directional && !clipAbove(dL * (1.0 - 1e-6), false)) continue;
           glm::dvec2 b0 = project(q0 + t0 * (q1 - q0)), b1 = project(q0 + t1 * (q1 - q0));
-          if (!(std::isfinite(b0.x) && std::isfinite(b0.y) && std::isfinite(b1.x) && std::isfinite(b1.y))) continue;
+          if (!(std::isfinite(b0.x) && std::isfinite(b0.y) && std::isfinite(b1.x) && std::isfinite(b1.y)))
+            continue;
           if (!clipToTriangle(b0, b1)) continue;
           out[s][t].push_back({Vec2(b0), Vec2(b1)});
         }
@@ -461,7 +470,8 @@ std::vector<std::array<Vec2, 3>> triangulateWithConstraints(const Vec3 p[3],
     return handles.back();
   };
   for (const BarySegment& s : segments) {
-    const Cdt::Vertex_handle v0 = vertexOf(toPlane(glm::dvec2(s[0]))), v1 = vertexOf(toPlane(glm::dvec2(s[1])));
+    const Cdt::Vertex_handle v0 = vertexOf(toPlane(glm::dvec2(s[0]))),
+                             v1 = vertexOf(toPlane(glm::dvec2(s[1])));
     if (v0 != v1) cdt.insert_constraint(v0, v1);
   }
   // Faces inside the triangle: its edges are constraints, so no face straddles them and

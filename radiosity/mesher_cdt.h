@@ -36,7 +36,7 @@ constexpr float kNearCos = 0.9659f;
 /// are kept (they split the edge where the contact ends, and mark it as a contact line
 /// for the display's vertex values). Result: [shape][prim] -> segments.
 std::vector<std::vector<std::vector<BarySegment>>> findContactSegments(const PreparedScene& scene,
-                                                                      const std::vector<bool>& wanted);
+                                                                       const std::vector<bool>& wanted);
 
 /// For every input triangle of every shape in `wanted`, the shadow boundaries of sharp
 /// lamps (point, spot, directional): each silhouette edge of another shape's mesh as seen
@@ -47,18 +47,20 @@ std::vector<std::vector<std::vector<BarySegment>>> findContactSegments(const Pre
 /// when receiver triangles x silhouette edges exceed `maxWork`. Result as for
 /// findContactSegments.
 std::vector<std::vector<std::vector<BarySegment>>> findShadowSegments(const PreparedScene& scene,
-                                                                     const std::vector<bool>& wanted,
-                                                                     double maxWork = 2e7);
+                                                                      const std::vector<bool>& wanted,
+                                                                      double maxWork = 2e7);
 
 /// Constrained Delaunay triangulation (CGAL::Constrained_Delaunay_triangulation_2 in the
 /// triangle's own plane) of the triangle p[0..2] with its edges and `segments` as
 /// constraints. Returns the triangles as (b1, b2) corners, counter-clockwise in
 /// barycentric space like the input triangle; triangles below 1e-10 of the input's area
 /// (rounding slivers along its edges) are dropped. One triangle back: nothing to split.
-std::vector<std::array<Vec2, 3>> triangulateWithConstraints(const Vec3 p[3], const std::vector<BarySegment>& segments);
+std::vector<std::array<Vec2, 3>> triangulateWithConstraints(const Vec3 p[3],
+                                                            const std::vector<BarySegment>& segments);
 
 /// Bit k set when edge k (corner k to k+1) of the barycentric triangle `t` lies on one
 /// of `segments` (both ends within `tol`, in barycentric units, of the same segment).
-uint8_t edgesOnSegments(const std::array<Vec2, 3>& t, const std::vector<BarySegment>& segments, float tol = 1e-5f);
+uint8_t edgesOnSegments(const std::array<Vec2, 3>& t, const std::vector<BarySegment>& segments,
+                        float tol = 1e-5f);
 
 }  // namespace radray

@@ -6,11 +6,11 @@
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <map>
-#include <array>
 
 #include "radiosity/element_mesh.h"
 #include "radiosity/form_factor.h"
@@ -32,8 +32,8 @@ constexpr size_t kMaxSampledOutlineEdges = 1024;
 constexpr size_t kMaxSampledLamps = 64;
 }  // namespace
 
-SourceEvaluator::SourceEvaluator(const PreparedScene& scene, const ElementMesh& mesh, const RadiosityOptions& options,
-                                 bool sampleAreaLamps)
+SourceEvaluator::SourceEvaluator(const PreparedScene& scene, const ElementMesh& mesh,
+                                 const RadiosityOptions& options, bool sampleAreaLamps)
     : mScene(scene), mMesh(mesh), mOptions(options) {
   mSampledShape.assign(scene.shapes.size(), 0);
   if (sampleAreaLamps) {
@@ -108,7 +108,8 @@ SideSource SourceEvaluator::material(int32_t node, int side) const {
   const ElementNode& n = mMesh.node(node);
   const PreparedShape& shape = mScene.shapes[n.shape];
   const Material& m = mScene.materials[static_cast<size_t>(shape.material)];
-  if (m.hasDiffuse() && (side == 0 || m.twoSided)) out.rho = mScene.meanAlbedo(n.shape, n.prim, n.bary);  // kd map: mean
+  if (m.hasDiffuse() && (side == 0 || m.twoSided))
+    out.rho = mScene.meanAlbedo(n.shape, n.prim, n.bary);  // kd map: mean
   if (shape.emissive() && (side == 0 || shape.emitTwoSided)) {
     const Rgb e = kPi * mScene.meanEmission(n.shape, n.prim, n.bary);  // B = pi L; map: mean
     (mSampledShape[n.shape] ? out.emitSampled : out.emit) = e;
@@ -116,7 +117,8 @@ SideSource SourceEvaluator::material(int32_t node, int side) const {
   return out;
 }
 
-Rgb SourceEvaluator::areaLampsIrradiance(const SurfacePoint& sp, const Vec3& n, Vec2 u, Vec2 v, uint64_t& rays) const {
+Rgb SourceEvaluator::areaLampsIrradiance(const SurfacePoint& sp, const Vec3& n, Vec2 u, Vec2 v,
+                                         uint64_t& rays) const {
   // E = sum pi L_e F(x -> lamp), F by Lambert's contour formula (pointPolygonFormFactor:
   // clipped to the half space above x's plane, exact, any winding). A flat lamp wholly
   // above the plane takes the formula over its outline (the triangles' shared edges
@@ -180,8 +182,8 @@ Rgb SourceEvaluator::areaLampsIrradiance(const SurfacePoint& sp, const Vec3& n, 
     while (share[i] <= 0.0 && i > 0) --i;  // rounding at the top end
     const SampledLamp& lamp = mLamps[i];
     const double w = glm::clamp((target - acc) / share[i], 0.0, 1.0);  // u.x reused within the lamp
-    const size_t k = std::min<size_t>(std::lower_bound(lamp.cdf.begin(), lamp.cdf.end(), w) - lamp.cdf.begin(),
-                                      lamp.tris.size() - 1);
+    const size_t k = std::min<size_t>(
+        std::lower_bound(lamp.cdf.begin(), lamp.cdf.end(), w) - lamp.cdf.begin(), lamp.tris.size() - 1);
     const LampTri& t = lamp.tris[k];
     const double su = std::sqrt(double(v.x));
     const DVec3 y = (1.0 - su) * t.p[0] + su * (1.0 - double(v.y)) * t.p[1] + su * double(v.y) * t.p[2];
@@ -220,12 +222,13 @@ float SourceEvaluator::lampIrradianceBounds(const ElementNode& n, const Vec3& ns
     float lo = intensity * h / (dhi * dhi * dhi);
     const float hi = intensity * h / (dlo * dlo * dlo);
     if (lamp.type == LightType::Spot) {
-      const float alpha = std::acos(glm::clamp(glm::dot(toC / std::max(d, 1e-30f), lamp.direction), -1.0f, 1.0f));
+      const float alpha =
+          std::acos(glm::clamp(glm::dot(toC / std::max(d, 1e-30f), lamp.direction), -1.0f, 1.0f));
       const float delta = d > r ? std::asin(r / d) : kPi;
       const float cutoff = std::acos(glm::clamp(lamp.cosCutoff, -1.0f, 1.0f));
       const float falloff = std::acos(glm::clamp(lamp.cosFalloff, -1.0f, 1.0f));
-      if (alpha - delta >= cutoff) continue;    // outside the cone
-      if (alpha + delta > falloff) lo = 0.0f;   // crosses the fall-off or the cut-off
+      if (alpha - delta >= cutoff) continue;   // outside the cone
+      if (alpha + delta > falloff) lo = 0.0f;  // crosses the fall-off or the cut-off
     }
     total += hi - lo;
   }
@@ -241,8 +244,10 @@ SideSource SourceEvaluator::evaluate(int32_t node, int side, uint64_t& rays) con
   const bool haveLamps = !mScene.lights.empty(), haveEnv = env.emits(), haveImages = mImages != nullptr;
   const bool haveArea = !mLamps.empty();
   const bool haveSun = haveEnv && env.hasSun();
-  const bool gather = mOptions.gatherFrom != nullptr && mOptions.mirrorBounces > 0 && (mHasMirrors || mHasGlossy);
-  const bool glossyLamps = mHasGlossy && mOptions.mirrorBounces > 0 && (haveLamps || !mScene.areaLights.empty());
+  const bool gather =
+      mOptions.gatherFrom != nullptr && mOptions.mirrorBounces > 0 && (mHasMirrors || mHasGlossy);
+  const bool glossyLamps =
+      mHasGlossy && mOptions.mirrorBounces > 0 && (haveLamps || !mScene.areaLights.empty());
   if (!haveLamps && !haveArea && !haveEnv && !haveImages && !gather && !glossyLamps) return out;
   Pcg32 rng(hashCombine(mOptions.seed ^ 0x1a3b5c7d, static_cast<uint64_t>(node) * 2 + side));
   // Lamps, the map's sun, and lamps and emitters seen in mirrors: stratified jittered
@@ -250,7 +255,8 @@ SideSource SourceEvaluator::evaluate(int32_t node, int side, uint64_t& rays) con
   // table at each point, as a directional lamp is lit, so that its spread over the
   // element refines the sunlit patches' edges (refineLampNode) as a lamp's shadow is.
   if (haveLamps || haveImages || haveSun || haveArea) {
-    const int g = std::max(1, static_cast<int>(std::ceil(std::sqrt(double(std::max(1, mOptions.lampSamples))) - 1e-9)));
+    const int g =
+        std::max(1, static_cast<int>(std::ceil(std::sqrt(double(std::max(1, mOptions.lampSamples))) - 1e-9)));
     Rgb sum(0.0f), sumSpecular(0.0f), sumSun(0.0f), sumArea(0.0f);
     float lo = std::numeric_limits<float>::infinity(), hi = 0.0f;
     const float rhoMax = maxComponent(out.rho);
@@ -265,9 +271,11 @@ SideSource SourceEvaluator::evaluate(int32_t node, int side, uint64_t& rays) con
         if (haveArea) {
           // Its own draws (the sun's and the images' sequences stay as they were); the
           // lamp point's stratum crosses the receiver point's, as the sun's does.
-          Pcg32 arng(hashCombine(mOptions.seed ^ 0x5a3e1f27, (static_cast<uint64_t>(node) * 2 + side) * 64 + gy * g + gx));
+          Pcg32 arng(hashCombine(mOptions.seed ^ 0x5a3e1f27,
+                                 (static_cast<uint64_t>(node) * 2 + side) * 64 + gy * g + gx));
           const Vec2 r = arng.next2D();
-          const Rgb ha = areaLampsIrradiance(sp, nside, Vec2((gy + r.x) / g, (gx + r.y) / g), arng.next2D(), rays);
+          const Rgb ha =
+              areaLampsIrradiance(sp, nside, Vec2((gy + r.x) / g, (gx + r.y) / g), arng.next2D(), rays);
           sumArea += ha;
           h += ha;
         }
@@ -319,19 +327,21 @@ SideSource SourceEvaluator::evaluate(int32_t node, int side, uint64_t& rays) con
 // microfacet) takes what that lobe reflects toward the element: the lamps' and
 // emitters' highlights (estimateDirect's specular part, L S_g x), and along one
 // lobe-sampled ray the light at infinity and the previous solution (D S_g x).
-void SourceEvaluator::ambient(int32_t node, int side, Pcg32& rng, const RadiositySolution* from, bool straightEnvRays,
-                              SideSource& out, uint64_t& rays) const {
+void SourceEvaluator::ambient(int32_t node, int side, Pcg32& rng, const RadiositySolution* from,
+                              bool straightEnvRays, SideSource& out, uint64_t& rays) const {
   out.ambientTraced = true;
   out.seesSpecular = false;
   const ElementNode& n = mMesh.node(node);
   const Vec3 nside = side ? -n.n : n.n;
   const Environment& env = mScene.environment;
   const bool haveEnv = env.emits(), gather = from != nullptr;
-  const bool glossyLamps = mHasGlossy && mOptions.mirrorBounces > 0 && (!mScene.lights.empty() || !mScene.areaLights.empty());
+  const bool glossyLamps =
+      mHasGlossy && mOptions.mirrorBounces > 0 && (!mScene.lights.empty() || !mScene.areaLights.empty());
   const int g = std::max(1, static_cast<int>(std::ceil(std::sqrt(double(mOptions.ambientRays)) - 1e-9)));
   const int count = g * g;
   const bool mis = straightEnvRays && haveEnv && env.canSample();
-  const bool sun = env.hasSun();  // then straight rays see the sky without it: evaluate() lit the element with it
+  const bool sun =
+      env.hasSun();  // then straight rays see the sky without it: evaluate() lit the element with it
   Vec3 t, b;
   makeBasis(nside, t, b);
   auto pointOn = [&](Vec2 v) {
@@ -340,7 +350,9 @@ void SourceEvaluator::ambient(int32_t node, int side, Pcg32& rng, const Radiosit
   };
   Rgb envSum(0.0f), gatherSum(0.0f);  // of L cos / pdf
   // The sky straight from the element, weight w: its sun is in sunH (evaluate()).
-  auto straight = [&](const Rgb& w, const Vec3& d) { envSum += w * (sun ? env.skyRadiance(d) : env.radiance(d)); };
+  auto straight = [&](const Rgb& w, const Vec3& d) {
+    envSum += w * (sun ? env.skyRadiance(d) : env.radiance(d));
+  };
   PixelSampler lampSampler(mOptions.seed ^ 0x9e3779b9, static_cast<uint64_t>(node) * 2 + side,
                            static_cast<uint32_t>(count));
   RayCounters lampRays;
@@ -366,8 +378,10 @@ void SourceEvaluator::ambient(int32_t node, int side, Pcg32& rng, const Radiosit
           if (!haveEnv) break;
           Rgb w = through;
           if (mis && bounce == 0) w *= (cosX * kInvPi) / (cosX * kInvPi + env.pdf(dir));  // balance heuristic
-          if (bounce == 0) straight(w, dir);
-          else envSum += w * env.radiance(dir);
+          if (bounce == 0)
+            straight(w, dir);
+          else
+            envSum += w * env.radiance(dir);
           break;
         }
         const SurfacePoint hp = mScene.surfacePoint(hit);
@@ -499,14 +513,14 @@ std::unique_ptr<RadiositySolution> solveOnce(const PreparedScene& scene, const R
       return std::string(b);
     };
     char box[160];
-    std::snprintf(box, sizeof box, "(%.3g, %.3g, %.3g) to (%.3g, %.3g, %.3g)", spread.lo.x, spread.lo.y, spread.lo.z,
-                  spread.hi.x, spread.hi.y, spread.hi.z);
-    stats.decisions.emplace_back(
-        "radiosity resolution",
-        "element budget spread over " + num(spread.area) + " m^2 of the " + num(spread.meshed) +
-            " m^2 meshed: " + std::to_string(spread.outliers) +
-            " faces over 100 times the typical large face reach beyond the rest of the scene, and count only inside " +
-            box);
+    std::snprintf(box, sizeof box, "(%.3g, %.3g, %.3g) to (%.3g, %.3g, %.3g)", spread.lo.x, spread.lo.y,
+                  spread.lo.z, spread.hi.x, spread.hi.y, spread.hi.z);
+    stats.decisions.emplace_back("radiosity resolution",
+                                 "element budget spread over " + num(spread.area) + " m^2 of the " +
+                                     num(spread.meshed) + " m^2 meshed: " + std::to_string(spread.outliers) +
+                                     " faces over 100 times the typical large face reach beyond the rest of "
+                                     "the scene, and count only inside " +
+                                     box);
   }
   const int budget = std::max(1, options.elementBudget);
   ElementMeshOptions mo;
@@ -524,7 +538,8 @@ std::unique_ptr<RadiositySolution> solveOnce(const PreparedScene& scene, const R
   detail::reportProgress(observer, "radiosity mesh", 0.0);
   ElementMesh mesh(scene, mo);
   detail::reportProgress(observer, "radiosity mesh", 1.0);
-  stats.addStage("radiosity.mesh", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+  stats.addStage("radiosity.mesh",
+                 std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
   stats.add("radiosity.patches", mesh.patches().size());
   for (const Diagnostic& d : mesh.diagnostics()) {
     if (observer) observer->diagnostic(Severity::Warning, d.loc.str() + ": " + d.message);
@@ -631,13 +646,15 @@ std::unique_ptr<RadiositySolution> solveRadiosity(const PreparedScene& scene, co
   if (specularTransfer) {
     const SpecularImages probe(scene, options.mirrorBounces);
     if (probe.truncated())
-      detail::warn(observer, stats, nullptr,
-                   "extended form factors: more than 4096 mirror facets or chains; the lamps seen in the rest are "
-                   "left out of the solve");
+      detail::warn(
+          observer, stats, nullptr,
+          "extended form factors: more than 4096 mirror facets or chains; the lamps seen in the rest are "
+          "left out of the solve");
     if (probe.curvedShapes() > 0)
       detail::warn(observer, stats, nullptr,
                    std::to_string(probe.curvedShapes()) +
-                       " curved mirror shape(s) (vertex normals off the faces'): the lamps seen in them are left out of the solve "
+                       " curved mirror shape(s) (vertex normals off the faces'): the lamps seen in them are "
+                       "left out of the solve "
                        "(their reflection of the sky and of diffuse surfaces is gathered)");
   }
   // The pre-passes serve only the diffuse light that mirrors and glossy lobes pass on
@@ -662,12 +679,13 @@ std::unique_ptr<RadiositySolution> solveRadiosity(const PreparedScene& scene, co
       stats.decisions.emplace_back(
           "mirror pre-pass",
           std::string("modelled: mirrors and glossy lobes reflect ") + pct + " of the light: " +
-              (hierarchical ? "up to " + std::to_string(passes) +
-                                  " mirror pass(es) gather the solve's own diffuse light through them (D S+ D) and "
-                                  "solve again, until a pass changes the light by less than 10 times the tolerance"
-                            : std::to_string(passes) +
-                                  " coarser solve(s) first, whose diffuse light the final solve gathers through them "
-                                  "(D S+ D)"));
+              (hierarchical
+                   ? "up to " + std::to_string(passes) +
+                         " mirror pass(es) gather the solve's own diffuse light through them (D S+ D) and "
+                         "solve again, until a pass changes the light by less than 10 times the tolerance"
+                   : std::to_string(passes) +
+                         " coarser solve(s) first, whose diffuse light the final solve gathers through them "
+                         "(D S+ D)"));
     }
   }
   // The hierarchical solver runs its mirror passes itself, at its own resolution and

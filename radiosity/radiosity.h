@@ -27,25 +27,29 @@ enum class DenseMethod {
 struct RadiosityOptions {
   RadiosityMethod method = RadiosityMethod::Hierarchical;
   // Elements.
-  int elementBudget = 1024;      ///< target element count for the automatic sizes below
-  double maxElementArea = 0.0;   ///< m^2, dense / progressive uniform mesh; 0: diffuse area / elementBudget
-  double minElementArea = 0.0;   ///< m^2, hierarchical finest element; 0: diffuse area / (4 elementBudget)
-  float maxAspect = 4.0f;        ///< longest edge^2 / (2 area) of a root patch
-  bool shadowConstraints = true; ///< mesh along sharp lamps' shadow edges (ElementMeshOptions::shadowConstraints)
+  int elementBudget = 1024;     ///< target element count for the automatic sizes below
+  double maxElementArea = 0.0;  ///< m^2, dense / progressive uniform mesh; 0: diffuse area / elementBudget
+  double minElementArea = 0.0;  ///< m^2, hierarchical finest element; 0: diffuse area / (4 elementBudget)
+  float maxAspect = 4.0f;       ///< longest edge^2 / (2 area) of a root patch
+  bool shadowConstraints =
+      true;  ///< mesh along sharp lamps' shadow edges (ElementMeshOptions::shadowConstraints)
   // Form factors and sources.
-  int rulePoints = 3;            ///< receiver quadrature points (1, 3, 6, 7)
-  int raysPerPoint = 4;          ///< shadow rays per receiver point per link (0: no visibility)
-  int lampSamples = 16;          ///< sample points per element for point / spot / directional lamps
+  int rulePoints = 3;    ///< receiver quadrature points (1, 3, 6, 7)
+  int raysPerPoint = 4;  ///< shadow rays per receiver point per link (0: no visibility)
+  int lampSamples = 16;  ///< sample points per element for point / spot / directional lamps
   /// Hierarchical: the straight light of flat area lamps (no emission map, at most 1024
   /// outline edges) goes into the elements' source terms, Lambert's formula over the
   /// lamp's outline at the lampSamples points times a shadow ray each, as point lamps'
   /// does, instead of through links: the receivers' refinement then no longer depends on
   /// how the lamp is cut into triangles (docs/hard-cases.md, "A lamp cut into many triangles").
   bool sampleAreaLamps = true;
-  int ambientRays = 64;          ///< cosine-weighted rays per element to gather the light at infinity (and, through mirrors, the previous pass's solution)
+  int ambientRays = 64;  ///< cosine-weighted rays per element to gather the light at infinity (and, through
+                         ///< mirrors, the previous pass's solution)
   // Extended form factors: perfect mirrors in the solve (docs/radiosity.md section 3).
-  int mirrorBounces = 2;         ///< longest chain of mirror reflections followed (0: mirrors black and glossy lobes dark to the solve, as before extended form factors)
-  int mirrorRaysPerImage = 1;    ///< shadow rays per emitter image per sample point (lampSamples points per element)
+  int mirrorBounces = 2;  ///< longest chain of mirror reflections followed (0: mirrors black and glossy lobes
+                          ///< dark to the solve, as before extended form factors)
+  int mirrorRaysPerImage =
+      1;  ///< shadow rays per emitter image per sample point (lampSamples points per element)
   /// Most mirror passes (D S+ D). Hierarchical: each gathers the diffuse light that
   /// mirrors and glossy lobes pass on from the solve's own result and solves again (one
   /// more mirror hop a pass), stopping once a pass changes the reflected light by less
@@ -60,13 +64,15 @@ struct RadiosityOptions {
   /// is gathered through mirrors. Null in a single pass.
   const RadiositySolution* gatherFrom = nullptr;
   // Convergence.
-  double tolerance = 1e-4;       ///< relative; see each solver in docs/radiosity.md
-  int maxIterations = 5000;      ///< per solve (dense: iterations; progressive: shots / elements; hierarchical: gathers)
-  float sorOmega = 1.0f;         ///< DenseMethod::GaussSeidel over-relaxation
+  double tolerance = 1e-4;  ///< relative; see each solver in docs/radiosity.md
+  int maxIterations =
+      5000;  ///< per solve (dense: iterations; progressive: shots / elements; hierarchical: gathers)
+  float sorOmega = 1.0f;  ///< DenseMethod::GaussSeidel over-relaxation
   DenseMethod dense = DenseMethod::Gmres;
-  bool ambientCorrection = false;///< progressive: add the ambient estimate of the unshot power to the result
-  double bfEpsilon = 1e-3;        ///< hierarchical: link error bound, relative to the mean source radiosity
-  int refineRounds = 2;          ///< hierarchical: refine-solve rounds (the later ones use the solved B)
+  bool ambientCorrection =
+      false;                ///< progressive: add the ambient estimate of the unshot power to the result
+  double bfEpsilon = 1e-3;  ///< hierarchical: link error bound, relative to the mean source radiosity
+  int refineRounds = 2;     ///< hierarchical: refine-solve rounds (the later ones use the solved B)
   /// Hierarchical: most links (and 8 times as many pairs examined) before refinement
   /// stops and links what is left where it stands; 0: 4000 per element of elementBudget.
   uint64_t linkBudget = 0;
@@ -75,9 +81,10 @@ struct RadiosityOptions {
   /// starts is taken off, and the rest, at kBytesPerLink a link, caps the link budget;
   /// past it refinement stops as at the link budget, with a warning that names the limit.
   uint64_t memoryLimit = 0;
-  bool clustering = true;        ///< hierarchical: link through a cluster tree over the patches (n log n initial linking)
+  bool clustering =
+      true;  ///< hierarchical: link through a cluster tree over the patches (n log n initial linking)
   uint64_t seed = 0;
-  int threads = 0;               ///< 0: all cores
+  int threads = 0;  ///< 0: all cores
 };
 
 /// Solves the diffuse interreflection of `scene`. Counts elements, links, rays and

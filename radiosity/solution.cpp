@@ -78,7 +78,8 @@ uint64_t hashSceneForRadiosity(const PreparedScene& scene) {
   }
   // The light at infinity lights the solve: its radiance in the 26 box directions.
   for (int k = 0; k < 27 && scene.environment.varies(); ++k)
-    if (k != 13) h.add(scene.environment.radiance(Vec3(float(k % 3) - 1, float(k / 3 % 3) - 1, float(k / 9) - 1)));
+    if (k != 13)
+      h.add(scene.environment.radiance(Vec3(float(k % 3) - 1, float(k / 3 % 3) - 1, float(k / 9) - 1)));
   return h.h;
 }
 
@@ -173,7 +174,8 @@ void fixTVertices(const ElementMesh& mesh, const std::vector<int32_t>& leaves, c
         const T vm[2] = {half(va[0], vb[0]), half(va[1], vb[1])};
         for (const auto& [o, ko] : it->second) {
           if (glm::dot(coarse.n, mesh.node(o).n) < cosCrease) continue;
-          for (int side = 0; side < 2; ++side) corners[(static_cast<size_t>(o) * 2 + side) * 3 + ko] = vm[side];
+          for (int side = 0; side < 2; ++side)
+            corners[(static_cast<size_t>(o) * 2 + side) * 3 + ko] = vm[side];
         }
         fixEdge(coarse, a, m, va, vm, depth + 1);
         fixEdge(coarse, m, b, vm, vb, depth + 1);
@@ -215,9 +217,8 @@ void RadiositySolution::finalize() {
   std::vector<const CornerGroups::value_type*> ordered;
   ordered.reserve(groups.size());
   for (const auto& g : groups) ordered.push_back(&g);
-  std::sort(ordered.begin(), ordered.end(), [](const auto* a, const auto* b) {
-    return a->second.front() < b->second.front();
-  });
+  std::sort(ordered.begin(), ordered.end(),
+            [](const auto* a, const auto* b) { return a->second.front() < b->second.front(); });
   for (const auto* g : ordered) {
     const auto& members = g->second;
     const size_t m = members.size();
@@ -266,9 +267,9 @@ void RadiositySolution::finalize() {
       }
       Fan& f = mFans[static_cast<size_t>(fanIndex[r])];
       f.n += ne.area * ne.n;
-      const bool better = f.element == kNoNode ||
-                          (isSliver(mMesh.node(f.element)) && !isSliver(ne)) ||
-                          (isSliver(mMesh.node(f.element)) == isSliver(ne) && ne.area > mMesh.node(f.element).area);
+      const bool better =
+          f.element == kNoNode || (isSliver(mMesh.node(f.element)) && !isSliver(ne)) ||
+          (isSliver(mMesh.node(f.element)) == isSliver(ne) && ne.area > mMesh.node(f.element).area);
       if (better) {
         constexpr float kInto = 0.05f;
         f.element = e;
@@ -288,7 +289,7 @@ void RadiositySolution::finalize() {
           const int32_t o = members[j].first;
           const ElementNode& no = mMesh.node(o);
           if (root(static_cast<int>(j)) != root(static_cast<int>(i))) continue;  // another fan
-          if (glm::dot(ne.n, no.n) < cosCrease) continue;  // never across a crease
+          if (glm::dot(ne.n, no.n) < cosCrease) continue;                        // never across a crease
           const SideValues& v = values(o, side);
           sum.total += no.area * v.total;
           sum.direct += no.area * v.direct;
@@ -314,7 +315,8 @@ std::vector<Rgb> RadiositySolution::spreadToCorners(const std::vector<Rgb>& perF
   if (perFanSide.size() != mFans.size() * 2)
     throw Error("spreadToCorners: " + std::to_string(perFanSide.size()) + " values for " +
                 std::to_string(mFans.size()) + " fans (two sides each)");
-  if (mCornerFan.size() != mMesh.nodeCount() * 3) throw Error("spreadToCorners: the solution was not finalized");
+  if (mCornerFan.size() != mMesh.nodeCount() * 3)
+    throw Error("spreadToCorners: the solution was not finalized");
   std::vector<Rgb> corners(mMesh.nodeCount() * 6, Rgb(0.0f));
   for (int32_t e : mLeaves)
     for (int k = 0; k < 3; ++k) {
@@ -479,7 +481,8 @@ void RadiositySolution::write(std::ostream& out) const {
   }
 }
 
-std::unique_ptr<RadiositySolution> RadiositySolution::load(const std::string& path, const PreparedScene& scene) {
+std::unique_ptr<RadiositySolution> RadiositySolution::load(const std::string& path,
+                                                           const PreparedScene& scene) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw Error("cannot open solution file '" + path + "'");
   return read(in, path, scene);
@@ -494,12 +497,13 @@ std::unique_ptr<RadiositySolution> RadiositySolution::read(std::istream& in, con
   uint32_t version = 0;
   r.pod(version);
   if (version < 1 || version > kVersion)
-    throw Error("solution file '" + path + "' has version " + std::to_string(version) + "; this build reads versions 1 to " +
-                std::to_string(kVersion));
-  if (version < 3 && scene.environment.hasSun())
     throw Error("solution file '" + path + "' has version " + std::to_string(version) +
-                ", which kept the environment's sun in the indirect light; the hybrid now lights with it per pixel: "
-                "solve again");
+                "; this build reads versions 1 to " + std::to_string(kVersion));
+  if (version < 3 && scene.environment.hasSun())
+    throw Error(
+        "solution file '" + path + "' has version " + std::to_string(version) +
+        ", which kept the environment's sun in the indirect light; the hybrid now lights with it per pixel: "
+        "solve again");
   auto sol = std::make_unique<RadiositySolution>();
   r.pod(sol->mSceneHash);
   if (sol->mSceneHash != hashSceneForRadiosity(scene))

@@ -27,7 +27,8 @@ enum class EdgeKind { Elements, Polygons };
 /// Values of one element side, W/m^2.
 struct SideValues {
   Rgb total{0.0f};    ///< B: everything leaving the side
-  Rgb direct{0.0f};   ///< rho * irradiance straight from lamps and area emitters (first bounce; not the light at infinity, nothing via mirrors)
+  Rgb direct{0.0f};   ///< rho * irradiance straight from lamps and area emitters (first bounce; not the light
+                      ///< at infinity, nothing via mirrors)
   Rgb emitted{0.0f};  ///< pi * L_e of the shape's emission on that side
 };
 
@@ -86,7 +87,9 @@ class RadiositySolution {
   int iterations() const { return static_cast<int>(mResiduals.size()); }
 
   /// Values of node `node`, side 0 (front) or 1 (back).
-  const SideValues& values(int32_t node, int side) const { return mValues[static_cast<size_t>(node) * 2 + side]; }
+  const SideValues& values(int32_t node, int side) const {
+    return mValues[static_cast<size_t>(node) * 2 + side];
+  }
   /// Solver side: set values (any node; lookups read leaves), then finalize().
   void setValues(int32_t node, int side, const SideValues& v);
   void setLinkCount(uint64_t n) { mLinkCount = n; }
@@ -99,12 +102,12 @@ class RadiositySolution {
   /// shading joins (same shape, no contact line or crease between them). The final
   /// gather at vertices (gatherAtVertices, integrate/hybrid.h) estimates one value per fan and side.
   struct Fan {
-    Vec3 p;          ///< the vertex
-    Vec3 n;          ///< unit mean geometric normal of the fan's front sides
-    Vec3 inside;     ///< a point a little way into the fan's largest element, off every edge
-    uint32_t shape;  ///< the fan's shape
-    int32_t element; ///< the fan's largest element (its prim and barycentrics place `inside`)
-    Vec2 insideBary; ///< `inside` as (b1, b2) of the element's input triangle
+    Vec3 p;           ///< the vertex
+    Vec3 n;           ///< unit mean geometric normal of the fan's front sides
+    Vec3 inside;      ///< a point a little way into the fan's largest element, off every edge
+    uint32_t shape;   ///< the fan's shape
+    int32_t element;  ///< the fan's largest element (its prim and barycentrics place `inside`)
+    Vec2 insideBary;  ///< `inside` as (b1, b2) of the element's input triangle
   };
   const std::vector<Fan>& fans() const { return mFans; }
   /// Values given per fan and side (index 2 fan + side; size 2 fans().size(), else Error)
@@ -139,11 +142,11 @@ class RadiositySolution {
   }
 
   ElementMesh mMesh;
-  std::vector<SideValues> mValues;     ///< per node, 2 sides
-  std::vector<SideValues> mCorners;    ///< per node, 2 sides, 3 corners (leaves only)
+  std::vector<SideValues> mValues;   ///< per node, 2 sides
+  std::vector<SideValues> mCorners;  ///< per node, 2 sides, 3 corners (leaves only)
   std::vector<int32_t> mLeaves;
-  std::vector<Fan> mFans;                  ///< finalize(): every vertex fan
-  std::vector<int32_t> mCornerFan;         ///< per node, 3 corners: the corner's fan (leaves only; -1 elsewhere)
+  std::vector<Fan> mFans;           ///< finalize(): every vertex fan
+  std::vector<int32_t> mCornerFan;  ///< per node, 3 corners: the corner's fan (leaves only; -1 elsewhere)
   size_t mVertexCount = 0;
   uint64_t mLinkCount = 0;
   uint64_t mSceneHash = 0;

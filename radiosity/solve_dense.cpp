@@ -126,14 +126,16 @@ bool gmres(const MatVec& apply, const std::vector<double>& b, std::vector<double
 }  // namespace
 
 std::unique_ptr<RadiositySolution> solveDense(const PreparedScene& scene, ElementMesh mesh,
-                                              const RadiosityOptions& options, Observer* observer, RunStats& stats) {
+                                              const RadiosityOptions& options, Observer* observer,
+                                              RunStats& stats) {
   auto sol = std::make_unique<RadiositySolution>(scene, std::move(mesh));
   const ElementMesh& m = sol->mesh();
   reportProgress(observer, "radiosity", 0.0);
   const PatchSystem ps = buildPatches(scene, m, options, stats);
   const size_t n = ps.size();
-  if (n > 40000) throw Error("dense radiosity: " + std::to_string(n) + " element sides need a " +
-                             std::to_string(n * n * 4 / (1u << 20)) + " MB matrix; use the hierarchical solver");
+  if (n > 40000)
+    throw Error("dense radiosity: " + std::to_string(n) + " element sides need a " +
+                std::to_string(n * n * 4 / (1u << 20)) + " MB matrix; use the hierarchical solver");
   // F[i * n + j]: receiver side i to source side j (rows only for reflecting receivers).
   std::vector<float> F(n * n, 0.0f);
   FormFactorOptions fo;

@@ -10,12 +10,11 @@
 #include <unordered_set>
 
 #include "core/memory.h"
-#include "raytrace/sampler.h"
-#include "raytrace/sampling.h"
-
 #include "radiosity/form_factor.h"
 #include "radiosity/solver_common.h"
 #include "raytrace/lights.h"
+#include "raytrace/sampler.h"
+#include "raytrace/sampling.h"
 
 namespace radray::detail {
 
@@ -59,29 +58,29 @@ constexpr size_t kGatherChunks = 8;
 /// link (32 bytes) in its vector and in the pending one, vectors' doubling, and the
 /// elements and sources that the splits behind it add. Measured on the classroom
 /// (scenes/classroom): its default solve peaked 1,761 MB with a budget of 22.1 M links.
-constexpr uint64_t kBytesPerLink = 80;  ///< most rays from a receiver cluster's contact patches per cluster pair
+constexpr uint64_t kBytesPerLink =
+    80;  ///< most rays from a receiver cluster's contact patches per cluster pair
 
 struct Link {
-  int32_t r = 0, s = 0;       ///< receiver, source node
-  uint8_t rs = 0, ss = 0;     ///< their sides
-  bool partial = false;       ///< partly visible
-  uint8_t grid = 0;           ///< their stratification grid's side per receiver point
-  uint16_t rays = 0;          ///< shadow rays cast for f (0: not tested)
-  float f = 0.0f;             ///< form factor (receiver-averaged, with visibility)
+  int32_t r = 0, s = 0;    ///< receiver, source node
+  uint8_t rs = 0, ss = 0;  ///< their sides
+  bool partial = false;    ///< partly visible
+  uint8_t grid = 0;        ///< their stratification grid's side per receiver point
+  uint16_t rays = 0;       ///< shadow rays cast for f (0: not tested)
+  float f = 0.0f;          ///< form factor (receiver-averaged, with visibility)
   float unoccluded = 0.0f;
-  float spread = 0.0f;        ///< variation of the unoccluded point values over the receiver
+  float spread = 0.0f;  ///< variation of the unoccluded point values over the receiver
 };
-
 
 /// A node of the cluster tree over the root patches (a bounding-volume hierarchy by
 /// median splits); a leaf holds one patch.
 struct Cluster {
   Vec3 center{0.0f};
   float radius = 0.0f;
-  double area = 0.0;    ///< m^2, of its patches
+  double area = 0.0;  ///< m^2, of its patches
   int32_t child[2] = {-1, -1};
-  int32_t patch = -1;   ///< leaf: the patch node
-  float rhoMax = 0.0f;  ///< largest albedo channel of its patches' sides
+  int32_t patch = -1;       ///< leaf: the patch node
+  float rhoMax = 0.0f;      ///< largest albedo channel of its patches' sides
   uint32_t lo = 0, hi = 0;  ///< its patches: mClusterPatches[lo, hi)
   bool leaf() const { return patch >= 0; }
 };
@@ -97,14 +96,14 @@ struct Cluster {
 enum class ClusterLinkKind : uint8_t { ClusterToElement, ElementToCluster, ClusterToCluster };
 struct ClusterLink {
   ClusterLinkKind kind = ClusterLinkKind::ClusterToCluster;
-  int32_t r = 0, s = 0;        ///< receiver / source: a cluster or a patch node by kind
-  uint8_t rs = 0, ss = 0;      ///< element sides where an end is an element
+  int32_t r = 0, s = 0;    ///< receiver / source: a cluster or a patch node by kind
+  uint8_t rs = 0, ss = 0;  ///< element sides where an end is an element
   /// Facing::Front (Back): every patch of the source cluster turns its front (back) to
   /// the receiver, and its intensity is the cluster's moment dotted with `dir`; Mixed:
   /// summed patch by patch. Likewise `rcvFacing` for a receiver cluster toward the source.
   uint8_t srcFacing = 0, rcvFacing = 0;
-  Vec3 dir{0.0f};              ///< unit direction from the source toward the receiver (centre to centre)
-  float w = 0.0f;              ///< geometric weight (see gatherClusters)
+  Vec3 dir{0.0f};  ///< unit direction from the source toward the receiver (centre to centre)
+  float w = 0.0f;  ///< geometric weight (see gatherClusters)
   /// A cluster receiver: the weight for its patches whose back side faces the source
   /// (`w` is then the front sides'); they differ by the sides' visible fractions.
   float wBack = 0.0f;
@@ -135,10 +134,14 @@ struct NearPair {
 
 class Hierarchy {
  public:
-  using RgbVec = std::array<Vec3, 3>;    ///< a vector per colour channel
+  using RgbVec = std::array<Vec3, 3>;  ///< a vector per colour channel
   static constexpr RgbVec kZeroRgbVec{Vec3(0.0f), Vec3(0.0f), Vec3(0.0f)};
-  Hierarchy(const PreparedScene& scene, ElementMesh& mesh, const RadiosityOptions& options, Observer* observer)
-      : mScene(scene), mMesh(mesh), mOptions(options), mSources(scene, mesh, options, options.sampleAreaLamps),
+  Hierarchy(const PreparedScene& scene, ElementMesh& mesh, const RadiosityOptions& options,
+            Observer* observer)
+      : mScene(scene),
+        mMesh(mesh),
+        mOptions(options),
+        mSources(scene, mesh, options, options.sampleAreaLamps),
         mEstimator(scene, mesh, [&] {
           FormFactorOptions fo;
           fo.rulePoints = options.rulePoints;
@@ -212,11 +215,14 @@ class Hierarchy {
     // The element links, then the cluster links (whose partly visible pairs split into
     // more; the progress counts the first batch's).
     progress.range(0.0, mPendingC.empty() ? 1.0 : 0.8, mPending.size());
-    parallelFor(mPending.size(), mOptions.threads, [&](size_t i) {
-      const Link& l = mPending[i];
-      f[i] = mEstimator.estimate(l.r, l.rs, l.s, l.ss, raysPerUnitF(l.r, l.rs, l.s, l.ss));
-      rays += f[i].rays;
-    }, &progress);
+    parallelFor(
+        mPending.size(), mOptions.threads,
+        [&](size_t i) {
+          const Link& l = mPending[i];
+          f[i] = mEstimator.estimate(l.r, l.rs, l.s, l.ss, raysPerUnitF(l.r, l.rs, l.s, l.ss));
+          rays += f[i].rays;
+        },
+        &progress);
     for (size_t i = 0; i < mPending.size(); ++i) {
       if (!(f[i].f > 0.0)) continue;
       Link l = mPending[i];
@@ -249,7 +255,8 @@ class Hierarchy {
       const double next = at + 0.5 * (1.0 - at);
       progress.range(at, next, work.size());
       at = next;
-      parallelFor(work.size(), mOptions.threads, [&](size_t i) { v[i] = clusterVisibility(work[i]); }, &progress);
+      parallelFor(
+          work.size(), mOptions.threads, [&](size_t i) { v[i] = clusterVisibility(work[i]); }, &progress);
       for (size_t i = 0; i < work.size(); ++i) {
         if (!(v[i].front > 0.0f) && !(v[i].back > 0.0f)) continue;
         if (v[i].partial && !budgetSpent() && splitPartlyVisible(work[i].link)) continue;
@@ -316,7 +323,8 @@ class Hierarchy {
   /// (ConvergenceTest).
   bool solve(double tol, int maxIterations, std::vector<double>& history, StageProgress& progress) {
     // Group the links by the receiver's root patch.
-    std::sort(mLinks.begin(), mLinks.end(), [&](const Link& a, const Link& b) { return mPatchOf[a.r] < mPatchOf[b.r]; });
+    std::sort(mLinks.begin(), mLinks.end(),
+              [&](const Link& a, const Link& b) { return mPatchOf[a.r] < mPatchOf[b.r]; });
     const auto& patches = mMesh.patches();
     std::vector<size_t> start(mMesh.nodeCount() + 1, 0);
     for (const Link& l : mLinks) ++start[mPatchOf[l.r] + 1];
@@ -342,7 +350,8 @@ class Hierarchy {
       // The change falls about geometrically: its logarithm from the first toward the
       // tolerance is the clock (or the iterations, if they run out sooner).
       const double first = history.front();
-      const double byChange = first > tol && delta > 0.0 ? std::log(first / delta) / std::log(first / tol) : 0.0;
+      const double byChange =
+          first > tol && delta > 0.0 ? std::log(first / delta) / std::log(first / tol) : 0.0;
       progress.report(std::min(0.99, std::max(byChange, double(it + 1) / maxIterations)));
     }
     progress.finish();
@@ -369,15 +378,18 @@ class Hierarchy {
     }
     std::vector<double> change(todo.size(), 0.0);
     progress.range(0.0, 1.0, todo.size());
-    parallelFor(todo.size(), mOptions.threads, [&](size_t k) {
-      const int32_t node = static_cast<int32_t>(todo[k] / 2);
-      SideSource& s = mSrc[todo[k]];
-      const Rgb before = s.reflectedH;
-      uint64_t r = 0;
-      mSources.regather(node, int(todo[k] % 2), from, s, r);
-      mSourceRays += r;
-      change[k] = mMesh.node(node).area * double(maxComponent(glm::abs(s.rho * (s.reflectedH - before))));
-    }, &progress);
+    parallelFor(
+        todo.size(), mOptions.threads,
+        [&](size_t k) {
+          const int32_t node = static_cast<int32_t>(todo[k] / 2);
+          SideSource& s = mSrc[todo[k]];
+          const Rgb before = s.reflectedH;
+          uint64_t r = 0;
+          mSources.regather(node, int(todo[k] % 2), from, s, r);
+          mSourceRays += r;
+          change[k] = mMesh.node(node).area * double(maxComponent(glm::abs(s.rho * (s.reflectedH - before))));
+        },
+        &progress);
     mRegathered += todo.size();
     double sum = 0.0;
     for (double c : change) sum += c;
@@ -407,7 +419,8 @@ class Hierarchy {
       if (l.type == LightType::Point) flux += 4.0 * kPi * i;
       if (l.type == LightType::Spot) flux += 2.0 * kPi * (1.0 - l.cosCutoff) * i;
     }
-    for (int32_t p : mMesh.patches()) rhoSum += mMesh.node(p).area * double(maxComponent(mSrc[idx(p, 0)].rho));
+    for (int32_t p : mMesh.patches())
+      rhoSum += mMesh.node(p).area * double(maxComponent(mSrc[idx(p, 0)].rho));
     return std::max(sum / area, flux * (rhoSum / area) / area);
   }
 
@@ -458,7 +471,8 @@ class Hierarchy {
     buildCluster(ps, 0, ps.size());
     mClusterPatches = std::move(ps);  // each cluster's patches are one range of it
     mClusterPos.assign(mMesh.nodeCount(), -1);
-    for (size_t i = 0; i < mClusterPatches.size(); ++i) mClusterPos[static_cast<size_t>(mClusterPatches[i])] = static_cast<int32_t>(i);
+    for (size_t i = 0; i < mClusterPatches.size(); ++i)
+      mClusterPos[static_cast<size_t>(mClusterPatches[i])] = static_cast<int32_t>(i);
     // The contact patches in cluster order (clusterVisibility's extra rays).
     mContactPrefix.assign(mClusterPatches.size() + 1, 0);
     mContactPatches.clear();
@@ -520,8 +534,9 @@ class Hierarchy {
       const Cluster& c = mClusters[i];
       for (int side = 0; side < 2; ++side) {
         // B of a patch is an average: its brightest element may be brighter.
-        mBmax[i * 2 + side] = c.leaf() ? subtreeMaxB(c.patch, side)
-                                       : std::max(mBmax[size_t(c.child[0]) * 2 + side], mBmax[size_t(c.child[1]) * 2 + side]);
+        mBmax[i * 2 + side] =
+            c.leaf() ? subtreeMaxB(c.patch, side)
+                     : std::max(mBmax[size_t(c.child[0]) * 2 + side], mBmax[size_t(c.child[1]) * 2 + side]);
       }
     }
   }
@@ -649,7 +664,8 @@ class Hierarchy {
           // Side pairs whose planes do not face each other are not queued (processWork
           // would drop them unexamined) and do not count against the budget: a closed
           // two-sided mesh has four side pairs per near patch pair, mostly facing away.
-          if (src(ps, ss).active() && mEstimator.mayInteract(pr, rs, ps, ss)) refine(pr, rs, ps, ss), chargeBudget(1);  // queued pairs count
+          if (src(ps, ss).active() && mEstimator.mayInteract(pr, rs, ps, ss))
+            refine(pr, rs, ps, ss), chargeBudget(1);  // queued pairs count
       }
       return;
     }
@@ -682,7 +698,8 @@ class Hierarchy {
         return;
       }
       for (int a = 0; a < 2; ++a)
-        for (int b = 0; b < 2; ++b) refineClusters(r.child[a], r.child[b], at + (2 * a + b) * 0.25 * width, 0.25 * width);
+        for (int b = 0; b < 2; ++b)
+          refineClusters(r.child[a], r.child[b], at + (2 * a + b) * 0.25 * width, 0.25 * width);
       return;
     }
     if (clusterBound(rc, sc) <= mEps || budgetSpent()) {
@@ -821,8 +838,10 @@ class Hierarchy {
       const Cluster& s = mClusters[sc];
       const double d = glm::length(r.center - s.center);
       if (d > r.radius + s.radius) {
-        const double t = double(r.rhoMax) * std::max(facingBmax(sc, r.center, r.radius), mScale) * s.area / (kPi * d * d);
-        n = static_cast<int>(glm::clamp(std::ceil((t / mEps) * (t / mEps)), double(std::min(3, nMax)), double(nMax)));
+        const double t =
+            double(r.rhoMax) * std::max(facingBmax(sc, r.center, r.radius), mScale) * s.area / (kPi * d * d);
+        n = static_cast<int>(
+            glm::clamp(std::ceil((t / mEps) * (t / mEps)), double(std::min(3, nMax)), double(nMax)));
       }
     }
     Pcg32 rng(hashCombine(mOptions.seed ^ 0xc1u, (uint64_t(uint32_t(rc)) << 32) | uint32_t(sc)));
@@ -848,7 +867,8 @@ class Hierarchy {
       bAll[sx] += kb;
       const Vec3 target = offsetRayOrigin(y.p, y.pError, y.ng, x.p - y.p);
       Ray shadow = spawnRayTo(x, target);
-      shadow.tMax = 1.0f;  // target already off the source (as in FormFactorEstimator): 1e-4 short passes under a wall
+      shadow.tMax =
+          1.0f;  // target already off the source (as in FormFactorEstimator): 1e-4 short passes under a wall
       if (const double t = paneVisibility(mScene, shadow); t > 0.0) wPass[sx] += k * t, bPass[sx] += kb * t;
     }
     // Contact patches (an edge on a contact line: the floor at a box's foot, inside and
@@ -897,7 +917,8 @@ class Hierarchy {
     // round re-refines the link by its bound once the source is lit). A side no sample
     // landed on takes the fraction of both (it may still have patches facing the source).
     const bool lit = bAll[0] + bAll[1] > 0.0;
-    const float mean = static_cast<float>(lit ? (bPass[0] + bPass[1]) / (bAll[0] + bAll[1]) : (wPass[0] + wPass[1]) / all);
+    const float mean =
+        static_cast<float>(lit ? (bPass[0] + bPass[1]) / (bAll[0] + bAll[1]) : (wPass[0] + wPass[1]) / all);
     float f[2];
     for (int side = 0; side < 2; ++side) {
       if (bAll[side] > 0.0) {
@@ -927,10 +948,14 @@ class Hierarchy {
   ClusterVisibility clusterVisibility(const PendingCluster& p) {
     const ClusterLink& l = p.link;
     int rSide = -1, sSide = -1;
-    if (l.kind == ClusterLinkKind::ClusterToElement) rSide = l.rs;
-    else if (mClusters[p.rc].leaf()) rSide = glm::dot(mMesh.node(mClusters[p.rc].patch).n, -l.dir) >= 0.0f ? 0 : 1;
-    if (l.kind == ClusterLinkKind::ElementToCluster) sSide = l.ss;
-    else if (mClusters[p.sc].leaf()) sSide = glm::dot(mMesh.node(mClusters[p.sc].patch).n, l.dir) >= 0.0f ? 0 : 1;
+    if (l.kind == ClusterLinkKind::ClusterToElement)
+      rSide = l.rs;
+    else if (mClusters[p.rc].leaf())
+      rSide = glm::dot(mMesh.node(mClusters[p.rc].patch).n, -l.dir) >= 0.0f ? 0 : 1;
+    if (l.kind == ClusterLinkKind::ElementToCluster)
+      sSide = l.ss;
+    else if (mClusters[p.sc].leaf())
+      sSide = glm::dot(mMesh.node(mClusters[p.sc].patch).n, l.dir) >= 0.0f ? 0 : 1;
     ClusterVisibility v = clusterVisibility(p.rc, p.sc, rSide, sSide);
     if (l.kind == ClusterLinkKind::ClusterToElement) v.front = v.back = rSide == 0 ? v.front : v.back;
     return v;
@@ -947,8 +972,10 @@ class Hierarchy {
     if (l.kind == ClusterLinkKind::ClusterToElement || !canSplitCluster(l.r)) return false;
     chargeBudget(1);
     for (int32_t c : mClusters[l.r].child) {
-      if (l.kind == ClusterLinkKind::ElementToCluster) addClusterElementLinks(c, l.s, l.ss);
-      else addClusterLinks(c, l.s);
+      if (l.kind == ClusterLinkKind::ElementToCluster)
+        addClusterElementLinks(c, l.s, l.ss);
+      else
+        addClusterLinks(c, l.s);
     }
     return true;
   }
@@ -957,7 +984,9 @@ class Hierarchy {
   /// bounding radius: the on-axis form factor of a disk of that radius (A / (pi d^2 + A)),
   /// so finest clusters that touch (overlapping spheres) exchange a bounded amount;
   /// for the far pairs the bound accepts (d > r_r + r_s) it is within r_s^2 / d^2 of 1 / d^2.
-  static float kernel(float dist, float sourceRadius) { return 1.0f / (dist * dist + sourceRadius * sourceRadius); }
+  static float kernel(float dist, float sourceRadius) {
+    return 1.0f / (dist * dist + sourceRadius * sourceRadius);
+  }
 
   void addClusterLinks(int32_t rc, int32_t sc) {
     const Cluster& r = mClusters[rc];
@@ -973,7 +1002,7 @@ class Hierarchy {
     const Vec3 d = r.center - s.center;
     const float dist = glm::length(d);
     if (!(dist > 0.0f)) return;  // coincident centres: no direction (finest clusters only; dropped)
-    const Vec3 w = d / dist;  // from the source toward the receiver
+    const Vec3 w = d / dist;     // from the source toward the receiver
     // Visibility: evaluatePending() multiplies it into w.
     ClusterLink l;
     l.rcvFacing = facing(rc, -w);
@@ -1037,7 +1066,8 @@ class Hierarchy {
   /// replaces for near pairs, carried a few percent of the exchange between neighbours
   /// on a curved surface: the same sphere, its refinement stopped at 2,000 links,
   /// rendered 1.43.
-  std::vector<Link> sampleNear(int32_t r, const std::vector<const NearPair*>& pairs, uint32_t k, uint64_t& rays) const {
+  std::vector<Link> sampleNear(int32_t r, const std::vector<const NearPair*>& pairs, uint32_t k,
+                               uint64_t& rays) const {
     const ElementNode& rn = mMesh.node(r);
     Pcg32 rng(hashCombine(mOptions.seed ^ 0x4e454152u, uint64_t(uint32_t(r))));
     std::vector<Link> raw;
@@ -1086,8 +1116,10 @@ class Hierarchy {
     std::sort(raw.begin(), raw.end(), order);
     std::vector<Link> out;
     for (const Link& e : raw) {
-      if (!out.empty() && !order(out.back(), e)) out.back().f += e.f;
-      else out.push_back(e);
+      if (!out.empty() && !order(out.back(), e))
+        out.back().f += e.f;
+      else
+        out.push_back(e);
     }
     for (Link& e : out) e.unoccluded = e.f;  // sampled with visibility: nothing more is known
     return out;
@@ -1118,14 +1150,18 @@ class Hierarchy {
     uint32_t k = kNearRays;
     // Past the link budget (or the memory limit's) the fewest: a receiver's sampled
     // links are at most its rays.
-    while (!budgetSpent() && k < kNearRaysMax && uint64_t(receivers.size()) * 2 * k * 2 <= kNearRayBudget) k *= 2;
+    while (!budgetSpent() && k < kNearRaysMax && uint64_t(receivers.size()) * 2 * k * 2 <= kNearRayBudget)
+      k *= 2;
     std::vector<std::vector<Link>> out(receivers.size());
     std::atomic<uint64_t> rays{0};
-    parallelFor(receivers.size(), mOptions.threads, [&](size_t i) {
-      uint64_t n = 0;
-      out[i] = sampleNear(receivers[i], byNode[static_cast<size_t>(receivers[i])], k, n);
-      rays += n;
-    }, progress);
+    parallelFor(
+        receivers.size(), mOptions.threads,
+        [&](size_t i) {
+          uint64_t n = 0;
+          out[i] = sampleNear(receivers[i], byNode[static_cast<size_t>(receivers[i])], k, n);
+          rays += n;
+        },
+        progress);
     for (auto& links : out) mLinks.insert(mLinks.end(), links.begin(), links.end());
     mNearPairs += mNear.size();
     std::vector<NearPair>().swap(mNear);
@@ -1175,7 +1211,8 @@ class Hierarchy {
 
   /// Irradiance e (W/m^2, on a surface facing the source) arriving at cluster c from
   /// direction toSource: each patch side facing it gathers rho e cos.
-  void exactReceive(int32_t c, const Vec3& toSource, const Rgb& eFront, const Rgb& eBack, std::vector<Rgb>& g) const {
+  void exactReceive(int32_t c, const Vec3& toSource, const Rgb& eFront, const Rgb& eBack,
+                    std::vector<Rgb>& g) const {
     const Cluster& k = mClusters[c];
     for (uint32_t i = k.lo; i < k.hi; ++i) {
       const int32_t p = mClusterPatches[i];
@@ -1204,8 +1241,10 @@ class Hierarchy {
   /// incident vector (facing() == f) for the leaves to take with their own normals.
   void receive(int32_t c, uint8_t f, const Vec3& toSource, const Rgb& eFront, const Rgb& eBack,
                std::vector<Rgb>& g, std::vector<RgbVec>& incident) const {
-    if (f == kMixed) exactReceive(c, toSource, eFront, eBack, g);
-    else addIncident(c, f, toSource, eFront, eBack, incident);
+    if (f == kMixed)
+      exactReceive(c, toSource, eFront, eBack, g);
+    else
+      addIncident(c, f, toSource, eFront, eBack, incident);
   }
 
   /// Cluster links first, first + step, ... with the radiosities `b`: rho E into `g`,
@@ -1219,7 +1258,8 @@ class Hierarchy {
           g[idx(l.r, l.rs)] += mSrc[idx(l.r, l.rs)].rho * (l.w * intensity(l.s, l.srcFacing, l.dir, b));
           break;
         case ClusterLinkKind::ElementToCluster:
-          receive(l.r, l.rcvFacing, -l.dir, l.w * b[idx(l.s, l.ss)], l.wBack * b[idx(l.s, l.ss)], g, incident);
+          receive(l.r, l.rcvFacing, -l.dir, l.w * b[idx(l.s, l.ss)], l.wBack * b[idx(l.s, l.ss)], g,
+                  incident);
           break;
         case ClusterLinkKind::ClusterToCluster: {
           const Rgb i = intensity(l.s, l.srcFacing, l.dir, b);
@@ -1247,7 +1287,8 @@ class Hierarchy {
       } else {
         for (int side = 0; side < 2; ++side)
           for (int ch = 0; ch < 3; ++ch)
-            m[side][ch] = mMoment[size_t(c.child[0]) * 2 + side][ch] + mMoment[size_t(c.child[1]) * 2 + side][ch];
+            m[side][ch] =
+                mMoment[size_t(c.child[0]) * 2 + side][ch] + mMoment[size_t(c.child[1]) * 2 + side][ch];
       }
     }
     std::fill(mIncident.begin(), mIncident.end(), kZeroRgbVec);
@@ -1309,11 +1350,14 @@ class Hierarchy {
   }
 
   void evaluate(const std::vector<int32_t>& nodes, StageProgress* progress = nullptr) {
-    parallelFor(nodes.size() * 2, mOptions.threads, [&](size_t k) {
-      uint64_t r = 0;
-      mSrc[idx(nodes[k / 2], int(k % 2))] = mSources.evaluate(nodes[k / 2], int(k % 2), r);
-      mSourceRays += r;
-    }, progress);
+    parallelFor(
+        nodes.size() * 2, mOptions.threads,
+        [&](size_t k) {
+          uint64_t r = 0;
+          mSrc[idx(nodes[k / 2], int(k % 2))] = mSources.evaluate(nodes[k / 2], int(k % 2), r);
+          mSourceRays += r;
+        },
+        progress);
   }
 
   void markPatch(int32_t i, int32_t patch) {
@@ -1331,7 +1375,8 @@ class Hierarchy {
     evaluate({c, c + 1, c + 2, c + 3});
     for (int k = 0; k < 4; ++k) {
       mPatchOf[c + k] = mPatchOf[i];
-      for (int side = 0; side < 2; ++side) mB[idx(c + k, side)] = mSrc[idx(c + k, side)].b0() + (mB[idx(i, side)] - mSrc[idx(i, side)].b0());
+      for (int side = 0; side < 2; ++side)
+        mB[idx(c + k, side)] = mSrc[idx(c + k, side)].b0() + (mB[idx(i, side)] - mSrc[idx(i, side)].b0());
     }
     return c;
   }
@@ -1506,7 +1551,8 @@ class Hierarchy {
             if (d != Decision::Link) splitAndRefine(w.r, w.rs, w.s, w.ss, d == Decision::SplitReceiver);
             // Kept even when occluded at these points: a later round, with the solved B,
             // may find it worth refining (a pair dropped here would be lost for good).
-            else mLinks.push_back(l);
+            else
+              mLinks.push_back(l);
             break;
           }
         }
@@ -1571,7 +1617,8 @@ class Hierarchy {
     const ElementNode& n = mMesh.node(i);
     if (n.leaf()) return B(i, side) = src(i, side).b0();
     Rgb sum(0.0f);
-    for (int c = 0; c < n.childCount; ++c) sum += mMesh.node(n.firstChild + c).area * pull(n.firstChild + c, side);
+    for (int c = 0; c < n.childCount; ++c)
+      sum += mMesh.node(n.firstChild + c).area * pull(n.firstChild + c, side);
     return B(i, side) = sum / n.area;
   }
 
@@ -1632,30 +1679,33 @@ class Hierarchy {
   std::vector<int32_t> mPatchOf;
   std::vector<Link> mLinks;
   std::vector<Cluster> mClusters;
-  std::vector<int32_t> mLeafOf;          ///< patch node -> its leaf cluster
+  std::vector<int32_t> mLeafOf;  ///< patch node -> its leaf cluster
   std::vector<ClusterLink> mCLinks;
   std::vector<Link> mPending;
   std::vector<WorkPair> mWork;
   std::vector<PendingCluster> mPendingC;
-  std::vector<NearPair> mNear;           ///< near pairs waiting for their sampled links (evaluateNear)
-  std::vector<int32_t> mClusterPos;      ///< patch node -> its index in mClusterPatches (-1: not clustered)
+  std::vector<NearPair> mNear;       ///< near pairs waiting for their sampled links (evaluateNear)
+  std::vector<int32_t> mClusterPos;  ///< patch node -> its index in mClusterPatches (-1: not clustered)
   size_t mNearPairs = 0;
-  size_t mRegathered = 0;                ///< leaf sides the mirror passes gathered again
+  size_t mRegathered = 0;  ///< leaf sides the mirror passes gathered again
   std::atomic<uint64_t> mNearRays{0};
-  std::vector<RgbVec> mMoment;           ///< per cluster and side: sum of B A n_side (gatherClusters)
-  std::vector<RgbVec> mIncident;         ///< per cluster and side: sum of E toward the source, of links whose patches all face it with that side
+  std::vector<RgbVec> mMoment;    ///< per cluster and side: sum of B A n_side (gatherClusters)
+  std::vector<RgbVec> mIncident;  ///< per cluster and side: sum of E toward the source, of links whose
+                                  ///< patches all face it with that side
   std::vector<std::vector<Rgb>> mChunkG;            ///< gatherClusters' per-chunk gathered values
   std::vector<std::vector<RgbVec>> mChunkIncident;  ///< and incident vectors
-  std::vector<Cone> mNormalCones;        ///< per cluster: the cone of its patches' front normals
-  std::vector<float> mBmax;              ///< per cluster and side
-  std::vector<Cone> mCones;              ///< per cluster and side
+  std::vector<Cone> mNormalCones;                   ///< per cluster: the cone of its patches' front normals
+  std::vector<float> mBmax;                         ///< per cluster and side
+  std::vector<Cone> mCones;                         ///< per cluster and side
   std::unordered_set<uint64_t> mRedone;
   std::atomic<uint64_t> mRays{0}, mSourceRays{0};
-  std::atomic<uint64_t> mClusterRays{0}, mRefineRays{0};  ///< of mRays: cluster links' visibility; the refinement's estimates
+  std::atomic<uint64_t> mClusterRays{0},
+      mRefineRays{0};  ///< of mRays: cluster links' visibility; the refinement's estimates
   double mEps = 0.0, mScale = 0.0;
   double mMaxDelta = 0.0, mMaxB = 0.0;
   std::vector<int32_t> mClusterPatches;  ///< the clustered patches, each cluster's a range
-  std::vector<int32_t> mContactPatches;  ///< the contact patches (an edge on a contact line), in mClusterPatches order
+  std::vector<int32_t>
+      mContactPatches;  ///< the contact patches (an edge on a contact line), in mClusterPatches order
   std::vector<uint32_t> mContactPrefix;  ///< contact patches among mClusterPatches[0, i)
   size_t mLinkBudget = std::numeric_limits<size_t>::max();
   size_t mPairsExamined = 0;
@@ -1664,7 +1714,8 @@ class Hierarchy {
 
 /// Every node's values (index node * 2 + side, Hierarchy::store) into `sol`.
 void setAll(RadiositySolution& sol, const std::vector<SideValues>& values) {
-  for (size_t i = 0; i < values.size(); ++i) sol.setValues(static_cast<int32_t>(i / 2), int(i % 2), values[i]);
+  for (size_t i = 0; i < values.size(); ++i)
+    sol.setValues(static_cast<int32_t>(i / 2), int(i % 2), values[i]);
 }
 
 }  // namespace
@@ -1695,17 +1746,19 @@ std::unique_ptr<RadiositySolution> solveHierarchical(const PreparedScene& scene,
     // Links (and pairs examined, 8 times as many) are bounded by a multiple of the
     // element budget; a well-posed scene stays far below it (the Cornell box needs
     // about 640 links per budget element at budget 1024 and the default bound).
-    size_t linkBudget = options.linkBudget > 0
-                                  ? static_cast<size_t>(options.linkBudget)
-                                  : static_cast<size_t>(kLinksPerBudgetElement) * std::max(1, options.elementBudget) +
-                                        static_cast<size_t>(kLinksPerPatch) * mesh.patches().size();
+    size_t linkBudget =
+        options.linkBudget > 0
+            ? static_cast<size_t>(options.linkBudget)
+            : static_cast<size_t>(kLinksPerBudgetElement) * std::max(1, options.elementBudget) +
+                  static_cast<size_t>(kLinksPerPatch) * mesh.patches().size();
     // The memory limit: what the process holds now is taken off, the rest caps the links.
     const uint64_t memoryLimit = options.memoryLimit > 0 ? options.memoryLimit : physicalMemoryBytes() / 2;
     const uint64_t held = residentBytes();
     std::string budgetSource = std::to_string(kLinksPerBudgetElement) + " per budget element and " +
                                std::to_string(kLinksPerPatch) + " per input patch, or --link-budget";
     if (memoryLimit > 0) {
-      const size_t byMemory = memoryLimit > held ? static_cast<size_t>((memoryLimit - held) / kBytesPerLink) : 0;
+      const size_t byMemory =
+          memoryLimit > held ? static_cast<size_t>((memoryLimit - held) / kBytesPerLink) : 0;
       if (byMemory < linkBudget) {
         linkBudget = std::max<size_t>(byMemory, 1);
         budgetSource = "set by the memory limit of " + std::to_string(memoryLimit >> 20) + " MB, less the " +
@@ -1725,8 +1778,10 @@ std::unique_ptr<RadiositySolution> solveHierarchical(const PreparedScene& scene,
         StageProgress progress(observer, "radiosity links" + suffix);
         if (round == 0) {
           h.refineLamps(eps);  // the lamps' light does not depend on links: refine for it first
-          if (options.clustering) h.linkClustered(progress);
-          else h.linkAll(progress);
+          if (options.clustering)
+            h.linkClustered(progress);
+          else
+            h.linkAll(progress);
         } else {
           h.rerefine(progress);  // with the solved radiosities
         }
@@ -1743,8 +1798,8 @@ std::unique_ptr<RadiositySolution> solveHierarchical(const PreparedScene& scene,
       t = Clock::now();
       const bool last = round + 1 == rounds;
       StageProgress progress(observer, "radiosity gather" + suffix);
-      const bool ok =
-          h.solve(last ? options.tolerance : options.tolerance * 10.0, options.maxIterations, history, progress);
+      const bool ok = h.solve(last ? options.tolerance : options.tolerance * 10.0, options.maxIterations,
+                              history, progress);
       if (last) converged = ok;
       stats.addStage("radiosity.gather", since(t));
     }
@@ -1796,8 +1851,9 @@ std::unique_ptr<RadiositySolution> solveHierarchical(const PreparedScene& scene,
       stats.addStage("radiosity.mirror_passes", since(t));
     }
     if (h.linkBudgetHit())
-      budgetMessage = "hierarchical radiosity: refinement stopped at its link budget (" + std::to_string(linkBudget) +
-                      " links: " + budgetSource + "; " + std::to_string(h.pairsExamined()) +
+      budgetMessage = "hierarchical radiosity: refinement stopped at its link budget (" +
+                      std::to_string(linkBudget) + " links: " + budgetSource + "; " +
+                      std::to_string(h.pairsExamined()) +
                       " pairs examined): the remaining pairs were linked unrefined, so the error bound " +
                       std::to_string(eps) + " W/m^2 per link is not met everywhere";
     stats.add("radiosity.pairs_examined", h.pairsExamined());
@@ -1820,8 +1876,8 @@ std::unique_ptr<RadiositySolution> solveHierarchical(const PreparedScene& scene,
   if (!converged)
     warn(observer, stats, sol.get(),
          "hierarchical radiosity stopped at its iteration budget (" + std::to_string(options.maxIterations) +
-             " gathers) before reaching tolerance " + std::to_string(options.tolerance) + "; last relative change " +
-             std::to_string(history.empty() ? 0.0 : history.back()));
+             " gathers) before reaching tolerance " + std::to_string(options.tolerance) +
+             "; last relative change " + std::to_string(history.empty() ? 0.0 : history.back()));
   if (mirrorPasses > 0) {
     stats.add("radiosity.mirror_passes", static_cast<uint64_t>(mirrorPasses));
     stats.series.emplace_back("radiosity.mirror_pass_change", passChanges);
@@ -1829,9 +1885,12 @@ std::unique_ptr<RadiositySolution> solveHierarchical(const PreparedScene& scene,
       char change[32];
       std::snprintf(change, sizeof change, "%.2g", passChanges.back());
       warn(observer, stats, sol.get(),
-           "hierarchical radiosity: the diffuse light mirrors and glossy lobes pass on (D S+ D) still changed by " +
-               std::string(change) + " of the reflected light in the last of its " + std::to_string(mirrorPasses) +
-               " mirror passes (RadiosityOptions::mirrorPasses): light that keeps returning through mirrors is cut there");
+           "hierarchical radiosity: the diffuse light mirrors and glossy lobes pass on (D S+ D) still "
+           "changed by " +
+               std::string(change) + " of the reflected light in the last of its " +
+               std::to_string(mirrorPasses) +
+               " mirror passes (RadiosityOptions::mirrorPasses): light that keeps returning through mirrors "
+               "is cut there");
     }
   }
   sol->setResiduals(std::move(history));

@@ -62,7 +62,8 @@ std::unique_ptr<RadiositySolution> solveProgressive(const PreparedScene& scene, 
   // Stop when the unshot power is below tolerance * the power put in by the sources:
   // what remains would raise B by about that fraction.
   const double stopPower = options.tolerance * initialPower;
-  const uint64_t maxShots = static_cast<uint64_t>(std::max(1, options.maxIterations)) * std::max<size_t>(n, 1);
+  const uint64_t maxShots =
+      static_cast<uint64_t>(std::max(1, options.maxIterations)) * std::max<size_t>(n, 1);
   std::vector<double> history;
   uint64_t shots = 0;
   bool converged = initialPower == 0.0;
@@ -89,10 +90,13 @@ std::unique_ptr<RadiositySolution> solveProgressive(const PreparedScene& scene, 
     double remaining = 0.0;
     for (size_t i = 0; i < n; ++i) remaining += powerOf(i);
     history.push_back(initialPower > 0.0 ? remaining / initialPower : 0.0);
-    reportProgress(observer, "radiosity", std::min(0.99, std::log(std::max(history.back(), 1e-12)) /
-                                                             std::log(std::max(options.tolerance, 1e-12))));
-    if (remaining <= stopPower) converged = true;
-    else if (shots >= maxShots) break;
+    reportProgress(observer, "radiosity",
+                   std::min(0.99, std::log(std::max(history.back(), 1e-12)) /
+                                      std::log(std::max(options.tolerance, 1e-12))));
+    if (remaining <= stopPower)
+      converged = true;
+    else if (shots >= maxShots)
+      break;
   }
   if (!converged)
     warn(observer, stats, sol.get(),

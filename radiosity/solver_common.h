@@ -10,9 +10,9 @@
 #include <string>
 #include <vector>
 
+#include "core/progress.h"
 #include "radiosity/element_mesh.h"
 #include "radiosity/form_factor.h"
-#include "core/progress.h"
 #include "radiosity/radiosity.h"
 #include "raytrace/sampler.h"
 
@@ -21,10 +21,11 @@ namespace radray::detail {
 /// What one element side receives from the sources outside the linear system, and its
 /// reflectance. Irradiances in W/m^2, radiosities in W/m^2.
 struct SideSource {
-  Rgb rho{0.0f};      ///< kd when the side reflects, else 0
-  Rgb emit{0.0f};     ///< pi * L_e when the side emits, else 0
-  Rgb lampH{0.0f};    ///< irradiance from point / spot / directional lamps (shadow-tested)
-  Rgb ambientH{0.0f}; ///< irradiance from the light at infinity (ambient, gradient or map) through the unoccluded sky, straight or via mirrors; without the sun straight
+  Rgb rho{0.0f};       ///< kd when the side reflects, else 0
+  Rgb emit{0.0f};      ///< pi * L_e when the side emits, else 0
+  Rgb lampH{0.0f};     ///< irradiance from point / spot / directional lamps (shadow-tested)
+  Rgb ambientH{0.0f};  ///< irradiance from the light at infinity (ambient, gradient or map) through the
+                       ///< unoccluded sky, straight or via mirrors; without the sun straight
   /// Irradiance straight from the sun of an environment map (Environment::hasSun), drawn
   /// from the sun's table at the lamps' sample points: like lampH, the ray pass's to
   /// compute per pixel, so in "direct".
@@ -44,17 +45,21 @@ struct SideSource {
   /// so it is not in emit (the links do not carry it); the solution's total and emitted
   /// add it back.
   Rgb emitSampled{0.0f};
-  float lampSpread = 0.0f;  ///< max - min of rho * (lampH + sunH + specularH + areaH) over the sample points (max channel)
+  float lampSpread =
+      0.0f;  ///< max - min of rho * (lampH + sunH + specularH + areaH) over the sample points (max channel)
   /// rho * (upper - lower bound) of the point and spot lamps' unshadowed irradiance over
   /// the element (max channel): catches a cone edge or a nearby lamp the samples missed.
   float lampBound = 0.0f;
   bool ambientTraced = false;  ///< the cosine rays ran (SourceEvaluator::ambient): seesSpecular is known
-  bool seesSpecular = false;   ///< one of them met a mirror or a glossy lobe (a re-gather can change reflectedH)
+  bool seesSpecular =
+      false;  ///< one of them met a mirror or a glossy lobe (a re-gather can change reflectedH)
 
   bool active() const { return maxComponent(rho) > 0.0f || maxComponent(emit) > 0.0f; }
-  /// The source term of the linear system: B0 = emit + rho (lampH + sunH + areaH + ambientH + specularH + reflectedH).
+  /// The source term of the linear system: B0 = emit + rho (lampH + sunH + areaH + ambientH + specularH +
+  /// reflectedH).
   Rgb b0() const { return emit + rho * (lampH + sunH + areaH + ambientH + specularH + reflectedH); }
-  /// What the ray pass computes itself: the lamps', the sampled area lamps' and the sun's straight irradiance.
+  /// What the ray pass computes itself: the lamps', the sampled area lamps' and the sun's straight
+  /// irradiance.
   Rgb directH() const { return lampH + sunH + areaH; }
 };
 
@@ -127,7 +132,7 @@ class SourceEvaluator {
     std::vector<double> cdf;  ///< cumulative triangle areas, ending at 1
     Rgb radiance{0.0f};       ///< L_e, W/(m^2 sr)
     bool twoSided = false;
-    double size = 0.0;        ///< sqrt of its area (m)
+    double size = 0.0;  ///< sqrt of its area (m)
     /// Flat, all triangles wound alike: the sum of Lambert's formula over its triangles
     /// is the formula over its outline, the directed edges that no triangle shares in the
     /// opposite direction (`outline`), evaluated so where the lamp lies wholly above x's
@@ -138,7 +143,7 @@ class SourceEvaluator {
     std::vector<std::pair<DVec3, DVec3>> outline;
   };
   std::vector<SampledLamp> mLamps;
-  std::vector<uint8_t> mSampledShape;             ///< per shape: its emission is in areaH, not emit
+  std::vector<uint8_t> mSampledShape;  ///< per shape: its emission is in areaH, not emit
 
   const PreparedScene& mScene;
   const ElementMesh& mMesh;
@@ -153,7 +158,7 @@ class SourceEvaluator {
 struct PatchSystem {
   std::vector<int32_t> node;
   std::vector<uint8_t> side;
-  std::vector<double> area;      ///< m^2
+  std::vector<double> area;  ///< m^2
   std::vector<SideSource> src;
   size_t size() const { return node.size(); }
 };
@@ -166,7 +171,8 @@ void storePatchValues(RadiositySolution& sol, const PatchSystem& ps, const std::
 
 /// Runs body(i) for i in [0, n) on the options' thread count; each worker prepares
 /// itself for tracing (flush-to-zero). With `progress`, each item advances it by one.
-void parallelFor(size_t n, int threads, const std::function<void(size_t)>& body, StageProgress* progress = nullptr);
+void parallelFor(size_t n, int threads, const std::function<void(size_t)>& body,
+                 StageProgress* progress = nullptr);
 
 /// Reports progress; throws Cancelled when the observer says stop.
 void reportProgress(Observer* observer, const std::string& stage, double fraction);
@@ -176,9 +182,9 @@ void warn(Observer* observer, RunStats& stats, RadiositySolution* sol, const std
 /// "radiosity.residual" (the relative residual after each iteration).
 void recordResiduals(RunStats& stats, const std::vector<double>& residuals);
 
-
 std::unique_ptr<RadiositySolution> solveDense(const PreparedScene& scene, ElementMesh mesh,
-                                              const RadiosityOptions& options, Observer* observer, RunStats& stats);
+                                              const RadiosityOptions& options, Observer* observer,
+                                              RunStats& stats);
 std::unique_ptr<RadiositySolution> solveProgressive(const PreparedScene& scene, ElementMesh mesh,
                                                     const RadiosityOptions& options, Observer* observer,
                                                     RunStats& stats);

@@ -42,9 +42,8 @@ Accel::Accel(const std::vector<AccelMesh>& meshes) : mImpl(std::make_unique<Impl
     if (!m.positions || !m.indices || m.indices->empty()) continue;  // nothing to hit
     RTCGeometry geom = rtcNewGeometry(mImpl->device, RTC_GEOMETRY_TYPE_TRIANGLE);
     // Embree owns the copies; its buffers carry the padding its SSE loads need.
-    auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0,
-                                                          RTC_FORMAT_FLOAT3, 3 * sizeof(float),
-                                                          m.positions->size()));
+    auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
+                                                          3 * sizeof(float), m.positions->size()));
     for (size_t i = 0; i < m.positions->size(); ++i) {
       v[3 * i + 0] = (*m.positions)[i].x;
       v[3 * i + 1] = (*m.positions)[i].y;
@@ -152,8 +151,7 @@ void Accel::trianglesNear(const Vec3& centre, float radius,
   q.time = 0.0f;
   RTCPointQueryContext ctx;
   rtcInitPointQueryContext(&ctx);
-  rtcPointQuery(mImpl->scene, &q, &ctx, visitTriangle,
-                const_cast<void*>(static_cast<const void*>(&visit)));
+  rtcPointQuery(mImpl->scene, &q, &ctx, visitTriangle, const_cast<void*>(static_cast<const void*>(&visit)));
 }
 
 }  // namespace radray

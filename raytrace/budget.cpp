@@ -42,8 +42,10 @@ Image renderWithinBudget(const PreparedScene& scene, const Integrator& integrato
       acc.metadata()["radray:partial"] = "true";
       break;
     }
-    if (pass == 0) acc = std::move(img);
-    else blendImages(acc, img, total, spp);
+    if (pass == 0)
+      acc = std::move(img);
+    else
+      blendImages(acc, img, total, spp);
     total += spp;
   }
   acc.metadata()["spp"] = std::to_string(total);

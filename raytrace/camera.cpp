@@ -17,15 +17,20 @@ Camera::Camera(const CameraDesc& d, int width, int height)
   if (axis == FovAxis::Larger) axis = w > h ? FovAxis::X : FovAxis::Y;
   double tx = t, ty = t;
   switch (axis) {
-    case FovAxis::X: ty = t * h / w; break;
-    case FovAxis::Y: tx = t * w / h; break;
+    case FovAxis::X:
+      ty = t * h / w;
+      break;
+    case FovAxis::Y:
+      tx = t * w / h;
+      break;
     case FovAxis::Diagonal: {
       const double diag = std::sqrt(w * w + h * h);
       tx = t * w / diag;
       ty = t * h / diag;
       break;
     }
-    default: break;
+    default:
+      break;
   }
   mTanX = static_cast<float>(tx);
   mTanY = static_cast<float>(ty);

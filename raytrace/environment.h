@@ -99,8 +99,8 @@ class Environment {
   };
   bool sampleTable(const Table& t, Vec2 u, Vec3& dir, float& pdf) const;
   float pdfTable(const Table& t, const Vec3& dir) const;
-  Table mAll;                   ///< the whole map: weight = luminance * sin(theta)
-  Table mSun;                   ///< the sun's texels dilated by one (empty: no sun)
+  Table mAll;                     ///< the whole map: weight = luminance * sin(theta)
+  Table mSun;                     ///< the sun's texels dilated by one (empty: no sun)
   std::vector<uint8_t> mSunMask;  ///< width * height: the sun's texels
   double mSunShare = 0.0;
   Vec3 mSunMoment[3];  ///< per channel, world frame (sunIrradiance)

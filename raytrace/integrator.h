@@ -38,7 +38,7 @@ struct SampleResult {
   std::array<Rgb, kMaxTerms> terms{};
   Rgb albedo{0.0f};
   Vec3 normal{0.0f};
-  float depth = 0.0f;       ///< distance along the camera ray; 0 where it escapes
+  float depth = 0.0f;  ///< distance along the camera ray; 0 where it escapes
   uint32_t shape = kInvalidId;
 
   Rgb beauty(int termCount) const {

@@ -134,7 +134,8 @@ bool sampleBySolidAngle(const PreparedScene& scene, const AreaLight& light, cons
   const float b1 = static_cast<float>(glm::clamp((d11 * d20 - d01 * d21) / den, 0.0, 1.0));
   const float b2 = static_cast<float>(glm::clamp((d00 * d21 - d01 * d20) / den, 0.0, 1.0 - double(b1)));
   out.wi = Vec3(dir);
-  out.irradiance = scene.emissionAt(light.shape, static_cast<uint32_t>(i), b1, b2) * static_cast<float>(omega);
+  out.irradiance =
+      scene.emissionAt(light.shape, static_cast<uint32_t>(i), b1, b2) * static_cast<float>(omega);
   out.pdf = static_cast<float>(1.0 / omega);
   out.shadowRay = spawnRayTo(sp, Vec3(y), light.normal);
   return true;
@@ -200,7 +201,8 @@ bool intersectThroughPanes(const PreparedScene& scene, Ray ray, Hit& hit, Rgb& t
   return true;
 }
 
-Rgb pointLampsIrradiance(const PreparedScene& scene, const SurfacePoint& sp, const Vec3& n, uint64_t& shadowRays) {
+Rgb pointLampsIrradiance(const PreparedScene& scene, const SurfacePoint& sp, const Vec3& n,
+                         uint64_t& shadowRays) {
   Rgb h(0.0f);
   for (const PointLight& lamp : scene.lights) {
     LightSample ls;

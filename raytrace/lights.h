@@ -8,10 +8,10 @@ namespace radray {
 
 /// Light arriving at a surface point from one lamp sample.
 struct LightSample {
-  Vec3 wi{0.0f};           ///< unit direction toward the lamp
-  Rgb irradiance{0.0f};    ///< E_perp: W/m^2 on a surface facing wi (Monte Carlo estimate for area lamps)
-  Ray shadowRay;           ///< visibility test; the sample counts only if it is not occluded
-  float pdf = 0.0f;        ///< area lamps: the density of wi per steradian (0 for the others)
+  Vec3 wi{0.0f};         ///< unit direction toward the lamp
+  Rgb irradiance{0.0f};  ///< E_perp: W/m^2 on a surface facing wi (Monte Carlo estimate for area lamps)
+  Ray shadowRay;         ///< visibility test; the sample counts only if it is not occluded
+  float pdf = 0.0f;      ///< area lamps: the density of wi per steradian (0 for the others)
 };
 
 /// Samples point, spot or directional lamp `light` as seen from `sp` (deterministic).
@@ -39,12 +39,12 @@ LampSampling lampSamplingAt(const AreaLight& light, const PreparedScene& scene, 
 /// area; by solid angle, by its solid angle, then Arvo's warp within it; either way u's
 /// stratification covers the whole lamp. Returns false when the sample sees the lamp's
 /// back (one-sided emitters) or lies on the point itself.
-bool sampleAreaLamp(const PreparedScene& scene, const AreaLight& light, const SurfacePoint& sp,
-                    Vec2 u, LightSample& out);
+bool sampleAreaLamp(const PreparedScene& scene, const AreaLight& light, const SurfacePoint& sp, Vec2 u,
+                    LightSample& out);
 /// The same with the strategy forced (tests; SolidAngle returns false where the lamp is
 /// not flat or x sees none of its emitting side).
-bool sampleAreaLamp(const PreparedScene& scene, const AreaLight& light, const SurfacePoint& sp,
-                    Vec2 u, LampSampling strategy, LightSample& out);
+bool sampleAreaLamp(const PreparedScene& scene, const AreaLight& light, const SurfacePoint& sp, Vec2 u,
+                    LampSampling strategy, LightSample& out);
 /// The density per steradian with which sampleAreaLamp at x draws the direction to the
 /// lamp point y (normal ny): the MIS weight of a material-sampled ray that reaches it.
 float areaLampPdf(const PreparedScene& scene, const AreaLight& light, const Vec3& x, const Vec3& y,
@@ -60,7 +60,8 @@ Rgb shadowTransmittance(const PreparedScene& scene, const Ray& shadowRay);
 /// Irradiance at `sp` on a plane of unit normal `n` straight from the point, spot and
 /// directional lamps (sampleLamp), each shadow-tested through panes; `shadowRays`
 /// counts the rays cast.
-Rgb pointLampsIrradiance(const PreparedScene& scene, const SurfacePoint& sp, const Vec3& n, uint64_t& shadowRays);
+Rgb pointLampsIrradiance(const PreparedScene& scene, const SurfacePoint& sp, const Vec3& n,
+                         uint64_t& shadowRays);
 /// The first surface along `ray` that is not a thin pane: true and `hit` when there is
 /// one, and `transmittance` the panes' product before it (as above; Rgb(1) when none).
 bool intersectThroughPanes(const PreparedScene& scene, Ray ray, Hit& hit, Rgb& transmittance);

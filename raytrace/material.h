@@ -11,13 +11,13 @@ namespace radray {
 
 /// One direction drawn from a material's lobes (Material::sample).
 struct LobeSample {
-  Vec3 wi{0.0f};       ///< unit direction the light arrives from
-  Rgb weight{0.0f};    ///< f cos(theta_i) / pdf: the factor the path's throughput takes
-  float pdf = 0.0f;    ///< solid-angle density over all non-delta lobes (for MIS); for the
-                       ///< mirror, the probability of having chosen it
-  bool delta = false;  ///< the perfect mirror or glass: no density, no next-event estimation through it
+  Vec3 wi{0.0f};             ///< unit direction the light arrives from
+  Rgb weight{0.0f};          ///< f cos(theta_i) / pdf: the factor the path's throughput takes
+  float pdf = 0.0f;          ///< solid-angle density over all non-delta lobes (for MIS); for the
+                             ///< mirror, the probability of having chosen it
+  bool delta = false;        ///< the perfect mirror or glass: no density, no next-event estimation through it
   bool transmitted = false;  ///< glass: wi is on the other side of the surface from wo
-  float eta = 1.0f;    ///< relative IOR crossed (n_t / n_i of the radiance's way in; 1 unless refracted)
+  float eta = 1.0f;  ///< relative IOR crossed (n_t / n_i of the radiance's way in; 1 unless refracted)
 };
 
 /// A material ready for shading. Lobes are evaluated as f(wo, wi) cos(theta_i): the
@@ -42,10 +42,10 @@ struct Material {
   // replaces kd, ks, ns, alpha by the maps' filtered values at a hit; in the material as
   // prepared they hold the maps' means (so hasDiffuse() and the like stay right).
   int kdMap = -1, ksMap = -1, nsMap = -1, roughnessMap = -1;
-  int bumpMap = -1;            ///< height map (data); the shading normal follows it
-  float bumpScale = 0.0f;      ///< metres of displacement per unit height
-  GlassType glass = GlassType::None;  ///< glass lobes (MaterialDesc::glass); then kd, ks, kr are 0
-  float ior = 1.5f;                   ///< glass: inside over outside
+  int bumpMap = -1;                             ///< height map (data); the shading normal follows it
+  float bumpScale = 0.0f;                       ///< metres of displacement per unit height
+  GlassType glass = GlassType::None;            ///< glass lobes (MaterialDesc::glass); then kd, ks, kr are 0
+  float ior = 1.5f;                             ///< glass: inside over outside
   Rgb glassReflect{1.0f}, glassTransmit{1.0f};  ///< glass: tints of reflection and transmission
   /// Mirror reflections read this map by the reflected direction instead of tracing.
   std::shared_ptr<const Environment> reflectionMap;

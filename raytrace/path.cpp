@@ -67,7 +67,8 @@ void PathIntegrator::sample(const Ray& cameraRay, const PixelFootprint& footprin
     if (frame.emitsTowardWo()) {
       float w = 1.0f;
       const int li = mLampPick.areaLightOf(hit.shape);
-      if (!prevDelta && li >= 0) w = powerHeuristic(prevPdf, mLampPick.pdf(static_cast<size_t>(li), prevP, sp.p, sp.ng));
+      if (!prevDelta && li >= 0)
+        w = powerHeuristic(prevPdf, mLampPick.pdf(static_cast<size_t>(li), prevP, sp.p, sp.ng));
       add(nonDelta, beta * mScene.emissionAt(sp) * w);
     }
 

@@ -216,8 +216,10 @@ SurfacePoint PreparedScene::surfacePoint(const Hit& hit) const {
   } else {
     sp.ns = sp.ng;
   }
-  if (!s.uvs.empty()) sp.uv = b0 * s.uvs[tri.x] + b1 * s.uvs[tri.y] + b2 * s.uvs[tri.z];
-  else sp.uv = Vec2(b1, b2);
+  if (!s.uvs.empty())
+    sp.uv = b0 * s.uvs[tri.x] + b1 * s.uvs[tri.y] + b2 * s.uvs[tri.z];
+  else
+    sp.uv = Vec2(b1, b2);
   return sp;
 }
 
@@ -229,8 +231,8 @@ Rgb PreparedScene::emissionAt(uint32_t shape, uint32_t prim, float b1, float b2)
   return glm::max(textures->lookup(s.emissionMap, uv, Vec2(0.0f), Vec2(0.0f)).value, Rgb(0.0f));
 }
 
-void PreparedScene::sampleAreaLight(const AreaLight& light, Vec2 u, Vec3& p, Vec3& n,
-                                    float& pdfArea, Rgb* radiance) const {
+void PreparedScene::sampleAreaLight(const AreaLight& light, Vec2 u, Vec3& p, Vec3& n, float& pdfArea,
+                                    Rgb* radiance) const {
   const PreparedShape& s = shapes[light.shape];
   // Pick a triangle by area with u.x, then reuse u.x's position inside its bin so the
   // stratification of u covers the whole lamp.
@@ -329,7 +331,7 @@ Material PreparedScene::materialAt(SurfacePoint& sp, const Vec3& rayDir,
     if (nl > 0.0f && std::isfinite(nl)) {
       nb /= nl;
       if (glm::dot(glm::cross(dpdu, dpdv), n0) < 0.0f) nb = -nb;  // uvs mirrored on this face
-      if (glm::dot(nb, sp.ng) > 0.0f) sp.ns = nb;  // never past the geometric surface
+      if (glm::dot(nb, sp.ng) > 0.0f) sp.ns = nb;                 // never past the geometric surface
     }
   }
   return m;
@@ -340,7 +342,8 @@ namespace {
 /// Map `map` averaged over the part of triangle `prim` of `s` with barycentric corners
 /// `bary`: 16 equal-area strata, the element cut into 4 x 4 congruent triangles (two
 /// 4-way midpoint splits), one lookup at each one's centroid, filtered over about its size.
-Rgb meanOfMap(const TextureStore& textures, int map, const PreparedShape& s, uint32_t prim, const Vec2 bary[3]) {
+Rgb meanOfMap(const TextureStore& textures, int map, const PreparedShape& s, uint32_t prim,
+              const Vec2 bary[3]) {
   const UVec3 tri = s.indices[prim];
   const auto uvAt = [&](Vec2 b) {
     return (1.0f - b.x - b.y) * s.uvs[tri.x] + b.x * s.uvs[tri.y] + b.y * s.uvs[tri.z];
@@ -354,7 +357,7 @@ Rgb meanOfMap(const TextureStore& textures, int map, const PreparedShape& s, uin
   };
   for (int i = 0; i < kGrid; ++i) {
     for (int j = 0; i + j < kGrid; ++j) {
-      at((i + 1.0f / 3.0f) / kGrid, (j + 1.0f / 3.0f) / kGrid);                        // upright
+      at((i + 1.0f / 3.0f) / kGrid, (j + 1.0f / 3.0f) / kGrid);                         // upright
       if (i + j + 1 < kGrid) at((i + 2.0f / 3.0f) / kGrid, (j + 2.0f / 3.0f) / kGrid);  // inverted
     }
   }
@@ -459,9 +462,10 @@ std::unique_ptr<PreparedScene> prepareScene(const SceneDesc& desc, const Prepare
     if (!sd.mesh) throw SceneError(sd.loc, "shape '" + sd.id + "' has no geometry");
     if (sd.emission && sd.emissionMap.present()) {
       if (sd.mesh->uvs.empty())
-        throw SceneError(sd.loc, "shape '" + sd.id +
-                                     "' has no texture coordinates (uv), but an emission map; give the mesh uvs "
-                                     "or remove the map",
+        throw SceneError(sd.loc,
+                         "shape '" + sd.id +
+                             "' has no texture coordinates (uv), but an emission map; give the mesh uvs "
+                             "or remove the map",
                          sd.id);
       ps.emissionMap = textures->add(sd.emissionMap, TextureUse::Color, "shape '" + sd.id + "' emission");
       // The map's mean stands for it wherever a constant is read (lamp power, analysis).
@@ -501,8 +505,9 @@ std::unique_ptr<PreparedScene> prepareScene(const SceneDesc& desc, const Prepare
                         : md.nsMap.present()        ? "ns"
                         : md.roughnessMap.present() ? "roughness"
                                                     : "bump";
-      throw SceneError(sd.loc, "shape '" + sd.id + "' has no texture coordinates (uv), but its material '" +
-                                   md.name + "' has a " + map + " map; give the mesh uvs or remove the map",
+      throw SceneError(sd.loc,
+                       "shape '" + sd.id + "' has no texture coordinates (uv), but its material '" + md.name +
+                           "' has a " + map + " map; give the mesh uvs or remove the map",
                        sd.id);
     }
     ps.indices.reserve(m.indices.size());
@@ -511,13 +516,14 @@ std::unique_ptr<PreparedScene> prepareScene(const SceneDesc& desc, const Prepare
         throw SceneError(sd.loc, "shape '" + sd.id + "' has a vertex index out of range");
       const UVec3 tt = swapWinding ? UVec3(t.x, t.z, t.y) : t;
       const double a = 0.5 * glm::length(glm::cross(DVec3(ps.positions[tt.y]) - DVec3(ps.positions[tt.x]),
-                                                     DVec3(ps.positions[tt.z]) - DVec3(ps.positions[tt.x])));
+                                                    DVec3(ps.positions[tt.z]) - DVec3(ps.positions[tt.x])));
       // Rays and shading compute in float: a triangle whose float area overflows would
       // give inf / NaN everywhere it is hit (e.g. a transform scaling by 1e38).
-      if (!std::isfinite(glm::length(glm::cross(ps.positions[tt.y] - ps.positions[tt.x],
-                                                ps.positions[tt.z] - ps.positions[tt.x]))))
-        throw SceneError(sd.loc, "shape '" + sd.id +
-                                     "' is too large for single precision (a triangle's area overflows float)");
+      if (!std::isfinite(glm::length(
+              glm::cross(ps.positions[tt.y] - ps.positions[tt.x], ps.positions[tt.z] - ps.positions[tt.x]))))
+        throw SceneError(
+            sd.loc,
+            "shape '" + sd.id + "' is too large for single precision (a triangle's area overflows float)");
       if (!(a > 0.0)) {  // degenerate after placement: nothing to hit or sample
         ++degenerate;
         continue;
@@ -525,7 +531,8 @@ std::unique_ptr<PreparedScene> prepareScene(const SceneDesc& desc, const Prepare
       ps.area += a;
       ps.indices.push_back(tt);
       const Vec3 &p0 = ps.positions[tt.x], &p1 = ps.positions[tt.y], &p2 = ps.positions[tt.z];
-      ps.faceNormals.push_back(Vec3(glm::normalize(glm::cross(DVec3(p1) - DVec3(p0), DVec3(p2) - DVec3(p0)))));
+      ps.faceNormals.push_back(
+          Vec3(glm::normalize(glm::cross(DVec3(p1) - DVec3(p0), DVec3(p2) - DVec3(p0)))));
       // pbrt-v3 eq. 3.11's bound, made isotropic at the triangle's coordinate magnitude:
       // the next intersection test computes with the vertices, so a plane at z = 0 has no
       // exact z either (scale-invariant; nothing depends on the scene's units).
@@ -550,7 +557,8 @@ std::unique_ptr<PreparedScene> prepareScene(const SceneDesc& desc, const Prepare
   }
   scene->boundsMin = bmin;
   scene->boundsMax = bmax;
-  for (Diagnostic& w : dropCoincidentDuplicates(scene->shapes, bmin, bmax)) scene->warnings.push_back(std::move(w));
+  for (Diagnostic& w : dropCoincidentDuplicates(scene->shapes, bmin, bmax))
+    scene->warnings.push_back(std::move(w));
 
   for (uint32_t i = 0; i < scene->shapes.size(); ++i) {
     const PreparedShape& s = scene->shapes[i];

@@ -31,11 +31,11 @@ struct PreparedShape {
   /// Resolved: Flat (no vertex normals), Gouraud or Phong (vertex normals, averaged from
   /// the faces where the mesh had none).
   ShadingModel shading = ShadingModel::Flat;
-  int material = 0;             ///< index into PreparedScene::materials (always valid)
-  Rgb emission{0.0f};           ///< radiance W/(m^2 sr) of the front side (with a map: its mean)
-  int emissionMap = -1;         ///< TextureStore id of the emission map (radiance = its value), or -1
+  int material = 0;      ///< index into PreparedScene::materials (always valid)
+  Rgb emission{0.0f};    ///< radiance W/(m^2 sr) of the front side (with a map: its mean)
+  int emissionMap = -1;  ///< TextureStore id of the emission map (radiance = its value), or -1
   bool emitTwoSided = false;
-  double area = 0.0;            ///< m^2 (world units squared)
+  double area = 0.0;  ///< m^2 (world units squared)
 
   bool emissive() const { return maxComponent(emission) > 0.0f; }
 };
@@ -45,8 +45,8 @@ struct AreaLight {
   uint32_t shape = 0;
   std::vector<float> cdf;  ///< cumulative triangle areas, normalised to end at 1
   double area = 0.0;
-  Vec3 center{0.0f};       ///< bounding sphere: centre of the shape's bounding box
-  float radius = 0.0f;     ///< and the farthest vertex from it
+  Vec3 center{0.0f};    ///< bounding sphere: centre of the shape's bounding box
+  float radius = 0.0f;  ///< and the farthest vertex from it
   /// A flat lamp of at most kMaxSphericalLampTriangles triangles, all wound alike (a
   /// rectangle, a triangle, a small polygon): sampled by solid angle where that pays
   /// (sampleAreaLamp). `normal` is its emitting (front) side, `offset` = normal . p.
@@ -60,10 +60,10 @@ struct PointLight {
   SourceLoc loc;
   LightType type = LightType::Point;
   Vec3 position{0.0f};
-  Vec3 direction{0.0f, -1.0f, 0.0f};  ///< unit, the way light travels
-  Rgb intensity{0.0f};                ///< point, spot: W/sr; directional: irradiance W/m^2
-  float cosCutoff = 0.0f;             ///< spot
-  float cosFalloff = 1.0f;            ///< spot
+  Vec3 direction{0.0f, -1.0f, 0.0f};               ///< unit, the way light travels
+  Rgb intensity{0.0f};                             ///< point, spot: W/sr; directional: irradiance W/m^2
+  float cosCutoff = 0.0f;                          ///< spot
+  float cosFalloff = 1.0f;                         ///< spot
   SpotFalloff falloffCurve = SpotFalloff::Smooth;  ///< spot
   float cutoffRad = 0.0f, falloffRad = 0.0f;       ///< spot, for the Linear profile
 };
@@ -91,7 +91,7 @@ class PreparedScene {
   CameraDesc cameraDesc;  ///< relative to `origin`
   FilmDesc film;
   RenderSettings render;
-  Environment environment;         ///< the light at infinity: render.ambient + the scene's environment
+  Environment environment;  ///< the light at infinity: render.ambient + the scene's environment
   Vec3 boundsMin{0.0f}, boundsMax{0.0f};
   std::unique_ptr<Accel> accel;
   /// Some shape is a thin glass pane (GlassType::Thin): shadow rays cross panes
@@ -156,7 +156,7 @@ class PreparedScene {
 };
 
 struct PrepareOptions {
-  int width = 0;   ///< 0: the scene's film
+  int width = 0;  ///< 0: the scene's film
   int height = 0;
   /// Default: each shape's own (else the scene's render.shading); else this for all.
   ShadingModel shading = ShadingModel::Default;

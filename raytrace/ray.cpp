@@ -1,9 +1,8 @@
 #include "raytrace/ray.h"
 
+#include <cmath>
 #include <cstdint>
 #include <cstring>
-
-#include <cmath>
 
 namespace radray {
 
@@ -21,7 +20,8 @@ namespace {
 /// result for those directions, by the bits, inline (it was 3 % of a render as a call).
 inline float nextFloat(float v, bool up) {
   if (!std::isfinite(v)) return v;
-  if (v == 0.0f) return up ? std::numeric_limits<float>::denorm_min() : -std::numeric_limits<float>::denorm_min();
+  if (v == 0.0f)
+    return up ? std::numeric_limits<float>::denorm_min() : -std::numeric_limits<float>::denorm_min();
   uint32_t bits;
   std::memcpy(&bits, &v, sizeof bits);
   bits += (v > 0.0f) == up ? 1u : uint32_t(-1);

@@ -29,10 +29,10 @@ struct Hit {
 
 /// The local geometry at a hit, in world space.
 struct SurfacePoint {
-  Vec3 p{0.0f};         ///< position, recomputed from barycentrics
-  Vec3 pError{0.0f};    ///< conservative absolute error bound of p, per component
-  Vec3 ng{0.0f};        ///< unit geometric normal of the triangle, on its front (CCW) side
-  Vec3 ns{0.0f};        ///< unit shading normal (interpolated vertex normals, or ng)
+  Vec3 p{0.0f};       ///< position, recomputed from barycentrics
+  Vec3 pError{0.0f};  ///< conservative absolute error bound of p, per component
+  Vec3 ng{0.0f};      ///< unit geometric normal of the triangle, on its front (CCW) side
+  Vec3 ns{0.0f};      ///< unit shading normal (interpolated vertex normals, or ng)
   Vec2 uv{0.0f};
   uint32_t shape = kInvalidId;
   uint32_t prim = kInvalidId;

@@ -113,7 +113,8 @@ double sphericalTriangleSolidAngle(const DVec3& a, const DVec3& b, const DVec3& 
   return omega;
 }
 
-bool sampleSphericalTriangle(const DVec3& A, const DVec3& B, const DVec3& C, Vec2 u, DVec3& dir, double area) {
+bool sampleSphericalTriangle(const DVec3& A, const DVec3& B, const DVec3& C, Vec2 u, DVec3& dir,
+                             double area) {
   auto unit = [](const DVec3& v, DVec3& out) {
     const double l = glm::length(v);
     if (!(l > 1e-300)) return false;

@@ -84,11 +84,13 @@ Rgb WhittedIntegrator::trace(const Ray& ray, const PixelFootprint& footprint, in
       // reflected ray is traced.
       for (const bool transmit : {false, true}) {
         LobeSample bs;  // uLobe 0 reflects unless R = 0; 1 always transmits
-        if (!mat.sampleGlass(n, wo, front, transmit ? 1.0f : 0.0f, bs) || bs.transmitted != transmit) continue;
+        if (!mat.sampleGlass(n, wo, front, transmit ? 1.0f : 0.0f, bs) || bs.transmitted != transmit)
+          continue;
         if (!(bs.pdf > 0.0f)) continue;
         if ((glm::dot(bs.wi, ng) <= 0.0f) != bs.transmitted) continue;  // wrong side of the geometry
         ++counters.reflection;
-        reflection += bs.pdf * bs.weight * trace(spawnRay(sp, bs.wi), footprint, depth + 1, sampler, counters, nullptr);
+        reflection +=
+            bs.pdf * bs.weight * trace(spawnRay(sp, bs.wi), footprint, depth + 1, sampler, counters, nullptr);
       }
     }
   }

@@ -14,6 +14,8 @@ PKGS=(
   pybind11-dev python3-dev python3-numpy python3-pytest
   # The binary under mpirun (RADRAY_MPI, docs/mpi.md): Open MPI's headers and mpirun.
   libopenmpi-dev openmpi-bin
+  # scripts/check_source.sh: the format every C++ file is checked against.
+  clang-format-14
 )
 # scripts/sanitize.sh and scripts/fuzz.sh build with clang and its sanitizer runtimes.
 if [ "${RADRAY_CLANG_DEPS:-0}" = 1 ]; then

@@ -14,6 +14,9 @@ if ! dpkg-query -W -f='${Status}' chromium 2>/dev/null | grep -q "install ok ins
   $SUDO apt-get install -y -q --no-install-recommends chromium
 fi
 bash scripts/build.sh
+# Formatting and the dependency homes (scripts/check_source.sh), after the build has
+# installed the packages, before any test.
+bash scripts/check_source.sh
 BUILD_DIR="${RADRAY_BUILD_DIR:-build}"
 cd "$BUILD_DIR"
 ctest --output-on-failure -j "$(nproc)" --label-exclude slow "$@"

@@ -104,7 +104,8 @@ class MpiCluster : public Cluster {
 
   std::vector<Bytes> gather(const Bytes& mine) override {
     if (mSize == 1) return {mine};
-    if (mine.size() > static_cast<size_t>(INT_MAX)) fail("a rank's part of a gather is more than 2 GB (internal)");
+    if (mine.size() > static_cast<size_t>(INT_MAX))
+      fail("a rank's part of a gather is more than 2 GB (internal)");
     const int size = static_cast<int>(mine.size());
     std::vector<int> sizes(mRank == 0 ? static_cast<size_t>(mSize) : 0);
     MPI_Request req;
@@ -122,7 +123,8 @@ class MpiCluster : public Cluster {
                  MPI_COMM_WORLD, &req);
     waitFor(req);
     std::vector<Bytes> parts;
-    for (size_t r = 0; r < sizes.size(); ++r) parts.emplace_back(all.data() + offsets[r], static_cast<size_t>(sizes[r]));
+    for (size_t r = 0; r < sizes.size(); ++r)
+      parts.emplace_back(all.data() + offsets[r], static_cast<size_t>(sizes[r]));
     return parts;
   }
 
@@ -165,12 +167,14 @@ class MpiCluster : public Cluster {
     mStages[static_cast<size_t>(rank)] = stage;
     std::string text;
     if (mRank == 0) {
-      text = "radray: the MPI job was stopped (mpirun's message names the rank that ended it); "
-             "rank 0's record of what each rank was doing then:\n";
+      text =
+          "radray: the MPI job was stopped (mpirun's message names the rank that ended it); "
+          "rank 0's record of what each rank was doing then:\n";
       for (int r = 0; r < mSize; ++r)
         text += "  rank " + std::to_string(r) + ": " + mStages[static_cast<size_t>(r)] + "\n";
-      text += "radray: outputs are written whole or not at all; "
-              "`--resume` renders only the views not written yet\n";
+      text +=
+          "radray: outputs are written whole or not at all; "
+          "`--resume` renders only the views not written yet\n";
     } else {
       text = "radray: rank " + std::to_string(mRank) + " was stopped while " + stage + "\n";
     }

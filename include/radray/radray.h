@@ -16,36 +16,40 @@
 namespace radray {
 
 struct RenderOptions {
-  std::string method;              ///< empty: the scene's render.method, else defaultMethod()
-  int width = 0;                   ///< 0: the scene's film
+  std::string method;  ///< empty: the scene's render.method, else defaultMethod()
+  int width = 0;       ///< 0: the scene's film
   int height = 0;
-  int spp = 0;                     ///< 0: the scene's render.spp
-  std::optional<uint64_t> seed;    ///< unset: the scene's render.seed
-  int threads = 0;                 ///< 0: all cores
+  int spp = 0;                   ///< 0: the scene's render.spp
+  std::optional<uint64_t> seed;  ///< unset: the scene's render.seed
+  int threads = 0;               ///< 0: all cores
   /// whitted, hybrid, radiosity: the longest chain of mirror reflections a camera ray
   /// follows; -1: the scene's render.max_depth.
   int mirrorDepth = -1;
   /// path: the most bounces on a path (0: emitters and background only); -1: unlimited
   /// (Russian roulette ends paths); unset: the scene's render.path_depth (default unlimited).
   std::optional<int> pathDepth;
-  double timeBudget = 0.0;         ///< seconds; > 0 renders passes until the budget is spent (spp ignored)
+  double timeBudget = 0.0;  ///< seconds; > 0 renders passes until the budget is spent (spp ignored)
 
   // Radiosity (methods radiosity and hybrid).
   std::string solver = "hierarchical";  ///< dense, progressive or hierarchical
-  int elements = 0;                ///< element budget; 0: the solver's default
-  double tolerance = 0.0;          ///< solver tolerance; 0: the solver's default
-  int mirrorBounces = -1;          ///< longest chain of mirror reflections the solve follows; -1: its default (2); 0: mirrors dark to the solve
+  int elements = 0;                     ///< element budget; 0: the solver's default
+  double tolerance = 0.0;               ///< solver tolerance; 0: the solver's default
+  int mirrorBounces = -1;  ///< longest chain of mirror reflections the solve follows; -1: its default (2); 0:
+                           ///< mirrors dark to the solve
   /// most mirror passes (D S+ D: the solve's diffuse light gathered through mirrors and
   /// glossy lobes, then solved again); they stop earlier once a pass changes little;
   /// -1: the solver's default (RadiosityOptions::mirrorPasses); 0: none
   int mirrorPasses = -1;
-  bool shadowConstraints = true;   ///< mesh along sharp lamps' shadow edges (CDT constraints; docs/radiosity.md)
-  uint64_t linkBudget = 0;         ///< hierarchical: most links before refinement stops; 0: 4000 per budget element + 128 per input patch
-  double linkEpsilon = 0.0;        ///< hierarchical: link error bound relative to the mean source radiosity (RadiosityOptions::bfEpsilon); 0: its default
+  bool shadowConstraints =
+      true;                  ///< mesh along sharp lamps' shadow edges (CDT constraints; docs/radiosity.md)
+  uint64_t linkBudget = 0;   ///< hierarchical: most links before refinement stops; 0: 4000 per budget element
+                             ///< + 128 per input patch
+  double linkEpsilon = 0.0;  ///< hierarchical: link error bound relative to the mean source radiosity
+                             ///< (RadiosityOptions::bfEpsilon); 0: its default
   /// Bytes of memory the hierarchical solve plans its links to fit (RadiosityOptions::
   /// memoryLimit); 0: half the machine's physical memory.
   uint64_t memoryLimit = 0;
-  std::string solution;            ///< read this solution file instead of solving
+  std::string solution;  ///< read this solution file instead of solving
   /// hybrid, with `solution`: read the gather at the vertices from this file (written by
   /// solveScene's vertexGatherOut over that solution) instead of gathering again
   std::string vertexGatherFile;
@@ -55,9 +59,9 @@ struct RenderOptions {
   /// flat, gouraud or phong for every shape (empty: each shape's own); for the radiosity
   /// solution: flat per element, gouraud (and phong) vertex values interpolated.
   std::string shading;
-  float meshLines = 0.0f;          ///< radiosity display: black element edges this many pixels wide
+  float meshLines = 0.0f;              ///< radiosity display: black element edges this many pixels wide
   std::string meshEdges = "elements";  ///< elements or polygons
-  int gather = 0;                  ///< hybrid: final-gather rays per diffuse hit (0: read the solution)
+  int gather = 0;                      ///< hybrid: final-gather rays per diffuse hit (0: read the solution)
   /// hybrid: final-gather rays per vertex of the solution, once after the solve, read
   /// instead of the elements' interreflected values (docs/hybrid.md); 0: off; -1: 256
   int vertexGather = -1;
@@ -68,7 +72,8 @@ struct RenderOptions {
   /// Adaptive sampling (RenderJob::adaptiveError): a pixel whose relative standard error
   /// after spp samples is above this takes more, up to 16 x spp; 0: off; < 0: 0.1
   float adaptiveError = -1.0f;
-  int lampSamples = 0;             ///< hybrid: points on each area lamp per diffuse or glossy hit; 0: HybridOptions' default
+  int lampSamples =
+      0;  ///< hybrid: points on each area lamp per diffuse or glossy hit; 0: HybridOptions' default
   /// hybrid: where an element sees a lamp whole (a shaft test after the solve), its direct
   /// light in closed form / without shadow rays (docs/hybrid.md, "Lamps seen whole")
   bool closedFormLamps = true;
@@ -79,9 +84,9 @@ struct RenderOptions {
 
   // Limits that refuse a scene or an option with a clear message instead of exhausting
   // memory (0: no limit). An image holds about 80 bytes a pixel with its layers.
-  uint64_t maxPixels = uint64_t(1) << 26;       ///< width x height (64 Mpixel, ~5 GB of layers)
-  uint64_t maxTriangles = uint64_t(1) << 26;    ///< triangles after loading (~67 M)
-  int maxElements = 1 << 22;                    ///< radiosity element budget (--elements)
+  uint64_t maxPixels = uint64_t(1) << 26;     ///< width x height (64 Mpixel, ~5 GB of layers)
+  uint64_t maxTriangles = uint64_t(1) << 26;  ///< triangles after loading (~67 M)
+  int maxElements = 1 << 22;                  ///< radiosity element budget (--elements)
 };
 
 /// The methods this build can render with, e.g. {"whitted", "path"}.
@@ -105,8 +110,8 @@ RunStats renderViews(const std::string& scenePath, const std::string& viewsPath,
 
 /// Solves the radiosity of `scenePath` and writes the solution file (versioned binary
 /// with a hash of the scene; written atomically). Returns the run's statistics.
-RunStats solveScene(const std::string& scenePath, const RenderOptions& options, const std::string& solutionPath,
-                    Observer* observer = nullptr);
+RunStats solveScene(const std::string& scenePath, const RenderOptions& options,
+                    const std::string& solutionPath, Observer* observer = nullptr);
 
 /// Loads, prepares and renders `scenePath`. Scene warnings go to the observer (and to
 /// the stats); throws SceneError for a bad scene, Error for a bad option (an unknown
@@ -142,6 +147,7 @@ struct ProbeOptions {
 /// on the side the normal points to). A bad points file throws Error naming file:line,
 /// before anything is solved or written. Written atomically.
 RunStats probeScene(const std::string& scenePath, const RenderOptions& options, const std::string& pointsPath,
-                    const std::string& outputPath, const ProbeOptions& probe = {}, Observer* observer = nullptr);
+                    const std::string& outputPath, const ProbeOptions& probe = {},
+                    Observer* observer = nullptr);
 
 }  // namespace radray

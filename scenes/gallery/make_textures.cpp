@@ -40,14 +40,16 @@ bool write(const std::string& path, int w, int h, int nc, OIIO::TypeDesc type, c
 /// 8-bit sRGB image from linear RGB pixels.
 bool writeSrgb(const std::string& path, int w, int h, const std::vector<double>& rgb) {
   std::vector<unsigned char> px(rgb.size());
-  for (size_t i = 0; i < rgb.size(); ++i) px[i] = static_cast<unsigned char>(std::lround(255.0 * linearToSrgb(rgb[i])));
+  for (size_t i = 0; i < rgb.size(); ++i)
+    px[i] = static_cast<unsigned char>(std::lround(255.0 * linearToSrgb(rgb[i])));
   return write(path, w, h, 3, OIIO::TypeDesc::UINT8, px.data());
 }
 
 /// A smooth value-noise in [0, 1], periodic with period `p` cells.
 double noise(double x, double y, int p, unsigned seed) {
   auto hash = [&](int i, int j) {
-    unsigned h = static_cast<unsigned>(((i % p) + p) % p) * 73856093u ^ static_cast<unsigned>(((j % p) + p) % p) * 19349663u ^ seed * 83492791u;
+    unsigned h = static_cast<unsigned>(((i % p) + p) % p) * 73856093u ^
+                 static_cast<unsigned>(((j % p) + p) % p) * 19349663u ^ seed * 83492791u;
     h ^= h >> 13;
     h *= 0x5bd1e995u;
     h ^= h >> 15;
@@ -89,7 +91,8 @@ int main(int argc, char** argv) {
       for (int x = 0; x < w; ++x) {
         const double u = (x + 0.5) / w, v = (y + 0.5) / h;
         double t = 0.0, amp = 1.0, freq = 4.0;
-        for (int o = 0; o < 4; ++o, amp *= 0.5, freq *= 2.0) t += amp * noise(u * freq, v * freq * 0.5, static_cast<int>(freq), 7 + o);
+        for (int o = 0; o < 4; ++o, amp *= 0.5, freq *= 2.0)
+          t += amp * noise(u * freq, v * freq * 0.5, static_cast<int>(freq), 7 + o);
         const double band = 0.5 + 0.5 * std::sin(2 * kPi * (6.0 * v + 1.5 * t));
         const double a[3] = {0.05, 0.18, 0.55}, b[3] = {0.85, 0.55, 0.12};
         for (int k = 0; k < 3; ++k) rgb[(y * w + x) * 3 + k] = a[k] + (b[k] - a[k]) * band;
@@ -140,7 +143,9 @@ int main(int argc, char** argv) {
         }
         for (int k = 0; k < 3; ++k) rgb[(y * w + x) * 3 + k] = static_cast<float>(c[k]);
       }
-    ok = write(dir + "/sunset_latlong.exr", w, h, 3, OIIO::TypeDesc::HALF, rgb.data(), OIIO::TypeDesc::FLOAT) && ok;
+    ok = write(dir + "/sunset_latlong.exr", w, h, 3, OIIO::TypeDesc::HALF, rgb.data(),
+               OIIO::TypeDesc::FLOAT) &&
+         ok;
   }
   if (!ok) std::fprintf(stderr, "make_textures: failed (%s)\n", OIIO::geterror().c_str());
   return ok ? 0 : 1;

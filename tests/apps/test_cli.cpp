@@ -1,18 +1,16 @@
 // The program end to end: flags, outputs, errors and exit codes.
 #include <gtest/gtest.h>
-
-#include "cli_runner.h"
 #include <sys/wait.h>
 
 #include <array>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
 
-#include <nlohmann/json.hpp>
-
+#include "cli_runner.h"
 #include "radray/image.h"
 
 namespace fs = std::filesystem;
@@ -23,8 +21,9 @@ using radray::test::CliRun;
 using radray::test::freshDir;
 using radray::test::runCli;
 
-
-std::string data(const std::string& name) { return std::string(RADRAY_SOURCE_DIR) + "/tests/data/cli/" + name; }
+std::string data(const std::string& name) {
+  return std::string(RADRAY_SOURCE_DIR) + "/tests/data/cli/" + name;
+}
 
 TEST(Cli, HelpListsEveryFlag) {
   const CliRun r = runCli("render --help");
@@ -36,8 +35,9 @@ TEST(Cli, HelpListsEveryFlag) {
 
 TEST(Cli, RendersExrPngAndStats) {
   const fs::path d = freshDir("render");
-  const CliRun r = runCli("render " + data("lamp_plane.json") + " -o " + (d / "a.exr").string() + " -o " +
-                       (d / "a.png").string() + " --stats " + (d / "s.json").string() + " --width 8 --height 8");
+  const CliRun r =
+      runCli("render " + data("lamp_plane.json") + " -o " + (d / "a.exr").string() + " -o " +
+             (d / "a.png").string() + " --stats " + (d / "s.json").string() + " --width 8 --height 8");
   ASSERT_EQ(r.exitCode, 0) << r.out;
   EXPECT_NE(r.out.find("rays.camera"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("Mrays/s"), std::string::npos) << r.out;
@@ -76,9 +76,12 @@ TEST(Cli, MissingSceneFileIsAnError) {
 
 TEST(Cli, UnknownMethodListsTheValidOnes) {
   const fs::path d = freshDir("method");
-  const CliRun r = runCli("render " + data("lamp_plane.json") + " --method pathh -o " + (d / "x.exr").string());
+  const CliRun r =
+      runCli("render " + data("lamp_plane.json") + " --method pathh -o " + (d / "x.exr").string());
   EXPECT_EQ(r.exitCode, 1);
-  EXPECT_NE(r.out.find("radray: error: unknown method 'pathh'; valid methods: whitted, path, radiosity, hybrid\n"), std::string::npos)
+  EXPECT_NE(
+      r.out.find("radray: error: unknown method 'pathh'; valid methods: whitted, path, radiosity, hybrid\n"),
+      std::string::npos)
       << r.out;
   EXPECT_FALSE(fs::exists(d / "x.exr"));
 }
@@ -156,12 +159,15 @@ TEST(Cli, VertexGatherIsTheHybridsDefaultAndCanBeTurnedOff) {
   };
   // Default: 256 rays (a 16 x 16 grid) per lit fan side; --vertex-gather 64: 64. Each lit
   // leaf side's mean besides: a point's count at the median leaf area (4 at least).
-  const auto on = counters("", "a"), less = counters("--vertex-gather 64", "b"), off = counters("--vertex-gather 0", "c");
+  const auto on = counters("", "a"), less = counters("--vertex-gather 64", "b"),
+             off = counters("--vertex-gather 0", "c");
   const uint64_t points = on.at("vertex_gather.points").get<uint64_t>();
   EXPECT_GT(points, 64u);
   EXPECT_GT(on.at("vertex_gather.leaf_sides").get<uint64_t>(), points / 2);
-  EXPECT_EQ(on.at("rays.vertex_gather").get<uint64_t>(), 256u * points + on.at("vertex_gather.leaf_rays").get<uint64_t>());
-  EXPECT_EQ(less.at("rays.vertex_gather").get<uint64_t>(), 64u * points + less.at("vertex_gather.leaf_rays").get<uint64_t>());
+  EXPECT_EQ(on.at("rays.vertex_gather").get<uint64_t>(),
+            256u * points + on.at("vertex_gather.leaf_rays").get<uint64_t>());
+  EXPECT_EQ(less.at("rays.vertex_gather").get<uint64_t>(),
+            64u * points + less.at("vertex_gather.leaf_rays").get<uint64_t>());
   EXPECT_FALSE(off.contains("rays.vertex_gather"));
   // Per-pixel gather replaces it; the radiosity display never gathers.
   EXPECT_FALSE(counters("--gather 2", "d").contains("rays.vertex_gather"));
@@ -172,7 +178,8 @@ TEST(Cli, VertexGatherIsTheHybridsDefaultAndCanBeTurnedOff) {
 TEST(Cli, LocalGatherIsOffByDefaultAndReachesTheHybrid) {
   const fs::path d = freshDir("local_gather");
   const std::string box = std::string(RADRAY_SOURCE_DIR) + "/scenes/cornell-box/scene.xml";
-  const auto off = cornellCounters(d, "--spp 2", "a"), on = cornellCounters(d, "--spp 2 --local-gather 4", "b");
+  const auto off = cornellCounters(d, "--spp 2", "a"),
+             on = cornellCounters(d, "--spp 2 --local-gather 4", "b");
   EXPECT_FALSE(off.contains("samples.local_gather"));
   ASSERT_TRUE(on.contains("samples.local_gather"));
   EXPECT_GT(on.at("samples.local_gather").get<uint64_t>(), 0u);
@@ -211,23 +218,27 @@ TEST(Cli, LinkBudgetStopsTheRefinementWithAWarning) {
     std::ifstream f(stats);
     const nlohmann::json j = nlohmann::json::parse(f);  // kept: a range-for over a temporary's member dangles
     for (const auto& w : j.at("warnings"))
-      if (w.get<std::string>().find("refinement stopped at its link budget") != std::string::npos) return w.get<std::string>();
+      if (w.get<std::string>().find("refinement stopped at its link budget") != std::string::npos)
+        return w.get<std::string>();
     return std::string();
   };
   // The default budget (4000 per budget element, 128 per patch) is far above what the
   // box on its floor needs at 64 elements.
-  CliRun r = runCli("solve " + box + " -o " + (d / "a.sol").string() + " --elements 64 -q --stats " + (d / "a.json").string());
+  CliRun r = runCli("solve " + box + " -o " + (d / "a.sol").string() + " --elements 64 -q --stats " +
+                    (d / "a.json").string());
   ASSERT_EQ(r.exitCode, 0) << r.out;
   EXPECT_EQ(budgetWarning(d / "a.json"), "");
   const uint64_t links = countersOf(d / "a.json").at("radiosity.links");
   // 300 links: the refinement stops there and links the rest where it stands, which
   // the warning names (the solve still succeeds).
-  r = runCli("solve " + box + " -o " + (d / "b.sol").string() + " --elements 64 -q --link-budget 300 --stats " +
-             (d / "b.json").string());
+  r = runCli("solve " + box + " -o " + (d / "b.sol").string() +
+             " --elements 64 -q --link-budget 300 --stats " + (d / "b.json").string());
   ASSERT_EQ(r.exitCode, 0) << r.out;
   const std::string w = budgetWarning(d / "b.json");
-  EXPECT_NE(w.find("link budget (300 links: 4000 per budget element and 128 per input patch, or --link-budget;"),
-            std::string::npos) << "warning: " << w;
+  EXPECT_NE(
+      w.find("link budget (300 links: 4000 per budget element and 128 per input patch, or --link-budget;"),
+      std::string::npos)
+      << "warning: " << w;
   EXPECT_LT(countersOf(d / "b.json").at("radiosity.links").get<uint64_t>(), links);
   r = runCli("solve " + box + " -o " + (d / "c.sol").string() + " --link-budget 0");
   EXPECT_NE(r.exitCode, 0);
@@ -244,8 +255,8 @@ TEST(Cli, MemoryLimitTakesASizeAndReachesTheSolve) {
     EXPECT_NE(r.out.find("--memory-limit"), std::string::npos) << r.out;
     EXPECT_NE(r.out.find("is not a size of at least 1M"), std::string::npos) << r.out;
   }
-  const CliRun r = runCli("solve " + box + " -o " + (d / "a.sol").string() + " --elements 64 -q --memory-limit 3G --stats " +
-                          (d / "a.json").string());
+  const CliRun r = runCli("solve " + box + " -o " + (d / "a.sol").string() +
+                          " --elements 64 -q --memory-limit 3G --stats " + (d / "a.json").string());
   ASSERT_EQ(r.exitCode, 0) << r.out;
   EXPECT_EQ(countersOf(d / "a.json").at("radiosity.memory_limit_mb").get<uint64_t>(), 3072u);
 }
@@ -263,18 +274,18 @@ TEST(Cli, MirrorBouncesAndShadowConstraintsReachTheSolve) {
   EXPECT_EQ(c.at("radiosity.mirror_bounces"), 2);
   EXPECT_EQ(c.at("radiosity.mirror_passes"), 3);
   // --mirror-passes caps them; 0: none.
-  r = runCli("solve " + mirror + " -o " + (d / "c.sol").string() + " --elements 64 -q --mirror-passes 1 --stats " +
-             (d / "c.json").string());
+  r = runCli("solve " + mirror + " -o " + (d / "c.sol").string() +
+             " --elements 64 -q --mirror-passes 1 --stats " + (d / "c.json").string());
   ASSERT_EQ(r.exitCode, 0) << r.out;
   EXPECT_EQ(countersOf(d / "c.json").at("radiosity.mirror_passes"), 1);
-  r = runCli("solve " + mirror + " -o " + (d / "c.sol").string() + " --elements 64 -q --mirror-passes 0 --stats " +
-             (d / "c.json").string());
+  r = runCli("solve " + mirror + " -o " + (d / "c.sol").string() +
+             " --elements 64 -q --mirror-passes 0 --stats " + (d / "c.json").string());
   ASSERT_EQ(r.exitCode, 0) << r.out;
   EXPECT_FALSE(countersOf(d / "c.json").contains("radiosity.mirror_passes"));
   EXPECT_EQ(c.at("radiosity.shadow_constraints"), 1);  // on by default
   // --mirror-bounces 0: mirrors dark to the solve, no pre-solve.
-  r = runCli("solve " + mirror + " -o " + (d / "b.sol").string() + " --elements 64 -q --mirror-bounces 0 --stats " +
-             (d / "b.json").string());
+  r = runCli("solve " + mirror + " -o " + (d / "b.sol").string() +
+             " --elements 64 -q --mirror-bounces 0 --stats " + (d / "b.json").string());
   ASSERT_EQ(r.exitCode, 0) << r.out;
   c = countersOf(d / "b.json");
   EXPECT_EQ(c.at("radiosity.mirror_bounces"), 0);
@@ -282,11 +293,11 @@ TEST(Cli, MirrorBouncesAndShadowConstraintsReachTheSolve) {
   // The box's shadow edges enter the mesh as constraints (the default, and
   // --shadow-constraints), so the floor is meshed differently from --no-shadow-constraints.
   const std::string box = std::string(RADRAY_SOURCE_DIR) + "/scenes/hard/box_on_floor.json";
-  r = runCli("solve " + box + " -o " + (d / "c.sol").string() + " --elements 64 -q --no-shadow-constraints --stats " +
-             (d / "c.json").string());
+  r = runCli("solve " + box + " -o " + (d / "c.sol").string() +
+             " --elements 64 -q --no-shadow-constraints --stats " + (d / "c.json").string());
   ASSERT_EQ(r.exitCode, 0) << r.out;
-  r = runCli("solve " + box + " -o " + (d / "e.sol").string() + " --elements 64 -q --shadow-constraints --stats " +
-             (d / "e.json").string());
+  r = runCli("solve " + box + " -o " + (d / "e.sol").string() +
+             " --elements 64 -q --shadow-constraints --stats " + (d / "e.json").string());
   ASSERT_EQ(r.exitCode, 0) << r.out;
   const nlohmann::json plain = countersOf(d / "c.json"), constrained = countersOf(d / "e.json");
   EXPECT_EQ(plain.at("radiosity.shadow_constraints"), 0);

@@ -39,8 +39,10 @@ fs::path freshDir(const std::string& name) {
 struct ComparedDir {
   fs::path dir = freshDir("cornell");
   ComparedDir() {
-    const CmdRun r = runCli("compare " + kCornell + " --methods whitted,path --width 32 --height 32 --ladder 1,4,16 "
-                            "--seed 3 --reference-relmse 2e-3 --out " + dir.string());
+    const CmdRun r = runCli("compare " + kCornell +
+                            " --methods whitted,path --width 32 --height 32 --ladder 1,4,16 "
+                            "--seed 3 --reference-relmse 2e-3 --out " +
+                            dir.string());
     if (r.exitCode != 0) ADD_FAILURE() << r.out;
   }
   ~ComparedDir() {
@@ -56,16 +58,17 @@ const fs::path& comparedDir() {
 TEST(CompareCli, HelpListsEveryFlag) {
   const CmdRun r = runCli("compare --help");
   EXPECT_EQ(r.exitCode, 0);
-  for (const char* flag : {"--methods", "--reference", "--reference-relmse", "--reference-time", "--width",
-                           "--height", "--ladder", "--time-budgets", "--seed", "--threads", "--out", "whitted"})
+  for (const char* flag :
+       {"--methods", "--reference", "--reference-relmse", "--reference-time", "--width", "--height",
+        "--ladder", "--time-budgets", "--seed", "--threads", "--out", "whitted"})
     EXPECT_NE(r.out.find(flag), std::string::npos) << flag;
 }
 
 TEST(CompareCli, WritesTheReport) {
   const fs::path& d = comparedDir();
-  for (const char* f : {"reference.exr", "reference.png", "results.csv", "plot.svg", "plot.png", "index.html",
-                        "error_scale.png", "whitted_spp1.exr", "whitted_spp16.png", "path_spp4_error.png",
-                        "path_spp16.exr"})
+  for (const char* f :
+       {"reference.exr", "reference.png", "results.csv", "plot.svg", "plot.png", "index.html",
+        "error_scale.png", "whitted_spp1.exr", "whitted_spp16.png", "path_spp4_error.png", "path_spp16.exr"})
     EXPECT_TRUE(fs::is_regular_file(d / f)) << f;
   std::ifstream csv(d / "results.csv");
   std::string header;
@@ -79,7 +82,8 @@ TEST(CompareCli, WritesTheReport) {
   const std::string html((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
   EXPECT_EQ(html.find("http"), std::string::npos);
   EXPECT_EQ(html.find("<script"), std::string::npos);
-  for (const char* ref : {"plot.png", "reference.png", "path_spp16.png", "path_spp16_error.png", "results.csv"})
+  for (const char* ref :
+       {"plot.png", "reference.png", "path_spp16.png", "path_spp16_error.png", "results.csv"})
     EXPECT_NE(html.find(std::string("\"") + ref + "\""), std::string::npos) << ref;
 }
 
@@ -92,7 +96,8 @@ TEST(CompareCli, UnknownMethodIsTheRenderError) {
     const fs::path d = freshDir("method");
     const CmdRun r = runCli("compare " + kCornell + " --methods whitted," + name + " --out " + d.string());
     EXPECT_EQ(r.exitCode, 1);
-    EXPECT_NE(r.out.find("radray: error: unknown method '" + name + "'; valid methods: " + valid), std::string::npos)
+    EXPECT_NE(r.out.find("radray: error: unknown method '" + name + "'; valid methods: " + valid),
+              std::string::npos)
         << r.out;
     EXPECT_FALSE(fs::exists(d));
   }
@@ -102,7 +107,7 @@ TEST(CompareCli, GivenReferenceMustMatchTheSize) {
   const fs::path ref = comparedDir() / "reference.exr";
   const fs::path d = freshDir("size");
   const CmdRun r = runCli("compare " + kCornell + " --methods path --width 16 --height 16 --reference " +
-                       ref.string() + " --out " + d.string());
+                          ref.string() + " --out " + d.string());
   EXPECT_EQ(r.exitCode, 1);
   EXPECT_NE(r.out.find("radray: error: reference '" + ref.string() +
                        "' is 32x32 but the renders are 16x16; give --width and --height to match it"),
@@ -114,8 +119,10 @@ TEST(CompareCli, GivenReferenceMustMatchTheSize) {
 
 TEST(CompareCli, TimeBudgetsWithAGivenReference) {
   const fs::path d = freshDir("budgets");
-  const CmdRun r = runCli("compare " + kCornell + " --methods path --width 32 --height 32 --time-budgets 0.02,0.05 "
-                       "--reference " + (comparedDir() / "reference.exr").string() + " --out " + d.string());
+  const CmdRun r = runCli("compare " + kCornell +
+                          " --methods path --width 32 --height 32 --time-budgets 0.02,0.05 "
+                          "--reference " +
+                          (comparedDir() / "reference.exr").string() + " --out " + d.string());
   ASSERT_EQ(r.exitCode, 0) << r.out;
   EXPECT_TRUE(fs::exists(d / "path_t0.02s.png"));
   EXPECT_TRUE(fs::exists(d / "path_t0.05s_error.png"));
@@ -159,13 +166,13 @@ radray::Image screenshot(const fs::path& page, const std::string& name) {
   const fs::path profile = freshDir("chromium_profile_" + name);
   fs::create_directories(profile);
   const fs::path shot = freshDir("shot_" + name).string() + ".png";
-  const CmdRun r = runCommand(chromium +
-                              " --headless --no-sandbox --disable-gpu --no-first-run --disable-background-networking "
-                              "--disable-component-update --disable-sync --hide-scrollbars "
-                              "--force-device-scale-factor=1 --user-data-dir=" +
-                              profile.string() + " --screenshot=" + shot.string() + " --window-size=" +
-                              std::to_string(kW) + "," + std::to_string(kH) + " file://" +
-                              fs::absolute(page).string());
+  const CmdRun r = runCommand(
+      chromium +
+      " --headless --no-sandbox --disable-gpu --no-first-run --disable-background-networking "
+      "--disable-component-update --disable-sync --hide-scrollbars "
+      "--force-device-scale-factor=1 --user-data-dir=" +
+      profile.string() + " --screenshot=" + shot.string() + " --window-size=" + std::to_string(kW) + "," +
+      std::to_string(kH) + " file://" + fs::absolute(page).string());
   fs::remove_all(profile);
   if (!fs::exists(shot)) throw std::runtime_error("chromium wrote no screenshot:\n" + r.out);
   radray::Image img = radray::readImage(shot.string());
@@ -179,15 +186,17 @@ std::string reportProblems(const radray::Image& img) {
   std::string problems;
   auto bad = [&](const std::string& what, const BoxStats& b) {
     char buf[160];
-    std::snprintf(buf, sizeof buf, "%s (mean %.3f, stddev %.3f, inked %.3f); ", what.c_str(), b.mean, b.stddev,
-                  b.inked);
+    std::snprintf(buf, sizeof buf, "%s (mean %.3f, stddev %.3f, inked %.3f); ", what.c_str(), b.mean,
+                  b.stddev, b.inked);
     problems += buf;
   };
-  if (img.width() != kW || img.height() != kH) return "screenshot is not " + std::to_string(kW) + "x" + std::to_string(kH);
+  if (img.width() != kW || img.height() != kH)
+    return "screenshot is not " + std::to_string(kW) + "x" + std::to_string(kH);
   // The plot: white with black axes and coloured lines; a few percent of it inked.
   const auto* p = radray::kReportPlotBox;
   const BoxStats plot = boxStats(img, p[0], p[1], p[2], p[3]);
-  if (!(plot.stddev > 0.08 && plot.inked > 0.01 && plot.mean > 0.6)) bad("plot region blank or not a plot", plot);
+  if (!(plot.stddev > 0.08 && plot.inked > 0.01 && plot.mean > 0.6))
+    bad("plot region blank or not a plot", plot);
   // The reference image fills its box: dark walls and a bright lamp, nothing white.
   const auto* q = radray::kReportReferenceBox;
   const BoxStats ref = boxStats(img, q[0], q[1], q[2], q[3]);

@@ -158,7 +158,8 @@ TEST(ExportCyclesCli, WritesGlassForCyclesGlassBsdf) {
                 "pane": {"glass": {"type": "thin"}}},
   "shapes": [{"type": "sphere", "material": "ball"}, {"type": "rectangle", "material": "pane"}]
 })";
-  const CliRun r = runCli("export-cycles " + (d / "glass.json").string() + " -o " + (d / "x.json").string() + " -q");
+  const CliRun r =
+      runCli("export-cycles " + (d / "glass.json").string() + " -o " + (d / "x.json").string() + " -q");
   ASSERT_EQ(r.exitCode, 0) << r.out;
   const auto j = readJson(d / "x.json");
   const auto& ball = j["materials"][0];

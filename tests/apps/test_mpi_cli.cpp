@@ -12,11 +12,10 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <regex>
 #include <sstream>
 #include <thread>
-
-#include <nlohmann/json.hpp>
 
 #include "cli_runner.h"
 #include "radray/image.h"
@@ -39,7 +38,9 @@ std::string mpirunPrefix(int ranks) {
 }
 
 /// `mpirun -np N radray ARGS`, waited for.
-CliRun runMpi(int ranks, const std::string& args) { return radray::test::runCommand(mpirunPrefix(ranks) + RADRAY_CLI + " " + args); }
+CliRun runMpi(int ranks, const std::string& args) {
+  return radray::test::runCommand(mpirunPrefix(ranks) + RADRAY_CLI + " " + args);
+}
 
 size_t count(const std::string& s, const std::string& what) {
   size_t n = 0;
@@ -93,7 +94,8 @@ std::vector<double> secondsByRank(const fs::path& stats, const std::string& stag
 
 /// Rank 0 alone ran `stage` (e.g. "vertex gather"), every other rank `elsewhere` (e.g.
 /// "receive vertex gather") instead, on a job of `ranks` ranks.
-void expectOnRankZeroOnly(const fs::path& stats, int ranks, const std::string& stage, const std::string& elsewhere) {
+void expectOnRankZeroOnly(const fs::path& stats, int ranks, const std::string& stage,
+                          const std::string& elsewhere) {
   const std::vector<double> here = secondsByRank(stats, stage), there = secondsByRank(stats, elsewhere);
   ASSERT_EQ(here.size(), static_cast<size_t>(ranks)) << stage;
   ASSERT_EQ(there.size(), static_cast<size_t>(ranks)) << elsewhere;
@@ -116,8 +118,8 @@ TEST(Mpi, TilesOfOneImageOnTwoAndThreeRanksAreTheSingleProcessImage) {
   const std::string args = kRoom + " --width 70 --height 50 --spp 4";
   const CliRun one = runCli("render " + args + " -q -o " + (d / "one.exr").string());
   ASSERT_EQ(one.exitCode, 0) << one.out;
-  const CliRun two = runMpi(2, "render " + args + " --mpi-tile 16 --stats " + (d / "two.json").string() + " -o " +
-                                   (d / "two.exr").string());
+  const CliRun two = runMpi(2, "render " + args + " --mpi-tile 16 --stats " + (d / "two.json").string() +
+                                   " -o " + (d / "two.exr").string());
   ASSERT_EQ(two.exitCode, 0) << two.out;
   const CliRun three = runMpi(3, "render " + args + " --mpi-tile 24 -o " + (d / "three.exr").string());
   ASSERT_EQ(three.exitCode, 0) << three.out;
@@ -172,21 +174,23 @@ TEST(Mpi, ViewsOnTwoAndThreeRanksAreTheSingleProcessViews) {
 
 TEST(Mpi, ASolutionFileIsReadByRankZeroAndBroadcast) {
   const fs::path d = freshDir("mpi_solution");
-  const CliRun solve = runCli("solve " + data("room.json") + " --elements 200 --seed 7 -o " + (d / "room.sol").string());
+  const CliRun solve =
+      runCli("solve " + data("room.json") + " --elements 200 --seed 7 -o " + (d / "room.sol").string());
   ASSERT_EQ(solve.exitCode, 0) << solve.out;
   const fs::path views = writeViews(d, 3);
-  const std::string args =
-      kRoom + " --width 24 --height 18 --solution " + (d / "room.sol").string() + " --views " + views.string();
+  const std::string args = kRoom + " --width 24 --height 18 --solution " + (d / "room.sol").string() +
+                           " --views " + views.string();
   ASSERT_EQ(runCli("render " + args + " -q -o " + (d / "one_{i}.exr").string()).exitCode, 0);
   const CliRun two = runMpi(2, "render " + args + " -o " + (d / "two_{i}.exr").string());
   ASSERT_EQ(two.exitCode, 0) << two.out;
   for (int i = 0; i < 3; ++i)
     expectSamePixels(d / ("one_" + std::to_string(i) + ".exr"), d / ("two_" + std::to_string(i) + ".exr"));
   EXPECT_EQ(count(two.out, "\n  load solution "), 1u) << two.out;
-  EXPECT_EQ(two.out.find("\n  radiosity    "), std::string::npos) << "no solve when the solution is given\n" << two.out;
+  EXPECT_EQ(two.out.find("\n  radiosity    "), std::string::npos) << "no solve when the solution is given\n"
+                                                                  << two.out;
   // A solution for another scene: rank 0's error, once, and nothing written.
-  const CliRun other = runMpi(2, "render " + data("lamp_plane.json") + " --solution " + (d / "room.sol").string() +
-                                     " -o " + (d / "other.exr").string());
+  const CliRun other = runMpi(2, "render " + data("lamp_plane.json") + " --solution " +
+                                     (d / "room.sol").string() + " -o " + (d / "other.exr").string());
   EXPECT_NE(other.exitCode, 0);
   EXPECT_EQ(count(other.out, "was made for another scene"), 1u) << other.out;
   EXPECT_FALSE(fs::exists(d / "other.exr"));
@@ -194,15 +198,16 @@ TEST(Mpi, ASolutionFileIsReadByRankZeroAndBroadcast) {
 
 TEST(Mpi, AVertexGatherFileIsReadByRankZeroAndBroadcast) {
   const fs::path d = freshDir("mpi_gather_file");
-  const CliRun solve = runCli("solve " + data("room.json") + " --elements 200 --seed 7 --vertex-gather 32 -o " +
-                              (d / "room.sol").string() + " --vertex-gather-out " + (d / "room.vg").string());
+  const CliRun solve =
+      runCli("solve " + data("room.json") + " --elements 200 --seed 7 --vertex-gather 32 -o " +
+             (d / "room.sol").string() + " --vertex-gather-out " + (d / "room.vg").string());
   ASSERT_EQ(solve.exitCode, 0) << solve.out;
   const fs::path views = writeViews(d, 3);
   const std::string args = kRoom + " --width 24 --height 18 --solution " + (d / "room.sol").string() +
                            " --vertex-gather-file " + (d / "room.vg").string() + " --views " + views.string();
   ASSERT_EQ(runCli("render " + args + " -q -o " + (d / "one_{i}.exr").string()).exitCode, 0);
-  const CliRun two = runMpi(2, "render " + args + " --stats " + (d / "two.json").string() + " -o " +
-                                   (d / "two_{i}.exr").string());
+  const CliRun two = runMpi(
+      2, "render " + args + " --stats " + (d / "two.json").string() + " -o " + (d / "two_{i}.exr").string());
   ASSERT_EQ(two.exitCode, 0) << two.out;
   for (int i = 0; i < 3; ++i)
     expectSamePixels(d / ("one_" + std::to_string(i) + ".exr"), d / ("two_" + std::to_string(i) + ".exr"));
@@ -210,12 +215,13 @@ TEST(Mpi, AVertexGatherFileIsReadByRankZeroAndBroadcast) {
   expectOnRankZeroOnly(d / "two.json", 2, "load vertex gather", "receive vertex gather");
   EXPECT_TRUE(secondsByRank(d / "two.json", "vertex gather").empty());
   // A gather over another solution: rank 0's error, once, and nothing written.
-  const CliRun other = runCli("solve " + data("room.json") + " --elements 120 --seed 7 --vertex-gather 32 -o " +
-                              (d / "other.sol").string() + " --vertex-gather-out " + (d / "other.vg").string());
+  const CliRun other =
+      runCli("solve " + data("room.json") + " --elements 120 --seed 7 --vertex-gather 32 -o " +
+             (d / "other.sol").string() + " --vertex-gather-out " + (d / "other.vg").string());
   ASSERT_EQ(other.exitCode, 0) << other.out;
-  const CliRun bad = runMpi(2, "render " + kRoom + " --solution " + (d / "room.sol").string() +
-                                   " --vertex-gather-file " + (d / "other.vg").string() + " -o " +
-                                   (d / "bad.exr").string());
+  const CliRun bad =
+      runMpi(2, "render " + kRoom + " --solution " + (d / "room.sol").string() + " --vertex-gather-file " +
+                    (d / "other.vg").string() + " -o " + (d / "bad.exr").string());
   EXPECT_NE(bad.exitCode, 0);
   EXPECT_EQ(count(bad.out, "was gathered over another radiosity solution"), 1u) << bad.out;
   EXPECT_FALSE(fs::exists(d / "bad.exr"));

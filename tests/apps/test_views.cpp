@@ -1,7 +1,5 @@
 // Walkthroughs: many views after one solve; solve once, render from the saved solution.
 #include <gtest/gtest.h>
-
-#include "cli_runner.h"
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -11,6 +9,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "cli_runner.h"
 #include "radray/image.h"
 
 namespace fs = std::filesystem;
@@ -36,18 +35,20 @@ size_t count(const std::string& s, const std::string& what) {
 
 TEST(Views, ThreeViewsAfterOneSolve) {
   const fs::path d = freshDir("views_three");
-  const CliRun r = runCli("render " + data("room.json") + " --method hybrid --elements 200 --seed 3 --views " +
-                    data("room_views.json") + " -o " + (d / "v_{i}.exr").string());
+  const CliRun r =
+      runCli("render " + data("room.json") + " --method hybrid --elements 200 --seed 3 --views " +
+             data("room_views.json") + " -o " + (d / "v_{i}.exr").string());
   ASSERT_EQ(r.exitCode, 0) << r.out;
-  EXPECT_EQ(count(r.out, "\n  radiosity    "), 1u) << r.out;  // one solve
+  EXPECT_EQ(count(r.out, "\n  radiosity    "), 1u) << r.out;   // one solve
   EXPECT_EQ(count(r.out, "\n  vertex gather "), 1u) << r.out;  // and one gather at its vertices
   for (int i = 0; i < 3; ++i) EXPECT_NE(r.out.find("view " + std::to_string(i)), std::string::npos) << r.out;
   const radray::Image v0 = radray::readImage((d / "v_0.exr").string());
   const radray::Image v1 = radray::readImage((d / "v_1.exr").string());
   EXPECT_FALSE(sameImage(v0, v1));
   // View 0 is the scene's own camera: the same image as a plain render with that seed.
-  const CliRun single = runCli("render " + data("room.json") + " --method hybrid --elements 200 --seed 3 -q -o " +
-                         (d / "single.exr").string());
+  const CliRun single =
+      runCli("render " + data("room.json") + " --method hybrid --elements 200 --seed 3 -q -o " +
+             (d / "single.exr").string());
   ASSERT_EQ(single.exitCode, 0) << single.out;
   EXPECT_TRUE(sameImage(v0, radray::readImage((d / "single.exr").string())));
 }
@@ -55,7 +56,7 @@ TEST(Views, ThreeViewsAfterOneSolve) {
 TEST(Views, OutputsNeedTheIndexPlaceholder) {
   const fs::path d = freshDir("views_noindex");
   const CliRun r = runCli("render " + data("room.json") + " --views " + data("room_views.json") + " -o " +
-                    (d / "v.exr").string());
+                          (d / "v.exr").string());
   EXPECT_EQ(r.exitCode, 1);
   EXPECT_NE(r.out.find("with --views every output needs '{i}'"), std::string::npos) << r.out;
   EXPECT_TRUE(fs::is_empty(d));
@@ -63,20 +64,22 @@ TEST(Views, OutputsNeedTheIndexPlaceholder) {
 
 TEST(Views, SolveOnceThenRenderFromTheSolution) {
   const fs::path d = freshDir("views_solve");
-  const CliRun s = runCli("solve " + data("room.json") + " --elements 200 --seed 1 -o " + (d / "room.sol").string());
+  const CliRun s =
+      runCli("solve " + data("room.json") + " --elements 200 --seed 1 -o " + (d / "room.sol").string());
   ASSERT_EQ(s.exitCode, 0) << s.out;
   ASSERT_TRUE(fs::exists(d / "room.sol"));
   const CliRun a = runCli("render " + data("room.json") + " --method hybrid --elements 200 --seed 1 -q -o " +
-                    (d / "a.exr").string());
+                          (d / "a.exr").string());
   const CliRun b = runCli("render " + data("room.json") + " --method hybrid --seed 1 --solution " +
-                    (d / "room.sol").string() + " -o " + (d / "b.exr").string());
+                          (d / "room.sol").string() + " -o " + (d / "b.exr").string());
   ASSERT_EQ(a.exitCode, 0) << a.out;
   ASSERT_EQ(b.exitCode, 0) << b.out;
   EXPECT_EQ(b.out.find("\n  radiosity    "), std::string::npos) << "no solve when the solution is given";
-  EXPECT_TRUE(sameImage(radray::readImage((d / "a.exr").string()), radray::readImage((d / "b.exr").string())));
+  EXPECT_TRUE(
+      sameImage(radray::readImage((d / "a.exr").string()), radray::readImage((d / "b.exr").string())));
   // Against another scene: a clear error.
   const CliRun c = runCli("render " + data("lamp_plane.json") + " --method hybrid --solution " +
-                    (d / "room.sol").string() + " -o " + (d / "c.exr").string());
+                          (d / "room.sol").string() + " -o " + (d / "c.exr").string());
   EXPECT_EQ(c.exitCode, 1);
   EXPECT_NE(c.out.find("was made for another scene"), std::string::npos) << c.out;
   EXPECT_FALSE(fs::exists(d / "c.exr"));

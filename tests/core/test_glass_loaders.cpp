@@ -124,9 +124,10 @@ Shape "sphere"
     EXPECT_EQ(w.message.find("radray has no glass"), std::string::npos) << w.message;
     if (w.message.find("smooth dielectric") == std::string::npos) continue;
     ++rough;
-    EXPECT_EQ(w.message,
-              "material 'frosted' (dielectric) is approximated as a smooth dielectric (its roughness, alpha 0.25, "
-              "is not modelled)");
+    EXPECT_EQ(
+        w.message,
+        "material 'frosted' (dielectric) is approximated as a smooth dielectric (its roughness, alpha 0.25, "
+        "is not modelled)");
     EXPECT_EQ(w.loc.str(), path + ":5:1");
   }
   EXPECT_EQ(rough, 1) << ::testing::PrintToString(messages(d));
@@ -134,30 +135,35 @@ Shape "sphere"
 
 TEST(GlassLoaders, BadIorIsAnErrorAtItsValue) {
   const test::TempDir dir("glass-bad-ior");
-  const std::string pbrt = dir.write(
-      "bad.pbrt", "Camera \"perspective\"\nWorldBegin\nMakeNamedMaterial \"g\" \"string type\" \"dielectric\" "
-                  "\"float eta\" -1\nNamedMaterial \"g\"\nShape \"sphere\"\n");
+  const std::string pbrt =
+      dir.write("bad.pbrt",
+                "Camera \"perspective\"\nWorldBegin\nMakeNamedMaterial \"g\" \"string type\" \"dielectric\" "
+                "\"float eta\" -1\nNamedMaterial \"g\"\nShape \"sphere\"\n");
   try {
     loadPbrtScene(pbrt);
     ADD_FAILURE() << "no error";
   } catch (const SceneError& e) {
-    EXPECT_EQ(std::string(e.what()), pbrt + ":3:62: error: 'eta' of material 'g' (dielectric) must be positive, got -1");
+    EXPECT_EQ(std::string(e.what()),
+              pbrt + ":3:62: error: 'eta' of material 'g' (dielectric) must be positive, got -1");
   }
   const std::string xml = dir.write(
-      "bad.xml", "<scene version=\"3.0.0\">\n<bsdf type=\"thindielectric\">\n<float name=\"int_ior\" value=\"0.5\"/>\n"
-                 "</bsdf>\n</scene>\n");
+      "bad.xml",
+      "<scene version=\"3.0.0\">\n<bsdf type=\"thindielectric\">\n<float name=\"int_ior\" value=\"0.5\"/>\n"
+      "</bsdf>\n</scene>\n");
   try {
     loadMitsubaScene(xml);
     ADD_FAILURE() << "no error";
   } catch (const SceneError& e) {
-    EXPECT_EQ(std::string(e.what()), xml + ":3:30: error: parameter 'int_ior' of bsdf 'thindielectric' must be in [1, 10)");
+    EXPECT_EQ(std::string(e.what()),
+              xml + ":3:30: error: parameter 'int_ior' of bsdf 'thindielectric' must be in [1, 10)");
   }
 }
 
 TEST(GlassLoaders, ObjIllumFourIsAThinPaneWithoutNi) {
   const test::TempDir dir("glass-obj");
   dir.write("pane.mtl", "newmtl window\nKd 0.5 0.5 0.5\nKs 0.2 0.2 0.2\nd 0.3\nillum 4\n");
-  const std::string path = dir.write("pane.obj", "mtllib pane.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl window\nf 1 2 3\n");
+  const std::string path =
+      dir.write("pane.obj", "mtllib pane.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl window\nf 1 2 3\n");
   SceneDesc desc;
   const SourceLoc loc{"scene.json", 3, 7};
   const auto shapes = loadMeshFile(path, loc, desc, true);
@@ -168,10 +174,11 @@ TEST(GlassLoaders, ObjIllumFourIsAThinPaneWithoutNi) {
   expectRgb(m.glassTransmit, 1, 1, 1);
   expectOnlyGlass(m);
   ASSERT_EQ(desc.warnings.size(), 1u) << ::testing::PrintToString(messages(desc));
-  EXPECT_EQ(desc.warnings[0].message,
-            "material 'window' of '" + path +
-                "': illum 4 is read as a thin glass pane of ior 1.5 (no Ni other than 1 given); its Kd, Ks, Ns "
-                "and d are not used (glass reflects and transmits by Fresnel)");
+  EXPECT_EQ(
+      desc.warnings[0].message,
+      "material 'window' of '" + path +
+          "': illum 4 is read as a thin glass pane of ior 1.5 (no Ni other than 1 given); its Kd, Ks, Ns "
+          "and d are not used (glass reflects and transmits by Fresnel)");
 }
 
 TEST(GlassLoaders, JsonGlassObject) {
@@ -224,9 +231,10 @@ TEST(GlassLoaders, JsonGlassErrorsNameTheValueAndItsPlace) {
             ":1:55: error: 'ior' must be positive, got -1");
   EXPECT_EQ(jsonError(dir, R"({"materials": {"g": {"glass": {"type": "thin", "iro": 1.2}}})" + shapes),
             ":1:48: error: unknown key 'iro' in glass; valid keys: ior, reflectance, transmittance, type");
-  EXPECT_EQ(jsonError(dir, R"({"materials": {"g": {"kd": 0.5, "glass": {"type": "thin"}}})" + shapes),
-            ":1:16: error: material 'g': glass cannot have kd, ks or kr (its lobes are Fresnel reflection and "
-            "transmission)");
+  EXPECT_EQ(
+      jsonError(dir, R"({"materials": {"g": {"kd": 0.5, "glass": {"type": "thin"}}})" + shapes),
+      ":1:16: error: material 'g': glass cannot have kd, ks or kr (its lobes are Fresnel reflection and "
+      "transmission)");
 }
 
 TEST(GlassLoaders, GltfTransmissionIorAndVolume) {
@@ -246,10 +254,12 @@ TEST(GlassLoaders, GltfTransmissionIorAndVolume) {
   for (const Diagnostic& w : d.warnings)
     if (w.message.find("transmission is read") != std::string::npos) glassWarnings.push_back(w.message);
   ASSERT_EQ(glassWarnings.size(), 2u) << ::testing::PrintToString(messages(d));
-  EXPECT_EQ(glassWarnings[0], "transmission is read as a smooth dielectric (KHR_materials_volume) of ior 1.33");
-  EXPECT_EQ(glassWarnings[1],
-            "transmission is read as a thin glass pane (thin-walled) of ior 1.5; transmissionFactor 0.8 is read "
-            "as 1; roughness 0.2 is read as 0 (smooth)");
+  EXPECT_EQ(glassWarnings[0],
+            "transmission is read as a smooth dielectric (KHR_materials_volume) of ior 1.33");
+  EXPECT_EQ(
+      glassWarnings[1],
+      "transmission is read as a thin glass pane (thin-walled) of ior 1.5; transmissionFactor 0.8 is read "
+      "as 1; roughness 0.2 is read as 0 (smooth)");
 }
 
 }  // namespace

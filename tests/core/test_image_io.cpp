@@ -33,8 +33,7 @@ class ImageIoTest : public ::testing::Test {
  protected:
   void SetUp() override {
     const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    mDir = fs::temp_directory_path() /
-           ("radray-image-" + std::to_string(::getpid()) + "-" + info->name());
+    mDir = fs::temp_directory_path() / ("radray-image-" + std::to_string(::getpid()) + "-" + info->name());
     fs::remove_all(mDir);
     fs::create_directories(mDir);
   }
@@ -75,8 +74,8 @@ std::string readBytes(const std::string& path) {
 ::testing::AssertionResult fileHolds(const std::string& path, const std::string& expected) {
   const std::string bytes = readBytes(path);
   if (bytes == expected) return ::testing::AssertionSuccess();
-  return ::testing::AssertionFailure() << path << " holds " << bytes.size() << " other bytes, not \"" << expected
-                                       << "\"";
+  return ::testing::AssertionFailure()
+         << path << " holds " << bytes.size() << " other bytes, not \"" << expected << "\"";
 }
 
 void writeBytes(const std::string& path, const std::string& bytes) {
@@ -145,10 +144,10 @@ ExrHeader parseExrHeader(const std::string& bytes) {
 
 /// An image with the renderer's usual layers, in a non-alphabetical order, and awkward values.
 Image layeredImage() {
-  Image image(5, 3, {"R", "G", "B", "albedo.R", "albedo.G", "albedo.B", "N.X", "N.Y", "N.Z", "Z",
-                     "direct.R"});
-  const float odd[] = {1e-8f, 1e6f, 0.123456789f, -0.0f, -3.5f, 1e-40f /* denormal */,
-                       3.4e38f, 0.1f, 1.0f / 3.0f, 7.0f};
+  Image image(5, 3,
+              {"R", "G", "B", "albedo.R", "albedo.G", "albedo.B", "N.X", "N.Y", "N.Z", "Z", "direct.R"});
+  const float odd[] = {1e-8f,   1e6f, 0.123456789f, -0.0f, -3.5f, 1e-40f /* denormal */,
+                       3.4e38f, 0.1f, 1.0f / 3.0f,  7.0f};
   for (size_t i = 0; i < image.data().size(); ++i) {
     image.data()[i] = odd[i % std::size(odd)] * (1.0f + static_cast<float>(i) * 1e-3f);
   }
@@ -306,13 +305,16 @@ TEST_F(ImageIoTest, PngMapsNonFiniteValuesToBlackOrWhite) {
 TEST_F(ImageIoTest, PngWithoutRgbIsAnErrorAndLeavesTheTargetUntouched) {
   Image image(2, 2, {"R", "Z"});
   const std::string fresh = (mDir / "missing" / "dir" / "x.png").string();
-  EXPECT_EQ(errorOf([&] { radray::writeImage(image, fresh); }),
-            "cannot write image '" + fresh + "': PNG needs channels R, G, B; the image lacks G, B (it has R, Z)");
+  EXPECT_EQ(
+      errorOf([&] { radray::writeImage(image, fresh); }),
+      "cannot write image '" + fresh + "': PNG needs channels R, G, B; the image lacks G, B (it has R, Z)");
   EXPECT_FALSE(fs::exists(mDir / "missing"));  // checked before any directory is made
 
   const std::string existing = path("existing.png");
   writeBytes(existing, "previous contents");
-  EXPECT_EQ(errorOf([&] { radray::writeImage(Image(2, 2, {"N.X", "N.Y", "N.Z"}), existing); }),
+  EXPECT_EQ(errorOf([&] {
+              radray::writeImage(Image(2, 2, {"N.X", "N.Y", "N.Z"}), existing);
+            }),
             "cannot write image '" + existing +
                 "': PNG needs channels R, G, B; the image lacks R, G, B (it has N.X, N.Y, N.Z)");
   EXPECT_TRUE(fileHolds(existing, "previous contents"));
@@ -363,7 +365,8 @@ TEST_F(ImageIoTest, UnwritableLocationsAreErrorsAndLeaveNoTemporary) {
             "cannot write image '" + inFile + "': '" + regular + "' exists and is not a directory");
 
   const std::string below = regular + "/sub/x.png";
-  const std::string prefix = "cannot write image '" + below + "': cannot create directory '" + regular + "/sub': ";
+  const std::string prefix =
+      "cannot write image '" + below + "': cannot create directory '" + regular + "/sub': ";
   const std::string message = errorOf([&] { radray::writeImage(image, below); });
   EXPECT_EQ(message.substr(0, prefix.size()), prefix) << message;
   EXPECT_GT(message.size(), prefix.size());  // the system's reason follows
@@ -377,7 +380,8 @@ TEST_F(ImageIoTest, FailedRenameLeavesNoTemporaryAndTheTargetUntouched) {
   const std::string target = path("taken.exr");
   fs::create_directory(target);
   writeBytes(target + "/keep", "inside");
-  const std::string prefix = "cannot write image '" + target + "': cannot move the finished file into place: ";
+  const std::string prefix =
+      "cannot write image '" + target + "': cannot move the finished file into place: ";
   const std::string message = errorOf([&] { radray::writeImage(Image(2, 2, {"R", "G", "B"}), target); });
   EXPECT_EQ(message.substr(0, prefix.size()), prefix) << message;
   EXPECT_GT(message.size(), prefix.size());
@@ -460,7 +464,8 @@ TEST_F(ImageIoTest, ConcurrentWritesOfOneTargetLeaveOneCompleteImage) {
 
 TEST_F(ImageIoTest, ReadErrorsNameThePath) {
   const std::string missing = path("missing.exr");
-  EXPECT_EQ(errorOf([&] { radray::readImage(missing); }), "cannot read image '" + missing + "': no such file");
+  EXPECT_EQ(errorOf([&] { radray::readImage(missing); }),
+            "cannot read image '" + missing + "': no such file");
 
   EXPECT_EQ(errorOf([&] { radray::readImage(mDir.string()); }),
             "cannot read image '" + mDir.string() + "': it is a directory");

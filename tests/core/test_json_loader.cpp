@@ -377,13 +377,16 @@ TEST(JsonLoader, LoadSceneDispatchesByExtension) {
     FAIL() << "no exception";
   } catch (const SceneError& e) {
     EXPECT_STREQ(e.what(),
-                 "dir/scene.obj: error: unknown scene file extension '.obj'; valid extensions: .glb, .gltf, .json, .pbrt, .xml");
+                 "dir/scene.obj: error: unknown scene file extension '.obj'; valid extensions: .glb, .gltf, "
+                 ".json, .pbrt, .xml");
   }
   try {
     loadScene("scene");
     FAIL() << "no exception";
   } catch (const SceneError& e) {
-    EXPECT_STREQ(e.what(), "scene: error: scene file has no extension; valid extensions: .glb, .gltf, .json, .pbrt, .xml");
+    EXPECT_STREQ(
+        e.what(),
+        "scene: error: scene file has no extension; valid extensions: .glb, .gltf, .json, .pbrt, .xml");
   }
   // The extension is matched without regard to case: this reaches the JSON reader.
   const std::string missing = kJson + "no_such_scene.JSON";

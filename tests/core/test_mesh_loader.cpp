@@ -167,9 +167,10 @@ TEST(MeshLoader, MtlIllumModesNiOpacityAndPbrExtension) {
   expectRgb(brass.ks, 1, 1, 1);
 
   ASSERT_EQ(desc.warnings.size(), 2u);
-  EXPECT_EQ(desc.warnings[0].message, "material 'glass' of '" + path +
-                                          "': illum 7 is read as glass of ior 1.33; its Kd, Ks, Ns and d are not "
-                                          "used (glass reflects and transmits by Fresnel)");
+  EXPECT_EQ(desc.warnings[0].message,
+            "material 'glass' of '" + path +
+                "': illum 7 is read as glass of ior 1.33; its Kd, Ks, Ns and d are not "
+                "used (glass reflects and transmits by Fresnel)");
   EXPECT_EQ(
       desc.warnings[1].message,
       "material 'veil' of '" + path + "': d = 0.25: transparency is not modelled (the surface is opaque)");
@@ -299,8 +300,9 @@ TEST(MeshLoader, MissingFileIsASceneErrorAtTheGivenLocation) {
     loadMeshFile(obj, kLoc, desc, true);
     FAIL() << "no exception";
   } catch (const SceneError& e) {
-    EXPECT_STREQ(e.what(),
-                 ("scene.json:7:12: error: cannot read mesh file '" + obj + "': No such file or directory").c_str());
+    EXPECT_STREQ(
+        e.what(),
+        ("scene.json:7:12: error: cannot read mesh file '" + obj + "': No such file or directory").c_str());
     EXPECT_EQ(e.text(), obj);
   }
   try {

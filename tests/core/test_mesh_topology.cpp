@@ -315,9 +315,9 @@ TEST_F(ObjScratch, MitsubaObjErrorsPointIntoTheObj) {
     loadMitsubaScene(scene);
     FAIL() << "no exception";
   } catch (const SceneError& e) {
-    EXPECT_STREQ(e.what(), (mTmp.file("bad.obj") +
-                            ":2:7: error: face corner '7' refers to v 7, but the file defines 1")
-                               .c_str());
+    EXPECT_STREQ(e.what(),
+                 (mTmp.file("bad.obj") + ":2:7: error: face corner '7' refers to v 7, but the file defines 1")
+                     .c_str());
     EXPECT_EQ(e.text(), "7");
   }
 }

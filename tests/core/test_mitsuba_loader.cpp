@@ -11,8 +11,8 @@
 #include <string>
 
 #include "core/scene_desc.h"
-#include "tests/core/shape_lookup.h"
 #include "radray/image.h"
+#include "tests/core/shape_lookup.h"
 
 namespace radray {
 namespace {
@@ -852,11 +852,11 @@ TEST_F(MitsubaScratch, IncludeErrors) {
   // An error inside an included file is located in that file.
   const std::string bad =
       write("sub/bad.xml", "<scene version=\"3.0.0\">\n  <bsdf type=\"principled\"/>\n</scene>");
-  EXPECT_EQ(
-      errorOfScene("<scene version=\"3.0.0\">\n  <include filename=\"sub/bad.xml\"/>\n</scene>"),
-      bad +
-          ":2:15: error: unsupported bsdf type 'principled'; supported types: conductor, dielectric, diffuse, "
-          "plastic, roughconductor, roughdielectric, roughplastic, thindielectric, twosided");
+  EXPECT_EQ(errorOfScene("<scene version=\"3.0.0\">\n  <include filename=\"sub/bad.xml\"/>\n</scene>"),
+            bad +
+                ":2:15: error: unsupported bsdf type 'principled'; supported types: conductor, dielectric, "
+                "diffuse, "
+                "plastic, roughconductor, roughdielectric, roughplastic, thindielectric, twosided");
   const std::string broken = write("sub/broken.xml", "<scene version=\"3.0.0\">\n  <bsdf>\n</scene>");
   EXPECT_EQ(errorOfScene("<scene version=\"3.0.0\">\n  <include filename=\"sub/broken.xml\"/>\n</scene>"),
             broken + ":3:3: error: invalid XML: Start-end tags mismatch");

@@ -1,9 +1,8 @@
 // Texture maps: sRGB decoding of 8-bit colour maps (before filtering), MIP-mapped lookups
 // over a footprint, the loaders' map keys (JSON, OBJ/MTL, Mitsuba bitmap) and their errors.
+#include <OpenImageIO/imageio.h>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
-
-#include <OpenImageIO/imageio.h>
 
 #include <cmath>
 #include <filesystem>
@@ -11,9 +10,9 @@
 #include <string>
 #include <vector>
 
-#include "tests/temp_dir.h"
 #include "core/scene_desc.h"
 #include "core/texture.h"
+#include "tests/temp_dir.h"
 
 namespace radray {
 namespace {
@@ -74,8 +73,10 @@ TEST(Textures, FootprintOfManyTexelsAveragesLinearValues) {
   const TextureSample wide = store.lookup(id, Vec2(0.5f), Vec2(1.0f, 0.0f), Vec2(0.0f, 1.0f));
   for (int k = 0; k < 3; ++k) EXPECT_NEAR(wide.value[k], 0.5, 0.02) << k;  // grey in all three
   // Texel (0, 0) (top-left, black) and (1, 0) (white): centres at u = 1/16, 3/16, v = 15/16.
-  EXPECT_NEAR(store.lookup(id, Vec2(1.0f / 16, 15.0f / 16), Vec2(1e-4f, 0), Vec2(0, 1e-4f)).value.x, 0.0, 0.02);
-  EXPECT_NEAR(store.lookup(id, Vec2(3.0f / 16, 15.0f / 16), Vec2(1e-4f, 0), Vec2(0, 1e-4f)).value.x, 1.0, 0.02);
+  EXPECT_NEAR(store.lookup(id, Vec2(1.0f / 16, 15.0f / 16), Vec2(1e-4f, 0), Vec2(0, 1e-4f)).value.x, 0.0,
+              0.02);
+  EXPECT_NEAR(store.lookup(id, Vec2(3.0f / 16, 15.0f / 16), Vec2(1e-4f, 0), Vec2(0, 1e-4f)).value.x, 1.0,
+              0.02);
 }
 
 TEST(Textures, UnreadableTextureIsASceneErrorAtTheMap) {
@@ -88,8 +89,8 @@ TEST(Textures, UnreadableTextureIsASceneErrorAtTheMap) {
     store.add(d, TextureUse::Color, "material 'm'");
     FAIL() << "no error";
   } catch (const SceneError& e) {
-    EXPECT_EQ(std::string(e.what()), "scene.json:3:9: error: material 'm': cannot read texture '" + d.path +
-                                         "': no such file");
+    EXPECT_EQ(std::string(e.what()),
+              "scene.json:3:9: error: material 'm': cannot read texture '" + d.path + "': no such file");
   }
   tmp.write("garbage.png", "not an image");
   d.path = tmp.file("garbage.png");
@@ -115,10 +116,12 @@ TEST(Textures, JsonMapsParseRelativeToTheSceneFile) {
   std::filesystem::create_directories(tmp.path / "tex");
   writeU8(tmp.file("tex/a.png"), 1, 1, 3, {10, 20, 30});
   const std::string path = tmp.write(
-      "s.json", jsonScene("{\"kd\": {\"texture\": \"tex/a.png\", \"scale\": 0.5, \"wrap\": \"clamp\"},\n"
-                          "      \"ks\": {\"texture\": \"tex/a.png\", \"scale\": 0.4, \"encoding\": \"linear\"}, \"ns\": "
-                          "{\"texture\": \"tex/a.png\", \"scale\": 200},\n"
-                          "      \"bump\": {\"texture\": \"tex/a.png\"}, \"bump_scale\": 0.002}"));
+      "s.json",
+      jsonScene(
+          "{\"kd\": {\"texture\": \"tex/a.png\", \"scale\": 0.5, \"wrap\": \"clamp\"},\n"
+          "      \"ks\": {\"texture\": \"tex/a.png\", \"scale\": 0.4, \"encoding\": \"linear\"}, \"ns\": "
+          "{\"texture\": \"tex/a.png\", \"scale\": 200},\n"
+          "      \"bump\": {\"texture\": \"tex/a.png\"}, \"bump_scale\": 0.002}"));
   const SceneDesc d = loadJsonScene(path);
   ASSERT_EQ(d.materials.size(), 1u);
   const MaterialDesc& m = d.materials[0];
@@ -142,18 +145,22 @@ TEST(Textures, JsonMapErrorsNameFileLineAndWhatIsWrong) {
             missing + ":3:29: error: texture file '" + tmp.file("nope.png") + "' does not exist");
   const std::string noScale = tmp.write("noscale.json", jsonScene("{\"bump\": {\"texture\": \"a.png\"}}"));
   EXPECT_EQ(errorOf(noScale), noScale + ":3:11: error: 'bump' needs 'bump_scale' (metres per unit height)");
-  const std::string badKey = tmp.write("badkey.json", jsonScene("{\"kd\": {\"texture\": \"a.png\", \"scael\": 1}}"));
-  EXPECT_EQ(errorOf(badKey), badKey +
-                                 ":3:38: error: unknown key 'scael' in kd texture; valid keys: encoding, scale, "
-                                 "texture, uv_scale, wrap");
-  const std::string albedo = tmp.write("albedo.json", jsonScene("{\"kd\": {\"texture\": \"a.png\", \"scale\": 2}}"));
+  const std::string badKey =
+      tmp.write("badkey.json", jsonScene("{\"kd\": {\"texture\": \"a.png\", \"scael\": 1}}"));
+  EXPECT_EQ(errorOf(badKey),
+            badKey +
+                ":3:38: error: unknown key 'scael' in kd texture; valid keys: encoding, scale, "
+                "texture, uv_scale, wrap");
+  const std::string albedo =
+      tmp.write("albedo.json", jsonScene("{\"kd\": {\"texture\": \"a.png\", \"scale\": 2}}"));
   EXPECT_EQ(errorOf(albedo), albedo + ":3:47: error: 'scale' must be at most 1 (an albedo), got 2");
 }
 
 TEST(Textures, LatLongMapsWithoutAFileNameTheirObject) {
   // The reflection map and the map environment share one reader: each message names its own.
   TempDir tmp("textures");
-  const std::string refl = tmp.write("refl.json", jsonScene("{\"kr\": 1, \"reflection_map\": {\"scale\": 2}}"));
+  const std::string refl =
+      tmp.write("refl.json", jsonScene("{\"kr\": 1, \"reflection_map\": {\"scale\": 2}}"));
   EXPECT_NE(errorOf(refl).find("error: 'reflection_map' needs 'file' (a lat-long image)"), std::string::npos)
       << errorOf(refl);
   const std::string env = tmp.write("env.json", "{\"environment\": {\"type\": \"map\", \"scale\": 2}}\n");
@@ -246,8 +253,9 @@ TEST(Textures, MitsubaAreaEmitterRadianceBitmapIsTheEmissionMap) {
   ASSERT_TRUE(s.emission.has_value());
   std::vector<std::string> messages;
   for (const Diagnostic& w : d.warnings) messages.push_back(w.message);
-  EXPECT_THAT(messages, ::testing::Contains("<texture name='glow'> in emitter 'area' is not mapped (supported: a "
-                                            "bitmap texture named radiance); ignored"));
+  EXPECT_THAT(messages,
+              ::testing::Contains("<texture name='glow'> in emitter 'area' is not mapped (supported: a "
+                                  "bitmap texture named radiance); ignored"));
   // A colour map: the radiance is the decoded texel, sRGB 200 / 255 -> 0.5776 linear.
   TextureStore store;
   const int id = store.add(s.emissionMap, TextureUse::Color, "emission");

@@ -19,7 +19,8 @@ const fs::path kCorpus = fs::path(RADRAY_SOURCE_DIR) / "fuzz" / "corpus";
 
 /// Copies each corpus file to a temporary with `ext` (the loaders go by extension) and
 /// runs `load` on it; returns how many inputs there were.
-int replay(const std::string& target, const std::string& ext, const std::function<void(const std::string&)>& load) {
+int replay(const std::string& target, const std::string& ext,
+           const std::function<void(const std::string&)>& load) {
   const fs::path tmpDir = fs::path(RADRAY_BINARY_DIR) / "fuzz_replay" / target;
   fs::create_directories(tmpDir);
   int n = 0;

@@ -84,7 +84,8 @@ TEST(HardGuards, NonFiniteSamplesAreDroppedCountedAndReportedOnce) {
   EXPECT_GE(poison.poisoned.load(), 64u);
   EXPECT_EQ(stats.counter("samples.nonfinite"), poison.poisoned.load());
   ASSERT_EQ(obs.warnings.size(), 1u);  // the first one only
-  EXPECT_NE(obs.warnings[0].find("non-finite sample dropped at pixel ("), std::string::npos) << obs.warnings[0];
+  EXPECT_NE(obs.warnings[0].find("non-finite sample dropped at pixel ("), std::string::npos)
+      << obs.warnings[0];
   EXPECT_NE(obs.warnings[0].find("method poison"), std::string::npos) << obs.warnings[0];
   EXPECT_NE(obs.warnings[0].find("shape 'poisoned_floor'"), std::string::npos) << obs.warnings[0];
   // A pixel whose every sample was dropped is black, not NaN; the others are 1.
@@ -133,8 +134,9 @@ std::string errorOf(const RenderOptions& o) {
 TEST(HardLimits, HugeImageIsRefusedBeforeAllocating) {
   RenderOptions o;
   o.width = o.height = 1000000;
-  EXPECT_EQ(errorOf(o), "image size 1000000 x 1000000 exceeds the limit of 67108864 pixels "
-                        "(RenderOptions::maxPixels)");
+  EXPECT_EQ(errorOf(o),
+            "image size 1000000 x 1000000 exceeds the limit of 67108864 pixels "
+            "(RenderOptions::maxPixels)");
 }
 
 TEST(HardLimits, TriangleAndElementLimits) {
@@ -144,15 +146,17 @@ TEST(HardLimits, TriangleAndElementLimits) {
   RenderOptions e;
   e.method = "radiosity";
   e.elements = 100000000;
-  EXPECT_EQ(errorOf(e), "element budget 100000000 exceeds the limit of 4194304 elements "
-                        "(RenderOptions::maxElements)");
+  EXPECT_EQ(errorOf(e),
+            "element budget 100000000 exceeds the limit of 4194304 elements "
+            "(RenderOptions::maxElements)");
 }
 
 const std::string kCli = RADRAY_CLI;  // built before test_hard (tests/CMakeLists.txt)
 
 TEST(HardCli, HugeImageIsRefusedWithAClearMessage) {
   const std::string out = std::string(RADRAY_BINARY_DIR) + "/hard_huge.exr";
-  const std::string cmd = kCli + " render " + kScene + " -o " + out + " --width 1000000 --height 1000000 2>&1";
+  const std::string cmd =
+      kCli + " render " + kScene + " -o " + out + " --width 1000000 --height 1000000 2>&1";
   std::FILE* p = popen(cmd.c_str(), "r");
   ASSERT_NE(p, nullptr);
   std::string text;
@@ -228,8 +232,8 @@ TEST(HardCli, SigintStopsASolveCleanlyWithItsStagesReported) {
   // links: each stage reports its start (stderr is not a terminal: one line, then its
   // tens after a second), and Ctrl-C ends it with exit 130 and no solution file.
   const std::string box = std::string(RADRAY_SOURCE_DIR) + "/scenes/cornell-box/scene.xml";
-  const auto [code, text] = interruptWhen({"solve", box, "-o", (dir / "s.sol").string(), "--elements", "100000",
-                                           "--link-epsilon", "1e-5", "--threads", "1"},
+  const auto [code, text] = interruptWhen({"solve", box, "-o", (dir / "s.sol").string(), "--elements",
+                                           "100000", "--link-epsilon", "1e-5", "--threads", "1"},
                                           "radiosity links: ");
   EXPECT_EQ(code, 130) << text;
   const size_t mesh = text.find("radiosity mesh: 0%"), sources = text.find("radiosity sources: 0%"),

@@ -136,8 +136,8 @@ void expectFurnaceEveryPixel(const std::string& file, double rho, double bound,
     o.threads = 2;
     const RenderResult r = renderScene(kHard + file, o);
     const double expected = 1.0 / (1.0 - rho), worst = worstRelative(r.image, expected);
-    std::printf("[measured] %s %s gather %d: mean %.6g, worst pixel %.3g %%\n", file.c_str(), method.c_str(), gather,
-                meanChannel(r.image, 1), 100.0 * worst);
+    std::printf("[measured] %s %s gather %d: mean %.6g, worst pixel %.3g %%\n", file.c_str(), method.c_str(),
+                gather, meanChannel(r.image, 1), 100.0 * worst);
     EXPECT_TRUE(allFinite(r.image));
     EXPECT_LE(worst, bound) << file << " " << method << " gather " << gather;
     EXPECT_TRUE(r.stats.warnings.empty()) << r.stats.warnings.front();
@@ -188,7 +188,8 @@ TEST(HardFurnace, EveryPixelOfTheSphereAtDefaultSettings) {
   // 0.09 %, hybrid --gather 16 0.01 %, radiosity 0.02 %. With the 26-direction cluster
   // tables the hybrid was 2.3 % low (their quantised cosines lit the outside of the
   // sphere's own patches), 13 % low at 1,224 facets.
-  expectFurnaceEveryPixel("furnace_sphere_09.json", 0.9, 0.01, {{"hybrid", 0}, {"hybrid", 16}, {"radiosity", 0}});
+  expectFurnaceEveryPixel("furnace_sphere_09.json", 0.9, 0.01,
+                          {{"hybrid", 0}, {"hybrid", 16}, {"radiosity", 0}});
 }
 
 TEST(HardFurnace, ASmallMemoryLimitCapsTheLinks) {
@@ -207,9 +208,10 @@ TEST(HardFurnace, ASmallMemoryLimitCapsTheLinks) {
     o.memoryLimit = residentBytes() + (uint64_t(4) << 20);
     const RenderResult r = renderScene(kHard + "furnace_sphere_09.json", o);
     const double mean = meanChannel(r.image, 1);
-    std::printf("[measured] furnace sphere, memory limit +4 MB, %s: link budget %llu, links %llu, mean %.6g\n",
-                method, static_cast<unsigned long long>(r.stats.counter("radiosity.link_budget")),
-                static_cast<unsigned long long>(r.stats.counter("radiosity.links")), mean);
+    std::printf(
+        "[measured] furnace sphere, memory limit +4 MB, %s: link budget %llu, links %llu, mean %.6g\n",
+        method, static_cast<unsigned long long>(r.stats.counter("radiosity.link_budget")),
+        static_cast<unsigned long long>(r.stats.counter("radiosity.links")), mean);
     EXPECT_TRUE(allFinite(r.image));
     EXPECT_TRUE(anyContains(r.stats.warnings, "links: set by the memory limit of ")) << method;
     // The budget depends on what the process holds when linking begins (under
@@ -239,9 +241,10 @@ TEST(HardFurnace, TheLightStaysWhenRefinementStopsAtTheLinkBudget) {
         o.linkBudget = budget;
         const RenderResult r = renderScene(kHard + file, o);
         const double mean = meanChannel(r.image, 1), worst = worstRelative(r.image, 10.0);
-        std::printf("[measured] %s %s link budget %llu: mean %.6g, worst pixel %.3g %%, sampled near pairs %llu\n", file,
-                    method, static_cast<unsigned long long>(budget), mean, 100.0 * worst,
-                    static_cast<unsigned long long>(r.stats.counter("radiosity.near_pairs")));
+        std::printf(
+            "[measured] %s %s link budget %llu: mean %.6g, worst pixel %.3g %%, sampled near pairs %llu\n",
+            file, method, static_cast<unsigned long long>(budget), mean, 100.0 * worst,
+            static_cast<unsigned long long>(r.stats.counter("radiosity.near_pairs")));
         EXPECT_TRUE(allFinite(r.image));
         EXPECT_TRUE(anyContains(r.stats.warnings, "link budget")) << file << " " << method << " " << budget;
         if (budget == 1) EXPECT_GT(r.stats.counter("radiosity.near_pairs"), 0u);
@@ -281,7 +284,8 @@ TEST(HardFurnace, PathTracerStaysUnbiasedAtAlbedo099) {
 
 TEST(HardFurnace, SolversStopAtTheirBudgetWithAWarning) {
   const auto scene = prepareScene(loadScene(kHard + "furnace_0999.json"));
-  for (RadiosityMethod m : {RadiosityMethod::Dense, RadiosityMethod::Hierarchical, RadiosityMethod::Progressive}) {
+  for (RadiosityMethod m :
+       {RadiosityMethod::Dense, RadiosityMethod::Hierarchical, RadiosityMethod::Progressive}) {
     RadiosityOptions o;
     o.method = m;
     o.elementBudget = 96;
@@ -338,8 +342,10 @@ void expectDarkEverySolver(const std::string& scene, double tol, bool shadowCons
     int elements;
   };
   // One file per test: ctest -j runs the two variants of a scene at once.
-  const std::string sol = std::string(RADRAY_BINARY_DIR) + "/hard_" + scene + (shadowConstraints ? "_sc" : "") + ".sol";
-  for (const Case& c : {Case{"hierarchical", 128}, Case{"hierarchical", 1024}, Case{"dense", 128}, Case{"progressive", 128}}) {
+  const std::string sol =
+      std::string(RADRAY_BINARY_DIR) + "/hard_" + scene + (shadowConstraints ? "_sc" : "") + ".sol";
+  for (const Case& c : {Case{"hierarchical", 128}, Case{"hierarchical", 1024}, Case{"dense", 128},
+                        Case{"progressive", 128}}) {
     RenderOptions so;
     so.solver = c.solver;
     so.elements = c.elements;
@@ -353,8 +359,8 @@ void expectDarkEverySolver(const std::string& scene, double tol, bool shadowCons
         o.shading = sh;
         const RenderResult r = render(scene, m, o);
         const double mx = maxBeauty(r.image);
-        std::printf("[measured] %s %s %d %s %s%s: max %.3g\n", scene.c_str(), c.solver.c_str(), c.elements, m.c_str(),
-                    sh.c_str(), shadowConstraints ? " shadow-constraints" : "", mx);
+        std::printf("[measured] %s %s %d %s %s%s: max %.3g\n", scene.c_str(), c.solver.c_str(), c.elements,
+                    m.c_str(), sh.c_str(), shadowConstraints ? " shadow-constraints" : "", mx);
         EXPECT_TRUE(allFinite(r.image));
         EXPECT_LE(mx, tol) << scene << " " << c.solver << " " << c.elements << " " << m << " " << sh;
       }
@@ -362,7 +368,9 @@ void expectDarkEverySolver(const std::string& scene, double tol, bool shadowCons
   std::remove(sol.c_str());
 }
 
-TEST(HardContact, RadiosityNoLightUnderABoxStandingOnTheFloor) { expectDarkEverySolver("box_on_floor.json", 1e-6); }
+TEST(HardContact, RadiosityNoLightUnderABoxStandingOnTheFloor) {
+  expectDarkEverySolver("box_on_floor.json", 1e-6);
+}
 
 // The same with the point lamp's shadow edges in the mesh (issue 3). Before: hierarchical
 // max 0.00219 at 128 and 0.00226 at 1024 elements (every display), dense and progressive
@@ -412,15 +420,17 @@ TEST(HardSharedEdge, NoSeamAlongTheEdgeOfPerpendicularWalls) {
     std::string method, shading;
     double tol;
   };
-  for (const Case& c : {Case{"radiosity", "flat", 0.04}, Case{"radiosity", "gouraud", 0.04}, Case{"hybrid", "gouraud", 0.02}}) {
+  for (const Case& c : {Case{"radiosity", "flat", 0.04}, Case{"radiosity", "gouraud", 0.04},
+                        Case{"hybrid", "gouraud", 0.02}}) {
     RenderOptions o;
     o.elements = 2048;
     o.shading = c.shading;
     const RenderResult r = render("shared_edge.json", c.method, o);
     const double cm = seamContrast(r.image);
-    std::printf("[measured] shared_edge %s %s: contrast %.4f (ref %.4f), rows 23 %.4f 24 %.4f 19 %.4f 28 %.4f\n",
-                c.method.c_str(), c.shading.c_str(), cm, cRef, rowMean(r.image, 23), rowMean(r.image, 24),
-                rowMean(r.image, 19), rowMean(r.image, 28));
+    std::printf(
+        "[measured] shared_edge %s %s: contrast %.4f (ref %.4f), rows 23 %.4f 24 %.4f 19 %.4f 28 %.4f\n",
+        c.method.c_str(), c.shading.c_str(), cm, cRef, rowMean(r.image, 23), rowMean(r.image, 24),
+        rowMean(r.image, 19), rowMean(r.image, 28));
     EXPECT_TRUE(allFinite(r.image));
     EXPECT_NEAR(cm, cRef, c.tol) << c.method << " " << c.shading;
     // Floor and wall are mirror images: the rows either side of the edge agree (no
@@ -472,8 +482,8 @@ TEST(HardTJunction, NoCrackOrLeakAtTheSeamOfACoarseAndAFineMesh) {
       // and hybrid agree to 4 digits); radiosity flat 1.035 and Gouraud 1.048 (element
       // averages across the lamp's gradient); asserted within 0.03.
       const double c = seamOverOff(r.image);
-      std::printf("[measured] t_junction %s %s: min %.4g seam/off %.4f cols 22-25 %.4f %.4f %.4f %.4f\n", m.c_str(),
-                  sh.c_str(), minPix, c, colMean(r.image, 22, 4, 44), colMean(r.image, 23, 4, 44),
+      std::printf("[measured] t_junction %s %s: min %.4g seam/off %.4f cols 22-25 %.4f %.4f %.4f %.4f\n",
+                  m.c_str(), sh.c_str(), minPix, c, colMean(r.image, 22, 4, 44), colMean(r.image, 23, 4, 44),
                   colMean(r.image, 24, 4, 44), colMean(r.image, 25, 4, 44));
       EXPECT_GT(minPix, 0.05) << m << " " << sh;
       EXPECT_NEAR(c, cRef, 0.03) << m << " " << sh;
@@ -527,16 +537,19 @@ TEST(HardThinWall, CoincidentDuplicatesAddNoLight) {
     const RenderResult ref = renderScene(kHard + "duplicate_none.json", o);
     const RenderResult dup = renderScene(file, o);
     ASSERT_EQ(dup.image.data().size(), ref.image.data().size());
-    EXPECT_TRUE(dup.image.data() == ref.image.data()) << method << ": relMSE " << relMse(dup.image, ref.image);
+    EXPECT_TRUE(dup.image.data() == ref.image.data())
+        << method << ": relMSE " << relMse(dup.image, ref.image);
     ASSERT_EQ(dup.stats.warnings.size(), 2u) << method;
-    EXPECT_EQ(dup.stats.warnings[0], file +
-                                         ":146:3: warning: shape 'floor_again': 2 of 2 triangles coincide with shape "
-                                         "'floor's (same corners, same facing) and were dropped: a coincident "
-                                         "duplicate would add its light twice");
-    EXPECT_EQ(dup.stats.warnings[1], file +
-                                         ":185:3: warning: shape 'block_again': 12 of 12 triangles coincide with "
-                                         "shape 'block's (same corners, same facing) and were dropped: a coincident "
-                                         "duplicate would add its light twice");
+    EXPECT_EQ(dup.stats.warnings[0],
+              file +
+                  ":146:3: warning: shape 'floor_again': 2 of 2 triangles coincide with shape "
+                  "'floor's (same corners, same facing) and were dropped: a coincident "
+                  "duplicate would add its light twice");
+    EXPECT_EQ(dup.stats.warnings[1],
+              file +
+                  ":185:3: warning: shape 'block_again': 12 of 12 triangles coincide with "
+                  "shape 'block's (same corners, same facing) and were dropped: a coincident "
+                  "duplicate would add its light twice");
   }
 }
 
@@ -658,7 +671,8 @@ TEST(HardLight, AFlatLampSampledNearItsPlaneAndEdgesKeepsTheFormFactor) {
   // sampled by solid angle (spherical triangles, double precision), elsewhere by area.
   // Every sample is finite with a positive density, its direction meets the lamp, and
   // the mean matches the form factor by inclusion-exclusion of corner rectangles.
-  const auto scene = prepareScene(loadScene(std::string(RADRAY_SOURCE_DIR) + "/tests/data/radiosity/square_lamp.json"));
+  const auto scene =
+      prepareScene(loadScene(std::string(RADRAY_SOURCE_DIR) + "/tests/data/radiosity/square_lamp.json"));
   const AreaLight& al = scene->areaLights.at(0);
   ASSERT_TRUE(al.planar);
   auto corner = [](double a, double b, double c) {  // signed: the rectangle [0, a] x [0, b] at height c
@@ -677,7 +691,8 @@ TEST(HardLight, AFlatLampSampledNearItsPlaneAndEdgesKeepsTheFormFactor) {
         sp.pError = Vec3(0.0f);
         (lampSamplingAt(al, *scene, sp.p) == LampSampling::SolidAngle ? solidAngle : area)++;
         const double c = 1.0 - double(sp.p.z);
-        const double F = corner(2 - x, 1 - y, c) - corner(-x, 1 - y, c) - corner(2 - x, -y, c) + corner(-x, -y, c);
+        const double F =
+            corner(2 - x, 1 - y, c) - corner(-x, 1 - y, c) - corner(2 - x, -y, c) + corner(-x, -y, c);
         const int n = 4096;
         PixelSampler sampler(3, static_cast<uint64_t>(solidAngle + area), n);  // a stream per point
         double sum = 0.0, sum2 = 0.0;
@@ -699,7 +714,8 @@ TEST(HardLight, AFlatLampSampledNearItsPlaneAndEdgesKeepsTheFormFactor) {
           sum += v, sum2 += v * v;
         }
         const double mean = sum / n, sem = std::sqrt(std::max(0.0, sum2 / n - mean * mean) / n);
-        EXPECT_NEAR(mean, F, 5.0 * sem + 1e-3 * F + 1e-7) << "at (" << x << ", " << y << ") " << h << " below";
+        EXPECT_NEAR(mean, F, 5.0 * sem + 1e-3 * F + 1e-7)
+            << "at (" << x << ", " << y << ") " << h << " below";
       }
   EXPECT_GT(solidAngle, 60);
   EXPECT_GT(area, 10);
@@ -714,7 +730,8 @@ TEST(HardDegenerate, InfiniteVertexIsAClearError) {
     render("degenerate_inf_vertex.json", "whitted");
     FAIL() << "no exception";
   } catch (const SceneError& e) {
-    EXPECT_NE(std::string(e.what()).find("'positions[1]' does not fit a float"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("'positions[1]' does not fit a float"), std::string::npos)
+        << e.what();
     EXPECT_GT(e.loc().line, 0);
   }
 }
@@ -797,7 +814,8 @@ TEST(HardSun, TheSunThroughAWindowIsLitPerPixelInTheHybrid) {
     int vertexGather;
     double lo, hi;  // relMSE bounds
   };
-  for (const Case& c : {Case{"hybrid", -1, 0.0, 0.012}, Case{"hybrid", 0, 0.0, 0.009}, Case{"radiosity", -1, 0.04, 1e9}}) {
+  for (const Case& c :
+       {Case{"hybrid", -1, 0.0, 0.012}, Case{"hybrid", 0, 0.0, 0.009}, Case{"radiosity", -1, 0.04, 1e9}}) {
     RenderOptions o;
     o.method = c.method;
     o.vertexGather = c.vertexGather;
@@ -805,8 +823,8 @@ TEST(HardSun, TheSunThroughAWindowIsLitPerPixelInTheHybrid) {
     RecordingObserver obs;
     const RenderResult r = renderScene(kHard + "sun_window.json", o, &obs);
     const double e = relMse(r.image, ref), ratio = meanChannel(r.image, 1) / meanChannel(ref, 1);
-    std::printf("[measured] sun window, %s vertex gather %d: relMSE %.3g, mean %.4f of the path tracer's\n", c.method,
-                c.vertexGather, e, ratio);
+    std::printf("[measured] sun window, %s vertex gather %d: relMSE %.3g, mean %.4f of the path tracer's\n",
+                c.method, c.vertexGather, e, ratio);
     EXPECT_TRUE(allFinite(r.image));
     EXPECT_GT(e, c.lo) << c.method;
     EXPECT_LT(e, c.hi) << c.method;
@@ -842,8 +860,10 @@ TEST(HardGround, AGroundPlaneThroughTheWallsKeepsTheOutsideOut) {
   h.linkEpsilon = 2e-4;
   const RenderResult r = renderScene(file, h);
   const double e = relMse(r.image, ref.image), ratio = meanChannel(r.image, 1) / meanChannel(ref.image, 1);
-  std::printf("[measured] ground through the wall: hybrid at link bound 2e-4 relMSE %.3g, mean %.4f of the path tracer's\n",
-              e, ratio);
+  std::printf(
+      "[measured] ground through the wall: hybrid at link bound 2e-4 relMSE %.3g, mean %.4f of the path "
+      "tracer's\n",
+      e, ratio);
   for (const std::string& w : r.stats.warnings) EXPECT_EQ(w.find("contact"), std::string::npos) << w;
   bool spread = false;
   for (const auto& [what, why] : r.stats.decisions) spread |= what == "radiosity resolution";
@@ -875,7 +895,8 @@ TEST(HardSeam, ARoofMeshedWithItsWallsKeepsTheParapetsSunOutside) {
     o.spp = 16;
     const RenderResult r = renderScene(file, o);
     const double e = relMse(r.image, ref.image), ratio = meanChannel(r.image, 1) / meanChannel(ref.image, 1);
-    std::printf("[measured] parapet roof, %s: relMSE %.3g, mean %.4f of the path tracer's\n", method.c_str(), e, ratio);
+    std::printf("[measured] parapet roof, %s: relMSE %.3g, mean %.4f of the path tracer's\n", method.c_str(),
+                e, ratio);
     EXPECT_LT(e, 4e-3) << method;
     EXPECT_NEAR(ratio, 1.0, 0.04) << method;
   }

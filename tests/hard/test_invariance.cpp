@@ -202,7 +202,8 @@ void cutLamp(SceneDesc& d, int n, bool strips) {
       out->indices.push_back(UVec3(b, b + 2, b + 3));
     };
     for (int i = 0; i < n; ++i)
-      if (strips) quad(double(i) / n, double(i + 1) / n, 0.0, 1.0);
+      if (strips)
+        quad(double(i) / n, double(i + 1) / n, 0.0, 1.0);
       else
         for (int j = 0; j < n; ++j) quad(double(i) / n, double(i + 1) / n, double(j) / n, double(j + 1) / n);
     sh.type = ShapeType::Mesh;
@@ -235,11 +236,13 @@ TEST(Invariance, TheCornellBoxsLampCutIntoAGridOrSliversRendersAsTheQuad) {
       const Image img = renderSceneDesc(d, scene, opts(1)).image;
       const double e = relMse(img, ref);
       const double mean = meanRgb(img);
-      std::printf("[measured] Cornell lamp as %s, vertex gather %d: relMSE %.3g, mean %.4f of the quad's "
-                  "(noise between seeds %.3g)\n",
-                  strips ? "200 slivers" : "16 x 16 grid", vertexGather, e, mean / refMean, noise);
+      std::printf(
+          "[measured] Cornell lamp as %s, vertex gather %d: relMSE %.3g, mean %.4f of the quad's "
+          "(noise between seeds %.3g)\n",
+          strips ? "200 slivers" : "16 x 16 grid", vertexGather, e, mean / refMean, noise);
       EXPECT_LE(e, 1e-3 + noise) << (strips ? "slivers" : "grid") << " vertex gather " << vertexGather;
-      EXPECT_NEAR(mean / refMean, 1.0, 0.005) << (strips ? "slivers" : "grid") << " vertex gather " << vertexGather;
+      EXPECT_NEAR(mean / refMean, 1.0, 0.005)
+          << (strips ? "slivers" : "grid") << " vertex gather " << vertexGather;
     }
   }
 }

@@ -6,7 +6,6 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
-
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -93,7 +92,8 @@ TEST(Analysis, NoLightSkipsTheRadiosityPassAndTheLampRays) {
   const SceneNeeds n = analyze(floorScene(material(Rgb(0.5f)), false));
   EXPECT_FALSE(n.radiosityPass);
   EXPECT_FALSE(n.lampShadowRays);
-  EXPECT_EQ(reasonOf(n, "radiosity pass"), "skipped: nothing emits light (no emitter, lamp, ambient or environment)");
+  EXPECT_EQ(reasonOf(n, "radiosity pass"),
+            "skipped: nothing emits light (no emitter, lamp, ambient or environment)");
   EXPECT_EQ(reasonOf(n, "per-pixel lamp light"), "skipped: no lamp or emitter");
 }
 
@@ -217,9 +217,10 @@ TEST_F(AnalysisEndToEnd, DiffuseOnlySceneRunsNoReflectionRaysAndStatsSaySo) {
   ASSERT_EQ(r.stats.decisions.size(), n.decisions.size() + 2);
   EXPECT_TRUE(std::equal(n.decisions.begin(), n.decisions.end(), r.stats.decisions.begin()));
   EXPECT_EQ(r.stats.decisions[n.decisions.size()].first, "radiosity solve");
-  EXPECT_EQ(r.stats.decisions[n.decisions.size()].second,
-            "2048 elements, link epsilon 0.02 (the radiosity display's: 1024, 0.001): read through the hybrid's "
-            "gather at the vertices");
+  EXPECT_EQ(
+      r.stats.decisions[n.decisions.size()].second,
+      "2048 elements, link epsilon 0.02 (the radiosity display's: 1024, 0.001): read through the hybrid's "
+      "gather at the vertices");
   // Nothing stands between the floor and the point lamp: every element's front sees it
   // whole, every back none of it, and no camera hit casts a shadow ray.
   const uint64_t pairs = r.stats.counter("lamp_visibility.pairs");
@@ -228,10 +229,11 @@ TEST_F(AnalysisEndToEnd, DiffuseOnlySceneRunsNoReflectionRaysAndStatsSaySo) {
   EXPECT_EQ(r.stats.counter("lamp_visibility.dark"), pairs / 2);
   EXPECT_EQ(r.stats.decisions.back().first, "lamp visibility");
   EXPECT_EQ(r.stats.decisions.back().second,
-            fmt::format("of {} element-lamp pairs, {} see the whole lamp (flat lamps: Lambert's closed form; point "
-                        "lamps: no shadow ray), 0 a flat lamp past at most 24 triangles (exact by clipping), {} none "
-                        "of it; 0 sampled",
-                        pairs, pairs / 2, pairs / 2));
+            fmt::format(
+                "of {} element-lamp pairs, {} see the whole lamp (flat lamps: Lambert's closed form; point "
+                "lamps: no shadow ray), 0 a flat lamp past at most 24 triangles (exact by clipping), {} none "
+                "of it; 0 sampled",
+                pairs, pairs / 2, pairs / 2));
   EXPECT_GT(r.stats.stage("radiosity"), 0.0);
   EXPECT_GT(r.stats.counter("radiosity.elements"), 0u);
   EXPECT_EQ(r.stats.counter("rays.reflection"), 0u);  // no mirror, glossy or gather rays
@@ -297,16 +299,17 @@ TEST_F(AnalysisEndToEnd, LampOverAnOpenFloorGivesExactlyTheDirectTerm) {
         const double e = isArea ? squareIrradiance(p) : 4.0 * 2.0 / (r2 * std::sqrt(r2));
         const double expected = 0.5 / 3.14159265358979323846 * e;
         for (int c = 0; c < 3; ++c) {
-          ASSERT_EQ(img.at(x, y, I + c), 0.0f) << (isArea ? "area" : "point") << " lamp, pixel " << x << "," << y;
+          ASSERT_EQ(img.at(x, y, I + c), 0.0f)
+              << (isArea ? "area" : "point") << " lamp, pixel " << x << "," << y;
           EXPECT_EQ(img.at(x, y, R + c), img.at(x, y, D + c));
           worst = std::max(worst, std::abs(img.at(x, y, D + c) - expected) / expected);
         }
       }
     std::printf("[measured] open floor under the %s lamp: worst relative error of the direct term %.2g\n",
                 isArea ? "area" : "point", worst);
-    EXPECT_LT(worst, 1e-5);  // float rounding (measured below 1e-6)
+    EXPECT_LT(worst, 1e-5);                                // float rounding (measured below 1e-6)
     EXPECT_GT(r.stats.counter("radiosity.elements"), 0u);  // the solve ran, and added nothing twice
-    EXPECT_EQ(r.stats.counter("rays.shadow"), 0u);       // the lamp seen whole: no shadow ray
+    EXPECT_EQ(r.stats.counter("rays.shadow"), 0u);         // the lamp seen whole: no shadow ray
   }
 }
 
@@ -319,15 +322,17 @@ std::string furnaceJson(const std::string& extraMaterial, const std::string& ext
   return R"({
   "camera": {"fov": 90, "look_at": {"eye": [0.1, -0.2, 0.05], "target": [0.4, 0.3, 1.0], "up": [0, 1, 0]}},
   "render": {"max_depth": 64},
-  "materials": {"wall": {"kd": 0.5})" + extraMaterial + R"(},
+  "materials": {"wall": {"kd": 0.5})" +
+         extraMaterial + R"(},
   "shapes": [{"type": "box", "id": "furnace", "material": "wall", "min": [-1, -1, -1], "max": [1, 1, 1],
-              "flip_normals": true, "emission": 1})" + extraShape + R"(]
+              "flip_normals": true, "emission": 1})" +
+         extraShape + R"(]
 })";
 }
 
 /// The scene rendered size x size by the hybrid and by the path tracer, with one seed.
-std::pair<RenderResult, RenderResult> hybridAndPath(const std::string& path, int size, uint64_t seed, int hybridSpp,
-                                                    int pathSpp) {
+std::pair<RenderResult, RenderResult> hybridAndPath(const std::string& path, int size, uint64_t seed,
+                                                    int hybridSpp, int pathSpp) {
   RenderOptions o;
   o.width = o.height = size;
   o.seed = seed;
@@ -356,10 +361,12 @@ TEST_F(AnalysisEndToEnd, AFurnacesLampIsSoftAndLeftToTheGather) {
   EXPECT_EQ(r.stats.counter("rays.shadow"), 0u);  // no pixel samples the lamp
   const std::string text = decision(r.stats, "soft lamps");
   const std::string head =
-      "modelled: 1 of 1 area lamp(s) (soft: every diffuse element side it lights sees it fill at least 0.5 of its "
+      "modelled: 1 of 1 area lamp(s) (soft: every diffuse element side it lights sees it fill at least 0.5 "
+      "of its "
       "hemisphere; its direct light then comes from the gather, not per-pixel samples); soft: 'furnace' (";
   EXPECT_EQ(text.substr(0, head.size()), head);
-  EXPECT_NE(text.find("element sides it lights see it fill 0.5 or more; least 1)"), std::string::npos) << text;
+  EXPECT_NE(text.find("element sides it lights see it fill 0.5 or more; least 1)"), std::string::npos)
+      << text;
   const Image& img = r.image;
   const int R = img.channelIndex("R"), D = img.channelIndex("direct.R");
   double worst = 0.0;
@@ -375,7 +382,8 @@ TEST_F(AnalysisEndToEnd, AFurnacesLampIsSoftAndLeftToTheGather) {
   o.vertexGather = 0;
   const RenderResult e = renderScene(path, o);
   EXPECT_EQ(decision(e.stats, "soft lamps"),
-            "skipped: without a gather (--vertex-gather 0) the hybrid reads the elements, whose direct light is not "
+            "skipped: without a gather (--vertex-gather 0) the hybrid reads the elements, whose direct light "
+            "is not "
             "kept per lamp: every area lamp is sampled per pixel");
   EXPECT_GT(e.stats.counter("rays.shadow"), 0u);
   EXPECT_NEAR(e.image.at(3, 3, e.image.channelIndex("direct.R")), 0.5f, 0.1f);  // rho L_e, sampled
@@ -429,9 +437,10 @@ TEST_F(AnalysisEndToEnd, AMirrorLidOnASoftFurnaceShowsTheFurnacesLight) {
         worstMirror = std::max(worstMirror, std::abs(r - 2.0) / 2.0);
       }
     }
-  std::printf("[measured] mirror lid on a soft furnace: hybrid mean %.4f, path %.4f; %g pixels wholly in the mirror, "
-              "worst %.2g off 2\n",
-              hy, pt, mirrorPixels, worstMirror);
+  std::printf(
+      "[measured] mirror lid on a soft furnace: hybrid mean %.4f, path %.4f; %g pixels wholly in the mirror, "
+      "worst %.2g off 2\n",
+      hy, pt, mirrorPixels, worstMirror);
   EXPECT_GT(mirrorPixels, 100.0);
   // Measured 1.984 against 2.000, the mirror's pixels at most 1.0 % off: the solve's
   // light through the mirror comes from one coarser pass (docs/hybrid.md, "Not yet").
@@ -469,7 +478,8 @@ TEST_F(AnalysisEndToEnd, GlossyFurnaceWallsKeepTheSoftLampsHighlights) {
   };
   const double a = mean(soft.image, "R"), b = mean(sharp.image, "R");
   const double sa = mean(soft.image, "specular.R"), sb = mean(sharp.image, "specular.R");
-  std::printf("[measured] glossy furnace: soft %.4f (highlights %.4f), sharp %.4f (highlights %.4f)\n", a, sa, b, sb);
+  std::printf("[measured] glossy furnace: soft %.4f (highlights %.4f), sharp %.4f (highlights %.4f)\n", a, sa,
+              b, sb);
   // Measured 2.0736 against 2.0726, highlights 0.3096 both (a fifth of the image: without
   // them the soft image would be 15 % darker). The path tracer gives 2.29: the hybrid
   // has no glossy-to-glossy chains (docs/hybrid.md, "Not yet"), either way.
@@ -544,7 +554,8 @@ TEST_F(AnalysisEndToEnd, UnlitSceneRunsNoRadiosityAndIsBlack) {
   const RenderResult r = render(path);
   EXPECT_EQ(r.stats.stage("radiosity"), 0.0);
   const auto j = nlohmann::json::parse(r.stats.toJson());
-  EXPECT_EQ(j["decisions"]["radiosity pass"], "skipped: nothing emits light (no emitter, lamp, ambient or environment)");
+  EXPECT_EQ(j["decisions"]["radiosity pass"],
+            "skipped: nothing emits light (no emitter, lamp, ambient or environment)");
   EXPECT_EQ(j["decisions"]["per-pixel lamp light"], "skipped: no lamp or emitter");
   for (int y = 0; y < 8; ++y)
     for (int x = 0; x < 8; ++x)
@@ -577,16 +588,18 @@ TEST_F(AnalysisEndToEnd, AnEnvironmentGradientAloneLightsTheSolve) {
   // 0.26). The solve now gathers the whole light at infinity, and the reason says which.
   const RenderResult r = render(write("sky.json", skyJson()));
   const auto j = nlohmann::json::parse(r.stats.toJson());
-  EXPECT_EQ(j["decisions"]["radiosity pass"],
-            "modelled: 1 diffuse shape(s) lit by 0 emitter(s), 0 lamp(s) and light at infinity (sky gradient)");
+  EXPECT_EQ(
+      j["decisions"]["radiosity pass"],
+      "modelled: 1 diffuse shape(s) lit by 0 emitter(s), 0 lamp(s) and light at infinity (sky gradient)");
   EXPECT_GT(r.stats.stage("radiosity"), 0.0);
 
   std::string withAmbient = skyJson();
   withAmbient.insert(withAmbient.find("\"environment\""), R"("render": {"ambient": 0.1},)");
   const RenderResult r2 = render(write("sky_ambient.json", withAmbient));
   const auto j2 = nlohmann::json::parse(r2.stats.toJson());
-  EXPECT_EQ(j2["decisions"]["radiosity pass"],
-            "modelled: 1 diffuse shape(s) lit by 0 emitter(s), 0 lamp(s) and light at infinity (sky gradient)");
+  EXPECT_EQ(
+      j2["decisions"]["radiosity pass"],
+      "modelled: 1 diffuse shape(s) lit by 0 emitter(s), 0 lamp(s) and light at infinity (sky gradient)");
 }
 
 // The floor lit as the path tracer lights it: rho times the cosine-weighted sky

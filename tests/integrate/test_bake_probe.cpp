@@ -1,10 +1,10 @@
 // Bake (lit mesh with vertex colours, read back through assimp) and probes (irradiance
 // at points, direct and interreflected) against closed forms.
+#include <assimp/scene.h>
 #include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <assimp/Importer.hpp>
-#include <assimp/scene.h>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -20,7 +20,9 @@ namespace fs = std::filesystem;
 namespace radray {
 namespace {
 
-std::string data(const std::string& f) { return std::string(RADRAY_SOURCE_DIR) + "/tests/data/radiosity/" + f; }
+std::string data(const std::string& f) {
+  return std::string(RADRAY_SOURCE_DIR) + "/tests/data/radiosity/" + f;
+}
 
 fs::path fresh(const std::string& name) {
   const fs::path d = fs::temp_directory_path() / ("radray_bake_" + name + "_" + std::to_string(getpid()));
@@ -88,8 +90,8 @@ int32_t brightestLeaf(const SolvedScene& s, const std::string& shapeId) {
 
 /// Checks that every corner of `leaf` has a vertex at its position whose colour is
 /// within `tol` of the solution's Gouraud value there (after `toColour`).
-void expectCornerColours(const std::vector<Vertex>& verts, const RadiositySolution& sol, int32_t leaf, double tol,
-                         const std::function<Rgb(Rgb)>& toColour) {
+void expectCornerColours(const std::vector<Vertex>& verts, const RadiositySolution& sol, int32_t leaf,
+                         double tol, const std::function<Rgb(Rgb)>& toColour) {
   const ElementNode& n = sol.mesh().node(leaf);
   for (int k = 0; k < 3; ++k) {
     const Rgb expected = toColour(cornerFromSolution(sol, leaf, k, true));
@@ -182,8 +184,8 @@ TEST(Bake, RefusesUnknownFormatsAndEncodings) {
     writeBakedMesh(*s.scene, *s.solution, (d / "x.obj").string(), BakeOptions{});
     FAIL();
   } catch (const Error& e) {
-    EXPECT_EQ(std::string(e.what()),
-              "cannot write '" + (d / "x.obj").string() + "': unsupported mesh format; valid formats: .ply, .glb");
+    EXPECT_EQ(std::string(e.what()), "cannot write '" + (d / "x.obj").string() +
+                                         "': unsupported mesh format; valid formats: .ply, .glb");
   }
   BakeOptions bad;
   bad.colors = "hdr";
@@ -209,15 +211,18 @@ TEST(Probe, PointUnderASquareLampMatchesTheCornerFormula) {
   const SolvedScene s = loadPrepareAndSolve(data("square_lamp.json"), smallSolve(64), nullptr, stats);
   const double L = 5.0;
   // The corner (0, 0, 0) and the centre (1, 0.5, 0): four 1 x 0.5 corner rectangles.
-  std::vector<ProbePoint> pts = {{Vec3(0, 0, 0), Vec3(0, 0, 1)}, {Vec3(1, 0.5f, 0), Vec3(0, 0, 1)},
+  std::vector<ProbePoint> pts = {{Vec3(0, 0, 0), Vec3(0, 0, 1)},
+                                 {Vec3(1, 0.5f, 0), Vec3(0, 0, 1)},
                                  {Vec3(0.5f, 0.25f, 0.5f), Vec3(0, 0, 1)}};
-  const double expected[3] = {kPiD * L * cornerFormFactor(2, 1, 1), kPiD * L * 4 * cornerFormFactor(1, 0.5, 1),
+  const double expected[3] = {kPiD * L * cornerFormFactor(2, 1, 1),
+                              kPiD * L * 4 * cornerFormFactor(1, 0.5, 1),
                               kPiD * L *
                                   (cornerFormFactor(0.5, 0.25, 0.5) + cornerFormFactor(1.5, 0.25, 0.5) +
                                    cornerFormFactor(0.5, 0.75, 0.5) + cornerFormFactor(1.5, 0.75, 0.5))};
   ProbeSettings ps;
   RayCounters rc;
-  const std::vector<ProbeValue> v = probeIrradiance(*s.scene, s.solution.get(), pts, ps, rc, RenderContext{ThreadArena(2)});
+  const std::vector<ProbeValue> v =
+      probeIrradiance(*s.scene, s.solution.get(), pts, ps, rc, RenderContext{ThreadArena(2)});
   for (size_t i = 0; i < pts.size(); ++i) {
     for (int c = 0; c < 3; ++c) {
       EXPECT_NEAR(v[i].direct[c] / expected[i], 1.0, 5e-3) << "point " << i;
@@ -226,7 +231,9 @@ TEST(Probe, PointUnderASquareLampMatchesTheCornerFormula) {
     RecordProperty("relative_error_" + std::to_string(i), std::to_string(v[i].direct[0] / expected[i] - 1.0));
   }
   // Facing away from the lamp: nothing.
-  const std::vector<ProbeValue> away = probeIrradiance(*s.scene, s.solution.get(), {{Vec3(1, 0.5f, 0), Vec3(0, 0, -1)}}, ps, rc, RenderContext{ThreadArena(2)});
+  const std::vector<ProbeValue> away =
+      probeIrradiance(*s.scene, s.solution.get(), {{Vec3(1, 0.5f, 0), Vec3(0, 0, -1)}}, ps, rc,
+                      RenderContext{ThreadArena(2)});
   EXPECT_EQ(maxComponent(away[0].direct), 0.0f);
 }
 
@@ -254,14 +261,17 @@ TEST_P(ProbeFurnace, DirectIsPiLAndInterreflectedIsPiLRhoOverOneMinusRho) {
                                        {Vec3(0.99f, 0.99f, -0.99f), glm::normalize(Vec3(-1, -1, 1))}};
   ProbeSettings ps;
   RayCounters rc;
-  const std::vector<ProbeValue> v = probeIrradiance(*scene, sol.get(), pts, ps, rc, RenderContext{ThreadArena(2)});
+  const std::vector<ProbeValue> v =
+      probeIrradiance(*scene, sol.get(), pts, ps, rc, RenderContext{ThreadArena(2)});
   double worstDirect = 0.0, worstIndirect = 0.0;
   for (size_t i = 0; i < pts.size(); ++i)
     for (int c = 0; c < 3; ++c) {
       worstDirect = std::max(worstDirect, std::abs(v[i].direct[c] / (kPi * L[c]) - 1.0));
-      worstIndirect = std::max(worstIndirect, std::abs(v[i].indirect[c] / (kPi * L[c] * rho / (1 - rho)) - 1.0));
+      worstIndirect =
+          std::max(worstIndirect, std::abs(v[i].indirect[c] / (kPi * L[c] * rho / (1 - rho)) - 1.0));
       EXPECT_NEAR(v[i].direct[c] / (kPi * L[c]), 1.0, 5e-3) << "point " << i << " rho " << rho;
-      EXPECT_NEAR(v[i].indirect[c] / (kPi * L[c] * rho / (1 - rho)), 1.0, 2e-3) << "point " << i << " rho " << rho;
+      EXPECT_NEAR(v[i].indirect[c] / (kPi * L[c] * rho / (1 - rho)), 1.0, 2e-3)
+          << "point " << i << " rho " << rho;
     }
   RecordProperty("worst_direct_rel", std::to_string(worstDirect));
   RecordProperty("worst_indirect_rel", std::to_string(worstIndirect));
@@ -283,7 +293,8 @@ TEST(Probe, AmbientLightIsInterreflectedForEscapingRays) {
   ProbeSettings ps;
   RayCounters rc;
   // Above the floor, looking up: the whole sky, E = pi L_a; no lamps: no direct light.
-  const auto v = probeIrradiance(*scene, sol.get(), {{Vec3(0, 0, 0.0f), Vec3(0, 0, 1)}}, ps, rc, RenderContext{ThreadArena(2)});
+  const auto v = probeIrradiance(*scene, sol.get(), {{Vec3(0, 0, 0.0f), Vec3(0, 0, 1)}}, ps, rc,
+                                 RenderContext{ThreadArena(2)});
   EXPECT_NEAR(v[0].indirect[0], kPi * 0.25f, 1e-5);
   EXPECT_EQ(maxComponent(v[0].direct), 0.0f);
 }

@@ -86,7 +86,8 @@ TEST(Compare, WritesEveryFileAndNoTemporaries) {
                                        "plot.svg",      "plot.png",      "index.html"};
   for (const char* m : {"whitted", "path"})
     for (const char* s : {"spp1", "spp4", "spp16", "spp64"})
-      for (const char* suffix : {".exr", ".png", "_error.png"}) expected.push_back(std::string(m) + "_" + s + suffix);
+      for (const char* suffix : {".exr", ".png", "_error.png"})
+        expected.push_back(std::string(m) + "_" + s + suffix);
   for (const auto& f : expected) {
     EXPECT_TRUE(fs::is_regular_file(c.dir / f)) << f;
     EXPECT_GT(fs::file_size(c.dir / f), 0u) << f;
@@ -323,7 +324,7 @@ TEST(ComparePlot, InfernoEndsAndScale) {
   map.at(1, 0, 0) = 5.0f;
   const Image fc = falseColor(map, s);
   EXPECT_LT(fc.at(0, 0, 0) + fc.at(0, 0, 1) + fc.at(0, 0, 2), 0.01f);  // inferno's black
-  EXPECT_GT(fc.at(1, 0, 1), 0.9f);                                      // inferno's pale yellow
+  EXPECT_GT(fc.at(1, 0, 1), 0.9f);                                     // inferno's pale yellow
 }
 
 TEST(ComparePlot, SvgAndPngShowTheSameSeries) {
@@ -338,7 +339,8 @@ TEST(ComparePlot, SvgAndPngShowTheSameSeries) {
   EXPECT_EQ(polylines, 2u);
   EXPECT_EQ(circles, 6u + 2u);  // the points and the legend's markers
   // Decades 1e-3 .. 1 on y, 0.01 .. 1 on x; labels and legend.
-  for (const char* t : {">1e-3<", ">0.01<", ">0.1<", ">1<", ">whitted<", ">path<", ">relMSE<", ">wall time (s)<"})
+  for (const char* t :
+       {">1e-3<", ">0.01<", ">0.1<", ">1<", ">whitted<", ">path<", ">relMSE<", ">wall time (s)<"})
     EXPECT_NE(svg.find(t), std::string::npos) << t;
   EXPECT_NE(svg.find("stroke=\"" + hexColor(seriesColor(0)) + "\""), std::string::npos);
   const Image png = plotToImage(spec, shapes);
@@ -351,8 +353,8 @@ TEST(ComparePlot, SvgAndPngShowTheSameSeries) {
     int hits = 0;
     for (int y = 0; y < png.height(); ++y)
       for (int x = 0; x < png.width(); ++x)
-        hits += std::abs(png.at(x, y, 0) - lin(c.r)) < 0.01f && std::abs(png.at(x, y, 1) - lin(c.g)) < 0.01f &&
-                std::abs(png.at(x, y, 2) - lin(c.b)) < 0.01f;
+        hits += std::abs(png.at(x, y, 0) - lin(c.r)) < 0.01f &&
+                std::abs(png.at(x, y, 1) - lin(c.g)) < 0.01f && std::abs(png.at(x, y, 2) - lin(c.b)) < 0.01f;
     EXPECT_GT(hits, 200) << "series " << i;
   }
 }

@@ -2,9 +2,8 @@
 // directly it is the map; as a lamp, a half-black map lights a point like the lit half
 // alone (the corner formula); the radiosity solve emits the map's mean per element; the
 // JSON form loads and the no-uv case is a clear error.
-#include <gtest/gtest.h>
-
 #include <OpenImageIO/imageio.h>
+#include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
@@ -24,7 +23,8 @@ namespace {
 
 std::string tempFile(const std::string& name) {
   return (std::filesystem::temp_directory_path() /
-          ("radray-emission-map-" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()) + "-" + name))
+          ("radray-emission-map-" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()) + "-" +
+           name))
       .string();
 }
 
@@ -94,9 +94,9 @@ SceneDesc halfLampScene() {
   const int white = test::addMaterial(d, "floor", Rgb(1.0f));
   test::addShape(d, "floor", makeRectangle(), test::scaleMatrix(20, 20, 1), white);
   const int black = test::addMaterial(d, "black", Rgb(0.0f));
-  auto& lamp = test::addShape(d, "lamp", makeRectangle(),
-                              test::translateMatrix(1.0, 1.0, 1.0) * glm::rotate(DMat4(1.0), M_PI, DVec3(1, 0, 0)),
-                              black);
+  auto& lamp = test::addShape(
+      d, "lamp", makeRectangle(),
+      test::translateMatrix(1.0, 1.0, 1.0) * glm::rotate(DMat4(1.0), M_PI, DVec3(1, 0, 0)), black);
   lamp.emissionMap.path = writeTexture("half.exr", 256, 4, 1, px);
   lamp.emissionMap.scale = Rgb(3.0f);
   // Clamped: the default periodic wrap blends texel 0 with texel 255 at u = 0, right
@@ -221,8 +221,9 @@ TEST(EmissionMap, JsonEmissionTextureLoadsAndNeedsUvs) {
     prepareScene(bad);
     FAIL() << "no error";
   } catch (const SceneError& e) {
-    EXPECT_NE(std::string(e.what()).find("error: shape 'glow' has no texture coordinates (uv), but an emission map; "
-                                         "give the mesh uvs or remove the map"),
+    EXPECT_NE(std::string(e.what()).find(
+                  "error: shape 'glow' has no texture coordinates (uv), but an emission map; "
+                  "give the mesh uvs or remove the map"),
               std::string::npos)
         << e.what();
   }

@@ -73,7 +73,8 @@ TEST(GlassHybrid, PointLampLightsTheRoomThroughAThinPane) {
   // sigma). Bound 4 sigma = 7.2e-3.
   SceneDesc d;
   addPaneMaterial(d);
-  test::addShape(d, "pane", makeRectangle(), test::translateMatrix(0, 0, 2) * test::scaleMatrix(10, 10, 1), 0);
+  test::addShape(d, "pane", makeRectangle(), test::translateMatrix(0, 0, 2) * test::scaleMatrix(10, 10, 1),
+                 0);
   const int plane = test::addMaterial(d, "plane", Rgb(0.5f));
   test::addShape(d, "plane", makeRectangle(), test::scaleMatrix(10, 10, 1), plane);
   LightDesc lamp;
@@ -121,7 +122,8 @@ TEST(GlassHybrid, GatherRaysSeeTheLitCeilingThroughAPane) {
   const int white = test::addMaterial(d, "white", Rgb(0.5f));
   test::addShape(d, "floor", makeRectangle(), test::scaleMatrix(3, 3, 1), white);
   test::addShape(d, "ceiling", makeRectangle(),
-                 test::translateMatrix(0, 0, 2) * test::scaleMatrix(3, 3, 1) * glm::rotate(DMat4(1.0), M_PI, DVec3(1, 0, 0)),
+                 test::translateMatrix(0, 0, 2) * test::scaleMatrix(3, 3, 1) *
+                     glm::rotate(DMat4(1.0), M_PI, DVec3(1, 0, 0)),
                  white);
   LightDesc lamp;
   lamp.type = LightType::Point;

@@ -234,7 +234,8 @@ SceneDesc skyScene(bool map) {
   const int floor = test::addMaterial(d, "floor", Rgb(0.6f, 0.5f, 0.4f));
   const int cube = test::addMaterial(d, "cube", Rgb(0.3f, 0.6f, 0.7f));
   test::addShape(d, "floor", makeRectangle(), test::scaleMatrix(2, 2, 1), floor);
-  test::addShape(d, "cube", makeBox(), test::translateMatrix(0, 0, 0.5) * test::scaleMatrix(0.5, 0.5, 0.5), cube);
+  test::addShape(d, "cube", makeBox(), test::translateMatrix(0, 0, 0.5) * test::scaleMatrix(0.5, 0.5, 0.5),
+                 cube);
   if (map) {
     auto img = std::make_shared<EnvironmentImage>();
     img->width = 32;

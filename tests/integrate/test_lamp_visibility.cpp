@@ -200,17 +200,20 @@ TEST(LampVisibility, TheShaftTestNeverDropsABlockerAmongRandomTriangles) {
   // element that is not Sampled, the clipped closed form against 128 x 128 shadow rays
   // to the lamp (with no blockers it is the whole lamp's: the rays must agree too).
   for (uint64_t seed : {1u, 2u, 3u}) {
-    const LampScene s = makeLampScene([seed](SceneDesc& d, int m) {
-      Pcg32 rng(seed, 9);
-      for (int k = 0; k < 40; ++k) {
-        TriMesh t;
-        const Vec3 c(rng.next1D() * 2.4f - 1.2f, rng.next1D() * 2.4f - 1.2f, 0.2f + rng.next1D() * 1.6f);
-        for (int v = 0; v < 3; ++v)
-          t.positions.push_back(c + 0.25f * Vec3(rng.next1D() - 0.5f, rng.next1D() - 0.5f, rng.next1D() - 0.5f));
-        t.indices.push_back(UVec3(0, 1, 2));
-        test::addShape(d, "tri" + std::to_string(k), std::move(t), DMat4(1.0), m);
-      }
-    }, 300);
+    const LampScene s = makeLampScene(
+        [seed](SceneDesc& d, int m) {
+          Pcg32 rng(seed, 9);
+          for (int k = 0; k < 40; ++k) {
+            TriMesh t;
+            const Vec3 c(rng.next1D() * 2.4f - 1.2f, rng.next1D() * 2.4f - 1.2f, 0.2f + rng.next1D() * 1.6f);
+            for (int v = 0; v < 3; ++v)
+              t.positions.push_back(
+                  c + 0.25f * Vec3(rng.next1D() - 0.5f, rng.next1D() - 0.5f, rng.next1D() - 0.5f));
+            t.indices.push_back(UVec3(0, 1, 2));
+            test::addShape(d, "tri" + std::to_string(k), std::move(t), DMat4(1.0), m);
+          }
+        },
+        300);
     const LampVisibility lv(*s.scene, *s.solution);
     Pcg32 rng(seed, 4);
     int checked = 0;
@@ -317,7 +320,8 @@ TEST(LampVisibility, TrianglesNearASphereIncludesEveryTriangleWithACornerInIt) {
   TriMesh t;
   for (int k = 0; k < 2000; ++k) {
     const Vec3 c(rng.next1D() * 10, rng.next1D() * 10, rng.next1D() * 10);
-    for (int v = 0; v < 3; ++v) t.positions.push_back(c + 0.3f * Vec3(rng.next1D(), rng.next1D(), rng.next1D()));
+    for (int v = 0; v < 3; ++v)
+      t.positions.push_back(c + 0.3f * Vec3(rng.next1D(), rng.next1D(), rng.next1D()));
     t.indices.push_back(UVec3(3 * k, 3 * k + 1, 3 * k + 2));
   }
   test::addShape(d, "soup", std::move(t), DMat4(1.0), m);
@@ -425,7 +429,6 @@ TEST(LampVisibility, APointLampSeenWholeOrHiddenNeedsNoShadowRay) {
       for (int x = 0; x < 16; ++x) EXPECT_EQ(img[0].at(x, y, c), img[1].at(x, y, c)) << plate;
   }
 }
-
 
 TEST(LampSoftness, TheLeastViewFactorIsTheClosedFormsAtTheFloorsCentroids) {
   // The 1 x 1 lamp 2 m over the 3 x 3 floor: every floor leaf sees it, at a view factor

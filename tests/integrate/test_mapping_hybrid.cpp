@@ -1,9 +1,8 @@
 // The hybrid reads texture, bump and reflection maps from the same place as the ray
 // tracers: a kd-mapped, bump-mapped plane under a lamp gives the hybrid's direct term
 // equal to Whitted's at every pixel; a reflection-mapped mirror sphere shows the map.
-#include <gtest/gtest.h>
-
 #include <OpenImageIO/imageio.h>
+#include <gtest/gtest.h>
 
 #include <cmath>
 #include <filesystem>
@@ -87,8 +86,9 @@ TEST(HybridMapping, FirstHitLayersAreTheSameInEveryMethod) {
   const SceneDesc d = mappedPlane();
   auto scene = prepareScene(d);
   const Image ref = render(*scene, HybridIntegrator(*scene, nullptr, HybridOptions{}));
-  const Image others[] = {render(*scene, PathIntegrator(*scene)), render(*scene, WhittedIntegrator(*scene)),
-                          render(*scene, RadiosityDisplayIntegrator(*scene, nullptr, RadiosityDisplayOptions{}))};
+  const Image others[] = {
+      render(*scene, PathIntegrator(*scene)), render(*scene, WhittedIntegrator(*scene)),
+      render(*scene, RadiosityDisplayIntegrator(*scene, nullptr, RadiosityDisplayOptions{}))};
   double spread = 0.0;
   for (const Image& other : others)
     for (const char* layer : {"albedo.R", "albedo.G", "albedo.B", "N.X", "N.Y", "N.Z", "Z"}) {

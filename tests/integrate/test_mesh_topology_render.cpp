@@ -13,8 +13,8 @@
 #include "core/metrics.h"
 #include "core/scene_desc.h"
 #include "radray/radray.h"
-#include "tests/temp_dir.h"
 #include "raytrace/prepared_scene.h"
+#include "tests/temp_dir.h"
 
 namespace radray {
 namespace {

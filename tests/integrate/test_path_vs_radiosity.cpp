@@ -60,9 +60,10 @@ TEST(PathVsRadiosity, DenseSolverAgreesWithThePathTracerOnTheCornellBox) {
     const Image img = renderImage(*scene, display, j, nullptr, stats);
     const double e = relMse(img, ref);
     againstHybrid = relMse(img, hy);
-    std::printf("dense radiosity, %zu elements, vs path reference: relMSE %.3g (reference noise %s); vs the hybrid "
-                "%.3g\n",
-                sol->elementCount(), e, ref.metadata().at("noise_relmse").c_str(), againstHybrid);
+    std::printf(
+        "dense radiosity, %zu elements, vs path reference: relMSE %.3g (reference noise %s); vs the hybrid "
+        "%.3g\n",
+        sol->elementCount(), e, ref.metadata().at("noise_relmse").c_str(), againstHybrid);
     return e;
   };
   double coarseH = 0.0, fineH = 0.0;

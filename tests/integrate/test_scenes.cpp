@@ -128,7 +128,8 @@ TEST(Scenes, CornellBox) {
 /// normal and emission layers) has normal component `axis` (0: x, 1: y) beyond `sign` *
 /// 0.99 and lies in columns [x0, x1) and rows [y0, y1), away from the lamp (the filter
 /// spreads it one pixel).
-double regionMean(const Image& img, const Image& hybrid, int axis, float sign, int x0, int x1, int y0, int y1) {
+double regionMean(const Image& img, const Image& hybrid, int axis, float sign, int x0, int x1, int y0,
+                  int y1) {
   const int na = hybrid.channelIndex(axis == 0 ? "N.X" : "N.Y"), em = hybrid.channelIndex("emission.R");
   double sum = 0.0;
   int n = 0;
@@ -177,9 +178,10 @@ TEST(Scenes, CornellBoxLocalGatherClearsTheDarkRimAroundTheLamp) {
     return m;
   };
   const double r = rim(ref.image), p = rim(plain.image), l = rim(local.image);
-  std::printf("[measured] the ceiling's row above the lamp: reference %.4f, interpolated %.4f, local gather %.4f "
-              "(%llu hits gathered)\n",
-              r, p, l, static_cast<unsigned long long>(local.stats.counter("samples.local_gather")));
+  std::printf(
+      "[measured] the ceiling's row above the lamp: reference %.4f, interpolated %.4f, local gather %.4f "
+      "(%llu hits gathered)\n",
+      r, p, l, static_cast<unsigned long long>(local.stats.counter("samples.local_gather")));
   EXPECT_EQ(plain.stats.counter("samples.local_gather"), 0u);  // off by default
   EXPECT_GT(local.stats.counter("samples.local_gather"), 0u);
   EXPECT_NEAR(l, r, 0.08 * r);
@@ -189,10 +191,10 @@ TEST(Scenes, CornellBoxLocalGatherClearsTheDarkRimAroundTheLamp) {
 TEST(Scenes, CornellMirror) {
   Image hy, ref;
   // Measured: relMSE 1.1e-3 (1.4e-3 before correlated multi-jittered samples, 3.1e-3
-  // before the vertex gather; reference noise 8.5e-4 at 4096 spp, most of it); before extended form factors 2.9e-2. The solve now holds
-  // the light the mirror block throws onto the room (L S D: the lamp's images in its
-  // faces, exact; D S D: a coarser first pass seen through the mirror) and the glossy
-  // short block's reflection of the lamp onto the ceiling (L S_g D).
+  // before the vertex gather; reference noise 8.5e-4 at 4096 spp, most of it); before extended form
+  // factors 2.9e-2. The solve now holds the light the mirror block throws onto the room (L S D: the lamp's
+  // images in its faces, exact; D S D: a coarser first pass seen through the mirror) and the glossy short
+  // block's reflection of the lamp onto the ceiling (L S_g D).
   const Measured m =
       measure("cornell-mirror", scenePath("cornell-mirror/scene.json"), 32, 32, 1e-3, 256, 6e-3, &hy, &ref);
   EXPECT_LT(m.relMse, 6e-3);
@@ -230,8 +232,10 @@ TEST(Scenes, CornellMirror) {
   }
   // The reflected lamp patch: the reference's ceiling is brighter on the mirror block's
   // side (measured 0.106 against 0.063: 1.7x), and so is the hybrid's now (1.76x).
-  const double refL = regionMean(ref, hy, 1, -1.0f, 0, 16, 0, 32), refR = regionMean(ref, hy, 1, -1.0f, 16, 32, 0, 32);
-  const double hyL = regionMean(hy, hy, 1, -1.0f, 0, 16, 0, 32), hyR = regionMean(hy, hy, 1, -1.0f, 16, 32, 0, 32);
+  const double refL = regionMean(ref, hy, 1, -1.0f, 0, 16, 0, 32),
+               refR = regionMean(ref, hy, 1, -1.0f, 16, 32, 0, 32);
+  const double hyL = regionMean(hy, hy, 1, -1.0f, 0, 16, 0, 32),
+               hyR = regionMean(hy, hy, 1, -1.0f, 16, 32, 0, 32);
   EXPECT_GT(refL, 1.4 * refR);
   EXPECT_GT(hyL, 1.4 * hyR);
 
@@ -258,8 +262,9 @@ TEST(Scenes, CornellMirror) {
       job.filterRadius = static_cast<float>(scene->film.filterRadius);
       err[k] = relMse(renderImage(*scene, h, job, nullptr, st), ref);
     }
-    std::printf("black mirrors: relMSE %.3g, solve %.2f s; extended form factors: relMSE %.3g, solve %.2f s\n",
-                err[0], secs[0], err[1], secs[1]);
+    std::printf(
+        "black mirrors: relMSE %.3g, solve %.2f s; extended form factors: relMSE %.3g, solve %.2f s\n",
+        err[0], secs[0], err[1], secs[1]);
     EXPECT_LT(err[1], err[0] / 4.0);  // measured: 2.9e-2 -> 2.8e-3
   }
 
@@ -272,8 +277,10 @@ TEST(Scenes, CornellMirror) {
   o.gather = 16;
   const RenderResult g = renderScene(scenePath("cornell-mirror/scene.json"), o);
   const double eg = relMse(g.image, ref);
-  const double gL = regionMean(g.image, hy, 1, -1.0f, 0, 16, 0, 32), gR = regionMean(g.image, hy, 1, -1.0f, 16, 32, 0, 32);
-  std::printf("gather 16: relMSE %.3g, ceiling left/right %.3f / %.3f of the reference\n", eg, gL / refL, gR / refR);
+  const double gL = regionMean(g.image, hy, 1, -1.0f, 0, 16, 0, 32),
+               gR = regionMean(g.image, hy, 1, -1.0f, 16, 32, 0, 32);
+  std::printf("gather 16: relMSE %.3g, ceiling left/right %.3f / %.3f of the reference\n", eg, gL / refL,
+              gR / refR);
   // Measured: relMSE 2.4e-3, ceiling 0.98 / 0.95 (gather rays landing on the glossy
   // block add its lobe's reflection of the lamp and of the solution, as the solve does).
   EXPECT_LT(eg, 6e-3);

@@ -7,8 +7,8 @@
 #include <cstring>
 #include <fstream>
 
-#include "../raytrace/scene_builder.h"
 #include "../bit_identical.h"
+#include "../raytrace/scene_builder.h"
 #include "../temp_dir.h"
 #include "core/scene_desc.h"
 #include "integrate/hybrid.h"
@@ -142,12 +142,13 @@ TEST(VertexGather, TheBubbleKeepsEachLeafsMeanAndItsEdges) {
   EXPECT_NEAR(shrunk(1.0f), 1.5f, 1e-6f);
   EXPECT_NEAR(shrunk(0.0f), 2.0f, 1e-6f);
   EXPECT_EQ(errorOf([&] {
-              VertexGather(sol, std::vector<Rgb>(sol.fans().size() * 2), std::vector<Rgb>(sol.leaves().size() * 2), {},
-                           std::vector<float>(3));
+              VertexGather(sol, std::vector<Rgb>(sol.fans().size() * 2),
+                           std::vector<Rgb>(sol.leaves().size() * 2), {}, std::vector<float>(3));
             }),
             "VertexGather: 3 variances for " + std::to_string(sol.leaves().size() * 2) + " leaf means");
-  EXPECT_EQ(errorOf([&] { VertexGather(sol, std::vector<Rgb>(sol.fans().size() * 2), std::vector<Rgb>(4)); }),
-            "VertexGather: 4 leaf means for " + std::to_string(sol.leaves().size()) + " leaves (two sides each)");
+  EXPECT_EQ(
+      errorOf([&] { VertexGather(sol, std::vector<Rgb>(sol.fans().size() * 2), std::vector<Rgb>(4)); }),
+      "VertexGather: 4 leaf means for " + std::to_string(sol.leaves().size()) + " leaves (two sides each)");
 }
 
 TEST(VertexGather, LoadedGatherRendersTheSameImage) {
@@ -157,7 +158,8 @@ TEST(VertexGather, LoadedGatherRendersTheSameImage) {
   fresh->save(dir.file("g.vg"));
   const auto loaded = VertexGather::load(dir.file("g.vg"), *c.solution);
   ASSERT_EQ(loaded->values().size(), fresh->values().size());
-  EXPECT_EQ(std::memcmp(loaded->values().data(), fresh->values().data(), fresh->values().size() * sizeof(Rgb)), 0);
+  EXPECT_EQ(
+      std::memcmp(loaded->values().data(), fresh->values().data(), fresh->values().size() * sizeof(Rgb)), 0);
   EXPECT_EQ(loaded->stats().rays, fresh->stats().rays);
   expectBitIdentical(c.render(fresh), c.render(loaded));
   // No temporary is left beside the file.
@@ -220,16 +222,20 @@ TEST(VertexGather, ItsBytesAreItsFilesAndReadBackTheSame) {
   EXPECT_EQ(bytes, file);
   const auto back = VertexGather::fromBytes(bytes, "the broadcast gather", *c.solution);
   ASSERT_EQ(back->values().size(), fresh->values().size());
-  EXPECT_EQ(std::memcmp(back->values().data(), fresh->values().data(), fresh->values().size() * sizeof(Rgb)), 0);
+  EXPECT_EQ(std::memcmp(back->values().data(), fresh->values().data(), fresh->values().size() * sizeof(Rgb)),
+            0);
   ASSERT_EQ(back->leafMeans().size(), fresh->leafMeans().size());
-  EXPECT_EQ(std::memcmp(back->leafMeans().data(), fresh->leafMeans().data(), fresh->leafMeans().size() * sizeof(Rgb)),
+  EXPECT_EQ(std::memcmp(back->leafMeans().data(), fresh->leafMeans().data(),
+                        fresh->leafMeans().size() * sizeof(Rgb)),
             0);
   EXPECT_EQ(back->stats().rays, fresh->stats().rays);
   EXPECT_EQ(back->stats().leafRays, fresh->stats().leafRays);
   EXPECT_EQ(back->solutionFingerprint(), fresh->solutionFingerprint());
   EXPECT_EQ(back->toBytes(), bytes);
   expectBitIdentical(c.render(fresh), c.render(back));
-  EXPECT_EQ(errorOf([&] { VertexGather::fromBytes(bytes.substr(0, bytes.size() - 1), "the broadcast gather", *c.solution); }),
+  EXPECT_EQ(errorOf([&] {
+              VertexGather::fromBytes(bytes.substr(0, bytes.size() - 1), "the broadcast gather", *c.solution);
+            }),
             "vertex gather file 'the broadcast gather' is truncated or corrupt");
   EXPECT_EQ(errorOf([&] { VertexGather::fromBytes("", "the broadcast gather", *c.solution); }),
             "'the broadcast gather' is not a radray vertex gather file");

@@ -30,7 +30,8 @@ double perpendicularRectangles(double l, double w, double h) {
   const double logTerm = std::log((1 + W2) * (1 + H2) / (1 + W2 + H2)) +
                          W2 * std::log(W2 * (1 + W2 + H2) / ((1 + W2) * (W2 + H2))) +
                          H2 * std::log(H2 * (1 + W2 + H2) / ((1 + H2) * (W2 + H2)));
-  return 1.0 / (kPiD * W) * (W * std::atan(1 / W) + H * std::atan(1 / H) - s * std::atan(1 / s) + 0.25 * logTerm);
+  return 1.0 / (kPiD * W) *
+         (W * std::atan(1 / W) + H * std::atan(1 / H) - s * std::atan(1 / s) + 0.25 * logTerm);
 }
 
 // Receiver rectangle [0,a] x [0,b] at z = 0 as two triangles, normal +z; average F.

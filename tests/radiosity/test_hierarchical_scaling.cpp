@@ -39,10 +39,12 @@ TEST(HierarchicalScaling, FourTimesTheBudgetCostsAtMostAboutFourTimesTheLinks) {
   const LadderPoint a = solveCornell(*scene, 1024), b = solveCornell(*scene, 4096);
   const double elementRatio = double(b.elements) / double(a.elements);
   const double linkRatio = double(b.links) / double(a.links);
-  std::printf("[measured] cornell hierarchical: budget 1024 -> %zu elements %llu links; 4096 -> %zu elements %llu links; "
-              "ratios elements %.3f links %.3f\n",
-              a.elements, static_cast<unsigned long long>(a.links), b.elements, static_cast<unsigned long long>(b.links),
-              elementRatio, linkRatio);
+  std::printf(
+      "[measured] cornell hierarchical: budget 1024 -> %zu elements %llu links; 4096 -> %zu elements %llu "
+      "links; "
+      "ratios elements %.3f links %.3f\n",
+      a.elements, static_cast<unsigned long long>(a.links), b.elements,
+      static_cast<unsigned long long>(b.links), elementRatio, linkRatio);
   // Measured (1 shadow ray per point): 2,802 -> 9,975 elements (x3.56), 637,372 ->
   // 2,208,189 links (x3.47): links ~ n^0.98. Asserted: links grow no faster than
   // 4 * 1.1 per 4x budget, and no faster than the elements times 1.1.

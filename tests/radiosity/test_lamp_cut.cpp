@@ -7,9 +7,8 @@
 #include <cmath>
 #include <cstdio>
 #include <functional>
-#include <string>
-
 #include <glm/gtc/matrix_transform.hpp>
+#include <string>
 
 #include "radiosity/radiosity.h"
 #include "tests/raytrace/scene_builder.h"
@@ -59,9 +58,9 @@ TriMesh lampMesh(const std::string& cut) {
 }
 
 struct FloorResult {
-  double centre = 0.0;     ///< B of the floor leaf at (0, 0) over the closed form there
-  double worst = 0.0;      ///< largest |B / closed form - 1| over the floor leaves within 0.7 m of the centre
-  size_t leaves = 0;       ///< floor leaves
+  double centre = 0.0;  ///< B of the floor leaf at (0, 0) over the closed form there
+  double worst = 0.0;   ///< largest |B / closed form - 1| over the floor leaves within 0.7 m of the centre
+  size_t leaves = 0;    ///< floor leaves
 };
 
 FloorResult solveFloor(const std::string& cut, bool sampleAreaLamps) {
@@ -116,9 +115,10 @@ TEST(LampCut, TheFloorUnderALampIsLitAsTheClosedFormHoweverTheLampIsCut) {
   for (const std::string cut : {"quad", "strips", "fan"}) {
     const FloorResult before = solveFloor(cut, false);
     const FloorResult r = solveFloor(cut, true);
-    std::printf("[measured] lamp as %-6s: %zu floor leaves, centre %.4f of the closed form %.4f, worst within 0.7 m "
-                "%.2e (through the links: %zu leaves, centre %.4f, worst %.2e)\n",
-                cut.c_str(), r.leaves, r.centre, centreExact, r.worst, before.leaves, before.centre, before.worst);
+    std::printf(
+        "[measured] lamp as %-6s: %zu floor leaves, centre %.4f of the closed form %.4f, worst within 0.7 m "
+        "%.2e (through the links: %zu leaves, centre %.4f, worst %.2e)\n",
+        cut.c_str(), r.leaves, r.centre, centreExact, r.worst, before.leaves, before.centre, before.worst);
     EXPECT_NEAR(r.centre, 1.0, 0.005) << cut;
     EXPECT_LT(r.worst, 0.02) << cut;
     if (cut == "quad") quadLeaves = r.leaves;
@@ -210,10 +210,11 @@ TEST(LampCut, MoreLampsThanAreSampledStillLightTheFloor) {
     for (int j = 0; j < 8; ++j) {
       const double cx = -0.9 + 0.2 * i, cy = -0.7 + 0.2 * j;
       // makeRectangle is [-1, 1]^2 facing +z: scaled to 0.1 x 0.1, turned to face -z.
-      ShapeDesc& s = test::addShape(d, "lamp" + std::to_string(i * 8 + j), makeRectangle(),
-                                    test::translateMatrix(cx, cy, 1.0) *
-                                        glm::rotate(DMat4(1.0), kPiD, DVec3(1, 0, 0)) * test::scaleMatrix(0.05, 0.05, 1),
-                                    black);
+      ShapeDesc& s =
+          test::addShape(d, "lamp" + std::to_string(i * 8 + j), makeRectangle(),
+                         test::translateMatrix(cx, cy, 1.0) * glm::rotate(DMat4(1.0), kPiD, DVec3(1, 0, 0)) *
+                             test::scaleMatrix(0.05, 0.05, 1),
+                         black);
       s.emission = Rgb(1.0f);
       exact += rectF2(cx - 0.05, cx + 0.05, cy - 0.05, cy + 0.05, 1.0, 0.0, 0.0);
     }

@@ -78,7 +78,8 @@ TEST(MesherCdt, NoFloorElementStraddlesTheBoxFootprint) {
     if (e.shape != 0) continue;
     for (int k = 0; k < 3; ++k) {
       const Vec3 a = e.p[k], b = e.p[(k + 1) % 3], m = 0.5f * (a + b);
-      const bool on = classify(a, 0.3f) == Where::On && classify(b, 0.3f) == Where::On && classify(m, 0.3f) == Where::On;
+      const bool on =
+          classify(a, 0.3f) == Where::On && classify(b, 0.3f) == Where::On && classify(m, 0.3f) == Where::On;
       EXPECT_EQ((e.contactEdges >> k & 1u) != 0, on) << "leaf " << l << " edge " << k;
       flagged += on;
     }
@@ -152,9 +153,9 @@ TEST(MesherCdt, AFloorUnderManyObjectsIsTiledAlongAllTheirContactLines) {
 TriMesh roomShell(float seam) {
   TriMesh m;
   const float a = seam, b = 4.0f - seam;
-  m.positions = {{0, 0, 0}, {4, 0, 0}, {4, 0, 4}, {0, 0, 4}, {0, 3.5f, 0}, {4, 3.5f, 0},
-                 {4, 3.5f, 4}, {0, 3.5f, 4}, {a, 3, a}, {b, 3, a}, {b, 3, b}, {a, 3, b}};
-  m.indices = {{0, 2, 1}, {0, 3, 2}, {0, 1, 5}, {0, 5, 4}, {1, 2, 6}, {1, 6, 5},
+  m.positions = {{0, 0, 0},    {4, 0, 0},    {4, 0, 4}, {0, 0, 4}, {0, 3.5f, 0}, {4, 3.5f, 0},
+                 {4, 3.5f, 4}, {0, 3.5f, 4}, {a, 3, a}, {b, 3, a}, {b, 3, b},    {a, 3, b}};
+  m.indices = {{0, 2, 1}, {0, 3, 2}, {0, 1, 5}, {0, 5, 4}, {1, 2, 6},  {1, 6, 5},
                {2, 3, 7}, {2, 7, 6}, {3, 0, 4}, {3, 4, 7}, {8, 9, 10}, {8, 10, 11}};
   return m;
 }
@@ -234,8 +235,8 @@ TEST(MesherCdt, AFaceHoveringNearAPlaneIsOutlinedOnIt) {
     const double t = tiltDegrees * 3.14159265358979 / 180.0;
     const DMat4 tilt(DMat4::col_type(1, 0, 0, 0), DMat4::col_type(0, std::cos(t), std::sin(t), 0),
                      DMat4::col_type(0, -std::sin(t), std::cos(t), 0), DMat4::col_type(0, 0, 0, 1));
-    test::addShape(d, "plate", makeRectangle(), test::translateMatrix(0.2, 0.1, height) * tilt * test::scaleMatrix(0.3, 0.25, 1),
-                   grey);
+    test::addShape(d, "plate", makeRectangle(),
+                   test::translateMatrix(0.2, 0.1, height) * tilt * test::scaleMatrix(0.3, 0.25, 1), grey);
     auto scene = prepareScene(d);
     const auto contacts = findContactSegments(*scene, {true, false});
     std::vector<std::array<Vec3, 2>> world;
@@ -256,8 +257,10 @@ TEST(MesherCdt, AFaceHoveringNearAPlaneIsOutlinedOnIt) {
   for (const auto& [a, b] : near) {
     EXPECT_NEAR(a.z, 0.0f, 1e-6f);
     EXPECT_NEAR(b.z, 0.0f, 1e-6f);
-    const bool onX = std::abs(a.x - b.x) < 1e-5f && (std::abs(a.x + 0.1f) < 1e-5f || std::abs(a.x - 0.5f) < 1e-5f);
-    const bool onY = std::abs(a.y - b.y) < 1e-5f && (std::abs(a.y + 0.15f) < 1e-5f || std::abs(a.y - 0.35f) < 1e-5f);
+    const bool onX =
+        std::abs(a.x - b.x) < 1e-5f && (std::abs(a.x + 0.1f) < 1e-5f || std::abs(a.x - 0.5f) < 1e-5f);
+    const bool onY =
+        std::abs(a.y - b.y) < 1e-5f && (std::abs(a.y + 0.15f) < 1e-5f || std::abs(a.y - 0.35f) < 1e-5f);
     EXPECT_TRUE(onX || onY) << "(" << a.x << ", " << a.y << ") - (" << b.x << ", " << b.y << ")";
     length += glm::length(b - a);
   }
@@ -277,7 +280,8 @@ TEST(ElementMesh, AGroundPlaneFarBeyondTheSceneDoesNotSetTheElementSize) {
   const int grey = test::addMaterial(d, "grey", Rgb(0.5f));
   test::addShape(d, "ground", makeRectangle(), test::scaleMatrix(500, 500, 1), grey);  // 10^6 m^2
   test::addShape(d, "ball", makeSphere(16, 8), test::translateMatrix(0, 0, 1), grey);  // resting on it
-  test::addShape(d, "wall", makeBox(), test::translateMatrix(0, 3, 0.5) * test::scaleMatrix(2, 0.1, 0.5), grey);
+  test::addShape(d, "wall", makeBox(), test::translateMatrix(0, 3, 0.5) * test::scaleMatrix(2, 0.1, 0.5),
+                 grey);
   auto scene = prepareScene(d);
   const ElementMesh::BudgetArea b = ElementMesh::budgetArea(*scene);
   EXPECT_NEAR(b.meshed, ElementMesh::meshedArea(*scene), 1e-6 * b.meshed);
@@ -303,7 +307,8 @@ TEST(ElementMesh, AGroundPlaneFarBeyondTheSceneDoesNotSetTheElementSize) {
 
 TEST(MesherCdt, TriangulationKeepsTheSegmentsAsEdges) {
   const Vec3 p[3] = {Vec3(0, 0, 0), Vec3(2, 0, 0), Vec3(0, 2, 0)};
-  const std::vector<BarySegment> segs = {{Vec2(0.1f, 0.1f), Vec2(0.6f, 0.2f)}, {Vec2(0.0f, 0.5f), Vec2(0.5f, 0.0f)}};
+  const std::vector<BarySegment> segs = {{Vec2(0.1f, 0.1f), Vec2(0.6f, 0.2f)},
+                                         {Vec2(0.0f, 0.5f), Vec2(0.5f, 0.0f)}};
   const auto tris = triangulateWithConstraints(p, segs);
   ASSERT_GT(tris.size(), 3u);
   double area = 0.0;
@@ -387,7 +392,8 @@ TEST(MesherCdt, GouraudVertexValuesAreSplitAlongTheContactLine) {
   // Along the footprint's edge x = 0.3 - 0.5, at several y; d = 1e-3 m either side.
   int checked = 0;
   for (float y : {-0.45f, -0.2f, 0.05f, 0.3f, 0.45f}) {
-    const float inside = at(-0.2f + 1e-3f, y, Shading::Gouraud), outside = at(-0.2f - 1e-3f, y, Shading::Gouraud);
+    const float inside = at(-0.2f + 1e-3f, y, Shading::Gouraud),
+                outside = at(-0.2f - 1e-3f, y, Shading::Gouraud);
     const float outsideFlat = at(-0.2f - 1e-3f, y, Shading::Flat);
     EXPECT_EQ(inside, 0.0f) << "y " << y;
     // Outside, the vertex values on the contact line average only the open floor's

@@ -24,7 +24,8 @@ SceneDesc squareOverFloor() {
   const int grey = test::addMaterial(d, "grey", Rgb(float(kRho)));
   const int black = test::addMaterial(d, "black", Rgb(0.0f));
   test::addShape(d, "floor", makeRectangle(), test::scaleMatrix(2, 2, 1), grey);
-  test::addShape(d, "square", makeRectangle(), test::translateMatrix(0, 0, 1) * test::scaleMatrix(0.5, 0.5, 1), black);
+  test::addShape(d, "square", makeRectangle(),
+                 test::translateMatrix(0, 0, 1) * test::scaleMatrix(0.5, 0.5, 1), black);
   LightDesc l;
   l.position = DVec3(kLampX, kLampY, kLampZ);
   l.intensity = Rgb(float(kIntensity));
@@ -74,10 +75,12 @@ TEST(ShadowConstraints, FloorEdgesFollowTheAnalyticShadowBoundary) {
           const double along = glm::dot(x - a, d) / (len * len);
           return std::abs(cross) <= 1e-6 * len && along > -1e-6 && along < 1.0 + 1e-6;
         };
-        if (onSide(p) && onSide(q)) covered += 0.5 * glm::length(q - p);  // each edge has a leaf on either side
+        if (onSide(p) && onSide(q))
+          covered += 0.5 * glm::length(q - p);  // each edge has a leaf on either side
       }
     }
-    std::printf("[measured] shadow side %d: length %.6f, covered by element edges %.6f\n", side, len, covered);
+    std::printf("[measured] shadow side %d: length %.6f, covered by element edges %.6f\n", side, len,
+                covered);
     EXPECT_NEAR(covered, len, 1e-5 * len) << "side " << side;
   }
   // Without the constraints the element edges do not follow it.
@@ -135,8 +138,9 @@ TEST(ShadowConstraints, FlatDisplayErrorNearTheShadowEdgeDrops) {
         ++n;
       }
     rms[run] = std::sqrt(se / n);
-    std::printf("[measured] shadowConstraints %d: %zu elements, RMS error near the shadow edge %.4f (lit %.3f)\n", on,
-                elements[run], rms[run], analyticB(1.9, 1.9));
+    std::printf(
+        "[measured] shadowConstraints %d: %zu elements, RMS error near the shadow edge %.4f (lit %.3f)\n", on,
+        elements[run], rms[run], analyticB(1.9, 1.9));
   }
   // Measured RMS error (lit floor ~0.25): off 0.175 at 512 elements and 0.128 at 2048,
   // on 0.080 at 1421 elements (the CDT's triangles along the shadow are patches of their
@@ -174,9 +178,10 @@ TEST(ShadowConstraints, NoLightUnderABoxStandingOnTheFloorWithEverySolver) {
     int budget;
     bool clustering;
   };
-  for (const Case& c : {Case{RadiosityMethod::Hierarchical, 128, true}, Case{RadiosityMethod::Hierarchical, 1024, true},
-                        Case{RadiosityMethod::Hierarchical, 128, false}, Case{RadiosityMethod::Dense, 128, true},
-                        Case{RadiosityMethod::Progressive, 128, true}}) {
+  for (const Case& c :
+       {Case{RadiosityMethod::Hierarchical, 128, true}, Case{RadiosityMethod::Hierarchical, 1024, true},
+        Case{RadiosityMethod::Hierarchical, 128, false}, Case{RadiosityMethod::Dense, 128, true},
+        Case{RadiosityMethod::Progressive, 128, true}}) {
     RadiosityOptions o;
     o.method = c.method;
     o.elementBudget = c.budget;
@@ -186,10 +191,11 @@ TEST(ShadowConstraints, NoLightUnderABoxStandingOnTheFloorWithEverySolver) {
     RunStats stats;
     const auto sol = solveRadiosity(*scene, o, nullptr, stats);
     const double mx = maxUnderTheBox(*sol);
-    std::printf("[measured] box_on_floor shadowConstraints method %d budget %d clustering %d: %zu elements, "
-                "%llu links, max B under the box %.3g\n",
-                static_cast<int>(c.method), c.budget, int(c.clustering), sol->elementCount(),
-                static_cast<unsigned long long>(sol->linkCount()), mx);
+    std::printf(
+        "[measured] box_on_floor shadowConstraints method %d budget %d clustering %d: %zu elements, "
+        "%llu links, max B under the box %.3g\n",
+        static_cast<int>(c.method), c.budget, int(c.clustering), sol->elementCount(),
+        static_cast<unsigned long long>(sol->linkCount()), mx);
     EXPECT_LE(mx, 1e-6) << static_cast<int>(c.method) << " " << c.budget << " " << c.clustering;
   }
 }

@@ -43,7 +43,8 @@ TEST(ElementMesh, ThinTrianglesAreSplitToABoundedAspect) {
   for (int32_t p : mesh.patches()) {
     const ElementNode& n = mesh.node(p);
     float l2 = 0.0f;
-    for (int k = 0; k < 3; ++k) l2 = std::max(l2, glm::dot(n.p[(k + 1) % 3] - n.p[k], n.p[(k + 1) % 3] - n.p[k]));
+    for (int k = 0; k < 3; ++k)
+      l2 = std::max(l2, glm::dot(n.p[(k + 1) % 3] - n.p[k], n.p[(k + 1) % 3] - n.p[k]));
     const bool good = l2 / (2.0f * n.area) <= 4.0f;
     EXPECT_TRUE(good || std::sqrt(l2) <= 2.0f * 0.4998f + 1e-4f) << std::sqrt(l2);
     area += n.area;
@@ -90,7 +91,8 @@ TEST(ElementMesh, PatchLengthBoundsTheNeedlesPieces) {
   for (int32_t p : mesh.patches()) {
     const ElementNode& n = mesh.node(p);
     float l2 = 0.0f;
-    for (int k = 0; k < 3; ++k) l2 = std::max(l2, glm::dot(n.p[(k + 1) % 3] - n.p[k], n.p[(k + 1) % 3] - n.p[k]));
+    for (int k = 0; k < 3; ++k)
+      l2 = std::max(l2, glm::dot(n.p[(k + 1) % 3] - n.p[k], n.p[(k + 1) % 3] - n.p[k]));
     EXPECT_LE(std::sqrt(l2), 1.5f * 0.5f + 1e-4f);
     area += n.area;
   }
@@ -119,7 +121,8 @@ TEST(ElementMesh, DegenerateFacesAreReportedAndSkipped) {
   ASSERT_EQ(scene->shapes[0].indices.size(), 2u);  // prepareScene keeps it (area > 0)
   ElementMesh mesh(*scene, {});
   ASSERT_EQ(mesh.diagnostics().size(), 1u);
-  EXPECT_EQ(mesh.diagnostics()[0].message, "shape 'floor' triangle 1: degenerate (zero-area) face skipped by radiosity");
+  EXPECT_EQ(mesh.diagnostics()[0].message,
+            "shape 'floor' triangle 1: degenerate (zero-area) face skipped by radiosity");
   EXPECT_EQ(mesh.topNode(0, 1), kNoNode);
   // The solver runs and reports it; no value is NaN.
   LightDesc lamp;
@@ -146,8 +149,8 @@ SceneDesc floorAndWall(bool twoSided = true) {
   const int mat = test::addMaterial(d, "white", Rgb(0.6f));
   d.materials[mat].twoSided = twoSided;
   test::addShape(d, "floor", makeRectangle(), DMat4(1.0), mat);
-  const DMat4 wall = test::translateMatrix(0.0, 1.0, 0.5) * glm::rotate(DMat4(1.0), kPiD / 2, DVec3(1, 0, 0)) *
-                     test::scaleMatrix(1.0, 0.5, 1.0);
+  const DMat4 wall = test::translateMatrix(0.0, 1.0, 0.5) *
+                     glm::rotate(DMat4(1.0), kPiD / 2, DVec3(1, 0, 0)) * test::scaleMatrix(1.0, 0.5, 1.0);
   const int dark = test::addMaterial(d, "dark", Rgb(0.15f));
   d.materials[dark].twoSided = twoSided;
   test::addShape(d, "wall", makeRectangle(), wall, dark);
@@ -193,8 +196,10 @@ TEST(Solution, FlatIsTheElementValueAndGouraudAveragesOnlyItsOwnSurface) {
         const ElementNode& m = mesh.node(o);
         for (int j = 0; j < 3; ++j)
           if (m.p[j] == n.p[k]) {
-            if (m.shape == 0) sum += m.area * sol->values(o, 0).total, area += m.area;
-            else wallSum += m.area * sol->values(o, 0).total, wallArea += m.area;
+            if (m.shape == 0)
+              sum += m.area * sol->values(o, 0).total, area += m.area;
+            else
+              wallSum += m.area * sol->values(o, 0).total, wallArea += m.area;
           }
       }
       const Vec2 bv = n.bary[k];
@@ -210,7 +215,8 @@ TEST(Solution, FlatIsTheElementValueAndGouraudAveragesOnlyItsOwnSurface) {
   }
   EXPECT_GT(checked, 2);
   // Gouraud is continuous across an element edge inside a surface; flat is not.
-  const SurfacePoint a = pointOn(*scene, 0, 0, 0.5f - 1e-4f, 0.25f), b = pointOn(*scene, 0, 0, 0.5f + 1e-4f, 0.25f);
+  const SurfacePoint a = pointOn(*scene, 0, 0, 0.5f - 1e-4f, 0.25f),
+                     b = pointOn(*scene, 0, 0, 0.5f + 1e-4f, 0.25f);
   const Rgb ga = sol->radiosity(a, true, Shading::Gouraud), gb = sol->radiosity(b, true, Shading::Gouraud);
   EXPECT_LT(maxComponent(glm::abs(ga - gb)), 2e-3f * maxComponent(ga));
   EXPECT_EQ(sol->vertexCount() > 0, true);
@@ -382,9 +388,10 @@ TEST_F(SolutionFile, AnOlderFileIsRefusedWhereTheSunMovedToTheRayPass) {
       RadiositySolution::load(path, *scene);
       FAIL() << "loaded a version-2 file of a scene with a sun";
     } catch (const Error& e) {
-      EXPECT_EQ(std::string(e.what()), "solution file '" + path +
-                                           "' has version 2, which kept the environment's sun in the indirect light; "
-                                           "the hybrid now lights with it per pixel: solve again");
+      EXPECT_EQ(std::string(e.what()),
+                "solution file '" + path +
+                    "' has version 2, which kept the environment's sun in the indirect light; "
+                    "the hybrid now lights with it per pixel: solve again");
     }
   }
 }
@@ -443,7 +450,8 @@ TEST(Solution, GouraudHasNoCrackAtTVertices) {
   const ElementMesh& mesh = sol->mesh();
   int minLevel = 99, maxLevel = 0;
   for (int32_t e : sol->leaves())
-    minLevel = std::min<int>(minLevel, mesh.node(e).level), maxLevel = std::max<int>(maxLevel, mesh.node(e).level);
+    minLevel = std::min<int>(minLevel, mesh.node(e).level),
+    maxLevel = std::max<int>(maxLevel, mesh.node(e).level);
   EXPECT_GE(maxLevel, minLevel + 2) << "levels " << minLevel << ".." << maxLevel;
   auto near = [&](const ElementNode& n, const Vec3& at) {
     SurfacePoint sp;
@@ -520,13 +528,15 @@ TEST(Solution, SliversDoNotDarkenTheirNeighboursVertices) {
       sp.p = n.p[k] + 1e-3f * (c - n.p[k]);
       sp.shape = n.shape;
       sp.prim = n.prim;
-      const float g = maxComponent(sol->radiosity(sp, true, Shading::Gouraud) - sol->direct(sp, true, Shading::Gouraud));
+      const float g =
+          maxComponent(sol->radiosity(sp, true, Shading::Gouraud) - sol->direct(sp, true, Shading::Gouraud));
       worst = std::min(worst, double(g / own));
       ++corners;
     }
   }
-  std::printf("[measured] window room floor by the back wall: %d corners, %d slivers, lowest corner / element %.3f\n",
-              corners, slivers, worst);
+  std::printf(
+      "[measured] window room floor by the back wall: %d corners, %d slivers, lowest corner / element %.3f\n",
+      corners, slivers, worst);
   EXPECT_GT(corners, 30);
   EXPECT_GT(slivers, 0) << "the scene no longer makes slivers there: the test no longer covers them";
   EXPECT_GT(worst, 0.8);  // measured 0.882; 0.001 before the fix

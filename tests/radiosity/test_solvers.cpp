@@ -15,7 +15,9 @@ namespace {
 constexpr double kPiD = 3.14159265358979323846;
 
 const char* methodName(RadiosityMethod m) {
-  return m == RadiosityMethod::Dense ? "dense" : m == RadiosityMethod::Progressive ? "progressive" : "hierarchical";
+  return m == RadiosityMethod::Dense         ? "dense"
+         : m == RadiosityMethod::Progressive ? "progressive"
+                                             : "hierarchical";
 }
 
 /// A closed box [-h, h]^3, normals inward, albedo rho, emitting radiance L on the inside.
@@ -86,7 +88,8 @@ TEST_P(Furnace, ClosedBoxGivesEmissionOverOneMinusAlbedo) {
 }
 
 INSTANTIATE_TEST_SUITE_P(AllSolvers, Furnace,
-                         ::testing::Combine(::testing::Values(RadiosityMethod::Dense, RadiosityMethod::Progressive,
+                         ::testing::Combine(::testing::Values(RadiosityMethod::Dense,
+                                                              RadiosityMethod::Progressive,
                                                               RadiosityMethod::Hierarchical),
                                             ::testing::Values(0.5f, 0.9f, 0.99f)));
 
@@ -95,7 +98,7 @@ class LampRoom : public ::testing::TestWithParam<std::tuple<RadiosityMethod, flo
 TEST_P(LampRoom, AverageIrradianceIsFluxOverAreaTimesInterreflection) {
   const auto [method, rho] = GetParam();
   SceneDesc d = closedBox(Rgb(rho), Rgb(0.0f), 2.0);  // 4 x 4 x 4 m, 96 m^2
-  const double flux = 10000.0;                           // W
+  const double flux = 10000.0;                        // W
   LightDesc lamp;
   lamp.type = LightType::Point;
   lamp.position = DVec3(0.3, -0.5, 0.2);
@@ -124,7 +127,8 @@ TEST_P(LampRoom, AverageIrradianceIsFluxOverAreaTimesInterreflection) {
 }
 
 INSTANTIATE_TEST_SUITE_P(AllSolvers, LampRoom,
-                         ::testing::Combine(::testing::Values(RadiosityMethod::Dense, RadiosityMethod::Progressive,
+                         ::testing::Combine(::testing::Values(RadiosityMethod::Dense,
+                                                              RadiosityMethod::Progressive,
                                                               RadiosityMethod::Hierarchical),
                                             ::testing::Values(0.5f, 0.8f)));
 
@@ -155,8 +159,9 @@ TEST(LampRoom, AClosedRoomReflectsTheLampsFluxTimesRhoOverOneMinusRho) {
     double power = 0.0;
     for (int32_t e : sol->leaves()) power += sol->mesh().node(e).area * sol->values(e, 0).total.x;
     const double exact = rho / (1.0 - rho) * 4.0 * kPiD * 10.0;
-    std::printf("[lamp room] off centre, rho %.2f: reflected power %.4f of rho / (1 - rho) flux, %zu elements\n",
-                rho, power / exact, sol->elementCount());
+    std::printf(
+        "[lamp room] off centre, rho %.2f: reflected power %.4f of rho / (1 - rho) flux, %zu elements\n", rho,
+        power / exact, sol->elementCount());
     EXPECT_NEAR(power / exact, 1.0, 0.005) << "rho " << rho;
   }
 }
@@ -180,7 +185,8 @@ TEST(Radiosity, InterreflectionHappensPerChannel) {
 
 TEST(Radiosity, IterationBudgetStopsWithAWarning) {
   auto scene = prepareScene(closedBox(Rgb(0.99f), Rgb(1.0f)));
-  for (RadiosityMethod m : {RadiosityMethod::Dense, RadiosityMethod::Progressive, RadiosityMethod::Hierarchical}) {
+  for (RadiosityMethod m :
+       {RadiosityMethod::Dense, RadiosityMethod::Progressive, RadiosityMethod::Hierarchical}) {
     RadiosityOptions o = smallOptions(m);
     o.dense = DenseMethod::GaussSeidel;
     o.maxIterations = 3;
@@ -244,7 +250,8 @@ TEST(Radiosity, SolversAgreeOnTheCornellBox) {
   SceneDesc d = loadScene(RADRAY_SOURCE_DIR "/scenes/cornell-box/scene.xml");
   auto scene = prepareScene(d);
   std::map<RadiosityMethod, std::map<uint32_t, Rgb>> means;
-  for (RadiosityMethod m : {RadiosityMethod::Dense, RadiosityMethod::Progressive, RadiosityMethod::Hierarchical}) {
+  for (RadiosityMethod m :
+       {RadiosityMethod::Dense, RadiosityMethod::Progressive, RadiosityMethod::Hierarchical}) {
     RadiosityOptions o;
     o.method = m;
     o.elementBudget = 256;
@@ -253,7 +260,8 @@ TEST(Radiosity, SolversAgreeOnTheCornellBox) {
     const auto sol = solveRadiosity(*scene, o, nullptr, stats);
     means[m] = shapeMeans(*sol);
     for (const auto& [s, v] : means[m])
-      std::printf("  %-12s %-10s B = (%.4f, %.4f, %.4f) W/m^2\n", methodName(m), scene->shapes[s].id.c_str(), v.x, v.y, v.z);
+      std::printf("  %-12s %-10s B = (%.4f, %.4f, %.4f) W/m^2\n", methodName(m), scene->shapes[s].id.c_str(),
+                  v.x, v.y, v.z);
     std::printf("[cornell] %-12s %zu elements, %llu links, %d iterations, %.2f s\n", methodName(m),
                 sol->elementCount(), static_cast<unsigned long long>(sol->linkCount()), sol->iterations(),
                 stats.stage("radiosity"));
@@ -269,7 +277,8 @@ TEST(Radiosity, SolversAgreeOnTheCornellBox) {
       worstH = std::max(worstH, std::abs(double(means[RadiosityMethod::Hierarchical][s][c]) / v[c] - 1.0));
     }
   }
-  std::printf("[cornell] per-shape mean radiosity vs dense: progressive %.4f, hierarchical %.4f\n", worstP, worstH);
+  std::printf("[cornell] per-shape mean radiosity vs dense: progressive %.4f, hierarchical %.4f\n", worstP,
+              worstH);
   // Measured (budget 256, 738 elements): progressive 2e-4 (same mesh and form factors,
   // different convergence), hierarchical 1.0e-2 (coarser links where the oracle allows).
   EXPECT_LT(worstP, 2e-3);
@@ -295,7 +304,7 @@ TEST(RadiositySources, DirectionalLampGivesIrradianceTimesCosine) {
   LightDesc sun;
   sun.type = LightType::Directional;
   sun.direction = glm::normalize(DVec3(1, 0, -2));  // the way light travels
-  sun.irradiance = Rgb(3.0f, 2.0f, 1.0f);            // W/m^2 facing the light
+  sun.irradiance = Rgb(3.0f, 2.0f, 1.0f);           // W/m^2 facing the light
   d.lights.push_back(sun);
   auto scene = prepareScene(d);
   RunStats stats;
@@ -330,7 +339,8 @@ TEST(RadiositySources, SpotLampLightsOnlyInsideItsCone) {
     power += n.area * sol->values(e, 0).total.x;
     float far = 0.0f;
     for (int k = 0; k < 3; ++k) far = std::max(far, glm::length(Vec2(n.p[k])));
-    if (glm::length(Vec2(n.centroid())) > 1.6f) outside = std::max(outside, double(sol->values(e, 0).total.x));
+    if (glm::length(Vec2(n.centroid())) > 1.6f)
+      outside = std::max(outside, double(sol->values(e, 0).total.x));
   }
   const double expected = 0.8 * 10.0 * 2 * kPiD * (1 - std::cos(kPiD / 6));
   EXPECT_NEAR(power / expected, 1.0, 0.02);
@@ -415,11 +425,12 @@ TEST(Clustering, FurnaceWithManySmallPatchesStaysBalanced) {
       area += a;
     }
     const double mean = std::abs(sum / area / exact - 1.0);
-    std::printf("[cluster furnace] clustering %d: %zu elements, %llu links (%llu cluster links), %.2f s, "
-                "worst %.2e, mean %.2e\n",
-                clustering, sol->elementCount(), static_cast<unsigned long long>(sol->linkCount()),
-                static_cast<unsigned long long>(stats.counter("radiosity.cluster_links")), stats.stage("radiosity"),
-                worst, mean);
+    std::printf(
+        "[cluster furnace] clustering %d: %zu elements, %llu links (%llu cluster links), %.2f s, "
+        "worst %.2e, mean %.2e\n",
+        clustering, sol->elementCount(), static_cast<unsigned long long>(sol->linkCount()),
+        static_cast<unsigned long long>(stats.counter("radiosity.cluster_links")), stats.stage("radiosity"),
+        worst, mean);
     EXPECT_LT(mean, 1e-2);
     if (clustering) {
       EXPECT_GT(stats.counter("radiosity.cluster_links"), 0u);

@@ -235,8 +235,8 @@ TEST(SpecularTransfer, BlockedReflectedPathsSendNothing) {
     const Rgb got = images.irradiance(sp, sp.ng, rng, 4, rays);
     const DVec3 dv = DVec3(-1, 0, 1) - DVec3(sp.p);
     const double dist = glm::length(dv);
-    const Rgb expected = kKr * static_cast<float>(10.0 * glm::dot(glm::normalize(DVec3(-1, 0, -1)), dv) / dist /
-                                                 (dist * dist));
+    const Rgb expected = kKr * static_cast<float>(10.0 * glm::dot(glm::normalize(DVec3(-1, 0, -1)), dv) /
+                                                  dist / (dist * dist));
     for (int c = 0; c < 3; ++c) EXPECT_NEAR(got[c], expected[c], 1e-4 * expected[c]);
   }
 }
@@ -286,8 +286,10 @@ TEST(SpecularTransfer, SkyGradientLightsAnOpenFloorByItsCosineWeightedMean) {
     const Rgb expected = 0.5f * float(kPiD) * (env.ground + (env.sky - env.ground) * (5.0f / 6.0f));
     double worst = 0.0;
     for (int32_t e : leavesOf(*sol, 0))
-      for (int c = 0; c < 3; ++c) worst = std::max(worst, std::abs(double(sol->values(e, 0).total[c]) / expected[c] - 1));
-    std::printf("gradient, %s: worst element %.3g\n", m == RadiosityMethod::Dense ? "dense" : "hierarchical", worst);
+      for (int c = 0; c < 3; ++c)
+        worst = std::max(worst, std::abs(double(sol->values(e, 0).total[c]) / expected[c] - 1));
+    std::printf("gradient, %s: worst element %.3g\n", m == RadiosityMethod::Dense ? "dense" : "hierarchical",
+                worst);
     for (int32_t e : leavesOf(*sol, 0)) {
       const SideValues& v = sol->values(e, 0);
       // Measured: worst element 5.0e-3 (dense), 5.8e-3 (hierarchical): 64 stratified
@@ -319,7 +321,8 @@ TEST(SpecularTransfer, LatLongMapLightsAnOpenFloorByItsIntegral) {
   for (int i = 0; i < nt; ++i)
     for (int j = 0; j < np; ++j) {
       const double th = (i + 0.5) / nt * kPiD / 2, ph = (j + 0.5) / np * 2 * kPiD;
-      const Vec3 w(float(std::sin(th) * std::cos(ph)), float(std::sin(th) * std::sin(ph)), float(std::cos(th)));
+      const Vec3 w(float(std::sin(th) * std::cos(ph)), float(std::sin(th) * std::sin(ph)),
+                   float(std::cos(th)));
       e += scene->environment.radiance(w) *
            float(std::cos(th) * std::sin(th) * (kPiD / 2 / nt) * (2 * kPiD / np));
     }
@@ -338,8 +341,8 @@ TEST(SpecularTransfer, LatLongMapLightsAnOpenFloorByItsIntegral) {
     }
     area += a;
   }
-  std::printf("map: floor mean %.4f %.4f %.4f, reference %.4f %.4f %.4f, worst element %.3g\n", mean[0] / area,
-              mean[1] / area, mean[2] / area, e.x, e.y, e.z, worst);
+  std::printf("map: floor mean %.4f %.4f %.4f, reference %.4f %.4f %.4f, worst element %.3g\n",
+              mean[0] / area, mean[1] / area, mean[2] / area, e.x, e.y, e.z, worst);
   // Measured: floor mean 1.1e-2 high, worst element 6.7e-2 (1024 cosine + 1024
   // map-sampled rays each; the bilinear map leaks the spot into neighbouring pixels that
   // the piecewise-constant sampler draws rarely, so cosine rays carry them at high
@@ -352,7 +355,8 @@ TEST(SpecularTransfer, LatLongMapLightsAnOpenFloorByItsIntegral) {
 /// it at x = 0 (half sizes hw along z, hh along y).
 SceneDesc floorWithMirrorWall(double hw, double hh) {
   SceneDesc d = openFloor(EnvironmentDesc{}, Rgb(0.3f));
-  addRect(d, "mirror", hw, hh, test::translateMatrix(0, 0, 0.5) * glm::rotate(DMat4(1.0), kPiD / 2, DVec3(0, 1, 0)),
+  addRect(d, "mirror", hw, hh,
+          test::translateMatrix(0, 0, 0.5) * glm::rotate(DMat4(1.0), kPiD / 2, DVec3(0, 1, 0)),
           test::addMaterial(d, "mirror", Rgb(0.0f), Rgb(0.0f), 0.0f, Rgb(1.0f)));
   return d;
 }
@@ -376,7 +380,8 @@ TEST(SpecularTransfer, AMapsSunIsDirectLightForTheRayPassAndTheRestOfTheSkyIndir
   for (int i = 0; i < nt; ++i)
     for (int j = 0; j < np; ++j) {
       const double th = (i + 0.5) / nt * kPiD / 2, ph = (j + 0.5) / np * 2 * kPiD;
-      const Vec3 w(float(std::sin(th) * std::cos(ph)), float(std::sin(th) * std::sin(ph)), float(std::cos(th)));
+      const Vec3 w(float(std::sin(th) * std::cos(ph)), float(std::sin(th) * std::sin(ph)),
+                   float(std::cos(th)));
       const double dw = std::cos(th) * std::sin(th) * (kPiD / 2 / nt) * (2 * kPiD / np);
       eSun += scene->environment.sunRadiance(w).x * dw;
       eSky += scene->environment.skyRadiance(w).x * dw;
@@ -394,7 +399,8 @@ TEST(SpecularTransfer, AMapsSunIsDirectLightForTheRayPassAndTheRestOfTheSkyIndir
     area += a;
   }
   direct /= area, indirect /= area;
-  std::printf("[measured] sun %.4f (quadrature %.4f), sky %.4f (quadrature %.4f)\n", direct, eSun, indirect, eSky);
+  std::printf("[measured] sun %.4f (quadrature %.4f), sky %.4f (quadrature %.4f)\n", direct, eSun, indirect,
+              eSky);
   ASSERT_GT(eSun, 2.0 * eSky);  // the sun holds most of the light here
   EXPECT_NEAR(direct, eSun, 2e-3 * eSun);
   EXPECT_NEAR(indirect, eSky, 0.03 * eSky);
@@ -436,7 +442,9 @@ TEST(SpecularTransfer, AGroundPlaneFarBeyondTheSceneDoesNotDiluteTheMirrorsShare
     const int grey = test::addMaterial(d, "grey", Rgb(0.5f));
     for (int i = 0; i < 18; ++i)
       test::addShape(d, "box" + std::to_string(i), makeBox(),
-                     test::translateMatrix(-0.6 + 0.3 * (i % 3), -0.8 + 0.3 * (i / 3), 0.05) * test::scaleMatrix(0.05, 0.05, 0.05), grey);
+                     test::translateMatrix(-0.6 + 0.3 * (i % 3), -0.8 + 0.3 * (i / 3), 0.05) *
+                         test::scaleMatrix(0.05, 0.05, 0.05),
+                     grey);
     if (ground) addRect(d, "ground", 200, 200, test::translateMatrix(0, 0, -0.01), grey);
     const auto scene = prepareScene(d);
     RadiosityOptions o;  // hierarchical: the boxes' contact lines make too many patches for dense
@@ -448,7 +456,8 @@ TEST(SpecularTransfer, AGroundPlaneFarBeyondTheSceneDoesNotDiluteTheMirrorsShare
     shares[ground] = stats.counter("radiosity.specular_share_ppm") * 1e-6;
     passes[ground] = stats.counter("radiosity.mirror_passes");
   }
-  std::printf("[measured] mirror share without the ground %.4f, on a 400 m ground %.4f\n", shares[0], shares[1]);
+  std::printf("[measured] mirror share without the ground %.4f, on a 400 m ground %.4f\n", shares[0],
+              shares[1]);
   // Weighed by the whole area the ground made it 0.2 / 80,000: 2.5e-6.
   EXPECT_GT(shares[1], 0.3 * shares[0]);  // the ground counts near the floor only
   EXPECT_LT(shares[1], shares[0]);
@@ -475,10 +484,12 @@ TEST(SpecularTransfer, MirrorPrePassRunsWhereMirrorsReflectAShareOfTheLight) {
       if (name == "mirror pre-pass") decision = text;
     if (expected >= 0.02) {
       EXPECT_EQ(stats.counter("radiosity.mirror_passes"), 1u);
-      EXPECT_EQ(decision.rfind("modelled: mirrors and glossy lobes reflect 50 % of the light", 0), 0u) << decision;
+      EXPECT_EQ(decision.rfind("modelled: mirrors and glossy lobes reflect 50 % of the light", 0), 0u)
+          << decision;
     } else {
       EXPECT_EQ(stats.counter("radiosity.mirror_passes"), 0u);
-      EXPECT_EQ(decision.rfind("skipped: mirrors and glossy lobes reflect 0.25 % of the light", 0), 0u) << decision;
+      EXPECT_EQ(decision.rfind("skipped: mirrors and glossy lobes reflect 0.25 % of the light", 0), 0u)
+          << decision;
     }
   }
   // A glossy lobe counts by its directional albedo over cosine-weighted incidence,
@@ -487,7 +498,8 @@ TEST(SpecularTransfer, MirrorPrePassRunsWhereMirrorsReflectAShareOfTheLight) {
   SceneDesc d = openFloor(EnvironmentDesc{}, Rgb(0.3f));
   const int glossy = test::addMaterial(d, "glossy", Rgb(0.0f), Rgb(0.5f), 20.0f);
   d.materials[static_cast<size_t>(glossy)].phongNorm = PhongNorm::Energy;
-  addRect(d, "glossy", 1, 1, test::translateMatrix(0, 0, 1) * glm::rotate(DMat4(1.0), kPiD, DVec3(1, 0, 0)), glossy);
+  addRect(d, "glossy", 1, 1, test::translateMatrix(0, 0, 1) * glm::rotate(DMat4(1.0), kPiD, DVec3(1, 0, 0)),
+          glossy);
   const auto scene = prepareScene(d);
   RadiosityOptions o = denseOptions(32);
   o.mirrorPasses = 1;
@@ -506,15 +518,16 @@ TEST(SpecularTransfer, MirrorPrePassRunsWhereMirrorsReflectAShareOfTheLight) {
       const double th = (t + 0.5) / nt * 0.5 * kPiD;
       for (int p = 0; p < np; ++p) {
         const double ph = (p + 0.5) / np * 2.0 * kPiD;
-        const Vec3 wi(float(std::sin(th) * std::cos(ph)), float(std::sin(th) * std::sin(ph)), float(std::cos(th)));
+        const Vec3 wi(float(std::sin(th) * std::cos(ph)), float(std::sin(th) * std::sin(ph)),
+                      float(std::cos(th)));
         sum += m.specularCos(n, wo, wi).x * std::sin(th);  // f cos dw, dw = sin dtheta dphi
       }
     }
     albedo += sum * (0.5 * kPiD / nt) * (2.0 * kPiD / np) / 8.0;
   }
   const double expected = 4.0 * albedo / (4.0 * albedo + 2.0);
-  std::printf("[specular share] glossy k_s 0.5, n_s 20: albedo %.4f, share %.4f (quadrature %.4f)\n", albedo, share,
-              expected);
+  std::printf("[specular share] glossy k_s 0.5, n_s 20: albedo %.4f, share %.4f (quadrature %.4f)\n", albedo,
+              share, expected);
   EXPECT_NEAR(share, expected, 0.01 * expected);
 }
 

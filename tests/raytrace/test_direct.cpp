@@ -74,9 +74,10 @@ TEST(DirectLight, SeveralPointsPerAreaLampKeepTheMeanAndCutTheVariance) {
     const Moments one = estimates(*scene, white, points[i], 1, n);
     const Moments four = estimates(*scene, white, points[i], 4, n);
     const Moments nine = estimates(*scene, white, points[i], 9, n);
-    std::printf("[measured] point %d: expected %.5f, k=1 %.5f (sd %.4f), k=4 %.5f (sd %.4f), k=9 %.5f (sd %.4f)\n", i,
-                expected[i], one.mean, std::sqrt(one.variance), four.mean, std::sqrt(four.variance), nine.mean,
-                std::sqrt(nine.variance));
+    std::printf(
+        "[measured] point %d: expected %.5f, k=1 %.5f (sd %.4f), k=4 %.5f (sd %.4f), k=9 %.5f (sd %.4f)\n", i,
+        expected[i], one.mean, std::sqrt(one.variance), four.mean, std::sqrt(four.variance), nine.mean,
+        std::sqrt(nine.variance));
     // Unbiased: each mean within 4 standard errors of the corner formula.
     for (const Moments& m : {one, four, nine})
       EXPECT_NEAR(m.mean, expected[i], 4.0 * std::sqrt(m.variance / n) + 1e-6) << "point " << i;
@@ -134,8 +135,8 @@ TEST(DirectLight, AFlatLampSampledBySolidAngleHasTheCornerFormulasMeanAndLessSpr
   const double L = 5.0, c = 0.1;
   struct Case {
     Vec3 p;
-    double expected;   // E / (pi L) = F
-    LampSampling at;   // the strategy sampleAreaLamp picks there
+    double expected;  // E / (pi L) = F
+    LampSampling at;  // the strategy sampleAreaLamp picks there
   } cases[] = {
       {Vec3(0, 0, 0), cornerFormFactor(2, 1, 1), LampSampling::SolidAngle},
       {Vec3(0.5f, 0.25f, 1.0f - float(c)),
@@ -179,7 +180,6 @@ TEST(DirectLight, AFlatLampSampledBySolidAngleHasTheCornerFormulasMeanAndLessSpr
     if (k.at == LampSampling::SolidAngle) EXPECT_LT(m[1].variance, 0.5 * m[0].variance) << "at z " << k.p.z;
   }
 }
-
 
 TEST(LampSet, HoldsSixtyFourLampsOneByOneAndTheRestTogether) {
   LampSet s;

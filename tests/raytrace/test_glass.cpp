@@ -103,7 +103,7 @@ TEST(Glass, ThinPaneSumsBothFacesInterreflections) {
     const double series = r + t * t * r / (1.0 - r * r);  // R' = R + T^2 R (1 + R^2 + R^4 + ...)
     EXPECT_NEAR(fresnelThinDielectric(c, 1.5f), series, 1e-6) << deg;
     EXPECT_NEAR(fresnelThinDielectric(c, 1.5f), 2.0 * r / (1.0 + r), 1e-6);  // the same, closed
-    EXPECT_NEAR(fresnelThinDielectric(-c, 1.5f), series, 1e-6);            // both sides alike
+    EXPECT_NEAR(fresnelThinDielectric(-c, 1.5f), series, 1e-6);              // both sides alike
   }
   EXPECT_NEAR(fresnelThinDielectric(1.0f, 1.5f), 0.08 / 1.04, 1e-7);  // 2R / (1 + R), R = 0.04
 }
@@ -183,8 +183,8 @@ TEST(Glass, ReflectRefractChoiceChiSquare) {
         continue;
       }
       const double er = kN * r, et = kN * (1.0 - r);
-      const double chi2 = (reflected - er) * (reflected - er) / er +
-                          ((kN - reflected) - et) * ((kN - reflected) - et) / et;
+      const double chi2 =
+          (reflected - er) * (reflected - er) / er + ((kN - reflected) - et) * ((kN - reflected) - et) / et;
       EXPECT_LT(chi2, 10.83) << deg << " deg, entering " << entering << ": " << reflected << " of " << kN
                              << " reflected, expected " << er;
     }
@@ -203,7 +203,8 @@ SceneDesc slabScene(GlassType type) {
   if (type == GlassType::Dielectric)  // two parallel faces 0.2 m apart (a flattened box)
     test::addShape(d, "slab", makeBox(), test::translateMatrix(0, 0, 2) * test::scaleMatrix(10, 10, 0.1), 0);
   else
-    test::addShape(d, "pane", makeRectangle(), test::translateMatrix(0, 0, 2) * test::scaleMatrix(10, 10, 1), 0);
+    test::addShape(d, "pane", makeRectangle(), test::translateMatrix(0, 0, 2) * test::scaleMatrix(10, 10, 1),
+                   0);
   const int black = test::addMaterial(d, "black", Rgb(0.0f));
   auto& lamp = test::addShape(d, "lamp", makeRectangle(), test::scaleMatrix(10, 10, 1), black);
   lamp.emission = Rgb(1.0f);
@@ -211,7 +212,7 @@ SceneDesc slabScene(GlassType type) {
   return d;
 }
 
-constexpr double kR = 0.04;                                          // ((1.5 - 1) / (1.5 + 1))^2
+constexpr double kR = 0.04;                                           // ((1.5 - 1) / (1.5 + 1))^2
 constexpr double kSlabT = (1.0 - kR) * (1.0 - kR) / (1.0 - kR * kR);  // 0.923077
 
 TEST(Glass, SlabAtNormalIncidenceTransmitsTheKnownAnswer) {
@@ -281,7 +282,8 @@ SceneDesc paneRoom(bool areaLamp) {
   g.glass = GlassType::Thin;
   g.ior = 1.5f;
   d.materials.push_back(g);
-  test::addShape(d, "pane", makeRectangle(), test::translateMatrix(0, 0, 2) * test::scaleMatrix(10, 10, 1), 0);
+  test::addShape(d, "pane", makeRectangle(), test::translateMatrix(0, 0, 2) * test::scaleMatrix(10, 10, 1),
+                 0);
   const int plane = test::addMaterial(d, "plane", Rgb(0.5f));
   test::addShape(d, "plane", makeRectangle(), test::scaleMatrix(10, 10, 1), plane);
   if (areaLamp) {

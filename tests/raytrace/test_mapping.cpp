@@ -1,9 +1,8 @@
 // Texture, bump and reflection mapping against hand-computed values: a textured quad and
 // a bump-mapped plane under lamps, a mirror sphere with a reflection map, the no-uv error,
 // and the radiosity solve's per-element mean albedo.
-#include <gtest/gtest.h>
-
 #include <OpenImageIO/imageio.h>
+#include <gtest/gtest.h>
 
 #include <cmath>
 #include <filesystem>
@@ -11,11 +10,11 @@
 #include <string>
 #include <vector>
 
-#include "tests/temp_dir.h"
 #include "raytrace/integrator.h"
 #include "raytrace/path.h"
 #include "raytrace/whitted.h"
 #include "scene_builder.h"
+#include "tests/temp_dir.h"
 
 namespace radray {
 namespace {
@@ -80,8 +79,10 @@ TEST(Mapping, TexturedQuadUnderPointLampMatchesHandComputedPixels) {
       const float dist = glm::length(l), cosT = l.z / dist;
       const Rgb kd = blockAt(uv);
       for (int c = 0; c < 3; ++c) {
-        const double expected = kd[c] * lamp.intensity[c] * cosT / (kPi * dist * dist);  // k_d I cos / (pi d^2)
-        ASSERT_NEAR(img.at(x, y, c), expected, 1e-5 + 1e-4 * expected) << "pixel " << x << "," << y << " ch " << c;
+        const double expected =
+            kd[c] * lamp.intensity[c] * cosT / (kPi * dist * dist);  // k_d I cos / (pi d^2)
+        ASSERT_NEAR(img.at(x, y, c), expected, 1e-5 + 1e-4 * expected)
+            << "pixel " << x << "," << y << " ch " << c;
       }
       ++checked;
     }
@@ -227,8 +228,9 @@ TEST(Mapping, JsonTexturedMeshWithoutUvsFailsAtTheShapesLine) {
     prepareScene(d);
     FAIL() << "no error";
   } catch (const SceneError& e) {
-    EXPECT_EQ(std::string(e.what()), path + ":4:5: error: shape 'blob' has no texture coordinates (uv), but its "
-                                            "material 'wood' has a kd map; give the mesh uvs or remove the map");
+    EXPECT_EQ(std::string(e.what()), path +
+                                         ":4:5: error: shape 'blob' has no texture coordinates (uv), but its "
+                                         "material 'wood' has a kd map; give the mesh uvs or remove the map");
   }
 }
 

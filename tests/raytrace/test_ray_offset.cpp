@@ -8,17 +8,17 @@ namespace radray {
 namespace {
 
 struct OffsetResult {
-  uint64_t outwardHits = 0;  // an outward ray from a convex closed mesh must hit nothing
-  uint64_t inwardMisses = 0; // an inward ray must hit the far side...
-  uint64_t inwardSelf = 0;   // ...and never its own triangle
+  uint64_t outwardHits = 0;   // an outward ray from a convex closed mesh must hit nothing
+  uint64_t inwardMisses = 0;  // an inward ray must hit the far side...
+  uint64_t inwardSelf = 0;    // ...and never its own triangle
 };
 
 OffsetResult shootFromSphere(double scale, int rays) {
   SceneDesc d;
   // Off-centre, so coordinates are large relative to the sphere at every scale.
-  test::addShape(d, "ball", makeSphere(48, 24),
-                 test::translateMatrix(3 * scale, -2 * scale, 5 * scale) * test::scaleMatrix(scale, scale, scale),
-                 -1);
+  test::addShape(
+      d, "ball", makeSphere(48, 24),
+      test::translateMatrix(3 * scale, -2 * scale, 5 * scale) * test::scaleMatrix(scale, scale, scale), -1);
   auto scene = prepareScene(d);
   Pcg32 rng(1234, 5);
   OffsetResult r;

@@ -1,9 +1,9 @@
 // The tiled renderer: determinism, scale invariance, filters, samplers.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
-#include <algorithm>
 #include <set>
 
 #include "core/metrics.h"
@@ -21,7 +21,8 @@ SceneDesc boxScene(double scale) {
   const int red = test::addMaterial(d, "red", Rgb(0.7f, 0.1f, 0.1f));
   const DMat4 s = test::scaleMatrix(scale, scale, scale);
   test::addShape(d, "floor", makeRectangle(), s * test::scaleMatrix(2, 2, 1), white);
-  test::addShape(d, "box", makeBox(), s * test::translateMatrix(0.2, -0.1, 0.3) * test::scaleMatrix(0.3, 0.3, 0.3), red);
+  test::addShape(d, "box", makeBox(),
+                 s * test::translateMatrix(0.2, -0.1, 0.3) * test::scaleMatrix(0.3, 0.3, 0.3), red);
   auto& lamp = test::addShape(d, "lamp", makeRectangle(),
                               s * test::translateMatrix(-0.3, 0.2, 1.5) * test::scaleMatrix(0.4, 0.4, 1) *
                                   glm::rotate(DMat4(1.0), M_PI, DVec3(1, 0, 0)),
@@ -201,9 +202,9 @@ TEST(Render, AdaptiveSamplingSpendsItsSamplesWhereThePixelsAreNoisy) {
   ASSERT_EQ(one.data().size(), two.data().size());
   EXPECT_EQ(0, std::memcmp(one.data().data(), two.data().data(), one.data().size() * sizeof(float)));
   const double ePlain = relMse(plain, ref), eAdaptive = relMse(one, ref);
-  std::printf("[measured] adaptive: relMSE %.3g -> %.3g, %llu pixels, %llu extra samples (%.0f%% more)\n", ePlain,
-              eAdaptive, static_cast<unsigned long long>(pixels), static_cast<unsigned long long>(extra),
-              100.0 * double(extra) / (32 * 32 * 8));
+  std::printf("[measured] adaptive: relMSE %.3g -> %.3g, %llu pixels, %llu extra samples (%.0f%% more)\n",
+              ePlain, eAdaptive, static_cast<unsigned long long>(pixels),
+              static_cast<unsigned long long>(extra), 100.0 * double(extra) / (32 * 32 * 8));
   EXPECT_LT(eAdaptive, 0.1 * ePlain);  // measured 0.0083 -> 0.00056 for 131 % more samples
 }
 
@@ -248,8 +249,10 @@ TEST(Render, AdaptiveSamplingReachesThePixelsBesideABrightEdge) {
   };
   int zerosPlain = 0, zerosAdaptive = 0;
   const double plain = column(0.0f, zerosPlain), adaptive = column(0.1f, zerosAdaptive);
-  std::printf("[measured] column 8 (expected 3.125): %d of 16 black, mean %.3f without adaptive sampling; %d, %.3f with\n",
-              zerosPlain, plain, zerosAdaptive, adaptive);
+  std::printf(
+      "[measured] column 8 (expected 3.125): %d of 16 black, mean %.3f without adaptive sampling; %d, %.3f "
+      "with\n",
+      zerosPlain, plain, zerosAdaptive, adaptive);
   EXPECT_GE(zerosPlain, 8);  // the case: most of the column never saw the emitter (P = 0.78 each)
   // 136 samples each: P(black) = 0.969^136 = 1.4 %; the mean's standard error 0.37.
   EXPECT_LE(zerosAdaptive, 2);
@@ -277,8 +280,9 @@ TEST(Render, AdaptiveSamplingJudgesAPixelWithoutSpreadByItsNeighboursContrast) {
     }
     if (a == 1) extra = st.counter("samples.adaptive_extra");
   }
-  std::printf("[measured] column 8 at 1 spp (expected 3.125): mean %.3f plain, %.3f adaptive, %llu extra samples\n",
-              mean[0], mean[1], static_cast<unsigned long long>(extra));
+  std::printf(
+      "[measured] column 8 at 1 spp (expected 3.125): mean %.3f plain, %.3f adaptive, %llu extra samples\n",
+      mean[0], mean[1], static_cast<unsigned long long>(extra));
   // Column 8 at least, 10 to 16 extra per pixel (16 x spp is the most a pixel takes; a
   // pixel whose sample hit the emitter is judged against its mean of 100 and takes 10).
   EXPECT_GE(extra, 16u * 10u);

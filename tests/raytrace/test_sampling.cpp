@@ -323,7 +323,8 @@ TEST(Sampling, SphericalTriangleSolidAngleAndUniformity) {
   // The octant's triangle subtends an eighth of the sphere, whatever its corners' lengths.
   EXPECT_NEAR(sphericalTriangleSolidAngle(DVec3(1, 0, 0), DVec3(0, 2, 0), DVec3(0, 0, 3)), M_PI / 2, 1e-12);
   // A small triangle far away: omega -> area cos / d^2 (to its size over distance, 1 %).
-  EXPECT_NEAR(sphericalTriangleSolidAngle(DVec3(0, 0, 100), DVec3(1, 0, 100), DVec3(0, 1, 100)), 0.5e-4, 0.5e-6);
+  EXPECT_NEAR(sphericalTriangleSolidAngle(DVec3(0, 0, 100), DVec3(1, 0, 100), DVec3(0, 1, 100)), 0.5e-4,
+              0.5e-6);
   // Arvo's warp: every direction inside the triangle, and as many in each of its four
   // midpoint sub-triangles as their solid angles say (chi-square, 3 dof).
   const DVec3 a(0.2, -0.3, 1.0), b(1.4, 0.1, 0.6), c(-0.5, 0.9, 0.4);
@@ -616,7 +617,8 @@ TEST(Sampling, AMapsSunIsItsCompactBrightPartAndSampledOverAllItLights) {
   for (int i = 0; i < 20000; ++i) {
     // Directions near the sun texel (u 20.5 / 64, v 10.5 / 32) within two texels, and anywhere.
     const Vec2 r = rng.next2D();
-    const Vec2 uv = i % 2 ? r : Vec2((20.5f + 4.0f * (r.x - 0.5f)) / 64.0f, (10.5f + 4.0f * (r.y - 0.5f)) / 32.0f);
+    const Vec2 uv =
+        i % 2 ? r : Vec2((20.5f + 4.0f * (r.x - 0.5f)) / 64.0f, (10.5f + 4.0f * (r.y - 0.5f)) / 32.0f);
     const Vec3 d = glm::normalize(toWorld * Environment::uvToDirection(uv));
     const Rgb all = env.radiance(d), s = env.sunRadiance(d), k = env.skyRadiance(d);
     ASSERT_NEAR(s.x + k.x, all.x, 1e-4f * all.x) << i;
@@ -629,7 +631,8 @@ TEST(Sampling, AMapsSunIsItsCompactBrightPartAndSampledOverAllItLights) {
   double quad = 0.0;
   for (int y = 0; y < 1024; ++y)
     for (int x = 0; x < 2048; ++x) {
-      const Vec3 d = glm::normalize(toWorld * Environment::uvToDirection(Vec2((x + 0.5f) / 2048, (y + 0.5f) / 1024)));
+      const Vec3 d =
+          glm::normalize(toWorld * Environment::uvToDirection(Vec2((x + 0.5f) / 2048, (y + 0.5f) / 1024)));
       const double omega = (2 * M_PI / 2048) * (std::cos(M_PI * y / 1024) - std::cos(M_PI * (y + 1) / 1024));
       quad += env.sunRadiance(d).x * std::max(0.0f, glm::dot(n, d)) * omega;
     }

@@ -14,7 +14,7 @@ namespace {
 struct Shot {
   std::set<float> diffuseValues;  // distinct values of the direct (Lambert) term on the sphere
   float peakSpecular = 0.0f;
-  float maxStep = 0.0f;            // largest jump of the direct term between neighbours
+  float maxStep = 0.0f;  // largest jump of the direct term between neighbours
 };
 
 Shot render(ShadingModel model) {
@@ -59,10 +59,11 @@ Shot render(ShadingModel model) {
 TEST(ShadingModels, FlatGouraudAndPhongDifferAsTheTextSays) {
   const Shot flat = render(ShadingModel::Flat), gouraud = render(ShadingModel::Gouraud),
              phong = render(ShadingModel::Phong);
-  std::printf("distinct: flat %zu gouraud %zu phong %zu; max step flat %.3g gouraud %.3g; peak specular "
-              "gouraud %.3g phong %.3g\n",
-              flat.diffuseValues.size(), gouraud.diffuseValues.size(), phong.diffuseValues.size(), flat.maxStep,
-              gouraud.maxStep, gouraud.peakSpecular, phong.peakSpecular);
+  std::printf(
+      "distinct: flat %zu gouraud %zu phong %zu; max step flat %.3g gouraud %.3g; peak specular "
+      "gouraud %.3g phong %.3g\n",
+      flat.diffuseValues.size(), gouraud.diffuseValues.size(), phong.diffuseValues.size(), flat.maxStep,
+      gouraud.maxStep, gouraud.peakSpecular, phong.peakSpecular);
   // Flat: one value per facet (a directional lamp: the Lambert term is constant on a
   // plane), so few distinct values and visible steps between facets.
   EXPECT_LE(flat.diffuseValues.size(), 40u);

@@ -67,8 +67,7 @@ TEST(Whitted, BlinnPhongRawMatchesFormulaAtChosenAngles) {
   const double nh = std::cos(glm::radians(10.0));
   EXPECT_NEAR(m.specularCos(n, wo, wi).x, 0.6 * std::pow(nh, 20.0) / M_PI, 1e-6);
   m.phongNorm = PhongNorm::Energy;
-  EXPECT_NEAR(m.specularCos(n, wo, wi).x, 0.6 * 28.0 / (8 * M_PI) * std::pow(nh, 20.0) * std::cos(ti),
-              1e-6);
+  EXPECT_NEAR(m.specularCos(n, wo, wi).x, 0.6 * 28.0 / (8 * M_PI) * std::pow(nh, 20.0) * std::cos(ti), 1e-6);
   // Below the surface on either side: nothing.
   EXPECT_EQ(m.specularCos(n, wo, Vec3(wi.x, 0, -wi.z)).x, 0.0f);
   EXPECT_EQ(m.specularCos(n, Vec3(wo.x, 0, -wo.z), wi).x, 0.0f);

@@ -295,7 +295,8 @@ std::shared_ptr<const VertexGather> gatherAtVertices(const PreparedScene& scene,
   ho.softLamps = options.softLamps;
   const HybridIntegrator integ(scene, &solution, ho);
   std::vector<Rgb> values(points * 2, Rgb(0.0f));
-  std::vector<float> variance(points * 2, 0.0f);  // of a leaf side's mean (luminance; 0 for the fans)
+  // Of each side's estimate (luminance; -1: not gathered), for the fit and the shrinkage.
+  std::vector<float> variance(points * 2, -1.0f);
   std::vector<RayCounters> counters(points);
   StageProgress progress(context.observer, "vertex gather", points);
   // A fan gathers at one point; a leaf over its whole area (each ray from its own point,
@@ -334,18 +335,16 @@ std::shared_ptr<const VertexGather> gatherAtVertices(const PreparedScene& scene,
           l = integ.gatherExactDirect(spawnRay(at, wi), scene.cameraFootprint, sampler, counters[i]);
         // Lamps in mirrors (L S+ D), which the gather rays leave out: once at a fan's point,
         // at every ray's point over a leaf.
-        if (!isFan) {
+        if (!isFan)
           l += integ.mirrorImageIrradiance(at, ns, sampler, counters[i]) * kInvPi;
-          sumL += luminance(l), sumL2 += double(luminance(l)) * luminance(l);
-        } else if (r + 1 == n) {
+        else if (r + 1 == n)
           mirrored = integ.mirrorImageIrradiance(at, ns, sampler, counters[i]);
-        }
+        sumL += luminance(l), sumL2 += double(luminance(l)) * luminance(l);
         sum += l;
       }
       values[i * 2 + static_cast<size_t>(side)] = sum / static_cast<float>(n) + mirrored * kInvPi;
-      if (!isFan && n > 1)
-        variance[i * 2 + static_cast<size_t>(side)] =
-            static_cast<float>(std::max(0.0, (sumL2 - sumL * sumL / n) / (double(n) - 1.0)) / n);
+      variance[i * 2 + static_cast<size_t>(side)] =
+          n > 1 ? static_cast<float>(std::max(0.0, (sumL2 - sumL * sumL / n) / (double(n) - 1.0)) / n) : 0.0f;
     }
     progress.advance();
   };
@@ -358,9 +357,14 @@ std::shared_ptr<const VertexGather> gatherAtVertices(const PreparedScene& scene,
   for (const RayCounters& c : counters) st.rays += c.reflection, st.shadowRays += c.shadow;
   std::vector<Rgb> means(values.begin() + static_cast<std::ptrdiff_t>(fans.size() * 2), values.end());
   values.resize(fans.size() * 2);
-  variance.erase(variance.begin(), variance.begin() + static_cast<std::ptrdiff_t>(fans.size() * 2));
-  // The means are shrunk toward their corners by their own noise there (VertexGather).
-  return std::make_shared<const VertexGather>(solution, std::move(values), std::move(means), st, variance);
+  std::vector<float> meanVariance(variance.begin() + static_cast<std::ptrdiff_t>(fans.size() * 2),
+                                  variance.end());
+  variance.resize(fans.size() * 2);
+  if (!options.fitCorners) variance.clear();
+  // The fans fitted to both gathers, then the means shrunk toward their corners by their
+  // own noise (VertexGather).
+  return std::make_shared<const VertexGather>(solution, std::move(values), std::move(means), st, meanVariance,
+                                              variance);
 }
 
 void HybridIntegrator::sample(const Ray& cameraRay, const PixelFootprint& footprint, PixelSampler& sampler,

@@ -71,6 +71,9 @@ struct VertexGatherOptions {
   /// bubble (VertexGather): about twice the points, and each element's mean right where
   /// its corners are darker or brighter than its middle.
   bool leafMeans = true;
+  /// With the leaves' means: fit the fans' values to both gathers (VertexGather's
+  /// constructor), so that a corner follows the means around it as well as its own point.
+  bool fitCorners = true;
   LampSet softLamps;  ///< HybridOptions::softLamps: the gather rays count these lamps' emission
 };
 /// Runs in `context`'s arena; progress ("vertex gather") and cancellation through its

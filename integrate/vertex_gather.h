@@ -45,9 +45,17 @@ class VertexGather {
   /// shrinkage), so that a difference that is only the mean's noise does not show as a
   /// blot per element. leafMeans() are the shrunk means. Throws Error for other sizes.
   /// The solution is read, not kept (a gather may outlive it).
+  ///
+  /// `fanVariances` (empty, or one per fan side) with `meanVariances`: the fans' values
+  /// are fitted to both gathers before the bubbles are set, weighted least squares on
+  /// (x_f - P_f)^2 / var_f and (c_l - M_l)^2 / var_l, c_l the mean of leaf l's corners: a
+  /// corner then also follows the means of the leaves around it, which have more rays
+  /// than its own point, so its noise no longer shows as each leaf's bubble (facets on
+  /// long leaves) and the bubbles keep only what the linear field cannot. A negative
+  /// variance marks a side that was not gathered. values() are the fitted values.
   VertexGather(const RadiositySolution& solution, std::vector<Rgb> perFanSide,
                std::vector<Rgb> leafMeans = {}, VertexGatherStats stats = {},
-               const std::vector<float>& meanVariances = {});
+               const std::vector<float>& meanVariances = {}, const std::vector<float>& fanVariances = {});
 
   /// The gathered value at `at` (a place in the solution it was made for): Gouraud with
   /// the bubble, or flat (the leaf's mean). False off the solution.

@@ -115,6 +115,12 @@ class RadiositySolution {
   /// interpolated: index (2 node + side) 3 + corner, zero off the leaves. The final
   /// gather at the vertices (integrate/vertex_gather.h) keeps its values this way.
   std::vector<Rgb> spreadToCorners(const std::vector<Rgb>& perFanSide) const;
+  /// The fan whose value a leaf's corner k (0..2) takes before T-vertices are
+  /// interpolated (spreadToCorners); -1 when it has none or `leaf` is not a leaf.
+  int32_t cornerFan(int32_t leaf, int k) const {
+    const size_t i = static_cast<size_t>(leaf) * 3 + static_cast<size_t>(k);
+    return i < mCornerFan.size() ? mCornerFan[i] : -1;
+  }
   /// Gouraud weights of the leaf's corners at input-triangle barycentrics b (clamped
   /// to the leaf, summing to 1).
   Vec3 cornerWeights(int32_t leaf, const Vec2& b) const;

@@ -4,6 +4,8 @@
 // gather file is refused with its exact message.
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <fstream>
 
@@ -16,6 +18,7 @@
 #include "radray/radray.h"
 #include "radray/session.h"
 #include "raytrace/integrator.h"
+#include "raytrace/sampler.h"
 
 namespace radray {
 namespace {
@@ -149,6 +152,56 @@ TEST(VertexGather, TheBubbleKeepsEachLeafsMeanAndItsEdges) {
   EXPECT_EQ(
       errorOf([&] { VertexGather(sol, std::vector<Rgb>(sol.fans().size() * 2), std::vector<Rgb>(4)); }),
       "VertexGather: 4 leaf means for " + std::to_string(sol.leaves().size()) + " leaves (two sides each)");
+}
+
+TEST(VertexGather, TheFitFollowsTheLeavesMeans) {
+  // A linear field f over the Cornell box's solution: each fan's point value P is f at
+  // its vertex, each leaf's mean M the mean of f at its corners (a linear field's mean).
+  const Cornell c(200);
+  const RadiositySolution& sol = *c.solution;
+  const auto& fans = sol.fans();
+  const auto& leaves = sol.leaves();
+  auto f = [](const Vec3& p) { return 1.0f + 0.3f * p.x + 0.2f * p.y + 0.1f * p.z; };
+  std::vector<Rgb> exact(fans.size() * 2), means(leaves.size() * 2);
+  for (size_t i = 0; i < fans.size(); ++i) exact[i * 2] = exact[i * 2 + 1] = Rgb(f(fans[i].p));
+  for (size_t i = 0; i < leaves.size(); ++i) {
+    float m = 0.0f;
+    for (int k = 0; k < 3; ++k) m += f(fans[static_cast<size_t>(sol.cornerFan(leaves[i], k))].p) / 3.0f;
+    means[i * 2] = means[i * 2 + 1] = Rgb(m);
+  }
+  // Consistent data is its own fit: the values come back as given.
+  const VertexGather same(sol, exact, means, {}, std::vector<float>(means.size(), 1.0f),
+                          std::vector<float>(exact.size(), 1.0f));
+  float worst = 0.0f;
+  for (size_t i = 0; i < exact.size(); ++i)
+    worst = std::max(worst, std::abs(same.values()[i].y - exact[i].y) / exact[i].y);
+  EXPECT_LT(worst, 1e-5f);
+  // Points with noise of variance 1/12 (uniform in +-0.5), means nearly exact: the fitted
+  // values follow the means and keep a fraction of the points' noise (measured: RMS
+  // 0.418 of it at 200 elements, where a wall has about as many leaves as corners: the
+  // rest lies where the leaves' means cannot tell corners apart).
+  std::vector<Rgb> noisy(exact.size());
+  double noise2 = 0.0;
+  for (size_t i = 0; i < exact.size(); ++i) {
+    const float u = static_cast<float>(hashCombine(i / 2, 0x5eed) >> 40) / float(1 << 24) - 0.5f;
+    noisy[i] = exact[i] + Rgb(u);
+    noise2 += double(u) * u;
+  }
+  const VertexGather fit(sol, noisy, means, {}, std::vector<float>(means.size(), 1e-6f),
+                         std::vector<float>(exact.size(), 1.0f / 12.0f));
+  double err2 = 0.0;
+  for (size_t i = 0; i < exact.size(); ++i) err2 += std::pow(double(fit.values()[i].y - exact[i].y), 2.0);
+  const double ratio = std::sqrt(err2 / noise2);
+  std::printf("fitted RMS error / the points' noise: %.4f\n", ratio);
+  EXPECT_LT(ratio, 0.45);
+  // Without the fan variances (or a side not gathered: variance -1) there is no fit.
+  const VertexGather unfitted(sol, noisy, means, {}, std::vector<float>(means.size(), 1e-6f));
+  EXPECT_EQ(std::memcmp(unfitted.values().data(), noisy.data(), noisy.size() * sizeof(Rgb)), 0);
+  EXPECT_EQ(errorOf([&] {
+              VertexGather(sol, noisy, means, {}, std::vector<float>(means.size(), 1.0f),
+                           std::vector<float>(3));
+            }),
+            "VertexGather: 3 variances for " + std::to_string(exact.size()) + " fan sides");
 }
 
 TEST(VertexGather, LoadedGatherRendersTheSameImage) {

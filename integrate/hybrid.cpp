@@ -227,6 +227,121 @@ Rgb HybridIntegrator::gatherHere(const SurfacePoint& sp, const Vec3& n, const Ve
   return sum / static_cast<float>(rays) + mirrorImageIrradiance(sp, n, sampler, counters) * kInvPi;
 }
 
+namespace {
+
+/// The gathered values' differences from the solution, smoothed (gatherAtVertices): R = G
+/// - S per fan side and leaf side, S the solution's own value at the same place in the
+/// gather's units, (B - direct - emitted) / (pi rho) (fans: Gouraud at their point;
+/// leaves: the mean of their Gouraud corners, so that S alone is the solution's own
+/// display). R is averaged over each estimate's neighbours on the same side (a fan: the
+/// fans of the leaves around it; a leaf: the leaves that share a corner fan with it): the
+/// rays' noise is independent from point to point and averages away, what the solution
+/// misses over a region (a wall 1 % too dark, a darker corner) is shared by the neighbours
+/// and stays. What the average leaves, r = R - mean, is kept in part, max(0, 1 - n / r^2)
+/// of it, n the noise expected there: the shape's pooled relative noise (sum of the
+/// variances over sum of S^2, per shape and kind) times S^2, so a sharp difference that
+/// the noise cannot explain (a contact line's dark rim) survives. `values` and
+/// `variances` (index 2 point + side; points 0 .. fans - 1 the fans, then the leaves; a
+/// negative variance: not gathered) are replaced.
+void smoothTowardSolution(const PreparedScene& scene, const RadiositySolution& solution, size_t fanCount,
+                          const RenderContext& context, std::vector<Rgb>& values,
+                          std::vector<float>& variances) {
+  const auto& fans = solution.fans();
+  const auto& leaves = solution.leaves();
+  const ElementMesh& mesh = solution.mesh();
+  const size_t points = values.size() / 2;
+  auto elementOf = [&](size_t i) { return i < fanCount ? fans[i].element : leaves[i - fanCount]; };
+  // S, or -1 where there is none (off the solution, a black channel).
+  std::vector<Rgb> solved(points * 2, Rgb(-1.0f));
+  context.arena.run([&] {
+    tbb::parallel_for(size_t(0), points, [&](size_t i) {
+      const ElementNode& el = mesh.node(elementOf(i));
+      const Rgb rho = scene.meanAlbedo(el.shape, el.prim, el.bary);
+      if (!(rho.x > 1e-6f && rho.y > 1e-6f && rho.z > 1e-6f)) return;
+      SolutionPoint at;
+      if (i < fanCount) {
+        at = solution.place(scene.surfacePoint(el.shape, el.prim, fans[i].insideBary));
+      } else {
+        at.leaf = elementOf(i);
+        at.w = Vec3(1.0f / 3.0f);
+      }
+      if (at.leaf == kNoNode) return;
+      for (int side = 0; side < 2; ++side) {
+        if (variances[i * 2 + static_cast<size_t>(side)] < 0.0f) continue;
+        const SideValues v = solution.at(at, side == 0, Shading::Gouraud);
+        solved[i * 2 + static_cast<size_t>(side)] =
+            glm::max(v.total - v.direct - v.emitted, Rgb(0.0f)) * kInvPi / rho;
+      }
+    });
+  });
+  auto usable = [&](size_t k) { return variances[k] >= 0.0f && solved[k].x >= 0.0f; };
+  // The pooled relative noise per shape and kind.
+  const size_t groups = scene.shapes.size() * 2;
+  auto groupOf = [&](size_t i) { return size_t(mesh.node(elementOf(i)).shape) * 2 + (i < fanCount ? 0 : 1); };
+  std::vector<double> sumS2(groups, 0.0), sumVar(groups, 0.0);
+  for (size_t k = 0; k < points * 2; ++k)
+    if (usable(k)) {
+      const double sl = luminance(solved[k]);
+      sumS2[groupOf(k / 2)] += sl * sl, sumVar[groupOf(k / 2)] += variances[k];
+    }
+  std::vector<uint32_t> fanLeafStart(fans.size() + 1, 0), fanLeaves;  // the leaves around each fan
+  for (size_t l = 0; l < leaves.size(); ++l)
+    for (int c = 0; c < 3; ++c)
+      if (const int32_t f = solution.cornerFan(leaves[l], c); f >= 0) ++fanLeafStart[size_t(f) + 1];
+  for (size_t f = 0; f < fans.size(); ++f) fanLeafStart[f + 1] += fanLeafStart[f];
+  fanLeaves.resize(fanLeafStart.back());
+  {
+    std::vector<uint32_t> fill(fanLeafStart.begin(), fanLeafStart.end() - 1);
+    for (size_t l = 0; l < leaves.size(); ++l)
+      for (int c = 0; c < 3; ++c)
+        if (const int32_t f = solution.cornerFan(leaves[l], c); f >= 0)
+          fanLeaves[fill[size_t(f)]++] = static_cast<uint32_t>(l);
+  }
+  std::vector<Rgb> outValues(values);
+  std::vector<float> outVariances(variances);
+  context.arena.run([&] {
+    tbb::parallel_for(size_t(0), points, [&](size_t i) {
+      for (int side = 0; side < 2; ++side) {
+        const size_t k = i * 2 + static_cast<size_t>(side);
+        if (!usable(k)) continue;
+        Rgb sum(0.0f);
+        double var = 0.0;
+        int n = 0;
+        auto add = [&](size_t j) {
+          const size_t kj = j * 2 + static_cast<size_t>(side);
+          if (usable(kj)) sum += values[kj] - solved[kj], var += variances[kj], ++n;
+        };
+        add(i);
+        if (i < fanCount) {
+          for (uint32_t e = fanLeafStart[i]; e < fanLeafStart[i + 1]; ++e)
+            for (int c = 0; c < 3; ++c)
+              if (const int32_t f = solution.cornerFan(leaves[fanLeaves[e]], c); f >= 0 && size_t(f) != i)
+                add(size_t(f));
+        } else {
+          const size_t l = i - fanCount;
+          for (int c = 0; c < 3; ++c)
+            if (const int32_t f = solution.cornerFan(leaves[l], c); f >= 0)
+              for (uint32_t e = fanLeafStart[size_t(f)]; e < fanLeafStart[size_t(f) + 1]; ++e)
+                if (fanLeaves[e] != l) add(fanCount + fanLeaves[e]);
+        }
+        const Rgb mean = sum / float(n);
+        const Rgb rest = values[k] - solved[k] - mean;
+        const size_t g = groupOf(i);
+        const double sl = luminance(solved[k]);
+        const double noise = sumS2[g] > 0.0 ? sumVar[g] / sumS2[g] * sl * sl : double(variances[k]);
+        const double d = luminance(rest);
+        const double keep = d * d > noise ? 1.0 - noise / (d * d) : 0.0;
+        outValues[k] = glm::max(solved[k] + mean + static_cast<float>(keep) * rest, Rgb(0.0f));
+        outVariances[k] = static_cast<float>(var / (double(n) * n) + keep * keep * noise);
+      }
+    });
+  });
+  values = std::move(outValues);
+  variances = std::move(outVariances);
+}
+
+}  // namespace
+
 std::shared_ptr<const VertexGather> gatherAtVertices(const PreparedScene& scene,
                                                      const RadiositySolution& solution,
                                                      const VertexGatherOptions& options,
@@ -301,7 +416,8 @@ std::shared_ptr<const VertexGather> gatherAtVertices(const PreparedScene& scene,
   StageProgress progress(context.observer, "vertex gather", points);
   // A fan gathers at one point; a leaf over its whole area (each ray from its own point,
   // uniform over the leaf, stratified with the directions): the leaf's mean.
-  auto gatherPoint = [&](size_t i) {
+  std::vector<float> repeated(points * 2, -1.0f);  // a second estimate's luminance (calibration)
+  auto gatherPoint = [&](size_t i, bool repeat) {
     const bool isFan = i < fans.size();
     const ElementNode& el = mesh.node(isFan ? fans[i].element : leaves[i - fans.size()]);
     const SurfacePoint fanPoint =
@@ -311,8 +427,9 @@ std::shared_ptr<const VertexGather> gatherAtVertices(const PreparedScene& scene,
       if (!wanted[i * 2 + static_cast<size_t>(side)]) continue;
       const Vec3 ng = side == 0 ? front : -front;
       // The fans' streams as before the leaves' means existed; the leaves' their own.
-      const uint64_t stream = isFan ? hashCombine(i, static_cast<uint64_t>(side) + 0x9a7e)
-                                    : hashCombine(i - fans.size(), static_cast<uint64_t>(side) + 0xce27);
+      uint64_t stream = isFan ? hashCombine(i, static_cast<uint64_t>(side) + 0x9a7e)
+                              : hashCombine(i - fans.size(), static_cast<uint64_t>(side) + 0xce27);
+      if (repeat) stream = hashCombine(stream, 0x7e9ea7);
       const uint32_t n = isFan ? rays : leafRays[i - fans.size()];
       PixelSampler sampler(options.seed, stream, n);
       Rgb sum(0.0f), mirrored(0.0f);
@@ -342,19 +459,50 @@ std::shared_ptr<const VertexGather> gatherAtVertices(const PreparedScene& scene,
         sumL += luminance(l), sumL2 += double(luminance(l)) * luminance(l);
         sum += l;
       }
+      if (repeat) {
+        repeated[i * 2 + static_cast<size_t>(side)] =
+            luminance(sum / static_cast<float>(n) + mirrored * kInvPi);
+        continue;
+      }
       values[i * 2 + static_cast<size_t>(side)] = sum / static_cast<float>(n) + mirrored * kInvPi;
       variance[i * 2 + static_cast<size_t>(side)] =
           n > 1 ? static_cast<float>(std::max(0.0, (sumL2 - sumL * sumL / n) / (double(n) - 1.0)) / n) : 0.0f;
     }
-    progress.advance();
+    if (!repeat) progress.advance();
   };
-  context.arena.run([&] { tbb::parallel_for(size_t(0), points, gatherPoint); });
+  context.arena.run([&] { tbb::parallel_for(size_t(0), points, [&](size_t i) { gatherPoint(i, false); }); });
+  // The estimates' real noise: every 16th point gathered again with other rays. Their
+  // squared difference / 2 against the variance the rays state (their variance / n)
+  // gives, per kind (fans, leaves), how much the stratified directions lower it (the
+  // Cornell box's 256-ray fans: to about a tenth; the classroom's 16-ray fans: not at
+  // all). The variances are scaled by it, never up.
+  const bool smooth = options.leafMeans && options.smoothTowardSolution;
+  if (smooth || options.fitCorners) {
+    std::vector<size_t> again;
+    for (size_t i = 7; i < points; i += 16) again.push_back(i);
+    context.arena.run(
+        [&] { tbb::parallel_for(size_t(0), again.size(), [&](size_t j) { gatherPoint(again[j], true); }); });
+    double actual[2] = {0.0, 0.0}, stated[2] = {0.0, 0.0}, scale[2] = {1.0, 1.0};
+    for (size_t i : again)
+      for (int side = 0; side < 2; ++side) {
+        const size_t k = i * 2 + static_cast<size_t>(side);
+        if (variance[k] < 0.0f || repeated[k] < 0.0f) continue;
+        const double d = luminance(values[k]) - repeated[k];
+        actual[i < fans.size() ? 0 : 1] += d * d / 2.0, stated[i < fans.size() ? 0 : 1] += variance[k];
+      }
+    for (int kind = 0; kind < 2; ++kind)
+      if (stated[kind] > 0.0 && actual[kind] > 0.0) scale[kind] = std::min(1.0, actual[kind] / stated[kind]);
+    for (size_t k = 0; k < points * 2; ++k)
+      if (variance[k] > 0.0f) variance[k] *= static_cast<float>(scale[k / 2 < fans.size() ? 0 : 1]);
+    st.noiseScaleFans = static_cast<float>(scale[0]), st.noiseScaleLeaves = static_cast<float>(scale[1]);
+  }
   st.points = fanCount;
   st.leafSides = count - fanCount;
   for (size_t l = 0; l < leafRays.size(); ++l)
     for (int side = 0; side < 2; ++side)
       st.leafRays += wanted[(fans.size() + l) * 2 + side] ? leafRays[l] : 0;
   for (const RayCounters& c : counters) st.rays += c.reflection, st.shadowRays += c.shadow;
+  if (smooth) smoothTowardSolution(scene, solution, fans.size(), context, values, variance);
   std::vector<Rgb> means(values.begin() + static_cast<std::ptrdiff_t>(fans.size() * 2), values.end());
   values.resize(fans.size() * 2);
   std::vector<float> meanVariance(variance.begin() + static_cast<std::ptrdiff_t>(fans.size() * 2),

@@ -74,6 +74,10 @@ struct VertexGatherOptions {
   /// With the leaves' means: fit the fans' values to both gathers (VertexGather's
   /// constructor), so that a corner follows the means around it as well as its own point.
   bool fitCorners = true;
+  /// With the leaves' means: smooth the gathered values' differences from the solution
+  /// over each point's neighbours, keeping what the noise cannot explain (docs/hybrid.md,
+  /// "The gather's noise"), so that where the solution is right the rays' noise goes.
+  bool smoothTowardSolution = true;
   LampSet softLamps;  ///< HybridOptions::softLamps: the gather rays count these lamps' emission
 };
 /// Runs in `context`'s arena; progress ("vertex gather") and cancellation through its

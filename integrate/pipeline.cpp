@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <functional>
 
 #include "core/scene_desc.h"
@@ -170,6 +171,10 @@ HybridOptions prepareHybridInputs(const MethodContext& c) {
     c.stats.add("vertex_gather.leaf_sides", st.leafSides);
     c.stats.add("vertex_gather.leaf_rays", st.leafRays);
     c.stats.add("vertex_gather.rays_per_point", st.raysPerPoint);
+    c.stats.add("vertex_gather.noise_scale_fans_ppm",
+                static_cast<uint64_t>(std::lround(st.noiseScaleFans * 1e6)));
+    c.stats.add("vertex_gather.noise_scale_leaves_ppm",
+                static_cast<uint64_t>(std::lround(st.noiseScaleLeaves * 1e6)));
     c.stats.add("rays.vertex_gather", st.rays);
     c.stats.add("rays.vertex_gather_shadow", st.shadowRays);
   }

@@ -20,6 +20,9 @@ struct VertexGatherStats {
   uint32_t raysPerPoint = 0;
   uint64_t rays = 0;  ///< gather rays
   uint64_t shadowRays = 0;
+  /// The estimates' measured noise over what their rays' variance / n states, fans and
+  /// leaves (a repeat gather at every 16th point; 1: not measured). Not saved in the file.
+  float noiseScaleFans = 1.0f, noiseScaleLeaves = 1.0f;
 };
 
 /// A 64-bit fingerprint of a finalized solution: its scene hash, mesh size, fans and

@@ -204,6 +204,42 @@ TEST(VertexGather, TheFitFollowsTheLeavesMeans) {
             "VertexGather: 3 variances for " + std::to_string(exact.size()) + " fan sides");
 }
 
+TEST(VertexGather, SmoothingTowardTheSolutionTakesTheNoiseOut) {
+  // The Cornell box's 200-element solution gathered with 16 rays a point, with and
+  // without the smoothing toward the solution, against a 1024-ray gather: the smoothed
+  // fan values are nearer (measured RMS relative error 0.112 against 0.153), and the
+  // repeat gather measures the stratified estimates' noise below what their rays state
+  // (measured 0.437 of it at the fans, 0.597 at the leaves).
+  const Cornell c(200);
+  const RadiositySolution& sol = *c.solution;
+  VertexGatherOptions dense = fewRays();
+  dense.rays = 1024;
+  dense.seed = 11;
+  const auto ref = gatherAtVertices(*c.scene, sol, dense);
+  auto error = [&](bool smooth) {
+    VertexGatherOptions o = fewRays();
+    o.smoothTowardSolution = smooth;
+    const auto g = gatherAtVertices(*c.scene, sol, o);
+    double e2 = 0.0, r2 = 0.0;
+    for (size_t i = 0; i < g->values().size(); ++i) {
+      const double r = luminance(ref->values()[i]);
+      if (!(r > 0.0)) continue;
+      e2 += std::pow(luminance(g->values()[i]) - r, 2.0), r2 += r * r;
+    }
+    std::printf("smoothing %s: RMS error %.4f of the 1024-ray gather; noise scale fans %.3f leaves %.3f\n",
+                smooth ? "on" : "off", std::sqrt(e2 / r2), g->stats().noiseScaleFans,
+                g->stats().noiseScaleLeaves);
+    return std::sqrt(e2 / r2);
+  };
+  const double off = error(false), on = error(true);
+  EXPECT_LT(on, 0.8 * off);
+  const auto g = gatherAtVertices(*c.scene, sol, fewRays());
+  EXPECT_GT(g->stats().noiseScaleFans, 0.2f);
+  EXPECT_LT(g->stats().noiseScaleFans, 0.7f);
+  EXPECT_GT(g->stats().noiseScaleLeaves, 0.3f);
+  EXPECT_LT(g->stats().noiseScaleLeaves, 0.8f);
+}
+
 TEST(VertexGather, LoadedGatherRendersTheSameImage) {
   const test::TempDir dir("vertex-gather");
   const Cornell c(200);

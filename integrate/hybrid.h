@@ -6,8 +6,8 @@
 
 #include "integrate/lamp_visibility.h"
 #include "integrate/vertex_gather.h"
-#include "radiosity/form_factor.h"
 #include "radiosity/solution.h"
+#include "radiosity/specular_images.h"
 #include "radray/observer.h"
 #include "raytrace/direct.h"
 #include "raytrace/integrator.h"

@@ -15,6 +15,7 @@
 #include "radiosity/element_mesh.h"
 #include "radiosity/form_factor.h"
 #include "radiosity/solver_common.h"
+#include "radiosity/specular_images.h"
 #include "raytrace/direct.h"
 #include "raytrace/lights.h"
 #include "raytrace/sampler.h"

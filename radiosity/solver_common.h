@@ -12,8 +12,8 @@
 
 #include "core/progress.h"
 #include "radiosity/element_mesh.h"
-#include "radiosity/form_factor.h"
 #include "radiosity/radiosity.h"
+#include "radiosity/specular_images.h"
 #include "raytrace/sampler.h"
 
 namespace radray::detail {

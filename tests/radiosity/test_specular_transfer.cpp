@@ -12,6 +12,7 @@
 
 #include "radiosity/form_factor.h"
 #include "radiosity/radiosity.h"
+#include "radiosity/specular_images.h"
 #include "tests/raytrace/scene_builder.h"
 
 namespace radray {

@@ -119,6 +119,7 @@ class RadiositySolution {
   /// to the leaf, summing to 1).
   Vec3 cornerWeights(int32_t leaf, const Vec2& b) const;
 
+  // The solution file (solution_file.cpp: the format, its version and its checks).
   /// Writes a versioned binary file atomically (temporary name, then rename).
   /// Throws Error when the file cannot be written.
   void save(const std::string& path) const;

@@ -149,6 +149,49 @@ bool lineMeetsTriangle(const DVec3& o, const DVec3& d, const DVec3& a, const DVe
 
 }  // namespace
 
+LampPart lampOnSide(const ElementNode& el, const LampShape& lamp, double sign, double tol, LampShape& out) {
+  const std::vector<std::array<DVec3, 3>>& lampTris = lamp.tris;
+  const DVec3 n(el.n), e0(el.p[0]);
+  if (lamp.hasPlane) {
+    double lo = INFINITY, hi = -INFINITY;
+    for (int k = 0; k < 3; ++k) {
+      const double h = glm::dot(lamp.normal, DVec3(el.p[k])) - lamp.offset;
+      lo = std::min(lo, h);
+      hi = std::max(hi, h);
+    }
+    const bool lit = lo > tol || (lamp.twoSided && hi < -tol);
+    if (!lit) return !lamp.twoSided && hi <= 0.0 ? LampPart::None : LampPart::Unknown;
+  }
+  out = LampShape{};
+  out.hasPlane = lamp.hasPlane;
+  out.normal = lamp.normal;
+  out.offset = lamp.offset;
+  out.twoSided = lamp.twoSided;
+  out.shape = lamp.shape;
+  // Keep s < -tol for the plane -sign (n . p - n . e0): strictly on that side.
+  const Plane away{-sign * n, -sign * glm::dot(n, e0)};
+  if (lampTris.empty()) {  // a point: kept or not
+    for (const DVec3& p : lamp.points)
+      if (away.at(p) < -tol) out.points.push_back(p);
+    out.edges = lamp.edges;
+    if (out.points.size() != lamp.points.size())
+      return out.points.empty() ? LampPart::None : LampPart::Unknown;
+    return LampPart::Some;
+  }
+  Poly3 tri, clipped;
+  for (const std::array<DVec3, 3>& t : lampTris) {
+    tri.n = 0;
+    for (const DVec3& v : t) tri.push(v);
+    clip3(tri, away, clipped, tol);
+    for (int k = 0; k < clipped.n; ++k) {
+      const DVec3& c = clipped.p[k];
+      out.edges.emplace_back(c, clipped.p[k + 1 < clipped.n ? k + 1 : 0]);
+      if (std::find(out.points.begin(), out.points.end(), c) == out.points.end()) out.points.push_back(c);
+    }
+  }
+  return out.points.size() >= 3 ? LampPart::Some : LampPart::None;
+}
+
 Shaft makeShaft(const ElementNode& el, const LampShape& lamp, double sign, bool elementSideOfLamp) {
   Shaft s;
   std::vector<DVec3> hull(lamp.points);

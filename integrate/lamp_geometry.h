@@ -148,6 +148,19 @@ struct PieceList {
   }
 };
 
+/// What of a lamp lies strictly on one side of an element's plane (lampOnSide).
+enum class LampPart : uint8_t {
+  None,     ///< nothing (or the element is behind a one-sided lamp)
+  Unknown,  ///< the element straddles the lamp's plane (or lies on it), or only some of a point set is there
+  Some,     ///< some of it: the part is known
+};
+
+/// What of the lamp lies on side `sign` (+1 front, -1 back) of the element's plane, as
+/// the shaft sees it: the lamp's triangles clipped to that half-space (a point lamp's
+/// position, or the directional lamp's prism end, kept or not), set in `out` when the
+/// result is Some. `tol`: how far inside the half-space a point must be.
+LampPart lampOnSide(const ElementNode& el, const LampShape& lamp, double sign, double tol, LampShape& out);
+
 /// The shaft from side `sign` (+1 front, -1 back) of element `el` to `lamp` (its part on
 /// that side, lampOnSide): the hull's supporting planes, the slab between the element's
 /// and the lamp's planes (`elementSideOfLamp`: the element is on the lamp's normal side),

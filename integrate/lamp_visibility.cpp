@@ -16,54 +16,6 @@ using namespace lamp_geometry;  // the geometry kernel (lamp_geometry.h)
 
 namespace {
 
-/// What of the lamp lies on side `sign` (+1 front, -1 back) of the element's plane, as
-/// the shaft sees it: the lamp's triangles clipped to that half-space (a point lamp's
-/// position, or the directional lamp's prism end, kept or not). Returns Dark when
-/// nothing is there (or the element is behind a one-sided lamp), Sampled when the
-/// element straddles the lamp's plane (or lies on it), else Exact with `out` set.
-LampView lampOnSide(const ElementNode& el, const LampShape& lamp, double sign, double tol, LampShape& out) {
-  const std::vector<std::array<DVec3, 3>>& lampTris = lamp.tris;
-  const DVec3 n(el.n), e0(el.p[0]);
-  if (lamp.hasPlane) {
-    double lo = INFINITY, hi = -INFINITY;
-    for (int k = 0; k < 3; ++k) {
-      const double h = glm::dot(lamp.normal, DVec3(el.p[k])) - lamp.offset;
-      lo = std::min(lo, h);
-      hi = std::max(hi, h);
-    }
-    const bool lit = lo > tol || (lamp.twoSided && hi < -tol);
-    if (!lit) return !lamp.twoSided && hi <= 0.0 ? LampView::Dark : LampView::Sampled;
-  }
-  out = LampShape{};
-  out.hasPlane = lamp.hasPlane;
-  out.normal = lamp.normal;
-  out.offset = lamp.offset;
-  out.twoSided = lamp.twoSided;
-  out.shape = lamp.shape;
-  // Keep s < -tol for the plane -sign (n . p - n . e0): strictly on that side.
-  const Plane away{-sign * n, -sign * glm::dot(n, e0)};
-  if (lampTris.empty()) {  // a point: kept or not
-    for (const DVec3& p : lamp.points)
-      if (away.at(p) < -tol) out.points.push_back(p);
-    out.edges = lamp.edges;
-    if (out.points.size() != lamp.points.size())
-      return out.points.empty() ? LampView::Dark : LampView::Sampled;
-    return LampView::Exact;
-  }
-  Poly3 tri, clipped;
-  for (const std::array<DVec3, 3>& t : lampTris) {
-    tri.n = 0;
-    for (const DVec3& v : t) tri.push(v);
-    clip3(tri, away, clipped, tol);
-    for (int k = 0; k < clipped.n; ++k) {
-      const DVec3& c = clipped.p[k];
-      out.edges.emplace_back(c, clipped.p[k + 1 < clipped.n ? k + 1 : 0]);
-      if (std::find(out.points.begin(), out.points.end(), c) == out.points.end()) out.points.push_back(c);
-    }
-  }
-  return out.points.size() >= 3 ? LampView::Exact : LampView::Dark;
-}
-
 /// exactIrradiance's per-thread scratch: nothing large is built or copied per call.
 struct ClipScratch {
   PieceList bufA, bufB;
@@ -214,9 +166,10 @@ LampVisibility::LampVisibility(const PreparedScene& scene, const RadiositySoluti
             const DVec3 cr = glm::cross(DVec3(el.p[1]) - DVec3(el.p[0]), DVec3(el.p[2]) - DVec3(el.p[0]));
             if (!(glm::length(cr) > 1e-6 * edge2)) return below(candidates);
             LampShape part;
-            const LampView v = lampOnSide(el, *ls, sign, tol, part);
-            if (v == LampView::Dark) return setBelow(i, v);
-            if (v == LampView::Sampled) return below(candidates);
+            const LampPart onSide = lampOnSide(el, *ls, sign, tol, part);
+            if (onSide == LampPart::None) return setBelow(i, LampView::Dark);
+            if (onSide == LampPart::Unknown) return below(candidates);
+            const LampView v = LampView::Exact;
             bool elementSide = true;
             if (part.hasPlane) elementSide = glm::dot(part.normal, DVec3(el.p[0])) - part.offset > 0.0;
             const Shaft shaft = makeShaft(el, part, sign, elementSide);

@@ -8,9 +8,9 @@
 #include <cmath>
 #include <cstring>
 #include <list>
-#include <map>
-#include <string>
 #include <unordered_map>
+
+#include "core/hash.h"
 
 namespace radray {
 
@@ -36,6 +36,64 @@ struct Bounds {
            lo.z <= o.hi.z + eps && o.lo.z <= hi.z + eps;
   }
 };
+
+/// How two triangles' edges are taken to be one edge (buildShapeEdges).
+enum class EdgeMatch {
+  Index,     ///< the same two vertex indices: a vertex split for normals or uvs splits its edges
+  Position,  ///< the same two corner positions, bit for bit: split vertices still meet
+};
+
+/// The edges of one shape's triangles, each once, in the order they first appear
+/// (triangle by triangle, edge k from corner k to corner k + 1). Half-edge 3 t + k is
+/// triangle t's edge k.
+struct ShapeEdges {
+  static constexpr uint32_t kNone = ~0u;
+  struct Edge {
+    uint32_t first = kNone;   ///< the first half-edge along it (it runs the edge's way)
+    uint32_t second = kNone;  ///< the second, kNone when there is none
+    uint32_t count = 0;       ///< how many half-edges run along it (more than 2: not manifold)
+  };
+  std::vector<Edge> edges;
+  std::vector<uint32_t> edgeOf;  ///< per half-edge: its edge
+};
+
+ShapeEdges buildShapeEdges(const PreparedShape& sh, EdgeMatch match) {
+  // A corner's identity: its vertex index or, by position, the first vertex with the
+  // same position bits (hashed exactly: no tolerance, as equal bits are what meet).
+  std::vector<uint32_t> vertexId(sh.positions.size());
+  if (match == EdgeMatch::Index) {
+    for (uint32_t v = 0; v < vertexId.size(); ++v) vertexId[v] = v;
+  } else {
+    using Bits = std::array<uint32_t, 3>;
+    struct BitsHash {
+      size_t operator()(const Bits& b) const { return static_cast<size_t>(fnv1aOf(b)); }
+    };
+    std::unordered_map<Bits, uint32_t, BitsHash> firstAt;
+    firstAt.reserve(sh.positions.size());
+    for (uint32_t v = 0; v < vertexId.size(); ++v) {
+      Bits b;
+      std::memcpy(b.data(), &sh.positions[v], sizeof(Bits));
+      vertexId[v] = firstAt.emplace(b, v).first->second;
+    }
+  }
+  ShapeEdges out;
+  out.edgeOf.resize(sh.indices.size() * 3);
+  std::unordered_map<uint64_t, uint32_t> index;  // (smaller id, larger id) -> edge
+  index.reserve(sh.indices.size() * 2);
+  for (uint32_t t = 0; t < sh.indices.size(); ++t)
+    for (int k = 0; k < 3; ++k) {
+      const uint32_t a = vertexId[sh.indices[t][k]], b = vertexId[sh.indices[t][(k + 1) % 3]];
+      const uint64_t key = (uint64_t(std::min(a, b)) << 32) | std::max(a, b);
+      const uint32_t h = t * 3 + static_cast<uint32_t>(k);
+      const auto [it, fresh] = index.emplace(key, static_cast<uint32_t>(out.edges.size()));
+      if (fresh) out.edges.push_back({h, ShapeEdges::kNone, 0});
+      ShapeEdges::Edge& e = out.edges[it->second];
+      if (e.count == 1) e.second = h;
+      ++e.count;
+      out.edgeOf[h] = it->second;
+    }
+  return out;
+}
 
 /// Clips the barycentric segment a-b to b1 >= 0, b2 >= 0, b1 + b2 <= 1 (Liang-Barsky).
 bool clipToTriangle(glm::dvec2& a, glm::dvec2& b) {
@@ -163,29 +221,24 @@ std::vector<std::vector<std::vector<BarySegment>>> findContactSegments(const Pre
   };
 
   // Across each edge of a shape's triangle: the triangle on its other side (by position),
-  // -1 where there is none (an open mesh's outline), -2 where there are several.
+  // -1 where there is none (an open mesh's outline), -2 where there are several. By
+  // position, so a hovering face's outline runs where the mesh is open, not where its
+  // vertices are split. Of an edge with three or more triangles the second keeps the
+  // first as its neighbour and the others get -2: so it was before the two builders
+  // were one, and it stays (which faces are inside a hovering part, not which are lit).
   auto edgeNeighbours = [&](const PreparedShape& sh) {
+    const ShapeEdges se = buildShapeEdges(sh, EdgeMatch::Position);
     std::vector<int32_t> across(sh.indices.size() * 3, -1);
-    std::unordered_map<std::string, std::pair<uint32_t, int>> open;  // edge -> first (triangle, edge)
-    auto key = [&](uint32_t t, int k) {
-      Vec3 p = sh.positions[sh.indices[t][k]], q = sh.positions[sh.indices[t][(k + 1) % 3]];
-      if (std::memcmp(&q, &p, sizeof(Vec3)) < 0) std::swap(p, q);
-      std::string kk(2 * sizeof(Vec3), '\0');
-      std::memcpy(kk.data(), &p, sizeof(Vec3));
-      std::memcpy(kk.data() + sizeof(Vec3), &q, sizeof(Vec3));
-      return kk;
-    };
-    for (uint32_t t = 0; t < sh.indices.size(); ++t)
-      for (int k = 0; k < 3; ++k) {
-        const auto [it, first] = open.emplace(key(t, k), std::make_pair(t, k));
-        if (first) continue;
-        const auto [t0, k0] = it->second;
-        int32_t& a = across[size_t(t0) * 3 + size_t(k0)];
-        int32_t& b = across[size_t(t) * 3 + size_t(k)];
-        const bool many = a != -1;
-        a = many ? -2 : static_cast<int32_t>(t);
-        b = many ? -2 : static_cast<int32_t>(t0);
-      }
+    for (uint32_t h = 0; h < across.size(); ++h) {
+      const ShapeEdges::Edge& e = se.edges[se.edgeOf[h]];
+      if (e.count < 2) continue;
+      if (h == e.first)
+        across[h] = e.count == 2 ? static_cast<int32_t>(e.second / 3) : -2;
+      else if (h == e.second)
+        across[h] = static_cast<int32_t>(e.first / 3);
+      else
+        across[h] = -2;
+    }
     return across;
   };
 
@@ -338,7 +391,9 @@ std::vector<std::vector<std::vector<BarySegment>>> findShadowSegments(const Prep
   bool anySharp = false;
   for (const PointLight& l : scene.lights) anySharp = anySharp || maxComponent(l.intensity) > 0.0f;
   if (!anySharp) return out;
-  // Edges of every shape with their (one or two) faces, by vertex indices.
+  // Edges of every shape with their (one or two) faces, by vertex indices: an edge
+  // between vertices split for normals or uvs is a boundary edge, so a silhouette (an
+  // extra constraint only refines the mesh). Of three or more faces, the first two count.
   struct Edge {
     uint32_t shape, a, b;
     int32_t f0 = -1, f1 = -1;
@@ -346,19 +401,12 @@ std::vector<std::vector<std::vector<BarySegment>>> findShadowSegments(const Prep
   std::vector<Edge> edges;
   for (uint32_t u = 0; u < ns; ++u) {
     const PreparedShape& sh = scene.shapes[u];
-    std::map<std::pair<uint32_t, uint32_t>, size_t> index;
-    for (uint32_t t = 0; t < sh.indices.size(); ++t)
-      for (int k = 0; k < 3; ++k) {
-        const uint32_t a = sh.indices[t][k], b = sh.indices[t][(k + 1) % 3];
-        const auto key = std::make_pair(std::min(a, b), std::max(a, b));
-        auto it = index.find(key);
-        if (it == index.end()) {
-          index.emplace(key, edges.size());
-          edges.push_back({u, a, b, static_cast<int32_t>(t), -1});
-        } else if (edges[it->second].f1 < 0) {
-          edges[it->second].f1 = static_cast<int32_t>(t);
-        }
-      }
+    const ShapeEdges se = buildShapeEdges(sh, EdgeMatch::Index);
+    for (const ShapeEdges::Edge& e : se.edges) {
+      const uint32_t t = e.first / 3, k = e.first % 3;
+      edges.push_back({u, sh.indices[t][k], sh.indices[t][(k + 1) % 3], static_cast<int32_t>(t),
+                       e.second == ShapeEdges::kNone ? -1 : static_cast<int32_t>(e.second / 3)});
+    }
   }
   size_t receivers = 0;
   for (size_t s = 0; s < ns; ++s)

@@ -308,7 +308,8 @@ std::unique_ptr<PreparedScene> loadAndPrepare(const std::string& scenePath, cons
 
 std::unique_ptr<RadiositySolution> solveOrLoad(const PreparedScene& scene, const RenderOptions& options,
                                                uint64_t seed, Observer* observer, RunStats& stats,
-                                               bool forVertexGather = false) {
+                                               bool forVertexGather = false,
+                                               std::unique_ptr<RadiosityState>* keep = nullptr) {
   if (!options.solution.empty()) {
     const auto t0 = Clock::now();
     auto sol = RadiositySolution::load(options.solution, scene);
@@ -332,7 +333,7 @@ std::unique_ptr<RadiositySolution> solveOrLoad(const PreparedScene& scene, const
                         ? " (as asked)"
                         : fmt::format(" (the radiosity display's: {}, {:g})",
                                       RadiosityOptions{}.elementBudget, RadiosityOptions{}.bfEpsilon)));
-  return solveRadiosity(scene, ro, observer, stats);
+  return solveRadiosity(scene, ro, observer, stats, keep);
 }
 
 }  // namespace
@@ -425,8 +426,30 @@ StagedScene stageLoad(const std::string& scenePath, SceneDesc* given, const Rend
 }
 
 void stageSolveRadiosity(StagedScene& s, Observer* observer, RunStats& stats) {
-  if (s.solveWanted && !s.solution)
-    s.solution = solveOrLoad(*s.scene, s.options, s.job.seed, observer, stats, s.vertexGather);
+  if (!s.solveWanted || s.solution) return;
+  if (s.radiosityState && s.options.solution.empty()) {
+    s.solution = resolveRadiosity(*s.scene, *s.radiosityState, observer, stats);
+    return;
+  }
+  s.radiosityState.reset();
+  s.solution = solveOrLoad(*s.scene, s.options, s.job.seed, observer, stats, s.vertexGather,
+                           s.keepStateBytes > 0 && s.options.solution.empty() ? &s.radiosityState : nullptr);
+  if (!s.radiosityState) return;
+  // Kept or dropped before the method's set-up (the vertex gather) allocates its own.
+  const uint64_t bytes = s.radiosityState->bytes();
+  const std::string size =
+      fmt::format("{:.1f} MB ({} element nodes, {} element and {} cluster links)", double(bytes) / (1 << 20),
+                  s.radiosityState->elements(), s.radiosityState->links(), s.radiosityState->clusterLinks());
+  if (bytes <= s.keepStateBytes) {
+    stats.decisions.emplace_back("solver state", "modelled: kept for lamp edits: " + size);
+  } else {
+    stats.decisions.emplace_back("solver state",
+                                 fmt::format("skipped: {} is over the {:.0f} MB a session keeps unless asked "
+                                             "(SessionOptions::radiosity.keepSolverState): a lamp edit "
+                                             "solves afresh",
+                                             size, double(s.keepStateBytes) / (1 << 20)));
+    s.radiosityState.reset();
+  }
 }
 
 void stageSolve(StagedScene& s, Observer* observer, RunStats& stats) {

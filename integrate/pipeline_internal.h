@@ -42,6 +42,13 @@ struct StagedScene {
   /// options.vertexGatherFile); null for the other methods or without one.
   std::shared_ptr<const VertexGather> gather;
   std::unique_ptr<Integrator> integrator;  ///< null until stageSolve
+  /// Session only: keep the hierarchical solver's state after a solve when it holds at
+  /// most this many bytes (0: never; RadiosityState::bytes); dropped, the decision
+  /// "solver state" says so.
+  uint64_t keepStateBytes = 0;
+  /// The kept state (after a solve), or, set before stageSolve, the state to re-solve
+  /// from by linearity (resolveRadiosity: only the lamps' power changed).
+  std::unique_ptr<RadiosityState> radiosityState;
 };
 
 /// Checks the options, loads (or takes `given`) and prepares the scene, resolves the

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <limits>
 #include <mutex>
 
 #include "core/scene_desc.h"
@@ -217,6 +218,8 @@ struct Session::Impl {
   RunStats stats;
   Plan plan;
   SessionObserver observer;
+  bool everSolved = false;    ///< some solve() ran (a kept state may be there)
+  std::string noStateReason;  ///< why the last solve kept no solver state
 };
 
 Session::Session(std::unique_ptr<Impl> impl) : mImpl(std::move(impl)) {}
@@ -278,6 +281,59 @@ void stage(Session::Impl& impl, double loadSeconds) {
   for (const auto& [what, text] : s.needs.decisions) p.decisions.push_back(toDecision(what, text));
 }
 
+/// The session's keepSolverState in bytes (StagedScene::keepStateBytes).
+uint64_t keepStateBytes(const SessionOptions& o) {
+  if (!o.radiosity.keepSolverState) return SessionOptions::kKeepSolverStateBytes;
+  return *o.radiosity.keepSolverState ? std::numeric_limits<uint64_t>::max() : 0;
+}
+
+bool samePlan(const Plan& a, const Plan& b, std::string& what) {
+  if (a.method != b.method || a.radiosityPass != b.radiosityPass || a.mirrorRays != b.mirrorRays ||
+      a.glossyRays != b.glossyRays || a.lampShadowRays != b.lampShadowRays || a.solve != b.solve ||
+      a.vertexGather != b.vertexGather || a.decisions.size() != b.decisions.size()) {
+    what = "the plan changes";
+    return false;
+  }
+  for (size_t i = 0; i < a.decisions.size(); ++i)
+    if (a.decisions[i].what != b.decisions[i].what || a.decisions[i].modelled != b.decisions[i].modelled ||
+        a.decisions[i].reason != b.decisions[i].reason) {
+      what = "the plan's decision \"" + b.decisions[i].what + "\" changes";
+      return false;
+    }
+  return true;
+}
+
+/// After an edit of a lamp's or an emitter's power: prepares and plans the edited scene
+/// and hands the kept solver state to the next solve when the lamp set stays as it was
+/// (`lampSetChange` empty: the same lamps and emitters, none turned on or off) and the
+/// plan does not change; else the next solve is a full one. The decision "radiosity
+/// re-solve" says which, and why.
+void restage(Session::Impl& impl, const std::string& lampSetChange) {
+  std::unique_ptr<RadiosityState> state = std::move(impl.staged.radiosityState);
+  const Plan before = impl.plan;
+  stage(impl, 0.0);
+  std::string why;
+  if (!impl.everSolved)
+    why = "nothing solved yet";
+  else if (!lampSetChange.empty())
+    why = lampSetChange + " (the lamp set changes)";
+  else if (!state)
+    why = impl.noStateReason;
+  else if (samePlan(before, impl.plan, why) && !state->fits(*impl.staged.scene))
+    why = "the prepared scene differs in more than its lamps' power";
+  if (why.empty()) {
+    impl.stats.add("radiosity.state_mb", (state->bytes() + (1u << 19)) >> 20);
+    impl.staged.radiosityState = std::move(state);
+    impl.stats.decisions.emplace_back(
+        "radiosity re-solve",
+        "modelled: by linearity over the kept links (the lamps' power changed, nothing else): the elements' "
+        "sources evaluated again and the change of the radiosity gathered over the same links; no meshing, "
+        "refinement or link visibility");
+  } else {
+    impl.stats.decisions.emplace_back("radiosity re-solve", "skipped: a full solve: " + why);
+  }
+}
+
 }  // namespace
 
 Session Session::load(const std::string& path, const SessionOptions& options) {
@@ -311,14 +367,18 @@ void Session::setLampPower(size_t lamp, const std::array<float, 3>& value) {
                 std::to_string(d.lights.size()) + " lamps)");
   const LightDesc before = d.lights[lamp];
   LightDesc& l = d.lights[lamp];
-  (l.type == LightType::Directional ? l.irradiance : l.intensity) = Rgb(value[0], value[1], value[2]);
+  Rgb& power = l.type == LightType::Directional ? l.irradiance : l.intensity;
+  const bool wasOn = maxComponent(power) > 0.0f;
+  power = Rgb(value[0], value[1], value[2]);
   try {
     validateScene(d);
   } catch (...) {
     l = before;
     throw;
   }
-  stage(*mImpl, 0.0);
+  const bool isOn = maxComponent(power) > 0.0f;
+  restage(*mImpl, wasOn == isOn ? std::string()
+                                : "lamp " + std::to_string(lamp) + (isOn ? " turns on" : " turns off"));
 }
 
 void Session::setEmission(const std::string& shapeId, const std::array<float, 3>& radiance) {
@@ -328,6 +388,7 @@ void Session::setEmission(const std::string& shapeId, const std::array<float, 3>
   if (it == d.shapes.end()) throw Error("setEmission: the scene has no shape '" + shapeId + "'");
   const std::optional<Rgb> before = it->emission;
   if (it->emissionMap.present()) throw Error("setEmission: shape '" + shapeId + "' emits through a map");
+  const bool wasOn = before && maxComponent(*before) > 0.0f;
   it->emission = Rgb(radiance[0], radiance[1], radiance[2]);
   try {
     validateScene(d);
@@ -335,14 +396,38 @@ void Session::setEmission(const std::string& shapeId, const std::array<float, 3>
     it->emission = before;
     throw;
   }
-  stage(*mImpl, 0.0);
+  const bool isOn = maxComponent(*it->emission) > 0.0f;
+  restage(*mImpl, wasOn == isOn ? std::string()
+                                : "shape '" + shapeId + (isOn ? "' starts to emit" : "' stops emitting"));
 }
 
 const Plan& Session::plan() const { return mImpl->plan; }
 
 void Session::solve() {
-  if (mImpl->staged.integrator) return;
-  stageSolve(mImpl->staged, &mImpl->observer, mImpl->stats);
+  Impl& impl = *mImpl;
+  if (impl.staged.integrator) return;
+  const bool resolve = impl.staged.radiosityState != nullptr;
+  impl.staged.keepStateBytes = keepStateBytes(impl.options);
+  stageSolve(impl.staged, &impl.observer, impl.stats);
+  if (resolve) return;  // the state is the first solve's, kept as it was
+  impl.everSolved = true;
+  const StagedScene& s = impl.staged;
+  if (s.radiosityState) {
+    impl.noStateReason.clear();
+  } else if (!s.solveWanted) {
+    impl.noStateReason = "the method solves no radiosity here";
+  } else if (!s.options.solution.empty()) {
+    impl.noStateReason = "the solution was read from a file";
+  } else if (impl.options.radiosity.solver != SolverKind::Hierarchical) {
+    impl.noStateReason = "the " + nameOf(impl.options.radiosity.solver) + " solver keeps no state";
+  } else if (impl.staged.keepStateBytes == 0) {
+    impl.noStateReason = "SessionOptions::radiosity.keepSolverState is false";
+    impl.stats.decisions.emplace_back("solver state",
+                                      "skipped: SessionOptions::radiosity.keepSolverState is false: a lamp "
+                                      "edit solves afresh");
+  } else {
+    impl.noStateReason = "the solver state was not kept (decision \"solver state\")";
+  }
 }
 
 bool Session::solved() const { return mImpl->staged.integrator != nullptr; }

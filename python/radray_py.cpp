@@ -82,6 +82,7 @@ SessionOptions sessionOptions(const py::kwargs& kw) {
                                                  "link_budget",
                                                  "link_epsilon",
                                                  "memory_limit",
+                                                 "keep_solver_state",
                                                  "solution",
                                                  "gather",
                                                  "vertex_gather",
@@ -136,6 +137,8 @@ SessionOptions sessionOptions(const py::kwargs& kw) {
       o.radiosity.linkEpsilon = py::cast<double>(v);
     else if (key == "memory_limit")
       o.radiosity.memoryLimit = py::cast<uint64_t>(v);
+    else if (key == "keep_solver_state")
+      o.radiosity.keepSolverState = py::cast<bool>(v);
     else if (key == "solution")
       o.radiosity.solutionFile = py::cast<std::string>(v);
     else if (key == "gather")

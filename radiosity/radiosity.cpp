@@ -503,7 +503,8 @@ namespace {
 
 /// One solve with `options` (its mesh built here).
 std::unique_ptr<RadiositySolution> solveOnce(const PreparedScene& scene, const RadiosityOptions& options,
-                                             Observer* observer, RunStats& stats) {
+                                             Observer* observer, RunStats& stats,
+                                             std::unique_ptr<RadiosityState>* keep = nullptr) {
   const ElementMesh::BudgetArea spread = ElementMesh::budgetArea(scene);
   const double area = spread.area;
   if (spread.outliers > 0) {
@@ -546,7 +547,7 @@ std::unique_ptr<RadiositySolution> solveOnce(const PreparedScene& scene, const R
     stats.warnings.push_back(d.message);
   }
   if (options.method == RadiosityMethod::Hierarchical)
-    return detail::solveHierarchical(scene, std::move(mesh), o, observer, stats);
+    return detail::solveHierarchical(scene, std::move(mesh), o, observer, stats, keep);
   return options.method == RadiosityMethod::Dense
              ? detail::solveDense(scene, std::move(mesh), options, observer, stats)
              : detail::solveProgressive(scene, std::move(mesh), options, observer, stats);
@@ -625,7 +626,9 @@ double specularShare(const PreparedScene& scene) {
 }  // namespace
 
 std::unique_ptr<RadiositySolution> solveRadiosity(const PreparedScene& scene, const RadiosityOptions& options,
-                                                  Observer* observer, RunStats& stats) {
+                                                  Observer* observer, RunStats& stats,
+                                                  std::unique_ptr<RadiosityState>* keep) {
+  if (keep) keep->reset();
   const auto t0 = std::chrono::steady_clock::now();
   // Diffuse light through mirrors (D S+ D) is gathered from a previous solution: with
   // mirrors, mirrorPasses coarser solves (a quarter of the elements) come first, each
@@ -711,10 +714,24 @@ std::unique_ptr<RadiositySolution> solveRadiosity(const PreparedScene& scene, co
                    std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
     o.gatherFrom = previous.get();
   }
-  std::unique_ptr<RadiositySolution> sol = solveOnce(scene, o, observer, stats);
+  std::unique_ptr<RadiositySolution> sol =
+      solveOnce(scene, o, observer, stats, hierarchical ? keep : nullptr);
   detail::recordResiduals(stats, sol->residuals());
   stats.add("radiosity.mirror_bounces", static_cast<uint64_t>(std::max(0, options.mirrorBounces)));
   stats.add("radiosity.shadow_constraints", options.shadowConstraints ? 1u : 0u);
+  stats.add("radiosity.elements", sol->elementCount());
+  stats.add("radiosity.vertices", sol->vertexCount());
+  stats.add("radiosity.links", sol->linkCount());
+  stats.addStage("radiosity", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+  return sol;
+}
+
+std::unique_ptr<RadiositySolution> resolveRadiosity(const PreparedScene& scene, RadiosityState& state,
+                                                    Observer* observer, RunStats& stats) {
+  const auto t0 = std::chrono::steady_clock::now();
+  std::unique_ptr<RadiositySolution> sol = detail::resolveHierarchical(scene, state, observer, stats);
+  stats.add("radiosity.resolves", 1);
+  detail::recordResiduals(stats, sol->residuals());
   stats.add("radiosity.elements", sol->elementCount());
   stats.add("radiosity.vertices", sol->vertexCount());
   stats.add("radiosity.links", sol->linkCount());

@@ -87,11 +87,55 @@ struct RadiosityOptions {
   int threads = 0;  ///< 0: all cores
 };
 
+/// A hierarchical solve kept for re-solves after a change of its lamps' and emitters'
+/// power (resolveRadiosity): its options, its element hierarchy, its element and
+/// cluster links with their form factors and visibility, the cluster tree, and each
+/// element side's radiosity and source terms as the solve left them. What it costs:
+/// the links, 28 bytes each (element) and 36 (cluster), and about 500 bytes per element
+/// node (its node, sources, radiosities and base values); bytes() counts it
+/// (docs/api.md, "Edits after the solve").
+/// Opaque; move-only.
+class RadiosityState {
+ public:
+  RadiosityState();
+  ~RadiosityState();
+  RadiosityState(RadiosityState&&) noexcept;
+  RadiosityState& operator=(RadiosityState&&) noexcept;
+  /// Bytes it holds.
+  uint64_t bytes() const;
+  size_t links() const;         ///< element links kept
+  size_t clusterLinks() const;  ///< cluster links kept
+  size_t elements() const;      ///< element nodes
+  /// True when `scene` differs from the solved one in its lamps' and emitters' power
+  /// (W/sr, W/m^2, W/(m^2 sr)) at most: the same geometry and materials, the same lamps
+  /// and emitters, none of them turned on or off, the same light at infinity.
+  bool fits(const PreparedScene& scene) const;
+
+  struct Impl;
+  std::unique_ptr<Impl> impl;
+};
+
 /// Solves the diffuse interreflection of `scene`. Counts elements, links, rays and
 /// iterations into `stats` ("radiosity.*" counters, stage "radiosity"); reports budget
 /// overruns and skipped faces to `observer` as warnings. Throws Cancelled when the
-/// observer's progress() returns false.
+/// observer's progress() returns false. With `keep` (hierarchical solver only; the
+/// others leave it null), the solve's state goes there for resolveRadiosity.
 std::unique_ptr<RadiositySolution> solveRadiosity(const PreparedScene& scene, const RadiosityOptions& options,
-                                                  Observer* observer, RunStats& stats);
+                                                  Observer* observer, RunStats& stats,
+                                                  std::unique_ptr<RadiosityState>* keep = nullptr);
+
+/// Re-solves a kept hierarchical solve for `scene`, which differs from the solved one in
+/// its lamps' and emitters' power only (RadiosityState::fits; else throws Error), by
+/// linearity: B = B_solved + dB, where dB = (I - T)^-1 (b0 - b0_solved) is gathered over
+/// the kept links T, from 0, to the solve's tolerance relative to dB. Every element's
+/// source term b0 is evaluated again (the same lamp sample points and shadow rays as
+/// the solve's, so the same bits where the power did not change); no meshing, no
+/// refinement, no form factors or link visibility. The mirror passes, when the solve
+/// ran them, run again (their gathers' rays; not when b0 did not change). `state` keeps
+/// the first solve as its base: re-solves do not drift with their number or order, and
+/// an edit undone gives the first solution bit for bit. Stages "radiosity.sources",
+/// "radiosity.gather", "radiosity"; decisions are the caller's.
+std::unique_ptr<RadiositySolution> resolveRadiosity(const PreparedScene& scene, RadiosityState& state,
+                                                    Observer* observer, RunStats& stats);
 
 }  // namespace radray

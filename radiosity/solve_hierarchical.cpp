@@ -5,7 +5,10 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <cstring>
+#include <functional>
 #include <numeric>
+#include <optional>
 #include <string>
 #include <unordered_set>
 
@@ -127,6 +130,17 @@ struct PendingCluster {
 /// or an element node under a patch, and the sides the link serves (-1: both). Its
 /// transfer is sampled by rays (Hierarchy::sampleNear), not by the clusters' point
 /// kernel, which holds only far away.
+/// One node side as a solve left it, for the re-solves after a change of the sources'
+/// power (resolveHierarchical): they solve for the change of B that the change of b0
+/// makes, over the same links, and add it to `b`.
+struct BaseSide {
+  Rgb b{0.0f};           ///< total radiosity (W/m^2)
+  Rgb b0{0.0f};          ///< source term, SideSource::b0()
+  Rgb emit{0.0f};        ///< SideSource::emit
+  Rgb reflectedH{0.0f};  ///< SideSource::reflectedH after the mirror passes (W/m^2)
+  bool ambientTraced = false, seesSpecular = false;
+};
+
 struct NearPair {
   int32_t rNode = -1, rc = -1, sNode = -1, sc = -1;
   int8_t rSide = -1, sSide = -1;
@@ -138,17 +152,13 @@ class Hierarchy {
   static constexpr RgbVec kZeroRgbVec{Vec3(0.0f), Vec3(0.0f), Vec3(0.0f)};
   Hierarchy(const PreparedScene& scene, ElementMesh& mesh, const RadiosityOptions& options,
             Observer* observer)
-      : mScene(scene),
-        mMesh(mesh),
-        mOptions(options),
-        mSources(scene, mesh, options, options.sampleAreaLamps),
-        mEstimator(scene, mesh, [&] {
-          FormFactorOptions fo;
-          fo.rulePoints = options.rulePoints;
-          fo.raysPerPoint = options.raysPerPoint;
-          fo.seed = options.seed;
-          return fo;
-        }()) {
+      : mScene(&scene), mMesh(mesh), mOptions(options) {
+    mSources.emplace(scene, mesh, options, options.sampleAreaLamps);
+    FormFactorOptions fo;
+    fo.rulePoints = options.rulePoints;
+    fo.raysPerPoint = options.raysPerPoint;
+    fo.seed = options.seed;
+    mEstimator.emplace(scene, mesh, fo);
     grow();
     // Sources of every existing node (input triangles, aspect splits, patches).
     std::vector<int32_t> all(mMesh.nodeCount());
@@ -219,7 +229,7 @@ class Hierarchy {
         mPending.size(), mOptions.threads,
         [&](size_t i) {
           const Link& l = mPending[i];
-          f[i] = mEstimator.estimate(l.r, l.rs, l.s, l.ss, raysPerUnitF(l.r, l.rs, l.s, l.ss));
+          f[i] = mEstimator->estimate(l.r, l.rs, l.s, l.ss, raysPerUnitF(l.r, l.rs, l.s, l.ss));
           rays += f[i].rays;
         },
         &progress);
@@ -385,7 +395,7 @@ class Hierarchy {
           SideSource& s = mSrc[todo[k]];
           const Rgb before = s.reflectedH;
           uint64_t r = 0;
-          mSources.regather(node, int(todo[k] % 2), from, s, r);
+          mSources->regather(node, int(todo[k] % 2), from, s, r);
           mSourceRays += r;
           change[k] = mMesh.node(node).area * double(maxComponent(glm::abs(s.rho * (s.reflectedH - before))));
         },
@@ -396,6 +406,79 @@ class Hierarchy {
     return reflected > 0.0 ? sum / reflected : 0.0;
   }
   size_t regathered() const { return mRegathered; }
+
+  // ---- re-solving after a change of the sources' power (resolveHierarchical) -------
+
+  /// Frees what only the refinement needs, once the solve is done and the hierarchy is
+  /// kept for re-solves: the form-factor estimator and the work queues.
+  void keepForResolve() {
+    mEstimator.reset();
+    std::vector<Link>().swap(mPending);
+    std::vector<WorkPair>().swap(mWork);
+    std::vector<PendingCluster>().swap(mPendingC);
+    std::vector<NearPair>().swap(mNear);
+    std::unordered_set<uint64_t>().swap(mRedone);
+    std::vector<std::vector<Rgb>>().swap(mChunkG);
+    std::vector<std::vector<RgbVec>>().swap(mChunkIncident);
+    mLinks.shrink_to_fit();
+    mCLinks.shrink_to_fit();
+  }
+
+  /// Bytes the kept hierarchy holds (its vectors' capacities; the mesh is counted apart).
+  uint64_t bytes() const {
+    auto v = [](const auto& x) { return uint64_t(x.capacity()) * sizeof(x[0]); };
+    return v(mLinks) + v(mCLinks) + v(mSrc) + v(mB) + v(mG) + v(mPatchOf) + v(mClusters) + v(mLeafOf) +
+           v(mClusterPos) + v(mMoment) + v(mIncident) + v(mNormalCones) + v(mBmax) + v(mCones) +
+           v(mClusterPatches) + v(mContactPatches) + v(mContactPrefix);
+  }
+
+  /// The sides as they stand (after the solve and its mirror passes).
+  std::vector<BaseSide> snapshot() const {
+    std::vector<BaseSide> out(mSrc.size());
+    for (size_t i = 0; i < mSrc.size(); ++i)
+      out[i] = {
+          mB[i], mSrc[i].b0(), mSrc[i].emit, mSrc[i].reflectedH, mSrc[i].ambientTraced, mSrc[i].seesSpecular};
+    return out;
+  }
+
+  /// Points the hierarchy at `scene` (the geometry, materials, lamps and emitters of the
+  /// one it was solved for; only their power differs) and evaluates every node's source
+  /// terms there again: the same sample points and rays as the solve's, so the same bits
+  /// where the power is the same. `reflected`: the sides take the base's reflected light
+  /// (its mirror passes' last gather) as their start, which the re-solve's passes redo.
+  void rebind(const PreparedScene& scene, const std::vector<BaseSide>& base, bool reflected,
+              StageProgress& progress) {
+    mScene = &scene;
+    mSources.emplace(scene, mMesh, mOptions, mOptions.sampleAreaLamps);
+    std::vector<int32_t> all(mMesh.nodeCount());
+    std::iota(all.begin(), all.end(), 0);
+    evaluate(all, &progress);
+    if (reflected)
+      for (size_t i = 0; i < mSrc.size(); ++i) {
+        mSrc[i].reflectedH = base[i].reflectedH;
+        mSrc[i].ambientTraced = base[i].ambientTraced;
+        mSrc[i].seesSpecular = base[i].seesSpecular;
+      }
+  }
+
+  /// Gathers the correction dB = (I - T)^-1 (b0 - base b0) over the links as they stand
+  /// (T: the links' transfer, linear in B), from `dB` as its start, to tolerance `tol`
+  /// relative to the correction's own size; then B = base B + dB. With b0 unchanged the
+  /// correction is 0 at once and B the base's bit for bit.
+  bool solveCorrection(const std::vector<BaseSide>& base, std::vector<Rgb>& dB, double tol, int maxIterations,
+                       std::vector<double>& history, StageProgress& progress) {
+    mB.swap(dB);
+    mBase = &base;
+    struct Reset {  // also when the solve throws Cancelled
+      const std::vector<BaseSide>*& base;
+      ~Reset() { base = nullptr; }
+    } reset{mBase};
+    const bool ok = solve(tol, maxIterations, history, progress);
+    mBase = nullptr;
+    mB.swap(dB);
+    for (size_t i = 0; i < mB.size(); ++i) mB[i] = base[i].b + dB[i];
+    return ok;
+  }
 
   /// The area-weighted mean source term (emission or rho * lamp and ambient
   /// irradiance, largest channel) over the active sides of the patches, W/m^2.
@@ -414,7 +497,7 @@ class Hierarchy {
     // Point and spot lamps: their flux spread over the surfaces (the patch samples can
     // miss a narrow spot altogether).
     double flux = 0.0, rhoSum = 0.0;
-    for (const PointLight& l : mScene.lights) {
+    for (const PointLight& l : mScene->lights) {
       const double i = maxComponent(l.intensity);
       if (l.type == LightType::Point) flux += 4.0 * kPi * i;
       if (l.type == LightType::Spot) flux += 2.0 * kPi * (1.0 - l.cosCutoff) * i;
@@ -439,7 +522,7 @@ class Hierarchy {
     // The sampled area lamps' emission (not in the solve's B: its light came in as the
     // receivers' areaH) is added back to their total and emitted.
     std::vector<Rgb> sampled;
-    if (mSources.samplesAreaLamps()) {
+    if (mSources->samplesAreaLamps()) {
       sampled.assign(nn * 2, Rgb(0.0f));
       for (int32_t p : mMesh.patches())
         for (int side = 0; side < 2; ++side) pullEmission(p, side, sampled, true);
@@ -664,7 +747,7 @@ class Hierarchy {
           // Side pairs whose planes do not face each other are not queued (processWork
           // would drop them unexamined) and do not count against the budget: a closed
           // two-sided mesh has four side pairs per near patch pair, mostly facing away.
-          if (src(ps, ss).active() && mEstimator.mayInteract(pr, rs, ps, ss))
+          if (src(ps, ss).active() && mEstimator->mayInteract(pr, rs, ps, ss))
             refine(pr, rs, ps, ss), chargeBudget(1);  // queued pairs count
       }
       return;
@@ -817,7 +900,7 @@ class Hierarchy {
     patch = mClusters[c].patch;
     const Vec2 u = rng.next2D();
     const double su = std::sqrt(double(u.x));
-    return nodeSurfacePoint(mScene, mMesh.node(patch), glm::dvec3(1.0 - su, u.y * su, su * (1.0 - u.y)));
+    return nodeSurfacePoint(*mScene, mMesh.node(patch), glm::dvec3(1.0 - su, u.y * su, su * (1.0 - u.y)));
   }
 
   /// Visible fraction of the transfer between the two clusters: shadow rays between
@@ -869,7 +952,7 @@ class Hierarchy {
       Ray shadow = spawnRayTo(x, target);
       shadow.tMax =
           1.0f;  // target already off the source (as in FormFactorEstimator): 1e-4 short passes under a wall
-      if (const double t = paneVisibility(mScene, shadow); t > 0.0) wPass[sx] += k * t, bPass[sx] += kb * t;
+      if (const double t = paneVisibility(*mScene, shadow); t > 0.0) wPass[sx] += k * t, bPass[sx] += kb * t;
     }
     // Contact patches (an edge on a contact line: the floor at a box's foot, inside and
     // outside it) are where a receiver cluster's visibility changes over a patch's
@@ -888,7 +971,7 @@ class Hierarchy {
         const Vec2 u = rng.next2D();
         const double su = std::sqrt(double(u.x));
         const SurfacePoint x =
-            nodeSurfacePoint(mScene, mMesh.node(pr), glm::dvec3(1.0 - su, u.y * su, su * (1.0 - u.y)));
+            nodeSurfacePoint(*mScene, mMesh.node(pr), glm::dvec3(1.0 - su, u.y * su, su * (1.0 - u.y)));
         int32_t ps = 0;
         const SurfacePoint y = randomPoint(sc, rng, ps);
         const Vec3 dxy = y.p - x.p;
@@ -900,7 +983,7 @@ class Hierarchy {
         ++cast;
         Ray shadow = spawnRayTo(x, offsetRayOrigin(y.p, y.pError, y.ng, x.p - y.p));
         shadow.tMax = 1.0f;
-        (paneVisibility(mScene, shadow) > 0.0f ? contactPassed : contactBlocked) = true;
+        (paneVisibility(*mScene, shadow) > 0.0f ? contactPassed : contactBlocked) = true;
       }
     }
     mRays += static_cast<uint64_t>(cast);
@@ -1084,14 +1167,15 @@ class Hierarchy {
         // A random point on the triangle, a direction per cell of a 4 x (k / 4) grid.
         const Vec2 u = rng.next2D(), v = rng.next2D();
         const double su = std::sqrt(double(u.x));
-        const SurfacePoint x = nodeSurfacePoint(mScene, rn, glm::dvec3(1.0 - su, u.y * su, su * (1.0 - u.y)));
+        const SurfacePoint x =
+            nodeSurfacePoint(*mScene, rn, glm::dvec3(1.0 - su, u.y * su, su * (1.0 - u.y)));
         const Vec2 cell((float(i % 4) + v.x) / 4.0f, (float(i / 4) + v.y) / float(k / 4));
         const Vec3 l = sampleCosineHemisphere(cell);
         const Vec3 dir = glm::normalize(l.x * t + l.y * b + l.z * n);
         Hit h;
         ++rays;
         Rgb panes(1.0f);  // a window's panes pass the ray on, and keep their share of it
-        if (!intersectThroughPanes(mScene, spawnRay(x, dir), h, panes)) continue;
+        if (!intersectThroughPanes(*mScene, spawnRay(x, dir), h, panes)) continue;
         const float pass = meanComponent(panes);
         const int32_t leaf = mMesh.locate(h.shape, h.prim, Vec2(h.b1, h.b2));
         if (leaf == kNoNode) continue;
@@ -1333,7 +1417,9 @@ class Hierarchy {
       for (int side = 0; side < 2; ++side) {
         const Vec3 ns = side ? -n.n : n.n;
         const Rgb e(glm::dot(ns, in[side][0]), glm::dot(ns, in[side][1]), glm::dot(ns, in[side][2]));
-        g[idx(c.patch, side)] += src(c.patch, side).rho * glm::max(e, Rgb(0.0f));
+        // (The clamp guards a sum of positive terms against rounding; a correction's
+        // terms are signed, and it would cut its negative part.)
+        g[idx(c.patch, side)] += src(c.patch, side).rho * (mBase ? e : glm::max(e, Rgb(0.0f)));
       }
     }
   }
@@ -1354,7 +1440,7 @@ class Hierarchy {
         nodes.size() * 2, mOptions.threads,
         [&](size_t k) {
           uint64_t r = 0;
-          mSrc[idx(nodes[k / 2], int(k % 2))] = mSources.evaluate(nodes[k / 2], int(k % 2), r);
+          mSrc[idx(nodes[k / 2], int(k % 2))] = mSources->evaluate(nodes[k / 2], int(k % 2), r);
           mSourceRays += r;
         },
         progress);
@@ -1499,7 +1585,7 @@ class Hierarchy {
       std::atomic<uint64_t> rays{0};
       parallelFor(work.size(), mOptions.threads, [&](size_t i) {
         const WorkPair& w = work[i];
-        if (!mEstimator.mayInteract(w.r, w.rs, w.s, w.ss)) return;
+        if (!mEstimator->mayInteract(w.r, w.rs, w.s, w.ss)) return;
         if ((!canSplit(w.r) && !canSplit(w.s)) || budgetSpent()) {
           // Finest on both ends: a link whatever its error; evaluatePending() does it.
           kind[i] = kFinest;
@@ -1507,7 +1593,7 @@ class Hierarchy {
         }
         // The unoccluded part of the oracle first (no rays): when it alone asks for a
         // split, the shadow rays would not change the decision.
-        const FormFactorSample u = mEstimator.estimateUnoccluded(w.r, w.rs, w.s, w.ss);
+        const FormFactorSample u = mEstimator->estimateUnoccluded(w.r, w.rs, w.s, w.ss);
         if (u.unoccluded > 0.0) {
           const Decision d = decide(w.r, w.s, errorTerms(makeLink(w, u, false)));
           if (d != Decision::Link) {
@@ -1515,7 +1601,7 @@ class Hierarchy {
             return;
           }
         }
-        est[i] = mEstimator.estimate(w.r, w.rs, w.s, w.ss, raysPerUnitF(w.r, w.rs, w.s, w.ss));
+        est[i] = mEstimator->estimate(w.r, w.rs, w.s, w.ss, raysPerUnitF(w.r, w.rs, w.s, w.ss));
         rays += est[i].rays;
         kind[i] = kEstimated;
       });
@@ -1584,7 +1670,7 @@ class Hierarchy {
 
   /// The grid side raysPerUnitF asks for a link's unoccluded F with the current B.
   int raysGrid(const Link& l) {
-    return mEstimator.gridFor(double(l.unoccluded), raysPerUnitF(l.r, l.rs, l.s, l.ss));
+    return mEstimator->gridFor(double(l.unoccluded), raysPerUnitF(l.r, l.rs, l.s, l.ss));
   }
 
   static Link makeLink(const WorkPair& w, const FormFactorSample& f, bool withVisibility) {
@@ -1629,7 +1715,8 @@ class Hierarchy {
     const ElementNode& n = mMesh.node(i);
     Rgb nb;
     if (n.leaf()) {
-      nb = src(i, side).b0() + down;
+      // A correction solve (mBase set): the leaf's source is the change of its b0.
+      nb = (mBase ? src(i, side).b0() - (*mBase)[idx(i, side)].b0 : src(i, side).b0()) + down;
     } else {
       Rgb sum(0.0f);
       for (int c = 0; c < n.childCount; ++c)
@@ -1639,7 +1726,11 @@ class Hierarchy {
     Rgb& b = B(i, side);
     if (n.leaf()) {  // area-weighted change against the reflected (non-emitted) radiosity
       mMaxDelta += n.area * double(maxComponent(glm::abs(nb - b)));
-      mMaxB += n.area * double(maxComponent(nb - src(i, side).emit));
+      if (mBase)  // a signed correction: its size against the change of the reflected radiosity
+        mMaxB +=
+            n.area * double(maxComponent(glm::abs(nb - (src(i, side).emit - (*mBase)[idx(i, side)].emit))));
+      else
+        mMaxB += n.area * double(maxComponent(nb - src(i, side).emit));
     }
     b = nb;
     return nb;
@@ -1668,12 +1759,12 @@ class Hierarchy {
     return direct[idx(i, side)] = sum / n.area;
   }
 
-  const PreparedScene& mScene;
+  const PreparedScene* mScene;  ///< rebind() points it at an edited scene of the same geometry
   ElementMesh& mMesh;
   const RadiosityOptions& mOptions;
   StageProgress* mLinkProgress = nullptr;  ///< the cluster walk's, while it runs
-  SourceEvaluator mSources;
-  FormFactorEstimator mEstimator;
+  std::optional<SourceEvaluator> mSources;
+  std::optional<FormFactorEstimator> mEstimator;  ///< the refinement's; dropped by keepForResolve()
   std::vector<SideSource> mSrc;
   std::vector<Rgb> mB, mG;
   std::vector<int32_t> mPatchOf;
@@ -1710,6 +1801,8 @@ class Hierarchy {
   size_t mLinkBudget = std::numeric_limits<size_t>::max();
   size_t mPairsExamined = 0;
   bool mBudgetSpent = false;
+  /// Set during a correction solve (solveCorrection): the leaves' sources are b0 - base b0.
+  const std::vector<BaseSide>* mBase = nullptr;
 };
 
 /// Every node's values (index node * 2 + side, Hierarchy::store) into `sol`.
@@ -1718,25 +1811,185 @@ void setAll(RadiositySolution& sol, const std::vector<SideValues>& values) {
     sol.setValues(static_cast<int32_t>(i / 2), int(i % 2), values[i]);
 }
 
+/// What the mirror passes did (runMirrorPasses).
+struct MirrorPasses {
+  int passes = 0;
+  bool converged = true;
+  std::vector<double> changes;
+};
+
+/// The mirror passes (D S+ D, D S_g D): the diffuse light that mirrors and glossy lobes
+/// pass on, gathered from the solve's own result (`values`) at its own resolution, then
+/// the links solved again from where they stand (`solveAgain`); each pass one more
+/// specular hop. They stop when the geometric extrapolation of what the rest would add
+/// is under 10 times the tolerance (the first rounds' tolerance): ConvergenceTest's rule
+/// over a window of two passes, not four, so that a scene whose first pass changes
+/// little stops after it. (A closed box of albedo 0.99 with a mirror lid takes about
+/// 50: each pass returns 0.93 of the last one's light through the lid.)
+MirrorPasses runMirrorPasses(const PreparedScene& scene, const ElementMesh& mesh, Hierarchy& h,
+                             const RadiosityOptions& options, Observer* observer,
+                             std::vector<SideValues>& values,
+                             const std::function<bool(StageProgress&)>& solveAgain) {
+  MirrorPasses out;
+  const double tol = options.tolerance * 10.0;
+  double last = 0.0, change = 0.0, lastRatio = 0.0;
+  out.converged = false;
+  while (out.passes < options.mirrorPasses) {
+    const std::string suffix = out.passes == 0 ? "" : " " + std::to_string(out.passes + 1);
+    RadiositySolution from(scene, mesh);  // over a copy of the mesh, which the hierarchy still holds
+    setAll(from, values);
+    from.finalize();
+    {
+      StageProgress progress(observer, "radiosity mirror pass" + suffix);
+      change = h.regather(from, progress);
+      progress.finish();
+    }
+    ++out.passes;
+    StageProgress progress(observer, "radiosity gather, mirror pass" + suffix);
+    if (!solveAgain(progress)) out.converged = false;
+    values = h.store();
+    out.changes.push_back(change);
+    // What the passes left would add, about change q / (1 - q) for their ratio q (the
+    // larger of the last two); after the first pass, whose ratio is unknown, only a
+    // tenth of the bound stops them.
+    const double ratio = last > 0.0 ? change / last : 1.0;
+    const double q = std::max(ratio, lastRatio);
+    lastRatio = ratio;
+    if (out.passes == 1 ? change <= 0.1 * tol : q < 1.0 && change * q / (1.0 - q) <= tol) {
+      out.converged = true;
+      break;
+    }
+    last = change;
+  }
+  return out;
+}
+
+/// The mirror passes' statistics and warning (a solve's and a re-solve's).
+void reportMirrorPasses(const MirrorPasses& m, Observer* observer, RunStats& stats, RadiositySolution& sol) {
+  if (m.passes <= 0) return;
+  stats.add("radiosity.mirror_passes", static_cast<uint64_t>(m.passes));
+  stats.series.emplace_back("radiosity.mirror_pass_change", m.changes);
+  if (!m.converged) {
+    char change[32];
+    std::snprintf(change, sizeof change, "%.2g", m.changes.back());
+    warn(observer, stats, &sol,
+         "hierarchical radiosity: the diffuse light mirrors and glossy lobes pass on (D S+ D) still "
+         "changed by " +
+             std::string(change) + " of the reflected light in the last of its " + std::to_string(m.passes) +
+             " mirror passes (RadiosityOptions::mirrorPasses): light that keeps returning through mirrors "
+             "is cut there");
+  }
+}
+
+/// What resolveHierarchical may change: the power (and colour) of lamps and emitters.
+/// Everything else a solve's links and refinement rest on goes into this hash: the
+/// geometry, the materials, which shapes emit and with which sides, the lamps' kinds,
+/// places, directions and cones, which of them emit at all, and the light at infinity.
+struct FixedHasher {
+  uint64_t h = 0x11ea7e5u;
+  void add(uint64_t v) { h = hashCombine(h, v); }
+  void add(float f) {
+    uint32_t b = 0;
+    std::memcpy(&b, &f, sizeof b);
+    add(uint64_t(b));
+  }
+  void add(const Vec3& v) { add(v.x), add(v.y), add(v.z); }
+};
+uint64_t hashFixedPart(const PreparedScene& scene) {
+  FixedHasher h;
+  h.add(static_cast<uint64_t>(scene.shapes.size()));
+  for (const PreparedShape& s : scene.shapes) {
+    h.add(static_cast<uint64_t>(s.positions.size()));
+    for (const Vec3& p : s.positions) h.add(p);
+    h.add(static_cast<uint64_t>(s.indices.size()));
+    for (const UVec3& t : s.indices) h.add((uint64_t(t.x) << 42) ^ (uint64_t(t.y) << 21) ^ t.z);
+    h.add(static_cast<uint64_t>(s.material));
+    h.add(static_cast<uint64_t>(s.emissive())), h.add(static_cast<uint64_t>(s.emitTwoSided));
+    h.add(static_cast<uint64_t>(s.emissionMap + 1));
+    const Material& m = scene.materials[static_cast<size_t>(s.material)];
+    h.add(m.kd), h.add(m.ks), h.add(m.ns), h.add(m.kr), h.add(m.metalTint);
+    h.add(static_cast<uint64_t>(m.twoSided));
+  }
+  h.add(static_cast<uint64_t>(scene.lights.size()));
+  for (const PointLight& l : scene.lights) {
+    h.add(static_cast<uint64_t>(l.type));
+    h.add(l.position), h.add(l.direction), h.add(l.cosCutoff), h.add(l.cosFalloff);
+    h.add(static_cast<uint64_t>(maxComponent(l.intensity) > 0.0f));
+  }
+  h.add(static_cast<uint64_t>(scene.areaLights.size()));
+  h.add(scene.render.ambient);
+  h.add(static_cast<uint64_t>(scene.environment.emits()));
+  return h.h;
+}
+
 }  // namespace
 
+}  // namespace radray::detail
+
+namespace radray {
+
+/// A kept hierarchical solve (RadiosityState): its options, its mesh and hierarchy with
+/// their links, and its sides as it left them.
+struct RadiosityState::Impl {
+  RadiosityOptions options;
+  ElementMesh mesh;
+  std::unique_ptr<detail::Hierarchy> h;
+  std::vector<detail::BaseSide> base;
+  uint64_t fixedHash = 0;     ///< hashFixedPart of the scene solved
+  bool mirrorPasses = false;  ///< the solve ran mirror passes (its sides' reflectedH is theirs)
+  uint64_t links = 0;         ///< links that carry light (the solution's count)
+};
+
+RadiosityState::RadiosityState() : impl(std::make_unique<Impl>()) {}
+RadiosityState::~RadiosityState() = default;
+RadiosityState::RadiosityState(RadiosityState&&) noexcept = default;
+RadiosityState& RadiosityState::operator=(RadiosityState&&) noexcept = default;
+
+uint64_t RadiosityState::bytes() const {
+  if (!impl || !impl->h) return 0;
+  const ElementMesh& m = impl->mesh;
+  return impl->h->bytes() + uint64_t(impl->base.capacity()) * sizeof(detail::BaseSide) +
+         uint64_t(m.nodeCount()) * sizeof(ElementNode) + uint64_t(m.patches().size()) * sizeof(int32_t);
+}
+
+size_t RadiosityState::links() const { return impl && impl->h ? impl->h->links().size() : 0; }
+size_t RadiosityState::clusterLinks() const { return impl && impl->h ? impl->h->clusterLinkCount() : 0; }
+size_t RadiosityState::elements() const { return impl ? impl->mesh.nodeCount() : 0; }
+
+bool RadiosityState::fits(const PreparedScene& scene) const {
+  return impl && impl->h && detail::hashFixedPart(scene) == impl->fixedHash;
+}
+
+}  // namespace radray
+
+namespace radray::detail {
+
 std::unique_ptr<RadiositySolution> solveHierarchical(const PreparedScene& scene, ElementMesh meshIn,
-                                                     const RadiosityOptions& options, Observer* observer,
-                                                     RunStats& stats) {
+                                                     const RadiosityOptions& optionsIn, Observer* observer,
+                                                     RunStats& stats, std::unique_ptr<RadiosityState>* keep) {
   using Clock = std::chrono::steady_clock;
   auto since = [](Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); };
-  ElementMesh mesh = std::move(meshIn);
+  // Kept for re-solves, the hierarchy lives in the state, over the state's own options and mesh.
+  std::unique_ptr<RadiosityState> state;
+  const bool keeping = keep != nullptr && optionsIn.gatherFrom == nullptr;
+  if (keeping) {
+    state = std::make_unique<RadiosityState>();
+    state->impl->options = optionsIn;
+    state->impl->mesh = std::move(meshIn);
+  }
+  ElementMesh local = keeping ? ElementMesh() : std::move(meshIn);
+  ElementMesh& mesh = keeping ? state->impl->mesh : local;
+  const RadiosityOptions& options = keeping ? state->impl->options : optionsIn;
   std::vector<SideValues> values;
   std::vector<double> history;
   bool converged = true;
   uint64_t links = 0;
   std::string budgetMessage;
-  int mirrorPasses = 0;
-  bool regatherConverged = true;
-  std::vector<double> passChanges;
+  MirrorPasses mirror;
   {
     auto t = Clock::now();
-    Hierarchy h(scene, mesh, options, observer);
+    auto hierarchy = std::make_unique<Hierarchy>(scene, mesh, options, observer);
+    Hierarchy& h = *hierarchy;
     stats.addStage("radiosity.sources", since(t));
     // The error bound is relative to the mean source radiosity (emission or the lamps'
     // first bounce) over the scene's surfaces: the order of the radiosity of the walls.
@@ -1804,49 +2057,11 @@ std::unique_ptr<RadiositySolution> solveHierarchical(const PreparedScene& scene,
       stats.addStage("radiosity.gather", since(t));
     }
     values = h.store();
-    // Mirror passes (D S+ D, D S_g D): the diffuse light that mirrors and glossy lobes
-    // pass on, gathered from this solve's own result at its own resolution, then the
-    // links solved again from where they stand; each pass one more specular hop. They
-    // stop when the geometric extrapolation of what the rest would add is under 10
-    // times the tolerance (the first rounds' tolerance): ConvergenceTest's rule over a
-    // window of two passes, not four, so that a scene whose first pass changes little
-    // stops after it.
-    // (A closed box of albedo 0.99 with a mirror lid takes about 50: each pass returns
-    // 0.93 of the last one's light through the lid.)
     if (options.mirrorPasses > 0 && options.gatherFrom == nullptr && options.mirrorBounces > 0) {
       t = Clock::now();
-      const double tol = options.tolerance * 10.0;
-      double last = 0.0, change = 0.0, lastRatio = 0.0;
-      int pass = 0;
-      regatherConverged = false;
-      while (pass < options.mirrorPasses) {
-        const std::string suffix = pass == 0 ? "" : " " + std::to_string(pass + 1);
-        RadiositySolution from(scene, mesh);  // over a copy of the mesh, which the hierarchy still holds
-        setAll(from, values);
-        from.finalize();
-        {
-          StageProgress progress(observer, "radiosity mirror pass" + suffix);
-          change = h.regather(from, progress);
-          progress.finish();
-        }
-        ++pass;
-        StageProgress progress(observer, "radiosity gather, mirror pass" + suffix);
-        if (!h.solve(options.tolerance, options.maxIterations, history, progress)) converged = false;
-        values = h.store();
-        passChanges.push_back(change);
-        // What the passes left would add, about change q / (1 - q) for their ratio q (the
-        // larger of the last two); after the first pass, whose ratio is unknown, only a
-        // tenth of the bound stops them.
-        const double ratio = last > 0.0 ? change / last : 1.0;
-        const double q = std::max(ratio, lastRatio);
-        lastRatio = ratio;
-        if (pass == 1 ? change <= 0.1 * tol : q < 1.0 && change * q / (1.0 - q) <= tol) {
-          regatherConverged = true;
-          break;
-        }
-        last = change;
-      }
-      mirrorPasses = pass;
+      mirror = runMirrorPasses(scene, mesh, h, options, observer, values, [&](StageProgress& progress) {
+        return h.solve(options.tolerance, options.maxIterations, history, progress);
+      });
       stats.add("radiosity.regathered_sides", h.regathered());
       stats.addStage("radiosity.mirror_passes", since(t));
     }
@@ -1868,8 +2083,18 @@ std::unique_ptr<RadiositySolution> solveHierarchical(const PreparedScene& scene,
     stats.add("radiosity.rays_near", h.nearRays());
     stats.add("radiosity.rays_refinement", h.refineRays());
     stats.add("rays.radiosity_sources", h.sourceRays());
+    if (keeping) {
+      h.keepForResolve();
+      RadiosityState::Impl& k = *state->impl;
+      k.base = h.snapshot();
+      k.fixedHash = hashFixedPart(scene);
+      k.mirrorPasses = mirror.passes > 0;
+      k.links = links;
+      k.h = std::move(hierarchy);
+    }
   }
-  auto sol = std::make_unique<RadiositySolution>(scene, std::move(mesh));
+  // The solution takes the mesh; a kept state keeps its own and the solution a copy.
+  auto sol = std::make_unique<RadiositySolution>(scene, keeping ? ElementMesh(mesh) : std::move(mesh));
   setAll(*sol, values);
   sol->setLinkCount(links);
   if (!budgetMessage.empty()) warn(observer, stats, sol.get(), budgetMessage);
@@ -1878,21 +2103,69 @@ std::unique_ptr<RadiositySolution> solveHierarchical(const PreparedScene& scene,
          "hierarchical radiosity stopped at its iteration budget (" + std::to_string(options.maxIterations) +
              " gathers) before reaching tolerance " + std::to_string(options.tolerance) +
              "; last relative change " + std::to_string(history.empty() ? 0.0 : history.back()));
-  if (mirrorPasses > 0) {
-    stats.add("radiosity.mirror_passes", static_cast<uint64_t>(mirrorPasses));
-    stats.series.emplace_back("radiosity.mirror_pass_change", passChanges);
-    if (!regatherConverged) {
-      char change[32];
-      std::snprintf(change, sizeof change, "%.2g", passChanges.back());
-      warn(observer, stats, sol.get(),
-           "hierarchical radiosity: the diffuse light mirrors and glossy lobes pass on (D S+ D) still "
-           "changed by " +
-               std::string(change) + " of the reflected light in the last of its " +
-               std::to_string(mirrorPasses) +
-               " mirror passes (RadiosityOptions::mirrorPasses): light that keeps returning through mirrors "
-               "is cut there");
-    }
+  reportMirrorPasses(mirror, observer, stats, *sol);
+  sol->setResiduals(std::move(history));
+  sol->finalize();
+  if (keeping) {
+    stats.add("radiosity.state_mb", (state->bytes() + (1u << 19)) >> 20);
+    *keep = std::move(state);
   }
+  return sol;
+}
+
+std::unique_ptr<RadiositySolution> resolveHierarchical(const PreparedScene& scene, RadiosityState& state,
+                                                       Observer* observer, RunStats& stats) {
+  using Clock = std::chrono::steady_clock;
+  auto since = [](Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); };
+  if (!state.fits(scene))
+    throw Error(
+        "resolveRadiosity: the scene differs from the one solved in more than its lamps' and emitters' "
+        "power (geometry, materials, the lamp set or which of them emit): solve it afresh");
+  RadiosityState::Impl& k = *state.impl;
+  Hierarchy& h = *k.h;
+  const RadiosityOptions& options = k.options;
+  auto t = Clock::now();
+  {
+    StageProgress progress(observer, "radiosity sources", k.mesh.nodeCount() * 2);
+    const uint64_t before = h.sourceRays();
+    h.rebind(scene, k.base, k.mirrorPasses, progress);
+    stats.add("rays.radiosity_sources", h.sourceRays() - before);
+  }
+  stats.addStage("radiosity.sources", since(t));
+  t = Clock::now();
+  std::vector<double> history;
+  std::vector<Rgb> dB(k.base.size(), Rgb(0.0f));
+  bool converged = true;
+  {
+    StageProgress progress(observer, "radiosity gather");
+    converged = h.solveCorrection(k.base, dB, options.tolerance, options.maxIterations, history, progress);
+  }
+  stats.addStage("radiosity.gather", since(t));
+  // Sources unchanged (an edit undone): the correction is exactly 0 and the base's mirror
+  // passes stand as they are, so the solution is the solve's bit for bit.
+  const bool unchanged = std::all_of(dB.begin(), dB.end(),
+                                     [](const Rgb& d) { return d.x == 0.0f && d.y == 0.0f && d.z == 0.0f; });
+  std::vector<SideValues> values = h.store();
+  MirrorPasses mirror;
+  if (k.mirrorPasses && !unchanged) {
+    t = Clock::now();
+    const uint64_t before = h.sourceRays();
+    mirror = runMirrorPasses(scene, k.mesh, h, options, observer, values, [&](StageProgress& progress) {
+      return h.solveCorrection(k.base, dB, options.tolerance, options.maxIterations, history, progress);
+    });
+    stats.add("rays.radiosity_mirror_passes", h.sourceRays() - before);
+    stats.addStage("radiosity.mirror_passes", since(t));
+  }
+  auto sol = std::make_unique<RadiositySolution>(scene, ElementMesh(k.mesh));
+  setAll(*sol, values);
+  sol->setLinkCount(k.links);
+  if (!converged)
+    warn(observer, stats, sol.get(),
+         "hierarchical radiosity (re-solve) stopped at its iteration budget (" +
+             std::to_string(options.maxIterations) + " gathers) before reaching tolerance " +
+             std::to_string(options.tolerance));
+  reportMirrorPasses(mirror, observer, stats, *sol);
+  stats.add("radiosity.cluster_links", h.clusterLinkCount());
   sol->setResiduals(std::move(history));
   sol->finalize();
   return sol;

@@ -188,8 +188,13 @@ std::unique_ptr<RadiositySolution> solveDense(const PreparedScene& scene, Elemen
 std::unique_ptr<RadiositySolution> solveProgressive(const PreparedScene& scene, ElementMesh mesh,
                                                     const RadiosityOptions& options, Observer* observer,
                                                     RunStats& stats);
+/// With `keep`, the solve's state goes there (resolveRadiosity).
 std::unique_ptr<RadiositySolution> solveHierarchical(const PreparedScene& scene, ElementMesh mesh,
                                                      const RadiosityOptions& options, Observer* observer,
-                                                     RunStats& stats);
+                                                     RunStats& stats,
+                                                     std::unique_ptr<RadiosityState>* keep = nullptr);
+/// resolveRadiosity's work (radiosity.h).
+std::unique_ptr<RadiositySolution> resolveHierarchical(const PreparedScene& scene, RadiosityState& state,
+                                                       Observer* observer, RunStats& stats);
 
 }  // namespace radray::detail

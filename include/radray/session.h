@@ -100,7 +100,18 @@ struct SessionOptions {
     std::optional<double> linkEpsilon;    ///< hierarchical: link error bound (relative)
     std::optional<uint64_t> memoryLimit;  ///< bytes the hierarchical solve plans to fit; unset: half of RAM
     std::string solutionFile;             ///< read this solution instead of solving (empty: solve)
+    /// Keep the hierarchical solver's state after the solve (its element hierarchy and
+    /// links with their form factors and visibility, each element's sources and
+    /// radiosity), so that a later setLampPower / setEmission that keeps the lamp set
+    /// re-solves by linearity instead of meshing and refining again. It stays in memory
+    /// while the session lives: 28 bytes an element link, 36 a cluster link and about
+    /// 500 an element node (the decision "solver state" gives the size). Unset: kept when
+    /// it holds at most kKeepSolverStateBytes, else dropped after the solve (saying so);
+    /// true: always; false: never. Hierarchical solver only.
+    std::optional<bool> keepSolverState;
   } radiosity;
+  /// keepSolverState unset: the largest state kept (512 MB).
+  static constexpr uint64_t kKeepSolverStateBytes = uint64_t(512) << 20;
 
   struct Hybrid {
     std::optional<int> gather;        ///< final-gather rays per diffuse hit; unset: 0 (read the solution)
@@ -255,12 +266,25 @@ class Session {
   /// a solve that gathered (method hybrid, vertex gather on).
   void saveVertexGather(const std::string& path) const;
 
-  // Edits after the solve. Cost: the scene is prepared again from the session's copy of
-  // the loaded (or built) scene and the next solve() or render() solves again (meshing
-  // included): the file is not read again and every option, the progress callback and
-  // the cancel token are kept. The result equals a fresh session of the edited scene
-  // bit for bit (test Session.LampEditEqualsAFreshRun). A camera or frame change costs
-  // no solve at all (render()).
+  // Edits after the solve (docs/api.md, "Edits after the solve"). Each prepares the
+  // scene again from the session's copy of the loaded (or built) scene (the file is not
+  // read again; every option, the progress callback and the cancel token are kept), and
+  // the next solve() or render() then:
+  // - re-solves by linearity when the lamp set stays as it was (only power or colour
+  //   changes, a lamp that emitted still emits, the plan unchanged) and the session kept
+  //   the solver's state (radiosity.keepSolverState): the elements' sources evaluated
+  //   again and the change of the radiosity gathered over the kept links, to the
+  //   solver's tolerance; no meshing, refinement or link visibility. It agrees with a
+  //   fresh session of the edited scene to the refinement the fresh one would do
+  //   differently (tests Session.LampColourEditAgreesWithAFreshRun,
+  //   Session.LampEditReSolvesByLinearity), and an edit undone gives the first image
+  //   bit for bit (Session.LampEditUndoneGivesTheFirstImage);
+  // - solves afresh, meshing included, otherwise: the result then equals a fresh session
+  //   of the edited scene bit for bit (Session.LampEditEqualsAFreshRun,
+  //   Session.LampSetChangeSolvesAfresh).
+  // Either way the hybrid's inputs (lamp visibility, soft lamps, vertex gather) are made
+  // again. stats() gives the decision "radiosity re-solve": which path, and why. A camera
+  // or frame change costs no solve at all (render()).
 
   /// The scene's lamps without extent (point, spot, directional), in the scene's order.
   size_t lampCount() const;

@@ -188,7 +188,8 @@ def test_walkthrough_solves_once_and_plan_says_why():
 
 
 def test_lamp_edit_equals_a_fresh_run():
-    s = radray.load(CORNELL, **SMALL)
+    # The full path (no solver state kept): a new solve, bit-identical to a fresh session.
+    s = radray.load(CORNELL, keep_solver_state=False, **SMALL)
     before = np.asarray(s.render()).copy()
     s.set_emission("Light", [8.5, 6.0, 2.0])
     assert not s.solved  # the cost: the next render solves again
@@ -196,6 +197,16 @@ def test_lamp_edit_equals_a_fresh_run():
     fresh = np.asarray(cornell_builder(light=(8.5, 6.0, 2.0)).session(**SMALL).render())
     assert after.tobytes() == fresh.tobytes()
     assert not np.array_equal(after, before)
+    # The default keeps the state: the edit re-solves by linearity over the kept links,
+    # close to the fresh session but not its bits (docs/api.md, "Edits after the solve").
+    k = radray.load(CORNELL, **SMALL)
+    k.solve()
+    k.set_emission("Light", [8.5, 6.0, 2.0])
+    assert dict(k.stats["decisions"])["radiosity re-solve"].startswith("modelled: by linearity")
+    linear = np.asarray(k.render())[..., :3].astype(np.float64)
+    assert k.stats["counters"]["radiosity.resolves"] == 1
+    r = fresh[..., :3].astype(np.float64)
+    assert np.mean((linear - r) ** 2 / (r * r + 0.01)) < 1e-5  # measured 7.7e-7
     with pytest.raises(radray.Error, match="setEmission: the scene has no shape 'Lamp'"):
         s.set_emission("Lamp", 1.0)
 

@@ -485,8 +485,13 @@ TEST(Session, TypedOptionsRoundTripAndNamesAreShared) {
 }
 
 TEST(Session, LampEditEqualsAFreshRun) {
-  // An area lamp's colour, after a solve: the session re-prepares and re-solves.
-  Session s = Session::load(kCornellMirror, smallHybrid());
+  // An area lamp's colour, after a solve, on the full path (no solver state kept): the
+  // session re-prepares and solves again from the mesh up, which equals a fresh session
+  // bit for bit. (With the state kept, the default, such an edit re-solves by linearity
+  // over the kept links instead: LampEditReSolvesByLinearity and the tests after it.)
+  SessionOptions full = smallHybrid();
+  full.radiosity.keepSolverState = false;
+  Session s = Session::load(kCornellMirror, full);
   const Frame before = s.render();
   EXPECT_TRUE(s.solved());
   const Rgb3 warm{8.5f, 6.0f, 2.0f};
@@ -494,6 +499,7 @@ TEST(Session, LampEditEqualsAFreshRun) {
   EXPECT_FALSE(s.solved());
   const Frame after = s.render();
   EXPECT_GT(s.stats().stage("radiosity"), 0.0);  // the cost: a new solve (no file read)
+  EXPECT_GT(s.stats().stage("radiosity.mesh"), 0.0);
   EXPECT_EQ(s.stats().stage("load"), 0.0);
   const Frame fresh = Session::build(cornellMirrorBuilder(warm), smallHybrid()).render();
   expectBitIdentical(after.image, fresh.image);
@@ -522,6 +528,7 @@ TEST(Session, LampEditEqualsAFreshRun) {
     SessionOptions o = smallHybrid();
     o.method = m;
     o.width = o.height = 4;
+    o.radiosity.keepSolverState = false;
     Session p = Session::build(floorUnder({8, 8, 8}), o);
     EXPECT_EQ(p.lampCount(), 1u);
     const double e8 = meanOf(p.render().image, "G");
@@ -553,6 +560,194 @@ TEST(Session, LampEditEqualsAFreshRun) {
   }
   EXPECT_NEAR(meanOf(p.render().image, "G"), 2.0 * 0.5 / 3.14159265358979,
               2e-3);  // the bad edit left no trace
+}
+
+/// cornellMirrorBuilder's box with a point lamp as well: two lamps, the area lamp
+/// "Light" and lamp 0 (W/sr) under the ceiling.
+SceneBuilder twoLampBox(Rgb3 lamp = {2.0f, 2.0f, 2.0f}, Rgb3 light = {17.0f, 12.0f, 4.0f}) {
+  SceneBuilder b = cornellMirrorBuilder(light);
+  LampSpec l;
+  l.position = {0.5, 1.5, 0.3};
+  l.intensity = lamp;
+  b.addLamp(l);
+  return b;
+}
+
+std::string decisionOf(const RunStats& stats, const std::string& what) {
+  for (const auto& [w, text] : stats.decisions)
+    if (w == what) return text;
+  return "(none)";
+}
+
+const std::string kByLinearity =
+    "modelled: by linearity over the kept links (the lamps' power changed, nothing else): the elements' "
+    "sources evaluated again and the change of the radiosity gathered over the same links; no meshing, "
+    "refinement or link visibility";
+
+/// sum |a - k b| / sum k b over the pixels and channels R, G, B: the solver's own
+/// measure of a change (area-weighted there, pixel-weighted here).
+double scaledDifference(const Image& a, const Image& b, double k) {
+  double diff = 0.0, sum = 0.0;
+  for (const char* ch : {"R", "G", "B"}) {
+    const int ca = a.channelIndex(ch), cb = b.channelIndex(ch);
+    for (int y = 0; y < a.height(); ++y)
+      for (int x = 0; x < a.width(); ++x) {
+        diff += std::abs(double(a.at(x, y, ca)) - k * b.at(x, y, cb));
+        sum += k * b.at(x, y, cb);
+      }
+  }
+  return diff / sum;
+}
+
+/// relMSE of a against the reference r over R, G, B (docs: mean of (x - r)^2 / (r^2 + 0.01)).
+double relMse(const Image& a, const Image& r) {
+  double sum = 0.0;
+  int n = 0;
+  for (const char* ch : {"R", "G", "B"}) {
+    const int ca = a.channelIndex(ch), cr = r.channelIndex(ch);
+    for (int y = 0; y < a.height(); ++y)
+      for (int x = 0; x < a.width(); ++x, ++n) {
+        const double d = double(a.at(x, y, ca)) - r.at(x, y, cr), v = r.at(x, y, cr);
+        sum += d * d / (v * v + 0.01);
+      }
+  }
+  return sum / n;
+}
+
+TEST(Session, LampEditReSolvesByLinearity) {
+  // Every lamp scaled by k: the radiosity (the radiosity display reads it straight) is
+  // k times as much. No meshing, refinement or link rays: the cost is the sources
+  // evaluated again and the correction's gathers, and the mirror passes (the box has a
+  // mirror and a glossy block) run again unless they are off. Adaptive sampling is off:
+  // its threshold has an absolute floor, so a brighter image samples its pixels
+  // differently (with it, single pixels differed by 2.4e-3 of the brightest).
+  // The difference is the solver's tolerance at work (the first solve's error and the
+  // correction's; the mirror passes stop at 10 times it): sum |after - k before| /
+  // sum k before measured 1.4e-4 with the mirror passes and 1.9e-5 without at the
+  // default tolerance 1e-4, and 1.6e-6 and 1.1e-7 at 1e-6, which this test uses.
+  for (int passes : {-1, 0}) {
+    SCOPED_TRACE(passes);
+    SessionOptions o = smallHybrid();
+    o.method = RenderMethod::Radiosity;
+    o.adaptiveError = 0.0f;
+    o.radiosity.tolerance = 1e-6;
+    if (passes >= 0) o.radiosity.mirrorPasses = passes;
+    Session s = Session::build(twoLampBox(), o);
+    const Frame before = s.render();
+    const uint64_t links = s.stats().counter("radiosity.links");
+    EXPECT_EQ(decisionOf(s.stats(), "solver state").rfind("modelled: kept for lamp edits: ", 0), 0u)
+        << decisionOf(s.stats(), "solver state");
+    constexpr float k = 3.0f;
+    s.setEmission("Light", {17.0f * k, 12.0f * k, 4.0f * k});
+    s.setLampPower(0, {2.0f * k, 2.0f * k, 2.0f * k});
+    EXPECT_FALSE(s.solved());
+    EXPECT_EQ(decisionOf(s.stats(), "radiosity re-solve"), kByLinearity);
+    const Frame after = s.render();
+    EXPECT_EQ(s.stats().counter("radiosity.resolves"), 1u);
+    EXPECT_EQ(s.stats().stage("radiosity.mesh"), 0.0);
+    EXPECT_EQ(s.stats().stage("radiosity.refine"), 0.0);
+    EXPECT_EQ(s.stats().stage("radiosity.form_factors"), 0.0);
+    EXPECT_EQ(s.stats().counter("rays.radiosity_form_factors"), 0u);
+    EXPECT_GT(s.stats().counter("radiosity.iterations"), 0u);
+    EXPECT_EQ(s.stats().counter("radiosity.links"), links);
+    EXPECT_EQ(s.stats().counter("radiosity.mirror_passes") > 0, passes != 0);
+    const double d = scaledDifference(after.image, before.image, k);
+    std::printf("k-scaling, mirror passes %s: sum |after - k before| / sum k before = %.3g\n",
+                passes ? "on" : "off", d);
+    EXPECT_LT(d, passes ? 1e-5 : 1e-6);
+    EXPECT_GT(scaledDifference(after.image, before.image, 1.0), 1.0);  // the edit changed the image
+  }
+}
+
+TEST(Session, LampColourEditAgreesWithAFreshRun) {
+  // One lamp's colour on a box with two: re-solved by linearity over the links the
+  // first solve refined for the old colour, against a fresh session that meshes and
+  // refines for the new one. Not the same links, so not the same bits: measured relMSE
+  // against the fresh image 1.2e-6 (radiosity display) and 9.1e-6 (hybrid), mean red
+  // 4.9e-4 and 7.3e-4 off, where the edit itself moved the image by a relMSE of 0.93;
+  // the bounds are about 10 times those.
+  const Rgb3 orange{4.0f, 1.0f, 0.25f};
+  for (RenderMethod m : {RenderMethod::Radiosity, RenderMethod::Hybrid}) {
+    SCOPED_TRACE(nameOf(m));
+    SessionOptions o = smallHybrid();
+    o.method = m;
+    Session s = Session::build(twoLampBox(), o);
+    const Frame before = s.render();
+    s.setLampPower(0, orange);
+    EXPECT_EQ(decisionOf(s.stats(), "radiosity re-solve"), kByLinearity);
+    const Frame after = s.render();
+    EXPECT_EQ(s.stats().counter("radiosity.resolves"), 1u);
+    const Frame fresh = Session::build(twoLampBox(orange), o).render();
+    const double edit = relMse(before.image, fresh.image), err = relMse(after.image, fresh.image);
+    const double meanErr = std::abs(meanOf(after.image, "R") / meanOf(fresh.image, "R") - 1.0);
+    std::printf("%s: relMSE re-solve vs fresh %.3g (the edit itself %.3g), mean R %.3g\n", nameOf(m).c_str(),
+                err, edit, meanErr);
+    EXPECT_LT(err, m == RenderMethod::Radiosity ? 1.5e-5 : 1e-4);
+    EXPECT_LT(meanErr, 5e-3);
+    EXPECT_GT(edit, 20.0 * err);
+  }
+}
+
+TEST(Session, LampEditUndoneGivesTheFirstImage) {
+  // The kept state's base is the first solve: an edit undone evaluates the same sources
+  // to the bit, the correction is exactly 0, and the image is the first one bit for bit
+  // (the lamp visibility, soft lamps and vertex gather run again, as after any edit).
+  Session s = Session::build(twoLampBox(), smallHybrid());
+  const Frame first = s.render();
+  s.setLampPower(0, {0.5f, 3.0f, 1.0f});
+  s.setEmission("Light", {10.0f, 12.0f, 14.0f});
+  const Frame edited = s.render();
+  EXPECT_NE(edited.image.data(), first.image.data());
+  s.setLampPower(0, {2.0f, 2.0f, 2.0f});
+  s.setEmission("Light", {17.0f, 12.0f, 4.0f});
+  EXPECT_EQ(decisionOf(s.stats(), "radiosity re-solve"), kByLinearity);
+  const Frame undone = s.render();
+  EXPECT_EQ(s.stats().counter("radiosity.resolves"), 1u);
+  EXPECT_EQ(s.stats().counter("radiosity.mirror_passes"), 0u);  // nothing changed: the first's stand
+  expectBitIdentical(undone.image, first.image);
+}
+
+TEST(Session, LampSetChangeSolvesAfresh) {
+  // Edits that change the lamp set (a lamp turned off, a shape that starts to emit), or
+  // a session that keeps no state, take the full path: meshing included, and the result
+  // a fresh session's bit for bit.
+  Session s = Session::build(twoLampBox(), smallHybrid());
+  s.setLampPower(0, {1.0f, 1.0f, 1.0f});
+  EXPECT_EQ(decisionOf(s.stats(), "radiosity re-solve"), "skipped: a full solve: nothing solved yet");
+  s.solve();
+  s.setLampPower(0, {0.0f, 0.0f, 0.0f});
+  EXPECT_EQ(decisionOf(s.stats(), "radiosity re-solve"),
+            "skipped: a full solve: lamp 0 turns off (the lamp set changes)");
+  const Frame off = s.render();
+  EXPECT_GT(s.stats().stage("radiosity.mesh"), 0.0);
+  EXPECT_EQ(s.stats().counter("radiosity.resolves"), 0u);
+  expectBitIdentical(off.image, Session::build(twoLampBox({0.0f, 0.0f, 0.0f}), smallHybrid()).render().image);
+  s.setLampPower(0, {1.0f, 1.0f, 1.0f});
+  EXPECT_EQ(decisionOf(s.stats(), "radiosity re-solve"),
+            "skipped: a full solve: lamp 0 turns on (the lamp set changes)");
+  s.solve();
+  s.setEmission("Floor", {1.0f, 1.0f, 1.0f});
+  EXPECT_EQ(decisionOf(s.stats(), "radiosity re-solve"),
+            "skipped: a full solve: shape 'Floor' starts to emit (the lamp set changes)");
+  s.solve();
+  EXPECT_GT(s.stats().stage("radiosity.mesh"), 0.0);
+
+  SessionOptions none = smallHybrid();
+  none.radiosity.keepSolverState = false;
+  Session n = Session::build(twoLampBox(), none);
+  n.solve();
+  EXPECT_EQ(decisionOf(n.stats(), "solver state"),
+            "skipped: SessionOptions::radiosity.keepSolverState is false: a lamp edit solves afresh");
+  n.setLampPower(0, {3.0f, 3.0f, 3.0f});
+  EXPECT_EQ(decisionOf(n.stats(), "radiosity re-solve"),
+            "skipped: a full solve: SessionOptions::radiosity.keepSolverState is false");
+  SessionOptions dense = smallHybrid();
+  dense.radiosity.solver = SolverKind::Progressive;
+  Session d = Session::build(twoLampBox(), dense);
+  d.solve();
+  d.setLampPower(0, {3.0f, 3.0f, 3.0f});
+  EXPECT_EQ(decisionOf(d.stats(), "radiosity re-solve"),
+            "skipped: a full solve: the progressive solver keeps no state");
 }
 
 /// The message of the SceneError `f` throws.

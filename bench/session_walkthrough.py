@@ -8,6 +8,7 @@ within one run; the machine is shared.
 
     PYTHONPATH=build/python /usr/bin/python3 bench/session_walkthrough.py [SCENE] [--runs N]
         [--edit-emission ID R G B | --edit-lamp I R G B] [--views 3] [--size 256] [--spp 16]
+        [--stages]
 
 Columns: the re-solve's "radiosity" stage over the fresh session's (radiosity_ratio),
 the whole edit + render over the fresh session's load + solve + render (edit_over_fresh),
@@ -70,6 +71,10 @@ def run(a):
     fresh = t() - t0
     fresh_solve = f.stats["stages"].get("radiosity", 0.0)
     state_mb = s.stats["counters"].get("radiosity.state_mb", 0)
+    if a.stages:  # where the edited session's and the fresh one's seconds went
+        for name, stats in (("edited", st), ("fresh", f.stats)):
+            parts = ", ".join(f"{k} {v:.3f}" for k, v in stats["stages"].items() if v > 0.0)
+            print(f"# {name}: {parts}", flush=True)
     return dict(load=load, solve=solve, views=views, edit=edit_s, fresh=fresh, resolve=resolve,
                 fresh_solve=fresh_solve, rel_mse=rel_mse(edited, fresh_img),
                 same=edited.tobytes() == fresh_img.tobytes(), path=path, state_mb=state_mb)
@@ -84,6 +89,7 @@ def main():
     ap.add_argument("--views", type=int, default=3)
     ap.add_argument("--edit-emission", nargs=4, metavar=("ID", "R", "G", "B"))
     ap.add_argument("--edit-lamp", nargs=4, metavar=("I", "R", "G", "B"))
+    ap.add_argument("--stages", action="store_true", help="print each session's stage seconds")
     a = ap.parse_args()
     if not a.edit_lamp and not a.edit_emission:
         a.edit_emission = ["Light", "8.5", "6.0", "2.0"]

@@ -442,17 +442,19 @@ class Hierarchy {
   }
 
   /// Points the hierarchy at `scene` (the geometry, materials, lamps and emitters of the
-  /// one it was solved for; only their power differs) and evaluates every node's source
+  /// one it was solved for; only their power differs) and evaluates the leaves' source
   /// terms there again: the same sample points and rays as the solve's, so the same bits
-  /// where the power is the same. `reflected`: the sides take the base's reflected light
+  /// where the power is the same. (The gathers read the leaves' sources and every
+  /// node's reflectance, which the power does not change; the inner nodes' sources
+  /// served the refinement only.) `reflected`: the sides take the base's reflected light
   /// (its mirror passes' last gather) as their start, which the re-solve's passes redo.
   void rebind(const PreparedScene& scene, const std::vector<BaseSide>& base, bool reflected,
               StageProgress& progress) {
     mScene = &scene;
     mSources.emplace(scene, mMesh, mOptions, mOptions.sampleAreaLamps);
-    std::vector<int32_t> all(mMesh.nodeCount());
-    std::iota(all.begin(), all.end(), 0);
-    evaluate(all, &progress);
+    const std::vector<int32_t> leaves = mMesh.collectLeaves();
+    progress.range(0.0, 1.0, leaves.size() * 2);
+    evaluate(leaves, &progress);
     if (reflected)
       for (size_t i = 0; i < mSrc.size(); ++i) {
         mSrc[i].reflectedH = base[i].reflectedH;
@@ -2126,7 +2128,7 @@ std::unique_ptr<RadiositySolution> resolveHierarchical(const PreparedScene& scen
   const RadiosityOptions& options = k.options;
   auto t = Clock::now();
   {
-    StageProgress progress(observer, "radiosity sources", k.mesh.nodeCount() * 2);
+    StageProgress progress(observer, "radiosity sources");
     const uint64_t before = h.sourceRays();
     h.rebind(scene, k.base, k.mirrorPasses, progress);
     stats.add("rays.radiosity_sources", h.sourceRays() - before);

@@ -91,9 +91,10 @@ struct RadiosityOptions {
 /// power (resolveRadiosity): its options, its element hierarchy, its element and
 /// cluster links with their form factors and visibility, the cluster tree, and each
 /// element side's radiosity and source terms as the solve left them. What it costs:
-/// the links, 28 bytes each (element) and 36 (cluster), and about 500 bytes per element
-/// node (its node, sources, radiosities and base values); bytes() counts it
-/// (docs/api.md, "Edits after the solve").
+/// the links, 28 bytes each (element) and 36 (cluster), about 500 bytes per element
+/// node (its node, sources, radiosities and base values) and 1.4 k per patch (the
+/// cluster tree); bytes() counts it (docs/api.md, "Edits after the solve": the
+/// classroom's is 720 MB).
 /// Opaque; move-only.
 class RadiosityState {
  public:

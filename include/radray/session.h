@@ -104,8 +104,9 @@ struct SessionOptions {
     /// links with their form factors and visibility, each element's sources and
     /// radiosity), so that a later setLampPower / setEmission that keeps the lamp set
     /// re-solves by linearity instead of meshing and refining again. It stays in memory
-    /// while the session lives: 28 bytes an element link, 36 a cluster link and about
-    /// 500 an element node (the decision "solver state" gives the size). Unset: kept when
+    /// while the session lives: 28 bytes an element link, 36 a cluster link, about 500
+    /// an element node and 1.4 k a patch (the Cornell box 6 MB, the classroom 720 MB; the
+    /// decision "solver state" gives the size). Unset: kept when
     /// it holds at most kKeepSolverStateBytes, else dropped after the solve (saying so);
     /// true: always; false: never. Hierarchical solver only.
     std::optional<bool> keepSolverState;

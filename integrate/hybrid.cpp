@@ -486,6 +486,7 @@ std::shared_ptr<const VertexGather> gatherAtVertices(const PreparedScene& scene,
     for (size_t i : again)
       for (int side = 0; side < 2; ++side) {
         const size_t k = i * 2 + static_cast<size_t>(side);
+        if (wanted[k]) st.repeatRays += i < fans.size() ? rays : leafRays[i - fans.size()];
         if (variance[k] < 0.0f || repeated[k] < 0.0f) continue;
         const double d = luminance(values[k]) - repeated[k];
         actual[i < fans.size() ? 0 : 1] += d * d / 2.0, stated[i < fans.size() ? 0 : 1] += variance[k];

@@ -171,6 +171,7 @@ HybridOptions prepareHybridInputs(const MethodContext& c) {
     c.stats.add("vertex_gather.leaf_sides", st.leafSides);
     c.stats.add("vertex_gather.leaf_rays", st.leafRays);
     c.stats.add("vertex_gather.rays_per_point", st.raysPerPoint);
+    c.stats.add("vertex_gather.repeat_rays", st.repeatRays);
     c.stats.add("vertex_gather.noise_scale_fans_ppm",
                 static_cast<uint64_t>(std::lround(st.noiseScaleFans * 1e6)));
     c.stats.add("vertex_gather.noise_scale_leaves_ppm",

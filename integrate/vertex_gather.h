@@ -23,6 +23,7 @@ struct VertexGatherStats {
   /// The estimates' measured noise over what their rays' variance / n states, fans and
   /// leaves (a repeat gather at every 16th point; 1: not measured). Not saved in the file.
   float noiseScaleFans = 1.0f, noiseScaleLeaves = 1.0f;
+  uint64_t repeatRays = 0;  ///< the repeat gather's rays (in `rays` too). Not saved in the file.
 };
 
 /// A 64-bit fingerprint of a finalized solution: its scene hash, mesh size, fans and

@@ -164,10 +164,16 @@ TEST(Cli, VertexGatherIsTheHybridsDefaultAndCanBeTurnedOff) {
   const uint64_t points = on.at("vertex_gather.points").get<uint64_t>();
   EXPECT_GT(points, 64u);
   EXPECT_GT(on.at("vertex_gather.leaf_sides").get<uint64_t>(), points / 2);
+  // And the repeat gather at every 16th point that measures the estimates' noise.
   EXPECT_EQ(on.at("rays.vertex_gather").get<uint64_t>(),
-            256u * points + on.at("vertex_gather.leaf_rays").get<uint64_t>());
+            256u * points + on.at("vertex_gather.leaf_rays").get<uint64_t>() +
+                on.at("vertex_gather.repeat_rays").get<uint64_t>());
   EXPECT_EQ(less.at("rays.vertex_gather").get<uint64_t>(),
-            64u * points + less.at("vertex_gather.leaf_rays").get<uint64_t>());
+            64u * points + less.at("vertex_gather.leaf_rays").get<uint64_t>() +
+                less.at("vertex_gather.repeat_rays").get<uint64_t>());
+  const uint64_t once = 256u * points + on.at("vertex_gather.leaf_rays").get<uint64_t>();
+  EXPECT_GT(on.at("vertex_gather.repeat_rays").get<uint64_t>(), once / 20);
+  EXPECT_LT(on.at("vertex_gather.repeat_rays").get<uint64_t>(), once / 12);
   EXPECT_FALSE(off.contains("rays.vertex_gather"));
   // Per-pixel gather replaces it; the radiosity display never gathers.
   EXPECT_FALSE(counters("--gather 2", "d").contains("rays.vertex_gather"));

@@ -81,7 +81,8 @@ TEST(Hybrid, VertexGatherKeepsTheFurnaceAtEOverOneMinusRho) {
     EXPECT_EQ(st.points, sol->fans().size());  // one side each: the box's inside
     EXPECT_EQ(st.leafSides, sol->leaves().size());
     EXPECT_GE(st.leafRays, 4u * st.leafSides);
-    EXPECT_EQ(st.rays, st.points * 64u + st.leafRays);
+    EXPECT_EQ(st.rays, st.points * 64u + st.leafRays + st.repeatRays);  // and every 16th point again
+    EXPECT_GT(st.repeatRays, 0u);
     HybridIntegrator h(*scene, sol.get(), ho);
     RunStats stats;
     const Image img = renderImage(*scene, h, jobFor(*scene, 16, 3), nullptr, stats);

@@ -20,13 +20,6 @@ uint64_t bitsOf(float f) {
   return u;
 }
 
-struct Hasher {
-  uint64_t h = 0x5ad1a7e5u;
-  void add(uint64_t v) { h = hashCombine(h, v); }
-  void add(float f) { add(bitsOf(f)); }
-  void add(const Vec3& v) { add(v.x), add(v.y), add(v.z); }
-};
-
 float pointSegmentDistance(const Vec3& p, const Vec3& a, const Vec3& b) {
   const Vec3 ab = b - a;
   const float l2 = glm::dot(ab, ab);
@@ -36,15 +29,21 @@ float pointSegmentDistance(const Vec3& p, const Vec3& a, const Vec3& b) {
 
 }  // namespace
 
-uint64_t hashSceneForRadiosity(const PreparedScene& scene) {
-  Hasher h;
+void SceneHasher::add(uint64_t v) { h = hashCombine(h, v); }
+void SceneHasher::add(float f) { add(bitsOf(f)); }
+
+void hashShapes(SceneHasher& h, const PreparedScene& scene, ShapeEmission emission) {
   h.add(static_cast<uint64_t>(scene.shapes.size()));
   for (const PreparedShape& s : scene.shapes) {
     h.add(static_cast<uint64_t>(s.positions.size()));
     for (const Vec3& p : s.positions) h.add(p);
     h.add(static_cast<uint64_t>(s.indices.size()));
     for (const UVec3& t : s.indices) h.add((uint64_t(t.x) << 42) ^ (uint64_t(t.y) << 21) ^ t.z);
-    h.add(s.emission);
+    if (emission == ShapeEmission::Radiance) {
+      h.add(s.emission);
+    } else {
+      h.add(static_cast<uint64_t>(s.emissive())), h.add(static_cast<uint64_t>(s.emissionMap + 1));
+    }
     h.add(static_cast<uint64_t>(s.emitTwoSided));
     const Material& m = scene.materials[static_cast<size_t>(s.material)];
     h.add(m.kd), h.add(m.ks), h.add(m.ns), h.add(m.kr), h.add(m.metalTint);
@@ -54,6 +53,11 @@ uint64_t hashSceneForRadiosity(const PreparedScene& scene) {
       h.add(m.glassReflect), h.add(m.glassTransmit);
     }
   }
+}
+
+uint64_t hashSceneForRadiosity(const PreparedScene& scene) {
+  SceneHasher h;
+  hashShapes(h, scene, ShapeEmission::Radiance);
   h.add(static_cast<uint64_t>(scene.lights.size()));
   for (const PointLight& l : scene.lights) {
     h.add(static_cast<uint64_t>(l.type));

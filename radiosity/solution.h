@@ -36,6 +36,21 @@ struct SideValues {
 /// lamps and the ambient light (not the camera or the film).
 uint64_t hashSceneForRadiosity(const PreparedScene& scene);
 
+/// The hash hashSceneForRadiosity and a kept solve's check (RadiosityState) build on.
+struct SceneHasher {
+  uint64_t h = 0x5ad1a7e5u;
+  void add(uint64_t v);
+  void add(float f);
+  void add(const Vec3& v) { add(v.x), add(v.y), add(v.z); }
+};
+/// What of the shapes' emission goes into hashShapes: its radiance (a solution depends
+/// on it), or only whether and how a shape emits (a kept solve's links do not depend on
+/// how much).
+enum class ShapeEmission { Radiance, Presence };
+/// Adds every shape's geometry, emission (as `emission` says) and material to `h`: the
+/// one walk over the shapes of hashSceneForRadiosity and of the kept solve's fixed part.
+void hashShapes(SceneHasher& h, const PreparedScene& scene, ShapeEmission emission);
+
 /// Where a surface point lies in the element hierarchy (RadiositySolution::place): its
 /// leaf and its barycentrics in the input triangle, found once for several lookups.
 struct SolutionPoint {

@@ -1887,31 +1887,10 @@ void reportMirrorPasses(const MirrorPasses& m, Observer* observer, RunStats& sta
 /// Everything else a solve's links and refinement rest on goes into this hash: the
 /// geometry, the materials, which shapes emit and with which sides, the lamps' kinds,
 /// places, directions and cones, which of them emit at all, and the light at infinity.
-struct FixedHasher {
-  uint64_t h = 0x11ea7e5u;
-  void add(uint64_t v) { h = hashCombine(h, v); }
-  void add(float f) {
-    uint32_t b = 0;
-    std::memcpy(&b, &f, sizeof b);
-    add(uint64_t(b));
-  }
-  void add(const Vec3& v) { add(v.x), add(v.y), add(v.z); }
-};
 uint64_t hashFixedPart(const PreparedScene& scene) {
-  FixedHasher h;
-  h.add(static_cast<uint64_t>(scene.shapes.size()));
-  for (const PreparedShape& s : scene.shapes) {
-    h.add(static_cast<uint64_t>(s.positions.size()));
-    for (const Vec3& p : s.positions) h.add(p);
-    h.add(static_cast<uint64_t>(s.indices.size()));
-    for (const UVec3& t : s.indices) h.add((uint64_t(t.x) << 42) ^ (uint64_t(t.y) << 21) ^ t.z);
-    h.add(static_cast<uint64_t>(s.material));
-    h.add(static_cast<uint64_t>(s.emissive())), h.add(static_cast<uint64_t>(s.emitTwoSided));
-    h.add(static_cast<uint64_t>(s.emissionMap + 1));
-    const Material& m = scene.materials[static_cast<size_t>(s.material)];
-    h.add(m.kd), h.add(m.ks), h.add(m.ns), h.add(m.kr), h.add(m.metalTint);
-    h.add(static_cast<uint64_t>(m.twoSided));
-  }
+  SceneHasher h;
+  h.h = 0x11ea7e5u;
+  hashShapes(h, scene, ShapeEmission::Presence);
   h.add(static_cast<uint64_t>(scene.lights.size()));
   for (const PointLight& l : scene.lights) {
     h.add(static_cast<uint64_t>(l.type));

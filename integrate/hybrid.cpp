@@ -251,21 +251,17 @@ void smoothTowardSolution(const PreparedScene& scene, const RadiositySolution& s
   const ElementMesh& mesh = solution.mesh();
   const size_t points = values.size() / 2;
   auto elementOf = [&](size_t i) { return i < fanCount ? fans[i].element : leaves[i - fanCount]; };
-  // S, or -1 where there is none (off the solution, a black channel).
+  // S, or -1 where there is none (a black channel).
   std::vector<Rgb> solved(points * 2, Rgb(-1.0f));
   context.arena.run([&] {
     tbb::parallel_for(size_t(0), points, [&](size_t i) {
       const ElementNode& el = mesh.node(elementOf(i));
       const Rgb rho = scene.meanAlbedo(el.shape, el.prim, el.bary);
       if (!(rho.x > 1e-6f && rho.y > 1e-6f && rho.z > 1e-6f)) return;
+      // A fan's point lies inside its element (off every edge): no search for its leaf.
       SolutionPoint at;
-      if (i < fanCount) {
-        at = solution.place(scene.surfacePoint(el.shape, el.prim, fans[i].insideBary));
-      } else {
-        at.leaf = elementOf(i);
-        at.w = Vec3(1.0f / 3.0f);
-      }
-      if (at.leaf == kNoNode) return;
+      at.leaf = elementOf(i);
+      at.w = i < fanCount ? solution.cornerWeights(at.leaf, fans[i].insideBary) : Vec3(1.0f / 3.0f);
       for (int side = 0; side < 2; ++side) {
         if (variances[i * 2 + static_cast<size_t>(side)] < 0.0f) continue;
         const SideValues v = solution.at(at, side == 0, Shading::Gouraud);
@@ -476,8 +472,9 @@ std::shared_ptr<const VertexGather> gatherAtVertices(const PreparedScene& scene,
   // gives, per kind (fans, leaves), how much the stratified directions lower it (the
   // Cornell box's 256-ray fans: to about a tenth; the classroom's 16-ray fans: not at
   // all). The variances are scaled by it, never up.
+  // Both need the leaves' means: without them (corners only) the noise is not measured.
   const bool smooth = options.leafMeans && options.smoothTowardSolution;
-  if (smooth || options.fitCorners) {
+  if (smooth || (options.leafMeans && options.fitCorners)) {
     std::vector<size_t> again;
     for (size_t i = 7; i < points; i += 16) again.push_back(i);
     context.arena.run(

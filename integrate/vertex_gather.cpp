@@ -120,8 +120,7 @@ std::vector<Rgb> fitFanValues(const RadiositySolution& solution, const std::vect
     for (size_t f = 0; f < nf; ++f) p[f] = z[f] + beta * p[f];
   }
   std::vector<Rgb> out(nf);
-  for (size_t f = 0; f < nf; ++f)
-    out[f] = wf[f] > 0.0 || diag[f] > 0.0 ? Rgb(glm::max(x[f], D3(0.0))) : points[f];
+  for (size_t f = 0; f < nf; ++f) out[f] = diag[f] > 0.0 ? Rgb(glm::max(x[f], D3(0.0))) : points[f];
   return out;
 }
 
